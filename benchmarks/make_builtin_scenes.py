@@ -1,0 +1,156 @@
+"""Regenerate the built-in scenes in ``cspace_assist/scenes/`` (deterministic).
+
+Each scene is searched for with a fixed seed sequence until it has the property its name
+promises, checked on the exact C-space map at several resolutions:
+
+- ``paper-fig3``: four W-space obstacles forming exactly one virtual obstacle; target at
+  theta = (0, 0); all four straight C-space lines from start to target blocked.
+- ``open``: one small obstacle; the straight line from start to target is free.
+- ``narrow-passage``: start and target in two wide free regions (14 cells of 512 from any
+  obstacle) joined only through passages at most 4 cells wide.
+- ``no-path``: two posts within link 1's reach cut the shoulder's circle in two; start and target
+  lie on different sides.
+- ``cluttered``: twenty polygons; start and target connected, the straight line blocked.
+
+Run: ``python benchmarks/make_builtin_scenes.py`` (prints what it chose).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely import affinity
+from scipy import ndimage
+
+from cspace_assist import compute_cspace, is_free, segment_is_free
+from cspace_assist.arm import Arm
+from cspace_assist.collision import clearance
+from cspace_assist.cspace_map import CSpaceMap, cell_centres, label_on_torus
+from cspace_assist.random_scene import random_scene
+from cspace_assist.scene import Pose, Scene
+from cspace_assist.scene_io import write_scene
+from cspace_assist.torus import straight_displacements
+
+OUT = Path(__file__).resolve().parent.parent / "cspace_assist" / "scenes"
+ARM = Arm(1.0, 0.8, 0.0)
+RESOLUTIONS = (256, 512, 1024)
+
+
+def _blocked_all_ways(scene: Scene) -> bool:
+    a, b = scene.start.config, scene.target.config
+    return not any(segment_is_free(scene, a, a + d) for d in straight_displacements(a, b))
+
+
+def _free_pose(scene: Scene, cmap: CSpaceMap, rng: np.random.Generator, label: int) -> Pose:
+    centres = cell_centres(cmap.resolution)
+    cells = np.argwhere(cmap.free_labels == label)
+    while True:
+        i, j = cells[rng.integers(len(cells))]
+        q = np.array([centres[i], centres[j]])
+        if clearance(scene, q) > 0.03:
+            return Pose((round(float(q[0]), 4), round(float(q[1]), 4)))
+
+
+def paper_fig3() -> Scene:
+    rng = np.random.default_rng(3)
+    target = Pose((0.0, 0.0))
+    while True:
+        polys = []
+        while len(polys) < 4:
+            r, phi = rng.uniform(0.75, 1.6), rng.uniform(0.35, 2 * np.pi - 0.35)
+            pts = r * np.array([np.cos(phi), np.sin(phi)]) + rng.normal(0, 0.09, (7, 2))
+            p = shapely.MultiPoint(np.round(pts, 3)).convex_hull
+            if all(p.distance(o) > 0.15 for o in polys):
+                polys.append(p)
+        scene = Scene("paper-fig3", ARM, tuple(polys), target, target)
+        if clearance(scene, target.config) < 0.1:
+            continue
+        maps = [compute_cspace(scene, n) for n in RESOLUTIONS]
+        if any(m.virtual_obstacle_count != 1 for m in maps):
+            continue
+        label = maps[1].free_labels[maps[1].cell_of(target.config)]
+        for _ in range(200):
+            scene = scene.replace(start=_free_pose(scene, maps[1], rng, label))
+            if _blocked_all_ways(scene) and all(m.path_exists for m in maps):
+                return scene
+
+
+def open_scene() -> Scene:
+    obstacle = shapely.box(1.2, 0.9, 1.4, 1.1)
+    start, target = Pose((3.5, 1.0)), Pose((0.5, 5.5))
+    return Scene("open", ARM, (obstacle,), start, target)
+
+
+def _free_width(cmap: CSpaceMap) -> np.ndarray:
+    """Return each free cell's distance (cells) to the nearest occupied one, on the torus."""
+    pad = 64
+    padded = np.pad(~cmap.occupied, pad, mode="wrap")
+    return ndimage.distance_transform_edt(padded)[pad:-pad, pad:-pad]
+
+
+def narrow_passage() -> Scene:
+    """Two wide free regions joined only by a passage at most 4 cells (0.05 rad) wide at 512."""
+    wide, narrow = 14, 4
+    for seed in range(2000):
+        rng = np.random.default_rng(seed)
+        polys = tuple(shapely.MultiPoint(
+            np.round(np.sqrt(rng.uniform(0.5, 2.6)) * np.array([np.cos(a), np.sin(a)])
+                     + rng.normal(0, 0.12, (7, 2)), 3)).convex_hull
+            for a in rng.uniform(0, 2 * np.pi, 5))
+        scene = Scene("narrow-passage", ARM, polys, Pose((0.0, 0.0)), Pose((0.0, 0.0)))
+        cmap = compute_cspace(scene, 512)
+        width = _free_width(cmap)
+        regions = label_on_torus(width >= wide)
+        if regions.max() < 2:
+            continue
+        joined = label_on_torus(width >= narrow)
+        free = cmap.free_labels
+        for a in range(1, regions.max() + 1):
+            for b in range(a + 1, regions.max() + 1):
+                ia = np.unravel_index(np.argmax(np.where(regions == a, width, 0)), width.shape)
+                ib = np.unravel_index(np.argmax(np.where(regions == b, width, 0)), width.shape)
+                if free[ia] != free[ib] or joined[ia] == joined[ib]:
+                    continue
+                centres = cell_centres(512)
+                scene = scene.replace(start=Pose(tuple(round(float(centres[k]), 4) for k in ia)),
+                                      target=Pose(tuple(round(float(centres[k]), 4) for k in ib)))
+                maps = [compute_cspace(scene, n) for n in RESOLUTIONS]
+                if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
+                    print(f"narrow-passage: seed {seed}, regions {a} and {b}")
+                    return scene
+    raise RuntimeError("no narrow passage found")
+
+
+def no_path() -> Scene:
+    posts = tuple(shapely.box(-0.08, -0.08, 0.08, 0.08).buffer(0.0) for _ in range(2))
+    posts = tuple(affinity.translate(p, 0.6 * np.cos(a), 0.6 * np.sin(a))
+                  for p, a in zip(posts, (np.pi / 2, 3 * np.pi / 2), strict=True))
+    rim = shapely.Polygon([(1.3, -1.3), (1.5, -1.3), (1.5, -0.9), (1.3, -0.9)])
+    return Scene("no-path", ARM, (*posts, rim), Pose((np.pi, 0.6)), Pose((0.0, 0.0)))
+
+
+def cluttered() -> Scene:
+    for seed in range(1000):
+        scene = random_scene(seed, 20, size=(0.1, 0.3), arm=ARM, name="cluttered",
+                             resolution=512)
+        maps = [compute_cspace(scene, n) for n in RESOLUTIONS]
+        if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
+            return scene
+    raise RuntimeError("no cluttered scene found")
+
+
+def main() -> None:
+    for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered):
+        scene = make()
+        assert is_free(scene, scene.start.config) and is_free(scene, scene.target.config)
+        m = compute_cspace(scene, 512)
+        path = write_scene(scene, OUT / f"{scene.name}.json")
+        print(f"{scene.name:15s} obstacles={len(scene.obstacles):2d} "
+              f"virtual={m.virtual_obstacle_count:2d} free_components={m.free_component_count:2d} "
+              f"path_exists={m.path_exists} start={scene.start.theta} -> {path.name}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,200 @@
+"""The ``cspace-assist`` command line: parse, call the library, print.
+
+Exit codes (DESIGN.md): 0 done, 1 no path found or a check failed, 2 bad usage or bad input.
+Bad input is reported as one line per problem naming the file and the field, never a
+traceback.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import __version__
+from .arm import Arm, tip_from_config
+from .cspace_map import CSpaceMap, compute_cspace
+from .errors import CspaceAssistError, SceneError
+from .fileio import atomic_write_bytes
+from .random_scene import SHAPES, random_scene
+from .scene import Pose, Scene
+from .scene_io import builtin_scene_names, load_scene, read_scene, scene_to_json, write_scene
+
+__all__ = ["app"]
+
+app = typer.Typer(
+    name="cspace-assist",
+    help="Assisted teleoperation of a two-link arm through its configuration space.",
+    no_args_is_help=True,
+    pretty_exceptions_show_locals=False,
+    add_completion=False,
+)
+scene_app = typer.Typer(help="List, show, check and make scenes.", no_args_is_help=True)
+app.add_typer(scene_app, name="scene")
+
+console = Console(highlight=False, soft_wrap=True)
+
+SceneArg = Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
+                                         metavar="SCENE")]
+
+
+@contextmanager
+def user_errors() -> Iterator[None]:
+    """Turn input errors into one line each on standard error and exit code 2."""
+    try:
+        yield
+    except SceneError as exc:
+        for line in exc.lines():
+            typer.echo(f"error: {line}", err=True)
+        raise typer.Exit(2) from None
+    except CspaceAssistError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cspace-assist {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """Assisted teleoperation of a two-link arm through its configuration space."""
+
+
+def _pose_text(scene: Scene, pose: Pose) -> str:
+    x, y = tip_from_config(scene.arm, pose.config)
+    given = f", given as xy=({pose.xy[0]:g}, {pose.xy[1]:g}) elbow {pose.elbow}" if pose.xy else ""
+    return f"θ=({pose.theta[0]:.4f}, {pose.theta[1]:.4f}) rad, tip at ({x:.3f}, {y:.3f}){given}"
+
+
+@scene_app.command("list")
+def scene_list() -> None:
+    """List the built-in scenes."""
+    table = Table("name", "obstacles", "virtual obstacles", "free components", "path exists",
+                  title="Built-in scenes (C-space at 256 x 256)")
+    for name in builtin_scene_names():
+        cmap = compute_cspace(load_scene(name), 256)
+        table.add_row(name, str(len(cmap.scene.obstacles)), str(cmap.virtual_obstacle_count),
+                      str(cmap.free_component_count), "yes" if cmap.path_exists else "no")
+    console.print(table)
+
+
+@scene_app.command("show")
+def scene_show(
+    scene: SceneArg,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the scene file instead.")] = False,
+) -> None:
+    """Describe a scene: its arm, obstacles, start and target."""
+    with user_errors():
+        loaded = load_scene(scene)
+    if as_json:
+        typer.echo(scene_to_json(loaded), nl=False)
+        return
+    arm = loaded.arm
+    console.print(f"[bold]{loaded.name}[/bold]")
+    console.print(f"  arm       l1={arm.l1:g}  l2={arm.l2:g}  link_radius={arm.link_radius:g}")
+    area = sum(g.area for g in loaded.obstacles)
+    console.print(f"  obstacles {len(loaded.obstacles)}, total area {area:.3f}")
+    console.print(f"  start     {_pose_text(loaded, loaded.start)}")
+    console.print(f"  target    {_pose_text(loaded, loaded.target)}")
+
+
+@scene_app.command("validate")
+def scene_validate(
+    file: Annotated[Path, typer.Argument(help="The scene JSON file to check.")],
+) -> None:
+    """Check a scene file; print each problem on its own line (exit 2) or "valid" (exit 0)."""
+    with user_errors():
+        loaded = read_scene(file)
+    console.print(f"{file}: valid scene {loaded.name!r} with {len(loaded.obstacles)} obstacles")
+
+
+@scene_app.command("random")
+def scene_random(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Where to write the scene JSON.")],
+    seed: Annotated[int, typer.Option(help="Seed of the random generator.")] = 0,
+    obstacles: Annotated[int, typer.Option(min=0, help="Number of polygons.")] = 8,
+    shape: Annotated[str, typer.Option(help=f"Obstacle shape: {', '.join(SHAPES)}.")] = "mixed",
+    size_min: Annotated[float, typer.Option(help="Smallest obstacle diameter.")] = 0.15,
+    size_max: Annotated[float, typer.Option(help="Largest obstacle diameter.")] = 0.45,
+    link_radius: Annotated[float, typer.Option(min=0.0, help="Half the links' thickness.")] = 0.0,
+    connected: Annotated[bool, typer.Option(
+        help="Guarantee that the target is reachable from the start.")] = True,
+) -> None:
+    """Make a seeded random scene with a free start and target."""
+    _check_out_folder(out)
+    with user_errors():
+        scene = random_scene(seed, obstacles, size=(size_min, size_max), shape=shape,
+                             arm=Arm(link_radius=link_radius), connected=connected)
+        write_scene(scene, out)
+    console.print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles")
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _check_out_folder(out: Path) -> None:
+    """Exit 2 before any work if the output's folder does not exist."""
+    if not out.resolve().parent.is_dir():
+        typer.echo(f"error: {out}: the folder {out.parent} does not exist", err=True)
+        raise typer.Exit(2)
+
+
+def _npy_bytes(cmap: CSpaceMap) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, cmap.occupied)
+    return buf.getvalue()
+
+
+def _png_bytes(cmap: CSpaceMap) -> bytes:
+    from .plotting import cspace_figure
+
+    buf = io.BytesIO()
+    cspace_figure(cmap).savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
+
+
+@app.command("cspace")
+def cspace(
+    scene: SceneArg,
+    out: Annotated[Path, typer.Option("--out", "-o",
+                                      help="FILE.png for the picture, FILE.npy for the map.")],
+    resolution: Annotated[int, typer.Option("--resolution", "-n", min=4,
+                                            help="Cells along each joint axis.")] = 512,
+) -> None:
+    """Compute a scene's C-space: draw W-space beside C-space, or save the occupancy map.
+
+    The .npy file holds the (N, N) bool array `occupied`, indexed [theta1 cell, theta2 cell],
+    cell centres at (k + 1/2) 2pi / N.
+    """
+    suffix = out.suffix.lower()
+    if suffix not in (".png", ".npy"):
+        typer.echo(f"error: {out}: --out must end in .png or .npy", err=True)
+        raise typer.Exit(2)
+    _check_out_folder(out)
+    with user_errors():
+        cmap = compute_cspace(load_scene(scene), resolution)
+    console.print(f"{cmap.scene.name}: {_count(len(cmap.scene.obstacles), 'W-space obstacle')}, "
+                  f"{_count(cmap.virtual_obstacle_count, 'virtual obstacle')}, "
+                  f"{_count(cmap.free_component_count, 'free component')}, "
+                  f"path exists: {'yes' if cmap.path_exists else 'no'} "
+                  f"({resolution} x {resolution} map)")
+    try:
+        atomic_write_bytes(out, _npy_bytes(cmap) if suffix == ".npy" else _png_bytes(cmap))
+    except OSError as exc:
+        typer.echo(f"error: {out}: cannot write: {exc.strerror or exc}", err=True)
+        raise typer.Exit(2) from None
+    console.print(f"wrote {out}")

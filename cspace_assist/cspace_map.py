@@ -1,0 +1,343 @@
+"""The C-space occupancy map of the torus, computed exactly from the obstacles' edges.
+
+Cell ``(i, j)`` of an ``N x N`` map is the configuration at its centre,
+``theta = ((i + 1/2) h, (j + 1/2) h)`` with ``h = 2 pi / N``; it is occupied exactly when the arm
+there touches an obstacle, so the map agrees with `cspace_assist.collision.is_free` at every
+centre.
+
+Method (the paper's section 3.2, after Lozano-Perez: one link at a time). Link 1 depends on
+``theta1`` alone: the directions from the shoulder in which a segment of length ``l1`` meets an
+obstacle are a union of angular intervals, one per obstacle edge. For each free ``theta1`` the
+elbow ``J2`` lies outside every obstacle, so link 2 (length ``l2`` from ``J2``) meets an obstacle
+exactly when it meets one of its edges; each edge blocks the absolute directions towards the
+part of it within ``l2`` of ``J2``, an interval narrower than pi. Thick links (capsules of radius
+``r``) meet a polygon exactly when their centre segment meets the polygon grown by ``r``, whose
+boundary lies on the edges offset outwards by ``r`` and on discs of radius ``r`` round the
+vertices; a disc blocks the directions within ``arcsin(r / d)`` of its centre (fewer when it is
+only partly within reach). The intervals of all edges for all rows are computed as arrays,
+turned into cell index ranges, and rasterised with one cumulative sum per map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .checks import check_config
+from .errors import InputError
+from .scene import Scene
+from .torus import TWO_PI, wrap
+
+__all__ = ["CSpaceMap", "cell_centres", "compute_cspace", "label_on_torus"]
+
+_FOUR = ndimage.generate_binary_structure(2, 1)
+_EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+def cell_centres(resolution: int) -> np.ndarray:
+    """Return the angles of the cell centres ``(k + 1/2) 2pi / N``, shape (N,), radians."""
+    return (np.arange(resolution) + 0.5) * (TWO_PI / resolution)
+
+
+@dataclass(frozen=True, eq=False)
+class CSpaceMap:
+    """An occupancy map of the C-space torus.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene the map was computed for.
+    occupied : ndarray of bool, shape (N, N)
+        ``occupied[i, j]`` is True when the configuration at the centre of cell ``(i, j)``
+        collides; ``i`` indexes ``theta1`` and ``j`` indexes ``theta2``.
+    """
+
+    scene: Scene
+    occupied: np.ndarray
+
+    @property
+    def resolution(self) -> int:
+        """Return the number ``N`` of cells along each axis."""
+        return self.occupied.shape[0]
+
+    @property
+    def cell_size(self) -> float:
+        """Return the side ``2pi / N`` of a cell, in radians."""
+        return TWO_PI / self.resolution
+
+    def cell_of(self, q: np.ndarray) -> tuple[int, int]:
+        """Return the indices ``(i, j)`` of the cell that contains configuration ``q``."""
+        idx = np.floor(wrap(check_config(q)) / self.cell_size).astype(int) % self.resolution
+        return int(idx[0]), int(idx[1])
+
+    @cached_property
+    def free_labels(self) -> np.ndarray:
+        """Return the free components, shape (N, N) int: 0 on obstacles, else ``1..K``.
+
+        Free cells are connected to their four side neighbours, across the wrapped edges too.
+        """
+        return label_on_torus(~self.occupied, connectivity=4)
+
+    @cached_property
+    def obstacle_labels(self) -> np.ndarray:
+        """Return the virtual obstacles, shape (N, N) int: 0 on free cells, else ``1..K``.
+
+        Occupied cells are connected to all eight neighbours (the dual of the free cells' four),
+        across the wrapped edges too, so obstacles touching at a corner are one obstacle.
+        """
+        return label_on_torus(self.occupied, connectivity=8)
+
+    @property
+    def free_component_count(self) -> int:
+        """Return the number of connected components of free space on the torus."""
+        return int(self.free_labels.max(initial=0))
+
+    @property
+    def virtual_obstacle_count(self) -> int:
+        """Return the number of virtual obstacles: connected occupied regions on the torus."""
+        return int(self.obstacle_labels.max(initial=0))
+
+    def free_components_of(self, q: np.ndarray) -> set[int]:
+        """Return the labels of the free components that configuration ``q`` lies in.
+
+        Normally one label: that of ``q``'s cell. A free configuration whose cell centre is
+        occupied (it lies within a cell of an obstacle) takes the labels of the free cells among
+        its eight neighbours; the set is empty if all of them are occupied.
+        """
+        i, j = self.cell_of(q)
+        n = self.resolution
+        label = self.free_labels[i, j]
+        if label:
+            return {int(label)}
+        rows = (i + np.arange(-1, 2)) % n
+        cols = (j + np.arange(-1, 2)) % n
+        near = self.free_labels[np.ix_(rows, cols)]
+        return {int(x) for x in near[near > 0]}
+
+    def connects(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Return whether configurations ``a`` and ``b`` lie in one free component."""
+        return bool(self.free_components_of(a) & self.free_components_of(b))
+
+    @property
+    def path_exists(self) -> bool:
+        """Return whether the scene's start and target share a free component."""
+        return self.connects(self.scene.start.config, self.scene.target.config)
+
+
+def label_on_torus(mask: np.ndarray, connectivity: int = 4) -> np.ndarray:
+    """Label the connected components of a boolean map with its opposite edges glued.
+
+    Parameters
+    ----------
+    mask : ndarray of bool, shape (N, M)
+    connectivity : {4, 8}
+        Cells join their side neighbours (4) or their side and corner neighbours (8).
+
+    Returns
+    -------
+    ndarray of int, shape (N, M)
+        0 outside ``mask``; components numbered ``1..K`` in order of first appearance.
+    """
+    if connectivity not in (4, 8):
+        raise InputError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    structure = _FOUR if connectivity == 4 else _EIGHT
+    labels, count = ndimage.label(mask, structure=structure)
+    if count == 0:
+        return labels
+    shifts = (0,) if connectivity == 4 else (-1, 0, 1)
+    pairs = []
+    for shift in shifts:
+        pairs.append((labels[0], np.roll(labels[-1], shift)))
+        pairs.append((labels[:, 0], np.roll(labels[:, -1], shift)))
+    a = np.concatenate([p[0] for p in pairs])
+    b = np.concatenate([p[1] for p in pairs])
+    keep = (a > 0) & (b > 0)
+    graph = coo_matrix((np.ones(keep.sum()), (a[keep], b[keep])), shape=(count + 1, count + 1))
+    _, merged = connected_components(graph, directed=False)
+    # Renumber so labels run 1..K in order of first appearance, with 0 kept for the background.
+    roots = merged[1:]
+    _, first, inverse = np.unique(roots, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=int)
+    rank[np.argsort(first)] = np.arange(1, len(first) + 1)
+    lookup = np.concatenate([[0], rank[inverse]])
+    return lookup[labels]
+
+
+@dataclass(frozen=True)
+class _Primitives:
+    """Obstacle boundary pieces that a link's centre segment must not meet.
+
+    ``starts``/``ends``: (E, 2) segment end points; ``centres``: (V, 2) disc centres with radius
+    ``radius`` (none for thin links).
+    """
+
+    starts: np.ndarray
+    ends: np.ndarray
+    centres: np.ndarray
+    radius: float
+
+
+def _primitives(scene: Scene) -> _Primitives:
+    """Return the edges (offset outwards for thick links) and vertex discs of all obstacles."""
+    radius = scene.arm.link_radius
+    polygons = [
+        shapely.orient_polygons(p, exterior_cw=False)
+        for g in scene.obstacles
+        for p in shapely.get_parts(g)
+    ]
+    rings = [r for p in polygons for r in (p.exterior, *p.interiors)]
+    if not rings:
+        empty = np.empty((0, 2))
+        return _Primitives(empty, empty, empty, radius)
+    coords = [np.asarray(r.coords) for r in rings]
+    starts = np.concatenate([c[:-1] for c in coords])
+    ends = np.concatenate([c[1:] for c in coords])
+    edge = ends - starts
+    length = np.hypot(edge[:, 0], edge[:, 1])
+    keep = length > 1e-12
+    starts, ends, edge, length = starts[keep], ends[keep], edge[keep], length[keep]
+    if radius > 0:
+        # Material lies left of each oriented edge, so the outward normal points right.
+        normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / length[:, None]
+        centres = starts
+        starts, ends = starts + radius * normal, ends + radius * normal
+    else:
+        centres = np.empty((0, 2))
+    return _Primitives(starts, ends, centres, radius)
+
+
+def _edge_intervals(
+    origin: np.ndarray, length: float, starts: np.ndarray, ends: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Directions in which a segment from ``origin`` meets each edge.
+
+    Parameters
+    ----------
+    origin : ndarray, shape (R, 2)
+        Where the segment starts (one per row), outside every edge.
+    length : float
+        The segment's length.
+    starts, ends : ndarray, shape (E, 2)
+
+    Returns
+    -------
+    mid, half : ndarray, shape (R, E)
+        Each blocked interval as its middle direction and half width (radians); ``half`` is
+        NaN where the edge is out of reach.
+    """
+    w = starts[None, :, :] - origin[:, None, :]
+    e = ends - starts
+    ee = np.einsum("ij,ij->i", e, e)
+    we = w[..., 0] * e[:, 0] + w[..., 1] * e[:, 1]
+    ww = w[..., 0] ** 2 + w[..., 1] ** 2
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(we**2 - ee * (ww - length**2))
+    u_lo = np.maximum((-we - root) / ee, 0.0)
+    u_hi = np.minimum((-we + root) / ee, 1.0)
+    u_hi = np.where(u_lo <= u_hi, u_hi, np.nan)  # NaN marks "out of reach"
+    lo_x, lo_y = w[..., 0] + u_lo * e[:, 0], w[..., 1] + u_lo * e[:, 1]
+    hi_x, hi_y = w[..., 0] + u_hi * e[:, 0], w[..., 1] + u_hi * e[:, 1]
+    cross = lo_x * hi_y - lo_y * hi_x
+    dot = lo_x * hi_x + lo_y * hi_y
+    half = 0.5 * np.arctan2(np.abs(cross), dot)
+    mid = np.arctan2(lo_y, lo_x) + np.copysign(half, cross)
+    return mid, half
+
+
+def _disc_intervals(
+    origin: np.ndarray, length: float, centres: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Directions in which a segment from ``origin`` meets each disc; as `_edge_intervals`.
+
+    With ``d`` the distance to a centre and ``s = sqrt(d^2 - r^2)`` the tangent length, the
+    segment meets the disc when its direction is within ``a`` of the centre's, where
+    ``cos a = (L'^2 + s^2) / (2 L' d)`` and ``L' = min(length, s)``; none when ``length < d - r``.
+    """
+    w = centres[None, :, :] - origin[:, None, :]
+    d2 = w[..., 0] ** 2 + w[..., 1] ** 2
+    d = np.sqrt(d2)
+    s2 = d2 - radius**2
+    reach = np.minimum(length, np.sqrt(s2))
+    with np.errstate(invalid="ignore"):
+        cos_a = (reach**2 + s2) / (2 * reach * d)
+        half = np.where(cos_a <= 1.0, np.arccos(np.minimum(cos_a, 1.0)), np.nan)
+    return np.arctan2(w[..., 1], w[..., 0]), half
+
+
+def _intervals(prims: _Primitives, origin: np.ndarray, length: float) -> tuple[np.ndarray, ...]:
+    """Return ``(mid, half)`` of shape (R, E + V) for all primitives seen from ``origin``."""
+    mid, half = _edge_intervals(origin, length, prims.starts, prims.ends)
+    if len(prims.centres):
+        dmid, dhalf = _disc_intervals(origin, length, prims.centres, prims.radius)
+        mid, half = np.concatenate([mid, dmid], axis=1), np.concatenate([half, dhalf], axis=1)
+    return mid, half
+
+
+def _rasterise(
+    rows: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_rows: int, n: int
+) -> np.ndarray:
+    """Mark, in an (n_rows, n) grid, the cells whose centre lies in ``[lo, hi]`` of its row.
+
+    ``rows``, ``lo`` and ``hi`` have one entry per interval; angles in radians, any winding;
+    each interval is narrower than 2pi.
+    """
+    h = TWO_PI / n
+    k_lo = np.ceil(lo / h - 0.5).astype(np.int64)
+    count = np.floor(hi / h - 0.5).astype(np.int64) - k_lo + 1
+    keep = count > 0
+    rows, k_lo, count = rows[keep], k_lo[keep] % n, count[keep]
+    k_end = k_lo + count
+    wraps = k_end > n
+    width = n + 1
+    base = rows * width
+    index = np.concatenate([base + k_lo, base + np.minimum(k_end, n),
+                            base[wraps], base[wraps] + k_end[wraps] - n])
+    weight = np.concatenate([np.ones(len(rows)), -np.ones(len(rows)),
+                             np.ones(wraps.sum()), -np.ones(wraps.sum())])
+    diff = np.bincount(index, weights=weight, minlength=n_rows * width).reshape(n_rows, width)
+    return np.cumsum(diff[:, :n], axis=1) > 0.5
+
+
+def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
+    """Compute the exact occupancy map of the scene's C-space.
+
+    Parameters
+    ----------
+    scene : Scene
+    resolution : int
+        ``N``, the number of cells along each joint axis (at least 4).
+
+    Returns
+    -------
+    CSpaceMap
+        ``occupied`` of shape (N, N), indexed ``[theta1 cell, theta2 cell]``.
+    """
+    if int(resolution) != resolution or resolution < 4:
+        raise InputError(f"resolution must be an integer >= 4, got {resolution!r}")
+    n = int(resolution)
+    arm = scene.arm
+    occupied = np.ones((n, n), dtype=bool)
+    base = np.zeros((1, 2))
+    if scene.obstacles and shapely.dwithin(shapely.Point(0, 0), scene.obstacle_union,
+                                           arm.link_radius):
+        return CSpaceMap(scene, occupied)  # an obstacle at the shoulder blocks everything
+    prims = _primitives(scene)
+    mid, half = _intervals(prims, base, arm.l1)
+    ok = ~np.isnan(half[0])
+    link1 = _rasterise(np.zeros(ok.sum(), dtype=np.int64), mid[0, ok] - half[0, ok],
+                       mid[0, ok] + half[0, ok], 1, n)[0]
+    free_rows = np.flatnonzero(~link1)
+    theta1 = cell_centres(n)[free_rows]
+    elbows = arm.l1 * np.stack([np.cos(theta1), np.sin(theta1)], axis=1)
+    mid, half = _intervals(prims, elbows, arm.l2)
+    ok = ~np.isnan(half)
+    rows = np.broadcast_to(np.arange(len(free_rows))[:, None], ok.shape)[ok]
+    rel = (mid - theta1[:, None])[ok]
+    occupied[free_rows] = _rasterise(rows, rel - half[ok], rel + half[ok], len(free_rows), n)
+    return CSpaceMap(scene, occupied)

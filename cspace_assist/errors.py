@@ -1,0 +1,58 @@
+"""The errors cspace-assist raises on bad input.
+
+Every error a user can cause derives from :class:`CspaceAssistError`; the command line catches
+that one class, prints its message on one line and exits with code 2.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CspaceAssistError",
+    "InputError",
+    "OutOfReachError",
+    "PathFormatError",
+    "SceneError",
+    "UnsafePathError",
+]
+
+
+class CspaceAssistError(Exception):
+    """Base class of every error caused by input: the CLI prints it as one line."""
+
+
+class InputError(CspaceAssistError, ValueError):
+    """An argument has the wrong shape, type or value."""
+
+
+class OutOfReachError(InputError):
+    """A work-space point lies outside the arm's annulus ``|l1 - l2| <= r <= l1 + l2``."""
+
+
+class SceneError(CspaceAssistError):
+    """A scene file or scene dictionary is invalid.
+
+    Parameters
+    ----------
+    source : str
+        Where the scene came from: a file path, a built-in name or ``"<scene>"``.
+    problems : list of (str, str)
+        Each problem as ``(field, message)``; ``field`` is a JSON path such as
+        ``"obstacles[2]"`` or ``"arm.l1"``.
+    """
+
+    def __init__(self, source: str, problems: list[tuple[str, str]]):
+        self.source = source
+        self.problems = list(problems)
+        super().__init__(self.lines()[0] if len(self.problems) == 1 else "\n".join(self.lines()))
+
+    def lines(self) -> list[str]:
+        """Return one line per problem, each naming the source and the field."""
+        return [f"{self.source}: {field}: {message}" for field, message in self.problems]
+
+
+class PathFormatError(CspaceAssistError):
+    """A path file is invalid; the message names the file and the field."""
+
+
+class UnsafePathError(CspaceAssistError):
+    """A path was to be exported or returned but is not certified collision-free."""

@@ -1,0 +1,278 @@
+"""Export and import of paths: the ``cspace-assist/path@1`` JSON format and the CSV format.
+
+Both formats are DESIGN.md contracts. A path is a sequence of timed, unwrapped configurations;
+its metrics and its certified validity are computed when it is written, and a path that fails
+the certified check is not written unless the caller asks for it explicitly (it is then marked
+``"valid": false``), as the safety invariant requires.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .arm import tip_from_config
+from .checks import check_configs
+from .collision import path_is_free
+from .errors import InputError, PathFormatError, SceneError, UnsafePathError
+from .fileio import atomic_write_text
+from .scene import Scene
+from .scene_io import scene_from_dict, scene_to_dict
+from .torus import euclidean_length, path_length
+
+__all__ = [
+    "CSV_HEADER",
+    "PATH_FORMAT",
+    "PathRecord",
+    "path_metrics",
+    "path_from_dict",
+    "path_to_csv",
+    "path_to_dict",
+    "read_path",
+    "read_path_csv",
+    "write_path",
+]
+
+PATH_FORMAT = "cspace-assist/path@1"
+CSV_HEADER = ("t", "theta1", "theta2", "x", "y")
+CONTROL_MODES = ("cspace", "joint", "tip")
+
+
+@dataclass(frozen=True, eq=False)
+class PathRecord:
+    """A path through a scene, as it is exported.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene, embedded whole in the file.
+    t : ndarray, shape (N,)
+        Time of each sample in seconds, non-decreasing.
+    theta : ndarray, shape (N, 2)
+        Unwrapped joint angles in radians: consecutive samples differ by the motion made.
+    source : str
+        Who made it: ``"operator"``, ``"bug1"``, ``"rrt"``, ...
+    control_mode : str or None
+        For operator paths, ``"cspace"``, ``"joint"`` or ``"tip"``.
+    metrics : dict
+        At least ``path_length`` and ``euclidean_length`` (radians), ``duration_s`` (seconds)
+        and ``valid`` (certified collision-free).
+    """
+
+    scene: Scene
+    t: np.ndarray
+    theta: np.ndarray
+    source: str
+    control_mode: str | None
+    metrics: dict[str, Any]
+
+
+def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, Any]:
+    """Return the metrics of a path: lengths (radians), duration (s) and certified validity.
+
+    Parameters
+    ----------
+    scene : Scene
+    t : array_like, shape (N,)
+    theta : array_like, shape (N, 2)
+        Unwrapped configurations.
+    """
+    qs = check_configs(theta)
+    times = np.asarray(t, dtype=float)
+    return {
+        "path_length": path_length(qs),
+        "euclidean_length": euclidean_length(qs),
+        "duration_s": float(times[-1] - times[0]) if len(times) else 0.0,
+        "valid": path_is_free(scene, qs),
+    }
+
+
+def _make_record(scene: Scene, theta: np.ndarray, t: np.ndarray | None, source: str,
+                 control_mode: str | None, extra: dict[str, Any] | None = None) -> PathRecord:
+    qs = check_configs(theta)
+    times = np.zeros(len(qs)) if t is None else np.asarray(t, dtype=float)
+    if times.shape != (len(qs),):
+        raise InputError(f"t has shape {times.shape}, expected ({len(qs)},) to match theta")
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+        raise InputError("t must be finite and non-decreasing")
+    if control_mode is not None and control_mode not in CONTROL_MODES:
+        raise InputError(f"control_mode must be one of {CONTROL_MODES}, got {control_mode!r}")
+    metrics = {**(extra or {}), **path_metrics(scene, times, qs)}
+    return PathRecord(scene, times, qs, source, control_mode, metrics)
+
+
+def path_to_dict(record: PathRecord) -> dict[str, Any]:
+    """Return the record as a dictionary in the ``cspace-assist/path@1`` format."""
+    out: dict[str, Any] = {
+        "format": PATH_FORMAT,
+        "scene": scene_to_dict(record.scene),
+        "source": record.source,
+    }
+    if record.control_mode is not None:
+        out["control_mode"] = record.control_mode
+    out["samples"] = [{"t": float(t), "theta": [float(a), float(b)]}
+                      for t, (a, b) in zip(record.t, record.theta, strict=True)]
+    out["metrics"] = dict(record.metrics)
+    return out
+
+
+def path_to_csv(record: PathRecord) -> str:
+    """Return the path as CSV text with header ``t,theta1,theta2,x,y`` (floats lossless)."""
+    tips = tip_from_config(record.scene.arm, record.theta)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CSV_HEADER)
+    for t, (a, b), (x, y) in zip(record.t, record.theta, tips, strict=True):
+        writer.writerow([repr(float(v)) for v in (t, a, b, x, y)])
+    return buf.getvalue()
+
+
+def write_path(
+    file: str | os.PathLike[str],
+    scene: Scene,
+    theta: np.ndarray,
+    t: np.ndarray | None = None,
+    *,
+    source: str = "operator",
+    control_mode: str | None = None,
+    extra_metrics: dict[str, Any] | None = None,
+    allow_invalid: bool = False,
+) -> PathRecord:
+    """Export a path atomically, as JSON or CSV by the file's suffix; return the record.
+
+    Parameters
+    ----------
+    file : path-like
+        Ends in ``.json`` (the full record) or ``.csv`` (samples and endpoint positions).
+    scene : Scene
+    theta : array_like, shape (N, 2)
+        Unwrapped configurations, radians.
+    t : array_like, shape (N,), optional
+        Sample times in seconds; zeros when omitted.
+    source, control_mode
+        See `PathRecord`.
+    extra_metrics : dict, optional
+        Further metrics to store (e.g. ``"refused_moves"``); the computed ones take precedence.
+    allow_invalid : bool
+        Write a path that fails the certified check, marked ``"valid": false``. Without it such
+        a path raises `UnsafePathError` and nothing is written.
+    """
+    suffix = Path(file).suffix.lower()
+    if suffix not in (".json", ".csv"):
+        given = suffix or "no suffix"
+        raise InputError(f"{file}: a path is written as .json or .csv, not {given!r}")
+    record = _make_record(scene, theta, t, source, control_mode, extra_metrics)
+    if not record.metrics["valid"] and not allow_invalid:
+        raise UnsafePathError(f"{file}: the path is not certified collision-free; not written")
+    if suffix == ".json":
+        atomic_write_text(file, json.dumps(path_to_dict(record), indent=1) + "\n")
+    else:
+        atomic_write_text(file, path_to_csv(record))
+    return record
+
+
+def _fail(file: str, field: str, message: str) -> PathFormatError:
+    return PathFormatError(f"{file}: {field}: {message}")
+
+
+def _finite(value: Any) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
+    """Build a `PathRecord` from a ``cspace-assist/path@1`` dictionary, checking every field.
+
+    The metrics are kept as the file gives them; `path_metrics` recomputes them.
+
+    Raises
+    ------
+    PathFormatError
+        Naming the file and the first bad field.
+    """
+    if not isinstance(data, dict):
+        raise _fail(source, "path", "must be a JSON object")
+    if data.get("format") != PATH_FORMAT:
+        raise _fail(source, "format", f"expected {PATH_FORMAT!r}, got {data.get('format')!r}")
+    for key in ("scene", "source", "samples", "metrics"):
+        if key not in data:
+            raise _fail(source, key, "missing")
+    try:
+        scene = scene_from_dict(data["scene"], source)
+    except SceneError as exc:
+        field, message = exc.problems[0]
+        raise _fail(source, f"scene.{field}", message) from None
+    if not isinstance(data["source"], str) or not data["source"]:
+        raise _fail(source, "source", "must be a non-empty string")
+    mode = data.get("control_mode")
+    if mode is not None and mode not in CONTROL_MODES:
+        raise _fail(source, "control_mode", f"must be one of {', '.join(CONTROL_MODES)}")
+    samples = data["samples"]
+    if not isinstance(samples, list) or not samples:
+        raise _fail(source, "samples", "must be a non-empty list")
+    times, thetas = [], []
+    for i, sample in enumerate(samples):
+        field = f"samples[{i}]"
+        if not isinstance(sample, dict) or "t" not in sample or "theta" not in sample:
+            raise _fail(source, field, 'must be {"t": seconds, "theta": [t1, t2]}')
+        theta = sample["theta"]
+        if not _finite(sample["t"]):
+            raise _fail(source, f"{field}.t", "must be a finite number")
+        if not (isinstance(theta, list) and len(theta) == 2 and all(map(_finite, theta))):
+            raise _fail(source, f"{field}.theta", "must be a list of two finite numbers")
+        if times and sample["t"] < times[-1]:
+            raise _fail(source, f"{field}.t", "times must not decrease")
+        if thetas and max(abs(theta[0] - thetas[-1][0]), abs(theta[1] - thetas[-1][1])) > np.pi:
+            raise _fail(source, f"{field}.theta",
+                        "jumps by more than pi from the previous sample: theta must be unwrapped")
+        times.append(float(sample["t"]))
+        thetas.append([float(theta[0]), float(theta[1])])
+    metrics = data["metrics"]
+    if not isinstance(metrics, dict):
+        raise _fail(source, "metrics", "must be an object")
+    return PathRecord(scene, np.array(times), np.array(thetas), data["source"], mode, metrics)
+
+
+def read_path(file: str | os.PathLike[str]) -> PathRecord:
+    """Read a path JSON file; see `path_from_dict` for the checks."""
+    name = os.fspath(file)
+    try:
+        data = json.loads(Path(name).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise _fail(name, "file", f"cannot be read: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise _fail(name, "json", f"not valid JSON: {exc}") from None
+    return path_from_dict(data, name)
+
+
+def read_path_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read a path CSV file.
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+    theta : ndarray, shape (N, 2)
+    tip : ndarray, shape (N, 2)
+        The endpoint positions ``(x, y)``.
+    """
+    name = os.fspath(file)
+    try:
+        rows = list(csv.reader(Path(name).read_text(encoding="utf-8").splitlines()))
+    except OSError as exc:
+        raise _fail(name, "file", f"cannot be read: {exc.strerror or exc}") from None
+    if not rows or tuple(rows[0]) != CSV_HEADER:
+        raise _fail(name, "header", f"expected {','.join(CSV_HEADER)}")
+    try:
+        values = np.array([[float(v) for v in row] for row in rows[1:]], dtype=float)
+    except ValueError as exc:
+        raise _fail(name, "rows", f"not numbers: {exc}") from None
+    if values.ndim != 2 or values.shape[1] != 5:
+        raise _fail(name, "rows", "each row needs five values")
+    return values[:, 0], values[:, 1:3], values[:, 3:5]

@@ -1,0 +1,189 @@
+"""Pictures of W-space and C-space with matplotlib.
+
+Like ``shapely.plotting``: matplotlib is imported inside the functions, every function takes an
+``ax`` (the current axes when omitted), draws, and returns what it drew. Nothing else in the
+core imports matplotlib.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import shapely
+from shapely.plotting import patch_from_polygon
+
+from .arm import configs_from_tip, joints_from_config
+from .cspace_map import CSpaceMap
+from .scene import Scene
+from .torus import TWO_PI, wrap
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "COLOURS",
+    "cspace_figure",
+    "plot_arm",
+    "plot_cspace",
+    "plot_workspace",
+    "target_configs",
+]
+
+COLOURS = {
+    "obstacle": "#3b3b3b",
+    "start": "#1a9641",
+    "target": "#d7191c",
+    "arm": "#2b83ba",
+    "reach": "#9e9e9e",
+}
+#: Obstacles are labelled O1, O2, ... in W-space when there are at most this many.
+_MAX_LABELLED = 8
+_PI_TICKS = (0.0, np.pi / 2, np.pi, 3 * np.pi / 2, TWO_PI)
+_PI_LABELS = ("0", "π/2", "π", "3π/2", "2π")
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        ax = plt.gca()
+    return ax
+
+
+def plot_arm(scene: Scene, q: np.ndarray, ax: Axes | None = None, *, colour: str = COLOURS["arm"],
+             alpha: float = 1.0, label: str | None = None) -> list[Any]:
+    """Draw the arm at configuration ``q`` (shape (2,), radians); return the artists.
+
+    Links are drawn as lines, or as capsules when the arm has a link radius; joints as dots.
+    """
+    ax = _axes(ax)
+    joints = joints_from_config(scene.arm, q)
+    artists: list[Any] = []
+    if scene.arm.link_radius > 0:
+        body = shapely.LineString(joints).buffer(scene.arm.link_radius)
+        artists.append(ax.add_patch(patch_from_polygon(body, facecolor=colour, alpha=0.35 * alpha,
+                                                       edgecolor="none")))
+    (line,) = ax.plot(joints[:, 0], joints[:, 1], "-", color=colour, lw=2.5, alpha=alpha,
+                      solid_capstyle="round", label=label)
+    (dots,) = ax.plot(joints[:2, 0], joints[:2, 1], "o", color=colour, ms=5, alpha=alpha)
+    return [*artists, line, dots]
+
+
+def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = True) -> list[Any]:
+    """Draw W-space: the obstacles (numbered), the reach annulus, and the start and target poses.
+
+    Returns the artists drawn.
+    """
+    ax = _axes(ax)
+    artists: list[Any] = []
+    inner, outer = scene.arm.reach
+    for radius in (inner, outer):
+        if radius > 0:
+            artists.append(ax.add_patch(_circle(radius)))
+    for k, geom in enumerate(scene.obstacles):
+        for poly in shapely.get_parts(geom):
+            artists.append(ax.add_patch(patch_from_polygon(
+                poly, facecolor=COLOURS["obstacle"], edgecolor="black", lw=0.8)))
+        if len(scene.obstacles) <= _MAX_LABELLED:
+            p = geom.representative_point()
+            artists.append(ax.annotate(f"O{k + 1}", (p.x, p.y), color="white", fontsize=8,
+                                       ha="center", va="center"))
+    if show_poses:
+        artists += plot_arm(scene, scene.start.config, ax, colour=COLOURS["start"], label="S")
+        artists += plot_arm(scene, scene.target.config, ax, colour=COLOURS["target"], label="T")
+        ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    (base,) = ax.plot([0], [0], "ks", ms=7)
+    artists.append(base)
+    pad = 1.08 * outer
+    ax.set_xlim(-pad, pad)
+    ax.set_ylim(-pad, pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(f"W-space: {len(scene.obstacles)} obstacles")
+    return artists
+
+
+def _circle(radius: float) -> Any:
+    from matplotlib.patches import Circle
+
+    return Circle((0, 0), radius, fill=False, ls=":", color=COLOURS["reach"], lw=0.8)
+
+
+def target_configs(scene: Scene) -> np.ndarray:
+    """Return the target's configurations to mark: both elbows if it was given as (x, y).
+
+    Returns
+    -------
+    ndarray, shape (K, 2)
+        ``K`` is 1 for a target given by angles, 2 for one given by an endpoint position.
+    """
+    if scene.target.xy is None:
+        return scene.target.config[None, :]
+    return configs_from_tip(scene.arm, np.asarray(scene.target.xy))
+
+
+def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True) -> list[Any]:
+    """Draw C-space: virtual obstacles dark on the torus square, start, target, wrapped edges.
+
+    ``theta1`` runs along the horizontal axis and ``theta2`` along the vertical one, in
+    radians. Arrows on the edges mark which edges are glued (single arrows: left to right;
+    double arrows: bottom to top). Returns the artists drawn.
+    """
+    ax = _axes(ax)
+    image = ax.imshow(cmap.occupied.T, origin="lower", extent=(0, TWO_PI, 0, TWO_PI),
+                      cmap="Greys", vmin=0, vmax=1.25, interpolation="nearest")
+    artists: list[Any] = [image, *_wrap_marks(ax)]
+    if show_poses:
+        s = wrap(cmap.scene.start.config)
+        artists += ax.plot(*s, "o", color=COLOURS["start"], ms=8, mec="white", label="S")
+        t = wrap(target_configs(cmap.scene))
+        artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=13, mec="white",
+                           label="T" if len(t) == 1 else "T (both elbows)")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
+    ax.set_xticks(_PI_TICKS, _PI_LABELS)
+    ax.set_yticks(_PI_TICKS, _PI_LABELS)
+    ax.set_xlim(0, TWO_PI)
+    ax.set_ylim(0, TWO_PI)
+    ax.set_aspect("equal")
+    ax.set_xlabel("θ1 (rad)")
+    ax.set_ylabel("θ2 (rad)")
+    count = cmap.virtual_obstacle_count
+    ax.set_title(f"C-space: {count} virtual obstacle{'s' if count != 1 else ''} "
+                 f"({cmap.resolution}×{cmap.resolution})")
+    return artists
+
+
+def _wrap_marks(ax: Axes) -> list[Any]:
+    """Draw the torus identification arrows on the four edges of the square."""
+    style = {"arrowstyle": "-|>", "color": "#f0a30a", "lw": 2, "mutation_scale": 14}
+    artists = []
+    m, d = np.pi, 0.25
+    for x in (0.0, TWO_PI):  # left and right edges are glued: one arrow each
+        artists.append(ax.annotate("", (x, m + d), (x, m - d), arrowprops=style,
+                                   annotation_clip=False))
+    for y in (0.0, TWO_PI):  # bottom and top edges are glued: two arrows each
+        for off in (-0.18, 0.18):
+            artists.append(ax.annotate("", (m + off + d, y), (m + off - d, y), arrowprops=style,
+                                       annotation_clip=False))
+    artists.append(ax.text(TWO_PI, -0.55, "edges wrap", color="#f0a30a", ha="right", va="top",
+                           fontsize=8, transform=ax.transData))
+    return artists
+
+
+def cspace_figure(cmap: CSpaceMap) -> Figure:
+    """Return a new figure with W-space beside C-space (the paper's figures 3 and 4).
+
+    Made with ``matplotlib.figure.Figure`` directly, so it needs no display and no pyplot.
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 5.4), layout="constrained")
+    ax_w, ax_c = fig.subplots(1, 2)
+    plot_workspace(cmap.scene, ax_w)
+    plot_cspace(cmap, ax_c)
+    exists = "a path exists" if cmap.path_exists else "no path exists"
+    fig.suptitle(f"{cmap.scene.name}: {cmap.free_component_count} free components, {exists}")
+    return fig

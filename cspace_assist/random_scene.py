@@ -1,0 +1,141 @@
+"""Seeded random scenes: obstacles of chosen count, size and shape, with a free start and target."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import shapely
+from shapely import affinity
+
+from .arm import Arm
+from .collision import clearance
+from .cspace_map import cell_centres, compute_cspace
+from .errors import InputError
+from .scene import Pose, Scene
+from .torus import torus_distance
+
+__all__ = ["SHAPES", "random_scene"]
+
+Shape = Literal["convex", "box", "star", "mixed"]
+SHAPES: tuple[str, ...] = ("convex", "box", "star", "mixed")
+
+#: Smallest clearance (scene units) of the random start and target, so the task starts and ends
+#: clear of the obstacles.
+_POSE_CLEARANCE = 0.02
+
+
+def _polygon(
+    rng: np.random.Generator, centre: np.ndarray, size: float, kind: str
+) -> shapely.Polygon:
+    """Return one random polygon of about ``size`` across (scene units) around ``centre``."""
+    if kind == "mixed":
+        kind = str(rng.choice(["convex", "box", "star"]))
+    if kind == "box":
+        w, h = rng.uniform(0.4, 1.0, 2) * size
+        poly = shapely.box(-w / 2, -h / 2, w / 2, h / 2)
+    elif kind == "star":
+        k = int(rng.integers(5, 8))
+        angles = np.sort(rng.uniform(0, 2 * np.pi, 2 * k))
+        radii = np.where(np.arange(2 * k) % 2 == 0, 0.5, 0.22) * size
+        poly = shapely.Polygon(np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1))
+        poly = poly if poly.is_valid else poly.convex_hull
+    else:
+        pts = rng.normal(0.0, size / 4, (8, 2))
+        poly = shapely.MultiPoint(pts).convex_hull
+    angle = rng.uniform(0, 360)
+    poly = affinity.rotate(poly, angle, origin=(0, 0))
+    return affinity.translate(poly, *centre)
+
+
+def _obstacles(rng: np.random.Generator, arm: Arm, count: int, size: tuple[float, float],
+               shape: str) -> tuple[shapely.Polygon, ...]:
+    inner = 0.15 * (arm.l1 + arm.l2)
+    outer = arm.l1 + arm.l2
+    base = shapely.Point(0, 0)
+    out: list[shapely.Polygon] = []
+    while len(out) < count:
+        radius = np.sqrt(rng.uniform(inner**2, outer**2))
+        phi = rng.uniform(0, 2 * np.pi)
+        poly = _polygon(rng, radius * np.array([np.cos(phi), np.sin(phi)]),
+                        rng.uniform(*size), shape)
+        if poly.area > 0 and poly.is_valid and not shapely.dwithin(
+                base, poly, arm.link_radius + 0.05 * outer):
+            out.append(poly)
+    return tuple(out)
+
+
+def random_scene(
+    seed: int,
+    obstacles: int = 8,
+    *,
+    size: tuple[float, float] = (0.15, 0.45),
+    shape: Shape = "mixed",
+    arm: Arm | None = None,
+    connected: bool = True,
+    resolution: int = 256,
+    name: str | None = None,
+    max_tries: int = 100,
+) -> Scene:
+    """Return a random scene, the same for the same arguments.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the random generator.
+    obstacles : int
+        Number of polygons, placed within the arm's reach and never on the shoulder.
+    size : (float, float)
+        Range of the obstacles' diameters, in scene units.
+    shape : {"convex", "box", "star", "mixed"}
+        Convex hulls of random points, rotated boxes, non-convex stars, or a mix.
+    arm : Arm, optional
+        Defaults to ``Arm(1.0, 0.8)``.
+    connected : bool
+        Guarantee that the target can be reached from the start (checked on the C-space map at
+        ``resolution``); otherwise start and target are only free.
+    resolution : int
+        Map resolution used to place start and target.
+    name : str, optional
+        Defaults to ``"random-<seed>"``.
+    max_tries : int
+        Obstacle layouts drawn before giving up.
+
+    Raises
+    ------
+    InputError
+        For bad arguments, or when no layout with a free, connected start and target was found.
+    """
+    if obstacles < 0:
+        raise InputError(f"obstacles must be >= 0, got {obstacles}")
+    if not 0 < size[0] <= size[1]:
+        raise InputError(f"size must be a range 0 < low <= high, got {size}")
+    if shape not in SHAPES:
+        raise InputError(f"shape must be one of {', '.join(SHAPES)}, got {shape!r}")
+    arm = arm or Arm()
+    rng = np.random.default_rng(seed)
+    placeholder = Pose((0.0, 0.0))
+    centres = cell_centres(resolution)
+    for _ in range(max_tries):
+        polys = _obstacles(rng, arm, obstacles, size, shape)
+        scene = Scene(name or f"random-{seed}", arm, polys, placeholder, placeholder)
+        cmap = compute_cspace(scene, resolution)
+        labels = cmap.free_labels
+        cells = np.argwhere(labels > 0)
+        if len(cells) < 2:
+            continue
+        for _ in range(20):
+            a, b = cells[rng.integers(len(cells), size=2)]
+            if connected and labels[tuple(a)] != labels[tuple(b)]:
+                continue
+            qa, qb = centres[a], centres[b]
+            if torus_distance(qa, qb) < 1.0:
+                continue
+            if min(clearance(scene, qa), clearance(scene, qb)) < _POSE_CLEARANCE:
+                continue
+            return scene.replace(start=Pose((float(qa[0]), float(qa[1]))),
+                                 target=Pose((float(qb[0]), float(qb[1]))))
+    raise InputError(
+        f"no random scene with a free{' and connected' if connected else ''} start and target "
+        f"after {max_tries} layouts; try fewer or smaller obstacles"
+    )

@@ -1,0 +1,75 @@
+"""The scene model: an arm, its obstacles and the task (start and target).
+
+A `Scene` holds shapely geometry and plain numbers; it knows nothing of files (see
+`cspace_assist.scene_io` for the JSON format).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from .arm import Arm, Elbow
+
+__all__ = ["Pose", "Scene"]
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A start or a target of the task.
+
+    Parameters
+    ----------
+    theta : tuple of float
+        The configuration ``(theta1, theta2)`` in radians.
+    xy : tuple of float or None
+        The endpoint position the pose was given by, if it was given in work space.
+    elbow : {"up", "down"} or None
+        The elbow branch chosen with ``xy``.
+    """
+
+    theta: tuple[float, float]
+    xy: tuple[float, float] | None = None
+    elbow: Elbow | None = None
+
+    @property
+    def config(self) -> np.ndarray:
+        """Return the configuration as a float64 array of shape (2,)."""
+        return np.array(self.theta, dtype=float)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A planar two-link arm among fixed obstacles, with a start and a target.
+
+    Parameters
+    ----------
+    name : str
+    arm : Arm
+    obstacles : tuple of shapely Polygon or MultiPolygon
+        The work-space obstacles; polygons may have holes. Each entry counts as one
+        W-space obstacle.
+    start, target : Pose
+    """
+
+    name: str
+    arm: Arm
+    obstacles: tuple[BaseGeometry, ...]
+    start: Pose
+    target: Pose
+
+    @cached_property
+    def obstacle_union(self) -> BaseGeometry:
+        """Return all obstacles as one prepared geometry (empty if there are none)."""
+        union = shapely.union_all(self.obstacles) if self.obstacles else shapely.Polygon()
+        shapely.prepare(union)
+        return union
+
+    def replace(self, **changes: object) -> Scene:
+        """Return a copy with some fields replaced, e.g. ``scene.replace(obstacles=...)``."""
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,280 @@
+"""The scene file format ``cspace-assist/scene@1`` (DESIGN.md), its validation and built-ins.
+
+Functions come in ``to_*``/``from_*`` pairs; `load_scene` takes a built-in name or a path.
+Reading validates: every problem is reported as ``(field, message)`` in one `SceneError`, and
+the command line prints each as one line naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import mapping, shape
+
+from .arm import ELBOWS, Arm, config_from_tip, joints_from_config
+from .collision import CONTACT_MARGIN
+from .errors import InputError, SceneError
+from .fileio import atomic_write_text
+from .scene import Pose, Scene
+
+__all__ = [
+    "SCENE_FORMAT",
+    "builtin_scene_names",
+    "load_scene",
+    "read_scene",
+    "scene_from_dict",
+    "scene_from_json",
+    "scene_problems",
+    "scene_to_dict",
+    "scene_to_json",
+    "write_scene",
+]
+
+SCENE_FORMAT = "cspace-assist/scene@1"
+_BUILTIN = resources.files("cspace_assist") / "scenes"
+
+
+class _Problems:
+    """Collects ``(field, message)`` pairs while a scene is parsed."""
+
+    def __init__(self) -> None:
+        self.items: list[tuple[str, str]] = []
+
+    def add(self, field: str, message: str) -> None:
+        self.items.append((field, message))
+
+
+def _number(value: Any, field: str, problems: _Problems, *, positive: bool = False,
+            nonnegative: bool = False) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        problems.add(field, f"must be a finite number, got {json.dumps(value)}")
+        return None
+    if positive and value <= 0:
+        problems.add(field, f"must be positive, got {value}")
+        return None
+    if nonnegative and value < 0:
+        problems.add(field, f"must be >= 0, got {value}")
+        return None
+    return float(value)
+
+
+def _pair(value: Any, field: str, problems: _Problems) -> tuple[float, float] | None:
+    if not isinstance(value, list) or len(value) != 2:
+        problems.add(field, f"must be a list of two numbers, got {json.dumps(value)}")
+        return None
+    parts = [_number(v, f"{field}[{i}]", problems) for i, v in enumerate(value)]
+    return None if None in parts else (parts[0], parts[1])
+
+
+def _arm(value: Any, problems: _Problems) -> Arm | None:
+    if not isinstance(value, dict):
+        problems.add("arm", "must be an object with l1, l2 and link_radius")
+        return None
+    values = {}
+    for key in ("l1", "l2"):
+        if key not in value:
+            problems.add(f"arm.{key}", "missing")
+        else:
+            values[key] = _number(value[key], f"arm.{key}", problems, positive=True)
+    values["link_radius"] = _number(value.get("link_radius", 0.0), "arm.link_radius", problems,
+                                    nonnegative=True)
+    if len(values) < 3 or None in values.values():
+        return None
+    return Arm(**values)
+
+
+def _obstacle(value: Any, field: str, problems: _Problems) -> shapely.Geometry | None:
+    if not isinstance(value, dict) or value.get("type") not in ("Polygon", "MultiPolygon"):
+        kind = value.get("type") if isinstance(value, dict) else type(value).__name__
+        problems.add(field, f"must be a GeoJSON Polygon or MultiPolygon, got {kind!r}")
+        return None
+    try:
+        geom = shape(value)
+    except Exception as exc:  # shapely raises several types for malformed coordinates
+        problems.add(f"{field}.coordinates", f"not a polygon: {exc}")
+        return None
+    if geom.is_empty or geom.area <= 0:
+        problems.add(field, "has no area")
+        return None
+    if not geom.is_valid:
+        problems.add(field, f"not a valid polygon: {shapely.is_valid_reason(geom)}")
+        return None
+    return geom
+
+
+def _pose(value: Any, field: str, arm: Arm | None, problems: _Problems) -> Pose | None:
+    if not isinstance(value, dict) or ("theta" in value) == ("xy" in value):
+        problems.add(field, 'must be {"theta": [t1, t2]} or {"xy": [x, y], "elbow": "up"|"down"}')
+        return None
+    if "theta" in value:
+        theta = _pair(value["theta"], f"{field}.theta", problems)
+        return None if theta is None else Pose(theta)
+    xy = _pair(value["xy"], f"{field}.xy", problems)
+    elbow = value.get("elbow")
+    if elbow not in ELBOWS:
+        problems.add(f"{field}.elbow", f"must be 'up' or 'down', got {json.dumps(elbow)}")
+        return None
+    if xy is None or arm is None:
+        return None
+    try:
+        theta = config_from_tip(arm, xy, elbow)
+    except InputError as exc:
+        problems.add(f"{field}.xy", str(exc))
+        return None
+    return Pose((float(theta[0]), float(theta[1])), xy, elbow)
+
+
+def scene_problems(scene: Scene) -> list[tuple[str, str]]:
+    """Return what makes a well-formed scene unusable, as ``(field, message)`` pairs.
+
+    Checks that no obstacle covers the shoulder, and that the start and the target are free
+    with at least `CONTACT_MARGIN` of clearance (so that a certified motion can leave them).
+    """
+    problems: list[tuple[str, str]] = []
+    base = shapely.Point(0.0, 0.0)
+    radius = scene.arm.link_radius
+    covering = [i for i, g in enumerate(scene.obstacles) if shapely.dwithin(base, g, radius)]
+    for i in covering:
+        problems.append((f"obstacles[{i}]", "covers the arm's base (the shoulder at (0, 0))"))
+    if covering:
+        return problems
+    obstacles = np.array(scene.obstacles, dtype=object)
+    for field, pose in (("start", scene.start), ("target", scene.target)):
+        arm_line = shapely.linestrings(joints_from_config(scene.arm, pose.config))
+        gaps = shapely.distance(arm_line, obstacles) - radius
+        theta = ", ".join(f"{t:.4g}" for t in pose.theta)
+        hit = np.flatnonzero(gaps <= 0)
+        near = np.flatnonzero((gaps > 0) & (gaps < CONTACT_MARGIN))
+        if len(hit):
+            where = ", ".join(f"obstacles[{i}]" for i in hit)
+            problems.append((field, f"the arm at theta=({theta}) is in collision with {where}"))
+        elif len(near):
+            where = ", ".join(f"obstacles[{i}]" for i in near)
+            problems.append((field, f"the arm at theta=({theta}) is closer than the contact "
+                                    f"margin {CONTACT_MARGIN:g} to {where}"))
+    return problems
+
+
+def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
+    """Build and validate a `Scene` from a dictionary in the ``cspace-assist/scene@1`` format.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed JSON.
+    source : str
+        Named in error messages: the file path or the built-in name.
+
+    Raises
+    ------
+    SceneError
+        Listing every problem found, each with its field.
+    """
+    problems = _Problems()
+    if not isinstance(data, dict):
+        raise SceneError(source, [("scene", "must be a JSON object")])
+    fmt = data.get("format")
+    if fmt is None:
+        raise SceneError(source, [("format", f"missing (expected {SCENE_FORMAT!r})")])
+    if fmt != SCENE_FORMAT:
+        message = f"unknown format {fmt!r} (expected {SCENE_FORMAT!r})"
+        raise SceneError(source, [("format", message)])
+    for key in ("arm", "obstacles", "start", "target"):
+        if key not in data:
+            problems.add(key, "missing")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name:
+        problems.add("name", f"must be a non-empty string, got {json.dumps(name)}")
+    arm = _arm(data["arm"], problems) if "arm" in data else None
+    obstacles: list[shapely.Geometry | None] = []
+    if "obstacles" in data:
+        if isinstance(data["obstacles"], list):
+            obstacles = [_obstacle(o, f"obstacles[{i}]", problems)
+                         for i, o in enumerate(data["obstacles"])]
+        else:
+            problems.add("obstacles", "must be a list of GeoJSON polygons")
+    poses = {key: _pose(data[key], key, arm, problems)
+             for key in ("start", "target") if key in data}
+    if problems.items:
+        raise SceneError(source, problems.items)
+    scene = Scene(name, arm, tuple(obstacles), poses["start"], poses["target"])
+    semantic = scene_problems(scene)
+    if semantic:
+        raise SceneError(source, semantic)
+    return scene
+
+
+def _pose_to_dict(pose: Pose) -> dict[str, Any]:
+    if pose.xy is not None:
+        return {"xy": list(pose.xy), "elbow": pose.elbow}
+    return {"theta": list(pose.theta)}
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """Return the scene as a dictionary in the ``cspace-assist/scene@1`` format."""
+    return {
+        "format": SCENE_FORMAT,
+        "name": scene.name,
+        "arm": {"l1": scene.arm.l1, "l2": scene.arm.l2, "link_radius": scene.arm.link_radius},
+        "obstacles": [json.loads(json.dumps(mapping(g))) for g in scene.obstacles],
+        "start": _pose_to_dict(scene.start),
+        "target": _pose_to_dict(scene.target),
+    }
+
+
+def scene_to_json(scene: Scene) -> str:
+    """Return the scene as JSON text (floats written losslessly)."""
+    return json.dumps(scene_to_dict(scene), indent=1) + "\n"
+
+
+def scene_from_json(text: str, source: str = "<scene>") -> Scene:
+    """Parse and validate JSON text; see `scene_from_dict`."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError(source, [("json", f"not valid JSON: {exc}")]) from None
+    return scene_from_dict(data, source)
+
+
+def read_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read and validate a scene file."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(str(path), [("file", f"cannot be read: {exc.strerror or exc}")]) from None
+    return scene_from_json(text, str(path))
+
+
+def write_scene(scene: Scene, path: str | os.PathLike[str]) -> Path:
+    """Write the scene to ``path`` atomically; return the path."""
+    return atomic_write_text(path, scene_to_json(scene))
+
+
+def builtin_scene_names() -> list[str]:
+    """Return the names of the built-in scenes, sorted."""
+    return sorted(p.name[: -len(".json")] for p in _BUILTIN.iterdir() if p.name.endswith(".json"))
+
+
+def load_scene(name_or_path: str | os.PathLike[str]) -> Scene:
+    """Return a built-in scene by name (see `builtin_scene_names`) or read a scene file.
+
+    Raises
+    ------
+    SceneError
+        If there is no such built-in scene or file, or the file is invalid.
+    """
+    text = os.fspath(name_or_path)
+    if text in builtin_scene_names():
+        return scene_from_json((_BUILTIN / f"{text}.json").read_text(encoding="utf-8"), text)
+    if Path(text).is_file():
+        return read_scene(text)
+    known = ", ".join(builtin_scene_names())
+    raise SceneError(text, [("scene", f"no such file or built-in scene (built-in: {known})")])
+

@@ -1,0 +1,97 @@
+"""Arithmetic on the C-space torus ``[0, 2pi) x [0, 2pi)``.
+
+A path is stored *unwrapped*: a sequence of configurations in the plane whose consecutive
+samples differ by the motion actually made, with no jumps of 2pi. Between samples the arm
+moves on the straight line in that plane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .checks import check_config, check_configs
+
+__all__ = [
+    "TWO_PI",
+    "euclidean_length",
+    "path_length",
+    "short_difference",
+    "straight_displacements",
+    "torus_distance",
+    "unwrap_path",
+    "wrap",
+]
+
+TWO_PI = 2.0 * np.pi
+
+
+def wrap(theta: np.ndarray) -> np.ndarray:
+    """Return angles wrapped to ``[0, 2pi)``, same shape as ``theta``."""
+    out = np.mod(np.asarray(theta, dtype=float), TWO_PI)
+    # np.mod can return exactly 2pi for tiny negative inputs.
+    return np.where(out >= TWO_PI, 0.0, out)
+
+
+def short_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return the signed short way ``b - a`` round each circle, in ``[-pi, pi)``.
+
+    ``a`` and ``b`` broadcast; shapes (2,) or (N, 2) for configurations, or any shape of angles.
+    """
+    d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    return np.mod(d + np.pi, TWO_PI) - np.pi
+
+
+def torus_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return the paper's distance ``|dtheta1| + |dtheta2|`` (each the short way), shape (...)."""
+    return np.abs(short_difference(a, b)).sum(axis=-1)
+
+
+def unwrap_path(path: np.ndarray) -> np.ndarray:
+    """Return a sampled path of shape (N, 2) with every step taken the short way.
+
+    The first sample is kept as it is; each later one is moved by a multiple of 2pi so that it
+    differs from its predecessor by less than pi in each joint.
+    """
+    qs = check_configs(path)
+    steps = short_difference(qs[:-1], qs[1:])
+    return np.concatenate([qs[:1], qs[:1] + np.cumsum(steps, axis=0)])
+
+
+def path_length(path: np.ndarray) -> float:
+    """Return the paper's path length of an (N, 2) path, in radians.
+
+    The sum over segments of ``|dtheta1| + |dtheta2|``, each difference the short way round.
+    This equals OMPL's distance in a compound of two SO2 spaces with unit weights.
+    """
+    qs = check_configs(path)
+    return float(torus_distance(qs[:-1], qs[1:]).sum())
+
+
+def euclidean_length(path: np.ndarray) -> float:
+    """Return the Euclidean length on the flat torus of an (N, 2) path, in radians."""
+    qs = check_configs(path)
+    return float(np.linalg.norm(short_difference(qs[:-1], qs[1:]), axis=-1).sum())
+
+
+def straight_displacements(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return the four straight C-space motions from ``a`` to ``b`` across the wrap.
+
+    On the torus each joint can turn to ``b`` either the short way or the long way round, so
+    four straight lines join two configurations (the paper's "four such paths"). Each is given
+    as a displacement ``d``, so the line runs from ``a`` to ``a + d``.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (2,)
+
+    Returns
+    -------
+    ndarray, shape (4, 2)
+        The displacements, shortest first in the paper's metric (ties by Euclidean length).
+        Row 0 is the short way in both joints.
+    """
+    short = short_difference(check_config(a), check_config(b))
+    long = short - np.where(short >= 0, TWO_PI, -TWO_PI)
+    cand = np.array([[d1, d2] for d1 in (short[0], long[0]) for d2 in (short[1], long[1])])
+    order = np.lexsort((np.linalg.norm(cand, axis=1), np.abs(cand).sum(axis=1)))
+    return cand[order]
