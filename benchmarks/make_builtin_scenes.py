@@ -5,7 +5,7 @@ promises, checked on the exact C-space map at several resolutions:
 
 - ``paper-fig3``: four W-space obstacles forming exactly one virtual obstacle; target at
   theta = (0, 0); all four straight C-space lines from start to target blocked.
-- ``open``: one small obstacle; the straight line from start to target is free.
+- ``open``: one small obstacle; the short straight line from start to target is free.
 - ``narrow-passage``: start and target in two wide free regions (14 cells of 512 from any
   obstacle) joined only through passages at most 4 cells wide.
 - ``no-path``: two posts within link 1's reach cut the shoulder's circle in two; start and target
@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 import shapely
 from shapely import affinity
-from scipy import ndimage
 
 from cspace_assist import compute_cspace, is_free, segment_is_free
 from cspace_assist.arm import Arm
@@ -79,15 +78,8 @@ def paper_fig3() -> Scene:
 
 def open_scene() -> Scene:
     obstacle = shapely.box(1.2, 0.9, 1.4, 1.1)
-    start, target = Pose((3.5, 1.0)), Pose((0.5, 5.5))
+    start, target = Pose((2.5, 0.8)), Pose((5.5, 5.0))
     return Scene("open", ARM, (obstacle,), start, target)
-
-
-def _free_width(cmap: CSpaceMap) -> np.ndarray:
-    """Return each free cell's distance (cells) to the nearest occupied one, on the torus."""
-    pad = 64
-    padded = np.pad(~cmap.occupied, pad, mode="wrap")
-    return ndimage.distance_transform_edt(padded)[pad:-pad, pad:-pad]
 
 
 def narrow_passage() -> Scene:
@@ -101,7 +93,7 @@ def narrow_passage() -> Scene:
             for a in rng.uniform(0, 2 * np.pi, 5))
         scene = Scene("narrow-passage", ARM, polys, Pose((0.0, 0.0)), Pose((0.0, 0.0)))
         cmap = compute_cspace(scene, 512)
-        width = _free_width(cmap)
+        width = cmap.free_distance()
         regions = label_on_torus(width >= wide)
         if regions.max() < 2:
             continue

@@ -103,6 +103,19 @@ class CSpaceMap:
         """Return the number of virtual obstacles: connected occupied regions on the torus."""
         return int(self.obstacle_labels.max(initial=0))
 
+    def free_distance(self) -> np.ndarray:
+        """Return each cell's distance to the nearest occupied cell, shape (N, N), in cells.
+
+        Euclidean distance between cell centres on the torus; 0 on occupied cells, ``inf``
+        everywhere when nothing is occupied.
+        """
+        if not self.occupied.any():
+            return np.full(self.occupied.shape, np.inf)
+        # Pad by wrapping, far enough that no nearer obstacle can hide beyond the padding.
+        pad = self.resolution // 2
+        padded = np.pad(~self.occupied, pad, mode="wrap")
+        return ndimage.distance_transform_edt(padded)[pad:-pad, pad:-pad]
+
     def free_components_of(self, q: np.ndarray) -> set[int]:
         """Return the labels of the free components that configuration ``q`` lies in.
 

@@ -100,11 +100,11 @@ def _obstacle(value: Any, field: str, problems: _Problems) -> shapely.Geometry |
     except Exception as exc:  # shapely raises several types for malformed coordinates
         problems.add(f"{field}.coordinates", f"not a polygon: {exc}")
         return None
-    if geom.is_empty or geom.area <= 0:
-        problems.add(field, "has no area")
-        return None
     if not geom.is_valid:
         problems.add(field, f"not a valid polygon: {shapely.is_valid_reason(geom)}")
+        return None
+    if geom.is_empty or geom.area <= 0:
+        problems.add(field, "has no area")
         return None
     return geom
 

@@ -1,0 +1,125 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cspace_assist import compute_cspace, load_scene
+from cspace_assist.cli import app
+from cspace_assist.scene_io import read_scene
+
+runner = CliRunner()
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def test_scene_list_shows_every_builtin():
+    result = run("scene", "list")
+    assert result.exit_code == 0
+    for name in ("paper-fig3", "open", "narrow-passage", "no-path", "cluttered"):
+        assert name in result.stdout
+
+
+def test_scene_show_and_json():
+    result = run("scene", "show", "paper-fig3")
+    assert result.exit_code == 0
+    assert "obstacles 4" in result.stdout and "θ=(0.0000, 0.0000)" in result.stdout
+    as_json = run("scene", "show", "paper-fig3", "--json")
+    assert json.loads(as_json.stdout)["name"] == "paper-fig3"
+
+
+def test_scene_random_writes_a_valid_reproducible_scene(tmp_path):
+    for name in ("a.json", "b.json"):
+        result = run("scene", "random", "--seed", 5, "--obstacles", 6, "--out", tmp_path / name)
+        assert result.exit_code == 0, result.output
+    a, b = read_scene(tmp_path / "a.json"), read_scene(tmp_path / "b.json")
+    assert a == b and len(a.obstacles) == 6
+    assert run("scene", "validate", tmp_path / "a.json").exit_code == 0
+
+
+def test_cspace_npy_is_the_occupancy_map(tmp_path):
+    result = run("cspace", "paper-fig3", "--out", tmp_path / "m.npy", "--resolution", 128)
+    assert result.exit_code == 0, result.output
+    expected = compute_cspace(load_scene("paper-fig3"), 128).occupied
+    np.testing.assert_array_equal(np.load(tmp_path / "m.npy"), expected)
+
+
+def test_cspace_png_reports_the_paper_counts(tmp_path):
+    result = run("cspace", "paper-fig3", "--out", tmp_path / "f.png")
+    assert result.exit_code == 0, result.output
+    assert "4 W-space obstacles, 1 virtual obstacle," in result.stdout
+    assert "path exists: yes" in result.stdout
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_no_path_scene_says_so(tmp_path):
+    result = run("cspace", "no-path", "--out", tmp_path / "f.npy")
+    assert result.exit_code == 0
+    assert "path exists: no" in result.stdout
+
+
+BOWTIE = [[[1, 1], [1.5, 1.5], [1.5, 1], [1, 1.5], [1, 1]]]
+BAD_SCENES = {
+    "format": ({"format": "nope"}, "format: unknown format 'nope'"),
+    "missing": ({"arm": None}, "arm: must be an object"),
+    "polygon": ({"obstacles": [{"type": "Polygon", "coordinates": BOWTIE}]},
+                "obstacles[0]: not a valid polygon"),
+    "reach": ({"target": {"xy": [5, 0], "elbow": "up"}}, "target.xy: point (5, 0)"),
+    "collision": ({"start": {"theta": [0.66, 0.0]}}, "start: the arm at theta=(0.66, 0)"),
+    "base": ({"obstacles": [{"type": "Polygon",
+                             "coordinates": [[[-1, -1], [1, -1], [1, 1], [-1, -1]]]}]},
+             "obstacles[0]: covers the arm's base"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENES))
+@pytest.mark.parametrize("command", ["validate", "show", "cspace"])
+def test_bad_scene_files_give_one_line_and_exit_2(tmp_path, case, command):
+    data = json.loads(read_scene_text())
+    change, message = BAD_SCENES[case]
+    data.update(change)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    args = {"validate": ("scene", "validate", path), "show": ("scene", "show", path),
+            "cspace": ("cspace", path, "--out", tmp_path / "x.png")}[command]
+    result = run(*args)
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"error: {path}: ") and message in lines[0], lines
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "x.png").exists()
+
+
+def read_scene_text():
+    from cspace_assist.scene_io import scene_to_json
+
+    return scene_to_json(load_scene("open"))
+
+
+@pytest.mark.parametrize("args, message", [
+    (("cspace", "paper-fig3", "--out", "f.txt"), "--out must end in .png or .npy"),
+    (("cspace", "nowhere", "--out", "f.png"), "nowhere: scene: no such file or built-in scene"),
+    (("cspace", "paper-fig3", "--out", "/no/such/dir/f.png"), "does not exist"),
+    (("scene", "random", "--shape", "blob", "--out", "r.json"), "shape must be one of"),
+])
+def test_bad_usage_gives_one_line_and_exit_2(args, message):
+    result = run(*args)
+    assert result.exit_code == 2
+    assert message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_installed_command_works_from_another_folder(tmp_path):
+    out = tmp_path / "fig.png"
+    proc = subprocess.run([sys.executable, "-m", "cspace_assist", "cspace", "paper-fig3",
+                           "--out", str(out), "--resolution", "256"],
+                          cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert "4 W-space obstacles, 1 virtual obstacle," in proc.stdout
+    assert out.stat().st_size > 10_000
+    assert proc.stderr == ""
