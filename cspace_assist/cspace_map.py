@@ -15,7 +15,7 @@ part of it within ``l2`` of ``J2``, an interval narrower than pi. Thick links (c
 boundary lies on the edges offset outwards by ``r`` and on discs of radius ``r`` round the
 vertices; a disc blocks the directions within ``arcsin(r / d)`` of its centre (fewer when it is
 only partly within reach). The intervals of all edges for all rows are computed as arrays,
-turned into cell index ranges, and rasterised with one cumulative sum per map.
+turned into runs of cells, merged where they overlap, and written by run lengths.
 """
 
 from __future__ import annotations
@@ -227,8 +227,8 @@ def _primitives(scene: Scene) -> _Primitives:
 
 def _edge_intervals(
     origin: np.ndarray, length: float, starts: np.ndarray, ends: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Directions in which a segment from ``origin`` meets each edge.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Directions in which a segment from ``origin`` meets each edge within its reach.
 
     Parameters
     ----------
@@ -240,56 +240,59 @@ def _edge_intervals(
 
     Returns
     -------
-    mid, half : ndarray, shape (R, E)
-        Each blocked interval as its middle direction and half width (radians); ``half`` is
-        NaN where the edge is out of reach.
+    rows, mid, half : ndarray, shape (K,)
+        One entry per (row, edge) pair that can touch: the row, and the blocked interval as its
+        middle direction and half width (radians).
     """
-    w = starts[None, :, :] - origin[:, None, :]
     e = ends - starts
-    ee = np.einsum("ij,ij->i", e, e)
-    we = w[..., 0] * e[:, 0] + w[..., 1] * e[:, 1]
-    ww = w[..., 0] ** 2 + w[..., 1] ** 2
-    with np.errstate(invalid="ignore"):
-        root = np.sqrt(we**2 - ee * (ww - length**2))
+    ee = e[:, 0] ** 2 + e[:, 1] ** 2
+    wx = starts[None, :, 0] - origin[:, None, 0]
+    wy = starts[None, :, 1] - origin[:, None, 1]
+    we = wx * e[:, 0] + wy * e[:, 1]
+    disc = we**2 - ee * (wx**2 + wy**2 - length**2)
+    # The edge's points within reach are A + u (B - A) for u in [u_lo, u_hi] of [0, 1].
+    root = np.sqrt(np.maximum(disc, 0.0))
     u_lo = np.maximum((-we - root) / ee, 0.0)
     u_hi = np.minimum((-we + root) / ee, 1.0)
-    u_hi = np.where(u_lo <= u_hi, u_hi, np.nan)  # NaN marks "out of reach"
-    lo_x, lo_y = w[..., 0] + u_lo * e[:, 0], w[..., 1] + u_lo * e[:, 1]
-    hi_x, hi_y = w[..., 0] + u_hi * e[:, 0], w[..., 1] + u_hi * e[:, 1]
+    rows, cols = np.nonzero((disc >= 0) & (u_lo <= u_hi))
+    ex, ey = e[cols, 0], e[cols, 1]
+    wx, wy, u_lo, u_hi = wx[rows, cols], wy[rows, cols], u_lo[rows, cols], u_hi[rows, cols]
+    lo_x, lo_y = wx + u_lo * ex, wy + u_lo * ey
+    hi_x, hi_y = wx + u_hi * ex, wy + u_hi * ey
     cross = lo_x * hi_y - lo_y * hi_x
-    dot = lo_x * hi_x + lo_y * hi_y
-    half = 0.5 * np.arctan2(np.abs(cross), dot)
+    half = 0.5 * np.arctan2(np.abs(cross), lo_x * hi_x + lo_y * hi_y)
     mid = np.arctan2(lo_y, lo_x) + np.copysign(half, cross)
-    return mid, half
+    return rows, mid, half
 
 
 def _disc_intervals(
     origin: np.ndarray, length: float, centres: np.ndarray, radius: float
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Directions in which a segment from ``origin`` meets each disc; as `_edge_intervals`.
 
     With ``d`` the distance to a centre and ``s = sqrt(d^2 - r^2)`` the tangent length, the
     segment meets the disc when its direction is within ``a`` of the centre's, where
     ``cos a = (L'^2 + s^2) / (2 L' d)`` and ``L' = min(length, s)``; none when ``length < d - r``.
     """
-    w = centres[None, :, :] - origin[:, None, :]
-    d2 = w[..., 0] ** 2 + w[..., 1] ** 2
-    d = np.sqrt(d2)
+    wx = centres[None, :, 0] - origin[:, None, 0]
+    wy = centres[None, :, 1] - origin[:, None, 1]
+    d2 = wx**2 + wy**2
+    rows, cols = np.nonzero(np.sqrt(d2) - radius <= length)
+    wx, wy, d2 = wx[rows, cols], wy[rows, cols], d2[rows, cols]
     s2 = d2 - radius**2
     reach = np.minimum(length, np.sqrt(s2))
-    with np.errstate(invalid="ignore"):
-        cos_a = (reach**2 + s2) / (2 * reach * d)
-        half = np.where(cos_a <= 1.0, np.arccos(np.minimum(cos_a, 1.0)), np.nan)
-    return np.arctan2(w[..., 1], w[..., 0]), half
+    cos_a = (reach**2 + s2) / (2 * reach * np.sqrt(d2))
+    return rows, np.arctan2(wy, wx), np.arccos(np.minimum(cos_a, 1.0))
 
 
-def _intervals(prims: _Primitives, origin: np.ndarray, length: float) -> tuple[np.ndarray, ...]:
-    """Return ``(mid, half)`` of shape (R, E + V) for all primitives seen from ``origin``."""
-    mid, half = _edge_intervals(origin, length, prims.starts, prims.ends)
+def _intervals(
+    prims: _Primitives, origin: np.ndarray, length: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(rows, mid, half)`` for all primitives seen from each ``origin`` row."""
+    parts = [_edge_intervals(origin, length, prims.starts, prims.ends)]
     if len(prims.centres):
-        dmid, dhalf = _disc_intervals(origin, length, prims.centres, prims.radius)
-        mid, half = np.concatenate([mid, dmid], axis=1), np.concatenate([half, dhalf], axis=1)
-    return mid, half
+        parts.append(_disc_intervals(origin, length, prims.centres, prims.radius))
+    return tuple(np.concatenate(x) for x in zip(*parts, strict=True))
 
 
 def _rasterise(
@@ -298,23 +301,33 @@ def _rasterise(
     """Mark, in an (n_rows, n) grid, the cells whose centre lies in ``[lo, hi]`` of its row.
 
     ``rows``, ``lo`` and ``hi`` have one entry per interval; angles in radians, any winding;
-    each interval is narrower than 2pi.
+    each interval is narrower than 2pi. The intervals become runs of cells in the flattened
+    grid, are merged where they overlap, and the grid is filled by run lengths.
     """
     h = TWO_PI / n
     k_lo = np.ceil(lo / h - 0.5).astype(np.int64)
     count = np.floor(hi / h - 0.5).astype(np.int64) - k_lo + 1
     keep = count > 0
+    if not keep.any():
+        return np.zeros((n_rows, n), dtype=bool)
     rows, k_lo, count = rows[keep], k_lo[keep] % n, count[keep]
     k_end = k_lo + count
-    wraps = k_end > n
-    width = n + 1
-    base = rows * width
-    index = np.concatenate([base + k_lo, base + np.minimum(k_end, n),
-                            base[wraps], base[wraps] + k_end[wraps] - n])
-    weight = np.concatenate([np.ones(len(rows)), -np.ones(len(rows)),
-                             np.ones(wraps.sum()), -np.ones(wraps.sum())])
-    diff = np.bincount(index, weights=weight, minlength=n_rows * width).reshape(n_rows, width)
-    return np.cumsum(diff[:, :n], axis=1) > 0.5
+    wraps = k_end > n  # split [k_lo, k_end) into [k_lo, n) and [0, k_end - n)
+    base = rows * n
+    starts = np.concatenate([base + k_lo, base[wraps]])
+    ends = np.concatenate([base + np.minimum(k_end, n), base[wraps] + k_end[wraps] - n])
+    order = np.argsort(starts, kind="stable")
+    starts, ends = starts[order], ends[order]
+    first = np.ones(len(starts), dtype=bool)
+    first[1:] = starts[1:] > np.maximum.accumulate(ends)[:-1]
+    run_starts = starts[first]
+    run_ends = np.maximum.reduceat(ends, np.flatnonzero(first))
+    edges = np.empty(2 * len(run_starts) + 2, dtype=np.int64)
+    edges[0], edges[-1] = 0, n_rows * n
+    edges[1:-1:2], edges[2:-1:2] = run_starts, run_ends
+    values = np.zeros(len(edges) - 1, dtype=bool)
+    values[1::2] = True
+    return np.repeat(values, np.diff(edges)).reshape(n_rows, n)
 
 
 def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
@@ -341,16 +354,12 @@ def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
                                            arm.link_radius):
         return CSpaceMap(scene, occupied)  # an obstacle at the shoulder blocks everything
     prims = _primitives(scene)
-    mid, half = _intervals(prims, base, arm.l1)
-    ok = ~np.isnan(half[0])
-    link1 = _rasterise(np.zeros(ok.sum(), dtype=np.int64), mid[0, ok] - half[0, ok],
-                       mid[0, ok] + half[0, ok], 1, n)[0]
+    rows, mid, half = _intervals(prims, base, arm.l1)
+    link1 = _rasterise(rows, mid - half, mid + half, 1, n)[0]
     free_rows = np.flatnonzero(~link1)
     theta1 = cell_centres(n)[free_rows]
     elbows = arm.l1 * np.stack([np.cos(theta1), np.sin(theta1)], axis=1)
-    mid, half = _intervals(prims, elbows, arm.l2)
-    ok = ~np.isnan(half)
-    rows = np.broadcast_to(np.arange(len(free_rows))[:, None], ok.shape)[ok]
-    rel = (mid - theta1[:, None])[ok]
-    occupied[free_rows] = _rasterise(rows, rel - half[ok], rel + half[ok], len(free_rows), n)
+    rows, mid, half = _intervals(prims, elbows, arm.l2)
+    rel = mid - theta1[rows]
+    occupied[free_rows] = _rasterise(rows, rel - half, rel + half, len(free_rows), n)
     return CSpaceMap(scene, occupied)
