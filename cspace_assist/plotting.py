@@ -87,9 +87,9 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
             artists.append(ax.add_patch(patch_from_polygon(
                 poly, facecolor=COLOURS["obstacle"], edgecolor="black", lw=0.8)))
         if len(scene.obstacles) <= _MAX_LABELLED:
-            p = geom.representative_point()
-            artists.append(ax.annotate(f"O{k + 1}", (p.x, p.y), color="white", fontsize=8,
-                                       ha="center", va="center"))
+            _, _, right, top = geom.bounds
+            artists.append(ax.annotate(f"O{k + 1}", (right, top), xytext=(2, 2),
+                                       textcoords="offset points", fontsize=8, color="#303030"))
     if show_poses:
         artists += plot_arm(scene, scene.start.config, ax, colour=COLOURS["start"], label="S")
         artists += plot_arm(scene, scene.target.config, ax, colour=COLOURS["target"], label="T")
@@ -137,18 +137,21 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
                       cmap="Greys", vmin=0, vmax=1.25, interpolation="nearest")
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
-        s = wrap(cmap.scene.start.config)
-        artists += ax.plot(*s, "o", color=COLOURS["start"], ms=8, mec="white", label="S")
-        t = wrap(target_configs(cmap.scene))
-        artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=13, mec="white",
-                           label="T" if len(t) == 1 else "T (both elbows)")
+        s = _on_square(cmap.scene.start.config[None, :])
+        artists += ax.plot(s[:, 0], s[:, 1], "o", color=COLOURS["start"], ms=8, mec="white",
+                           label="S", clip_on=False, zorder=5)
+        targets = target_configs(cmap.scene)
+        t = _on_square(targets)
+        artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=14, mec="white",
+                           label="T" if len(targets) == 1 else "T (both elbows)",
+                           clip_on=False, zorder=5)
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
     ax.set_xticks(_PI_TICKS, _PI_LABELS)
     ax.set_yticks(_PI_TICKS, _PI_LABELS)
     ax.set_xlim(0, TWO_PI)
     ax.set_ylim(0, TWO_PI)
     ax.set_aspect("equal")
-    ax.set_xlabel("θ1 (rad)")
+    ax.set_xlabel("θ1 (rad); arrows mark the glued edges")
     ax.set_ylabel("θ2 (rad)")
     count = cmap.virtual_obstacle_count
     ax.set_title(f"C-space: {count} virtual obstacle{'s' if count != 1 else ''} "
@@ -168,9 +171,22 @@ def _wrap_marks(ax: Axes) -> list[Any]:
         for off in (-0.18, 0.18):
             artists.append(ax.annotate("", (m + off + d, y), (m + off - d, y), arrowprops=style,
                                        annotation_clip=False))
-    artists.append(ax.text(TWO_PI, -0.55, "edges wrap", color="#f0a30a", ha="right", va="top",
-                           fontsize=8, transform=ax.transData))
     return artists
+
+
+def _on_square(qs: np.ndarray) -> np.ndarray:
+    """Return configurations (K, 2) wrapped into the square, repeated on every glued copy.
+
+    A point on an edge (``theta = 0``) is also drawn on the opposite edge, and a corner point
+    on all four corners, as the paper marks its target T.
+    """
+    out = []
+    for q in wrap(qs):
+        xs = [q[0], TWO_PI] if np.isclose(q[0], 0.0, atol=1e-9) else [q[0]]
+        ys = [q[1], TWO_PI] if np.isclose(q[1], 0.0, atol=1e-9) else [q[1]]
+        out += [(x, y) for x in xs for y in ys]
+    return np.array(out)
+
 
 
 def cspace_figure(cmap: CSpaceMap) -> Figure:
