@@ -7,6 +7,8 @@ invariant demands; see its docstring for the argument and the margin.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import shapely
 
@@ -45,10 +47,14 @@ def is_free(scene: Scene, q: np.ndarray) -> bool:
     """Return whether the arm at configuration ``q`` (shape (2,), radians) touches no obstacle.
 
     Exact: the arm's links (capsules of radius ``scene.arm.link_radius``) are tested against the
-    obstacles with shapely; touching counts as collision.
+    obstacles with shapely; touching counts as collision. This is the validity checker that
+    planners call once per state, so it computes the joints with scalar math (eqs. 3-4).
     """
-    line = shapely.linestrings(joints_from_config(scene.arm, check_config(q)))
-    return not _hits(scene, line)
+    t1, t2 = check_config(q).tolist()
+    arm = scene.arm
+    elbow = (arm.l1 * math.cos(t1), arm.l1 * math.sin(t1))
+    tip = (elbow[0] + arm.l2 * math.cos(t1 + t2), elbow[1] + arm.l2 * math.sin(t1 + t2))
+    return not _hits(scene, shapely.LineString([(0.0, 0.0), elbow, tip]))
 
 
 def are_free(scene: Scene, qs: np.ndarray) -> np.ndarray:

@@ -65,7 +65,8 @@ def test_no_path_scene_says_so(tmp_path):
 BOWTIE = [[[1, 1], [1.5, 1.5], [1.5, 1], [1, 1.5], [1, 1]]]
 BAD_SCENES = {
     "format": ({"format": "nope"}, "format: unknown format 'nope'"),
-    "missing": ({"arm": None}, "arm: must be an object"),
+    "missing": ({"start": None}, "start: missing"),
+    "not-object": ({"arm": [1, 2]}, "arm: must be an object"),
     "polygon": ({"obstacles": [{"type": "Polygon", "coordinates": BOWTIE}]},
                 "obstacles[0]: not a valid polygon"),
     "reach": ({"target": {"xy": [5, 0], "elbow": "up"}}, "target.xy: point (5, 0)"),
@@ -82,6 +83,7 @@ def test_bad_scene_files_give_one_line_and_exit_2(tmp_path, case, command):
     data = json.loads(read_scene_text())
     change, message = BAD_SCENES[case]
     data.update(change)
+    data = {key: value for key, value in data.items() if value is not None}
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(data))
     args = {"validate": ("scene", "validate", path), "show": ("scene", "show", path),
