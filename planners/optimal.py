@@ -1,0 +1,162 @@
+"""The optimal reference: the shortest collision-free path on the C-space map of the torus.
+
+In the paper's metric (``|dtheta1| + |dtheta2|``) moves between side-neighbouring cells are
+exact: a diagonal move costs as much as two side moves, so a breadth-first search over the free
+cells (4 neighbours, glued across the edges) finds a shortest path at the map's resolution. In
+the Euclidean metric, Dijkstra's algorithm runs over 8 neighbours (side moves ``h``, diagonal
+``h sqrt 2``), which overestimates a straight diagonal course by at most 8.2%.
+
+The path joins cell centres; the start and the target are linked to their own cells. It is then
+certified with the segment check. A free cell centre does not prove that the whole move to its
+neighbour is free, so a path that fails the check is planned again on the map with every
+obstacle grown by one cell, and then two; the growth used is reported as ``grown_cells``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, dijkstra
+
+from cspace_assist.collision import path_is_free
+from cspace_assist.cspace_map import CSpaceMap, cell_centres, compute_cspace
+from cspace_assist.scene import Scene
+from cspace_assist.torus import unwrap_path
+
+from .result import PlanResult, finish
+
+__all__ = ["optimal"]
+
+Metric = Literal["l1", "euclidean"]
+_SIDES = ((0, 1), (1, 0))
+_DIAGONALS = ((1, 1), (1, -1))
+
+
+def _grow(occupied: np.ndarray, cells: int) -> np.ndarray:
+    """Return the map with every obstacle grown by ``cells`` cells (8 neighbours), on the torus."""
+    if cells == 0:
+        return occupied
+    padded = np.pad(occupied, cells, mode="wrap")
+    grown = ndimage.binary_dilation(padded, structure=np.ones((3, 3), bool), iterations=cells)
+    return grown[cells:-cells, cells:-cells]
+
+
+def _graph(free: np.ndarray, metric: Metric) -> csr_matrix:
+    """Return the neighbour graph of the free cells, nodes numbered ``i * N + j``.
+
+    Each edge is stored once, from a cell to its neighbour up, right (and diagonally for the
+    Euclidean metric); the searches treat the graph as undirected. Built directly in CSR form.
+    """
+    n = free.shape[0]
+    index = np.arange(n * n).reshape(n, n)
+    steps = [(s, 1.0) for s in _SIDES]
+    if metric == "euclidean":
+        steps += [(s, np.sqrt(2.0)) for s in _DIAGONALS]
+    flat = free.ravel()
+    neighbours = np.stack([np.roll(index, (-di, -dj), axis=(0, 1)).ravel()
+                           for (di, dj), _ in steps], axis=1)
+    mask = flat[:, None] & flat[neighbours]
+    weights = np.broadcast_to([w for _, w in steps], mask.shape)[mask]
+    indptr = np.concatenate([[0], np.cumsum(mask.sum(axis=1))])
+    return csr_matrix((weights, neighbours[mask], indptr), shape=(n * n, n * n))
+
+
+def _entry_cell(cmap: CSpaceMap, free: np.ndarray, q: np.ndarray) -> int | None:
+    """Return the free cell (node index) nearest to ``q`` among its own and its 8 neighbours."""
+    n = cmap.resolution
+    i, j = cmap.cell_of(q)
+    centres = cell_centres(n)
+    best, best_d = None, np.inf
+    for di in (0, -1, 1):
+        for dj in (0, -1, 1):
+            a, b = (i + di) % n, (j + dj) % n
+            if free[a, b]:
+                d = np.hypot(*(np.angle(np.exp(1j * (np.array([centres[a], centres[b]]) - q)))))
+                if d < best_d:
+                    best, best_d = a * n + b, d
+    return best
+
+
+def _search(cmap: CSpaceMap, free: np.ndarray, metric: Metric) -> np.ndarray | None:
+    """Return the shortest path as configurations (K, 2), or None if the target is cut off."""
+    scene, n = cmap.scene, cmap.resolution
+    source = _entry_cell(cmap, free, scene.start.config)
+    sink = _entry_cell(cmap, free, scene.target.config)
+    if source is None or sink is None:
+        return None
+    graph = _graph(free, metric)
+    if metric == "l1":
+        _, pred = breadth_first_order(graph, source, directed=False, return_predecessors=True)
+    else:
+        _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+    if sink != source and pred[sink] < 0:
+        return None
+    nodes = [sink]
+    while nodes[-1] != source:
+        nodes.append(int(pred[nodes[-1]]))
+    nodes = np.array(nodes[::-1])
+    centres = cell_centres(n)
+    cells = np.stack([centres[nodes // n], centres[nodes % n]], axis=1)
+    path = unwrap_path(np.concatenate([scene.start.config[None], cells]))
+    end = path[-1] + np.angle(np.exp(1j * (scene.target.config - path[-1])))
+    return _drop_collinear(np.concatenate([path, end[None]]))
+
+
+def _drop_collinear(path: np.ndarray, max_segment: float = 1.0) -> np.ndarray:
+    """Remove samples in the middle of straight runs; the path's course is unchanged.
+
+    Runs are still broken every ``max_segment`` radians of arc length, so that consecutive
+    samples stay well under pi apart, as an unwrapped path requires.
+    """
+    if len(path) < 3:
+        return path
+    step = np.diff(path, axis=0)
+    length = np.linalg.norm(step, axis=1)
+    unit = step / np.maximum(length[:, None], 1e-300)
+    turn = np.abs(unit[1:] - unit[:-1]).max(axis=1) > 1e-9
+    milestone = np.diff(np.floor(np.cumsum(length) / max_segment)) > 0
+    keep = np.concatenate([[True], turn | milestone, [True]])
+    return path[keep]
+
+
+def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
+            max_growth: int = 2) -> PlanResult:
+    """Plan the shortest path on the C-space map; see the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+    resolution : int
+        Cells along each joint axis; the optimum is exact at this resolution.
+    metric : {"l1", "euclidean"}
+        The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, 8 neighbours).
+    max_growth : int
+        How many cells the obstacles may be grown by when a path fails the certified check.
+
+    Returns
+    -------
+    PlanResult
+        ``status`` ``"no_path"`` when start and target lie in different free components of the
+        exact map; ``details`` gives ``resolution``, ``metric`` and ``grown_cells``.
+    """
+    name = "optimal" if metric == "l1" else "optimal-euclidean"
+    start = time.perf_counter()
+    cmap = compute_cspace(scene, resolution)
+    checks = resolution * resolution
+    path = None
+    for grown in range(max_growth + 1):
+        free = ~_grow(cmap.occupied, grown)
+        path = _search(cmap, free, metric)
+        if path is None:
+            status = "no_path" if grown == 0 else "failed"
+            return finish(scene, name, status, None, time.perf_counter() - start, checks,
+                          resolution=resolution, metric=metric, grown_cells=grown)
+        if path_is_free(scene, path):
+            return finish(scene, name, "solved", path, time.perf_counter() - start, checks,
+                          resolution=resolution, metric=metric, grown_cells=grown)
+    return finish(scene, name, "failed", path, time.perf_counter() - start, checks,
+                  resolution=resolution, metric=metric, grown_cells=max_growth)

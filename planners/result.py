@@ -1,0 +1,83 @@
+"""The one result type that every planner returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from cspace_assist.collision import path_is_free
+from cspace_assist.scene import Scene
+from cspace_assist.torus import euclidean_length, path_length, unwrap_path
+
+__all__ = ["STATUSES", "PlanResult", "Status", "finish"]
+
+Status = Literal["solved", "no_path", "timeout", "failed"]
+STATUSES: tuple[str, ...] = ("solved", "no_path", "timeout", "failed")
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """What a planner did.
+
+    Parameters
+    ----------
+    planner : str
+        The planner's name, as given to `planners.plan`.
+    status : {"solved", "no_path", "timeout", "failed"}
+        ``"no_path"`` only from planners that can prove it (Bug1, the optimal reference);
+        sampling planners that find nothing within their time report ``"timeout"``.
+    path : ndarray, shape (N, 2)
+        Unwrapped configurations in radians, start first; shape (0, 2) without a path.
+    planning_time : float
+        Seconds spent planning (not counting the final certified check).
+    validity_checks : int
+        Collision queries the planner made (states, or sensor readings for Bug1).
+    valid : bool
+        Whether ``path`` passed the certified segment check
+        (`cspace_assist.collision.path_is_free`); False without a path.
+    path_length, euclidean_length : float
+        The paper's metric and the Euclidean length, radians; NaN without a path.
+    seed : int or None
+    details : dict
+        Planner-specific figures, e.g. ``raw_path_length`` before simplification.
+    """
+
+    planner: str
+    status: Status
+    path: np.ndarray
+    planning_time: float
+    validity_checks: int
+    valid: bool
+    path_length: float
+    euclidean_length: float
+    seed: int | None = None
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def succeeded(self) -> bool:
+        """Return whether the planner solved the task with a certified path."""
+        return self.status == "solved" and self.valid
+
+    def summary(self) -> str:
+        """Return one line: status, time, length, checks and validity."""
+        length = "-" if np.isnan(self.path_length) else f"{self.path_length:.3f} rad"
+        return (f"{self.planner}: {self.status}, {1000 * self.planning_time:.1f} ms, "
+                f"length {length}, {self.validity_checks} checks, "
+                f"{'valid' if self.valid else 'NOT valid'}")
+
+
+def finish(scene: Scene, planner: str, status: Status, path: np.ndarray | None,
+           planning_time: float, validity_checks: int, seed: int | None = None,
+           **details: Any) -> PlanResult:
+    """Build a `PlanResult`: unwrap the path, measure it and certify it against ``scene``."""
+    if path is None or len(path) == 0:
+        qs = np.empty((0, 2))
+        valid, length, euclid = False, float("nan"), float("nan")
+    else:
+        qs = unwrap_path(np.asarray(path, dtype=float))
+        valid = path_is_free(scene, qs)
+        length, euclid = path_length(qs), euclidean_length(qs)
+    return PlanResult(planner, status, qs, float(planning_time), int(validity_checks), valid,
+                      length, euclid, seed, details)
