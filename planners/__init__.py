@@ -1,6 +1,111 @@
-"""Motion planners compared against the operator: Bug1, OMPL's RRT and PRM, the optimum.
+"""Motion planners that the operator is compared with, behind one interface.
 
-This package is installed with cspace-assist; its planners are built in the planners issue.
+``plan(scene, name, ...)`` runs any of them and returns a `PlanResult`:
+
+- ``bug1``: Lumelsky and Stepanov's sensor-based Bug1 for a point on the C-space torus;
+- ``optimal`` (the paper's metric) and ``optimal-euclidean``: the shortest path on the map;
+- ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`.
+
+Every path is certified with `cspace_assist.collision.path_is_free` before it is called valid.
+No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
 """
 
-__all__: list[str] = []
+from __future__ import annotations
+
+import numpy as np
+
+from cspace_assist.collision import is_free
+from cspace_assist.errors import InputError
+from cspace_assist.scene import Scene
+from cspace_assist.torus import path_length, short_difference, unwrap_path
+
+from .bug1 import bug1
+from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
+from .optimal import optimal
+from .result import STATUSES, PlanResult, finish
+
+__all__ = [
+    "EXCLUDED_PLANNERS",
+    "OMPL_PLANNERS",
+    "PLANNERS",
+    "STATUSES",
+    "PlanResult",
+    "bug1",
+    "optimal",
+    "plan",
+]
+
+#: Every planner name `plan` takes, with a one-line description.
+PLANNERS: dict[str, str] = {
+    "bug1": "Bug1 on the torus, sensing only near its current configuration",
+    "optimal": "shortest path on the C-space map in the paper's metric (the reference)",
+    "optimal-euclidean": "shortest path on the C-space map in the Euclidean metric",
+    **{name: f"OMPL {cls}" for name, cls in OMPL_PLANNERS.items()},
+}
+
+
+def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool) -> PlanResult:
+    start, target = scene.start.config, scene.target.config
+    run = run_ompl(lambda q: is_free(scene, q), start, target, name, seed=seed,
+                   time_limit=time_limit, simplify=simplify)
+    elapsed = run.solve_time  # OMPL's convention: simplification is timed apart
+    if run.error is not None:
+        return finish(scene, name, "failed", None, elapsed, run.checks, seed, error=run.error)
+    if not run.exact:
+        status = "timeout" if run.solve_time >= 0.9 * time_limit else "failed"
+        return finish(scene, name, status, None, elapsed, run.checks, seed)
+
+    def anchored(path: np.ndarray) -> np.ndarray:
+        # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start.
+        qs = unwrap_path(np.concatenate([start[None], path[1:]]))
+        gap = short_difference(qs[-1], target)
+        return qs if not gap.any() else np.concatenate([qs, (qs[-1] + gap)[None]])
+
+    raw = anchored(run.raw)
+    details = {"raw_path_length": path_length(raw), "solve_time": run.solve_time,
+               "simplify_time": run.simplify_time, "simplified": run.simplified is not None}
+    if run.simplified is not None:
+        simplified = anchored(run.simplified)
+        details["simplified_path_length"] = path_length(simplified)
+        result = finish(scene, name, "solved", simplified, elapsed, run.checks, seed, **details)
+        if result.valid:
+            return result
+        details["repair"] = "the simplified path failed the certified check; the raw path is kept"
+    return finish(scene, name, "solved", raw, elapsed, run.checks, seed, **details)
+
+
+def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
+         simplify: bool = True, resolution: int = 512) -> PlanResult:
+    """Run the planner ``name`` on the scene's task.
+
+    Parameters
+    ----------
+    scene : Scene
+    name : str
+        A key of `PLANNERS`.
+    seed : int
+        For the sampling planners; Bug1 and the optimum are deterministic.
+    time_limit : float
+        Seconds; bounds every planner.
+    simplify : bool
+        Simplify OMPL paths (raw and simplified lengths are both in ``details``).
+    resolution : int
+        Map resolution of the optimum, and Bug1's step ``2 pi / resolution``.
+
+    Raises
+    ------
+    InputError
+        For an unknown planner name or a bad setting.
+    """
+    if name not in PLANNERS:
+        raise InputError(f"unknown planner {name!r}; the planners are: {', '.join(PLANNERS)}")
+    if seed < 0:
+        raise InputError(f"seed must be >= 0, got {seed}")
+    if not time_limit > 0:
+        raise InputError(f"time limit must be positive, got {time_limit}")
+    if name == "bug1":
+        return bug1(scene, resolution=resolution, time_limit=time_limit)
+    if name in ("optimal", "optimal-euclidean"):
+        metric = "l1" if name == "optimal" else "euclidean"
+        return optimal(scene, resolution=resolution, metric=metric)
+    return _ompl(scene, name, seed, time_limit, simplify)

@@ -1,0 +1,3 @@
+"""placeholder"""
+def bug1(scene, **kw):
+    raise NotImplementedError

@@ -1,0 +1,174 @@
+"""OMPL's sampling planners over SO2 x SO2: the only module that imports ``ompl``.
+
+C-space is a compound of two ``SO2StateSpace`` with unit weights, so OMPL's distance is the
+paper's metric. The adapter takes a plain validity function of a configuration and returns
+plain arrays; no OMPL type leaves this module.
+
+Reproducibility: OMPL seeds its random generators once per process, from a global seed that
+can only be set before the first sampler exists. Each run therefore happens in a forked child
+process that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans; the same seed
+gives the same path in any process and in any order. Planners that use the whole time limit (``rrtstar``, ``prmstar``) or grow their roadmap
+in a second thread (``prm``) still depend on timing: the same seed gives the same run only
+when they end for the same reason at the same point. Where ``fork`` is not available the run
+happens in-process and only the first run of the process is reproducible.
+
+OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
+report never reaches the terminal.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OmplRun", "run_ompl"]
+
+#: Planner name (lower case, as on the command line) -> OMPL class in ``ompl.geometric``.
+OMPL_PLANNERS: dict[str, str] = {
+    "rrt": "RRT",
+    "rrtconnect": "RRTConnect",
+    "prm": "PRM",
+    "rrtstar": "RRTstar",
+    "prmstar": "PRMstar",
+    "fmt": "FMT",
+    "bfmt": "BFMT",
+}
+
+#: OMPL planners left out, and why.
+EXCLUDED_PLANNERS: dict[str, str] = {
+    "informedrrtstar": "informed sampling needs a bounded real vector space; raises on SO2 x SO2",
+    "sorrtstar": "informed sampling; raises on SO2 x SO2",
+    "bitstar": "informed sampling; raises on SO2 x SO2",
+    "aorrtc": "informed sampling; raises on SO2 x SO2",
+    "kpiece1, bkpiece1, lbkpiece1": "need a projection evaluator; SO2 x SO2 has no default one",
+    "est, sbl, lazyprm": "no Python bindings in the ompl wheel",
+}
+
+#: Motion checks are sampled every this fraction of the space's extent (2pi here): about
+#: 0.031 rad, two and a half cells of a 512 x 512 map. Every path is certified afterwards.
+CHECK_RESOLUTION = 0.005
+
+
+@dataclass(frozen=True)
+class OmplRun:
+    """What one OMPL run returned, in plain arrays.
+
+    ``raw``: the solution path before simplification, shape (N, 2), wrapped to (-pi, pi];
+    ``simplified``: after ``simplifySolution`` (None when not asked for or unsolved);
+    ``exact``: whether OMPL reached the goal; ``solve_time`` and ``simplify_time`` in seconds
+    (simplification: ``reduceVertices`` then ``ropeShortcutPath``, both deterministic);
+    ``checks``: calls of the validity function; ``error``: a message if OMPL raised.
+    """
+
+    raw: np.ndarray
+    simplified: np.ndarray | None
+    exact: bool
+    solve_time: float
+    simplify_time: float
+    checks: int
+    error: str | None = None
+
+
+def _states(path: object) -> np.ndarray:
+    return np.array([[path.getState(i)[0].value, path.getState(i)[1].value]
+                     for i in range(path.getStateCount())], dtype=float).reshape(-1, 2)
+
+
+def _plan_here(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
+               planner: str, seed: int, time_limit: float, simplify: bool) -> OmplRun:
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(int(seed) + 1)
+    space = ob.CompoundStateSpace()
+    space.addSubspace(ob.SO2StateSpace(), 1.0)
+    space.addSubspace(ob.SO2StateSpace(), 1.0)
+    setup = og.SimpleSetup(space)
+    checks = 0
+
+    def checker(state: object) -> bool:
+        nonlocal checks
+        checks += 1
+        return bool(is_valid(np.array([state[0].value, state[1].value])))
+
+    setup.setStateValidityChecker(checker)
+    setup.getSpaceInformation().setStateValidityCheckingResolution(CHECK_RESOLUTION)
+    a, b = space.allocState(), space.allocState()
+    for state, q in ((a, start), (b, target)):
+        state[0].value, state[1].value = float(q[0]), float(q[1])
+        space.enforceBounds(state)
+    setup.setStartAndGoalStates(a, b)
+    setup.setPlanner(getattr(og, OMPL_PLANNERS[planner])(setup.getSpaceInformation()))
+    began = time.perf_counter()
+    setup.solve(float(time_limit))
+    solve_time = time.perf_counter() - began
+    exact = bool(setup.haveExactSolutionPath())
+    raw = _states(setup.getSolutionPath()) if exact else np.empty((0, 2))
+    simplified, simplify_time = None, 0.0
+    if exact and simplify:
+        began = time.perf_counter()
+        path = setup.getSolutionPath()
+        simplifier = setup.getPathSimplifier()
+        simplifier.reduceVertices(path)
+        simplifier.ropeShortcutPath(path)
+        simplify_time = time.perf_counter() - began
+        simplified = _states(path)
+    return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks)
+
+
+def _child(conn: object, *args: object) -> None:
+    try:
+        conn.send(_plan_here(*args))
+    except BaseException as exc:  # reported to the parent, which turns it into "failed"
+        conn.send(OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0,
+                          f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
+    finally:
+        conn.close()
+        os._exit(0)
+
+
+def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
+             planner: str, *, seed: int = 0, time_limit: float = 1.0,
+             simplify: bool = True) -> OmplRun:
+    """Plan from ``start`` to ``target`` with an OMPL planner; see the module docstring.
+
+    Parameters
+    ----------
+    is_valid : callable
+        Takes a configuration of shape (2,) (radians) and says whether it is free.
+    start, target : array_like, shape (2,)
+    planner : str
+        A key of `OMPL_PLANNERS`.
+    seed : int
+        Non-negative; the same seed gives the same run.
+    time_limit : float
+        Seconds for ``solve`` (simplification gets a tenth of it more, at least 0.05 s).
+    simplify : bool
+        Also run OMPL's path simplification.
+    """
+    if planner not in OMPL_PLANNERS:
+        raise KeyError(planner)
+    args = (is_valid, np.asarray(start, float), np.asarray(target, float), planner, seed,
+            time_limit, simplify)
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return _plan_here(*args)
+    context = multiprocessing.get_context("fork")
+    parent, child = context.Pipe(duplex=False)
+    process = context.Process(target=_child, args=(child, *args), daemon=True)
+    process.start()
+    child.close()
+    try:
+        outcome = parent.recv()
+    except EOFError:
+        outcome = OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0,
+                          f"the planning process died (exit code {process.exitcode})")
+    process.join()
+    return outcome
