@@ -91,9 +91,11 @@ def joints_from_config(arm: Arm, q: np.ndarray) -> np.ndarray:
     single = q.ndim == 1
     qs = check_configs(q)
     t1, t12 = qs[:, 0], qs[:, 0] + qs[:, 1]
-    elbow = arm.l1 * np.stack([np.cos(t1), np.sin(t1)], axis=-1)
-    tip = elbow + arm.l2 * np.stack([np.cos(t12), np.sin(t12)], axis=-1)
-    joints = np.stack([np.zeros_like(elbow), elbow, tip], axis=1)
+    joints = np.zeros((len(qs), 3, 2))
+    joints[:, 1, 0] = arm.l1 * np.cos(t1)
+    joints[:, 1, 1] = arm.l1 * np.sin(t1)
+    joints[:, 2, 0] = joints[:, 1, 0] + arm.l2 * np.cos(t12)
+    joints[:, 2, 1] = joints[:, 1, 1] + arm.l2 * np.sin(t12)
     return joints[0] if single else joints
 
 

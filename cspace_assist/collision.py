@@ -12,7 +12,7 @@ import math
 import numpy as np
 import shapely
 
-from .arm import joints_from_config
+from .arm import Arm, joints_from_config
 from .checks import check_config, check_configs
 from .errors import InputError
 from .scene import Scene
@@ -23,6 +23,7 @@ __all__ = [
     "clearance",
     "is_free",
     "link_clearances",
+    "motion_reach",
     "path_is_free",
     "segment_is_free",
     "segments_are_free",
@@ -93,8 +94,10 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
     if not scene.obstacles:
         out = np.full((len(joints), 2), np.inf)
     else:
-        links = shapely.linestrings(np.stack([joints[:, 0:2], joints[:, 1:3]], axis=1))
-        out = shapely.distance(links, scene.obstacle_union) - scene.arm.link_radius
+        # Segments shoulder-elbow and elbow-tip, shape (N, 2 links, 2 points, 2).
+        links = np.lib.stride_tricks.sliding_window_view(joints, 2, axis=1).transpose(0, 1, 3, 2)
+        out = shapely.distance(shapely.linestrings(links), scene.obstacle_union)
+        out -= scene.arm.link_radius
     return out[0] if single else out
 
 
@@ -102,6 +105,30 @@ def clearance(scene: Scene, q: np.ndarray) -> np.ndarray | float:
     """Return the arm's clearance: the smaller of `link_clearances`, a float or shape (N,)."""
     c = link_clearances(scene, q).min(axis=-1)
     return float(c) if np.ndim(c) == 0 else c
+
+
+def motion_reach(arm: Arm, clearances: np.ndarray, displacements: np.ndarray) -> np.ndarray:
+    """Return how much of a straight motion one configuration's clearance certifies.
+
+    Parameters
+    ----------
+    arm : Arm
+    clearances : ndarray, shape (K, 2)
+        `link_clearances` at a configuration on each motion.
+    displacements : ndarray, shape (K, 2)
+        Each motion's whole joint change ``b - a``, radians.
+
+    Returns
+    -------
+    ndarray, shape (K,)
+        ``r`` such that the arm stays at least ``CONTACT_MARGIN / 2`` clear on the part of the
+        motion within ``r`` (in units of the motion's parameter ``s`` in ``[0, 1]``) of that
+        configuration; ``inf`` for a motion that does not move. See `segments_are_free`.
+    """
+    d = np.abs(displacements)
+    bound = np.stack([arm.l1 * d[:, 0], (arm.l1 + arm.l2) * d[:, 0] + arm.l2 * d[:, 1]], axis=1)
+    with np.errstate(divide="ignore"):
+        return ((clearances - CONTACT_MARGIN / 2) / bound).min(axis=1)
 
 
 def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -136,18 +163,15 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     a, b = check_configs(starts), check_configs(ends)
     if a.shape != b.shape:
         raise InputError(f"starts and ends differ in shape: {a.shape} vs {b.shape}")
-    arm, margin = scene.arm, CONTACT_MARGIN
+    margin = CONTACT_MARGIN
     d = b - a
-    bound = np.stack([arm.l1 * np.abs(d[:, 0]),
-                      (arm.l1 + arm.l2) * np.abs(d[:, 0]) + arm.l2 * np.abs(d[:, 1])], axis=1)
     free = np.ones(len(a), dtype=bool)
     seg, s, reach = np.empty(0, dtype=int), np.empty(0), np.empty(0)
     new_seg, new_s = np.repeat(np.arange(len(a)), 2), np.tile([0.0, 1.0], len(a))
     for _ in range(_MAX_REFINEMENTS + 1):
         c = link_clearances(scene, a[new_seg] + new_s[:, None] * d[new_seg])
         free[new_seg[c.min(axis=1) < margin]] = False
-        with np.errstate(divide="ignore"):
-            new_reach = ((c - margin / 2) / bound[new_seg]).min(axis=1)
+        new_reach = motion_reach(scene.arm, c, d[new_seg])
         seg, s = np.concatenate([seg, new_seg]), np.concatenate([s, new_s])
         reach = np.concatenate([reach, new_reach])
         keep = free[seg]

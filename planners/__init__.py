@@ -19,9 +19,9 @@ from cspace_assist.errors import InputError
 from cspace_assist.scene import Scene
 from cspace_assist.torus import path_length, short_difference, unwrap_path
 
-from .bug1 import bug1
+from .bug import bug1
+from .grid_optimum import optimal
 from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
-from .optimal import optimal
 from .result import STATUSES, PlanResult, finish
 
 __all__ = [

@@ -7,9 +7,10 @@ plain arrays; no OMPL type leaves this module.
 Reproducibility: OMPL seeds its random generators once per process, from a global seed that
 can only be set before the first sampler exists. Each run therefore happens in a forked child
 process that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans; the same seed
-gives the same path in any process and in any order. Planners that use the whole time limit (``rrtstar``, ``prmstar``) or grow their roadmap
-in a second thread (``prm``) still depend on timing: the same seed gives the same run only
-when they end for the same reason at the same point. Where ``fork`` is not available the run
+gives the same path in any process and in any order. Planners that use the whole time limit
+(``rrtstar``, ``prmstar``) or grow their roadmap in a second thread (``prm``) still depend on
+timing: the same seed gives the same run only when they end for the same reason at the same
+point. Where ``fork`` is not available the run
 happens in-process and only the first run of the process is reproducible.
 
 OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak

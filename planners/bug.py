@@ -1,0 +1,486 @@
+"""Bug1 (Lumelsky and Stepanov) for a point moving on the C-space torus.
+
+Bug1 is sensor-based: it never reads the C-space map, it only asks whether configurations next
+to its current one are free (each question is counted). It moves along the straight line
+toward the target T; on a hit at H it turns left and follows the obstacle's boundary (the
+obstacle on its right) all the way round back to H, remembering the boundary point L closest to
+T; it goes to L by the shorter way along the boundary and leaves toward T (the paper, section
+3.2). It reports that T cannot be reached when the way from L toward T is blocked. Its path is
+at most ``D + 1.5 * sum(P)``: D the distance from S to T, P the perimeters of the obstacles
+met, all in the paper's metric.
+
+On the torus, Bug1 runs in the unwrapped plane, where T has a copy ``T + 2 pi k`` for every
+integer pair ``k``, and heads for one copy at a time, first the nearest:
+
+- The boundary is followed on a lattice of step ``h = 2 pi / M`` anchored at H, so the lattice
+  closes round the torus and every boundary walk returns to a state it has been in: the walk
+  always ends. A boundary that closes without winding round the torus is an ordinary closed
+  curve. One that winds round it by ``w = (w1, w2)`` (an obstacle that wraps the torus, such as
+  the band of theta1 that link 1 blocks) is, unwrapped, an endless curve repeating every
+  ``2 pi w``; one period tells all of it, and L is the point nearest T over all its periods.
+- When the way from L toward the current copy of T is blocked, that copy lies on the obstacle's
+  side of this boundary: inside it for a closed curve traced clockwise (every copy is then
+  enclosed by a copy of the curve, so no copy can be reached), outside it for a closed curve
+  traced counter-clockwise (Bug1 is shut in a pocket), to its right for an endless one. Bug1
+  then heads for the nearest copy of T that no boundary met so far shuts off, from the point of
+  this boundary nearest to it; when every copy near by is shut off, T cannot be reached.
+
+In a scene, the sensor (`SceneSensor`) calls a move free only when the certified segment
+check would accept it, so every move Bug1 makes is certified; the whole path is certified again
+at the end.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from cspace_assist.collision import (
+    link_clearances,
+    motion_reach,
+    segments_are_free,
+)
+from cspace_assist.scene import Scene
+from cspace_assist.torus import TWO_PI, path_length, torus_distance
+
+from .result import PlanResult, finish
+
+__all__ = ["Bug1Outcome", "PointSensor", "SceneSensor", "Sensor", "bug1", "bug1_path"]
+
+#: The eight lattice moves, counter-clockwise from +theta1.
+_MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)])
+_MOVE_UNITS = _MOVES / np.linalg.norm(_MOVES, axis=1, keepdims=True)
+#: Scan order relative to the last move: 90 degrees right first, then counter-clockwise.
+_SCAN = (-2, -1, 0, 1, 2, 3, 4, 5)
+_BATCH = 32
+
+
+class Sensor(Protocol):
+    """What Bug1 may ask: whether short moves from where it is are free.
+
+    ``queries`` counts the collision questions asked so far.
+    """
+
+    queries: int
+
+    def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
+        """Return the first of ``candidates`` (K, 2) reachable from ``p`` freely, or -1."""
+        ...
+
+    def first_blocked(self, points: np.ndarray) -> int:
+        """Return the first ``k`` whose move ``points[k] -> points[k + 1]`` is blocked, or -1."""
+        ...
+
+
+class PointSensor:
+    """A sensor from a plain validity function of configurations (K, 2) -> bool (K,).
+
+    A move counts as free when its end is free: the lattice step is the resolution.
+    """
+
+    def __init__(self, is_free: Callable[[np.ndarray], np.ndarray]):
+        self._is_free = is_free
+        self.queries = 0
+
+    def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
+        """Return the first candidate that is free, or -1."""
+        self.queries += len(candidates)
+        free = np.flatnonzero(np.asarray(self._is_free(candidates), dtype=bool))
+        return int(free[0]) if len(free) else -1
+
+    def first_blocked(self, points: np.ndarray) -> int:
+        """Return the first ``k`` with ``points[k + 1]`` not free, or -1."""
+        self.queries += len(points) - 1
+        blocked = np.flatnonzero(~np.asarray(self._is_free(points[1:]), dtype=bool))
+        return int(blocked[0]) if len(blocked) else -1
+
+
+class SceneSensor:
+    """The sensor of a scene: a move is free only when the certified check would accept it.
+
+    It reads the clearance of each configuration it is asked about (one query each, cached).
+    A move ``a -> b`` is certified at once when the two end clearances cover it, by the bound of
+    `cspace_assist.collision.segments_are_free`; when they do not but both ends are clear, the
+    move gets the full certified check (one more query).
+    """
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.queries = 0
+        self._clearance: dict[tuple[float, float], np.ndarray] = {}
+
+    def _clearances(self, qs: np.ndarray) -> np.ndarray:
+        keys = [(float(a), float(b)) for a, b in qs]
+        missing = [k for k in dict.fromkeys(keys) if k not in self._clearance]
+        if missing:
+            self.queries += len(missing)
+            for k, c in zip(missing, link_clearances(self.scene, np.array(missing)), strict=True):
+                self._clearance[k] = c
+        return np.array([self._clearance[k] for k in keys])
+
+    def _moves(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return the masks (certified, unsure) of moves a -> b, each of shape (K,).
+
+        A move is certified when its end clearances cover it
+        (`cspace_assist.collision.motion_reach`). It is "unsure", and worth the full check,
+        when both ends are clear and the end is at least a quarter of the move's reach from
+        contact; a move ending closer than that is refused unchecked, which keeps Bug1 a
+        fraction of a step off the boundary instead of grazing it.
+        """
+        arm = self.scene.arm
+        ca, cb = self._clearances(a), self._clearances(b)
+        d = b - a
+        ra, rb = motion_reach(arm, ca, d), motion_reach(arm, cb, d)
+        clear = (ra >= 0.25) & (rb >= 0.25)
+        certified = clear & (ra + rb >= 1.0 + 1e-9)
+        return certified, clear & ~certified
+
+    def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
+        """Return the first candidate reachable from ``p`` by a certified move, or -1.
+
+        The unsure moves before the first certified one get the full check in one batch.
+        """
+        starts = np.broadcast_to(p, candidates.shape)
+        certified, unsure = self._moves(starts, candidates)
+        first = int(np.argmax(certified)) if certified.any() else len(candidates)
+        ask = np.flatnonzero(unsure[:first])
+        if len(ask):
+            self.queries += len(ask)
+            certified[ask] = segments_are_free(self.scene, starts[ask], candidates[ask])
+        free = np.flatnonzero(certified)
+        return int(free[0]) if len(free) else -1
+
+    def first_blocked(self, points: np.ndarray) -> int:
+        """Return the first ``k`` whose move is not certified free, or -1."""
+        certified, unsure = self._moves(points[:-1], points[1:])
+        ask = np.flatnonzero(unsure)
+        if len(ask):
+            self.queries += len(ask)
+            certified[ask] = segments_are_free(self.scene, points[:-1][ask], points[1:][ask])
+        blocked = np.flatnonzero(~certified)
+        return int(blocked[0]) if len(blocked) else -1
+
+
+@dataclass
+class _Boundary:
+    """One boundary met: a closed curve, or one period of an endless one.
+
+    ``points``: the cycle walked, (K + 1, 2), ``points[-1] = points[0] + period``; ``period``:
+    ``2 pi w`` (zero for a closed curve); ``perimeter``: the cycle's length in the paper's metric.
+    """
+
+    points: np.ndarray
+    period: np.ndarray
+
+    @property
+    def closed(self) -> bool:
+        return not self.period.any()
+
+    @property
+    def winding(self) -> tuple[int, int]:
+        w = np.round(self.period / TWO_PI).astype(int)
+        return int(w[0]), int(w[1])
+
+    @property
+    def perimeter(self) -> float:
+        return float(_arc(self.points)[-1])
+
+    def position(self, s: int) -> np.ndarray:
+        """Return the point ``s`` steps along the curve from ``points[0]`` (any integer ``s``)."""
+        turns, i = divmod(s, len(self.points) - 1)
+        return self.points[i] + turns * self.period
+
+    def arc_at(self, s: int) -> float:
+        """Return the length along the curve from ``points[0]`` to step ``s`` (signed)."""
+        arc = _arc(self.points)
+        turns, i = divmod(s, len(self.points) - 1)
+        return float(turns * arc[-1] + arc[i])
+
+    def shuts_off(self, x: np.ndarray) -> bool:
+        """Return whether ``x`` lies on the obstacle's side of this boundary (see module)."""
+        pts = self.points[:-1]
+        if self.closed:
+            inside = _winding_number(pts, x) != 0
+            clockwise = _signed_area(pts) < 0
+            return inside if clockwise else not inside
+        # The endless curve over three periods, closed far off to its right; x moved by whole
+        # periods next to the middle one. Inside that polygon means right of the curve.
+        along = self.period / (self.period @ self.period)
+        x = x - np.round((x - pts.mean(axis=0)) @ along) * self.period
+        curve = np.concatenate([pts - self.period, pts, pts + self.period,
+                                pts[:1] + 2 * self.period])
+        right = np.array([self.period[1], -self.period[0]]) / np.linalg.norm(self.period)
+        far = 100.0 * right
+        polygon = np.concatenate([curve, [curve[-1] + far, curve[0] + far]])
+        return _winding_number(polygon, x) != 0
+
+
+def _winding_number(polygon: np.ndarray, x: np.ndarray) -> int:
+    """Winding number of the closed polygon (K, 2) round the point ``x``."""
+    angles = np.arctan2(polygon[:, 1] - x[1], polygon[:, 0] - x[0])
+    turn = np.diff(np.concatenate([angles, angles[:1]]))
+    return int(np.round((np.mod(turn + np.pi, TWO_PI) - np.pi).sum() / TWO_PI))
+
+
+def _signed_area(polygon: np.ndarray) -> float:
+    x, y = polygon[:, 0], polygon[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+@dataclass
+class Bug1Outcome:
+    """The raw outcome of `bug1_path`: status, the path (N, 2) and the boundaries met."""
+
+    status: str
+    path: np.ndarray
+    boundaries: list[_Boundary]
+    target_switches: int
+    message: str = ""
+
+
+class _Budget:
+    def __init__(self, deadline: float, max_steps: int):
+        self.deadline, self.max_steps, self.steps = deadline, max_steps, 0
+
+    def spend(self, n: int = 1) -> str | None:
+        self.steps += n
+        if self.steps > self.max_steps:
+            return "failed"
+        if self.steps % 256 < n and time.perf_counter() > self.deadline:
+            return "timeout"
+        return None
+
+
+def _walk_line(sensor: Sensor, p: np.ndarray, d: np.ndarray,
+               step: float) -> tuple[list[np.ndarray], bool]:
+    """Walk from ``p`` along displacement ``d`` until blocked; return the points and success."""
+    n = max(1, math.ceil(np.abs(d).max() / step))
+    points: list[np.ndarray] = []
+    for first in range(1, n + 1, _BATCH):
+        ks = np.arange(first - 1, min(first + _BATCH, n + 1))
+        qs = p + d * (ks / n)[:, None]
+        qs[0] = points[-1] if points else p
+        blocked = sensor.first_blocked(qs)
+        if blocked >= 0:
+            points.extend(qs[1: blocked + 1])
+            return points, False
+        points.extend(qs[1:])
+    return points, True
+
+
+def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step: float,
+                     budget: _Budget) -> tuple[np.ndarray, int, str | None]:
+    """Follow the boundary from ``hit`` with the obstacle on the right, until the walk repeats.
+
+    Returns the walked points (K, 2) unwrapped (``points[0]`` is the hit point), the index ``j``
+    at which the walk closed (``points[-1]`` is ``points[j]`` modulo 2pi), and a status:
+    None, ``"enclosed"`` (no free move at all) or the budget's.
+    """
+    m = round(TWO_PI / step)
+
+    def first_free(a: int, b: int, moves: list[int]) -> int:
+        """Return the first of ``moves`` (direction indices) free from cell (a, b), or -1."""
+        here = hit + step * np.array([a, b], dtype=float)
+        ends = hit + step * (np.array([a, b]) + _MOVES[moves]).astype(float)
+        i = sensor.first_free(here, ends)
+        return moves[i] if i >= 0 else -1
+
+    k0 = int(np.argmax(_MOVE_UNITS @ heading))
+    # Turn left from the blocked heading: the first free move counter-clockwise from it.
+    k = first_free(0, 0, [(k0 + i) % 8 for i in range(8)])
+    if k < 0:
+        return hit[None, :], 0, "enclosed"
+    a = b = 0
+    cells = [(0, 0)]
+    seen: dict[tuple[int, int, int], int] = {}
+    while True:
+        a, b = a + int(_MOVES[k][0]), b + int(_MOVES[k][1])
+        cells.append((a, b))
+        state = (a % m, b % m, k)
+        if state in seen:
+            return hit + step * np.array(cells, dtype=float), seen[state], None
+        seen[state] = len(cells) - 1
+        stop = budget.spend()
+        if stop:
+            return hit + step * np.array(cells, dtype=float), len(cells) - 1, stop
+        k = first_free(a, b, [(k + s) % 8 for s in _SCAN])
+        if k < 0:
+            return hit + step * np.array(cells, dtype=float), len(cells) - 1, "enclosed"
+
+
+def _arc(points: np.ndarray) -> np.ndarray:
+    """Cumulative length of a walk in the paper's metric, shape (K,)."""
+    return np.concatenate([[0.0], np.cumsum(np.abs(np.diff(points, axis=0)).sum(axis=1))])
+
+
+def _travel(boundary: _Boundary, s_from: int, s_to: int) -> list[np.ndarray]:
+    """Return the points along the boundary from step ``s_from`` (excluded) to ``s_to``."""
+    direction = 1 if s_to >= s_from else -1
+    return [boundary.position(s) for s in range(s_from + direction, s_to + direction, direction)]
+
+
+def _short(p: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Return the short way from ``p`` to the target, each joint in ``[-pi, pi)``."""
+    return np.mod(target - p + np.pi, TWO_PI) - np.pi
+
+
+def _copy_key(x: np.ndarray, target: np.ndarray) -> tuple[int, int]:
+    """Which copy ``target + 2 pi k`` of the target ``x`` is: the integer pair ``k``."""
+    k = np.round((x - target) / TWO_PI).astype(int)
+    return int(k[0]), int(k[1])
+
+
+def _is_open(key: tuple[int, int], target: np.ndarray, boundaries: list[_Boundary],
+             shut: set[tuple[int, int]], opened: dict[tuple[tuple[int, int], int], bool]) -> bool:
+    """Whether the copy ``key`` of the target is shut off by no boundary met so far."""
+    if key in shut:
+        return False
+    cached = opened.get((key, len(boundaries)))
+    if cached is None:
+        x = target + TWO_PI * np.array(key)
+        cached = not any(b.shuts_off(x) for b in boundaries)
+        opened[(key, len(boundaries))] = cached
+    return cached
+
+
+def _leave_point(boundary: _Boundary, target: np.ndarray,
+                 is_open: Callable[[tuple[int, int]], bool]) -> tuple[int, np.ndarray] | None:
+    """Return the step of the boundary nearest to an open copy of the target, and that copy.
+
+    Looks at the curve's points (one period) and, for each, the nine copies round its nearest
+    one; None when all of those are shut off.
+    """
+    pts = boundary.points[:-1]
+    nearest = pts + _short(pts, target)
+    shifts = TWO_PI * np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)])
+    copies = nearest[:, None, :] + shifts[None, :, :]
+    dist = np.abs(copies - pts[:, None, :]).sum(axis=2)
+    for flat in np.argsort(dist, axis=None, kind="stable"):
+        step, shift = divmod(int(flat), len(shifts))
+        if is_open(_copy_key(copies[step, shift], target)):
+            return step, copies[step, shift]
+    return None
+
+
+def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: float,
+              time_limit: float = 10.0, max_steps: int = 2_000_000) -> Bug1Outcome:
+    """Run Bug1 from ``start`` to ``target`` with a sensor; see the module docstring.
+
+    Parameters
+    ----------
+    sensor : Sensor
+        The only source of knowledge about obstacles.
+    start, target : ndarray, shape (2,)
+        Configurations in radians.
+    step : float
+        Lattice step, radians; ``2 pi / step`` must be an integer.
+    time_limit : float
+        Seconds before Bug1 gives up with ``"timeout"``.
+    max_steps : int
+        Moves before Bug1 gives up with ``"failed"``.
+
+    Returns
+    -------
+    Bug1Outcome
+        ``path`` is unwrapped, start first; it ends on a copy of the target when
+        ``status == "solved"``.
+    """
+    m = TWO_PI / step
+    if abs(m - round(m)) > 1e-9:
+        raise ValueError(f"2 pi / step must be an integer, got {m}")
+    budget = _Budget(time.perf_counter() + time_limit, max_steps)
+    path = [np.asarray(start, dtype=float)]
+    boundaries: list[_Boundary] = []
+    target = np.asarray(target, dtype=float)
+    goal = path[0] + _short(path[0], target)
+    shut: set[tuple[int, int]] = set()
+    opened: dict[tuple[tuple[int, int], int], bool] = {}
+    goal_key = _copy_key(goal, target)
+    switches = 0
+
+    def outcome(status: str, message: str = "") -> Bug1Outcome:
+        return Bug1Outcome(status, np.array(path), boundaries, switches, message)
+
+    while True:
+        points, arrived = _walk_line(sensor, path[-1], goal - path[-1], step)
+        path.extend(points)
+        if arrived:
+            return outcome("solved")
+        stop = budget.spend(len(points))
+        if stop:
+            return outcome(stop, "budget spent on a line")
+        heading = goal - path[-1]
+        walk, j, stop = _follow_boundary(sensor, path[-1], heading / np.abs(heading).max(),
+                                         step, budget)
+        if stop == "enclosed":
+            return outcome("no_path", "no free move from the hit point")
+        path.extend(walk[1:])
+        if stop:
+            return outcome(stop, "budget spent on a boundary")
+        cycle = walk[j:]
+        boundary = _Boundary(cycle, cycle[-1] - cycle[0])
+        boundaries.append(boundary)
+        here = len(cycle) - 1  # the walk ended one period on: step K of the curve
+        while True:
+            choice = _leave_point(boundary, target, lambda k: _is_open(k, target, boundaries,
+                                                                         shut, opened))
+            if choice is None:
+                return outcome("no_path", "every copy of the target near by is shut off")
+            leave, goal = choice
+            # The shorter way along the boundary: to this point, or to it one turn on or back.
+            k = len(cycle) - 1
+            turns = min(range(here // k - 1, here // k + 2),
+                        key=lambda j: abs(boundary.arc_at(leave + j * k) - boundary.arc_at(here)))
+            leave, goal = leave + turns * k, goal + turns * boundary.period
+            if _copy_key(goal, target) != goal_key:
+                goal_key = _copy_key(goal, target)
+                switches += 1
+            path.extend(_travel(boundary, here, leave))
+            here = leave
+            d = goal - path[-1]
+            first = path[-1] + d * (step / np.abs(d).max()) if d.any() else path[-1]
+            if not d.any() or sensor.first_free(path[-1], first[None]) == 0:
+                break
+            # Blocked toward this copy: by Bug1's argument it lies on the obstacle's side.
+            shut.add(_copy_key(goal, target))
+            stop = budget.spend()
+            if stop:
+                return outcome(stop, "budget spent choosing a copy of the target")
+
+def bug1(scene: Scene, *, resolution: int = 512, time_limit: float = 10.0) -> PlanResult:
+    """Run Bug1 on the scene's task with lattice step ``2 pi / resolution``.
+
+    Returns
+    -------
+    PlanResult
+        ``validity_checks`` counts the sensor's answers; ``details`` gives the step, the
+        number of obstacles met with their perimeters and windings, how often Bug1 switched to
+        another copy of the target (the bound holds while it heads for one), and the bound
+        ``D + 1.5 * sum(perimeters)`` in the paper's metric.
+    """
+    step = TWO_PI / resolution
+    sensor = SceneSensor(scene)
+    began = time.perf_counter()
+    outcome = bug1_path(sensor, scene.start.config, scene.target.config, step=step,
+                        time_limit=time_limit)
+    elapsed = time.perf_counter() - began
+    perimeters = [b.perimeter for b in outcome.boundaries]
+    distance = float(torus_distance(scene.start.config, scene.target.config))
+    details = {
+        "step": step,
+        "obstacles_met": len(outcome.boundaries),
+        "perimeters": perimeters,
+        "windings": [b.winding for b in outcome.boundaries],
+        "target_switches": outcome.target_switches,
+        "bound": distance + 1.5 * sum(perimeters),
+        "walked_length": path_length(outcome.path) if len(outcome.path) > 1 else 0.0,
+    }
+    if outcome.message:
+        details["message"] = outcome.message
+    path = outcome.path if outcome.status == "solved" else None
+    return finish(scene, "bug1", outcome.status, path, elapsed, sensor.queries, **details)

@@ -1,3 +1,0 @@
-"""placeholder"""
-def bug1(scene, **kw):
-    raise NotImplementedError
