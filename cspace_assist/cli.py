@@ -198,3 +198,70 @@ def cspace(
         typer.echo(f"error: {out}: cannot write: {exc.strerror or exc}", err=True)
         raise typer.Exit(2) from None
     console.print(f"wrote {out}")
+
+
+def _print_planners() -> None:
+    from planners import EXCLUDED_PLANNERS, PLANNERS
+
+    table = Table("planner", "what it is", title="Planners (--planner NAME)")
+    for name, text in PLANNERS.items():
+        table.add_row(name, text)
+    console.print(table)
+    console.print("Left out: " + "; ".join(f"{k} ({v})" for k, v in EXCLUDED_PLANNERS.items()))
+
+
+@app.command("plan")
+def plan_command(
+    scene: SceneArg,
+    planner: Annotated[str, typer.Option("--planner", "-p",
+                                         help="A planner name, or 'list' to list them.")],
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", help="Where to write the path: FILE.json or FILE.csv.")] = None,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the sampling planners.")] = 0,
+    time_limit: Annotated[float, typer.Option(min=0.001, help="Seconds for the planner.")] = 1.0,
+    simplify: Annotated[bool, typer.Option(help="Simplify OMPL paths.")] = True,
+    resolution: Annotated[int, typer.Option(min=16, help="Map resolution of the optimum and "
+                                                          "Bug1's step 2pi/N.")] = 512,
+) -> None:
+    """Run one planner on a scene's task, print a summary and export the path.
+
+    Exit 0 when solved with a certified path, 1 when there is no path or the path fails the
+    certified check (then nothing is written), 2 for bad input.
+    """
+    if planner == "list":
+        _print_planners()
+        return
+    if out is None:
+        typer.echo("error: --out is required (FILE.json or FILE.csv)", err=True)
+        raise typer.Exit(2)
+    if out.suffix.lower() not in (".json", ".csv"):
+        typer.echo(f"error: {out}: --out must end in .json or .csv", err=True)
+        raise typer.Exit(2)
+    _check_out_folder(out)
+    from planners import plan
+
+    from .path_io import write_path
+    from .torus import path_length
+
+    with user_errors():
+        loaded = load_scene(scene)
+        result = plan(loaded, planner, seed=seed, time_limit=time_limit, simplify=simplify,
+                      resolution=resolution)
+    console.print(result.summary())
+    if not result.succeeded:
+        reason = {"no_path": "no path exists", "timeout": "no path found in time",
+                  "failed": "the planner failed"}.get(result.status, "the path is not certified")
+        if result.status == "solved":
+            reason = "the path failed the certified check"
+        console.print(f"{reason}; nothing written")
+        raise typer.Exit(1)
+    # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric.
+    t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(result.path, axis=0)).sum(axis=1))])
+    with user_errors():
+        write_path(out, loaded, result.path, t, source=planner, extra_metrics={
+            "planning_time_s": result.planning_time, "validity_checks": result.validity_checks,
+            "status": result.status, "seed": result.seed,
+        })
+    console.print(f"wrote {out} ({len(result.path)} samples, "
+                  f"{path_length(result.path):.3f} rad)")
+

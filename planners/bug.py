@@ -19,9 +19,9 @@ integer pair ``k``, and heads for one copy at a time, first the nearest:
   the band of theta1 that link 1 blocks) is, unwrapped, an endless curve repeating every
   ``2 pi w``; one period tells all of it, and L is the point nearest T over all its periods.
 - When the way from L toward the current copy of T is blocked, that copy lies on the obstacle's
-  side of this boundary: inside it for a closed curve traced clockwise (every copy is then
-  enclosed by a copy of the curve, so no copy can be reached), outside it for a closed curve
-  traced counter-clockwise (Bug1 is shut in a pocket), to its right for an endless one. Bug1
+  side of this boundary: inside it for a closed curve traced clockwise (then every copy is
+  inside a copy of the curve, and none can be reached), outside it for a closed curve traced
+  counter-clockwise (Bug1 is shut in a pocket), to its right for an endless one. Bug1
   then heads for the nearest copy of T that no boundary met so far shuts off, from the point of
   this boundary nearest to it; when every copy near by is shut off, T cannot be reached.
 
@@ -205,9 +205,14 @@ class _Boundary:
         """Return whether ``x`` lies on the obstacle's side of this boundary (see module)."""
         pts = self.points[:-1]
         if self.closed:
-            inside = _winding_number(pts, x) != 0
-            clockwise = _signed_area(pts) < 0
-            return inside if clockwise else not inside
+            if _signed_area(pts) >= 0:  # counter-clockwise: Bug1 is shut in, x must be inside
+                return _winding_number(pts, x) == 0
+            # Clockwise round an obstacle: a copy of x inside any copy of the curve means that
+            # every copy of x is inside a copy of the curve.
+            lo = np.floor((pts.min(axis=0) - x) / TWO_PI).astype(int)
+            hi = np.ceil((pts.max(axis=0) - x) / TWO_PI).astype(int)
+            return any(_winding_number(pts, x + TWO_PI * np.array([i, j])) != 0
+                       for i in range(lo[0], hi[0] + 1) for j in range(lo[1], hi[1] + 1))
         # The endless curve over three periods, closed far off to its right; x moved by whole
         # periods next to the middle one. Inside that polygon means right of the curve.
         along = self.period / (self.period @ self.period)

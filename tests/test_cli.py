@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 
 from cspace_assist import compute_cspace, load_scene
 from cspace_assist.cli import app
+from cspace_assist.path_io import read_path
 from cspace_assist.scene_io import read_scene
 
 runner = CliRunner()
@@ -125,3 +126,48 @@ def test_installed_command_works_from_another_folder(tmp_path):
     assert "4 W-space obstacles, 1 virtual obstacle," in proc.stdout
     assert out.stat().st_size > 10_000
     assert proc.stderr == ""
+
+
+@pytest.mark.parametrize("planner", ["bug1", "rrtconnect", "optimal"])
+def test_plan_writes_a_certified_path(tmp_path, planner):
+    out = tmp_path / "p.json"
+    result = run("plan", "paper-fig3", "--planner", planner, "--out", out)
+    assert result.exit_code == 0, result.output
+    assert f"{planner}: solved" in result.stdout and "valid" in result.stdout
+    record = read_path(out)
+    assert record.source == planner and record.metrics["valid"] is True
+    assert record.metrics["status"] == "solved"
+    from cspace_assist import path_is_free
+
+    assert path_is_free(record.scene, record.theta)
+
+
+def test_plan_csv_and_planner_list(tmp_path):
+    assert run("plan", "open", "--planner", "optimal", "--out", tmp_path / "p.csv").exit_code == 0
+    assert (tmp_path / "p.csv").read_text().startswith("t,theta1,theta2,x,y")
+    listing = run("plan", "open", "--planner", "list")
+    assert listing.exit_code == 0 and "rrtconnect" in listing.stdout and "bitstar" in listing.stdout
+
+
+@pytest.mark.parametrize("planner", ["bug1", "optimal"])
+def test_plan_on_the_no_path_scene_exits_1_and_writes_nothing(tmp_path, planner):
+    result = run("plan", "no-path", "--planner", planner, "--out", tmp_path / "p.json")
+    assert result.exit_code == 1
+    assert "no path exists; nothing written" in result.stdout
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_plan_bad_usage(tmp_path):
+    result = run("plan", "open", "--planner", "astar", "--out", tmp_path / "p.json")
+    assert result.exit_code == 2 and "unknown planner 'astar'" in result.stderr
+    assert run("plan", "open", "--planner", "rrt").exit_code == 2  # no --out
+    assert run("plan", "open", "--planner", "rrt", "--out", tmp_path / "p.txt").exit_code == 2
+
+
+def test_plan_from_the_command_line_prints_no_ompl_noise(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "cspace_assist", "plan", "paper-fig3",
+                           "--planner", "rrtconnect", "--out", str(tmp_path / "p.json")],
+                          cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert "Info:" not in proc.stdout and "leaked" not in proc.stdout

@@ -1,0 +1,189 @@
+import numpy as np
+import pytest
+import shapely
+from shapely import affinity
+from shapely.geometry import box
+
+from cspace_assist import load_scene, read_path, write_path
+from cspace_assist.collision import are_free, path_is_free
+from cspace_assist.errors import InputError
+from cspace_assist.torus import TWO_PI, path_length, short_difference, torus_distance, wrap
+from planners import PLANNERS, plan
+from planners.bug import PointSensor, bug1_path
+from planners.result import finish
+
+from common import arm_body, make_scene
+
+STEP = TWO_PI / 256
+
+
+def dense_shapely_free(scene, path, per_segment=200):
+    """Independent oracle: shapely on every obstacle at dense samples of every segment."""
+    s = np.linspace(0.0, 1.0, per_segment)[:, None]
+    samples = np.concatenate([a + s * (b - a) for a, b in zip(path[:-1], path[1:], strict=True)])
+    bodies = [arm_body(scene.arm, q) for q in samples]
+    return not any(body.intersects(g) for body in bodies for g in scene.obstacles)
+
+
+def ends_at(path, q):
+    return np.allclose(short_difference(path[-1], q), 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["bug1", "rrt", "rrtconnect", "prm", "optimal"])
+def test_each_planner_solves_paper_fig3_with_a_path_shapely_accepts(name):
+    scene = load_scene("paper-fig3")
+    result = plan(scene, name, seed=1, time_limit=2.0)
+    assert result.status == "solved" and result.valid, result.summary()
+    path = result.path
+    assert np.allclose(path[0], scene.start.config) and ends_at(path, scene.target.config)
+    assert np.abs(np.diff(path, axis=0)).max() < np.pi  # unwrapped: no jumps
+    assert result.path_length == pytest.approx(path_length(path))
+    assert result.validity_checks > 0 and result.planning_time > 0
+    assert dense_shapely_free(scene, path, per_segment=40 if name == "bug1" else 400)
+
+
+def test_optimal_is_no_longer_than_any_planner():
+    scene = load_scene("paper-fig3")
+    best = plan(scene, "optimal").path_length
+    for name in ("bug1", "rrtconnect", "prm"):
+        assert plan(scene, name, seed=0).path_length >= best * (1 - 1e-6)
+    # Breadth-first search is exact on the map: a finer map can only be shorter by the cells.
+    assert plan(scene, "optimal", resolution=1024).path_length == pytest.approx(best, rel=0.05)
+
+
+def test_no_path_scene():
+    scene = load_scene("no-path")
+    assert plan(scene, "bug1").status == "no_path"
+    assert plan(scene, "optimal").status == "no_path"
+    timed_out = plan(scene, "rrtconnect", time_limit=0.2)
+    assert timed_out.status == "timeout" and not timed_out.valid and len(timed_out.path) == 0
+
+
+def test_seeds_make_ompl_runs_reproducible():
+    scene = load_scene("cluttered")
+    a = plan(scene, "rrtconnect", seed=7)
+    b = plan(scene, "rrtconnect", seed=7)
+    c = plan(scene, "rrtconnect", seed=8)
+    np.testing.assert_array_equal(a.path, b.path)
+    assert a.validity_checks == b.validity_checks
+    assert c.path.shape != a.path.shape or not np.array_equal(c.path, a.path)
+
+
+def test_ompl_paths_across_theta_pi_are_unwrapped(tmp_path):
+    # OMPL wraps states to (-pi, pi]; the straight way from 2.9 to 3.4 crosses pi.
+    scene = make_scene([box(2.5, 2.5, 3.0, 3.0)], start=(2.9, 0.3), target=(3.4, 0.5))
+    result = plan(scene, "rrtconnect", seed=0)
+    assert result.succeeded
+    assert np.abs(np.diff(result.path, axis=0)).max() < 1.0
+    assert result.path[:, 0].max() > np.pi
+    write_path(tmp_path / "p.json", scene, result.path, source="rrtconnect")
+    back = read_path(tmp_path / "p.json")  # the reader rejects jumps
+    np.testing.assert_array_equal(back.theta, result.path)
+
+
+def test_the_certified_recheck_catches_a_grazing_path():
+    post = box(1.2, 0.3, 1.4, 0.5)
+    scene = make_scene([post], start=(0.0, 0.0), target=(0.5, 0.0))
+    touch = np.arctan2(0.3, 1.4)  # the stretched arm touches the post's corner here
+    grazing = np.array([[0.0, 0.0], [touch, 0.0], [0.5, 0.0]])
+    assert are_free(scene, grazing[[0, 2]]).all()
+    result = finish(scene, "test", "solved", grazing, 0.0, 0)
+    assert not result.valid and not result.succeeded
+
+
+def test_no_planner_calls_a_path_valid_that_crosses_a_sliver():
+    # A sliver 0.0005 wide that OMPL's sampled motion checks step over; S and T on either side.
+    sliver = affinity.rotate(shapely.box(0.3, 0.0, 1.9, 0.0005), 0.6, origin=(0, 0),
+                             use_radians=True)
+    scene = make_scene([sliver], start=(0.3, 0.0), target=(0.9, 0.0))
+    for name in ("rrtconnect", "rrt", "prm"):
+        for seed in range(3):
+            result = plan(scene, name, seed=seed, time_limit=0.5)
+            if result.valid:
+                assert dense_shapely_free(scene, result.path, per_segment=5000)
+
+
+def test_unknown_planner_and_bad_settings():
+    scene = load_scene("open")
+    with pytest.raises(InputError, match="unknown planner 'astar'"):
+        plan(scene, "astar")
+    with pytest.raises(InputError, match="seed"):
+        plan(scene, "rrt", seed=-1)
+    with pytest.raises(InputError, match="time limit"):
+        plan(scene, "rrt", time_limit=0)
+    assert {"bug1", "rrt", "rrtconnect", "prm", "optimal"} <= set(PLANNERS)
+
+
+# Bug1 on the torus, with obstacles given directly in C-space through a plain validity function.
+
+def band(lo, hi):
+    """theta1 in [lo, hi] blocked for every theta2: what link 1 does at a post."""
+    return lambda q: (wrap(q[:, 0]) >= lo) & (wrap(q[:, 0]) <= hi)
+
+
+def run(blocked, start, target, **kwargs):
+    sensor = PointSensor(lambda qs: ~blocked(np.atleast_2d(qs)))
+    out = bug1_path(sensor, np.array(start, float), np.array(target, float), step=STEP,
+                    time_limit=10.0, **kwargs)
+    return out, sensor
+
+
+def test_bug1_goes_round_a_band_that_blocks_the_short_way():
+    out, sensor = run(band(2.0, 3.0), (1.5, 1.0), (3.5, 1.2))
+    assert out.status == "solved"
+    assert ends_at(out.path, np.array([3.5, 1.2]))
+    assert out.path[-1, 0] < 1.5  # it went the long way, down through theta1 = 0
+    assert not band(2.0, 3.0)(out.path).any()
+    assert out.boundaries[0].winding in ((0, 1), (0, -1))
+    assert sensor.queries > 0
+
+
+def test_bug1_reports_no_path_between_two_bands():
+    blocked = lambda q: band(1.0, 1.5)(q) | band(4.0, 4.5)(q)  # noqa: E731
+    out, _ = run(blocked, (2.5, 1.0), (5.5, 3.0))
+    assert out.status == "no_path"
+    assert len(out.boundaries) >= 2
+
+
+def test_bug1_reports_no_path_to_a_target_inside_a_ring():
+    centre = np.array([4.0, 4.0])
+
+    def ring(q):
+        r = np.abs(short_difference(centre, q)).max(axis=1)
+        return (r > 0.4) & (r < 0.6)
+
+    out, _ = run(ring, (1.0, 1.0), (4.1, 4.0))
+    assert out.status == "no_path"
+    assert all(b.closed for b in out.boundaries)
+
+
+def test_bug1_crosses_a_diagonal_band_that_wraps_the_torus():
+    def diagonal(q):
+        return np.abs(short_difference(q[:, 0], q[:, 1] - 1.0)) < 0.3
+
+    out, _ = run(diagonal, (3.0, 1.0), (1.0, 3.5))
+    assert out.status == "solved"
+    assert not diagonal(out.path).any()
+
+
+def test_bug1_respects_its_bound_round_contractible_obstacles():
+    centres = [np.array([2.0, 2.0]), np.array([3.2, 3.05])]
+
+    def discs(q):
+        return np.any([np.hypot(*short_difference(c, q).T) < 0.4 for c in centres], axis=0)
+
+    out, _ = run(discs, (1.0, 1.0), (3.9, 3.7))
+    assert out.status == "solved" and out.target_switches == 0
+    bound = torus_distance(np.array([1.0, 1.0]), np.array([3.9, 3.7]))
+    bound += 1.5 * sum(b.perimeter for b in out.boundaries)
+    assert len(out.boundaries) == 2
+    assert path_length(out.path) <= bound + 4 * STEP
+
+
+@pytest.mark.parametrize("name", ["narrow-passage", "open"])
+def test_bug1_respects_its_bound_in_scenes(name):
+    result = plan(load_scene(name), "bug1")
+    assert result.succeeded
+    if result.details["target_switches"] == 0:
+        assert result.path_length <= result.details["bound"] + 4 * result.details["step"]
+    assert path_is_free(load_scene(name), result.path)
