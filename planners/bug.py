@@ -128,9 +128,9 @@ class SceneSensor:
 
         A move is certified when its end clearances cover it
         (`cspace_assist.collision.motion_reach`). It is "unsure", and worth the full check,
-        when both ends are clear and the end is at least a quarter of the move's reach from
-        contact; a move ending closer than that is refused unchecked, which keeps Bug1 a
-        fraction of a step off the boundary instead of grazing it.
+        when each end's clearance covers at least a quarter of the move; a move with an end
+        closer to contact than that is refused unchecked, which keeps Bug1 a fraction of a step
+        off the boundary instead of grazing it.
         """
         arm = self.scene.arm
         ca, cb = self._clearances(a), self._clearances(b)
@@ -456,6 +456,7 @@ def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
             stop = budget.spend()
             if stop:
                 return outcome(stop, "budget spent choosing a copy of the target")
+
 
 def bug1(scene: Scene, *, resolution: int = 512, time_limit: float = 10.0) -> PlanResult:
     """Run Bug1 on the scene's task with lattice step ``2 pi / resolution``.

@@ -26,8 +26,10 @@ class PlanResult:
     planner : str
         The planner's name, as given to `planners.plan`.
     status : {"solved", "no_path", "timeout", "failed"}
-        ``"no_path"`` only from planners that can prove it (Bug1, the optimal reference);
-        sampling planners that find nothing within their time report ``"timeout"``.
+        ``"no_path"`` only from planners that can prove it at their resolution (Bug1 on its
+        lattice, the optimal reference on its map: a passage narrower than about one step can
+        be missed); sampling planners that find nothing within their time report
+        ``"timeout"``.
     path : ndarray, shape (N, 2)
         Unwrapped configurations in radians, start first; shape (0, 2) without a path.
     planning_time : float

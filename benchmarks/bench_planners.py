@@ -1,0 +1,100 @@
+"""Benchmark: every planner, 20 seeded runs, on paper-fig3, the narrow passage and clutter.
+
+For each scene and planner it prints the success rate (solved with a certified path), the
+median and 90th-percentile planning time, the median path length (the paper's metric) and its
+ratio to the optimal reference measured in the same run, and the number of paths reported valid
+that an independent dense check (shapely at every 0.002 rad along the path) rejects. The last
+line is one JSON object with the same figures.
+
+Targets: RRTConnect median planning time at most 20 ms on paper-fig3; Bug1 and the optimal
+reference at most 100 ms each on a 512 x 512 map; no planner ever reports a path as valid that
+the dense check rejects.
+
+Run: ``python benchmarks/bench_planners.py [--runs 20] [--planners bug1,rrtconnect,...]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+
+import numpy as np
+
+from cspace_assist import load_scene
+from cspace_assist.collision import are_free
+from planners import PLANNERS, plan
+
+SCENES = ("paper-fig3", "narrow-passage", "cluttered")
+DENSE_STEP = 0.002
+
+
+def dense_free(scene, path: np.ndarray) -> bool:
+    """Independent check: the exact point test at every DENSE_STEP along the path."""
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        n = max(2, int(np.ceil(np.abs(b - a).max() / DENSE_STEP)) + 1)
+        if not are_free(scene, a + np.linspace(0, 1, n)[:, None] * (b - a)).all():
+            return False
+    return True
+
+
+def percentile(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else float("nan")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--time-limit", type=float, default=1.0)
+    args = parser.parse_args()
+    names = [n for n in args.planners.split(",") if n]
+
+    rows = []
+    print(f"{'scene':>15} {'planner':>18} {'success':>8} {'median ms':>10} {'p90 ms':>8} "
+          f"{'length':>8} {'ratio':>6} {'false valid':>11}")
+    for scene_name in SCENES:
+        scene = load_scene(scene_name)
+        optimum = plan(scene, "optimal").path_length
+        for name in names:
+            times, lengths, successes, false_valid = [], [], 0, 0
+            for seed in range(args.runs):
+                result = plan(scene, name, seed=seed, time_limit=args.time_limit)
+                times.append(1000 * result.planning_time)
+                if result.valid and not dense_free(scene, result.path):
+                    false_valid += 1
+                if result.succeeded:
+                    successes += 1
+                    lengths.append(result.path_length)
+            median_length = statistics.median(lengths) if lengths else float("nan")
+            row = {"scene": scene_name, "planner": name, "runs": args.runs,
+                   "success_rate": successes / args.runs,
+                   "median_ms": round(statistics.median(times), 2),
+                   "p90_ms": round(percentile(times, 90), 2),
+                   "median_length": round(median_length, 4),
+                   "ratio_to_optimum": round(median_length / optimum, 3),
+                   "false_valid": false_valid}
+            rows.append(row)
+            print(f"{scene_name:>15} {name:>18} {row['success_rate']:>8.0%} "
+                  f"{row['median_ms']:>10.1f} {row['p90_ms']:>8.1f} {median_length:>8.3f} "
+                  f"{row['ratio_to_optimum']:>6.2f} {false_valid:>11}")
+
+    def median_ms(scene_name: str, name: str) -> float:
+        return next((r["median_ms"] for r in rows
+                     if r["scene"] == scene_name and r["planner"] == name), float("nan"))
+
+    targets = {
+        "rrtconnect_paper_fig3_ms_le_20": median_ms("paper-fig3", "rrtconnect") <= 20,
+        "bug1_ms_le_100": all(median_ms(s, "bug1") <= 100 for s in SCENES),
+        "optimal_ms_le_100": all(median_ms(s, "optimal") <= 100 for s in SCENES),
+        "no_false_valid": all(r["false_valid"] == 0 for r in rows),
+    }
+    print("\ntargets: " + ", ".join(f"{k}={'met' if v else 'MISSED'}" for k, v in targets.items()))
+    print(json.dumps({"benchmark": "planners", "machine": platform.machine(),
+                      "python": platform.python_version(), "time_limit_s": args.time_limit,
+                      "rows": rows, "targets": targets}))
+
+
+if __name__ == "__main__":
+    main()
