@@ -159,11 +159,17 @@ def _npy_bytes(cmap: CSpaceMap) -> bytes:
     return buf.getvalue()
 
 
-def _png_bytes(cmap: CSpaceMap) -> bytes:
-    from .plotting import cspace_figure
+def _png_bytes(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> bytes:
+    from .plotting import cspace_figure, plot_path
 
+    fig = cspace_figure(cmap)
+    ax_w, ax_c = fig.axes
+    for label, path in (paths or {}).items():
+        plot_path(cmap.scene, path, ax_w, ax_c, label=label)
+    if paths:
+        ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
     buf = io.BytesIO()
-    cspace_figure(cmap).savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format="png", dpi=110)
     return buf.getvalue()
 
 
@@ -222,6 +228,8 @@ def plan_command(
     simplify: Annotated[bool, typer.Option(help="Simplify OMPL paths.")] = True,
     resolution: Annotated[int, typer.Option(min=16, help="Map resolution of the optimum and "
                                                           "Bug1's step 2pi/N.")] = 512,
+    plot: Annotated[Path | None, typer.Option(
+        help="Also draw the path over W-space and C-space into FILE.png.")] = None,
 ) -> None:
     """Run one planner on a scene's task, print a summary and export the path.
 
@@ -237,7 +245,12 @@ def plan_command(
     if out.suffix.lower() not in (".json", ".csv"):
         typer.echo(f"error: {out}: --out must end in .json or .csv", err=True)
         raise typer.Exit(2)
-    _check_out_folder(out)
+    if plot is not None and plot.suffix.lower() != ".png":
+        typer.echo(f"error: {plot}: --plot must end in .png", err=True)
+        raise typer.Exit(2)
+    for file in (out, plot):
+        if file is not None:
+            _check_out_folder(file)
     from planners import plan
 
     from .path_io import write_path
@@ -264,4 +277,8 @@ def plan_command(
         })
     console.print(f"wrote {out} ({len(result.path)} samples, "
                   f"{path_length(result.path):.3f} rad)")
+    if plot is not None:
+        atomic_write_bytes(plot, _png_bytes(compute_cspace(loaded, resolution),
+                                            {planner: result.path}))
+        console.print(f"wrote {plot}")
 

@@ -13,10 +13,10 @@ import numpy as np
 import shapely
 from shapely.plotting import patch_from_polygon
 
-from .arm import configs_from_tip, joints_from_config
+from .arm import configs_from_tip, joints_from_config, tip_from_config
 from .cspace_map import CSpaceMap
 from .scene import Scene
-from .torus import TWO_PI, wrap
+from .torus import TWO_PI, wrap, wrapped_pieces
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COLOURS",
     "cspace_figure",
+    "plot_path",
     "plot_arm",
     "plot_cspace",
     "plot_workspace",
@@ -203,3 +204,37 @@ def cspace_figure(cmap: CSpaceMap) -> Figure:
     exists = "a path exists" if cmap.path_exists else "no path exists"
     fig.suptitle(f"{cmap.scene.name}: {cmap.free_component_count} free components, {exists}")
     return fig
+
+
+def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
+              ax_cspace: Axes | None = None, *, colour: str = "#7b3294",
+              label: str | None = None) -> list[Any]:
+    """Draw a path: the endpoint's trace in W-space, the C-point's trace in C-space.
+
+    Parameters
+    ----------
+    scene : Scene
+    path : array_like, shape (N, 2)
+        Unwrapped configurations, radians; the C-space trace is cut where it crosses an edge
+        of the square (`cspace_assist.torus.wrapped_pieces`).
+    ax_workspace, ax_cspace : Axes, optional
+        Either may be omitted to draw in one pane only.
+    colour, label : str
+
+    Returns
+    -------
+    list
+        The artists drawn.
+    """
+    artists: list[Any] = []
+    qs = np.asarray(path, dtype=float)
+    if ax_workspace is not None:
+        tips = tip_from_config(scene.arm, qs)
+        artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":", color=colour, lw=1.5,
+                                     label=label)
+    if ax_cspace is not None:
+        for k, piece in enumerate(wrapped_pieces(qs)):
+            artists += ax_cspace.plot(piece[:, 0], piece[:, 1], "-", color=colour, lw=1.8,
+                                      label=label if k == 0 else None)
+    return artists
+

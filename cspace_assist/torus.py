@@ -20,6 +20,7 @@ __all__ = [
     "torus_distance",
     "unwrap_path",
     "wrap",
+    "wrapped_pieces",
 ]
 
 TWO_PI = 2.0 * np.pi
@@ -95,3 +96,46 @@ def straight_displacements(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     cand = np.array([[d1, d2] for d1 in (short[0], long[0]) for d2 in (short[1], long[1])])
     order = np.lexsort((np.linalg.norm(cand, axis=1), np.abs(cand).sum(axis=1)))
     return cand[order]
+
+
+def wrapped_pieces(path: np.ndarray) -> list[np.ndarray]:
+    """Cut an unwrapped path into pieces that each lie in the square ``[0, 2pi]^2``.
+
+    Where the path crosses an edge of the square, the crossing point ends one piece on that
+    edge and starts the next on the opposite edge, so a drawing of the pieces shows the path
+    leaving the square on one side and coming back on the other.
+
+    Parameters
+    ----------
+    path : array_like, shape (N, 2)
+        Unwrapped configurations, radians.
+
+    Returns
+    -------
+    list of ndarray, each of shape (K, 2)
+    """
+    qs = check_configs(path)
+    points = [qs[0]]
+    for a, b in zip(qs[:-1], qs[1:], strict=True):
+        d = b - a
+        cuts = []
+        for axis in range(2):
+            if d[axis] != 0:
+                ka, kb = np.floor(a[axis] / TWO_PI), np.floor(b[axis] / TWO_PI)
+                lines = np.arange(min(ka, kb) + 1, max(ka, kb) + 1) * TWO_PI
+                cuts.extend((lines - a[axis]) / d[axis])
+        for s in sorted(c for c in cuts if 0 < c < 1):
+            points.append(a + s * d)
+        points.append(b)
+    pts = np.array(points)
+    # Each stretch between consecutive points lies in one copy of the square: its midpoint's.
+    cell = np.floor((pts[:-1] + pts[1:]) / 2 / TWO_PI)
+    pieces, current = [], [pts[0] - cell[0] * TWO_PI] if len(cell) else [wrap(pts[0])]
+    for i in range(len(cell)):
+        if i > 0 and np.any(cell[i] != cell[i - 1]):
+            pieces.append(np.array(current))
+            current = [pts[i] - cell[i] * TWO_PI]
+        current.append(pts[i + 1] - cell[i] * TWO_PI)
+    pieces.append(np.array(current))
+    return pieces
+

@@ -59,7 +59,10 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool)
         # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start.
         qs = unwrap_path(np.concatenate([start[None], path[1:]]))
         gap = short_difference(qs[-1], target)
-        return qs if not gap.any() else np.concatenate([qs, (qs[-1] + gap)[None]])
+        if np.abs(gap).max() < 1e-9:  # OMPL's goal state, up to rounding: snap it
+            qs[-1] += gap
+            return qs
+        return np.concatenate([qs, (qs[-1] + gap)[None]])
 
     raw = anchored(run.raw)
     details = {"raw_path_length": path_length(raw), "solve_time": run.solve_time,

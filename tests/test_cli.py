@@ -142,6 +142,16 @@ def test_plan_writes_a_certified_path(tmp_path, planner):
     assert path_is_free(record.scene, record.theta)
 
 
+def test_plan_draws_the_path_when_asked(tmp_path):
+    result = run("plan", "paper-fig3", "--planner", "optimal", "--out", tmp_path / "p.json",
+                 "--plot", tmp_path / "p.png", "--resolution", 256)
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = run("plan", "open", "--planner", "optimal", "--out", tmp_path / "q.json",
+              "--plot", tmp_path / "q.jpg")
+    assert bad.exit_code == 2 and "--plot must end in .png" in bad.stderr
+
+
 def test_plan_csv_and_planner_list(tmp_path):
     assert run("plan", "open", "--planner", "optimal", "--out", tmp_path / "p.csv").exit_code == 0
     assert (tmp_path / "p.csv").read_text().startswith("t,theta1,theta2,x,y")

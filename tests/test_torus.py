@@ -11,6 +11,7 @@ from cspace_assist.torus import (
     torus_distance,
     unwrap_path,
     wrap,
+    wrapped_pieces,
 )
 
 
@@ -63,3 +64,25 @@ def test_the_four_straight_lines_end_at_the_target():
 def test_bad_path_shape():
     with pytest.raises(InputError, match="shape"):
         path_length(np.zeros((4, 3)))
+
+
+def test_wrapped_pieces_stay_in_the_square_and_keep_the_course():
+    rng = np.random.default_rng(4)
+    path = np.cumsum(rng.uniform(-0.4, 1.0, (60, 2)), axis=0) + 3.0  # drifts across edges
+    pieces = wrapped_pieces(path)
+    assert len(pieces) > 3
+    for piece in pieces:
+        assert piece.min() >= -1e-9 and piece.max() <= TWO_PI + 1e-9
+    total = sum(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pieces)
+    assert total == pytest.approx(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    for a, b in zip(pieces[:-1], pieces[1:], strict=True):  # leave on one edge, enter opposite
+        np.testing.assert_allclose(np.cos(a[-1]), np.cos(b[0]), atol=1e-9)
+        np.testing.assert_allclose(np.sin(a[-1]), np.sin(b[0]), atol=1e-9)
+    np.testing.assert_allclose(pieces[0][0], wrap(path[0]), atol=1e-9)
+
+
+def test_wrapped_pieces_of_a_path_inside_the_square_is_the_path():
+    path = np.array([[1.0, 1.0], [2.0, 1.5], [3.0, 0.5]])
+    pieces = wrapped_pieces(path)
+    assert len(pieces) == 1
+    np.testing.assert_allclose(pieces[0], path)
