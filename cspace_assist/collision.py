@@ -23,6 +23,7 @@ __all__ = [
     "clearance",
     "is_free",
     "link_clearances",
+    "motion_bounds",
     "motion_reach",
     "path_is_free",
     "segment_is_free",
@@ -95,7 +96,9 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
         out = np.full((len(joints), 2), np.inf)
     else:
         # Segments shoulder-elbow and elbow-tip, shape (N, 2 links, 2 points, 2).
-        links = np.lib.stride_tricks.sliding_window_view(joints, 2, axis=1).transpose(0, 1, 3, 2)
+        links = np.empty((len(joints), 2, 2, 2))
+        links[:, 0] = joints[:, 0:2]
+        links[:, 1] = joints[:, 1:3]
         out = shapely.distance(shapely.linestrings(links), scene.obstacle_union)
         out -= scene.arm.link_radius
     return out[0] if single else out
@@ -125,10 +128,20 @@ def motion_reach(arm: Arm, clearances: np.ndarray, displacements: np.ndarray) ->
         motion within ``r`` (in units of the motion's parameter ``s`` in ``[0, 1]``) of that
         configuration; ``inf`` for a motion that does not move. See `segments_are_free`.
     """
-    d = np.abs(displacements)
-    bound = np.stack([arm.l1 * d[:, 0], (arm.l1 + arm.l2) * d[:, 0] + arm.l2 * d[:, 1]], axis=1)
+    d = np.asarray(displacements, dtype=float)
+    bound = np.stack(motion_bounds(arm, d[:, 0], d[:, 1]), axis=1)
     with np.errstate(divide="ignore"):
         return ((clearances - CONTACT_MARGIN / 2) / bound).min(axis=1)
+
+
+def motion_bounds(arm: Arm, d1: float | np.ndarray, d2: float | np.ndarray) -> tuple:
+    """Return how far a joint change ``(d1, d2)`` (radians) can move any point of each link.
+
+    No point of link 1 moves more than ``l1 |d1|`` and no point of link 2 more than
+    ``(l1 + l2) |d1| + l2 |d2|`` (scene units): each arc is longer than its chord. Floats or
+    arrays of one shape.
+    """
+    return arm.l1 * abs(d1), (arm.l1 + arm.l2) * abs(d1) + arm.l2 * abs(d2)
 
 
 def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:

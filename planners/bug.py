@@ -41,7 +41,9 @@ from typing import Protocol
 import numpy as np
 
 from cspace_assist.collision import (
+    CONTACT_MARGIN,
     link_clearances,
+    motion_bounds,
     motion_reach,
     segments_are_free,
 )
@@ -143,17 +145,28 @@ class SceneSensor:
     def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
         """Return the first candidate reachable from ``p`` by a certified move, or -1.
 
-        The unsure moves before the first certified one get the full check in one batch.
+        The same test as `_moves`, in scalar arithmetic (it runs once per boundary step); the
+        unsure moves before the first certified one get the full check in one batch.
         """
-        starts = np.broadcast_to(p, candidates.shape)
-        certified, unsure = self._moves(starts, candidates)
-        first = int(np.argmax(certified)) if certified.any() else len(candidates)
-        ask = np.flatnonzero(unsure[:first])
-        if len(ask):
-            self.queries += len(ask)
-            certified[ask] = segments_are_free(self.scene, starts[ask], candidates[ask])
-        free = np.flatnonzero(certified)
-        return int(free[0]) if len(free) else -1
+        arm = self.scene.arm
+        (px, py), points = p.tolist(), candidates.tolist()
+        cp, *cqs = self._clearances(np.concatenate([p[None], candidates])).tolist()
+        certified, unsure = len(points), []
+        for i, ((qx, qy), cq) in enumerate(zip(points, cqs, strict=True)):
+            bounds = motion_bounds(arm, qx - px, qy - py)
+            ra, rb = _reach(cp, bounds), _reach(cq, bounds)
+            if ra >= 0.25 and rb >= 0.25:
+                if ra + rb >= 1.0 + 1e-9:
+                    certified = i
+                    break
+                unsure.append(i)
+        if unsure:
+            self.queries += len(unsure)
+            ok = segments_are_free(self.scene, np.broadcast_to(p, (len(unsure), 2)),
+                                   candidates[unsure])
+            if ok.any():
+                return unsure[int(np.argmax(ok))]
+        return certified if certified < len(points) else -1
 
     def first_blocked(self, points: np.ndarray) -> int:
         """Return the first ``k`` whose move is not certified free, or -1."""
@@ -164,6 +177,13 @@ class SceneSensor:
             certified[ask] = segments_are_free(self.scene, points[:-1][ask], points[1:][ask])
         blocked = np.flatnonzero(~certified)
         return int(blocked[0]) if len(blocked) else -1
+
+
+def _reach(clearances: list[float], bounds: tuple[float, float]) -> float:
+    """Scalar `cspace_assist.collision.motion_reach` of one configuration for one move."""
+    half = CONTACT_MARGIN / 2
+    return min((c - half) / m if m > 0 else (math.inf if c >= half else -math.inf)
+               for c, m in zip(clearances, bounds, strict=True))
 
 
 @dataclass
