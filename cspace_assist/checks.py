@@ -14,7 +14,7 @@ def check_config(q: object) -> np.ndarray:
     arr = np.asarray(q, dtype=float)
     if arr.shape != (2,):
         raise InputError(f"a configuration has shape (2,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InputError(f"a configuration must be finite, got {arr.tolist()}")
     return arr
 
@@ -29,6 +29,6 @@ def check_configs(qs: object) -> np.ndarray:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InputError(f"a batch of configurations has shape (N, 2), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InputError("configurations must be finite")
     return arr

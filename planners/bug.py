@@ -117,7 +117,7 @@ class SceneSensor:
         self._clearance: dict[tuple[float, float], np.ndarray] = {}
 
     def _clearances(self, qs: np.ndarray) -> np.ndarray:
-        keys = [(float(a), float(b)) for a, b in qs]
+        keys = list(map(tuple, qs.tolist()))
         missing = [k for k in dict.fromkeys(keys) if k not in self._clearance]
         if missing:
             self.queries += len(missing)
@@ -154,8 +154,11 @@ class SceneSensor:
         certified, unsure = len(points), []
         for i, ((qx, qy), cq) in enumerate(zip(points, cqs, strict=True)):
             bounds = motion_bounds(arm, qx - px, qy - py)
-            ra, rb = _reach(cp, bounds), _reach(cq, bounds)
-            if ra >= 0.25 and rb >= 0.25:
+            rb = _reach(cq, bounds)
+            if rb < 0.25:
+                continue
+            ra = _reach(cp, bounds)
+            if ra >= 0.25:
                 if ra + rb >= 1.0 + 1e-9:
                     certified = i
                     break
@@ -182,8 +185,10 @@ class SceneSensor:
 def _reach(clearances: list[float], bounds: tuple[float, float]) -> float:
     """Scalar `cspace_assist.collision.motion_reach` of one configuration for one move."""
     half = CONTACT_MARGIN / 2
-    return min((c - half) / m if m > 0 else (math.inf if c >= half else -math.inf)
-               for c, m in zip(clearances, bounds, strict=True))
+    (c1, c2), (m1, m2) = clearances, bounds
+    r1 = (c1 - half) / m1 if m1 > 0 else (math.inf if c1 >= half else -math.inf)
+    r2 = (c2 - half) / m2 if m2 > 0 else (math.inf if c2 >= half else -math.inf)
+    return r1 if r1 < r2 else r2
 
 
 @dataclass
