@@ -116,13 +116,17 @@ class SceneSensor:
         self.queries = 0
         self._clearance: dict[tuple[float, float], np.ndarray] = {}
 
-    def _clearances(self, qs: np.ndarray) -> np.ndarray:
-        keys = list(map(tuple, qs.tolist()))
+    def _read(self, keys: list[tuple[float, float]]) -> None:
+        """Read and cache the clearances of the configurations not read yet."""
         missing = [k for k in dict.fromkeys(keys) if k not in self._clearance]
         if missing:
             self.queries += len(missing)
-            for k, c in zip(missing, link_clearances(self.scene, np.array(missing)), strict=True):
-                self._clearance[k] = c
+            found = link_clearances(self.scene, np.array(missing)).tolist()
+            self._clearance.update(zip(missing, found, strict=True))
+
+    def _clearances(self, qs: np.ndarray) -> np.ndarray:
+        keys = list(map(tuple, qs.tolist()))
+        self._read(keys)
         return np.array([self._clearance[k] for k in keys])
 
     def _moves(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -145,24 +149,36 @@ class SceneSensor:
     def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
         """Return the first candidate reachable from ``p`` by a certified move, or -1.
 
-        The same test as `_moves`, in scalar arithmetic (it runs once per boundary step); the
-        unsure moves before the first certified one get the full check in one batch.
+        The test of `_moves` in scalar arithmetic (it runs once per boundary step), with the
+        midpoint read when the ends leave a gap; the unsure moves before the first certified
+        one get the full check in one batch.
         """
         arm = self.scene.arm
-        (px, py), points = p.tolist(), candidates.tolist()
-        cp, *cqs = self._clearances(np.concatenate([p[None], candidates])).tolist()
+        here, points = tuple(p.tolist()), list(map(tuple, candidates.tolist()))
+        self._read([here, *points])
+        (px, py), cp = here, self._clearance[here]
         certified, unsure = len(points), []
-        for i, ((qx, qy), cq) in enumerate(zip(points, cqs, strict=True)):
+        for i, (qx, qy) in enumerate(points):
             bounds = motion_bounds(arm, qx - px, qy - py)
-            rb = _reach(cq, bounds)
+            rb = _reach(self._clearance[(qx, qy)], bounds)
             if rb < 0.25:
                 continue
             ra = _reach(cp, bounds)
-            if ra >= 0.25:
-                if ra + rb >= 1.0 + 1e-9:
-                    certified = i
-                    break
-                unsure.append(i)
+            if ra < 0.25:
+                continue
+            if ra + rb < 1.0 + 1e-9:
+                # The ends leave a gap: the midpoint's clearance may close it (the certified
+                # check's second round), else the move gets the full check below.
+                mid = ((px + qx) / 2, (py + qy) / 2)
+                self._read([mid])
+                cm = self._clearance[mid]
+                rm = _reach(cm, bounds)
+                if not (min(cm) >= CONTACT_MARGIN and ra + rm >= 0.5 + 1e-9
+                        and rm + rb >= 0.5 + 1e-9):
+                    unsure.append(i)
+                    continue
+            certified = i
+            break
         if unsure:
             self.queries += len(unsure)
             ok = segments_are_free(self.scene, np.broadcast_to(p, (len(unsure), 2)),
@@ -315,9 +331,8 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
 
     def first_free(a: int, b: int, moves: list[int]) -> int:
         """Return the first of ``moves`` (direction indices) free from cell (a, b), or -1."""
-        here = hit + step * np.array([a, b], dtype=float)
-        ends = hit + step * (np.array([a, b]) + _MOVES[moves]).astype(float)
-        i = sensor.first_free(here, ends)
+        cell = np.array([a, b])
+        i = sensor.first_free(hit + step * cell, hit + step * (cell + _MOVES[moves]))
         return moves[i] if i >= 0 else -1
 
     k0 = int(np.argmax(_MOVE_UNITS @ heading))
