@@ -13,9 +13,9 @@ import numpy as np
 import shapely
 from shapely.plotting import patch_from_polygon
 
-from .arm import configs_from_tip, joints_from_config, tip_from_config
+from .arm import joints_from_config, tip_from_config
 from .cspace_map import CSpaceMap
-from .scene import Scene
+from .scene import Scene, target_configs
 from .torus import TWO_PI, wrap, wrapped_pieces
 
 if TYPE_CHECKING:
@@ -29,7 +29,6 @@ __all__ = [
     "plot_arm",
     "plot_cspace",
     "plot_workspace",
-    "target_configs",
 ]
 
 COLOURS = {
@@ -111,19 +110,6 @@ def _circle(radius: float) -> Any:
     from matplotlib.patches import Circle
 
     return Circle((0, 0), radius, fill=False, ls=":", color=COLOURS["reach"], lw=0.8)
-
-
-def target_configs(scene: Scene) -> np.ndarray:
-    """Return the target's configurations to mark: both elbows if it was given as (x, y).
-
-    Returns
-    -------
-    ndarray, shape (K, 2)
-        ``K`` is 1 for a target given by angles, 2 for one given by an endpoint position.
-    """
-    if scene.target.xy is None:
-        return scene.target.config[None, :]
-    return configs_from_tip(scene.arm, np.asarray(scene.target.xy))
 
 
 def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True) -> list[Any]:

@@ -14,9 +14,9 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .arm import Arm, Elbow
+from .arm import Arm, Elbow, configs_from_tip
 
-__all__ = ["Pose", "Scene"]
+__all__ = ["Pose", "Scene", "target_configs"]
 
 
 @dataclass(frozen=True)
@@ -73,3 +73,17 @@ class Scene:
     def replace(self, **changes: object) -> Scene:
         """Return a copy with some fields replaced, e.g. ``scene.replace(obstacles=...)``."""
         return dataclasses.replace(self, **changes)
+
+
+def target_configs(scene: Scene) -> np.ndarray:
+    """Return the target's configurations: both elbows if it was given as (x, y).
+
+    Returns
+    -------
+    ndarray, shape (K, 2)
+        ``K`` is 1 for a target given by angles, 2 for one given by an endpoint position.
+    """
+    if scene.target.xy is None:
+        return scene.target.config[None, :]
+    return configs_from_tip(scene.arm, np.asarray(scene.target.xy))
+

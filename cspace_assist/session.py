@@ -1,0 +1,315 @@
+"""The operator's session: the arm under an operator's control, with no matplotlib in it.
+
+The session applies the paper's rules (sections 2.1 and 3.1) to every request: it moves from
+the current configuration in the direction of the request by at most one step per update, and
+a motion that the certified segment check does not accept is refused and the arm waits. With
+``assist`` on (beyond the paper), a refused step slides along the obstacle instead: the session
+takes the certified part of the step, or its component along one joint, that goes furthest
+toward the request.
+
+Requests, as in the paper's interface:
+
+- `request_config`: C-space control; the C-point moves toward a configuration the short way
+  round the torus, so it wraps across the square's edges.
+- `request_joint`: W-space joint mode; joint 1 or 2 turns so that its link points at a point.
+- `request_tip`: W-space tip mode; the endpoint moves toward a point by at most ``tip_step``
+  and inverse kinematics keeps the current elbow branch.
+
+Every accepted motion is recorded with its time; `export` writes the recording in the path
+formats (it is certified again on export). The figure drives a session; the tests and the bench
+drive the same session headless.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .arm import config_from_tip, elbow_of_config, joints_from_config, tip_from_config
+from .checks import check_config
+from .collision import segment_is_free, segments_are_free
+from .errors import InputError, OutOfReachError
+from .path_io import PathRecord, write_path
+from .scene import Pose, Scene, target_configs
+from .torus import path_length, short_difference, torus_distance
+
+__all__ = ["MODES", "Mode", "Move", "OperatorSession"]
+
+Mode = Literal["cspace", "joint", "tip"]
+MODES: tuple[str, ...] = ("cspace", "joint", "tip")
+
+
+@dataclass(frozen=True)
+class Move:
+    """What one update did.
+
+    Parameters
+    ----------
+    accepted : bool
+        Whether the arm moved.
+    config : ndarray, shape (2,)
+        The configuration after the update (unwrapped, radians).
+    message : str
+        Why a request was refused ("would collide", "out of reach: ..."), or "".
+    slid : bool
+        Whether the assist replaced a refused step by a slide along the obstacle.
+    """
+
+    accepted: bool
+    config: np.ndarray
+    message: str = ""
+    slid: bool = False
+
+
+class OperatorSession:
+    """An operator moving the arm of a scene, under the computer's collision rule.
+
+    Parameters
+    ----------
+    scene : Scene
+    step : float
+        Largest joint motion per update in C-space and joint mode (radians, Euclidean).
+    tip_step : float
+        Largest endpoint motion per update in tip mode (scene units).
+    mode : {"cspace", "joint", "tip"}
+        The control mode recorded with the moves (see `set_mode`).
+    assist : bool
+        Slide along obstacles instead of stopping at them.
+    clock : callable
+        Returns seconds; the recording's times count from the first request.
+    """
+
+    def __init__(self, scene: Scene, *, step: float = 0.02, tip_step: float = 0.02,
+                 mode: Mode = "cspace", assist: bool = False,
+                 clock: Callable[[], float] = time.monotonic):
+        if not (step > 0 and tip_step > 0):
+            raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
+        self.scene = scene
+        self.step = float(step)
+        self.tip_step = float(tip_step)
+        self.assist = assist
+        self._clock = clock
+        self.set_mode(mode)
+        self.reset()
+
+    # -- state ------------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Start over: the arm at the scene's start, an empty recording, zero counters."""
+        self._configs = [self.scene.start.config.copy()]
+        self._times = [0.0]
+        self._modes: list[str] = []
+        self._began: float | None = None
+        self._history: list[np.ndarray] = []
+        self.moves_requested = 0
+        self.moves_refused = 0
+
+    def set_mode(self, mode: Mode) -> None:
+        """Choose the control mode: ``"cspace"``, ``"joint"`` or ``"tip"``."""
+        if mode not in MODES:
+            raise InputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        self.mode = mode
+
+    @property
+    def config(self) -> np.ndarray:
+        """Return the current configuration, shape (2,), unwrapped radians."""
+        return self._configs[-1].copy()
+
+    @property
+    def samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the recording: times (N,) in seconds and configurations (N, 2) unwrapped."""
+        return np.array(self._times), np.array(self._configs)
+
+    @property
+    def elapsed(self) -> float:
+        """Return the seconds since the first request (0 before it)."""
+        return 0.0 if self._began is None else self._clock() - self._began
+
+    @property
+    def path_length(self) -> float:
+        """Return the recorded path's length in the paper's metric, radians."""
+        return path_length(np.array(self._configs))
+
+    @property
+    def reached(self) -> bool:
+        """Return whether the arm is within one step of a target configuration.
+
+        A target given as (x, y) counts as reached with either elbow.
+        """
+        return bool(torus_distance(target_configs(self.scene), self.config).min() <= self.step)
+
+    def set_target(self, q: np.ndarray) -> None:
+        """Make configuration ``q`` (shape (2,)) the target."""
+        t = check_config(q)
+        self.scene = self.scene.replace(target=Pose((float(t[0]), float(t[1]))))
+
+    def set_target_xy(self, xy: np.ndarray, elbow: str | None = None) -> None:
+        """Make the endpoint position ``xy`` the target, with ``elbow`` (default: the current).
+
+        Raises
+        ------
+        OutOfReachError
+            If the point is out of reach.
+        """
+        elbow = elbow or elbow_of_config(self.config)
+        point = check_config(xy)
+        theta = config_from_tip(self.scene.arm, point, elbow)
+        pose = Pose((float(theta[0]), float(theta[1])), (float(point[0]), float(point[1])), elbow)
+        self.scene = self.scene.replace(target=pose)
+
+    # -- requests ---------------------------------------------------------------------------
+
+    def request_config(self, q: np.ndarray) -> Move:
+        """Move toward configuration ``q`` the short way round the torus, one step at most."""
+        return self._step_toward(self.config + short_difference(self.config, check_config(q)))
+
+    def joint_near(self, xy: np.ndarray) -> int:
+        """Return the joint (1: shoulder, 2: elbow) nearer to the work-space point ``xy``."""
+        joints = joints_from_config(self.scene.arm, self.config)
+        d = np.linalg.norm(joints[:2] - check_config(xy), axis=1)
+        return 1 if d[0] <= d[1] else 2
+
+    def request_joint(self, joint: int, xy: np.ndarray) -> Move:
+        """Turn ``joint`` (1 or 2) so that its link points at ``xy``, one step at most."""
+        point = check_config(xy)
+        q = self.config
+        joints = joints_from_config(self.scene.arm, q)
+        if joint == 1:
+            goal = np.array([math.atan2(point[1], point[0]), q[1] + 0.0])
+            goal[0] = q[0] + short_difference(q[0], goal[0])
+        elif joint == 2:
+            rel = point - joints[1]
+            absolute = math.atan2(rel[1], rel[0])
+            goal = np.array([q[0], q[1] + short_difference(q[1], absolute - q[0])])
+        else:
+            raise InputError(f"joint must be 1 or 2, got {joint!r}")
+        return self._step_toward(goal)
+
+    def request_tip(self, xy: np.ndarray) -> Move:
+        """Move the endpoint toward ``xy`` by at most ``tip_step``, keeping the elbow branch.
+
+        A point out of reach is refused with a message, not an exception.
+        """
+        self._start_clock()
+        tip = tip_from_config(self.scene.arm, self.config)
+        d = check_config(xy) - tip
+        dist = float(np.linalg.norm(d))
+        if dist == 0.0:
+            return Move(False, self.config)
+        new_tip = tip + d * min(1.0, self.tip_step / dist)
+        q = self.config
+        try:
+            goal = config_from_tip(self.scene.arm, new_tip, elbow_of_config(q))
+        except OutOfReachError as exc:
+            self.moves_requested += 1
+            self.moves_refused += 1
+            return Move(False, q, f"out of reach: {exc}")
+        goal = q + short_difference(q, goal)
+        return self._attempt(goal)
+
+    def execute(self, path: np.ndarray, max_updates: int = 100_000) -> list[Move]:
+        """Follow a path of configurations (N, 2) under the same rules, update by update.
+
+        Each waypoint is requested until the arm is on it; the walk stops at the first refused
+        update (the arm waits there). Returns the updates made.
+        """
+        moves: list[Move] = []
+        for waypoint in np.atleast_2d(np.asarray(path, dtype=float)):
+            while np.abs(short_difference(self.config, waypoint)).max() > 1e-12:
+                if len(moves) >= max_updates:
+                    return moves
+                move = self.request_config(waypoint)
+                moves.append(move)
+                if not move.accepted:
+                    return moves
+        return moves
+
+    def undo(self) -> Move:
+        """Move back to where the last accepted move started (itself a recorded motion).
+
+        The way back is certified again: the obstacles may have changed since.
+        """
+        if not self._history:
+            return Move(False, self.config, "nothing to undo")
+        if not segment_is_free(self.scene, self.config, self._history[-1]):
+            return Move(False, self.config, "the way back would collide")
+        self._record(self._history.pop())
+        return Move(True, self.config)
+
+    # -- the rules --------------------------------------------------------------------------
+
+    def _start_clock(self) -> None:
+        if self._began is None:
+            self._began = self._clock()
+
+    def _step_toward(self, goal: np.ndarray) -> Move:
+        """Take one step of at most ``step`` from the current configuration toward ``goal``."""
+        self._start_clock()
+        q = self.config
+        d = goal - q
+        dist = float(np.linalg.norm(d))
+        if dist == 0.0:
+            return Move(False, q)
+        return self._attempt(q + d * min(1.0, self.step / dist))
+
+    def _attempt(self, new: np.ndarray) -> Move:
+        """Accept the motion to ``new`` if it is certified; otherwise slide or wait."""
+        self.moves_requested += 1
+        q = self.config
+        if segment_is_free(self.scene, q, new):
+            self._history.append(q)
+            self._record(new)
+            return Move(True, self.config)
+        if self.assist:
+            slide = self._slide(q, new - q)
+            if slide is not None:
+                self._history.append(q)
+                self._record(q + slide)
+                return Move(True, self.config, slid=True)
+        self.moves_refused += 1
+        return Move(False, q, "would collide")
+
+    def _slide(self, q: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+        """Return the certified move that goes furthest along ``d``: part of it or one joint."""
+        fractions = (0.5, 0.25, 0.125)
+        options = [d * f for f in fractions]
+        for axis in range(2):
+            along = np.zeros(2)
+            along[axis] = d[axis]
+            options += [along * f for f in (1.0, *fractions)]
+        options = np.array([o for o in options if np.dot(o, d) > 0])
+        if not len(options):
+            return None
+        free = segments_are_free(self.scene, np.broadcast_to(q, options.shape), q + options)
+        if not free.any():
+            return None
+        progress = np.where(free, options @ d, -np.inf)
+        return options[int(np.argmax(progress))]
+
+    def _record(self, new: np.ndarray) -> None:
+        self._configs.append(np.asarray(new, dtype=float))
+        self._times.append(max(self.elapsed, self._times[-1]))
+        self._modes.append(self.mode)
+
+    # -- export -----------------------------------------------------------------------------
+
+    def export(self, file: str | os.PathLike[str]) -> PathRecord:
+        """Write the recording as path JSON or CSV (by suffix), atomically; return the record.
+
+        The control mode recorded is the one used for most moves; all modes used and the
+        counters go into the metrics.
+        """
+        used = Counter(self._modes)
+        mode = used.most_common(1)[0][0] if used else self.mode
+        t, theta = self.samples
+        extra = {"moves_requested": self.moves_requested, "moves_refused": self.moves_refused,
+                 "reached": self.reached, "modes_used": sorted(used)}
+        return write_path(file, self.scene, theta, t, source="operator", control_mode=mode,
+                          extra_metrics=extra)

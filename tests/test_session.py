@@ -1,0 +1,165 @@
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import box
+
+from common import make_scene
+from cspace_assist import load_scene, path_is_free, read_path
+from cspace_assist.arm import elbow_of_config, joints_from_config, tip_from_config
+from cspace_assist.errors import InputError
+from cspace_assist.session import OperatorSession
+from cspace_assist.torus import TWO_PI, short_difference
+from planners import plan
+
+
+def fake_clock():
+    ticks = itertools.count()
+    return lambda: next(ticks) * 0.1  # every reading of the clock is 0.1 s later
+
+
+def test_a_cspace_request_moves_one_step_toward_it():
+    scene = load_scene("open")
+    session = OperatorSession(scene, step=0.05, clock=fake_clock())
+    start = session.config
+    move = session.request_config(start + [1.0, 0.0])
+    assert move.accepted and np.allclose(move.config, start + [0.05, 0.0])
+    t, theta = session.samples
+    assert theta.shape == (2, 2) and t[1] > t[0]
+    assert session.moves_requested == 1 and session.moves_refused == 0
+
+
+def test_the_c_point_wraps_across_the_edge():
+    scene = make_scene([box(2.5, 2.5, 3.0, 3.0)], start=(TWO_PI - 0.01, 0.5), target=(1, 1))
+    session = OperatorSession(scene, step=0.05)
+    session.request_config([0.02, 0.5])
+    assert session.config[0] == pytest.approx(TWO_PI + 0.02)  # unwrapped: no jump back
+
+
+def test_a_move_into_an_obstacle_is_refused_and_the_arm_waits():
+    post = box(1.2, 0.3, 1.4, 0.5)
+    scene = make_scene([post], start=(0.0, 0.0), target=(0.5, 0.0))
+    session = OperatorSession(scene, step=0.05)
+    moves = [session.request_config([0.5, 0.0]) for _ in range(20)]
+    assert any(m.accepted for m in moves) and not moves[-1].accepted
+    assert moves[-1].message == "would collide"
+    assert session.config[0] < np.arctan2(0.3, 1.4)  # stopped before touching the post
+    assert session.moves_refused >= 1
+    assert path_is_free(scene, session.samples[1])
+
+
+def test_assist_slides_along_the_obstacle():
+    post = box(1.2, 0.3, 1.4, 0.5)
+    scene = make_scene([post], start=(0.0, 0.0), target=(0.5, 0.0))
+    plain = OperatorSession(scene, step=0.05)
+    assisted = OperatorSession(scene, step=0.05, assist=True)
+    goal = [0.6, 0.6]
+    for _ in range(40):
+        plain.request_config(goal)
+        assisted.request_config(goal)
+    distance = [np.abs(short_difference(s.config, goal)).sum() for s in (plain, assisted)]
+    assert distance[1] < distance[0]
+    assert path_is_free(scene, assisted.samples[1])
+
+
+def test_executing_the_optimal_path_reaches_the_target_and_exports(tmp_path):
+    scene = load_scene("paper-fig3")
+    reference = plan(scene, "optimal")
+    session = OperatorSession(scene, step=0.05, clock=fake_clock())
+    moves = session.execute(reference.path)
+    assert all(m.accepted for m in moves)
+    assert session.reached
+    assert session.path_length == pytest.approx(reference.path_length, rel=1e-9)
+    record = session.export(tmp_path / "rec.json")
+    back = read_path(tmp_path / "rec.json")
+    assert back.source == "operator" and back.control_mode == "cspace"
+    assert back.metrics["valid"] is True and back.metrics["reached"] is True
+    assert back.metrics["moves_requested"] == session.moves_requested
+    np.testing.assert_array_equal(back.theta, session.samples[1])
+    assert record.metrics["duration_s"] > 0
+
+
+def test_joint_mode_turns_each_link_toward_the_pointer():
+    scene = load_scene("open")
+    session = OperatorSession(scene, step=0.05, mode="joint")
+    pointer = np.array([-0.3, 1.2])
+    assert session.joint_near([0.01, 0.0]) == 1
+    for _ in range(200):
+        session.request_joint(1, pointer)
+    elbow = joints_from_config(scene.arm, session.config)[1]
+    np.testing.assert_allclose(elbow / np.linalg.norm(elbow), pointer / np.linalg.norm(pointer),
+                               atol=1e-6)
+    target = np.array([1.5, 1.5])
+    for _ in range(200):
+        session.request_joint(2, target)
+    j = joints_from_config(scene.arm, session.config)
+    link2 = (j[2] - j[1]) / np.linalg.norm(j[2] - j[1])
+    np.testing.assert_allclose(link2, (target - j[1]) / np.linalg.norm(target - j[1]), atol=1e-6)
+    with pytest.raises(InputError, match="joint must be 1 or 2"):
+        session.request_joint(3, target)
+
+
+def test_tip_mode_keeps_the_elbow_and_refuses_points_out_of_reach():
+    scene = load_scene("open")
+    session = OperatorSession(scene, tip_step=0.02, mode="tip")
+    elbow = elbow_of_config(session.config)
+    tip = tip_from_config(scene.arm, session.config)
+    goal = tip + np.array([0.1, -0.05])
+    for _ in range(10):
+        before = tip_from_config(scene.arm, session.config)
+        move = session.request_tip(goal)
+        assert move.accepted
+        assert np.linalg.norm(tip_from_config(scene.arm, session.config) - before) <= 0.02 + 1e-9
+    np.testing.assert_allclose(tip_from_config(scene.arm, session.config), goal, atol=1e-9)
+    assert elbow_of_config(session.config) == elbow
+    for _ in range(200):  # toward the base, inside the inner reach circle
+        far = session.request_tip([0.0, 0.0])
+        if not far.accepted:
+            break
+    assert not far.accepted and far.message.startswith("out of reach")
+
+
+def test_undo_goes_back_and_reset_starts_over():
+    scene = load_scene("open")
+    session = OperatorSession(scene, step=0.05)
+    start = session.config
+    session.request_config(start + [0.3, 0.0])
+    session.undo()
+    np.testing.assert_allclose(session.config, start)
+    assert len(session.samples[0]) == 3  # the way back is recorded too
+    again = session.undo()
+    assert not again.accepted and again.message == "nothing to undo"
+    session.reset()
+    assert len(session.samples[0]) == 1 and session.moves_requested == 0
+
+
+def test_a_target_given_in_work_space_counts_with_either_elbow():
+    scene = load_scene("open")
+    session = OperatorSession(scene, step=0.05)
+    tip = tip_from_config(scene.arm, session.config)
+    session.set_target_xy(tip, elbow="down" if elbow_of_config(session.config) == "up" else "up")
+    assert session.reached  # the other elbow's solution is where the arm already is
+    with pytest.raises(InputError, match="out of reach"):
+        session.set_target_xy([5.0, 0.0])
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["cspace", "joint1", "joint2", "tip"]),
+                          st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)), min_size=1, max_size=40),
+       st.booleans())
+def test_every_recorded_motion_is_certified(requests, assist):
+    scene = load_scene("cluttered")
+    session = OperatorSession(scene, step=0.1, tip_step=0.1, assist=assist)
+    for kind, a, b in requests:
+        if kind == "cspace":
+            session.request_config(session.config + [a, b])
+        elif kind == "tip":
+            session.request_tip([a, b])
+        else:
+            session.request_joint(int(kind[-1]), [a, b])
+    _, theta = session.samples
+    assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
+    assert path_is_free(scene, theta)
+    assert session.moves_refused <= session.moves_requested
