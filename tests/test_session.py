@@ -6,13 +6,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from common import make_scene
 from cspace_assist import load_scene, path_is_free, read_path
 from cspace_assist.arm import elbow_of_config, joints_from_config, tip_from_config
 from cspace_assist.errors import InputError
 from cspace_assist.session import OperatorSession
 from cspace_assist.torus import TWO_PI, short_difference
 from planners import plan
+
+from common import make_scene
 
 
 def fake_clock():
