@@ -8,6 +8,8 @@ traceback.
 from __future__ import annotations
 
 import io
+import os
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -281,4 +283,61 @@ def plan_command(
         atomic_write_bytes(plot, _png_bytes(compute_cspace(loaded, resolution),
                                             {planner: result.path}))
         console.print(f"wrote {plot}")
+
+
+def _headless() -> bool:
+    """Return whether no window can be opened (no display, or a non-interactive backend)."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                 or os.environ.get("WAYLAND_DISPLAY")):
+        return True
+    import matplotlib
+
+    return matplotlib.get_backend().lower() in ("agg", "pdf", "svg", "ps", "cairo", "template")
+
+
+@app.command("draw")
+def draw(
+    scene: Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
+                                         metavar="SCENE")] = "paper-fig3",
+    record: Annotated[Path | None, typer.Option(
+        help="Save the recording to FILE.json as you go, on reaching the target and on close "
+             "(a CSV beside it on close).")] = None,
+    step: Annotated[float, typer.Option(min=1e-4, help="Largest joint motion per update, "
+                                                        "radians.")] = 0.02,
+    assist: Annotated[bool, typer.Option(help="Slide along obstacles instead of stopping.")]
+    = False,
+    resolution: Annotated[int, typer.Option(min=16, help="C-space map cells per axis.")] = 512,
+) -> None:
+    """Open the operator's figure: steer the arm in C-space or W-space with the mouse.
+
+    Drag in the C-space pane to move the C-point; in W-space the left button turns the joint
+    nearest the pointer, the middle button drags the endpoint; shift-click sets the target.
+    Keys: c, j, t modes; a assist; u undo; r reset; e export.
+    """
+    if record is not None:
+        if record.suffix.lower() != ".json":
+            typer.echo(f"error: {record}: --record must end in .json", err=True)
+            raise typer.Exit(2)
+        _check_out_folder(record)
+    with user_errors():
+        loaded = load_scene(scene)
+    if _headless():
+        typer.echo("error: no display for the interactive figure; draw a picture instead with "
+                   f"`cspace-assist cspace {scene} --out FILE.png`", err=True)
+        raise typer.Exit(2)
+    import matplotlib.pyplot as plt
+
+    from .figure import OperatorFigure
+    from .session import OperatorSession
+
+    session = OperatorSession(loaded, step=step, tip_step=step, assist=assist)
+    figure = OperatorFigure(session, resolution=resolution, record=record,
+                            autosave=record is not None)
+    if record is not None:
+        figure.figure.canvas.mpl_connect("close_event", lambda _: figure.export())
+    try:
+        plt.show()
+    finally:
+        if record is not None and len(session.samples[0]) > 1:
+            figure.export()
 

@@ -1,0 +1,120 @@
+import numpy as np
+import pytest
+from matplotlib.backend_bases import KeyEvent, MouseEvent
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from typer.testing import CliRunner
+
+from cspace_assist import load_scene, path_is_free, read_path
+from cspace_assist.arm import joints_from_config, tip_from_config
+from cspace_assist.cli import app
+from cspace_assist.figure import AUTOSAVE_EVERY, OperatorFigure
+from cspace_assist.session import OperatorSession
+from cspace_assist.torus import wrap
+
+
+@pytest.fixture
+def ui(tmp_path):
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    session = OperatorSession(load_scene("paper-fig3"), step=0.02)
+    controller = OperatorFigure(session, figure, resolution=128, record=tmp_path / "rec.json")
+    figure.canvas.draw()
+    return controller
+
+
+def mouse(ui, name, ax, xy, button=1, key=None):
+    x, y = ax.transData.transform(xy)
+    MouseEvent(name, ui.figure.canvas, x, y, button=button, key=key)._process()
+
+
+def key(ui, k):
+    KeyEvent("key_press_event", ui.figure.canvas, k)._process()
+
+
+def drag(ui, ax, points, button=1):
+    mouse(ui, "button_press_event", ax, points[0], button)
+    for p in points[1:]:
+        mouse(ui, "motion_notify_event", ax, p, button)
+    mouse(ui, "button_release_event", ax, points[-1], button)
+
+
+def test_a_drag_in_cspace_moves_the_arm_and_records_it(ui):
+    start = ui.session.config
+    goal = wrap(start + [0.0, 0.6])
+    drag(ui, ui.ax_c, [wrap(start), *np.linspace(wrap(start), goal, 10)])
+    _, theta = ui.session.samples
+    assert len(theta) > 10 and ui.session.mode == "cspace"
+    assert ui.session.config[1] > start[1] + 0.3
+    np.testing.assert_allclose(ui._c_point.get_data(), wrap(ui.session.config)[:, None])
+    joints = joints_from_config(ui.session.scene.arm, ui.session.config)
+    np.testing.assert_allclose(np.array(ui._arm.get_data()).T, joints)
+    assert path_is_free(ui.session.scene, theta)
+    assert "length" in ui._status.get_text()
+
+
+def test_a_drag_into_an_obstacle_is_refused(ui):
+    start = ui.session.config
+    # The straight way from the start to the target runs into the virtual obstacle.
+    drag(ui, ui.ax_c, [wrap(start)] * 2 + [wrap(start + [0.4 * k, 0.0]) for k in range(1, 6)])
+    assert ui.session.moves_refused > 0
+    assert "would collide" in ui._status.get_text()
+    assert path_is_free(ui.session.scene, ui.session.samples[1])
+
+
+def test_joint_and_tip_modes_from_the_mouse(ui):
+    scene = ui.session.scene
+    elbow = joints_from_config(scene.arm, ui.session.config)[1]
+    mouse(ui, "button_press_event", ui.ax_w, elbow * 1.02)  # left button near the elbow
+    mouse(ui, "motion_notify_event", ui.ax_w, elbow + [0.3, 0.3])
+    mouse(ui, "button_release_event", ui.ax_w, elbow + [0.3, 0.3])
+    assert ui.session.mode == "joint" and len(ui.session.samples[0]) > 1
+    tip = tip_from_config(scene.arm, ui.session.config)
+    drag(ui, ui.ax_w, [tip, tip + [0.05, 0.05]], button=2)  # middle button drags the tip
+    assert ui.session.mode == "tip"
+    np.testing.assert_allclose(tip_from_config(scene.arm, ui.session.config), tip + 0.05,
+                               atol=1e-6)
+
+
+def test_keys_switch_modes_undo_and_export(ui, tmp_path):
+    key(ui, "t")
+    assert ui.session.mode == "tip"
+    key(ui, "c")
+    start = ui.session.config
+    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.1])])
+    moved = ui.session.config
+    key(ui, "u")
+    assert not np.allclose(ui.session.config, moved)
+    key(ui, "e")
+    record = read_path(tmp_path / "rec.json")
+    assert record.source == "operator" and record.metrics["valid"] is True
+    assert (tmp_path / "rec.csv").exists()
+    np.testing.assert_array_equal(record.theta, ui.session.samples[1])
+
+
+def test_shift_click_sets_the_target_in_work_space(ui):
+    mouse(ui, "button_press_event", ui.ax_w, (0.2, 1.4), key="shift")
+    assert ui.session.scene.target.xy == pytest.approx((0.2, 1.4))
+    labels = [line.get_label() for line in ui.ax_c.lines]
+    assert "T (both elbows)" in labels
+
+
+def test_autosave_writes_the_recording_as_it_grows(tmp_path):
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    session = OperatorSession(load_scene("open"), step=0.01)
+    ui = OperatorFigure(session, figure, resolution=64, record=tmp_path / "auto.json",
+                        autosave=True)
+    start = session.config
+    drag(ui, ui.ax_c, [wrap(start)] + [wrap(start + [0.01 * k, 0.0]) for k in range(1, 40)])
+    assert len(session.samples[0]) > AUTOSAVE_EVERY
+    saved = read_path(tmp_path / "auto.json")
+    assert len(saved.theta) >= AUTOSAVE_EVERY
+
+
+def test_draw_without_a_display_says_so_and_exits_2(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    result = CliRunner().invoke(app, ["draw", "paper-fig3"])
+    assert result.exit_code == 2
+    assert "no display" in result.stderr and "cspace-assist cspace" in result.stderr
