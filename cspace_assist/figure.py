@@ -11,7 +11,16 @@ and the C-space map are drawn once. Controls, as in the paper:
   drags the endpoint too;
 - shift-click in W-space sets the target to that endpoint position;
 - keys: ``c``, ``j``, ``t`` choose the mode, ``a`` toggles the assist, ``u`` undoes, ``r``
-  starts over, ``e`` exports; the buttons under the panes do the same.
+  starts over, ``e`` exports; the buttons under the panes do the same;
+- sketch (``s``): drag a whole path on the C-space pane; the computer marks where it would
+  collide, offers the shortest collision-free path within a corridor round the stroke (so it
+  keeps the stroke's way round the obstacles), and ``enter`` executes it under the same rules;
+- planners: ``1`` Bug1, ``2`` RRTConnect, ``3`` PRM, ``4`` the optimum, each from the current
+  configuration, drawn in both panes with its length beside the operator's;
+- environments: ``n`` a new random scene (its seed in the status line); ``o`` then clicks in
+  W-space add a polygon's vertices and ``enter`` adds it; in edit mode (``m``) dragging an
+  obstacle moves it and ``x`` deletes the one under the pointer. The map is recomputed at once;
+  a change that would put an obstacle on the arm is refused.
 """
 
 from __future__ import annotations
@@ -26,9 +35,9 @@ import numpy as np
 from .arm import joints_from_config, tip_from_config
 from .cspace_map import compute_cspace
 from .errors import CspaceAssistError
-from .plotting import COLOURS, plot_cspace, plot_workspace
+from .plotting import COLOURS, plot_cspace, plot_path, plot_workspace
 from .session import OperatorSession
-from .torus import wrapped_pieces
+from .torus import unwrap_path, wrap, wrapped_pieces
 
 __all__ = ["AUTOSAVE_EVERY", "OperatorFigure"]
 
@@ -79,6 +88,13 @@ class OperatorFigure:
         self._drag: str | None = None
         self._joint = 1
         self._background = None
+        self.tool = "steer"  # or "sketch", "polygon", "edit"
+        self._stroke: list[np.ndarray] = []
+        self._vertices: list[np.ndarray] = []
+        self._offer: np.ndarray | None = None
+        self._grab: tuple[int, np.ndarray] | None = None
+        self._overlays: list[tuple[str, np.ndarray, str]] = []
+        self._random_seed = 0
         self.ax_w, self.ax_c = figure.subplots(1, 2)
         figure.subplots_adjust(left=0.06, right=0.9, bottom=0.2, top=0.92, wspace=0.25)
         self.cmap = compute_cspace(session.scene, resolution)
@@ -126,6 +142,20 @@ class OperatorFigure:
         if event.xdata is None:
             return
         point = np.array([event.xdata, event.ydata])
+        if self.tool == "sketch" and event.inaxes is self.ax_c:
+            self._stroke, self._offer = [point], None
+            self._drag = "sketch"
+            return
+        if self.tool == "polygon" and event.inaxes is self.ax_w:
+            self._vertices.append(point)
+            self._after(f"polygon: {len(self._vertices)} vertices (enter adds it)")
+            return
+        if self.tool == "edit" and event.inaxes is self.ax_w:
+            index = self._obstacle_at(point)
+            if index is not None:
+                self._grab = (index, point)
+                self._drag = "edit"
+            return
         if event.inaxes is self.ax_c:
             self.session.set_mode("cspace")
             self._drag = "cspace"
@@ -144,15 +174,28 @@ class OperatorFigure:
             self._follow(point)
 
     def on_motion(self, event: Any) -> None:
-        """Move the arm toward the pointer while a drag is on."""
-        if self._drag and event.xdata is not None:
-            expected = self.ax_c if self._drag == "cspace" else self.ax_w
-            if event.inaxes is expected:
-                self._follow(np.array([event.xdata, event.ydata]))
+        """Move the arm toward the pointer while a drag is on (or extend a stroke, or move)."""
+        if not self._drag or event.xdata is None:
+            return
+        point = np.array([event.xdata, event.ydata])
+        expected = self.ax_c if self._drag in ("cspace", "sketch") else self.ax_w
+        if event.inaxes is not expected:
+            return
+        if self._drag == "sketch":
+            self._stroke.append(point)
+        elif self._drag == "edit":
+            index, grabbed = self._grab
+            if self.move_obstacle(index, point - grabbed):
+                self._grab = (index, point)
+        else:
+            self._follow(point)
 
     def on_release(self, event: Any) -> None:
-        """End the drag."""
+        """End the drag; a finished stroke is checked at once."""
+        if self._drag == "sketch" and len(self._stroke) > 1:
+            self.check_stroke(np.array(self._stroke))
         self._drag = None
+        self._grab = None
 
     def on_key(self, event: Any) -> None:
         """Handle the keyboard: c, j, t (modes), a (assist), u (undo), r (reset), e (export)."""
@@ -169,6 +212,24 @@ class OperatorFigure:
             self._after("back at the start")
         elif key == "e":
             self.export()
+        elif key in ("s", "o", "m"):
+            tool = {"s": "sketch", "o": "polygon", "m": "edit"}[key]
+            self.tool = "steer" if self.tool == tool else tool
+            self._vertices = []
+            self._after(f"{self.tool} tool")
+        elif key == "enter":
+            if self.tool == "polygon":
+                self.add_polygon(np.array(self._vertices))
+            elif self._offer is not None:
+                self.execute_offer()
+        elif key == "x" and event.xdata is not None and event.inaxes is self.ax_w:
+            index = self._obstacle_at(np.array([event.xdata, event.ydata]))
+            if index is not None:
+                self.delete_obstacle(index)
+        elif key == "n":
+            self.random_scene()
+        elif key in ("1", "2", "3", "4"):
+            self.run_planner({"1": "bug1", "2": "rrtconnect", "3": "prm", "4": "optimal"}[key])
 
     # -- actions ------------------------------------------------------------------------------
 
@@ -197,16 +258,7 @@ class OperatorFigure:
         except CspaceAssistError as exc:
             self._after(str(exc))
             return
-        # The obstacles are unchanged: redraw both panes' poses on the same map.
-        self.cmap = dataclasses.replace(self.cmap, scene=self.session.scene)
-        for ax, draw, moving in ((self.ax_w, plot_workspace, (self._arm, self._tip_trace)),
-                                 (self.ax_c, plot_cspace, (self._c_trace, self._c_point))):
-            ax.cla()
-            draw(self.session.scene if ax is self.ax_w else self.cmap, ax)
-            for line in moving:
-                ax.add_line(line)
-        self._after("target set")
-        self.figure.canvas.draw_idle()
+        self._redraw_static("target set")
 
     def export(self) -> list[Path]:
         """Write the recording as JSON at ``record`` and as CSV beside it; return the paths."""
@@ -231,6 +283,145 @@ class OperatorFigure:
                 self._saved_at = count
             except (CspaceAssistError, OSError) as exc:
                 self.message = f"autosave failed: {exc}"
+
+    # -- sketch, planners, environments -------------------------------------------------------
+
+    def check_stroke(self, stroke: np.ndarray, width: int = 12) -> np.ndarray | None:
+        """Check a stroke drawn on the C-space pane; mark its collisions; offer a free path.
+
+        The offer is the shortest path from the current configuration to the stroke's end
+        through the free cells within ``width`` cells of the stroke, certified (planned again
+        with the obstacles grown by a cell or two if it fails the check, as the optimum is);
+        None if there is none. Returns the offer.
+        """
+        from planners.grid_optimum import corridor, grow, shortest_path_on_map
+
+        from .collision import are_free, path_is_free
+
+        qs = unwrap_path(np.asarray(stroke, dtype=float))
+        blocked = ~are_free(self.session.scene, qs)
+        self._overlays = [o for o in self._overlays if o[0] not in ("stroke", "offer")]
+        self._overlays.append(("stroke", qs, "#fdae61"))
+        if blocked.any():
+            self._overlays.append(("stroke", qs[blocked], "collision"))
+        near = corridor(self.cmap, qs, width)
+        offer = None
+        for cells in range(3):  # as the optimum does: grow the obstacles if the check fails
+            free = ~grow(self.cmap.occupied, cells) & near
+            offer = shortest_path_on_map(self.cmap, self.session.config, qs[-1], free=free)
+            if offer is None or path_is_free(self.session.scene, offer):
+                break
+            offer = None
+        self._offer = offer
+        if offer is not None:
+            self._overlays.append(("offer", offer, "#1a9641"))
+        where = f"collides at {int(blocked.sum())} points; " if blocked.any() else ""
+        note = "enter follows the offered path" if offer is not None else "no free path near it"
+        self._redraw_static(f"sketch {where}{note}")
+        return offer
+
+    def execute_offer(self) -> None:
+        """Execute the offered path under the session's rules."""
+        moves = self.session.execute(self._offer)
+        self._offer = None
+        self._overlays = [o for o in self._overlays if o[0] not in ("stroke", "offer")]
+        refused = [m for m in moves if not m.accepted]
+        self._redraw_static(refused[0].message if refused else "followed the offered path")
+
+    def run_planner(self, name: str) -> None:
+        """Run a planner from the current configuration and draw its path in both panes."""
+        from planners import plan
+
+        from .scene import Pose
+
+        q = wrap(self.session.config)
+        scene = self.session.scene.replace(start=Pose((float(q[0]), float(q[1]))))
+        result = plan(scene, name, seed=0, time_limit=2.0, resolution=self.cmap.resolution)
+        self._overlays = [o for o in self._overlays if o[0] != "planner"]
+        if result.succeeded:
+            self._overlays.append(("planner", result.path, "#7b3294"))
+            text = (f"{name}: {result.path_length:.3f} rad (you so far: "
+                    f"{self.session.path_length:.3f} rad)")
+        else:
+            text = f"{name}: {result.status}"
+        self._redraw_static(text)
+
+    def _obstacle_at(self, point: np.ndarray) -> int | None:
+        import shapely
+
+        here = shapely.Point(point)
+        hits = [i for i, g in enumerate(self.session.scene.obstacles) if g.distance(here) < 0.05]
+        return hits[0] if hits else None
+
+    def _change_obstacles(self, obstacles: tuple, message: str) -> bool:
+        """Replace the obstacles unless that would put one on the arm; recompute the map."""
+        from .collision import is_free
+
+        scene = self.session.scene.replace(obstacles=tuple(obstacles))
+        if not is_free(scene, self.session.config):
+            self._after("refused: the obstacle would hit the arm")
+            return False
+        self.session.scene = scene
+        self.cmap = compute_cspace(scene, self.cmap.resolution)
+        self._redraw_static(message)
+        return True
+
+    def add_polygon(self, vertices: np.ndarray) -> bool:
+        """Add the polygon with these W-space vertices (K, 2) as an obstacle."""
+        import shapely
+
+        self.tool, self._vertices = "steer", []
+        if len(vertices) < 3 or not shapely.Polygon(vertices).is_valid:
+            self._after("refused: a polygon needs three or more vertices and no crossings")
+            return False
+        polygon = shapely.Polygon(vertices)
+        return self._change_obstacles((*self.session.scene.obstacles, polygon), "polygon added")
+
+    def move_obstacle(self, index: int, offset: np.ndarray) -> bool:
+        """Move obstacle ``index`` by ``offset`` (scene units)."""
+        from shapely import affinity
+
+        obstacles = list(self.session.scene.obstacles)
+        obstacles[index] = affinity.translate(obstacles[index], *offset)
+        return self._change_obstacles(tuple(obstacles), f"obstacle O{index + 1} moved")
+
+    def delete_obstacle(self, index: int) -> bool:
+        """Remove obstacle ``index``."""
+        obstacles = [g for i, g in enumerate(self.session.scene.obstacles) if i != index]
+        return self._change_obstacles(tuple(obstacles), f"obstacle O{index + 1} deleted")
+
+    def random_scene(self) -> None:
+        """Replace the scene by a new seeded random one and start over."""
+        from .random_scene import random_scene
+
+        self._random_seed += 1
+        scene = random_scene(self._random_seed, 8, arm=self.session.scene.arm)
+        self.session.scene = scene
+        self.session.reset()
+        self._overlays = []
+        self.cmap = compute_cspace(scene, self.cmap.resolution)
+        self._redraw_static(f"random scene, seed {self._random_seed}")
+
+    def _redraw_static(self, message: str) -> None:
+        """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
+        self.cmap = dataclasses.replace(self.cmap, scene=self.session.scene)
+        for ax, moving in ((self.ax_w, (self._arm, self._tip_trace)),
+                           (self.ax_c, (self._c_trace, self._c_point))):
+            ax.cla()
+            for line in moving:
+                ax.add_line(line)
+        plot_workspace(self.session.scene, self.ax_w)
+        plot_cspace(self.cmap, self.ax_c)
+        for kind, path, colour in self._overlays:
+            if colour == "collision":
+                marks = wrap(path)
+                self.ax_c.plot(marks[:, 0], marks[:, 1], "x", color=COLOURS["target"], ms=6)
+            else:
+                plot_path(self.session.scene, path, self.ax_w, self.ax_c, colour=colour,
+                          label=kind)
+        self.message = message
+        self.update_artists()
+        self.figure.canvas.draw_idle()
 
     # -- drawing ------------------------------------------------------------------------------
 

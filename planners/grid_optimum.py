@@ -25,18 +25,18 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 from cspace_assist.collision import path_is_free
 from cspace_assist.cspace_map import CSpaceMap, cell_centres, compute_cspace
 from cspace_assist.scene import Scene
-from cspace_assist.torus import unwrap_path
+from cspace_assist.torus import short_difference, unwrap_path, wrap
 
 from .result import PlanResult, finish
 
-__all__ = ["optimal"]
+__all__ = ["corridor", "grow", "optimal", "shortest_path_on_map"]
 
 Metric = Literal["l1", "euclidean"]
 _SIDES = ((0, 1), (1, 0))
 _DIAGONALS = ((1, 1), (1, -1))
 
 
-def _grow(occupied: np.ndarray, cells: int) -> np.ndarray:
+def grow(occupied: np.ndarray, cells: int) -> np.ndarray:
     """Return the map with every obstacle grown by ``cells`` cells (8 neighbours), on the torus."""
     if cells == 0:
         return occupied
@@ -75,17 +75,36 @@ def _entry_cell(cmap: CSpaceMap, free: np.ndarray, q: np.ndarray) -> int | None:
         for dj in (0, -1, 1):
             a, b = (i + di) % n, (j + dj) % n
             if free[a, b]:
-                d = np.hypot(*(np.angle(np.exp(1j * (np.array([centres[a], centres[b]]) - q)))))
+                d = np.hypot(*short_difference(q, np.array([centres[a], centres[b]])))
                 if d < best_d:
                     best, best_d = a * n + b, d
     return best
 
 
-def _search(cmap: CSpaceMap, free: np.ndarray, metric: Metric) -> np.ndarray | None:
-    """Return the shortest path as configurations (K, 2), or None if the target is cut off."""
-    scene, n = cmap.scene, cmap.resolution
-    source = _entry_cell(cmap, free, scene.start.config)
-    sink = _entry_cell(cmap, free, scene.target.config)
+def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray, *,
+                         free: np.ndarray | None = None,
+                         metric: Metric = "l1") -> np.ndarray | None:
+    """Return the shortest path between two configurations over the free cells of a map.
+
+    Parameters
+    ----------
+    cmap : CSpaceMap
+    start, target : array_like, shape (2,)
+        Configurations, radians; each is joined to the nearest free cell round it.
+    free : ndarray of bool, shape (N, N), optional
+        The cells the path may use; ``~cmap.occupied`` by default.
+    metric : {"l1", "euclidean"}
+
+    Returns
+    -------
+    ndarray, shape (K, 2) or None
+        Unwrapped configurations from ``start`` to (a copy of) ``target``, not yet certified;
+        None when no path joins them.
+    """
+    free = ~cmap.occupied if free is None else free
+    start, target = np.asarray(start, dtype=float), np.asarray(target, dtype=float)
+    n = cmap.resolution
+    source, sink = _entry_cell(cmap, free, start), _entry_cell(cmap, free, target)
     if source is None or sink is None:
         return None
     graph = _graph(free, metric)
@@ -101,9 +120,28 @@ def _search(cmap: CSpaceMap, free: np.ndarray, metric: Metric) -> np.ndarray | N
     nodes = np.array(nodes[::-1])
     centres = cell_centres(n)
     cells = np.stack([centres[nodes // n], centres[nodes % n]], axis=1)
-    path = unwrap_path(np.concatenate([scene.start.config[None], cells]))
-    end = path[-1] + np.angle(np.exp(1j * (scene.target.config - path[-1])))
+    path = unwrap_path(np.concatenate([start[None], cells]))
+    end = path[-1] + short_difference(path[-1], target)
     return _drop_collinear(np.concatenate([path, end[None]]))
+
+
+def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:
+    """Return the cells within ``width`` cells of a stroke, shape (N, N) bool, on the torus.
+
+    ``stroke`` (K, 2) is a sketched path (unwrapped or not); its segments are sampled every
+    half cell. A path inside the corridor keeps the stroke's way round the obstacles.
+    """
+    qs = np.asarray(stroke, dtype=float)
+    h = cmap.cell_size
+    pieces = [qs[:1]]
+    for a, b in zip(qs[:-1], qs[1:], strict=True):
+        d = short_difference(a, b)
+        k = max(1, int(np.ceil(np.abs(d).max() / (h / 2))))
+        pieces.append(a + np.linspace(0, 1, k + 1)[1:, None] * d)
+    cells = np.floor(wrap(np.concatenate(pieces)) / h).astype(int) % cmap.resolution
+    mask = np.zeros_like(cmap.occupied)
+    mask[cells[:, 0], cells[:, 1]] = True
+    return grow(mask, width)
 
 
 def _drop_collinear(path: np.ndarray, max_segment: float = 1.0) -> np.ndarray:
@@ -149,8 +187,9 @@ def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
     checks = resolution * resolution
     path = None
     for grown in range(max_growth + 1):
-        free = ~_grow(cmap.occupied, grown)
-        path = _search(cmap, free, metric)
+        free = ~grow(cmap.occupied, grown)
+        path = shortest_path_on_map(cmap, scene.start.config, scene.target.config, free=free,
+                                    metric=metric)
         if path is None:
             status = "no_path" if grown == 0 else "failed"
             return finish(scene, name, status, None, time.perf_counter() - start, checks,

@@ -118,3 +118,78 @@ def test_draw_without_a_display_says_so_and_exits_2(monkeypatch):
     result = CliRunner().invoke(app, ["draw", "paper-fig3"])
     assert result.exit_code == 2
     assert "no display" in result.stderr and "cspace-assist cspace" in result.stderr
+
+
+def test_a_sketch_is_checked_and_the_offer_executed(ui):
+    from planners import plan
+
+    reference = plan(ui.session.scene, "optimal").path
+    stroke = wrap(reference + np.array([0.04, -0.03]))  # drawn a little off the optimum
+    key(ui, "s")
+    assert ui.tool == "sketch"
+    drag(ui, ui.ax_c, list(stroke))
+    assert ui._offer is not None, ui.message
+    assert path_is_free(ui.session.scene, ui._offer)
+    assert "enter follows" in ui.message
+    key(ui, "enter")
+    assert ui.message == "followed the offered path"
+    from cspace_assist.torus import torus_distance
+
+    assert torus_distance(ui.session.config, stroke[-1]) < 1e-6  # at the stroke's end
+    assert path_is_free(ui.session.scene, ui.session.samples[1])
+
+
+def test_a_sketch_through_an_obstacle_is_marked(ui):
+    start = ui.session.config
+    key(ui, "s")
+    drag(ui, ui.ax_c, [wrap(start + [0.1 * k, -0.02 * k]) for k in range(12)])
+    assert "collides at" in ui.message
+    assert any(line.get_marker() == "x" for line in ui.ax_c.lines)
+
+
+def test_a_planner_key_draws_its_path_with_its_length(ui):
+    key(ui, "4")
+    assert ui.message.startswith("optimal: ") and "you so far" in ui.message
+    assert any(line.get_label() == "planner" for line in ui.ax_c.lines)
+
+
+def test_environments_change_the_map(ui):
+    before = ui.cmap.occupied.copy()
+    key(ui, "n")
+    assert "random scene, seed 1" in ui.message
+    assert not np.array_equal(ui.cmap.occupied, before)
+    assert len(ui.session.samples[0]) == 1  # a new scene starts over
+    count = len(ui.session.scene.obstacles)
+    key(ui, "o")
+    for vertex in [(1.2, 1.2), (1.5, 1.2), (1.4, 1.5)]:
+        mouse(ui, "button_press_event", ui.ax_w, vertex)
+    occupied = ui.cmap.occupied.copy()
+    key(ui, "enter")
+    assert len(ui.session.scene.obstacles) == count + 1
+    assert ui.cmap.occupied.sum() > occupied.sum()
+    assert ui.message == "polygon added"
+
+
+def test_dragging_and_deleting_obstacles(ui):
+    key(ui, "m")
+    obstacle = ui.session.scene.obstacles[0]
+    centre = np.array(obstacle.representative_point().coords[0])
+    drag(ui, ui.ax_w, [centre, centre + [0.0, 0.05], centre + [0.0, 0.1]])
+    moved = ui.session.scene.obstacles[0]
+    assert moved.centroid.y == pytest.approx(obstacle.centroid.y + 0.1, abs=1e-9)
+    x, y = ui.ax_w.transData.transform(centre + [0.0, 0.1])
+    KeyEvent("key_press_event", ui.figure.canvas, "x", x, y)._process()
+    assert len(ui.session.scene.obstacles) == 3
+    np.testing.assert_array_equal(
+        ui.cmap.occupied, __import__("cspace_assist").compute_cspace(ui.session.scene,
+                                                                     128).occupied)
+
+
+def test_an_obstacle_onto_the_arm_is_refused(ui):
+    arm = joints_from_config(ui.session.scene.arm, ui.session.config)
+    mid = (arm[1] + arm[2]) / 2
+    key(ui, "o")
+    for vertex in (mid + [-0.05, -0.05], mid + [0.05, -0.05], mid + [0.0, 0.05]):
+        mouse(ui, "button_press_event", ui.ax_w, vertex)
+    key(ui, "enter")
+    assert "refused" in ui.message and len(ui.session.scene.obstacles) == 4
