@@ -341,3 +341,30 @@ def draw(
         if record is not None and len(session.samples[0]) > 1:
             figure.export()
 
+
+@app.command("replay")
+def replay(
+    file: Annotated[Path, typer.Argument(help="A path JSON file, e.g. from draw --record.")],
+    speed: Annotated[float, typer.Option(min=0.01, help="Playback speed; 1 is real time.")]
+    = 1.0,
+    resolution: Annotated[int, typer.Option(min=16, help="C-space map cells per axis.")] = 512,
+) -> None:
+    """Play a recorded (or planned) path back in the operator's figure."""
+    from .path_io import read_path
+
+    with user_errors():
+        record = read_path(file)
+    if _headless():
+        typer.echo("error: no display to replay in; draw the path instead with "
+                   "`cspace-assist plan ... --plot FILE.png`", err=True)
+        raise typer.Exit(2)
+    import matplotlib.pyplot as plt
+
+    from .figure import OperatorFigure
+    from .session import OperatorSession
+
+    figure = OperatorFigure(OperatorSession(record.scene), resolution=resolution)
+    timer = figure.start_replay(record, speed)
+    plt.show()
+    timer.stop()
+

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ import numpy as np
 from .arm import joints_from_config, tip_from_config
 from .cspace_map import compute_cspace
 from .errors import CspaceAssistError
+from .path_io import PathRecord
 from .plotting import COLOURS, plot_cspace, plot_path, plot_workspace
 from .session import OperatorSession
 from .torus import unwrap_path, wrap, wrapped_pieces
@@ -437,9 +439,10 @@ class OperatorFigure:
             parts.append(self.message)
         return " | ".join(parts)
 
-    def update_artists(self) -> None:
-        """Set the moving artists from the session's state."""
-        scene, (_, theta) = self.session.scene, self.session.samples
+    def update_artists(self, theta: np.ndarray | None = None) -> None:
+        """Set the moving artists from the session's recording (or from ``theta``, (N, 2))."""
+        scene = self.session.scene
+        theta = self.session.samples[1] if theta is None else theta
         joints = joints_from_config(scene.arm, theta[-1])
         self._arm.set_data(joints[:, 0], joints[:, 1])
         tips = tip_from_config(scene.arm, theta)
@@ -448,6 +451,31 @@ class OperatorFigure:
         last = wrapped_pieces(theta[-1:])[0][-1]
         self._c_point.set_data([last[0]], [last[1]])
         self._status.set_text(self.status())
+
+    # -- replay -------------------------------------------------------------------------------
+
+    def replay_frame(self, record: PathRecord, t: float) -> int:
+        """Show the recording as it was ``t`` seconds in; return the samples shown."""
+        count = max(1, int(np.searchsorted(record.t - record.t[0], t, side="right")))
+        self.update_artists(record.theta[:count])
+        self._status.set_text(f"replay {record.source} | time {t:6.1f} s | "
+                              f"sample {count}/{len(record.t)}")
+        self._blit()
+        return count
+
+    def start_replay(self, record: PathRecord, speed: float = 1.0) -> Any:
+        """Play a recording back in real time times ``speed``; return the running timer."""
+        began = time.monotonic()
+        timer = self.figure.canvas.new_timer(interval=30)
+
+        def tick() -> None:
+            shown = self.replay_frame(record, speed * (time.monotonic() - began))
+            if shown >= len(record.t):
+                timer.stop()
+
+        timer.add_callback(tick)
+        timer.start()
+        return timer
 
     def _after(self, message: str) -> None:
         self.message = message

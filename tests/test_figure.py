@@ -193,3 +193,31 @@ def test_an_obstacle_onto_the_arm_is_refused(ui):
         mouse(ui, "button_press_event", ui.ax_w, vertex)
     key(ui, "enter")
     assert "refused" in ui.message and len(ui.session.scene.obstacles) == 4
+
+
+def test_replay_shows_the_recording_as_it_was(ui, tmp_path):
+    start = ui.session.config
+    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
+    ui.export()
+    record = read_path(tmp_path / "rec.json")
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    player = OperatorFigure(OperatorSession(record.scene), figure, resolution=64)
+    assert player.replay_frame(record, 0.0) == 1
+    assert player.replay_frame(record, 1e9) == len(record.t)
+    np.testing.assert_allclose(player._c_point.get_data(), wrap(record.theta[-1])[:, None])
+    assert player.start_replay(record) is not None
+
+
+def test_replay_without_a_display_exits_2(monkeypatch, tmp_path):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    session = OperatorSession(load_scene("open"))
+    session.request_config(session.config + [0.1, 0.0])
+    session.export(tmp_path / "r.json")
+    result = CliRunner().invoke(app, ["replay", str(tmp_path / "r.json")])
+    assert result.exit_code == 2 and "no display" in result.stderr
+    broken = tmp_path / "broken.json"
+    broken.write_text("{}")
+    result = CliRunner().invoke(app, ["replay", str(broken)])
+    assert result.exit_code == 2 and "broken.json: format" in result.stderr
