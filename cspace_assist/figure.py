@@ -32,12 +32,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 
 from .arm import joints_from_config, tip_from_config
 from .cspace_map import compute_cspace
 from .errors import CspaceAssistError
 from .path_io import PathRecord
-from .plotting import COLOURS, plot_cspace, plot_path, plot_workspace
+from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_workspace
 from .session import OperatorSession
 from .torus import unwrap_path, wrap, wrapped_pieces
 
@@ -97,6 +98,7 @@ class OperatorFigure:
         self._grab: tuple[int, np.ndarray] | None = None
         self._overlays: list[tuple[str, np.ndarray, str]] = []
         self._random_seed = 0
+        self._editing: list[Any] = []  # artists blitted while an obstacle is dragged
         self.ax_w, self.ax_c = figure.subplots(1, 2)
         figure.subplots_adjust(left=0.06, right=0.9, bottom=0.2, top=0.92, wspace=0.25)
         self.cmap = compute_cspace(session.scene, resolution)
@@ -157,6 +159,7 @@ class OperatorFigure:
             if index is not None:
                 self._grab = (index, point)
                 self._drag = "edit"
+                self._begin_edit(index)
             return
         if event.inaxes is self.ax_c:
             self.session.set_mode("cspace")
@@ -187,7 +190,7 @@ class OperatorFigure:
             self._stroke.append(point)
         elif self._drag == "edit":
             index, grabbed = self._grab
-            if self.move_obstacle(index, point - grabbed):
+            if self.move_obstacle(index, point - grabbed, live=True):
                 self._grab = (index, point)
         else:
             self._follow(point)
@@ -196,6 +199,11 @@ class OperatorFigure:
         """End the drag; a finished stroke is checked at once."""
         if self._drag == "sketch" and len(self._stroke) > 1:
             self.check_stroke(np.array(self._stroke))
+        if self._drag == "edit":
+            for artist in self._editing:
+                artist.set_animated(False)
+            self._editing = []
+            self._redraw_static(self.message)
         self._drag = None
         self._grab = None
 
@@ -355,8 +363,12 @@ class OperatorFigure:
         hits = [i for i, g in enumerate(self.session.scene.obstacles) if g.distance(here) < 0.05]
         return hits[0] if hits else None
 
-    def _change_obstacles(self, obstacles: tuple, message: str) -> bool:
-        """Replace the obstacles unless that would put one on the arm; recompute the map."""
+    def _change_obstacles(self, obstacles: tuple, message: str, live: bool = False) -> bool:
+        """Replace the obstacles unless that would put one on the arm; recompute the map.
+
+        ``live`` (while an obstacle is dragged) updates only the blitted obstacle patches and
+        the map image instead of redrawing the panes.
+        """
         from .collision import is_free
 
         scene = self.session.scene.replace(obstacles=tuple(obstacles))
@@ -365,8 +377,28 @@ class OperatorFigure:
             return False
         self.session.scene = scene
         self.cmap = compute_cspace(scene, self.cmap.resolution)
-        self._redraw_static(message)
+        if not live:
+            self._redraw_static(message)
+            return True
+        image = self.ax_c.images[0]
+        image.set_data(self.cmap.occupied.T)
+        index = int(self._editing[0].get_gid().split("-")[1]) if self._editing else None
+        for patch in self._editing:
+            if patch is not image:
+                patch.remove()
+        patches = [self.ax_w.add_patch(obstacle_patch(poly, index, animated=True))
+                   for poly in shapely.get_parts(scene.obstacles[index])]
+        self._editing = [*patches, image]
+        self._after(message)
         return True
+
+    def _begin_edit(self, index: int) -> None:
+        """Blit obstacle ``index`` and the map while they are dragged: draw the rest once."""
+        patches = [p for p in self.ax_w.patches if p.get_gid() == f"obstacle-{index}"]
+        self._editing = [*patches, self.ax_c.images[0]]
+        for artist in self._editing:
+            artist.set_animated(True)
+        self.figure.canvas.draw()
 
     def add_polygon(self, vertices: np.ndarray) -> bool:
         """Add the polygon with these W-space vertices (K, 2) as an obstacle."""
@@ -379,13 +411,13 @@ class OperatorFigure:
         polygon = shapely.Polygon(vertices)
         return self._change_obstacles((*self.session.scene.obstacles, polygon), "polygon added")
 
-    def move_obstacle(self, index: int, offset: np.ndarray) -> bool:
-        """Move obstacle ``index`` by ``offset`` (scene units)."""
+    def move_obstacle(self, index: int, offset: np.ndarray, live: bool = False) -> bool:
+        """Move obstacle ``index`` by ``offset`` (scene units); see `_change_obstacles`."""
         from shapely import affinity
 
         obstacles = list(self.session.scene.obstacles)
         obstacles[index] = affinity.translate(obstacles[index], *offset)
-        return self._change_obstacles(tuple(obstacles), f"obstacle O{index + 1} moved")
+        return self._change_obstacles(tuple(obstacles), f"obstacle O{index + 1} moved", live)
 
     def delete_obstacle(self, index: int) -> bool:
         """Remove obstacle ``index``."""
@@ -490,7 +522,8 @@ class OperatorFigure:
         self._draw_moving()
 
     def _draw_moving(self) -> None:
-        for artist in (self._arm, self._tip_trace, self._c_trace, self._c_point, self._status):
+        for artist in (*self._editing, self._arm, self._tip_trace, self._c_trace, self._c_point,
+                       self._status):
             self.figure.draw_artist(artist)
 
     def _blit(self) -> None:

@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COLOURS",
     "cspace_figure",
+    "obstacle_patch",
     "plot_path",
     "plot_arm",
     "plot_cspace",
@@ -84,8 +85,7 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
             artists.append(ax.add_patch(_circle(radius)))
     for k, geom in enumerate(scene.obstacles):
         for poly in shapely.get_parts(geom):
-            artists.append(ax.add_patch(patch_from_polygon(
-                poly, facecolor=COLOURS["obstacle"], edgecolor="black", lw=0.8)))
+            artists.append(ax.add_patch(obstacle_patch(poly, k)))
         if len(scene.obstacles) <= _MAX_LABELLED:
             _, _, right, top = geom.bounds
             artists.append(ax.annotate(f"O{k + 1}", (right, top), xytext=(2, 2),
@@ -104,6 +104,12 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_ylabel("y")
     ax.set_title(f"W-space: {len(scene.obstacles)} obstacles")
     return artists
+
+
+def obstacle_patch(polygon: shapely.Polygon, index: int, **kwargs: Any) -> Any:
+    """Return the patch of one polygon of obstacle ``index``, with gid ``obstacle-<index>``."""
+    return patch_from_polygon(polygon, facecolor=COLOURS["obstacle"], edgecolor="black", lw=0.8,
+                              gid=f"obstacle-{index}", **kwargs)
 
 
 def _circle(radius: float) -> Any:

@@ -1,0 +1,92 @@
+"""Benchmark: the operator's figure on the Agg backend, driven by synthetic mouse events.
+
+It measures, with a 512 x 512 map, the time from a drag event in the C-space pane to the
+redrawn canvas (the moving artists blitted, not the whole figure drawn again), and from an
+obstacle moved in W-space to the redrawn C-space map. It prints median and 95th-percentile
+milliseconds, with a full redraw of the figure measured in the same run as the baseline, and
+the JSON line last.
+
+Targets: a drag step at most 10 ms median; an obstacle move at most 50 ms.
+
+Run: ``python benchmarks/bench_figure.py``
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+
+import numpy as np
+from matplotlib.backend_bases import KeyEvent, MouseEvent
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from cspace_assist import load_scene
+from cspace_assist.figure import OperatorFigure
+from cspace_assist.session import OperatorSession
+from cspace_assist.torus import wrap
+
+RESOLUTION = 512
+
+
+def event(ui, name, ax, xy, button=1):
+    x, y = ax.transData.transform(xy)
+    MouseEvent(name, ui.figure.canvas, x, y, button=button)._process()
+
+
+def stats(ms: list[float]) -> dict[str, float]:
+    return {"median_ms": round(float(np.median(ms)), 2),
+            "p95_ms": round(float(np.percentile(ms, 95)), 2)}
+
+
+def main() -> None:
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    session = OperatorSession(load_scene("open"), step=0.01)
+    ui = OperatorFigure(session, figure, resolution=RESOLUTION)
+    figure.canvas.draw()
+    start = wrap(session.config)
+    event(ui, "button_press_event", ui.ax_c, start)
+    drags = []
+    for k in range(1, 201):
+        point = wrap(start + np.array([0.0, 0.004 * k]))
+        began = time.perf_counter()
+        event(ui, "motion_notify_event", ui.ax_c, point)
+        drags.append(1000 * (time.perf_counter() - began))
+    event(ui, "button_release_event", ui.ax_c, start)
+
+    full = []
+    for _ in range(20):
+        began = time.perf_counter()
+        figure.canvas.draw()
+        full.append(1000 * (time.perf_counter() - began))
+
+    KeyEvent("key_press_event", figure.canvas, "m")._process()  # the edit tool
+    obstacle = np.array(session.scene.obstacles[0].representative_point().coords[0])
+    event(ui, "button_press_event", ui.ax_w, obstacle)
+    moves = []
+    for k in range(1, 41):
+        point = obstacle + np.array([0.0, 0.003 * k])
+        began = time.perf_counter()
+        event(ui, "motion_notify_event", ui.ax_w, point)  # map recomputed and blitted
+        moves.append(1000 * (time.perf_counter() - began))
+    event(ui, "button_release_event", ui.ax_w, point)
+    moved = session.scene.obstacles[0].representative_point().y - obstacle[1]
+    assert abs(moved - 0.12) < 1e-6, f"the obstacle moved {moved}, not 0.12"
+
+    rows = {"drag_step": stats(drags), "full_redraw": stats(full), "obstacle_move": stats(moves)}
+    ratio = rows["full_redraw"]["median_ms"] / rows["drag_step"]["median_ms"]
+    print(f"{'measure':>15} {'median ms':>10} {'p95 ms':>8}")
+    for name, row in rows.items():
+        print(f"{name:>15} {row['median_ms']:>10.2f} {row['p95_ms']:>8.2f}")
+    print(f"\ndrag step {ratio:.1f}x faster than a full redraw; targets: drag <= 10 ms "
+          f"({'met' if rows['drag_step']['median_ms'] <= 10 else 'MISSED'}), obstacle move "
+          f"<= 50 ms ({'met' if rows['obstacle_move']['median_ms'] <= 50 else 'MISSED'})")
+    print(json.dumps({"benchmark": "figure", "machine": platform.machine(),
+                      "resolution": RESOLUTION, "rows": rows,
+                      "drag_speedup_over_full_redraw": round(ratio, 1)}))
+
+
+if __name__ == "__main__":
+    main()
