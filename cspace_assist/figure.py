@@ -40,7 +40,7 @@ from .errors import CspaceAssistError
 from .path_io import PathRecord
 from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_workspace
 from .session import OperatorSession
-from .torus import unwrap_path, wrap, wrapped_pieces
+from .torus import unwrap_path, wrap, wrapped_polyline
 
 __all__ = ["AUTOSAVE_EVERY", "OperatorFigure"]
 
@@ -49,14 +49,6 @@ AUTOSAVE_EVERY = 25
 #: Updates made for one pointer event while dragging: the arm keeps up with a moving pointer,
 #: each update still at most one step.
 _UPDATES_PER_EVENT = 8
-
-
-def _broken_line(pieces: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Join pieces into one polyline with NaN breaks, for one Line2D."""
-    if not pieces:
-        return np.array([]), np.array([])
-    joined = np.concatenate([np.vstack([p, [np.nan, np.nan]]) for p in pieces])
-    return joined[:, 0], joined[:, 1]
 
 
 class OperatorFigure:
@@ -479,8 +471,9 @@ class OperatorFigure:
         self._arm.set_data(joints[:, 0], joints[:, 1])
         tips = tip_from_config(scene.arm, theta)
         self._tip_trace.set_data(tips[:, 0], tips[:, 1])
-        self._c_trace.set_data(*_broken_line(wrapped_pieces(theta)))
-        last = wrapped_pieces(theta[-1:])[0][-1]
+        trace = wrapped_polyline(theta)
+        self._c_trace.set_data(trace[:, 0], trace[:, 1])
+        last = wrap(theta[-1])
         self._c_point.set_data([last[0]], [last[1]])
         self._status.set_text(self.status())
 

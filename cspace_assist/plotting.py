@@ -16,7 +16,7 @@ from shapely.plotting import patch_from_polygon
 from .arm import joints_from_config, tip_from_config
 from .cspace_map import CSpaceMap
 from .scene import Scene, target_configs
-from .torus import TWO_PI, wrap, wrapped_pieces
+from .torus import TWO_PI, wrap, wrapped_polyline
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -207,10 +207,10 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     ----------
     scene : Scene
     path : array_like, shape (N, 2)
-        Unwrapped configurations, radians; the C-space trace is cut where it crosses an edge
-        of the square (`cspace_assist.torus.wrapped_pieces`).
+        Unwrapped configurations, radians.
     ax_workspace, ax_cspace : Axes, optional
-        Either may be omitted to draw in one pane only.
+        Either may be omitted to draw in one pane only. The C-space trace is broken where it
+        crosses an edge of the square (`cspace_assist.torus.wrapped_polyline`).
     colour, label : str
 
     Returns
@@ -225,8 +225,7 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
         artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":", color=colour, lw=1.5,
                                      label=label)
     if ax_cspace is not None:
-        for k, piece in enumerate(wrapped_pieces(qs)):
-            artists += ax_cspace.plot(piece[:, 0], piece[:, 1], "-", color=colour, lw=1.8,
-                                      label=label if k == 0 else None)
+        line = wrapped_polyline(qs)
+        artists += ax_cspace.plot(line[:, 0], line[:, 1], "-", color=colour, lw=1.8, label=label)
     return artists
 

@@ -20,7 +20,7 @@ __all__ = [
     "torus_distance",
     "unwrap_path",
     "wrap",
-    "wrapped_pieces",
+    "wrapped_polyline",
 ]
 
 TWO_PI = 2.0 * np.pi
@@ -98,44 +98,46 @@ def straight_displacements(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return cand[order]
 
 
-def wrapped_pieces(path: np.ndarray) -> list[np.ndarray]:
-    """Cut an unwrapped path into pieces that each lie in the square ``[0, 2pi]^2``.
+def wrapped_polyline(path: np.ndarray) -> np.ndarray:
+    """Return an unwrapped path drawn in the square ``[0, 2pi]^2``, broken at the edges.
 
-    Where the path crosses an edge of the square, the crossing point ends one piece on that
-    edge and starts the next on the opposite edge, so a drawing of the pieces shows the path
-    leaving the square on one side and coming back on the other.
+    Where the path crosses an edge of the square, the crossing point ends the line on that
+    edge, a row of NaN breaks it, and the crossing point on the opposite edge starts it again;
+    one matplotlib line can draw the result, and splitting it at the NaN rows gives the pieces
+    that each lie in one copy of the square. Vectorised: it runs on every redraw of a trace.
 
     Parameters
     ----------
     path : array_like, shape (N, 2)
-        Unwrapped configurations, radians.
+        Unwrapped configurations, radians; consecutive samples less than 2pi apart.
 
     Returns
     -------
-    list of ndarray, each of shape (K, 2)
+    ndarray, shape (M, 2)
     """
     qs = check_configs(path)
-    points = [qs[0]]
-    for a, b in zip(qs[:-1], qs[1:], strict=True):
-        d = b - a
-        cuts = []
-        for axis in range(2):
-            if d[axis] != 0:
-                ka, kb = np.floor(a[axis] / TWO_PI), np.floor(b[axis] / TWO_PI)
-                lines = np.arange(min(ka, kb) + 1, max(ka, kb) + 1) * TWO_PI
-                cuts.extend((lines - a[axis]) / d[axis])
-        for s in sorted(c for c in cuts if 0 < c < 1):
-            points.append(a + s * d)
-        points.append(b)
-    pts = np.array(points)
-    # Each stretch between consecutive points lies in one copy of the square: its midpoint's.
-    cell = np.floor((pts[:-1] + pts[1:]) / 2 / TWO_PI)
-    pieces, current = [], [pts[0] - cell[0] * TWO_PI] if len(cell) else [wrap(pts[0])]
-    for i in range(len(cell)):
-        if i > 0 and np.any(cell[i] != cell[i - 1]):
-            pieces.append(np.array(current))
-            current = [pts[i] - cell[i] * TWO_PI]
-        current.append(pts[i + 1] - cell[i] * TWO_PI)
-    pieces.append(np.array(current))
-    return pieces
-
+    if len(qs) == 1:
+        return wrap(qs)
+    a, d = qs[:-1], np.diff(qs, axis=0)
+    # Each segment crosses at most one grid line per axis: where floor(theta / 2pi) changes.
+    ka, kb = np.floor(a / TWO_PI), np.floor(qs[1:] / TWO_PI)
+    line = np.maximum(ka, kb) * TWO_PI
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(ka != kb, (line - a) / d, np.inf)  # (N - 1, 2)
+    seg = np.concatenate([np.arange(len(qs)), np.repeat(np.arange(len(a)), 2)])
+    par = np.concatenate([np.zeros(len(qs)), s.ravel()])
+    keep = np.isfinite(par)
+    seg, par = seg[keep], par[keep]
+    order = np.lexsort((par, seg))
+    seg, par = seg[order], par[order]
+    pts = np.where((seg < len(a))[:, None],
+                   qs[np.minimum(seg, len(a) - 1)] + par[:, None] * d[np.minimum(seg, len(a) - 1)],
+                   qs[-1])
+    cell = np.floor((pts[:-1] + pts[1:]) / 2 / TWO_PI) * TWO_PI  # the copy of each stretch
+    starts = pts[:-1] - cell
+    breaks = np.flatnonzero(np.any(cell[1:] != cell[:-1], axis=1)) + 1
+    ends = pts[breaks] - cell[breaks - 1]
+    nan = np.full((len(breaks), 2), np.nan)
+    pieces = np.insert(starts, np.repeat(breaks, 2), np.stack([ends, nan], 1).reshape(-1, 2),
+                       axis=0)
+    return np.concatenate([pieces, (pts[-1] - cell[-1])[None]])

@@ -11,7 +11,7 @@ from cspace_assist.torus import (
     torus_distance,
     unwrap_path,
     wrap,
-    wrapped_pieces,
+    wrapped_polyline,
 )
 
 
@@ -64,6 +64,12 @@ def test_the_four_straight_lines_end_at_the_target():
 def test_bad_path_shape():
     with pytest.raises(InputError, match="shape"):
         path_length(np.zeros((4, 3)))
+
+
+def wrapped_pieces(path):
+    line = wrapped_polyline(path)
+    cuts = np.flatnonzero(np.isnan(line[:, 0]))
+    return [p[~np.isnan(p[:, 0])] for p in np.split(line, cuts)]
 
 
 def test_wrapped_pieces_stay_in_the_square_and_keep_the_course():
