@@ -521,8 +521,8 @@ class OperatorFigure:
 
     def _blit(self) -> None:
         canvas = self.figure.canvas
-        if self._background is None:
-            canvas.draw_idle()
+        if self._background is None or not getattr(canvas, "supports_blit", False):
+            canvas.draw_idle()  # also after the window closed: the canvas is then a plain one
             return
         canvas.restore_region(self._background)
         self._draw_moving()
