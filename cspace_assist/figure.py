@@ -195,7 +195,10 @@ class OperatorFigure:
             for artist in self._editing:
                 artist.set_animated(False)
             self._editing = []
-            self._redraw_static(self.message)
+            if event.inaxes is not self.ax_w:  # dragged off the pane: deleted
+                self.delete_obstacle(self._grab[0])
+            else:
+                self._redraw_static(self.message)
         self._drag = None
         self._grab = None
 

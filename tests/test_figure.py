@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from matplotlib.backend_bases import KeyEvent, MouseEvent
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -221,3 +223,28 @@ def test_replay_without_a_display_exits_2(monkeypatch, tmp_path):
     broken.write_text("{}")
     result = CliRunner().invoke(app, ["replay", str(broken)])
     assert result.exit_code == 2 and "broken.json: format" in result.stderr
+
+
+def test_dragging_an_obstacle_off_the_pane_deletes_it(ui):
+    key(ui, "m")
+    centre = np.array(ui.session.scene.obstacles[1].representative_point().coords[0])
+    mouse(ui, "button_press_event", ui.ax_w, centre)
+    mouse(ui, "motion_notify_event", ui.ax_w, centre + [0.0, 0.02])
+    x, y = ui.figure.transFigure.transform((0.5, 0.97))  # above the panes
+    MouseEvent("button_release_event", ui.figure.canvas, x, y, button=1)._process()
+    assert len(ui.session.scene.obstacles) == 3
+    assert ui.message == "obstacle O2 deleted"
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.0, 6.28), st.floats(0.0, 6.28)), min_size=2, max_size=12),
+       st.booleans())
+def test_random_drags_record_only_certified_paths(points, assist):
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    session = OperatorSession(load_scene("cluttered"), step=0.05, assist=assist)
+    ui = OperatorFigure(session, figure, resolution=64)
+    drag(ui, ui.ax_c, [np.array(p) for p in points])
+    _, theta = session.samples
+    assert path_is_free(session.scene, theta)
+    assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
