@@ -42,13 +42,25 @@ from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_work
 from .session import OperatorSession
 from .torus import unwrap_path, wrap, wrapped_polyline
 
-__all__ = ["AUTOSAVE_EVERY", "OperatorFigure"]
+__all__ = ["AUTOSAVE_EVERY", "KEYS", "OperatorFigure"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
+#: The keys the figure answers; matplotlib's own bindings of them (save, zoom, back, home...)
+#: are switched off, so that ``s`` does not open a file dialog.
+KEYS = ("c", "j", "t", "a", "u", "r", "e", "s", "o", "m", "x", "n", "enter", "1", "2", "3", "4")
 #: Updates made for one pointer event while dragging: the arm keeps up with a moving pointer,
 #: each update still at most one step.
 _UPDATES_PER_EVENT = 8
+
+
+def _release_keys() -> None:
+    """Remove the figure's keys from matplotlib's default key bindings."""
+    import matplotlib
+
+    for name, keys in matplotlib.rcParams.items():
+        if name.startswith("keymap.") and any(k in KEYS for k in keys):
+            matplotlib.rcParams[name] = [k for k in keys if k not in KEYS]
 
 
 class OperatorFigure:
@@ -91,6 +103,7 @@ class OperatorFigure:
         self._overlays: list[tuple[str, np.ndarray, str]] = []
         self._random_seed = 0
         self._editing: list[Any] = []  # artists blitted while an obstacle is dragged
+        _release_keys()
         self.ax_w, self.ax_c = figure.subplots(1, 2)
         figure.subplots_adjust(left=0.06, right=0.9, bottom=0.2, top=0.92, wspace=0.25)
         self.cmap = compute_cspace(session.scene, resolution)
@@ -122,6 +135,7 @@ class OperatorFigure:
                    ("Joint", lambda _: self.set_mode("joint")),
                    ("Tip", lambda _: self.set_mode("tip")),
                    ("Undo", lambda _: self._after(self.session.undo().message)),
+                   ("Reset", lambda _: self._reset()),
                    ("Export", lambda _: self.export())]
         buttons = []
         for i, (label, action) in enumerate(actions):
@@ -213,8 +227,7 @@ class OperatorFigure:
         elif key == "u":
             self._after(self.session.undo().message)
         elif key == "r":
-            self.session.reset()
-            self._after("back at the start")
+            self._reset()
         elif key == "e":
             self.export()
         elif key in ("s", "o", "m"):
@@ -237,6 +250,11 @@ class OperatorFigure:
             self.run_planner({"1": "bug1", "2": "rrtconnect", "3": "prm", "4": "optimal"}[key])
 
     # -- actions ------------------------------------------------------------------------------
+
+    def _reset(self) -> None:
+        self.session.reset()
+        self._saved_at = 0
+        self._after("back at the start")
 
     def set_mode(self, mode: str) -> None:
         """Choose the control mode."""

@@ -248,3 +248,14 @@ def test_random_drags_record_only_certified_paths(points, assist):
     _, theta = session.samples
     assert path_is_free(session.scene, theta)
     assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
+
+
+def test_the_figure_keys_are_not_matplotlib_shortcuts(ui):
+    import matplotlib
+
+    from cspace_assist.figure import KEYS
+
+    bound = {k for name, keys in matplotlib.rcParams.items() if name.startswith("keymap.")
+             for k in keys}
+    assert not bound & set(KEYS)
+    assert "q" in bound  # closing the window still works
