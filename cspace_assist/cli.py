@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 import os
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -367,4 +368,120 @@ def replay(
     timer = figure.start_replay(record, speed)
     plt.show()
     timer.stop()
+
+
+def _median(values: list[float]) -> float:
+    finite = [v for v in values if v is not None and np.isfinite(v)]
+    return float(np.median(finite)) if finite else float("nan")
+
+
+def _fmt(value: float, digits: int = 3) -> str:
+    return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _bench_table(records: list[dict]) -> Table:
+    table = Table("task", "method", "success", "length (rad)", "ratio", "euclidean", "time (s)",
+                  "checks", "refused", title="Operators against algorithms (medians over runs)")
+    for task in dict.fromkeys(r["task"] for r in records):
+        for method in dict.fromkeys(r["method"] for r in records if r["task"] == task):
+            mine = [r for r in records if r["task"] == task and r["method"] == method]
+            good = [r for r in mine if r["success"]]
+            invalid = sum(1 for r in mine if r["status"] == "solved" and not r["valid"])
+            success = f"{len(good)}/{len(mine)}" + (f" ({invalid} invalid)" if invalid else "")
+            label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
+            checks = _median([r["validity_checks"] for r in good])
+            refused = _median([r["refused_moves"] for r in good])
+            table.add_row(task, label, success, _fmt(_median([r["path_length"] for r in good])),
+                          _fmt(_median([r["ratio_to_optimum"] for r in good]), 2),
+                          _fmt(_median([r["euclidean_length"] for r in good])),
+                          _fmt(_median([r["time_s"] for r in good])),
+                          _fmt(checks, 0), _fmt(refused, 0))
+        table.add_section()
+    return table
+
+
+@app.command("bench")
+def bench(
+    suite: Annotated[str, typer.Option(help="A built-in suite (default) or a folder of scene "
+                                            "files.")] = "default",
+    operator: Annotated[list[Path] | None, typer.Option(
+        help="An operator recording (path JSON); repeat for more.")] = None,
+    planners: Annotated[str, typer.Option(help="OMPL planners, comma-separated; Bug1 and the "
+                                               "optimum always run.")] = "rrt,rrtconnect,prm",
+    runs: Annotated[int, typer.Option(min=1, help="Runs of each OMPL planner (seeds 0..K-1).")]
+    = 5,
+    time_limit: Annotated[float, typer.Option(min=0.01, help="Seconds per planner run.")] = 0.5,
+    workers: Annotated[int, typer.Option(min=1, help="Tasks run in parallel processes.")] = 1,
+    simulated: Annotated[bool, typer.Option(help="Run the simulated operators too.")] = True,
+    out: Annotated[Path, typer.Option(help="Folder for the results.")] = Path("bench-results"),
+) -> None:
+    """Compare operators with Bug1, OMPL's planners and the optimum, task by task.
+
+    Writes results.csv, results.json, OMPL benchmark logs with their SQLite database (open it
+    in Planner Arena) and pictures into --out. A scene file of the suite that cannot be read is
+    reported on one line and left out; the rest runs.
+    """
+    from rich.progress import Progress
+
+    from planners import OMPL_PLANNERS
+
+    from .bench import (
+        Settings,
+        load_suite,
+        match_recordings,
+        method_summary,
+        run_bench,
+        table1,
+        write_outputs,
+    )
+
+    names = tuple(n for n in planners.split(",") if n)
+    unknown = [n for n in names if n not in OMPL_PLANNERS]
+    if unknown:
+        typer.echo(f"error: --planners: unknown {', '.join(unknown)} (OMPL planners: "
+                   f"{', '.join(OMPL_PLANNERS)})", err=True)
+        raise typer.Exit(2)
+    with user_errors():
+        tasks, problems = load_suite(suite)
+        tasks = match_recordings(tasks, operator or [])
+    for line in problems:
+        typer.echo(f"warning: {line} (left out)", err=True)
+    if not operator:
+        console.print("No operator recording given: make one with `cspace-assist draw SCENE "
+                      "--record FILE.json` and pass it with --operator FILE.json.")
+    settings = Settings(planners=names, runs=runs, time_limit=time_limit, simulated=simulated)
+    began = time.perf_counter()
+    with Progress(console=console, transient=True) as progress:
+        bar = progress.add_task(f"{len(tasks)} tasks", total=len(tasks))
+        records, paths = run_bench(tasks, settings, workers=workers,
+                                   progress=lambda name: progress.advance(bar))
+    total = time.perf_counter() - began
+    # The tables are wide: give them room when the output is not a terminal.
+    wide = console if sys.stdout.isatty() else Console(highlight=False, width=160)
+    wide.print(_bench_table(records))
+    summary = Table("method", "runs", "success", "median ratio to the optimum",
+                    title="Summary over all tasks")
+    for method, row in method_summary(records).items():
+        summary.add_row(method, str(row["runs"]), f"{row['success_rate']:.0%}",
+                        _fmt(row["median_ratio"], 2))
+    wide.print(summary)
+    operators = [m for m in dict.fromkeys(r["method"] for r in records)
+                 if m.startswith(("simulated", "operator"))]
+    if operators:
+        stats = Table("operator", "variable", "mean", "minimum", "maximum", "std. dev.",
+                      title="Descriptive statistics (the paper's Table 1), successful runs")
+        for method in operators:
+            for field, label in (("path_length", "path length"), ("time_s", "time (s)")):
+                row = table1(records, method)[field]
+                if row:
+                    stats.add_row(method, label, *(f"{row[k]:.2f}" for k in
+                                                   ("mean", "min", "max", "std")))
+        wide.print(stats)
+    try:
+        written = write_outputs(out, tasks, records, paths, settings, total)
+    except OSError as exc:
+        typer.echo(f"error: {out}: cannot write: {exc.strerror or exc}", err=True)
+        raise typer.Exit(2) from None
+    console.print(f"{len(records)} runs in {total:.1f} s; wrote {len(written)} files to {out}/ "
+                  "(results.csv, results.json, benchmark.db, ompl/*.log, pictures/*.png)")
 

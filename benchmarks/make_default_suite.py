@@ -1,0 +1,30 @@
+"""Regenerate the bench's default suite in ``cspace_assist/suites/default/`` (deterministic).
+
+The suite is the built-in scenes paper-fig3, narrow-passage, no-path and cluttered, and three
+seeded random scenes of eight obstacles (seeds 1, 2, 3; start and target connected). Each task
+is one scene file: the scene with its start and target.
+
+Run: ``python benchmarks/make_default_suite.py``
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cspace_assist import load_scene
+from cspace_assist.random_scene import random_scene
+from cspace_assist.scene_io import write_scene
+
+OUT = Path(__file__).resolve().parent.parent / "cspace_assist" / "suites" / "default"
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    scenes = [load_scene(n) for n in ("paper-fig3", "narrow-passage", "no-path", "cluttered")]
+    scenes += [random_scene(seed, 8) for seed in (1, 2, 3)]
+    for scene in scenes:
+        print(write_scene(scene, OUT / f"{scene.name}.json"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,134 @@
+"""Simulated operators: models of a person at the controls, for the bench. Always "simulated".
+
+Both drive an `OperatorSession` under the same rules as a person at the figure, with a clock
+that advances ``1 / rate`` seconds per update, and return the session.
+
+- `cspace_operator`: a person in C-space with the whole maze in view (the paper's section 3).
+  They see a way round the virtual obstacles (the shortest on a 512 x 512 map), and move the
+  pointer along it at ``speed`` rad/s with some imprecision: the pointer wanders off the way by
+  a smooth random error of about ``wobble`` rad. When the arm has been refused for ``patience``
+  updates in a row, they look again and pick a new way from where the arm is.
+- `wspace_operator`: a person in W-space (the paper's section 2, and its Table 1). They drag
+  the endpoint toward the target's endpoint in tip mode, one ``tip_step`` per update, then turn
+  the joints toward the target's angles. After ``patience`` refused updates in a row (a dead
+  end) they back-track: they swing the joints toward a random configuration for ``backtrack``
+  updates, and try again. They give up after ``max_time`` seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .scene import Scene, target_configs
+from .session import OperatorSession
+
+__all__ = ["CSPACE_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator", "wspace_operator"]
+
+#: Parameters of the C-space operator: updates per second, pointer speed (rad/s), pointer
+#: imprecision (rad), refused updates before looking again, give-up time (s), arm step (rad).
+CSPACE_DEFAULTS = {"rate": 20.0, "speed": 0.6, "wobble": 0.03, "patience": 10,
+                   "max_time": 120.0, "step": 0.03}
+#: Parameters of the W-space operator: updates per second, endpoint step (scene units), joint
+#: step (rad), refused updates before back-tracking, back-tracking updates, give-up time (s).
+WSPACE_DEFAULTS = {"rate": 20.0, "tip_step": 0.03, "step": 0.03, "patience": 8,
+                   "backtrack": 25, "max_time": 120.0}
+
+
+class _Clock:
+    """A clock that the simulation advances by hand."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _way_round(scene: Scene, q: np.ndarray) -> np.ndarray | None:
+    """Return the way the C-space operator sees from ``q``: the shortest path on the map."""
+    from planners.grid_optimum import optimal
+
+    from .scene import Pose
+    from .torus import wrap
+
+    here = wrap(q)
+    result = optimal(scene.replace(start=Pose((float(here[0]), float(here[1])))),
+                     resolution=512)
+    if result.status != "solved":
+        return None
+    return q + (result.path - result.path[0])
+
+
+def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
+    """Simulate a person steering the C-point through the maze; see the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+    seed : int
+        Seed of the operator's imprecision.
+    **params
+        Any of `CSPACE_DEFAULTS`.
+    """
+    p = {**CSPACE_DEFAULTS, **params}
+    rng = np.random.default_rng(seed)
+    clock = _Clock()
+    session = OperatorSession(scene, step=p["step"], mode="cspace", clock=clock)
+    dt = 1.0 / p["rate"]
+    way = _way_round(scene, session.config)
+    error, progress, stuck = np.zeros(2), 0.0, 0
+    while way is not None and not session.reached and clock.now < p["max_time"]:
+        clock.now += dt
+        progress += p["speed"] * dt
+        # The pointer: where the way is after ``progress`` rad of it, plus a smooth error.
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(way, axis=0), axis=1))])
+        at = min(progress, arc[-1])
+        pointer = np.array([np.interp(at, arc, way[:, k]) for k in range(2)])
+        error = 0.9 * error + rng.normal(0.0, p["wobble"] * np.sqrt(1 - 0.9**2), 2)
+        move = session.request_config(pointer + error * (at < arc[-1]))
+        stuck = 0 if move.accepted else stuck + 1
+        if stuck >= p["patience"]:
+            way, progress, stuck = _way_round(scene, session.config), 0.0, 0
+    return session
+
+
+def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
+    """Simulate a person moving the arm in W-space; see the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+    seed : int
+        Seed of the operator's back-tracking choices.
+    **params
+        Any of `WSPACE_DEFAULTS`.
+    """
+    from .arm import tip_from_config
+
+    p = {**WSPACE_DEFAULTS, **params}
+    rng = np.random.default_rng(seed)
+    clock = _Clock()
+    session = OperatorSession(scene, step=p["step"], tip_step=p["tip_step"], mode="tip",
+                              clock=clock)
+    dt = 1.0 / p["rate"]
+    target = target_configs(scene)[0]
+    target_tip = tip_from_config(scene.arm, target)
+    stuck, backtrack, detour = 0, 0, target
+    while not session.reached and clock.now < p["max_time"]:
+        clock.now += dt
+        if backtrack > 0:
+            session.set_mode("joint")
+            move = session.request_config(detour)
+            backtrack -= 1
+        elif np.linalg.norm(tip_from_config(scene.arm, session.config) - target_tip) > 0.05:
+            session.set_mode("tip")
+            move = session.request_tip(target_tip)
+        else:
+            session.set_mode("joint")
+            move = session.request_config(target)
+        stuck = 0 if move.accepted else stuck + 1
+        if stuck >= p["patience"]:
+            # A dead end: swing the joints somewhere else for a while, then try again.
+            detour = session.config + rng.uniform(-np.pi, np.pi, 2)
+            backtrack, stuck = int(p["backtrack"]), 0
+    return session
