@@ -75,13 +75,18 @@ def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
     clock = _Clock()
     session = OperatorSession(scene, step=p["step"], mode="cspace", clock=clock)
     dt = 1.0 / p["rate"]
+    def arc_of(way: np.ndarray | None) -> np.ndarray | None:
+        if way is None:
+            return None
+        return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(way, axis=0), axis=1))])
+
     way = _way_round(scene, session.config)
+    arc = arc_of(way)
     error, progress, stuck = np.zeros(2), 0.0, 0
     while way is not None and not session.reached and clock.now < p["max_time"]:
         clock.now += dt
         progress += p["speed"] * dt
         # The pointer: where the way is after ``progress`` rad of it, plus a smooth error.
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(way, axis=0), axis=1))])
         at = min(progress, arc[-1])
         pointer = np.array([np.interp(at, arc, way[:, k]) for k in range(2)])
         error = 0.9 * error + rng.normal(0.0, p["wobble"] * np.sqrt(1 - 0.9**2), 2)
@@ -89,6 +94,7 @@ def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
         stuck = 0 if move.accepted else stuck + 1
         if stuck >= p["patience"]:
             way, progress, stuck = _way_round(scene, session.config), 0.0, 0
+            arc = arc_of(way)
     return session
 
 
