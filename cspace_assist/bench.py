@@ -96,19 +96,19 @@ def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
     if text in BUILTIN_SUITES:
         files = sorted((f.name, f.read_text(encoding="utf-8")) for f in
                        (_SUITES / text).iterdir() if f.name.endswith(".json"))
-        label = f"{text} (built-in)"
+        label, problems = f"{text} (built-in)", []
     elif Path(text).is_dir():
-        files = []
+        files, problems = [], []
         for f in sorted(Path(text).glob("*.json")):
             try:
                 files.append((str(f), f.read_text(encoding="utf-8")))
             except (OSError, UnicodeDecodeError) as exc:
-                files.append((str(f), f"<unreadable: {exc}>"))
+                problems.append(f"{f}: file: cannot be read: {getattr(exc, 'strerror', exc)}")
         label = text
     else:
         raise InputError(f"{text}: no such suite folder or built-in suite "
                          f"(built-in: {', '.join(BUILTIN_SUITES)})")
-    tasks, problems = [], []
+    tasks = []
     for name, body in files:
         try:
             scene = scene_from_json(body, name)
@@ -372,8 +372,11 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
                                       _ompl_log(task, mine, settings, total_s)))
     database = root / "benchmark.db"
     database.unlink(missing_ok=True)
-    subprocess.run([sys.executable, "-m", "ompl.ompl_benchmark_statistics", "-d",
-                    str(database), *map(str, logs)], check=True, capture_output=True)
+    made = subprocess.run([sys.executable, "-m", "ompl.ompl_benchmark_statistics", "-d",
+                           str(database), *map(str, logs)], capture_output=True, text=True)
+    if made.returncode != 0:
+        last = (made.stderr.strip().splitlines() or ["no message"])[-1]
+        raise OSError(f"ompl_benchmark_statistics could not read the logs: {last}")
     written += [*logs, database]
     colours = ["#7b3294", "#008837", "#e66101", "#5e3c99", "#0571b0", "#ca0020", "#404040"]
     for task in tasks:

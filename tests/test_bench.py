@@ -54,6 +54,11 @@ def test_a_broken_scene_file_is_one_line_and_the_rest_runs(suite):
     tasks, problems = load_suite(suite)
     assert [t.name for t in tasks] == ["open", "paper-fig3"]
     assert any(line.startswith(f"{suite / 'broken.json'}: arm.l1: missing") for line in problems)
+    (suite / "binary.json").write_bytes(b"\xff\xfe\x00")
+    tasks, problems = load_suite(suite)
+    assert any(line.startswith(f"{suite / 'binary.json'}: file: cannot be read")
+               for line in problems)
+    assert len(tasks) == 2
     with pytest.raises(InputError, match="no such suite"):
         load_suite(suite / "nowhere")
 
