@@ -48,7 +48,7 @@ from cspace_assist.collision import (
     segments_are_free,
 )
 from cspace_assist.scene import Scene
-from cspace_assist.torus import TWO_PI, path_length, torus_distance
+from cspace_assist.torus import TWO_PI, path_length, short_difference, torus_distance
 
 from .result import PlanResult, finish
 
@@ -269,8 +269,8 @@ class _Boundary:
 def _winding_number(polygon: np.ndarray, x: np.ndarray) -> int:
     """Winding number of the closed polygon (K, 2) round the point ``x``."""
     angles = np.arctan2(polygon[:, 1] - x[1], polygon[:, 0] - x[0])
-    turn = np.diff(np.concatenate([angles, angles[:1]]))
-    return int(np.round((np.mod(turn + np.pi, TWO_PI) - np.pi).sum() / TWO_PI))
+    turns = short_difference(angles, np.roll(angles, -1))
+    return int(np.round(turns.sum() / TWO_PI))
 
 
 def _signed_area(polygon: np.ndarray) -> float:
@@ -369,11 +369,6 @@ def _travel(boundary: _Boundary, s_from: int, s_to: int) -> list[np.ndarray]:
     return [boundary.position(s) for s in range(s_from + direction, s_to + direction, direction)]
 
 
-def _short(p: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Return the short way from ``p`` to the target, each joint in ``[-pi, pi)``."""
-    return np.mod(target - p + np.pi, TWO_PI) - np.pi
-
-
 def _copy_key(x: np.ndarray, target: np.ndarray) -> tuple[int, int]:
     """Which copy ``target + 2 pi k`` of the target ``x`` is: the integer pair ``k``."""
     k = np.round((x - target) / TWO_PI).astype(int)
@@ -401,7 +396,7 @@ def _leave_point(boundary: _Boundary, target: np.ndarray,
     one; None when all of those are shut off.
     """
     pts = boundary.points[:-1]
-    nearest = pts + _short(pts, target)
+    nearest = pts + short_difference(pts, target)
     shifts = TWO_PI * np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)])
     copies = nearest[:, None, :] + shifts[None, :, :]
     dist = np.abs(copies - pts[:, None, :]).sum(axis=2)
@@ -442,7 +437,7 @@ def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
     path = [np.asarray(start, dtype=float)]
     boundaries: list[_Boundary] = []
     target = np.asarray(target, dtype=float)
-    goal = path[0] + _short(path[0], target)
+    goal = path[0] + short_difference(path[0], target)
     shut: set[tuple[int, int]] = set()
     opened: dict[tuple[tuple[int, int], int], bool] = {}
     goal_key = _copy_key(goal, target)
