@@ -36,9 +36,9 @@ import numpy as np
 from .errors import InputError, SceneError
 from .fileio import atomic_write_bytes, atomic_write_text
 from .path_io import PathRecord, path_metrics, read_path
-from .scene import Scene, target_configs
+from .scene import Scene, target_distance
 from .scene_io import scene_from_json, scene_to_dict
-from .torus import euclidean_length, path_length, torus_distance
+from .torus import euclidean_length, path_length
 
 __all__ = [
     "BUILTIN_SUITES",
@@ -203,7 +203,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                                    refused=session.moves_refused), theta)
     for file, rec in task.recordings:
         metrics = path_metrics(scene, rec.t, rec.theta)
-        reached = torus_distance(target_configs(scene), rec.theta[-1]).min() < 0.05
+        reached = target_distance(scene, rec.theta[-1]) < 0.05
         name = f"operator:{Path(file).name}"
         keep(name, _record(task, name, "operator", seed=None,
                            status="solved" if reached else "failed", valid=metrics["valid"],

@@ -15,8 +15,9 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .arm import Arm, Elbow, configs_from_tip
+from .torus import torus_distance
 
-__all__ = ["Pose", "Scene", "target_configs"]
+__all__ = ["Pose", "Scene", "target_configs", "target_distance"]
 
 
 @dataclass(frozen=True)
@@ -86,4 +87,12 @@ def target_configs(scene: Scene) -> np.ndarray:
     if scene.target.xy is None:
         return scene.target.config[None, :]
     return configs_from_tip(scene.arm, np.asarray(scene.target.xy))
+
+
+def target_distance(scene: Scene, q: np.ndarray) -> float:
+    """Return the paper's distance (radians) from configuration ``q`` to the nearest target.
+
+    A target given as (x, y) counts with either elbow (`target_configs`).
+    """
+    return float(torus_distance(target_configs(scene), q).min())
 

@@ -37,8 +37,8 @@ from .checks import check_config
 from .collision import segment_is_free, segments_are_free
 from .errors import InputError, OutOfReachError
 from .path_io import PathRecord, write_path
-from .scene import Pose, Scene, target_configs
-from .torus import path_length, short_difference, torus_distance
+from .scene import Pose, Scene, target_distance
+from .torus import path_length, short_difference
 
 __all__ = ["MODES", "Mode", "Move", "OperatorSession"]
 
@@ -143,7 +143,7 @@ class OperatorSession:
 
         A target given as (x, y) counts as reached with either elbow.
         """
-        return bool(torus_distance(target_configs(self.scene), self.config).min() <= self.step)
+        return target_distance(self.scene, self.config) <= self.step
 
     def set_target(self, q: np.ndarray) -> None:
         """Make configuration ``q`` (shape (2,)) the target."""
