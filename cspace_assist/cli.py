@@ -339,7 +339,7 @@ def draw(
     try:
         plt.show()
     finally:
-        if record is not None and len(session.samples[0]) > 1:
+        if record is not None and session.sample_count > 1:
             figure.export()
 
 

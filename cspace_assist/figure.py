@@ -292,15 +292,17 @@ class OperatorFigure:
         except (CspaceAssistError, OSError) as exc:
             self._after(f"not exported: {exc}")
             return []
-        self._saved_at = len(self.session.samples[0])
+        self._saved_at = self.session.sample_count
         self._after(f"exported {files[0]} and {files[1].name}")
         return files
 
     def _autosave(self) -> None:
-        count = len(self.session.samples[0])
+        if not self.autosave:
+            return
+        count = self.session.sample_count
         due = count - self._saved_at >= AUTOSAVE_EVERY or (self.session.reached
                                                             and count > self._saved_at)
-        if self.autosave and due:
+        if due:
             try:
                 self.session.export(self.record)
                 self._saved_at = count

@@ -128,6 +128,11 @@ class OperatorSession:
         return np.array(self._times), np.array(self._configs)
 
     @property
+    def sample_count(self) -> int:
+        """Return the number of recorded samples (without building the arrays)."""
+        return len(self._configs)
+
+    @property
     def elapsed(self) -> float:
         """Return the seconds since the first request (0 before it)."""
         return 0.0 if self._began is None else self._clock() - self._began
