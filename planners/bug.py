@@ -60,6 +60,10 @@ _MOVE_UNITS = _MOVES / np.linalg.norm(_MOVES, axis=1, keepdims=True)
 #: Scan order relative to the last move: 90 degrees right first, then counter-clockwise.
 _SCAN = (-2, -1, 0, 1, 2, 3, 4, 5)
 _BATCH = 32
+#: A move is checked only if each end's clearance covers at least this share of it.
+_MIN_REACH = 0.25
+#: Rounding slack on the covering test, in units of the move.
+_SLACK = 1e-9
 
 
 class Sensor(Protocol):
@@ -142,8 +146,8 @@ class SceneSensor:
         ca, cb = self._clearances(a), self._clearances(b)
         d = b - a
         ra, rb = motion_reach(arm, ca, d), motion_reach(arm, cb, d)
-        clear = (ra >= 0.25) & (rb >= 0.25)
-        certified = clear & (ra + rb >= 1.0 + 1e-9)
+        clear = (ra >= _MIN_REACH) & (rb >= _MIN_REACH)
+        certified = clear & (ra + rb >= 1.0 + _SLACK)
         return certified, clear & ~certified
 
     def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
@@ -161,20 +165,20 @@ class SceneSensor:
         for i, (qx, qy) in enumerate(points):
             bounds = motion_bounds(arm, qx - px, qy - py)
             rb = _reach(self._clearance[(qx, qy)], bounds)
-            if rb < 0.25:
+            if rb < _MIN_REACH:
                 continue
             ra = _reach(cp, bounds)
-            if ra < 0.25:
+            if ra < _MIN_REACH:
                 continue
-            if ra + rb < 1.0 + 1e-9:
+            if ra + rb < 1.0 + _SLACK:
                 # The ends leave a gap: the midpoint's clearance may close it (the certified
                 # check's second round), else the move gets the full check below.
                 mid = ((px + qx) / 2, (py + qy) / 2)
                 self._read([mid])
                 cm = self._clearance[mid]
                 rm = _reach(cm, bounds)
-                if not (min(cm) >= CONTACT_MARGIN and ra + rm >= 0.5 + 1e-9
-                        and rm + rb >= 0.5 + 1e-9):
+                if not (min(cm) >= CONTACT_MARGIN and ra + rm >= 0.5 + _SLACK
+                        and rm + rb >= 0.5 + _SLACK):
                     unsure.append(i)
                     continue
             certified = i
