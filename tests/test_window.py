@@ -5,6 +5,7 @@ Set CSPACE_ASSIST_SCREENSHOT to a path to keep the screenshot.
 """
 
 import os
+import select
 import shutil
 import subprocess
 import sys
@@ -15,6 +16,7 @@ import pytest
 from matplotlib.image import imread
 
 from cspace_assist import read_path
+from cspace_assist.path_io import read_path_csv
 
 TOOLS = ("Xvfb", "xdotool", "import")
 pytestmark = pytest.mark.skipif(not all(shutil.which(t) for t in TOOLS),
@@ -22,8 +24,18 @@ pytestmark = pytest.mark.skipif(not all(shutil.which(t) for t in TOOLS),
 
 
 def xdotool(*args, env):
-    return subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True,
-                          text=True, check=True, timeout=30).stdout
+    run = subprocess.run(["xdotool", *map(str, args)], env=env, capture_output=True, text=True,
+                         timeout=30)
+    assert run.returncode == 0, f"xdotool {' '.join(map(str, args))}: {run.stderr.strip()}"
+    return run.stdout
+
+
+def wait_for(condition, seconds=15.0):
+    """Poll ``condition`` until it holds or ``seconds`` pass; return its last value."""
+    deadline = time.monotonic() + seconds
+    while not (held := condition()) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return held
 
 
 def screenshot(path, env):
@@ -42,22 +54,39 @@ def find_cpoint(image, left):
 
 
 @pytest.fixture
-def display(tmp_path):
-    number = 90 + os.getpid() % 9
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1600x1000x24", "-nolisten",
-                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    env = {**os.environ, "DISPLAY": f":{number}", "MPLBACKEND": "TkAgg"}
-    time.sleep(1.0)
-    yield env
+def display():
+    """A fresh Xvfb on a display number it picks itself (so no stale lock gets in the way)."""
+    read_end, write_end = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write_end), "-screen", "0",
+                               "1600x1000x24", "-nolisten", "tcp"], pass_fds=(write_end,),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write_end)
+    with os.fdopen(read_end) as announced:
+        ready, _, _ = select.select([announced], [], [], 30)
+        number = announced.readline().strip() if ready else ""
+    assert number, "Xvfb did not start"
+    yield {**os.environ, "DISPLAY": f":{number}", "MPLBACKEND": "TkAgg"}
     server.terminate()
     server.wait(timeout=10)
 
 
 def test_draw_in_a_real_window(display, tmp_path):
+    """Drag the C-point up, export with e, close with q: both files hold the valid recording.
+
+    Keys go through XTEST like the mouse, to the window under the pointer (Xvfb's focus
+    follows the pointer when no window manager runs), as a real keyboard's would.
+    """
     record = tmp_path / "rec.json"
-    app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "draw", "paper-fig3",
-                            "--record", str(record)], env=display, cwd=tmp_path,
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = tmp_path / "app.log"
+    with open(log, "w") as output:
+        app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "draw", "paper-fig3",
+                                "--record", str(record)], env=display, cwd=tmp_path,
+                               stdout=output, stderr=subprocess.STDOUT)
+
+    def app_said():
+        return f"the app ({'running' if app.poll() is None else app.returncode}) said: " \
+            + log.read_text()
+
     try:
         window = xdotool("search", "--sync", "--onlyvisible", "--name", "Figure",
                          env=display).split()[0]
@@ -76,16 +105,18 @@ def test_draw_in_a_real_window(display, tmp_path):
         if os.environ.get("CSPACE_ASSIST_SCREENSHOT"):
             shutil.copy(tmp_path / "after.png", os.environ["CSPACE_ASSIST_SCREENSHOT"])
         assert find_cpoint(shot, int(geometry["WIDTH"]) // 2)[1] < y - 20  # it moved up
-        xdotool("key", "--window", window, "e", env=display)  # export
-        time.sleep(0.5)
-        xdotool("key", "--window", window, "q", env=display)  # close: saves again
-        app.wait(timeout=30)
+        xdotool("key", "e", env=display)  # export
+        assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + app_said()
+        xdotool("key", "q", env=display)  # close: saves again
+        assert wait_for(lambda: app.poll() is not None), "q did not close; " + app_said()
     finally:
         if app.poll() is None:
             app.kill()
-    assert app.returncode == 0, app.stderr.read()
+            app.wait(timeout=10)
+    assert app.returncode == 0, app_said()
     rec = read_path(record)
     assert rec.source == "operator" and rec.control_mode == "cspace"
     assert rec.metrics["valid"] is True
     assert len(rec.theta) > 5 and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
-    assert (tmp_path / "rec.csv").exists()
+    _, theta, _ = read_path_csv(tmp_path / "rec.csv")
+    np.testing.assert_allclose(theta, rec.theta)  # the CSV written on close holds it all
