@@ -6,11 +6,16 @@ ratio to the optimal reference measured in the same run, and the number of paths
 that an independent dense check (shapely at every 0.002 rad along the path) rejects. The last
 line is one JSON object with the same figures.
 
+The OMPL planners run twice: with the certified motion check while they plan (the default of
+`planners.plan`), and with OMPL's own sampled motion check as the baseline, so that the table
+shows what certifying each motion costs in time and gains in success.
+
 Targets: RRTConnect median planning time at most 20 ms on paper-fig3; Bug1 and the optimal
 reference at most 100 ms each on a 512 x 512 map; no planner ever reports a path as valid that
 the dense check rejects.
 
-Run: ``python benchmarks/bench_planners.py [--runs 20] [--planners bug1,rrtconnect,...]``
+Run: ``python benchmarks/bench_planners.py [--runs 20] [--planners bug1,rrtconnect,...]
+[--motion-checks certified,sampled]``
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ import numpy as np
 
 from cspace_assist import load_scene
 from cspace_assist.collision import are_free
-from planners import PLANNERS, plan
+from planners import MOTION_CHECKS, OMPL_PLANNERS, PLANNERS, plan
 
 SCENES = ("paper-fig3", "narrow-passage", "cluttered")
 DENSE_STEP = 0.002
@@ -48,19 +53,25 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--planners", default=",".join(PLANNERS))
     parser.add_argument("--time-limit", type=float, default=1.0)
+    parser.add_argument("--motion-checks", default=",".join(MOTION_CHECKS),
+                        help="for the OMPL planners; the first is the one the targets judge")
     args = parser.parse_args()
     names = [n for n in args.planners.split(",") if n]
+    motion_checks = [m for m in args.motion_checks.split(",") if m]
+    variants = [(name, motion) for name in names
+                for motion in (motion_checks if name in OMPL_PLANNERS else ["-"])]
 
     rows = []
-    print(f"{'scene':>15} {'planner':>18} {'success':>8} {'median ms':>10} {'p90 ms':>8} "
-          f"{'length':>8} {'ratio':>6} {'false valid':>11}")
+    print(f"{'scene':>15} {'planner':>18} {'motions':>9} {'success':>8} {'median ms':>10} "
+          f"{'p90 ms':>8} {'length':>8} {'ratio':>6} {'false valid':>11}")
     for scene_name in SCENES:
         scene = load_scene(scene_name)
         optimum = plan(scene, "optimal").path_length
-        for name in names:
+        for name, motion in variants:
             times, lengths, successes, false_valid = [], [], 0, 0
             for seed in range(args.runs):
-                result = plan(scene, name, seed=seed, time_limit=args.time_limit)
+                options = {"motion_check": motion} if motion != "-" else {}
+                result = plan(scene, name, seed=seed, time_limit=args.time_limit, **options)
                 times.append(1000 * result.planning_time)
                 if result.valid and not dense_free(scene, result.path):
                     false_valid += 1
@@ -68,7 +79,8 @@ def main() -> None:
                     successes += 1
                     lengths.append(result.path_length)
             median_length = statistics.median(lengths) if lengths else float("nan")
-            row = {"scene": scene_name, "planner": name, "runs": args.runs,
+            row = {"scene": scene_name, "planner": name, "motion_check": motion,
+                   "runs": args.runs,
                    "success_rate": successes / args.runs,
                    "median_ms": round(statistics.median(times), 2),
                    "p90_ms": round(percentile(times, 90), 2),
@@ -76,13 +88,14 @@ def main() -> None:
                    "ratio_to_optimum": round(median_length / optimum, 3),
                    "false_valid": false_valid}
             rows.append(row)
-            print(f"{scene_name:>15} {name:>18} {row['success_rate']:>8.0%} "
+            print(f"{scene_name:>15} {name:>18} {motion:>9} {row['success_rate']:>8.0%} "
                   f"{row['median_ms']:>10.1f} {row['p90_ms']:>8.1f} {median_length:>8.3f} "
                   f"{row['ratio_to_optimum']:>6.2f} {false_valid:>11}")
 
     def median_ms(scene_name: str, name: str) -> float:
-        return next((r["median_ms"] for r in rows
-                     if r["scene"] == scene_name and r["planner"] == name), float("nan"))
+        judged = ("-", motion_checks[0] if motion_checks else "-")
+        return next((r["median_ms"] for r in rows if r["scene"] == scene_name
+                     and r["planner"] == name and r["motion_check"] in judged), float("nan"))
 
     targets = {
         "rrtconnect_paper_fig3_ms_le_20": median_ms("paper-fig3", "rrtconnect") <= 20,

@@ -72,13 +72,15 @@ class Task:
 class Settings:
     """What the bench runs.
 
-    OMPL planners, runs of each, their time limit (s), whether to run the simulated operators
-    (and how many runs of each), and the map resolution of the optimum and of Bug1.
+    OMPL planners, runs of each, their time limit (s) and how they check motions (see
+    `planners.plan`), whether to run the simulated operators (and how many runs of each), and
+    the map resolution of the optimum and of Bug1.
     """
 
     planners: tuple[str, ...] = ("rrt", "rrtconnect", "prm")
     runs: int = 5
     time_limit: float = 0.5
+    motion_check: str = "certified"
     simulated: bool = True
     simulated_runs: int = 3
     resolution: int = 512
@@ -187,7 +189,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
              for seed in range(settings.runs)]
     for name, kind, seed in runs:
         result = plan(scene, name, seed=seed or 0, time_limit=settings.time_limit,
-                      resolution=settings.resolution)
+                      resolution=settings.resolution, motion_check=settings.motion_check)
         keep(name, _record(task, name, kind, seed=seed, status=result.status,
                            valid=result.valid, path=result.path, time_s=result.planning_time,
                            checks=result.validity_checks), result.path)

@@ -14,7 +14,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 import typer
@@ -46,6 +46,9 @@ console = Console(highlight=False, soft_wrap=True)
 
 SceneArg = Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")]
+MotionCheckOption = Annotated[Literal["certified", "sampled"], typer.Option(
+    help="How OMPL checks motions while it plans: certified, or sampled as OMPL does (the path "
+         "is certified afterwards either way).")]
 
 
 @contextmanager
@@ -229,6 +232,7 @@ def plan_command(
     seed: Annotated[int, typer.Option(min=0, help="Seed of the sampling planners.")] = 0,
     time_limit: Annotated[float, typer.Option(min=0.001, help="Seconds for the planner.")] = 1.0,
     simplify: Annotated[bool, typer.Option(help="Simplify OMPL paths.")] = True,
+    motion_check: MotionCheckOption = "certified",
     resolution: Annotated[int, typer.Option(min=16, help="Map resolution of the optimum and "
                                                           "Bug1's step 2pi/N.")] = 512,
     plot: Annotated[Path | None, typer.Option(
@@ -262,7 +266,7 @@ def plan_command(
     with user_errors():
         loaded = load_scene(scene)
         result = plan(loaded, planner, seed=seed, time_limit=time_limit, simplify=simplify,
-                      resolution=resolution)
+                      resolution=resolution, motion_check=motion_check)
     console.print(result.summary())
     if not result.succeeded:
         reason = {"no_path": "no path exists", "timeout": "no path found in time",
@@ -277,6 +281,7 @@ def plan_command(
         write_path(out, loaded, result.path, t, source=planner, extra_metrics={
             "planning_time_s": result.planning_time, "validity_checks": result.validity_checks,
             "status": result.status, "seed": result.seed,
+            **{k: result.details[k] for k in ("motion_check",) if k in result.details},
         })
     console.print(f"wrote {out} ({len(result.path)} samples, "
                   f"{path_length(result.path):.3f} rad)")
@@ -411,6 +416,7 @@ def bench(
     runs: Annotated[int, typer.Option(min=1, help="Runs of each OMPL planner (seeds 0..K-1).")]
     = 5,
     time_limit: Annotated[float, typer.Option(min=0.01, help="Seconds per planner run.")] = 0.5,
+    motion_check: MotionCheckOption = "certified",
     workers: Annotated[int, typer.Option(min=1, help="Tasks run in parallel processes.")] = 1,
     simulated: Annotated[bool, typer.Option(help="Run the simulated operators too.")] = True,
     out: Annotated[Path, typer.Option(help="Folder for the results.")] = Path("bench-results"),
@@ -449,7 +455,8 @@ def bench(
     if not operator:
         console.print("No operator recording given: make one with `cspace-assist draw SCENE "
                       "--record FILE.json` and pass it with --operator FILE.json.")
-    settings = Settings(planners=names, runs=runs, time_limit=time_limit, simulated=simulated)
+    settings = Settings(planners=names, runs=runs, time_limit=time_limit,
+                        motion_check=motion_check, simulated=simulated)
     began = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
         bar = progress.add_task(f"{len(tasks)} tasks", total=len(tasks))

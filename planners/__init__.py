@@ -6,15 +6,18 @@
 - ``optimal`` (the paper's metric) and ``optimal-euclidean``: the shortest path on the map;
 - ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`.
 
-Every path is certified with `cspace_assist.collision.path_is_free` before it is called valid.
+Every path is certified with `cspace_assist.collision.path_is_free` before it is called valid;
+OMPL's planners also certify each motion as they plan, unless asked to sample it as OMPL does.
 No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
 """
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
-from cspace_assist.collision import is_free
+from cspace_assist.collision import is_free, segment_is_free
 from cspace_assist.errors import InputError
 from cspace_assist.scene import Scene
 from cspace_assist.torus import path_length, short_difference, unwrap_path
@@ -26,6 +29,7 @@ from .result import STATUSES, PlanResult, finish
 
 __all__ = [
     "EXCLUDED_PLANNERS",
+    "MOTION_CHECKS",
     "OMPL_PLANNERS",
     "PLANNERS",
     "STATUSES",
@@ -34,6 +38,10 @@ __all__ = [
     "optimal",
     "plan",
 ]
+
+MotionCheck = Literal["certified", "sampled"]
+#: How OMPL may check motions while it plans (see `plan`).
+MOTION_CHECKS: tuple[MotionCheck, ...] = ("certified", "sampled")
 
 #: Every planner name `plan` takes, with a one-line description.
 PLANNERS: dict[str, str] = {
@@ -44,16 +52,20 @@ PLANNERS: dict[str, str] = {
 }
 
 
-def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool) -> PlanResult:
+def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
+          motion_check: MotionCheck) -> PlanResult:
     start, target = scene.start.config, scene.target.config
-    run = run_ompl(lambda q: is_free(scene, q), start, target, name, seed=seed,
-                   time_limit=time_limit, simplify=simplify)
+    certified = motion_check == "certified"
+    run = run_ompl(lambda q: is_free(scene, q), start, target, name,
+                   motion_is_valid=(lambda a, b: segment_is_free(scene, a, b)) if certified
+                   else None, seed=seed, time_limit=time_limit, simplify=simplify)
     elapsed = run.solve_time  # OMPL's convention: simplification is timed apart
+    checks = run.checks + run.motion_checks  # states, and motions when certified
     if run.error is not None:
-        return finish(scene, name, "failed", None, elapsed, run.checks, seed, error=run.error)
+        return finish(scene, name, "failed", None, elapsed, checks, seed, error=run.error)
     if not run.exact:
         status = "timeout" if run.solve_time >= 0.9 * time_limit else "failed"
-        return finish(scene, name, status, None, elapsed, run.checks, seed)
+        return finish(scene, name, status, None, elapsed, checks, seed)
 
     def anchored(path: np.ndarray) -> np.ndarray:
         # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start.
@@ -66,19 +78,22 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool)
 
     raw = anchored(run.raw)
     details = {"raw_path_length": path_length(raw), "solve_time": run.solve_time,
-               "simplify_time": run.simplify_time, "simplified": run.simplified is not None}
+               "simplify_time": run.simplify_time, "simplified": run.simplified is not None,
+               "motion_check": motion_check, "state_checks": run.checks,
+               "motion_checks": run.motion_checks}
     if run.simplified is not None:
         simplified = anchored(run.simplified)
         details["simplified_path_length"] = path_length(simplified)
-        result = finish(scene, name, "solved", simplified, elapsed, run.checks, seed, **details)
+        result = finish(scene, name, "solved", simplified, elapsed, checks, seed, **details)
         if result.valid:
             return result
         details["repair"] = "the simplified path failed the certified check; the raw path is kept"
-    return finish(scene, name, "solved", raw, elapsed, run.checks, seed, **details)
+    return finish(scene, name, "solved", raw, elapsed, checks, seed, **details)
 
 
 def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
-         simplify: bool = True, resolution: int = 512) -> PlanResult:
+         simplify: bool = True, resolution: int = 512,
+         motion_check: MotionCheck = "certified") -> PlanResult:
     """Run the planner ``name`` on the scene's task.
 
     Parameters
@@ -94,6 +109,10 @@ def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
         Simplify OMPL paths (raw and simplified lengths are both in ``details``).
     resolution : int
         Map resolution of the optimum, and Bug1's step ``2 pi / resolution``.
+    motion_check : {"certified", "sampled"}
+        How OMPL checks a motion while it plans: with the certified segment check, or with
+        OMPL's own, which samples it (so that a path may graze an obstacle between samples and
+        then fail the certified check that every path gets afterwards).
 
     Raises
     ------
@@ -106,9 +125,12 @@ def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
         raise InputError(f"seed must be >= 0, got {seed}")
     if not time_limit > 0:
         raise InputError(f"time limit must be positive, got {time_limit}")
+    if motion_check not in MOTION_CHECKS:
+        raise InputError(f"motion check must be one of {', '.join(MOTION_CHECKS)}, "
+                         f"got {motion_check!r}")
     if name == "bug1":
         return bug1(scene, resolution=resolution, time_limit=time_limit)
     if name in ("optimal", "optimal-euclidean"):
         metric = "l1" if name == "optimal" else "euclidean"
         return optimal(scene, resolution=resolution, metric=metric)
-    return _ompl(scene, name, seed, time_limit, simplify)
+    return _ompl(scene, name, seed, time_limit, simplify, motion_check)

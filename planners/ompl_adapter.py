@@ -13,6 +13,13 @@ timing: the same seed gives the same run only when they end for the same reason 
 point. Where ``fork`` is not available the run
 happens in-process and only the first run of the process is reproducible.
 
+Motion checks: OMPL's own motion validator samples a motion every `CHECK_RESOLUTION` of the
+space's extent, so a path may graze an obstacle corner between two samples and then fail the
+certified check afterwards. Given ``motion_is_valid`` (the default in `planners.plan`), the
+adapter installs it as OMPL's motion validator instead, so that every edge a planner keeps, and
+every shortcut the simplifier takes, is certified as it is made. The paths are still
+re-checked afterwards.
+
 OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
 report never reaches the terminal.
 """
@@ -27,6 +34,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+from cspace_assist.torus import short_difference
 
 __all__ = ["EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OmplRun", "run_ompl"]
 
@@ -64,7 +73,9 @@ class OmplRun:
     ``simplified``: after ``simplifySolution`` (None when not asked for or unsolved);
     ``exact``: whether OMPL reached the goal; ``solve_time`` and ``simplify_time`` in seconds
     (simplification: ``reduceVertices`` then ``ropeShortcutPath``, both deterministic);
-    ``checks``: calls of the validity function; ``error``: a message if OMPL raised.
+    ``checks``: calls of the validity function; ``motion_checks``: calls of the motion
+    validity function (0 when OMPL's sampled one was used); ``error``: a message if OMPL
+    raised.
     """
 
     raw: np.ndarray
@@ -73,6 +84,7 @@ class OmplRun:
     solve_time: float
     simplify_time: float
     checks: int
+    motion_checks: int = 0
     error: str | None = None
 
 
@@ -81,8 +93,10 @@ def _states(path: object) -> np.ndarray:
                      for i in range(path.getStateCount())], dtype=float).reshape(-1, 2)
 
 
-def _plan_here(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
-               planner: str, seed: int, time_limit: float, simplify: bool) -> OmplRun:
+def _plan_here(is_valid: Callable[[np.ndarray], bool],
+               motion_is_valid: Callable[[np.ndarray, np.ndarray], bool] | None,
+               start: np.ndarray, target: np.ndarray, planner: str, seed: int,
+               time_limit: float, simplify: bool) -> OmplRun:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -101,7 +115,21 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target
         return bool(is_valid(np.array([state[0].value, state[1].value])))
 
     setup.setStateValidityChecker(checker)
-    setup.getSpaceInformation().setStateValidityCheckingResolution(CHECK_RESOLUTION)
+    information = setup.getSpaceInformation()
+    information.setStateValidityCheckingResolution(CHECK_RESOLUTION)
+    motion_checks = 0
+
+    class CertifiedMotions(ob.MotionValidator):
+        def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
+            nonlocal motion_checks
+            motion_checks += 1
+            qa = np.array([a[0].value, a[1].value])
+            qb = np.array([b[0].value, b[1].value])
+            return bool(motion_is_valid(qa, qa + short_difference(qa, qb)))  # the short way
+
+    if motion_is_valid is not None:
+        validator = CertifiedMotions(information)  # kept alive by this frame while OMPL plans
+        information.setMotionValidator(validator)
     a, b = space.allocState(), space.allocState()
     for state, q in ((a, start), (b, target)):
         state[0].value, state[1].value = float(q[0]), float(q[1])
@@ -122,22 +150,23 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target
         simplifier.ropeShortcutPath(path)
         simplify_time = time.perf_counter() - began
         simplified = _states(path)
-    return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks)
+    return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks)
 
 
 def _child(conn: object, *args: object) -> None:
     try:
         conn.send(_plan_here(*args))
     except BaseException as exc:  # reported to the parent, which turns it into "failed"
-        conn.send(OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0,
-                          f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
+        conn.send(OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0, error=(
+            f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")))
     finally:
         conn.close()
         os._exit(0)
 
 
 def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
-             planner: str, *, seed: int = 0, time_limit: float = 1.0,
+             planner: str, *, motion_is_valid: Callable[[np.ndarray, np.ndarray], bool]
+             | None = None, seed: int = 0, time_limit: float = 1.0,
              simplify: bool = True) -> OmplRun:
     """Plan from ``start`` to ``target`` with an OMPL planner; see the module docstring.
 
@@ -148,17 +177,21 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     start, target : array_like, shape (2,)
     planner : str
         A key of `OMPL_PLANNERS`.
+    motion_is_valid : callable, optional
+        Takes two configurations ``a``, ``b`` of shape (2,), ``b`` the short way from ``a``
+        (so it may lie outside (-pi, pi]), and says whether the straight motion between them is
+        free. None: OMPL's sampled motion check.
     seed : int
         Non-negative; the same seed gives the same run.
     time_limit : float
-        Seconds for ``solve`` (simplification gets a tenth of it more, at least 0.05 s).
+        Seconds for ``solve``; simplification comes after it and is timed apart.
     simplify : bool
         Also run OMPL's path simplification.
     """
     if planner not in OMPL_PLANNERS:
         raise KeyError(planner)
-    args = (is_valid, np.asarray(start, float), np.asarray(target, float), planner, seed,
-            time_limit, simplify)
+    args = (is_valid, motion_is_valid, np.asarray(start, float), np.asarray(target, float),
+            planner, seed, time_limit, simplify)
     if "fork" not in multiprocessing.get_all_start_methods():
         return _plan_here(*args)
     context = multiprocessing.get_context("fork")
@@ -170,6 +203,6 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
         outcome = parent.recv()
     except EOFError:
         outcome = OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0,
-                          f"the planning process died (exit code {process.exitcode})")
+                          error=f"the planning process died (exit code {process.exitcode})")
     process.join()
     return outcome

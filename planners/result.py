@@ -35,7 +35,8 @@ class PlanResult:
     planning_time : float
         Seconds spent planning (not counting the final certified check).
     validity_checks : int
-        Collision queries the planner made (states, or sensor readings for Bug1).
+        Collision queries the planner made: states and certified motions for OMPL (apart in
+        ``details``), sensor readings for Bug1.
     valid : bool
         Whether ``path`` passed the certified segment check
         (`cspace_assist.collision.path_is_free`); False without a path.

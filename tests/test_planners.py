@@ -91,16 +91,33 @@ def test_the_certified_recheck_catches_a_grazing_path():
     assert not result.valid and not result.succeeded
 
 
-def test_no_planner_calls_a_path_valid_that_crosses_a_sliver():
-    # A sliver 0.0005 wide that OMPL's sampled motion checks step over; S and T on either side.
+def sliver_scene():
+    """A sliver 0.0005 wide that OMPL's sampled motion checks step over; S and T either side."""
     sliver = affinity.rotate(shapely.box(0.3, 0.0, 1.9, 0.0005), 0.6, origin=(0, 0),
                              use_radians=True)
-    scene = make_scene([sliver], start=(0.3, 0.0), target=(0.9, 0.0))
+    return make_scene([sliver], start=(0.3, 0.0), target=(0.9, 0.0))
+
+
+def test_sampled_motion_checks_cross_a_sliver_and_the_recheck_says_so():
+    scene = sliver_scene()
+    results = [plan(scene, name, seed=seed, time_limit=0.5, motion_check="sampled")
+               for name in ("rrtconnect", "rrt", "prm") for seed in range(3)]
+    assert all(r.details["motion_checks"] == 0 for r in results)
+    assert any(r.status == "solved" and not r.valid for r in results)  # crossed: caught
+    for result in results:
+        if result.valid:
+            assert dense_shapely_free(scene, result.path, per_segment=5000)
+
+
+def test_certified_motion_checks_keep_ompl_off_the_sliver():
+    scene = sliver_scene()
     for name in ("rrtconnect", "rrt", "prm"):
         for seed in range(3):
             result = plan(scene, name, seed=seed, time_limit=0.5)
-            if result.valid:
-                assert dense_shapely_free(scene, result.path, per_segment=5000)
+            assert result.details["motion_check"] == "certified"
+            assert result.details["motion_checks"] > 0
+            assert result.succeeded, (name, seed, result.status)
+            assert dense_shapely_free(scene, result.path, per_segment=5000)
 
 
 def test_unknown_planner_and_bad_settings():
@@ -111,6 +128,8 @@ def test_unknown_planner_and_bad_settings():
         plan(scene, "rrt", seed=-1)
     with pytest.raises(InputError, match="time limit"):
         plan(scene, "rrt", time_limit=0)
+    with pytest.raises(InputError, match="motion check"):
+        plan(scene, "rrt", motion_check="exact")
     assert {"bug1", "rrt", "rrtconnect", "prm", "optimal"} <= set(PLANNERS)
 
 
