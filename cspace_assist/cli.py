@@ -317,7 +317,8 @@ def draw(
     """Open the operator's figure: steer the arm in C-space or W-space with the mouse.
 
     Drag in the C-space pane to move the C-point; in W-space the left button turns the joint
-    nearest the pointer, the middle button drags the endpoint; shift-click sets the target.
+    nearest the pointer, the middle button drags the endpoint; shift-click (or x, y typed in the
+    target box) sets the target.
     Keys: c, j, t modes; a assist; u undo; r reset; e export.
     """
     if record is not None:

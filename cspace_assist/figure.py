@@ -9,7 +9,8 @@ and the C-space map are drawn once. Controls, as in the paper:
 - in the W-space pane, the left button near a joint turns that joint toward the pointer
   (joint mode) and the middle button drags the endpoint (tip mode); in tip mode the left button
   drags the endpoint too;
-- shift-click in W-space sets the target to that endpoint position;
+- shift-click in W-space, or ``x, y`` typed in the target box, sets the target to that
+  endpoint position (refused where the arm would collide with either elbow);
 - keys: ``c``, ``j``, ``t`` choose the mode, ``a`` toggles the assist, ``u`` undoes, ``r``
   starts over, ``e`` exports; the buttons under the panes do the same;
 - sketch (``s``): drag a whole path on the C-space pane; the computer marks where it would
@@ -117,7 +118,7 @@ class OperatorFigure:
                                           animated=True)
         self._status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace",
                                    animated=True)
-        self._buttons = self._make_buttons()
+        self._buttons, self._target_box = self._make_controls()
         canvas = figure.canvas
         self._connections = [
             canvas.mpl_connect("button_press_event", self.on_press),
@@ -128,8 +129,9 @@ class OperatorFigure:
         ]
         self.update_artists()
 
-    def _make_buttons(self) -> list[Any]:
-        from matplotlib.widgets import Button
+    def _make_controls(self) -> tuple[list[Any], Any]:
+        """Make the buttons under the panes and the box to type a target in."""
+        from matplotlib.widgets import Button, TextBox
 
         actions = [("C-space", lambda _: self.set_mode("cspace")),
                    ("Joint", lambda _: self.set_mode("joint")),
@@ -143,7 +145,10 @@ class OperatorFigure:
             button = Button(ax, label)
             button.on_clicked(action)
             buttons.append(button)
-        return buttons
+        box = TextBox(self.figure.add_axes((0.74, 0.09, 0.16, 0.05)), "target x, y ",
+                      textalignment="center")
+        box.on_submit(self.type_target)
+        return buttons, box
 
     # -- events -------------------------------------------------------------------------------
 
@@ -219,6 +224,8 @@ class OperatorFigure:
     def on_key(self, event: Any) -> None:
         """Handle the keyboard: c, j, t (modes), a (assist), u (undo), r (reset), e (export)."""
         key = event.key
+        if self._target_box.capturekeystrokes:  # the keys are typing a target
+            return
         if key in ("c", "j", "t"):
             self.set_mode({"c": "cspace", "j": "joint", "t": "tip"}[key])
         elif key == "a":
@@ -274,6 +281,17 @@ class OperatorFigure:
             if not move.accepted:
                 break
         self._after(message)
+
+    def type_target(self, text: str) -> None:
+        """Set the target from typed text ``"x, y"`` (scene units; a space also separates)."""
+        try:
+            point = np.array([float(v) for v in text.replace(",", " ").split()])
+        except ValueError:
+            point = np.empty(0)
+        if point.shape != (2,) or not np.isfinite(point).all():
+            self._after(f"target: type two numbers, x and y, not {text!r}")
+            return
+        self._set_target(point)
 
     def _set_target(self, point: np.ndarray) -> None:
         try:

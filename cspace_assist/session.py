@@ -32,9 +32,9 @@ from typing import Literal
 
 import numpy as np
 
-from .arm import config_from_tip, elbow_of_config, joints_from_config, tip_from_config
+from .arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
 from .checks import check_config
-from .collision import segment_is_free, segments_are_free
+from .collision import are_free, segment_is_free, segments_are_free
 from .errors import InputError, OutOfReachError
 from .path_io import PathRecord, write_path
 from .scene import Pose, Scene, target_distance
@@ -158,15 +158,29 @@ class OperatorSession:
     def set_target_xy(self, xy: np.ndarray, elbow: str | None = None) -> None:
         """Make the endpoint position ``xy`` the target, with ``elbow`` (default: the current).
 
+        Either elbow counts as reaching the target (`cspace_assist.scene.target_configs`); if
+        the preferred elbow's configuration collides and the other's does not, the target's
+        configuration (the one planners head for) is the other's.
+
         Raises
         ------
         OutOfReachError
             If the point is out of reach.
+        InputError
+            If the arm collides there with either elbow; the target is left as it was.
         """
-        elbow = elbow or elbow_of_config(self.config)
         point = check_config(xy)
-        theta = config_from_tip(self.scene.arm, point, elbow)
-        pose = Pose((float(theta[0]), float(theta[1])), (float(point[0]), float(point[1])), elbow)
+        preferred = elbow or elbow_of_config(self.config)
+        order = [preferred] + [e for e in ELBOWS if e != preferred]
+        candidates = np.array([config_from_tip(self.scene.arm, point, e) for e in order])
+        free = are_free(self.scene, candidates)
+        if not free.any():
+            raise InputError(f"target ({point[0]:.3g}, {point[1]:.3g}): the arm collides there "
+                             "with either elbow")
+        k = int(np.argmax(free))
+        theta = candidates[k]
+        pose = Pose((float(theta[0]), float(theta[1])), (float(point[0]), float(point[1])),
+                    order[k])
         self.scene = self.scene.replace(target=pose)
 
     # -- requests ---------------------------------------------------------------------------

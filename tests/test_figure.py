@@ -101,6 +101,26 @@ def test_shift_click_sets_the_target_in_work_space(ui):
     assert "T (both elbows)" in labels
 
 
+def test_a_typed_target_is_set_and_its_keys_do_nothing_else(ui):
+    box = ui._target_box.ax
+    mouse(ui, "button_press_event", box, (0.5, 0.5))  # click in the box: typing begins
+    mode = ui.session.mode
+    for k in "0.2, 1.4":
+        key(ui, k)  # "1" and "4" would run planners, "," nothing: here they are text
+    key(ui, "enter")
+    assert ui.session.scene.target.xy == pytest.approx((0.2, 1.4))
+    assert ui.session.mode == mode and not any(o[0] == "planner" for o in ui._overlays)
+    mouse(ui, "button_press_event", ui.ax_c, (1.0, 1.0))  # click elsewhere: typing ends
+    key(ui, "t")
+    assert ui.session.mode == "tip"
+
+
+def test_a_typed_target_that_is_not_two_numbers_is_refused(ui):
+    before = ui.session.scene.target
+    ui.type_target("0.2")
+    assert ui.session.scene.target == before and "two numbers" in ui.message
+
+
 def test_autosave_writes_the_recording_as_it_grows(tmp_path):
     figure = Figure()
     FigureCanvasAgg(figure)

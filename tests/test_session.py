@@ -6,14 +6,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from cspace_assist import load_scene, path_is_free, read_path
-from cspace_assist.arm import elbow_of_config, joints_from_config, tip_from_config
+from cspace_assist import is_free, load_scene, path_is_free, read_path
+from cspace_assist.arm import configs_from_tip, elbow_of_config, joints_from_config, tip_from_config
 from cspace_assist.errors import InputError
 from cspace_assist.session import OperatorSession
 from cspace_assist.torus import TWO_PI, short_difference
 from planners import plan
 
-from common import make_scene
+from common import ARM, make_scene
 
 
 def fake_clock():
@@ -144,6 +144,23 @@ def test_a_target_given_in_work_space_counts_with_either_elbow():
     assert session.reached  # the other elbow's solution is where the arm already is
     with pytest.raises(InputError, match="out of reach"):
         session.set_target_xy([5.0, 0.0])
+
+
+def test_a_target_where_one_elbow_collides_takes_the_other_and_one_in_an_obstacle_is_refused():
+    point = np.array([1.2, 0.6])
+    down, up = configs_from_tip(ARM, point)
+    elbow_up = joints_from_config(ARM, up)[1]
+    post = box(*(elbow_up - 0.05), *(elbow_up + 0.05))  # blocks the elbow-up arm only
+    scene = make_scene([post], start=(0.0, -1.0))
+    assert not is_free(scene, up) and is_free(scene, down)
+    session = OperatorSession(scene)
+    session.set_target_xy(point, elbow="up")
+    target = session.scene.target
+    assert target.elbow == "down" and is_free(scene, target.config)
+    np.testing.assert_allclose(tip_from_config(ARM, target.config), point, atol=1e-9)
+    with pytest.raises(InputError, match="collides there with either elbow"):
+        session.set_target_xy(elbow_up)  # inside the post: the endpoint is in it either way
+    assert session.scene.target == target
 
 
 @settings(max_examples=25, deadline=None)
