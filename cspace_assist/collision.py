@@ -38,6 +38,10 @@ CONTACT_MARGIN = 1e-5
 #: that means the arm passes within about ``2**-48`` of the motion's length of an obstacle
 #: (far below `CONTACT_MARGIN`), and the motion is refused.
 _MAX_REFINEMENTS = 48
+#: The certified check starts from samples this far apart (radians, in the joint that moves
+#: more): long motions then need fewer rounds (1.1 to 1.4 times faster per OMPL motion:
+#: benchmarks/bench_segment_check.py).
+_FIRST_SPACING = 0.1
 
 
 def _arm_polylines(scene: Scene, qs: np.ndarray) -> np.ndarray:
@@ -180,7 +184,11 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     d = b - a
     free = np.ones(len(a), dtype=bool)
     seg, s, reach = np.empty(0, dtype=int), np.empty(0), np.empty(0)
-    new_seg, new_s = np.repeat(np.arange(len(a)), 2), np.tile([0.0, 1.0], len(a))
+    # First samples: both ends and every _FIRST_SPACING rad between, in one call.
+    pieces = np.maximum(1, np.ceil(np.abs(d).max(axis=1) / _FIRST_SPACING)).astype(int)
+    new_seg = np.repeat(np.arange(len(a)), pieces + 1)
+    starts_at = np.repeat(np.cumsum(pieces + 1) - (pieces + 1), pieces + 1)
+    new_s = (np.arange(len(new_seg)) - starts_at) / np.repeat(pieces, pieces + 1)
     for _ in range(_MAX_REFINEMENTS + 1):
         c = link_clearances(scene, a[new_seg] + new_s[:, None] * d[new_seg])
         free[new_seg[c.min(axis=1) < margin]] = False
