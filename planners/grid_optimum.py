@@ -6,10 +6,15 @@ cells (4 neighbours, glued across the edges) finds a shortest path at the map's 
 the Euclidean metric, Dijkstra's algorithm runs over 8 neighbours (side moves ``h``, diagonal
 ``h sqrt 2``), which overestimates a straight diagonal course by at most 8.2%.
 
-The path joins cell centres; the start and the target are linked to their own cells. It is then
-certified with the segment check. A free cell centre does not prove that the whole move to its
-neighbour is free, so a path that fails the check is planned again on the map with every
-obstacle grown by one cell, and then two; the growth used is reported as ``grown_cells``.
+The path joins cell centres; the start and the target are linked to the nearest free cell
+round their own. It is then certified with the segment check. A free cell centre does not prove
+that the whole move to its neighbour is free, so a path that fails the check is planned again
+on the map with the cells where it touches blocked (a virtual obstacle thinner than a cell
+occupies no cell centre), up to ``max_repairs`` times; if that does not give a certified path,
+every obstacle is grown by one cell, and then two, the start and the target being linked to the
+nearest free cell within ``1 + growth`` cells (a configuration close to an obstacle would
+otherwise be cut off by the growth). The growth used is reported as ``grown_cells``, the cells
+blocked as ``blocked_cells``.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
-from cspace_assist.collision import path_is_free
+from cspace_assist.collision import CONTACT_MARGIN, clearance, segments_are_free
 from cspace_assist.cspace_map import CSpaceMap, cell_centres, compute_cspace
 from cspace_assist.scene import Scene
 from cspace_assist.torus import short_difference, unwrap_path, wrap
@@ -65,35 +70,38 @@ def _graph(free: np.ndarray, metric: Metric) -> csr_matrix:
     return csr_matrix((weights, neighbours[mask], indptr), shape=(n * n, n * n))
 
 
-def _entry_cell(cmap: CSpaceMap, free: np.ndarray, q: np.ndarray) -> int | None:
-    """Return the free cell (node index) nearest to ``q`` among its own and its 8 neighbours."""
+def _entry_cell(cmap: CSpaceMap, free: np.ndarray, q: np.ndarray,
+                radius: int = 1) -> int | None:
+    """Return the free cell (node index) nearest to ``q`` within ``radius`` cells of its own."""
     n = cmap.resolution
     i, j = cmap.cell_of(q)
+    offsets = np.arange(-radius, radius + 1)
+    rows, cols = (i + offsets) % n, (j + offsets) % n
+    near = free[np.ix_(rows, cols)]
+    if not near.any():
+        return None
     centres = cell_centres(n)
-    best, best_d = None, np.inf
-    for di in (0, -1, 1):
-        for dj in (0, -1, 1):
-            a, b = (i + di) % n, (j + dj) % n
-            if free[a, b]:
-                d = np.hypot(*short_difference(q, np.array([centres[a], centres[b]])))
-                if d < best_d:
-                    best, best_d = a * n + b, d
-    return best
+    a, b = np.nonzero(near)
+    gaps = short_difference(q, np.stack([centres[rows[a]], centres[cols[b]]], axis=1))
+    k = int(np.argmin(np.hypot(gaps[:, 0], gaps[:, 1])))
+    return int(rows[a[k]] * n + cols[b[k]])
 
 
 def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray, *,
-                         free: np.ndarray | None = None,
-                         metric: Metric = "l1") -> np.ndarray | None:
+                         free: np.ndarray | None = None, metric: Metric = "l1",
+                         entry_radius: int = 1) -> np.ndarray | None:
     """Return the shortest path between two configurations over the free cells of a map.
 
     Parameters
     ----------
     cmap : CSpaceMap
     start, target : array_like, shape (2,)
-        Configurations, radians; each is joined to the nearest free cell round it.
+        Configurations, radians; each is joined to the nearest free cell within
+        ``entry_radius`` cells of its own (1: its 8 neighbours).
     free : ndarray of bool, shape (N, N), optional
         The cells the path may use; ``~cmap.occupied`` by default.
     metric : {"l1", "euclidean"}
+    entry_radius : int
 
     Returns
     -------
@@ -104,7 +112,8 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     free = ~cmap.occupied if free is None else free
     start, target = np.asarray(start, dtype=float), np.asarray(target, dtype=float)
     n = cmap.resolution
-    source, sink = _entry_cell(cmap, free, start), _entry_cell(cmap, free, target)
+    source = _entry_cell(cmap, free, start, entry_radius)
+    sink = _entry_cell(cmap, free, target, entry_radius)
     if source is None or sink is None:
         return None
     graph = _graph(free, metric)
@@ -161,8 +170,30 @@ def _drop_collinear(path: np.ndarray, max_segment: float = 1.0) -> np.ndarray:
     return path[keep]
 
 
+def _block_contacts(cmap: CSpaceMap, free: np.ndarray, starts: np.ndarray,
+                    ends: np.ndarray) -> int:
+    """Mark as not free the cells where motions that failed the certified check touch.
+
+    Such a contact lies between cell centres (a virtual obstacle thinner than a cell, or a
+    corner that a move between two free centres cuts). Each motion ``starts[k]`` to ``ends[k]``
+    (shape (K, 2)) is sampled every eighth of a cell; the cells of the samples in contact, or
+    of the sample nearest to contact if none is, are blocked in ``free`` (changed in place).
+    Returns how many cells were newly blocked.
+    """
+    step = cmap.cell_size / 8
+    before = int(free.sum())
+    for a, b in zip(starts, ends, strict=True):
+        n = int(np.ceil(np.abs(b - a).max() / step)) + 1
+        qs = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        c = clearance(cmap.scene, qs)
+        touching = qs[c < CONTACT_MARGIN] if (c < CONTACT_MARGIN).any() else qs[[np.argmin(c)]]
+        cells = np.floor(wrap(touching) / cmap.cell_size).astype(int) % cmap.resolution
+        free[cells[:, 0], cells[:, 1]] = False
+    return before - int(free.sum())
+
+
 def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
-            max_growth: int = 2) -> PlanResult:
+            max_growth: int = 2, max_repairs: int = 4) -> PlanResult:
     """Plan the shortest path on the C-space map; see the module docstring.
 
     Parameters
@@ -174,28 +205,39 @@ def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
         The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, 8 neighbours).
     max_growth : int
         How many cells the obstacles may be grown by when a path fails the certified check.
+    max_repairs : int
+        How many times, at each growth, the cells where a path failed the check are blocked
+        and the path planned again.
 
     Returns
     -------
     PlanResult
         ``status`` ``"no_path"`` when start and target lie in different free components of the
-        exact map; ``details`` gives ``resolution``, ``metric`` and ``grown_cells``.
+        exact map; ``details`` gives ``resolution``, ``metric``, ``grown_cells`` and
+        ``blocked_cells`` (cells blocked by repairs).
     """
     name = "optimal" if metric == "l1" else "optimal-euclidean"
-    start = time.perf_counter()
+    began = time.perf_counter()
     cmap = compute_cspace(scene, resolution)
     checks = resolution * resolution
+    start, target = scene.start.config, scene.target.config
+
+    def done(status: str, path: np.ndarray | None, grown: int, blocked: int) -> PlanResult:
+        return finish(scene, name, status, path, time.perf_counter() - began, checks,
+                      resolution=resolution, metric=metric, grown_cells=grown,
+                      blocked_cells=blocked)
+
     path = None
     for grown in range(max_growth + 1):
-        free = ~grow(cmap.occupied, grown)
-        path = shortest_path_on_map(cmap, scene.start.config, scene.target.config, free=free,
-                                    metric=metric)
-        if path is None:
-            status = "no_path" if grown == 0 else "failed"
-            return finish(scene, name, status, None, time.perf_counter() - start, checks,
-                          resolution=resolution, metric=metric, grown_cells=grown)
-        if path_is_free(scene, path):
-            return finish(scene, name, "solved", path, time.perf_counter() - start, checks,
-                          resolution=resolution, metric=metric, grown_cells=grown)
-    return finish(scene, name, "failed", path, time.perf_counter() - start, checks,
-                  resolution=resolution, metric=metric, grown_cells=max_growth)
+        free, blocked = ~grow(cmap.occupied, grown), 0
+        for _ in range(max_repairs + 1):
+            path = shortest_path_on_map(cmap, start, target, free=free, metric=metric,
+                                        entry_radius=1 + grown)
+            if path is None:
+                exact = grown == 0 and blocked == 0
+                return done("no_path" if exact else "failed", None, grown, blocked)
+            ok = segments_are_free(scene, path[:-1], path[1:])
+            if ok.all():
+                return done("solved", path, grown, blocked)
+            blocked += _block_contacts(cmap, free, path[:-1][~ok], path[1:][~ok])
+    return done("failed", path, max_growth, blocked)

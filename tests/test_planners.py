@@ -4,9 +4,10 @@ import shapely
 from shapely import affinity
 from shapely.geometry import box
 
-from cspace_assist import load_scene, read_path, write_path
-from cspace_assist.collision import are_free, path_is_free
+from cspace_assist import compute_cspace, load_scene, read_path, write_path
+from cspace_assist.collision import are_free, clearance, path_is_free
 from cspace_assist.errors import InputError
+from cspace_assist.scene import Pose
 from cspace_assist.torus import TWO_PI, path_length, short_difference, torus_distance, wrap
 from planners import PLANNERS, plan
 from planners.bug import PointSensor, bug1_path
@@ -49,6 +50,23 @@ def test_optimal_is_no_longer_than_any_planner():
         assert plan(scene, name, seed=0).path_length >= best * (1 - 1e-6)
     # Breadth-first search is exact on the map: a finer map can only be shorter by the cells.
     assert plan(scene, "optimal", resolution=1024).path_length == pytest.approx(best, rel=0.05)
+
+
+def test_optimal_starts_next_to_obstacles():
+    # Near obstacles the map misses thin virtual obstacles and growing them cuts starts off:
+    # the repairs must still give a certified path.
+    scene = load_scene("cluttered")
+    qs = np.random.default_rng(1).uniform(0, TWO_PI, (20000, 2))
+    c = clearance(scene, qs)
+    cmap = compute_cspace(scene, 256)
+    starts = [q for q in qs[(c > 1e-3) & (c < 0.03)]
+              if cmap.connects(q, scene.target.config)][:25]  # the map's components say
+    assert len(starts) == 25
+    tasks = [scene.replace(start=Pose((float(q[0]), float(q[1])))) for q in starts]
+    for task in tasks:
+        result = plan(task, "optimal", resolution=256)
+        assert result.succeeded, (task.start, result.details)
+        assert dense_shapely_free(scene, result.path, per_segment=20)
 
 
 def test_no_path_scene():
