@@ -13,9 +13,10 @@ and the C-space map are drawn once. Controls, as in the paper:
   endpoint position (refused where the arm would collide with either elbow);
 - keys: ``c``, ``j``, ``t`` choose the mode, ``a`` toggles the assist, ``u`` undoes, ``r``
   starts over, ``e`` exports; the buttons under the panes do the same;
-- sketch (``s``): drag a whole path on the C-space pane; the computer marks where it would
-  collide, offers the shortest collision-free path within a corridor round the stroke (so it
-  keeps the stroke's way round the obstacles), and ``enter`` executes it under the same rules;
+- sketch (``s``): drag a whole path on the C-space pane, or click waypoints and press
+  ``enter``; the computer marks where it would collide, offers the shortest collision-free path
+  within a corridor round the stroke (so it keeps the stroke's way round the obstacles), and
+  ``enter`` executes it under the same rules;
 - planners: ``1`` Bug1, ``2`` RRTConnect, ``3`` PRM, ``4`` the optimum, each from the current
   configuration, drawn in both panes with its length beside the operator's;
 - environments: ``n`` a new random scene (its seed in the status line); ``o`` then clicks in
@@ -98,6 +99,7 @@ class OperatorFigure:
         self._background = None
         self.tool = "steer"  # or "sketch", "polygon", "edit"
         self._stroke: list[np.ndarray] = []
+        self._waypoints: list[np.ndarray] = []  # clicked in sketch mode, checked on enter
         self._vertices: list[np.ndarray] = []
         self._offer: np.ndarray | None = None
         self._grab: tuple[int, np.ndarray] | None = None
@@ -208,8 +210,13 @@ class OperatorFigure:
 
     def on_release(self, event: Any) -> None:
         """End the drag; a finished stroke is checked at once."""
-        if self._drag == "sketch" and len(self._stroke) > 1:
-            self.check_stroke(np.array(self._stroke))
+        if self._drag == "sketch":
+            stroke = np.array(self._stroke)
+            if np.abs(stroke - stroke[0]).max() > 2 * self.cmap.cell_size:  # a drawn stroke
+                self._waypoints = []
+                self.check_stroke(stroke)
+            else:  # a click: one more waypoint
+                self.add_waypoint(stroke[0])
         if self._drag == "edit":
             for artist in self._editing:
                 artist.set_animated(False)
@@ -240,11 +247,13 @@ class OperatorFigure:
         elif key in ("s", "o", "m"):
             tool = {"s": "sketch", "o": "polygon", "m": "edit"}[key]
             self.tool = "steer" if self.tool == tool else tool
-            self._vertices = []
+            self._vertices, self._waypoints = [], []
             self._after(f"{self.tool} tool")
         elif key == "enter":
             if self.tool == "polygon":
                 self.add_polygon(np.array(self._vertices))
+            elif self.tool == "sketch" and self._waypoints:
+                self.check_waypoints()
             elif self._offer is not None:
                 self.execute_offer()
         elif key == "x" and event.xdata is not None and event.inaxes is self.ax_w:
@@ -351,7 +360,8 @@ class OperatorFigure:
         offer = None
         for cells in range(3):  # as the optimum does: grow the obstacles if the check fails
             free = ~grow(self.cmap.occupied, cells) & near
-            offer = shortest_path_on_map(self.cmap, self.session.config, qs[-1], free=free)
+            offer = shortest_path_on_map(self.cmap, self.session.config, qs[-1], free=free,
+                                         entry_radius=1 + cells)
             if offer is None or path_is_free(self.session.scene, offer):
                 break
             offer = None
@@ -362,6 +372,21 @@ class OperatorFigure:
         note = "enter follows the offered path" if offer is not None else "no free path near it"
         self._redraw_static(f"sketch {where}{note}")
         return offer
+
+    def add_waypoint(self, point: np.ndarray) -> None:
+        """Add a clicked C-space point to the sketch's waypoints and draw the way through them."""
+        self._waypoints.append(np.asarray(point, dtype=float))
+        way = unwrap_path(np.array([wrap(self.session.config), *self._waypoints]))
+        self._overlays = [o for o in self._overlays if o[0] not in ("stroke", "offer")]
+        self._overlays.append(("stroke", way, "#fdae61"))
+        self._offer = None
+        self._redraw_static(f"sketch: {len(self._waypoints)} waypoints (enter checks the way)")
+
+    def check_waypoints(self) -> np.ndarray | None:
+        """Check the way from the current configuration through the waypoints, as a stroke."""
+        way = np.array([wrap(self.session.config), *self._waypoints])
+        self._waypoints = []
+        return self.check_stroke(way)
 
     def execute_offer(self) -> None:
         """Execute the offered path under the session's rules."""

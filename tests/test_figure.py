@@ -12,7 +12,7 @@ from cspace_assist.arm import joints_from_config, tip_from_config
 from cspace_assist.cli import app
 from cspace_assist.figure import AUTOSAVE_EVERY, OperatorFigure
 from cspace_assist.session import OperatorSession
-from cspace_assist.torus import wrap
+from cspace_assist.torus import torus_distance, wrap
 
 
 @pytest.fixture
@@ -155,9 +155,27 @@ def test_a_sketch_is_checked_and_the_offer_executed(ui):
     assert "enter follows" in ui.message
     key(ui, "enter")
     assert ui.message == "followed the offered path"
-    from cspace_assist.torus import torus_distance
-
     assert torus_distance(ui.session.config, stroke[-1]) < 1e-6  # at the stroke's end
+    assert path_is_free(ui.session.scene, ui.session.samples[1])
+
+
+def test_clicked_waypoints_are_checked_on_enter_and_the_offer_executed(ui):
+    from planners import plan
+
+    reference = plan(ui.session.scene, "optimal").path
+    picks = reference[np.linspace(0, len(reference) - 1, 11).astype(int)[1:]]
+    start = ui.session.config
+    key(ui, "s")
+    for point in wrap(picks):
+        mouse(ui, "button_press_event", ui.ax_c, point)
+        mouse(ui, "button_release_event", ui.ax_c, point)
+    assert "10 waypoints" in ui.message and ui._offer is None
+    np.testing.assert_array_equal(ui.session.config, start)  # clicks do not move the arm
+    key(ui, "enter")  # checks the way through them
+    assert ui._offer is not None, ui.message
+    assert path_is_free(ui.session.scene, ui._offer)
+    key(ui, "enter")  # follows it
+    assert torus_distance(ui.session.config, picks[-1]) < 1e-6
     assert path_is_free(ui.session.scene, ui.session.samples[1])
 
 
