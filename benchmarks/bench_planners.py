@@ -97,12 +97,14 @@ def main() -> None:
         return next((r["median_ms"] for r in rows if r["scene"] == scene_name
                      and r["planner"] == name and r["motion_check"] in judged), float("nan"))
 
-    targets = {
-        "rrtconnect_paper_fig3_ms_le_20": median_ms("paper-fig3", "rrtconnect") <= 20,
-        "bug1_ms_le_100": all(median_ms(s, "bug1") <= 100 for s in SCENES),
-        "optimal_ms_le_100": all(median_ms(s, "optimal") <= 100 for s in SCENES),
-        "no_false_valid": all(r["false_valid"] == 0 for r in rows),
-    }
+    checks = [  # (target, the planner it judges, met); a planner not run is not judged
+        ("rrtconnect_paper_fig3_ms_le_20", "rrtconnect",
+         median_ms("paper-fig3", "rrtconnect") <= 20),
+        ("bug1_ms_le_100", "bug1", all(median_ms(s, "bug1") <= 100 for s in SCENES)),
+        ("optimal_ms_le_100", "optimal", all(median_ms(s, "optimal") <= 100 for s in SCENES)),
+        ("no_false_valid", None, all(r["false_valid"] == 0 for r in rows)),
+    ]
+    targets = {target: met for target, judged, met in checks if judged in (None, *names)}
     print("\ntargets: " + ", ".join(f"{k}={'met' if v else 'MISSED'}" for k, v in targets.items()))
     print(json.dumps({"benchmark": "planners", "machine": platform.machine(),
                       "python": platform.python_version(), "time_limit_s": args.time_limit,
