@@ -342,13 +342,13 @@ class OperatorFigure:
         """Check a stroke drawn on the C-space pane; mark its collisions; offer a free path.
 
         The offer is the shortest path from the current configuration to the stroke's end
-        through the free cells within ``width`` cells of the stroke, certified (planned again
-        with the obstacles grown by a cell or two if it fails the check, as the optimum is);
-        None if there is none. Returns the offer.
+        through the free cells within ``width`` cells of the stroke, certified and repaired as
+        the optimum is (`planners.grid_optimum.certified_path_on_map`); None if there is none.
+        Returns the offer.
         """
-        from planners.grid_optimum import corridor, grow, shortest_path_on_map
+        from planners.grid_optimum import certified_path_on_map, corridor
 
-        from .collision import are_free, path_is_free
+        from .collision import are_free
 
         qs = unwrap_path(np.asarray(stroke, dtype=float))
         blocked = ~are_free(self.session.scene, qs)
@@ -356,15 +356,8 @@ class OperatorFigure:
         self._overlays.append(("stroke", qs, "#fdae61"))
         if blocked.any():
             self._overlays.append(("stroke", qs[blocked], "collision"))
-        near = corridor(self.cmap, qs, width)
-        offer = None
-        for cells in range(3):  # as the optimum does: grow the obstacles if the check fails
-            free = ~grow(self.cmap.occupied, cells) & near
-            offer = shortest_path_on_map(self.cmap, self.session.config, qs[-1], free=free,
-                                         entry_radius=1 + cells)
-            if offer is None or path_is_free(self.session.scene, offer):
-                break
-            offer = None
+        offer, _, _ = certified_path_on_map(self.cmap, self.session.config, qs[-1],
+                                            within=corridor(self.cmap, qs, width))
         self._offer = offer
         if offer is not None:
             self._overlays.append(("offer", offer, "#1a9641"))

@@ -34,7 +34,7 @@ from cspace_assist.torus import short_difference, unwrap_path, wrap
 
 from .result import PlanResult, finish
 
-__all__ = ["corridor", "grow", "optimal", "shortest_path_on_map"]
+__all__ = ["certified_path_on_map", "corridor", "grow", "optimal", "shortest_path_on_map"]
 
 Metric = Literal["l1", "euclidean"]
 _SIDES = ((0, 1), (1, 0))
@@ -192,6 +192,59 @@ def _block_contacts(cmap: CSpaceMap, free: np.ndarray, starts: np.ndarray,
     return before - int(free.sum())
 
 
+def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray, *,
+                          within: np.ndarray | None = None, metric: Metric = "l1",
+                          max_growth: int = 2,
+                          max_repairs: int = 4) -> tuple[np.ndarray | None, str, dict]:
+    """Return the shortest path on the map that passes the certified check, if one is found.
+
+    Repairs, then growth, as the module docstring says.
+
+    Parameters
+    ----------
+    cmap : CSpaceMap
+    start, target : array_like, shape (2,)
+        Configurations, radians.
+    within : ndarray of bool, shape (N, N), optional
+        The only cells the path may use besides being free (a corridor); all by default.
+    metric : {"l1", "euclidean"}
+    max_growth : int
+        How many cells the obstacles may be grown by when a path fails the certified check.
+    max_repairs : int
+        How many times, at each growth, the cells where a path failed the check are blocked
+        and the path planned again.
+
+    Returns
+    -------
+    path : ndarray, shape (K, 2), or None
+        Unwrapped and certified; None without one.
+    status : {"solved", "no_path", "failed"}
+        ``"no_path"`` when the map itself (before any repair or growth) joins no path.
+    details : dict
+        ``grown_cells`` and ``blocked_cells`` (cells blocked by the last growth's repairs).
+    """
+    start, target = np.asarray(start, dtype=float), np.asarray(target, dtype=float)
+    blocked = 0
+    for grown in range(max_growth + 1):
+        free, blocked = ~grow(cmap.occupied, grown), 0
+        if within is not None:
+            free &= within
+        for _ in range(max_repairs + 1):
+            path = shortest_path_on_map(cmap, start, target, free=free, metric=metric,
+                                        entry_radius=1 + grown)
+            details = {"grown_cells": grown, "blocked_cells": blocked}
+            if path is None:
+                return None, "no_path" if grown == 0 and blocked == 0 else "failed", details
+            ok = segments_are_free(cmap.scene, path[:-1], path[1:])
+            if ok.all():
+                return path, "solved", details
+            newly = _block_contacts(cmap, free, path[:-1][~ok], path[1:][~ok])
+            if newly == 0:  # the same path again: grow instead
+                break
+            blocked += newly
+    return None, "failed", {"grown_cells": max_growth, "blocked_cells": blocked}
+
+
 def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
             max_growth: int = 2, max_repairs: int = 4) -> PlanResult:
     """Plan the shortest path on the C-space map; see the module docstring.
@@ -203,11 +256,8 @@ def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
         Cells along each joint axis; the optimum is exact at this resolution.
     metric : {"l1", "euclidean"}
         The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, 8 neighbours).
-    max_growth : int
-        How many cells the obstacles may be grown by when a path fails the certified check.
-    max_repairs : int
-        How many times, at each growth, the cells where a path failed the check are blocked
-        and the path planned again.
+    max_growth, max_repairs : int
+        See `certified_path_on_map`.
 
     Returns
     -------
@@ -219,25 +269,8 @@ def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
     name = "optimal" if metric == "l1" else "optimal-euclidean"
     began = time.perf_counter()
     cmap = compute_cspace(scene, resolution)
-    checks = resolution * resolution
-    start, target = scene.start.config, scene.target.config
-
-    def done(status: str, path: np.ndarray | None, grown: int, blocked: int) -> PlanResult:
-        return finish(scene, name, status, path, time.perf_counter() - began, checks,
-                      resolution=resolution, metric=metric, grown_cells=grown,
-                      blocked_cells=blocked)
-
-    path = None
-    for grown in range(max_growth + 1):
-        free, blocked = ~grow(cmap.occupied, grown), 0
-        for _ in range(max_repairs + 1):
-            path = shortest_path_on_map(cmap, start, target, free=free, metric=metric,
-                                        entry_radius=1 + grown)
-            if path is None:
-                exact = grown == 0 and blocked == 0
-                return done("no_path" if exact else "failed", None, grown, blocked)
-            ok = segments_are_free(scene, path[:-1], path[1:])
-            if ok.all():
-                return done("solved", path, grown, blocked)
-            blocked += _block_contacts(cmap, free, path[:-1][~ok], path[1:][~ok])
-    return done("failed", path, max_growth, blocked)
+    path, status, details = certified_path_on_map(
+        cmap, scene.start.config, scene.target.config, metric=metric, max_growth=max_growth,
+        max_repairs=max_repairs)
+    return finish(scene, name, status, path, time.perf_counter() - began,
+                  resolution * resolution, resolution=resolution, metric=metric, **details)
