@@ -7,7 +7,9 @@ that advances ``1 / rate`` seconds per update, and return the session.
   They see a way round the virtual obstacles (the shortest on a 512 x 512 map), and move the
   pointer along it at ``speed`` rad/s with some imprecision: the pointer wanders off the way by
   a smooth random error of about ``wobble`` rad. When the arm has been refused for ``patience``
-  updates in a row, they look again and pick a new way from where the arm is.
+  updates in a row, they look again and pick a new way from where the arm is; if they see none
+  from there, they back off the way they came (undo), one update at a time, ``patience`` times
+  at most, looking again after each. With no way from the start they give up at once.
 - `wspace_operator`: a person in W-space (the paper's section 2, and its Table 1). They drag
   the endpoint toward the target's endpoint in tip mode, one ``tip_step`` per update, then turn
   the joints toward the target's angles. After ``patience`` refused updates in a row (a dead
@@ -82,9 +84,17 @@ def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
 
     way = _way_round(scene, session.config)
     arc = arc_of(way)
-    error, progress, stuck = np.zeros(2), 0.0, 0
-    while way is not None and not session.reached and clock.now < p["max_time"]:
+    error, progress, stuck, lost = np.zeros(2), 0.0, 0, 0
+    while not session.reached and clock.now < p["max_time"]:
         clock.now += dt
+        if way is None:  # no way seen from here: back off the way it came, and look again
+            lost += 1
+            if lost > p["patience"] or not session.undo().accepted:
+                break
+            way, progress, stuck = _way_round(scene, session.config), 0.0, 0
+            arc = arc_of(way)
+            continue
+        lost = 0
         progress += p["speed"] * dt
         # The pointer: where the way is after ``progress`` rad of it, plus a smooth error.
         at = min(progress, arc[-1])

@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+from cspace_assist import load_scene, path_is_free, simulated
+from cspace_assist.simulated import cspace_operator, wspace_operator
+from planners import plan
+
+
+@pytest.fixture(scope="module")
+def fig3():
+    scene = load_scene("paper-fig3")
+    return scene, plan(scene, "optimal").path_length
+
+
+def test_the_cspace_operator_reaches_the_target_close_to_the_optimum(fig3):
+    scene, optimum = fig3
+    for seed in range(2):
+        session = cspace_operator(scene, seed)
+        _, theta = session.samples
+        assert session.reached and path_is_free(scene, theta)
+        assert session.path_length < 1.5 * optimum  # the paper: C-space is nearly optimal
+
+
+def test_the_wspace_operator_moves_only_along_certified_motions(fig3):
+    scene, _ = fig3
+    session = wspace_operator(scene, 0, max_time=20.0)
+    t, theta = session.samples
+    assert len(theta) > 10 and path_is_free(scene, theta)
+    assert t[-1] <= 20.0 + 1e-9
+
+
+def test_simulated_operators_repeat_with_a_seed(fig3):
+    scene, _ = fig3
+    for operator in (cspace_operator, wspace_operator):
+        a = operator(scene, 3, max_time=10.0).samples[1]
+        b = operator(scene, 3, max_time=10.0).samples[1]
+        np.testing.assert_array_equal(a, b)
+
+
+def test_without_a_way_the_cspace_operator_gives_up_at_once():
+    session = cspace_operator(load_scene("no-path"), 0)
+    assert not session.reached and session.sample_count == 1 and session.elapsed == 0.0
+
+
+def test_seeing_no_way_the_cspace_operator_backs_off_and_looks_again(fig3, monkeypatch):
+    scene, _ = fig3
+    real = simulated._way_round
+    looks = []
+
+    def way_round(scene, q):
+        looks.append(np.array(q))
+        if len(looks) == 1:  # first the straight way to the target, which is blocked
+            return np.array([q, q + (scene.target.config - q) % (2 * np.pi)])
+        if len(looks) == 2:  # then, stuck against the obstacle, no way at all
+            return None
+        return real(scene, q)
+
+    monkeypatch.setattr(simulated, "_way_round", way_round)
+    session = cspace_operator(scene, 0)
+    assert len(looks) >= 3 and session.reached
+    assert not np.allclose(looks[2], looks[1])  # it looked again from further back
+    assert path_is_free(scene, session.samples[1])
