@@ -61,11 +61,14 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
                    else None, seed=seed, time_limit=time_limit, simplify=simplify)
     elapsed = run.solve_time  # OMPL's convention: simplification is timed apart
     checks = run.checks + run.motion_checks  # states, and motions when certified
+    counts = {"motion_check": motion_check, "state_checks": run.checks,
+              "motion_checks": run.motion_checks}
     if run.error is not None:
-        return finish(scene, name, "failed", None, elapsed, checks, seed, error=run.error)
+        return finish(scene, name, "failed", None, elapsed, checks, seed, error=run.error,
+                      **counts)
     if not run.exact:
         status = "timeout" if run.solve_time >= 0.9 * time_limit else "failed"
-        return finish(scene, name, status, None, elapsed, checks, seed)
+        return finish(scene, name, status, None, elapsed, checks, seed, **counts)
 
     def anchored(path: np.ndarray) -> np.ndarray:
         # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start.
@@ -79,8 +82,7 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
     raw = anchored(run.raw)
     details = {"raw_path_length": path_length(raw), "solve_time": run.solve_time,
                "simplify_time": run.simplify_time, "simplified": run.simplified is not None,
-               "motion_check": motion_check, "state_checks": run.checks,
-               "motion_checks": run.motion_checks}
+               **counts}
     if run.simplified is not None:
         simplified = anchored(run.simplified)
         details["simplified_path_length"] = path_length(simplified)

@@ -75,6 +75,8 @@ def test_no_path_scene():
     assert plan(scene, "optimal").status == "no_path"
     timed_out = plan(scene, "rrtconnect", time_limit=0.2)
     assert timed_out.status == "timeout" and not timed_out.valid and len(timed_out.path) == 0
+    counts = timed_out.details  # what it tried is still reported
+    assert counts["state_checks"] + counts["motion_checks"] == timed_out.validity_checks > 0
 
 
 def test_seeds_make_ompl_runs_reproducible():
