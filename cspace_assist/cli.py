@@ -14,7 +14,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
 import typer
@@ -29,6 +29,9 @@ from .fileio import atomic_write_bytes
 from .random_scene import SHAPES, random_scene
 from .scene import Pose, Scene
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_to_json, write_scene
+
+if TYPE_CHECKING:
+    from .bench import Settings
 
 __all__ = ["app"]
 
@@ -385,9 +388,13 @@ def _fmt(value: float, digits: int = 3) -> str:
     return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
 
 
-def _bench_table(records: list[dict]) -> Table:
+def _bench_table(records: list[dict], settings: Settings) -> Table:
+    caption = (f"OMPL planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
+               f"{settings.motion_check} motion checks; optimum and Bug1: "
+               f"{settings.resolution} x {settings.resolution} map")
     table = Table("task", "method", "success", "length (rad)", "ratio", "euclidean", "time (s)",
-                  "checks", "refused", title="Operators against algorithms (medians over runs)")
+                  "checks", "refused", title="Operators against algorithms (medians over runs)",
+                  caption=caption)
     for task in dict.fromkeys(r["task"] for r in records):
         for method in dict.fromkeys(r["method"] for r in records if r["task"] == task):
             mine = [r for r in records if r["task"] == task and r["method"] == method]
@@ -466,7 +473,7 @@ def bench(
     total = time.perf_counter() - began
     # The tables are wide: give them room when the output is not a terminal.
     wide = console if sys.stdout.isatty() else Console(highlight=False, width=160)
-    wide.print(_bench_table(records))
+    wide.print(_bench_table(records, settings))
     summary = Table("method", "runs", "success", "median ratio to the optimum",
                     title="Summary over all tasks")
     for method, row in method_summary(records).items():

@@ -141,6 +141,18 @@ def test_the_bench_command_without_recordings_says_how_to_make_one(suite, tmp_pa
                                       str(tmp_path / "r")])
     assert result.exit_code == 0
     assert "cspace-assist draw SCENE --record FILE.json" in result.stdout
+    assert "seeds 0-0, 0.5 s, certified motion checks" in result.stdout  # the table's caption
+
+
+def test_the_bench_command_with_sampled_motion_checks(suite, tmp_path):
+    out = tmp_path / "r"
+    result = CliRunner().invoke(app, ["bench", "--suite", str(suite), "--planners", "rrt",
+                                      "--runs", "1", "--no-simulated", "--motion-check",
+                                      "sampled", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "sampled motion checks" in result.stdout
+    results = json.loads((out / "results.json").read_text())
+    assert results["settings"]["motion_check"] == "sampled"
 
 
 def test_bench_bad_input(tmp_path, suite):
