@@ -29,7 +29,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .checks import check_config
+from .checks import check_config, check_configs
 from .errors import InputError
 from .scene import Scene
 from .torus import TWO_PI, wrap
@@ -73,8 +73,13 @@ class CSpaceMap:
 
     def cell_of(self, q: np.ndarray) -> tuple[int, int]:
         """Return the indices ``(i, j)`` of the cell that contains configuration ``q``."""
-        idx = np.floor(wrap(check_config(q)) / self.cell_size).astype(int) % self.resolution
-        return int(idx[0]), int(idx[1])
+        i, j = self.cells_of(check_config(q))[0]
+        return int(i), int(j)
+
+    def cells_of(self, qs: np.ndarray) -> np.ndarray:
+        """Return the cell indices, shape (K, 2) int, of configurations ``qs`` (K, 2), radians."""
+        qs = check_configs(qs)
+        return np.floor(wrap(qs) / self.cell_size).astype(int) % self.resolution
 
     @cached_property
     def free_labels(self) -> np.ndarray:

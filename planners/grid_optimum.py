@@ -30,7 +30,7 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 from cspace_assist.collision import CONTACT_MARGIN, clearance, segments_are_free
 from cspace_assist.cspace_map import CSpaceMap, cell_centres, compute_cspace
 from cspace_assist.scene import Scene
-from cspace_assist.torus import short_difference, unwrap_path, wrap
+from cspace_assist.torus import short_difference, unwrap_path
 
 from .result import PlanResult, finish
 
@@ -147,7 +147,7 @@ def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:
         d = short_difference(a, b)
         k = max(1, int(np.ceil(np.abs(d).max() / (h / 2))))
         pieces.append(a + np.linspace(0, 1, k + 1)[1:, None] * d)
-    cells = np.floor(wrap(np.concatenate(pieces)) / h).astype(int) % cmap.resolution
+    cells = cmap.cells_of(np.concatenate(pieces))
     mask = np.zeros_like(cmap.occupied)
     mask[cells[:, 0], cells[:, 1]] = True
     return grow(mask, width)
@@ -187,7 +187,7 @@ def _block_contacts(cmap: CSpaceMap, free: np.ndarray, starts: np.ndarray,
         qs = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
         c = clearance(cmap.scene, qs)
         touching = qs[c < CONTACT_MARGIN] if (c < CONTACT_MARGIN).any() else qs[[np.argmin(c)]]
-        cells = np.floor(wrap(touching) / cmap.cell_size).astype(int) % cmap.resolution
+        cells = cmap.cells_of(touching)
         free[cells[:, 0], cells[:, 1]] = False
     return before - int(free.sum())
 
