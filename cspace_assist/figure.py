@@ -393,10 +393,7 @@ class OperatorFigure:
         """Run a planner from the current configuration and draw its path in both panes."""
         from planners import plan
 
-        from .scene import Pose
-
-        q = wrap(self.session.config)
-        scene = self.session.scene.replace(start=Pose((float(q[0]), float(q[1]))))
+        scene = self.session.scene.starting_at(self.session.config)
         result = plan(scene, name, seed=0, time_limit=2.0, resolution=self.cmap.resolution)
         self._overlays = [o for o in self._overlays if o[0] != "planner"]
         if result.succeeded:

@@ -15,7 +15,8 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .arm import Arm, Elbow, configs_from_tip
-from .torus import torus_distance
+from .checks import check_config
+from .torus import torus_distance, wrap
 
 __all__ = ["Pose", "Scene", "target_configs", "target_distance"]
 
@@ -74,6 +75,11 @@ class Scene:
     def replace(self, **changes: object) -> Scene:
         """Return a copy with some fields replaced, e.g. ``scene.replace(obstacles=...)``."""
         return dataclasses.replace(self, **changes)
+
+    def starting_at(self, q: np.ndarray) -> Scene:
+        """Return a copy whose start is configuration ``q`` (shape (2,), radians), wrapped."""
+        here = wrap(check_config(q))
+        return self.replace(start=Pose((float(here[0]), float(here[1]))))
 
 
 def target_configs(scene: Scene) -> np.ndarray:
