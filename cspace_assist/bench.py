@@ -7,19 +7,34 @@ the simulated operators (`cspace_assist.simulated`, always labelled "simulated")
 operator recordings that were made on that task's scene. Every path is certified again; one
 that fails counts as a failure and is shown as invalid.
 
+A task is its scene's content, not its name: two different scenes that share a name (a
+recording of an edited scene, two random scenes made with other settings) are two tasks with
+distinct labels, and files are named from a slug of the label and a hash of the content, never
+from the raw name.
+
+Scoring: on a task that has a path, a run succeeds when it reaches the target on a certified
+path. On a task with no path (the reference proves it on its map and no method found a
+certified path), a run succeeds when it proves that there is none (status ``no_path``); a run
+that only timed out or gave up is "undecided".
+
 A scene file of a suite that cannot be read is reported in one line (file and field) and left
-out; the rest of the suite still runs.
+out; the rest of the suite still runs. An operator recording that cannot be read stops the
+bench before any computing; one that is not a run of its task (fewer than two samples, or a
+first sample away from the task's start) is reported and left out.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import io
 import json
 import math
 import os
 import platform
+import re
+import shutil
 import socket
 import subprocess
 import sys
@@ -34,21 +49,29 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError, SceneError
-from .fileio import atomic_write_bytes, atomic_write_text
+from .fileio import InputFileError, atomic_write_bytes, atomic_write_text, read_input_text
 from .path_io import PathRecord, path_metrics, read_path
+from .processes import end_with_parent
 from .scene import Scene, target_distance
 from .scene_io import scene_from_json, scene_to_dict
-from .torus import euclidean_length, path_length
+from .torus import euclidean_length, path_length, torus_distance
 
 __all__ = [
     "BUILTIN_SUITES",
+    "MAX_SUITE_FILES",
+    "REACH_TOLERANCE",
+    "SCORING",
     "Settings",
     "Task",
+    "file_stem",
     "load_suite",
     "match_recordings",
+    "method_colours",
     "method_summary",
+    "out_folder_problem",
     "run_bench",
     "run_task",
+    "scene_key",
     "table1",
     "write_outputs",
 ]
@@ -56,16 +79,65 @@ __all__ = [
 _SUITES = resources.files("cspace_assist") / "suites"
 BUILTIN_SUITES: tuple[str, ...] = ("default",)
 SIMULATED = ("simulated-cspace", "simulated-wspace")
+#: Most scene files read from a suite folder.
+MAX_SUITE_FILES = 1000
+#: A recording reaches the target, and starts at the task's start, within this distance in
+#: the paper's metric (radians).
+REACH_TOLERANCE = 0.05
+#: How a run is scored, as the table's caption says it.
+SCORING = ("success: the target reached on a certified path; on a task with no path, a proof "
+           "that there is none (a timeout there is undecided)")
+#: The file in a results folder that marks it as the bench's own, so a later run may replace it.
+_MARKER = "results.json"
+
+
+def scene_key(scene: Scene) -> str:
+    """Return a short hash (12 hex digits) of the scene's content: the identity of a task."""
+    text = json.dumps(scene_to_dict(scene), sort_keys=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+
+
+def file_stem(label: str, key: str) -> str:
+    """Return a safe file name stem for a task: a slug of its label and its key.
+
+    Only ASCII letters, digits, ``.``, ``_`` and ``-`` remain, so no label can name a path
+    outside the results folder; the key keeps two tasks with similar labels apart.
+    """
+    slug = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.")[:40] or "task"
+    return f"{slug}-{key[:8]}"
 
 
 @dataclass(frozen=True)
 class Task:
-    """One task of a suite: a scene (with its start and target) and where it came from."""
+    """One task of a suite: a scene (with its start and target) and where it came from.
+
+    ``name`` is the scene's name; ``label`` tells tasks of one name apart (see `load_suite`);
+    ``key`` is `scene_key` of the scene.
+    """
 
     name: str
     scene: Scene
     source: str
     recordings: tuple[tuple[str, PathRecord], ...] = ()
+    label: str = ""
+    key: str = ""
+
+    @classmethod
+    def of(cls, scene: Scene, source: str) -> Task:
+        """Return the task of a scene read from ``source``."""
+        return cls(scene.name, scene, source, label=scene.name, key=scene_key(scene))
+
+
+def _distinct_labels(tasks: list[Task]) -> list[Task]:
+    """Label tasks that share a name but not a scene apart: ``name (#key, K obstacles)``."""
+    seen: dict[str, str] = {}
+    out = []
+    for task in tasks:
+        first = seen.setdefault(task.name, task.key)
+        label = task.name if first == task.key else (
+            f"{task.name} (#{task.key[:6]}, {len(task.scene.obstacles)} obstacles)")
+        out.append(dataclasses.replace(task, label=label))
+    return out
 
 
 @dataclass(frozen=True)
@@ -101,63 +173,104 @@ def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
         label, problems = f"{text} (built-in)", []
     elif Path(text).is_dir():
         files, problems = [], []
-        for f in sorted(Path(text).glob("*.json")):
+        found = sorted(Path(text).glob("*.json"))
+        if len(found) > MAX_SUITE_FILES:
+            raise InputError(f"{text}: {len(found)} scene files; a suite holds at most "
+                             f"{MAX_SUITE_FILES}")
+        for f in found:
             try:
-                files.append((str(f), f.read_text(encoding="utf-8")))
-            except (OSError, UnicodeDecodeError) as exc:
-                problems.append(f"{f}: file: cannot be read: {getattr(exc, 'strerror', exc)}")
+                files.append((str(f), read_input_text(f)))
+            except InputFileError as exc:
+                problems.append(f"{f}: {exc.field}: {exc}")
         label = text
     else:
         raise InputError(f"{text}: no such suite folder or built-in suite "
                          f"(built-in: {', '.join(BUILTIN_SUITES)})")
-    tasks = []
+    tasks: list[Task] = []
     for name, body in files:
         try:
             scene = scene_from_json(body, name)
         except SceneError as exc:
             problems.extend(exc.lines())
             continue
-        tasks.append(Task(scene.name, scene, name))
+        task = Task.of(scene, name)
+        twin = next((t for t in tasks if t.key == task.key), None)
+        if twin is not None:
+            problems.append(f"{name}: the same scene as {twin.source}")
+            continue
+        tasks.append(task)
     if not tasks:
         raise InputError(f"{label}: no readable scene file in the suite")
-    return tasks, problems
+    return _distinct_labels(tasks), problems
 
 
-def match_recordings(tasks: list[Task],
-                     files: list[str | os.PathLike[str]]) -> list[Task]:
+def _not_a_run(record: PathRecord) -> str | None:
+    """Return why a recording is not a run of its scene's task, or None if it is one."""
+    if len(record.theta) < 2:
+        return f"has {len(record.theta)} sample; a run has at least two"
+    away = float(torus_distance(record.theta[0], record.scene.start.config))
+    if away > REACH_TOLERANCE:
+        return (f"starts {away:.3g} rad from the task's start (more than {REACH_TOLERANCE:g}): "
+                "not a run of this task")
+    return None
+
+
+def match_recordings(tasks: list[Task], files: list[str | os.PathLike[str]]
+                     ) -> tuple[list[Task], list[str]]:
     """Attach each operator recording to the task whose scene it embeds.
 
-    A recording of a scene that is in no task adds that scene as a new task. Raises the
-    `PathFormatError` of a file that cannot be read.
+    A recording of a scene that is in no task adds that scene as a new task (labelled apart
+    from a task of the same name). Returns the tasks and one line per recording left out
+    because it is not a run of its task. Raises the `PathFormatError` of a file that cannot be
+    read.
     """
     tasks = list(tasks)
-    keys = [json.dumps(scene_to_dict(t.scene), sort_keys=True) for t in tasks]
+    problems = []
     for file in files:
         record = read_path(file)
-        key = json.dumps(scene_to_dict(record.scene), sort_keys=True)
-        if key in keys:
-            i = keys.index(key)
-        else:
-            tasks.append(Task(record.scene.name, record.scene, os.fspath(file)))
-            keys.append(key)
+        why = _not_a_run(record)
+        if why:
+            problems.append(f"{os.fspath(file)}: samples: {why}")
+            continue
+        key = scene_key(record.scene)
+        i = next((k for k, t in enumerate(tasks) if t.key == key), None)
+        if i is None:
+            tasks.append(Task.of(record.scene, os.fspath(file)))
             i = len(tasks) - 1
         task = tasks[i]
         tasks[i] = dataclasses.replace(
             task, recordings=(*task.recordings, (os.fspath(file), record)))
-    return tasks
+    return _distinct_labels(tasks), problems
 
 
 def _record(task: Task, method: str, kind: str, *, seed: int | None, status: str, valid: bool,
-            path: np.ndarray | None, time_s: float, checks: int | None = None,
+            path: np.ndarray | None, planning_time_s: float | None = None,
+            duration_s: float | None = None, checks: int | None = None,
             refused: int | None = None) -> dict[str, Any]:
     has_path = path is not None and len(path) > 1
     return {
-        "task": task.name, "method": method, "kind": kind, "seed": seed, "status": status,
-        "valid": bool(valid), "success": bool(valid and status == "solved"),
-        "path_length": path_length(path) if has_path else math.nan,
+        "task": task.label, "task_id": task.key, "method": method, "kind": kind, "seed": seed,
+        "status": status, "valid": bool(valid), "success": bool(valid and status == "solved"),
+        "outcome": "", "path_length": path_length(path) if has_path else math.nan,
         "euclidean_length": euclidean_length(path) if has_path else math.nan,
-        "time_s": float(time_s), "validity_checks": checks, "refused_moves": refused,
+        "planning_time_s": planning_time_s, "duration_s": duration_s,
+        "validity_checks": checks, "refused_moves": refused,
     }
+
+
+def _score(records: list[dict[str, Any]]) -> None:
+    """Set each record's ``success`` and ``outcome`` by the task's scoring (see `SCORING`)."""
+    found = any(r["valid"] and r["status"] == "solved" for r in records)
+    no_path = not found and any(r["method"] == "optimal" and r["status"] == "no_path"
+                                for r in records)
+    for r in records:
+        if no_path:
+            r["success"] = r["status"] == "no_path"
+            decided = r["success"] or (r["status"] == "solved" and not r["valid"])
+        else:
+            r["success"] = bool(r["valid"] and r["status"] == "solved")
+            decided = True
+        r["outcome"] = "success" if r["success"] else "failure" if decided else "undecided"
 
 
 def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict[str, Any]]:
@@ -166,12 +279,14 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
     Returns
     -------
     records : list of dict
-        One per run: task, method, kind ("reference", "planner", "simulated", "operator"),
-        seed, status, valid, success, path_length and euclidean_length (radians),
-        ratio_to_optimum, time_s (planning time, or the operator's elapsed time),
-        validity_checks, refused_moves.
+        One per run: task (its label), task_id (`scene_key`), method, kind ("reference",
+        "planner", "simulated", "operator"), seed, status, valid, success and outcome
+        ("success", "failure", "undecided"; see `SCORING`), path_length and euclidean_length
+        (radians), ratio_to_optimum, planning_time_s (planners), duration_s (operators: the
+        motion's time), validity_checks (None for the optimum, whose work is its map),
+        refused_moves.
     paths : dict
-        A path (N, 2) per method, for the pictures: its first success.
+        A path (N, 2) per method, for the pictures: its first certified one.
     """
     from planners import plan
 
@@ -181,7 +296,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
 
     def keep(method: str, record: dict[str, Any], path: np.ndarray | None) -> None:
         records.append(record)
-        if record["success"] and method not in paths:
+        if record["valid"] and record["status"] == "solved" and method not in paths:
             paths[method] = path
 
     runs = [("optimal", "reference", None), ("bug1", "planner", None)]
@@ -190,9 +305,10 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
     for name, kind, seed in runs:
         result = plan(scene, name, seed=seed or 0, time_limit=settings.time_limit,
                       resolution=settings.resolution, motion_check=settings.motion_check)
+        checks = None if kind == "reference" else result.validity_checks
         keep(name, _record(task, name, kind, seed=seed, status=result.status,
-                           valid=result.valid, path=result.path, time_s=result.planning_time,
-                           checks=result.validity_checks), result.path)
+                           valid=result.valid, path=result.path,
+                           planning_time_s=result.planning_time, checks=checks), result.path)
     if settings.simulated:
         for name, operator in zip(SIMULATED, (cspace_operator, wspace_operator), strict=True):
             for seed in range(settings.simulated_runs):
@@ -201,26 +317,28 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                 valid = path_metrics(scene, t, theta)["valid"]
                 status = "solved" if session.reached else "failed"
                 keep(name, _record(task, name, "simulated", seed=seed, status=status,
-                                   valid=valid, path=theta, time_s=t[-1],
+                                   valid=valid, path=theta, duration_s=float(t[-1] - t[0]),
                                    refused=session.moves_refused), theta)
     for file, rec in task.recordings:
         metrics = path_metrics(scene, rec.t, rec.theta)
-        reached = target_distance(scene, rec.theta[-1]) < 0.05
+        reached = target_distance(scene, rec.theta[-1]) <= REACH_TOLERANCE
         name = f"operator:{Path(file).name}"
         keep(name, _record(task, name, "operator", seed=None,
                            status="solved" if reached else "failed", valid=metrics["valid"],
-                           path=rec.theta, time_s=metrics["duration_s"],
+                           path=rec.theta, duration_s=metrics["duration_s"],
                            refused=rec.metrics.get("moves_refused")), rec.theta)
+    _score(records)
     optimum = next((r["path_length"] for r in records if r["method"] == "optimal"
-                    and r["success"]), math.nan)
+                    and r["status"] == "solved" and r["success"]), math.nan)
     for r in records:
-        r["ratio_to_optimum"] = r["path_length"] / optimum if r["success"] else math.nan
+        solved = r["success"] and r["status"] == "solved"
+        r["ratio_to_optimum"] = r["path_length"] / optimum if solved else math.nan
     return records, paths
 
 
 def _run_one(task: Task, settings: Settings) -> tuple[str, list[dict[str, Any]], dict]:
     records, paths = run_task(task, settings)
-    return task.name, records, paths
+    return task.key, records, paths
 
 
 def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
@@ -228,41 +346,50 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
               ) -> tuple[list[dict[str, Any]], dict[str, dict[str, np.ndarray]]]:
     """Run every task, in ``workers`` processes; call ``progress(task name)`` as each ends.
 
-    Returns the records of all tasks, in the tasks' order, and the paths per task and method.
+    Returns the records of all tasks, in the tasks' order, and the paths per task (by its
+    key) and method. Worker processes end with this process, however it ends.
     """
     results: dict[str, tuple[list, dict]] = {}
     if workers <= 1:
         for task in tasks:
-            name, records, paths = _run_one(task, settings)
-            results[name] = (records, paths)
+            key, records, paths = _run_one(task, settings)
+            results[key] = (records, paths)
             if progress:
-                progress(name)
+                progress(task.label)
     else:
         import multiprocessing
 
         context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        labels = {task.key: task.label for task in tasks}
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                 initializer=end_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futures = [pool.submit(_run_one, task, settings) for task in tasks]
             for future in as_completed(futures):
-                name, records, paths = future.result()
-                results[name] = (records, paths)
+                key, records, paths = future.result()
+                results[key] = (records, paths)
                 if progress:
-                    progress(name)
-    records = [r for task in tasks for r in results[task.name][0]]
-    return records, {task.name: results[task.name][1] for task in tasks}
+                    progress(labels[key])
+    records = [r for task in tasks for r in results[task.key][0]]
+    return records, {task.key: results[task.key][1] for task in tasks}
 
 
 def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
-    """Per method: runs, success rate and the median over tasks of its median ratio."""
+    """Per method: runs, undecided runs, success rate and the median over tasks of its ratio.
+
+    The success rate is over all runs (see `SCORING`); undecided runs count as not successes.
+    """
     out: dict[str, dict[str, float]] = {}
     for method in dict.fromkeys(r["method"] for r in records):
         mine = [r for r in records if r["method"] == method]
         per_task = []
-        for task in dict.fromkeys(r["task"] for r in mine):
-            ratios = [r["ratio_to_optimum"] for r in mine if r["task"] == task and r["success"]]
+        for task in dict.fromkeys(r["task_id"] for r in mine):
+            ratios = [r["ratio_to_optimum"] for r in mine
+                      if r["task_id"] == task and math.isfinite(r["ratio_to_optimum"])]
             if ratios:
                 per_task.append(float(np.median(ratios)))
         out[method] = {"runs": len(mine),
+                       "undecided": sum(r["outcome"] == "undecided" for r in mine),
                        "success_rate": sum(r["success"] for r in mine) / len(mine),
                        "median_ratio": float(np.median(per_task)) if per_task else math.nan}
     return out
@@ -271,12 +398,13 @@ def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]
 def table1(records: list[dict[str, Any]], method: str) -> dict[str, dict[str, float]]:
     """Return the paper's Table 1 for one method.
 
-    Mean, minimum, maximum and standard deviation of path length (rad) and time (s) over the
-    method's successful runs.
+    Mean, minimum, maximum and standard deviation of path length (rad) and of the motion's
+    duration (s) over the method's runs that reached the target on a certified path.
     """
-    mine = [r for r in records if r["method"] == method and r["success"]]
+    mine = [r for r in records if r["method"] == method and r["success"]
+            and r["status"] == "solved"]
     out = {}
-    for field in ("path_length", "time_s"):
+    for field in ("path_length", "duration_s"):
         values = np.array([r[field] for r in mine], dtype=float)
         out[field] = ({"mean": float(values.mean()), "min": float(values.min()),
                        "max": float(values.max()), "std": float(values.std(ddof=1))
@@ -304,11 +432,11 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
     from . import __version__
 
     lines = [f"cspace-assist version {__version__}",
-             f"Experiment {task.name.replace(' ', '_')}",
+             f"Experiment {file_stem(task.label, task.key)}",
              "0 experiment properties",
              f"Running on {socket.gethostname().split()[0] or 'localhost'}",
              f"Starting at {time.strftime('%Y-%m-%d %H:%M:%S')}",
-             "<<<|", f"scene {task.source}", "|>>>",
+             "<<<|", _one_line(f"scene {task.label} from {task.source}"), "|>>>",
              "<<<|", platform.processor() or platform.machine(), "|>>>",
              "0 is the random seed",
              f"{settings.time_limit} seconds per run",
@@ -333,13 +461,22 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
     for method in methods:
         mine = [r for r in records if r["method"] == method]
         kind = mine[0]["kind"]
-        lines += [method.replace(" ", "_"), "1 common properties", f"kind = {kind}",
+        lines += [_one_line(method.replace(" ", "_")), "1 common properties", f"kind = {kind}",
                   f"{len(props)} properties for each run"]
         lines += [f"{name} {kind_}" for name, kind_, _ in props]
         lines.append(f"{len(mine)} runs")
-        lines += ["; ".join(value(r[key]) for _, _, key in props) + "; " for r in mine]
+        lines += ["; ".join(value(_log_field(r, key)) for _, _, key in props) + "; "
+                  for r in mine]
         lines.append(".")
     return "\n".join(lines) + "\n"
+
+
+def _log_field(record: dict[str, Any], key: str) -> Any:
+    """Return a record's field for the OMPL log; "time" is planning time, or the duration."""
+    if key == "time_s":
+        planning = record["planning_time_s"]
+        return planning if planning is not None else record["duration_s"]
+    return record[key]
 
 
 def _csv(records: list[dict[str, Any]]) -> str:
@@ -350,46 +487,122 @@ def _csv(records: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
+def out_folder_problem(out: str | os.PathLike[str]) -> str | None:
+    """Return why the bench cannot write its results to folder ``out``, or None if it can.
+
+    The folder may be missing (its parent must exist and be writable), empty, or hold an
+    earlier run's results (it has ``results.json``); any other folder is left alone.
+    """
+    root = Path(out)
+    if root.exists() and not root.is_dir():
+        return "exists and is not a folder"
+    parent = root.resolve().parent
+    if not parent.is_dir():
+        return f"the folder {root.parent} does not exist"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"the folder {root.parent} is not writable"
+    if root.is_dir() and any(root.iterdir()) and not (root / _MARKER).is_file():
+        return "holds files that are not bench results; name an empty or a new folder"
+    return None
+
+
+def _one_line(text: str) -> str:
+    """Return ``text`` with control characters replaced, for one line of a log."""
+    return re.sub(r"[\x00-\x1f\x7f-\x9f]", "?", text)
+
+
+def method_colours(methods: list[str]) -> dict[str, tuple[str, str]]:
+    """Return a colour and a line style per method, the same in every picture of a bench.
+
+    The colours avoid the start's green, the target's red and the obstacles' grey; after ten
+    methods the colours repeat with another line style.
+    """
+    colours = ["#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf",
+               "#393b79", "#e7ba52", "#637939"]
+    styles = ["-", "--", "-.", ":"]
+    return {m: (colours[i % len(colours)], styles[(i // len(colours)) % len(styles)])
+            for i, m in enumerate(methods)}
+
+
 def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[dict[str, Any]],
                   paths: dict[str, dict[str, np.ndarray]], settings: Settings,
                   total_s: float) -> list[Path]:
-    """Write results.csv, results.json, OMPL logs and their SQLite database, and pictures."""
+    """Write results.csv, results.json, OMPL logs and their SQLite database, and pictures.
+
+    The whole set is written into a staging folder beside ``out`` and then put in the place
+    of ``out`` by renames, so a reader never sees two runs mixed and a killed bench leaves the
+    earlier results whole. File names come from `file_stem`, never from raw names. Returns the
+    files written, under ``out``.
+
+    Raises
+    ------
+    OSError
+        If ``out`` cannot be written (see `out_folder_problem`) or OMPL's script fails.
+    """
+    root = Path(out)
+    problem = out_folder_problem(root)
+    if problem:
+        raise OSError(problem)
+    for kind in ("staging", "old"):  # left by a killed bench
+        for stale in root.resolve().parent.glob(f".{root.name}.{kind}-*"):
+            shutil.rmtree(stale, ignore_errors=True)
+    staging = root.resolve().parent / f".{root.name}.staging-{os.getpid()}"
+    try:
+        written = _write_set(staging, tasks, records, paths, settings, total_s)
+        if root.exists():
+            old = root.resolve().parent / f".{root.name}.old-{os.getpid()}"
+            os.replace(root, old)
+            os.replace(staging, root)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(staging, root)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return [root / p.relative_to(staging) for p in written]
+
+
+def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
+               paths: dict[str, dict[str, np.ndarray]], settings: Settings,
+               total_s: float) -> list[Path]:
     from .cspace_map import compute_cspace
     from .plotting import cspace_figure, plot_path
 
-    root = Path(out)
-    (root / "ompl").mkdir(parents=True, exist_ok=True)
-    (root / "pictures").mkdir(parents=True, exist_ok=True)
+    (root / "ompl").mkdir(parents=True)
+    (root / "pictures").mkdir()
+    stems = {t.key: file_stem(t.label, t.key) for t in tasks}
     written = [atomic_write_text(root / "results.csv", _csv(records))]
     document = {"settings": dataclasses.asdict(settings), "versions": _versions(),
-                "tasks": [{"name": t.name, "source": t.source,
+                "scoring": SCORING,
+                "tasks": [{"name": t.name, "label": t.label, "id": t.key, "source": t.source,
+                           "files": stems[t.key],
                            "recordings": [f for f, _ in t.recordings]} for t in tasks],
                 "summary": method_summary(records), "records": records}
-    written.append(atomic_write_text(root / "results.json",
-                                     json.dumps(document, indent=1, default=str) + "\n"))
     logs = []
     for task in tasks:
-        mine = [r for r in records if r["task"] == task.name]
-        logs.append(atomic_write_text(root / "ompl" / f"{task.name}.log",
+        mine = [r for r in records if r["task_id"] == task.key]
+        logs.append(atomic_write_text(root / "ompl" / f"{stems[task.key]}.log",
                                       _ompl_log(task, mine, settings, total_s)))
     database = root / "benchmark.db"
-    database.unlink(missing_ok=True)
     made = subprocess.run([sys.executable, "-m", "ompl.ompl_benchmark_statistics", "-d",
                            str(database), *map(str, logs)], capture_output=True, text=True)
     if made.returncode != 0:
         last = (made.stderr.strip().splitlines() or ["no message"])[-1]
         raise OSError(f"ompl_benchmark_statistics could not read the logs: {last}")
     written += [*logs, database]
-    colours = ["#7b3294", "#008837", "#e66101", "#5e3c99", "#0571b0", "#ca0020", "#404040"]
+    styles = method_colours(list(dict.fromkeys(r["method"] for r in records)))
     for task in tasks:
-        fig = cspace_figure(compute_cspace(task.scene, settings.resolution))
+        fig = cspace_figure(compute_cspace(task.scene, settings.resolution), title=task.label)
         ax_w, ax_c = fig.axes
-        for i, (method, path) in enumerate(paths.get(task.name, {}).items()):
-            plot_path(task.scene, path, ax_w, ax_c, colour=colours[i % len(colours)],
+        for method, path in paths.get(task.key, {}).items():
+            colour, style = styles[method]
+            plot_path(task.scene, path, ax_w, ax_c, colour=colour, linestyle=style,
                       label=method)
         ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, borderaxespad=0)
-        written.append(_save(fig, root / "pictures" / f"{task.name}.png"))
+        written.append(_save(fig, root / "pictures" / f"{stems[task.key]}.png"))
     written.append(_save(_ratio_chart(records), root / "pictures" / "ratio-to-optimum.png"))
+    # results.json last: it marks the folder as the bench's own (see out_folder_problem).
+    written.append(atomic_write_text(root / _MARKER,
+                                     json.dumps(document, indent=1, default=str) + "\n"))
     return written
 
 
@@ -403,8 +616,8 @@ def _ratio_chart(records: list[dict[str, Any]]) -> Any:
     from matplotlib.figure import Figure
 
     methods = [m for m in dict.fromkeys(r["method"] for r in records) if m != "optimal"]
-    data = [[r["ratio_to_optimum"] for r in records if r["method"] == m and r["success"]]
-            for m in methods]
+    data = [[r["ratio_to_optimum"] for r in records if r["method"] == m
+             and math.isfinite(r["ratio_to_optimum"])] for m in methods]
     fig = Figure(figsize=(max(6, 1.1 * len(methods)), 4.5), layout="constrained")
     ax = fig.subplots()
     shown = [(m, d) for m, d in zip(methods, data, strict=True) if d]

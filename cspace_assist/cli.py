@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import sys
 import time
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal, NoReturn
 
 import numpy as np
 import typer
@@ -23,10 +25,10 @@ from rich.table import Table
 
 from . import __version__
 from .arm import Arm, tip_from_config
-from .cspace_map import CSpaceMap, compute_cspace
+from .cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace
 from .errors import CspaceAssistError, SceneError
-from .fileio import atomic_write_bytes
-from .random_scene import SHAPES, random_scene
+from .fileio import atomic_write_bytes, writable_folder_problem
+from .random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
 from .scene import Pose, Scene
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_to_json, write_scene
 
@@ -45,13 +47,32 @@ app = typer.Typer(
 scene_app = typer.Typer(help="List, show, check and make scenes.", no_args_is_help=True)
 app.add_typer(scene_app, name="scene")
 
-console = Console(highlight=False, soft_wrap=True)
+# markup=False: names from files are printed as typed, never read as rich markup.
+console = Console(highlight=False, soft_wrap=True, markup=False)
+
+#: The map resolution of every command unless --resolution says otherwise.
+DEFAULT_RESOLUTION = 512
+#: Seeds the command line takes (OMPL's is 32 bits; see planners.MAX_SEED).
+MAX_SEED = 2**31 - 2
+ResolutionOption = Annotated[int, typer.Option(
+    "--resolution", "-n", min=16, max=MAX_RESOLUTION, help="C-space map cells per axis.")]
 
 SceneArg = Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")]
 MotionCheckOption = Annotated[Literal["certified", "sampled"], typer.Option(
     help="How OMPL checks motions while it plans: certified, or sampled as OMPL does (the path "
          "is certified afterwards either way).")]
+
+
+def _printable(text: str) -> str:
+    """Return ``text`` with control characters shown as escapes, so it stays one line."""
+    return re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: repr(m.group())[1:-1], text)
+
+
+def _fail(message: str) -> NoReturn:
+    """Print ``error: message`` on standard error, as one line, and exit with code 2."""
+    typer.echo(f"error: {_printable(message)}", err=True)
+    raise typer.Exit(2)
 
 
 @contextmanager
@@ -61,11 +82,10 @@ def user_errors() -> Iterator[None]:
         yield
     except SceneError as exc:
         for line in exc.lines():
-            typer.echo(f"error: {line}", err=True)
+            typer.echo(f"error: {_printable(line)}", err=True)
         raise typer.Exit(2) from None
     except CspaceAssistError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+        _fail(str(exc))
 
 
 def _version(value: bool) -> None:
@@ -80,6 +100,8 @@ def main(
                                           help="Print the version and exit.")] = False,
 ) -> None:
     """Assisted teleoperation of a two-link arm through its configuration space."""
+    # Degenerate geometry makes shapely warn about NaNs it handles; users need not see them.
+    warnings.filterwarnings("ignore", category=RuntimeWarning, module="shapely")
 
 
 def _pose_text(scene: Scene, pose: Pose) -> str:
@@ -91,10 +113,11 @@ def _pose_text(scene: Scene, pose: Pose) -> str:
 @scene_app.command("list")
 def scene_list() -> None:
     """List the built-in scenes."""
+    n = DEFAULT_RESOLUTION
     table = Table("name", "obstacles", "virtual obstacles", "free components", "path exists",
-                  title="Built-in scenes (C-space at 256 x 256)")
+                  title=f"Built-in scenes (C-space at {n} x {n}, as every command by default)")
     for name in builtin_scene_names():
-        cmap = compute_cspace(load_scene(name), 256)
+        cmap = compute_cspace(load_scene(name), n)
         table.add_row(name, str(len(cmap.scene.obstacles)), str(cmap.virtual_obstacle_count),
                       str(cmap.free_component_count), "yes" if cmap.path_exists else "no")
     console.print(table)
@@ -112,7 +135,7 @@ def scene_show(
         typer.echo(scene_to_json(loaded), nl=False)
         return
     arm = loaded.arm
-    console.print(f"[bold]{loaded.name}[/bold]")
+    console.print(loaded.name, style="bold")
     console.print(f"  arm       l1={arm.l1:g}  l2={arm.l2:g}  link_radius={arm.link_radius:g}")
     area = sum(g.area for g in loaded.obstacles)
     console.print(f"  obstacles {len(loaded.obstacles)}, total area {area:.3f}")
@@ -133,8 +156,10 @@ def scene_validate(
 @scene_app.command("random")
 def scene_random(
     out: Annotated[Path, typer.Option("--out", "-o", help="Where to write the scene JSON.")],
-    seed: Annotated[int, typer.Option(help="Seed of the random generator.")] = 0,
-    obstacles: Annotated[int, typer.Option(min=0, help="Number of polygons.")] = 8,
+    seed: Annotated[int, typer.Option(min=0, max=2**63 - 1,
+                                      help="Seed of the random generator.")] = 0,
+    obstacles: Annotated[int, typer.Option(min=0, max=MAX_RANDOM_OBSTACLES,
+                                           help="Number of polygons.")] = 8,
     shape: Annotated[str, typer.Option(help=f"Obstacle shape: {', '.join(SHAPES)}.")] = "mixed",
     size_min: Annotated[float, typer.Option(help="Smallest obstacle diameter.")] = 0.15,
     size_max: Annotated[float, typer.Option(help="Largest obstacle diameter.")] = 0.45,
@@ -142,12 +167,15 @@ def scene_random(
     connected: Annotated[bool, typer.Option(
         help="Guarantee that the target is reachable from the start.")] = True,
 ) -> None:
-    """Make a seeded random scene with a free start and target."""
-    _check_out_folder(out)
+    """Make a seeded random scene with a free start and target.
+
+    Its name is random-SEED followed by the settings that differ from the defaults.
+    """
+    _check_out(out, "--out")
     with user_errors():
         scene = random_scene(seed, obstacles, size=(size_min, size_max), shape=shape,
                              arm=Arm(link_radius=link_radius), connected=connected)
-        write_scene(scene, out)
+        _write(out, lambda: write_scene(scene, out))
     console.print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles")
 
 
@@ -155,11 +183,21 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
-def _check_out_folder(out: Path) -> None:
-    """Exit 2 before any work if the output's folder does not exist."""
-    if not out.resolve().parent.is_dir():
-        typer.echo(f"error: {out}: the folder {out.parent} does not exist", err=True)
-        raise typer.Exit(2)
+def _check_out(out: Path, option: str, scene: str | None = None) -> None:
+    """Exit 2 before any work if ``out`` cannot be written, or is the input scene file."""
+    problem = writable_folder_problem(out)
+    if problem:
+        _fail(f"{option} {out}: {problem}")
+    if scene is not None and Path(scene).exists() and Path(scene).resolve() == out.resolve():
+        _fail(f"{option} {out}: is the input scene; write the output elsewhere")
+
+
+def _write(out: Path, write: object) -> None:
+    """Call ``write()``; an OSError becomes one line and exit 2."""
+    try:
+        write()
+    except OSError as exc:
+        _fail(f"{out}: cannot write: {exc.strerror or exc}")
 
 
 def _npy_bytes(cmap: CSpaceMap) -> bytes:
@@ -187,19 +225,17 @@ def cspace(
     scene: SceneArg,
     out: Annotated[Path, typer.Option("--out", "-o",
                                       help="FILE.png for the picture, FILE.npy for the map.")],
-    resolution: Annotated[int, typer.Option("--resolution", "-n", min=4,
-                                            help="Cells along each joint axis.")] = 512,
+    resolution: ResolutionOption = DEFAULT_RESOLUTION,
 ) -> None:
     """Compute a scene's C-space: draw W-space beside C-space, or save the occupancy map.
 
-    The .npy file holds the (N, N) bool array `occupied`, indexed [theta1 cell, theta2 cell],
-    cell centres at (k + 1/2) 2pi / N.
+    The .npy file holds the N x N bool array "occupied": its first index is the theta1 cell,
+    its second the theta2 cell, with cell centres at (k + 1/2) 2pi / N.
     """
     suffix = out.suffix.lower()
     if suffix not in (".png", ".npy"):
-        typer.echo(f"error: {out}: --out must end in .png or .npy", err=True)
-        raise typer.Exit(2)
-    _check_out_folder(out)
+        _fail(f"{out}: --out must end in .png or .npy")
+    _check_out(out, "--out", scene)
     with user_errors():
         cmap = compute_cspace(load_scene(scene), resolution)
     console.print(f"{cmap.scene.name}: {_count(len(cmap.scene.obstacles), 'W-space obstacle')}, "
@@ -207,18 +243,15 @@ def cspace(
                   f"{_count(cmap.free_component_count, 'free component')}, "
                   f"path exists: {'yes' if cmap.path_exists else 'no'} "
                   f"({resolution} x {resolution} map)")
-    try:
-        atomic_write_bytes(out, _npy_bytes(cmap) if suffix == ".npy" else _png_bytes(cmap))
-    except OSError as exc:
-        typer.echo(f"error: {out}: cannot write: {exc.strerror or exc}", err=True)
-        raise typer.Exit(2) from None
+    data = _npy_bytes(cmap) if suffix == ".npy" else _png_bytes(cmap)
+    _write(out, lambda: atomic_write_bytes(out, data))
     console.print(f"wrote {out}")
 
 
 def _print_planners() -> None:
     from planners import EXCLUDED_PLANNERS, PLANNERS
 
-    table = Table("planner", "what it is", title="Planners (--planner NAME)")
+    table = Table("planner", "what it is", title="Planners (--planner NAME)", highlight=False)
     for name, text in PLANNERS.items():
         table.add_row(name, text)
     console.print(table)
@@ -232,12 +265,15 @@ def plan_command(
                                          help="A planner name, or 'list' to list them.")],
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Where to write the path: FILE.json or FILE.csv.")] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the sampling planners.")] = 0,
-    time_limit: Annotated[float, typer.Option(min=0.001, help="Seconds for the planner.")] = 1.0,
+    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED,
+                                      help="Seed of the sampling planners.")] = 0,
+    time_limit: Annotated[float, typer.Option(min=0.001, max=3600.0,
+                                              help="Seconds for the planner.")] = 1.0,
     simplify: Annotated[bool, typer.Option(help="Simplify OMPL paths.")] = True,
     motion_check: MotionCheckOption = "certified",
-    resolution: Annotated[int, typer.Option(min=16, help="Map resolution of the optimum and "
-                                                          "Bug1's step 2pi/N.")] = 512,
+    resolution: Annotated[int, typer.Option(min=16, max=MAX_RESOLUTION,
+                                            help="Map resolution of the optimum and Bug1's "
+                                                 "step 2pi/N.")] = DEFAULT_RESOLUTION,
     plot: Annotated[Path | None, typer.Option(
         help="Also draw the path over W-space and C-space into FILE.png.")] = None,
 ) -> None:
@@ -246,22 +282,23 @@ def plan_command(
     Exit 0 when solved with a certified path, 1 when there is no path or the path fails the
     certified check (then nothing is written), 2 for bad input.
     """
+    from planners import PLANNERS, plan
+
     if planner == "list":
         _print_planners()
         return
+    if planner not in PLANNERS:
+        _fail(f"--planner: unknown planner {planner!r}; `cspace-assist plan SCENE --planner "
+              "list` lists them")
     if out is None:
-        typer.echo("error: --out is required (FILE.json or FILE.csv)", err=True)
-        raise typer.Exit(2)
+        _fail("--out is required (FILE.json or FILE.csv)")
     if out.suffix.lower() not in (".json", ".csv"):
-        typer.echo(f"error: {out}: --out must end in .json or .csv", err=True)
-        raise typer.Exit(2)
+        _fail(f"{out}: --out must end in .json or .csv")
     if plot is not None and plot.suffix.lower() != ".png":
-        typer.echo(f"error: {plot}: --plot must end in .png", err=True)
-        raise typer.Exit(2)
-    for file in (out, plot):
-        if file is not None:
-            _check_out_folder(file)
-    from planners import plan
+        _fail(f"{plot}: --plot must end in .png")
+    _check_out(out, "--out", scene)
+    if plot is not None:
+        _check_out(plot, "--plot", scene)
 
     from .path_io import write_path
     from .torus import path_length
@@ -270,28 +307,37 @@ def plan_command(
         loaded = load_scene(scene)
         result = plan(loaded, planner, seed=seed, time_limit=time_limit, simplify=simplify,
                       resolution=resolution, motion_check=motion_check)
-    console.print(result.summary())
     if not result.succeeded:
-        reason = {"no_path": "no path exists", "timeout": "no path found in time",
-                  "failed": "the planner failed"}.get(result.status, "the path is not certified")
-        if result.status == "solved":
-            reason = "the path failed the certified check"
-        console.print(f"{reason}; nothing written")
+        console.print(result.summary().replace(", NOT valid", ""))
+        console.print(f"{_why_no_path(loaded, result, resolution)}; nothing written")
         raise typer.Exit(1)
+    console.print(result.summary())
     # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric.
     t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(result.path, axis=0)).sum(axis=1))])
     with user_errors():
-        write_path(out, loaded, result.path, t, source=planner, extra_metrics={
+        _write(out, lambda: write_path(out, loaded, result.path, t, source=planner, extra_metrics={
             "planning_time_s": result.planning_time, "validity_checks": result.validity_checks,
             "status": result.status, "seed": result.seed,
             **{k: result.details[k] for k in ("motion_check",) if k in result.details},
-        })
+        }))
     console.print(f"wrote {out} ({len(result.path)} samples, "
                   f"{path_length(result.path):.3f} rad)")
     if plot is not None:
-        atomic_write_bytes(plot, _png_bytes(compute_cspace(loaded, resolution),
-                                            {planner: result.path}))
+        picture = _png_bytes(compute_cspace(loaded, resolution), {planner: result.path})
+        _write(plot, lambda: atomic_write_bytes(plot, picture))
         console.print(f"wrote {plot}")
+
+
+def _why_no_path(scene: Scene, result: object, resolution: int) -> str:
+    """Say why a plan gave no certified path; a coarse map's "no path" is checked finer."""
+    finer = DEFAULT_RESOLUTION
+    if result.status == "no_path":
+        if resolution < finer and compute_cspace(scene, finer).path_exists:
+            return (f"no path at resolution {resolution}, but the {DEFAULT_RESOLUTION} x "
+                    f"{DEFAULT_RESOLUTION} map has one: the resolution is too coarse to decide")
+        return "no path exists"
+    return {"timeout": "no path found in time", "failed": "the planner failed"}.get(
+        result.status, "the path failed the certified check")
 
 
 def _headless() -> bool:
@@ -304,37 +350,47 @@ def _headless() -> bool:
     return matplotlib.get_backend().lower() in ("agg", "pdf", "svg", "ps", "cairo", "template")
 
 
-@app.command("draw")
+#: Every control of the operator's figure, for the help of draw.
+DRAW_KEYS = """Mouse: drag in the C-space pane to move the C-point; in W-space the left button near
+a joint turns that joint, the middle button (or the left in tip mode) drags the endpoint;
+shift-click in W-space sets the target there.
+
+Keys: c, j, t: C-space, joint or tip mode (also leave the sketch tool). a: assist (slide along
+obstacles). u: undo one move (hold to keep undoing). r: start over. e: export JSON and CSV.
+s: sketch tool (drag a stroke, or click waypoints and press enter; enter again follows the
+offered path). o: polygon tool (click vertices, enter adds the obstacle). m: edit tool (drag an
+obstacle; off the pane deletes it). x: delete the obstacle under the pointer. n: a new random
+scene. 1, 2, 3, 4: Bug1, RRTConnect, PRM or the optimum from here, drawn with its length.
+Escape: leave any tool. Click the target box, type x, y and press enter to set a target
+(escape or enter gives the keyboard back).
+
+With --record, r and n first save the recording so far beside FILE.json as FILE-1.json, ..."""
+
+
+@app.command("draw", help=f"Open the operator's figure: steer the arm in C-space or W-space."
+                          f"\n\n{DRAW_KEYS}")
 def draw(
     scene: Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")] = "paper-fig3",
     record: Annotated[Path | None, typer.Option(
         help="Save the recording to FILE.json as you go, on reaching the target and on close "
              "(a CSV beside it on close).")] = None,
-    step: Annotated[float, typer.Option(min=1e-4, help="Largest joint motion per update, "
-                                                        "radians.")] = 0.02,
+    step: Annotated[float, typer.Option(min=1e-4, max=0.5, help="Largest joint motion per "
+                                                                "update, radians.")] = 0.02,
     assist: Annotated[bool, typer.Option(help="Slide along obstacles instead of stopping.")]
     = False,
-    resolution: Annotated[int, typer.Option(min=16, help="C-space map cells per axis.")] = 512,
+    resolution: ResolutionOption = DEFAULT_RESOLUTION,
 ) -> None:
-    """Open the operator's figure: steer the arm in C-space or W-space with the mouse.
-
-    Drag in the C-space pane to move the C-point; in W-space the left button turns the joint
-    nearest the pointer, the middle button drags the endpoint; shift-click (or x, y typed in the
-    target box) sets the target.
-    Keys: c, j, t modes; a assist; u undo; r reset; e export.
-    """
+    """Open the operator's figure (the help text is DRAW_KEYS)."""
     if record is not None:
         if record.suffix.lower() != ".json":
-            typer.echo(f"error: {record}: --record must end in .json", err=True)
-            raise typer.Exit(2)
-        _check_out_folder(record)
+            _fail(f"{record}: --record must end in .json")
+        _check_out(record, "--record", scene)
     with user_errors():
         loaded = load_scene(scene)
     if _headless():
-        typer.echo("error: no display for the interactive figure; draw a picture instead with "
-                   f"`cspace-assist cspace {scene} --out FILE.png`", err=True)
-        raise typer.Exit(2)
+        _fail("no display for the interactive figure; draw a picture instead with "
+              f"`cspace-assist cspace {scene} --out FILE.png`")
     import matplotlib.pyplot as plt
 
     from .figure import OperatorFigure
@@ -355,31 +411,37 @@ def draw(
 @app.command("replay")
 def replay(
     file: Annotated[Path, typer.Argument(help="A path JSON file, e.g. from draw --record.")],
-    speed: Annotated[float, typer.Option(min=0.01, help="Playback speed; 1 is real time.")]
-    = 1.0,
-    resolution: Annotated[int, typer.Option(min=16, help="C-space map cells per axis.")] = 512,
+    speed: Annotated[float, typer.Option(min=0.01, max=1000.0,
+                                         help="Playback speed; 1 is real time.")] = 1.0,
+    skip_idle: Annotated[bool, typer.Option(
+        help="Play pauses longer than a second as one second (the file keeps the real "
+             "times, and the status line shows them).")] = True,
+    resolution: ResolutionOption = DEFAULT_RESOLUTION,
 ) -> None:
-    """Play a recorded (or planned) path back in the operator's figure."""
+    """Play a recorded (or planned) path back in the operator's figure.
+
+    Segments that fail the certified check are marked with red crosses in C-space and counted
+    in the status line.
+    """
     from .path_io import read_path
 
     with user_errors():
         record = read_path(file)
     if _headless():
-        typer.echo("error: no display to replay in; draw the path instead with "
-                   "`cspace-assist plan ... --plot FILE.png`", err=True)
-        raise typer.Exit(2)
+        _fail("no display to replay in; draw the path instead with "
+              "`cspace-assist plan ... --plot FILE.png`")
     import matplotlib.pyplot as plt
 
     from .figure import OperatorFigure
     from .session import OperatorSession
 
     figure = OperatorFigure(OperatorSession(record.scene), resolution=resolution)
-    timer = figure.start_replay(record, speed)
+    timer = figure.start_replay(record, speed, skip_idle=skip_idle)
     plt.show()
     timer.stop()
 
 
-def _median(values: list[float]) -> float:
+def _median(values: list[float | None]) -> float:
     finite = [v for v in values if v is not None and np.isfinite(v)]
     return float(np.median(finite)) if finite else float("nan")
 
@@ -389,26 +451,33 @@ def _fmt(value: float, digits: int = 3) -> str:
 
 
 def _bench_table(records: list[dict], settings: Settings) -> Table:
+    from .bench import SCORING
+
     caption = (f"OMPL planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
                f"{settings.motion_check} motion checks; optimum and Bug1: "
-               f"{settings.resolution} x {settings.resolution} map")
-    table = Table("task", "method", "success", "length (rad)", "ratio", "euclidean", "time (s)",
-                  "checks", "refused", title="Operators against algorithms (medians over runs)",
+               f"{settings.resolution} x {settings.resolution} map. {SCORING[0].upper()}"
+               f"{SCORING[1:]}. Planning: the planner's time; motion: the operator's time. "
+               "Checks: collision queries (the optimum reads its map instead).")
+    table = Table("task", "method", "success", "length (rad)", "ratio", "euclidean",
+                  "planning (s)", "motion (s)", "checks", "refused",
+                  title="Operators against algorithms (medians over successful runs)",
                   caption=caption)
-    for task in dict.fromkeys(r["task"] for r in records):
-        for method in dict.fromkeys(r["method"] for r in records if r["task"] == task):
-            mine = [r for r in records if r["task"] == task and r["method"] == method]
+    for task in dict.fromkeys(r["task_id"] for r in records):
+        for method in dict.fromkeys(r["method"] for r in records if r["task_id"] == task):
+            mine = [r for r in records if r["task_id"] == task and r["method"] == method]
             good = [r for r in mine if r["success"]]
             invalid = sum(1 for r in mine if r["status"] == "solved" and not r["valid"])
-            success = f"{len(good)}/{len(mine)}" + (f" ({invalid} invalid)" if invalid else "")
+            undecided = sum(1 for r in mine if r["outcome"] == "undecided")
+            notes = [f"{invalid} invalid"] * bool(invalid) + [f"{undecided} undecided"] * bool(
+                undecided)
+            success = f"{len(good)}/{len(mine)}" + (f" ({', '.join(notes)})" if notes else "")
             label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
-            checks = _median([r["validity_checks"] for r in good])
-            refused = _median([r["refused_moves"] for r in good])
-            table.add_row(task, label, success, _fmt(_median([r["path_length"] for r in good])),
-                          _fmt(_median([r["ratio_to_optimum"] for r in good]), 2),
-                          _fmt(_median([r["euclidean_length"] for r in good])),
-                          _fmt(_median([r["time_s"] for r in good])),
-                          _fmt(checks, 0), _fmt(refused, 0))
+            table.add_row(mine[0]["task"], label, success,
+                          *(_fmt(_median([r[key] for r in good]), digits) for key, digits in (
+                              ("path_length", 3), ("ratio_to_optimum", 2),
+                              ("euclidean_length", 3), ("planning_time_s", 3),
+                              ("duration_s", 1), ("validity_checks", 0),
+                              ("refused_moves", 0))))
         table.add_section()
     return table
 
@@ -421,19 +490,23 @@ def bench(
         help="An operator recording (path JSON); repeat for more.")] = None,
     planners: Annotated[str, typer.Option(help="OMPL planners, comma-separated; Bug1 and the "
                                                "optimum always run.")] = "rrt,rrtconnect,prm",
-    runs: Annotated[int, typer.Option(min=1, help="Runs of each OMPL planner (seeds 0..K-1).")]
-    = 5,
-    time_limit: Annotated[float, typer.Option(min=0.01, help="Seconds per planner run.")] = 0.5,
+    runs: Annotated[int, typer.Option(min=1, max=1000,
+                                      help="Runs of each OMPL planner (seeds 0..K-1).")] = 5,
+    time_limit: Annotated[float, typer.Option(min=0.01, max=3600.0,
+                                              help="Seconds per planner run.")] = 0.5,
     motion_check: MotionCheckOption = "certified",
-    workers: Annotated[int, typer.Option(min=1, help="Tasks run in parallel processes.")] = 1,
+    workers: Annotated[int, typer.Option(min=1, max=64,
+                                         help="Tasks run in parallel processes.")] = 1,
     simulated: Annotated[bool, typer.Option(help="Run the simulated operators too.")] = True,
     out: Annotated[Path, typer.Option(help="Folder for the results.")] = Path("bench-results"),
 ) -> None:
     """Compare operators with Bug1, OMPL's planners and the optimum, task by task.
 
     Writes results.csv, results.json, OMPL benchmark logs with their SQLite database (open it
-    in Planner Arena) and pictures into --out. A scene file of the suite that cannot be read is
-    reported on one line and left out; the rest runs.
+    in Planner Arena) and pictures into --out, replacing an earlier run's folder as a whole
+    (a folder holding other files is refused). A scene file of the suite that cannot be read
+    is reported on one line and left out; the rest runs. A recording that cannot be read stops
+    the bench before it computes anything.
     """
     from rich.progress import Progress
 
@@ -444,22 +517,25 @@ def bench(
         load_suite,
         match_recordings,
         method_summary,
+        out_folder_problem,
         run_bench,
         table1,
         write_outputs,
     )
 
-    names = tuple(n for n in planners.split(",") if n)
+    names = tuple(dict.fromkeys(n.strip() for n in planners.split(",") if n.strip()))
     unknown = [n for n in names if n not in OMPL_PLANNERS]
     if unknown:
-        typer.echo(f"error: --planners: unknown {', '.join(unknown)} (OMPL planners: "
-                   f"{', '.join(OMPL_PLANNERS)})", err=True)
-        raise typer.Exit(2)
+        _fail(f"--planners: unknown {', '.join(unknown)} (OMPL planners: "
+              f"{', '.join(OMPL_PLANNERS)})")
+    problem = out_folder_problem(out)
+    if problem:
+        _fail(f"--out {out}: {problem}")
     with user_errors():
         tasks, problems = load_suite(suite)
-        tasks = match_recordings(tasks, operator or [])
-    for line in problems:
-        typer.echo(f"warning: {line} (left out)", err=True)
+        tasks, left_out = match_recordings(tasks, operator or [])
+    for line in [*problems, *left_out]:
+        typer.echo(f"warning: {_printable(line)} (left out)", err=True)
     if not operator:
         console.print("No operator recording given: make one with `cspace-assist draw SCENE "
                       "--record FILE.json` and pass it with --operator FILE.json.")
@@ -472,13 +548,13 @@ def bench(
                                    progress=lambda name: progress.advance(bar))
     total = time.perf_counter() - began
     # The tables are wide: give them room when the output is not a terminal.
-    wide = console if sys.stdout.isatty() else Console(highlight=False, width=160)
+    wide = console if sys.stdout.isatty() else Console(highlight=False, width=160, markup=False)
     wide.print(_bench_table(records, settings))
-    summary = Table("method", "runs", "success", "median ratio to the optimum",
+    summary = Table("method", "runs", "success", "undecided", "median ratio to the optimum",
                     title="Summary over all tasks")
     for method, row in method_summary(records).items():
         summary.add_row(method, str(row["runs"]), f"{row['success_rate']:.0%}",
-                        _fmt(row["median_ratio"], 2))
+                        str(row["undecided"]), _fmt(row["median_ratio"], 2))
     wide.print(summary)
     operators = [m for m in dict.fromkeys(r["method"] for r in records)
                  if m.startswith(("simulated", "operator"))]
@@ -486,7 +562,7 @@ def bench(
         stats = Table("operator", "variable", "mean", "minimum", "maximum", "std. dev.",
                       title="Descriptive statistics (the paper's Table 1), successful runs")
         for method in operators:
-            for field, label in (("path_length", "path length"), ("time_s", "time (s)")):
+            for field, label in (("path_length", "path length"), ("duration_s", "time (s)")):
                 row = table1(records, method)[field]
                 if row:
                     stats.add_row(method, label, *(f"{row[k]:.2f}" for k in
@@ -495,8 +571,7 @@ def bench(
     try:
         written = write_outputs(out, tasks, records, paths, settings, total)
     except OSError as exc:
-        typer.echo(f"error: {out}: cannot write: {exc.strerror or exc}", err=True)
-        raise typer.Exit(2) from None
+        _fail(f"{out}: cannot write: {exc.strerror or exc}")
     console.print(f"{len(records)} runs in {total:.1f} s; wrote {len(written)} files to {out}/ "
                   "(results.csv, results.json, benchmark.db, ompl/*.log, pictures/*.png)")
 

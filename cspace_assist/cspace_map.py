@@ -16,6 +16,11 @@ boundary lies on the edges offset outwards by ``r`` and on discs of radius ``r``
 vertices; a disc blocks the directions within ``arcsin(r / d)`` of its centre (fewer when it is
 only partly within reach). The intervals of all edges for all rows are computed as arrays,
 turned into runs of cells, merged where they overlap, and written by run lengths.
+
+Bounds: edges and discs out of the arm's reach are dropped first, and link 2's intervals are
+computed in blocks of rows of at most `_BLOCK_ENTRIES` (row, edge) pairs, so memory stays near
+``N * N`` bytes for any number of edges; `check_resolution` refuses a map that would not fit
+in memory.
 """
 
 from __future__ import annotations
@@ -34,10 +39,54 @@ from .errors import InputError
 from .scene import Scene
 from .torus import TWO_PI, wrap
 
-__all__ = ["CSpaceMap", "cell_centres", "compute_cspace", "label_on_torus"]
+__all__ = ["MAX_RESOLUTION", "CSpaceMap", "cell_centres", "check_resolution", "compute_cspace",
+           "label_on_torus"]
+
+#: The finest map computed, cells per axis.
+MAX_RESOLUTION = 16384
+#: Bytes a map of N x N cells takes per cell with its components and distances (measured:
+#: the bool map, two int64 label maps, the wrapped padding of the distance transform).
+_BYTES_PER_CELL = 48
+#: Most (row, edge) pairs whose intervals are computed at once (about 16 arrays of float64).
+_BLOCK_ENTRIES = 2**20
 
 _FOUR = ndimage.generate_binary_structure(2, 1)
 _EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+def _available_memory() -> int | None:
+    """Return the bytes of memory available now, or None where it cannot be read."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_resolution(resolution: object) -> int:
+    """Return ``resolution`` as an int if a map of that many cells per axis can be made.
+
+    Raises
+    ------
+    InputError
+        If it is not an integer in ``[4, MAX_RESOLUTION]``, or the map would not fit in the
+        memory available (the message gives the estimate).
+    """
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or not (
+            4 <= resolution <= MAX_RESOLUTION):
+        raise InputError(f"resolution must be an integer from 4 to {MAX_RESOLUTION}, got "
+                         f"{resolution!r}")
+    n = int(resolution)
+    need = _BYTES_PER_CELL * n * n
+    available = _available_memory()
+    if available is not None and need > available // 2:
+        raise InputError(f"resolution {n}: the map needs about {need / 2**30:.1f} GiB and "
+                         f"{available / 2**30:.1f} GiB of memory is available; use a smaller "
+                         "resolution")
+    return n
 
 
 def cell_centres(resolution: int) -> np.ndarray:
@@ -227,7 +276,14 @@ def _primitives(scene: Scene) -> _Primitives:
         starts, ends = starts + radius * normal, ends + radius * normal
     else:
         centres = np.empty((0, 2))
-    return _Primitives(starts, ends, centres, radius)
+    # Pieces farther from the base than the arm reaches cannot meet it: drop them.
+    reach = scene.arm.l1 + scene.arm.l2
+    edge = ends - starts
+    u = np.clip(-(starts * edge).sum(axis=1) / np.maximum((edge * edge).sum(axis=1), 1e-300),
+                0.0, 1.0)
+    near = np.hypot(*(starts + u[:, None] * edge).T) <= reach
+    centres = centres[np.hypot(*centres.T) - radius <= reach] if len(centres) else centres
+    return _Primitives(starts[near], ends[near], centres, radius)
 
 
 def _edge_intervals(
@@ -342,16 +398,14 @@ def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
     ----------
     scene : Scene
     resolution : int
-        ``N``, the number of cells along each joint axis (at least 4).
+        ``N``, the number of cells along each joint axis (see `check_resolution`).
 
     Returns
     -------
     CSpaceMap
         ``occupied`` of shape (N, N), indexed ``[theta1 cell, theta2 cell]``.
     """
-    if int(resolution) != resolution or resolution < 4:
-        raise InputError(f"resolution must be an integer >= 4, got {resolution!r}")
-    n = int(resolution)
+    n = check_resolution(resolution)
     arm = scene.arm
     occupied = np.ones((n, n), dtype=bool)
     base = np.zeros((1, 2))
@@ -364,7 +418,12 @@ def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
     free_rows = np.flatnonzero(~link1)
     theta1 = cell_centres(n)[free_rows]
     elbows = arm.l1 * np.stack([np.cos(theta1), np.sin(theta1)], axis=1)
-    rows, mid, half = _intervals(prims, elbows, arm.l2)
-    rel = mid - theta1[rows]
-    occupied[free_rows] = _rasterise(rows, rel - half, rel + half, len(free_rows), n)
+    pieces = len(prims.starts) + len(prims.centres)
+    block = max(1, _BLOCK_ENTRIES // max(1, pieces))
+    for first in range(0, len(free_rows), block):
+        part = slice(first, first + block)
+        rows, mid, half = _intervals(prims, elbows[part], arm.l2)
+        rel = mid - theta1[part][rows]
+        occupied[free_rows[part]] = _rasterise(rows, rel - half, rel + half,
+                                               len(free_rows[part]), n)
     return CSpaceMap(scene, occupied)

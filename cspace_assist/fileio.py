@@ -1,12 +1,132 @@
-"""Atomic file writing: a reader sees the old file or the new one, never half of one."""
+"""Files in and out: bounded reading of input files, atomic writing of output files.
+
+Reading treats every file as hostile: only regular files (a FIFO or a device would block or
+never end), at most `MAX_INPUT_BYTES`, UTF-8 text, JSON of bounded nesting.
+Writing is atomic: a reader sees the old file or the new one, never half of one.
+"""
 
 from __future__ import annotations
 
+import json
 import os
+import stat
 import tempfile
+import time
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_write_bytes", "atomic_write_text"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "InputFileError",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "parse_json",
+    "read_input_text",
+    "writable_folder_problem",
+]
+
+#: The largest input file read (bytes): a scene of 100,000 vertices takes about 5 MB.
+MAX_INPUT_BYTES = 64 * 2**20
+#: Temporary files of interrupted atomic writes older than this (seconds) are removed.
+_STALE_AFTER_S = 60.0
+
+
+class InputFileError(Exception):
+    """An input file cannot be read or parsed; ``field`` is ``"file"`` or ``"json"``."""
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        super().__init__(message)
+
+
+def read_input_text(path: str | os.PathLike[str]) -> str:
+    """Return the UTF-8 text of a regular file of at most `MAX_INPUT_BYTES`.
+
+    Raises
+    ------
+    InputFileError
+        With field ``"file"``: missing, not a regular file, too large, unreadable, or not
+        UTF-8 text (the message says which).
+    """
+    name = os.fspath(path)
+    try:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below.
+        fd = os.open(name, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise InputFileError("file", f"cannot be read: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise InputFileError("file", "not a regular file")
+        if info.st_size > MAX_INPUT_BYTES:
+            raise InputFileError("file", f"too large: {info.st_size} bytes (at most "
+                                         f"{MAX_INPUT_BYTES})")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(MAX_INPUT_BYTES + 1)
+    except OSError as exc:
+        raise InputFileError("file", f"cannot be read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_INPUT_BYTES:
+        raise InputFileError("file", f"too large (more than {MAX_INPUT_BYTES} bytes)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputFileError("file", f"not UTF-8 text (byte {exc.start}: "
+                                     f"{data[exc.start:exc.start + 1]!r})") from None
+
+
+def parse_json(text: str) -> Any:
+    """Parse JSON text; NaN, Infinity and integers too long for a float are refused.
+
+    Nesting is bounded by the interpreter's recursion limit (about 1000 levels), reported as
+    a problem, not a crash.
+
+    Raises
+    ------
+    InputFileError
+        With field ``"json"``.
+    """
+    try:
+        return json.loads(text, parse_int=_parse_int, parse_constant=_refuse_constant)
+    except RecursionError:
+        raise InputFileError("json", "nested too deeply") from None
+    except ValueError as exc:  # JSONDecodeError, an integer too long, a NaN, ...
+        raise InputFileError("json", f"not valid JSON: {exc}") from None
+
+
+def _parse_int(literal: str) -> int | float:
+    if len(literal.lstrip("-")) > 300:  # beyond any float: 1e308 has 309 digits
+        raise ValueError(f"the number {literal[:12]}... has {len(literal)} digits")
+    return int(literal)
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def writable_folder_problem(path: str | os.PathLike[str]) -> str | None:
+    """Return why a file cannot be written at ``path`` (its folder), or None if it can."""
+    target = Path(path)
+    if target.is_dir():
+        return "is a folder"
+    folder = target.resolve().parent
+    if not folder.is_dir():
+        return f"the folder {target.parent} does not exist"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"the folder {target.parent} is not writable"
+    return None
+
+
+def _remove_stale_temporaries(target: Path) -> None:
+    """Remove temporary files that an interrupted write of ``target`` left behind."""
+    now = time.time()
+    for stale in target.parent.glob(f".{target.name}.*.tmp"):
+        try:
+            if now - stale.stat().st_mtime > _STALE_AFTER_S:
+                stale.unlink()
+        except OSError:
+            pass
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
@@ -14,9 +134,11 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 
     The bytes go to a temporary file in the same folder, which is flushed to disk and then
     renamed over ``path`` (``os.replace`` is atomic on POSIX and Windows). On any error the
-    temporary file is removed and ``path`` is left as it was.
+    temporary file is removed and ``path`` is left as it was; temporary files that a killed
+    process left behind (older than a minute) are removed on the next write.
     """
     target = Path(path)
+    _remove_stale_temporaries(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
     try:
         with os.fdopen(fd, "wb") as f:

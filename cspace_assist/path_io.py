@@ -23,9 +23,9 @@ from .arm import tip_from_config
 from .checks import check_configs
 from .collision import path_is_free
 from .errors import InputError, PathFormatError, SceneError, UnsafePathError
-from .fileio import atomic_write_text
+from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import Scene
-from .scene_io import scene_from_dict, scene_to_dict
+from .scene_io import MAX_ANGLE, scene_from_dict, scene_to_dict, shown
 from .torus import euclidean_length, path_length
 
 __all__ = [
@@ -44,6 +44,8 @@ __all__ = [
 PATH_FORMAT = "cspace-assist/path@1"
 CSV_HEADER = ("t", "theta1", "theta2", "x", "y")
 CONTROL_MODES = ("cspace", "joint", "tip")
+#: Largest sample time in a path file, seconds (about 31 years).
+MAX_TIME_S = 1e9
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,8 +185,14 @@ def _fail(file: str, field: str, message: str) -> PathFormatError:
     return PathFormatError(f"{file}: {field}: {message}")
 
 
-def _finite(value: Any) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+def _within(value: Any, bound: float) -> bool:
+    """Return whether ``value`` is a JSON number (not a bool) of magnitude at most ``bound``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value) and abs(value) <= bound
+    except OverflowError:  # an int too large for a float
+        return False
 
 
 def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
@@ -208,9 +216,10 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
         scene = scene_from_dict(data["scene"], source)
     except SceneError as exc:
         field, message = exc.problems[0]
-        raise _fail(source, f"scene.{field}", message) from None
-    if not isinstance(data["source"], str) or not data["source"]:
-        raise _fail(source, "source", "must be a non-empty string")
+        raise _fail(source, "scene" if field == "scene" else f"scene.{field}", message) from None
+    if not isinstance(data["source"], str) or not data["source"] or len(data["source"]) > 200:
+        raise _fail(source, "source", f"must be a string of 1 to 200 characters, got "
+                                      f"{shown(data['source'])}")
     mode = data.get("control_mode")
     if mode is not None and mode not in CONTROL_MODES:
         raise _fail(source, "control_mode", f"must be one of {', '.join(CONTROL_MODES)}")
@@ -223,10 +232,13 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
         if not isinstance(sample, dict) or "t" not in sample or "theta" not in sample:
             raise _fail(source, field, 'must be {"t": seconds, "theta": [t1, t2]}')
         theta = sample["theta"]
-        if not _finite(sample["t"]):
-            raise _fail(source, f"{field}.t", "must be a finite number")
-        if not (isinstance(theta, list) and len(theta) == 2 and all(map(_finite, theta))):
-            raise _fail(source, f"{field}.theta", "must be a list of two finite numbers")
+        if not _within(sample["t"], MAX_TIME_S):
+            raise _fail(source, f"{field}.t", f"must be a number of seconds within "
+                                              f"{MAX_TIME_S:g}, got {shown(sample['t'])}")
+        if not (isinstance(theta, list) and len(theta) == 2
+                and all(_within(v, MAX_ANGLE) for v in theta)):
+            raise _fail(source, f"{field}.theta", f"must be a list of two numbers within "
+                                                  f"{MAX_ANGLE:g} rad, got {shown(theta)}")
         if times and sample["t"] < times[-1]:
             raise _fail(source, f"{field}.t", "times must not decrease")
         if thetas and max(abs(theta[0] - thetas[-1][0]), abs(theta[1] - thetas[-1][1])) > np.pi:
@@ -237,6 +249,10 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
     metrics = data["metrics"]
     if not isinstance(metrics, dict):
         raise _fail(source, "metrics", "must be an object")
+    refused = metrics.get("moves_refused")
+    if refused is not None and (isinstance(refused, bool) or not isinstance(refused, int)
+                                or not 0 <= refused <= 10**12):
+        raise _fail(source, "metrics.moves_refused", f"must be a count, got {shown(refused)}")
     return PathRecord(scene, np.array(times), np.array(thetas), data["source"], mode, metrics)
 
 
@@ -244,11 +260,9 @@ def read_path(file: str | os.PathLike[str]) -> PathRecord:
     """Read a path JSON file; see `path_from_dict` for the checks."""
     name = os.fspath(file)
     try:
-        data = json.loads(Path(name).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise _fail(name, "file", f"cannot be read: {exc.strerror or exc}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise _fail(name, "json", f"not valid JSON: {exc}") from None
+        data = parse_json(read_input_text(name))
+    except InputFileError as exc:
+        raise _fail(name, exc.field, str(exc)) from None
     return path_from_dict(data, name)
 
 
@@ -264,9 +278,9 @@ def read_path_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray,
     """
     name = os.fspath(file)
     try:
-        rows = list(csv.reader(Path(name).read_text(encoding="utf-8").splitlines()))
-    except OSError as exc:
-        raise _fail(name, "file", f"cannot be read: {exc.strerror or exc}") from None
+        rows = list(csv.reader(read_input_text(name).splitlines()))
+    except InputFileError as exc:
+        raise _fail(name, exc.field, str(exc)) from None
     if not rows or tuple(rows[0]) != CSV_HEADER:
         raise _fail(name, "header", f"expected {','.join(CSV_HEADER)}")
     try:

@@ -182,10 +182,11 @@ def _on_square(qs: np.ndarray) -> np.ndarray:
 
 
 
-def cspace_figure(cmap: CSpaceMap) -> Figure:
+def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     """Return a new figure with W-space beside C-space (the paper's figures 3 and 4).
 
     Made with ``matplotlib.figure.Figure`` directly, so it needs no display and no pyplot.
+    ``title`` replaces the scene's name in the heading.
     """
     from matplotlib.figure import Figure
 
@@ -194,13 +195,14 @@ def cspace_figure(cmap: CSpaceMap) -> Figure:
     plot_workspace(cmap.scene, ax_w)
     plot_cspace(cmap, ax_c)
     exists = "a path exists" if cmap.path_exists else "no path exists"
-    fig.suptitle(f"{cmap.scene.name}: {cmap.free_component_count} free components, {exists}")
+    fig.suptitle(f"{title or cmap.scene.name}: {cmap.free_component_count} free components, "
+                 f"{exists}")
     return fig
 
 
 def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
               ax_cspace: Axes | None = None, *, colour: str = "#7b3294",
-              label: str | None = None) -> list[Any]:
+              linestyle: str = "-", label: str | None = None) -> list[Any]:
     """Draw a path: the endpoint's trace in W-space, the C-point's trace in C-space.
 
     Parameters
@@ -211,7 +213,9 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     ax_workspace, ax_cspace : Axes, optional
         Either may be omitted to draw in one pane only. The C-space trace is broken where it
         crosses an edge of the square (`cspace_assist.torus.wrapped_polyline`).
-    colour, label : str
+    colour, linestyle, label : str
+        The C-space trace's line style; the W-space trace is dotted, or dashed when
+        ``linestyle`` is not solid.
 
     Returns
     -------
@@ -222,10 +226,11 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     qs = np.asarray(path, dtype=float)
     if ax_workspace is not None:
         tips = tip_from_config(scene.arm, qs)
-        artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":", color=colour, lw=1.5,
-                                     label=label)
+        artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":" if linestyle == "-" else "--",
+                                     color=colour, lw=1.5, label=label)
     if ax_cspace is not None:
         line = wrapped_polyline(qs)
-        artists += ax_cspace.plot(line[:, 0], line[:, 1], "-", color=colour, lw=1.8, label=label)
+        artists += ax_cspace.plot(line[:, 0], line[:, 1], linestyle, color=colour, lw=1.8,
+                                  label=label)
     return artists
 

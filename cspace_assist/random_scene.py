@@ -15,7 +15,7 @@ from .errors import InputError
 from .scene import Pose, Scene
 from .torus import torus_distance
 
-__all__ = ["SHAPES", "random_scene"]
+__all__ = ["MAX_RANDOM_OBSTACLES", "SHAPES", "random_name", "random_scene"]
 
 Shape = Literal["convex", "box", "star", "mixed"]
 SHAPES: tuple[str, ...] = ("convex", "box", "star", "mixed")
@@ -23,6 +23,11 @@ SHAPES: tuple[str, ...] = ("convex", "box", "star", "mixed")
 #: Smallest clearance (scene units) of the random start and target, so the task starts and ends
 #: clear of the obstacles.
 _POSE_CLEARANCE = 0.02
+#: Most obstacles of a random scene.
+MAX_RANDOM_OBSTACLES = 1000
+#: Polygons drawn per obstacle placed before a layout is given up (most are kept at once;
+#: they are refused only on the shoulder).
+_DRAWS_PER_OBSTACLE = 50
 
 
 def _polygon(
@@ -54,7 +59,9 @@ def _obstacles(rng: np.random.Generator, arm: Arm, count: int, size: tuple[float
     outer = arm.l1 + arm.l2
     base = shapely.Point(0, 0)
     out: list[shapely.Polygon] = []
-    while len(out) < count:
+    for _ in range(_DRAWS_PER_OBSTACLE * count):
+        if len(out) == count:
+            break
         radius = np.sqrt(rng.uniform(inner**2, outer**2))
         phi = rng.uniform(0, 2 * np.pi)
         poly = _polygon(rng, radius * np.array([np.cos(phi), np.sin(phi)]),
@@ -62,7 +69,33 @@ def _obstacles(rng: np.random.Generator, arm: Arm, count: int, size: tuple[float
         if poly.area > 0 and poly.is_valid and not shapely.dwithin(
                 base, poly, arm.link_radius + 0.05 * outer):
             out.append(poly)
+    if len(out) < count:
+        raise InputError(f"could place only {len(out)} of {count} obstacles off the shoulder "
+                         f"in {_DRAWS_PER_OBSTACLE * count} draws; try fewer or smaller "
+                         "obstacles, or thinner links")
     return tuple(out)
+
+
+def random_name(seed: int, obstacles: int = 8, size: tuple[float, float] = (0.15, 0.45),
+                shape: str = "mixed", arm: Arm | None = None, connected: bool = True) -> str:
+    """Return the name of a random scene: ``random-<seed>``, then what differs from the defaults.
+
+    Two random scenes of different settings get different names, e.g.
+    ``random-7-12box-0.1-0.3-r0.05`` for 12 boxes of 0.1 to 0.3 and links of radius 0.05.
+    """
+    arm = arm or Arm()
+    parts = [f"random-{seed}"]
+    if (obstacles, shape) != (8, "mixed"):
+        parts.append(f"{obstacles}{shape}")
+    if tuple(size) != (0.15, 0.45):
+        parts.append(f"{size[0]:g}-{size[1]:g}")
+    if (arm.l1, arm.l2) != (Arm().l1, Arm().l2):
+        parts.append(f"l{arm.l1:g}-{arm.l2:g}")
+    if arm.link_radius:
+        parts.append(f"r{arm.link_radius:g}")
+    if not connected:
+        parts.append("any")
+    return "-".join(parts)
 
 
 def random_scene(
@@ -97,28 +130,36 @@ def random_scene(
     resolution : int
         Map resolution used to place start and target.
     name : str, optional
-        Defaults to ``"random-<seed>"``.
+        Defaults to `random_name` of the settings.
     max_tries : int
         Obstacle layouts drawn before giving up.
 
     Raises
     ------
     InputError
-        For bad arguments, or when no layout with a free, connected start and target was found.
+        For bad arguments, or when no layout with a free, connected start and target was found
+        (at most ``max_tries`` layouts of at most ``50 * obstacles`` draws each).
     """
-    if obstacles < 0:
-        raise InputError(f"obstacles must be >= 0, got {obstacles}")
-    if not 0 < size[0] <= size[1]:
-        raise InputError(f"size must be a range 0 < low <= high, got {size}")
+    arm = arm or Arm()
+    if not 0 <= obstacles <= MAX_RANDOM_OBSTACLES:
+        raise InputError(f"obstacles must be from 0 to {MAX_RANDOM_OBSTACLES}, got {obstacles}")
+    if not 0 < size[0] <= size[1] <= 2 * (arm.l1 + arm.l2):
+        raise InputError(f"size must be a range 0 < low <= high <= twice the arm's reach "
+                         f"({2 * (arm.l1 + arm.l2):g}), got {tuple(size)}")
     if shape not in SHAPES:
         raise InputError(f"shape must be one of {', '.join(SHAPES)}, got {shape!r}")
-    arm = arm or Arm()
+    if arm.link_radius > min(arm.l1, arm.l2):
+        raise InputError(f"link radius must be at most the shorter link "
+                         f"({min(arm.l1, arm.l2):g}), got {arm.link_radius:g}")
+    if not 0 <= seed < 2**63:
+        raise InputError(f"seed must be from 0 to 2**63 - 1, got {seed}")
     rng = np.random.default_rng(seed)
     placeholder = Pose((0.0, 0.0))
     centres = cell_centres(resolution)
     for _ in range(max_tries):
         polys = _obstacles(rng, arm, obstacles, size, shape)
-        scene = Scene(name or f"random-{seed}", arm, polys, placeholder, placeholder)
+        label = name or random_name(seed, obstacles, size, shape, arm, connected)
+        scene = Scene(label, arm, polys, placeholder, placeholder)
         cmap = compute_cspace(scene, resolution)
         labels = cmap.free_labels
         cells = np.argwhere(labels > 0)

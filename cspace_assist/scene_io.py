@@ -3,6 +3,16 @@
 Functions come in ``to_*``/``from_*`` pairs; `load_scene` takes a built-in name or a path.
 Reading validates: every problem is reported as ``(field, message)`` in one `SceneError`, and
 the command line prints each as one line naming the file and the field.
+
+What validates, runs: every number is bounded by what the computations support.
+
+- link lengths within `LENGTH_RANGE` scene units (the contact margin is an absolute 1e-5
+  units, so a much larger arm would make certified checks take too many samples), a link
+  radius of at most the shorter link;
+- obstacle coordinates within `MAX_COORDINATE` of the base, at most `MAX_OBSTACLES` obstacles
+  and `MAX_VERTICES` vertices in all;
+- angles within `MAX_ANGLE` radians (beyond it a float cannot resolve one step of 1e-4 rad);
+- names at most `MAX_NAME_LENGTH` characters, without control characters.
 """
 
 from __future__ import annotations
@@ -21,10 +31,16 @@ from shapely.geometry import mapping, shape
 from .arm import ELBOWS, Arm, config_from_tip, joints_from_config
 from .collision import CONTACT_MARGIN
 from .errors import InputError, SceneError
-from .fileio import atomic_write_text
+from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import Pose, Scene
 
 __all__ = [
+    "LENGTH_RANGE",
+    "MAX_ANGLE",
+    "MAX_COORDINATE",
+    "MAX_NAME_LENGTH",
+    "MAX_OBSTACLES",
+    "MAX_VERTICES",
     "SCENE_FORMAT",
     "builtin_scene_names",
     "load_scene",
@@ -40,6 +56,38 @@ __all__ = [
 SCENE_FORMAT = "cspace-assist/scene@1"
 _BUILTIN = resources.files("cspace_assist") / "scenes"
 
+#: Smallest and largest link length, scene units.
+LENGTH_RANGE = (1e-2, 1e2)
+#: Largest distance of an obstacle vertex from the base along either axis, scene units.
+MAX_COORDINATE = 1e4
+#: Largest magnitude of a joint angle in a scene or a path, radians.
+MAX_ANGLE = 1e4
+#: Most obstacles in a scene, and most vertices of all obstacles together.
+MAX_OBSTACLES = 10_000
+MAX_VERTICES = 200_000
+#: Longest scene name, characters.
+MAX_NAME_LENGTH = 200
+
+
+def shown(value: Any, width: int = 40) -> str:
+    """Return ``value`` as JSON for a message, cut to ``width`` characters."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError, RecursionError):
+        text = type(value).__name__
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def name_problem(name: Any) -> str | None:
+    """Return what is wrong with a scene name, or None if it is a usable name."""
+    if not isinstance(name, str) or not name.strip():
+        return f"must be a non-empty string, got {shown(name)}"
+    if len(name) > MAX_NAME_LENGTH:
+        return f"must be at most {MAX_NAME_LENGTH} characters, got {len(name)}"
+    if any(ord(c) < 32 or 127 <= ord(c) < 160 for c in name):
+        return f"must not hold control characters, got {shown(name)}"
+    return None
+
 
 class _Problems:
     """Collects ``(field, message)`` pairs while a scene is parsed."""
@@ -51,25 +99,38 @@ class _Problems:
         self.items.append((field, message))
 
 
-def _number(value: Any, field: str, problems: _Problems, *, positive: bool = False,
-            nonnegative: bool = False) -> float | None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        problems.add(field, f"must be a finite number, got {json.dumps(value)}")
+def _number(value: Any, field: str, problems: _Problems, *, low: float = -math.inf,
+            high: float = math.inf, low_open: bool = False) -> float | None:
+    """Return ``value`` as a float within ``[low, high]`` (``(low, high]``), or add a problem."""
+    try:
+        number = None if isinstance(value, bool) else float(value)
+    except (TypeError, ValueError, OverflowError):
+        number = None
+    if not isinstance(value, (int, float)) or number is None or not math.isfinite(number):
+        problems.add(field, f"must be a finite number, got {shown(value)}")
         return None
-    if positive and value <= 0:
-        problems.add(field, f"must be positive, got {value}")
+    if number > high or number < low or (low_open and number == low):
+        bracket = "(" if low_open else "["
+        problems.add(field, f"must be in {bracket}{low:g}, {high:g}], got {number:g}")
         return None
-    if nonnegative and value < 0:
-        problems.add(field, f"must be >= 0, got {value}")
-        return None
-    return float(value)
+    return number
 
 
-def _pair(value: Any, field: str, problems: _Problems) -> tuple[float, float] | None:
+def _angles(value: Any, field: str, count: int, problems: _Problems) -> tuple[float, ...] | None:
+    if not isinstance(value, list) or len(value) != count:
+        problems.add(field, f"must be a list of {count} numbers, got {shown(value)}")
+        return None
+    parts = [_number(v, f"{field}[{i}]", problems, low=-MAX_ANGLE, high=MAX_ANGLE)
+             for i, v in enumerate(value)]
+    return None if None in parts else tuple(parts)
+
+
+def _point(value: Any, field: str, problems: _Problems) -> tuple[float, float] | None:
     if not isinstance(value, list) or len(value) != 2:
-        problems.add(field, f"must be a list of two numbers, got {json.dumps(value)}")
+        problems.add(field, f"must be a list of two numbers, got {shown(value)}")
         return None
-    parts = [_number(v, f"{field}[{i}]", problems) for i, v in enumerate(value)]
+    parts = [_number(v, f"{field}[{i}]", problems, low=-MAX_COORDINATE, high=MAX_COORDINATE)
+             for i, v in enumerate(value)]
     return None if None in parts else (parts[0], parts[1])
 
 
@@ -82,23 +143,54 @@ def _arm(value: Any, problems: _Problems) -> Arm | None:
         if key not in value:
             problems.add(f"arm.{key}", "missing")
         else:
-            values[key] = _number(value[key], f"arm.{key}", problems, positive=True)
+            values[key] = _number(value[key], f"arm.{key}", problems, low=LENGTH_RANGE[0],
+                                  high=LENGTH_RANGE[1])
+    if len(values) < 2 or None in values.values():
+        return None
+    shorter = min(values.values())
     values["link_radius"] = _number(value.get("link_radius", 0.0), "arm.link_radius", problems,
-                                    nonnegative=True)
-    if len(values) < 3 or None in values.values():
+                                    low=0.0, high=shorter)
+    if values["link_radius"] is None:
         return None
     return Arm(**values)
+
+
+def _coordinates_problem(value: Any) -> str | None:
+    """Return what is wrong with a GeoJSON geometry's coordinates before shapely sees them."""
+    if "coordinates" not in value:
+        return "missing"
+    depth = 3 if value["type"] == "Polygon" else 4
+    flat = [value["coordinates"]]
+    for level in range(depth - 1):
+        if not all(isinstance(x, list) for x in flat):
+            return "must be nested lists of [x, y] positions"
+        flat = [y for x in flat for y in x]
+        if len(flat) > MAX_VERTICES:
+            return f"more than {MAX_VERTICES} {'positions' if level == depth - 2 else 'parts'}"
+    for position in flat:
+        if not (isinstance(position, list) and len(position) == 2):
+            return f"a position must be [x, y], got {shown(position)}"
+        for v in position:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                return f"a coordinate must be a number, got {shown(v)}"
+            if not abs(float(v)) <= MAX_COORDINATE:
+                return f"coordinates must be within {MAX_COORDINATE:g} of the base, got {v:g}"
+    return None
 
 
 def _obstacle(value: Any, field: str, problems: _Problems) -> shapely.Geometry | None:
     if not isinstance(value, dict) or value.get("type") not in ("Polygon", "MultiPolygon"):
         kind = value.get("type") if isinstance(value, dict) else type(value).__name__
-        problems.add(field, f"must be a GeoJSON Polygon or MultiPolygon, got {kind!r}")
+        problems.add(field, f"must be a GeoJSON Polygon or MultiPolygon, got {shown(kind)}")
+        return None
+    problem = _coordinates_problem(value)
+    if problem:
+        problems.add(f"{field}.coordinates", problem)
         return None
     try:
         geom = shape(value)
-    except Exception as exc:  # shapely raises several types for malformed coordinates
-        problems.add(f"{field}.coordinates", f"not a polygon: {exc}")
+    except Exception as exc:  # shapely raises several types for malformed rings
+        problems.add(f"{field}.coordinates", f"not a polygon: {type(exc).__name__}: {exc}")
         return None
     if not geom.is_valid:
         problems.add(field, f"not a valid polygon: {shapely.is_valid_reason(geom)}")
@@ -114,12 +206,12 @@ def _pose(value: Any, field: str, arm: Arm | None, problems: _Problems) -> Pose 
         problems.add(field, 'must be {"theta": [t1, t2]} or {"xy": [x, y], "elbow": "up"|"down"}')
         return None
     if "theta" in value:
-        theta = _pair(value["theta"], f"{field}.theta", problems)
+        theta = _angles(value["theta"], f"{field}.theta", 2, problems)
         return None if theta is None else Pose(theta)
-    xy = _pair(value["xy"], f"{field}.xy", problems)
+    xy = _point(value["xy"], f"{field}.xy", problems)
     elbow = value.get("elbow")
     if elbow not in ELBOWS:
-        problems.add(f"{field}.elbow", f"must be 'up' or 'down', got {json.dumps(elbow)}")
+        problems.add(f"{field}.elbow", f"must be 'up' or 'down', got {shown(elbow)}")
         return None
     if xy is None or arm is None:
         return None
@@ -189,17 +281,25 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
     for key in ("arm", "obstacles", "start", "target"):
         if key not in data:
             problems.add(key, "missing")
-    name = data.get("name", Path(source).stem)
-    if not isinstance(name, str) or not name:
-        problems.add("name", f"must be a non-empty string, got {json.dumps(name)}")
+    name = data.get("name", Path(source).stem or "scene")
+    problem = name_problem(name)
+    if problem:
+        problems.add("name", problem)
     arm = _arm(data["arm"], problems) if "arm" in data else None
     obstacles: list[shapely.Geometry | None] = []
     if "obstacles" in data:
-        if isinstance(data["obstacles"], list):
+        if not isinstance(data["obstacles"], list):
+            problems.add("obstacles", "must be a list of GeoJSON polygons")
+        elif len(data["obstacles"]) > MAX_OBSTACLES:
+            problems.add("obstacles", f"at most {MAX_OBSTACLES} obstacles, got "
+                                      f"{len(data['obstacles'])}")
+        else:
             obstacles = [_obstacle(o, f"obstacles[{i}]", problems)
                          for i, o in enumerate(data["obstacles"])]
-        else:
-            problems.add("obstacles", "must be a list of GeoJSON polygons")
+            vertices = sum(shapely.get_num_coordinates(g) for g in obstacles if g is not None)
+            if vertices > MAX_VERTICES:
+                problems.add("obstacles", f"at most {MAX_VERTICES} vertices in all, got "
+                                          f"{vertices}")
     poses = {key: _pose(data[key], key, arm, problems)
              for key in ("start", "target") if key in data}
     if problems.items:
@@ -237,18 +337,18 @@ def scene_to_json(scene: Scene) -> str:
 def scene_from_json(text: str, source: str = "<scene>") -> Scene:
     """Parse and validate JSON text; see `scene_from_dict`."""
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneError(source, [("json", f"not valid JSON: {exc}")]) from None
+        data = parse_json(text)
+    except InputFileError as exc:
+        raise SceneError(source, [(exc.field, str(exc))]) from None
     return scene_from_dict(data, source)
 
 
 def read_scene(path: str | os.PathLike[str]) -> Scene:
-    """Read and validate a scene file."""
+    """Read and validate a scene file (a regular file of UTF-8 JSON; see `fileio`)."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(str(path), [("file", f"cannot be read: {exc.strerror or exc}")]) from None
+        text = read_input_text(path)
+    except InputFileError as exc:
+        raise SceneError(str(path), [(exc.field, str(exc))]) from None
     return scene_from_json(text, str(path))
 
 
@@ -273,7 +373,7 @@ def load_scene(name_or_path: str | os.PathLike[str]) -> Scene:
     text = os.fspath(name_or_path)
     if text in builtin_scene_names():
         return scene_from_json((_BUILTIN / f"{text}.json").read_text(encoding="utf-8"), text)
-    if Path(text).is_file():
+    if Path(text).exists():
         return read_scene(text)
     known = ", ".join(builtin_scene_names())
     raise SceneError(text, [("scene", f"no such file or built-in scene (built-in: {known})")])

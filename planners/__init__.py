@@ -29,6 +29,8 @@ from .result import STATUSES, PlanResult, finish
 
 __all__ = [
     "EXCLUDED_PLANNERS",
+    "MAX_SEED",
+    "MAX_TIME_LIMIT_S",
     "MOTION_CHECKS",
     "OMPL_PLANNERS",
     "PLANNERS",
@@ -40,6 +42,10 @@ __all__ = [
 ]
 
 MotionCheck = Literal["certified", "sampled"]
+#: The longest time limit of one run, seconds.
+MAX_TIME_LIMIT_S = 3600.0
+#: Seeds are 0 to this; OMPL takes a 32-bit seed and is given ``seed + 1``.
+MAX_SEED = 2**31 - 2
 #: How OMPL may check motions while it plans (see `plan`).
 MOTION_CHECKS: tuple[MotionCheck, ...] = ("certified", "sampled")
 
@@ -123,10 +129,11 @@ def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
     """
     if name not in PLANNERS:
         raise InputError(f"unknown planner {name!r}; the planners are: {', '.join(PLANNERS)}")
-    if seed < 0:
-        raise InputError(f"seed must be >= 0, got {seed}")
-    if not time_limit > 0:
-        raise InputError(f"time limit must be positive, got {time_limit}")
+    if not 0 <= seed <= MAX_SEED:
+        raise InputError(f"seed must be from 0 to {MAX_SEED}, got {seed}")
+    if not 0 < time_limit <= MAX_TIME_LIMIT_S:
+        raise InputError(f"time limit must be more than 0 and at most {MAX_TIME_LIMIT_S:g} s, "
+                         f"got {time_limit}")
     if motion_check not in MOTION_CHECKS:
         raise InputError(f"motion check must be one of {', '.join(MOTION_CHECKS)}, "
                          f"got {motion_check!r}")

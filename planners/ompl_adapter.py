@@ -20,6 +20,10 @@ adapter installs it as OMPL's motion validator instead, so that every edge a pla
 every shortcut the simplifier takes, is certified as it is made. The paths are still
 re-checked afterwards.
 
+Bounds: a child that has not answered `DEADLINE_MARGIN_S` seconds after its time limit is
+killed and the run reported as a timeout; a child ends when its parent ends, however the parent
+ends (`cspace_assist.processes.end_with_parent`).
+
 OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
 report never reaches the terminal.
 """
@@ -35,9 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cspace_assist.processes import end_with_parent
 from cspace_assist.torus import short_difference
 
-__all__ = ["EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OmplRun", "run_ompl"]
+__all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OmplRun", "run_ompl"]
 
 #: Planner name (lower case, as on the command line) -> OMPL class in ``ompl.geometric``.
 OMPL_PLANNERS: dict[str, str] = {
@@ -63,6 +68,9 @@ EXCLUDED_PLANNERS: dict[str, str] = {
 #: Motion checks are sampled every this fraction of the space's extent (2pi here): about
 #: 0.031 rad, two and a half cells of a 512 x 512 map. Every path is certified afterwards.
 CHECK_RESOLUTION = 0.005
+#: Seconds a planning child may run past its time limit (simplification, sending the path)
+#: before it is killed.
+DEADLINE_MARGIN_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -153,7 +161,8 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks)
 
 
-def _child(conn: object, *args: object) -> None:
+def _child(conn: object, parent_pid: int, *args: object) -> None:
+    end_with_parent(parent_pid)
     try:
         conn.send(_plan_here(*args))
     except BaseException as exc:  # reported to the parent, which turns it into "failed"
@@ -196,13 +205,21 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
         return _plan_here(*args)
     context = multiprocessing.get_context("fork")
     parent, child = context.Pipe(duplex=False)
-    process = context.Process(target=_child, args=(child, *args), daemon=True)
+    process = context.Process(target=_child, args=(child, os.getpid(), *args), daemon=True)
     process.start()
     child.close()
     try:
-        outcome = parent.recv()
+        if parent.poll(time_limit + DEADLINE_MARGIN_S):
+            outcome = parent.recv()
+        else:  # past its deadline: stop it and report the time it had
+            process.kill()
+            outcome = OmplRun(np.empty((0, 2)), None, False, time_limit, 0.0, 0)
     except EOFError:
         outcome = OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0,
                           error=f"the planning process died (exit code {process.exitcode})")
-    process.join()
+    finally:
+        if process.is_alive():
+            process.kill()
+        process.join()
+        parent.close()
     return outcome

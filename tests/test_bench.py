@@ -7,6 +7,7 @@ from typer.testing import CliRunner
 from cspace_assist import load_scene
 from cspace_assist.bench import (
     Settings,
+    file_stem,
     load_suite,
     match_recordings,
     method_summary,
@@ -56,7 +57,7 @@ def test_a_broken_scene_file_is_one_line_and_the_rest_runs(suite):
     assert any(line.startswith(f"{suite / 'broken.json'}: arm.l1: missing") for line in problems)
     (suite / "binary.json").write_bytes(b"\xff\xfe\x00")
     tasks, problems = load_suite(suite)
-    assert any(line.startswith(f"{suite / 'binary.json'}: file: cannot be read")
+    assert any(line.startswith(f"{suite / 'binary.json'}: file: not UTF-8 text")
                for line in problems)
     assert len(tasks) == 2
     with pytest.raises(InputError, match="no such suite"):
@@ -67,7 +68,8 @@ def test_recordings_are_matched_to_their_task_or_add_one(suite, tmp_path):
     tasks, _ = load_suite(suite)
     rec = recording(tmp_path)
     other = recording(tmp_path, "cluttered", "other.json")
-    matched = match_recordings(tasks, [rec, other])
+    matched, left_out = match_recordings(tasks, [rec, other])
+    assert left_out == []
     by_name = {t.name: t for t in matched}
     assert [f for f, _ in by_name["paper-fig3"].recordings] == [str(rec)]
     assert by_name["cluttered"].recordings and len(matched) == 3  # an unknown scene: a new task
@@ -83,7 +85,7 @@ def test_an_invalid_recording_is_reported_invalid(suite, tmp_path):
     for sample in data["samples"][1:]:
         sample["theta"] = [sample["theta"][0] + 0.6, sample["theta"][1]]  # through obstacles
     rec.write_text(json.dumps(data))
-    tasks = match_recordings(load_suite(suite)[0], [rec])
+    tasks, _ = match_recordings(load_suite(suite)[0], [rec])
     task = next(t for t in tasks if t.recordings)
     records, _ = run_task(task, FAST)
     mine = next(r for r in records if r["kind"] == "operator")
@@ -106,9 +108,11 @@ def test_outputs_and_the_ompl_database(suite, tmp_path):
     assert {r["task"] for r in records} == {"open", "paper-fig3"}
     out = tmp_path / "out"
     written = write_outputs(out, tasks, records, paths, FAST, 1.0)
-    for name in ("results.csv", "results.json", "benchmark.db", "ompl/open.log",
-                 "pictures/paper-fig3.png", "pictures/ratio-to-optimum.png"):
+    stems = {t.name: file_stem(t.label, t.key) for t in tasks}
+    for name in ("results.csv", "results.json", "benchmark.db", f"ompl/{stems['open']}.log",
+                 f"pictures/{stems['paper-fig3']}.png", "pictures/ratio-to-optimum.png"):
         assert (out / name).exists(), name
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
     assert len(written) >= 8
     with sqlite3.connect(out / "benchmark.db") as db:
         assert db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == len(records)
