@@ -25,7 +25,7 @@ from .collision import path_is_free
 from .errors import InputError, PathFormatError, SceneError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import Scene
-from .scene_io import MAX_ANGLE, scene_from_dict, scene_to_dict, shown
+from .scene_io import scene_from_dict, scene_to_dict, shown
 from .torus import euclidean_length, path_length
 
 __all__ = [
@@ -46,6 +46,9 @@ CSV_HEADER = ("t", "theta1", "theta2", "x", "y")
 CONTROL_MODES = ("cspace", "joint", "tip")
 #: Largest sample time in a path file, seconds (about 31 years).
 MAX_TIME_S = 1e9
+#: Largest magnitude of an unwrapped angle in a path file, radians: a path starts within the
+#: scene's bound of 1e4 and may turn on for 150,000 turns; a float still resolves 1e-9 rad.
+MAX_PATH_ANGLE = 1e6
 
 
 @dataclass(frozen=True, eq=False)
@@ -236,9 +239,9 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
             raise _fail(source, f"{field}.t", f"must be a number of seconds within "
                                               f"{MAX_TIME_S:g}, got {shown(sample['t'])}")
         if not (isinstance(theta, list) and len(theta) == 2
-                and all(_within(v, MAX_ANGLE) for v in theta)):
+                and all(_within(v, MAX_PATH_ANGLE) for v in theta)):
             raise _fail(source, f"{field}.theta", f"must be a list of two numbers within "
-                                                  f"{MAX_ANGLE:g} rad, got {shown(theta)}")
+                                                  f"{MAX_PATH_ANGLE:g} rad, got {shown(theta)}")
         if times and sample["t"] < times[-1]:
             raise _fail(source, f"{field}.t", "times must not decrease")
         if thetas and max(abs(theta[0] - thetas[-1][0]), abs(theta[1] - thetas[-1][1])) > np.pi:

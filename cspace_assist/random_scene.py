@@ -28,6 +28,8 @@ MAX_RANDOM_OBSTACLES = 1000
 #: Polygons drawn per obstacle placed before a layout is given up (most are kept at once;
 #: they are refused only on the shoulder).
 _DRAWS_PER_OBSTACLE = 50
+#: Layouts in a row that leave no free cell before the obstacles are judged too many.
+_BLOCKED_LAYOUTS = 5
 
 
 def _polygon(
@@ -156,15 +158,21 @@ def random_scene(
     rng = np.random.default_rng(seed)
     placeholder = Pose((0.0, 0.0))
     centres = cell_centres(resolution)
+    label = name or random_name(seed, obstacles, size, shape, arm, connected)
+    blocked = 0  # layouts in a row that left no free configuration at all
     for _ in range(max_tries):
         polys = _obstacles(rng, arm, obstacles, size, shape)
-        label = name or random_name(seed, obstacles, size, shape, arm, connected)
         scene = Scene(label, arm, polys, placeholder, placeholder)
         cmap = compute_cspace(scene, resolution)
         labels = cmap.free_labels
         cells = np.argwhere(labels > 0)
         if len(cells) < 2:
+            blocked += 1
+            if blocked == _BLOCKED_LAYOUTS:
+                raise InputError(f"{blocked} layouts in a row left no free configuration; try "
+                                 "fewer or smaller obstacles")
             continue
+        blocked = 0
         for _ in range(20):
             a, b = cells[rng.integers(len(cells), size=2)]
             if connected and labels[tuple(a)] != labels[tuple(b)]:

@@ -168,3 +168,183 @@ def test_bench_bad_input(tmp_path, suite):
     rec = CliRunner().invoke(app, ["bench", "--suite", str(suite), "--operator",
                                    str(tmp_path / "broken.json")])
     assert rec.exit_code == 2 and "broken.json: json" in rec.stderr
+
+
+# -- what a new user and hostile input found ----------------------------------------------------
+
+NONE = Settings(planners=(), runs=1, time_limit=0.2, simulated=False)
+
+
+def test_tasks_that_share_a_name_stay_apart(tmp_path, suite):
+    """Item 8: a task is its scene's content; an edited scene that kept the name is another."""
+    scene = load_scene("paper-fig3")
+    edited = scene.replace(obstacles=scene.obstacles[:3])
+    session = OperatorSession(edited, step=0.05)
+    session.execute(plan(edited, "optimal").path)
+    session.export(tmp_path / "edited.json")
+    tasks, left_out = match_recordings(load_suite(suite)[0],
+                                       [recording(tmp_path), tmp_path / "edited.json"])
+    assert left_out == []
+    labels = [t.label for t in tasks]
+    assert len(labels) == len(set(labels)) == 3
+    assert labels[2] == f"paper-fig3 (#{tasks[2].key[:6]}, 3 obstacles)"
+    records, paths = run_bench(tasks, NONE)
+    operators = [r for r in records if r["kind"] == "operator"]
+    assert sorted(r["task"] for r in operators) == sorted(labels[1:])  # each counted once
+    assert len({r["task_id"] for r in records}) == 3
+    out = tmp_path / "out"
+    write_outputs(out, tasks, records, paths, NONE, 1.0)
+    assert len(list((out / "pictures").glob("paper-fig3-*.png"))) == 2
+    assert len(list((out / "ompl").glob("*.log"))) == 3
+
+
+def test_two_random_scenes_of_other_settings_have_other_names():
+    from cspace_assist.random_scene import random_scene
+
+    a, b = random_scene(7, 8), random_scene(7, 5, shape="box")
+    assert a.name == "random-7" and b.name == "random-7-5box" and a.name != b.name
+
+
+def test_a_recording_that_is_not_a_run_of_its_task_is_left_out(tmp_path, suite):
+    """Item 9: at least two samples, starting at the task's start."""
+    scene = load_scene("paper-fig3")
+    near_target = OperatorSession(scene.starting_at(scene.target.config + [0.03, 0.0]))
+    near_target.request_config(scene.target.config)
+    near_target.scene = scene  # recorded as if on the task itself
+    near_target.export(tmp_path / "short.json")
+    one = OperatorSession(scene)
+    one.export(tmp_path / "one.json")
+    tasks, left_out = match_recordings(load_suite(suite)[0],
+                                       [tmp_path / "short.json", tmp_path / "one.json"])
+    assert not any(t.recordings for t in tasks)
+    assert left_out[0].startswith(f"{tmp_path / 'short.json'}: samples: starts ")
+    assert "not a run of this task" in left_out[0]
+    assert left_out[1] == f"{tmp_path / 'one.json'}: samples: has 1 sample; a run has at least two"
+
+
+def test_a_proof_of_no_path_is_a_success_and_a_timeout_there_undecided():
+    """Item 10."""
+    tasks, _ = load_suite("default")
+    task = next(t for t in tasks if t.name == "no-path")
+    records, _ = run_task(task, Settings(planners=("rrtconnect",), runs=1, time_limit=0.2,
+                                         simulated=False))
+    by_method = {r["method"]: r for r in records}
+    assert by_method["optimal"]["success"] and by_method["optimal"]["outcome"] == "success"
+    assert by_method["bug1"]["success"]
+    assert by_method["rrtconnect"]["outcome"] == "undecided"
+    assert not by_method["rrtconnect"]["success"]
+    summary = method_summary(records)
+    assert summary["optimal"]["success_rate"] == 1.0
+    assert summary["rrtconnect"]["undecided"] == 1
+
+
+def test_times_are_two_columns_and_the_optimum_counts_no_checks(suite):
+    """Item 11: planning time apart from motion time; the optimum's "checks" left empty."""
+    tasks, _ = load_suite(suite)
+    records, _ = run_task(tasks[1], FAST)
+    for r in records:
+        if r["kind"] in ("reference", "planner"):
+            assert r["planning_time_s"] >= 0 and r["duration_s"] is None
+        else:
+            assert r["planning_time_s"] is None and r["duration_s"] > 0
+    assert next(r for r in records if r["method"] == "optimal")["validity_checks"] is None
+
+
+def test_every_method_has_its_own_colour_apart_from_the_scene_colours():
+    from cspace_assist.bench import method_colours
+    from cspace_assist.plotting import COLOURS
+
+    methods = ["optimal", "bug1", "rrt", "rrtconnect", "prm", "simulated-cspace",
+               "simulated-wspace", "operator:a.json", "operator:b.json", "operator:c.json",
+               "operator:d.json"]
+    styles = method_colours(methods)
+    assert len(set(styles.values())) == len(methods)
+    reserved = {COLOURS[k].lower() for k in ("start", "target", "obstacle")}
+    assert not reserved & {colour.lower() for colour, _ in styles.values()}
+
+
+def test_results_replace_an_earlier_run_as_a_whole(tmp_path, suite):
+    """Item 12: staged, then renamed; a folder of other files is refused before computing."""
+    tasks, _ = load_suite(suite)
+    records, paths = run_bench(tasks, NONE)
+    out = tmp_path / "out"
+    write_outputs(out, tasks, records, paths, NONE, 1.0)
+    (out / "pictures" / "from-an-earlier-run.png").write_bytes(b"old")
+    write_outputs(out, tasks[:1], [r for r in records if r["task_id"] == tasks[0].key],
+                  paths, NONE, 1.0)
+    assert not (out / "pictures" / "from-an-earlier-run.png").exists()
+    assert len(list((out / "ompl").glob("*.log"))) == 1
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious")
+    result = CliRunner().invoke(app, ["bench", "--suite", str(suite), "--out", str(mine)])
+    assert result.exit_code == 2 and "holds files that are not bench results" in result.stderr
+    assert (mine / "thesis.tex").read_text() == "precious"
+
+
+def test_a_killed_bench_leaves_no_workers(tmp_path, suite):
+    """Item 13: SIGKILL of a --workers 2 bench; its workers end with it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "cspace_assist", "bench", "--suite",
+                             "default", "--workers", "2", "--out", str(tmp_path / "r")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def children(pid):
+        try:
+            with open(f"/proc/{pid}/task/{pid}/children") as f:
+                return [int(c) for c in f.read().split()]
+        except OSError:
+            return []
+
+    workers = []
+    for _ in range(200):
+        workers = children(proc.pid)
+        if len(workers) >= 2:
+            break
+        time.sleep(0.05)
+    assert len(workers) >= 2
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [w for w in alive if os.path.exists(f"/proc/{w}") and
+                 open(f"/proc/{w}/stat").read().split()[2] != "Z"]
+    assert alive == []
+
+
+def test_names_never_become_paths_or_markup(tmp_path):
+    """Item 14: a name like ../../ESCAPED writes nothing outside --out; markup prints as typed."""
+    folder = tmp_path / "deep" / "suite"
+    folder.mkdir(parents=True)
+    scene = load_scene("open")
+    for i, name in enumerate(["../../ESCAPED", "/tmp/x", "[bold red]x[/bold red]"]):
+        write_scene(scene.replace(name=name, obstacles=scene.obstacles * (i + 1)),
+                    folder / f"s{i}.json")
+    out = tmp_path / "deep" / "out"
+    before = set(tmp_path.rglob("*"))
+    result = CliRunner().invoke(app, ["bench", "--suite", str(folder), "--planners", "rrt",
+                                      "--runs", "1", "--time-limit", "0.1", "--no-simulated",
+                                      "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    new = set(tmp_path.rglob("*")) - before
+    assert new and all(out in p.parents or p == out for p in new)
+    assert "[bold red]x[/bold red]" in result.stdout
+    assert not (tmp_path / "ESCAPED.log").exists()
+
+
+def test_names_with_control_characters_are_refused(tmp_path):
+    from cspace_assist.errors import SceneError
+    from cspace_assist.scene_io import scene_from_dict, scene_to_dict
+
+    data = scene_to_dict(load_scene("open"))
+    data["name"] = "two\nlines"
+    with pytest.raises(SceneError, match=r"name: must not hold control characters"):
+        scene_from_dict(data, "x.json")

@@ -1,0 +1,327 @@
+"""Hostile input through the command line: one line, exit 2, bounded work, nothing outside --out.
+
+Each test names the defect it guards (the items of the new-user and hostile-input report).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+import pytest
+import shapely
+from typer.testing import CliRunner
+
+from cspace_assist import compute_cspace, load_scene
+from cspace_assist.cli import app
+from cspace_assist.cspace_map import check_resolution
+from cspace_assist.errors import InputError
+from cspace_assist.fileio import atomic_write_text
+from cspace_assist.path_io import read_path
+from cspace_assist.scene_io import scene_to_dict, scene_to_json
+
+runner = CliRunner()
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def one_error_line(result, *fragments):
+    """Assert exit 2, one line on stderr holding every fragment, and no traceback."""
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert all(f in lines[0] for f in fragments), lines[0]
+    assert "Traceback" not in result.output
+    return lines[0]
+
+
+def scene_data(name="open"):
+    return scene_to_dict(load_scene(name))
+
+
+def write_json(path, data):
+    path.write_text(json.dumps(data))
+    return path
+
+
+# -- 15: tracebacks instead of one line ------------------------------------------------------
+
+def test_a_file_that_is_not_utf8_is_one_line(tmp_path):
+    utf16 = tmp_path / "u16.json"
+    utf16.write_text(scene_to_json(load_scene("open")), encoding="utf-16")
+    one_error_line(run("scene", "validate", utf16), f"{utf16}: file: not UTF-8 text")
+    latin = tmp_path / "latin.json"
+    latin.write_bytes(b'{"name": "caf\xe9"}')
+    one_error_line(run("scene", "validate", latin), "file: not UTF-8 text")
+
+
+def test_json_nested_100000_deep_is_one_line(tmp_path):
+    deep = tmp_path / "deep.json"
+    deep.write_text('{"format": "cspace-assist/scene@1", "arm": ' + "[" * 100_000
+                    + "]" * 100_000 + "}")
+    one_error_line(run("scene", "validate", deep), "json: nested too deeply")
+    path = tmp_path / "deep-path.json"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(Exception, match="json: nested too deeply"):
+        read_path(path)
+
+
+def test_an_integer_too_large_for_a_float_is_one_line(tmp_path):
+    text = scene_to_json(load_scene("open")).replace('"l1": 1.0', '"l1": 1' + "0" * 400)
+    huge = tmp_path / "huge.json"
+    huge.write_text(text)
+    one_error_line(run("scene", "validate", huge), "json: not valid JSON", "401 digits")
+    record = json.loads(recording_text(tmp_path))
+    record["samples"][0]["t"] = 1e300
+    bad_t = write_json(tmp_path / "t.json", record)
+    one_error_line(run("bench", "--operator", bad_t, "--out", tmp_path / "r"),
+                   "samples[0].t: must be a number of seconds")
+
+
+def recording_text(tmp_path):
+    from cspace_assist.session import OperatorSession
+
+    session = OperatorSession(load_scene("paper-fig3"))
+    for _ in range(3):
+        session.request_config(session.config + [0.0, 0.1])
+    session.export(tmp_path / "rec.json")
+    return (tmp_path / "rec.json").read_text()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (("plan", "open", "--planner", "optimal", "--out", "{tmp}/d.json"), "is a folder"),
+    (("plan", "open", "--planner", "optimal", "--out", "{tmp}/p.json", "--plot", "{tmp}/d.png"),
+     "--plot"),
+    (("scene", "random", "--out", "{tmp}/d.json"), "is a folder"),
+    (("cspace", "open", "--out", "{tmp}/ro/f.png"), "is not writable"),
+    (("scene", "random", "--seed", "-1", "--out", "{tmp}/r.json"), "--seed"),
+    (("cspace", "open", "--resolution", "99999999999999999999", "--out", "{tmp}/f.png"),
+     "--resolution"),
+    (("plan", "open", "--planner", "rrt", "--seed", str(2**64), "--out", "{tmp}/p.json"),
+     "--seed"),
+    (("plan", "open", "--planner", "rrtstar", "--time-limit", "inf", "--out", "{tmp}/p.json"),
+     "--time-limit"),
+    (("plan", "open", "--planner", "foo"), "unknown planner 'foo'"),
+])
+def test_bad_outputs_and_options_are_one_line(tmp_path, args, fragment):
+    (tmp_path / "d.png").mkdir()
+    (tmp_path / "d.json").mkdir()
+    (tmp_path / "ro").mkdir(mode=0o500)
+    if os.geteuid() == 0 and "ro" in " ".join(args):
+        pytest.skip("root writes into read-only folders")
+    result = run(*(a.format(tmp=tmp_path) for a in args))
+    assert result.exit_code == 2, result.output
+    assert fragment in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_a_recording_with_a_bad_metric_stops_the_bench_before_computing(tmp_path):
+    record = json.loads(recording_text(tmp_path))
+    record["metrics"]["moves_refused"] = "many"
+    bad = write_json(tmp_path / "bad.json", record)
+    began = time.perf_counter()
+    one_error_line(run("bench", "--operator", bad, "--out", tmp_path / "r"),
+                   f"{bad}: metrics.moves_refused: must be a count")
+    assert time.perf_counter() - began < 5  # nothing was computed
+    assert not (tmp_path / "r").exists()
+
+
+def test_devices_and_fifos_are_refused_without_blocking(tmp_path):
+    one_error_line(run("scene", "validate", "/dev/zero"), "/dev/zero: file: not a regular file")
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    one_error_line(run("scene", "validate", fifo), "file: not a regular file")
+    one_error_line(run("cspace", fifo, "--out", tmp_path / "f.png"), "not a regular file")
+
+
+# -- 16: what validates, runs ----------------------------------------------------------------
+
+@pytest.mark.parametrize("field, value, fragment", [
+    ("l1", 1e308, "arm.l1: must be in [0.01, 100], got 1e+308"),
+    ("l1", 1e10, "arm.l1: must be in [0.01, 100]"),
+    ("l2", 1e-9, "arm.l2: must be in [0.01, 100]"),
+    ("link_radius", 5.0, "arm.link_radius: must be in [0, 0.8], got 5"),
+])
+def test_arm_numbers_are_bounded(tmp_path, field, value, fragment):
+    data = scene_data()
+    data["arm"][field] = value
+    one_error_line(run("scene", "validate", write_json(tmp_path / "s.json", data)), fragment)
+
+
+def test_angles_and_coordinates_are_bounded(tmp_path):
+    data = scene_data()
+    data["start"] = {"theta": [1e17, 0.0]}
+    one_error_line(run("scene", "validate", write_json(tmp_path / "s.json", data)),
+                   "start.theta[0]: must be in [-10000, 10000], got 1e+17")
+    data = scene_data()
+    data["obstacles"].append({"type": "Polygon",
+                              "coordinates": [[[1e6, 0], [1e6 + 1, 0], [1e6, 1], [1e6, 0]]]})
+    one_error_line(run("scene", "validate", write_json(tmp_path / "s.json", data)),
+                   "obstacles[1].coordinates: coordinates must be within 10000")
+
+
+def test_a_scene_at_the_bounds_runs(tmp_path):
+    """The largest arm, angles and coordinates the validator takes: every command finishes."""
+    data = scene_data()
+    data["arm"] = {"l1": 100.0, "l2": 100.0, "link_radius": 0.0}
+    data["obstacles"] = [{"type": "Polygon", "coordinates": [[[120, 10], [150, 10], [150, 40],
+                                                              [120, 10]]]},
+                         {"type": "Polygon", "coordinates": [[[9990, 9990], [10000, 9990],
+                                                              [10000, 10000], [9990, 9990]]]}]
+    data["start"] = {"theta": [9999.0, 1.0]}
+    data["target"] = {"theta": [-9999.0, 2.0]}
+    scene = write_json(tmp_path / "big.json", data)
+    assert run("scene", "validate", scene).exit_code == 0
+    began = time.perf_counter()
+    result = run("plan", scene, "--planner", "rrtconnect", "--time-limit", "0.2", "--out",
+                 tmp_path / "p.json")
+    assert result.exit_code in (0, 1), result.output
+    assert time.perf_counter() - began < 10
+    if result.exit_code == 0:
+        record = read_path(tmp_path / "p.json")
+        assert record.metrics["valid"] and np.ptp(record.theta[:, 0]) > 0
+    assert run("plan", scene, "--planner", "optimal", "--out", tmp_path / "o.json",
+               "--resolution", 128).exit_code == 0
+
+
+# -- 17: bounded work and memory -------------------------------------------------------------
+
+def test_random_scenes_give_up_after_bounded_tries():
+    began = time.perf_counter()
+    one_error_line(run("scene", "random", "--link-radius", "5", "--out", "r.json"),
+                   "link radius must be at most the shorter link (0.8), got 5")
+    one_error_line(run("scene", "random", "--obstacles", "1000", "--size-min", "3.5",
+                       "--size-max", "3.6", "--out", "r.json"), "try fewer or smaller obstacles")
+    one_error_line(run("scene", "random", "--obstacles", "100000", "--out", "r.json"),
+                   "--obstacles")
+    assert time.perf_counter() - began < 20
+
+
+def test_the_map_of_far_obstacles_and_a_huge_polygon_stays_small():
+    scene = load_scene("open")
+    far = tuple(shapely.box(50 + i, 50, 50.5 + i, 50.5) for i in range(10_000))
+    angles = np.linspace(0, 2 * np.pi, 100_000, endpoint=False)
+    ring = np.stack([1.3 + 0.2 * np.cos(angles), 0.2 * np.sin(angles)], axis=1)
+    for obstacles in (far, (shapely.Polygon(ring),)):
+        tracemalloc.start()
+        cmap = compute_cspace(scene.replace(obstacles=scene.obstacles + obstacles), 256)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert peak < 400 * 2**20, peak  # before: 1.4 GB and 3.2 GB
+        expected = compute_cspace(scene.replace(obstacles=scene.obstacles + obstacles[:0]), 256)
+        if obstacles is far:  # out of reach: the map is the one without them
+            np.testing.assert_array_equal(cmap.occupied, expected.occupied)
+        else:
+            assert cmap.occupied.sum() > expected.occupied.sum()
+
+
+def test_a_map_that_would_not_fit_is_refused_with_the_estimate(monkeypatch):
+    import cspace_assist.cspace_map as cspace_map
+
+    monkeypatch.setattr(cspace_map, "_available_memory", lambda: 8 * 2**30)
+    with pytest.raises(InputError, match=r"resolution 16384: the map needs about 12.0 GiB "
+                                         r"and 8.0 GiB of memory is available"):
+        check_resolution(16384)
+    assert check_resolution(1024) == 1024
+    with pytest.raises(InputError, match="from 4 to 16384"):
+        check_resolution(30_000)
+
+
+def test_an_ompl_run_past_its_deadline_is_killed_and_reported_as_a_timeout(monkeypatch):
+    import planners.ompl_adapter as adapter
+
+    monkeypatch.setattr(adapter, "DEADLINE_MARGIN_S", 0.5)
+
+    def stuck(q):
+        time.sleep(30)
+        return True
+
+    began = time.perf_counter()
+    run_ = adapter.run_ompl(stuck, np.zeros(2), np.ones(2), "rrtconnect", time_limit=0.2)
+    assert time.perf_counter() - began < 5
+    assert not run_.exact and run_.error is None and run_.solve_time == pytest.approx(0.2)
+
+
+# -- 18: the smaller ones --------------------------------------------------------------------
+
+def test_plan_on_no_path_says_so_and_not_invalid(tmp_path):
+    result = run("plan", "no-path", "--planner", "optimal", "--out", tmp_path / "p.json")
+    assert result.exit_code == 1
+    assert "no path exists; nothing written" in result.stdout and "NOT valid" not in result.stdout
+
+
+def test_a_coarse_map_says_it_cannot_decide(tmp_path):
+    result = run("plan", "paper-fig3", "--planner", "bug1", "--resolution", 16, "--out",
+                 tmp_path / "p.json")
+    assert result.exit_code == 1
+    assert "no path at resolution 16, but the 512 x 512 map has one" in result.stdout
+
+
+def test_cspace_help_has_no_hole():
+    result = run("cspace", "--help")
+    assert "first index is the theta1 cell" in " ".join(result.stdout.split())
+
+
+def test_scene_list_uses_the_default_resolution():
+    result = run("scene", "list")
+    assert "512 x 512" in result.stdout
+    row = next(line for line in result.stdout.splitlines() if "cluttered" in line)
+    count = compute_cspace(load_scene("cluttered"), 512).virtual_obstacle_count
+    assert f" {count} " in row
+
+
+@pytest.mark.parametrize("obstacle, fragment", [
+    ({"type": "Polygon"}, "obstacles[0].coordinates: missing"),
+    ({"type": "Polygon", "coordinates": "x"}, "must be nested lists"),
+])
+def test_clear_messages_for_malformed_polygons(tmp_path, obstacle, fragment):
+    data = scene_data()
+    data["obstacles"] = [obstacle]
+    line = one_error_line(run("scene", "validate", write_json(tmp_path / "s.json", data)),
+                          fragment)
+    assert "KeyError" not in line and "'coordinates'" not in line
+
+
+def test_a_path_whose_scene_is_not_an_object_names_the_field_once(tmp_path):
+    record = json.loads(recording_text(tmp_path))
+    record["scene"] = [1]
+    bad = write_json(tmp_path / "bad.json", record)
+    line = one_error_line(run("bench", "--operator", bad, "--out", tmp_path / "r"), ": scene: ")
+    assert "scene.scene" not in line
+
+
+def test_plan_refuses_to_overwrite_its_input_scene(tmp_path):
+    scene = tmp_path / "x.json"
+    scene.write_text(scene_to_json(load_scene("open")))
+    before = scene.read_bytes()
+    one_error_line(run("plan", scene, "--planner", "optimal", "--out", scene),
+                   "is the input scene")
+    assert scene.read_bytes() == before
+
+
+def test_a_stale_temporary_file_is_cleaned_on_the_next_write(tmp_path):
+    stale = tmp_path / ".out.json.abc123.tmp"
+    stale.write_text("half")
+    old = time.time() - 3600
+    os.utime(stale, (old, old))
+    fresh = tmp_path / ".out.json.def456.tmp"  # perhaps another writer's, still at work
+    fresh.write_text("half")
+    atomic_write_text(tmp_path / "out.json", "{}")
+    assert not stale.exists() and fresh.exists()
+
+
+def test_ctrl_c_during_start_up_prints_no_traceback(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "cspace_assist", "scene", "list"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(0.3)  # while it imports numpy, shapely and typer, or lists the scenes
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert "Traceback" not in err
+    assert proc.returncode != 0 or err == ""
