@@ -11,18 +11,25 @@ and the C-space map are drawn once. Controls, as in the paper:
   drags the endpoint too;
 - shift-click in W-space, or ``x, y`` typed in the target box, sets the target to that
   endpoint position (refused where the arm would collide with either elbow);
-- keys: ``c``, ``j``, ``t`` choose the mode, ``a`` toggles the assist, ``u`` undoes, ``r``
-  starts over, ``e`` exports; the buttons under the panes do the same;
+- keys: ``c``, ``j``, ``t`` choose the mode (and leave any tool), ``a`` toggles the assist,
+  ``u`` undoes (hold it to keep undoing), ``r`` starts over, ``e`` exports, Escape leaves any
+  tool, ``q`` closes; the buttons under the panes do the same. No other key of matplotlib's
+  acts in this figure (its key handler is disconnected for this figure only);
 - sketch (``s``): drag a whole path on the C-space pane, or click waypoints and press
   ``enter``; the computer marks where it would collide, offers the shortest collision-free path
   within a corridor round the stroke (so it keeps the stroke's way round the obstacles), and
   ``enter`` executes it under the same rules;
 - planners: ``1`` Bug1, ``2`` RRTConnect, ``3`` PRM, ``4`` the optimum, each from the current
-  configuration, drawn in both panes with its length beside the operator's;
+  configuration, drawn in both panes in its own colour, with its length in the legend;
 - environments: ``n`` a new random scene (its seed in the status line); ``o`` then clicks in
   W-space add a polygon's vertices and ``enter`` adds it; in edit mode (``m``) dragging an
   obstacle moves it and ``x`` deletes the one under the pointer. The map is recomputed at once;
-  a change that would put an obstacle on the arm is refused.
+  a change that would put an obstacle on the arm is refused. Obstacles keep their names
+  (``O3`` stays ``O3`` when ``O2`` is deleted).
+
+With autosave, the recording is saved every `AUTOSAVE_EVERY` moves, whenever the target is
+reached (by a drag, a sketch or anything else), and before ``r`` or ``n`` start over, as a
+separate file ``<record>-1.json``, ``-2``, ...
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ import numpy as np
 import shapely
 
 from .arm import joints_from_config, tip_from_config
+from .collision import segments_are_free
 from .cspace_map import compute_cspace
 from .errors import CspaceAssistError
 from .path_io import PathRecord
@@ -44,25 +52,106 @@ from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_work
 from .session import OperatorSession
 from .torus import unwrap_path, wrap, wrapped_polyline
 
-__all__ = ["AUTOSAVE_EVERY", "KEYS", "OperatorFigure"]
+__all__ = ["AUTOSAVE_EVERY", "KEYS", "PLANNER_KEYS", "IDLE_GAP_S", "OperatorFigure", "TextEntry",
+           "playback_times"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
-#: The keys the figure answers; matplotlib's own bindings of them (save, zoom, back, home...)
-#: are switched off, so that ``s`` does not open a file dialog.
-KEYS = ("c", "j", "t", "a", "u", "r", "e", "s", "o", "m", "x", "n", "enter", "1", "2", "3", "4")
+#: The keys the figure answers. matplotlib's own key handler is disconnected for this figure,
+#: so no other key acts (``l`` no longer makes an axis logarithmic, ``s`` no dialog opens).
+KEYS = ("c", "j", "t", "a", "u", "r", "e", "s", "o", "m", "x", "n", "enter", "escape", "q",
+        "1", "2", "3", "4")
+#: The planner keys, each planner's name and its colour in both panes.
+PLANNER_KEYS = {"1": ("bug1", "#ff7f0e"), "2": ("rrtconnect", "#9467bd"),
+                "3": ("prm", "#8c564b"), "4": ("optimal", "#17becf")}
+#: Replay with skip-idle plays a pause longer than this (seconds) as this long.
+IDLE_GAP_S = 1.0
 #: Updates made for one pointer event while dragging: the arm keeps up with a moving pointer,
 #: each update still at most one step.
 _UPDATES_PER_EVENT = 8
+_TOOLS = {"s": "sketch", "o": "polygon", "m": "edit"}
+_MODES = {"c": "cspace", "j": "joint", "t": "tip"}
 
 
-def _release_keys() -> None:
-    """Remove the figure's keys from matplotlib's default key bindings."""
-    import matplotlib
+def playback_times(t: np.ndarray, skip_idle: bool = True) -> np.ndarray:
+    """Return when each sample is shown in a replay, seconds from the first, shape (N,).
 
-    for name, keys in matplotlib.rcParams.items():
-        if name.startswith("keymap.") and any(k in KEYS for k in keys):
-            matplotlib.rcParams[name] = [k for k in keys if k not in KEYS]
+    With ``skip_idle`` a pause longer than `IDLE_GAP_S` between two samples is played as
+    `IDLE_GAP_S`; the recording's own times are not changed.
+    """
+    gaps = np.diff(np.asarray(t, dtype=float), prepend=float(t[0]))
+    if skip_idle:
+        gaps = np.minimum(gaps, IDLE_GAP_S)
+    return np.cumsum(gaps)
+
+
+class TextEntry:
+    """A one-line text box that takes the keyboard between a click on it and enter or escape.
+
+    Drawn by blitting (its text and frame are animated artists of the figure), so a keystroke
+    shows at once instead of redrawing the figure.
+
+    Parameters
+    ----------
+    ax : Axes
+        The box.
+    label : str
+        Written left of the box.
+    on_submit : callable
+        Called with the text when enter is pressed.
+    """
+
+    def __init__(self, ax: Any, label: str, on_submit: Any):
+        from matplotlib.patches import Rectangle
+
+        self.ax = ax
+        self.on_submit = on_submit
+        self.active = False
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_navigate(False)
+        ax.text(-0.03, 0.5, label, transform=ax.transAxes, ha="right", va="center")
+        self.frame = ax.add_patch(Rectangle((0, 0), 1, 1, transform=ax.transAxes, fill=False,
+                                            lw=2, ec="none", animated=True))
+        self.shown = ax.text(0.5, 0.5, "", transform=ax.transAxes, ha="center", va="center",
+                             family="monospace", animated=True)
+
+    @property
+    def artists(self) -> tuple[Any, ...]:
+        """Return the artists that change while typing."""
+        return self.frame, self.shown
+
+    @property
+    def text(self) -> str:
+        """Return the text typed, without the cursor."""
+        return self.shown.get_text().rstrip("|")
+
+    def set_text(self, text: str) -> None:
+        """Show ``text`` (with a cursor while typing)."""
+        self.shown.set_text(text + ("|" if self.active else ""))
+
+    def click(self, inside: bool) -> None:
+        """Start typing on a click in the box; stop on a click elsewhere."""
+        self.active = inside
+        self.frame.set_edgecolor("#2b83ba" if inside else "none")
+        self.set_text(self.text)
+
+    def key(self, key: str | None) -> bool:
+        """Take a key while typing; return whether it was taken."""
+        if not self.active or key is None:
+            return False
+        text = self.text
+        if key in ("enter", "escape"):
+            self.click(False)
+            if key == "enter":
+                self.on_submit(text)
+            return True
+        if key == "backspace":
+            text = text[:-1]
+        elif len(key) == 1 and key.isprintable() and len(text) < 40:
+            text += key
+        self.set_text(text)
+        return True
 
 
 class OperatorFigure:
@@ -88,6 +177,7 @@ class OperatorFigure:
             import matplotlib.pyplot as plt
 
             figure = plt.figure(figsize=(12, 6.4))
+            figure.canvas.manager.set_window_title(f"cspace-assist: {session.scene.name}")
         self.session = session
         self.figure = figure
         self.record = Path(record) if record else Path(f"operator-{session.scene.name}.json")
@@ -106,11 +196,15 @@ class OperatorFigure:
         self._overlays: list[tuple[str, np.ndarray, str]] = []
         self._random_seed = 0
         self._editing: list[Any] = []  # artists blitted while an obstacle is dragged
-        _release_keys()
+        self.obstacle_names = [f"O{k + 1}" for k in range(len(session.scene.obstacles))]
+        self._kept = 0  # attempts kept as separate files before r or n
+        self._own_keys_only(figure)
         self.ax_w, self.ax_c = figure.subplots(1, 2)
-        figure.subplots_adjust(left=0.06, right=0.9, bottom=0.2, top=0.92, wspace=0.25)
+        figure.subplots_adjust(left=0.06, right=0.84, bottom=0.2, top=0.92, wspace=0.3)
+        self.ax_w.format_coord = lambda x, y: f"x={x:.3f}, y={y:.3f}"
+        self.ax_c.format_coord = self._cspace_coord
         self.cmap = compute_cspace(session.scene, resolution)
-        plot_workspace(session.scene, self.ax_w)
+        plot_workspace(session.scene, self.ax_w, labels=self.obstacle_names)
         plot_cspace(self.cmap, self.ax_c)
         colour = COLOURS["arm"]
         (self._arm,) = self.ax_w.plot([], [], "-o", color=colour, lw=3, ms=5, animated=True)
@@ -120,7 +214,7 @@ class OperatorFigure:
                                           animated=True)
         self._status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace",
                                    animated=True)
-        self._buttons, self._target_box = self._make_controls()
+        self._buttons, self.target_entry = self._make_controls()
         canvas = figure.canvas
         self._connections = [
             canvas.mpl_connect("button_press_event", self.on_press),
@@ -131,9 +225,28 @@ class OperatorFigure:
         ]
         self.update_artists()
 
-    def _make_controls(self) -> tuple[list[Any], Any]:
+    @staticmethod
+    def _own_keys_only(figure: Any) -> None:
+        """Disconnect matplotlib's key handler from this figure; name its window.
+
+        Other figures of the process keep their keys: nothing process-wide changes.
+        """
+        manager = getattr(figure.canvas, "manager", None)
+        if manager is None:
+            return
+        handler = getattr(manager, "key_press_handler_id", None)
+        if handler is not None:
+            figure.canvas.mpl_disconnect(handler)
+            manager.key_press_handler_id = None
+
+    def _cspace_coord(self, x: float, y: float) -> str:
+        """Return the toolbar's text over C-space: the angles and where the tip would be."""
+        tip = tip_from_config(self.session.scene.arm, np.array([x, y]))
+        return f"θ1={x:.3f}, θ2={y:.3f} rad; tip at ({tip[0]:.3f}, {tip[1]:.3f})"
+
+    def _make_controls(self) -> tuple[list[Any], TextEntry]:
         """Make the buttons under the panes and the box to type a target in."""
-        from matplotlib.widgets import Button, TextBox
+        from matplotlib.widgets import Button
 
         actions = [("C-space", lambda _: self.set_mode("cspace")),
                    ("Joint", lambda _: self.set_mode("joint")),
@@ -147,16 +260,22 @@ class OperatorFigure:
             button = Button(ax, label)
             button.on_clicked(action)
             buttons.append(button)
-        box = TextBox(self.figure.add_axes((0.74, 0.09, 0.16, 0.05)), "target x, y ",
-                      textalignment="center")
-        box.on_submit(self.type_target)
-        return buttons, box
+        entry = TextEntry(self.figure.add_axes((0.74, 0.09, 0.16, 0.05)), "target x, y",
+                          self.type_target)
+        return buttons, entry
 
     # -- events -------------------------------------------------------------------------------
 
     def on_press(self, event: Any) -> None:
         """Start a drag in C-space or W-space, or set the target with shift-click."""
-        if event.xdata is None:
+        was_typing = self.target_entry.active
+        self.target_entry.click(event.inaxes is self.target_entry.ax)
+        if was_typing or self.target_entry.active:
+            self._blit()
+        toolbar = getattr(self.figure.canvas, "toolbar", None)
+        if event.xdata is None or (toolbar is not None and toolbar.mode):
+            return  # outside the panes, or the toolbar's pan or zoom has the mouse
+        if event.inaxes not in (self.ax_w, self.ax_c):
             return
         point = np.array([event.xdata, event.ydata])
         if self.tool == "sketch" and event.inaxes is self.ax_c:
@@ -229,12 +348,19 @@ class OperatorFigure:
         self._grab = None
 
     def on_key(self, event: Any) -> None:
-        """Handle the keyboard: c, j, t (modes), a (assist), u (undo), r (reset), e (export)."""
+        """Handle the keyboard (see the module docstring); typed text goes to the target box."""
         key = event.key
-        if self._target_box.capturekeystrokes:  # the keys are typing a target
+        if self.target_entry.key(key):  # the keys are typing a target
+            self._blit()
             return
-        if key in ("c", "j", "t"):
-            self.set_mode({"c": "cspace", "j": "joint", "t": "tip"}[key])
+        if key in _MODES:
+            self.set_mode(_MODES[key])
+        elif key == "escape":
+            self.leave_tool("steer tool")
+        elif key == "q":
+            import matplotlib.pyplot as plt
+
+            plt.close(self.figure)
         elif key == "a":
             self.session.assist = not self.session.assist
             self._after(f"assist {'on' if self.session.assist else 'off'}")
@@ -244,11 +370,13 @@ class OperatorFigure:
             self._reset()
         elif key == "e":
             self.export()
-        elif key in ("s", "o", "m"):
-            tool = {"s": "sketch", "o": "polygon", "m": "edit"}[key]
-            self.tool = "steer" if self.tool == tool else tool
-            self._vertices, self._waypoints = [], []
-            self._after(f"{self.tool} tool")
+        elif key in _TOOLS:
+            if self.tool == _TOOLS[key]:
+                self.leave_tool("steer tool")
+            else:
+                self.leave_tool(f"{_TOOLS[key]} tool", redraw=False)
+                self.tool = _TOOLS[key]
+                self._after(self.message)
         elif key == "enter":
             if self.tool == "polygon":
                 self.add_polygon(np.array(self._vertices))
@@ -262,20 +390,52 @@ class OperatorFigure:
                 self.delete_obstacle(index)
         elif key == "n":
             self.random_scene()
-        elif key in ("1", "2", "3", "4"):
-            self.run_planner({"1": "bug1", "2": "rrtconnect", "3": "prm", "4": "optimal"}[key])
+        elif key in PLANNER_KEYS:
+            self.run_planner(*PLANNER_KEYS[key])
 
     # -- actions ------------------------------------------------------------------------------
 
     def _reset(self) -> None:
+        kept = self._keep_attempt()
         self.session.reset()
         self._saved_at = 0
-        self._after("back at the start")
+        self._after("back at the start" + kept)
+
+    def _keep_attempt(self) -> str:
+        """Save the recording so far as ``<record>-K.json`` before it is started over.
+
+        Only with autosave (``draw --record``); returns the note for the status line.
+        """
+        if self.session.sample_count < 2:
+            return ""
+        if not self.autosave:
+            return " (the attempt was not recorded: use --record to keep attempts)"
+        self._kept += 1
+        kept = self.record.with_name(f"{self.record.stem}-{self._kept}.json")
+        try:
+            self.session.export(kept)
+        except (CspaceAssistError, OSError) as exc:
+            return f" (the attempt was NOT kept: {exc})"
+        return f" (the attempt was kept as {kept.name})"
 
     def set_mode(self, mode: str) -> None:
-        """Choose the control mode."""
+        """Choose the control mode; a tool in use is left."""
         self.session.set_mode(mode)
-        self._after(f"{mode} mode")
+        self.leave_tool(f"{mode} mode")
+
+    def leave_tool(self, message: str, redraw: bool = True) -> None:
+        """Go back to steering: forget the tool's clicks and clear its marks."""
+        marked = any(o[0] in ("stroke", "offer") for o in self._overlays)
+        self.tool = "steer"
+        self._vertices, self._waypoints, self._stroke = [], [], []
+        self._offer = None
+        if marked:
+            self._overlays = [o for o in self._overlays if o[0] not in ("stroke", "offer")]
+            self._redraw_static(message)
+        elif redraw:
+            self._after(message)
+        else:
+            self.message = message
 
     def _follow(self, point: np.ndarray) -> None:
         message = ""
@@ -308,6 +468,7 @@ class OperatorFigure:
         except CspaceAssistError as exc:
             self._after(str(exc))
             return
+        self.target_entry.set_text(f"{point[0]:.3g}, {point[1]:.3g}")
         self._redraw_static("target set")
 
     def export(self) -> list[Path]:
@@ -382,22 +543,27 @@ class OperatorFigure:
         return self.check_stroke(way)
 
     def execute_offer(self) -> None:
-        """Execute the offered path under the session's rules."""
+        """Execute the offered path under the session's rules (saved at once with autosave)."""
         moves = self.session.execute(self._offer)
         self._offer = None
         self._overlays = [o for o in self._overlays if o[0] not in ("stroke", "offer")]
         refused = [m for m in moves if not m.accepted]
         self._redraw_static(refused[0].message if refused else "followed the offered path")
 
-    def run_planner(self, name: str) -> None:
-        """Run a planner from the current configuration and draw its path in both panes."""
+    def run_planner(self, name: str, colour: str = "#9467bd") -> None:
+        """Run a planner from the current configuration and draw its path in both panes.
+
+        Each planner's path is drawn in its own colour and named with its length in the
+        legend; running a planner again replaces its own path only.
+        """
         from planners import plan
 
         scene = self.session.scene.starting_at(self.session.config)
         result = plan(scene, name, seed=0, time_limit=2.0, resolution=self.cmap.resolution)
-        self._overlays = [o for o in self._overlays if o[0] != "planner"]
+        self._overlays = [o for o in self._overlays if not o[0].startswith(f"{name}:")]
         if result.succeeded:
-            self._overlays.append(("planner", result.path, "#7b3294"))
+            label = f"{name}: {result.path_length:.2f} rad"
+            self._overlays.append((label, result.path, colour))
             text = (f"{name}: {result.path_length:.3f} rad (you so far: "
                     f"{self.session.path_length:.3f} rad)")
         else:
@@ -457,7 +623,13 @@ class OperatorFigure:
             self._after("refused: a polygon needs three or more vertices and no crossings")
             return False
         polygon = shapely.Polygon(vertices)
-        return self._change_obstacles((*self.session.scene.obstacles, polygon), "polygon added")
+        numbers = [int(n[1:]) for n in self.obstacle_names]
+        name = f"O{max(numbers, default=0) + 1}"
+        self.obstacle_names.append(name)
+        if self._change_obstacles((*self.session.scene.obstacles, polygon), f"{name} added"):
+            return True
+        self.obstacle_names.pop()
+        return False
 
     def move_obstacle(self, index: int, offset: np.ndarray, live: bool = False) -> bool:
         """Move obstacle ``index`` by ``offset`` (scene units); see `_change_obstacles`."""
@@ -465,24 +637,34 @@ class OperatorFigure:
 
         obstacles = list(self.session.scene.obstacles)
         obstacles[index] = affinity.translate(obstacles[index], *offset)
-        return self._change_obstacles(tuple(obstacles), f"obstacle O{index + 1} moved", live)
+        name = self.obstacle_names[index]
+        return self._change_obstacles(tuple(obstacles), f"obstacle {name} moved", live)
 
     def delete_obstacle(self, index: int) -> bool:
-        """Remove obstacle ``index``."""
+        """Remove obstacle ``index``; the others keep their names."""
         obstacles = [g for i, g in enumerate(self.session.scene.obstacles) if i != index]
-        return self._change_obstacles(tuple(obstacles), f"obstacle O{index + 1} deleted")
+        names = self.obstacle_names
+        self.obstacle_names = names[:index] + names[index + 1:]
+        if self._change_obstacles(tuple(obstacles), f"obstacle {names[index]} deleted"):
+            return True
+        self.obstacle_names = names
+        return False
 
     def random_scene(self) -> None:
         """Replace the scene by a new seeded random one and start over."""
         from .random_scene import random_scene
 
+        kept = self._keep_attempt()
         self._random_seed += 1
         scene = random_scene(self._random_seed, 8, arm=self.session.scene.arm)
         self.session.scene = scene
         self.session.reset()
+        self._saved_at = 0
         self._overlays = []
+        self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
+        self.target_entry.set_text("")
         self.cmap = compute_cspace(scene, self.cmap.resolution)
-        self._redraw_static(f"random scene, seed {self._random_seed}")
+        self._redraw_static(f"random scene, seed {self._random_seed}" + kept)
 
     def _redraw_static(self, message: str) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
@@ -492,7 +674,7 @@ class OperatorFigure:
             ax.cla()
             for line in moving:
                 ax.add_line(line)
-        plot_workspace(self.session.scene, self.ax_w)
+        plot_workspace(self.session.scene, self.ax_w, labels=self.obstacle_names)
         plot_cspace(self.cmap, self.ax_c)
         for kind, path, colour in self._overlays:
             if colour == "collision":
@@ -501,7 +683,11 @@ class OperatorFigure:
             else:
                 plot_path(self.session.scene, path, self.ax_w, self.ax_c, colour=colour,
                           label=kind)
+        if any(":" in kind for kind, _, _ in self._overlays):  # planners: name them
+            self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                             borderaxespad=0)
         self.message = message
+        self._autosave()
         self.update_artists()
         self.figure.canvas.draw_idle()
 
@@ -535,22 +721,55 @@ class OperatorFigure:
 
     # -- replay -------------------------------------------------------------------------------
 
-    def replay_frame(self, record: PathRecord, t: float) -> int:
-        """Show the recording as it was ``t`` seconds in; return the samples shown."""
-        count = max(1, int(np.searchsorted(record.t - record.t[0], t, side="right")))
+    def mark_uncertified(self, record: PathRecord) -> int:
+        """Mark the segments of a recording that fail the certified check; return how many.
+
+        Each such segment gets a red cross at its middle in C-space and at its endpoint's
+        middle in W-space, drawn with the static panes.
+        """
+        theta = record.theta
+        if len(theta) < 2:
+            return 0
+        bad = ~segments_are_free(self.session.scene, theta[:-1], theta[1:])
+        if bad.any():
+            middles = 0.5 * (theta[:-1][bad] + theta[1:][bad])
+            self._overlays = [o for o in self._overlays if o[0] != "uncertified"]
+            self._overlays.append(("uncertified", middles, "collision"))
+            self._redraw_static("")
+        return int(bad.sum())
+
+    def replay_frame(self, record: PathRecord, t: float, *, skip_idle: bool = False,
+                     uncertified: int = 0) -> int:
+        """Show the recording as it was ``t`` seconds of playback in; return the samples shown.
+
+        With ``skip_idle`` pauses longer than `IDLE_GAP_S` take `IDLE_GAP_S` of playback (see
+        `playback_times`); the status line gives the recording's own time.
+        """
+        shown_at = playback_times(record.t, skip_idle)
+        count = max(1, int(np.searchsorted(shown_at, t, side="right")))
         self.update_artists(record.theta[:count])
-        self._status.set_text(f"replay {record.source} | time {t:6.1f} s | "
-                              f"sample {count}/{len(record.t)}")
+        warning = (f" | {uncertified} segment{'s' if uncertified != 1 else ''} NOT certified "
+                   "(red crosses)" if uncertified else "")
+        self._status.set_text(f"replay {record.source} | time "
+                              f"{record.t[count - 1] - record.t[0]:6.1f} s | "
+                              f"sample {count}/{len(record.t)}{warning}")
         self._blit()
         return count
 
-    def start_replay(self, record: PathRecord, speed: float = 1.0) -> Any:
-        """Play a recording back in real time times ``speed``; return the running timer."""
+    def start_replay(self, record: PathRecord, speed: float = 1.0, *,
+                     skip_idle: bool = True) -> Any:
+        """Play a recording back at ``speed`` times real time; return the running timer.
+
+        Segments that fail the certified check are marked first (`mark_uncertified`) and
+        counted in the status line.
+        """
+        uncertified = self.mark_uncertified(record)
         began = time.monotonic()
         timer = self.figure.canvas.new_timer(interval=30)
 
         def tick() -> None:
-            shown = self.replay_frame(record, speed * (time.monotonic() - began))
+            shown = self.replay_frame(record, speed * (time.monotonic() - began),
+                                      skip_idle=skip_idle, uncertified=uncertified)
             if shown >= len(record.t):
                 timer.stop()
 
@@ -572,7 +791,7 @@ class OperatorFigure:
 
     def _draw_moving(self) -> None:
         for artist in (*self._editing, self._arm, self._tip_trace, self._c_trace, self._c_point,
-                       self._status):
+                       self._status, *self.target_entry.artists):
             self.figure.draw_artist(artist)
 
     def _blit(self) -> None:

@@ -40,7 +40,7 @@ COLOURS = {
     "reach": "#9e9e9e",
 }
 #: Obstacles are labelled O1, O2, ... in W-space when there are at most this many.
-_MAX_LABELLED = 8
+_MAX_LABELLED = 30
 _PI_TICKS = (0.0, np.pi / 2, np.pi, 3 * np.pi / 2, TWO_PI)
 _PI_LABELS = ("0", "π/2", "π", "3π/2", "2π")
 
@@ -72,10 +72,12 @@ def plot_arm(scene: Scene, q: np.ndarray, ax: Axes | None = None, *, colour: str
     return [*artists, line, dots]
 
 
-def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = True) -> list[Any]:
-    """Draw W-space: the obstacles (numbered), the reach annulus, and the start and target poses.
+def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = True,
+                   labels: list[str] | None = None) -> list[Any]:
+    """Draw W-space: the obstacles (named), the reach annulus, and the start and target poses.
 
-    Returns the artists drawn.
+    ``labels`` names the obstacles (``O1``, ``O2``, ... by default); they are written when
+    there are at most 30. Returns the artists drawn.
     """
     ax = _axes(ax)
     artists: list[Any] = []
@@ -88,7 +90,8 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
             artists.append(ax.add_patch(obstacle_patch(poly, k)))
         if len(scene.obstacles) <= _MAX_LABELLED:
             _, _, right, top = geom.bounds
-            artists.append(ax.annotate(f"O{k + 1}", (right, top), xytext=(2, 2),
+            name = labels[k] if labels is not None else f"O{k + 1}"
+            artists.append(ax.annotate(name, (right, top), xytext=(2, 2),
                                        textcoords="offset points", fontsize=8, color="#303030"))
     if show_poses:
         artists += plot_arm(scene, scene.start.config, ax, colour=COLOURS["start"], label="S")

@@ -13,7 +13,10 @@ Requests, as in the paper's interface:
   round the torus, so it wraps across the square's edges.
 - `request_joint`: W-space joint mode; joint 1 or 2 turns so that its link points at a point.
 - `request_tip`: W-space tip mode; the endpoint moves toward a point by at most ``tip_step``
-  and inverse kinematics keeps the current elbow branch.
+  and inverse kinematics keeps the current elbow branch. Near the edge of the reach the
+  inverse is ill-conditioned (a pixel of pointer motion can swing the elbow), so the point is
+  first pulled inside the reach by `TIP_REACH_MARGIN` and no joint moves more than
+  `OperatorSession.tip_joint_bound` per update.
 
 Every accepted motion is recorded with its time; `export` writes the recording in the path
 formats (it is certified again on export). The figure drives a session; the tests and the bench
@@ -40,10 +43,18 @@ from .path_io import PathRecord, write_path
 from .scene import Pose, Scene, target_distance
 from .torus import path_length, short_difference
 
-__all__ = ["MODES", "Mode", "Move", "OperatorSession"]
+__all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Mode", "Move", "OperatorSession"]
 
 Mode = Literal["cspace", "joint", "tip"]
 MODES: tuple[str, ...] = ("cspace", "joint", "tip")
+#: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
+#: elbow then stays bent by at least about 0.28 rad (for l1 = 1, l2 = 0.8), where a pixel of
+#: pointer motion moves it by 0.03 rad at most, and keeps its branch; a fully stretched arm
+#: would swing and flip between elbows with every pixel (1.7 rad of elbow motion for 0.3 rad
+#: of shoulder motion along the edge, in tests/test_session.py).
+TIP_REACH_MARGIN = 1e-2
+#: See `OperatorSession.tip_joint_bound`.
+TIP_JOINT_FACTOR = 3.0
 
 
 @dataclass(frozen=True)
@@ -108,6 +119,7 @@ class OperatorSession:
         self._modes: list[str] = []
         self._began: float | None = None
         self._history: list[np.ndarray] = []
+        self._elbow: str | None = None  # the branch tip mode keeps while the arm is straight
         self.moves_requested = 0
         self.moves_refused = 0
 
@@ -214,24 +226,56 @@ class OperatorSession:
     def request_tip(self, xy: np.ndarray) -> Move:
         """Move the endpoint toward ``xy`` by at most ``tip_step``, keeping the elbow branch.
 
-        A point out of reach is refused with a message, not an exception.
+        A point beyond the outer reach is pulled onto it (less `TIP_REACH_MARGIN`), so the arm
+        stretches toward the pointer; a point inside the inner reach circle, where the arm
+        cannot go, is refused with a message, not an exception. No joint moves more than
+        `tip_joint_bound` in one update.
         """
         self._start_clock()
-        tip = tip_from_config(self.scene.arm, self.config)
-        d = check_config(xy) - tip
-        dist = float(np.linalg.norm(d))
-        if dist == 0.0:
-            return Move(False, self.config)
-        new_tip = tip + d * min(1.0, self.tip_step / dist)
+        arm = self.scene.arm
         q = self.config
+        tip = tip_from_config(arm, q)
+        goal_tip = self._within_reach(check_config(xy))
+        d = goal_tip - tip
+        dist = float(np.linalg.norm(d))
+        if dist < 1e-12:
+            return Move(False, q)
+        new_tip = tip + d * min(1.0, self.tip_step / dist)
         try:
-            goal = config_from_tip(self.scene.arm, new_tip, elbow_of_config(q))
+            goal = config_from_tip(arm, new_tip, self._tip_elbow(q))
         except OutOfReachError as exc:
             self.moves_requested += 1
             self.moves_refused += 1
             return Move(False, q, f"out of reach: {exc}")
-        goal = q + short_difference(q, goal)
-        return self._attempt(goal)
+        change = short_difference(q, goal)
+        largest = float(np.abs(change).max())
+        bound = self.tip_joint_bound
+        if largest > bound:  # ill-conditioned near the reach's edge: a bounded step
+            change *= bound / largest
+        return self._attempt(q + change)
+
+    @property
+    def tip_joint_bound(self) -> float:
+        """Return the largest joint change of one tip-mode update, radians.
+
+        `TIP_JOINT_FACTOR` times what a tip step costs the shorter link: never reached where
+        the inverse kinematics is well conditioned, it bounds the swing near singularities.
+        """
+        arm = self.scene.arm
+        return TIP_JOINT_FACTOR * self.tip_step / min(arm.l1, arm.l2)
+
+    def _within_reach(self, xy: np.ndarray) -> np.ndarray:
+        """Return ``xy`` pulled inside the outer reach by `TIP_REACH_MARGIN` of the reach."""
+        inner, outer = self.scene.arm.reach
+        limit = outer * (1.0 - TIP_REACH_MARGIN)
+        r = float(np.hypot(*xy))
+        return xy * (limit / r) if r > limit else xy
+
+    def _tip_elbow(self, q: np.ndarray) -> str:
+        """Return the elbow branch to keep: the configuration's, unless the arm is straight."""
+        if abs(math.sin(q[1])) > 1e-6 or self._elbow is None:
+            self._elbow = elbow_of_config(q)
+        return self._elbow
 
     def execute(self, path: np.ndarray, max_updates: int = 100_000) -> list[Move]:
         """Follow a path of configurations (N, 2) under the same rules, update by update.
@@ -259,8 +303,12 @@ class OperatorSession:
             return Move(False, self.config, "nothing to undo")
         if not segment_is_free(self.scene, self.config, self._history[-1]):
             return Move(False, self.config, "the way back would collide")
-        self._record(self._history.pop())
-        return Move(True, self.config)
+        back = self._history.pop()
+        distance = float(np.abs(back - self.config).sum())
+        self._record(back)
+        left = len(self._history)
+        return Move(True, self.config, f"undo: back {distance:.3f} rad ({left} more "
+                                       f"move{'' if left == 1 else 's'} to undo; hold u)")
 
     # -- the rules --------------------------------------------------------------------------
 

@@ -102,17 +102,22 @@ def test_shift_click_sets_the_target_in_work_space(ui):
 
 
 def test_a_typed_target_is_set_and_its_keys_do_nothing_else(ui):
-    box = ui._target_box.ax
+    box = ui.target_entry.ax
     mouse(ui, "button_press_event", box, (0.5, 0.5))  # click in the box: typing begins
     mode = ui.session.mode
     for k in "0.2, 1.4":
         key(ui, k)  # "1" and "4" would run planners, "," nothing: here they are text
     key(ui, "enter")
     assert ui.session.scene.target.xy == pytest.approx((0.2, 1.4))
-    assert ui.session.mode == mode and not any(o[0] == "planner" for o in ui._overlays)
-    mouse(ui, "button_press_event", ui.ax_c, (1.0, 1.0))  # click elsewhere: typing ends
-    key(ui, "t")
+    assert ui.session.mode == mode and not any(":" in o[0] for o in ui._overlays)
+    key(ui, "t")  # enter gave the keyboard back
     assert ui.session.mode == "tip"
+    mouse(ui, "button_press_event", box, (0.5, 0.5))
+    key(ui, "c")
+    mouse(ui, "button_press_event", ui.ax_c, (1.0, 1.0))  # a click elsewhere ends typing too
+    assert ui.target_entry.text.endswith("c") and not ui.target_entry.active
+    key(ui, "j")
+    assert ui.session.mode == "joint"
 
 
 def test_a_typed_target_that_is_not_two_numbers_is_refused(ui):
@@ -187,10 +192,17 @@ def test_a_sketch_through_an_obstacle_is_marked(ui):
     assert any(line.get_marker() == "x" for line in ui.ax_c.lines)
 
 
-def test_a_planner_key_draws_its_path_with_its_length(ui):
+def test_planner_keys_draw_each_path_in_its_colour_with_its_length(ui):
     key(ui, "4")
     assert ui.message.startswith("optimal: ") and "you so far" in ui.message
-    assert any(line.get_label() == "planner" for line in ui.ax_c.lines)
+    key(ui, "2")
+    lines = {line.get_label(): line for line in ui.ax_c.lines if ":" in line.get_label()}
+    assert sorted(label.split(":")[0] for label in lines) == ["optimal", "rrtconnect"]
+    assert len({line.get_color() for line in lines.values()}) == 2
+    legend = [t.get_text() for t in ui.ax_c.get_legend().get_texts()]
+    assert any(t.startswith("optimal: ") and t.endswith(" rad") for t in legend)
+    key(ui, "4")  # again: replaces its own path only
+    assert sum(":" in line.get_label() for line in ui.ax_c.lines) == 2
 
 
 def test_environments_change_the_map(ui):
@@ -207,7 +219,9 @@ def test_environments_change_the_map(ui):
     key(ui, "enter")
     assert len(ui.session.scene.obstacles) == count + 1
     assert ui.cmap.occupied.sum() > occupied.sum()
-    assert ui.message == "polygon added"
+    assert ui.message == f"O{count + 1} added"
+    labels = {t.get_text() for t in ui.ax_w.texts}
+    assert {f"O{k}" for k in range(1, count + 2)} <= labels  # the labels stay after o
 
 
 def test_dragging_and_deleting_obstacles(ui):
@@ -288,12 +302,161 @@ def test_random_drags_record_only_certified_paths(points, assist):
     assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
 
 
-def test_the_figure_keys_are_not_matplotlib_shortcuts(ui):
+
+
+# -- what a new user found in the figure --------------------------------------------------------
+
+def test_no_matplotlib_key_acts_and_other_figures_keep_theirs():
+    """Item 1: l, k, L, g, G, p... change nothing; rcParams are untouched."""
     import matplotlib
+    import matplotlib.pyplot as plt
 
-    from cspace_assist.figure import KEYS
+    keymaps = {k: list(v) for k, v in matplotlib.rcParams.items() if k.startswith("keymap.")}
+    ui = OperatorFigure(OperatorSession(load_scene("paper-fig3")), resolution=64)
+    assert ui.figure.canvas.manager.get_window_title() == "cspace-assist: paper-fig3"
+    limits = (ui.ax_c.get_xlim(), ui.ax_c.get_ylim())
+    for k in ("l", "k", "L", "g", "G", "p", "f", "h", "left", "ctrl+s"):
+        KeyEvent("key_press_event", ui.figure.canvas, k)._process()
+    assert ui.ax_c.get_yscale() == "linear" and ui.ax_c.get_xscale() == "linear"
+    assert (ui.ax_c.get_xlim(), ui.ax_c.get_ylim()) == limits
+    assert not any(line.get_visible() for line in ui.ax_c.get_xgridlines())
+    assert {k: list(v) for k, v in matplotlib.rcParams.items()
+            if k.startswith("keymap.")} == keymaps
+    other = plt.figure()
+    ax = other.subplots()
+    KeyEvent("key_press_event", other.canvas, "l", *ax.transAxes.transform((0.5, 0.5)))._process()
+    assert ax.get_yscale() == "log"  # another figure of the process keeps matplotlib's keys
+    KeyEvent("key_press_event", ui.figure.canvas, "q")._process()  # q still closes
+    assert not plt.fignum_exists(ui.figure.number)
+    plt.close("all")
 
-    bound = {k for name, keys in matplotlib.rcParams.items() if name.startswith("keymap.")
-             for k in keys}
-    assert not bound & set(KEYS)
-    assert "q" in bound  # closing the window still works
+
+def test_reaching_the_target_by_a_sketch_saves_the_recording(tmp_path):
+    """Item 2."""
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    session = OperatorSession(load_scene("paper-fig3"), step=0.05)
+    ui = OperatorFigure(session, figure, resolution=128, record=tmp_path / "rec.json",
+                        autosave=True)
+    from planners import plan
+
+    way = plan(session.scene, "optimal", resolution=128).path
+    key(ui, "s")
+    for q in wrap(way[:: max(1, len(way) // 8)][1:].tolist() + [way[-1].tolist()]):
+        mouse(ui, "button_press_event", ui.ax_c, q)
+        mouse(ui, "button_release_event", ui.ax_c, q)
+    key(ui, "enter")  # check the way
+    key(ui, "enter")  # follow the offer
+    assert session.reached
+    saved = read_path(tmp_path / "rec.json")
+    assert saved.metrics["reached"] is True and len(saved.t) == session.sample_count
+
+
+def test_a_mode_key_or_escape_leaves_the_sketch_tool_and_clears_its_marks(ui):
+    """Item 3."""
+    start = ui.session.config
+    for leave in ("c", "escape"):
+        key(ui, "s")
+        drag(ui, ui.ax_c, [wrap(start + [0.0, d]) for d in np.linspace(0, 0.8, 12)])
+        assert any(o[0] == "stroke" for o in ui._overlays)
+        key(ui, leave)
+        assert ui.tool == "steer" and not any(o[0] in ("stroke", "offer") for o in ui._overlays)
+        assert not any(line.get_label() in ("stroke", "offer") for line in ui.ax_c.lines)
+    before = ui.session.sample_count
+    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])  # steers again
+    assert ui.session.sample_count > before
+
+
+def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(ui):
+    """Item 4: no full redraw per keystroke."""
+    draws = []
+    canvas = ui.figure.canvas
+    real_draw = canvas.draw
+    canvas.draw = lambda *a, **k: (draws.append(1), real_draw(*a, **k))
+    canvas.draw_idle = lambda *a, **k: draws.append(1)
+    mouse(ui, "button_press_event", ui.target_entry.ax, (0.5, 0.5))
+    for k in "0.9, 1.1":
+        key(ui, k)
+    assert ui.target_entry.text == "0.9, 1.1" and draws == []
+    key(ui, "escape")
+    assert not ui.target_entry.active and ui.session.scene.target.xy is None
+    key(ui, "t")
+    assert ui.session.mode == "tip"
+
+
+def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
+    """Item 6."""
+    from cspace_assist.figure import playback_times
+    from cspace_assist.path_io import write_path
+
+    scene = load_scene("paper-fig3")
+    theta = np.array([scene.start.config + [0.4 * k, 0.0] for k in range(6)])  # into O1
+    write_path(tmp_path / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302],
+               allow_invalid=True)
+    record = read_path(tmp_path / "bad.json")
+    np.testing.assert_allclose(playback_times(record.t), [0, 1, 2, 3, 4, 5])
+    np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    player = OperatorFigure(OperatorSession(scene), figure, resolution=64)
+    count = player.mark_uncertified(record)
+    assert count > 0 and any(line.get_marker() == "x" for line in player.ax_c.lines)
+    assert player.replay_frame(record, 3.5, skip_idle=True, uncertified=count) == 4
+    status = player._status.get_text()
+    assert "time  300.0 s" in status and f"{count} segment" in status and "NOT certified" in status
+    assert "--skip-idle" in CliRunner().invoke(app, ["replay", "--help"]).stdout
+
+
+def test_undo_says_what_it_did(ui):
+    """Item 7: u gives a message."""
+    start = ui.session.config
+    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.2])])
+    key(ui, "u")
+    assert ui.message.startswith("undo: back 0.0") and "hold u" in ui.message
+
+
+def test_r_and_n_keep_the_attempt_as_a_separate_file(tmp_path):
+    """Item 7: the recording is not thrown away."""
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    session = OperatorSession(load_scene("paper-fig3"), step=0.02)
+    ui = OperatorFigure(session, figure, resolution=64, record=tmp_path / "rec.json",
+                        autosave=True)
+    start = session.config
+    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
+    samples = session.sample_count
+    key(ui, "r")
+    assert "kept as rec-1.json" in ui.message and session.sample_count == 1
+    assert len(read_path(tmp_path / "rec-1.json").t) == samples
+    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.2])])
+    key(ui, "n")
+    assert "kept as rec-2.json" in ui.message and (tmp_path / "rec-2.json").exists()
+
+
+def test_names_titles_legends_and_coordinates(ui):
+    """Item 7: stable obstacle names, the target box after n, unclipped legends, toolbar text."""
+    key(ui, "m")
+    ui.delete_obstacle(1)
+    assert ui.message == "obstacle O2 deleted"
+    assert {t.get_text() for t in ui.ax_w.texts} >= {"O1", "O3", "O4"}
+    ui.move_obstacle(1, np.array([0.0, 0.01]))
+    assert ui.message == "obstacle O3 moved"
+    ui.type_target("0.2, 1.4")
+    assert ui.target_entry.text == "0.2, 1.4"
+    key(ui, "n")
+    assert ui.target_entry.text == ""
+    ui.figure.canvas.draw()
+    inside = ui.figure.bbox
+    for ax in (ui.ax_w, ui.ax_c):
+        box = ax.get_legend().get_window_extent()
+        assert box.x0 >= inside.x0 and box.x1 <= inside.x1, (ax, box, inside)
+    text = ui.ax_c.format_coord(1.0, 2.0)
+    assert text.startswith("θ1=1.000, θ2=2.000 rad; tip at (")
+
+
+def test_draw_help_lists_every_control():
+    text = " ".join(CliRunner().invoke(app, ["draw", "--help"]).stdout.split())
+    for phrase in ("c, j, t:", "a: assist", "u: undo", "r: start over", "e: export",
+                   "s: sketch", "o: polygon", "m: edit", "x: delete", "n: a new random",
+                   "1, 2, 3, 4:", "Escape", "shift-click", "middle button", "target box"):
+        assert phrase in text, phrase

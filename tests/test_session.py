@@ -108,7 +108,7 @@ def test_tip_mode_keeps_the_elbow_and_refuses_points_out_of_reach():
     elbow = elbow_of_config(session.config)
     tip = tip_from_config(scene.arm, session.config)
     goal = tip + np.array([0.1, -0.05])
-    for _ in range(10):
+    for _ in range(6):  # 0.112 away: five steps of 0.02 and one of 0.012
         before = tip_from_config(scene.arm, session.config)
         move = session.request_tip(goal)
         assert move.accepted
@@ -181,3 +181,35 @@ def test_every_recorded_motion_is_certified(requests, assist):
     assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
     assert path_is_free(scene, theta)
     assert session.moves_refused <= session.moves_requested
+
+
+@pytest.mark.parametrize("radius", [1.799, 1.79, 1.785])
+def test_tip_moves_along_the_edge_of_the_reach_do_not_zigzag(radius):
+    """Pointer positions rounded to pixels (0.005 units) along the outer edge of the reach."""
+    scene = load_scene("open")
+    session = OperatorSession(scene, step=0.02, tip_step=0.02, mode="tip")
+    session.execute(np.array([[session.config[0], 0.05]]))  # nearly stretched
+    angle = float(np.arctan2(*tip_from_config(scene.arm, session.config)[::-1]))
+    for _ in range(20):
+        session.request_tip(radius * np.array([np.cos(angle), np.sin(angle)]))
+    before = session.sample_count
+    for a in np.linspace(angle, angle + 0.3, 60):
+        pointer = np.round(radius * np.array([np.cos(a), np.sin(a)]) / 0.005) * 0.005
+        for _ in range(3):
+            session.request_tip(pointer)
+    theta = session.samples[1][before - 1:]
+    elbow_path = np.abs(np.diff(theta[:, 1])).sum()
+    assert theta[-1, 0] - theta[0, 0] == pytest.approx(0.3, abs=0.01)  # the shoulder followed
+    assert elbow_path < 0.05, elbow_path  # before: 0.6 to 1.7 rad of elbow zigzag
+    assert np.abs(np.diff(theta, axis=0)).max() <= session.tip_joint_bound + 1e-12
+
+
+def test_undo_says_how_far_it_went_back():
+    session = OperatorSession(load_scene("open"), step=0.02)
+    for _ in range(3):
+        session.request_config(session.config + [0.1, 0.0])
+    move = session.undo()
+    assert move.accepted and move.message == "undo: back 0.020 rad (2 more moves to undo; hold u)"
+    session.undo()
+    assert session.undo().message.endswith("(0 more moves to undo; hold u)")
+    assert session.undo().message == "nothing to undo"

@@ -71,7 +71,7 @@ def display():
 
 
 def test_draw_in_a_real_window(display, tmp_path):
-    """Drag the C-point up, export with e, close with q: both files hold the valid recording.
+    """Drag the C-point up, type a target, export with e, close with q: both files hold it.
 
     Keys go through XTEST like the mouse, to the window under the pointer (Xvfb's focus
     follows the pointer when no window manager runs), as a real keyboard's would.
@@ -88,7 +88,7 @@ def test_draw_in_a_real_window(display, tmp_path):
             + log.read_text()
 
     try:
-        window = xdotool("search", "--sync", "--onlyvisible", "--name", "Figure",
+        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
                          env=display).split()[0]
         time.sleep(2.0)  # let the first draw finish
         geometry = dict(line.split("=") for line in
@@ -105,6 +105,15 @@ def test_draw_in_a_real_window(display, tmp_path):
         if os.environ.get("CSPACE_ASSIST_SCREENSHOT"):
             shutil.copy(tmp_path / "after.png", os.environ["CSPACE_ASSIST_SCREENSHOT"])
         assert find_cpoint(shot, int(geometry["WIDTH"]) // 2)[1] < y - 20  # it moved up
+        # The target box: the figure (12 x 6.4 in) fills the window's width at its top, the
+        # box's centre at (0.82, 0.115) of it from the bottom left.
+        width = int(geometry["WIDTH"])
+        box_x = int(geometry["X"]) + int(0.82 * width)
+        box_y = int(geometry["Y"]) + int((1 - 0.115) * width * 6.4 / 12)
+        xdotool("mousemove", box_x, box_y, "click", "1", env=display)
+        xdotool("type", "--delay", "30", "0.2, 1.4", env=display)
+        xdotool("key", "Return", "l", "p", env=display)  # l, p: matplotlib's, now inert
+        xdotool("mousemove", x, y - 60, env=display)  # back over the C-space pane
         xdotool("key", "e", env=display)  # export
         assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + app_said()
         xdotool("key", "q", env=display)  # close: saves again
@@ -115,6 +124,7 @@ def test_draw_in_a_real_window(display, tmp_path):
             app.wait(timeout=10)
     assert app.returncode == 0, app_said()
     rec = read_path(record)
+    assert rec.scene.target.xy == (0.2, 1.4)  # typed, and enter gave the keys back
     assert rec.source == "operator" and rec.control_mode == "cspace"
     assert rec.metrics["valid"] is True
     assert len(rec.theta) > 5 and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
