@@ -198,8 +198,8 @@ def test_random_scenes_give_up_after_bounded_tries():
                    "link radius must be at most the shorter link (0.8), got 5")
     one_error_line(run("scene", "random", "--obstacles", "1000", "--size-min", "3.5",
                        "--size-max", "3.6", "--out", "r.json"), "try fewer or smaller obstacles")
-    one_error_line(run("scene", "random", "--obstacles", "100000", "--out", "r.json"),
-                   "--obstacles")
+    too_many = run("scene", "random", "--obstacles", "100000", "--out", "r.json")
+    assert too_many.exit_code == 2 and "--obstacles" in too_many.output  # typer's usage error
     assert time.perf_counter() - began < 20
 
 

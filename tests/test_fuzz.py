@@ -1,0 +1,159 @@
+"""Fuzz: malformed and extreme scene and path files through the command line.
+
+Every command answers with exit 0, 1 or 2 only, never a traceback, within a stated time, and
+writes nothing outside --out. Bounds asserted per example: `SECONDS` of wall time, and the
+process's peak memory stays under `PEAK_BYTES`.
+"""
+
+import copy
+import json
+import math
+import resource
+import time
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from cspace_assist import load_scene
+from cspace_assist.cli import app
+from cspace_assist.scene_io import scene_to_dict
+from cspace_assist.session import OperatorSession
+
+SECONDS = 30.0
+PEAK_BYTES = 3 * 2**30
+
+runner = CliRunner()
+
+NASTY = st.one_of(
+    st.floats(-2.5, 2.5), st.floats(-2.5, 2.5), st.floats(-2.5, 2.5),  # often still valid
+    st.none(), st.booleans(), st.integers(-(10**30), 10**30),
+    st.sampled_from([0, -1, 1e308, -1e308, 5e-324, 1e17, 1e-9, 10**400, math.nan, math.inf,
+                     -math.inf, "", "../../ESCAPED", "/tmp/x", "a\nb", "[bold]x[/bold]", "é"]),
+    st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
+    st.lists(st.floats(-1e6, 1e6), max_size=4),
+    st.lists(st.lists(st.floats(-5, 5), max_size=3), max_size=5),
+    st.dictionaries(st.text(max_size=5), st.integers(), max_size=3),
+)
+SCENE_FIELDS = [("format",), ("name",), ("arm",), ("arm", "l1"), ("arm", "l2"),
+                ("arm", "link_radius"), ("obstacles",), ("obstacles", 0),
+                ("obstacles", 0, "type"), ("obstacles", 0, "coordinates"),
+                ("obstacles", 0, "coordinates", 0), ("obstacles", 0, "coordinates", 0, 1),
+                ("obstacles", 0, "coordinates", 0, 1, 0), ("start",), ("start", "theta"),
+                ("start", "theta", 0), ("target",), ("target", "theta", 1)]
+PATH_FIELDS = [("format",), ("source",), ("control_mode",), ("samples",), ("samples", 0),
+               ("samples", 0, "t"), ("samples", 1, "theta"), ("samples", 1, "theta", 0),
+               ("samples", 2, "t"), ("metrics",), ("metrics", "moves_refused"),
+               *[("scene", *f) for f in SCENE_FIELDS[:12]]]
+
+
+def mutate(data, edits):
+    """Apply (field path, value or None for delete) edits; paths that do not exist are skipped."""
+    data = copy.deepcopy(data)
+    for path, value, delete in edits:
+        node = data
+        for part in path[:-1]:
+            try:
+                node = node[part]
+            except (KeyError, IndexError, TypeError):
+                break
+        else:
+            try:
+                if delete and isinstance(node, dict):
+                    node.pop(path[-1], None)
+                else:
+                    node[path[-1]] = value
+            except (IndexError, TypeError):
+                pass
+    return data
+
+
+def edits(fields):
+    delete = st.sampled_from([False] * 4 + [True])
+    return st.lists(st.tuples(st.sampled_from(fields), NASTY, delete), max_size=3)
+
+
+def encoded(data, garbage):
+    text = json.dumps(data, allow_nan=True)
+    if garbage == "utf16":
+        return text.encode("utf-16")
+    if garbage == "truncated":
+        return text[: len(text) // 2].encode()
+    return text.encode()
+
+
+GARBAGE = st.sampled_from(["none"] * 10 + ["utf16", "truncated"])
+
+
+def check(result, started):
+    assert result.exit_code in (0, 1, 2), (result.exit_code, result.output)
+    if result.exception is not None:
+        assert isinstance(result.exception, SystemExit), repr(result.exception)
+    assert "Traceback" not in result.output
+    assert time.perf_counter() - started < SECONDS
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 < PEAK_BYTES
+
+
+def files_outside(root: Path, out: Path) -> set:
+    return {p for p in root.rglob("*") if out not in p.parents and p != out}
+
+
+@pytest.fixture(scope="module")
+def base_scene():
+    return scene_to_dict(load_scene("paper-fig3"))
+
+
+@pytest.fixture(scope="module")
+def base_path(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("rec")
+    session = OperatorSession(load_scene("paper-fig3"))
+    for _ in range(4):
+        session.request_config(session.config + [0.0, 0.05])
+    session.export(folder / "rec.json")
+    return json.loads((folder / "rec.json").read_text())
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits(SCENE_FIELDS), GARBAGE)
+def test_scene_files_through_validate_cspace_and_plan(tmp_path_factory, base_scene, changes,
+                                                       garbage):
+    root = tmp_path_factory.mktemp("fuzz")
+    scene = root / "scene.json"
+    scene.write_bytes(encoded(mutate(base_scene, changes), garbage))
+    out = root / "out"
+    out.mkdir()
+    before = files_outside(root, out)
+    for args in (["scene", "validate", scene],
+                 ["cspace", scene, "--out", out / "map.npy", "--resolution", "32"],
+                 ["plan", scene, "--planner", "optimal", "--resolution", "32", "--out",
+                  out / "p.json"],
+                 ["plan", scene, "--planner", "rrtconnect", "--time-limit", "0.05", "--out",
+                  out / "q.json"]):
+        started = time.perf_counter()
+        check(runner.invoke(app, [str(a) for a in args]), started)
+    assert files_outside(root, out) == before
+
+
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits(PATH_FIELDS), GARBAGE)
+def test_path_files_through_bench_operator(tmp_path_factory, base_path, changes, garbage):
+    root = tmp_path_factory.mktemp("fuzz")
+    suite = root / "suite"
+    suite.mkdir()
+    (suite / "open.json").write_text(json.dumps(scene_to_dict(load_scene("open"))))
+    recording = root / "rec.json"
+    recording.write_bytes(encoded(mutate(base_path, changes), garbage))
+    out = root / "out"
+    before = files_outside(root, out)
+    started = time.perf_counter()
+    result = runner.invoke(app, ["bench", "--suite", str(suite), "--planners", "rrt",
+                                    "--runs", "1", "--time-limit", "0.05", "--no-simulated",
+                                    "--operator", str(recording), "--out", str(out)])
+    check(result, started)
+    assert files_outside(root, out) == before
+
+
