@@ -112,14 +112,14 @@ class TextEntry:
         ax.set_navigate(False)
         ax.text(-0.03, 0.5, label, transform=ax.transAxes, ha="right", va="center")
         self.frame = ax.add_patch(Rectangle((0, 0), 1, 1, transform=ax.transAxes, fill=False,
-                                            lw=2, ec="none", animated=True))
+                                            lw=2, ec="none"))
         self.shown = ax.text(0.5, 0.5, "", transform=ax.transAxes, ha="center", va="center",
-                             family="monospace", animated=True)
+                             family="monospace")
 
     @property
     def artists(self) -> tuple[Any, ...]:
-        """Return the artists that change while typing."""
-        return self.frame, self.shown
+        """Return the artists blitted: the text and the frame while typing, else none."""
+        return (self.frame, self.shown) if self.active else ()
 
     @property
     def text(self) -> str:
@@ -131,10 +131,19 @@ class TextEntry:
         self.shown.set_text(text + ("|" if self.active else ""))
 
     def click(self, inside: bool) -> None:
-        """Start typing on a click in the box; stop on a click elsewhere."""
+        """Start typing on a click in the box; stop on a click elsewhere.
+
+        While typing, the text and the frame are animated (blitted with each key); when typing
+        stops they go back into the figure's static background, which is redrawn once.
+        """
+        text, was = self.text, self.active
         self.active = inside
         self.frame.set_edgecolor("#2b83ba" if inside else "none")
-        self.set_text(self.text)
+        self.set_text(text)
+        for artist in (self.frame, self.shown):
+            artist.set_animated(inside)
+        if was != inside:
+            self.ax.figure.canvas.draw_idle()
 
     def key(self, key: str | None) -> bool:
         """Take a key while typing; return whether it was taken."""

@@ -375,6 +375,8 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
     canvas.draw = lambda *a, **k: (draws.append(1), real_draw(*a, **k))
     canvas.draw_idle = lambda *a, **k: draws.append(1)
     mouse(ui, "button_press_event", ui.target_entry.ax, (0.5, 0.5))
+    assert len(draws) <= 1  # the box's text leaves the static background once
+    draws.clear()
     for k in "0.9, 1.1":
         key(ui, k)
     assert ui.target_entry.text == "0.9, 1.1" and draws == []
