@@ -1,12 +1,15 @@
-"""The planar revolute-revolute arm: parameters, forward and inverse kinematics.
+"""The planar revolute arm of n links: parameters, forward and inverse kinematics.
 
 Conventions (DESIGN.md): angles in radians; ``theta1`` is link 1 measured from the +x axis,
-counter-clockwise; ``theta2`` is link 2 relative to link 1. The shoulder J1 sits at the origin.
+counter-clockwise; ``theta_k`` is link k relative to link k-1. The shoulder J1 sits at the
+origin. Two and three links are supported; nothing here assumes a number.
 
 The elbow branches of the inverse kinematics are named by the sign of ``sin(theta2)``:
 ``"down"`` is the paper's eq. 1 (``theta2 = arccos(...)`` in ``[0, pi]``), ``"up"`` its mirror
 (``theta2`` in ``(-pi, 0)``). With the tip to the right of the base, "up" puts the elbow above
-the line from base to tip.
+the line from base to tip. A three-link arm's inverse takes the tip position and the tip's
+orientation ``phi`` (the absolute angle of link 3) and solves eqs. 1-2 for the wrist point
+``tip - l3 (cos phi, sin phi)``.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from .errors import InputError, OutOfReachError
 from .torus import short_difference, torus_distance
 
 __all__ = [
+    "DOFS",
     "ELBOWS",
     "Arm",
     "config_from_tip",
@@ -33,78 +37,143 @@ __all__ = [
 
 Elbow = Literal["up", "down"]
 ELBOWS: tuple[Elbow, Elbow] = ("down", "up")
+#: The numbers of links an arm may have.
+DOFS: tuple[int, ...] = (2, 3)
 
 #: Relative slack on the reach annulus, so a point computed by forward kinematics at a fully
 #: stretched or folded arm is still accepted by the inverse.
 _REACH_RTOL = 1e-9
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Arm:
-    """A planar two-link revolute arm.
+    """A planar revolute arm of two or three links.
 
     Parameters
     ----------
-    l1, l2 : float
-        Link lengths, in scene length units; both positive.
+    l1, l2 : float, optional
+        The two links of a two-link arm (scene length units); ``Arm(1.0, 0.8)`` and
+        ``Arm(l1=1.0, l2=0.8, link_radius=0.05)`` keep the two-link form.
     link_radius : float
         Half the thickness of each link: a link is the capsule of points within
         ``link_radius`` of its centre segment. Zero means ideal line segments.
+    links : sequence of float, optional
+        All link lengths, shoulder first: ``Arm(links=(1.0, 0.8, 0.5))``. Given instead of
+        ``l1`` and ``l2``.
+
+    Examples
+    --------
+    >>> Arm(links=(1.0, 0.8, 0.5)).dof
+    3
+    >>> Arm(1.0, 0.8) == Arm(links=(1.0, 0.8))
+    True
     """
 
-    l1: float = 1.0
-    l2: float = 0.8
-    link_radius: float = 0.0
+    links: tuple[float, ...]
+    link_radius: float
 
-    def __post_init__(self) -> None:
-        for name in ("l1", "l2", "link_radius"):
-            value = getattr(self, name)
-            if not np.isfinite(value):
-                raise InputError(f"arm.{name} must be finite, got {value!r}")
-        if self.l1 <= 0 or self.l2 <= 0:
-            raise InputError(f"arm link lengths must be positive, got l1={self.l1}, l2={self.l2}")
-        if self.link_radius < 0:
-            raise InputError(f"arm.link_radius must be >= 0, got {self.link_radius}")
+    def __init__(self, l1: float | None = None, l2: float | None = None,
+                 link_radius: float = 0.0, *, links: tuple[float, ...] | None = None):
+        if links is None:
+            links = (1.0 if l1 is None else l1, 0.8 if l2 is None else l2)
+        elif l1 is not None or l2 is not None:
+            raise InputError("give the arm's links either as l1, l2 or as links=, not both")
+        try:
+            lengths = tuple(float(v) for v in links)
+            radius = float(link_radius)
+        except (TypeError, ValueError):
+            raise InputError(f"arm links and link_radius must be numbers, got {links!r}, "
+                             f"{link_radius!r}") from None
+        if len(lengths) not in DOFS:
+            raise InputError(f"an arm has {' or '.join(map(str, DOFS))} links, got "
+                             f"{len(lengths)}")
+        if not all(np.isfinite(v) for v in (*lengths, radius)):
+            raise InputError(f"arm links and link_radius must be finite, got {lengths}, {radius}")
+        if min(lengths) <= 0:
+            raise InputError(f"arm link lengths must be positive, got {lengths}")
+        if radius < 0:
+            raise InputError(f"arm.link_radius must be >= 0, got {radius}")
+        object.__setattr__(self, "links", lengths)
+        object.__setattr__(self, "link_radius", radius)
+
+    def __repr__(self) -> str:
+        return f"Arm(links={self.links}, link_radius={self.link_radius})"
+
+    @property
+    def dof(self) -> int:
+        """Return the number of joints (and links)."""
+        return len(self.links)
+
+    @property
+    def l1(self) -> float:
+        """Return the length of link 1."""
+        return self.links[0]
+
+    @property
+    def l2(self) -> float:
+        """Return the length of link 2."""
+        return self.links[1]
 
     @property
     def reach(self) -> tuple[float, float]:
-        """Return the inner and outer radius ``(|l1 - l2|, l1 + l2)`` of the work space."""
-        return abs(self.l1 - self.l2), self.l1 + self.l2
+        """Return the inner and outer radius of the tip's work space.
+
+        ``(|l1 - l2|, l1 + l2)`` for two links; in general ``(max(0, 2 max(l) - sum(l)),
+        sum(l))``.
+        """
+        total = sum(self.links)
+        return max(0.0, 2 * max(self.links) - total), total
+
+    def reach_from(self, joint: int) -> float:
+        """Return the length from joint ``joint`` (1-based) to the arm's end."""
+        return sum(self.links[joint - 1:])
 
 
 def joints_from_config(arm: Arm, q: np.ndarray) -> np.ndarray:
-    """Return the positions of shoulder, elbow and tip (paper eqs. 3-4).
+    """Return the positions of every joint and of the tip (paper eqs. 3-4 for two links).
 
     Parameters
     ----------
     arm : Arm
-    q : array_like, shape (2,) or (N, 2)
-        Joint angles ``(theta1, theta2)`` in radians.
+    q : array_like, shape (n,) or (N, n)
+        Joint angles in radians, ``n = arm.dof``.
 
     Returns
     -------
-    ndarray, shape (3, 2) or (N, 3, 2)
-        ``[J1, J2, P]``: the shoulder (always the origin), the elbow and the endpoint, in scene
-        length units.
+    ndarray, shape (n + 1, 2) or (N, n + 1, 2)
+        ``[J1, J2, ..., P]``: the shoulder (always the origin), the other joints and the
+        endpoint, in scene length units.
     """
     q = np.asarray(q, dtype=float)
     single = q.ndim == 1
-    qs = check_configs(q)
-    t1, t12 = qs[:, 0], qs[:, 0] + qs[:, 1]
-    joints = np.zeros((len(qs), 3, 2))
-    joints[:, 1, 0] = arm.l1 * np.cos(t1)
-    joints[:, 1, 1] = arm.l1 * np.sin(t1)
-    joints[:, 2, 0] = joints[:, 1, 0] + arm.l2 * np.cos(t12)
-    joints[:, 2, 1] = joints[:, 1, 1] + arm.l2 * np.sin(t12)
+    qs = check_configs(q, arm.dof)
+    absolute = np.cumsum(qs, axis=1)
+    lengths = np.asarray(arm.links)
+    steps = np.stack([lengths * np.cos(absolute), lengths * np.sin(absolute)], axis=-1)
+    joints = np.zeros((len(qs), arm.dof + 1, 2))
+    joints[:, 1:] = np.cumsum(steps, axis=1)
     return joints[0] if single else joints
 
 
 def tip_from_config(arm: Arm, q: np.ndarray) -> np.ndarray:
-    """Return the endpoint ``(x, y)`` of shape (2,) or (N, 2) for ``q`` of shape (2,) or (N, 2)."""
-    return joints_from_config(arm, q)[..., 2, :]
+    """Return the endpoint ``(x, y)`` of shape (2,) or (N, 2) for ``q`` of shape (n,) or (N, n)."""
+    return joints_from_config(arm, q)[..., -1, :]
 
 
-def configs_from_tip(arm: Arm, xy: np.ndarray) -> np.ndarray:
+def _two_link_inverse(l1: float, l2: float, pts: np.ndarray) -> np.ndarray:
+    """Return both solutions (N, 2 branches, 2) of eqs. 1-2 for points (N, 2) within reach."""
+    x, y = pts[:, 0], pts[:, 1]
+    r = np.hypot(x, y)
+    cos2 = np.clip((r**2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0, 1.0)
+    solutions = []
+    for t2 in (np.arccos(cos2), -np.arccos(cos2)):
+        t1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
+        solutions.append(np.stack([t1, t2], axis=-1))
+    return np.stack(solutions, axis=1)
+
+
+def configs_from_tip(arm: Arm, xy: np.ndarray, phi: float | np.ndarray | None = None
+                     ) -> np.ndarray:
     """Return both inverse-kinematics solutions (paper eqs. 1-2).
 
     Parameters
@@ -112,45 +181,63 @@ def configs_from_tip(arm: Arm, xy: np.ndarray) -> np.ndarray:
     arm : Arm
     xy : array_like, shape (2,) or (N, 2)
         Endpoint positions in scene length units.
+    phi : float or array_like of shape (N,), optional
+        For a three-link arm (required there): the tip's orientation, the absolute angle of
+        link 3 in radians. Eqs. 1-2 are solved for the wrist ``xy - l3 (cos phi, sin phi)``.
 
     Returns
     -------
-    ndarray, shape (2, 2) or (N, 2, 2)
+    ndarray, shape (2, n) or (N, 2, n)
         For each point, the configurations ``[down, up]`` (see `ELBOWS`), angles wrapped to
         ``[0, 2pi)``. At the boundary of the work space the two coincide.
 
     Raises
     ------
     OutOfReachError
-        If a point is outside ``|l1 - l2| <= r <= l1 + l2``.
+        If a point (for three links: its wrist point) is out of the two first links' reach.
+    InputError
+        If ``phi`` is missing for three links or given for two.
     """
     pts = np.asarray(xy, dtype=float)
     single = pts.ndim == 1
     pts = pts[None, :] if single else pts
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise InputError(f"endpoint positions have shape (2,) or (N, 2), got {np.shape(xy)}")
-    x, y = pts[:, 0], pts[:, 1]
-    r = np.hypot(x, y)
-    inner, outer = arm.reach
+    if (arm.dof == 3) != (phi is not None):
+        need = "a three-link arm needs the tip's orientation phi" if arm.dof == 3 else \
+            "phi is the tip's orientation of a three-link arm; a two-link arm takes none"
+        raise InputError(need)
+    l1, l2 = arm.links[:2]
+    if phi is not None:
+        angles = np.broadcast_to(np.asarray(phi, dtype=float), (len(pts),))
+        l3 = arm.links[2]
+        wrist = pts - l3 * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    else:
+        wrist = pts
+    r = np.hypot(wrist[:, 0], wrist[:, 1])
+    inner, outer = abs(l1 - l2), l1 + l2
     tol = _REACH_RTOL * outer
     bad = ~((r >= inner - tol) & (r <= outer + tol))
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
+        what = "wrist point" if phi is not None else "point"
         raise OutOfReachError(
-            f"point ({x[i]:.4g}, {y[i]:.4g}) at distance {r[i]:.4g} is out of reach: "
-            f"the arm reaches {inner:.4g} <= r <= {outer:.4g}"
+            f"{what} ({wrist[i, 0]:.4g}, {wrist[i, 1]:.4g}) at distance {r[i]:.4g} is out of "
+            f"reach: the arm reaches {inner:.4g} <= r <= {outer:.4g}"
         )
-    cos2 = np.clip((r**2 - arm.l1**2 - arm.l2**2) / (2 * arm.l1 * arm.l2), -1.0, 1.0)
-    solutions = []
-    for t2 in (np.arccos(cos2), -np.arccos(cos2)):
-        t1 = np.arctan2(y, x) - np.arctan2(arm.l2 * np.sin(t2), arm.l1 + arm.l2 * np.cos(t2))
-        solutions.append(np.stack([t1, t2], axis=-1))
-    out = np.mod(np.stack(solutions, axis=1), 2 * np.pi)
+    out = _two_link_inverse(l1, l2, wrist)
+    if phi is not None:
+        t3 = angles[:, None] - out[..., 0] - out[..., 1]
+        out = np.concatenate([out, t3[..., None]], axis=-1)
+    out = np.mod(out, 2 * np.pi)
     return out[0] if single else out
 
 
-def config_from_tip(arm: Arm, xy: np.ndarray, elbow: Elbow) -> np.ndarray:
-    """Return the configuration, shape (2,) or (N, 2), that puts the tip at ``xy`` with ``elbow``.
+def config_from_tip(arm: Arm, xy: np.ndarray, elbow: Elbow,
+                    phi: float | np.ndarray | None = None) -> np.ndarray:
+    """Return the configuration, shape (n,) or (N, n), that puts the tip at ``xy`` with ``elbow``.
+
+    ``phi`` as in `configs_from_tip` (three links only).
 
     Raises
     ------
@@ -161,10 +248,11 @@ def config_from_tip(arm: Arm, xy: np.ndarray, elbow: Elbow) -> np.ndarray:
     """
     if elbow not in ELBOWS:
         raise InputError(f"elbow must be 'up' or 'down', got {elbow!r}")
-    return configs_from_tip(arm, xy)[..., ELBOWS.index(elbow), :]
+    return configs_from_tip(arm, xy, phi)[..., ELBOWS.index(elbow), :]
 
 
-def config_from_tip_nearest(arm: Arm, xy: np.ndarray, current: np.ndarray) -> np.ndarray:
+def config_from_tip_nearest(arm: Arm, xy: np.ndarray, current: np.ndarray,
+                            phi: float | None = None) -> np.ndarray:
     """Return the inverse-kinematics solution nearest to ``current`` on the torus.
 
     Parameters
@@ -172,20 +260,22 @@ def config_from_tip_nearest(arm: Arm, xy: np.ndarray, current: np.ndarray) -> np
     arm : Arm
     xy : array_like, shape (2,)
         The endpoint to reach.
-    current : array_like, shape (2,)
+    current : array_like, shape (n,)
         The present configuration; the returned one is unwrapped next to it, so that
         ``result - current`` is the short joint motion.
+    phi : float, optional
+        The tip's orientation, for a three-link arm.
 
     Returns
     -------
-    ndarray, shape (2,)
+    ndarray, shape (n,)
     """
-    current = check_config(current)
-    both = configs_from_tip(arm, check_config(xy))
+    current = check_config(current, arm.dof)
+    both = configs_from_tip(arm, check_config(xy, 2), phi)
     best = both[int(np.argmin(torus_distance(both, current)))]
     return current + short_difference(current, best)
 
 
 def elbow_of_config(q: np.ndarray) -> Elbow:
-    """Return ``"down"`` if ``sin(theta2) >= 0`` and ``"up"`` otherwise, for ``q`` of shape (2,)."""
+    """Return ``"down"`` if ``sin(theta2) >= 0`` and ``"up"`` otherwise, for ``q`` of shape (n,)."""
     return "down" if np.sin(check_config(q)[1]) >= 0 else "up"

@@ -9,26 +9,41 @@ from .errors import InputError
 __all__ = ["check_config", "check_configs"]
 
 
-def check_config(q: object) -> np.ndarray:
-    """Return ``q`` as a finite float64 configuration of shape (2,), or raise `InputError`."""
+def _wanted(dof: int | None) -> str:
+    return f"({dof},)" if dof is not None else "(n,)"
+
+
+def check_config(q: object, dof: int | None = None) -> np.ndarray:
+    """Return ``q`` as a finite float64 configuration of shape (dof,), or raise `InputError`.
+
+    Parameters
+    ----------
+    q : array_like
+        One angle per joint, radians.
+    dof : int, optional
+        The number of joints; any positive number when omitted.
+    """
     arr = np.asarray(q, dtype=float)
-    if arr.shape != (2,):
-        raise InputError(f"a configuration has shape (2,), got shape {arr.shape}")
+    if arr.ndim != 1 or len(arr) == 0 or (dof is not None and len(arr) != dof):
+        raise InputError(f"a configuration has shape {_wanted(dof)}, one angle per joint, "
+                         f"got shape {arr.shape}")
     if not np.isfinite(arr).all():
         raise InputError(f"a configuration must be finite, got {arr.tolist()}")
     return arr
 
 
-def check_configs(qs: object) -> np.ndarray:
-    """Return ``qs`` as a finite float64 batch of shape (N, 2), or raise `InputError`.
+def check_configs(qs: object, dof: int | None = None) -> np.ndarray:
+    """Return ``qs`` as a finite float64 batch of shape (N, dof), or raise `InputError`.
 
-    A single configuration of shape (2,) becomes a batch of one.
+    A single configuration of shape (dof,) becomes a batch of one. ``dof`` as in
+    `check_config`.
     """
     arr = np.asarray(qs, dtype=float)
     if arr.ndim == 1:
         arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise InputError(f"a batch of configurations has shape (N, 2), got shape {arr.shape}")
+    if arr.ndim != 2 or arr.shape[1] == 0 or (dof is not None and arr.shape[1] != dof):
+        raise InputError(f"a batch of configurations has shape (N, {dof or 'n'}), got shape "
+                         f"{arr.shape}")
     if not np.isfinite(arr).all():
         raise InputError("configurations must be finite")
     return arr

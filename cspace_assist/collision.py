@@ -24,6 +24,7 @@ __all__ = [
     "is_free",
     "link_clearances",
     "motion_bounds",
+    "motion_coefficients",
     "motion_reach",
     "path_is_free",
     "segment_is_free",
@@ -45,30 +46,33 @@ _FIRST_SPACING = 0.1
 
 
 def _arm_polylines(scene: Scene, qs: np.ndarray) -> np.ndarray:
-    """Return the arm's centre lines (shoulder-elbow-tip) as an (N,) array of LineStrings."""
+    """Return the arm's centre lines (shoulder, joints, tip) as an (N,) array of LineStrings."""
     return shapely.linestrings(joints_from_config(scene.arm, qs))
 
 
 def is_free(scene: Scene, q: np.ndarray) -> bool:
-    """Return whether the arm at configuration ``q`` (shape (2,), radians) touches no obstacle.
+    """Return whether the arm at configuration ``q`` (shape (n,), radians) touches no obstacle.
 
     Exact: the arm's links (capsules of radius ``scene.arm.link_radius``) are tested against the
     obstacles with shapely; touching counts as collision. This is the validity checker that
     planners call once per state, so it computes the joints with scalar math (eqs. 3-4).
     """
-    t1, t2 = check_config(q).tolist()
-    arm = scene.arm
-    elbow = (arm.l1 * math.cos(t1), arm.l1 * math.sin(t1))
-    tip = (elbow[0] + arm.l2 * math.cos(t1 + t2), elbow[1] + arm.l2 * math.sin(t1 + t2))
-    return not _hits(scene, shapely.LineString([(0.0, 0.0), elbow, tip]))
+    angles = check_config(q, scene.arm.dof).tolist()
+    x = y = absolute = 0.0
+    points = [(0.0, 0.0)]
+    for length, angle in zip(scene.arm.links, angles, strict=True):
+        absolute += angle
+        x, y = x + length * math.cos(absolute), y + length * math.sin(absolute)
+        points.append((x, y))
+    return not _hits(scene, shapely.LineString(points))
 
 
 def are_free(scene: Scene, qs: np.ndarray) -> np.ndarray:
-    """Return, for a batch of configurations of shape (N, 2), a bool array of shape (N,).
+    """Return, for a batch of configurations of shape (N, n), a bool array of shape (N,).
 
     Element ``i`` is `is_free` of ``qs[i]``, computed in one vectorised shapely call.
     """
-    return ~_hits(scene, _arm_polylines(scene, check_configs(qs)))
+    return ~_hits(scene, _arm_polylines(scene, check_configs(qs, scene.arm.dof)))
 
 
 def _hits(scene: Scene, lines: object) -> np.ndarray:
@@ -86,23 +90,22 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     scene : Scene
-    qs : array_like, shape (N, 2) or (2,)
+    qs : array_like, shape (N, n) or (n,)
 
     Returns
     -------
-    ndarray, shape (N, 2) or (2,)
-        Distance (scene length units) from link 1 and from link 2 to the nearest obstacle, less
-        the link radius: zero or negative means contact. ``inf`` when there are no obstacles.
+    ndarray, shape (N, n) or (n,)
+        Distance (scene length units) from each link to the nearest obstacle, less the link
+        radius: zero or negative means contact. ``inf`` when there are no obstacles.
     """
     single = np.ndim(qs) == 1
-    joints = joints_from_config(scene.arm, check_configs(qs))
+    dof = scene.arm.dof
+    joints = joints_from_config(scene.arm, check_configs(qs, dof))
     if not scene.obstacles:
-        out = np.full((len(joints), 2), np.inf)
+        out = np.full((len(joints), dof), np.inf)
     else:
-        # Segments shoulder-elbow and elbow-tip, shape (N, 2 links, 2 points, 2).
-        links = np.empty((len(joints), 2, 2, 2))
-        links[:, 0] = joints[:, 0:2]
-        links[:, 1] = joints[:, 1:3]
+        # Each link's segment from its joint to the next, shape (N, n links, 2 points, 2).
+        links = np.stack([joints[:, :-1], joints[:, 1:]], axis=2)
         out = shapely.distance(shapely.linestrings(links), scene.obstacle_union)
         out -= scene.arm.link_radius
     return out[0] if single else out
@@ -120,9 +123,9 @@ def motion_reach(arm: Arm, clearances: np.ndarray, displacements: np.ndarray) ->
     Parameters
     ----------
     arm : Arm
-    clearances : ndarray, shape (K, 2)
+    clearances : ndarray, shape (K, n)
         `link_clearances` at a configuration on each motion.
-    displacements : ndarray, shape (K, 2)
+    displacements : ndarray, shape (K, n)
         Each motion's whole joint change ``b - a``, radians.
 
     Returns
@@ -132,33 +135,53 @@ def motion_reach(arm: Arm, clearances: np.ndarray, displacements: np.ndarray) ->
         motion within ``r`` (in units of the motion's parameter ``s`` in ``[0, 1]``) of that
         configuration; ``inf`` for a motion that does not move. See `segments_are_free`.
     """
-    d = np.asarray(displacements, dtype=float)
-    bound = np.stack(motion_bounds(arm, d[:, 0], d[:, 1]), axis=1)
+    bound = motion_bounds(arm, displacements)
     with np.errstate(divide="ignore"):
         return ((clearances - CONTACT_MARGIN / 2) / bound).min(axis=1)
 
 
-def motion_bounds(arm: Arm, d1: float | np.ndarray, d2: float | np.ndarray) -> tuple:
-    """Return how far a joint change ``(d1, d2)`` (radians) can move any point of each link.
+def motion_coefficients(arm: Arm) -> np.ndarray:
+    """Return the (n, n) matrix ``C`` with ``C[i, k]`` the reach from joint i+1 to link k+1's end.
 
-    No point of link 1 moves more than ``l1 |d1|`` and no point of link 2 more than
-    ``(l1 + l2) |d1| + l2 |d2|`` (scene units): each arc is longer than its chord. Floats or
-    arrays of one shape.
+    ``C[i, k] = l_i + ... + l_k`` for ``i <= k`` and 0 otherwise (0-based), so that
+    ``|d| @ C`` is `motion_bounds`.
     """
-    return arm.l1 * abs(d1), (arm.l1 + arm.l2) * abs(d1) + arm.l2 * abs(d2)
+    lengths = np.asarray(arm.links)
+    upper = np.triu(np.ones((arm.dof, arm.dof)))
+    return upper * (upper * lengths[None, :]).cumsum(axis=1)
+
+
+def motion_bounds(arm: Arm, displacements: np.ndarray) -> np.ndarray:
+    """Return how far a joint change can move any point of each link (scene units).
+
+    Parameters
+    ----------
+    arm : Arm
+    displacements : array_like, shape (..., n)
+        Joint changes, radians.
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+        For link ``k``: ``sum over joints i <= k of |d_i|`` times the length from joint ``i``
+        to link ``k``'s end (`motion_coefficients`): turning joint ``i`` moves every point of
+        link ``k`` along an arc of at most that radius, and each arc is longer than its chord.
+        Two links: ``l1 |d1|`` and ``(l1 + l2) |d1| + l2 |d2|``.
+    """
+    return np.abs(np.asarray(displacements, dtype=float)) @ motion_coefficients(arm)
 
 
 def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """Certify straight C-space motions; return a bool array of shape (K,).
 
     Motion ``k`` runs on the straight line from ``starts[k]`` to ``ends[k]`` in the unwrapped
-    joint plane (not the short way round: use `cspace_assist.torus.straight_displacements` to
+    joint space (not the short way round: use `cspace_assist.torus.straight_displacements` to
     choose). It is accepted only if no configuration on it collides.
 
     Parameters
     ----------
     scene : Scene
-    starts, ends : array_like, shape (K, 2)
+    starts, ends : array_like, shape (K, n)
         Joint angles in radians.
 
     Returns
@@ -167,9 +190,10 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
 
     Notes
     -----
-    The certificate: for a joint change ``(d1, d2)`` no point of link 1 moves more than
-    ``l1 |d1|`` and no point of link 2 more than ``(l1 + l2) |d1| + l2 |d2|`` (each arc is longer
-    than its chord). So if link ``i`` has clearance ``c_i`` at parameter ``s`` of the motion
+    The certificate: for a joint change ``d`` no point of link ``k`` moves more than
+    ``M_k = sum over i <= k of |d_i| (l_i + ... + l_k)`` (`motion_bounds`; for two links
+    ``l1 |d1|`` and ``(l1 + l2) |d1| + l2 |d2|``), each arc being longer than its chord. So if
+    link ``i`` has clearance ``c_i`` at parameter ``s`` of the motion
     ``q(s) = a + s (b - a)``, it stays clear on ``|s' - s| < (c_i - m / 2) / M_i``, ``M_i``
     being that bound for the whole motion. Samples are added where these intervals leave a gap,
     halving the gaps each round, until ``[0, 1]`` is covered. Any sample with clearance below the
@@ -177,7 +201,7 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     motion, so an accepted motion keeps at least ``m / 2`` from every obstacle along its whole
     length, however thin the obstacle.
     """
-    a, b = check_configs(starts), check_configs(ends)
+    a, b = check_configs(starts, scene.arm.dof), check_configs(ends, scene.arm.dof)
     if a.shape != b.shape:
         raise InputError(f"starts and ends differ in shape: {a.shape} vs {b.shape}")
     margin = CONTACT_MARGIN
@@ -209,21 +233,23 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
 
 
 def segment_is_free(scene: Scene, a: np.ndarray, b: np.ndarray) -> bool:
-    """Return whether the straight motion from ``a`` to ``b`` (shape (2,)) is certified free.
+    """Return whether the straight motion from ``a`` to ``b`` (shape (n,)) is certified free.
 
     See `segments_are_free` for the certificate and its margin.
     """
-    return bool(segments_are_free(scene, check_config(a)[None], check_config(b)[None])[0])
+    dof = scene.arm.dof
+    return bool(segments_are_free(scene, check_config(a, dof)[None],
+                                  check_config(b, dof)[None])[0])
 
 
 def path_is_free(scene: Scene, path: np.ndarray) -> bool:
-    """Return whether every segment of an unwrapped (N, 2) path is certified free.
+    """Return whether every segment of an unwrapped (N, n) path is certified free.
 
     A path of one sample is free if that configuration has clearance of at least the margin.
     Consecutive samples more than pi apart in a joint are taken as given (the long way), so a
     wrapped path must be unwrapped first (`cspace_assist.torus.unwrap_path`).
     """
-    qs = check_configs(path)
+    qs = check_configs(path, scene.arm.dof)
     if len(qs) == 1:
         return bool(clearance(scene, qs[0]) >= CONTACT_MARGIN)
     return bool(segments_are_free(scene, qs[:-1], qs[1:]).all())

@@ -1,26 +1,33 @@
-"""The C-space occupancy map of the torus, computed exactly from the obstacles' edges.
+"""The C-space occupancy map of the torus T^n, computed exactly from the obstacles' edges.
 
-Cell ``(i, j)`` of an ``N x N`` map is the configuration at its centre,
-``theta = ((i + 1/2) h, (j + 1/2) h)`` with ``h = 2 pi / N``; it is occupied exactly when the arm
-there touches an obstacle, so the map agrees with `cspace_assist.collision.is_free` at every
-centre.
+Cell ``(i, j[, k])`` of an ``N x N [x N]`` map is the configuration at its centre,
+``theta = ((i + 1/2) h, (j + 1/2) h[, (k + 1/2) h])`` with ``h = 2 pi / N``; it is occupied
+exactly when the arm there touches an obstacle, so the map agrees with
+`cspace_assist.collision.is_free` at every centre.
 
 Method (the paper's section 3.2, after Lozano-Perez: one link at a time). Link 1 depends on
 ``theta1`` alone: the directions from the shoulder in which a segment of length ``l1`` meets an
 obstacle are a union of angular intervals, one per obstacle edge. For each free ``theta1`` the
 elbow ``J2`` lies outside every obstacle, so link 2 (length ``l2`` from ``J2``) meets an obstacle
 exactly when it meets one of its edges; each edge blocks the absolute directions towards the
-part of it within ``l2`` of ``J2``, an interval narrower than pi. Thick links (capsules of radius
+part of it within ``l2`` of ``J2``, an interval narrower than pi. A third link is the same again:
+for each free ``(theta1, theta2)`` the wrist ``J3`` lies outside every obstacle, and each edge
+blocks an interval of link 3's absolute direction, so of ``theta3``. Thick links (capsules of radius
 ``r``) meet a polygon exactly when their centre segment meets the polygon grown by ``r``, whose
 boundary lies on the edges offset outwards by ``r`` and on discs of radius ``r`` round the
 vertices; a disc blocks the directions within ``arcsin(r / d)`` of its centre (fewer when it is
 only partly within reach). The intervals of all edges for all rows are computed as arrays,
 turned into runs of cells, merged where they overlap, and written by run lengths.
 
-Bounds: edges and discs out of the arm's reach are dropped first, and link 2's intervals are
-computed in blocks of rows of at most `_BLOCK_ENTRIES` (row, edge) pairs, so memory stays near
-``N * N`` bytes for any number of edges; `check_resolution` refuses a map that would not fit
-in memory.
+Bounds: edges and discs out of the arm's reach are dropped first, and the intervals of links 2
+and 3 are computed in blocks of rows of at most `_BLOCK_ENTRIES` (row, edge) pairs, so memory
+stays near ``N^n`` bytes for any number of edges; `check_resolution` refuses a map that would
+not fit in memory.
+
+Components: free cells join the cells that share a face with them (4 neighbours in 2-D, 6 in
+3-D), occupied cells every cell that shares a face, an edge or a corner (8 in 2-D, 26 in 3-D),
+the dual connectivity, so that a free path and an obstacle never cross; opposite faces of the
+cube are glued.
 """
 
 from __future__ import annotations
@@ -39,19 +46,18 @@ from .errors import InputError
 from .scene import Scene
 from .torus import TWO_PI, wrap
 
-__all__ = ["MAX_RESOLUTION", "CSpaceMap", "cell_centres", "check_resolution", "compute_cspace",
-           "label_on_torus"]
+__all__ = ["MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap", "cell_centres",
+           "check_resolution", "compute_cspace", "label_on_torus"]
 
-#: The finest map computed, cells per axis.
+#: The finest map computed, cells per axis: for two joints, and for three.
 MAX_RESOLUTION = 16384
+MAX_RESOLUTION_3D = 512
 #: Bytes a map of N x N cells takes per cell with its components and distances (measured:
 #: the bool map, two int64 label maps, the wrapped padding of the distance transform).
 _BYTES_PER_CELL = 48
 #: Most (row, edge) pairs whose intervals are computed at once (about 16 arrays of float64).
 _BLOCK_ENTRIES = 2**20
 
-_FOUR = ndimage.generate_binary_structure(2, 1)
-_EIGHT = ndimage.generate_binary_structure(2, 2)
 
 
 def _available_memory() -> int | None:
@@ -66,21 +72,23 @@ def _available_memory() -> int | None:
     return None
 
 
-def check_resolution(resolution: object) -> int:
+def check_resolution(resolution: object, dof: int = 2) -> int:
     """Return ``resolution`` as an int if a map of that many cells per axis can be made.
 
     Raises
     ------
     InputError
-        If it is not an integer in ``[4, MAX_RESOLUTION]``, or the map would not fit in the
-        memory available (the message gives the estimate).
+        If it is not an integer from 4 to `MAX_RESOLUTION` (`MAX_RESOLUTION_3D` for three
+        joints), or the map would not fit in the memory available (the message gives the
+        estimate).
     """
+    largest = MAX_RESOLUTION if dof == 2 else MAX_RESOLUTION_3D
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or not (
-            4 <= resolution <= MAX_RESOLUTION):
-        raise InputError(f"resolution must be an integer from 4 to {MAX_RESOLUTION}, got "
-                         f"{resolution!r}")
+            4 <= resolution <= largest):
+        raise InputError(f"resolution must be an integer from 4 to {largest} for {dof} "
+                         f"joints, got {resolution!r}")
     n = int(resolution)
-    need = _BYTES_PER_CELL * n * n
+    need = _BYTES_PER_CELL * n**dof
     available = _available_memory()
     if available is not None and need > available // 2:
         raise InputError(f"resolution {n}: the map needs about {need / 2**30:.1f} GiB and "
@@ -96,15 +104,15 @@ def cell_centres(resolution: int) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class CSpaceMap:
-    """An occupancy map of the C-space torus.
+    """An occupancy map of the C-space torus T^n.
 
     Parameters
     ----------
     scene : Scene
         The scene the map was computed for.
-    occupied : ndarray of bool, shape (N, N)
-        ``occupied[i, j]`` is True when the configuration at the centre of cell ``(i, j)``
-        collides; ``i`` indexes ``theta1`` and ``j`` indexes ``theta2``.
+    occupied : ndarray of bool, shape (N,) * n
+        ``occupied[i, j, ...]`` is True when the configuration at the centre of that cell
+        collides; the first index is ``theta1``'s cell, the second ``theta2``'s, and so on.
     """
 
     scene: Scene
@@ -116,36 +124,42 @@ class CSpaceMap:
         return self.occupied.shape[0]
 
     @property
+    def dof(self) -> int:
+        """Return the number of joints ``n``, the map's number of axes."""
+        return self.occupied.ndim
+
+    @property
     def cell_size(self) -> float:
         """Return the side ``2pi / N`` of a cell, in radians."""
         return TWO_PI / self.resolution
 
-    def cell_of(self, q: np.ndarray) -> tuple[int, int]:
-        """Return the indices ``(i, j)`` of the cell that contains configuration ``q``."""
-        i, j = self.cells_of(check_config(q))[0]
-        return int(i), int(j)
+    def cell_of(self, q: np.ndarray) -> tuple[int, ...]:
+        """Return the indices ``(i, j, ...)`` of the cell that contains configuration ``q``."""
+        return tuple(int(i) for i in self.cells_of(check_config(q, self.dof))[0])
 
     def cells_of(self, qs: np.ndarray) -> np.ndarray:
-        """Return the cell indices, shape (K, 2) int, of configurations ``qs`` (K, 2), radians."""
-        qs = check_configs(qs)
+        """Return the cell indices, shape (K, n) int, of configurations ``qs`` (K, n), radians."""
+        qs = check_configs(qs, self.dof)
         return np.floor(wrap(qs) / self.cell_size).astype(int) % self.resolution
 
     @cached_property
     def free_labels(self) -> np.ndarray:
-        """Return the free components, shape (N, N) int: 0 on obstacles, else ``1..K``.
+        """Return the free components, shape (N,) * n int: 0 on obstacles, else ``1..K``.
 
-        Free cells are connected to their four side neighbours, across the wrapped edges too.
+        Free cells are connected to the cells that share a face (4 in 2-D, 6 in 3-D), across
+        the glued faces too.
         """
-        return label_on_torus(~self.occupied, connectivity=4)
+        return label_on_torus(~self.occupied, connectivity=2 * self.dof)
 
     @cached_property
     def obstacle_labels(self) -> np.ndarray:
-        """Return the virtual obstacles, shape (N, N) int: 0 on free cells, else ``1..K``.
+        """Return the virtual obstacles, shape (N,) * n int: 0 on free cells, else ``1..K``.
 
-        Occupied cells are connected to all eight neighbours (the dual of the free cells' four),
-        across the wrapped edges too, so obstacles touching at a corner are one obstacle.
+        Occupied cells are connected to every cell that shares a face, an edge or a corner
+        (8 in 2-D, 26 in 3-D: the dual of the free cells' connectivity), across the glued
+        faces too, so obstacles touching at a corner are one obstacle.
         """
-        return label_on_torus(self.occupied, connectivity=8)
+        return label_on_torus(self.occupied, connectivity=3**self.dof - 1)
 
     @property
     def free_component_count(self) -> int:
@@ -158,7 +172,7 @@ class CSpaceMap:
         return int(self.obstacle_labels.max(initial=0))
 
     def free_distance(self) -> np.ndarray:
-        """Return each cell's distance to the nearest occupied cell, shape (N, N), in cells.
+        """Return each cell's distance to the nearest occupied cell, shape (N,) * n, in cells.
 
         Euclidean distance between cell centres on the torus; 0 on occupied cells, ``inf``
         everywhere when nothing is occupied.
@@ -168,23 +182,22 @@ class CSpaceMap:
         # Pad by wrapping, far enough that no nearer obstacle can hide beyond the padding.
         pad = self.resolution // 2
         padded = np.pad(~self.occupied, pad, mode="wrap")
-        return ndimage.distance_transform_edt(padded)[pad:-pad, pad:-pad]
+        inner = (slice(pad, -pad),) * self.dof
+        return ndimage.distance_transform_edt(padded)[inner]
 
     def free_components_of(self, q: np.ndarray) -> set[int]:
         """Return the labels of the free components that configuration ``q`` lies in.
 
         Normally one label: that of ``q``'s cell. A free configuration whose cell centre is
         occupied (it lies within a cell of an obstacle) takes the labels of the free cells among
-        its eight neighbours; the set is empty if all of them are occupied.
+        its neighbours (8 in 2-D, 26 in 3-D); the set is empty if all of them are occupied.
         """
-        i, j = self.cell_of(q)
-        n = self.resolution
-        label = self.free_labels[i, j]
+        cell = self.cell_of(q)
+        label = self.free_labels[cell]
         if label:
             return {int(label)}
-        rows = (i + np.arange(-1, 2)) % n
-        cols = (j + np.arange(-1, 2)) % n
-        near = self.free_labels[np.ix_(rows, cols)]
+        n = self.resolution
+        near = self.free_labels[np.ix_(*[(c + np.arange(-1, 2)) % n for c in cell])]
         return {int(x) for x in near[near > 0]}
 
     def connects(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -197,33 +210,43 @@ class CSpaceMap:
         return self.connects(self.scene.start.config, self.scene.target.config)
 
 
-def label_on_torus(mask: np.ndarray, connectivity: int = 4) -> np.ndarray:
-    """Label the connected components of a boolean map with its opposite edges glued.
+def label_on_torus(mask: np.ndarray, connectivity: int | None = None) -> np.ndarray:
+    """Label the connected components of a boolean map with its opposite faces glued.
 
     Parameters
     ----------
-    mask : ndarray of bool, shape (N, M)
-    connectivity : {4, 8}
-        Cells join their side neighbours (4) or their side and corner neighbours (8).
+    mask : ndarray of bool, shape (N, M) or (N, M, L)
+    connectivity : int, optional
+        ``2 d`` (4 in 2-D, 6 in 3-D): cells join the cells that share a face; ``3^d - 1`` (8,
+        26): also those that share an edge or a corner. Face neighbours by default.
 
     Returns
     -------
-    ndarray of int, shape (N, M)
+    ndarray of int, same shape
         0 outside ``mask``; components numbered ``1..K`` in order of first appearance.
     """
-    if connectivity not in (4, 8):
-        raise InputError(f"connectivity must be 4 or 8, got {connectivity!r}")
-    structure = _FOUR if connectivity == 4 else _EIGHT
-    labels, count = ndimage.label(mask, structure=structure)
+    dims = mask.ndim
+    faces, full = 2 * dims, 3**dims - 1
+    connectivity = faces if connectivity is None else connectivity
+    if connectivity not in (faces, full):
+        raise InputError(f"connectivity in {dims}-D must be {faces} or {full}, got "
+                         f"{connectivity!r}")
+    rank = 1 if connectivity == faces else dims
+    labels, count = ndimage.label(mask, structure=ndimage.generate_binary_structure(dims, rank))
     if count == 0:
         return labels
-    shifts = (0,) if connectivity == 4 else (-1, 0, 1)
+    # Glue each pair of opposite faces: a cell on the last slice of an axis touches the cell on
+    # the first slice there (faces), or any of them shifted by one along the other axes (full).
+    offsets = [(0,) * (dims - 1)] if connectivity == faces else list(
+        np.ndindex(*(3,) * (dims - 1)))
     pairs = []
-    for shift in shifts:
-        pairs.append((labels[0], np.roll(labels[-1], shift)))
-        pairs.append((labels[:, 0], np.roll(labels[:, -1], shift)))
-    a = np.concatenate([p[0] for p in pairs])
-    b = np.concatenate([p[1] for p in pairs])
+    for axis in range(dims):
+        first, last = np.take(labels, 0, axis=axis), np.take(labels, -1, axis=axis)
+        for offset in offsets:
+            shift = tuple(o - 1 for o in offset) if connectivity == full else offset
+            pairs.append((first, np.roll(last, shift, axis=tuple(range(dims - 1)))))
+    a = np.concatenate([p[0].ravel() for p in pairs])
+    b = np.concatenate([p[1].ravel() for p in pairs])
     keep = (a > 0) & (b > 0)
     graph = coo_matrix((np.ones(keep.sum()), (a[keep], b[keep])), shape=(count + 1, count + 1))
     _, merged = connected_components(graph, directed=False)
@@ -277,7 +300,7 @@ def _primitives(scene: Scene) -> _Primitives:
     else:
         centres = np.empty((0, 2))
     # Pieces farther from the base than the arm reaches cannot meet it: drop them.
-    reach = scene.arm.l1 + scene.arm.l2
+    reach = scene.arm.reach[1]
     edge = ends - starts
     u = np.clip(-(starts * edge).sum(axis=1) / np.maximum((edge * edge).sum(axis=1), 1e-300),
                 0.0, 1.0)
@@ -403,27 +426,56 @@ def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
     Returns
     -------
     CSpaceMap
-        ``occupied`` of shape (N, N), indexed ``[theta1 cell, theta2 cell]``.
+        ``occupied`` of shape (N,) * n, indexed ``[theta1 cell, theta2 cell, ...]``.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> compute_cspace(load_scene("paper-fig3"), 64).occupied.shape
+    (64, 64)
     """
-    n = check_resolution(resolution)
     arm = scene.arm
-    occupied = np.ones((n, n), dtype=bool)
-    base = np.zeros((1, 2))
+    n = check_resolution(resolution, arm.dof)
+    occupied = np.ones((n,) * arm.dof, dtype=bool)
     if scene.obstacles and shapely.dwithin(shapely.Point(0, 0), scene.obstacle_union,
                                            arm.link_radius):
         return CSpaceMap(scene, occupied)  # an obstacle at the shoulder blocks everything
     prims = _primitives(scene)
-    rows, mid, half = _intervals(prims, base, arm.l1)
-    link1 = _rasterise(rows, mid - half, mid + half, 1, n)[0]
-    free_rows = np.flatnonzero(~link1)
-    theta1 = cell_centres(n)[free_rows]
-    elbows = arm.l1 * np.stack([np.cos(theta1), np.sin(theta1)], axis=1)
+    centres = cell_centres(n)
+    rows, mid, half = _intervals(prims, np.zeros((1, 2)), arm.l1)
+    # Link by link: the cells free so far (every other cell stays occupied), the absolute
+    # angle of the last link placed and the joint the next link starts from; each link blocks
+    # intervals of its own joint angle.
+    free_cells = np.flatnonzero(~_rasterise(rows, mid - half, mid + half, 1, n)[0])[:, None]
+    absolute = centres[free_cells[:, 0]]
+    joint = arm.l1 * np.stack([np.cos(absolute), np.sin(absolute)], axis=1)
+    for link in range(1, arm.dof):
+        blocked = _link_rows(prims, joint, absolute, arm.links[link], n)
+        if link == arm.dof - 1:
+            occupied[tuple(free_cells.T)] = blocked
+            break
+        rows, cols = np.nonzero(~blocked)
+        free_cells = np.concatenate([free_cells[rows], cols[:, None]], axis=1)
+        absolute = absolute[rows] + centres[cols]
+        joint = joint[rows] + arm.links[link] * np.stack([np.cos(absolute), np.sin(absolute)],
+                                                        axis=1)
+    return CSpaceMap(scene, occupied)
+
+
+def _link_rows(prims: _Primitives, joint: np.ndarray, absolute: np.ndarray, length: float,
+               n: int) -> np.ndarray:
+    """Return which cells of the next joint's angle block a link, shape (R, n) bool.
+
+    Row ``r``: the link of ``length`` starts at ``joint[r]`` (outside every obstacle), its
+    predecessor at absolute angle ``absolute[r]``; the link's own joint angle runs over the
+    cell centres. Computed in blocks of rows of at most `_BLOCK_ENTRIES` (row, piece) pairs.
+    """
+    out = np.empty((len(joint), n), dtype=bool)
     pieces = len(prims.starts) + len(prims.centres)
     block = max(1, _BLOCK_ENTRIES // max(1, pieces))
-    for first in range(0, len(free_rows), block):
+    for first in range(0, len(joint), block):
         part = slice(first, first + block)
-        rows, mid, half = _intervals(prims, elbows[part], arm.l2)
-        rel = mid - theta1[part][rows]
-        occupied[free_rows[part]] = _rasterise(rows, rel - half, rel + half,
-                                               len(free_rows[part]), n)
-    return CSpaceMap(scene, occupied)
+        rows, mid, half = _intervals(prims, joint[part], length)
+        rel = mid - absolute[part][rows]
+        out[part] = _rasterise(rows, rel - half, rel + half, len(joint[part]), n)
+    return out

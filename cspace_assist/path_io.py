@@ -30,6 +30,7 @@ from .torus import euclidean_length, path_length
 
 __all__ = [
     "CSV_HEADER",
+    "csv_header",
     "PATH_FORMAT",
     "PathRecord",
     "path_metrics",
@@ -43,6 +44,11 @@ __all__ = [
 
 PATH_FORMAT = "cspace-assist/path@1"
 CSV_HEADER = ("t", "theta1", "theta2", "x", "y")
+
+
+def csv_header(dof: int) -> tuple[str, ...]:
+    """Return the CSV header for an arm of ``dof`` joints: ``t,theta1,...,theta<dof>,x,y``."""
+    return ("t", *(f"theta{k + 1}" for k in range(dof)), "x", "y")
 CONTROL_MODES = ("cspace", "joint", "tip")
 #: Largest sample time in a path file, seconds (about 31 years).
 MAX_TIME_S = 1e9
@@ -61,8 +67,9 @@ class PathRecord:
         The scene, embedded whole in the file.
     t : ndarray, shape (N,)
         Time of each sample in seconds, non-decreasing.
-    theta : ndarray, shape (N, 2)
-        Unwrapped joint angles in radians: consecutive samples differ by the motion made.
+    theta : ndarray, shape (N, n)
+        Unwrapped joint angles in radians, n the arm's joints: consecutive samples differ by
+        the motion made.
     source : str
         Who made it: ``"operator"``, ``"bug1"``, ``"rrt"``, ...
     control_mode : str or None
@@ -87,10 +94,10 @@ def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, An
     ----------
     scene : Scene
     t : array_like, shape (N,)
-    theta : array_like, shape (N, 2)
+    theta : array_like, shape (N, n)
         Unwrapped configurations.
     """
-    qs = check_configs(theta)
+    qs = check_configs(theta, scene.arm.dof)
     times = np.asarray(t, dtype=float)
     return {
         "path_length": path_length(qs),
@@ -102,7 +109,7 @@ def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, An
 
 def _make_record(scene: Scene, theta: np.ndarray, t: np.ndarray | None, source: str,
                  control_mode: str | None, extra: dict[str, Any] | None = None) -> PathRecord:
-    qs = check_configs(theta)
+    qs = check_configs(theta, scene.arm.dof)
     times = np.zeros(len(qs)) if t is None else np.asarray(t, dtype=float)
     if times.shape != (len(qs),):
         raise InputError(f"t has shape {times.shape}, expected ({len(qs)},) to match theta")
@@ -123,20 +130,20 @@ def path_to_dict(record: PathRecord) -> dict[str, Any]:
     }
     if record.control_mode is not None:
         out["control_mode"] = record.control_mode
-    out["samples"] = [{"t": float(t), "theta": [float(a), float(b)]}
-                      for t, (a, b) in zip(record.t, record.theta, strict=True)]
+    out["samples"] = [{"t": float(t), "theta": [float(a) for a in angles]}
+                      for t, angles in zip(record.t, record.theta, strict=True)]
     out["metrics"] = dict(record.metrics)
     return out
 
 
 def path_to_csv(record: PathRecord) -> str:
-    """Return the path as CSV text with header ``t,theta1,theta2,x,y`` (floats lossless)."""
+    """Return the path as CSV text, header ``t,theta1,theta2[,theta3],x,y`` (floats lossless)."""
     tips = tip_from_config(record.scene.arm, record.theta)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    for t, (a, b), (x, y) in zip(record.t, record.theta, tips, strict=True):
-        writer.writerow([repr(float(v)) for v in (t, a, b, x, y)])
+    writer.writerow(csv_header(record.scene.arm.dof))
+    for t, angles, tip in zip(record.t, record.theta, tips, strict=True):
+        writer.writerow([repr(float(v)) for v in (t, *angles, *tip)])
     return buf.getvalue()
 
 
@@ -158,8 +165,8 @@ def write_path(
     file : path-like
         Ends in ``.json`` (the full record) or ``.csv`` (samples and endpoint positions).
     scene : Scene
-    theta : array_like, shape (N, 2)
-        Unwrapped configurations, radians.
+    theta : array_like, shape (N, n)
+        Unwrapped configurations, radians, one angle per joint of the scene's arm.
     t : array_like, shape (N,), optional
         Sample times in seconds; zeros when omitted.
     source, control_mode
@@ -230,25 +237,28 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
     if not isinstance(samples, list) or not samples:
         raise _fail(source, "samples", "must be a non-empty list")
     times, thetas = [], []
+    dof = scene.arm.dof
     for i, sample in enumerate(samples):
         field = f"samples[{i}]"
         if not isinstance(sample, dict) or "t" not in sample or "theta" not in sample:
-            raise _fail(source, field, 'must be {"t": seconds, "theta": [t1, t2]}')
+            raise _fail(source, field, 'must be {"t": seconds, "theta": [one angle per '
+                                       'joint]}')
         theta = sample["theta"]
         if not _within(sample["t"], MAX_TIME_S):
             raise _fail(source, f"{field}.t", f"must be a number of seconds within "
                                               f"{MAX_TIME_S:g}, got {shown(sample['t'])}")
-        if not (isinstance(theta, list) and len(theta) == 2
+        if not (isinstance(theta, list) and len(theta) == dof
                 and all(_within(v, MAX_PATH_ANGLE) for v in theta)):
-            raise _fail(source, f"{field}.theta", f"must be a list of two numbers within "
-                                                  f"{MAX_PATH_ANGLE:g} rad, got {shown(theta)}")
+            raise _fail(source, f"{field}.theta", f"must be a list of {dof} numbers (the arm's "
+                                                  f"joints) within {MAX_PATH_ANGLE:g} rad, got "
+                                                  f"{shown(theta)}")
         if times and sample["t"] < times[-1]:
             raise _fail(source, f"{field}.t", "times must not decrease")
-        if thetas and max(abs(theta[0] - thetas[-1][0]), abs(theta[1] - thetas[-1][1])) > np.pi:
+        if thetas and max(abs(a - b) for a, b in zip(theta, thetas[-1], strict=True)) > np.pi:
             raise _fail(source, f"{field}.theta",
                         "jumps by more than pi from the previous sample: theta must be unwrapped")
         times.append(float(sample["t"]))
-        thetas.append([float(theta[0]), float(theta[1])])
+        thetas.append([float(v) for v in theta])
     metrics = data["metrics"]
     if not isinstance(metrics, dict):
         raise _fail(source, "metrics", "must be an object")
@@ -256,7 +266,8 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
     if refused is not None and (isinstance(refused, bool) or not isinstance(refused, int)
                                 or not 0 <= refused <= 10**12):
         raise _fail(source, "metrics.moves_refused", f"must be a count, got {shown(refused)}")
-    return PathRecord(scene, np.array(times), np.array(thetas), data["source"], mode, metrics)
+    return PathRecord(scene, np.array(times), np.array(thetas).reshape(-1, dof), data["source"],
+                      mode, metrics)
 
 
 def read_path(file: str | os.PathLike[str]) -> PathRecord:
@@ -270,12 +281,12 @@ def read_path(file: str | os.PathLike[str]) -> PathRecord:
 
 
 def read_path_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Read a path CSV file.
+    """Read a path CSV file of any number of joints (the header says how many).
 
     Returns
     -------
     t : ndarray, shape (N,)
-    theta : ndarray, shape (N, 2)
+    theta : ndarray, shape (N, n)
     tip : ndarray, shape (N, 2)
         The endpoint positions ``(x, y)``.
     """
@@ -284,12 +295,15 @@ def read_path_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray,
         rows = list(csv.reader(read_input_text(name).splitlines()))
     except InputFileError as exc:
         raise _fail(name, exc.field, str(exc)) from None
-    if not rows or tuple(rows[0]) != CSV_HEADER:
-        raise _fail(name, "header", f"expected {','.join(CSV_HEADER)}")
+    header = tuple(rows[0]) if rows else ()
+    dof = len(header) - 3
+    if dof < 1 or header != csv_header(dof):
+        raise _fail(name, "header", f"expected {','.join(CSV_HEADER)} (or with theta3)")
     try:
         values = np.array([[float(v) for v in row] for row in rows[1:]], dtype=float)
     except ValueError as exc:
         raise _fail(name, "rows", f"not numbers: {exc}") from None
-    if values.ndim != 2 or values.shape[1] != 5:
-        raise _fail(name, "rows", "each row needs five values")
-    return values[:, 0], values[:, 1:3], values[:, 3:5]
+    values = values.reshape(-1, len(header)) if values.size else np.empty((0, len(header)))
+    if values.ndim != 2 or values.shape[1] != len(header):
+        raise _fail(name, "rows", f"each row needs {len(header)} values")
+    return values[:, 0], values[:, 1:1 + dof], values[:, 1 + dof:]

@@ -18,7 +18,8 @@ from .arm import Arm, Elbow, configs_from_tip
 from .checks import check_config
 from .torus import torus_distance, wrap
 
-__all__ = ["Pose", "Scene", "target_configs", "target_distance"]
+__all__ = ["INFORMATION_MODELS", "Information", "Pose", "Scene", "target_configs",
+           "target_distance"]
 
 
 @dataclass(frozen=True)
@@ -28,26 +29,54 @@ class Pose:
     Parameters
     ----------
     theta : tuple of float
-        The configuration ``(theta1, theta2)`` in radians.
+        The configuration, one angle per joint, radians.
     xy : tuple of float or None
         The endpoint position the pose was given by, if it was given in work space.
     elbow : {"up", "down"} or None
         The elbow branch chosen with ``xy``.
+    phi : float or None
+        For a three-link arm given by ``xy``: the tip's orientation (the absolute angle of
+        link 3), radians.
     """
 
-    theta: tuple[float, float]
+    theta: tuple[float, ...]
     xy: tuple[float, float] | None = None
     elbow: Elbow | None = None
+    phi: float | None = None
 
     @property
     def config(self) -> np.ndarray:
-        """Return the configuration as a float64 array of shape (2,)."""
+        """Return the configuration as a float64 array of shape (n,)."""
         return np.array(self.theta, dtype=float)
+
+    @classmethod
+    def at(cls, q: np.ndarray) -> Pose:
+        """Return the pose of configuration ``q`` (shape (n,), radians)."""
+        return cls(tuple(float(v) for v in np.asarray(q, dtype=float)))
+
+
+#: What the arm's sensors tell the operator and the sensor-based planners (DESIGN.md).
+INFORMATION_MODELS: tuple[str, ...] = ("complete", "tactile", "proximity")
+
+
+@dataclass(frozen=True)
+class Information:
+    """The information model of a scene: ``complete``, ``tactile``, or ``proximity`` with a range.
+
+    Parameters
+    ----------
+    model : {"complete", "tactile", "proximity"}
+    range : float or None
+        The proximity sensors' range (scene units), for ``proximity`` only.
+    """
+
+    model: str = "complete"
+    range: float | None = None
 
 
 @dataclass(frozen=True)
 class Scene:
-    """A planar two-link arm among fixed obstacles, with a start and a target.
+    """A planar arm of two or three links among fixed obstacles, with a start and a target.
 
     Parameters
     ----------
@@ -57,6 +86,8 @@ class Scene:
         The work-space obstacles; polygons may have holes. Each entry counts as one
         W-space obstacle.
     start, target : Pose
+    information : Information
+        What the arm senses (`Information`); complete by default.
     """
 
     name: str
@@ -64,6 +95,7 @@ class Scene:
     obstacles: tuple[BaseGeometry, ...]
     start: Pose
     target: Pose
+    information: Information = Information()
 
     @cached_property
     def obstacle_union(self) -> BaseGeometry:
@@ -77,9 +109,8 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
     def starting_at(self, q: np.ndarray) -> Scene:
-        """Return a copy whose start is configuration ``q`` (shape (2,), radians), wrapped."""
-        here = wrap(check_config(q))
-        return self.replace(start=Pose((float(here[0]), float(here[1]))))
+        """Return a copy whose start is configuration ``q`` (shape (n,), radians), wrapped."""
+        return self.replace(start=Pose.at(wrap(check_config(q, self.arm.dof))))
 
 
 def target_configs(scene: Scene) -> np.ndarray:
@@ -87,12 +118,13 @@ def target_configs(scene: Scene) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (K, 2)
-        ``K`` is 1 for a target given by angles, 2 for one given by an endpoint position.
+    ndarray, shape (K, n)
+        ``K`` is 1 for a target given by angles, 2 for one given by an endpoint position
+        (with its ``phi`` for a three-link arm).
     """
     if scene.target.xy is None:
         return scene.target.config[None, :]
-    return configs_from_tip(scene.arm, np.asarray(scene.target.xy))
+    return configs_from_tip(scene.arm, np.asarray(scene.target.xy), scene.target.phi)
 
 
 def target_distance(scene: Scene, q: np.ndarray) -> float:

@@ -1,4 +1,10 @@
-"""The scene file format ``cspace-assist/scene@1`` (DESIGN.md), its validation and built-ins.
+"""The scene file formats ``cspace-assist/scene@1`` and ``@2`` (DESIGN.md), validation, built-ins.
+
+Version 1 holds two-link arms (``"arm": {"l1", "l2", "link_radius"}``); version 2 holds arms of
+two or three links (``"arm": {"links": [...], "link_radius"}``), poses with one angle per joint
+or ``{"xy", "phi", "elbow"}`` for three links, and the optional ``information`` model. Both are
+read; a two-link scene with complete information is written as version 1, byte for byte as
+before version 2 existed, anything else as version 2.
 
 Functions come in ``to_*``/``from_*`` pairs; `load_scene` takes a built-in name or a path.
 Reading validates: every problem is reported as ``(field, message)`` in one `SceneError`, and
@@ -28,11 +34,11 @@ import numpy as np
 import shapely
 from shapely.geometry import mapping, shape
 
-from .arm import ELBOWS, Arm, config_from_tip, joints_from_config
+from .arm import DOFS, ELBOWS, Arm, config_from_tip, joints_from_config
 from .collision import CONTACT_MARGIN
 from .errors import InputError, SceneError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
-from .scene import Pose, Scene
+from .scene import INFORMATION_MODELS, Information, Pose, Scene
 
 __all__ = [
     "LENGTH_RANGE",
@@ -42,6 +48,7 @@ __all__ = [
     "MAX_OBSTACLES",
     "MAX_VERTICES",
     "SCENE_FORMAT",
+    "SCENE_FORMAT_V2",
     "builtin_scene_names",
     "load_scene",
     "read_scene",
@@ -54,6 +61,8 @@ __all__ = [
 ]
 
 SCENE_FORMAT = "cspace-assist/scene@1"
+SCENE_FORMAT_V2 = "cspace-assist/scene@2"
+_FORMATS = (SCENE_FORMAT, SCENE_FORMAT_V2)
 _BUILTIN = resources.files("cspace_assist") / "scenes"
 
 #: Smallest and largest link length, scene units.
@@ -134,25 +143,57 @@ def _point(value: Any, field: str, problems: _Problems) -> tuple[float, float] |
     return None if None in parts else (parts[0], parts[1])
 
 
-def _arm(value: Any, problems: _Problems) -> Arm | None:
+def _arm(value: Any, version: int, problems: _Problems) -> Arm | None:
+    """Parse ``arm``: ``{l1, l2, link_radius}`` in version 1, ``{links, link_radius}`` in 2."""
+    keys = "l1, l2 and link_radius" if version == 1 else "links and link_radius"
     if not isinstance(value, dict):
-        problems.add("arm", "must be an object with l1, l2 and link_radius")
+        problems.add("arm", f"must be an object with {keys}")
         return None
-    values = {}
-    for key in ("l1", "l2"):
-        if key not in value:
-            problems.add(f"arm.{key}", "missing")
-        else:
-            values[key] = _number(value[key], f"arm.{key}", problems, low=LENGTH_RANGE[0],
-                                  high=LENGTH_RANGE[1])
-    if len(values) < 2 or None in values.values():
+    if version == 1:
+        fields = [(f"arm.{key}", value[key]) for key in ("l1", "l2") if key in value]
+        for key in ("l1", "l2"):
+            if key not in value:
+                problems.add(f"arm.{key}", "missing")
+        if len(fields) < 2:
+            return None
+    else:
+        links = value.get("links")
+        if links is None:
+            problems.add("arm.links", "missing")
+            return None
+        if not isinstance(links, list) or len(links) not in DOFS:
+            problems.add("arm.links", f"must be a list of {' or '.join(map(str, DOFS))} link "
+                                      f"lengths, got {shown(links)}")
+            return None
+        fields = [(f"arm.links[{i}]", v) for i, v in enumerate(links)]
+    lengths = [_number(v, field, problems, low=LENGTH_RANGE[0], high=LENGTH_RANGE[1])
+               for field, v in fields]
+    if None in lengths:
         return None
-    shorter = min(values.values())
-    values["link_radius"] = _number(value.get("link_radius", 0.0), "arm.link_radius", problems,
-                                    low=0.0, high=shorter)
-    if values["link_radius"] is None:
+    radius = _number(value.get("link_radius", 0.0), "arm.link_radius", problems, low=0.0,
+                     high=min(lengths))
+    return None if radius is None else Arm(links=tuple(lengths), link_radius=radius)
+
+
+def _information(value: Any, problems: _Problems) -> Information | None:
+    """Parse the optional ``information`` object of version 2."""
+    if not isinstance(value, dict) or value.get("model") not in INFORMATION_MODELS:
+        model = value.get("model") if isinstance(value, dict) else value
+        problems.add("information.model", f"must be one of {', '.join(INFORMATION_MODELS)}, "
+                                          f"got {shown(model)}")
         return None
-    return Arm(**values)
+    if value["model"] != "proximity":
+        if "range" in value:
+            problems.add("information.range", f"only the proximity model has a range, not "
+                                              f"{value['model']}")
+            return None
+        return Information(value["model"])
+    if "range" not in value:
+        problems.add("information.range", "missing (the proximity sensors' range)")
+        return None
+    sensed = _number(value["range"], "information.range", problems, low=0.0,
+                     high=MAX_COORDINATE, low_open=True)
+    return None if sensed is None else Information("proximity", sensed)
 
 
 def _coordinates_problem(value: Any) -> str | None:
@@ -201,26 +242,41 @@ def _obstacle(value: Any, field: str, problems: _Problems) -> shapely.Geometry |
     return geom
 
 
-def _pose(value: Any, field: str, arm: Arm | None, problems: _Problems) -> Pose | None:
+def _pose(value: Any, field: str, arm: Arm | None, dof: int, problems: _Problems
+          ) -> Pose | None:
+    """Parse a start or target of an arm of ``dof`` joints (``arm`` None if it was bad)."""
+    angles = ", ".join(f"t{k + 1}" for k in range(dof))
+    tip = '"xy": [x, y], "phi": angle, "elbow"' if dof == 3 else '"xy": [x, y], "elbow"'
     if not isinstance(value, dict) or ("theta" in value) == ("xy" in value):
-        problems.add(field, 'must be {"theta": [t1, t2]} or {"xy": [x, y], "elbow": "up"|"down"}')
+        problems.add(field, f'must be {{"theta": [{angles}]}} or {{{tip}: "up"|"down"}}')
         return None
     if "theta" in value:
-        theta = _angles(value["theta"], f"{field}.theta", 2, problems)
+        theta = _angles(value["theta"], f"{field}.theta", dof, problems)
         return None if theta is None else Pose(theta)
     xy = _point(value["xy"], f"{field}.xy", problems)
     elbow = value.get("elbow")
     if elbow not in ELBOWS:
         problems.add(f"{field}.elbow", f"must be 'up' or 'down', got {shown(elbow)}")
         return None
+    phi = None
+    if dof == 3:
+        if "phi" not in value:
+            problems.add(f"{field}.phi", "missing (the tip's orientation, for three links)")
+            return None
+        phi = _number(value["phi"], f"{field}.phi", problems, low=-MAX_ANGLE, high=MAX_ANGLE)
+        if phi is None:
+            return None
+    elif "phi" in value:
+        problems.add(f"{field}.phi", "only a three-link arm's pose has phi")
+        return None
     if xy is None or arm is None:
         return None
     try:
-        theta = config_from_tip(arm, xy, elbow)
+        theta = config_from_tip(arm, xy, elbow, phi)
     except InputError as exc:
         problems.add(f"{field}.xy", str(exc))
         return None
-    return Pose((float(theta[0]), float(theta[1])), xy, elbow)
+    return Pose(tuple(float(v) for v in theta), xy, elbow, phi)
 
 
 def scene_problems(scene: Scene) -> list[tuple[str, str]]:
@@ -255,7 +311,7 @@ def scene_problems(scene: Scene) -> list[tuple[str, str]]:
 
 
 def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
-    """Build and validate a `Scene` from a dictionary in the ``cspace-assist/scene@1`` format.
+    """Build and validate a `Scene` from a dictionary in either scene format.
 
     Parameters
     ----------
@@ -273,11 +329,13 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
     if not isinstance(data, dict):
         raise SceneError(source, [("scene", "must be a JSON object")])
     fmt = data.get("format")
+    expected = " or ".join(repr(f) for f in _FORMATS)
     if fmt is None:
-        raise SceneError(source, [("format", f"missing (expected {SCENE_FORMAT!r})")])
-    if fmt != SCENE_FORMAT:
-        message = f"unknown format {fmt!r} (expected {SCENE_FORMAT!r})"
-        raise SceneError(source, [("format", message)])
+        raise SceneError(source, [("format", f"missing (expected {expected})")])
+    if fmt not in _FORMATS:
+        raise SceneError(source, [("format", f"unknown format {shown(fmt)} (expected "
+                                             f"{expected})")])
+    version = _FORMATS.index(fmt) + 1
     for key in ("arm", "obstacles", "start", "target"):
         if key not in data:
             problems.add(key, "missing")
@@ -285,7 +343,11 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
     problem = name_problem(name)
     if problem:
         problems.add("name", problem)
-    arm = _arm(data["arm"], problems) if "arm" in data else None
+    arm = _arm(data["arm"], version, problems) if "arm" in data else None
+    dof = arm.dof if arm is not None else _dof_hint(data.get("arm"), version)
+    information = Information()
+    if version == 2 and "information" in data:
+        information = _information(data["information"], problems)
     obstacles: list[shapely.Geometry | None] = []
     if "obstacles" in data:
         if not isinstance(data["obstacles"], list):
@@ -300,33 +362,55 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
             if vertices > MAX_VERTICES:
                 problems.add("obstacles", f"at most {MAX_VERTICES} vertices in all, got "
                                           f"{vertices}")
-    poses = {key: _pose(data[key], key, arm, problems)
+    poses = {key: _pose(data[key], key, arm, dof, problems)
              for key in ("start", "target") if key in data}
     if problems.items:
         raise SceneError(source, problems.items)
-    scene = Scene(name, arm, tuple(obstacles), poses["start"], poses["target"])
+    scene = Scene(name, arm, tuple(obstacles), poses["start"], poses["target"], information)
     semantic = scene_problems(scene)
     if semantic:
         raise SceneError(source, semantic)
     return scene
 
 
+def _dof_hint(arm: Any, version: int) -> int:
+    """Return the number of joints a bad ``arm`` seems to mean, to check the poses against."""
+    if version == 2 and isinstance(arm, dict) and isinstance(arm.get("links"), list) and len(
+            arm["links"]) in DOFS:
+        return len(arm["links"])
+    return 2
+
+
 def _pose_to_dict(pose: Pose) -> dict[str, Any]:
     if pose.xy is not None:
-        return {"xy": list(pose.xy), "elbow": pose.elbow}
+        tip: dict[str, Any] = {"xy": list(pose.xy)}
+        if pose.phi is not None:
+            tip["phi"] = pose.phi
+        return {**tip, "elbow": pose.elbow}
     return {"theta": list(pose.theta)}
 
 
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
-    """Return the scene as a dictionary in the ``cspace-assist/scene@1`` format."""
-    return {
-        "format": SCENE_FORMAT,
-        "name": scene.name,
-        "arm": {"l1": scene.arm.l1, "l2": scene.arm.l2, "link_radius": scene.arm.link_radius},
-        "obstacles": [json.loads(json.dumps(mapping(g))) for g in scene.obstacles],
-        "start": _pose_to_dict(scene.start),
-        "target": _pose_to_dict(scene.target),
-    }
+    """Return the scene as a dictionary: version 1 for two links and complete information.
+
+    Anything else (three links, or a sensing model) is written as version 2.
+    """
+    arm = scene.arm
+    version_1 = arm.dof == 2 and scene.information == Information()
+    out: dict[str, Any] = {"format": SCENE_FORMAT if version_1 else SCENE_FORMAT_V2,
+                           "name": scene.name}
+    if version_1:
+        out["arm"] = {"l1": arm.l1, "l2": arm.l2, "link_radius": arm.link_radius}
+    else:
+        out["arm"] = {"links": list(arm.links), "link_radius": arm.link_radius}
+    out["obstacles"] = [json.loads(json.dumps(mapping(g))) for g in scene.obstacles]
+    out["start"] = _pose_to_dict(scene.start)
+    out["target"] = _pose_to_dict(scene.target)
+    if scene.information != Information():
+        info = scene.information
+        out["information"] = {"model": info.model, **(
+            {"range": info.range} if info.range is not None else {})}
+    return out
 
 
 def scene_to_json(scene: Scene) -> str:

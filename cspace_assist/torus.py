@@ -1,4 +1,4 @@
-"""Arithmetic on the C-space torus ``[0, 2pi) x [0, 2pi)``.
+"""Arithmetic on the C-space torus ``T^n = [0, 2pi)^n``, n the number of joints.
 
 A path is stored *unwrapped*: a sequence of configurations in the plane whose consecutive
 samples differ by the motion actually made, with no jumps of 2pi. Between samples the arm
@@ -36,19 +36,19 @@ def wrap(theta: np.ndarray) -> np.ndarray:
 def short_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Return the signed short way ``b - a`` round each circle, in ``[-pi, pi)``.
 
-    ``a`` and ``b`` broadcast; shapes (2,) or (N, 2) for configurations, or any shape of angles.
+    ``a`` and ``b`` broadcast; shapes (n,) or (N, n) for configurations, or any shape of angles.
     """
     d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
     return np.mod(d + np.pi, TWO_PI) - np.pi
 
 
 def torus_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Return the paper's distance ``|dtheta1| + |dtheta2|`` (each the short way), shape (...)."""
+    """Return the paper's distance ``sum_k |dtheta_k|`` (each the short way), shape (...)."""
     return np.abs(short_difference(a, b)).sum(axis=-1)
 
 
 def unwrap_path(path: np.ndarray) -> np.ndarray:
-    """Return a sampled path of shape (N, 2) with every step taken the short way.
+    """Return a sampled path of shape (N, n) with every step taken the short way.
 
     The first sample is kept as it is; each later one is moved by a multiple of 2pi so that it
     differs from its predecessor by less than pi in each joint.
@@ -59,47 +59,48 @@ def unwrap_path(path: np.ndarray) -> np.ndarray:
 
 
 def path_length(path: np.ndarray) -> float:
-    """Return the paper's path length of an (N, 2) path, in radians.
+    """Return the paper's path length of an (N, n) path, in radians.
 
-    The sum over segments of ``|dtheta1| + |dtheta2|``, each difference the short way round.
-    This equals OMPL's distance in a compound of two SO2 spaces with unit weights.
+    The sum over segments of ``sum_k |dtheta_k|``, each difference the short way round.
+    This equals OMPL's distance in a compound of n SO2 spaces with unit weights.
     """
     qs = check_configs(path)
     return float(torus_distance(qs[:-1], qs[1:]).sum())
 
 
 def euclidean_length(path: np.ndarray) -> float:
-    """Return the Euclidean length on the flat torus of an (N, 2) path, in radians."""
+    """Return the Euclidean length on the flat torus of an (N, n) path, in radians."""
     qs = check_configs(path)
     return float(np.linalg.norm(short_difference(qs[:-1], qs[1:]), axis=-1).sum())
 
 
 def straight_displacements(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Return the four straight C-space motions from ``a`` to ``b`` across the wrap.
+    """Return the ``2^n`` straight C-space motions from ``a`` to ``b`` across the wrap.
 
     On the torus each joint can turn to ``b`` either the short way or the long way round, so
-    four straight lines join two configurations (the paper's "four such paths"). Each is given
-    as a displacement ``d``, so the line runs from ``a`` to ``a + d``.
+    ``2^n`` straight lines join two configurations (for two joints the paper's "four such
+    paths"). Each is given as a displacement ``d``, so the line runs from ``a`` to ``a + d``.
 
     Parameters
     ----------
-    a, b : array_like, shape (2,)
+    a, b : array_like, shape (n,)
 
     Returns
     -------
-    ndarray, shape (4, 2)
+    ndarray, shape (2^n, n)
         The displacements, shortest first in the paper's metric (ties by Euclidean length).
-        Row 0 is the short way in both joints.
+        Row 0 is the short way in every joint.
     """
     short = short_difference(check_config(a), check_config(b))
     long = short - np.where(short >= 0, TWO_PI, -TWO_PI)
-    cand = np.array([[d1, d2] for d1 in (short[0], long[0]) for d2 in (short[1], long[1])])
+    choices = np.array(np.meshgrid(*[[0, 1]] * len(short), indexing="ij")).reshape(len(short), -1).T
+    cand = np.where(choices == 0, short, long)
     order = np.lexsort((np.linalg.norm(cand, axis=1), np.abs(cand).sum(axis=1)))
     return cand[order]
 
 
 def wrapped_polyline(path: np.ndarray) -> np.ndarray:
-    """Return an unwrapped path drawn in the square ``[0, 2pi]^2``, broken at the edges.
+    """Return an unwrapped path drawn in the square ``[0, 2pi]^n``, broken at the edges.
 
     Where the path crosses an edge of the square, the crossing point ends the line on that
     edge, a row of NaN breaks it, and the crossing point on the opposite edge starts it again;
@@ -108,12 +109,13 @@ def wrapped_polyline(path: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    path : array_like, shape (N, 2)
-        Unwrapped configurations, radians; consecutive samples less than 2pi apart.
+    path : array_like, shape (N, n)
+        Unwrapped configurations, radians; consecutive samples less than 2pi apart. The
+        figures pass the two angles they draw.
 
     Returns
     -------
-    ndarray, shape (M, 2)
+    ndarray, shape (M, n)
     """
     qs = check_configs(path)
     if len(qs) == 1:
@@ -123,8 +125,8 @@ def wrapped_polyline(path: np.ndarray) -> np.ndarray:
     ka, kb = np.floor(a / TWO_PI), np.floor(qs[1:] / TWO_PI)
     line = np.maximum(ka, kb) * TWO_PI
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(ka != kb, (line - a) / d, np.inf)  # (N - 1, 2)
-    seg = np.concatenate([np.arange(len(qs)), np.repeat(np.arange(len(a)), 2)])
+        s = np.where(ka != kb, (line - a) / d, np.inf)  # (N - 1, n)
+    seg = np.concatenate([np.arange(len(qs)), np.repeat(np.arange(len(a)), qs.shape[1])])
     par = np.concatenate([np.zeros(len(qs)), s.ravel()])
     keep = np.isfinite(par)
     seg, par = seg[keep], par[keep]
@@ -137,7 +139,8 @@ def wrapped_polyline(path: np.ndarray) -> np.ndarray:
     starts = pts[:-1] - cell
     breaks = np.flatnonzero(np.any(cell[1:] != cell[:-1], axis=1)) + 1
     ends = pts[breaks] - cell[breaks - 1]
-    nan = np.full((len(breaks), 2), np.nan)
-    pieces = np.insert(starts, np.repeat(breaks, 2), np.stack([ends, nan], 1).reshape(-1, 2),
+    dims = qs.shape[1]
+    nan = np.full((len(breaks), dims), np.nan)
+    pieces = np.insert(starts, np.repeat(breaks, 2), np.stack([ends, nan], 1).reshape(-1, dims),
                        axis=0)
     return np.concatenate([pieces, (pts[-1] - cell[-1])[None]])

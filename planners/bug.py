@@ -43,7 +43,7 @@ import numpy as np
 from cspace_assist.collision import (
     CONTACT_MARGIN,
     link_clearances,
-    motion_bounds,
+    motion_coefficients,
     motion_reach,
     segments_are_free,
 )
@@ -157,13 +157,14 @@ class SceneSensor:
         midpoint read when the ends leave a gap; the unsure moves before the first certified
         one get the full check in one batch.
         """
-        arm = self.scene.arm
+        (c11, c12), (_, c22) = motion_coefficients(self.scene.arm).tolist()
         here, points = tuple(p.tolist()), list(map(tuple, candidates.tolist()))
         self._read([here, *points])
         (px, py), cp = here, self._clearance[here]
         certified, unsure = len(points), []
         for i, (qx, qy) in enumerate(points):
-            bounds = motion_bounds(arm, qx - px, qy - py)
+            d1, d2 = abs(qx - px), abs(qy - py)
+            bounds = (c11 * d1, c12 * d1 + c22 * d2)  # motion_bounds, in scalar arithmetic
             rb = _reach(self._clearance[(qx, qy)], bounds)
             if rb < _MIN_REACH:
                 continue

@@ -65,7 +65,7 @@ def test_no_path_scene_says_so(tmp_path):
 
 BOWTIE = [[[1, 1], [1.5, 1.5], [1.5, 1], [1, 1.5], [1, 1]]]
 BAD_SCENES = {
-    "format": ({"format": "nope"}, "format: unknown format 'nope'"),
+    "format": ({"format": "nope"}, 'format: unknown format "nope"'),
     "missing": ({"start": None}, "start: missing"),
     "not-object": ({"arm": [1, 2]}, "arm: must be an object"),
     "polygon": ({"obstacles": [{"type": "Polygon", "coordinates": BOWTIE}]},

@@ -76,7 +76,7 @@ def test_target_given_in_work_space_is_solved_with_its_elbow():
 
 
 BAD = [
-    (edited(format="cspace-assist/scene@9"), "format", "unknown format 'cspace-assist/scene@9'"),
+    (edited(format="cspace-assist/scene@9"), "format", 'unknown format "cspace-assist/scene@9"'),
     (edited(format=KeyError), "format", "missing"),
     (edited(arm__l1=KeyError), "arm.l1", "missing"),
     (edited(start=KeyError), "start", "missing"),

@@ -63,7 +63,19 @@ def test_the_four_straight_lines_end_at_the_target():
 
 def test_bad_path_shape():
     with pytest.raises(InputError, match="shape"):
-        path_length(np.zeros((4, 3)))
+        path_length(np.zeros((4, 0)))
+    with pytest.raises(InputError, match="shape"):
+        path_length(np.zeros((4, 3, 2)))
+
+
+def test_three_joint_lengths_and_the_eight_straight_ways():
+    path = np.array([[0.0, 0.0, 0.0], [0.1, -0.2, 6.2], [0.3, -0.2, 6.0]])
+    short_third = 6.2 - 2 * np.pi  # the third joint goes the short way round
+    assert path_length(path) == pytest.approx(0.1 + 0.2 + abs(short_third) + 0.2 + 0.2)
+    d = straight_displacements([0.1, 0.2, 0.3], [1.0, 5.0, 0.2])
+    assert d.shape == (8, 3) and len({tuple(np.round(r, 9)) for r in d}) == 8
+    np.testing.assert_allclose(wrap(np.array([0.1, 0.2, 0.3]) + d),
+                               np.broadcast_to([1.0, 5.0, 0.2], (8, 3)), atol=1e-9)
 
 
 def wrapped_pieces(path):
