@@ -71,7 +71,8 @@ def main() -> None:
             times, lengths, successes, false_valid = [], [], 0, 0
             for seed in range(args.runs):
                 options = {"motion_check": motion} if motion != "-" else {}
-                result = plan(scene, name, seed=seed, time_limit=args.time_limit, **options)
+                result = plan(scene, name, **PLANNERS[name].pick(
+                    seed=seed, time_limit=args.time_limit, **options))
                 times.append(1000 * result.planning_time)
                 if result.valid and not dense_free(scene, result.path):
                     false_valid += 1

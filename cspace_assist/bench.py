@@ -57,9 +57,12 @@ from .scene_io import scene_from_json, scene_to_dict
 from .torus import euclidean_length, path_length, torus_distance
 
 __all__ = [
+    "ALWAYS",
     "BUILTIN_SUITES",
     "MAX_SUITE_FILES",
+    "NOT_APPLICABLE",
     "REACH_TOLERANCE",
+    "REFERENCE",
     "SCORING",
     "Settings",
     "Task",
@@ -79,6 +82,12 @@ __all__ = [
 _SUITES = resources.files("cspace_assist") / "suites"
 BUILTIN_SUITES: tuple[str, ...] = ("default",)
 SIMULATED = ("simulated-cspace", "simulated-wspace")
+#: The method every ratio is taken against, and the planners every bench runs besides those
+#: asked for (all read from the planner registry, `planners.PLANNERS`).
+REFERENCE = "optimal"
+ALWAYS = ("bug1",)
+#: The status of a method that cannot run on a task's arm: shown, never counted as a failure.
+NOT_APPLICABLE = "not_applicable"
 #: Most scene files read from a suite folder.
 MAX_SUITE_FILES = 1000
 #: A recording reaches the target, and starts at the task's start, within this distance in
@@ -144,9 +153,10 @@ def _distinct_labels(tasks: list[Task]) -> list[Task]:
 class Settings:
     """What the bench runs.
 
-    OMPL planners, runs of each, their time limit (s) and how they check motions (see
-    `planners.plan`), whether to run the simulated operators (and how many runs of each), and
-    the map resolution of the optimum and of Bug1.
+    Planners besides the reference and Bug1 (any names of `planners.PLANNERS`), runs of each
+    seeded one, their time limit (s) and how OMPL checks motions (see `planners.plan`),
+    whether to run the simulated operators (and how many runs of each), and the map resolution
+    of the optimum and of Bug1 (None: 512 for two links, 64 for three).
     """
 
     planners: tuple[str, ...] = ("rrt", "rrtconnect", "prm")
@@ -155,7 +165,7 @@ class Settings:
     motion_check: str = "certified"
     simulated: bool = True
     simulated_runs: int = 3
-    resolution: int = 512
+    resolution: int | None = None
 
 
 def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
@@ -258,12 +268,22 @@ def _record(task: Task, method: str, kind: str, *, seed: int | None, status: str
     }
 
 
+def _not_applicable(task: Task, method: str, kind: str, why: str) -> dict[str, Any]:
+    """Return the record of a method that cannot run on the task's arm (not a failure)."""
+    record = _record(task, method, kind, seed=None, status=NOT_APPLICABLE, valid=False,
+                     path=None)
+    record["outcome"] = f"not applicable: {why}"
+    return record
+
+
 def _score(records: list[dict[str, Any]]) -> None:
     """Set each record's ``success`` and ``outcome`` by the task's scoring (see `SCORING`)."""
     found = any(r["valid"] and r["status"] == "solved" for r in records)
-    no_path = not found and any(r["method"] == "optimal" and r["status"] == "no_path"
+    no_path = not found and any(r["method"] == REFERENCE and r["status"] == "no_path"
                                 for r in records)
     for r in records:
+        if r["status"] == NOT_APPLICABLE:
+            continue
         if no_path:
             r["success"] = r["status"] == "no_path"
             decided = r["success"] or (r["status"] == "solved" and not r["valid"])
@@ -288,7 +308,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
     paths : dict
         A path (N, 2) per method, for the pictures: its first certified one.
     """
-    from planners import plan
+    from planners import PLANNERS, plan
 
     from .simulated import cspace_operator, wspace_operator
 
@@ -299,17 +319,25 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
         if record["valid"] and record["status"] == "solved" and method not in paths:
             paths[method] = path
 
-    runs = [("optimal", "reference", None), ("bug1", "planner", None)]
-    runs += [(name, "planner", seed) for name in settings.planners
-             for seed in range(settings.runs)]
-    for name, kind, seed in runs:
-        result = plan(scene, name, seed=seed or 0, time_limit=settings.time_limit,
-                      resolution=settings.resolution, motion_check=settings.motion_check)
-        checks = None if kind == "reference" else result.validity_checks
-        keep(name, _record(task, name, kind, seed=seed, status=result.status,
-                           valid=result.valid, path=result.path,
-                           planning_time_s=result.planning_time, checks=checks), result.path)
-    if settings.simulated:
+    common = {"time_limit": settings.time_limit, "resolution": settings.resolution,
+              "motion_check": settings.motion_check}
+    for name in (REFERENCE, *ALWAYS, *(n for n in settings.planners if n not in ALWAYS)):
+        planner = PLANNERS[name]
+        kind = "reference" if name == REFERENCE else "planner"
+        if not planner.takes(scene.arm.dof):
+            records.append(_not_applicable(task, name, kind,
+                                           f"plans for {planner.arms()} arms only"))
+            continue
+        for seed in range(settings.runs) if "seed" in planner.options else [None]:
+            options = planner.pick(**common, **({} if seed is None else {"seed": seed}))
+            result = plan(scene, name, **options)
+            checks = None if kind == "reference" else result.validity_checks
+            keep(name, _record(task, name, kind, seed=seed, status=result.status,
+                               valid=result.valid, path=result.path,
+                               planning_time_s=result.planning_time, checks=checks), result.path)
+    for name in SIMULATED if settings.simulated and scene.arm.dof != 2 else ():
+        records.append(_not_applicable(task, name, "simulated", "operates two-link arms only"))
+    if settings.simulated and scene.arm.dof == 2:
         for name, operator in zip(SIMULATED, (cspace_operator, wspace_operator), strict=True):
             for seed in range(settings.simulated_runs):
                 session = operator(scene, seed)
@@ -328,7 +356,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                            path=rec.theta, duration_s=metrics["duration_s"],
                            refused=rec.metrics.get("moves_refused")), rec.theta)
     _score(records)
-    optimum = next((r["path_length"] for r in records if r["method"] == "optimal"
+    optimum = next((r["path_length"] for r in records if r["method"] == REFERENCE
                     and r["status"] == "solved" and r["success"]), math.nan)
     for r in records:
         solved = r["success"] and r["status"] == "solved"
@@ -377,11 +405,14 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
 def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     """Per method: runs, undecided runs, success rate and the median over tasks of its ratio.
 
-    The success rate is over all runs (see `SCORING`); undecided runs count as not successes.
+    The success rate is over all runs that could run (see `SCORING`); undecided runs count as
+    not successes; methods not applicable to a task's arm are left out there.
     """
     out: dict[str, dict[str, float]] = {}
     for method in dict.fromkeys(r["method"] for r in records):
-        mine = [r for r in records if r["method"] == method]
+        mine = [r for r in records if r["method"] == method and r["status"] != NOT_APPLICABLE]
+        if not mine:
+            continue
         per_task = []
         for task in dict.fromkeys(r["task_id"] for r in mine):
             ratios = [r["ratio_to_optimum"] for r in mine

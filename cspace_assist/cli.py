@@ -25,7 +25,7 @@ from rich.table import Table
 
 from . import __version__
 from .arm import Arm, tip_from_config
-from .cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace
+from .cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
 from .errors import CspaceAssistError, SceneError
 from .fileio import atomic_write_bytes, writable_folder_problem
 from .random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
@@ -248,13 +248,28 @@ def cspace(
     console.print(f"wrote {out}")
 
 
+def _wide() -> Console:
+    """Return the console for wide tables: the terminal, or 160 columns when not a terminal."""
+    if sys.stdout.isatty():
+        return console
+    return Console(highlight=False, width=160, markup=False)
+
+
+def _flag(option: str) -> str:
+    """Return the command line's spelling of an option: ``time_limit`` -> ``--time-limit``."""
+    return "--" + option.replace("_", "-")
+
+
 def _print_planners() -> None:
     from planners import EXCLUDED_PLANNERS, PLANNERS
 
-    table = Table("planner", "what it is", title="Planners (--planner NAME)", highlight=False)
-    for name, text in PLANNERS.items():
-        table.add_row(name, text)
-    console.print(table)
+    table = Table("planner", "family", "arms", "options (default)", "what it is",
+                  title="Planners (--planner NAME)", highlight=False)
+    for name, record in PLANNERS.items():
+        options = ", ".join(f"{_flag(o.name)} ({'auto' if o.default is None else o.default})"
+                            for o in record.options.values())
+        table.add_row(name, record.family, record.arms(), options or "-", record.description)
+    _wide().print(table)
     console.print("Left out: " + "; ".join(f"{k} ({v})" for k, v in EXCLUDED_PLANNERS.items()))
 
 
@@ -265,22 +280,26 @@ def plan_command(
                                          help="A planner name, or 'list' to list them.")],
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Where to write the path: FILE.json or FILE.csv.")] = None,
-    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED,
-                                      help="Seed of the sampling planners.")] = 0,
-    time_limit: Annotated[float, typer.Option(min=0.001, max=3600.0,
-                                              help="Seconds for the planner.")] = 1.0,
-    simplify: Annotated[bool, typer.Option(help="Simplify OMPL paths.")] = True,
-    motion_check: MotionCheckOption = "certified",
-    resolution: Annotated[int, typer.Option(min=16, max=MAX_RESOLUTION,
-                                            help="Map resolution of the optimum and Bug1's "
-                                                 "step 2pi/N.")] = DEFAULT_RESOLUTION,
+    seed: Annotated[int | None, typer.Option(
+        min=0, max=MAX_SEED, help="Seed of the sampling planners (default 0).")] = None,
+    time_limit: Annotated[float | None, typer.Option(
+        min=0.001, max=3600.0, help="Seconds for the planner (default 1).")] = None,
+    simplify: Annotated[bool | None, typer.Option(
+        "--simplify/--no-simplify", help="Simplify OMPL paths (default: simplify).")] = None,
+    motion_check: Annotated[Literal["certified", "sampled"] | None, typer.Option(
+        help="How OMPL checks motions while it plans: certified (the default), or sampled as "
+             "OMPL does (the path is certified afterwards either way).")] = None,
+    resolution: Annotated[int | None, typer.Option(
+        min=16, max=MAX_RESOLUTION, help="Map resolution of the optimum and Bug1's step 2pi/N "
+                                         "(default 512 for two links, 64 for three).")] = None,
     plot: Annotated[Path | None, typer.Option(
         help="Also draw the path over W-space and C-space into FILE.png.")] = None,
 ) -> None:
     """Run one planner on a scene's task, print a summary and export the path.
 
-    Exit 0 when solved with a certified path, 1 when there is no path or the path fails the
-    certified check (then nothing is written), 2 for bad input.
+    Each planner takes only its own options (`--planner list` shows them); giving another is
+    an error. Exit 0 when solved with a certified path, 1 when there is no path or the path
+    fails the certified check (then nothing is written), 2 for bad input.
     """
     from planners import PLANNERS, plan
 
@@ -299,14 +318,21 @@ def plan_command(
     _check_out(out, "--out", scene)
     if plot is not None:
         _check_out(plot, "--plot", scene)
+    record = PLANNERS[planner]
+    values = {"seed": seed, "time_limit": time_limit, "simplify": simplify,
+              "motion_check": motion_check, "resolution": resolution}
+    given = {name: value for name, value in values.items() if value is not None}
+    for name in given:
+        if name not in record.options:
+            takes = ", ".join(map(_flag, record.options)) or "none"
+            _fail(f"{_flag(name)}: {planner} takes no such option (its options: {takes})")
 
     from .path_io import write_path
     from .torus import path_length
 
     with user_errors():
         loaded = load_scene(scene)
-        result = plan(loaded, planner, seed=seed, time_limit=time_limit, simplify=simplify,
-                      resolution=resolution, motion_check=motion_check)
+        result = plan(loaded, planner, **given)
     if not result.succeeded:
         console.print(result.summary().replace(", NOT valid", ""))
         console.print(f"{_why_no_path(loaded, result, resolution)}; nothing written")
@@ -328,13 +354,15 @@ def plan_command(
         console.print(f"wrote {plot}")
 
 
-def _why_no_path(scene: Scene, result: object, resolution: int) -> str:
+def _why_no_path(scene: Scene, result: object, resolution: int | None) -> str:
     """Say why a plan gave no certified path; a coarse map's "no path" is checked finer."""
-    finer = DEFAULT_RESOLUTION
+    finer = default_resolution(scene.arm.dof)
     if result.status == "no_path":
-        if resolution < finer and compute_cspace(scene, finer).path_exists:
-            return (f"no path at resolution {resolution}, but the {DEFAULT_RESOLUTION} x "
-                    f"{DEFAULT_RESOLUTION} map has one: the resolution is too coarse to decide")
+        if resolution is not None and resolution < finer and compute_cspace(
+                scene, finer).path_exists:
+            size = " x ".join([str(finer)] * scene.arm.dof)
+            return (f"no path at resolution {resolution}, but the {size} map has one: the "
+                    "resolution is too coarse to decide")
         return "no path exists"
     return {"timeout": "no path found in time", "failed": "the planner failed"}.get(
         result.status, "the path failed the certified check")
@@ -451,11 +479,13 @@ def _fmt(value: float, digits: int = 3) -> str:
 
 
 def _bench_table(records: list[dict], settings: Settings) -> Table:
-    from .bench import SCORING
+    from .bench import NOT_APPLICABLE, SCORING
 
-    caption = (f"OMPL planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
+    n = settings.resolution
+    cells = f"{n} x {n} map" if n else "512 x 512 map (64^3 for three links)"
+    caption = (f"Sampling planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
                f"{settings.motion_check} motion checks; optimum and Bug1: "
-               f"{settings.resolution} x {settings.resolution} map. {SCORING[0].upper()}"
+               f"{cells}. {SCORING[0].upper()}"
                f"{SCORING[1:]}. Planning: the planner's time; motion: the operator's time. "
                "Checks: collision queries (the optimum reads its map instead).")
     table = Table("task", "method", "success", "length (rad)", "ratio", "euclidean",
@@ -465,13 +495,17 @@ def _bench_table(records: list[dict], settings: Settings) -> Table:
     for task in dict.fromkeys(r["task_id"] for r in records):
         for method in dict.fromkeys(r["method"] for r in records if r["task_id"] == task):
             mine = [r for r in records if r["task_id"] == task and r["method"] == method]
+            label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
+            if mine[0]["status"] == NOT_APPLICABLE:
+                table.add_row(mine[0]["task"], label, mine[0]["outcome"].replace(
+                    "not applicable", "n/a"), *["-"] * 7)
+                continue
             good = [r for r in mine if r["success"]]
             invalid = sum(1 for r in mine if r["status"] == "solved" and not r["valid"])
             undecided = sum(1 for r in mine if r["outcome"] == "undecided")
             notes = [f"{invalid} invalid"] * bool(invalid) + [f"{undecided} undecided"] * bool(
                 undecided)
             success = f"{len(good)}/{len(mine)}" + (f" ({', '.join(notes)})" if notes else "")
-            label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
             table.add_row(mine[0]["task"], label, success,
                           *(_fmt(_median([r[key] for r in good]), digits) for key, digits in (
                               ("path_length", 3), ("ratio_to_optimum", 2),
@@ -488,8 +522,9 @@ def bench(
                                             "files.")] = "default",
     operator: Annotated[list[Path] | None, typer.Option(
         help="An operator recording (path JSON); repeat for more.")] = None,
-    planners: Annotated[str, typer.Option(help="OMPL planners, comma-separated; Bug1 and the "
-                                               "optimum always run.")] = "rrt,rrtconnect,prm",
+    planners: Annotated[str, typer.Option(help="Planners, comma-separated (see `plan --planner "
+                                               "list`); Bug1 and the optimum always run.")]
+    = "rrt,rrtconnect,prm",
     runs: Annotated[int, typer.Option(min=1, max=1000,
                                       help="Runs of each OMPL planner (seeds 0..K-1).")] = 5,
     time_limit: Annotated[float, typer.Option(min=0.01, max=3600.0,
@@ -510,7 +545,7 @@ def bench(
     """
     from rich.progress import Progress
 
-    from planners import OMPL_PLANNERS
+    from planners import PLANNERS
 
     from .bench import (
         Settings,
@@ -524,10 +559,9 @@ def bench(
     )
 
     names = tuple(dict.fromkeys(n.strip() for n in planners.split(",") if n.strip()))
-    unknown = [n for n in names if n not in OMPL_PLANNERS]
+    unknown = [n for n in names if n not in PLANNERS]
     if unknown:
-        _fail(f"--planners: unknown {', '.join(unknown)} (OMPL planners: "
-              f"{', '.join(OMPL_PLANNERS)})")
+        _fail(f"--planners: unknown {', '.join(unknown)} (planners: {', '.join(PLANNERS)})")
     problem = out_folder_problem(out)
     if problem:
         _fail(f"--out {out}: {problem}")
@@ -547,8 +581,7 @@ def bench(
         records, paths = run_bench(tasks, settings, workers=workers,
                                    progress=lambda name: progress.advance(bar))
     total = time.perf_counter() - began
-    # The tables are wide: give them room when the output is not a terminal.
-    wide = console if sys.stdout.isatty() else Console(highlight=False, width=160, markup=False)
+    wide = _wide()
     wide.print(_bench_table(records, settings))
     summary = Table("method", "runs", "success", "undecided", "median ratio to the optimum",
                     title="Summary over all tasks")

@@ -46,12 +46,15 @@ from .errors import InputError
 from .scene import Scene
 from .torus import TWO_PI, wrap
 
-__all__ = ["MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap", "cell_centres",
-           "check_resolution", "compute_cspace", "label_on_torus"]
+__all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap",
+           "cell_centres", "check_resolution", "compute_cspace", "default_resolution",
+           "label_on_torus"]
 
 #: The finest map computed, cells per axis: for two joints, and for three.
 MAX_RESOLUTION = 16384
-MAX_RESOLUTION_3D = 512
+MAX_RESOLUTION_3D = 256
+#: The resolution used when none is given: per number of joints.
+DEFAULT_RESOLUTION = {2: 512, 3: 64}
 #: Bytes a map of N x N cells takes per cell with its components and distances (measured:
 #: the bool map, two int64 label maps, the wrapped padding of the distance transform).
 _BYTES_PER_CELL = 48
@@ -95,6 +98,11 @@ def check_resolution(resolution: object, dof: int = 2) -> int:
                          f"{available / 2**30:.1f} GiB of memory is available; use a smaller "
                          "resolution")
     return n
+
+
+def default_resolution(dof: int) -> int:
+    """Return the map resolution used for an arm of ``dof`` joints when none is given."""
+    return DEFAULT_RESOLUTION[dof]
 
 
 def cell_centres(resolution: int) -> np.ndarray:
@@ -414,14 +422,15 @@ def _rasterise(
     return np.repeat(values, np.diff(edges)).reshape(n_rows, n)
 
 
-def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
+def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
     """Compute the exact occupancy map of the scene's C-space.
 
     Parameters
     ----------
     scene : Scene
-    resolution : int
-        ``N``, the number of cells along each joint axis (see `check_resolution`).
+    resolution : int, optional
+        ``N``, the number of cells along each joint axis (see `check_resolution`); 512 for
+        two links and 64 for three when omitted (`default_resolution`).
 
     Returns
     -------
@@ -435,7 +444,8 @@ def compute_cspace(scene: Scene, resolution: int = 512) -> CSpaceMap:
     (64, 64)
     """
     arm = scene.arm
-    n = check_resolution(resolution, arm.dof)
+    n = check_resolution(default_resolution(arm.dof) if resolution is None else resolution,
+                         arm.dof)
     occupied = np.ones((n,) * arm.dof, dtype=bool)
     if scene.obstacles and shapely.dwithin(shapely.Point(0, 0), scene.obstacle_union,
                                            arm.link_radius):

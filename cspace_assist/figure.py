@@ -52,18 +52,11 @@ from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_work
 from .session import OperatorSession
 from .torus import unwrap_path, wrap, wrapped_polyline
 
-__all__ = ["AUTOSAVE_EVERY", "KEYS", "PLANNER_KEYS", "IDLE_GAP_S", "OperatorFigure", "TextEntry",
+__all__ = ["AUTOSAVE_EVERY", "IDLE_GAP_S", "OperatorFigure", "TextEntry", "planner_keys",
            "playback_times"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
-#: The keys the figure answers. matplotlib's own key handler is disconnected for this figure,
-#: so no other key acts (``l`` no longer makes an axis logarithmic, ``s`` no dialog opens).
-KEYS = ("c", "j", "t", "a", "u", "r", "e", "s", "o", "m", "x", "n", "enter", "escape", "q",
-        "1", "2", "3", "4")
-#: The planner keys, each planner's name and its colour in both panes.
-PLANNER_KEYS = {"1": ("bug1", "#ff7f0e"), "2": ("rrtconnect", "#9467bd"),
-                "3": ("prm", "#8c564b"), "4": ("optimal", "#17becf")}
 #: Replay with skip-idle plays a pause longer than this (seconds) as this long.
 IDLE_GAP_S = 1.0
 #: Updates made for one pointer event while dragging: the arm keeps up with a moving pointer,
@@ -71,6 +64,13 @@ IDLE_GAP_S = 1.0
 _UPDATES_PER_EVENT = 8
 _TOOLS = {"s": "sketch", "o": "polygon", "m": "edit"}
 _MODES = {"c": "cspace", "j": "joint", "t": "tip"}
+
+
+def planner_keys() -> dict[str, tuple[str, str]]:
+    """Return the planner keys of the figure: key -> (planner, colour), from the registry."""
+    from planners import PLANNERS
+
+    return {p.key: (p.name, p.colour or "#9467bd") for p in PLANNERS.values() if p.key}
 
 
 def playback_times(t: np.ndarray, skip_idle: bool = True) -> np.ndarray:
@@ -399,8 +399,8 @@ class OperatorFigure:
                 self.delete_obstacle(index)
         elif key == "n":
             self.random_scene()
-        elif key in PLANNER_KEYS:
-            self.run_planner(*PLANNER_KEYS[key])
+        elif key in planner_keys():
+            self.run_planner(*planner_keys()[key])
 
     # -- actions ------------------------------------------------------------------------------
 
@@ -565,10 +565,11 @@ class OperatorFigure:
         Each planner's path is drawn in its own colour and named with its length in the
         legend; running a planner again replaces its own path only.
         """
-        from planners import plan
+        from planners import PLANNERS, plan
 
         scene = self.session.scene.starting_at(self.session.config)
-        result = plan(scene, name, seed=0, time_limit=2.0, resolution=self.cmap.resolution)
+        options = PLANNERS[name].pick(seed=0, time_limit=2.0, resolution=self.cmap.resolution)
+        result = plan(scene, name, **options)
         self._overlays = [o for o in self._overlays if not o[0].startswith(f"{name}:")]
         if result.succeeded:
             label = f"{name}: {result.path_length:.2f} rad"

@@ -1,11 +1,14 @@
-"""Motion planners that the operator is compared with, behind one interface.
+"""Motion planners that the operator is compared with, behind one registry and one interface.
 
-``plan(scene, name, ...)`` runs any of them and returns a `PlanResult`:
+``plan(scene, name, **options)`` runs any planner of `PLANNERS` and returns a `PlanResult`:
 
-- ``bug1``: Lumelsky and Stepanov's sensor-based Bug1 for a point on the C-space torus;
+- ``bug1``: Lumelsky and Stepanov's sensor-based Bug1 for a point on the C-space torus (two-link
+  arms);
 - ``optimal`` (the paper's metric) and ``optimal-euclidean``: the shortest path on the map;
 - ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`.
 
+Every planner is one record of `planners.registry`, registered here, in one place; a planner
+registered from anywhere else (`register`) is planned, listed and benched the same way.
 Every path is certified with `cspace_assist.collision.path_is_free` before it is called valid;
 OMPL's planners also certify each motion as they plan, unless asked to sample it as OMPL does.
 No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
@@ -13,7 +16,7 @@ No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -25,20 +28,26 @@ from cspace_assist.torus import path_length, short_difference, unwrap_path
 from .bug import bug1
 from .grid_optimum import optimal
 from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
+from .registry import FAMILIES, PLANNERS, Option, Planner, register, unregister
 from .result import STATUSES, PlanResult, finish
 
 __all__ = [
     "EXCLUDED_PLANNERS",
+    "FAMILIES",
     "MAX_SEED",
     "MAX_TIME_LIMIT_S",
     "MOTION_CHECKS",
     "OMPL_PLANNERS",
     "PLANNERS",
     "STATUSES",
+    "Option",
     "PlanResult",
+    "Planner",
     "bug1",
     "optimal",
     "plan",
+    "register",
+    "unregister",
 ]
 
 MotionCheck = Literal["certified", "sampled"]
@@ -49,13 +58,6 @@ MAX_SEED = 2**31 - 2
 #: How OMPL may check motions while it plans (see `plan`).
 MOTION_CHECKS: tuple[MotionCheck, ...] = ("certified", "sampled")
 
-#: Every planner name `plan` takes, with a one-line description.
-PLANNERS: dict[str, str] = {
-    "bug1": "Bug1 on the torus, sensing only near its current configuration",
-    "optimal": "shortest path on the C-space map in the paper's metric (the reference)",
-    "optimal-euclidean": "shortest path on the C-space map in the Euclidean metric",
-    **{name: f"OMPL {cls}" for name, cls in OMPL_PLANNERS.items()},
-}
 
 
 def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
@@ -99,9 +101,54 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
     return finish(scene, name, "solved", raw, elapsed, checks, seed, **details)
 
 
-def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
-         simplify: bool = True, resolution: int = 512,
-         motion_check: MotionCheck = "certified") -> PlanResult:
+SEED = Option("seed", int, 0, "seed of the sampling planner; the same seed, the same run",
+              low=0, high=MAX_SEED)
+TIME_LIMIT = Option("time_limit", float, 1.0, "seconds the planner may take", low=0.0,
+                    high=MAX_TIME_LIMIT_S, low_open=True)
+RESOLUTION = Option("resolution", int, None, "cells of the map along each joint axis (512 for "
+                    "two links, 64 for three by default)", low=4, high=16384)
+SIMPLIFY = Option("simplify", bool, True, "simplify OMPL's path (shortcuts, certified)")
+MOTION_CHECK = Option("motion_check", str, "certified", "how OMPL checks a motion while it "
+                      "plans: certified, or sampled as OMPL does", choices=MOTION_CHECKS)
+
+
+def _options(*options: Option) -> dict[str, Option]:
+    return {o.name: o for o in options}
+
+
+def _bug1(scene: Scene, resolution: int | None, time_limit: float) -> PlanResult:
+    return bug1(scene, resolution=resolution or 512, time_limit=time_limit)
+
+
+def _optimal(metric: str) -> Any:
+    def run(scene: Scene, resolution: int | None) -> PlanResult:
+        return optimal(scene, resolution=resolution, metric=metric)
+    return run
+
+
+def _sampling(name: str) -> Any:
+    def run(scene: Scene, seed: int, time_limit: float, simplify: bool,
+            motion_check: MotionCheck) -> PlanResult:
+        return _ompl(scene, name, seed, time_limit, simplify, motion_check)
+    return run
+
+
+register(Planner("bug1", "sensor-based", "Bug1 on the torus, sensing only near its current "
+                 "configuration", (2,), _options(RESOLUTION, TIME_LIMIT), _bug1, key="1",
+                 colour="#ff7f0e"))
+register(Planner("optimal", "reference", "shortest path on the C-space map in the paper's "
+                 "metric (the reference)", (2, 3), _options(RESOLUTION), _optimal("l1"),
+                 key="4", colour="#17becf"))
+register(Planner("optimal-euclidean", "reference", "shortest path on the C-space map in the "
+                 "Euclidean metric", (2, 3), _options(RESOLUTION), _optimal("euclidean")))
+for _name, _cls in OMPL_PLANNERS.items():
+    _keys = {"rrtconnect": ("2", "#9467bd"), "prm": ("3", "#8c564b")}.get(_name, (None, None))
+    register(Planner(_name, "sampling", f"OMPL {_cls}", (2, 3),
+                     _options(SEED, TIME_LIMIT, SIMPLIFY, MOTION_CHECK), _sampling(_name),
+                     *_keys))
+
+
+def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
     """Run the planner ``name`` on the scene's task.
 
     Parameters
@@ -109,37 +156,28 @@ def plan(scene: Scene, name: str, *, seed: int = 0, time_limit: float = 1.0,
     scene : Scene
     name : str
         A key of `PLANNERS`.
-    seed : int
-        For the sampling planners; Bug1 and the optimum are deterministic.
-    time_limit : float
-        Seconds; bounds every planner.
-    simplify : bool
-        Simplify OMPL paths (raw and simplified lengths are both in ``details``).
-    resolution : int
-        Map resolution of the optimum, and Bug1's step ``2 pi / resolution``.
-    motion_check : {"certified", "sampled"}
-        How OMPL checks a motion while it plans: with the certified segment check, or with
-        OMPL's own, which samples it (so that a path may graze an obstacle between samples and
-        then fail the certified check that every path gets afterwards).
+    **options
+        The planner's options (``PLANNERS[name].options``): for the OMPL planners ``seed``,
+        ``time_limit`` (s), ``simplify`` and ``motion_check`` ("certified", or "sampled" as
+        OMPL samples a motion, so that a path may graze an obstacle between samples and then
+        fail the certified check that every path gets afterwards); for Bug1 ``resolution``
+        (its step is ``2 pi / resolution``) and ``time_limit``; for the optimum ``resolution``.
 
     Raises
     ------
     InputError
-        For an unknown planner name or a bad setting.
+        For an unknown planner, an arm the planner does not take ("bug1 plans for two-link
+        arms only"), an option it does not take (named) or a bad value.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> plan(load_scene("open"), "optimal", resolution=64).status
+    'solved'
     """
-    if name not in PLANNERS:
+    record = PLANNERS.get(name)
+    if record is None:
         raise InputError(f"unknown planner {name!r}; the planners are: {', '.join(PLANNERS)}")
-    if not 0 <= seed <= MAX_SEED:
-        raise InputError(f"seed must be from 0 to {MAX_SEED}, got {seed}")
-    if not 0 < time_limit <= MAX_TIME_LIMIT_S:
-        raise InputError(f"time limit must be more than 0 and at most {MAX_TIME_LIMIT_S:g} s, "
-                         f"got {time_limit}")
-    if motion_check not in MOTION_CHECKS:
-        raise InputError(f"motion check must be one of {', '.join(MOTION_CHECKS)}, "
-                         f"got {motion_check!r}")
-    if name == "bug1":
-        return bug1(scene, resolution=resolution, time_limit=time_limit)
-    if name in ("optimal", "optimal-euclidean"):
-        metric = "l1" if name == "optimal" else "euclidean"
-        return optimal(scene, resolution=resolution, metric=metric)
-    return _ompl(scene, name, seed, time_limit, simplify, motion_check)
+    if not record.takes(scene.arm.dof):
+        raise InputError(f"{name} plans for {record.arms()} arms only")
+    return record.run(scene, **record.check_options(options))

@@ -1,10 +1,11 @@
-"""The optimal reference: the shortest collision-free path on the C-space map of the torus.
+"""The optimal reference: the shortest collision-free path on the C-space map of the torus T^n.
 
-In the paper's metric (``|dtheta1| + |dtheta2|``) moves between side-neighbouring cells are
-exact: a diagonal move costs as much as two side moves, so a breadth-first search over the free
-cells (4 neighbours, glued across the edges) finds a shortest path at the map's resolution. In
-the Euclidean metric, Dijkstra's algorithm runs over 8 neighbours (side moves ``h``, diagonal
-``h sqrt 2``), which overestimates a straight diagonal course by at most 8.2%.
+In the paper's metric (``sum_k |dtheta_k|``) moves between face-neighbouring cells are exact: a
+diagonal move costs as much as its side moves, so a breadth-first search over the free cells
+(2n neighbours, glued across the faces) finds a shortest path at the map's resolution. In the
+Euclidean metric, Dijkstra's algorithm runs over all ``3^n - 1`` neighbours (a move across k
+axes costs ``h sqrt k``), which overestimates a straight diagonal course by at most 8.2% in
+2-D.
 
 The path joins cell centres; the start and the target are linked to the nearest free cell
 round their own. It is then certified with the segment check. A free cell centre does not prove
@@ -19,6 +20,7 @@ blocked as ``blocked_cells``.
 
 from __future__ import annotations
 
+import itertools
 import time
 from typing import Literal
 
@@ -37,54 +39,68 @@ from .result import PlanResult, finish
 __all__ = ["certified_path_on_map", "corridor", "grow", "optimal", "shortest_path_on_map"]
 
 Metric = Literal["l1", "euclidean"]
-_SIDES = ((0, 1), (1, 0))
-_DIAGONALS = ((1, 1), (1, -1))
+
+
+def _steps(dims: int, metric: Metric) -> list[tuple[tuple[int, ...], float]]:
+    """Return each neighbour step stored once, with its length in cells.
+
+    Face steps first, the last axis first (in 2-D: up, then right); for the Euclidean metric
+    then every diagonal whose first non-zero component is positive (in 2-D: (1, 1), (1, -1)).
+    """
+    sides = [tuple(int(a == axis) for a in range(dims)) for axis in reversed(range(dims))]
+    steps = [(s, 1.0) for s in sides]
+    if metric == "euclidean":
+        for s in itertools.product((1, 0, -1), repeat=dims):
+            nonzero = [v for v in s if v]
+            if len(nonzero) >= 2 and nonzero[0] > 0:
+                steps.append((s, float(np.sqrt(len(nonzero)))))
+    return steps
 
 
 def grow(occupied: np.ndarray, cells: int) -> np.ndarray:
-    """Return the map with every obstacle grown by ``cells`` cells (8 neighbours), on the torus."""
+    """Return the map with every obstacle grown by ``cells`` cells (all neighbours), wrapped."""
     if cells == 0:
         return occupied
     padded = np.pad(occupied, cells, mode="wrap")
-    grown = ndimage.binary_dilation(padded, structure=np.ones((3, 3), bool), iterations=cells)
-    return grown[cells:-cells, cells:-cells]
+    structure = np.ones((3,) * occupied.ndim, bool)
+    grown = ndimage.binary_dilation(padded, structure=structure, iterations=cells)
+    return grown[(slice(cells, -cells),) * occupied.ndim]
 
 
 def _graph(free: np.ndarray, metric: Metric) -> csr_matrix:
-    """Return the neighbour graph of the free cells, nodes numbered ``i * N + j``.
+    """Return the neighbour graph of the free cells, nodes numbered in C order of the cells.
 
-    Each edge is stored once, from a cell to its neighbour up, right (and diagonally for the
-    Euclidean metric); the searches treat the graph as undirected. Built directly in CSR form.
+    Each edge is stored once (`_steps`); the searches treat the graph as undirected. Built
+    directly in CSR form.
     """
-    n = free.shape[0]
-    index = np.arange(n * n).reshape(n, n)
-    steps = [(s, 1.0) for s in _SIDES]
-    if metric == "euclidean":
-        steps += [(s, np.sqrt(2.0)) for s in _DIAGONALS]
+    size = free.size
+    index = np.arange(size).reshape(free.shape)
+    steps = _steps(free.ndim, metric)
     flat = free.ravel()
-    neighbours = np.stack([np.roll(index, (-di, -dj), axis=(0, 1)).ravel()
-                           for (di, dj), _ in steps], axis=1)
+    axes = tuple(range(free.ndim))
+    neighbours = np.stack([np.roll(index, tuple(-v for v in s), axis=axes).ravel()
+                           for s, _ in steps], axis=1)
     mask = flat[:, None] & flat[neighbours]
     weights = np.broadcast_to([w for _, w in steps], mask.shape)[mask]
     indptr = np.concatenate([[0], np.cumsum(mask.sum(axis=1))])
-    return csr_matrix((weights, neighbours[mask], indptr), shape=(n * n, n * n))
+    return csr_matrix((weights, neighbours[mask], indptr), shape=(size, size))
 
 
 def _entry_cell(cmap: CSpaceMap, free: np.ndarray, q: np.ndarray,
                 radius: int = 1) -> int | None:
     """Return the free cell (node index) nearest to ``q`` within ``radius`` cells of its own."""
     n = cmap.resolution
-    i, j = cmap.cell_of(q)
     offsets = np.arange(-radius, radius + 1)
-    rows, cols = (i + offsets) % n, (j + offsets) % n
-    near = free[np.ix_(rows, cols)]
+    axes = [(c + offsets) % n for c in cmap.cell_of(q)]
+    near = free[np.ix_(*axes)]
     if not near.any():
         return None
     centres = cell_centres(n)
-    a, b = np.nonzero(near)
-    gaps = short_difference(q, np.stack([centres[rows[a]], centres[cols[b]]], axis=1))
-    k = int(np.argmin(np.hypot(gaps[:, 0], gaps[:, 1])))
-    return int(rows[a[k]] * n + cols[b[k]])
+    found = np.nonzero(near)
+    cells = np.stack([axis[k] for axis, k in zip(axes, found, strict=True)], axis=1)
+    gaps = short_difference(q, centres[cells])
+    best = cells[int(np.argmin(np.sqrt((gaps**2).sum(axis=1))))]
+    return int(np.ravel_multi_index(tuple(best), free.shape))
 
 
 def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray, *,
@@ -95,23 +111,22 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     Parameters
     ----------
     cmap : CSpaceMap
-    start, target : array_like, shape (2,)
+    start, target : array_like, shape (n,)
         Configurations, radians; each is joined to the nearest free cell within
-        ``entry_radius`` cells of its own (1: its 8 neighbours).
-    free : ndarray of bool, shape (N, N), optional
+        ``entry_radius`` cells of its own (1: its 8 or 26 neighbours).
+    free : ndarray of bool, shape (N,) * n, optional
         The cells the path may use; ``~cmap.occupied`` by default.
     metric : {"l1", "euclidean"}
     entry_radius : int
 
     Returns
     -------
-    ndarray, shape (K, 2) or None
+    ndarray, shape (K, n) or None
         Unwrapped configurations from ``start`` to (a copy of) ``target``, not yet certified;
         None when no path joins them.
     """
     free = ~cmap.occupied if free is None else free
     start, target = np.asarray(start, dtype=float), np.asarray(target, dtype=float)
-    n = cmap.resolution
     source = _entry_cell(cmap, free, start, entry_radius)
     sink = _entry_cell(cmap, free, target, entry_radius)
     if source is None or sink is None:
@@ -127,17 +142,16 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     while nodes[-1] != source:
         nodes.append(int(pred[nodes[-1]]))
     nodes = np.array(nodes[::-1])
-    centres = cell_centres(n)
-    cells = np.stack([centres[nodes // n], centres[nodes % n]], axis=1)
+    cells = cell_centres(cmap.resolution)[np.stack(np.unravel_index(nodes, free.shape), axis=1)]
     path = unwrap_path(np.concatenate([start[None], cells]))
     end = path[-1] + short_difference(path[-1], target)
     return _drop_collinear(np.concatenate([path, end[None]]))
 
 
 def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:
-    """Return the cells within ``width`` cells of a stroke, shape (N, N) bool, on the torus.
+    """Return the cells within ``width`` cells of a stroke, shape (N,) * n bool, on the torus.
 
-    ``stroke`` (K, 2) is a sketched path (unwrapped or not); its segments are sampled every
+    ``stroke`` (K, n) is a sketched path (unwrapped or not); its segments are sampled every
     half cell. A path inside the corridor keeps the stroke's way round the obstacles.
     """
     qs = np.asarray(stroke, dtype=float)
@@ -149,7 +163,7 @@ def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:
         pieces.append(a + np.linspace(0, 1, k + 1)[1:, None] * d)
     cells = cmap.cells_of(np.concatenate(pieces))
     mask = np.zeros_like(cmap.occupied)
-    mask[cells[:, 0], cells[:, 1]] = True
+    mask[tuple(cells.T)] = True
     return grow(mask, width)
 
 
@@ -176,7 +190,7 @@ def _block_contacts(cmap: CSpaceMap, free: np.ndarray, starts: np.ndarray,
 
     Such a contact lies between cell centres (a virtual obstacle thinner than a cell, or a
     corner that a move between two free centres cuts). Each motion ``starts[k]`` to ``ends[k]``
-    (shape (K, 2)) is sampled every eighth of a cell; the cells of the samples in contact, or
+    (shape (K, n)) is sampled every eighth of a cell; the cells of the samples in contact, or
     of the sample nearest to contact if none is, are blocked in ``free`` (changed in place).
     Returns how many cells were newly blocked.
     """
@@ -188,7 +202,7 @@ def _block_contacts(cmap: CSpaceMap, free: np.ndarray, starts: np.ndarray,
         c = clearance(cmap.scene, qs)
         touching = qs[c < CONTACT_MARGIN] if (c < CONTACT_MARGIN).any() else qs[[np.argmin(c)]]
         cells = cmap.cells_of(touching)
-        free[cells[:, 0], cells[:, 1]] = False
+        free[tuple(cells.T)] = False
     return before - int(free.sum())
 
 
@@ -203,9 +217,9 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
     Parameters
     ----------
     cmap : CSpaceMap
-    start, target : array_like, shape (2,)
+    start, target : array_like, shape (n,)
         Configurations, radians.
-    within : ndarray of bool, shape (N, N), optional
+    within : ndarray of bool, shape (N,) * n, optional
         The only cells the path may use besides being free (a corridor); all by default.
     metric : {"l1", "euclidean"}
     max_growth : int
@@ -216,7 +230,7 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
 
     Returns
     -------
-    path : ndarray, shape (K, 2), or None
+    path : ndarray, shape (K, n), or None
         Unwrapped and certified; None without one.
     status : {"solved", "no_path", "failed"}
         ``"no_path"`` when the map itself (before any repair or growth) joins no path.
@@ -245,17 +259,20 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
     return None, "failed", {"grown_cells": max_growth, "blocked_cells": blocked}
 
 
-def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
+def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1",
             max_growth: int = 2, max_repairs: int = 4) -> PlanResult:
     """Plan the shortest path on the C-space map; see the module docstring.
 
     Parameters
     ----------
     scene : Scene
-    resolution : int
-        Cells along each joint axis; the optimum is exact at this resolution.
+    resolution : int, optional
+        Cells along each joint axis; the optimum is exact at this resolution. By default
+        `cspace_assist.cspace_map.default_resolution` of the arm (512 for two links, 64 for
+        three).
     metric : {"l1", "euclidean"}
-        The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, 8 neighbours).
+        The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, all
+        neighbours).
     max_growth, max_repairs : int
         See `certified_path_on_map`.
 
@@ -273,4 +290,4 @@ def optimal(scene: Scene, *, resolution: int = 512, metric: Metric = "l1",
         cmap, scene.start.config, scene.target.config, metric=metric, max_growth=max_growth,
         max_repairs=max_repairs)
     return finish(scene, name, status, path, time.perf_counter() - began,
-                  resolution * resolution, resolution=resolution, metric=metric, **details)
+                  cmap.occupied.size, resolution=cmap.resolution, metric=metric, **details)

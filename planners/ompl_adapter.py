@@ -1,8 +1,8 @@
-"""OMPL's sampling planners over SO2 x SO2: the only module that imports ``ompl``.
+"""OMPL's sampling planners over (SO2)^n: the only module that imports ``ompl``.
 
-C-space is a compound of two ``SO2StateSpace`` with unit weights, so OMPL's distance is the
-paper's metric. The adapter takes a plain validity function of a configuration and returns
-plain arrays; no OMPL type leaves this module.
+C-space is a compound of n ``SO2StateSpace`` with unit weights, one per joint, so OMPL's
+distance is the paper's metric. The adapter takes a plain validity function of a configuration
+and returns plain arrays; no OMPL type leaves this module.
 
 Reproducibility: OMPL seeds its random generators once per process, from a global seed that
 can only be set before the first sampler exists. Each run therefore happens in a forked child
@@ -77,7 +77,7 @@ DEADLINE_MARGIN_S = 5.0
 class OmplRun:
     """What one OMPL run returned, in plain arrays.
 
-    ``raw``: the solution path before simplification, shape (N, 2), wrapped to (-pi, pi];
+    ``raw``: the solution path before simplification, shape (N, n), wrapped to (-pi, pi];
     ``simplified``: after ``simplifySolution`` (None when not asked for or unsolved);
     ``exact``: whether OMPL reached the goal; ``solve_time`` and ``simplify_time`` in seconds
     (simplification: ``reduceVertices`` then ``ropeShortcutPath``, both deterministic);
@@ -96,9 +96,13 @@ class OmplRun:
     error: str | None = None
 
 
-def _states(path: object) -> np.ndarray:
-    return np.array([[path.getState(i)[0].value, path.getState(i)[1].value]
-                     for i in range(path.getStateCount())], dtype=float).reshape(-1, 2)
+def _states(path: object, dof: int) -> np.ndarray:
+    return np.array([[path.getState(i)[k].value for k in range(dof)]
+                     for i in range(path.getStateCount())], dtype=float).reshape(-1, dof)
+
+
+def _config(state: object, dof: int) -> np.ndarray:
+    return np.array([state[k].value for k in range(dof)])
 
 
 def _plan_here(is_valid: Callable[[np.ndarray], bool],
@@ -111,16 +115,17 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
 
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
     ou.RNG.setSeed(int(seed) + 1)
+    dof = len(start)
     space = ob.CompoundStateSpace()
-    space.addSubspace(ob.SO2StateSpace(), 1.0)
-    space.addSubspace(ob.SO2StateSpace(), 1.0)
+    for _ in range(dof):
+        space.addSubspace(ob.SO2StateSpace(), 1.0)
     setup = og.SimpleSetup(space)
     checks = 0
 
     def checker(state: object) -> bool:
         nonlocal checks
         checks += 1
-        return bool(is_valid(np.array([state[0].value, state[1].value])))
+        return bool(is_valid(_config(state, dof)))
 
     setup.setStateValidityChecker(checker)
     information = setup.getSpaceInformation()
@@ -131,8 +136,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
         def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
             nonlocal motion_checks
             motion_checks += 1
-            qa = np.array([a[0].value, a[1].value])
-            qb = np.array([b[0].value, b[1].value])
+            qa, qb = _config(a, dof), _config(b, dof)
             return bool(motion_is_valid(qa, qa + short_difference(qa, qb)))  # the short way
 
     if motion_is_valid is not None:
@@ -140,7 +144,8 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
         information.setMotionValidator(validator)
     a, b = space.allocState(), space.allocState()
     for state, q in ((a, start), (b, target)):
-        state[0].value, state[1].value = float(q[0]), float(q[1])
+        for k in range(dof):
+            state[k].value = float(q[k])
         space.enforceBounds(state)
     setup.setStartAndGoalStates(a, b)
     setup.setPlanner(getattr(og, OMPL_PLANNERS[planner])(setup.getSpaceInformation()))
@@ -148,7 +153,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     setup.solve(float(time_limit))
     solve_time = time.perf_counter() - began
     exact = bool(setup.haveExactSolutionPath())
-    raw = _states(setup.getSolutionPath()) if exact else np.empty((0, 2))
+    raw = _states(setup.getSolutionPath(), dof) if exact else np.empty((0, dof))
     simplified, simplify_time = None, 0.0
     if exact and simplify:
         began = time.perf_counter()
@@ -157,7 +162,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
         simplifier.reduceVertices(path)
         simplifier.ropeShortcutPath(path)
         simplify_time = time.perf_counter() - began
-        simplified = _states(path)
+        simplified = _states(path, dof)
     return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks)
 
 
@@ -166,7 +171,7 @@ def _child(conn: object, parent_pid: int, *args: object) -> None:
     try:
         conn.send(_plan_here(*args))
     except BaseException as exc:  # reported to the parent, which turns it into "failed"
-        conn.send(OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0, error=(
+        conn.send(OmplRun(np.empty((0, len(args[2]))), None, False, 0.0, 0.0, 0, error=(
             f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")))
     finally:
         conn.close()
@@ -182,12 +187,13 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     Parameters
     ----------
     is_valid : callable
-        Takes a configuration of shape (2,) (radians) and says whether it is free.
-    start, target : array_like, shape (2,)
+        Takes a configuration of shape (n,) (radians) and says whether it is free.
+    start, target : array_like, shape (n,)
+        One angle per joint; n SO2 spaces are compounded.
     planner : str
         A key of `OMPL_PLANNERS`.
     motion_is_valid : callable, optional
-        Takes two configurations ``a``, ``b`` of shape (2,), ``b`` the short way from ``a``
+        Takes two configurations ``a``, ``b`` of shape (n,), ``b`` the short way from ``a``
         (so it may lie outside (-pi, pi]), and says whether the straight motion between them is
         free. None: OMPL's sampled motion check.
     seed : int
@@ -213,9 +219,9 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
             outcome = parent.recv()
         else:  # past its deadline: stop it and report the time it had
             process.kill()
-            outcome = OmplRun(np.empty((0, 2)), None, False, time_limit, 0.0, 0)
+            outcome = OmplRun(np.empty((0, len(start))), None, False, time_limit, 0.0, 0)
     except EOFError:
-        outcome = OmplRun(np.empty((0, 2)), None, False, 0.0, 0.0, 0,
+        outcome = OmplRun(np.empty((0, len(start))), None, False, 0.0, 0.0, 0,
                           error=f"the planning process died (exit code {process.exitcode})")
     finally:
         if process.is_alive():

@@ -30,8 +30,8 @@ class PlanResult:
         lattice, the optimal reference on its map: a passage narrower than about one step can
         be missed); sampling planners that find nothing within their time report
         ``"timeout"``.
-    path : ndarray, shape (N, 2)
-        Unwrapped configurations in radians, start first; shape (0, 2) without a path.
+    path : ndarray, shape (N, n)
+        Unwrapped configurations in radians, start first; shape (0, n) without a path.
     planning_time : float
         Seconds spent planning (not counting the final certified check).
     validity_checks : int
@@ -76,7 +76,7 @@ def finish(scene: Scene, planner: str, status: Status, path: np.ndarray | None,
            **details: Any) -> PlanResult:
     """Build a `PlanResult`: unwrap the path, measure it and certify it against ``scene``."""
     if path is None or len(path) == 0:
-        qs = np.empty((0, 2))
+        qs = np.empty((0, scene.arm.dof))
         valid, length, euclid = False, float("nan"), float("nan")
     else:
         qs = unwrap_path(np.asarray(path, dtype=float))

@@ -33,7 +33,7 @@ def ends_at(path, q):
 @pytest.mark.parametrize("name", ["bug1", "rrt", "rrtconnect", "prm", "optimal"])
 def test_each_planner_solves_paper_fig3_with_a_path_shapely_accepts(name):
     scene = load_scene("paper-fig3")
-    result = plan(scene, name, seed=1, time_limit=2.0)
+    result = plan(scene, name, **PLANNERS[name].pick(seed=1, time_limit=2.0))
     assert result.status == "solved" and result.valid, result.summary()
     path = result.path
     assert np.allclose(path[0], scene.start.config) and ends_at(path, scene.target.config)
@@ -47,7 +47,7 @@ def test_optimal_is_no_longer_than_any_planner():
     scene = load_scene("paper-fig3")
     best = plan(scene, "optimal").path_length
     for name in ("bug1", "rrtconnect", "prm"):
-        assert plan(scene, name, seed=0).path_length >= best * (1 - 1e-6)
+        assert plan(scene, name, **PLANNERS[name].pick(seed=0)).path_length >= best * (1 - 1e-6)
     # Breadth-first search is exact on the map: a finer map can only be shorter by the cells.
     assert plan(scene, "optimal", resolution=1024).path_length == pytest.approx(best, rel=0.05)
 
@@ -144,12 +144,14 @@ def test_unknown_planner_and_bad_settings():
     scene = load_scene("open")
     with pytest.raises(InputError, match="unknown planner 'astar'"):
         plan(scene, "astar")
-    with pytest.raises(InputError, match="seed"):
+    with pytest.raises(InputError, match="rrt: option seed must be in"):
         plan(scene, "rrt", seed=-1)
-    with pytest.raises(InputError, match="time limit"):
+    with pytest.raises(InputError, match="option time_limit must be in"):
         plan(scene, "rrt", time_limit=0)
-    with pytest.raises(InputError, match="motion check"):
+    with pytest.raises(InputError, match="option motion_check must be one of certified, sampled"):
         plan(scene, "rrt", motion_check="exact")
+    with pytest.raises(InputError, match=r"optimal takes no option seed \(it takes: resolution\)"):
+        plan(scene, "optimal", seed=3)
     assert {"bug1", "rrt", "rrtconnect", "prm", "optimal"} <= set(PLANNERS)
 
 
