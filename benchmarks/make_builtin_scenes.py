@@ -11,6 +11,9 @@ promises, checked on the exact C-space map at several resolutions:
 - ``no-path``: two posts within link 1's reach cut the shoulder's circle in two; start and target
   lie on different sides.
 - ``cluttered``: twenty polygons; start and target connected, the straight line blocked.
+- ``three-link-demo``: a three-link arm among six polygons; start and target connected on the
+  map of T^3 at 32, 64 and 128 cells per axis, all eight straight ways between them blocked,
+  so the way round an obstacle must be found.
 
 Run: ``python benchmarks/make_builtin_scenes.py`` (prints what it chose).
 """
@@ -133,11 +136,40 @@ def cluttered() -> Scene:
     raise RuntimeError("no cluttered scene found")
 
 
+def three_link_demo() -> Scene:
+    arm = Arm(links=(1.0, 0.7, 0.5))
+    for seed in range(1000):
+        rng = np.random.default_rng(seed)
+        polys: list[shapely.Polygon] = []
+        while len(polys) < 6:
+            r, phi = rng.uniform(0.6, 2.0), rng.uniform(0, 2 * np.pi)
+            pts = r * np.array([np.cos(phi), np.sin(phi)]) + rng.normal(0, 0.1, (7, 2))
+            p = shapely.MultiPoint(np.round(pts, 3)).convex_hull
+            if all(p.distance(o) > 0.15 for o in polys):
+                polys.append(p)
+        placeholder = Pose((0.0, 0.0, 0.0))
+        scene = Scene("three-link-demo", arm, tuple(polys), placeholder, placeholder)
+        cmap = compute_cspace(scene, 64)
+        centres = cell_centres(64)
+        cells = np.argwhere(cmap.free_labels > 0)
+        for _ in range(50):
+            a, b = cells[rng.integers(len(cells), size=2)]
+            poses = [Pose(tuple(round(float(centres[k]), 4) for k in c)) for c in (a, b)]
+            scene = scene.replace(start=poses[0], target=poses[1])
+            if min(clearance(scene, p.config) for p in poses) < 0.05:
+                continue
+            maps = [compute_cspace(scene, n) for n in (32, 64, 128)]
+            if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
+                print(f"three-link-demo: seed {seed}")
+                return scene
+    raise RuntimeError("no three-link scene found")
+
+
 def main() -> None:
-    for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered):
+    for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered, three_link_demo):
         scene = make()
         assert is_free(scene, scene.start.config) and is_free(scene, scene.target.config)
-        m = compute_cspace(scene, 512)
+        m = compute_cspace(scene)
         path = write_scene(scene, OUT / f"{scene.name}.json")
         print(f"{scene.name:15s} obstacles={len(scene.obstacles):2d} "
               f"virtual={m.virtual_obstacle_count:2d} free_components={m.free_component_count:2d} "

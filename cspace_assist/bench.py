@@ -326,7 +326,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
         kind = "reference" if name == REFERENCE else "planner"
         if not planner.takes(scene.arm.dof):
             records.append(_not_applicable(task, name, kind,
-                                           f"plans for {planner.arms()} arms only"))
+                                           f"{planner.arms()} arms only"))
             continue
         for seed in range(settings.runs) if "seed" in planner.options else [None]:
             options = planner.pick(**common, **({} if seed is None else {"seed": seed}))
@@ -336,7 +336,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                                valid=result.valid, path=result.path,
                                planning_time_s=result.planning_time, checks=checks), result.path)
     for name in SIMULATED if settings.simulated and scene.arm.dof != 2 else ():
-        records.append(_not_applicable(task, name, "simulated", "operates two-link arms only"))
+        records.append(_not_applicable(task, name, "simulated", "two-link arms only"))
     if settings.simulated and scene.arm.dof == 2:
         for name, operator in zip(SIMULATED, (cspace_operator, wspace_operator), strict=True):
             for seed in range(settings.simulated_runs):
@@ -623,12 +623,14 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
     styles = method_colours(list(dict.fromkeys(r["method"] for r in records)))
     for task in tasks:
         fig = cspace_figure(compute_cspace(task.scene, settings.resolution), title=task.label)
-        ax_w, ax_c = fig.axes
+        ax_w, *ax_cs = fig.axes
         for method, path in paths.get(task.key, {}).items():
             colour, style = styles[method]
-            plot_path(task.scene, path, ax_w, ax_c, colour=colour, linestyle=style,
-                      label=method)
-        ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, borderaxespad=0)
+            for k, ax_c in enumerate(ax_cs):
+                plot_path(task.scene, path, ax_w if k == 0 else None, ax_c, colour=colour,
+                          linestyle=style, label=method)
+        ax_cs[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
+                         borderaxespad=0)
         written.append(_save(fig, root / "pictures" / f"{stems[task.key]}.png"))
     written.append(_save(_ratio_chart(records), root / "pictures" / "ratio-to-optimum.png"))
     # results.json last: it marks the folder as the bench's own (see out_folder_problem).

@@ -50,12 +50,11 @@ app.add_typer(scene_app, name="scene")
 # markup=False: names from files are printed as typed, never read as rich markup.
 console = Console(highlight=False, soft_wrap=True, markup=False)
 
-#: The map resolution of every command unless --resolution says otherwise.
-DEFAULT_RESOLUTION = 512
 #: Seeds the command line takes (OMPL's is 32 bits; see planners.MAX_SEED).
 MAX_SEED = 2**31 - 2
-ResolutionOption = Annotated[int, typer.Option(
-    "--resolution", "-n", min=16, max=MAX_RESOLUTION, help="C-space map cells per axis.")]
+ResolutionOption = Annotated[int | None, typer.Option(
+    "--resolution", "-n", min=16, max=MAX_RESOLUTION,
+    help="C-space map cells per axis (default 512 for two links, 64 for three).")]
 
 SceneArg = Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")]
@@ -106,21 +105,27 @@ def main(
 
 def _pose_text(scene: Scene, pose: Pose) -> str:
     x, y = tip_from_config(scene.arm, pose.config)
-    given = f", given as xy=({pose.xy[0]:g}, {pose.xy[1]:g}) elbow {pose.elbow}" if pose.xy else ""
-    return f"θ=({pose.theta[0]:.4f}, {pose.theta[1]:.4f}) rad, tip at ({x:.3f}, {y:.3f}){given}"
+    given = ""
+    if pose.xy:
+        phi = f" phi={pose.phi:g}" if pose.phi is not None else ""
+        given = f", given as xy=({pose.xy[0]:g}, {pose.xy[1]:g}){phi} elbow {pose.elbow}"
+    angles = ", ".join(f"{t:.4f}" for t in pose.theta)
+    return f"θ=({angles}) rad, tip at ({x:.3f}, {y:.3f}){given}"
 
 
 @scene_app.command("list")
 def scene_list() -> None:
     """List the built-in scenes."""
-    n = DEFAULT_RESOLUTION
-    table = Table("name", "obstacles", "virtual obstacles", "free components", "path exists",
-                  title=f"Built-in scenes (C-space at {n} x {n}, as every command by default)")
+    table = Table("name", "links", "obstacles", "map", "virtual obstacles", "free components",
+                  "path exists", title="Built-in scenes (each map at the resolution every "
+                                       "command uses by default)")
     for name in builtin_scene_names():
-        cmap = compute_cspace(load_scene(name), n)
-        table.add_row(name, str(len(cmap.scene.obstacles)), str(cmap.virtual_obstacle_count),
-                      str(cmap.free_component_count), "yes" if cmap.path_exists else "no")
-    console.print(table)
+        cmap = compute_cspace(load_scene(name))
+        size = " x ".join([str(cmap.resolution)] * cmap.dof)
+        table.add_row(name, str(cmap.dof), str(len(cmap.scene.obstacles)), size,
+                      str(cmap.virtual_obstacle_count), str(cmap.free_component_count),
+                      "yes" if cmap.path_exists else "no")
+    _wide().print(table)
 
 
 @scene_app.command("show")
@@ -136,7 +141,8 @@ def scene_show(
         return
     arm = loaded.arm
     console.print(loaded.name, style="bold")
-    console.print(f"  arm       l1={arm.l1:g}  l2={arm.l2:g}  link_radius={arm.link_radius:g}")
+    links = "  ".join(f"l{k + 1}={length:g}" for k, length in enumerate(arm.links))
+    console.print(f"  arm       {links}  link_radius={arm.link_radius:g}")
     area = sum(g.area for g in loaded.obstacles)
     console.print(f"  obstacles {len(loaded.obstacles)}, total area {area:.3f}")
     console.print(f"  start     {_pose_text(loaded, loaded.start)}")
@@ -210,11 +216,13 @@ def _png_bytes(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> b
     from .plotting import cspace_figure, plot_path
 
     fig = cspace_figure(cmap)
-    ax_w, ax_c = fig.axes
+    ax_w, *ax_cs = fig.axes
     for label, path in (paths or {}).items():
-        plot_path(cmap.scene, path, ax_w, ax_c, label=label)
+        for k, ax_c in enumerate(ax_cs):
+            plot_path(cmap.scene, path, ax_w if k == 0 else None, ax_c, label=label)
     if paths:
-        ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
+        ax_cs[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                         borderaxespad=0)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return buf.getvalue()
@@ -225,12 +233,14 @@ def cspace(
     scene: SceneArg,
     out: Annotated[Path, typer.Option("--out", "-o",
                                       help="FILE.png for the picture, FILE.npy for the map.")],
-    resolution: ResolutionOption = DEFAULT_RESOLUTION,
+    resolution: ResolutionOption = None,
 ) -> None:
     """Compute a scene's C-space: draw W-space beside C-space, or save the occupancy map.
 
-    The .npy file holds the N x N bool array "occupied": its first index is the theta1 cell,
-    its second the theta2 cell, with cell centres at (k + 1/2) 2pi / N.
+    The .npy file holds the N x N (for three links N x N x N) bool array "occupied": its
+    first index is the theta1 cell, its second the theta2 cell (and its third the theta3
+    cell), with cell centres at (k + 1/2) 2pi / N. For three links the picture shows the
+    (theta1, theta2) slices at the start's and the target's theta3.
     """
     suffix = out.suffix.lower()
     if suffix not in (".png", ".npy"):
@@ -242,7 +252,7 @@ def cspace(
                   f"{_count(cmap.virtual_obstacle_count, 'virtual obstacle')}, "
                   f"{_count(cmap.free_component_count, 'free component')}, "
                   f"path exists: {'yes' if cmap.path_exists else 'no'} "
-                  f"({resolution} x {resolution} map)")
+                  f"({' x '.join([str(cmap.resolution)] * cmap.dof)} map)")
     data = _npy_bytes(cmap) if suffix == ".npy" else _png_bytes(cmap)
     _write(out, lambda: atomic_write_bytes(out, data))
     console.print(f"wrote {out}")
@@ -407,7 +417,7 @@ def draw(
                                                                 "update, radians.")] = 0.02,
     assist: Annotated[bool, typer.Option(help="Slide along obstacles instead of stopping.")]
     = False,
-    resolution: ResolutionOption = DEFAULT_RESOLUTION,
+    resolution: ResolutionOption = None,
 ) -> None:
     """Open the operator's figure (the help text is DRAW_KEYS)."""
     if record is not None:
@@ -444,7 +454,7 @@ def replay(
     skip_idle: Annotated[bool, typer.Option(
         help="Play pauses longer than a second as one second (the file keeps the real "
              "times, and the status line shows them).")] = True,
-    resolution: ResolutionOption = DEFAULT_RESOLUTION,
+    resolution: ResolutionOption = None,
 ) -> None:
     """Play a recorded (or planned) path back in the operator's figure.
 

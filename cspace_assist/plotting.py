@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COLOURS",
     "cspace_figure",
+    "cspace_slice",
     "obstacle_patch",
     "plot_path",
     "plot_arm",
@@ -55,7 +56,7 @@ def _axes(ax: Axes | None) -> Axes:
 
 def plot_arm(scene: Scene, q: np.ndarray, ax: Axes | None = None, *, colour: str = COLOURS["arm"],
              alpha: float = 1.0, label: str | None = None) -> list[Any]:
-    """Draw the arm at configuration ``q`` (shape (2,), radians); return the artists.
+    """Draw the arm at configuration ``q`` (shape (n,), radians); return the artists.
 
     Links are drawn as lines, or as capsules when the arm has a link radius; joints as dots.
     """
@@ -68,7 +69,7 @@ def plot_arm(scene: Scene, q: np.ndarray, ax: Axes | None = None, *, colour: str
                                                        edgecolor="none")))
     (line,) = ax.plot(joints[:, 0], joints[:, 1], "-", color=colour, lw=2.5, alpha=alpha,
                       solid_capstyle="round", label=label)
-    (dots,) = ax.plot(joints[:2, 0], joints[:2, 1], "o", color=colour, ms=5, alpha=alpha)
+    (dots,) = ax.plot(joints[:-1, 0], joints[:-1, 1], "o", color=colour, ms=5, alpha=alpha)
     return [*artists, line, dots]
 
 
@@ -121,23 +122,40 @@ def _circle(radius: float) -> Any:
     return Circle((0, 0), radius, fill=False, ls=":", color=COLOURS["reach"], lw=0.8)
 
 
-def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True) -> list[Any]:
+def cspace_slice(cmap: CSpaceMap, theta3: float | None = None) -> np.ndarray:
+    """Return the (theta1, theta2) occupancy drawn for a map, shape (N, N) bool.
+
+    The map itself for two joints; for three, its slice at the cell of ``theta3`` (radians).
+    """
+    if cmap.dof == 2:
+        return cmap.occupied
+    k = int(np.floor((theta3 % TWO_PI) / cmap.cell_size)) % cmap.resolution
+    return cmap.occupied[:, :, k]
+
+
+def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True,
+                theta3: float | None = None) -> list[Any]:
     """Draw C-space: virtual obstacles dark on the torus square, start, target, wrapped edges.
 
     ``theta1`` runs along the horizontal axis and ``theta2`` along the vertical one, in
     radians. Arrows on the edges mark which edges are glued (single arrows: left to right;
-    double arrows: bottom to top). Returns the artists drawn.
+    double arrows: bottom to top). For a three-link arm the square is the slice at ``theta3``
+    (the start's by default), and the start and target are drawn where they project onto it.
+    Returns the artists drawn.
     """
     ax = _axes(ax)
-    image = ax.imshow(cmap.occupied.T, origin="lower", extent=(0, TWO_PI, 0, TWO_PI),
-                      cmap="Greys", vmin=0, vmax=1.25, interpolation="nearest")
+    if cmap.dof == 3 and theta3 is None:
+        theta3 = float(cmap.scene.start.theta[2])
+    image = ax.imshow(cspace_slice(cmap, theta3).T, origin="lower",
+                      extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
+                      interpolation="nearest")
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
-        s = _on_square(cmap.scene.start.config[None, :])
+        s = _on_square(cmap.scene.start.config[None, :2])
         artists += ax.plot(s[:, 0], s[:, 1], "o", color=COLOURS["start"], ms=8, mec="white",
                            label="S", clip_on=False, zorder=5)
         targets = target_configs(cmap.scene)
-        t = _on_square(targets)
+        t = _on_square(targets[:, :2])
         artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=14, mec="white",
                            label="T" if len(targets) == 1 else "T (both elbows)",
                            clip_on=False, zorder=5)
@@ -150,8 +168,9 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_xlabel("θ1 (rad); arrows mark the glued edges")
     ax.set_ylabel("θ2 (rad)")
     count = cmap.virtual_obstacle_count
-    ax.set_title(f"C-space: {count} virtual obstacle{'s' if count != 1 else ''} "
-                 f"({cmap.resolution}×{cmap.resolution})")
+    size = "×".join([str(cmap.resolution)] * cmap.dof)
+    where = f"\nslice at θ3 = {theta3 % TWO_PI:.2f} rad" if cmap.dof == 3 else ""
+    ax.set_title(f"C-space: {count} virtual obstacle{'s' if count != 1 else ''} ({size}){where}")
     return artists
 
 
@@ -188,15 +207,22 @@ def _on_square(qs: np.ndarray) -> np.ndarray:
 def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     """Return a new figure with W-space beside C-space (the paper's figures 3 and 4).
 
-    Made with ``matplotlib.figure.Figure`` directly, so it needs no display and no pyplot.
-    ``title`` replaces the scene's name in the heading.
+    For a three-link arm, C-space is shown as two (theta1, theta2) slices: at the start's and
+    at the target's theta3. ``fig.axes[0]`` is W-space, the others C-space. Made with
+    ``matplotlib.figure.Figure`` directly, so it needs no display and no pyplot. ``title``
+    replaces the scene's name in the heading.
     """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11, 5.4), layout="constrained")
-    ax_w, ax_c = fig.subplots(1, 2)
+    panes = 1 + (cmap.dof - 1)
+    fig = Figure(figsize=(5.5 * panes, 5.4), layout="constrained")
+    ax_w, *ax_cs = fig.subplots(1, panes)
     plot_workspace(cmap.scene, ax_w)
-    plot_cspace(cmap, ax_c)
+    if cmap.dof == 2:
+        plot_cspace(cmap, ax_cs[0])
+    else:
+        for ax, pose in zip(ax_cs, (cmap.scene.start, cmap.scene.target), strict=True):
+            plot_cspace(cmap, ax, theta3=float(pose.config[2]))
     exists = "a path exists" if cmap.path_exists else "no path exists"
     fig.suptitle(f"{title or cmap.scene.name}: {cmap.free_component_count} free components, "
                  f"{exists}")
@@ -211,11 +237,12 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     Parameters
     ----------
     scene : Scene
-    path : array_like, shape (N, 2)
+    path : array_like, shape (N, n)
         Unwrapped configurations, radians.
     ax_workspace, ax_cspace : Axes, optional
-        Either may be omitted to draw in one pane only. The C-space trace is broken where it
-        crosses an edge of the square (`cspace_assist.torus.wrapped_polyline`).
+        Either may be omitted to draw in one pane only. The C-space trace, of (theta1,
+        theta2), is broken where it crosses an edge of the square
+        (`cspace_assist.torus.wrapped_polyline`).
     colour, linestyle, label : str
         The C-space trace's line style; the W-space trace is dotted, or dashed when
         ``linestyle`` is not solid.
@@ -232,7 +259,7 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
         artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":" if linestyle == "-" else "--",
                                      color=colour, lw=1.5, label=label)
     if ax_cspace is not None:
-        line = wrapped_polyline(qs)
+        line = wrapped_polyline(qs[:, :2])
         artists += ax_cspace.plot(line[:, 0], line[:, 1], linestyle, color=colour, lw=1.8,
                                   label=label)
     return artists

@@ -298,3 +298,83 @@ def test_a_three_link_path_is_written_and_read_with_theta3(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps(data))
     with pytest.raises(Exception, match=r"samples\[1\].theta: must be a list of 3 numbers"):
         read_path(tmp_path / "bad.json")
+
+
+# -- the built-in three-link scene, end to end -----------------------------------------------
+
+def test_three_link_demo_validates_maps_and_plans_to_certified_paths(tmp_path):
+    from typer.testing import CliRunner
+
+    from cspace_assist import load_scene, path_is_free
+    from cspace_assist.cli import app
+    from cspace_assist.scene_io import write_scene
+
+    scene = load_scene("three-link-demo")
+    assert scene.arm.dof == 3 and len(scene.obstacles) == 6
+    write_scene(scene, tmp_path / "demo.json")
+    assert json.loads((tmp_path / "demo.json").read_text())["format"] == "cspace-assist/scene@2"
+    runner = CliRunner()
+    assert runner.invoke(app, ["scene", "validate", str(tmp_path / "demo.json")]).exit_code == 0
+    n = 64
+    cmap = compute_cspace(scene, n)
+    c = cell_centres(n)
+    grid = np.stack(np.meshgrid(c, c, c, indexing="ij"), -1).reshape(-1, 3)
+    np.testing.assert_array_equal(cmap.occupied, oracle_blocked(scene, grid).reshape(n, n, n))
+    a, b = scene.start.config, scene.target.config
+    assert not any(segment_is_free(scene, a, a + d)
+                   for d in __import__("cspace_assist.torus").torus.straight_displacements(a, b))
+    for planner in ("rrtconnect", "optimal"):
+        for suffix in ("json", "csv"):
+            out = tmp_path / f"{planner}.{suffix}"
+            result = runner.invoke(app, ["plan", str(tmp_path / "demo.json"), "--planner",
+                                         planner, "--out", str(out)])
+            assert result.exit_code == 0, result.output
+        record = read_path(tmp_path / f"{planner}.json")
+        assert record.theta.shape[1] == 3 and record.metrics["valid"]
+        assert path_is_free(scene, record.theta)
+        dense = np.concatenate([p + np.linspace(0, 1, 400)[:, None] * (q - p)
+                                for p, q in zip(record.theta[:-1], record.theta[1:],
+                                                strict=True)])
+        assert not oracle_blocked(scene, dense).any()
+        header = (tmp_path / f"{planner}.csv").read_text().splitlines()[0]
+        assert header == "t,theta1,theta2,theta3,x,y"
+
+
+def test_the_picture_of_a_three_link_scene_shows_two_slices(tmp_path):
+    from cspace_assist import load_scene
+    from cspace_assist.plotting import cspace_figure
+
+    fig = cspace_figure(compute_cspace(load_scene("three-link-demo"), 32))
+    titles = [ax.get_title() for ax in fig.axes]
+    assert len(fig.axes) == 3 and titles[0].startswith("W-space")
+    start, target = load_scene("three-link-demo").start.theta[2], \
+        load_scene("three-link-demo").target.theta[2]
+    assert f"slice at θ3 = {start % TWO_PI:.2f} rad" in titles[1]
+    assert f"slice at θ3 = {target % TWO_PI:.2f} rad" in titles[2]
+
+
+def test_a_bench_with_a_three_link_task_shows_what_cannot_run(tmp_path):
+    from typer.testing import CliRunner
+
+    from cspace_assist import load_scene
+    from cspace_assist.cli import app
+    from cspace_assist.scene_io import write_scene
+
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    write_scene(load_scene("three-link-demo"), suite / "demo.json")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["bench", "--suite", str(suite), "--planners",
+                                      "rrtconnect", "--runs", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    records = json.loads((out / "results.json").read_text())["records"]
+    by_method = {}
+    for r in records:
+        by_method.setdefault(r["method"], []).append(r)
+    assert by_method["bug1"][0]["status"] == "not_applicable"
+    assert by_method["bug1"][0]["outcome"] == "not applicable: two-link arms only"
+    assert all(r["status"] == "not_applicable" for m in ("simulated-cspace", "simulated-wspace")
+               for r in by_method[m])
+    assert by_method["optimal"][0]["success"] and len(by_method["rrtconnect"]) == 2
+    assert "n/a: two-link arms only" in result.stdout
+    assert "bug1" not in json.loads((out / "results.json").read_text())["summary"]
