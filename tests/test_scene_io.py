@@ -47,10 +47,11 @@ def edited(**changes):
 
 def test_builtin_names():
     assert builtin_scene_names() == ["cluttered", "narrow-passage", "no-path", "open",
-                                     "paper-fig3"]
+                                     "paper-fig3", "three-link-demo"]
 
 
-@pytest.mark.parametrize("name", ["cluttered", "narrow-passage", "no-path", "open", "paper-fig3"])
+@pytest.mark.parametrize("name", ["cluttered", "narrow-passage", "no-path", "open", "paper-fig3",
+                                  "three-link-demo"])
 def test_builtin_scenes_round_trip_through_json(name, tmp_path):
     scene = load_scene(name)
     assert scene.name == name
