@@ -23,9 +23,9 @@ import time
 import numpy as np
 
 from cspace_assist import Arm, compute_cspace
-from cspace_assist.collision import are_free
-from cspace_assist.cspace_map import cell_centres
-from cspace_assist.random_scene import random_scene
+from cspace_assist.core.collision import are_free
+from cspace_assist.core.cspace_map import cell_centres
+from cspace_assist.core.random_scene import random_scene
 
 TARGET_MS = 15.0
 TARGET_SPEEDUP = 200.0

@@ -23,9 +23,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from cspace_assist import load_scene
-from cspace_assist.figure import OperatorFigure
-from cspace_assist.session import OperatorSession
-from cspace_assist.torus import wrap
+from cspace_assist.apps.figure import OperatorFigure
+from cspace_assist.core.torus import wrap
+from cspace_assist.operators.session import OperatorSession
 
 RESOLUTION = 512
 

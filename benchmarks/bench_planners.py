@@ -28,7 +28,7 @@ import statistics
 import numpy as np
 
 from cspace_assist import load_scene
-from cspace_assist.collision import are_free
+from cspace_assist.core.collision import are_free
 from planners import MOTION_CHECKS, OMPL_PLANNERS, PLANNERS, plan
 
 SCENES = ("paper-fig3", "narrow-passage", "cluttered")

@@ -20,8 +20,9 @@ import time
 
 import numpy as np
 
-from cspace_assist import collision, load_scene
-from cspace_assist.collision import are_free, segment_is_free
+from cspace_assist import load_scene
+from cspace_assist.core import collision
+from cspace_assist.core.collision import are_free, segment_is_free
 
 SCENES = ("paper-fig3", "narrow-passage", "cluttered")
 MOTIONS = 400

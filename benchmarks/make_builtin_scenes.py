@@ -27,13 +27,13 @@ import shapely
 from shapely import affinity
 
 from cspace_assist import compute_cspace, is_free, segment_is_free
-from cspace_assist.arm import Arm
-from cspace_assist.collision import clearance
-from cspace_assist.cspace_map import CSpaceMap, cell_centres, label_on_torus
-from cspace_assist.random_scene import random_scene
-from cspace_assist.scene import Pose, Scene
-from cspace_assist.scene_io import write_scene
-from cspace_assist.torus import straight_displacements
+from cspace_assist.core.arm import Arm
+from cspace_assist.core.collision import clearance
+from cspace_assist.core.cspace_map import CSpaceMap, cell_centres, label_on_torus
+from cspace_assist.core.random_scene import random_scene
+from cspace_assist.core.scene import Pose, Scene
+from cspace_assist.core.scene_io import write_scene
+from cspace_assist.core.torus import straight_displacements
 
 OUT = Path(__file__).resolve().parent.parent / "cspace_assist" / "scenes"
 ARM = Arm(1.0, 0.8, 0.0)

@@ -12,8 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from cspace_assist import load_scene
-from cspace_assist.random_scene import random_scene
-from cspace_assist.scene_io import write_scene
+from cspace_assist.core.random_scene import random_scene
+from cspace_assist.core.scene_io import write_scene
 
 OUT = Path(__file__).resolve().parent.parent / "cspace_assist" / "suites" / "default"
 

@@ -1,4 +1,13 @@
-"""cspace-assist: assisted teleoperation of a planar two-link arm through its C-space.
+"""cspace-assist: assisted teleoperation of planar arms through their C-space.
+
+The package is in three layers, each a sub-package, imports running one way (apps ->
+operators -> planners -> core; a test enforces it):
+
+- `cspace_assist.core`: the arm, torus math, scenes and their formats, collision, the C-space
+  map, paths and files; imports neither matplotlib, nor ompl, nor `planners`;
+- `cspace_assist.operators`: the operator's session (every rule of teleoperation, headless)
+  and the simulated operators;
+- `cspace_assist.apps`: the interactive figure, the pictures, the bench and the command line.
 
 The public API (DESIGN.md)::
 
@@ -15,32 +24,32 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .arm import Arm
-    from .collision import clearance, is_free, path_is_free, segment_is_free
-    from .cspace_map import CSpaceMap, compute_cspace
-    from .errors import CspaceAssistError
-    from .path_io import PathRecord, read_path, write_path
-    from .scene import Pose, Scene
-    from .scene_io import load_scene
+    from .core.arm import Arm
+    from .core.collision import clearance, is_free, path_is_free, segment_is_free
+    from .core.cspace_map import CSpaceMap, compute_cspace
+    from .core.errors import CspaceAssistError
+    from .core.path_io import PathRecord, read_path, write_path
+    from .core.scene import Pose, Scene
+    from .core.scene_io import load_scene
 
 __version__ = "0.1.0"
 
 #: Public name -> the module that defines it.
 _HOMES = {
-    "Arm": "arm",
-    "CSpaceMap": "cspace_map",
-    "CspaceAssistError": "errors",
-    "PathRecord": "path_io",
-    "Pose": "scene",
-    "Scene": "scene",
-    "clearance": "collision",
-    "compute_cspace": "cspace_map",
-    "is_free": "collision",
-    "load_scene": "scene_io",
-    "path_is_free": "collision",
-    "read_path": "path_io",
-    "segment_is_free": "collision",
-    "write_path": "path_io",
+    "Arm": "core.arm",
+    "CSpaceMap": "core.cspace_map",
+    "CspaceAssistError": "core.errors",
+    "PathRecord": "core.path_io",
+    "Pose": "core.scene",
+    "Scene": "core.scene",
+    "clearance": "core.collision",
+    "compute_cspace": "core.cspace_map",
+    "is_free": "core.collision",
+    "load_scene": "core.scene_io",
+    "path_is_free": "core.collision",
+    "read_path": "core.path_io",
+    "segment_is_free": "core.collision",
+    "write_path": "core.path_io",
 }
 
 __all__ = [

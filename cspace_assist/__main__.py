@@ -10,7 +10,7 @@ __all__ = ["main"]
 def main() -> None:
     """Start the command line; Ctrl-C at any point ends it with one line and exit code 130."""
     try:
-        from .cli import app
+        from .apps.cli import app
 
         app(prog_name="cspace-assist")
     except KeyboardInterrupt:

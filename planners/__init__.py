@@ -9,7 +9,7 @@
 
 Every planner is one record of `planners.registry`, registered here, in one place; a planner
 registered from anywhere else (`register`) is planned, listed and benched the same way.
-Every path is certified with `cspace_assist.collision.path_is_free` before it is called valid;
+Every path is certified with `cspace_assist.core.collision.path_is_free` before it is called valid;
 OMPL's planners also certify each motion as they plan, unless asked to sample it as OMPL does.
 No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
 """
@@ -20,10 +20,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from cspace_assist.collision import is_free, segment_is_free
-from cspace_assist.errors import InputError
-from cspace_assist.scene import Scene
-from cspace_assist.torus import path_length, short_difference, unwrap_path
+from cspace_assist.core.collision import is_free, segment_is_free
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene import Scene
+from cspace_assist.core.torus import path_length, short_difference, unwrap_path
 
 from .bug import bug1
 from .grid_optimum import optimal

@@ -40,15 +40,15 @@ from typing import Protocol
 
 import numpy as np
 
-from cspace_assist.collision import (
+from cspace_assist.core.collision import (
     CONTACT_MARGIN,
     link_clearances,
     motion_coefficients,
     motion_reach,
     segments_are_free,
 )
-from cspace_assist.scene import Scene
-from cspace_assist.torus import TWO_PI, path_length, short_difference, torus_distance
+from cspace_assist.core.scene import Scene
+from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance
 
 from .result import PlanResult, finish
 
@@ -111,7 +111,7 @@ class SceneSensor:
 
     It reads the clearance of each configuration it is asked about (one query each, cached).
     A move ``a -> b`` is certified at once when the two end clearances cover it, by the bound of
-    `cspace_assist.collision.segments_are_free`; when they do not but both ends are clear, the
+    `cspace_assist.core.collision.segments_are_free`; when they do not but both ends are clear, the
     move gets the full certified check (one more query).
     """
 
@@ -137,7 +137,7 @@ class SceneSensor:
         """Return the masks (certified, unsure) of moves a -> b, each of shape (K,).
 
         A move is certified when its end clearances cover it
-        (`cspace_assist.collision.motion_reach`). It is "unsure", and worth the full check,
+        (`cspace_assist.core.collision.motion_reach`). It is "unsure", and worth the full check,
         when each end's clearance covers at least a quarter of the move; a move with an end
         closer to contact than that is refused unchecked, which keeps Bug1 a fraction of a step
         off the boundary instead of grazing it.
@@ -204,7 +204,7 @@ class SceneSensor:
 
 
 def _reach(clearances: list[float], bounds: tuple[float, float]) -> float:
-    """Scalar `cspace_assist.collision.motion_reach` of one configuration for one move."""
+    """Scalar `cspace_assist.core.collision.motion_reach` of one configuration for one move."""
     half = CONTACT_MARGIN / 2
     (c1, c2), (m1, m2) = clearances, bounds
     r1 = (c1 - half) / m1 if m1 > 0 else (math.inf if c1 >= half else -math.inf)

@@ -29,10 +29,10 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
-from cspace_assist.collision import CONTACT_MARGIN, clearance, segments_are_free
-from cspace_assist.cspace_map import CSpaceMap, cell_centres, compute_cspace
-from cspace_assist.scene import Scene
-from cspace_assist.torus import short_difference, unwrap_path
+from cspace_assist.core.collision import CONTACT_MARGIN, clearance, segments_are_free
+from cspace_assist.core.cspace_map import CSpaceMap, cell_centres, compute_cspace
+from cspace_assist.core.scene import Scene
+from cspace_assist.core.torus import short_difference, unwrap_path
 
 from .result import PlanResult, finish
 
@@ -268,7 +268,7 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
     scene : Scene
     resolution : int, optional
         Cells along each joint axis; the optimum is exact at this resolution. By default
-        `cspace_assist.cspace_map.default_resolution` of the arm (512 for two links, 64 for
+        `cspace_assist.core.cspace_map.default_resolution` of the arm (512 for two links, 64 for
         three).
     metric : {"l1", "euclidean"}
         The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, all

@@ -22,7 +22,7 @@ re-checked afterwards.
 
 Bounds: a child that has not answered `DEADLINE_MARGIN_S` seconds after its time limit is
 killed and the run reported as a timeout; a child ends when its parent ends, however the parent
-ends (`cspace_assist.processes.end_with_parent`).
+ends (`cspace_assist.core.processes.end_with_parent`).
 
 OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
 report never reaches the terminal.
@@ -39,8 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cspace_assist.processes import end_with_parent
-from cspace_assist.torus import short_difference
+from cspace_assist.core.processes import end_with_parent
+from cspace_assist.core.torus import short_difference
 
 __all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OmplRun", "run_ompl"]
 

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from cspace_assist.errors import InputError
+from cspace_assist.core.errors import InputError
 
 __all__ = ["FAMILIES", "PLANNERS", "Option", "Planner", "register", "unregister"]
 

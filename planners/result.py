@@ -7,9 +7,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from cspace_assist.collision import path_is_free
-from cspace_assist.scene import Scene
-from cspace_assist.torus import euclidean_length, path_length, unwrap_path
+from cspace_assist.core.collision import path_is_free
+from cspace_assist.core.scene import Scene
+from cspace_assist.core.torus import euclidean_length, path_length, unwrap_path
 
 __all__ = ["STATUSES", "PlanResult", "Status", "finish"]
 
@@ -39,7 +39,7 @@ class PlanResult:
         ``details``), sensor readings for Bug1.
     valid : bool
         Whether ``path`` passed the certified segment check
-        (`cspace_assist.collision.path_is_free`); False without a path.
+        (`cspace_assist.core.collision.path_is_free`); False without a path.
     path_length, euclidean_length : float
         The paper's metric and the Euclidean length, radians; NaN without a path.
     seed : int or None

@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cspace_assist.arm import (
+from cspace_assist.core.arm import (
     Arm,
     config_from_tip,
     config_from_tip_nearest,
@@ -12,8 +12,8 @@ from cspace_assist.arm import (
     joints_from_config,
     tip_from_config,
 )
-from cspace_assist.errors import InputError, OutOfReachError
-from cspace_assist.torus import short_difference
+from cspace_assist.core.errors import InputError, OutOfReachError
+from cspace_assist.core.torus import short_difference
 
 ARM = Arm(1.0, 0.8)
 

@@ -5,7 +5,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene
-from cspace_assist.bench import (
+from cspace_assist.apps.bench import (
     Settings,
     file_stem,
     load_suite,
@@ -16,10 +16,10 @@ from cspace_assist.bench import (
     table1,
     write_outputs,
 )
-from cspace_assist.cli import app
-from cspace_assist.errors import InputError
-from cspace_assist.scene_io import write_scene
-from cspace_assist.session import OperatorSession
+from cspace_assist.apps.cli import app
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene_io import write_scene
+from cspace_assist.operators.session import OperatorSession
 from planners import plan
 
 FAST = Settings(planners=("rrtconnect",), runs=2, time_limit=0.3, simulated=True,
@@ -199,7 +199,7 @@ def test_tasks_that_share_a_name_stay_apart(tmp_path, suite):
 
 
 def test_two_random_scenes_of_other_settings_have_other_names():
-    from cspace_assist.random_scene import random_scene
+    from cspace_assist.core.random_scene import random_scene
 
     a, b = random_scene(7, 8), random_scene(7, 5, shape="box")
     assert a.name == "random-7" and b.name == "random-7-5box" and a.name != b.name
@@ -251,8 +251,8 @@ def test_times_are_two_columns_and_the_optimum_counts_no_checks(suite):
 
 
 def test_every_method_has_its_own_colour_apart_from_the_scene_colours():
-    from cspace_assist.bench import method_colours
-    from cspace_assist.plotting import COLOURS
+    from cspace_assist.apps.bench import method_colours
+    from cspace_assist.apps.plotting import COLOURS
 
     methods = ["optimal", "bug1", "rrt", "rrtconnect", "prm", "simulated-cspace",
                "simulated-wspace", "operator:a.json", "operator:b.json", "operator:c.json",
@@ -341,8 +341,8 @@ def test_names_never_become_paths_or_markup(tmp_path):
 
 
 def test_names_with_control_characters_are_refused(tmp_path):
-    from cspace_assist.errors import SceneError
-    from cspace_assist.scene_io import scene_from_dict, scene_to_dict
+    from cspace_assist.core.errors import SceneError
+    from cspace_assist.core.scene_io import scene_from_dict, scene_to_dict
 
     data = scene_to_dict(load_scene("open"))
     data["name"] = "two\nlines"

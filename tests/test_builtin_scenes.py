@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cspace_assist import compute_cspace, is_free, load_scene, segment_is_free
-from cspace_assist.cspace_map import label_on_torus
-from cspace_assist.torus import straight_displacements
+from cspace_assist.core.cspace_map import label_on_torus
+from cspace_assist.core.torus import straight_displacements
 
 RESOLUTIONS = (256, 512, 1024)
 

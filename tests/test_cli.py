@@ -7,9 +7,9 @@ import pytest
 from typer.testing import CliRunner
 
 from cspace_assist import compute_cspace, load_scene
-from cspace_assist.cli import app
-from cspace_assist.path_io import read_path
-from cspace_assist.scene_io import read_scene
+from cspace_assist.apps.cli import app
+from cspace_assist.core.path_io import read_path
+from cspace_assist.core.scene_io import read_scene
 
 runner = CliRunner()
 
@@ -99,7 +99,7 @@ def test_bad_scene_files_give_one_line_and_exit_2(tmp_path, case, command):
 
 
 def read_scene_text():
-    from cspace_assist.scene_io import scene_to_json
+    from cspace_assist.core.scene_io import scene_to_json
 
     return scene_to_json(load_scene("open"))
 

@@ -7,9 +7,14 @@ from shapely import affinity
 from shapely.geometry import box
 
 from cspace_assist import Arm, clearance, is_free, path_is_free, segment_is_free
-from cspace_assist.collision import CONTACT_MARGIN, are_free, link_clearances, segments_are_free
-from cspace_assist.errors import InputError
-from cspace_assist.torus import TWO_PI
+from cspace_assist.core.collision import (
+    CONTACT_MARGIN,
+    are_free,
+    link_clearances,
+    segments_are_free,
+)
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.torus import TWO_PI
 
 from common import ARM, SCENES, arm_body, make_scene, oracle_free
 

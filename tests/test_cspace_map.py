@@ -5,10 +5,10 @@ import pytest
 from shapely.geometry import box
 
 from cspace_assist import Pose, Scene, compute_cspace, load_scene
-from cspace_assist.collision import are_free
-from cspace_assist.cspace_map import cell_centres, label_on_torus
-from cspace_assist.errors import InputError
-from cspace_assist.torus import TWO_PI
+from cspace_assist.core.collision import are_free
+from cspace_assist.core.cspace_map import cell_centres, label_on_torus
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.torus import TWO_PI
 
 from common import ARM, SCENES, make_scene
 

@@ -8,11 +8,11 @@ from matplotlib.figure import Figure
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene, path_is_free, read_path
-from cspace_assist.arm import joints_from_config, tip_from_config
-from cspace_assist.cli import app
-from cspace_assist.figure import AUTOSAVE_EVERY, OperatorFigure
-from cspace_assist.session import OperatorSession
-from cspace_assist.torus import torus_distance, wrap
+from cspace_assist.apps.cli import app
+from cspace_assist.apps.figure import AUTOSAVE_EVERY, OperatorFigure
+from cspace_assist.core.arm import joints_from_config, tip_from_config
+from cspace_assist.core.torus import torus_distance, wrap
+from cspace_assist.operators.session import OperatorSession
 
 
 @pytest.fixture
@@ -388,8 +388,8 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
 
 def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
     """Item 6."""
-    from cspace_assist.figure import playback_times
-    from cspace_assist.path_io import write_path
+    from cspace_assist.apps.figure import playback_times
+    from cspace_assist.core.path_io import write_path
 
     scene = load_scene("paper-fig3")
     theta = np.array([scene.start.config + [0.4 * k, 0.0] for k in range(6)])  # into O1

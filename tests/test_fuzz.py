@@ -18,9 +18,9 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene
-from cspace_assist.cli import app
-from cspace_assist.scene_io import scene_to_dict
-from cspace_assist.session import OperatorSession
+from cspace_assist.apps.cli import app
+from cspace_assist.core.scene_io import scene_to_dict
+from cspace_assist.operators.session import OperatorSession
 
 SECONDS = 30.0
 PEAK_BYTES = 3 * 2**30

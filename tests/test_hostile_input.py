@@ -17,12 +17,12 @@ import shapely
 from typer.testing import CliRunner
 
 from cspace_assist import compute_cspace, load_scene
-from cspace_assist.cli import app
-from cspace_assist.cspace_map import check_resolution
-from cspace_assist.errors import InputError
-from cspace_assist.fileio import atomic_write_text
-from cspace_assist.path_io import read_path
-from cspace_assist.scene_io import scene_to_dict, scene_to_json
+from cspace_assist.apps.cli import app
+from cspace_assist.core.cspace_map import check_resolution
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.fileio import atomic_write_text
+from cspace_assist.core.path_io import read_path
+from cspace_assist.core.scene_io import scene_to_dict, scene_to_json
 
 runner = CliRunner()
 
@@ -85,7 +85,7 @@ def test_an_integer_too_large_for_a_float_is_one_line(tmp_path):
 
 
 def recording_text(tmp_path):
-    from cspace_assist.session import OperatorSession
+    from cspace_assist.operators.session import OperatorSession
 
     session = OperatorSession(load_scene("paper-fig3"))
     for _ in range(3):
@@ -222,7 +222,7 @@ def test_the_map_of_far_obstacles_and_a_huge_polygon_stays_small():
 
 
 def test_a_map_that_would_not_fit_is_refused_with_the_estimate(monkeypatch):
-    import cspace_assist.cspace_map as cspace_map
+    import cspace_assist.core.cspace_map as cspace_map
 
     monkeypatch.setattr(cspace_map, "_available_memory", lambda: 8 * 2**30)
     with pytest.raises(InputError, match=r"resolution 16384: the map needs about 12.0 GiB "

@@ -6,10 +6,10 @@ import pytest
 from shapely.geometry import box
 
 from cspace_assist import load_scene, read_path, write_path
-from cspace_assist.arm import tip_from_config
-from cspace_assist.errors import InputError, PathFormatError, UnsafePathError
-from cspace_assist.path_io import CSV_HEADER, PATH_FORMAT, read_path_csv
-from cspace_assist.torus import TWO_PI, euclidean_length, path_length
+from cspace_assist.core.arm import tip_from_config
+from cspace_assist.core.errors import InputError, PathFormatError, UnsafePathError
+from cspace_assist.core.path_io import CSV_HEADER, PATH_FORMAT, read_path_csv
+from cspace_assist.core.torus import TWO_PI, euclidean_length, path_length
 
 from common import make_scene
 

@@ -5,10 +5,10 @@ from shapely import affinity
 from shapely.geometry import box
 
 from cspace_assist import compute_cspace, load_scene, read_path, write_path
-from cspace_assist.collision import are_free, clearance, path_is_free
-from cspace_assist.errors import InputError
-from cspace_assist.scene import Pose
-from cspace_assist.torus import TWO_PI, path_length, short_difference, torus_distance, wrap
+from cspace_assist.core.collision import are_free, clearance, path_is_free
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene import Pose
+from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance, wrap
 from planners import PLANNERS, plan
 from planners.bug import PointSensor, bug1_path
 from planners.result import finish

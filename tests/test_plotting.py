@@ -2,9 +2,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from cspace_assist import compute_cspace, load_scene
-from cspace_assist.arm import tip_from_config
-from cspace_assist.plotting import cspace_figure, plot_cspace, plot_workspace
-from cspace_assist.scene import Pose
+from cspace_assist.apps.plotting import cspace_figure, plot_cspace, plot_workspace
+from cspace_assist.core.arm import tip_from_config
+from cspace_assist.core.scene import Pose
 
 
 def test_cspace_image_is_the_map_with_theta1_horizontal():

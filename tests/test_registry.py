@@ -8,10 +8,10 @@ import pytest
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene, segment_is_free
-from cspace_assist.cli import app
-from cspace_assist.errors import InputError
-from cspace_assist.scene_io import write_scene
-from cspace_assist.torus import short_difference
+from cspace_assist.apps.cli import app
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene_io import write_scene
+from cspace_assist.core.torus import short_difference
 from planners import PLANNERS, Option, Planner, plan, register, unregister
 from planners.result import finish
 

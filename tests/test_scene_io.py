@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from cspace_assist import compute_cspace, is_free, load_scene
-from cspace_assist.arm import tip_from_config
-from cspace_assist.errors import SceneError
-from cspace_assist.random_scene import random_scene
-from cspace_assist.scene_io import (
+from cspace_assist.core.arm import tip_from_config
+from cspace_assist.core.errors import SceneError
+from cspace_assist.core.random_scene import random_scene
+from cspace_assist.core.scene_io import (
     SCENE_FORMAT,
     builtin_scene_names,
     read_scene,

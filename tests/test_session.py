@@ -7,10 +7,15 @@ from hypothesis import strategies as st
 from shapely.geometry import box
 
 from cspace_assist import is_free, load_scene, path_is_free, read_path
-from cspace_assist.arm import configs_from_tip, elbow_of_config, joints_from_config, tip_from_config
-from cspace_assist.errors import InputError
-from cspace_assist.session import OperatorSession
-from cspace_assist.torus import TWO_PI, short_difference
+from cspace_assist.core.arm import (
+    configs_from_tip,
+    elbow_of_config,
+    joints_from_config,
+    tip_from_config,
+)
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.torus import TWO_PI, short_difference
+from cspace_assist.operators.session import OperatorSession
 from planners import plan
 
 from common import ARM, make_scene

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from cspace_assist import load_scene, path_is_free, simulated
-from cspace_assist.simulated import cspace_operator, wspace_operator
+from cspace_assist import load_scene, path_is_free
+from cspace_assist.operators import simulated
+from cspace_assist.operators.simulated import cspace_operator, wspace_operator
 from planners import plan
 
 

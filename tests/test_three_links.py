@@ -15,8 +15,13 @@ from hypothesis import strategies as st
 from shapely.geometry import box
 
 from cspace_assist import Arm, Pose, Scene, compute_cspace, read_path, write_path
-from cspace_assist.arm import config_from_tip, configs_from_tip, joints_from_config, tip_from_config
-from cspace_assist.collision import (
+from cspace_assist.core.arm import (
+    config_from_tip,
+    configs_from_tip,
+    joints_from_config,
+    tip_from_config,
+)
+from cspace_assist.core.collision import (
     are_free,
     clearance,
     is_free,
@@ -24,11 +29,11 @@ from cspace_assist.collision import (
     motion_bounds,
     segment_is_free,
 )
-from cspace_assist.cspace_map import cell_centres, label_on_torus
-from cspace_assist.errors import InputError, SceneError
-from cspace_assist.path_io import read_path_csv
-from cspace_assist.scene_io import scene_from_dict, scene_to_dict, scene_to_json
-from cspace_assist.torus import TWO_PI
+from cspace_assist.core.cspace_map import cell_centres, label_on_torus
+from cspace_assist.core.errors import InputError, SceneError
+from cspace_assist.core.path_io import read_path_csv
+from cspace_assist.core.scene_io import scene_from_dict, scene_to_dict, scene_to_json
+from cspace_assist.core.torus import TWO_PI, straight_displacements
 
 from common import random_polygons
 
@@ -128,7 +133,7 @@ def test_a_three_link_scene_round_trips_in_version_2():
 
 def test_a_two_link_scene_with_sensing_is_written_as_version_2():
     from cspace_assist import load_scene
-    from cspace_assist.scene import Information
+    from cspace_assist.core.scene import Information
 
     plain = load_scene("paper-fig3")
     assert scene_to_dict(plain)["format"] == "cspace-assist/scene@1"
@@ -306,8 +311,8 @@ def test_three_link_demo_validates_maps_and_plans_to_certified_paths(tmp_path):
     from typer.testing import CliRunner
 
     from cspace_assist import load_scene, path_is_free
-    from cspace_assist.cli import app
-    from cspace_assist.scene_io import write_scene
+    from cspace_assist.apps.cli import app
+    from cspace_assist.core.scene_io import write_scene
 
     scene = load_scene("three-link-demo")
     assert scene.arm.dof == 3 and len(scene.obstacles) == 6
@@ -321,8 +326,7 @@ def test_three_link_demo_validates_maps_and_plans_to_certified_paths(tmp_path):
     grid = np.stack(np.meshgrid(c, c, c, indexing="ij"), -1).reshape(-1, 3)
     np.testing.assert_array_equal(cmap.occupied, oracle_blocked(scene, grid).reshape(n, n, n))
     a, b = scene.start.config, scene.target.config
-    assert not any(segment_is_free(scene, a, a + d)
-                   for d in __import__("cspace_assist.torus").torus.straight_displacements(a, b))
+    assert not any(segment_is_free(scene, a, a + d) for d in straight_displacements(a, b))
     for planner in ("rrtconnect", "optimal"):
         for suffix in ("json", "csv"):
             out = tmp_path / f"{planner}.{suffix}"
@@ -342,7 +346,7 @@ def test_three_link_demo_validates_maps_and_plans_to_certified_paths(tmp_path):
 
 def test_the_picture_of_a_three_link_scene_shows_two_slices(tmp_path):
     from cspace_assist import load_scene
-    from cspace_assist.plotting import cspace_figure
+    from cspace_assist.apps.plotting import cspace_figure
 
     fig = cspace_figure(compute_cspace(load_scene("three-link-demo"), 32))
     titles = [ax.get_title() for ax in fig.axes]
@@ -357,8 +361,8 @@ def test_a_bench_with_a_three_link_task_shows_what_cannot_run(tmp_path):
     from typer.testing import CliRunner
 
     from cspace_assist import load_scene
-    from cspace_assist.cli import app
-    from cspace_assist.scene_io import write_scene
+    from cspace_assist.apps.cli import app
+    from cspace_assist.core.scene_io import write_scene
 
     suite = tmp_path / "suite"
     suite.mkdir()

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from cspace_assist.errors import InputError
-from cspace_assist.torus import (
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.torus import (
     TWO_PI,
     euclidean_length,
     path_length,

@@ -16,7 +16,7 @@ import pytest
 from matplotlib.image import imread
 
 from cspace_assist import read_path
-from cspace_assist.path_io import read_path_csv
+from cspace_assist.core.path_io import read_path_csv
 
 TOOLS = ("Xvfb", "xdotool", "import")
 pytestmark = pytest.mark.skipif(not all(shutil.which(t) for t in TOOLS),

@@ -43,14 +43,14 @@ from typing import Any
 import numpy as np
 import shapely
 
-from .arm import joints_from_config, tip_from_config
-from .collision import segments_are_free
-from .cspace_map import compute_cspace
-from .errors import CspaceAssistError
-from .path_io import PathRecord
+from ..core.arm import joints_from_config, tip_from_config
+from ..core.collision import segments_are_free
+from ..core.cspace_map import compute_cspace
+from ..core.errors import CspaceAssistError
+from ..core.path_io import PathRecord
+from ..core.torus import unwrap_path, wrap, wrapped_polyline
+from ..operators.session import OperatorSession
 from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_workspace
-from .session import OperatorSession
-from .torus import unwrap_path, wrap, wrapped_polyline
 
 __all__ = ["AUTOSAVE_EVERY", "IDLE_GAP_S", "OperatorFigure", "TextEntry", "planner_keys",
            "playback_times"]
@@ -518,7 +518,7 @@ class OperatorFigure:
         """
         from planners.grid_optimum import certified_path_on_map, corridor
 
-        from .collision import are_free
+        from ..core.collision import are_free
 
         qs = unwrap_path(np.asarray(stroke, dtype=float))
         blocked = ~are_free(self.session.scene, qs)
@@ -593,7 +593,7 @@ class OperatorFigure:
         ``live`` (while an obstacle is dragged) updates only the blitted obstacle patches and
         the map image instead of redrawing the panes.
         """
-        from .collision import is_free
+        from ..core.collision import is_free
 
         scene = self.session.scene.replace(obstacles=tuple(obstacles))
         if not is_free(scene, self.session.config):
@@ -662,7 +662,7 @@ class OperatorFigure:
 
     def random_scene(self) -> None:
         """Replace the scene by a new seeded random one and start over."""
-        from .random_scene import random_scene
+        from ..core.random_scene import random_scene
 
         kept = self._keep_attempt()
         self._random_seed += 1

@@ -23,14 +23,14 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from . import __version__
-from .arm import Arm, tip_from_config
-from .cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
-from .errors import CspaceAssistError, SceneError
-from .fileio import atomic_write_bytes, writable_folder_problem
-from .random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
-from .scene import Pose, Scene
-from .scene_io import builtin_scene_names, load_scene, read_scene, scene_to_json, write_scene
+from .. import __version__
+from ..core.arm import Arm, tip_from_config
+from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
+from ..core.errors import CspaceAssistError, SceneError
+from ..core.fileio import atomic_write_bytes, writable_folder_problem
+from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
+from ..core.scene import Pose, Scene
+from ..core.scene_io import builtin_scene_names, load_scene, read_scene, scene_to_json, write_scene
 
 if TYPE_CHECKING:
     from .bench import Settings
@@ -337,8 +337,8 @@ def plan_command(
             takes = ", ".join(map(_flag, record.options)) or "none"
             _fail(f"{_flag(name)}: {planner} takes no such option (its options: {takes})")
 
-    from .path_io import write_path
-    from .torus import path_length
+    from ..core.path_io import write_path
+    from ..core.torus import path_length
 
     with user_errors():
         loaded = load_scene(scene)
@@ -431,8 +431,8 @@ def draw(
               f"`cspace-assist cspace {scene} --out FILE.png`")
     import matplotlib.pyplot as plt
 
+    from ..operators.session import OperatorSession
     from .figure import OperatorFigure
-    from .session import OperatorSession
 
     session = OperatorSession(loaded, step=step, tip_step=step, assist=assist)
     figure = OperatorFigure(session, resolution=resolution, record=record,
@@ -461,7 +461,7 @@ def replay(
     Segments that fail the certified check are marked with red crosses in C-space and counted
     in the status line.
     """
-    from .path_io import read_path
+    from ..core.path_io import read_path
 
     with user_errors():
         record = read_path(file)
@@ -470,8 +470,8 @@ def replay(
               "`cspace-assist plan ... --plot FILE.png`")
     import matplotlib.pyplot as plt
 
+    from ..operators.session import OperatorSession
     from .figure import OperatorFigure
-    from .session import OperatorSession
 
     figure = OperatorFigure(OperatorSession(record.scene), resolution=resolution)
     timer = figure.start_replay(record, speed, skip_idle=skip_idle)

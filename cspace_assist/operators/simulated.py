@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import Scene, target_configs
+from ..core.scene import Scene, target_configs
 from .session import OperatorSession
 
 __all__ = ["CSPACE_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator", "wspace_operator"]
@@ -114,7 +114,7 @@ def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
     **params
         Any of `WSPACE_DEFAULTS`.
     """
-    from .arm import tip_from_config
+    from ..core.arm import tip_from_config
 
     p = {**WSPACE_DEFAULTS, **params}
     rng = np.random.default_rng(seed)

@@ -3,7 +3,7 @@
 A suite is a folder of scene files (or the name of a built-in suite); each scene, with its
 start and target, is a task. For every task the bench runs the optimal reference once, Bug1
 once (it is deterministic), each chosen OMPL planner ``runs`` times with seeds ``0..runs-1``,
-the simulated operators (`cspace_assist.simulated`, always labelled "simulated") and the
+the simulated operators (`cspace_assist.operators.simulated`, always labelled "simulated") and the
 operator recordings that were made on that task's scene. Every path is certified again; one
 that fails counts as a failure and is shown as invalid.
 
@@ -48,13 +48,13 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError, SceneError
-from .fileio import InputFileError, atomic_write_bytes, atomic_write_text, read_input_text
-from .path_io import PathRecord, path_metrics, read_path
-from .processes import end_with_parent
-from .scene import Scene, target_distance
-from .scene_io import scene_from_json, scene_to_dict
-from .torus import euclidean_length, path_length, torus_distance
+from ..core.errors import InputError, SceneError
+from ..core.fileio import InputFileError, atomic_write_bytes, atomic_write_text, read_input_text
+from ..core.path_io import PathRecord, path_metrics, read_path
+from ..core.processes import end_with_parent
+from ..core.scene import Scene, target_distance
+from ..core.scene_io import scene_from_json, scene_to_dict
+from ..core.torus import euclidean_length, path_length, torus_distance
 
 __all__ = [
     "ALWAYS",
@@ -310,7 +310,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
     """
     from planners import PLANNERS, plan
 
-    from .simulated import cspace_operator, wspace_operator
+    from ..operators.simulated import cspace_operator, wspace_operator
 
     scene, records, paths = task.scene, [], {}
 
@@ -460,7 +460,7 @@ def _versions() -> dict[str, str]:
 def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
               total_s: float) -> str:
     """One experiment in the log grammar of OMPL's Benchmark, every method as a planner."""
-    from . import __version__
+    from .. import __version__
 
     lines = [f"cspace-assist version {__version__}",
              f"Experiment {file_stem(task.label, task.key)}",
@@ -595,7 +595,7 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
 def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
                paths: dict[str, dict[str, np.ndarray]], settings: Settings,
                total_s: float) -> list[Path]:
-    from .cspace_map import compute_cspace
+    from ..core.cspace_map import compute_cspace
     from .plotting import cspace_figure, plot_path
 
     (root / "ompl").mkdir(parents=True)

@@ -13,10 +13,10 @@ import numpy as np
 import shapely
 from shapely.plotting import patch_from_polygon
 
-from .arm import joints_from_config, tip_from_config
-from .cspace_map import CSpaceMap
-from .scene import Scene, target_configs
-from .torus import TWO_PI, wrap, wrapped_polyline
+from ..core.arm import joints_from_config, tip_from_config
+from ..core.cspace_map import CSpaceMap
+from ..core.scene import Scene, target_configs
+from ..core.torus import TWO_PI, wrap, wrapped_polyline
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -242,7 +242,7 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     ax_workspace, ax_cspace : Axes, optional
         Either may be omitted to draw in one pane only. The C-space trace, of (theta1,
         theta2), is broken where it crosses an edge of the square
-        (`cspace_assist.torus.wrapped_polyline`).
+        (`cspace_assist.core.torus.wrapped_polyline`).
     colour, linestyle, label : str
         The C-space trace's line style; the W-space trace is dotted, or dashed when
         ``linestyle`` is not solid.

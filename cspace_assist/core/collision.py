@@ -175,7 +175,7 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     """Certify straight C-space motions; return a bool array of shape (K,).
 
     Motion ``k`` runs on the straight line from ``starts[k]`` to ``ends[k]`` in the unwrapped
-    joint space (not the short way round: use `cspace_assist.torus.straight_displacements` to
+    joint space (not the short way round: use `cspace_assist.core.torus.straight_displacements` to
     choose). It is accepted only if no configuration on it collides.
 
     Parameters
@@ -247,7 +247,7 @@ def path_is_free(scene: Scene, path: np.ndarray) -> bool:
 
     A path of one sample is free if that configuration has clearance of at least the margin.
     Consecutive samples more than pi apart in a joint are taken as given (the long way), so a
-    wrapped path must be unwrapped first (`cspace_assist.torus.unwrap_path`).
+    wrapped path must be unwrapped first (`cspace_assist.core.torus.unwrap_path`).
     """
     qs = check_configs(path, scene.arm.dof)
     if len(qs) == 1:

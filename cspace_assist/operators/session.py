@@ -35,13 +35,13 @@ from typing import Literal
 
 import numpy as np
 
-from .arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
-from .checks import check_config
-from .collision import are_free, segment_is_free, segments_are_free
-from .errors import InputError, OutOfReachError
-from .path_io import PathRecord, write_path
-from .scene import Pose, Scene, target_distance
-from .torus import path_length, short_difference
+from ..core.arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
+from ..core.checks import check_config
+from ..core.collision import are_free, segment_is_free, segments_are_free
+from ..core.errors import InputError, OutOfReachError
+from ..core.path_io import PathRecord, write_path
+from ..core.scene import Pose, Scene, target_distance
+from ..core.torus import path_length, short_difference
 
 __all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Mode", "Move", "OperatorSession"]
 
@@ -170,7 +170,7 @@ class OperatorSession:
     def set_target_xy(self, xy: np.ndarray, elbow: str | None = None) -> None:
         """Make the endpoint position ``xy`` the target, with ``elbow`` (default: the current).
 
-        Either elbow counts as reaching the target (`cspace_assist.scene.target_configs`); if
+        Either elbow counts as reaching the target (`cspace_assist.core.scene.target_configs`); if
         the preferred elbow's configuration collides and the other's does not, the target's
         configuration (the one planners head for) is the other's.
 

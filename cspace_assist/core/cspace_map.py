@@ -3,7 +3,7 @@
 Cell ``(i, j[, k])`` of an ``N x N [x N]`` map is the configuration at its centre,
 ``theta = ((i + 1/2) h, (j + 1/2) h[, (k + 1/2) h])`` with ``h = 2 pi / N``; it is occupied
 exactly when the arm there touches an obstacle, so the map agrees with
-`cspace_assist.collision.is_free` at every centre.
+`cspace_assist.core.collision.is_free` at every centre.
 
 Method (the paper's section 3.2, after Lozano-Perez: one link at a time). Link 1 depends on
 ``theta1`` alone: the directions from the shoulder in which a segment of length ``l1`` meets an

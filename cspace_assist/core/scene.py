@@ -1,7 +1,7 @@
 """The scene model: an arm, its obstacles and the task (start and target).
 
 A `Scene` holds shapely geometry and plain numbers; it knows nothing of files (see
-`cspace_assist.scene_io` for the JSON format).
+`cspace_assist.core.scene_io` for the JSON format).
 """
 
 from __future__ import annotations
