@@ -7,9 +7,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from typer.testing import CliRunner
 
-from cspace_assist import load_scene, path_is_free, read_path
+from cspace_assist import compute_cspace, load_scene, path_is_free, read_path
 from cspace_assist.apps.cli import app
 from cspace_assist.apps.figure import AUTOSAVE_EVERY, OperatorFigure
+from cspace_assist.apps.replay import ReplayPlayer
 from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.torus import torus_distance, wrap
 from cspace_assist.operators.session import OperatorSession
@@ -48,11 +49,11 @@ def test_a_drag_in_cspace_moves_the_arm_and_records_it(ui):
     _, theta = ui.session.samples
     assert len(theta) > 10 and ui.session.mode == "cspace"
     assert ui.session.config[1] > start[1] + 0.3
-    np.testing.assert_allclose(ui._c_point.get_data(), wrap(ui.session.config)[:, None])
+    np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.session.config)[:, None])
     joints = joints_from_config(ui.session.scene.arm, ui.session.config)
-    np.testing.assert_allclose(np.array(ui._arm.get_data()).T, joints)
+    np.testing.assert_allclose(np.array(ui.arm.get_data()).T, joints)
     assert path_is_free(ui.session.scene, theta)
-    assert "length" in ui._status.get_text()
+    assert "length" in ui.status.get_text()
 
 
 def test_a_drag_into_an_obstacle_is_refused(ui):
@@ -60,7 +61,7 @@ def test_a_drag_into_an_obstacle_is_refused(ui):
     # The straight way from the start to the target runs into the virtual obstacle.
     drag(ui, ui.ax_c, [wrap(start)] * 2 + [wrap(start + [0.4 * k, 0.0]) for k in range(1, 6)])
     assert ui.session.moves_refused > 0
-    assert "would collide" in ui._status.get_text()
+    assert "would collide" in ui.status.get_text()
     assert path_is_free(ui.session.scene, ui.session.samples[1])
 
 
@@ -109,7 +110,7 @@ def test_a_typed_target_is_set_and_its_keys_do_nothing_else(ui):
         key(ui, k)  # "1" and "4" would run planners, "," nothing: here they are text
     key(ui, "enter")
     assert ui.session.scene.target.xy == pytest.approx((0.2, 1.4))
-    assert ui.session.mode == mode and not any(":" in o[0] for o in ui._overlays)
+    assert ui.session.mode == mode and not any(":" in line.get_label() for line in ui.ax_c.lines)
     key(ui, "t")  # enter gave the keyboard back
     assert ui.session.mode == "tip"
     mouse(ui, "button_press_event", box, (0.5, 0.5))
@@ -153,10 +154,10 @@ def test_a_sketch_is_checked_and_the_offer_executed(ui):
     reference = plan(ui.session.scene, "optimal").path
     stroke = wrap(reference + np.array([0.04, -0.03]))  # drawn a little off the optimum
     key(ui, "s")
-    assert ui.tool == "sketch"
+    assert ui.tool.name == "sketch"
     drag(ui, ui.ax_c, list(stroke))
-    assert ui._offer is not None, ui.message
-    assert path_is_free(ui.session.scene, ui._offer)
+    assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.message
+    assert path_is_free(ui.session.scene, ui.tool.offer.path)
     assert "enter follows" in ui.message
     key(ui, "enter")
     assert ui.message == "followed the offered path"
@@ -174,11 +175,12 @@ def test_clicked_waypoints_are_checked_on_enter_and_the_offer_executed(ui):
     for point in wrap(picks):
         mouse(ui, "button_press_event", ui.ax_c, point)
         mouse(ui, "button_release_event", ui.ax_c, point)
-    assert "10 waypoints" in ui.message and ui._offer is None
+    assert "10 waypoints" in ui.message
+    assert not any(line.get_label() == "offer" for line in ui.ax_c.lines)
     np.testing.assert_array_equal(ui.session.config, start)  # clicks do not move the arm
     key(ui, "enter")  # checks the way through them
-    assert ui._offer is not None, ui.message
-    assert path_is_free(ui.session.scene, ui._offer)
+    assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.message
+    assert path_is_free(ui.session.scene, ui.tool.offer.path)
     key(ui, "enter")  # follows it
     assert torus_distance(ui.session.config, picks[-1]) < 1e-6
     assert path_is_free(ui.session.scene, ui.session.samples[1])
@@ -234,9 +236,8 @@ def test_dragging_and_deleting_obstacles(ui):
     x, y = ui.ax_w.transData.transform(centre + [0.0, 0.1])
     KeyEvent("key_press_event", ui.figure.canvas, "x", x, y)._process()
     assert len(ui.session.scene.obstacles) == 3
-    np.testing.assert_array_equal(
-        ui.cmap.occupied, __import__("cspace_assist").compute_cspace(ui.session.scene,
-                                                                     128).occupied)
+    np.testing.assert_array_equal(ui.cmap.occupied,
+                                  compute_cspace(ui.session.scene, 128).occupied)
 
 
 def test_an_obstacle_onto_the_arm_is_refused(ui):
@@ -256,11 +257,12 @@ def test_replay_shows_the_recording_as_it_was(ui, tmp_path):
     record = read_path(tmp_path / "rec.json")
     figure = Figure()
     FigureCanvasAgg(figure)
-    player = OperatorFigure(OperatorSession(record.scene), figure, resolution=64)
-    assert player.replay_frame(record, 0.0) == 1
-    assert player.replay_frame(record, 1e9) == len(record.t)
-    np.testing.assert_allclose(player._c_point.get_data(), wrap(record.theta[-1])[:, None])
-    assert player.start_replay(record) is not None
+    shown = OperatorFigure(OperatorSession(record.scene), figure, resolution=64)
+    player = ReplayPlayer(shown, record)
+    assert player.frame(0.0) == 1
+    assert player.frame(1e9) == len(record.t)
+    np.testing.assert_allclose(shown.c_point.get_data(), wrap(record.theta[-1])[:, None])
+    assert shown.start_replay(record) is not None
 
 
 def test_replay_without_a_display_exits_2(monkeypatch, tmp_path):
@@ -358,9 +360,9 @@ def test_a_mode_key_or_escape_leaves_the_sketch_tool_and_clears_its_marks(ui):
     for leave in ("c", "escape"):
         key(ui, "s")
         drag(ui, ui.ax_c, [wrap(start + [0.0, d]) for d in np.linspace(0, 0.8, 12)])
-        assert any(o[0] == "stroke" for o in ui._overlays)
+        assert any(line.get_label() == "stroke" for line in ui.ax_c.lines)
         key(ui, leave)
-        assert ui.tool == "steer" and not any(o[0] in ("stroke", "offer") for o in ui._overlays)
+        assert ui.tool.name == "steer"
         assert not any(line.get_label() in ("stroke", "offer") for line in ui.ax_c.lines)
     before = ui.session.sample_count
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])  # steers again
@@ -400,11 +402,14 @@ def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
     np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
     figure = Figure()
     FigureCanvasAgg(figure)
-    player = OperatorFigure(OperatorSession(scene), figure, resolution=64)
-    count = player.mark_uncertified(record)
-    assert count > 0 and any(line.get_marker() == "x" for line in player.ax_c.lines)
-    assert player.replay_frame(record, 3.5, skip_idle=True, uncertified=count) == 4
-    status = player._status.get_text()
+    shown = OperatorFigure(OperatorSession(scene), figure, resolution=64)
+    timer = shown.start_replay(record, skip_idle=True)
+    timer.stop()
+    assert any(line.get_marker() == "x" for line in shown.ax_c.lines)
+    player = ReplayPlayer(shown, record, skip_idle=True)
+    count = player.uncertified
+    assert count > 0 and player.frame(3.5) == 4
+    status = shown.status.get_text()
     assert "time  300.0 s" in status and f"{count} segment" in status and "NOT certified" in status
     assert "--skip-idle" in CliRunner().invoke(app, ["replay", "--help"]).stdout
 
@@ -438,10 +443,10 @@ def test_r_and_n_keep_the_attempt_as_a_separate_file(tmp_path):
 def test_names_titles_legends_and_coordinates(ui):
     """Item 7: stable obstacle names, the target box after n, unclipped legends, toolbar text."""
     key(ui, "m")
-    ui.delete_obstacle(1)
+    ui.edit(lambda session: session.delete_obstacle(1))
     assert ui.message == "obstacle O2 deleted"
     assert {t.get_text() for t in ui.ax_w.texts} >= {"O1", "O3", "O4"}
-    ui.move_obstacle(1, np.array([0.0, 0.01]))
+    ui.edit(lambda session: session.move_obstacle(1, np.array([0.0, 0.01])))
     assert ui.message == "obstacle O3 moved"
     ui.type_target("0.2, 1.4")
     assert ui.target_entry.text == "0.2, 1.4"

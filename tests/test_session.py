@@ -103,7 +103,7 @@ def test_joint_mode_turns_each_link_toward_the_pointer():
     j = joints_from_config(scene.arm, session.config)
     link2 = (j[2] - j[1]) / np.linalg.norm(j[2] - j[1])
     np.testing.assert_allclose(link2, (target - j[1]) / np.linalg.norm(target - j[1]), atol=1e-6)
-    with pytest.raises(InputError, match="joint must be 1 or 2"):
+    with pytest.raises(InputError, match="joint must be one of 1 to 2, got 3"):
         session.request_joint(3, target)
 
 
@@ -218,3 +218,68 @@ def test_undo_says_how_far_it_went_back():
     session.undo()
     assert session.undo().message.endswith("(0 more moves to undo; hold u)")
     assert session.undo().message == "nothing to undo"
+
+
+# -- the rules the session owns, headless -----------------------------------------------------
+
+def test_edits_of_the_environment_are_the_sessions_and_keep_names():
+    from shapely.geometry import box
+
+    scene = load_scene("paper-fig3")
+    session = OperatorSession(scene, resolution=64)
+    before = session.cmap.occupied.copy()
+    joints = joints_from_config(scene.arm, session.config)
+    on_arm = box(*(joints[1] - 0.02), *(joints[1] + 0.02))
+    refused = session.add_obstacle(on_arm)
+    assert not refused.accepted and refused.message == "refused: the obstacle would hit the arm"
+    assert len(session.scene.obstacles) == 4 and session.obstacle_names == ["O1", "O2", "O3", "O4"]
+    added = session.add_obstacle(box(-1.2, 0.8, -1.0, 1.0))
+    assert added.accepted and added.message == "O5 added"
+    assert session.cmap.occupied.sum() > before.sum()  # the map follows the edit
+    assert session.delete_obstacle(1).message == "obstacle O2 deleted"
+    assert session.obstacle_names == ["O1", "O3", "O4", "O5"]
+    assert session.move_obstacle(1, np.array([0.0, 0.01])).message == "obstacle O3 moved"
+    assert not session.add_obstacle(None).accepted
+
+
+def test_the_sketch_offer_and_plan_from_here_are_the_sessions():
+    from cspace_assist.core.torus import wrap
+
+    scene = load_scene("paper-fig3")
+    session = OperatorSession(scene, resolution=128)
+    reference = session.plan_from_here("optimal")
+    assert reference.succeeded and reference.details["resolution"] == 128
+    offer = session.sketch_offer(wrap(reference.path + [0.04, -0.03]))
+    assert offer.path is not None and path_is_free(scene, offer.path)
+    assert offer.message.endswith("enter follows the offered path")
+    np.testing.assert_allclose(offer.path[0], session.config)
+    through = session.sketch_offer(np.array([session.config, session.config + [1.6, 0.0]]))
+    assert len(through.collisions) == 0 or "collides at" in through.message
+
+
+def test_reached_is_one_definition_for_any_target_configuration():
+    from cspace_assist.core.scene import REACH_TOLERANCE, is_reached
+
+    scene = load_scene("open")
+    session = OperatorSession(scene)
+    assert not session.reached
+    near = scene.target.config + [0.6 * REACH_TOLERANCE, 0.3 * REACH_TOLERANCE]
+    assert is_reached(scene, near) and not is_reached(scene, near + [REACH_TOLERANCE, 0.0])
+    session.scene = scene.starting_at(near)
+    session.reset()
+    assert session.reached
+
+
+def test_a_three_link_session_steers_and_takes_a_target():
+    from cspace_assist import Arm, Pose, Scene
+    from cspace_assist.core.arm import tip_from_config
+
+    scene = Scene("three", Arm(links=(1.0, 0.7, 0.5)), (), Pose((0.2, 0.3, 0.4)),
+                  Pose((1.0, 1.0, 1.0)))
+    session = OperatorSession(scene, resolution=16)
+    assert session.request_config([0.2, 0.3, 0.6]).accepted and session.config.shape == (3,)
+    assert session.request_joint(3, [0.0, 2.0]).accepted
+    session.set_target_xy([1.2, 0.9])
+    target = session.scene.target
+    np.testing.assert_allclose(tip_from_config(scene.arm, target.config), [1.2, 0.9])
+    assert target.phi == pytest.approx(float(session.config.sum()))

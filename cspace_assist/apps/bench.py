@@ -52,7 +52,7 @@ from ..core.errors import InputError, SceneError
 from ..core.fileio import InputFileError, atomic_write_bytes, atomic_write_text, read_input_text
 from ..core.path_io import PathRecord, path_metrics, read_path
 from ..core.processes import end_with_parent
-from ..core.scene import Scene, target_distance
+from ..core.scene import REACH_TOLERANCE, Scene, is_reached
 from ..core.scene_io import scene_from_json, scene_to_dict
 from ..core.torus import euclidean_length, path_length, torus_distance
 
@@ -61,7 +61,6 @@ __all__ = [
     "BUILTIN_SUITES",
     "MAX_SUITE_FILES",
     "NOT_APPLICABLE",
-    "REACH_TOLERANCE",
     "REFERENCE",
     "SCORING",
     "Settings",
@@ -90,9 +89,6 @@ ALWAYS = ("bug1",)
 NOT_APPLICABLE = "not_applicable"
 #: Most scene files read from a suite folder.
 MAX_SUITE_FILES = 1000
-#: A recording reaches the target, and starts at the task's start, within this distance in
-#: the paper's metric (radians).
-REACH_TOLERANCE = 0.05
 #: How a run is scored, as the table's caption says it.
 SCORING = ("success: the target reached on a certified path; on a task with no path, a proof "
            "that there is none (a timeout there is undecided)")
@@ -349,7 +345,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                                    refused=session.moves_refused), theta)
     for file, rec in task.recordings:
         metrics = path_metrics(scene, rec.t, rec.theta)
-        reached = target_distance(scene, rec.theta[-1]) <= REACH_TOLERANCE
+        reached = is_reached(scene, rec.theta[-1])
         name = f"operator:{Path(file).name}"
         keep(name, _record(task, name, "operator", seed=None,
                            status="solved" if reached else "failed", valid=metrics["valid"],

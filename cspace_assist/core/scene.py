@@ -18,8 +18,13 @@ from .arm import Arm, Elbow, configs_from_tip
 from .checks import check_config
 from .torus import torus_distance, wrap
 
-__all__ = ["INFORMATION_MODELS", "Information", "Pose", "Scene", "target_configs",
-           "target_distance"]
+__all__ = ["INFORMATION_MODELS", "REACH_TOLERANCE", "Information", "Pose", "Scene", "is_reached",
+           "target_configs", "target_distance"]
+
+#: A task is reached when the configuration is within this distance, in the paper's metric
+#: (radians), of any of the target's configurations: the one definition of the session, the
+#: bench and the planners' goal.
+REACH_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -134,3 +139,11 @@ def target_distance(scene: Scene, q: np.ndarray) -> float:
     """
     return float(torus_distance(target_configs(scene), q).min())
 
+
+
+def is_reached(scene: Scene, q: np.ndarray) -> bool:
+    """Return whether configuration ``q`` reaches the task: within `REACH_TOLERANCE` of a target.
+
+    Any of `target_configs` counts (both elbows for a target given as x, y).
+    """
+    return target_distance(scene, q) <= REACH_TOLERANCE

@@ -18,6 +18,14 @@ Requests, as in the paper's interface:
   first pulled inside the reach by `TIP_REACH_MARGIN` and no joint moves more than
   `OperatorSession.tip_joint_bound` per update.
 
+The session owns every other rule of teleoperation too, so that a headless driver gets them
+all: edits of the environment (`add_obstacle`, `move_obstacle`, `delete_obstacle`, refused
+when the obstacle would touch the arm; obstacles keep their names), the sketch's offer
+(`sketch_offer`), "plan from here" (`plan_from_here`), setting the target (`set_target`,
+`set_target_xy` for any arm) and "reached" (`reached`: within
+`cspace_assist.core.scene.REACH_TOLERANCE` of any of the target's configurations). It keeps
+the C-space map of its scene (`cmap`), recomputed after every edit.
+
 Every accepted motion is recorded with its time; `export` writes the recording in the path
 formats (it is certified again on export). The figure drives a session; the tests and the bench
 drive the same session headless.
@@ -25,6 +33,7 @@ drive the same session headless.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -36,14 +45,16 @@ from typing import Literal
 import numpy as np
 
 from ..core.arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
-from ..core.checks import check_config
+from ..core.checks import check_config, check_configs
 from ..core.collision import are_free, segment_is_free, segments_are_free
+from ..core.cspace_map import CSpaceMap, compute_cspace
 from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import PathRecord, write_path
-from ..core.scene import Pose, Scene, target_distance
+from ..core.scene import Pose, Scene, is_reached
 from ..core.torus import path_length, short_difference
 
-__all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Mode", "Move", "OperatorSession"]
+__all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Edit", "Mode", "Move", "Offer",
+           "OperatorSession"]
 
 Mode = Literal["cspace", "joint", "tip"]
 MODES: tuple[str, ...] = ("cspace", "joint", "tip")
@@ -79,6 +90,36 @@ class Move:
     slid: bool = False
 
 
+@dataclass(frozen=True)
+class Edit:
+    """What an edit of the environment did: ``accepted``, and a message for the operator."""
+
+    accepted: bool
+    message: str
+
+
+@dataclass(frozen=True, eq=False)
+class Offer:
+    """The session's answer to a sketched path.
+
+    Parameters
+    ----------
+    stroke : ndarray, shape (K, n)
+        The sketch, unwrapped, from the arm's configuration.
+    collisions : ndarray, shape (M, n)
+        The points of the sketch where the arm would collide.
+    path : ndarray, shape (P, n), or None
+        A certified path from the arm to the sketch's end within the sketch's corridor, or
+        None if there is none.
+    message : str
+    """
+
+    stroke: np.ndarray
+    collisions: np.ndarray
+    path: np.ndarray | None
+    message: str
+
+
 class OperatorSession:
     """An operator moving the arm of a scene, under the computer's collision rule.
 
@@ -95,14 +136,19 @@ class OperatorSession:
         Slide along obstacles instead of stopping at them.
     clock : callable
         Returns seconds; the recording's times count from the first request.
+    resolution : int, optional
+        Cells per axis of the session's C-space map (`cmap`); the arm's default when omitted.
     """
 
     def __init__(self, scene: Scene, *, step: float = 0.02, tip_step: float = 0.02,
                  mode: Mode = "cspace", assist: bool = False,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, resolution: int | None = None):
         if not (step > 0 and tip_step > 0):
             raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
-        self.scene = scene
+        self._scene = scene
+        self._resolution = resolution
+        self._cmap: CSpaceMap | None = None
+        self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
         self.tip_step = float(tip_step)
         self.assist = assist
@@ -111,6 +157,36 @@ class OperatorSession:
         self.reset()
 
     # -- state ------------------------------------------------------------------------------
+
+    @property
+    def scene(self) -> Scene:
+        """Return the scene: the arm, the obstacles as edited so far, the start and target."""
+        return self._scene
+
+    @scene.setter
+    def scene(self, scene: Scene) -> None:
+        if scene.obstacles != self._scene.obstacles or scene.arm != self._scene.arm:
+            self._cmap = None
+        self._scene = scene
+
+    @property
+    def resolution(self) -> int | None:
+        """Return the cells per axis of `cmap` (None: the arm's default)."""
+        return self._resolution
+
+    @resolution.setter
+    def resolution(self, resolution: int | None) -> None:
+        if resolution != self._resolution:
+            self._resolution, self._cmap = resolution, None
+
+    @property
+    def cmap(self) -> CSpaceMap:
+        """Return the C-space map of the scene (computed once per change of the obstacles)."""
+        if self._cmap is None:
+            self._cmap = compute_cspace(self._scene, self.resolution)
+        elif self._cmap.scene is not self._scene:
+            self._cmap = dataclasses.replace(self._cmap, scene=self._scene)
+        return self._cmap
 
     def reset(self) -> None:
         """Start over: the arm at the scene's start, an empty recording, zero counters."""
@@ -156,23 +232,25 @@ class OperatorSession:
 
     @property
     def reached(self) -> bool:
-        """Return whether the arm is within one step of a target configuration.
+        """Return whether the arm reaches the task (`cspace_assist.core.scene.is_reached`).
 
-        A target given as (x, y) counts as reached with either elbow.
+        Within `cspace_assist.core.scene.REACH_TOLERANCE` of any target configuration: a
+        target given as (x, y) counts as reached with either elbow.
         """
-        return target_distance(self.scene, self.config) <= self.step
+        return is_reached(self.scene, self.config)
 
     def set_target(self, q: np.ndarray) -> None:
-        """Make configuration ``q`` (shape (2,)) the target."""
-        t = check_config(q)
-        self.scene = self.scene.replace(target=Pose((float(t[0]), float(t[1]))))
+        """Make configuration ``q`` (shape (n,)) the target."""
+        self.scene = self.scene.replace(target=Pose.at(check_config(q, self.scene.arm.dof)))
 
-    def set_target_xy(self, xy: np.ndarray, elbow: str | None = None) -> None:
+    def set_target_xy(self, xy: np.ndarray, elbow: str | None = None,
+                      phi: float | None = None) -> None:
         """Make the endpoint position ``xy`` the target, with ``elbow`` (default: the current).
 
         Either elbow counts as reaching the target (`cspace_assist.core.scene.target_configs`); if
         the preferred elbow's configuration collides and the other's does not, the target's
-        configuration (the one planners head for) is the other's.
+        configuration (the one planners head for) is the other's. For a three-link arm ``phi``
+        is the tip's orientation, the arm's present one by default.
 
         Raises
         ------
@@ -181,18 +259,20 @@ class OperatorSession:
         InputError
             If the arm collides there with either elbow; the target is left as it was.
         """
-        point = check_config(xy)
+        point = check_config(xy, 2)
+        arm = self.scene.arm
+        if arm.dof == 3 and phi is None:
+            phi = float(self.config.sum())
         preferred = elbow or elbow_of_config(self.config)
         order = [preferred] + [e for e in ELBOWS if e != preferred]
-        candidates = np.array([config_from_tip(self.scene.arm, point, e) for e in order])
+        candidates = np.array([config_from_tip(arm, point, e, phi) for e in order])
         free = are_free(self.scene, candidates)
         if not free.any():
             raise InputError(f"target ({point[0]:.3g}, {point[1]:.3g}): the arm collides there "
                              "with either elbow")
         k = int(np.argmax(free))
-        theta = candidates[k]
-        pose = Pose((float(theta[0]), float(theta[1])), (float(point[0]), float(point[1])),
-                    order[k])
+        pose = Pose(tuple(float(v) for v in candidates[k]), (float(point[0]), float(point[1])),
+                    order[k], phi)
         self.scene = self.scene.replace(target=pose)
 
     # -- requests ---------------------------------------------------------------------------
@@ -202,25 +282,21 @@ class OperatorSession:
         return self._step_toward(self.config + short_difference(self.config, check_config(q)))
 
     def joint_near(self, xy: np.ndarray) -> int:
-        """Return the joint (1: shoulder, 2: elbow) nearer to the work-space point ``xy``."""
+        """Return the joint (1: shoulder, 2: elbow, 3: wrist) nearest to the point ``xy``."""
         joints = joints_from_config(self.scene.arm, self.config)
-        d = np.linalg.norm(joints[:2] - check_config(xy), axis=1)
-        return 1 if d[0] <= d[1] else 2
+        return int(np.argmin(np.linalg.norm(joints[:-1] - check_config(xy, 2), axis=1))) + 1
 
     def request_joint(self, joint: int, xy: np.ndarray) -> Move:
-        """Turn ``joint`` (1 or 2) so that its link points at ``xy``, one step at most."""
-        point = check_config(xy)
+        """Turn ``joint`` (1 to n) so that its link points at ``xy``, one step at most."""
+        point = check_config(xy, 2)
         q = self.config
-        joints = joints_from_config(self.scene.arm, q)
-        if joint == 1:
-            goal = np.array([math.atan2(point[1], point[0]), q[1] + 0.0])
-            goal[0] = q[0] + short_difference(q[0], goal[0])
-        elif joint == 2:
-            rel = point - joints[1]
-            absolute = math.atan2(rel[1], rel[0])
-            goal = np.array([q[0], q[1] + short_difference(q[1], absolute - q[0])])
-        else:
-            raise InputError(f"joint must be 1 or 2, got {joint!r}")
+        if joint not in range(1, len(q) + 1):
+            raise InputError(f"joint must be one of 1 to {len(q)}, got {joint!r}")
+        here = joints_from_config(self.scene.arm, q)[joint - 1]
+        absolute = math.atan2(point[1] - here[1], point[0] - here[0])
+        goal = q.copy()
+        k = joint - 1
+        goal[k] = q[k] + short_difference(q[k], absolute - q[:k].sum())
         return self._step_toward(goal)
 
     def request_tip(self, xy: np.ndarray) -> Move:
@@ -310,6 +386,87 @@ class OperatorSession:
         return Move(True, self.config, f"undo: back {distance:.3f} rad ({left} more "
                                        f"move{'' if left == 1 else 's'} to undo; hold u)")
 
+    # -- the environment ----------------------------------------------------------------------
+
+    def _edit(self, obstacles: tuple, names: list[str], message: str) -> Edit:
+        """Replace the obstacles unless one would touch the arm where it is now."""
+        scene = self.scene.replace(obstacles=tuple(obstacles))
+        if not are_free(scene, self.config[None])[0]:
+            return Edit(False, "refused: the obstacle would hit the arm")
+        self.scene = scene
+        self.obstacle_names = names
+        return Edit(True, message)
+
+    def add_obstacle(self, polygon: object) -> Edit:
+        """Add a polygon as an obstacle named ``O<next number>``; refused on the arm."""
+        import shapely
+
+        if not isinstance(polygon, shapely.Polygon) or not polygon.is_valid or polygon.area <= 0:
+            return Edit(False, "refused: a polygon needs three or more vertices and no crossings")
+        number = max((int(n[1:]) for n in self.obstacle_names), default=0) + 1
+        name = f"O{number}"
+        return self._edit((*self.scene.obstacles, polygon), [*self.obstacle_names, name],
+                          f"{name} added")
+
+    def move_obstacle(self, index: int, offset: np.ndarray) -> Edit:
+        """Move obstacle ``index`` by ``offset`` (scene units); refused onto the arm."""
+        from shapely import affinity
+
+        obstacles = list(self.scene.obstacles)
+        obstacles[index] = affinity.translate(obstacles[index], *check_config(offset, 2))
+        return self._edit(tuple(obstacles), self.obstacle_names,
+                          f"obstacle {self.obstacle_names[index]} moved")
+
+    def delete_obstacle(self, index: int) -> Edit:
+        """Remove obstacle ``index``; the others keep their names."""
+        obstacles = tuple(g for i, g in enumerate(self.scene.obstacles) if i != index)
+        names = self.obstacle_names[:index] + self.obstacle_names[index + 1:]
+        return self._edit(obstacles, names, f"obstacle {self.obstacle_names[index]} deleted")
+
+    def replace_scene(self, scene: Scene) -> None:
+        """Start over in another scene: its obstacles named afresh, the recording empty."""
+        self.scene = scene
+        self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
+        self.reset()
+
+    # -- assistance -------------------------------------------------------------------------
+
+    def sketch_offer(self, stroke: np.ndarray, width: int = 12) -> Offer:
+        """Check a sketched path and offer a certified one that keeps its way round obstacles.
+
+        Parameters
+        ----------
+        stroke : array_like, shape (K, n)
+            Configurations drawn by the operator, radians (wrapped or not).
+        width : int
+            The corridor round the stroke, in cells of `cmap`, within which the offer is the
+            shortest path from the arm's configuration to the stroke's end, certified and
+            repaired as the optimum is (`planners.grid_optimum.certified_path_on_map`).
+        """
+        from planners.grid_optimum import certified_path_on_map, corridor
+
+        from ..core.torus import unwrap_path
+
+        qs = unwrap_path(check_configs(stroke, self.scene.arm.dof))
+        blocked = ~are_free(self.scene, qs)
+        offer, _, _ = certified_path_on_map(self.cmap, self.config, qs[-1],
+                                            within=corridor(self.cmap, qs, width))
+        where = f"collides at {int(blocked.sum())} points; " if blocked.any() else ""
+        note = "enter follows the offered path" if offer is not None else "no free path near it"
+        return Offer(qs, qs[blocked], offer, f"sketch {where}{note}")
+
+    def plan_from_here(self, name: str, **options: object) -> object:
+        """Run planner ``name`` from the arm's configuration to the target; see `planners.plan`.
+
+        The session's map resolution is used by the planners that take one, unless given.
+        """
+        from planners import PLANNERS, plan
+
+        record = PLANNERS.get(name)
+        if record is not None and "resolution" in record.options:
+            options.setdefault("resolution", self.cmap.resolution)
+        return plan(self.scene.starting_at(self.config), name, **options)
+
     # -- the rules --------------------------------------------------------------------------
 
     def _start_clock(self) -> None:
@@ -347,8 +504,8 @@ class OperatorSession:
         """Return the certified move that goes furthest along ``d``: part of it or one joint."""
         fractions = (0.5, 0.25, 0.125)
         options = [d * f for f in fractions]
-        for axis in range(2):
-            along = np.zeros(2)
+        for axis in range(len(d)):
+            along = np.zeros(len(d))
             along[axis] = d[axis]
             options += [along * f for f in (1.0, *fractions)]
         options = np.array([o for o in options if np.dot(o, d) > 0])
