@@ -22,7 +22,7 @@ import numpy as np
 
 from cspace_assist.core.collision import is_free, segment_is_free
 from cspace_assist.core.errors import InputError
-from cspace_assist.core.scene import Scene
+from cspace_assist.core.scene import Scene, target_configs
 from cspace_assist.core.torus import path_length, short_difference, unwrap_path
 
 from .bug import bug1
@@ -62,9 +62,9 @@ MOTION_CHECKS: tuple[MotionCheck, ...] = ("certified", "sampled")
 
 def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
           motion_check: MotionCheck) -> PlanResult:
-    start, target = scene.start.config, scene.target.config
+    start, targets = scene.start.config, target_configs(scene)
     certified = motion_check == "certified"
-    run = run_ompl(lambda q: is_free(scene, q), start, target, name,
+    run = run_ompl(lambda q: is_free(scene, q), start, targets, name,
                    motion_is_valid=(lambda a, b: segment_is_free(scene, a, b)) if certified
                    else None, seed=seed, time_limit=time_limit, simplify=simplify)
     elapsed = run.solve_time  # OMPL's convention: simplification is timed apart
@@ -79,9 +79,11 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
         return finish(scene, name, status, None, elapsed, checks, seed, **counts)
 
     def anchored(path: np.ndarray) -> np.ndarray:
-        # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start.
+        # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start, and end
+        # on the target configuration (of any elbow) that OMPL reached.
         qs = unwrap_path(np.concatenate([start[None], path[1:]]))
-        gap = short_difference(qs[-1], target)
+        gaps = short_difference(qs[-1], targets)
+        gap = gaps[int(np.argmin(np.abs(gaps).sum(axis=1)))]
         if np.abs(gap).max() < 1e-9:  # OMPL's goal state, up to rounding: snap it
             qs[-1] += gap
             return qs

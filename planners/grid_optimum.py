@@ -31,8 +31,8 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
 from cspace_assist.core.collision import CONTACT_MARGIN, clearance, segments_are_free
 from cspace_assist.core.cspace_map import CSpaceMap, cell_centres, compute_cspace
-from cspace_assist.core.scene import Scene
-from cspace_assist.core.torus import short_difference, unwrap_path
+from cspace_assist.core.scene import Scene, target_configs
+from cspace_assist.core.torus import euclidean_length, path_length, short_difference, unwrap_path
 
 from .result import PlanResult, finish
 
@@ -279,15 +279,21 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
     Returns
     -------
     PlanResult
-        ``status`` ``"no_path"`` when start and target lie in different free components of the
-        exact map; ``details`` gives ``resolution``, ``metric``, ``grown_cells`` and
+        To the nearest of the target's configurations (both elbows of a target given as x,
+        y). ``status`` ``"no_path"`` when start and target lie in different free components of
+        the exact map; ``details`` gives ``resolution``, ``metric``, ``grown_cells`` and
         ``blocked_cells`` (cells blocked by repairs).
     """
     name = "optimal" if metric == "l1" else "optimal-euclidean"
     began = time.perf_counter()
     cmap = compute_cspace(scene, resolution)
-    path, status, details = certified_path_on_map(
-        cmap, scene.start.config, scene.target.config, metric=metric, max_growth=max_growth,
-        max_repairs=max_repairs)
+    # To the nearest of the target's configurations (both elbows of a target given as x, y).
+    found = [certified_path_on_map(cmap, scene.start.config, target, metric=metric,
+                                   max_growth=max_growth, max_repairs=max_repairs)
+             for target in target_configs(scene)]
+    solved = [f for f in found if f[0] is not None]
+    lengths = [(path_length(f[0]) if metric == "l1" else euclidean_length(f[0])) for f in solved]
+    path, status, details = (solved[int(np.argmin(lengths))] if solved else
+                             next((f for f in found if f[1] == "failed"), found[0]))
     return finish(scene, name, status, path, time.perf_counter() - began,
                   cmap.occupied.size, resolution=cmap.resolution, metric=metric, **details)

@@ -142,12 +142,19 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     if motion_is_valid is not None:
         validator = CertifiedMotions(information)  # kept alive by this frame while OMPL plans
         information.setMotionValidator(validator)
-    a, b = space.allocState(), space.allocState()
-    for state, q in ((a, start), (b, target)):
+    states = [space.allocState() for _ in range(1 + len(target))]
+    for state, q in zip(states, (start, *target), strict=True):
         for k in range(dof):
             state[k].value = float(q[k])
         space.enforceBounds(state)
-    setup.setStartAndGoalStates(a, b)
+    if len(target) == 1:
+        setup.setStartAndGoalStates(states[0], states[1])
+    else:  # any of the target's configurations (both elbows of a target given as x, y)
+        goal = ob.GoalStates(information)
+        for state in states[1:]:
+            goal.addState(state)
+        setup.setStartState(states[0])
+        setup.setGoal(goal)
     setup.setPlanner(getattr(og, OMPL_PLANNERS[planner])(setup.getSpaceInformation()))
     began = time.perf_counter()
     setup.solve(float(time_limit))
@@ -188,8 +195,11 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     ----------
     is_valid : callable
         Takes a configuration of shape (n,) (radians) and says whether it is free.
-    start, target : array_like, shape (n,)
+    start : array_like, shape (n,)
         One angle per joint; n SO2 spaces are compounded.
+    target : array_like, shape (n,) or (K, n)
+        The goal; several configurations (both elbows of a target given as x, y) make OMPL's
+        ``GoalStates``: reaching any of them solves the task.
     planner : str
         A key of `OMPL_PLANNERS`.
     motion_is_valid : callable, optional
@@ -205,7 +215,8 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     """
     if planner not in OMPL_PLANNERS:
         raise KeyError(planner)
-    args = (is_valid, motion_is_valid, np.asarray(start, float), np.asarray(target, float),
+    start = np.asarray(start, float)
+    args = (is_valid, motion_is_valid, start, np.asarray(target, float).reshape(-1, len(start)),
             planner, seed, time_limit, simplify)
     if "fork" not in multiprocessing.get_all_start_methods():
         return _plan_here(*args)

@@ -228,3 +228,22 @@ def test_bug1_respects_its_bound_in_scenes(name):
     if result.details["target_switches"] == 0:
         assert result.path_length <= result.details["bound"] + 4 * result.details["step"]
     assert path_is_free(load_scene(name), result.path)
+
+
+@pytest.mark.parametrize("name", ["optimal", "rrtconnect"])
+def test_planners_aim_at_either_elbow_of_a_target_given_as_xy(name):
+    """The same "reached" as the session: any of the target's configurations."""
+    from cspace_assist.core.arm import config_from_tip
+    from cspace_assist.core.cspace_map import compute_cspace
+    from cspace_assist.core.scene import Pose, is_reached, target_configs
+
+    scene = load_scene("no-path")  # link 1 cannot cross theta1 = pi/2 or 3 pi/2
+    down = config_from_tip(scene.arm, np.array([0.0, 0.5]), "down")
+    task = scene.replace(target=Pose(tuple(map(float, down)), (0.0, 0.5), "down"))
+    cmap = compute_cspace(task, 256)
+    assert not cmap.connects(task.start.config, down)  # the target's own elbow: cut off
+    result = plan(task, name, **PLANNERS[name].pick(resolution=256, time_limit=2.0))
+    assert result.succeeded, result.summary()
+    assert is_reached(task, result.path[-1])
+    up = target_configs(task)[1]
+    assert np.allclose(short_difference(result.path[-1], up), 0.0, atol=1e-6)
