@@ -467,3 +467,25 @@ def test_draw_help_lists_every_control():
                    "s: sketch", "o: polygon", "m: edit", "x: delete", "n: a new random",
                    "1, 2, 3, 4:", "Escape", "shift-click", "middle button", "target box"):
         assert phrase in text, phrase
+
+
+def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    scene = load_scene("three-link-demo")
+    session = OperatorSession(scene, step=0.02)
+    ui = OperatorFigure(session, figure, resolution=32)
+    figure.canvas.draw()
+    start = session.config
+    drag(ui, ui.ax_c, [wrap(start[:2]), wrap(start[:2] + [0.0, 0.2])])
+    assert session.config[1] > start[1] + 0.1 and session.config[2] == start[2]
+    elbow_to_wrist = joints_from_config(scene.arm, session.config)[2]
+    mouse(ui, "button_press_event", ui.ax_w, elbow_to_wrist)  # the wrist: joint 3
+    mouse(ui, "motion_notify_event", ui.ax_w, elbow_to_wrist + [0.3, -0.4])
+    mouse(ui, "button_release_event", ui.ax_w, elbow_to_wrist + [0.3, -0.4])
+    assert session.config[2] != start[2]
+    from cspace_assist.apps.plotting import cspace_slice
+
+    shown = ui.ax_c.images[0].get_array()
+    np.testing.assert_array_equal(shown, cspace_slice(session.cmap, session.config[2]).T)
+    assert path_is_free(scene, session.samples[1])

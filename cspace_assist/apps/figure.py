@@ -429,10 +429,12 @@ class OperatorFigure:
         else:
             self.say(message)
 
-    def _drawn_map(self) -> np.ndarray:
+    def _drawn_map(self, theta3: float | None = None) -> np.ndarray:
+        """Return the occupancy drawn in C-space: the map, or its slice at ``theta3``."""
         from .plotting import cspace_slice
 
-        return cspace_slice(self.session.cmap, float(self.session.config[-1]))
+        here = float(self.session.config[-1]) if theta3 is None else theta3
+        return cspace_slice(self.session.cmap, here)
 
     def redraw(self, message: str) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
@@ -491,6 +493,13 @@ class OperatorFigure:
         last = wrap(theta[-1])
         self.c_point.set_data([last[0]], [last[1]])
         self.status.set_text(self.status_text() if status is None else status)
+        if scene.arm.dof == 3 and self.ax_c.images:  # the slice at the arm's theta3
+            drawn = self._drawn_map(float(theta[-1][2]))
+            image = self.ax_c.images[0]
+            if not np.array_equal(image.get_array(), drawn.T):
+                image.set_data(drawn.T)
+                self.figure.canvas.draw_idle()
+                return
         self.blit.update()
 
     # -- replay -------------------------------------------------------------------------------

@@ -98,8 +98,8 @@ class SteerTool(Tool):
     def _follow(self, point: np.ndarray) -> None:
         session, message = self.ui.session, ""
         for _ in range(UPDATES_PER_EVENT):
-            if self._drag == "cspace":
-                move = session.request_config(point)
+            if self._drag == "cspace":  # the slice's (theta1, theta2), the arm's other angles
+                move = session.request_config(np.concatenate([point, session.config[2:]]))
             elif self._drag == "tip":
                 move = session.request_tip(point)
             else:
