@@ -16,14 +16,19 @@ from cspace_assist.core.torus import torus_distance, wrap
 from cspace_assist.operators.session import OperatorSession
 
 
-@pytest.fixture
-def ui(tmp_path):
+def headless(session, resolution=64, **options):
+    """The operator's figure of a session on the Agg canvas, drawn once."""
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    session = OperatorSession(load_scene("paper-fig3"), step=0.02)
-    controller = OperatorFigure(session, figure, resolution=128, record=tmp_path / "rec.json")
+    controller = OperatorFigure(session, figure, resolution=resolution, **options)
     figure.canvas.draw()
     return controller
+
+
+@pytest.fixture
+def ui(tmp_path):
+    session = OperatorSession(load_scene("paper-fig3"), step=0.02)
+    return headless(session, 128, record=tmp_path / "rec.json")
 
 
 def mouse(ui, name, ax, xy, button=1, key=None):
@@ -128,11 +133,8 @@ def test_a_typed_target_that_is_not_two_numbers_is_refused(ui):
 
 
 def test_autosave_writes_the_recording_as_it_grows(tmp_path):
-    figure = Figure()
-    FigureCanvasAgg(figure)
     session = OperatorSession(load_scene("open"), step=0.01)
-    ui = OperatorFigure(session, figure, resolution=64, record=tmp_path / "auto.json",
-                        autosave=True)
+    ui = headless(session, 64, record=tmp_path / "auto.json", autosave=True)
     start = session.config
     drag(ui, ui.ax_c, [wrap(start)] + [wrap(start + [0.01 * k, 0.0]) for k in range(1, 40)])
     assert len(session.samples[0]) > AUTOSAVE_EVERY
@@ -255,9 +257,7 @@ def test_replay_shows_the_recording_as_it_was(ui, tmp_path):
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
     ui.export()
     record = read_path(tmp_path / "rec.json")
-    figure = Figure()
-    FigureCanvasAgg(figure)
-    shown = OperatorFigure(OperatorSession(record.scene), figure, resolution=64)
+    shown = headless(OperatorSession(record.scene), 64)
     player = ReplayPlayer(shown, record)
     assert player.frame(0.0) == 1
     assert player.frame(1e9) == len(record.t)
@@ -294,10 +294,8 @@ def test_dragging_an_obstacle_off_the_pane_deletes_it(ui):
 @given(st.lists(st.tuples(st.floats(0.0, 6.28), st.floats(0.0, 6.28)), min_size=2, max_size=12),
        st.booleans())
 def test_random_drags_record_only_certified_paths(points, assist):
-    figure = Figure()
-    FigureCanvasAgg(figure)
     session = OperatorSession(load_scene("cluttered"), step=0.05, assist=assist)
-    ui = OperatorFigure(session, figure, resolution=64)
+    ui = headless(session, 64)
     drag(ui, ui.ax_c, [np.array(p) for p in points])
     _, theta = session.samples
     assert path_is_free(session.scene, theta)
@@ -335,11 +333,8 @@ def test_no_matplotlib_key_acts_and_other_figures_keep_theirs():
 
 def test_reaching_the_target_by_a_sketch_saves_the_recording(tmp_path):
     """Item 2."""
-    figure = Figure()
-    FigureCanvasAgg(figure)
     session = OperatorSession(load_scene("paper-fig3"), step=0.05)
-    ui = OperatorFigure(session, figure, resolution=128, record=tmp_path / "rec.json",
-                        autosave=True)
+    ui = headless(session, 128, record=tmp_path / "rec.json", autosave=True)
     from planners import plan
 
     way = plan(session.scene, "optimal", resolution=128).path
@@ -400,9 +395,7 @@ def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
     record = read_path(tmp_path / "bad.json")
     np.testing.assert_allclose(playback_times(record.t), [0, 1, 2, 3, 4, 5])
     np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
-    figure = Figure()
-    FigureCanvasAgg(figure)
-    shown = OperatorFigure(OperatorSession(scene), figure, resolution=64)
+    shown = headless(OperatorSession(scene), 64)
     timer = shown.start_replay(record, skip_idle=True)
     timer.stop()
     assert any(line.get_marker() == "x" for line in shown.ax_c.lines)
@@ -424,11 +417,8 @@ def test_undo_says_what_it_did(ui):
 
 def test_r_and_n_keep_the_attempt_as_a_separate_file(tmp_path):
     """Item 7: the recording is not thrown away."""
-    figure = Figure()
-    FigureCanvasAgg(figure)
     session = OperatorSession(load_scene("paper-fig3"), step=0.02)
-    ui = OperatorFigure(session, figure, resolution=64, record=tmp_path / "rec.json",
-                        autosave=True)
+    ui = headless(session, 64, record=tmp_path / "rec.json", autosave=True)
     start = session.config
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
     samples = session.sample_count
@@ -470,12 +460,9 @@ def test_draw_help_lists_every_control():
 
 
 def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
-    figure = Figure(figsize=(12, 6.4))
-    FigureCanvasAgg(figure)
     scene = load_scene("three-link-demo")
     session = OperatorSession(scene, step=0.02)
-    ui = OperatorFigure(session, figure, resolution=32)
-    figure.canvas.draw()
+    ui = headless(session, 32)
     start = session.config
     drag(ui, ui.ax_c, [wrap(start[:2]), wrap(start[:2] + [0.0, 0.2])])
     assert session.config[1] > start[1] + 0.1 and session.config[2] == start[2]

@@ -49,7 +49,13 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import InputError, SceneError
-from ..core.fileio import InputFileError, atomic_write_bytes, atomic_write_text, read_input_text
+from ..core.fileio import (
+    InputFileError,
+    atomic_write_bytes,
+    atomic_write_text,
+    parent_problem,
+    read_input_text,
+)
 from ..core.path_io import PathRecord, path_metrics, read_path
 from ..core.processes import end_with_parent
 from ..core.scene import REACH_TOLERANCE, Scene, is_reached
@@ -523,11 +529,9 @@ def out_folder_problem(out: str | os.PathLike[str]) -> str | None:
     root = Path(out)
     if root.exists() and not root.is_dir():
         return "exists and is not a folder"
-    parent = root.resolve().parent
-    if not parent.is_dir():
-        return f"the folder {root.parent} does not exist"
-    if not os.access(parent, os.W_OK | os.X_OK):
-        return f"the folder {root.parent} is not writable"
+    problem = parent_problem(root)
+    if problem:
+        return problem
     if root.is_dir() and any(root.iterdir()) and not (root / _MARKER).is_file():
         return "holds files that are not bench results; name an empty or a new folder"
     return None

@@ -20,6 +20,7 @@ __all__ = [
     "InputFileError",
     "atomic_write_bytes",
     "atomic_write_text",
+    "parent_problem",
     "parse_json",
     "read_input_text",
     "writable_folder_problem",
@@ -105,17 +106,20 @@ def _refuse_constant(name: str) -> float:
     raise ValueError(f"{name} is not a number JSON allows")
 
 
-def writable_folder_problem(path: str | os.PathLike[str]) -> str | None:
-    """Return why a file cannot be written at ``path`` (its folder), or None if it can."""
+def parent_problem(path: str | os.PathLike[str]) -> str | None:
+    """Return why nothing can be created at ``path`` (its parent folder), or None if it can."""
     target = Path(path)
-    if target.is_dir():
-        return "is a folder"
     folder = target.resolve().parent
     if not folder.is_dir():
         return f"the folder {target.parent} does not exist"
     if not os.access(folder, os.W_OK | os.X_OK):
         return f"the folder {target.parent} is not writable"
     return None
+
+
+def writable_folder_problem(path: str | os.PathLike[str]) -> str | None:
+    """Return why a file cannot be written at ``path`` (a folder, or its folder), or None."""
+    return "is a folder" if Path(path).is_dir() else parent_problem(path)
 
 
 def _remove_stale_temporaries(target: Path) -> None:
