@@ -119,6 +119,8 @@ class SceneSensor:
         self.scene = scene
         self.queries = 0
         self._clearance: dict[tuple[float, float], np.ndarray] = {}
+        # motion_bounds of a two-link move (d1, d2): (c11 |d1|, c12 |d1| + c22 |d2|)
+        (self._c11, self._c12), (_, self._c22) = motion_coefficients(scene.arm).tolist()
 
     def _read(self, keys: list[tuple[float, float]]) -> None:
         """Read and cache the clearances of the configurations not read yet."""
@@ -157,7 +159,7 @@ class SceneSensor:
         midpoint read when the ends leave a gap; the unsure moves before the first certified
         one get the full check in one batch.
         """
-        (c11, c12), (_, c22) = motion_coefficients(self.scene.arm).tolist()
+        c11, c12, c22 = self._c11, self._c12, self._c22
         here, points = tuple(p.tolist()), list(map(tuple, candidates.tolist()))
         self._read([here, *points])
         (px, py), cp = here, self._clearance[here]

@@ -15,6 +15,7 @@ orientation ``phi`` (the absolute angle of link 3) and solves eqs. 1-2 for the w
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -99,6 +100,11 @@ class Arm:
     def __repr__(self) -> str:
         return f"Arm(links={self.links}, link_radius={self.link_radius})"
 
+    @cached_property
+    def lengths(self) -> np.ndarray:
+        """Return the link lengths as a float64 array of shape (n,)."""
+        return np.array(self.links)
+
     @property
     def dof(self) -> int:
         """Return the number of joints (and links)."""
@@ -147,11 +153,11 @@ def joints_from_config(arm: Arm, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     single = q.ndim == 1
     qs = check_configs(q, arm.dof)
-    absolute = np.cumsum(qs, axis=1)
-    lengths = np.asarray(arm.links)
-    steps = np.stack([lengths * np.cos(absolute), lengths * np.sin(absolute)], axis=-1)
+    # Each link as a complex number of its length and absolute angle; the joints are their sums.
+    steps = arm.lengths * np.exp(1j * qs.cumsum(axis=1))
     joints = np.zeros((len(qs), arm.dof + 1, 2))
-    joints[:, 1:] = np.cumsum(steps, axis=1)
+    tips = steps.cumsum(axis=1)
+    joints[:, 1:, 0], joints[:, 1:, 1] = tips.real, tips.imag
     return joints[0] if single else joints
 
 

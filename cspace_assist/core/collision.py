@@ -105,7 +105,9 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
         out = np.full((len(joints), dof), np.inf)
     else:
         # Each link's segment from its joint to the next, shape (N, n links, 2 points, 2).
-        links = np.stack([joints[:, :-1], joints[:, 1:]], axis=2)
+        links = np.empty((len(joints), dof, 2, 2))
+        links[:, :, 0] = joints[:, :-1]
+        links[:, :, 1] = joints[:, 1:]
         out = shapely.distance(shapely.linestrings(links), scene.obstacle_union)
         out -= scene.arm.link_radius
     return out[0] if single else out
