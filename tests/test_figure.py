@@ -385,7 +385,7 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
 
 def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
     """Item 6."""
-    from cspace_assist.apps.figure import playback_times
+    from cspace_assist.apps.replay import playback_times
     from cspace_assist.core.path_io import write_path
 
     scene = load_scene("paper-fig3")

@@ -308,7 +308,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
         motion's time), validity_checks (None for the optimum, whose work is its map),
         refused_moves.
     paths : dict
-        A path (N, 2) per method, for the pictures: its first certified one.
+        A path (N, n) per method, for the pictures: its first certified one.
     """
     from planners import PLANNERS, plan
 

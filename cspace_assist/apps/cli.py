@@ -39,7 +39,7 @@ __all__ = ["app"]
 
 app = typer.Typer(
     name="cspace-assist",
-    help="Assisted teleoperation of a two-link arm through its configuration space.",
+    help="Assisted teleoperation of planar arms through their configuration space.",
     no_args_is_help=True,
     pretty_exceptions_show_locals=False,
     add_completion=False,
@@ -98,7 +98,7 @@ def main(
     version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
                                           help="Print the version and exit.")] = False,
 ) -> None:
-    """Assisted teleoperation of a two-link arm through its configuration space."""
+    """Assisted teleoperation of planar arms through their configuration space."""
     # Degenerate geometry makes shapely warn about NaNs it handles; users need not see them.
     warnings.filterwarnings("ignore", category=RuntimeWarning, module="shapely")
 

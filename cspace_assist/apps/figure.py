@@ -52,12 +52,11 @@ from ..core.torus import wrap, wrapped_polyline
 from ..operators.session import Edit, OperatorSession
 from .blitting import BlitManager
 from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_workspace
-from .replay import IDLE_GAP_S, ReplayPlayer, playback_times
+from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "IDLE_GAP_S", "OperatorFigure", "TextEntry", "planner_keys",
-           "playback_times"]
+__all__ = ["AUTOSAVE_EVERY", "OperatorFigure", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25

@@ -11,7 +11,7 @@ Requests, as in the paper's interface:
 
 - `request_config`: C-space control; the C-point moves toward a configuration the short way
   round the torus, so it wraps across the square's edges.
-- `request_joint`: W-space joint mode; joint 1 or 2 turns so that its link points at a point.
+- `request_joint`: W-space joint mode; joint k turns so that its link points at a point.
 - `request_tip`: W-space tip mode; the endpoint moves toward a point by at most ``tip_step``
   and inverse kinematics keeps the current elbow branch. Near the edge of the reach the
   inverse is ill-conditioned (a pixel of pointer motion can swing the elbow), so the point is
@@ -76,7 +76,7 @@ class Move:
     ----------
     accepted : bool
         Whether the arm moved.
-    config : ndarray, shape (2,)
+    config : ndarray, shape (n,)
         The configuration after the update (unwrapped, radians).
     message : str
         Why a request was refused ("would collide", "out of reach: ..."), or "".
@@ -207,12 +207,12 @@ class OperatorSession:
 
     @property
     def config(self) -> np.ndarray:
-        """Return the current configuration, shape (2,), unwrapped radians."""
+        """Return the current configuration, shape (n,), unwrapped radians."""
         return self._configs[-1].copy()
 
     @property
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return the recording: times (N,) in seconds and configurations (N, 2) unwrapped."""
+        """Return the recording: times (N,) in seconds and configurations (N, n) unwrapped."""
         return np.array(self._times), np.array(self._configs)
 
     @property
@@ -354,7 +354,7 @@ class OperatorSession:
         return self._elbow
 
     def execute(self, path: np.ndarray, max_updates: int = 100_000) -> list[Move]:
-        """Follow a path of configurations (N, 2) under the same rules, update by update.
+        """Follow a path of configurations (N, n) under the same rules, update by update.
 
         Each waypoint is requested until the arm is on it; the walk stops at the first refused
         update (the arm waits there). Returns the updates made.
