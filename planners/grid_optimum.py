@@ -20,6 +20,7 @@ blocked as ``blocked_cells``.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from typing import Literal
@@ -32,11 +33,19 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 from cspace_assist.core.collision import CONTACT_MARGIN, clearance, segments_are_free
 from cspace_assist.core.cspace_map import CSpaceMap, cell_centres, compute_cspace
 from cspace_assist.core.scene import Scene, target_configs
-from cspace_assist.core.torus import euclidean_length, path_length, short_difference, unwrap_path
+from cspace_assist.core.torus import (
+    euclidean_length,
+    path_length,
+    short_difference,
+    torus_distance,
+    unwrap_path,
+    wrap,
+)
 
 from .result import PlanResult, finish
 
-__all__ = ["certified_path_on_map", "corridor", "grow", "optimal", "shortest_path_on_map"]
+__all__ = ["certified_path_on_map", "corridor", "grow", "lower_bound", "optimal",
+           "shortest_path_on_map"]
 
 Metric = Literal["l1", "euclidean"]
 
@@ -260,7 +269,7 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
 
 
 def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1",
-            max_growth: int = 2, max_repairs: int = 4) -> PlanResult:
+            max_growth: int = 2, max_repairs: int = 4, bound: bool = True) -> PlanResult:
     """Plan the shortest path on the C-space map; see the module docstring.
 
     Parameters
@@ -275,6 +284,12 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
         neighbours).
     max_growth, max_repairs : int
         See `certified_path_on_map`.
+    bound : bool
+        Also compute `lower_bound` (0.1 to 0.4 s at 512, timed apart as
+        ``details["lower_bound_s"]``, not in the planning time), given as ``details["lower_bound"]``
+        in the paper's metric: with the certified path's length it brackets the length of
+        every collision-free path. ``inf`` proves that there is none (a failed search is then
+        reported as ``"no_path"``).
 
     Returns
     -------
@@ -295,5 +310,98 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
     lengths = [(path_length(f[0]) if metric == "l1" else euclidean_length(f[0])) for f in solved]
     path, status, details = (solved[int(np.argmin(lengths))] if solved else
                              next((f for f in found if f[1] == "failed"), found[0]))
-    return finish(scene, name, status, path, time.perf_counter() - began,
-                  cmap.occupied.size, resolution=cmap.resolution, metric=metric, **details)
+    elapsed = time.perf_counter() - began
+    if bound:  # timed apart: the planner's time stays the search's
+        began = time.perf_counter()
+        details["lower_bound"] = lower_bound(scene, cmap.resolution)
+        details["lower_bound_s"] = time.perf_counter() - began
+        if details["lower_bound"] == np.inf and status != "solved":  # proved: no path
+            status = "no_path"
+    return finish(scene, name, status, path, elapsed, cmap.occupied.size,
+                  resolution=cmap.resolution, metric=metric, **details)
+
+
+#: The lower bound is lowered by this fraction, so that a path as short as it can be (the
+#: straight way) is not shorter than it by a rounding of its sum.
+_ROUNDING = 1e-12
+
+
+def lower_bound(scene: Scene, resolution: int | None = None) -> float:
+    """Return a certified lower bound on the length of every collision-free path of the task.
+
+    Computed once per scene and resolution in a process (0.1 to 0.4 s at 512, four
+    breadth-first searches of the corner graph), then remembered.
+
+    In the paper's metric (L1 on the torus), radians; ``inf`` when no path can exist. Every
+    collision-free path lies in F, the union of the closed cells that are not certified
+    blocked (`cspace_assist.core.cspace_map.blocked_cells`: every configuration of a blocked
+    cell collides). F is a union of grid squares, so an L1-shortest path between two of its
+    corners runs along grid lines (in a rectilinear domain some L1-shortest path lies on the
+    Hanan grid, whose lines are grid lines here), and its length is the corners' distance
+    ``G`` in the graph of grid edges that lie in F. The start ``s`` and the target ``t`` lie in
+    closed cells of F, so for corners ``c`` of ``s``'s cell and ``c'`` of ``t``'s,
+    ``d(s, t) >= G(c, c') - |s - c| - |t - c'|`` (the triangle inequality, the in-cell L1
+    distances bounding the geodesic ones); the bound is the largest of these over the corners,
+    and at least the torus distance ``|s - t|``. For a target given as x, y, the smaller over
+    its configurations.
+    """
+    from cspace_assist.core.cspace_map import check_resolution, default_resolution
+
+    dof = scene.arm.dof
+    return _lower_bound(scene, check_resolution(
+        default_resolution(dof) if resolution is None else resolution, dof))
+
+
+@functools.lru_cache(maxsize=64)
+def _lower_bound(scene: Scene, n: int) -> float:
+    from scipy.sparse.csgraph import shortest_path
+
+    from cspace_assist.core.cspace_map import blocked_cells
+
+    dof = scene.arm.dof
+    h = 2 * np.pi / n
+    possible = ~blocked_cells(scene, n)
+    graph = _corner_graph(possible)
+    offsets = np.array(list(itertools.product((0, 1), repeat=dof)))  # a cell's corners
+
+    def corners(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return a configuration's cell corners as nodes and their L1 distances to it."""
+        here = wrap(q)
+        cell = np.floor(here / h).astype(int) % n
+        away = np.abs(here - (cell + offsets) * h).sum(axis=1)
+        return np.ravel_multi_index(tuple(((cell + offsets) % n).T), possible.shape), away
+
+    start_nodes, start_away = corners(scene.start.config)
+    grid = shortest_path(graph, directed=False, unweighted=True, indices=start_nodes)
+    bounds = []
+    for target in target_configs(scene):
+        target_nodes, target_away = corners(target)
+        spans = grid[:, target_nodes] * h - start_away[:, None] - target_away[None, :]
+        bounds.append(max(float(spans.max()), float(torus_distance(scene.start.config,
+                                                                     target))))
+    return min(bounds) * (1 - _ROUNDING)
+
+
+def _corner_graph(possible: np.ndarray) -> csr_matrix:
+    """Return the graph of the grid's corners joined by the cell edges that lie in F.
+
+    Corner ``c`` sits at ``c h``; the edge from ``c`` along axis ``a`` is in F when any of
+    the cells that share it (index ``c_a`` along ``a``, ``c_b`` or ``c_b - 1`` along each other
+    axis ``b``) is. Unit weights; on the torus.
+    """
+    dims, size = possible.ndim, possible.size
+    index = np.arange(size).reshape(possible.shape)
+    axes = tuple(range(dims))
+    starts, ends = [], []
+    for axis in axes:
+        others = [b for b in axes if b != axis]
+        edge_in = np.zeros_like(possible)
+        for shift in itertools.product((0, 1), repeat=len(others)):
+            edge_in |= np.roll(possible, shift, axis=others) if others else possible
+        step = [0] * dims
+        step[axis] = -1
+        neighbour = np.roll(index, step, axis=axes)
+        starts.append(index[edge_in])
+        ends.append(neighbour[edge_in])
+    rows, cols = np.concatenate(starts), np.concatenate(ends)
+    return csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(size, size))

@@ -76,7 +76,10 @@ def test_recordings_are_matched_to_their_task_or_add_one(suite, tmp_path):
     records, _ = run_task(by_name["paper-fig3"], FAST)
     mine = [r for r in records if r["kind"] == "operator"]
     assert len(mine) == 1 and mine[0]["success"] and mine[0]["valid"]
-    assert mine[0]["ratio_to_optimum"] == pytest.approx(1.0, rel=1e-6)
+    optimum = next(r for r in records if r["method"] == "optimal")
+    assert mine[0]["ratio_to_lower_bound"] == pytest.approx(optimum["ratio_to_lower_bound"],
+                                                            rel=1e-6)  # it drove the optimum
+    assert 1.0 <= optimum["ratio_to_lower_bound"] <= 1.02  # the reference's bracket
 
 
 def test_an_invalid_recording_is_reported_invalid(suite, tmp_path):
@@ -110,7 +113,7 @@ def test_outputs_and_the_ompl_database(suite, tmp_path):
     written = write_outputs(out, tasks, records, paths, FAST, 1.0)
     stems = {t.name: file_stem(t.label, t.key) for t in tasks}
     for name in ("results.csv", "results.json", "benchmark.db", f"ompl/{stems['open']}.log",
-                 f"pictures/{stems['paper-fig3']}.png", "pictures/ratio-to-optimum.png"):
+                 f"pictures/{stems['paper-fig3']}.png", "pictures/ratio-to-lower-bound.png"):
         assert (out / name).exists(), name
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
     assert len(written) >= 8
@@ -121,7 +124,9 @@ def test_outputs_and_the_ompl_database(suite, tmp_path):
     document = json.loads((out / "results.json").read_text())
     assert document["settings"]["runs"] == 2 and "ompl" in document["versions"]
     summary = method_summary(records)
-    assert summary["optimal"]["median_ratio"] == 1.0
+    assert 1.0 <= summary["optimal"]["median_ratio"] <= 1.02
+    assert all(r["ratio_to_lower_bound"] >= 1.0 for r in records
+               if r["ratio_to_lower_bound"] == r["ratio_to_lower_bound"])  # never below 1
     assert table1(records, "simulated-cspace")["path_length"]["min"] > 0
 
 
@@ -226,8 +231,8 @@ def test_a_proof_of_no_path_is_a_success_and_a_timeout_there_undecided():
     """Item 10."""
     tasks, _ = load_suite("default")
     task = next(t for t in tasks if t.name == "no-path")
-    records, _ = run_task(task, Settings(planners=("rrtconnect",), runs=1, time_limit=0.2,
-                                         simulated=False))
+    records, _ = run_task(task, Settings(planners=("rrtconnect",), runs=1, time_limit=1.0,
+                                         simulated=False))  # Bug1's limit too: not to time out
     by_method = {r["method"]: r for r in records}
     assert by_method["optimal"]["success"] and by_method["optimal"]["outcome"] == "success"
     assert by_method["bug1"]["success"]

@@ -380,5 +380,6 @@ def test_a_bench_with_a_three_link_task_shows_what_cannot_run(tmp_path):
     assert all(r["status"] == "not_applicable" for m in ("simulated-cspace", "simulated-wspace")
                for r in by_method[m])
     assert by_method["optimal"][0]["success"] and len(by_method["rrtconnect"]) == 2
-    assert "n/a: two-link arms only" in result.stdout
+    row = next(line for line in result.stdout.splitlines() if "bug1" in line)
+    assert "n/a: two-link" in " ".join(row.split())
     assert "bug1" not in json.loads((out / "results.json").read_text())["summary"]

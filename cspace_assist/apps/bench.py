@@ -97,7 +97,9 @@ NOT_APPLICABLE = "not_applicable"
 MAX_SUITE_FILES = 1000
 #: How a run is scored, as the table's caption says it.
 SCORING = ("success: the target reached on a certified path; on a task with no path, a proof "
-           "that there is none (a timeout there is undecided)")
+           "that there is none (a timeout there is undecided). Ratio: the path's length over a "
+           "certified lower bound on every path of the task (never below 1; the optimum's is "
+           "the bracket of the reference)")
 #: The file in a results folder that marks it as the bench's own, so a later run may replace it.
 _MARKER = "results.json"
 
@@ -304,7 +306,8 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
         One per run: task (its label), task_id (`scene_key`), method, kind ("reference",
         "planner", "simulated", "operator"), seed, status, valid, success and outcome
         ("success", "failure", "undecided"; see `SCORING`), path_length and euclidean_length
-        (radians), ratio_to_optimum, planning_time_s (planners), duration_s (operators: the
+        (radians), lower_bound (the reference's certified bound on every path of the task) and
+        ratio_to_lower_bound (never below 1), planning_time_s (planners), duration_s (operators: the
         motion's time), validity_checks (None for the optimum, whose work is its map),
         refused_moves.
     paths : dict
@@ -323,6 +326,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
 
     common = {"time_limit": settings.time_limit, "resolution": settings.resolution,
               "motion_check": settings.motion_check}
+    bound = math.nan
     for name in (REFERENCE, *ALWAYS, *(n for n in settings.planners if n not in ALWAYS)):
         planner = PLANNERS[name]
         kind = "reference" if name == REFERENCE else "planner"
@@ -333,6 +337,8 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
         for seed in range(settings.runs) if "seed" in planner.options else [None]:
             options = planner.pick(**common, **({} if seed is None else {"seed": seed}))
             result = plan(scene, name, **options)
+            if kind == "reference":
+                bound = result.details.get("lower_bound", math.nan)
             checks = None if kind == "reference" else result.validity_checks
             keep(name, _record(task, name, kind, seed=seed, status=result.status,
                                valid=result.valid, path=result.path,
@@ -358,11 +364,11 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                            path=rec.theta, duration_s=metrics["duration_s"],
                            refused=rec.metrics.get("moves_refused")), rec.theta)
     _score(records)
-    optimum = next((r["path_length"] for r in records if r["method"] == REFERENCE
-                    and r["status"] == "solved" and r["success"]), math.nan)
     for r in records:
         solved = r["success"] and r["status"] == "solved"
-        r["ratio_to_optimum"] = r["path_length"] / optimum if solved else math.nan
+        r["lower_bound"] = bound
+        r["ratio_to_lower_bound"] = (r["path_length"] / bound if solved and 0 < bound < math.inf
+                                     else math.nan)
     return records, paths
 
 
@@ -405,7 +411,9 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
 
 
 def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
-    """Per method: runs, undecided runs, success rate and the median over tasks of its ratio.
+    """Per method: runs, undecided runs, success rate, the median over tasks of its ratio.
+
+    The ratio is to the task's certified lower bound (``ratio_to_lower_bound``).
 
     The success rate is over all runs that could run (see `SCORING`); undecided runs count as
     not successes; methods not applicable to a task's arm are left out there.
@@ -417,8 +425,8 @@ def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]
             continue
         per_task = []
         for task in dict.fromkeys(r["task_id"] for r in mine):
-            ratios = [r["ratio_to_optimum"] for r in mine
-                      if r["task_id"] == task and math.isfinite(r["ratio_to_optimum"])]
+            ratios = [r["ratio_to_lower_bound"] for r in mine
+                      if r["task_id"] == task and math.isfinite(r["ratio_to_lower_bound"])]
             if ratios:
                 per_task.append(float(np.median(ratios)))
         out[method] = {"runs": len(mine),
@@ -482,7 +490,7 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
     props = [("time", "REAL", "time_s"), ("solved", "BOOLEAN", "success"),
              ("valid", "BOOLEAN", "valid"), ("path length", "REAL", "path_length"),
              ("euclidean length", "REAL", "euclidean_length"),
-             ("ratio to optimum", "REAL", "ratio_to_optimum"),
+             ("ratio to lower bound", "REAL", "ratio_to_lower_bound"),
              ("validity checks", "INTEGER", "validity_checks"),
              ("refused moves", "INTEGER", "refused_moves"), ("seed", "INTEGER", "seed")]
 
@@ -632,7 +640,7 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
         ax_cs[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
                          borderaxespad=0)
         written.append(_save(fig, root / "pictures" / f"{stems[task.key]}.png"))
-    written.append(_save(_ratio_chart(records), root / "pictures" / "ratio-to-optimum.png"))
+    written.append(_save(_ratio_chart(records), root / "pictures" / "ratio-to-lower-bound.png"))
     # results.json last: it marks the folder as the bench's own (see out_folder_problem).
     written.append(atomic_write_text(root / _MARKER,
                                      json.dumps(document, indent=1, default=str) + "\n"))
@@ -648,17 +656,17 @@ def _save(fig: Any, path: Path) -> Path:
 def _ratio_chart(records: list[dict[str, Any]]) -> Any:
     from matplotlib.figure import Figure
 
-    methods = [m for m in dict.fromkeys(r["method"] for r in records) if m != "optimal"]
-    data = [[r["ratio_to_optimum"] for r in records if r["method"] == m
-             and math.isfinite(r["ratio_to_optimum"])] for m in methods]
+    methods = list(dict.fromkeys(r["method"] for r in records))
+    data = [[r["ratio_to_lower_bound"] for r in records if r["method"] == m
+             and math.isfinite(r["ratio_to_lower_bound"])] for m in methods]
     fig = Figure(figsize=(max(6, 1.1 * len(methods)), 4.5), layout="constrained")
     ax = fig.subplots()
     shown = [(m, d) for m, d in zip(methods, data, strict=True) if d]
     if shown:
         ax.boxplot([d for _, d in shown], tick_labels=[m for m, _ in shown])
-    ax.axhline(1.0, color="#1a9641", ls="--", lw=1, label="optimum")
-    ax.set_ylabel("path length / optimum (paper's metric)")
-    ax.set_title("Ratio to the optimum, every successful run of every task")
+    ax.axhline(1.0, color="#1a9641", ls="--", lw=1, label="lower bound: no path is shorter")
+    ax.set_ylabel("path length / lower bound (paper's metric)")
+    ax.set_title("Ratio to the certified lower bound, every successful run of every task")
     ax.tick_params(axis="x", labelrotation=30)
     ax.legend()
     return fig

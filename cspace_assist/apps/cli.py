@@ -498,7 +498,7 @@ def _bench_table(records: list[dict], settings: Settings) -> Table:
                f"{cells}. {SCORING[0].upper()}"
                f"{SCORING[1:]}. Planning: the planner's time; motion: the operator's time. "
                "Checks: collision queries (the optimum reads its map instead).")
-    table = Table("task", "method", "success", "length (rad)", "ratio", "euclidean",
+    table = Table("task", "method", "success", "length (rad)", "ratio to bound", "euclidean",
                   "planning (s)", "motion (s)", "checks", "refused",
                   title="Operators against algorithms (medians over successful runs)",
                   caption=caption)
@@ -518,7 +518,7 @@ def _bench_table(records: list[dict], settings: Settings) -> Table:
             success = f"{len(good)}/{len(mine)}" + (f" ({', '.join(notes)})" if notes else "")
             table.add_row(mine[0]["task"], label, success,
                           *(_fmt(_median([r[key] for r in good]), digits) for key, digits in (
-                              ("path_length", 3), ("ratio_to_optimum", 2),
+                              ("path_length", 3), ("ratio_to_lower_bound", 2),
                               ("euclidean_length", 3), ("planning_time_s", 3),
                               ("duration_s", 1), ("validity_checks", 0),
                               ("refused_moves", 0))))
@@ -593,7 +593,7 @@ def bench(
     total = time.perf_counter() - began
     wide = _wide()
     wide.print(_bench_table(records, settings))
-    summary = Table("method", "runs", "success", "undecided", "median ratio to the optimum",
+    summary = Table("method", "runs", "success", "undecided", "median ratio to the lower bound",
                     title="Summary over all tasks")
     for method, row in method_summary(records).items():
         summary.add_row(method, str(row["runs"]), f"{row['success_rate']:.0%}",

@@ -47,8 +47,8 @@ from .scene import Scene
 from .torus import TWO_PI, wrap
 
 __all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap",
-           "cell_centres", "check_resolution", "compute_cspace", "default_resolution",
-           "label_on_torus"]
+           "blocked_cells", "cell_centres", "check_resolution", "compute_cspace",
+           "default_resolution", "label_on_torus"]
 
 #: The finest map computed, cells per axis: for two joints, and for three.
 MAX_RESOLUTION = 16384
@@ -281,13 +281,16 @@ class _Primitives:
     radius: float
 
 
-def _primitives(scene: Scene) -> _Primitives:
-    """Return the edges (offset outwards for thick links) and vertex discs of all obstacles."""
+def _primitives(scene: Scene, obstacles: tuple | None = None) -> _Primitives:
+    """Return the edges (offset outwards for thick links) and vertex discs of the obstacles.
+
+    ``obstacles`` replaces the scene's (the eroded ones of `blocked_cells`).
+    """
     radius = scene.arm.link_radius
     polygons = [
         shapely.orient_polygons(p, exterior_cw=False)
-        for g in scene.obstacles
-        for p in shapely.get_parts(g)
+        for g in (scene.obstacles if obstacles is None else obstacles)
+        for p in shapely.get_parts(g) if not p.is_empty
     ]
     rings = [r for p in polygons for r in (p.exterior, *p.interiors)]
     if not rings:
@@ -446,13 +449,18 @@ def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
     arm = scene.arm
     n = check_resolution(default_resolution(arm.dof) if resolution is None else resolution,
                          arm.dof)
-    occupied = np.ones((n,) * arm.dof, dtype=bool)
     if scene.obstacles and shapely.dwithin(shapely.Point(0, 0), scene.obstacle_union,
                                            arm.link_radius):
-        return CSpaceMap(scene, occupied)  # an obstacle at the shoulder blocks everything
-    prims = _primitives(scene)
+        return CSpaceMap(scene, np.ones((n,) * arm.dof, dtype=bool))  # all blocked at the base
+    return CSpaceMap(scene, _occupancy(scene, [_primitives(scene)] * arm.dof, n))
+
+
+def _occupancy(scene: Scene, link_prims: list[_Primitives], n: int) -> np.ndarray:
+    """Return which cell centres collide, link by link, each link against its own primitives."""
+    arm = scene.arm
+    occupied = np.ones((n,) * arm.dof, dtype=bool)
     centres = cell_centres(n)
-    rows, mid, half = _intervals(prims, np.zeros((1, 2)), arm.l1)
+    rows, mid, half = _intervals(link_prims[0], np.zeros((1, 2)), arm.l1)
     # Link by link: the cells free so far (every other cell stays occupied), the absolute
     # angle of the last link placed and the joint the next link starts from; each link blocks
     # intervals of its own joint angle.
@@ -460,7 +468,7 @@ def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
     absolute = centres[free_cells[:, 0]]
     joint = arm.l1 * np.stack([np.cos(absolute), np.sin(absolute)], axis=1)
     for link in range(1, arm.dof):
-        blocked = _link_rows(prims, joint, absolute, arm.links[link], n)
+        blocked = _link_rows(link_prims[link], joint, absolute, arm.links[link], n)
         if link == arm.dof - 1:
             occupied[tuple(free_cells.T)] = blocked
             break
@@ -469,7 +477,43 @@ def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
         absolute = absolute[rows] + centres[cols]
         joint = joint[rows] + arm.links[link] * np.stack([np.cos(absolute), np.sin(absolute)],
                                                         axis=1)
-    return CSpaceMap(scene, occupied)
+    return occupied
+
+
+#: Arcs of eroded polygons are drawn with this many segments a quarter circle.
+_QUAD_SEGS = 16
+
+
+def blocked_cells(scene: Scene, resolution: int | None = None) -> np.ndarray:
+    """Return the cells in which every configuration collides, shape (N,) * n bool.
+
+    Certified, not sampled: for a configuration ``q'`` anywhere in the closed cell of centre
+    ``q`` (each joint within ``h / 2``), no point of link ``k`` is farther than
+    ``M_k = motion_bounds(arm, (h/2, ...))[k]`` from where it is at ``q``
+    (`cspace_assist.core.collision.motion_bounds`). So if link ``k`` at ``q`` touches the
+    obstacles eroded by ``M_k`` (every point of which has a disc of radius ``M_k`` inside an
+    obstacle), it touches the obstacles at every ``q'`` of the cell. The eroded obstacles'
+    arcs are polygons of chords, so they are eroded by ``M_k / cos(pi / (4 * 16))`` to keep
+    the chords inside the true erosion. The cells found are a subset of the truly blocked
+    ones; everything else may hold a free configuration, which is what a lower bound on path
+    lengths needs (`planners.grid_optimum.lower_bound`).
+    """
+    from .collision import motion_bounds
+
+    arm = scene.arm
+    n = check_resolution(default_resolution(arm.dof) if resolution is None else resolution,
+                         arm.dof)
+    h = TWO_PI / n
+    reach = motion_bounds(arm, np.full(arm.dof, h / 2)) / np.cos(np.pi / (4 * _QUAD_SEGS))
+    prims = []
+    for depth in reach:
+        eroded = tuple(g for g in shapely.buffer(np.array(scene.obstacles, dtype=object),
+                                                 -depth, quad_segs=_QUAD_SEGS) if not g.is_empty)
+        if eroded and shapely.dwithin(shapely.Point(0, 0), shapely.union_all(eroded),
+                                      arm.link_radius):
+            return np.ones((n,) * arm.dof, dtype=bool)
+        prims.append(_primitives(scene, eroded))
+    return _occupancy(scene, prims, n)
 
 
 def _link_rows(prims: _Primitives, joint: np.ndarray, absolute: np.ndarray, length: float,

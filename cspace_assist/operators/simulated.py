@@ -50,7 +50,7 @@ def _way_round(scene: Scene, q: np.ndarray) -> np.ndarray | None:
     """Return the way the C-space operator sees from ``q``: the shortest path on the map."""
     from planners.grid_optimum import optimal
 
-    result = optimal(scene.starting_at(q), resolution=512)
+    result = optimal(scene.starting_at(q), resolution=512, bound=False)
     if result.status != "solved":
         return None
     return q + (result.path - result.path[0])
