@@ -304,8 +304,16 @@ def plan_command(
                                          "(default 512 for two links, 64 for three).")] = None,
     plot: Annotated[Path | None, typer.Option(
         help="Also draw the path over W-space and C-space into FILE.png.")] = None,
+    max_velocity: Annotated[float, typer.Option(
+        min=1e-6, max=1e3, help="For FILE.traj.json: each joint's speed limit, rad/s.")] = 1.0,
+    max_acceleration: Annotated[float, typer.Option(
+        min=1e-6, max=1e4, help="For FILE.traj.json: each joint's acceleration limit, "
+                                "rad/s^2.")] = 2.0,
 ) -> None:
     """Run one planner on a scene's task, print a summary and export the path.
+
+    FILE.traj.json is a ROS JointTrajectory-shaped JSON: the path timed under the joint
+    limits (trapezoidal stretches, at rest at its ends and corners).
 
     Each planner takes only its own options (`--planner list` shows them); giving another is
     an error. Exit 0 when solved with a certified path, 1 when there is no path or the path
@@ -320,9 +328,9 @@ def plan_command(
         _fail(f"--planner: unknown planner {planner!r}; `cspace-assist plan SCENE --planner "
               "list` lists them")
     if out is None:
-        _fail("--out is required (FILE.json or FILE.csv)")
+        _fail("--out is required (FILE.json, FILE.csv or FILE.traj.json)")
     if out.suffix.lower() not in (".json", ".csv"):
-        _fail(f"{out}: --out must end in .json or .csv")
+        _fail(f"{out}: --out must end in .json, .csv or .traj.json")
     if plot is not None and plot.suffix.lower() != ".png":
         _fail(f"{plot}: --plot must end in .png")
     _check_out(out, "--out", scene)
@@ -350,14 +358,25 @@ def plan_command(
     console.print(result.summary())
     # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric.
     t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(result.path, axis=0)).sum(axis=1))])
-    with user_errors():
-        _write(out, lambda: write_path(out, loaded, result.path, t, source=planner, extra_metrics={
-            "planning_time_s": result.planning_time, "validity_checks": result.validity_checks,
-            "status": result.status, "seed": result.seed,
-            **{k: result.details[k] for k in ("motion_check",) if k in result.details},
-        }))
-    console.print(f"wrote {out} ({len(result.path)} samples, "
-                  f"{path_length(result.path):.3f} rad)")
+    if out.name.lower().endswith(".traj.json"):
+        from ..core.trajectory import write_trajectory
+
+        with user_errors():
+            _write(out, lambda: write_trajectory(out, loaded, result.path, max_velocity,
+                                                 max_acceleration))
+        console.print(f"wrote {out} (a joint trajectory under {max_velocity:g} rad/s and "
+                      f"{max_acceleration:g} rad/s^2)")
+    else:
+        with user_errors():
+            _write(out, lambda: write_path(out, loaded, result.path, t, source=planner,
+                                           extra_metrics={
+                "planning_time_s": result.planning_time,
+                "validity_checks": result.validity_checks, "status": result.status,
+                "seed": result.seed,
+                **{k: result.details[k] for k in ("motion_check",) if k in result.details},
+            }))
+        console.print(f"wrote {out} ({len(result.path)} samples, "
+                      f"{path_length(result.path):.3f} rad)")
     if plot is not None:
         picture = _png_bytes(compute_cspace(loaded, resolution), {planner: result.path})
         _write(plot, lambda: atomic_write_bytes(plot, picture))

@@ -56,10 +56,12 @@ from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "OperatorFigure", "planner_keys"]
+__all__ = ["AUTOSAVE_EVERY", "TRAJECTORY_LIMITS", "OperatorFigure", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
+#: The joint limits of the exported trajectory: rad/s and rad/s^2, every joint.
+TRAJECTORY_LIMITS = (1.0, 2.0)
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
 _MODES = {"c": "cspace", "j": "joint", "t": "tip"}
 
@@ -308,7 +310,13 @@ class OperatorFigure:
         self.redraw("target set")
 
     def export(self) -> list[Path]:
-        """Write the recording as JSON at ``record`` and as CSV beside it; return the paths."""
+        """Write the recording as JSON at ``record``, CSV and a joint trajectory beside it.
+
+        The trajectory (``<record>.traj.json``) is the recorded path timed under
+        `TRAJECTORY_LIMITS` (`cspace_assist.core.trajectory`). Returns the paths written.
+        """
+        from ..core.trajectory import write_trajectory
+
         files = [self.record, self.record.with_suffix(".csv")]
         try:
             for file in files:
@@ -317,7 +325,15 @@ class OperatorFigure:
             self.say(f"not exported: {exc}")
             return []
         self._saved_at = self.session.sample_count
-        self.say(f"exported {files[0]} and {files[1].name}")
+        trajectory = self.record.with_suffix(".traj.json")
+        try:
+            write_trajectory(trajectory, self.session.scene, self.session.samples[1],
+                             *TRAJECTORY_LIMITS)
+            files.append(trajectory)
+        except (CspaceAssistError, OSError) as exc:
+            self.say(f"exported {files[0]} and {files[1].name}; no trajectory: {exc}")
+            return files
+        self.say(f"exported {files[0]}, {files[1].name} and {trajectory.name}")
         return files
 
     def _autosave(self) -> None:
