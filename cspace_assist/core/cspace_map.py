@@ -48,7 +48,7 @@ from .torus import TWO_PI, wrap
 
 __all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap",
            "blocked_cells", "cell_centres", "check_resolution", "compute_cspace",
-           "default_resolution", "label_on_torus"]
+           "default_resolution", "label_on_torus", "occupied_by"]
 
 #: The finest map computed, cells per axis: for two joints, and for three.
 MAX_RESOLUTION = 16384
@@ -449,10 +449,21 @@ def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
     arm = scene.arm
     n = check_resolution(default_resolution(arm.dof) if resolution is None else resolution,
                          arm.dof)
-    if scene.obstacles and shapely.dwithin(shapely.Point(0, 0), scene.obstacle_union,
-                                           arm.link_radius):
-        return CSpaceMap(scene, np.ones((n,) * arm.dof, dtype=bool))  # all blocked at the base
-    return CSpaceMap(scene, _occupancy(scene, [_primitives(scene)] * arm.dof, n))
+    return CSpaceMap(scene, occupied_by(scene, scene.obstacles, n))
+
+
+def occupied_by(scene: Scene, obstacles: tuple, resolution: int) -> np.ndarray:
+    """Return which cell centres of the scene's arm touch these obstacles, shape (N,) * n bool.
+
+    The exact method of `compute_cspace`, for any obstacles (some of the scene's, or parts of
+    them: the sensed parts of `cspace_assist.core.sensing.KnownMap`).
+    """
+    arm = scene.arm
+    if obstacles and shapely.dwithin(shapely.Point(0, 0), shapely.union_all(obstacles),
+                                     arm.link_radius):
+        return np.ones((resolution,) * arm.dof, dtype=bool)  # all blocked at the base
+    prims = _primitives(scene, tuple(obstacles))
+    return _occupancy(scene, [prims] * arm.dof, resolution)
 
 
 def _occupancy(scene: Scene, link_prims: list[_Primitives], n: int) -> np.ndarray:

@@ -1,0 +1,183 @@
+"""Incomplete information: what an arm's sensors reveal, and the C-space map they make known.
+
+The information models of DESIGN.md (`cspace_assist.core.scene.Information`):
+
+- ``complete``: the operator knows every obstacle (the paper's interface);
+- ``proximity`` with range R: every point of an obstacle within R of any link (of its capsule)
+  becomes known, wherever the arm has been;
+- ``tactile``: a motion that would collide stops at contact, and the obstacles within
+  `TACTILE_REACH` of the arm there become known (the touched point and the boundary near it).
+
+What is known in W-space is a shapely geometry, the sensed parts of the obstacles. What is
+known in C-space is a `KnownMap`: ``state`` of the map's shape, -1 unknown, 0 known free, 1 known
+blocked. Its guarantees, at the centre of every cell (the map's convention):
+
+- known blocked: the arm at the centre touches a sensed part, which is part of an obstacle, so
+  the centre collides (computed exactly from the sensed parts' edges, as
+  `cspace_assist.core.cspace_map.compute_cspace`, for the new parts only at each update);
+- known free: the centre lies in a certified-free ball round a configuration the arm occupied:
+  with clearances ``c_k`` of link k there, no point of link k moves more than
+  ``motion_bounds(arm, d)[k]`` for a joint change d, so ``motion_bounds(arm, d) < c - margin``
+  (`cspace_assist.core.collision.CONTACT_MARGIN`) proves the centre at ``q + d`` free.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from .checks import check_config
+from .collision import CONTACT_MARGIN, link_clearances, motion_coefficients
+from .cspace_map import check_resolution, default_resolution, occupied_by
+from .scene import Information, Scene
+from .torus import wrap
+
+__all__ = ["TACTILE_REACH", "KnownMap", "sensed_at", "stop_at_contact"]
+
+#: What a touch reveals: the obstacles within this distance (scene units) of the arm at contact.
+TACTILE_REACH = 0.05
+
+
+def stop_at_contact(scene: Scene, a: np.ndarray, b: np.ndarray,
+                    tolerance: float = 1e-4) -> np.ndarray:
+    """Return how far along the straight motion ``a -> b`` the arm gets before contact.
+
+    The configuration, shape (n,), at the largest fraction of the motion whose part up to it is
+    certified free (`cspace_assist.core.collision.segment_is_free`), found by bisection to
+    within ``tolerance`` radians of joint motion; ``b`` if the whole motion is free, ``a`` if
+    no part of it is.
+    """
+    from .collision import segment_is_free
+
+    a, b = check_config(a, scene.arm.dof), check_config(b, scene.arm.dof)
+    if segment_is_free(scene, a, b):
+        return b
+    lo, hi = 0.0, 1.0
+    span = float(np.abs(b - a).max())
+    while (hi - lo) * span > tolerance:  # at most log2(span / tolerance) rounds
+        mid = 0.5 * (lo + hi)
+        if segment_is_free(scene, a, a + mid * (b - a)):
+            lo = mid
+        else:
+            hi = mid
+    return a + lo * (b - a)
+
+
+def _arm_body(scene: Scene, q: np.ndarray, grow: float) -> shapely.Geometry:
+    """Return the arm at ``q`` as its capsules grown by ``grow`` (scene units)."""
+    from .arm import joints_from_config
+
+    line = shapely.LineString(joints_from_config(scene.arm, q))
+    return line.buffer(scene.arm.link_radius + grow, quad_segs=16)
+
+
+def sensed_at(scene: Scene, q: np.ndarray, information: Information | None = None, *,
+              contact: bool = False) -> shapely.Geometry:
+    """Return the parts of the obstacles the arm senses at configuration ``q``.
+
+    Parameters
+    ----------
+    scene : Scene
+    q : array_like, shape (n,)
+    information : Information, optional
+        The scene's own by default.
+    contact : bool
+        Whether the arm is touching an obstacle here (a refused motion stopped at ``q``):
+        only then does tactile sensing reveal anything.
+
+    Returns
+    -------
+    shapely geometry
+        Polygons (possibly empty), each within an obstacle.
+    """
+    info = scene.information if information is None else information
+    q = check_config(q, scene.arm.dof)
+    if not scene.obstacles:
+        return shapely.Polygon()
+    if info.model == "complete":
+        return scene.obstacle_union
+    if info.model == "proximity":
+        reach = info.range
+    elif contact:
+        reach = TACTILE_REACH
+    else:
+        return shapely.Polygon()
+    return shapely.intersection(scene.obstacle_union, _arm_body(scene, q, reach))
+
+
+class KnownMap:
+    """What the operator knows of C-space: ``state`` -1 unknown, 0 known free, 1 known blocked.
+
+    See the module docstring for the guarantees. Start with nothing known, then call `visit`
+    for every configuration the arm occupies (and `touch` where a motion stopped at contact).
+
+    Parameters
+    ----------
+    scene : Scene
+    resolution : int, optional
+        Cells per axis; the arm's default when omitted.
+    information : Information, optional
+        The scene's own by default.
+    """
+
+    def __init__(self, scene: Scene, resolution: int | None = None,
+                 information: Information | None = None):
+        dof = scene.arm.dof
+        self.scene = scene
+        self.information = scene.information if information is None else information
+        self.resolution = check_resolution(
+            default_resolution(dof) if resolution is None else resolution, dof)
+        self.state = np.full((self.resolution,) * dof, -1, dtype=np.int8)
+        self.sensed: shapely.Geometry = shapely.Polygon()
+        self._coefficients = motion_coefficients(scene.arm)
+
+    @property
+    def known_fraction(self) -> float:
+        """Return the fraction of cells known (free or blocked)."""
+        return float((self.state >= 0).mean())
+
+    def visit(self, q: np.ndarray) -> None:
+        """Learn at a configuration the arm occupies: its sensed obstacles, its free ball."""
+        q = check_config(q, self.scene.arm.dof)
+        self._learn(sensed_at(self.scene, q, self.information))
+        self._free_ball(q)
+
+    def touch(self, q: np.ndarray) -> None:
+        """Learn at a contact: a motion that would collide stopped at ``q`` (tactile)."""
+        q = check_config(q, self.scene.arm.dof)
+        self._learn(sensed_at(self.scene, q, self.information, contact=True))
+
+    def _learn(self, parts: shapely.Geometry) -> None:
+        """Add sensed obstacle parts; mark the cells their new pieces block."""
+        new = shapely.difference(parts, self.sensed) if not self.sensed.is_empty else parts
+        pieces = tuple(p for p in shapely.get_parts(new)
+                       if p.geom_type == "Polygon" and p.area > 0)
+        if not pieces:
+            return
+        self.sensed = shapely.union_all([self.sensed, *pieces])
+        self.state[occupied_by(self.scene, pieces, self.resolution)] = 1
+
+    def _free_ball(self, q: np.ndarray) -> None:
+        """Mark known free the cell centres in the certified-free ball round ``q``."""
+        clear = link_clearances(self.scene, q) - CONTACT_MARGIN
+        if clear.min() <= 0:
+            return
+        coeff = self._coefficients
+        n, h = self.resolution, 2 * np.pi / self.resolution
+        # Along axis i no joint change larger than min over k >= i of c_k / C[i, k] can stay
+        # clear, which bounds the window of cells to test.
+        with np.errstate(divide="ignore"):
+            half = np.array([np.min(np.where(coeff[i, i:] > 0, clear[i:] / coeff[i, i:],
+                                             np.inf)) for i in range(len(q))])
+        half = np.minimum(half, np.pi)  # at most the whole circle
+        here = wrap(q)
+        axes = [np.arange(int(np.floor((here[i] - width) / h - 0.5)),
+                          int(np.ceil((here[i] + width) / h - 0.5)) + 1)
+                for i, width in enumerate(half)]
+        # Bounded: at most (N + 2) cells a side, 512^2 or 64^3 by default.
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(q))
+        offsets = (grid + 0.5) * h - here  # the displacement to each centre (unwrapped cells)
+        inside = (np.abs(offsets) @ coeff < clear).all(axis=1)
+        cells = grid[inside] % n
+        known = self.state[tuple(cells.T)]
+        self.state[tuple(cells[known < 0].T)] = 0
