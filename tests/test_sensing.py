@@ -102,3 +102,23 @@ def test_three_links_are_known_the_same_way(resolution):
     assert are_free(scene, centres_of(known.state, 0)).all()
     blocked = centres_of(known.state, 1)
     assert len(blocked) == 0 or not are_free(scene, blocked).any()
+
+
+def test_the_session_knows_what_its_arm_sensed_and_still_refuses_collisions():
+    from cspace_assist.operators.session import OperatorSession
+
+    scene = load_scene("paper-fig3").replace(information=Information("proximity", 0.15))
+    session = OperatorSession(scene, step=0.02, resolution=128)
+    before = session.known.known_fraction
+    assert 0 < before < 1
+    for _ in range(40):
+        session.request_config(session.config + [0.0, 0.3])
+    assert session.known.known_fraction > before  # the fog lifts where the arm went
+    moves = [session.request_config(session.config + [0.6, 0.0]) for _ in range(80)]
+    assert any(not m.accepted for m in moves)  # the computer still refuses: it knows the world
+    free, blocked = centres_of(session.known.state, 0), centres_of(session.known.state, 1)
+    assert are_free(scene, free).all() and not are_free(scene, blocked).any()
+    session.reset()
+    assert session.known.known_fraction == pytest.approx(before)  # starting over forgets
+    complete = OperatorSession(load_scene("paper-fig3"), resolution=128)
+    np.testing.assert_array_equal(complete.known.state == 1, complete.cmap.occupied)

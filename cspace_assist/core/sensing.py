@@ -118,10 +118,13 @@ class KnownMap:
         Cells per axis; the arm's default when omitted.
     information : Information, optional
         The scene's own by default.
+    occupied : ndarray of bool, optional
+        The scene's map at this resolution, if the caller has it: complete information then
+        takes it instead of computing it again.
     """
 
     def __init__(self, scene: Scene, resolution: int | None = None,
-                 information: Information | None = None):
+                 information: Information | None = None, occupied: np.ndarray | None = None):
         dof = scene.arm.dof
         self.scene = scene
         self.information = scene.information if information is None else information
@@ -130,6 +133,8 @@ class KnownMap:
         self.state = np.full((self.resolution,) * dof, -1, dtype=np.int8)
         self.sensed: shapely.Geometry = shapely.Polygon()
         self._coefficients = motion_coefficients(scene.arm)
+        self._occupied = occupied  # the scene's map, if already computed (complete information)
+        self._all_known = False
 
     @property
     def known_fraction(self) -> float:
@@ -137,8 +142,20 @@ class KnownMap:
         return float((self.state >= 0).mean())
 
     def visit(self, q: np.ndarray) -> None:
-        """Learn at a configuration the arm occupies: its sensed obstacles, its free ball."""
+        """Learn at a configuration the arm occupies: its sensed obstacles, its free ball.
+
+        With complete information the first visit makes the whole map known (the exact map:
+        its occupied centres blocked, the others free); later visits add nothing.
+        """
         q = check_config(q, self.scene.arm.dof)
+        if self.information.model == "complete":
+            if not self._all_known:
+                occupied = (occupied_by(self.scene, self.scene.obstacles, self.resolution)
+                            if self._occupied is None else self._occupied)
+                self.state[...] = occupied.astype(np.int8)
+                self.sensed = self.scene.obstacle_union
+                self._all_known = True
+            return
         self._learn(sensed_at(self.scene, q, self.information))
         self._free_ball(q)
 

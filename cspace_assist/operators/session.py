@@ -24,7 +24,12 @@ when the obstacle would touch the arm; obstacles keep their names), the sketch's
 (`sketch_offer`), "plan from here" (`plan_from_here`), setting the target (`set_target`,
 `set_target_xy` for any arm) and "reached" (`reached`: within
 `cspace_assist.core.scene.REACH_TOLERANCE` of any of the target's configurations). It keeps
-the C-space map of its scene (`cmap`), recomputed after every edit.
+the C-space map of its scene (`cmap`), recomputed after every edit, and what the operator
+knows of it under the scene's information model (`known`, a
+`cspace_assist.core.sensing.KnownMap`: updated at every configuration the arm takes, and at
+the contact of every refused motion; begun afresh when the environment is edited). The
+computer still refuses every colliding motion: it knows the world, only the operator's view
+is limited.
 
 Every accepted motion is recorded with its time; `export` writes the recording in the path
 formats (it is certified again on export). The figure drives a session; the tests and the bench
@@ -51,6 +56,7 @@ from ..core.cspace_map import CSpaceMap, compute_cspace
 from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
+from ..core.sensing import KnownMap, stop_at_contact
 from ..core.torus import path_length, short_difference
 
 __all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Edit", "Mode", "Move", "Offer",
@@ -198,6 +204,13 @@ class OperatorSession:
         self._elbow: str | None = None  # the branch tip mode keeps while the arm is straight
         self.moves_requested = 0
         self.moves_refused = 0
+        self._sense_afresh()
+
+    def _sense_afresh(self) -> None:
+        """Forget what was sensed; sense at the arm's configuration (see `known`)."""
+        cmap = self.cmap
+        self.known = KnownMap(self.scene, cmap.resolution, occupied=cmap.occupied)
+        self.known.visit(self.config)
 
     def set_mode(self, mode: Mode) -> None:
         """Choose the control mode: ``"cspace"``, ``"joint"`` or ``"tip"``."""
@@ -395,6 +408,7 @@ class OperatorSession:
             return Edit(False, "refused: the obstacle would hit the arm")
         self.scene = scene
         self.obstacle_names = names
+        self._sense_afresh()  # the world changed: what was sensed may no longer hold
         return Edit(True, message)
 
     def add_obstacle(self, polygon: object) -> Edit:
@@ -498,6 +512,7 @@ class OperatorSession:
                 self._record(q + slide)
                 return Move(True, self.config, slid=True)
         self.moves_refused += 1
+        self.known.touch(stop_at_contact(self.scene, q, new))  # the arm feels the contact
         return Move(False, q, "would collide")
 
     def _slide(self, q: np.ndarray, d: np.ndarray) -> np.ndarray | None:
@@ -518,6 +533,7 @@ class OperatorSession:
         return options[int(np.argmax(progress))]
 
     def _record(self, new: np.ndarray) -> None:
+        self.known.visit(new)
         self._configs.append(np.asarray(new, dtype=float))
         self._times.append(max(self.elapsed, self._times[-1]))
         self._modes.append(self.mode)
