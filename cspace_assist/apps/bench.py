@@ -604,7 +604,7 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
                paths: dict[str, dict[str, np.ndarray]], settings: Settings,
                total_s: float) -> list[Path]:
     from ..core.cspace_map import compute_cspace
-    from .plotting import cspace_figure, plot_path
+    from .plotting import cspace_figure, plot_path_on_figure
 
     (root / "ompl").mkdir(parents=True)
     (root / "pictures").mkdir()
@@ -631,13 +631,11 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
     styles = method_colours(list(dict.fromkeys(r["method"] for r in records)))
     for task in tasks:
         fig = cspace_figure(compute_cspace(task.scene, settings.resolution), title=task.label)
-        ax_w, *ax_cs = fig.axes
         for method, path in paths.get(task.key, {}).items():
             colour, style = styles[method]
-            for k, ax_c in enumerate(ax_cs):
-                plot_path(task.scene, path, ax_w if k == 0 else None, ax_c, colour=colour,
-                          linestyle=style, label=method)
-        ax_cs[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
+            plot_path_on_figure(fig, task.scene, path, colour=colour, linestyle=style,
+                                label=method)
+        fig.axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
                          borderaxespad=0)
         written.append(_save(fig, root / "pictures" / f"{stems[task.key]}.png"))
     written.append(_save(_ratio_chart(records), root / "pictures" / "ratio-to-lower-bound.png"))

@@ -213,15 +213,13 @@ def _npy_bytes(cmap: CSpaceMap) -> bytes:
 
 
 def _png_bytes(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> bytes:
-    from .plotting import cspace_figure, plot_path
+    from .plotting import cspace_figure, plot_path_on_figure
 
     fig = cspace_figure(cmap)
-    ax_w, *ax_cs = fig.axes
     for label, path in (paths or {}).items():
-        for k, ax_c in enumerate(ax_cs):
-            plot_path(cmap.scene, path, ax_w if k == 0 else None, ax_c, label=label)
+        plot_path_on_figure(fig, cmap.scene, path, label=label)
     if paths:
-        ax_cs[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+        fig.axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                          borderaxespad=0)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

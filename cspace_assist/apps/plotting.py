@@ -28,6 +28,7 @@ __all__ = [
     "cspace_slice",
     "obstacle_patch",
     "plot_path",
+    "plot_path_on_figure",
     "plot_arm",
     "plot_cspace",
     "plot_workspace",
@@ -227,6 +228,13 @@ def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     fig.suptitle(f"{title or cmap.scene.name}: {cmap.free_component_count} free components, "
                  f"{exists}")
     return fig
+
+
+def plot_path_on_figure(fig: Figure, scene: Scene, path: np.ndarray, **style: Any) -> list[Any]:
+    """Draw a path on a `cspace_figure`: W-space once, every C-space slice; see `plot_path`."""
+    ax_w, *ax_cs = fig.axes
+    return [artist for k, ax_c in enumerate(ax_cs)
+            for artist in plot_path(scene, path, ax_w if k == 0 else None, ax_c, **style)]
 
 
 def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from .arm import joints_from_config
 from .checks import check_config
 from .collision import CONTACT_MARGIN, link_clearances, motion_coefficients
 from .cspace_map import check_resolution, default_resolution, occupied_by
@@ -65,8 +66,6 @@ def stop_at_contact(scene: Scene, a: np.ndarray, b: np.ndarray,
 
 def _arm_body(scene: Scene, q: np.ndarray, grow: float) -> shapely.Geometry:
     """Return the arm at ``q`` as its capsules grown by ``grow`` (scene units)."""
-    from .arm import joints_from_config
-
     line = shapely.LineString(joints_from_config(scene.arm, q))
     return line.buffer(scene.arm.link_radius + grow, quad_segs=16)
 
@@ -159,8 +158,15 @@ class KnownMap:
         self._learn(sensed_at(self.scene, q, self.information))
         self._free_ball(q)
 
+    @property
+    def feels_contact(self) -> bool:
+        """Return whether a contact teaches anything: only tactile sensors feel one."""
+        return self.information.model == "tactile"
+
     def touch(self, q: np.ndarray) -> None:
-        """Learn at a contact: a motion that would collide stopped at ``q`` (tactile)."""
+        """Learn at a contact: a motion that would collide stopped at ``q`` (tactile only)."""
+        if not self.feels_contact:
+            return
         q = check_config(q, self.scene.arm.dof)
         self._learn(sensed_at(self.scene, q, self.information, contact=True))
 

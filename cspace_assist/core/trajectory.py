@@ -157,15 +157,16 @@ def write_trajectory(file: str | os.PathLike[str], scene: Scene, path: np.ndarra
         If the path is not certified collision-free (nothing is written).
     """
     qs = check_configs(path, scene.arm.dof)
+    vmax = _limits(max_velocity, scene.arm.dof, "max velocity")
+    amax = _limits(max_acceleration, scene.arm.dof, "max acceleration")
     if not path_is_free(scene, qs):
         raise UnsafePathError(f"{file}: the path is not certified collision-free; not written")
-    trajectory = time_parameterize(qs, max_velocity, max_acceleration, sample_period)
+    trajectory = time_parameterize(qs, vmax, amax, sample_period)
     document = {
         "format": TRAJECTORY_FORMAT,
         "scene": scene.name,
         "joint_names": [f"joint{k + 1}" for k in range(scene.arm.dof)],
-        "limits": {"max_velocity": _limits(max_velocity, scene.arm.dof, "").tolist(),
-                   "max_acceleration": _limits(max_acceleration, scene.arm.dof, "").tolist()},
+        "limits": {"max_velocity": vmax.tolist(), "max_acceleration": amax.tolist()},
         "points": [{"positions": p.tolist(), "velocities": v.tolist(),
                     "accelerations": a.tolist(), "time_from_start": _stamp(float(t))}
                    for t, p, v, a in zip(trajectory.t, trajectory.positions,

@@ -51,7 +51,7 @@ import numpy as np
 
 from ..core.arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
 from ..core.checks import check_config, check_configs
-from ..core.collision import are_free, segment_is_free, segments_are_free
+from ..core.collision import are_free, is_free, segment_is_free, segments_are_free
 from ..core.cspace_map import CSpaceMap, compute_cspace
 from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import PathRecord, write_path
@@ -404,7 +404,7 @@ class OperatorSession:
     def _edit(self, obstacles: tuple, names: list[str], message: str) -> Edit:
         """Replace the obstacles unless one would touch the arm where it is now."""
         scene = self.scene.replace(obstacles=tuple(obstacles))
-        if not are_free(scene, self.config[None])[0]:
+        if not is_free(scene, self.config):
             return Edit(False, "refused: the obstacle would hit the arm")
         self.scene = scene
         self.obstacle_names = names
@@ -512,7 +512,8 @@ class OperatorSession:
                 self._record(q + slide)
                 return Move(True, self.config, slid=True)
         self.moves_refused += 1
-        self.known.touch(stop_at_contact(self.scene, q, new))  # the arm feels the contact
+        if self.known.feels_contact:  # tactile sensors feel where the motion would touch
+            self.known.touch(stop_at_contact(self.scene, q, new))
         return Move(False, q, "would collide")
 
     def _slide(self, q: np.ndarray, d: np.ndarray) -> np.ndarray | None:
