@@ -49,9 +49,34 @@ class BlitManager:
         self._draw_artists()
 
     def _draw_artists(self) -> None:
-        for artist in self._artists:
+        # In z-order, as a full draw would (stable: equal orders keep the order added).
+        for artist in sorted(self._artists, key=lambda a: a.get_zorder()):
             if artist.figure is not None:
                 self.figure.draw_artist(artist)
+
+    def draw_into_background(self, *layers: tuple[Any, list[Any]]) -> None:
+        """Draw static artists that changed into the background, without a full draw; blit.
+
+        Each layer is ``(bbox, artists)``: the artists are drawn over the background as it
+        is, in the order given, and only the pixels within ``bbox`` (display coordinates; None:
+        anywhere) are kept. Right for what covers what it replaces (an opaque image with the
+        artists above it, in its axes' bbox) or only grows (sensed obstacle parts).
+        """
+        canvas = self.figure.canvas
+        if self._background is None or not getattr(canvas, "supports_blit", False):
+            canvas.draw_idle()
+            return
+        for bbox, artists in layers:
+            canvas.restore_region(self._background)
+            for artist in artists:
+                self.figure.draw_artist(artist)
+            if bbox is not None:  # keep the new pixels inside the box only
+                inside = canvas.copy_from_bbox(bbox)
+                canvas.restore_region(self._background)
+                canvas.restore_region(inside)
+            self._background = canvas.copy_from_bbox(self.figure.bbox)
+        self._draw_artists()
+        canvas.blit(self.figure.bbox)
 
     def update(self) -> None:
         """Redraw the moving artists over the background (or the whole figure if it cannot)."""

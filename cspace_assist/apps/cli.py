@@ -26,11 +26,18 @@ from rich.table import Table
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
 from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
-from ..core.errors import CspaceAssistError, SceneError
+from ..core.errors import CspaceAssistError, InputError, SceneError
 from ..core.fileio import atomic_write_bytes, writable_folder_problem
 from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
-from ..core.scene import Pose, Scene
-from ..core.scene_io import builtin_scene_names, load_scene, read_scene, scene_to_json, write_scene
+from ..core.scene import INFORMATION_MODELS, Information, Pose, Scene
+from ..core.scene_io import (
+    builtin_scene_names,
+    load_scene,
+    parse_information,
+    read_scene,
+    scene_to_json,
+    write_scene,
+)
 
 if TYPE_CHECKING:
     from .bench import Settings
@@ -419,7 +426,35 @@ scene. 1, 2, 3, 4: Bug1, RRTConnect, PRM or the optimum from here, drawn with it
 Escape: leave any tool. Click the target box, type x, y and press enter to set a target
 (escape or enter gives the keyboard back).
 
-With --record, r and n first save the recording so far beside FILE.json as FILE-1.json, ..."""
+With --record, r and n first save the recording so far beside FILE.json as FILE-1.json, ...
+
+With --sensor tactile or --sensor proximity --range R (or a scene whose information model is
+not complete), you see only what the arm has sensed: fog over the C-space you do not know,
+known blocked dark, known free white, and in W-space only the sensed parts of the obstacles
+(--show-world draws the rest faintly). The computer still refuses every colliding motion."""
+
+
+#: The proximity sensors' range when ``--sensor proximity`` is given without ``--range``.
+DEFAULT_PROXIMITY_RANGE = 0.15
+
+
+def _information(scene: Scene, sensor: str | None, sensing_range: float | None) -> Information:
+    """Return the information model of ``draw``'s options, the scene's own by default."""
+    own = scene.information
+    if sensor is None and sensing_range is None:
+        return own
+    model = sensor or own.model
+    if model not in INFORMATION_MODELS:
+        raise InputError(f"--sensor must be one of {', '.join(INFORMATION_MODELS)}, not "
+                         f"{model!r}")
+    if model == "proximity":
+        if sensing_range is None:
+            sensing_range = own.range if own.model == "proximity" else DEFAULT_PROXIMITY_RANGE
+        return parse_information(f"proximity:{sensing_range!r}")
+    if sensing_range is not None:
+        raise InputError(f"--range is the proximity sensors' range; the {model} model has "
+                         "none (use --sensor proximity)")
+    return parse_information(model)
 
 
 @app.command("draw", help=f"Open the operator's figure: steer the arm in C-space or W-space."
@@ -435,6 +470,15 @@ def draw(
     assist: Annotated[bool, typer.Option(help="Slide along obstacles instead of stopping.")]
     = False,
     resolution: ResolutionOption = None,
+    sensor: Annotated[str | None, typer.Option(
+        help="What the arm senses and you see: complete, tactile, or proximity (with --range); "
+             "the scene's information model by default.")] = None,
+    sensing_range: Annotated[float | None, typer.Option(
+        "--range", help=f"Range of the proximity sensors, scene units (default "
+                        f"{DEFAULT_PROXIMITY_RANGE:g}).")] = None,
+    show_world: Annotated[bool, typer.Option(
+        help="With incomplete information, also draw the obstacles not sensed, faintly.")]
+    = False,
 ) -> None:
     """Open the operator's figure (the help text is DRAW_KEYS)."""
     if record is not None:
@@ -443,6 +487,7 @@ def draw(
         _check_out(record, "--record", scene)
     with user_errors():
         loaded = load_scene(scene)
+        loaded = loaded.replace(information=_information(loaded, sensor, sensing_range))
     if _headless():
         _fail("no display for the interactive figure; draw a picture instead with "
               f"`cspace-assist cspace {scene} --out FILE.png`")
@@ -451,9 +496,10 @@ def draw(
     from ..operators.session import OperatorSession
     from .figure import OperatorFigure
 
-    session = OperatorSession(loaded, step=step, tip_step=step, assist=assist)
-    figure = OperatorFigure(session, resolution=resolution, record=record,
-                            autosave=record is not None)
+    session = OperatorSession(loaded, step=step, tip_step=step, assist=assist,
+                              resolution=resolution)
+    figure = OperatorFigure(session, record=record, autosave=record is not None,
+                            show_world=show_world)
     if record is not None:
         figure.figure.canvas.mpl_connect("close_event", lambda _: figure.export())
     try:

@@ -38,6 +38,7 @@ separate file ``<record>-1.json``, ``-2``, ...
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -51,15 +52,26 @@ from ..core.path_io import PathRecord
 from ..core.torus import wrap, wrapped_polyline
 from ..operators.session import Edit, OperatorSession
 from .blitting import BlitManager
-from .plotting import COLOURS, obstacle_patch, plot_cspace, plot_path, plot_workspace
+from .plotting import (
+    COLOURS,
+    obstacle_patch,
+    plot_cspace,
+    plot_path,
+    plot_sensed,
+    plot_workspace,
+)
 from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "TRAJECTORY_LIMITS", "OperatorFigure", "planner_keys"]
+__all__ = ["AUTOSAVE_EVERY", "KNOWN_INTERVAL_S", "TRAJECTORY_LIMITS", "OperatorFigure",
+           "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
+#: With incomplete information, the known map is drawn at most this often while the arm moves,
+#: seconds (see `OperatorFigure.known_interval`).
+KNOWN_INTERVAL_S = 0.15
 #: The joint limits of the exported trajectory: rad/s and rad/s^2, every joint.
 TRAJECTORY_LIMITS = (1.0, 2.0)
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
@@ -71,6 +83,18 @@ def planner_keys() -> dict[str, tuple[str, str]]:
     from planners import PLANNERS
 
     return {p.key: (p.name, p.colour or "#9467bd") for p in PLANNERS.values() if p.key}
+
+
+def _pane_artists(ax: Any) -> list[Any]:
+    """Return what a full draw draws inside the axes ``ax`` but the animated, in its order.
+
+    The axes' background first (a full draw draws it first whatever its z-order), then the
+    rest in z-order.
+    """
+    inside = (*ax.images, *ax.lines, *ax.texts, *ax.patches, *ax.collections,
+              *ax.spines.values(), *([ax.get_legend()] if ax.get_legend() else []))
+    return [ax.patch, *sorted((a for a in inside if a.get_visible() and not a.get_animated()),
+                              key=lambda a: a.get_zorder())]
 
 
 class OperatorFigure:
@@ -88,6 +112,11 @@ class OperatorFigure:
     autosave : bool
         Save the recording to ``record`` as it grows (every `AUTOSAVE_EVERY` moves and when
         the target is reached), so that a crash or a closed window loses nothing.
+    show_world : bool
+        With incomplete information (the scene's ``information``), also draw the obstacles
+        the arm has not sensed, faintly (for teaching); by default W-space shows only what
+        the arm sensed, and C-space what the operator knows (`OperatorSession.known`): fog
+        where nothing is known, known blocked dark, known free white.
 
     Attributes
     ----------
@@ -98,12 +127,13 @@ class OperatorFigure:
         The last message of the status line.
     arm, tip_trace, c_trace, c_point, status : matplotlib artists
         What moves: the arm, its endpoint's trace, the C-space trace, the C-point, the status
-        line.
+        line; with incomplete information also the C-space image and ``sensed``, the sensed
+        obstacle parts in W-space.
     """
 
     def __init__(self, session: OperatorSession, figure: Any = None, *,
                  resolution: int | None = None, record: str | os.PathLike[str] | None = None,
-                 autosave: bool = False):
+                 autosave: bool = False, show_world: bool = False):
         if figure is None:
             import matplotlib.pyplot as plt
 
@@ -116,6 +146,7 @@ class OperatorFigure:
         self.record = Path(record) if record else Path(f"operator-{session.scene.name}.json")
         self.message = ""
         self.autosave = autosave
+        self.show_world = show_world
         self._saved_at = 0
         self._kept = 0  # attempts kept as separate files before r or n
         self._random_seed = 0
@@ -126,8 +157,6 @@ class OperatorFigure:
         figure.subplots_adjust(left=0.06, right=0.84, bottom=0.2, top=0.92, wspace=0.3)
         self.ax_w.format_coord = lambda x, y: f"x={x:.3f}, y={y:.3f}"
         self.ax_c.format_coord = self._cspace_coord
-        plot_workspace(session.scene, self.ax_w, labels=session.obstacle_names)
-        plot_cspace(session.cmap, self.ax_c)
         colour = COLOURS["arm"]
         (self.arm,) = self.ax_w.plot([], [], "-o", color=colour, lw=3, ms=5)
         (self.tip_trace,) = self.ax_w.plot([], [], ":", color=colour, lw=1)
@@ -136,6 +165,13 @@ class OperatorFigure:
         self.status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace")
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point,
                                 self.status)
+        self.sensed: Any = None
+        #: With incomplete information, the known map is drawn at most this often, seconds
+        #: (and at the end of every drag): it changes with almost every update of a drag.
+        self.known_interval = KNOWN_INTERVAL_S
+        self._known_at = -np.inf
+        self._known_drawn: tuple[Any, ...] | None = None  # (map, updates, theta3 cell) drawn
+        self._draw_panes()
         self._buttons = self._make_buttons()
         self.target_entry = TextEntry(figure.add_axes((0.74, 0.09, 0.16, 0.05)),
                                       "target x, y", self.type_target, self.blit)
@@ -204,8 +240,13 @@ class OperatorFigure:
             self.tool.motion(event, np.array([event.xdata, event.ydata]))
 
     def on_release(self, event: Any) -> None:
-        """Pass a release on to the tool (also off the panes: that ends a drag there)."""
+        """Pass a release on to the tool (also off the panes: that ends a drag there).
+
+        What became known during the drag is drawn now.
+        """
         self.tool.release(event)
+        if self.incomplete and self.sensed is not None:
+            self._update_known(self.session.samples[1], now=True)
 
     def on_key(self, event: Any) -> None:
         """Answer the figure's keys (see the module docstring); typed text goes to the box."""
@@ -373,8 +414,8 @@ class OperatorFigure:
         self._random_seed += 1
         self.tool.leave()
         self.tool = self.tools["steer"]
-        self.session.replace_scene(random_scene(self._random_seed, 8,
-                                                arm=self.session.scene.arm))
+        scene = random_scene(self._random_seed, 8, arm=self.session.scene.arm)
+        self.session.replace_scene(scene.replace(information=self.session.scene.information))
         self._saved_at = 0
         self._overlays = []
         self.target_entry.set_text("")
@@ -410,7 +451,7 @@ class OperatorFigure:
         if not done.accepted:
             self.say(done.message)
             return False
-        self.ax_c.images[0].set_data(self._drawn_map().T)
+        self.ax_c.images[0].set_data(self._drawn_map())
         self.blit.remove(*self._dragged)
         for patch in self._dragged:
             patch.remove()
@@ -422,7 +463,7 @@ class OperatorFigure:
 
     def end_drag(self) -> None:
         """Put the dragged obstacle and the map back into the static background."""
-        self.blit.remove(*self._dragged, self.ax_c.images[0])
+        self.blit.remove(*self._dragged, *([] if self.incomplete else self.ax_c.images[:1]))
         self._dragged = []
 
     # -- drawing ------------------------------------------------------------------------------
@@ -444,13 +485,64 @@ class OperatorFigure:
         else:
             self.say(message)
 
+    @property
+    def incomplete(self) -> bool:
+        """Return whether the operator sees only what the arm sensed (the scene's model)."""
+        return self.session.scene.information.model != "complete"
+
+    def _draw_panes(self) -> None:
+        """Draw W-space and C-space (the map, or what is known of it) into cleared axes.
+
+        With incomplete information the known map and the sensed obstacle parts change as the
+        arm moves, so they are blitted, with everything drawn over the map in C-space.
+        """
+        scene = self.session.scene
+        theta3 = float(self.session.config[2]) if scene.arm.dof == 3 else None
+        world = "shown" if not self.incomplete else "faint" if self.show_world else "hidden"
+        plot_workspace(scene, self.ax_w, labels=self.session.obstacle_names, world=world)
+        known = self.session.known if self.incomplete else None
+        plot_cspace(self.session.cmap, self.ax_c, theta3=theta3, known=known)
+        self.sensed, self._known_drawn = None, None
+        if known is not None:
+            self.sensed = plot_sensed(known, self.ax_w)
+            self._known_drawn = (known, known.updates, self._theta3_cell(theta3))
+
+    def _theta3_cell(self, theta3: float | None) -> int:
+        """Return the map's cell of ``theta3`` (0 for two links): which slice is drawn."""
+        if theta3 is None:
+            return 0
+        return self.session.cmap.cells_of(np.array([[0.0, 0.0, theta3]]))[0, 2]
+
     def _drawn_map(self, theta3: float | None = None) -> np.ndarray:
-        """Return the occupancy drawn in C-space: the map, or its slice at ``theta3``."""
-        from .plotting import cspace_slice
+        """Return the C-space image's data: the map's slice (transposed) or what is known."""
+        from .plotting import cspace_slice, known_image
 
         here = float(self.session.config[-1]) if theta3 is None else theta3
-        return cspace_slice(self.session.cmap, here)
+        if self.incomplete:
+            return known_image(self.session.known, here)
+        return cspace_slice(self.session.cmap, here).T
 
+    def _update_known(self, theta: np.ndarray, *, now: bool = False) -> bool:
+        """Draw what became known since it was last drawn (incomplete information).
+
+        At most every `known_interval` seconds unless ``now``: the image and what lies over it
+        in C-space, and the sensed parts in W-space, are drawn into the blitted background
+        (`BlitManager.draw_into_background`). Returns whether it drew (and blitted).
+        """
+        known = self.session.known
+        theta3 = float(theta[-1][2]) if len(theta[-1]) == 3 else None
+        drawn = (known, known.updates, self._theta3_cell(theta3))
+        clock = time.monotonic()
+        if drawn == self._known_drawn or (not now and clock - self._known_at < self.known_interval):
+            return False
+        self._known_drawn, self._known_at = drawn, clock
+        image = self.ax_c.images[0]
+        image.set_data(self._drawn_map(theta3))
+        self.sensed.remove()
+        self.sensed = plot_sensed(known, self.ax_w)
+        self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
+                                       (self.ax_w.bbox, _pane_artists(self.ax_w)))
+        return True
     def redraw(self, message: str) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
         for ax, moving in ((self.ax_w, (self.arm, self.tip_trace)),
@@ -459,9 +551,6 @@ class OperatorFigure:
             for line in moving:
                 ax.add_line(line)
         scene = self.session.scene
-        plot_workspace(scene, self.ax_w, labels=self.session.obstacle_names)
-        theta3 = float(self.session.config[2]) if scene.arm.dof == 3 else None
-        plot_cspace(self.session.cmap, self.ax_c, theta3=theta3)
         for kind, path, colour in self._overlays:
             if colour == "collision":
                 marks = wrap(path)
@@ -469,6 +558,7 @@ class OperatorFigure:
                                label=kind)
             else:
                 plot_path(scene, path, self.ax_w, self.ax_c, colour=colour, label=kind)
+        self._draw_panes()
         if any(":" in kind for kind, _, _ in self._overlays):  # planners: name them
             self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                              borderaxespad=0)
@@ -489,6 +579,8 @@ class OperatorFigure:
         parts = [f"mode {s.mode}" + (" +assist" if s.assist else ""),
                  f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
                  f"refused {s.moves_refused}"]
+        if self.incomplete:
+            parts.append(f"known {100 * s.known.known_fraction:4.1f}%")
         if s.reached:
             parts.append("REACHED")
         if self.message:
@@ -508,11 +600,14 @@ class OperatorFigure:
         last = wrap(theta[-1])
         self.c_point.set_data([last[0]], [last[1]])
         self.status.set_text(self.status_text() if status is None else status)
-        if scene.arm.dof == 3 and self.ax_c.images:  # the slice at the arm's theta3
+        if self.incomplete and self.sensed is not None:
+            if self._update_known(theta):
+                return
+        elif scene.arm.dof == 3 and self.ax_c.images:  # the slice at the arm's theta3
             drawn = self._drawn_map(float(theta[-1][2]))
             image = self.ax_c.images[0]
-            if not np.array_equal(image.get_array(), drawn.T):
-                image.set_data(drawn.T)
+            if not np.array_equal(image.get_array(), drawn):
+                image.set_data(drawn)
                 self.figure.canvas.draw_idle()
                 return
         self.blit.update()

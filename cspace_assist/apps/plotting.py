@@ -7,7 +7,7 @@ core imports matplotlib.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import shapely
@@ -16,7 +16,10 @@ from shapely.plotting import patch_from_polygon
 from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import CSpaceMap
 from ..core.scene import Scene, target_configs
+from ..core.sensing import KnownMap
 from ..core.torus import TWO_PI, wrap, wrapped_polyline
+
+World = Literal["shown", "faint", "hidden"]
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -26,8 +29,12 @@ __all__ = [
     "COLOURS",
     "cspace_figure",
     "cspace_slice",
+    "KNOWN_COLOURS",
+    "known_image",
     "obstacle_patch",
     "plot_path",
+    "plot_sensed",
+    "sensed_patch",
     "plot_path_on_figure",
     "plot_arm",
     "plot_cspace",
@@ -43,6 +50,8 @@ COLOURS = {
 }
 #: Obstacles are labelled O1, O2, ... in W-space when there are at most this many.
 _MAX_LABELLED = 30
+#: The known map's colours: unknown (fog), known free, known blocked.
+KNOWN_COLOURS = ("#b8c4d0", "#ffffff", COLOURS["obstacle"])
 _PI_TICKS = (0.0, np.pi / 2, np.pi, 3 * np.pi / 2, TWO_PI)
 _PI_LABELS = ("0", "π/2", "π", "3π/2", "2π")
 
@@ -75,11 +84,13 @@ def plot_arm(scene: Scene, q: np.ndarray, ax: Axes | None = None, *, colour: str
 
 
 def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = True,
-                   labels: list[str] | None = None) -> list[Any]:
+                   labels: list[str] | None = None, world: World = "shown") -> list[Any]:
     """Draw W-space: the obstacles (named), the reach annulus, and the start and target poses.
 
     ``labels`` names the obstacles (``O1``, ``O2``, ... by default); they are written when
-    there are at most 30. Returns the artists drawn.
+    there are at most 30. ``world`` ``"faint"`` draws the obstacles as faint outlines, unnamed,
+    and ``"hidden"`` leaves them out (an operator with incomplete information sees only what
+    the arm sensed: `plot_sensed`). Returns the artists drawn.
     """
     ax = _axes(ax)
     artists: list[Any] = []
@@ -87,10 +98,11 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
     for radius in (inner, outer):
         if radius > 0:
             artists.append(ax.add_patch(_circle(radius)))
-    for k, geom in enumerate(scene.obstacles):
+    for k, geom in enumerate(scene.obstacles if world != "hidden" else ()):
         for poly in shapely.get_parts(geom):
-            artists.append(ax.add_patch(obstacle_patch(poly, k)))
-        if len(scene.obstacles) <= _MAX_LABELLED:
+            style = {} if world == "shown" else {"alpha": 0.18, "facecolor": "none"}
+            artists.append(ax.add_patch(obstacle_patch(poly, k, **style)))
+        if world == "shown" and len(scene.obstacles) <= _MAX_LABELLED:
             _, _, right, top = geom.bounds
             name = labels[k] if labels is not None else f"O{k + 1}"
             artists.append(ax.annotate(name, (right, top), xytext=(2, 2),
@@ -113,8 +125,25 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
 
 def obstacle_patch(polygon: shapely.Polygon, index: int, **kwargs: Any) -> Any:
     """Return the patch of one polygon of obstacle ``index``, with gid ``obstacle-<index>``."""
-    return patch_from_polygon(polygon, facecolor=COLOURS["obstacle"], edgecolor="black", lw=0.8,
-                              gid=f"obstacle-{index}", **kwargs)
+    style = {"facecolor": COLOURS["obstacle"], "edgecolor": "black", "lw": 0.8, **kwargs}
+    return patch_from_polygon(polygon, gid=f"obstacle-{index}", **style)
+
+
+def sensed_patch(known: KnownMap) -> Any:
+    """Return the patch of the obstacle parts the arm has sensed (`KnownMap.sensed`)."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path
+
+    parts = [p for p in shapely.get_parts(known.sensed) if isinstance(p, shapely.Polygon)]
+    if not parts:
+        return PathPatch(Path(np.zeros((1, 2))), visible=False)
+    return patch_from_polygon(shapely.MultiPolygon(parts), facecolor=COLOURS["obstacle"],
+                              edgecolor="black", lw=0.6, gid="sensed")
+
+
+def plot_sensed(known: KnownMap, ax: Axes | None = None) -> Any:
+    """Draw what the arm has sensed of the obstacles in W-space; return the patch."""
+    return _axes(ax).add_patch(sensed_patch(known))
 
 
 def _circle(radius: float) -> Any:
@@ -128,28 +157,51 @@ def cspace_slice(cmap: CSpaceMap, theta3: float | None = None) -> np.ndarray:
 
     The map itself for two joints; for three, its slice at the cell of ``theta3`` (radians).
     """
-    if cmap.dof == 2:
-        return cmap.occupied
-    k = int(np.floor((theta3 % TWO_PI) / cmap.cell_size)) % cmap.resolution
-    return cmap.occupied[:, :, k]
+    return _slice(cmap.occupied, theta3)
+
+
+def known_image(known: KnownMap, theta3: float | None = None) -> np.ndarray:
+    """Return the picture of what is known, shape (N, N, 4) uint8 RGBA, indexed [theta2, theta1].
+
+    The (theta1, theta2) slice of ``known.state`` (at ``theta3`` for three joints) in the
+    colours of `KNOWN_COLOURS`, ready for ``imshow(..., origin="lower")``: colouring it here
+    spares matplotlib's colour mapping at every redraw.
+    """
+    from matplotlib.colors import to_rgba_array
+
+    palette = (to_rgba_array(KNOWN_COLOURS) * 255).round().astype(np.uint8)
+    return palette[_slice(known.state, theta3).T + 1]
+
+
+def _slice(cells: np.ndarray, theta3: float | None) -> np.ndarray:
+    if cells.ndim == 2:
+        return cells
+    n = cells.shape[-1]
+    return cells[:, :, int(np.floor((theta3 % TWO_PI) / (TWO_PI / n))) % n]
 
 
 def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True,
-                theta3: float | None = None) -> list[Any]:
+                theta3: float | None = None, known: KnownMap | None = None) -> list[Any]:
     """Draw C-space: virtual obstacles dark on the torus square, start, target, wrapped edges.
 
     ``theta1`` runs along the horizontal axis and ``theta2`` along the vertical one, in
     radians. Arrows on the edges mark which edges are glued (single arrows: left to right;
     double arrows: bottom to top). For a three-link arm the square is the slice at ``theta3``
     (the start's by default), and the start and target are drawn where they project onto it.
-    Returns the artists drawn.
+    With ``known`` (incomplete information), what the operator knows is drawn instead of the
+    map: fog where nothing is known, known blocked dark, known free white. The image is the
+    first artist returned (``ax.images[0]``).
     """
     ax = _axes(ax)
     if cmap.dof == 3 and theta3 is None:
         theta3 = float(cmap.scene.start.theta[2])
-    image = ax.imshow(cspace_slice(cmap, theta3).T, origin="lower",
-                      extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
-                      interpolation="nearest")
+    if known is None:
+        image = ax.imshow(cspace_slice(cmap, theta3).T, origin="lower",
+                          extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
+                          interpolation="nearest")
+    else:
+        image = ax.imshow(known_image(known, theta3), origin="lower",
+                          extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest")
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
         s = _on_square(cmap.scene.start.config[None, :2])
@@ -168,10 +220,14 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_aspect("equal")
     ax.set_xlabel("θ1 (rad); arrows mark the glued edges")
     ax.set_ylabel("θ2 (rad)")
-    count = cmap.virtual_obstacle_count
     size = "×".join([str(cmap.resolution)] * cmap.dof)
     where = f"\nslice at θ3 = {theta3 % TWO_PI:.2f} rad" if cmap.dof == 3 else ""
-    ax.set_title(f"C-space: {count} virtual obstacle{'s' if count != 1 else ''} ({size}){where}")
+    if known is None:
+        count = cmap.virtual_obstacle_count
+        what = f"{count} virtual obstacle{'s' if count != 1 else ''}"
+    else:
+        what = f"as sensed, {known.information.label}; fog: unknown"
+    ax.set_title(f"C-space: {what} ({size}){where}")
     return artists
 
 

@@ -78,6 +78,11 @@ class Information:
     model: str = "complete"
     range: float | None = None
 
+    @property
+    def label(self) -> str:
+        """Return ``"complete"``, ``"tactile"`` or ``"proximity:R"`` (as the bench writes it)."""
+        return f"proximity:{self.range:g}" if self.model == "proximity" else self.model
+
 
 @dataclass(frozen=True)
 class Scene:

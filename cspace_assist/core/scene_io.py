@@ -51,6 +51,7 @@ __all__ = [
     "SCENE_FORMAT_V2",
     "builtin_scene_names",
     "load_scene",
+    "parse_information",
     "read_scene",
     "scene_from_dict",
     "scene_from_json",
@@ -194,6 +195,33 @@ def _information(value: Any, problems: _Problems) -> Information | None:
     sensed = _number(value["range"], "information.range", problems, low=0.0,
                      high=MAX_COORDINATE, low_open=True)
     return None if sensed is None else Information("proximity", sensed)
+
+
+def parse_information(text: str) -> Information:
+    """Return the information model written as `Information.label` writes it.
+
+    ``"complete"``, ``"tactile"`` or ``"proximity:R"`` (R in scene units, in (0, 1e4]).
+
+    Raises
+    ------
+    InputError
+        Naming what is wrong.
+    """
+    model, colon, sensed = str(text).strip().partition(":")
+    if model in ("complete", "tactile") and not colon:
+        return Information(model)
+    if model == "proximity":
+        problems = _Problems()
+        try:
+            value: Any = float(sensed)
+        except ValueError:
+            value = sensed
+        found = _information({"model": "proximity", "range": value}, problems)
+        if found is not None:
+            return found
+        raise InputError(f"information {shown(text)}: proximity needs a range in (0, "
+                         f"{MAX_COORDINATE:g}], as proximity:0.15")
+    raise InputError(f"information {shown(text)}: must be complete, tactile or proximity:R")
 
 
 def _coordinates_problem(value: Any) -> str | None:

@@ -27,7 +27,7 @@ import numpy as np
 import shapely
 
 from .arm import joints_from_config
-from .checks import check_config
+from .checks import check_config, check_configs
 from .collision import CONTACT_MARGIN, link_clearances, motion_coefficients
 from .cspace_map import check_resolution, default_resolution, occupied_by
 from .scene import Information, Scene
@@ -64,20 +64,24 @@ def stop_at_contact(scene: Scene, a: np.ndarray, b: np.ndarray,
     return a + lo * (b - a)
 
 
-def _arm_body(scene: Scene, q: np.ndarray, grow: float) -> shapely.Geometry:
-    """Return the arm at ``q`` as its capsules grown by ``grow`` (scene units)."""
-    line = shapely.LineString(joints_from_config(scene.arm, q))
-    return line.buffer(scene.arm.link_radius + grow, quad_segs=16)
+def _arm_body(scene: Scene, qs: np.ndarray, grow: float) -> shapely.Geometry:
+    """Return the arm at configurations ``qs`` (K, n) as its capsules grown by ``grow``.
+
+    One geometry, the union over the K configurations, in scene units.
+    """
+    lines = shapely.linestrings(joints_from_config(scene.arm, qs))
+    return shapely.union_all(shapely.buffer(lines, scene.arm.link_radius + grow, quad_segs=16))
 
 
 def sensed_at(scene: Scene, q: np.ndarray, information: Information | None = None, *,
               contact: bool = False) -> shapely.Geometry:
-    """Return the parts of the obstacles the arm senses at configuration ``q``.
+    """Return the parts of the obstacles the arm senses at configuration ``q``, or at several.
 
     Parameters
     ----------
     scene : Scene
-    q : array_like, shape (n,)
+    q : array_like, shape (n,) or (K, n)
+        One configuration, or K of them (what is sensed at any of them).
     information : Information, optional
         The scene's own by default.
     contact : bool
@@ -90,7 +94,7 @@ def sensed_at(scene: Scene, q: np.ndarray, information: Information | None = Non
         Polygons (possibly empty), each within an obstacle.
     """
     info = scene.information if information is None else information
-    q = check_config(q, scene.arm.dof)
+    qs = check_configs(q, scene.arm.dof)
     if not scene.obstacles:
         return shapely.Polygon()
     if info.model == "complete":
@@ -101,7 +105,7 @@ def sensed_at(scene: Scene, q: np.ndarray, information: Information | None = Non
         reach = TACTILE_REACH
     else:
         return shapely.Polygon()
-    return shapely.intersection(scene.obstacle_union, _arm_body(scene, q, reach))
+    return shapely.intersection(scene.obstacle_union, _arm_body(scene, qs, reach))
 
 
 class KnownMap:
@@ -134,6 +138,8 @@ class KnownMap:
         self._coefficients = motion_coefficients(scene.arm)
         self._occupied = occupied  # the scene's map, if already computed (complete information)
         self._all_known = False
+        #: Counts the updates that changed `state` or `sensed` (a display redraws on a change).
+        self.updates = 0
 
     @property
     def known_fraction(self) -> float:
@@ -146,7 +152,18 @@ class KnownMap:
         With complete information the first visit makes the whole map known (the exact map:
         its occupied centres blocked, the others free); later visits add nothing.
         """
-        q = check_config(q, self.scene.arm.dof)
+        self.visit_all(np.asarray(q, dtype=float)[None])
+
+    def visit_all(self, qs: np.ndarray) -> None:
+        """Learn at K configurations (K, n) at once: as K visits, with one sensing update.
+
+        The obstacle parts sensed at all of them are added together, so that the exact map of
+        the new parts is computed once (a drag's updates between two redraws, a planner's
+        stretch of motion).
+        """
+        qs = check_configs(qs, self.scene.arm.dof)
+        if not len(qs):
+            return
         if self.information.model == "complete":
             if not self._all_known:
                 occupied = (occupied_by(self.scene, self.scene.obstacles, self.resolution)
@@ -154,18 +171,15 @@ class KnownMap:
                 self.state[...] = occupied.astype(np.int8)
                 self.sensed = self.scene.obstacle_union
                 self._all_known = True
+                self.updates += 1
             return
-        self._learn(sensed_at(self.scene, q, self.information))
-        self._free_ball(q)
-
-    @property
-    def feels_contact(self) -> bool:
-        """Return whether a contact teaches anything: only tactile sensors feel one."""
-        return self.information.model == "tactile"
+        self._learn(sensed_at(self.scene, qs, self.information))
+        for q in qs:
+            self._free_ball(q)
 
     def touch(self, q: np.ndarray) -> None:
         """Learn at a contact: a motion that would collide stopped at ``q`` (tactile only)."""
-        if not self.feels_contact:
+        if self.information.model != "tactile":
             return
         q = check_config(q, self.scene.arm.dof)
         self._learn(sensed_at(self.scene, q, self.information, contact=True))
@@ -179,6 +193,7 @@ class KnownMap:
             return
         self.sensed = shapely.union_all([self.sensed, *pieces])
         self.state[occupied_by(self.scene, pieces, self.resolution)] = 1
+        self.updates += 1
 
     def _free_ball(self, q: np.ndarray) -> None:
         """Mark known free the cell centres in the certified-free ball round ``q``."""
@@ -197,10 +212,14 @@ class KnownMap:
         axes = [np.arange(int(np.floor((here[i] - width) / h - 0.5)),
                           int(np.ceil((here[i] + width) / h - 0.5)) + 1)
                 for i, width in enumerate(half)]
-        # Bounded: at most (N + 2) cells a side, 512^2 or 64^3 by default.
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(q))
+        # Bounded: at most (N + 2) cells a side, 512^2 or 64^3 by default; only the cells
+        # not known yet are tested (a drag's balls overlap).
+        unknown = self.state[np.ix_(*[a % n for a in axes])] < 0
+        if not unknown.any():
+            return
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)[unknown]
         offsets = (grid + 0.5) * h - here  # the displacement to each centre (unwrapped cells)
         inside = (np.abs(offsets) @ coeff < clear).all(axis=1)
-        cells = grid[inside] % n
-        known = self.state[tuple(cells.T)]
-        self.state[tuple(cells[known < 0].T)] = 0
+        if inside.any():
+            self.state[tuple((grid[inside] % n).T)] = 0
+            self.updates += 1

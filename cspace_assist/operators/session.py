@@ -207,10 +207,30 @@ class OperatorSession:
         self._sense_afresh()
 
     def _sense_afresh(self) -> None:
-        """Forget what was sensed; sense at the arm's configuration (see `known`)."""
-        cmap = self.cmap
-        self.known = KnownMap(self.scene, cmap.resolution, occupied=cmap.occupied)
-        self.known.visit(self.config)
+        """Forget what was sensed; sense at the arm's configuration from the next `known`."""
+        self._known: KnownMap | None = None
+        self._unsensed = [self.config]
+        self._contacts: list[tuple[np.ndarray, np.ndarray]] = []
+
+    @property
+    def known(self) -> KnownMap:
+        """Return what the operator knows of C-space under the scene's information model.
+
+        A `cspace_assist.core.sensing.KnownMap`, brought up to date when read: the
+        configurations taken since the last reading are sensed in one update (a drag's updates
+        between two redraws cost one), and each refused motion's contact is felt (tactile).
+        """
+        if self._known is None:
+            cmap = self.cmap
+            self._known = KnownMap(self.scene, cmap.resolution, occupied=cmap.occupied)
+        known = self._known
+        if self._unsensed:
+            known.visit_all(np.array(self._unsensed))
+            self._unsensed = []
+        for q, new in self._contacts:
+            known.touch(stop_at_contact(self.scene, q, new))
+        self._contacts = []
+        return known
 
     def set_mode(self, mode: Mode) -> None:
         """Choose the control mode: ``"cspace"``, ``"joint"`` or ``"tip"``."""
@@ -512,8 +532,9 @@ class OperatorSession:
                 self._record(q + slide)
                 return Move(True, self.config, slid=True)
         self.moves_refused += 1
-        if self.known.feels_contact:  # tactile sensors feel where the motion would touch
-            self.known.touch(stop_at_contact(self.scene, q, new))
+        if self.scene.information.model == "tactile":  # felt where the motion would touch
+            if not self._contacts or not np.array_equal(self._contacts[-1][1], new):
+                self._contacts.append((q, new))
         return Move(False, q, "would collide")
 
     def _slide(self, q: np.ndarray, d: np.ndarray) -> np.ndarray | None:
@@ -534,7 +555,7 @@ class OperatorSession:
         return options[int(np.argmax(progress))]
 
     def _record(self, new: np.ndarray) -> None:
-        self.known.visit(new)
+        self._unsensed.append(np.asarray(new, dtype=float))
         self._configs.append(np.asarray(new, dtype=float))
         self._times.append(max(self.elapsed, self._times[-1]))
         self._modes.append(self.mode)
