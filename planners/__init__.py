@@ -2,8 +2,9 @@
 
 ``plan(scene, name, **options)`` runs any planner of `PLANNERS` and returns a `PlanResult`:
 
-- ``bug1``: Lumelsky and Stepanov's sensor-based Bug1 for a point on the C-space torus (two-link
-  arms);
+- ``bug1`` and ``bug2``: Lumelsky and Stepanov's sensor-based Bug1 and Bug2 for a point on the
+  C-space torus (two-link arms);
+- ``replan``: plan on what the arm's sensors made known, move, sense, plan again (any arm);
 - ``optimal`` (the paper's metric) and ``optimal-euclidean``: the shortest path on the map;
 - ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`.
 
@@ -25,10 +26,11 @@ from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Scene, target_configs
 from cspace_assist.core.torus import path_length, short_difference, unwrap_path
 
-from .bug import bug1
+from .bug import bug1, bug2
 from .grid_optimum import optimal
 from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
 from .registry import FAMILIES, PLANNERS, Option, Planner, register, unregister
+from .replanning import replan
 from .result import STATUSES, PlanResult, finish
 
 __all__ = [
@@ -44,9 +46,11 @@ __all__ = [
     "PlanResult",
     "Planner",
     "bug1",
+    "bug2",
     "optimal",
     "plan",
     "register",
+    "replan",
     "unregister",
 ]
 
@@ -118,8 +122,14 @@ def _options(*options: Option) -> dict[str, Option]:
     return {o.name: o for o in options}
 
 
-def _bug1(scene: Scene, resolution: int | None, time_limit: float) -> PlanResult:
-    return bug1(scene, resolution=resolution or 512, time_limit=time_limit)
+def _bug(planner: Any) -> Any:
+    def run(scene: Scene, resolution: int | None, time_limit: float) -> PlanResult:
+        return planner(scene, resolution=resolution or 512, time_limit=time_limit)
+    return run
+
+
+def _replan(scene: Scene, resolution: int | None, time_limit: float) -> PlanResult:
+    return replan(scene, resolution=resolution, time_limit=time_limit)
 
 
 def _optimal(metric: str) -> Any:
@@ -136,8 +146,14 @@ def _sampling(name: str) -> Any:
 
 
 register(Planner("bug1", "sensor-based", "Bug1 on the torus, sensing only near its current "
-                 "configuration", (2,), _options(RESOLUTION, TIME_LIMIT), _bug1, key="1",
+                 "configuration", (2,), _options(RESOLUTION, TIME_LIMIT), _bug(bug1), key="1",
                  colour="#ff7f0e"))
+register(Planner("bug2", "sensor-based", "Bug2 on the torus: the M-line to the nearest copy of "
+                 "the target, left where it is met nearer", (2,), _options(RESOLUTION, TIME_LIMIT),
+                 _bug(bug2), key="5", colour="#e377c2"))
+register(Planner("replan", "sensor-based", "plan on what is known, the unknown taken as free; "
+                 "move, sense, plan again (repeated search)", (2, 3),
+                 _options(RESOLUTION, TIME_LIMIT), _replan, key="6", colour="#bcbd22"))
 register(Planner("optimal", "reference", "shortest path on the C-space map in the paper's "
                  "metric (the reference)", (2, 3), _options(RESOLUTION), _optimal("l1"),
                  key="4", colour="#17becf"))

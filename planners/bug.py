@@ -1,4 +1,7 @@
-"""Bug1 (Lumelsky and Stepanov) for a point moving on the C-space torus.
+"""Bug1 and Bug2 (Lumelsky and Stepanov) for a point moving on the C-space torus.
+
+Bug2 (`bug2`) shares Bug1's sensor, line walk and boundary following, with the M-line leave
+rule in place of Bug1's full circuit; what follows describes Bug1.
 
 Bug1 is sensor-based: it never reads the C-space map, it only asks whether configurations next
 to its current one are free (each question is counted). It moves along the straight line
@@ -48,11 +51,13 @@ from cspace_assist.core.collision import (
     segments_are_free,
 )
 from cspace_assist.core.scene import Scene
+from cspace_assist.core.sensing import SENSING_STEP, KnownMap, known_along
 from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance
 
 from .result import PlanResult, finish
 
-__all__ = ["Bug1Outcome", "PointSensor", "SceneSensor", "Sensor", "bug1", "bug1_path"]
+__all__ = ["Bug1Outcome", "PointSensor", "SceneSensor", "Sensor", "bug1", "bug1_path", "bug2",
+           "bug2_path"]
 
 #: The eight lattice moves, counter-clockwise from +theta1.
 _MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)])
@@ -118,6 +123,9 @@ class SceneSensor:
     def __init__(self, scene: Scene):
         self.scene = scene
         self.queries = 0
+        #: Where moves were refused (what a tactile arm feels): the first refused end of a
+        #: question, kept when `SENSING_STEP` or more from the last kept (bounded by the walk).
+        self.contacts: list[tuple[float, float]] = []
         self._clearance: dict[tuple[float, float], np.ndarray] = {}
         # motion_bounds of a two-link move (d1, d2): (c11 |d1|, c12 |d1| + c22 |d2|)
         (self._c11, self._c12), (_, self._c22) = motion_coefficients(scene.arm).tolist()
@@ -151,6 +159,11 @@ class SceneSensor:
         clear = (ra >= _MIN_REACH) & (rb >= _MIN_REACH)
         certified = clear & (ra + rb >= 1.0 + _SLACK)
         return certified, clear & ~certified
+
+    def _felt(self, q: tuple[float, float]) -> None:
+        if not self.contacts or max(abs(q[0] - self.contacts[-1][0]),
+                                    abs(q[1] - self.contacts[-1][1])) >= SENSING_STEP:
+            self.contacts.append(q)
 
     def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
         """Return the first candidate reachable from ``p`` by a certified move, or -1.
@@ -191,7 +204,9 @@ class SceneSensor:
             ok = segments_are_free(self.scene, np.broadcast_to(p, (len(unsure), 2)),
                                    candidates[unsure])
             if ok.any():
-                return unsure[int(np.argmax(ok))]
+                certified = min(certified, unsure[int(np.argmax(ok))])
+        if certified > 0:
+            self._felt(points[0])
         return certified if certified < len(points) else -1
 
     def first_blocked(self, points: np.ndarray) -> int:
@@ -202,7 +217,10 @@ class SceneSensor:
             self.queries += len(ask)
             certified[ask] = segments_are_free(self.scene, points[:-1][ask], points[1:][ask])
         blocked = np.flatnonzero(~certified)
-        return int(blocked[0]) if len(blocked) else -1
+        if len(blocked):
+            self._felt(tuple(points[blocked[0] + 1].tolist()))
+            return int(blocked[0])
+        return -1
 
 
 def _reach(clearances: list[float], bounds: tuple[float, float]) -> float:
@@ -327,12 +345,14 @@ def _walk_line(sensor: Sensor, p: np.ndarray, d: np.ndarray,
 
 
 def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step: float,
-                     budget: _Budget) -> tuple[np.ndarray, int, str | None]:
+                     budget: _Budget, leave: Callable[[np.ndarray, np.ndarray], bool] | None = None
+                     ) -> tuple[np.ndarray, int, str | None]:
     """Follow the boundary from ``hit`` with the obstacle on the right, until the walk repeats.
 
     Returns the walked points (K, 2) unwrapped (``points[0]`` is the hit point), the index ``j``
     at which the walk closed (``points[-1]`` is ``points[j]`` modulo 2pi), and a status:
-    None, ``"enclosed"`` (no free move at all) or the budget's.
+    None, ``"enclosed"`` (no free move at all), ``"left"`` (``leave(previous, point)`` said
+    so after a move: Bug2's leave rule) or the budget's.
     """
     m = round(TWO_PI / step)
 
@@ -353,6 +373,9 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
     while True:
         a, b = a + int(_MOVES[k][0]), b + int(_MOVES[k][1])
         cells.append((a, b))
+        if leave is not None and leave(hit + step * np.array(cells[-2], dtype=float),
+                                       hit + step * np.array(cells[-1], dtype=float)):
+            return hit + step * np.array(cells, dtype=float), len(cells) - 1, "left"
         state = (a % m, b % m, k)
         if state in seen:
             return hit + step * np.array(cells, dtype=float), seen[state], None
@@ -531,4 +554,206 @@ def bug1(scene: Scene, *, resolution: int = 512, time_limit: float = 10.0) -> Pl
     if outcome.message:
         details["message"] = outcome.message
     path = outcome.path if outcome.status == "solved" else None
-    return finish(scene, "bug1", outcome.status, path, elapsed, sensor.queries, **details)
+    known, details["sensing_s"] = _known(scene, outcome.path, sensor, resolution)
+    return finish(scene, "bug1", outcome.status, path, elapsed, sensor.queries, known=known,
+                  **details)
+
+
+def _known(scene: Scene, walked: np.ndarray, sensor: SceneSensor,
+           resolution: int) -> tuple[KnownMap, float]:
+    """Return what the arm knew at the end of a Bug walk, and the seconds spent finding out.
+
+    Bug decides from its own contact sensor; what the scene's information model makes known
+    along the walk (`cspace_assist.core.sensing.known_along`, with the sensor's contacts) is
+    reported, timed apart from the planning.
+    """
+    began = time.perf_counter()
+    known = known_along(scene, walked, np.array(sensor.contacts).reshape(-1, 2), resolution)
+    return known, time.perf_counter() - began
+
+
+def _m_line_leave(sensor: Sensor, origin: np.ndarray, goal: np.ndarray, hit: np.ndarray,
+                  step: float) -> Callable[[np.ndarray, np.ndarray], bool]:
+    """Return Bug2's leave rule for the M-line ``origin -> goal`` after a hit at ``hit``.
+
+    A boundary move ``p -> q`` leaves when it meets the M-line (crosses it, or ends within
+    half a step of it) between its ends, at a point at least a step nearer to the goal than
+    the hit point, and the first step from ``q`` toward the goal is free.
+    """
+    line = goal - origin
+    length = float(np.linalg.norm(line))
+    unit = line / length if length > 0 else line
+    normal = np.array([-unit[1], unit[0]])
+    hit_gap = float(np.linalg.norm(goal - hit))
+
+    def leave(p: np.ndarray, q: np.ndarray) -> bool:
+        side_p, side_q = float((p - origin) @ normal), float((q - origin) @ normal)
+        if side_p * side_q > 0 and abs(side_q) > step / 2:
+            return False
+        along = float((q - origin) @ unit)
+        if not 0.0 <= along <= length:
+            return False
+        if float(np.linalg.norm(goal - q)) > hit_gap - step:
+            return False
+        d = goal - q
+        first = q + d * (step / np.abs(d).max())
+        return sensor.first_free(q, first[None]) == 0
+
+    return leave
+
+
+def _nearest_open(here: np.ndarray, target: np.ndarray,
+                  is_open: Callable[[tuple[int, int]], bool]) -> np.ndarray | None:
+    """Return the nearest copy of ``target`` to ``here`` that is open, among the nine near."""
+    nearest = here + short_difference(here, target)
+    shifts = TWO_PI * np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)])
+    copies = nearest + shifts
+    for k in np.argsort(np.linalg.norm(copies - here, axis=1), kind="stable"):
+        if is_open(_copy_key(copies[k], target)):
+            return copies[k]
+    return None
+
+
+def bug2_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: float,
+              time_limit: float = 10.0, max_steps: int = 2_000_000) -> Bug1Outcome:
+    """Run Bug2 (Lumelsky and Stepanov's M-line rule) on the torus; see `bug2`.
+
+    Parameters and result as `bug1_path`; ``message`` says how a run without a path ended.
+    """
+    m = TWO_PI / step
+    if abs(m - round(m)) > 1e-9:
+        raise ValueError(f"2 pi / step must be an integer, got {m}")
+    budget = _Budget(time.perf_counter() + time_limit, max_steps)
+    path = [np.asarray(start, dtype=float)]
+    target = np.asarray(target, dtype=float)
+    boundaries: list[_Boundary] = []
+    shut: set[tuple[int, int]] = set()  # copies proved unreachable
+    tried: set[tuple[int, int]] = set()  # copies whose M-line ran round a winding boundary
+    opened: dict[tuple[tuple[int, int], int], bool] = {}
+
+    def is_open(key: tuple[int, int]) -> bool:
+        return key not in tried and _is_open(key, target, boundaries, shut, opened)
+
+    origin = path[0]
+    goal = path[0] + short_difference(path[0], target)
+    switches = 0
+
+    def outcome(status: str, message: str = "") -> Bug1Outcome:
+        return Bug1Outcome(status, np.array(path), boundaries, switches, message)
+
+    while True:
+        points, arrived = _walk_line(sensor, path[-1], goal - path[-1], step)
+        path.extend(points)
+        if arrived:
+            return outcome("solved")
+        stop = budget.spend(len(points))
+        if stop:
+            return outcome(stop, "budget spent on a line")
+        # Follow the boundary with the obstacle on the right; round a boundary that winds round
+        # the torus without leaving, the way to the M-line may lie behind: then follow it the
+        # other way from here (the M-line moved by the period, so that it lies as it did).
+        walk, j, stop = _circle(sensor, path[-1], origin, goal, step, budget, False)
+        if stop is None and (walk[-1] != walk[j]).any():
+            period = walk[-1] - walk[j]
+            if not _Boundary(walk[j:], period).shuts_off(goal):
+                path.extend(walk[1:])
+                origin, goal = origin + period, goal + period
+                walk, j, stop = _circle(sensor, path[-1], origin, goal, step, budget, True)
+        if stop == "enclosed":
+            return outcome("no_path", "no free move from the hit point")
+        path.extend(walk[1:])
+        if stop == "left":
+            continue
+        if stop:
+            return outcome(stop, "budget spent on a boundary")
+        # Round the boundary and back without leaving: Bug2's rule proves this copy of T
+        # unreachable when the boundary is a closed curve; one that winds round the torus
+        # proves it only if the copy lies on the obstacle's side (`_Boundary.shuts_off`).
+        cycle = walk[j:]
+        boundary = _Boundary(cycle, cycle[-1] - cycle[0])
+        boundaries.append(boundary)
+        key = _copy_key(goal, target)
+        if boundary.closed or boundary.shuts_off(goal):
+            shut.add(key)
+        else:
+            tried.add(key)
+        found = _nearest_open(path[-1], target, is_open)
+        if found is None:
+            if tried - shut:
+                return outcome("failed", "the M-lines to the copies of the target near by ran "
+                                         "round boundaries that wind round the torus")
+            return outcome("no_path", "Bug2's rule shuts off every copy of the target near by")
+        origin, goal = path[-1], found
+        switches += 1
+
+
+class _Mirrored:
+    """A sensor seen in the mirror ``(theta1, theta2) -> (theta1, -theta2)``.
+
+    Following a boundary with the obstacle on the right in the mirror follows it with the
+    obstacle on the left in the scene.
+    """
+
+    def __init__(self, sensor: Sensor):
+        self._sensor = sensor
+
+    @property
+    def queries(self) -> int:
+        return self._sensor.queries
+
+    def first_free(self, p: np.ndarray, candidates: np.ndarray) -> int:
+        return self._sensor.first_free(p * _FLIP, candidates * _FLIP)
+
+    def first_blocked(self, points: np.ndarray) -> int:
+        return self._sensor.first_blocked(points * _FLIP)
+
+
+_FLIP = np.array([1.0, -1.0])
+
+
+def _circle(sensor: Sensor, hit: np.ndarray, origin: np.ndarray, goal: np.ndarray, step: float,
+            budget: _Budget, mirrored: bool) -> tuple[np.ndarray, int, str | None]:
+    """Follow the boundary from ``hit`` under Bug2's leave rule; see `_follow_boundary`.
+
+    With the obstacle on the right, or with ``mirrored`` on the left.
+    """
+    flip = _FLIP if mirrored else np.ones(2)
+    seen = _Mirrored(sensor) if mirrored else sensor
+    heading = (goal - hit) * flip
+    walk, j, stop = _follow_boundary(
+        seen, hit * flip, heading / np.abs(heading).max(), step, budget,
+        leave=_m_line_leave(seen, origin * flip, goal * flip, hit * flip, step))
+    return walk * flip, j, stop
+
+
+def bug2(scene: Scene, *, resolution: int = 512, time_limit: float = 10.0) -> PlanResult:
+    """Run Bug2 on the scene's task with lattice step ``2 pi / resolution``.
+
+    Bug2 heads along the M-line, the straight line from where it began to the nearest copy of
+    the target T on the unwrapped torus; on a hit it follows the boundary (obstacle on the
+    right, as `bug1`) until it meets the M-line nearer to T than the hit point with a free way
+    toward T, and leaves there. Back round the boundary without leaving, T's copy is
+    unreachable by Bug2's rule (for a boundary that winds round the torus, only if the copy is
+    on the obstacle's side); Bug2 then takes a new M-line from where it is to the nearest copy
+    not shut off, and reports ``"no_path"`` when every copy near by is shut off. Its decisions
+    use its contact sensor only (`SceneSensor`); ``known`` is what the scene's information
+    model made known along the walk, timed apart as ``details["sensing_s"]``.
+    """
+    step = TWO_PI / resolution
+    sensor = SceneSensor(scene)
+    began = time.perf_counter()
+    outcome = bug2_path(sensor, scene.start.config, scene.target.config, step=step,
+                        time_limit=time_limit)
+    elapsed = time.perf_counter() - began
+    details: dict[str, object] = {
+        "step": step,
+        "obstacles_circled": len(outcome.boundaries),
+        "m_lines": outcome.target_switches + 1,
+        "walked_length": path_length(outcome.path) if len(outcome.path) > 1 else 0.0,
+    }
+    if outcome.message:
+        details["message"] = outcome.message
+    path = outcome.path if outcome.status == "solved" else None
+    known, details["sensing_s"] = _known(scene, outcome.path, sensor, resolution)
+    return finish(scene, "bug2", outcome.status, path, elapsed, sensor.queries, known=known,
+                  **details)

@@ -120,9 +120,11 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     Parameters
     ----------
     cmap : CSpaceMap
-    start, target : array_like, shape (n,)
+    start : array_like, shape (n,)
+    target : array_like, shape (n,) or (K, n)
         Configurations, radians; each is joined to the nearest free cell within
-        ``entry_radius`` cells of its own (1: its 8 or 26 neighbours).
+        ``entry_radius`` cells of its own (1: its 8 or 26 neighbours). With K targets, the
+        path goes to the nearest (one search for all).
     free : ndarray of bool, shape (N,) * n, optional
         The cells the path may use; ``~cmap.occupied`` by default.
     metric : {"l1", "euclidean"}
@@ -131,30 +133,37 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     Returns
     -------
     ndarray, shape (K, n) or None
-        Unwrapped configurations from ``start`` to (a copy of) ``target``, not yet certified;
+        Unwrapped configurations from ``start`` to (a copy of) the target, not yet certified;
         None when no path joins them.
     """
     free = ~cmap.occupied if free is None else free
-    start, target = np.asarray(start, dtype=float), np.asarray(target, dtype=float)
+    start = np.asarray(start, dtype=float)
+    targets = np.atleast_2d(np.asarray(target, dtype=float))
     source = _entry_cell(cmap, free, start, entry_radius)
-    sink = _entry_cell(cmap, free, target, entry_radius)
-    if source is None or sink is None:
+    if source is None:
         return None
     graph = _graph(free, metric)
     if metric == "l1":
         _, pred = breadth_first_order(graph, source, directed=False, return_predecessors=True)
     else:
         _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
-    if sink != source and pred[sink] < 0:
+    centres = cell_centres(cmap.resolution)
+    paths = []
+    for goal in targets:
+        sink = _entry_cell(cmap, free, goal, entry_radius)
+        if sink is None or (sink != source and pred[sink] < 0):
+            continue
+        nodes = [sink]
+        while nodes[-1] != source:  # at most the number of cells
+            nodes.append(int(pred[nodes[-1]]))
+        cells = centres[np.stack(np.unravel_index(np.array(nodes[::-1]), free.shape), axis=1)]
+        path = unwrap_path(np.concatenate([start[None], cells]))
+        end = path[-1] + short_difference(path[-1], goal)
+        paths.append(_drop_collinear(np.concatenate([path, end[None]])))
+    if not paths:
         return None
-    nodes = [sink]
-    while nodes[-1] != source:
-        nodes.append(int(pred[nodes[-1]]))
-    nodes = np.array(nodes[::-1])
-    cells = cell_centres(cmap.resolution)[np.stack(np.unravel_index(nodes, free.shape), axis=1)]
-    path = unwrap_path(np.concatenate([start[None], cells]))
-    end = path[-1] + short_difference(path[-1], target)
-    return _drop_collinear(np.concatenate([path, end[None]]))
+    lengths = [path_length(p) if metric == "l1" else euclidean_length(p) for p in paths]
+    return paths[int(np.argmin(lengths))]
 
 
 def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:

@@ -9,6 +9,7 @@ import numpy as np
 
 from cspace_assist.core.collision import path_is_free
 from cspace_assist.core.scene import Scene
+from cspace_assist.core.sensing import KnownMap
 from cspace_assist.core.torus import euclidean_length, path_length, unwrap_path
 
 __all__ = ["STATUSES", "PlanResult", "Status", "finish"]
@@ -45,6 +46,10 @@ class PlanResult:
     seed : int or None
     details : dict
         Planner-specific figures, e.g. ``raw_path_length`` before simplification.
+    known : KnownMap or None
+        For the sensor-based planners, what their sensors made known by the end, under the
+        scene's information model (`cspace_assist.core.sensing.KnownMap`); its
+        ``known_fraction`` is also ``details["known_fraction"]``.
     """
 
     planner: str
@@ -57,6 +62,7 @@ class PlanResult:
     euclidean_length: float
     seed: int | None = None
     details: dict[str, Any] = field(default_factory=dict)
+    known: KnownMap | None = None
 
     @property
     def succeeded(self) -> bool:
@@ -73,7 +79,7 @@ class PlanResult:
 
 def finish(scene: Scene, planner: str, status: Status, path: np.ndarray | None,
            planning_time: float, validity_checks: int, seed: int | None = None,
-           **details: Any) -> PlanResult:
+           known: KnownMap | None = None, **details: Any) -> PlanResult:
     """Build a `PlanResult`: unwrap the path, measure it and certify it against ``scene``."""
     if path is None or len(path) == 0:
         qs = np.empty((0, scene.arm.dof))
@@ -82,5 +88,7 @@ def finish(scene: Scene, planner: str, status: Status, path: np.ndarray | None,
         qs = unwrap_path(np.asarray(path, dtype=float))
         valid = path_is_free(scene, qs)
         length, euclid = path_length(qs), euclidean_length(qs)
+    if known is not None:
+        details["known_fraction"] = known.known_fraction
     return PlanResult(planner, status, qs, float(planning_time), int(validity_checks), valid,
-                      length, euclid, seed, details)
+                      length, euclid, seed, details, known)

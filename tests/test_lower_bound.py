@@ -44,8 +44,8 @@ def test_no_certified_path_is_shorter_than_the_bound_and_the_bracket_is_tight(na
         assert bound == np.inf and result.status == "no_path"
         return
     assert result.succeeded and 0 < bound <= result.path_length <= 1.02 * bound
-    for planner in ("bug1", "rrtconnect", "prm"):
-        for seed in (0, 1):
+    for planner in ("bug1", "bug2", "replan", "rrtconnect", "prm"):
+        for seed in (0, 1) if PLANNERS[planner].family == "sampling" else (0,):
             other = plan(scene, planner, **PLANNERS[planner].pick(seed=seed, time_limit=0.5))
             if other.succeeded:
                 assert other.path_length >= bound - 1e-9, (planner, seed)

@@ -71,7 +71,7 @@ def test_every_record_is_complete():
         assert record.family in ("reference", "sensor-based", "sampling")
         assert all(option.name == key for key, option in record.options.items())
     keys = [r.key for r in PLANNERS.values() if r.key]
-    assert sorted(keys) == ["1", "2", "3", "4"]
+    assert sorted(keys) == ["1", "2", "3", "4", "5", "6"]  # one key each, none the figure's
 
 
 def test_bug1_refuses_three_links_in_one_line(tmp_path):

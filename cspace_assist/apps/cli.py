@@ -422,7 +422,8 @@ obstacles). u: undo one move (hold to keep undoing). r: start over. e: export JS
 s: sketch tool (drag a stroke, or click waypoints and press enter; enter again follows the
 offered path). o: polygon tool (click vertices, enter adds the obstacle). m: edit tool (drag an
 obstacle; off the pane deletes it). x: delete the obstacle under the pointer. n: a new random
-scene. 1, 2, 3, 4: Bug1, RRTConnect, PRM or the optimum from here, drawn with its length.
+scene. 1 to 6: Bug1, RRTConnect, PRM, the optimum, Bug2 or replanning from here, drawn with
+its length (the sensor-based ones sense under the scene's information model).
 Escape: leave any tool. Click the target box, type x, y and press enter to set a target
 (escape or enter gives the keyboard back).
 

@@ -22,8 +22,8 @@ events into calls on those parts and draws; it holds no rules. Controls, as in t
   within a corridor round the stroke (so it keeps the stroke's way round the obstacles), and
   ``enter`` executes it under the same rules;
 - planners: the keys of the planner registry (``1`` Bug1, ``2`` RRTConnect, ``3`` PRM, ``4``
-  the optimum), each from the current configuration, drawn in both panes in its own colour,
-  with its length in the legend;
+  the optimum, ``5`` Bug2, ``6`` replanning), each from the current configuration, drawn in
+  both panes in its own colour, with its length in the legend;
 - environments: ``n`` a new random scene (its seed in the status line); ``o`` then clicks in
   W-space add a polygon's vertices and ``enter`` adds it; in edit mode (``m``) dragging an
   obstacle moves it and ``x`` deletes the one under the pointer. The map is recomputed at once;

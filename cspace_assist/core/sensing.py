@@ -33,10 +33,28 @@ from .cspace_map import check_resolution, default_resolution, occupied_by
 from .scene import Information, Scene
 from .torus import wrap
 
-__all__ = ["TACTILE_REACH", "KnownMap", "sensed_at", "stop_at_contact"]
+__all__ = ["SENSING_STEP", "TACTILE_REACH", "KnownMap", "known_along", "sensed_at",
+           "sensing_samples", "stop_at_contact"]
 
 #: What a touch reveals: the obstacles within this distance (scene units) of the arm at contact.
 TACTILE_REACH = 0.05
+#: Along a path, the configurations sensed are at most this far apart (radians, each joint).
+SENSING_STEP = 0.05
+
+
+def sensing_samples(path: np.ndarray, step: float = SENSING_STEP) -> np.ndarray:
+    """Return configurations along a path at most ``step`` apart: where the arm is sensed.
+
+    ``path`` (K, n) unwrapped radians. The samples are the path's points at every ``step`` of
+    joint motion along it (the largest joint's change, summed over the segments), and its
+    last point: (M, n), the first and last points of the path kept.
+    """
+    qs = check_configs(path)
+    arc = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(qs, axis=0)).max(axis=1))])
+    if len(qs) == 1 or arc[-1] == 0.0:
+        return qs[:1]
+    at = np.append(np.arange(0.0, arc[-1], step), arc[-1])  # at most arc / step + 2 samples
+    return np.stack([np.interp(at, arc, qs[:, k]) for k in range(qs.shape[1])], axis=1)
 
 
 def stop_at_contact(scene: Scene, a: np.ndarray, b: np.ndarray,
@@ -64,13 +82,18 @@ def stop_at_contact(scene: Scene, a: np.ndarray, b: np.ndarray,
     return a + lo * (b - a)
 
 
-def _arm_body(scene: Scene, qs: np.ndarray, grow: float) -> shapely.Geometry:
-    """Return the arm at configurations ``qs`` (K, n) as its capsules grown by ``grow``.
+def _sensed_parts(scene: Scene, qs: np.ndarray, reach: float) -> shapely.Geometry:
+    """Return the obstacle points within ``reach`` of the arm at any of ``qs`` (K, n).
 
-    One geometry, the union over the K configurations, in scene units.
+    Each arm's capsules grown by ``reach`` are cut with the obstacles first, then the small
+    pieces are joined (much faster than joining K bodies). The grown capsules are polygons
+    inscribed in the exact ones, so what is returned lies within the obstacles and within
+    ``reach`` of the arm.
     """
     lines = shapely.linestrings(joints_from_config(scene.arm, qs))
-    return shapely.union_all(shapely.buffer(lines, scene.arm.link_radius + grow, quad_segs=16))
+    bodies = shapely.buffer(lines, scene.arm.link_radius + reach, quad_segs=8)
+    pieces = shapely.intersection(bodies, scene.obstacle_union)
+    return shapely.union_all(pieces[~shapely.is_empty(pieces)])
 
 
 def sensed_at(scene: Scene, q: np.ndarray, information: Information | None = None, *,
@@ -105,7 +128,7 @@ def sensed_at(scene: Scene, q: np.ndarray, information: Information | None = Non
         reach = TACTILE_REACH
     else:
         return shapely.Polygon()
-    return shapely.intersection(scene.obstacle_union, _arm_body(scene, qs, reach))
+    return _sensed_parts(scene, qs, reach)
 
 
 class KnownMap:
@@ -174,15 +197,20 @@ class KnownMap:
                 self.updates += 1
             return
         self._learn(sensed_at(self.scene, qs, self.information))
-        for q in qs:
-            self._free_ball(q)
+        for q, clear in zip(qs, link_clearances(self.scene, qs) - CONTACT_MARGIN, strict=True):
+            self._free_ball(q, clear)
 
     def touch(self, q: np.ndarray) -> None:
         """Learn at a contact: a motion that would collide stopped at ``q`` (tactile only)."""
+        self.touch_all(np.asarray(q, dtype=float)[None])
+
+    def touch_all(self, qs: np.ndarray) -> None:
+        """Learn at K contacts (K, n) at once, with one sensing update (tactile only)."""
         if self.information.model != "tactile":
             return
-        q = check_config(q, self.scene.arm.dof)
-        self._learn(sensed_at(self.scene, q, self.information, contact=True))
+        qs = check_configs(qs, self.scene.arm.dof)
+        if len(qs):
+            self._learn(sensed_at(self.scene, qs, self.information, contact=True))
 
     def _learn(self, parts: shapely.Geometry) -> None:
         """Add sensed obstacle parts; mark the cells their new pieces block."""
@@ -195,9 +223,11 @@ class KnownMap:
         self.state[occupied_by(self.scene, pieces, self.resolution)] = 1
         self.updates += 1
 
-    def _free_ball(self, q: np.ndarray) -> None:
-        """Mark known free the cell centres in the certified-free ball round ``q``."""
-        clear = link_clearances(self.scene, q) - CONTACT_MARGIN
+    def _free_ball(self, q: np.ndarray, clear: np.ndarray) -> None:
+        """Mark known free the cell centres in the certified-free ball round ``q``.
+
+        ``clear``: the clearance of each link at ``q`` less the contact margin, shape (n,).
+        """
         if clear.min() <= 0:
             return
         coeff = self._coefficients
@@ -223,3 +253,23 @@ class KnownMap:
         if inside.any():
             self.state[tuple((grid[inside] % n).T)] = 0
             self.updates += 1
+
+
+def known_along(scene: Scene, path: np.ndarray, contacts: np.ndarray | None = None,
+                resolution: int | None = None,
+                information: Information | None = None) -> KnownMap:
+    """Return what the arm knows after moving along ``path`` (K, n), and feeling ``contacts``.
+
+    The path is sensed at `sensing_samples`; ``contacts`` (M, n) are the configurations where
+    a motion was refused at contact (tactile sensing; thinned to one per `SENSING_STEP` of
+    joint motion, in the order given). One sensing update for all of them.
+    """
+    known = KnownMap(scene, resolution, information)
+    known.visit_all(sensing_samples(path))
+    if contacts is not None and len(contacts):
+        kept = [np.asarray(contacts[0], dtype=float)]
+        for q in np.asarray(contacts[1:], dtype=float):
+            if np.abs(q - kept[-1]).max() >= SENSING_STEP:
+                kept.append(q)
+        known.touch_all(np.array(kept))
+    return known

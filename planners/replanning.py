@@ -1,0 +1,141 @@
+"""Replanning on what is known: plan as if the unknown were free, move, sense, plan again.
+
+The planner knows only what the scene's information model lets its arm sense
+(`cspace_assist.core.sensing.KnownMap`). Each round it plans the shortest way on the map of
+what is known blocked, the unknown taken as free (`planners.grid_optimum.shortest_path_on_map`
+in the paper's metric), and follows it in motions of at most `MOTION_STEP` radians, each
+certified by the computer's segment check before the arm makes it, sensing after each. It plans
+again when what it sensed blocks the rest of its way, or when a motion stops at contact: the
+contact is felt (tactile sensing), and the cell the motion would have entered is remembered
+as blocked for planning (a thin obstacle between cell centres may block no cell of the known
+map); and it keeps a cell away from what is known blocked when it can (a way between free
+cell centres can cut a corner). It reports ``"no_path"`` when the known map joins no path to
+the target at its resolution, without the remembered cells (those prove nothing).
+
+It is repeated search, not D* Lite: each search is one breadth-first search over the whole
+grid in compiled code (scipy), about 15 ms at 512 x 512, while D* Lite's saving, repairing
+only the part of the search that a discovery changes, would run node by node in Python, at
+about a microsecond per node and many thousands of nodes per repair; and discoveries that
+block the way are few (a handful of rounds on the built-in scenes).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from cspace_assist.core.collision import segment_is_free
+from cspace_assist.core.cspace_map import CSpaceMap, check_resolution, default_resolution
+from cspace_assist.core.scene import Scene, is_reached, target_configs
+from cspace_assist.core.sensing import KnownMap, sensing_samples, stop_at_contact
+from cspace_assist.core.torus import path_length
+
+from .grid_optimum import grow, shortest_path_on_map
+from .result import PlanResult, finish
+
+__all__ = ["MOTION_STEP", "replan"]
+
+#: The longest motion between two sensing updates, radians (each joint).
+MOTION_STEP = 0.1
+
+
+def _plan(belief: CSpaceMap, q: np.ndarray, targets: np.ndarray,
+          blocked: np.ndarray) -> np.ndarray | None:
+    """Return the shortest way on the cells not ``blocked`` to the nearest target, or None."""
+    return shortest_path_on_map(belief, q, targets, free=~blocked)
+
+
+def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 10.0,
+           max_rounds: int = 1000) -> PlanResult:
+    """Plan, move, sense and plan again on the scene's task; see the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+        The arm senses under ``scene.information``.
+    resolution : int, optional
+        Cells of the known map along each joint axis (512 for two links, 64 for three).
+    time_limit : float
+        Seconds before giving up with ``"timeout"``.
+    max_rounds : int
+        Plans made before giving up with ``"failed"``.
+
+    Returns
+    -------
+    PlanResult
+        The path the arm took (every motion certified); ``known`` is what it knew at the end;
+        ``details`` gives the rounds planned, the contacts felt and the walked length.
+    """
+    dof = scene.arm.dof
+    n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
+    began = time.perf_counter()
+    deadline = began + time_limit
+    known = KnownMap(scene, n)
+    q = scene.start.config.copy()
+    walked = [q]
+    known.visit(q)
+    targets = target_configs(scene)
+    remembered = np.zeros((n,) * dof, dtype=bool)  # cells where a motion stopped at contact
+    rounds = contacts = 0
+    status, message = "failed", f"no way found in {max_rounds} plans"
+    while rounds < max_rounds:
+        if is_reached(scene, q):
+            status, message = "solved", ""
+            break
+        if time.perf_counter() > deadline:
+            status, message = "timeout", "time spent"
+            break
+        belief = CSpaceMap(scene, known.state == 1)
+        # Keep a cell off what is known blocked (a way between free cell centres can cut a
+        # corner of it), unless that closes the way; then forget the remembered cells.
+        way = _plan(belief, q, targets, grow(belief.occupied, 1) | remembered)
+        if way is None:
+            way = _plan(belief, q, targets, belief.occupied | remembered)
+        if way is None and remembered.any():
+            remembered[...] = False
+            way = _plan(belief, q, targets, belief.occupied)
+        if way is None:
+            status, message = "no_path", "the known map joins no path to the target"
+            break
+        rounds += 1
+        q, contact = _follow(scene, known, belief, sensing_samples(way, MOTION_STEP), walked)
+        if contact is not None:  # remember the cell just past the contact: the obstacle's
+            contacts += 1
+            remembered[belief.cell_of(contact)] = True
+    elapsed = time.perf_counter() - began
+    path = np.array(walked)
+    details = {"resolution": n, "rounds": rounds, "contacts": contacts,
+               "walked_length": path_length(path) if len(path) > 1 else 0.0}
+    if message:
+        details["message"] = message
+    return finish(scene, "replan", status, path if status == "solved" else None, elapsed,
+                  rounds, known=known, **details)
+
+
+def _follow(scene: Scene, known: KnownMap, belief: CSpaceMap, way: np.ndarray,
+            walked: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
+    """Move along ``way`` (K, n) from ``way[0]``, sensing after every motion.
+
+    Stops when what became known blocks a later point of the way, or before a motion that
+    would collide: the arm feels the contact (`KnownMap.touch`) and stays where it is, clear of
+    the obstacle. Appends the configurations reached to ``walked``; returns the last, and the
+    point just past the contact (half a cell on) when it stopped before one, else None.
+    """
+    cells = belief.cells_of(way)
+    updates = known.updates
+    q = way[0]
+    for k in range(1, len(way)):
+        if not segment_is_free(scene, q, way[k]):
+            contact = stop_at_contact(scene, q, way[k])
+            known.touch(contact)
+            d = way[k] - q
+            return q, contact + d * (0.5 * belief.cell_size / np.abs(d).max())
+        q = way[k]
+        walked.append(q)
+        known.visit(q)
+        if known.updates != updates:
+            updates = known.updates
+            if (known.state[tuple(cells[k + 1:].T)] == 1).any():
+                return q, None  # the way ahead is known blocked now
+    return q, None
