@@ -34,16 +34,40 @@ from cspace_assist.core.torus import path_length
 from .grid_optimum import grow, shortest_path_on_map
 from .result import PlanResult, finish
 
-__all__ = ["MOTION_STEP", "replan"]
+__all__ = ["MOTION_STEP", "replan", "way_on_known"]
 
 #: The longest motion between two sensing updates, radians (each joint).
 MOTION_STEP = 0.1
 
 
-def _plan(belief: CSpaceMap, q: np.ndarray, targets: np.ndarray,
-          blocked: np.ndarray) -> np.ndarray | None:
-    """Return the shortest way on the cells not ``blocked`` to the nearest target, or None."""
-    return shortest_path_on_map(belief, q, targets, free=~blocked)
+def way_on_known(known: KnownMap, q: np.ndarray, targets: np.ndarray,
+                 remembered: np.ndarray | None = None) -> np.ndarray | None:
+    """Return the shortest way from ``q`` to the nearest target on what is known, or None.
+
+    The unknown is taken as free. The way keeps a cell away from what is known blocked (a way
+    between free cell centres can cut a corner of it) and off the ``remembered`` cells, unless
+    that closes it; then it may pass next to what is known blocked, and then forget the
+    remembered cells (cleared in place). None proves, at the map's resolution, that the known
+    map joins no path to the target.
+
+    Parameters
+    ----------
+    known : KnownMap
+    q : ndarray, shape (n,)
+    targets : ndarray, shape (K, n)
+    remembered : ndarray of bool, shape of ``known.state``, optional
+    """
+    belief = CSpaceMap(known.scene, known.state == 1)
+    blocked = belief.occupied
+    extra = np.zeros_like(blocked) if remembered is None else remembered
+    for cells in (grow(blocked, 1) | extra, blocked | extra):
+        way = shortest_path_on_map(belief, q, targets, free=~cells)
+        if way is not None:
+            return way
+    if extra.any():
+        extra[...] = False
+        return shortest_path_on_map(belief, q, targets, free=~blocked)
+    return None
 
 
 def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 10.0,
@@ -86,23 +110,15 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
         if time.perf_counter() > deadline:
             status, message = "timeout", "time spent"
             break
-        belief = CSpaceMap(scene, known.state == 1)
-        # Keep a cell off what is known blocked (a way between free cell centres can cut a
-        # corner of it), unless that closes the way; then forget the remembered cells.
-        way = _plan(belief, q, targets, grow(belief.occupied, 1) | remembered)
-        if way is None:
-            way = _plan(belief, q, targets, belief.occupied | remembered)
-        if way is None and remembered.any():
-            remembered[...] = False
-            way = _plan(belief, q, targets, belief.occupied)
+        way = way_on_known(known, q, targets, remembered)
         if way is None:
             status, message = "no_path", "the known map joins no path to the target"
             break
         rounds += 1
-        q, contact = _follow(scene, known, belief, sensing_samples(way, MOTION_STEP), walked)
+        q, contact = _follow(scene, known, sensing_samples(way, MOTION_STEP), walked)
         if contact is not None:  # remember the cell just past the contact: the obstacle's
             contacts += 1
-            remembered[belief.cell_of(contact)] = True
+            remembered[tuple(known.cells_of(contact[None])[0])] = True
     elapsed = time.perf_counter() - began
     path = np.array(walked)
     details = {"resolution": n, "rounds": rounds, "contacts": contacts,
@@ -113,7 +129,7 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
                   rounds, known=known, **details)
 
 
-def _follow(scene: Scene, known: KnownMap, belief: CSpaceMap, way: np.ndarray,
+def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
             walked: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
     """Move along ``way`` (K, n) from ``way[0]``, sensing after every motion.
 
@@ -122,7 +138,6 @@ def _follow(scene: Scene, known: KnownMap, belief: CSpaceMap, way: np.ndarray,
     the obstacle. Appends the configurations reached to ``walked``; returns the last, and the
     point just past the contact (half a cell on) when it stopped before one, else None.
     """
-    cells = belief.cells_of(way)
     updates = known.updates
     q = way[0]
     for k in range(1, len(way)):
@@ -130,12 +145,12 @@ def _follow(scene: Scene, known: KnownMap, belief: CSpaceMap, way: np.ndarray,
             contact = stop_at_contact(scene, q, way[k])
             known.touch(contact)
             d = way[k] - q
-            return q, contact + d * (0.5 * belief.cell_size / np.abs(d).max())
+            return q, contact + d * (0.5 * (2 * np.pi / known.resolution) / np.abs(d).max())
         q = way[k]
         walked.append(q)
         known.visit(q)
         if known.updates != updates:
             updates = known.updates
-            if (known.state[tuple(cells[k + 1:].T)] == 1).any():
+            if k + 1 < len(way) and known.blocks_any(way[k + 1:]):
                 return q, None  # the way ahead is known blocked now
     return q, None

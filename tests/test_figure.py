@@ -455,7 +455,8 @@ def test_draw_help_lists_every_control():
     text = " ".join(CliRunner().invoke(app, ["draw", "--help"]).stdout.split())
     for phrase in ("c, j, t:", "a: assist", "u: undo", "r: start over", "e: export",
                    "s: sketch", "o: polygon", "m: edit", "x: delete", "n: a new random",
-                   "1 to 6:", "--sensor", "--show-world", "Escape", "shift-click", "middle button", "target box"):
+                   "1 to 6:", "--sensor", "--show-world", "Escape", "shift-click",
+                   "middle button", "target box"):
         assert phrase in text, phrase
 
 

@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 
 from cspace_assist import load_scene, path_is_free
+from cspace_assist.core.scene import Information
 from cspace_assist.operators import simulated
-from cspace_assist.operators.simulated import cspace_operator, wspace_operator
+from cspace_assist.operators.simulated import cspace_operator, sensing_operator, wspace_operator
 from planners import plan
 
 
@@ -61,3 +62,25 @@ def test_seeing_no_way_the_cspace_operator_backs_off_and_looks_again(fig3, monke
     assert len(looks) >= 3 and session.reached
     assert not np.allclose(looks[2], looks[1])  # it looked again from further back
     assert path_is_free(scene, session.samples[1])
+
+
+@pytest.mark.parametrize("information", [Information("tactile"), Information("proximity", 0.15)],
+                         ids=lambda i: i.label)
+@pytest.mark.parametrize("name", ["paper-fig3", "narrow-passage"])
+def test_the_sensing_operator_reaches_the_target_seeing_only_what_was_sensed(name, information):
+    scene = load_scene(name).replace(information=information)
+    session = sensing_operator(scene, seed=0)
+    assert session.reached and path_is_free(scene, session.samples[1])
+    known = session.known
+    assert 0 < known.known_fraction < 0.5  # it never saw the whole maze
+    # It went further than the operator who sees the whole maze, never less far than the bound.
+    seeing = cspace_operator(load_scene(name), seed=0)
+    bound = plan(load_scene(name), "optimal").details["lower_bound"]
+    assert bound <= seeing.path_length <= session.path_length * 1.05
+
+
+def test_the_sensing_operator_stops_where_the_known_map_proves_no_way():
+    session = sensing_operator(load_scene("no-path").replace(information=Information("tactile")),
+                               seed=0)
+    assert not session.reached and session.elapsed < 60
+    assert session.known.known_fraction > 0

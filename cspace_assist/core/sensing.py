@@ -164,6 +164,16 @@ class KnownMap:
         #: Counts the updates that changed `state` or `sensed` (a display redraws on a change).
         self.updates = 0
 
+    def cells_of(self, qs: np.ndarray) -> np.ndarray:
+        """Return the cells, shape (K, n) int, of configurations ``qs`` (K, n), radians."""
+        qs = check_configs(qs, self.scene.arm.dof)
+        h = 2 * np.pi / self.resolution
+        return np.floor(wrap(qs) / h).astype(int) % self.resolution
+
+    def blocks_any(self, qs: np.ndarray) -> bool:
+        """Return whether any of ``qs`` (K, n) lies in a cell known blocked."""
+        return bool((self.state[tuple(self.cells_of(qs).T)] == 1).any())
+
     @property
     def known_fraction(self) -> float:
         """Return the fraction of cells known (free or blocked)."""

@@ -10,6 +10,13 @@ that advances ``1 / rate`` seconds per update, and return the session.
   updates in a row, they look again and pick a new way from where the arm is; if they see none
   from there, they back off the way they came (undo), one update at a time, ``patience`` times
   at most, looking again after each. With no way from the start they give up at once.
+- `sensing_operator`: the same person in C-space with incomplete information (the scene's
+  ``information`` model): they see only what the arm sensed (`OperatorSession.known`), and head
+  along the shortest way that takes the unknown as free (`planners.replanning.way_on_known`),
+  with the same pointer model. They look at the known map every ``look_every`` updates and
+  pick a new way when what was sensed blocks the rest of theirs, as well as after
+  ``patience`` refusals. When the known map shows no way at all, it proves that there is none
+  and they stop.
 - `wspace_operator`: a person in W-space (the paper's section 2, and its Table 1). They drag
   the endpoint toward the target's endpoint in tip mode, one ``tip_step`` per update, then turn
   the joints toward the target's angles. After ``patience`` refused updates in a row (a dead
@@ -19,17 +26,24 @@ that advances ``1 / rate`` seconds per update, and return the session.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ..core.scene import Scene, target_configs
+from ..core.sensing import sensing_samples
 from .session import OperatorSession
 
-__all__ = ["CSPACE_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator", "wspace_operator"]
+__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator",
+           "sensing_operator", "wspace_operator"]
 
 #: Parameters of the C-space operator: updates per second, pointer speed (rad/s), pointer
 #: imprecision (rad), refused updates before looking again, give-up time (s), arm step (rad).
 CSPACE_DEFAULTS = {"rate": 20.0, "speed": 0.6, "wobble": 0.03, "patience": 10,
                    "max_time": 120.0, "step": 0.03}
+#: Parameters of the C-space operator with incomplete information: those of `CSPACE_DEFAULTS`,
+#: and how many updates pass between two looks at the known map.
+SENSING_DEFAULTS = {**CSPACE_DEFAULTS, "look_every": 5}
 #: Parameters of the W-space operator: updates per second, endpoint step (scene units), joint
 #: step (rad), refused updates before back-tracking, back-tracking updates, give-up time (s).
 WSPACE_DEFAULTS = {"rate": 20.0, "tip_step": 0.03, "step": 0.03, "patience": 8,
@@ -68,25 +82,56 @@ def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
         Any of `CSPACE_DEFAULTS`.
     """
     p = {**CSPACE_DEFAULTS, **params}
+    return _steer(scene, seed, p, lambda session: _way_round(scene, session.config))
+
+
+def sensing_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
+    """Simulate a person in C-space who sees only what the arm sensed; see the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its ``information`` is what the arm senses.
+    seed : int
+        Seed of the operator's imprecision.
+    **params
+        Any of `SENSING_DEFAULTS`.
+    """
+    from planners.replanning import way_on_known
+
+    p = {**SENSING_DEFAULTS, **params}
+    targets = target_configs(scene)
+
+    def look(session: OperatorSession) -> np.ndarray | None:
+        return way_on_known(session.known, session.config, targets)
+
+    return _steer(scene, seed, p, look, sensing=True)
+
+
+def _steer(scene: Scene, seed: int, p: dict[str, float],
+           look: Callable[[OperatorSession], np.ndarray | None], *,
+           sensing: bool = False) -> OperatorSession:
+    """Drive a session along the ways ``look`` shows, with the pointer model of the module."""
     rng = np.random.default_rng(seed)
     clock = _Clock()
     session = OperatorSession(scene, step=p["step"], mode="cspace", clock=clock)
     dt = 1.0 / p["rate"]
+
     def arc_of(way: np.ndarray | None) -> np.ndarray | None:
         if way is None:
             return None
         return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(way, axis=0), axis=1))])
 
-    way = _way_round(scene, session.config)
+    way = look(session)
     arc = arc_of(way)
-    error, progress, stuck, lost = np.zeros(2), 0.0, 0, 0
+    error, progress, stuck, lost, updates = np.zeros(2), 0.0, 0, 0, 0
     while not session.reached and clock.now < p["max_time"]:
         clock.now += dt
         if way is None:  # no way seen from here: back off the way it came, and look again
             lost += 1
-            if lost > p["patience"] or not session.undo().accepted:
-                break
-            way, progress, stuck = _way_round(scene, session.config), 0.0, 0
+            if sensing or lost > p["patience"] or not session.undo().accepted:
+                break  # with incomplete information, no way on the known map proves none
+            way, progress, stuck = look(session), 0.0, 0
             arc = arc_of(way)
             continue
         lost = 0
@@ -97,10 +142,21 @@ def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
         error = 0.9 * error + rng.normal(0.0, p["wobble"] * np.sqrt(1 - 0.9**2), 2)
         move = session.request_config(pointer + error * (at < arc[-1]))
         stuck = 0 if move.accepted else stuck + 1
-        if stuck >= p["patience"]:
-            way, progress, stuck = _way_round(scene, session.config), 0.0, 0
+        updates += 1
+        blocked = sensing and updates % int(p["look_every"]) == 0 and _blocked_ahead(
+            session, way, arc, at)
+        if stuck >= p["patience"] or blocked:
+            way, progress, stuck = look(session), 0.0, 0
             arc = arc_of(way)
     return session
+
+
+def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
+                   at: float) -> bool:
+    """Return whether what the arm sensed blocks the way after ``at`` rad of it."""
+    ahead = [np.array([np.interp(at, arc, way[:, k]) for k in range(way.shape[1])])]
+    ahead += list(way[arc > at])
+    return len(ahead) > 1 and session.known.blocks_any(sensing_samples(np.array(ahead)))
 
 
 def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
