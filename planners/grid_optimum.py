@@ -37,6 +37,7 @@ from cspace_assist.core.torus import (
     euclidean_length,
     path_length,
     short_difference,
+    subdivide,
     torus_distance,
     unwrap_path,
     wrap,
@@ -172,14 +173,8 @@ def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:
     ``stroke`` (K, n) is a sketched path (unwrapped or not); its segments are sampled every
     half cell. A path inside the corridor keeps the stroke's way round the obstacles.
     """
-    qs = np.asarray(stroke, dtype=float)
-    h = cmap.cell_size
-    pieces = [qs[:1]]
-    for a, b in zip(qs[:-1], qs[1:], strict=True):
-        d = short_difference(a, b)
-        k = max(1, int(np.ceil(np.abs(d).max() / (h / 2))))
-        pieces.append(a + np.linspace(0, 1, k + 1)[1:, None] * d)
-    cells = cmap.cells_of(np.concatenate(pieces))
+    samples = subdivide(unwrap_path(np.asarray(stroke, dtype=float)), cmap.cell_size / 2)
+    cells = cmap.cells_of(samples)
     mask = np.zeros_like(cmap.occupied)
     mask[tuple(cells.T)] = True
     return grow(mask, width)

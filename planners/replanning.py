@@ -28,8 +28,8 @@ import numpy as np
 from cspace_assist.core.collision import segment_is_free
 from cspace_assist.core.cspace_map import CSpaceMap, check_resolution, default_resolution
 from cspace_assist.core.scene import Scene, is_reached, target_configs
-from cspace_assist.core.sensing import KnownMap, sensing_samples, stop_at_contact
-from cspace_assist.core.torus import path_length
+from cspace_assist.core.sensing import KnownMap, stop_at_contact
+from cspace_assist.core.torus import path_length, subdivide
 
 from .grid_optimum import grow, shortest_path_on_map
 from .result import PlanResult, finish
@@ -89,7 +89,8 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
     -------
     PlanResult
         The path the arm took (every motion certified); ``known`` is what it knew at the end;
-        ``details`` gives the rounds planned, the contacts felt and the walked length.
+        ``validity_checks`` counts the motions checked; ``details`` gives the rounds planned,
+        the contacts felt and the walked length.
     """
     dof = scene.arm.dof
     n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
@@ -101,7 +102,7 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
     known.visit(q)
     targets = target_configs(scene)
     remembered = np.zeros((n,) * dof, dtype=bool)  # cells where a motion stopped at contact
-    rounds = contacts = 0
+    rounds = contacts = checks = 0
     status, message = "failed", f"no way found in {max_rounds} plans"
     while rounds < max_rounds:
         if is_reached(scene, q):
@@ -115,7 +116,8 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
             status, message = "no_path", "the known map joins no path to the target"
             break
         rounds += 1
-        q, contact = _follow(scene, known, sensing_samples(way, MOTION_STEP), walked)
+        q, contact, checked = _follow(scene, known, subdivide(way, MOTION_STEP), walked)
+        checks += checked
         if contact is not None:  # remember the cell just past the contact: the obstacle's
             contacts += 1
             remembered[tuple(known.cells_of(contact[None])[0])] = True
@@ -126,17 +128,18 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
     if message:
         details["message"] = message
     return finish(scene, "replan", status, path if status == "solved" else None, elapsed,
-                  rounds, known=known, **details)
+                  checks, known=known, **details)
 
 
 def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
-            walked: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
+            walked: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None, int]:
     """Move along ``way`` (K, n) from ``way[0]``, sensing after every motion.
 
     Stops when what became known blocks a later point of the way, or before a motion that
     would collide: the arm feels the contact (`KnownMap.touch`) and stays where it is, clear of
-    the obstacle. Appends the configurations reached to ``walked``; returns the last, and the
-    point just past the contact (half a cell on) when it stopped before one, else None.
+    the obstacle. Appends the configurations reached to ``walked``; returns the last, the
+    point just past the contact (half a cell on) when it stopped before one, else None, and
+    the motions checked.
     """
     updates = known.updates
     q = way[0]
@@ -145,12 +148,13 @@ def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
             contact = stop_at_contact(scene, q, way[k])
             known.touch(contact)
             d = way[k] - q
-            return q, contact + d * (0.5 * (2 * np.pi / known.resolution) / np.abs(d).max())
+            past = contact + d * (0.5 * (2 * np.pi / known.resolution) / np.abs(d).max())
+            return q, past, k
         q = way[k]
         walked.append(q)
         known.visit(q)
         if known.updates != updates:
             updates = known.updates
             if k + 1 < len(way) and known.blocks_any(way[k + 1:]):
-                return q, None  # the way ahead is known blocked now
-    return q, None
+                return q, None, k  # the way ahead is known blocked now
+    return q, None, len(way) - 1

@@ -13,11 +13,13 @@ from cspace_assist.apps.bench import (
     method_summary,
     run_bench,
     run_task,
+    scene_key,
     table1,
     write_outputs,
 )
 from cspace_assist.apps.cli import app
 from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene import Information
 from cspace_assist.core.scene_io import write_scene
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
@@ -353,3 +355,48 @@ def test_names_with_control_characters_are_refused(tmp_path):
     data["name"] = "two\nlines"
     with pytest.raises(SceneError, match=r"name: must not hold control characters"):
         scene_from_dict(data, "x.json")
+
+
+def test_every_task_runs_under_each_information_model(tmp_path):
+    tasks, _ = load_suite("default")
+    chosen = [t for t in tasks if t.name in ("paper-fig3", "no-path")]
+    settings = Settings(planners=("rrtconnect",), runs=1, time_limit=0.3, simulated_runs=1,
+                        information=("complete", "tactile", "proximity:0.15"))
+    records, drawn = run_bench(chosen, settings)
+    fig3 = [r for r in records if r["task"] == "paper-fig3"]
+    by = {(r["method"], r["information"]) for r in fig3}
+    for model in settings.information:  # the sensor-based methods under every model
+        for method in ("bug1", "bug2", "replan", "simulated-cspace"):
+            assert (method, model) in by, (method, model)
+    # What does not depend on sensing runs once, as complete.
+    assert {i for m, i in by if m in ("optimal", "rrtconnect", "simulated-wspace")} == {
+        "complete"}
+    for r in fig3:
+        if r["information"] != "complete" and r["method"] != "rrtconnect":
+            assert 0 < r["known_fraction"] < 1 and r["success"], r
+    # On the task with no path, sensing methods prove it from what they sensed.
+    blocked = [r for r in records if r["task"] == "no-path" and r["method"] in (
+        "bug1", "bug2", "replan", "simulated-cspace")]
+    assert blocked and all(r["status"] == "no_path" and r["success"] for r in blocked)
+    summary = method_summary(records)
+    assert {"bug2 [tactile]", "replan [proximity:0.15]", "simulated-cspace [tactile]"} <= set(
+        summary)
+    # The task is the same under every model: one id for the recording of a sensed session.
+    assert len({r["task_id"] for r in fig3}) == 1
+    sensed = load_scene("paper-fig3").replace(information=Information("tactile"))
+    assert scene_key(sensed) == fig3[0]["task_id"]
+    out = tmp_path / "out"
+    write_outputs(out, chosen, records, drawn, settings, 1.0)
+    stem = file_stem(chosen[0].label, chosen[0].key)
+    pictures = {p.name for p in (out / "pictures").iterdir()}
+    assert {f"{stem}-known-tactile.png", f"{stem}-known-proximity-0.15.png"} <= pictures
+    rows = (out / "results.csv").read_text().splitlines()
+    assert rows[0].split(",")[:4] == ["task", "task_id", "method", "information"]
+
+
+@pytest.mark.parametrize("models", ["sonar", "proximity:-1", "tactile,proximity", ","])
+def test_bad_information_models_are_one_line(models, tmp_path):
+    result = CliRunner().invoke(app, ["bench", "--information", models,
+                                      "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "information" in result.stderr

@@ -58,13 +58,14 @@ from ..core.fileio import (
 )
 from ..core.path_io import PathRecord, path_metrics, read_path
 from ..core.processes import end_with_parent
-from ..core.scene import REACH_TOLERANCE, Scene, is_reached
-from ..core.scene_io import scene_from_json, scene_to_dict
+from ..core.scene import REACH_TOLERANCE, Information, Scene, is_reached
+from ..core.scene_io import parse_information, scene_from_json, scene_to_dict
 from ..core.torus import euclidean_length, path_length, torus_distance
 
 __all__ = [
     "ALWAYS",
     "BUILTIN_SUITES",
+    "Drawn",
     "MAX_SUITE_FILES",
     "NOT_APPLICABLE",
     "REFERENCE",
@@ -75,6 +76,7 @@ __all__ = [
     "load_suite",
     "match_recordings",
     "method_colours",
+    "method_label",
     "method_summary",
     "out_folder_problem",
     "run_bench",
@@ -105,8 +107,12 @@ _MARKER = "results.json"
 
 
 def scene_key(scene: Scene) -> str:
-    """Return a short hash (12 hex digits) of the scene's content: the identity of a task."""
-    text = json.dumps(scene_to_dict(scene), sort_keys=True)
+    """Return a short hash (12 hex digits) of the scene's content: the identity of a task.
+
+    The information model is not part of it: a task is the same under any model (the bench
+    runs it under each, see `Settings`).
+    """
+    text = json.dumps(scene_to_dict(scene.replace(information=Information())), sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
 
 
@@ -159,8 +165,15 @@ class Settings:
 
     Planners besides the reference and Bug1 (any names of `planners.PLANNERS`), runs of each
     seeded one, their time limit (s) and how OMPL checks motions (see `planners.plan`),
-    whether to run the simulated operators (and how many runs of each), and the map resolution
-    of the optimum and of Bug1 (None: 512 for two links, 64 for three).
+    whether to run the simulated operators (and how many runs of each), the map resolution
+    of the optimum and of Bug1 (None: 512 for two links, 64 for three), and the information
+    models (`Information.label`: ``complete``, ``tactile``, ``proximity:R``).
+
+    Under each information model run the sensor-based planners (Bug1, and Bug2 and replan
+    when asked for or when a model is not complete) and the C-space simulated operator (with
+    incomplete information, `cspace_assist.operators.simulated.sensing_operator`). The
+    reference, the sampling planners and the W-space simulated operator, which do not depend on
+    what is sensed, run once, as ``complete``; a recording, under its scene's model.
     """
 
     planners: tuple[str, ...] = ("rrt", "rrtconnect", "prm")
@@ -170,6 +183,25 @@ class Settings:
     simulated: bool = True
     simulated_runs: int = 3
     resolution: int | None = None
+    information: tuple[str, ...] = ("complete",)
+
+
+@dataclass(frozen=True, eq=False)
+class Drawn:
+    """What the pictures show of one method on one task.
+
+    Its first certified path (or None), and under incomplete information what its first run
+    knew at the end (``state`` of a `cspace_assist.core.sensing.KnownMap`) and that run's path.
+    """
+
+    path: np.ndarray | None = None
+    known: np.ndarray | None = None
+    known_path: np.ndarray | None = None
+
+
+def method_label(method: str, information: str) -> str:
+    """Return how tables and pictures name a method under an information model."""
+    return method if information == "complete" else f"{method} [{information}]"
 
 
 def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
@@ -260,22 +292,25 @@ def match_recordings(tasks: list[Task], files: list[str | os.PathLike[str]]
 def _record(task: Task, method: str, kind: str, *, seed: int | None, status: str, valid: bool,
             path: np.ndarray | None, planning_time_s: float | None = None,
             duration_s: float | None = None, checks: int | None = None,
-            refused: int | None = None) -> dict[str, Any]:
+            refused: int | None = None, information: str = "complete",
+            known_fraction: float | None = None) -> dict[str, Any]:
     has_path = path is not None and len(path) > 1
     return {
-        "task": task.label, "task_id": task.key, "method": method, "kind": kind, "seed": seed,
+        "task": task.label, "task_id": task.key, "method": method, "information": information,
+        "kind": kind, "seed": seed,
         "status": status, "valid": bool(valid), "success": bool(valid and status == "solved"),
         "outcome": "", "path_length": path_length(path) if has_path else math.nan,
         "euclidean_length": euclidean_length(path) if has_path else math.nan,
         "planning_time_s": planning_time_s, "duration_s": duration_s,
-        "validity_checks": checks, "refused_moves": refused,
+        "validity_checks": checks, "refused_moves": refused, "known_fraction": known_fraction,
     }
 
 
-def _not_applicable(task: Task, method: str, kind: str, why: str) -> dict[str, Any]:
+def _not_applicable(task: Task, method: str, kind: str, why: str,
+                    information: str = "complete") -> dict[str, Any]:
     """Return the record of a method that cannot run on the task's arm (not a failure)."""
     record = _record(task, method, kind, seed=None, status=NOT_APPLICABLE, valid=False,
-                     path=None)
+                     path=None, information=information)
     record["outcome"] = f"not applicable: {why}"
     return record
 
@@ -297,64 +332,89 @@ def _score(records: list[dict[str, Any]]) -> None:
         r["outcome"] = "success" if r["success"] else "failure" if decided else "undecided"
 
 
-def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Run every method on one task.
+def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict[str, Drawn]]:
+    """Run every method on one task, under each information model of the settings.
 
     Returns
     -------
     records : list of dict
-        One per run: task (its label), task_id (`scene_key`), method, kind ("reference",
-        "planner", "simulated", "operator"), seed, status, valid, success and outcome
-        ("success", "failure", "undecided"; see `SCORING`), path_length and euclidean_length
-        (radians), lower_bound (the reference's certified bound on every path of the task) and
-        ratio_to_lower_bound (never below 1), planning_time_s (planners), duration_s (operators: the
-        motion's time), validity_checks (None for the optimum, whose work is its map),
-        refused_moves.
-    paths : dict
-        A path (N, n) per method, for the pictures: its first certified one.
+        One per run: task (its label), task_id (`scene_key`), method, information (the
+        model's label), kind ("reference", "planner", "simulated", "operator"), seed, status,
+        valid, success and outcome ("success", "failure", "undecided"; see `SCORING`),
+        path_length and euclidean_length (radians), lower_bound (the reference's certified
+        bound on every path of the task) and ratio_to_lower_bound (never below 1),
+        planning_time_s (planners), duration_s (operators: the motion's time), validity_checks
+        (None for the optimum, whose work is its map), refused_moves, known_fraction (the part
+        of C-space known at the end, under incomplete information).
+    drawn : dict
+        What the pictures show per method (`method_label`): a `Drawn`.
     """
     from planners import PLANNERS, plan
 
-    from ..operators.simulated import cspace_operator, wspace_operator
+    from ..operators.simulated import cspace_operator, sensing_operator, wspace_operator
 
-    scene, records, paths = task.scene, [], {}
+    scene, records, drawn = task.scene.replace(information=Information()), [], {}
+    models = [parse_information(label) for label in settings.information]
+    incomplete = any(m.model != "complete" for m in models)
 
-    def keep(method: str, record: dict[str, Any], path: np.ndarray | None) -> None:
+    def keep(method: str, record: dict[str, Any], path: np.ndarray | None,
+             known: Any = None) -> None:
         records.append(record)
-        if record["valid"] and record["status"] == "solved" and method not in paths:
-            paths[method] = path
+        shown = drawn.setdefault(method_label(method, record["information"]), Drawn())
+        if record["valid"] and record["status"] == "solved" and shown.path is None:
+            shown = drawn[method_label(method, record["information"])] = dataclasses.replace(
+                shown, path=path)
+        if known is not None and record["information"] != "complete" and shown.known is None:
+            drawn[method_label(method, record["information"])] = dataclasses.replace(
+                shown, known=known.state, known_path=path)
 
     common = {"time_limit": settings.time_limit, "resolution": settings.resolution,
               "motion_check": settings.motion_check}
+    sensing = [n for n, p in PLANNERS.items() if p.family == "sensor-based"
+               and (n in ALWAYS or n in settings.planners or incomplete)]
+    once = [REFERENCE, *(n for n in settings.planners if n not in sensing)]
+    runs = [(n, Information()) for n in once] + [(n, m) for m in models for n in sensing]
     bound = math.nan
-    for name in (REFERENCE, *ALWAYS, *(n for n in settings.planners if n not in ALWAYS)):
-        planner = PLANNERS[name]
+    for name, model in runs:
+        planner, label = PLANNERS[name], model.label
         kind = "reference" if name == REFERENCE else "planner"
         if not planner.takes(scene.arm.dof):
-            records.append(_not_applicable(task, name, kind,
-                                           f"{planner.arms()} arms only"))
+            records.append(_not_applicable(task, name, kind, f"{planner.arms()} arms only",
+                                           label))
             continue
         for seed in range(settings.runs) if "seed" in planner.options else [None]:
             options = planner.pick(**common, **({} if seed is None else {"seed": seed}))
-            result = plan(scene, name, **options)
+            result = plan(scene.replace(information=model), name, **options)
             if kind == "reference":
                 bound = result.details.get("lower_bound", math.nan)
             checks = None if kind == "reference" else result.validity_checks
             keep(name, _record(task, name, kind, seed=seed, status=result.status,
                                valid=result.valid, path=result.path,
-                               planning_time_s=result.planning_time, checks=checks), result.path)
-    for name in SIMULATED if settings.simulated and scene.arm.dof != 2 else ():
-        records.append(_not_applicable(task, name, "simulated", "two-link arms only"))
-    if settings.simulated and scene.arm.dof == 2:
-        for name, operator in zip(SIMULATED, (cspace_operator, wspace_operator), strict=True):
+                               planning_time_s=result.planning_time, checks=checks,
+                               information=label,
+                               known_fraction=result.details.get("known_fraction")),
+                 result.path, result.known)
+    if settings.simulated:
+        operators = [("simulated-cspace", m, cspace_operator if m.model == "complete"
+                      else sensing_operator) for m in models]
+        operators.append(("simulated-wspace", Information(), wspace_operator))
+        for name, model, operator in operators:
+            if scene.arm.dof != 2:
+                records.append(_not_applicable(task, name, "simulated", "two-link arms only",
+                                               model.label))
+                continue
             for seed in range(settings.simulated_runs):
-                session = operator(scene, seed)
+                session = operator(scene.replace(information=model), seed)
                 t, theta = session.samples
                 valid = path_metrics(scene, t, theta)["valid"]
-                status = "solved" if session.reached else "failed"
+                status = "solved" if session.reached else "no_path" if (
+                    name == "simulated-cspace" and _sees_no_way(session)) else "failed"
+                known = session.known if model.model != "complete" else None
                 keep(name, _record(task, name, "simulated", seed=seed, status=status,
                                    valid=valid, path=theta, duration_s=float(t[-1] - t[0]),
-                                   refused=session.moves_refused), theta)
+                                   refused=session.moves_refused, information=model.label,
+                                   known_fraction=known and known.known_fraction),
+                     theta, known)
     for file, rec in task.recordings:
         metrics = path_metrics(scene, rec.t, rec.theta)
         reached = is_reached(scene, rec.theta[-1])
@@ -362,28 +422,43 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
         keep(name, _record(task, name, "operator", seed=None,
                            status="solved" if reached else "failed", valid=metrics["valid"],
                            path=rec.theta, duration_s=metrics["duration_s"],
-                           refused=rec.metrics.get("moves_refused")), rec.theta)
+                           refused=rec.metrics.get("moves_refused"),
+                           information=rec.scene.information.label), rec.theta)
     _score(records)
     for r in records:
         solved = r["success"] and r["status"] == "solved"
         r["lower_bound"] = bound
         r["ratio_to_lower_bound"] = (r["path_length"] / bound if solved and 0 < bound < math.inf
                                      else math.nan)
-    return records, paths
+    return records, drawn
+
+
+def _sees_no_way(session: Any) -> bool:
+    """Return whether what a C-space operator knows proves that the target is out of reach.
+
+    The operator's known map (the whole map with complete information) joins no way from
+    where the arm stopped to the target: it stopped for that reason, and says so.
+    """
+    from planners.replanning import way_on_known
+
+    from ..core.scene import target_configs
+
+    return way_on_known(session.known, session.config, target_configs(session.scene)) is None
 
 
 def _run_one(task: Task, settings: Settings) -> tuple[str, list[dict[str, Any]], dict]:
-    records, paths = run_task(task, settings)
-    return task.key, records, paths
+    records, drawn = run_task(task, settings)
+    return task.key, records, drawn
 
 
 def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
               progress: Callable[[str], None] | None = None
-              ) -> tuple[list[dict[str, Any]], dict[str, dict[str, np.ndarray]]]:
+              ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Drawn]]]:
     """Run every task, in ``workers`` processes; call ``progress(task name)`` as each ends.
 
-    Returns the records of all tasks, in the tasks' order, and the paths per task (by its
-    key) and method. Worker processes end with this process, however it ends.
+    Returns the records of all tasks, in the tasks' order, and what the pictures show per task
+    (by its key) and method (`method_label`): a `Drawn`. Worker processes end with this
+    process, however it ends.
     """
     results: dict[str, tuple[list, dict]] = {}
     if workers <= 1:
@@ -410,8 +485,14 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
     return records, {task.key: results[task.key][1] for task in tasks}
 
 
+def _label(record: dict[str, Any]) -> str:
+    return method_label(record["method"], record["information"])
+
+
 def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
-    """Per method: runs, undecided runs, success rate, the median over tasks of its ratio.
+    """Per method and information model: runs, undecided runs, success rate, median ratio.
+
+    Keyed by `method_label`; the median ratio is the median over tasks of the method's median.
 
     The ratio is to the task's certified lower bound (``ratio_to_lower_bound``).
 
@@ -419,8 +500,8 @@ def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]
     not successes; methods not applicable to a task's arm are left out there.
     """
     out: dict[str, dict[str, float]] = {}
-    for method in dict.fromkeys(r["method"] for r in records):
-        mine = [r for r in records if r["method"] == method and r["status"] != NOT_APPLICABLE]
+    for method in dict.fromkeys(_label(r) for r in records):
+        mine = [r for r in records if _label(r) == method and r["status"] != NOT_APPLICABLE]
         if not mine:
             continue
         per_task = []
@@ -429,20 +510,23 @@ def method_summary(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]
                       if r["task_id"] == task and math.isfinite(r["ratio_to_lower_bound"])]
             if ratios:
                 per_task.append(float(np.median(ratios)))
+        fractions = [r["known_fraction"] for r in mine if r["known_fraction"] is not None]
         out[method] = {"runs": len(mine),
                        "undecided": sum(r["outcome"] == "undecided" for r in mine),
                        "success_rate": sum(r["success"] for r in mine) / len(mine),
-                       "median_ratio": float(np.median(per_task)) if per_task else math.nan}
+                       "median_ratio": float(np.median(per_task)) if per_task else math.nan,
+                       "median_known_fraction": float(np.median(fractions)) if fractions
+                       else math.nan}
     return out
 
 
 def table1(records: list[dict[str, Any]], method: str) -> dict[str, dict[str, float]]:
-    """Return the paper's Table 1 for one method.
+    """Return the paper's Table 1 for one method (a `method_label`).
 
     Mean, minimum, maximum and standard deviation of path length (rad) and of the motion's
     duration (s) over the method's runs that reached the target on a certified path.
     """
-    mine = [r for r in records if r["method"] == method and r["success"]
+    mine = [r for r in records if _label(r) == method and r["success"]
             and r["status"] == "solved"]
     out = {}
     for field in ("path_length", "duration_s"):
@@ -485,7 +569,7 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
              f"{settings.runs} runs per planner",
              f"{total_s:.3f} seconds spent to collect the data",
              "0 enum types"]
-    methods = list(dict.fromkeys(r["method"] for r in records))
+    methods = list(dict.fromkeys(_label(r) for r in records))
     lines.append(f"{len(methods)} planners")
     props = [("time", "REAL", "time_s"), ("solved", "BOOLEAN", "success"),
              ("valid", "BOOLEAN", "valid"), ("path length", "REAL", "path_length"),
@@ -500,9 +584,10 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
         return str(int(v)) if isinstance(v, bool) else repr(v)
 
     for method in methods:
-        mine = [r for r in records if r["method"] == method]
+        mine = [r for r in records if _label(r) == method]
         kind = mine[0]["kind"]
-        lines += [_one_line(method.replace(" ", "_")), "1 common properties", f"kind = {kind}",
+        lines += [_one_line(re.sub(r"[\s\[\]]+", "_", method).strip("_")),
+                  "1 common properties", f"kind = {kind}",
                   f"{len(props)} properties for each run"]
         lines += [f"{name} {kind_}" for name, kind_, _ in props]
         lines.append(f"{len(mine)} runs")
@@ -564,9 +649,13 @@ def method_colours(methods: list[str]) -> dict[str, tuple[str, str]]:
 
 
 def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[dict[str, Any]],
-                  paths: dict[str, dict[str, np.ndarray]], settings: Settings,
+                  drawn: dict[str, dict[str, Drawn]], settings: Settings,
                   total_s: float) -> list[Path]:
     """Write results.csv, results.json, OMPL logs and their SQLite database, and pictures.
+
+    The pictures: per task, W-space and C-space with every method's first certified path;
+    per task and information model that is not complete, what each method knew at the end of
+    its first run (``<task>-known-<model>.png``); the ratios of all runs.
 
     The whole set is written into a staging folder beside ``out`` and then put in the place
     of ``out`` by renames, so a reader never sees two runs mixed and a killed bench leaves the
@@ -587,7 +676,7 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
             shutil.rmtree(stale, ignore_errors=True)
     staging = root.resolve().parent / f".{root.name}.staging-{os.getpid()}"
     try:
-        written = _write_set(staging, tasks, records, paths, settings, total_s)
+        written = _write_set(staging, tasks, records, drawn, settings, total_s)
         if root.exists():
             old = root.resolve().parent / f".{root.name}.old-{os.getpid()}"
             os.replace(root, old)
@@ -601,10 +690,10 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
 
 
 def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
-               paths: dict[str, dict[str, np.ndarray]], settings: Settings,
+               drawn: dict[str, dict[str, Drawn]], settings: Settings,
                total_s: float) -> list[Path]:
     from ..core.cspace_map import compute_cspace
-    from .plotting import cspace_figure, plot_path_on_figure
+    from .plotting import cspace_figure, known_figure, plot_path_on_figure
 
     (root / "ompl").mkdir(parents=True)
     (root / "pictures").mkdir()
@@ -628,16 +717,27 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
         last = (made.stderr.strip().splitlines() or ["no message"])[-1]
         raise OSError(f"ompl_benchmark_statistics could not read the logs: {last}")
     written += [*logs, database]
-    styles = method_colours(list(dict.fromkeys(r["method"] for r in records)))
+    styles = method_colours(list(dict.fromkeys(_label(r) for r in records)))
     for task in tasks:
-        fig = cspace_figure(compute_cspace(task.scene, settings.resolution), title=task.label)
-        for method, path in paths.get(task.key, {}).items():
-            colour, style = styles[method]
-            plot_path_on_figure(fig, task.scene, path, colour=colour, linestyle=style,
-                                label=method)
+        scene = task.scene.replace(information=Information())
+        fig = cspace_figure(compute_cspace(scene, settings.resolution), title=task.label)
+        shown = drawn.get(task.key, {})
+        for method, what in shown.items():
+            if what.path is not None:
+                colour, style = styles[method]
+                plot_path_on_figure(fig, scene, what.path, colour=colour, linestyle=style,
+                                    label=method)
         fig.axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
                          borderaxespad=0)
         written.append(_save(fig, root / "pictures" / f"{stems[task.key]}.png"))
+        for label in settings.information:
+            model = parse_information(label).label
+            knew = {m: w for m, w in shown.items() if w.known is not None
+                    and m.endswith(f"[{model}]")}
+            if knew:
+                slug = re.sub(r"[^A-Za-z0-9.]+", "-", model)
+                written.append(_save(known_figure(scene, knew, f"{task.label}: {model}"),
+                                     root / "pictures" / f"{stems[task.key]}-known-{slug}.png"))
     written.append(_save(_ratio_chart(records), root / "pictures" / "ratio-to-lower-bound.png"))
     # results.json last: it marks the folder as the bench's own (see out_folder_problem).
     written.append(atomic_write_text(root / _MARKER,

@@ -8,6 +8,7 @@ traceback.
 from __future__ import annotations
 
 import io
+import math
 import os
 import re
 import sys
@@ -562,17 +563,22 @@ def _bench_table(records: list[dict], settings: Settings) -> Table:
                f"{cells}. {SCORING[0].upper()}"
                f"{SCORING[1:]}. Planning: the planner's time; motion: the operator's time. "
                "Checks: collision queries (the optimum reads its map instead).")
-    table = Table("task", "method", "success", "length (rad)", "ratio to bound", "euclidean",
-                  "planning (s)", "motion (s)", "checks", "refused",
+    table = Table("task", "sensing", "method", "success", "length (rad)", "ratio to bound",
+                  "euclidean", "planning (s)", "motion (s)", "checks", "refused", "known",
                   title="Operators against algorithms (medians over successful runs)",
                   caption=caption)
     for task in dict.fromkeys(r["task_id"] for r in records):
-        for method in dict.fromkeys(r["method"] for r in records if r["task_id"] == task):
-            mine = [r for r in records if r["task_id"] == task and r["method"] == method]
+        groups = dict.fromkeys((r["information"], r["method"]) for r in records
+                               if r["task_id"] == task)
+        models = list(dict.fromkeys(("complete", *settings.information)))
+        for information, method in sorted(groups, key=lambda g: models.index(g[0])
+                                          if g[0] in models else len(models)):
+            mine = [r for r in records if r["task_id"] == task and r["method"] == method
+                    and r["information"] == information]
             label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
             if mine[0]["status"] == NOT_APPLICABLE:
-                table.add_row(mine[0]["task"], label, mine[0]["outcome"].replace(
-                    "not applicable", "n/a"), *["-"] * 7)
+                table.add_row(mine[0]["task"], information, label, mine[0]["outcome"].replace(
+                    "not applicable", "n/a"), *["-"] * 8)
                 continue
             good = [r for r in mine if r["success"]]
             invalid = sum(1 for r in mine if r["status"] == "solved" and not r["valid"])
@@ -580,12 +586,14 @@ def _bench_table(records: list[dict], settings: Settings) -> Table:
             notes = [f"{invalid} invalid"] * bool(invalid) + [f"{undecided} undecided"] * bool(
                 undecided)
             success = f"{len(good)}/{len(mine)}" + (f" ({', '.join(notes)})" if notes else "")
-            table.add_row(mine[0]["task"], label, success,
+            fractions = [r["known_fraction"] for r in mine if r["known_fraction"] is not None]
+            table.add_row(mine[0]["task"], information, label, success,
                           *(_fmt(_median([r[key] for r in good]), digits) for key, digits in (
                               ("path_length", 3), ("ratio_to_lower_bound", 2),
                               ("euclidean_length", 3), ("planning_time_s", 3),
                               ("duration_s", 1), ("validity_checks", 0),
-                              ("refused_moves", 0))))
+                              ("refused_moves", 0))),
+                          f"{np.median(fractions):.0%}" if fractions else "-")
         table.add_section()
     return table
 
@@ -607,6 +615,10 @@ def bench(
     workers: Annotated[int, typer.Option(min=1, max=64,
                                          help="Tasks run in parallel processes.")] = 1,
     simulated: Annotated[bool, typer.Option(help="Run the simulated operators too.")] = True,
+    information: Annotated[str, typer.Option(
+        help="Information models, comma-separated: complete, tactile, proximity:R (R in scene "
+             "units). Under each run the sensor-based planners (Bug1; Bug2 and replan too when "
+             "a model is not complete) and the C-space simulated operator.")] = "complete",
     out: Annotated[Path, typer.Option(help="Folder for the results.")] = Path("bench-results"),
 ) -> None:
     """Compare operators with Bug1, OMPL's planners and the optimum, task by task.
@@ -640,6 +652,11 @@ def bench(
     if problem:
         _fail(f"--out {out}: {problem}")
     with user_errors():
+        models = tuple(dict.fromkeys(parse_information(m).label
+                                     for m in information.split(",") if m.strip()))
+        if not models:
+            raise InputError("--information: name at least one model (complete, tactile, "
+                             "proximity:R)")
         tasks, problems = load_suite(suite)
         tasks, left_out = match_recordings(tasks, operator or [])
     for line in [*problems, *left_out]:
@@ -648,7 +665,7 @@ def bench(
         console.print("No operator recording given: make one with `cspace-assist draw SCENE "
                       "--record FILE.json` and pass it with --operator FILE.json.")
     settings = Settings(planners=names, runs=runs, time_limit=time_limit,
-                        motion_check=motion_check, simulated=simulated)
+                        motion_check=motion_check, simulated=simulated, information=models)
     began = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
         bar = progress.add_task(f"{len(tasks)} tasks", total=len(tasks))
@@ -658,13 +675,15 @@ def bench(
     wide = _wide()
     wide.print(_bench_table(records, settings))
     summary = Table("method", "runs", "success", "undecided", "median ratio to the lower bound",
-                    title="Summary over all tasks")
+                    "median known", title="Summary over all tasks, per information model "
+                                          "[in brackets; none: complete]")
     for method, row in method_summary(records).items():
+        known = row["median_known_fraction"]
         summary.add_row(method, str(row["runs"]), f"{row['success_rate']:.0%}",
-                        str(row["undecided"]), _fmt(row["median_ratio"], 2))
+                        str(row["undecided"]), _fmt(row["median_ratio"], 2),
+                        f"{known:.0%}" if math.isfinite(known) else "-")
     wide.print(summary)
-    operators = [m for m in dict.fromkeys(r["method"] for r in records)
-                 if m.startswith(("simulated", "operator"))]
+    operators = [m for m in method_summary(records) if m.startswith(("simulated", "operator"))]
     if operators:
         stats = Table("operator", "variable", "mean", "minimum", "maximum", "std. dev.",
                       title="Descriptive statistics (the paper's Table 1), successful runs")

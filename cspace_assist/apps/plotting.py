@@ -30,6 +30,7 @@ __all__ = [
     "cspace_figure",
     "cspace_slice",
     "KNOWN_COLOURS",
+    "known_figure",
     "known_image",
     "obstacle_patch",
     "plot_path",
@@ -160,17 +161,47 @@ def cspace_slice(cmap: CSpaceMap, theta3: float | None = None) -> np.ndarray:
     return _slice(cmap.occupied, theta3)
 
 
-def known_image(known: KnownMap, theta3: float | None = None) -> np.ndarray:
+def known_image(known: KnownMap | np.ndarray, theta3: float | None = None) -> np.ndarray:
     """Return the picture of what is known, shape (N, N, 4) uint8 RGBA, indexed [theta2, theta1].
 
-    The (theta1, theta2) slice of ``known.state`` (at ``theta3`` for three joints) in the
-    colours of `KNOWN_COLOURS`, ready for ``imshow(..., origin="lower")``: colouring it here
-    spares matplotlib's colour mapping at every redraw.
+    The (theta1, theta2) slice of ``known.state`` (or of a state array; at ``theta3`` for
+    three joints) in the colours of `KNOWN_COLOURS`, ready for ``imshow(..., origin="lower")``:
+    colouring it here spares matplotlib's colour mapping at every redraw.
     """
     from matplotlib.colors import to_rgba_array
 
+    state = known.state if isinstance(known, KnownMap) else np.asarray(known)
     palette = (to_rgba_array(KNOWN_COLOURS) * 255).round().astype(np.uint8)
-    return palette[_slice(known.state, theta3).T + 1]
+    return palette[_slice(state, theta3).T + 1]
+
+
+def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
+    """Return a figure of what each run knew at its end: one C-space pane per run.
+
+    ``runs`` maps a method's name to an object with ``known`` (a `KnownMap` state array) and
+    ``known_path`` (the run's path, (K, n), or None); the fog is what stayed unknown.
+    """
+    from matplotlib.figure import Figure
+
+    count = len(runs)
+    columns = min(count, 4)
+    rows = -(-count // columns)
+    fig = Figure(figsize=(3.6 * columns, 3.8 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
+    for ax, (method, run) in zip(axes, runs.items(), strict=False):
+        theta3 = float(scene.start.config[2]) if scene.arm.dof == 3 else None
+        ax.imshow(known_image(run.known, theta3), origin="lower", extent=(0, TWO_PI, 0, TWO_PI),
+                  interpolation="nearest")
+        if run.known_path is not None and len(run.known_path) > 1:
+            plot_path(scene, run.known_path, None, ax, colour=COLOURS["arm"])
+        known = float((np.asarray(run.known) >= 0).mean())
+        ax.set_title(f"{method}\nknown {100 * known:.1f}%", fontsize=9)
+        ax.set_xticks(_PI_TICKS, _PI_LABELS, fontsize=7)
+        ax.set_yticks(_PI_TICKS, _PI_LABELS, fontsize=7)
+    for ax in axes[count:]:
+        ax.set_visible(False)
+    fig.suptitle(f"{title}: what each run knew at its end (fog: unknown, dark: known blocked)")
+    return fig
 
 
 def _slice(cells: np.ndarray, theta3: float | None) -> np.ndarray:

@@ -17,6 +17,7 @@ __all__ = [
     "path_length",
     "short_difference",
     "straight_displacements",
+    "subdivide",
     "torus_distance",
     "unwrap_path",
     "wrap",
@@ -72,6 +73,21 @@ def euclidean_length(path: np.ndarray) -> float:
     """Return the Euclidean length on the flat torus of an (N, n) path, in radians."""
     qs = check_configs(path)
     return float(np.linalg.norm(short_difference(qs[:-1], qs[1:]), axis=-1).sum())
+
+
+def subdivide(path: np.ndarray, step: float) -> np.ndarray:
+    """Return an (N, n) path with every segment cut into equal pieces of at most ``step``.
+
+    The largest joint's change of each piece is at most ``step`` radians; the vertices are
+    kept, so the course is unchanged. Returns (M, n), M >= N, at most N + L / step for a path
+    whose segments' largest changes sum to L.
+    """
+    qs = check_configs(path)
+    pieces = [qs[:1]]
+    for a, b in zip(qs[:-1], qs[1:], strict=True):
+        k = max(1, int(np.ceil(np.abs(b - a).max() / step)))
+        pieces.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
+    return np.concatenate(pieces)
 
 
 def straight_displacements(a: np.ndarray, b: np.ndarray) -> np.ndarray:
