@@ -70,6 +70,53 @@ def display():
     server.wait(timeout=10)
 
 
+class Draw:
+    """``cspace-assist draw`` in a window of the display, with its log and geometry."""
+
+    def __init__(self, display, tmp_path, *args):
+        self.env, self.tmp = display, tmp_path
+        self.log = tmp_path / "app.log"
+        with open(self.log, "w") as output:
+            self.app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "draw", *args],
+                                        env=display, cwd=tmp_path, stdout=output,
+                                        stderr=subprocess.STDOUT)
+        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
+                         env=display).split()[0]
+        time.sleep(2.0)  # let the first draw finish
+        self.geometry = {k: int(v) for k, v in (line.split("=") for line in xdotool(
+            "getwindowgeometry", "--shell", window, env=display).split()) if v.isdigit()}
+
+    def said(self):
+        state = "running" if self.app.poll() is None else self.app.returncode
+        return f"the app ({state}) said: " + self.log.read_text()
+
+    def drag_cpoint_up(self, name):
+        """Drag the C-point up 60 pixels; return where it was and the screenshot after."""
+        half = self.geometry["WIDTH"] // 2
+        before = screenshot(self.tmp / f"{name}-before.png", self.env)
+        x, y = find_cpoint(before, half)
+        xdotool("mousemove", x, y, "mousedown", "1", env=self.env)
+        for k in range(1, 16):
+            xdotool("mousemove", x, y - 4 * k, env=self.env)  # up: theta2 grows
+            time.sleep(0.05)
+        xdotool("mouseup", "1", env=self.env)
+        time.sleep(0.5)
+        after = screenshot(self.tmp / f"{name}-after.png", self.env)
+        if os.environ.get("CSPACE_ASSIST_SCREENSHOT"):
+            shutil.copy(self.tmp / f"{name}-after.png", os.environ["CSPACE_ASSIST_SCREENSHOT"])
+        assert find_cpoint(after, half)[1] < y - 20  # it moved up
+        return (x, y), before, after
+
+    def close(self):
+        xdotool("key", "q", env=self.env)  # close: saves again
+        assert wait_for(lambda: self.app.poll() is not None), "q did not close; " + self.said()
+
+    def kill(self):
+        if self.app.poll() is None:
+            self.app.kill()
+            self.app.wait(timeout=10)
+
+
 def test_draw_in_a_real_window(display, tmp_path):
     """Drag the C-point up, type a target, export with e, close with q: both files hold it.
 
@@ -77,52 +124,24 @@ def test_draw_in_a_real_window(display, tmp_path):
     follows the pointer when no window manager runs), as a real keyboard's would.
     """
     record = tmp_path / "rec.json"
-    log = tmp_path / "app.log"
-    with open(log, "w") as output:
-        app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "draw", "paper-fig3",
-                                "--record", str(record)], env=display, cwd=tmp_path,
-                               stdout=output, stderr=subprocess.STDOUT)
-
-    def app_said():
-        return f"the app ({'running' if app.poll() is None else app.returncode}) said: " \
-            + log.read_text()
-
+    draw = Draw(display, tmp_path, "paper-fig3", "--record", str(record))
     try:
-        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
-                         env=display).split()[0]
-        time.sleep(2.0)  # let the first draw finish
-        geometry = dict(line.split("=") for line in
-                        xdotool("getwindowgeometry", "--shell", window, env=display).split())
-        before = screenshot(tmp_path / "before.png", display)
-        x, y = find_cpoint(before, int(geometry["WIDTH"]) // 2)
-        xdotool("mousemove", x, y, "mousedown", "1", env=display)
-        for k in range(1, 16):
-            xdotool("mousemove", x, y - 4 * k, env=display)  # up: theta2 grows
-            time.sleep(0.05)
-        xdotool("mouseup", "1", env=display)
-        time.sleep(0.5)
-        shot = screenshot(tmp_path / "after.png", display)
-        if os.environ.get("CSPACE_ASSIST_SCREENSHOT"):
-            shutil.copy(tmp_path / "after.png", os.environ["CSPACE_ASSIST_SCREENSHOT"])
-        assert find_cpoint(shot, int(geometry["WIDTH"]) // 2)[1] < y - 20  # it moved up
+        (x, y), _, _ = draw.drag_cpoint_up("drag")
         # The target box: the figure (12 x 6.4 in) fills the window's width at its top, the
         # box's centre at (0.82, 0.115) of it from the bottom left.
-        width = int(geometry["WIDTH"])
-        box_x = int(geometry["X"]) + int(0.82 * width)
-        box_y = int(geometry["Y"]) + int((1 - 0.115) * width * 6.4 / 12)
+        width = draw.geometry["WIDTH"]
+        box_x = draw.geometry["X"] + int(0.82 * width)
+        box_y = draw.geometry["Y"] + int((1 - 0.115) * width * 6.4 / 12)
         xdotool("mousemove", box_x, box_y, "click", "1", env=display)
         xdotool("type", "--delay", "30", "0.2, 1.4", env=display)
         xdotool("key", "Return", "l", "p", env=display)  # l, p: matplotlib's, now inert
         xdotool("mousemove", x, y - 60, env=display)  # back over the C-space pane
         xdotool("key", "e", env=display)  # export
-        assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + app_said()
-        xdotool("key", "q", env=display)  # close: saves again
-        assert wait_for(lambda: app.poll() is not None), "q did not close; " + app_said()
+        assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + draw.said()
+        draw.close()
     finally:
-        if app.poll() is None:
-            app.kill()
-            app.wait(timeout=10)
-    assert app.returncode == 0, app_said()
+        draw.kill()
+    assert draw.app.returncode == 0, draw.said()
     rec = read_path(record)
     assert rec.scene.target.xy == (0.2, 1.4)  # typed, and enter gave the keys back
     assert rec.source == "operator" and rec.control_mode == "cspace"
@@ -130,3 +149,35 @@ def test_draw_in_a_real_window(display, tmp_path):
     assert len(rec.theta) > 5 and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
     _, theta, _ = read_path_csv(tmp_path / "rec.csv")
     np.testing.assert_allclose(theta, rec.theta)  # the CSV written on close holds it all
+
+
+def colour_count(image, colour, left):
+    """Count the pixels of ``colour`` (hex) right of column ``left``."""
+    rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)]) / 255
+    return int(np.all(np.abs(image[:, left:, :3] - rgb) < 0.02, axis=-1).sum())
+
+
+def test_draw_with_proximity_sensing_lifts_the_fog_where_the_arm_goes(display, tmp_path):
+    """``draw paper-fig3 --sensor proximity --range 0.15``: drag, the fog lifts, export."""
+    from cspace_assist.apps.plotting import KNOWN_COLOURS
+    from cspace_assist.core.scene import Information
+
+    record = tmp_path / "rec.json"
+    draw = Draw(display, tmp_path, "paper-fig3", "--sensor", "proximity", "--range", "0.15",
+                "--record", str(record))
+    try:
+        _, before, after = draw.drag_cpoint_up("fog")
+        half = draw.geometry["WIDTH"] // 2
+        fog, free = KNOWN_COLOURS[0], KNOWN_COLOURS[1]
+        assert colour_count(before, fog, half) > 50_000  # the unknown C-space is fog
+        assert colour_count(after, fog, half) < colour_count(before, fog, half) - 200
+        xdotool("key", "e", env=display)
+        assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + draw.said()
+        draw.close()
+    finally:
+        draw.kill()
+    assert draw.app.returncode == 0, draw.said()
+    assert colour_count(after, free, half) > colour_count(before, free, half)
+    rec = read_path(record)
+    assert rec.scene.information == Information("proximity", 0.15)
+    assert rec.metrics["valid"] is True and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
