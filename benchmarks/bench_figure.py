@@ -1,8 +1,10 @@
 """Benchmark: the operator's figure on the Agg backend, driven by synthetic mouse events.
 
 It measures, with a 512 x 512 map, the time from a drag event in the C-space pane to the
-redrawn canvas (the moving artists blitted, not the whole figure drawn again), and from an
-obstacle moved in W-space to the redrawn C-space map. It prints median and 95th-percentile
+redrawn canvas (the moving artists blitted, not the whole figure drawn again), with complete
+information and with proximity sensing (R = 0.1: the configurations of the event sensed, and
+what became known drawn at most every 0.15 s), and from an obstacle moved in W-space to the
+redrawn C-space map. It prints median and 95th-percentile
 milliseconds, with a full redraw of the figure measured in the same run as the baseline, and
 the JSON line last.
 
@@ -24,6 +26,7 @@ from matplotlib.figure import Figure
 
 from cspace_assist import load_scene
 from cspace_assist.apps.figure import OperatorFigure
+from cspace_assist.core.scene import Information
 from cspace_assist.core.torus import wrap
 from cspace_assist.operators.session import OperatorSession
 
@@ -37,13 +40,15 @@ def event(ui, name, ax, xy, button=1):
 
 def stats(ms: list[float]) -> dict[str, float]:
     return {"median_ms": round(float(np.median(ms)), 2),
-            "p95_ms": round(float(np.percentile(ms, 95)), 2)}
+            "p95_ms": round(float(np.percentile(ms, 95)), 2),
+            "mean_ms": round(float(np.mean(ms)), 2)}
 
 
-def main() -> None:
+def drag(information: Information) -> tuple[OperatorFigure, list[float]]:
+    """Drag the C-point 200 events up in the scene "open"; return the figure and the times."""
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    session = OperatorSession(load_scene("open"), step=0.01)
+    session = OperatorSession(load_scene("open").replace(information=information), step=0.01)
     ui = OperatorFigure(session, figure, resolution=RESOLUTION)
     figure.canvas.draw()
     start = wrap(session.config)
@@ -55,6 +60,13 @@ def main() -> None:
         event(ui, "motion_notify_event", ui.ax_c, point)
         drags.append(1000 * (time.perf_counter() - began))
     event(ui, "button_release_event", ui.ax_c, start)
+    return ui, drags
+
+
+def main() -> None:
+    _, sensed = drag(Information("proximity", 0.1))
+    ui, drags = drag(Information())
+    figure, session = ui.figure, ui.session
 
     full = []
     for _ in range(20):
@@ -75,13 +87,17 @@ def main() -> None:
     moved = session.scene.obstacles[0].representative_point().y - obstacle[1]
     assert abs(moved - 0.12) < 1e-6, f"the obstacle moved {moved}, not 0.12"
 
-    rows = {"drag_step": stats(drags), "full_redraw": stats(full), "obstacle_move": stats(moves)}
+    rows = {"drag_step": stats(drags), "drag_step_proximity": stats(sensed),
+            "full_redraw": stats(full), "obstacle_move": stats(moves)}
     ratio = rows["full_redraw"]["median_ms"] / rows["drag_step"]["median_ms"]
-    print(f"{'measure':>15} {'median ms':>10} {'p95 ms':>8}")
+    print(f"{'measure':>20} {'median ms':>10} {'p95 ms':>8} {'mean ms':>8}")
     for name, row in rows.items():
-        print(f"{name:>15} {row['median_ms']:>10.2f} {row['p95_ms']:>8.2f}")
+        print(f"{name:>20} {row['median_ms']:>10.2f} {row['p95_ms']:>8.2f} "
+              f"{row['mean_ms']:>8.2f}")
+    sensing = rows["drag_step_proximity"]["median_ms"]
     print(f"\ndrag step {ratio:.1f}x faster than a full redraw; targets: drag <= 10 ms "
-          f"({'met' if rows['drag_step']['median_ms'] <= 10 else 'MISSED'}), obstacle move "
+          f"({'met' if rows['drag_step']['median_ms'] <= 10 else 'MISSED'}; with proximity "
+          f"sensing {sensing:.2f} ms, {'met' if sensing <= 10 else 'MISSED'}), obstacle move "
           f"<= 50 ms ({'met' if rows['obstacle_move']['median_ms'] <= 50 else 'MISSED'})")
     print(json.dumps({"benchmark": "figure", "machine": platform.machine(),
                       "resolution": RESOLUTION, "rows": rows,

@@ -254,10 +254,14 @@ class KnownMap:
                 for i, width in enumerate(half)]
         # Bounded: at most (N + 2) cells a side, 512^2 or 64^3 by default; only the cells
         # not known yet are tested (a drag's balls overlap).
-        unknown = self.state[np.ix_(*[a % n for a in axes])] < 0
+        window = self.state
+        for axis, cells in enumerate(axes):  # wrapped; take is much faster than np.ix_ here
+            window = window.take(cells, axis=axis, mode="wrap")
+        unknown = window < 0
         if not unknown.any():
             return
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)[unknown]
+        grid = np.stack([axis[k] for axis, k in zip(axes, np.nonzero(unknown), strict=True)],
+                        axis=1)
         offsets = (grid + 0.5) * h - here  # the displacement to each centre (unwrapped cells)
         inside = (np.abs(offsets) @ coeff < clear).all(axis=1)
         if inside.any():
