@@ -1,12 +1,14 @@
 """Benchmark: the certified segment check, one motion per call as OMPL's motion validator calls it.
 
-For paper-fig3, the narrow passage and the cluttered scene it draws 400 random straight motions
-(0.05 to 1.2 rad long, both ends free) and times `segment_is_free` on each, as it is and with
-its first samples at the two ends only (how it started, the baseline), and a dense sampled check
-(the exact point test every 0.002 rad) as the oracle. It prints microseconds per motion (median
-of 3 passes), the speed-up over the baseline, the share of motions accepted, and how many
-motions the certified check accepts that the dense check rejects (must be 0); the last line is
-one JSON object with the same figures.
+For paper-fig3, the narrow passage and the cluttered scene it draws 3,400 random straight
+motions each (0.05 to 1.2 rad long, both ends free; 10,200 in all) and times
+`segment_is_free` on each: compiled (`cspace_assist.core.kernels`, as it is) against the
+baseline measured in the same run, the same certificate in numpy over shapely's clearances
+(how it was before the compiled kernels). A dense sampled check (the exact point test every
+0.002 rad) is the oracle. It prints microseconds per motion (median of 3 passes), the speed-up,
+the share of motions accepted, how many answers differ between the two (must be 0), and how
+many motions either accepts that the dense check rejects (must be 0); the last line is one
+JSON object with the same figures.
 
 Run: ``python benchmarks/bench_segment_check.py``
 """
@@ -25,7 +27,7 @@ from cspace_assist.core import collision
 from cspace_assist.core.collision import are_free, segment_is_free
 
 SCENES = ("paper-fig3", "narrow-passage", "cluttered")
-MOTIONS = 400
+MOTIONS = 3400
 DENSE_STEP = 0.002
 
 
@@ -43,40 +45,48 @@ def dense_free(scene, a: np.ndarray, b: np.ndarray) -> bool:
     return bool(are_free(scene, a + np.linspace(0, 1, n)[:, None] * (b - a)).all())
 
 
-def time_per_motion_us(scene, starts: np.ndarray, ends: np.ndarray) -> tuple[float, np.ndarray]:
-    passes, accepted = [], None
-    for _ in range(3):
+def baseline_is_free(scene, a: np.ndarray, b: np.ndarray) -> bool:
+    """Return the certificate of one motion in numpy over shapely's clearances."""
+    return bool(collision._segments_are_free(scene, a[None], b[None],
+                                             collision.shapely_link_clearances)[0])
+
+
+def time_per_motion_us(check, scene, starts: np.ndarray, ends: np.ndarray,
+                       passes: int = 3) -> tuple[float, np.ndarray]:
+    times, accepted = [], None
+    for _ in range(passes):
         began = time.perf_counter()
-        accepted = np.array([segment_is_free(scene, a, b) for a, b in zip(starts, ends,
-                                                                         strict=True)])
-        passes.append(1e6 * (time.perf_counter() - began) / len(starts))
-    return statistics.median(passes), accepted
+        accepted = np.array([check(scene, a, b) for a, b in zip(starts, ends, strict=True)])
+        times.append(1e6 * (time.perf_counter() - began) / len(starts))
+    return statistics.median(times), accepted
 
 
 def main() -> None:
     rows = []
-    default_spacing = collision._FIRST_SPACING
-    print(f"{'scene':>15} {'certified us':>13} {'ends only us':>13} {'speed-up':>9} "
-          f"{'accepted':>9} {'false free':>11}")
+    print(f"{'scene':>15} {'motions':>8} {'compiled us':>12} {'baseline us':>12} "
+          f"{'speed-up':>9} {'accepted':>9} {'differ':>7} {'false free':>11}")
     for name in SCENES:
         scene = load_scene(name)
         starts, ends = random_motions(scene, np.random.default_rng(0))
-        collision._FIRST_SPACING = np.inf  # the baseline: start from the two ends
-        baseline_us, baseline = time_per_motion_us(scene, starts, ends)
-        collision._FIRST_SPACING = default_spacing
-        us, accepted = time_per_motion_us(scene, starts, ends)
+        segment_is_free(scene, starts[0], ends[0])  # compiled (or loaded) before timing
+        baseline_us, baseline = time_per_motion_us(baseline_is_free, scene, starts, ends, 1)
+        us, accepted = time_per_motion_us(segment_is_free, scene, starts, ends)
         dense = np.array([dense_free(scene, a, b) for a, b in zip(starts, ends, strict=True)])
         false_free = int((accepted & ~dense).sum()) + int((baseline & ~dense).sum())
-        row = {"scene": name, "motions": len(starts), "certified_us": round(us, 1),
-               "ends_only_us": round(baseline_us, 1), "speedup": round(baseline_us / us, 2),
-               "accepted": round(float(accepted.mean()), 3),
-               "same_answers": bool((accepted == baseline).all()), "false_free": false_free}
+        differ = int((accepted != baseline).sum())
+        row = {"scene": name, "motions": len(starts), "compiled_us": round(us, 1),
+               "baseline_us": round(baseline_us, 1), "speedup": round(baseline_us / us, 1),
+               "accepted": round(float(accepted.mean()), 3), "differ": differ,
+               "false_free": false_free}
         rows.append(row)
-        print(f"{name:>15} {us:>13.1f} {baseline_us:>13.1f} {row['speedup']:>8.2f}x "
-              f"{row['accepted']:>9.0%} {false_free:>11}")
+        print(f"{name:>15} {len(starts):>8} {us:>12.1f} {baseline_us:>12.1f} "
+              f"{row['speedup']:>8.1f}x {row['accepted']:>9.0%} {differ:>7} {false_free:>11}")
+    total = sum(r["motions"] for r in rows)
+    print(f"\n{total} motions: {sum(r['differ'] for r in rows)} answers differ, "
+          f"{sum(r['false_free'] for r in rows)} accepted that the dense check rejects")
     print(json.dumps({"benchmark": "segment_check", "machine": platform.machine(),
                       "python": platform.python_version(),
-                      "first_spacing_rad": default_spacing, "rows": rows}))
+                      "first_spacing_rad": collision._FIRST_SPACING, "rows": rows}))
 
 
 if __name__ == "__main__":

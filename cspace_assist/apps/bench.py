@@ -95,6 +95,9 @@ REFERENCE = "optimal"
 ALWAYS = ("bug1",)
 #: The status of a method that cannot run on a task's arm: shown, never counted as a failure.
 NOT_APPLICABLE = "not_applicable"
+#: The time limit of the sensor-based planners, which are not anytime planners: seconds (or
+#: the bench's time limit, if longer).
+SENSOR_BASED_TIME_LIMIT_S = 10.0
 #: Most scene files read from a suite folder.
 MAX_SUITE_FILES = 1000
 #: How a run is scored, as the table's caption says it.
@@ -164,7 +167,8 @@ class Settings:
     """What the bench runs.
 
     Planners besides the reference and Bug1 (any names of `planners.PLANNERS`), runs of each
-    seeded one, their time limit (s) and how OMPL checks motions (see `planners.plan`),
+    seeded one, their time limit (s; the sensor-based planners get at least
+    `SENSOR_BASED_TIME_LIMIT_S`) and how OMPL checks motions (see `planners.plan`),
     whether to run the simulated operators (and how many runs of each), the map resolution
     of the optimum and of Bug1 (None: 512 for two links, 64 for three), and the information
     models (`Information.label`: ``complete``, ``tactile``, ``proximity:R``).
@@ -382,8 +386,11 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
             records.append(_not_applicable(task, name, kind, f"{planner.arms()} arms only",
                                            label))
             continue
+        limit = ({"time_limit": max(settings.time_limit, SENSOR_BASED_TIME_LIMIT_S)}
+                 if planner.family == "sensor-based" else {})
         for seed in range(settings.runs) if "seed" in planner.options else [None]:
-            options = planner.pick(**common, **({} if seed is None else {"seed": seed}))
+            options = planner.pick(**{**common, **limit},
+                                   **({} if seed is None else {"seed": seed}))
             result = plan(scene.replace(information=model), name, **options)
             if kind == "reference":
                 bound = result.details.get("lower_bound", math.nan)

@@ -554,13 +554,14 @@ def _fmt(value: float, digits: int = 3) -> str:
 
 
 def _bench_table(records: list[dict], settings: Settings) -> Table:
-    from .bench import NOT_APPLICABLE, SCORING
+    from .bench import NOT_APPLICABLE, SCORING, SENSOR_BASED_TIME_LIMIT_S
 
     n = settings.resolution
     cells = f"{n} x {n} map" if n else "512 x 512 map (64^3 for three links)"
     caption = (f"Sampling planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
-               f"{settings.motion_check} motion checks; optimum and Bug1: "
-               f"{cells}. {SCORING[0].upper()}"
+               f"{settings.motion_check} motion checks; the optimum and the sensor-based "
+               f"planners: {cells} (these up to {SENSOR_BASED_TIME_LIMIT_S:g} s). "
+               f"{SCORING[0].upper()}"
                f"{SCORING[1:]}. Planning: the planner's time; motion: the operator's time. "
                "Checks: collision queries (the optimum reads its map instead).")
     table = Table("task", "sensing", "method", "success", "length (rad)", "ratio to bound",

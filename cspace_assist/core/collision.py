@@ -1,13 +1,17 @@
 """Exact collision checks of configurations and certified checks of motions.
 
-The single-state check (`is_free`) is exact and uses shapely; it is the validity checker that
-planners call. `segment_is_free` certifies a whole straight C-space motion, as DESIGN.md's safety
-invariant demands; see its docstring for the argument and the margin.
+The single-state check (`is_free`) is exact; it is the validity checker that planners call.
+`segment_is_free` certifies a whole straight C-space motion, as DESIGN.md's safety invariant
+demands; see its docstring for the argument and the margin. Both rest on the links' clearances,
+computed by the compiled kernels of `cspace_assist.core.kernels` over the obstacles' edges
+(shapely, the oracle of the tests, for obstacles of more than ``MAX_KERNEL_EDGES`` edges).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 import shapely
@@ -15,6 +19,7 @@ import shapely
 from .arm import Arm, joints_from_config
 from .checks import check_config, check_configs
 from .errors import InputError
+from .kernels import MAX_KERNEL_EDGES, motions_are_free, segment_clearances
 from .scene import Scene
 
 __all__ = [
@@ -29,6 +34,7 @@ __all__ = [
     "path_is_free",
     "segment_is_free",
     "segments_are_free",
+    "shapely_link_clearances",
 ]
 
 #: Clearance (scene length units) below which a certified motion check counts the arm as
@@ -53,9 +59,9 @@ def _arm_polylines(scene: Scene, qs: np.ndarray) -> np.ndarray:
 def is_free(scene: Scene, q: np.ndarray) -> bool:
     """Return whether the arm at configuration ``q`` (shape (n,), radians) touches no obstacle.
 
-    Exact: the arm's links (capsules of radius ``scene.arm.link_radius``) are tested against the
-    obstacles with shapely; touching counts as collision. This is the validity checker that
-    planners call once per state, so it computes the joints with scalar math (eqs. 3-4).
+    Exact: the arm's links (capsules of radius ``scene.arm.link_radius``) against the
+    obstacles; touching counts as collision. This is the validity checker that planners call
+    once per state, so it computes the joints with scalar math (eqs. 3-4).
     """
     angles = check_config(q, scene.arm.dof).tolist()
     x = y = absolute = 0.0
@@ -64,15 +70,27 @@ def is_free(scene: Scene, q: np.ndarray) -> bool:
         absolute += angle
         x, y = x + length * math.cos(absolute), y + length * math.sin(absolute)
         points.append((x, y))
+    if _compiled(scene):
+        joints = np.array(points)[None]
+        return bool(segment_clearances(joints, scene.obstacle_edges).min() >
+                    scene.arm.link_radius)
     return not _hits(scene, shapely.LineString(points))
 
 
 def are_free(scene: Scene, qs: np.ndarray) -> np.ndarray:
     """Return, for a batch of configurations of shape (N, n), a bool array of shape (N,).
 
-    Element ``i`` is `is_free` of ``qs[i]``, computed in one vectorised shapely call.
+    Element ``i`` is `is_free` of ``qs[i]``, computed in one call.
     """
-    return ~_hits(scene, _arm_polylines(scene, check_configs(qs, scene.arm.dof)))
+    qs = check_configs(qs, scene.arm.dof)
+    if _compiled(scene):
+        return link_clearances(scene, qs).min(axis=1) > 0
+    return ~_hits(scene, _arm_polylines(scene, qs))
+
+
+def _compiled(scene: Scene) -> bool:
+    """Return whether the compiled kernels check this scene (obstacles of few enough edges)."""
+    return bool(scene.obstacles) and len(scene.obstacle_edges) <= MAX_KERNEL_EDGES
 
 
 def _hits(scene: Scene, lines: object) -> np.ndarray:
@@ -103,14 +121,25 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
     joints = joints_from_config(scene.arm, check_configs(qs, dof))
     if not scene.obstacles:
         out = np.full((len(joints), dof), np.inf)
+    elif _compiled(scene):
+        out = segment_clearances(joints, scene.obstacle_edges) - scene.arm.link_radius
     else:
-        # Each link's segment from its joint to the next, shape (N, n links, 2 points, 2).
-        links = np.empty((len(joints), dof, 2, 2))
-        links[:, :, 0] = joints[:, :-1]
-        links[:, :, 1] = joints[:, 1:]
-        out = shapely.distance(shapely.linestrings(links), scene.obstacle_union)
-        out -= scene.arm.link_radius
+        out = _shapely_clearances(scene, joints)
     return out[0] if single else out
+
+
+def shapely_link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
+    """Return `link_clearances` of configurations (N, n) by shapely: the kernels' oracle."""
+    return _shapely_clearances(scene, joints_from_config(scene.arm, check_configs(qs)))
+
+
+def _shapely_clearances(scene: Scene, joints: np.ndarray) -> np.ndarray:
+    """Return `link_clearances` from the joints (N, n + 1, 2), by shapely."""
+    links = np.empty((len(joints), scene.arm.dof, 2, 2))  # each link's two ends
+    links[:, :, 0] = joints[:, :-1]
+    links[:, :, 1] = joints[:, 1:]
+    return shapely.distance(shapely.linestrings(links), scene.obstacle_union) - \
+        scene.arm.link_radius
 
 
 def clearance(scene: Scene, q: np.ndarray) -> np.ndarray | float:
@@ -146,11 +175,18 @@ def motion_coefficients(arm: Arm) -> np.ndarray:
     """Return the (n, n) matrix ``C`` with ``C[i, k]`` the reach from joint i+1 to link k+1's end.
 
     ``C[i, k] = l_i + ... + l_k`` for ``i <= k`` and 0 otherwise (0-based), so that
-    ``|d| @ C`` is `motion_bounds`.
+    ``|d| @ C`` is `motion_bounds`. Read-only (one per arm, kept).
     """
-    lengths = np.asarray(arm.links)
-    upper = np.triu(np.ones((arm.dof, arm.dof)))
-    return upper * (upper * lengths[None, :]).cumsum(axis=1)
+    return _coefficients(arm.links)
+
+
+@lru_cache(maxsize=64)
+def _coefficients(links: tuple[float, ...]) -> np.ndarray:
+    lengths = np.asarray(links)
+    upper = np.triu(np.ones((len(links), len(links))))
+    out = upper * (upper * lengths[None, :]).cumsum(axis=1)
+    out.flags.writeable = False
+    return out
 
 
 def motion_bounds(arm: Arm, displacements: np.ndarray) -> np.ndarray:
@@ -206,6 +242,22 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     a, b = check_configs(starts, scene.arm.dof), check_configs(ends, scene.arm.dof)
     if a.shape != b.shape:
         raise InputError(f"starts and ends differ in shape: {a.shape} vs {b.shape}")
+    if _compiled(scene):
+        arm = scene.arm
+        return motions_are_free(a, b, arm.lengths, arm.link_radius, motion_coefficients(arm),
+                                scene.obstacle_edges, CONTACT_MARGIN, _FIRST_SPACING,
+                                _MAX_REFINEMENTS)
+    return _segments_are_free(scene, a, b, link_clearances)
+
+
+def _segments_are_free(scene: Scene, a: np.ndarray, b: np.ndarray,
+                       clearances: Callable[[Scene, np.ndarray], np.ndarray]) -> np.ndarray:
+    """Return `segments_are_free` in numpy, over ``clearances(scene, qs)``.
+
+    The certificate's loop as it was before the compiled kernels: the check of scenes with very
+    many edges, and over shapely's clearances (`shapely_link_clearances`) the benchmark's
+    baseline.
+    """
     margin = CONTACT_MARGIN
     d = b - a
     free = np.ones(len(a), dtype=bool)
@@ -216,7 +268,7 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     starts_at = np.repeat(np.cumsum(pieces + 1) - (pieces + 1), pieces + 1)
     new_s = (np.arange(len(new_seg)) - starts_at) / np.repeat(pieces, pieces + 1)
     for _ in range(_MAX_REFINEMENTS + 1):
-        c = link_clearances(scene, a[new_seg] + new_s[:, None] * d[new_seg])
+        c = clearances(scene, a[new_seg] + new_s[:, None] * d[new_seg])
         free[new_seg[c.min(axis=1) < margin]] = False
         new_reach = motion_reach(scene.arm, c, d[new_seg])
         seg, s = np.concatenate([seg, new_seg]), np.concatenate([s, new_s])

@@ -108,6 +108,13 @@ class Scene:
     information: Information = Information()
 
     @cached_property
+    def obstacle_edges(self) -> np.ndarray:
+        """Return the edges of `obstacle_union`'s rings, shape (E, 4), for the compiled checks."""
+        from .kernels import edges_of
+
+        return edges_of(self.obstacle_union)
+
+    @cached_property
     def obstacle_union(self) -> BaseGeometry:
         """Return all obstacles as one prepared geometry (empty if there are none)."""
         union = shapely.union_all(self.obstacles) if self.obstacles else shapely.Polygon()

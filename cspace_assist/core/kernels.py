@@ -1,0 +1,229 @@
+"""Compiled collision kernels: the arm's links against the obstacles' edges (numba).
+
+The hot loop of every check is the distance from a link (a segment) to the obstacles. Here it
+runs compiled, over the edges of the union of the obstacles (`edges_of`): the distance from a
+segment to a polygon set is the smallest distance to any edge, or zero when the segment
+crosses an edge or lies inside (a point of it inside, by the even-odd rule over all rings of
+the union, whose polygons do not overlap). That is what shapely computes; the tests compare
+the two on random configurations (shapely is the oracle).
+
+For obstacles with more than `MAX_KERNEL_EDGES` edges the brute-force loop would be slower
+than shapely's indexed geometry, and `cspace_assist.core.collision` keeps using shapely.
+
+The kernels are compiled on first use and cached on disk beside this module (numba's
+``cache=True``): a fresh install pays the compilation once (about 2 s), every later process
+loads it (see README, Performance).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import shapely
+
+__all__ = ["MAX_KERNEL_EDGES", "edges_of", "motions_are_free", "segment_clearances"]
+
+#: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
+MAX_KERNEL_EDGES = 4096
+
+
+def edges_of(union: shapely.Geometry) -> np.ndarray:
+    """Return the edges of every ring of a polygonal geometry, shape (E, 4): x0, y0, x1, y1."""
+    rings = shapely.get_rings(shapely.get_parts(union))
+    pieces = []
+    for ring in rings:
+        xy = shapely.get_coordinates(ring)
+        if len(xy) >= 2:
+            pieces.append(np.concatenate([xy[:-1], xy[1:]], axis=1))
+    return np.ascontiguousarray(np.concatenate(pieces) if pieces else np.empty((0, 4)))
+
+
+@numba.njit(cache=True, inline="always")
+def _point_segment(px: float, py: float, ax: float, ay: float, bx: float,
+                   by: float) -> float:
+    """Distance from point P to segment AB."""
+    dx, dy = bx - ax, by - ay
+    length2 = dx * dx + dy * dy
+    t = 0.0
+    if length2 > 0.0:
+        t = ((px - ax) * dx + (py - ay) * dy) / length2
+        t = min(1.0, max(0.0, t))
+    ex, ey = ax + t * dx - px, ay + t * dy - py
+    return math.sqrt(ex * ex + ey * ey)
+
+
+@numba.njit(cache=True, inline="always")
+def _orientation(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@numba.njit(cache=True)
+def _segment_to_edges(ax: float, ay: float, bx: float, by: float, edges: np.ndarray) -> float:
+    """Distance from segment AB to the polygon set bounded by ``edges`` (0 inside or across)."""
+    best = math.inf
+    crossings = 0
+    for e in range(edges.shape[0]):
+        cx, cy, dx, dy = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+        # Even-odd rule for A: a ray from A toward +x crosses this edge.
+        if (cy > ay) != (dy > ay):
+            x = cx + (ay - cy) * (dx - cx) / (dy - cy)
+            if x > ax:
+                crossings += 1
+        o1 = _orientation(ax, ay, bx, by, cx, cy)
+        o2 = _orientation(ax, ay, bx, by, dx, dy)
+        o3 = _orientation(cx, cy, dx, dy, ax, ay)
+        o4 = _orientation(cx, cy, dx, dy, bx, by)
+        if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
+                (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
+            return 0.0  # a proper crossing
+        d = min(_point_segment(ax, ay, cx, cy, dx, dy), _point_segment(bx, by, cx, cy, dx, dy),
+                _point_segment(cx, cy, ax, ay, bx, by), _point_segment(dx, dy, ax, ay, bx, by))
+        if d < best:
+            best = d
+    if crossings % 2 == 1:
+        return 0.0  # A, hence the link, is inside an obstacle
+    return best
+
+
+@numba.njit(cache=True)
+def _clearances(joints: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    count, points = joints.shape[0], joints.shape[1]
+    out = np.empty((count, points - 1))
+    for q in range(count):
+        for k in range(points - 1):
+            out[q, k] = _segment_to_edges(joints[q, k, 0], joints[q, k, 1],
+                                          joints[q, k + 1, 0], joints[q, k + 1, 1], edges)
+    return out
+
+
+def segment_clearances(joints: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Return the distance from each link to the obstacles, shape (N, n).
+
+    Parameters
+    ----------
+    joints : ndarray, shape (N, n + 1, 2)
+        The joints and tip of N arms (`cspace_assist.core.arm.joints_from_config`).
+    edges : ndarray, shape (E, 4)
+        `edges_of` the union of the obstacles (E > 0).
+
+    Returns
+    -------
+    ndarray, shape (N, n)
+        Scene units; zero where a link touches, crosses or lies inside an obstacle.
+    """
+    return _clearances(np.ascontiguousarray(joints, dtype=np.float64), edges)
+
+
+@numba.njit(cache=True)
+def _link_clearances_at(q: np.ndarray, lengths: np.ndarray, radius: float,
+                        edges: np.ndarray, out: np.ndarray) -> None:
+    """Write the clearance of each link of the arm at ``q`` into ``out`` (n,)."""
+    x = y = angle = 0.0
+    for k in range(len(q)):
+        angle += q[k]
+        nx, ny = x + lengths[k] * math.cos(angle), y + lengths[k] * math.sin(angle)
+        out[k] = _segment_to_edges(x, y, nx, ny, edges) - radius
+        x, y = nx, ny
+
+
+@numba.njit(cache=True)
+def _reach(clear: np.ndarray, bound: np.ndarray, margin: float) -> float:
+    """`cspace_assist.core.collision.motion_reach` of one configuration."""
+    best = math.inf
+    for k in range(len(clear)):
+        top = clear[k] - margin / 2
+        if bound[k] > 0.0:
+            r = top / bound[k]
+        elif top > 0.0:
+            r = math.inf
+        elif top < 0.0:
+            r = -math.inf
+        else:
+            r = math.nan
+        if r < best or math.isnan(r):
+            best = r
+    return best
+
+
+@numba.njit(cache=True)
+def _motions_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
+                  coefficients: np.ndarray, edges: np.ndarray, margin: float,
+                  first_spacing: float, max_refinements: int) -> np.ndarray:
+    count, dof = starts.shape
+    free = np.ones(count, dtype=np.bool_)
+    clear = np.empty(dof)
+    bound = np.empty(dof)
+    q = np.empty(dof)
+    for m in range(count):
+        a, b = starts[m], ends[m]
+        span = 0.0
+        for k in range(dof):
+            span = max(span, abs(b[k] - a[k]))
+        for k in range(dof):
+            bound[k] = 0.0
+            for i in range(dof):
+                bound[k] += abs(b[i] - a[i]) * coefficients[i, k]
+        pieces = max(1, int(math.ceil(span / first_spacing)))
+        # An explicit stack of intervals (s0, r0, s1, r1, depth): depth-first, bounded by
+        # the first samples and max_refinements halvings.
+        size = pieces + 2 * max_refinements + 4
+        s0s, r0s, s1s, r1s = np.empty(size), np.empty(size), np.empty(size), np.empty(size)
+        depths = np.empty(size, dtype=np.int64)
+        top = 0
+        previous_s, previous_r = 0.0, 0.0
+        ok = True
+        for j in range(pieces + 1):
+            s = j / pieces
+            for k in range(dof):
+                q[k] = a[k] + s * (b[k] - a[k])
+            _link_clearances_at(q, lengths, radius, edges, clear)
+            if clear.min() < margin:
+                ok = False
+                break
+            r = _reach(clear, bound, margin)
+            if j > 0:
+                s0s[top], r0s[top], s1s[top], r1s[top], depths[top] = (
+                    previous_s, previous_r, s, r, 0)
+                top += 1
+            previous_s, previous_r = s, r
+        while ok and top > 0:
+            top -= 1
+            s0, r0, s1, r1, depth = s0s[top], r0s[top], s1s[top], r1s[top], depths[top]
+            if r0 + r1 >= s1 - s0:
+                continue  # covered
+            if depth == max_refinements:
+                ok = False  # within about 2**-48 of the motion of an obstacle: refused
+                break
+            s = 0.5 * (s0 + s1)
+            for k in range(dof):
+                q[k] = a[k] + s * (b[k] - a[k])
+            _link_clearances_at(q, lengths, radius, edges, clear)
+            if clear.min() < margin:
+                ok = False
+                break
+            r = _reach(clear, bound, margin)
+            s0s[top], r0s[top], s1s[top], r1s[top], depths[top] = s, r, s1, r1, depth + 1
+            s0s[top + 1], r0s[top + 1], s1s[top + 1], r1s[top + 1], depths[top + 1] = (
+                s0, r0, s, r, depth + 1)
+            top += 2
+        free[m] = ok
+    return free
+
+
+def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
+                     coefficients: np.ndarray, edges: np.ndarray, margin: float,
+                     first_spacing: float, max_refinements: int) -> np.ndarray:
+    """Certify straight motions ``starts[k] -> ends[k]`` (K, n); return bool (K,).
+
+    The certificate of `cspace_assist.core.collision.segments_are_free`, compiled: the same
+    first samples (``first_spacing`` apart), the same halving of every interval that the two
+    ends' reaches leave uncovered, at most ``max_refinements`` times, and the same margin; so
+    the same samples are taken and the answers are the same (the tests compare them).
+    """
+    return _motions_free(np.ascontiguousarray(starts, dtype=np.float64),
+                         np.ascontiguousarray(ends, dtype=np.float64),
+                         np.asarray(lengths, dtype=np.float64), float(radius),
+                         np.ascontiguousarray(coefficients, dtype=np.float64), edges,
+                         float(margin), float(first_spacing), int(max_refinements))

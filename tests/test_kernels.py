@@ -1,0 +1,69 @@
+"""The compiled kernels against their oracles: shapely for clearances, numpy for the certificate."""
+
+import numpy as np
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cspace_assist import Arm, load_scene
+from cspace_assist.core import collision
+from cspace_assist.core.collision import (
+    are_free,
+    link_clearances,
+    segments_are_free,
+    shapely_link_clearances,
+)
+from cspace_assist.core.kernels import MAX_KERNEL_EDGES
+
+from common import make_scene, oracle_free, random_polygons, ring_with_hole
+
+
+def scenes():
+    rng = np.random.default_rng(7)
+    yield make_scene(random_polygons(rng, 12))
+    yield make_scene([ring_with_hole()])  # the arm inside a hole: parity of the rings
+    yield make_scene(random_polygons(rng, 6), arm=Arm(1.0, 0.8, 0.06))  # thick links
+    overlapping = [shapely.box(0.5, 0.5, 1.2, 1.2), shapely.box(0.9, 0.9, 1.6, 1.4)]
+    yield make_scene(overlapping)  # the union's rings, not the overlapping polygons'
+    yield load_scene("three-link-demo")
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_clearances_are_shapelys(seed):
+    rng = np.random.default_rng(seed)
+    for scene in scenes():
+        qs = rng.uniform(-7, 7, (300, scene.arm.dof))
+        compiled = link_clearances(scene, qs)
+        np.testing.assert_allclose(compiled, shapely_link_clearances(scene, qs), atol=1e-12)
+        free = are_free(scene, qs)
+        assert ((compiled.min(axis=1) > 0) == free).all()
+        if scene.arm.dof == 2 and scene.arm.link_radius == 0:
+            assert [oracle_free(scene, q) for q in qs[:50]] == list(free[:50])
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_compiled_certificate_answers_as_the_numpy_one(seed):
+    rng = np.random.default_rng(seed)
+    for scene in scenes():
+        a = rng.uniform(-4, 4, (150, scene.arm.dof))
+        d = rng.normal(0, 0.5, a.shape)
+        compiled = segments_are_free(scene, a, a + d)
+        numpy = collision._segments_are_free(scene, a, a + d, shapely_link_clearances)
+        assert (compiled == numpy).all()
+
+
+def test_a_thin_obstacle_between_samples_is_caught():
+    sliver = shapely.box(1.3, -0.001, 1.5, 0.001)  # crossed by link 2 at theta ~ 0
+    scene = make_scene([sliver], start=(0.3, 0.0), target=(-0.3, 0.0))
+    assert not segments_are_free(scene, [[0.3, 0.0]], [[-0.3, 0.0]])[0]
+    assert are_free(scene, [[0.3, 0.0], [-0.3, 0.0]]).all()
+
+
+def test_scenes_with_very_many_edges_use_shapely():
+    circle = shapely.Point(1.2, 0.3).buffer(0.2, quad_segs=2 * MAX_KERNEL_EDGES)
+    scene = make_scene([circle])
+    assert len(scene.obstacle_edges) > MAX_KERNEL_EDGES
+    qs = np.random.default_rng(0).uniform(-3, 3, (50, 2))
+    np.testing.assert_allclose(link_clearances(scene, qs), shapely_link_clearances(scene, qs))
