@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, dijkstra
+from scipy.sparse.csgraph import dijkstra
 
 from cspace_assist.core.collision import CONTACT_MARGIN, clearance, segments_are_free
 from cspace_assist.core.cspace_map import CSpaceMap, cell_centres, compute_cspace
@@ -43,6 +43,7 @@ from cspace_assist.core.torus import (
     wrap,
 )
 
+from .grid_search import breadth_first
 from .result import PlanResult, finish
 
 __all__ = ["certified_path_on_map", "corridor", "grow", "lower_bound", "optimal",
@@ -143,15 +144,15 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     source = _entry_cell(cmap, free, start, entry_radius)
     if source is None:
         return None
-    graph = _graph(free, metric)
+    sinks = [_entry_cell(cmap, free, goal, entry_radius) for goal in targets]
     if metric == "l1":
-        _, pred = breadth_first_order(graph, source, directed=False, return_predecessors=True)
+        pred = breadth_first(free, source, np.array([s for s in sinks if s is not None]))
     else:
-        _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+        _, pred = dijkstra(_graph(free, metric), directed=False, indices=source,
+                           return_predecessors=True)
     centres = cell_centres(cmap.resolution)
     paths = []
-    for goal in targets:
-        sink = _entry_cell(cmap, free, goal, entry_radius)
+    for goal, sink in zip(targets, sinks, strict=True):
         if sink is None or (sink != source and pred[sink] < 0):
             continue
         nodes = [sink]
