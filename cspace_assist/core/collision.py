@@ -19,7 +19,12 @@ import shapely
 from .arm import Arm, joints_from_config
 from .checks import check_config, check_configs
 from .errors import InputError
-from .kernels import MAX_KERNEL_EDGES, motions_are_free, segment_clearances
+from .kernels import (
+    MAX_KERNEL_EDGES,
+    configuration_clearances,
+    motions_are_free,
+    segment_clearances,
+)
 from .scene import Scene
 
 __all__ = [
@@ -118,13 +123,14 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
     """
     single = np.ndim(qs) == 1
     dof = scene.arm.dof
-    joints = joints_from_config(scene.arm, check_configs(qs, dof))
+    qs = check_configs(qs, dof)
     if not scene.obstacles:
-        out = np.full((len(joints), dof), np.inf)
+        out = np.full((len(qs), dof), np.inf)
     elif _compiled(scene):
-        out = segment_clearances(joints, scene.obstacle_edges) - scene.arm.link_radius
+        out = configuration_clearances(qs, scene.arm.lengths, scene.arm.link_radius,
+                                       scene.obstacle_edges)
     else:
-        out = _shapely_clearances(scene, joints)
+        out = _shapely_clearances(scene, joints_from_config(scene.arm, qs))
     return out[0] if single else out
 
 

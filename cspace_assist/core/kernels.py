@@ -23,7 +23,8 @@ import numba
 import numpy as np
 import shapely
 
-__all__ = ["MAX_KERNEL_EDGES", "edges_of", "motions_are_free", "segment_clearances"]
+__all__ = ["MAX_KERNEL_EDGES", "configuration_clearances", "edges_of", "motions_are_free",
+           "segment_clearances"]
 
 #: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
 MAX_KERNEL_EDGES = 4096
@@ -210,6 +211,27 @@ def _motions_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, rad
             top += 2
         free[m] = ok
     return free
+
+
+@numba.njit(cache=True)
+def _configuration_clearances(qs: np.ndarray, lengths: np.ndarray, radius: float,
+                              edges: np.ndarray) -> np.ndarray:
+    out = np.empty(qs.shape)
+    for m in range(qs.shape[0]):
+        _link_clearances_at(qs[m], lengths, radius, edges, out[m])
+    return out
+
+
+def configuration_clearances(qs: np.ndarray, lengths: np.ndarray, radius: float,
+                             edges: np.ndarray) -> np.ndarray:
+    """Return each link's clearance at configurations ``qs`` (K, n), less ``radius``: (K, n).
+
+    As `segment_clearances` of the arm's joints, with the forward kinematics compiled too
+    (for the many small batches of a sensor-based planner).
+    """
+    return _configuration_clearances(np.ascontiguousarray(qs, dtype=np.float64),
+                                     np.asarray(lengths, dtype=np.float64), float(radius),
+                                     edges)
 
 
 def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
