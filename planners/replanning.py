@@ -38,6 +38,8 @@ __all__ = ["MOTION_STEP", "replan", "way_on_known"]
 
 #: The longest motion between two sensing updates, radians (each joint).
 MOTION_STEP = 0.1
+#: The way ahead is tested against what was sensed at configurations this far apart, radians.
+AHEAD_STEP = 0.02
 
 
 def way_on_known(known: KnownMap, q: np.ndarray, targets: np.ndarray,
@@ -135,13 +137,17 @@ def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
             walked: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None, int]:
     """Move along ``way`` (K, n) from ``way[0]``, sensing after every motion.
 
-    Stops when what became known blocks a later point of the way, or before a motion that
+    Stops when the arm at a later point of the way would touch what was sensed (tested
+    every `AHEAD_STEP`; the motions themselves are certified), or before a motion that
     would collide: the arm feels the contact (`KnownMap.touch`) and stays where it is, clear of
     the obstacle. Appends the configurations reached to ``walked``; returns the last, the
     point just past the contact (half a cell on) when it stopped before one, else None, and
     the motions checked.
     """
-    updates = known.updates
+    # The way sampled every AHEAD_STEP, and where each of its points lies in the samples.
+    counts = np.maximum(1, np.ceil(np.abs(np.diff(way, axis=0)).max(axis=1) / AHEAD_STEP))
+    ahead, at = subdivide(way, AHEAD_STEP), np.concatenate([[0], np.cumsum(counts)]).astype(int)
+    seen = len(known.pieces)
     q = way[0]
     for k in range(1, len(way)):
         if not segment_is_free(scene, q, way[k]):
@@ -153,8 +159,8 @@ def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
         q = way[k]
         walked.append(q)
         known.visit(q)
-        if known.updates != updates:
-            updates = known.updates
-            if k + 1 < len(way) and known.blocks_any(way[k + 1:]):
-                return q, None, k  # the way ahead is known blocked now
+        if len(known.pieces) > seen:  # something new: does it block the rest of the way?
+            if known.collides(ahead[at[k] + 1:], since=seen):
+                return q, None, k
+            seen = len(known.pieces)
     return q, None, len(way) - 1

@@ -30,6 +30,7 @@ from .arm import joints_from_config
 from .checks import check_config, check_configs
 from .collision import CONTACT_MARGIN, link_clearances, motion_coefficients
 from .cspace_map import check_resolution, default_resolution, occupied_by
+from .kernels import MAX_KERNEL_EDGES, configuration_clearances, edges_of
 from .scene import Information, Scene
 from .torus import wrap
 
@@ -156,13 +157,53 @@ class KnownMap:
         self.information = scene.information if information is None else information
         self.resolution = check_resolution(
             default_resolution(dof) if resolution is None else resolution, dof)
-        self.state = np.full((self.resolution,) * dof, -1, dtype=np.int8)
+        self._state = np.full((self.resolution,) * dof, -1, dtype=np.int8)
+        self._pending: list[shapely.Geometry] = []  # sensed pieces not yet in the map
         self.sensed: shapely.Geometry = shapely.Polygon()
+        #: The sensed pieces in the order they were sensed; `sensed` is their union.
+        self.pieces: list[shapely.Geometry] = []
         self._coefficients = motion_coefficients(scene.arm)
         self._occupied = occupied  # the scene's map, if already computed (complete information)
         self._all_known = False
         #: Counts the updates that changed `state` or `sensed` (a display redraws on a change).
         self.updates = 0
+        self._edges: tuple[int, np.ndarray] | None = None  # (pieces, edges of sensed)
+
+    @property
+    def state(self) -> np.ndarray:
+        """Return the map: -1 unknown, 0 known free, 1 known blocked, shape (N,) * n int8.
+
+        The exact map of the obstacle parts sensed since the last reading is computed now, in
+        one pass (a planner that senses at every motion reads it once per plan).
+        """
+        if self._pending:
+            pieces, self._pending = tuple(self._pending), []
+            self._state[occupied_by(self.scene, pieces, self.resolution)] = 1
+        return self._state
+
+    def collides(self, qs: np.ndarray, since: int = 0) -> bool:
+        """Return whether the arm at any of ``qs`` (K, n) touches what was sensed.
+
+        Only the pieces sensed from ``pieces[since]`` on are tested (all by default). Exact, in
+        W-space (the sensed parts are parts of obstacles, so such a configuration collides);
+        compiled over the pieces' edges, shapely beyond `MAX_KERNEL_EDGES`.
+        """
+        qs = check_configs(qs, self.scene.arm.dof)
+        if len(self.pieces) <= since or not len(qs):
+            return False
+        if since == 0:
+            if self._edges is None or self._edges[0] != len(self.pieces):
+                self._edges = (len(self.pieces), edges_of(self.sensed))
+            geometry, edges = self.sensed, self._edges[1]
+        else:
+            geometry = shapely.union_all(self.pieces[since:])
+            edges = edges_of(geometry)
+        arm = self.scene.arm
+        if len(edges) <= MAX_KERNEL_EDGES:
+            clear = configuration_clearances(qs, arm.lengths, arm.link_radius, edges)
+            return bool((clear <= 0).any())
+        lines = shapely.linestrings(joints_from_config(arm, qs))
+        return bool(shapely.dwithin(lines, geometry, arm.link_radius).any())
 
     def cells_of(self, qs: np.ndarray) -> np.ndarray:
         """Return the cells, shape (K, n) int, of configurations ``qs`` (K, n), radians."""
@@ -201,7 +242,7 @@ class KnownMap:
             if not self._all_known:
                 occupied = (occupied_by(self.scene, self.scene.obstacles, self.resolution)
                             if self._occupied is None else self._occupied)
-                self.state[...] = occupied.astype(np.int8)
+                self._state[...] = occupied.astype(np.int8)
                 self.sensed = self.scene.obstacle_union
                 self._all_known = True
                 self.updates += 1
@@ -230,7 +271,8 @@ class KnownMap:
         if not pieces:
             return
         self.sensed = shapely.union_all([self.sensed, *pieces])
-        self.state[occupied_by(self.scene, pieces, self.resolution)] = 1
+        self._pending.extend(pieces)  # mapped when `state` is read
+        self.pieces.extend(pieces)
         self.updates += 1
 
     def _free_ball(self, q: np.ndarray, clear: np.ndarray) -> None:
@@ -254,7 +296,7 @@ class KnownMap:
                 for i, width in enumerate(half)]
         # Bounded: at most (N + 2) cells a side, 512^2 or 64^3 by default; only the cells
         # not known yet are tested (a drag's balls overlap).
-        window = self.state
+        window = self._state  # the known-free cells never conflict with pending pieces
         for axis, cells in enumerate(axes):  # wrapped; take is much faster than np.ix_ here
             window = window.take(cells, axis=axis, mode="wrap")
         unknown = window < 0
@@ -265,7 +307,7 @@ class KnownMap:
         offsets = (grid + 0.5) * h - here  # the displacement to each centre (unwrapped cells)
         inside = (np.abs(offsets) @ coeff < clear).all(axis=1)
         if inside.any():
-            self.state[tuple((grid[inside] % n).T)] = 0
+            self._state[tuple((grid[inside] % n).T)] = 0
             self.updates += 1
 
 

@@ -83,11 +83,11 @@ def subdivide(path: np.ndarray, step: float) -> np.ndarray:
     whose segments' largest changes sum to L.
     """
     qs = check_configs(path)
-    pieces = [qs[:1]]
-    for a, b in zip(qs[:-1], qs[1:], strict=True):
-        k = max(1, int(np.ceil(np.abs(b - a).max() / step)))
-        pieces.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
-    return np.concatenate(pieces)
+    d = np.diff(qs, axis=0)
+    k = np.maximum(1, np.ceil(np.abs(d).max(axis=1, initial=0.0) / step)).astype(int)
+    segment = np.repeat(np.arange(len(d)), k)
+    fraction = (np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k) + 1) / np.repeat(k, k)
+    return np.concatenate([qs[:1], qs[segment] + fraction[:, None] * d[segment]])
 
 
 def straight_displacements(a: np.ndarray, b: np.ndarray) -> np.ndarray:

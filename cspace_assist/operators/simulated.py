@@ -156,7 +156,7 @@ def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
     """Return whether what the arm sensed blocks the way after ``at`` rad of it."""
     ahead = [np.array([np.interp(at, arc, way[:, k]) for k in range(way.shape[1])])]
     ahead += list(way[arc > at])
-    return len(ahead) > 1 and session.known.blocks_any(sensing_samples(np.array(ahead)))
+    return len(ahead) > 1 and session.known.collides(sensing_samples(np.array(ahead)))
 
 
 def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
