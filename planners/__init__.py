@@ -17,6 +17,7 @@ No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Literal
 
 import numpy as np
@@ -28,6 +29,7 @@ from cspace_assist.core.torus import path_length, short_difference, unwrap_path
 
 from .bug import bug1, bug2
 from .grid_optimum import optimal
+from .grid_search import warm_up
 from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
 from .registry import FAMILIES, PLANNERS, Option, Planner, register, unregister
 from .replanning import replan
@@ -198,4 +200,11 @@ def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
         raise InputError(f"unknown planner {name!r}; the planners are: {', '.join(PLANNERS)}")
     if not record.takes(scene.arm.dof):
         raise InputError(f"{name} plans for {record.arms()} arms only")
-    return record.run(scene, **record.check_options(options))
+    checked = record.check_options(options)
+    _warm_up()  # compiled before any time limit runs (and before OMPL forks its child)
+    return record.run(scene, **checked)
+
+
+@functools.cache
+def _warm_up() -> None:
+    warm_up()

@@ -26,7 +26,6 @@ import time
 from typing import Literal
 
 import numpy as np
-from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -69,13 +68,16 @@ def _steps(dims: int, metric: Metric) -> list[tuple[tuple[int, ...], float]]:
 
 
 def grow(occupied: np.ndarray, cells: int) -> np.ndarray:
-    """Return the map with every obstacle grown by ``cells`` cells (all neighbours), wrapped."""
-    if cells == 0:
-        return occupied
-    padded = np.pad(occupied, cells, mode="wrap")
-    structure = np.ones((3,) * occupied.ndim, bool)
-    grown = ndimage.binary_dilation(padded, structure=structure, iterations=cells)
-    return grown[(slice(cells, -cells),) * occupied.ndim]
+    """Return the map with every obstacle grown by ``cells`` cells (all neighbours), wrapped.
+
+    Each growth by one cell is separable: along each axis in turn, a cell is taken when it or
+    a neighbour along that axis is (the 3^n box, as a binary dilation with a full structure).
+    """
+    out = occupied
+    for _ in range(cells):
+        for axis in range(occupied.ndim):
+            out = out | np.roll(out, 1, axis=axis) | np.roll(out, -1, axis=axis)
+    return out
 
 
 def _graph(free: np.ndarray, metric: Metric) -> csr_matrix:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["breadth_first"]
+__all__ = ["breadth_first", "warm_up"]
 
 
 @numba.njit(cache=True)
@@ -70,3 +70,14 @@ def breadth_first(free: np.ndarray, source: int, sinks: np.ndarray) -> np.ndarra
     flat = np.ascontiguousarray(free, dtype=np.bool_).ravel()
     return _breadth_first(flat, np.array(free.shape, dtype=np.int64), int(source),
                           np.asarray(sinks, dtype=np.int64))
+
+
+def warm_up() -> None:
+    """Compile the search and the core's kernels, or load them from the cache, now.
+
+    See `cspace_assist.core.kernels.warm_up`; `planners.plan` calls it once per process.
+    """
+    from cspace_assist.core import kernels
+
+    kernels.warm_up()
+    breadth_first(np.ones((2, 2), dtype=bool), 0, np.array([3]))

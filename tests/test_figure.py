@@ -339,7 +339,11 @@ def test_reaching_the_target_by_a_sketch_saves_the_recording(tmp_path):
 
     way = plan(session.scene, "optimal", resolution=128).path
     key(ui, "s")
-    for q in wrap(way[:: max(1, len(way) // 8)][1:].tolist() + [way[-1].tolist()]):
+    # Clicks just inside the pane: the target (0, 0) is its corner, where a click may land
+    # outside it; 0.01 rad off is within the reach tolerance.
+    clicks = np.clip(wrap(way[:: max(1, len(way) // 8)][1:].tolist() + [way[-1].tolist()]),
+                     0.01, 2 * np.pi - 0.01)
+    for q in clicks:
         mouse(ui, "button_press_event", ui.ax_c, q)
         mouse(ui, "button_release_event", ui.ax_c, q)
     key(ui, "enter")  # check the way

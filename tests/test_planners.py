@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
 import shapely
+from scipy import ndimage
+from scipy.sparse.csgraph import shortest_path
 from shapely import affinity
 from shapely.geometry import box
 
@@ -11,6 +13,8 @@ from cspace_assist.core.scene import Pose
 from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance, wrap
 from planners import PLANNERS, plan
 from planners.bug import PointSensor, bug1_path
+from planners.grid_optimum import _graph, grow
+from planners.grid_search import breadth_first
 from planners.result import finish
 
 from common import arm_body, make_scene
@@ -247,3 +251,27 @@ def test_planners_aim_at_either_elbow_of_a_target_given_as_xy(name):
     assert is_reached(task, result.path[-1])
     up = target_configs(task)[1]
     assert np.allclose(short_difference(result.path[-1], up), 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("shape", [(64, 64), (12, 12, 12)])
+def test_grow_is_a_binary_dilation_round_the_torus(shape):
+    occupied = np.random.default_rng(0).random(shape) < 0.02
+    for cells in (1, 2):
+        padded = np.pad(occupied, cells, mode="wrap")
+        dilated = ndimage.binary_dilation(padded, structure=np.ones((3,) * len(shape), bool),
+                                          iterations=cells)
+        assert (grow(occupied, cells) == dilated[(slice(cells, -cells),) * len(shape)]).all()
+
+
+def test_the_compiled_search_finds_shortest_ways_on_the_torus():
+    free = np.random.default_rng(1).random((24, 24)) > 0.3
+    source = int(np.flatnonzero(free.ravel())[0])
+    pred = breadth_first(free, source, np.flatnonzero(free.ravel()))
+    hops = shortest_path(_graph(free, "l1"), directed=False, unweighted=True, indices=source)
+    for cell in np.flatnonzero(free.ravel()):
+        length, node = 0, cell
+        while pred[node] != node and pred[node] >= 0:
+            node, length = pred[node], length + 1
+        assert (pred[cell] < 0) == np.isinf(hops[cell])
+        if pred[cell] >= 0:
+            assert node == source and length == hops[cell]

@@ -467,6 +467,9 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
     (by its key) and method (`method_label`): a `Drawn`. Worker processes end with this
     process, however it ends.
     """
+    from planners.grid_search import warm_up
+
+    warm_up()  # compiled once here, inherited by every worker
     results: dict[str, tuple[list, dict]] = {}
     if workers <= 1:
         for task in tasks:

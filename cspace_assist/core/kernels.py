@@ -23,8 +23,8 @@ import numba
 import numpy as np
 import shapely
 
-__all__ = ["MAX_KERNEL_EDGES", "configuration_clearances", "edges_of", "motions_are_free",
-           "segment_clearances"]
+__all__ = ["MAX_KERNEL_EDGES", "configuration_clearances", "edges_of", "mark_free_ball",
+           "motions_are_free", "segment_clearances", "warm_up"]
 
 #: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
 MAX_KERNEL_EDGES = 4096
@@ -249,3 +249,69 @@ def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, 
                          np.asarray(lengths, dtype=np.float64), float(radius),
                          np.ascontiguousarray(coefficients, dtype=np.float64), edges,
                          float(margin), float(first_spacing), int(max_refinements))
+
+
+@numba.njit(cache=True)
+def _free_ball(state: np.ndarray, resolution: int, first: np.ndarray, counts: np.ndarray,
+               here: np.ndarray, coefficients: np.ndarray, clear: np.ndarray) -> int:
+    dims = len(first)
+    h = 2.0 * math.pi / resolution
+    index = np.zeros(dims, dtype=np.int64)  # an odometer over the window's cells
+    total = 1
+    for k in range(dims):
+        total *= counts[k]
+    marked = 0
+    for _ in range(total):
+        flat = 0
+        for k in range(dims):
+            flat = flat * resolution + (first[k] + index[k]) % resolution
+        if state[flat] < 0:
+            inside = True
+            for link in range(dims):
+                bound = 0.0
+                for joint in range(link + 1):
+                    offset = (first[joint] + index[joint] + 0.5) * h - here[joint]
+                    bound += abs(offset) * coefficients[joint, link]
+                if not bound < clear[link]:
+                    inside = False
+                    break
+            if inside:
+                state[flat] = 0
+                marked += 1
+        for k in range(dims - 1, -1, -1):
+            index[k] += 1
+            if index[k] < counts[k]:
+                break
+            index[k] = 0
+    return marked
+
+
+def mark_free_ball(state: np.ndarray, first: np.ndarray, counts: np.ndarray, here: np.ndarray,
+                   coefficients: np.ndarray, clear: np.ndarray) -> int:
+    """Mark known free (0) the unknown cells of a window whose centres a free ball holds.
+
+    The cells ``first[i] + j``, ``0 <= j < counts[i]`` along each axis (wrapped round the
+    torus) of ``state`` (N,) * n int8, changed in place; a centre at displacement ``d`` from
+    ``here`` (wrapped radians) is inside when ``|d| @ coefficients < clear`` for every link.
+    Returns how many cells were marked.
+    """
+    return _free_ball(state.reshape(-1), state.shape[0], np.asarray(first, dtype=np.int64),
+                      np.asarray(counts, dtype=np.int64), np.asarray(here, dtype=np.float64),
+                      np.ascontiguousarray(coefficients, dtype=np.float64),
+                      np.asarray(clear, dtype=np.float64))
+
+
+def warm_up() -> None:
+    """Compile the kernels, or load them from numba's cache, now rather than at first use.
+
+    Call it before timing anything and before forking workers: a child process then inherits
+    the compiled code instead of compiling it within its own time limit.
+    """
+    edges = np.array([[1.0, -1.0, 1.0, 1.0]])
+    lengths, coefficients = np.ones(2), np.array([[2.0, 1.0], [0.0, 1.0]])
+    segment_clearances(np.zeros((1, 3, 2)), edges)
+    configuration_clearances(np.zeros((1, 2)), lengths, 0.0, edges)
+    motions_are_free(np.zeros((1, 2)), np.full((1, 2), 0.1), lengths, 0.0, coefficients, edges,
+                     1e-5, 0.1, 48)
+    mark_free_ball(np.full((4, 4), -1, dtype=np.int8), np.zeros(2, dtype=int),
+                   np.ones(2, dtype=int), np.zeros(2), coefficients, np.zeros(2))

@@ -30,7 +30,7 @@ from .arm import joints_from_config
 from .checks import check_config, check_configs
 from .collision import CONTACT_MARGIN, link_clearances, motion_coefficients
 from .cspace_map import check_resolution, default_resolution, occupied_by
-from .kernels import MAX_KERNEL_EDGES, configuration_clearances, edges_of
+from .kernels import MAX_KERNEL_EDGES, configuration_clearances, edges_of, mark_free_ball
 from .scene import Information, Scene
 from .torus import wrap
 
@@ -283,7 +283,7 @@ class KnownMap:
         if clear.min() <= 0:
             return
         coeff = self._coefficients
-        n, h = self.resolution, 2 * np.pi / self.resolution
+        h = 2 * np.pi / self.resolution
         # Along axis i no joint change larger than min over k >= i of c_k / C[i, k] can stay
         # clear, which bounds the window of cells to test.
         with np.errstate(divide="ignore"):
@@ -291,23 +291,12 @@ class KnownMap:
                                              np.inf)) for i in range(len(q))])
         half = np.minimum(half, np.pi)  # at most the whole circle
         here = wrap(q)
-        axes = [np.arange(int(np.floor((here[i] - width) / h - 0.5)),
-                          int(np.ceil((here[i] + width) / h - 0.5)) + 1)
-                for i, width in enumerate(half)]
-        # Bounded: at most (N + 2) cells a side, 512^2 or 64^3 by default; only the cells
-        # not known yet are tested (a drag's balls overlap).
-        window = self._state  # the known-free cells never conflict with pending pieces
-        for axis, cells in enumerate(axes):  # wrapped; take is much faster than np.ix_ here
-            window = window.take(cells, axis=axis, mode="wrap")
-        unknown = window < 0
-        if not unknown.any():
-            return
-        grid = np.stack([axis[k] for axis, k in zip(axes, np.nonzero(unknown), strict=True)],
-                        axis=1)
-        offsets = (grid + 0.5) * h - here  # the displacement to each centre (unwrapped cells)
-        inside = (np.abs(offsets) @ coeff < clear).all(axis=1)
-        if inside.any():
-            self._state[tuple((grid[inside] % n).T)] = 0
+        first = np.floor((here - half) / h - 0.5).astype(int)
+        counts = np.ceil((here + half) / h - 0.5).astype(int) - first + 1
+        # Bounded: at most N + 2 cells a side, 512^2 or 64^3 by default; only the cells not
+        # known yet are tested (a drag's balls overlap). The known-free cells never conflict
+        # with pending pieces.
+        if mark_free_ball(self._state, first, counts, here, coeff, clear):
             self.updates += 1
 
 

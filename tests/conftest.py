@@ -1,0 +1,7 @@
+"""Compile the kernels (or load them from numba's cache) before any test times anything."""
+
+from planners.grid_search import warm_up
+
+
+def pytest_sessionstart(session):
+    warm_up()
