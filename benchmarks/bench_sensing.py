@@ -6,7 +6,7 @@
    percentile of the sensing update against the update itself (the certified move), measured
    in the same run. Target: at most 5 ms median per sensing update.
 2. Bug2 and replan at 512 on paper-fig3, narrow-passage and cluttered under tactile and
-   proximity (R = 0.1) sensing: median planning time of 3 runs, with Bug1 (the sensor-based
+   proximity (R = 0.1) sensing: median planning time of 7 runs, with Bug1 (the sensor-based
    planner of the paper) timed in the same run as the baseline. Target: at most 100 ms each.
 
 The drag step of the figure under proximity sensing is measured by ``bench_figure.py``.
@@ -32,6 +32,8 @@ RESOLUTION = 512
 PROXIMITY = Information("proximity", 0.1)
 SCENES = ("paper-fig3", "narrow-passage", "cluttered")
 MODELS = (Information("tactile"), PROXIMITY)
+#: Runs of each planner per scene and model (the machine's noise is about 30% run to run).
+RUNS = 7
 
 
 def sensing_updates() -> dict[str, float]:
@@ -55,7 +57,7 @@ def sensing_updates() -> dict[str, float]:
 
 
 def planner_times() -> list[dict[str, object]]:
-    """Time bug1, bug2 and replan, 3 runs each, per scene and information model."""
+    """Time bug1, bug2 and replan, `RUNS` runs each, per scene and information model."""
     rows = []
     for name in SCENES:
         for model in MODELS:
@@ -63,7 +65,7 @@ def planner_times() -> list[dict[str, object]]:
             row: dict[str, object] = {"scene": name, "information": model.label}
             for planner in ("bug1", "bug2", "replan"):
                 runs = [plan(scene, planner, resolution=RESOLUTION, time_limit=10.0)
-                        for _ in range(3)]
+                        for _ in range(RUNS)]
                 row[planner] = {
                     "median_ms": float(np.median([1000 * r.planning_time for r in runs])),
                     "status": runs[0].status, "valid": runs[0].valid,

@@ -45,7 +45,7 @@ import numpy as np
 
 from cspace_assist.core.collision import (
     CONTACT_MARGIN,
-    link_clearances,
+    clearance_reader,
     motion_coefficients,
     motion_reach,
     segments_are_free,
@@ -127,6 +127,7 @@ class SceneSensor:
         #: question, kept when `SENSING_STEP` or more from the last kept (bounded by the walk).
         self.contacts: list[tuple[float, float]] = []
         self._clearance: dict[tuple[float, float], np.ndarray] = {}
+        self._clearances_of = clearance_reader(scene)
         # motion_bounds of a two-link move (d1, d2): (c11 |d1|, c12 |d1| + c22 |d2|)
         (self._c11, self._c12), (_, self._c22) = motion_coefficients(scene.arm).tolist()
 
@@ -135,7 +136,7 @@ class SceneSensor:
         missing = [k for k in dict.fromkeys(keys) if k not in self._clearance]
         if missing:
             self.queries += len(missing)
-            found = link_clearances(self.scene, np.array(missing)).tolist()
+            found = self._clearances_of(np.array(missing)).tolist()
             self._clearance.update(zip(missing, found, strict=True))
 
     def _clearances(self, qs: np.ndarray) -> np.ndarray:

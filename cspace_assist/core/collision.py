@@ -31,6 +31,7 @@ __all__ = [
     "CONTACT_MARGIN",
     "are_free",
     "clearance",
+    "clearance_reader",
     "is_free",
     "link_clearances",
     "motion_bounds",
@@ -132,6 +133,22 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
     else:
         out = _shapely_clearances(scene, joints_from_config(scene.arm, qs))
     return out[0] if single else out
+
+
+def clearance_reader(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
+    """Return `link_clearances` of the scene as a function of (K, n) float arrays, unchecked.
+
+    For hot loops that pass well-formed configurations (a sensor's thousands of small
+    batches): the checks and dispatch of `link_clearances` are done once, here.
+    """
+    dof = scene.arm.dof
+    if not scene.obstacles:
+        return lambda qs: np.full((len(qs), dof), np.inf)
+    if _compiled(scene):
+        edges, arm = scene.obstacle_edges, scene.arm
+        lengths, radius = np.asarray(arm.lengths, dtype=float), float(arm.link_radius)
+        return lambda qs: configuration_clearances(qs, lengths, radius, edges)
+    return lambda qs: _shapely_clearances(scene, joints_from_config(scene.arm, qs))
 
 
 def shapely_link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
