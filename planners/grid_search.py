@@ -67,9 +67,9 @@ def breadth_first(free: np.ndarray, source: int, sinks: np.ndarray) -> np.ndarra
         ``pred[c]`` is the cell before ``c`` on a shortest way from ``source`` (``source``
         for itself), -1 for a cell the search did not reach.
     """
-    flat = np.ascontiguousarray(free, dtype=np.bool_).ravel()
+    flat = np.require(free, dtype=np.bool_, requirements=["C", "W"]).ravel()
     return _breadth_first(flat, np.array(free.shape, dtype=np.int64), int(source),
-                          np.asarray(sinks, dtype=np.int64))
+                          np.require(sinks, dtype=np.int64, requirements=["C", "W"]))
 
 
 def warm_up() -> None:

@@ -1,12 +1,13 @@
 """The compiled kernels against their oracles: shapely for clearances, numpy for the certificate."""
 
+import numba
 import numpy as np
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cspace_assist import Arm, load_scene
-from cspace_assist.core import collision
+from cspace_assist.core import collision, kernels
 from cspace_assist.core.collision import (
     are_free,
     link_clearances,
@@ -14,6 +15,9 @@ from cspace_assist.core.collision import (
     shapely_link_clearances,
 )
 from cspace_assist.core.kernels import MAX_KERNEL_EDGES
+from cspace_assist.core.scene import Information
+from cspace_assist.operators.session import OperatorSession
+from planners import grid_search, plan
 
 from common import make_scene, oracle_free, random_polygons, ring_with_hole
 
@@ -67,3 +71,21 @@ def test_scenes_with_very_many_edges_use_shapely():
     assert len(scene.obstacle_edges) > MAX_KERNEL_EDGES
     qs = np.random.default_rng(0).uniform(-3, 3, (50, 2))
     np.testing.assert_allclose(link_clearances(scene, qs), shapely_link_clearances(scene, qs))
+
+
+def test_each_kernel_is_compiled_once_whatever_arrays_it_is_given():
+    """A second specialisation would compile at first use, inside some planner's time limit."""
+    scene = load_scene("paper-fig3")
+    frozen = np.array([[0.1, 0.2], [0.3, 0.4]])
+    frozen.flags.writeable = False
+    are_free(scene, frozen)
+    segments_are_free(scene, frozen, frozen[::-1])
+    link_clearances(scene, frozen[:, ::-1])  # strided
+    plan(scene.replace(information=Information("proximity", 0.1)), "replan", resolution=64)
+    session = OperatorSession(scene.replace(information=Information("tactile")), step=0.05)
+    session.request_config([3.0, 0.3])
+    assert session.known.known_fraction > 0
+    for module in (kernels, grid_search):
+        for name, value in vars(module).items():
+            if isinstance(value, numba.core.registry.CPUDispatcher):
+                assert len(value.signatures) <= 1, (name, value.signatures)

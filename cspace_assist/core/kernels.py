@@ -30,6 +30,15 @@ __all__ = ["MAX_KERNEL_EDGES", "configuration_clearances", "edges_of", "mark_fre
 MAX_KERNEL_EDGES = 4096
 
 
+def _f64(values: object) -> np.ndarray:
+    """Return ``values`` as a C-ordered, writable float64 array (copied only if need be).
+
+    One array type for every call, so that numba compiles each kernel once: a read-only or
+    strided argument would make it compile another specialisation at first use.
+    """
+    return np.require(values, dtype=np.float64, requirements=["C", "W"])
+
+
 def edges_of(union: shapely.Geometry) -> np.ndarray:
     """Return the edges of every ring of a polygonal geometry, shape (E, 4): x0, y0, x1, y1."""
     rings = shapely.get_rings(shapely.get_parts(union))
@@ -38,7 +47,7 @@ def edges_of(union: shapely.Geometry) -> np.ndarray:
         xy = shapely.get_coordinates(ring)
         if len(xy) >= 2:
             pieces.append(np.concatenate([xy[:-1], xy[1:]], axis=1))
-    return np.ascontiguousarray(np.concatenate(pieces) if pieces else np.empty((0, 4)))
+    return _f64(np.concatenate(pieces) if pieces else np.empty((0, 4)))
 
 
 @numba.njit(cache=True, inline="always")
@@ -114,7 +123,7 @@ def segment_clearances(joints: np.ndarray, edges: np.ndarray) -> np.ndarray:
     ndarray, shape (N, n)
         Scene units; zero where a link touches, crosses or lies inside an obstacle.
     """
-    return _clearances(np.ascontiguousarray(joints, dtype=np.float64), edges)
+    return _clearances(_f64(joints), _f64(edges))
 
 
 @numba.njit(cache=True)
@@ -229,9 +238,7 @@ def configuration_clearances(qs: np.ndarray, lengths: np.ndarray, radius: float,
     As `segment_clearances` of the arm's joints, with the forward kinematics compiled too
     (for the many small batches of a sensor-based planner).
     """
-    return _configuration_clearances(np.ascontiguousarray(qs, dtype=np.float64),
-                                     np.asarray(lengths, dtype=np.float64), float(radius),
-                                     edges)
+    return _configuration_clearances(_f64(qs), _f64(lengths), float(radius), _f64(edges))
 
 
 def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
@@ -244,11 +251,9 @@ def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, 
     ends' reaches leave uncovered, at most ``max_refinements`` times, and the same margin; so
     the same samples are taken and the answers are the same (the tests compare them).
     """
-    return _motions_free(np.ascontiguousarray(starts, dtype=np.float64),
-                         np.ascontiguousarray(ends, dtype=np.float64),
-                         np.asarray(lengths, dtype=np.float64), float(radius),
-                         np.ascontiguousarray(coefficients, dtype=np.float64), edges,
-                         float(margin), float(first_spacing), int(max_refinements))
+    return _motions_free(_f64(starts), _f64(ends), _f64(lengths), float(radius),
+                         _f64(coefficients), _f64(edges), float(margin), float(first_spacing),
+                         int(max_refinements))
 
 
 @numba.njit(cache=True)
@@ -295,10 +300,10 @@ def mark_free_ball(state: np.ndarray, first: np.ndarray, counts: np.ndarray, her
     ``here`` (wrapped radians) is inside when ``|d| @ coefficients < clear`` for every link.
     Returns how many cells were marked.
     """
-    return _free_ball(state.reshape(-1), state.shape[0], np.asarray(first, dtype=np.int64),
-                      np.asarray(counts, dtype=np.int64), np.asarray(here, dtype=np.float64),
-                      np.ascontiguousarray(coefficients, dtype=np.float64),
-                      np.asarray(clear, dtype=np.float64))
+    return _free_ball(state.reshape(-1), state.shape[0],
+                      np.require(first, dtype=np.int64, requirements=["C", "W"]),
+                      np.require(counts, dtype=np.int64, requirements=["C", "W"]), _f64(here),
+                      _f64(coefficients), _f64(clear))
 
 
 def warm_up() -> None:
