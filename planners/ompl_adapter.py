@@ -6,7 +6,9 @@ and returns plain arrays; no OMPL type leaves this module.
 
 Reproducibility: OMPL seeds its random generators once per process, from a global seed that
 can only be set before the first sampler exists. Each run therefore happens in a forked child
-process that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans; the same seed
+process that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans. The parent
+imports OMPL once, creating no sampler, so that a child does not import it again (that was
+most of a run's cost); the same seed
 gives the same path in any process and in any order. Planners that use the whole time limit
 (``rrtstar``, ``prmstar``) or grow their roadmap in a second thread (``prm``) still depend on
 timing: the same seed gives the same run only when they end for the same reason at the same
@@ -30,6 +32,7 @@ report never reaches the terminal.
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 import time
@@ -173,6 +176,15 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks)
 
 
+@functools.cache
+def _load_ompl() -> None:
+    """Import OMPL's modules and silence its log, in this process, creating no sampler."""
+    from ompl import base, geometric  # noqa: F401 (loaded for the children)
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+
+
 def _child(conn: object, parent_pid: int, *args: object) -> None:
     end_with_parent(parent_pid)
     try:
@@ -220,6 +232,7 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
             planner, seed, time_limit, simplify)
     if "fork" not in multiprocessing.get_all_start_methods():
         return _plan_here(*args)
+    _load_ompl()  # once, here: every child then has it (no sampler exists yet, so seeds hold)
     context = multiprocessing.get_context("fork")
     parent, child = context.Pipe(duplex=False)
     process = context.Process(target=_child, args=(child, os.getpid(), *args), daemon=True)
