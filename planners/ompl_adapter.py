@@ -5,15 +5,14 @@ distance is the paper's metric. The adapter takes a plain validity function of a
 and returns plain arrays; no OMPL type leaves this module.
 
 Reproducibility: OMPL seeds its random generators once per process, from a global seed that
-can only be set before the first sampler exists. Each run therefore happens in a forked child
-process that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans. The parent
-imports OMPL once, creating no sampler, so that a child does not import it again (that was
-most of a run's cost); the same seed
-gives the same path in any process and in any order. Planners that use the whole time limit
-(``rrtstar``, ``prmstar``) or grow their roadmap in a second thread (``prm``) still depend on
-timing: the same seed gives the same run only when they end for the same reason at the same
-point. Where ``fork`` is not available the run
-happens in-process and only the first run of the process is reproducible.
+can only be set before the first sampler exists. Each run therefore happens in a child process
+(a bare ``os.fork``) that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans;
+the same seed gives the same path in any process and in any order. The parent imports OMPL
+once, creating no sampler, so that a child does not import it again (that was most of a
+run's cost). Planners that use the whole time limit (``rrtstar``, ``prmstar``) or grow their
+roadmap in a second thread (``prm``) still depend on timing: the same seed gives the same run
+only when they end for the same reason at the same point. Where ``fork`` is not available
+the run happens in-process and only the first run of the process is reproducible.
 
 Motion checks: OMPL's own motion validator samples a motion every `CHECK_RESOLUTION` of the
 space's extent, so a path may graze an obstacle corner between two samples and then fail the
@@ -33,8 +32,10 @@ report never reaches the terminal.
 from __future__ import annotations
 
 import functools
-import multiprocessing
 import os
+import pickle
+import select
+import signal
 import time
 import traceback
 from collections.abc import Callable
@@ -185,16 +186,34 @@ def _load_ompl() -> None:
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
 
 
-def _child(conn: object, parent_pid: int, *args: object) -> None:
+def _child(write_end: int, parent_pid: int, *args: object) -> None:
+    """Plan in the forked child; send the pickled `OmplRun` through ``write_end``; exit."""
     end_with_parent(parent_pid)
     try:
-        conn.send(_plan_here(*args))
+        outcome = _plan_here(*args)
     except BaseException as exc:  # reported to the parent, which turns it into "failed"
-        conn.send(OmplRun(np.empty((0, len(args[2]))), None, False, 0.0, 0.0, 0, error=(
-            f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")))
+        outcome = OmplRun(np.empty((0, len(args[2]))), None, False, 0.0, 0.0, 0, error=(
+            f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
+    try:
+        with os.fdopen(write_end, "wb") as pipe:
+            pipe.write(pickle.dumps(outcome))
     finally:
-        conn.close()
         os._exit(0)
+
+
+def _receive(read_end: int, pid: int, seconds: float) -> bytes | None:
+    """Return what the child sent within ``seconds``, or None if it did not finish by then."""
+    deadline = time.monotonic() + seconds
+    chunks = []
+    with os.fdopen(read_end, "rb", buffering=0) as pipe:
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([pipe], [], [], left)[0]:
+                return None
+            chunk = pipe.read(1 << 16)
+            if not chunk:  # the child closed its end: all of it has come
+                return b"".join(chunks)
+            chunks.append(chunk)
 
 
 def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
@@ -230,26 +249,33 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     start = np.asarray(start, float)
     args = (is_valid, motion_is_valid, start, np.asarray(target, float).reshape(-1, len(start)),
             planner, seed, time_limit, simplify)
-    if "fork" not in multiprocessing.get_all_start_methods():
+    if not hasattr(os, "fork"):
         return _plan_here(*args)
     _load_ompl()  # once, here: every child then has it (no sampler exists yet, so seeds hold)
-    context = multiprocessing.get_context("fork")
-    parent, child = context.Pipe(duplex=False)
-    process = context.Process(target=_child, args=(child, os.getpid(), *args), daemon=True)
-    process.start()
-    child.close()
+    # A bare fork (not multiprocessing's): cheaper, and allowed in daemonic processes such as
+    # a Dask worker's.
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read_end)
+        _child(write_end, os.getppid(), *args)
+    os.close(write_end)
     try:
-        if parent.poll(time_limit + DEADLINE_MARGIN_S):
-            outcome = parent.recv()
-        else:  # past its deadline: stop it and report the time it had
-            process.kill()
-            outcome = OmplRun(np.empty((0, len(start))), None, False, time_limit, 0.0, 0)
-    except EOFError:
-        outcome = OmplRun(np.empty((0, len(start))), None, False, 0.0, 0.0, 0,
-                          error=f"the planning process died (exit code {process.exitcode})")
+        sent = _receive(read_end, pid, time_limit + DEADLINE_MARGIN_S)
     finally:
-        if process.is_alive():
-            process.kill()
-        process.join()
-        parent.close()
-    return outcome
+        if sent is None:  # past its deadline (or interrupted): stop it
+            _kill(pid)
+        _, status = os.waitpid(pid, 0)
+    if sent is None:
+        return OmplRun(np.empty((0, len(start))), None, False, time_limit, 0.0, 0)
+    if not sent:
+        return OmplRun(np.empty((0, len(start))), None, False, 0.0, 0.0, 0,
+                       error=f"the planning process died (status {status})")
+    return pickle.loads(sent)  # noqa: S301 (our own child's result, through our own pipe)
+
+
+def _kill(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass

@@ -400,3 +400,33 @@ def test_bad_information_models_are_one_line(models, tmp_path):
                                       "--out", str(tmp_path / "o")])
     assert result.exit_code == 2
     assert len(result.stderr.strip().splitlines()) == 1 and "information" in result.stderr
+
+
+def test_a_dask_cluster_gives_the_results_of_the_local_pool(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    tasks, _ = load_suite("default")
+    chosen = [t for t in tasks if t.name in ("paper-fig3", "no-path", "random-1")]
+    settings = Settings(planners=("rrtconnect",), runs=2, time_limit=1.0, simulated_runs=1)
+    local, _ = run_bench(chosen, settings, workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        remote, drawn = run_bench(chosen, settings, scheduler=cluster.scheduler_address)
+    def same(r):  # NaN (no path) compares as equal; lengths to 1e-9 rad
+        length = None if r["path_length"] != r["path_length"] else round(r["path_length"], 9)
+        return (r["task_id"], r["method"], r["information"], r["seed"], r["status"],
+                r["valid"], length)
+
+    assert [same(r) for r in remote] == [same(r) for r in local]
+    assert len(remote) >= 18 and set(drawn) == {t.key for t in chosen}
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    from cspace_assist.apps import bench
+
+    monkeypatch.setattr(bench, "CLUSTER_CONNECT_TIMEOUT_S", 2.0)
+    result = CliRunner().invoke(app, ["bench", "--scheduler", "tcp://127.0.0.1:9",
+                                      "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot reach it" in lines[0]

@@ -7,6 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cspace_assist import compute_cspace, load_scene
+from cspace_assist.apps.bench import load_suite
 from cspace_assist.apps.cli import app
 from cspace_assist.core.path_io import read_path
 from cspace_assist.core.scene_io import read_scene
@@ -181,3 +182,21 @@ def test_plan_from_the_command_line_prints_no_ompl_noise(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     assert "Info:" not in proc.stdout and "leaked" not in proc.stdout
+
+
+def test_suite_random_writes_seeded_tasks_the_bench_reads(tmp_path):
+    out = tmp_path / "suite"
+    made = CliRunner().invoke(app, ["suite", "random", "--tasks", "3", "--seed", "5",
+                                    "--obstacles", "4", "--out", str(out)])
+    assert made.exit_code == 0, made.stderr
+    assert sorted(p.name for p in out.iterdir()) == [f"random-{k}.json" for k in (5, 6, 7)]
+    again = tmp_path / "again"
+    CliRunner().invoke(app, ["suite", "random", "--tasks", "3", "--seed", "5", "--obstacles",
+                             "4", "--out", str(again)])
+    for a, b in zip(sorted(out.iterdir()), sorted(again.iterdir()), strict=True):
+        assert a.read_text() == b.read_text()  # the same options, the same suite
+    tasks, problems = load_suite(out)
+    assert len(tasks) == 3 and not problems
+    assert all(compute_cspace(t.scene, 64).path_exists for t in tasks)
+    refused = CliRunner().invoke(app, ["suite", "random", "--out", str(out)])
+    assert refused.exit_code == 2 and "not an empty folder" in refused.stderr

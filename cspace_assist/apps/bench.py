@@ -80,6 +80,7 @@ __all__ = [
     "method_summary",
     "out_folder_problem",
     "run_bench",
+    "run_on_cluster",
     "run_task",
     "scene_key",
     "table1",
@@ -459,16 +460,21 @@ def _run_one(task: Task, settings: Settings) -> tuple[str, list[dict[str, Any]],
 
 
 def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
-              progress: Callable[[str], None] | None = None
+              progress: Callable[[str], None] | None = None, scheduler: str | None = None
               ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Drawn]]]:
     """Run every task, in ``workers`` processes; call ``progress(task name)`` as each ends.
 
-    Returns the records of all tasks, in the tasks' order, and what the pictures show per task
-    (by its key) and method (`method_label`): a `Drawn`. Worker processes end with this
-    process, however it ends.
+    With ``scheduler`` (the address of a Dask distributed scheduler, ``tcp://host:8786``) the
+    tasks run on that cluster's workers instead (`run_on_cluster`). Returns the records of all
+    tasks, in the tasks' order, and what the pictures show per task (by its key) and method
+    (`method_label`): a `Drawn`. Local worker processes end with this process, however it
+    ends. The same settings give the same records however the tasks are spread (each task's
+    runs are seeded; only times differ).
     """
     from planners.grid_search import warm_up
 
+    if scheduler is not None:
+        return run_on_cluster(tasks, settings, scheduler, progress)
     warm_up()  # compiled once here, inherited by every worker
     results: dict[str, tuple[list, dict]] = {}
     if workers <= 1:
@@ -491,6 +497,48 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
                 results[key] = (records, paths)
                 if progress:
                     progress(labels[key])
+    records = [r for task in tasks for r in results[task.key][0]]
+    return records, {task.key: results[task.key][1] for task in tasks}
+
+
+#: Seconds to wait for a Dask scheduler to answer.
+CLUSTER_CONNECT_TIMEOUT_S = 20.0
+
+
+def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
+                   progress: Callable[[str], None] | None = None
+                   ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Drawn]]]:
+    """Run every task on the workers of a Dask distributed cluster; as `run_bench`.
+
+    Needs the optional extra ``cluster`` (``pip install 'cspace-assist[cluster]'``) here and
+    cspace-assist on every worker. Each worker compiles (or loads) the kernels once first.
+
+    Raises
+    ------
+    InputError
+        If Dask is not installed or the scheduler cannot be reached.
+    """
+    try:
+        from distributed import Client
+        from distributed import as_completed as completed
+    except ImportError as exc:
+        raise InputError("--scheduler needs Dask: pip install 'cspace-assist[cluster]'") from exc
+    from planners.grid_search import warm_up
+
+    try:
+        client = Client(scheduler, timeout=CLUSTER_CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"--scheduler {scheduler}: cannot reach it ({exc})") from exc
+    results: dict[str, tuple[list, dict]] = {}
+    labels = {task.key: task.label for task in tasks}
+    with client:
+        client.run(warm_up)
+        futures = [client.submit(_run_one, task, settings, pure=False) for task in tasks]
+        for future in completed(futures):
+            key, records, drawn = future.result()
+            results[key] = (records, drawn)
+            if progress:
+                progress(labels[key])
     records = [r for task in tasks for r in results[task.key][0]]
     return records, {task.key: results[task.key][1] for task in tasks}
 

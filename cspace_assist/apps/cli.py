@@ -11,6 +11,7 @@ import io
 import math
 import os
 import re
+import shutil
 import sys
 import time
 import warnings
@@ -22,13 +23,14 @@ from typing import TYPE_CHECKING, Annotated, Literal, NoReturn
 import numpy as np
 import typer
 from rich.console import Console
+from rich.progress import Progress
 from rich.table import Table
 
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
 from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
 from ..core.errors import CspaceAssistError, InputError, SceneError
-from ..core.fileio import atomic_write_bytes, writable_folder_problem
+from ..core.fileio import atomic_write_bytes, parent_problem, writable_folder_problem
 from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
 from ..core.scene import INFORMATION_MODELS, Information, Pose, Scene
 from ..core.scene_io import (
@@ -39,6 +41,7 @@ from ..core.scene_io import (
     scene_to_json,
     write_scene,
 )
+from .bench import MAX_SUITE_FILES
 
 if TYPE_CHECKING:
     from .bench import Settings
@@ -54,6 +57,8 @@ app = typer.Typer(
 )
 scene_app = typer.Typer(help="List, show, check and make scenes.", no_args_is_help=True)
 app.add_typer(scene_app, name="scene")
+suite_app = typer.Typer(help="Make suites of tasks for the bench.", no_args_is_help=True)
+app.add_typer(suite_app, name="suite")
 
 # markup=False: names from files are printed as typed, never read as rich markup.
 console = Console(highlight=False, soft_wrap=True, markup=False)
@@ -191,6 +196,44 @@ def scene_random(
                              arm=Arm(link_radius=link_radius), connected=connected)
         _write(out, lambda: write_scene(scene, out))
     console.print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles")
+
+
+@suite_app.command("random")
+def suite_random(
+    out: Annotated[Path, typer.Option("--out", "-o", help="A new or empty folder.")],
+    tasks: Annotated[int, typer.Option(min=1, max=MAX_SUITE_FILES,
+                                       help="Number of tasks (scene files).")] = 20,
+    seed: Annotated[int, typer.Option(min=0, max=2**63 - 1 - MAX_SUITE_FILES,
+                                      help="Seed of the first task; task k has seed + k.")] = 0,
+    obstacles: Annotated[int, typer.Option(min=0, max=MAX_RANDOM_OBSTACLES,
+                                           help="Number of polygons of each scene.")] = 8,
+) -> None:
+    """Write a suite of seeded random tasks (random-SEED.json each) for `bench --suite`.
+
+    Every task's target is reachable from its start. The same options give the same suite.
+    """
+    problem = parent_problem(out) if not out.exists() else (
+        None if out.is_dir() and not any(out.iterdir()) else "exists and is not an empty folder")
+    if problem:
+        _fail(f"--out {out}: {problem}")
+    staging = out.resolve().parent / f".{out.name}.staging-{os.getpid()}"
+    try:
+        staging.mkdir()
+        with Progress(console=console, transient=True) as progress:
+            bar = progress.add_task(f"{tasks} random tasks", total=tasks)
+            for k in range(tasks):
+                with user_errors():
+                    scene = random_scene(seed + k, obstacles)
+                write_scene(scene, staging / f"random-{seed + k}.json")
+                progress.advance(bar)
+        os.replace(staging, out)  # onto a missing or empty folder: the suite appears whole
+    except OSError as exc:
+        _fail(f"{out}: cannot write: {exc.strerror or exc}")
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    console.print(f"wrote {_count(tasks, 'task')} to {out}/ (seeds {seed} to "
+                  f"{seed + tasks - 1}, {obstacles} obstacles each); run them with "
+                  f"`cspace-assist bench --suite {out}`")
 
 
 def _count(n: int, noun: str) -> str:
@@ -615,6 +658,10 @@ def bench(
     motion_check: MotionCheckOption = "certified",
     workers: Annotated[int, typer.Option(min=1, max=64,
                                          help="Tasks run in parallel processes.")] = 1,
+    scheduler: Annotated[str | None, typer.Option(
+        help="Run the tasks on a Dask distributed cluster: its scheduler's address, e.g. "
+             "tcp://host:8786 (needs the extra cluster: pip install 'cspace-assist[cluster]'); "
+             "--workers is then the cluster's.")] = None,
     simulated: Annotated[bool, typer.Option(help="Run the simulated operators too.")] = True,
     information: Annotated[str, typer.Option(
         help="Information models, comma-separated: complete, tactile, proximity:R (R in scene "
@@ -630,8 +677,6 @@ def bench(
     is reported on one line and left out; the rest runs. A recording that cannot be read stops
     the bench before it computes anything.
     """
-    from rich.progress import Progress
-
     from planners import PLANNERS
 
     from .bench import (
@@ -670,8 +715,9 @@ def bench(
     began = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
         bar = progress.add_task(f"{len(tasks)} tasks", total=len(tasks))
-        records, paths = run_bench(tasks, settings, workers=workers,
-                                   progress=lambda name: progress.advance(bar))
+        with user_errors():
+            records, paths = run_bench(tasks, settings, workers=workers, scheduler=scheduler,
+                                       progress=lambda name: progress.advance(bar))
     total = time.perf_counter() - began
     wide = _wide()
     wide.print(_bench_table(records, settings))
