@@ -46,7 +46,8 @@ import numpy as np
 from cspace_assist.core.processes import end_with_parent
 from cspace_assist.core.torus import short_difference
 
-__all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OmplRun", "run_ompl"]
+__all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "TIMING_DEPENDENT",
+           "OmplRun", "run_ompl"]
 
 #: Planner name (lower case, as on the command line) -> OMPL class in ``ompl.geometric``.
 OMPL_PLANNERS: dict[str, str] = {
@@ -59,6 +60,8 @@ OMPL_PLANNERS: dict[str, str] = {
     "bfmt": "BFMT",
 }
 
+#: Planners whose runs depend on timing, not only on the seed (see the module docstring).
+TIMING_DEPENDENT: tuple[str, ...] = ("prm", "prmstar", "rrtstar")
 #: OMPL planners left out, and why.
 EXCLUDED_PLANNERS: dict[str, str] = {
     "informedrrtstar": "informed sampling needs a bounded real vector space; raises on SO2 x SO2",

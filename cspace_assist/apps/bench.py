@@ -364,14 +364,15 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
 
     def keep(method: str, record: dict[str, Any], path: np.ndarray | None,
              known: Any = None) -> None:
+        """Keep a run's record, and for the pictures what `Drawn` keeps of it."""
         records.append(record)
-        shown = drawn.setdefault(method_label(method, record["information"]), Drawn())
+        label = method_label(method, record["information"])
+        shown = drawn.get(label, Drawn())
         if record["valid"] and record["status"] == "solved" and shown.path is None:
-            shown = drawn[method_label(method, record["information"])] = dataclasses.replace(
-                shown, path=path)
+            shown = dataclasses.replace(shown, path=path)
         if known is not None and record["information"] != "complete" and shown.known is None:
-            drawn[method_label(method, record["information"])] = dataclasses.replace(
-                shown, known=known.state, known_path=path)
+            shown = dataclasses.replace(shown, known=known.state, known_path=path)
+        drawn[label] = shown
 
     common = {"time_limit": settings.time_limit, "resolution": settings.resolution,
               "motion_check": settings.motion_check}
