@@ -345,8 +345,11 @@ def _walk_line(sensor: Sensor, p: np.ndarray, d: np.ndarray,
     return points, True
 
 
+Point = tuple[float, float]
+
+
 def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step: float,
-                     budget: _Budget, leave: Callable[[np.ndarray, np.ndarray], bool] | None = None
+                     budget: _Budget, leave: Callable[[Point, Point], bool] | None = None
                      ) -> tuple[np.ndarray, int, str | None]:
     """Follow the boundary from ``hit`` with the obstacle on the right, until the walk repeats.
 
@@ -363,6 +366,7 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
         i = sensor.first_free(hit + step * cell, hit + step * (cell + _MOVES[moves]))
         return moves[i] if i >= 0 else -1
 
+    hx, hy = float(hit[0]), float(hit[1])
     k0 = int(np.argmax(_MOVE_UNITS @ heading))
     # Turn left from the blocked heading: the first free move counter-clockwise from it.
     k = first_free(0, 0, [(k0 + i) % 8 for i in range(8)])
@@ -374,8 +378,8 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
     while True:
         a, b = a + int(_MOVES[k][0]), b + int(_MOVES[k][1])
         cells.append((a, b))
-        if leave is not None and leave(hit + step * np.array(cells[-2], dtype=float),
-                                       hit + step * np.array(cells[-1], dtype=float)):
+        if leave is not None and leave((hx + step * cells[-2][0], hy + step * cells[-2][1]),
+                                       (hx + step * a, hy + step * b)):
             return hit + step * np.array(cells, dtype=float), len(cells) - 1, "left"
         state = (a % m, b % m, k)
         if state in seen:
@@ -574,31 +578,31 @@ def _known(scene: Scene, walked: np.ndarray, sensor: SceneSensor,
 
 
 def _m_line_leave(sensor: Sensor, origin: np.ndarray, goal: np.ndarray, hit: np.ndarray,
-                  step: float) -> Callable[[np.ndarray, np.ndarray], bool]:
+                  step: float) -> Callable[[Point, Point], bool]:
     """Return Bug2's leave rule for the M-line ``origin -> goal`` after a hit at ``hit``.
 
     A boundary move ``p -> q`` leaves when it meets the M-line (crosses it, or ends within
     half a step of it) between its ends, at a point at least a step nearer to the goal than
-    the hit point, and the first step from ``q`` toward the goal is free.
+    the hit point, and the first step from ``q`` toward the goal is free. Scalar arithmetic:
+    it is asked at every step of a boundary walk.
     """
-    line = goal - origin
-    length = float(np.linalg.norm(line))
-    unit = line / length if length > 0 else line
-    normal = np.array([-unit[1], unit[0]])
-    hit_gap = float(np.linalg.norm(goal - hit))
+    (ox, oy), (gx, gy) = origin.tolist(), goal.tolist()
+    length = math.hypot(gx - ox, gy - oy)
+    ux, uy = ((gx - ox) / length, (gy - oy) / length) if length > 0 else (0.0, 0.0)
+    hit_gap = math.hypot(gx - hit[0], gy - hit[1])
 
-    def leave(p: np.ndarray, q: np.ndarray) -> bool:
-        side_p, side_q = float((p - origin) @ normal), float((q - origin) @ normal)
+    def leave(p: Point, q: Point) -> bool:
+        side_p = (p[1] - oy) * ux - (p[0] - ox) * uy  # the normal (-uy, ux)
+        side_q = (q[1] - oy) * ux - (q[0] - ox) * uy
         if side_p * side_q > 0 and abs(side_q) > step / 2:
             return False
-        along = float((q - origin) @ unit)
-        if not 0.0 <= along <= length:
+        along = (q[0] - ox) * ux + (q[1] - oy) * uy
+        if not 0.0 <= along <= length or math.hypot(gx - q[0], gy - q[1]) > hit_gap - step:
             return False
-        if float(np.linalg.norm(goal - q)) > hit_gap - step:
-            return False
-        d = goal - q
-        first = q + d * (step / np.abs(d).max())
-        return sensor.first_free(q, first[None]) == 0
+        here = np.array(q)
+        d = goal - here
+        first = here + d * (step / np.abs(d).max())
+        return sensor.first_free(here, first[None]) == 0
 
     return leave
 

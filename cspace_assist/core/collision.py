@@ -21,6 +21,7 @@ from .checks import check_config, check_configs
 from .errors import InputError
 from .kernels import (
     MAX_KERNEL_EDGES,
+    clearances_of,
     configuration_clearances,
     motions_are_free,
     segment_clearances,
@@ -136,7 +137,7 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
 
 
 def clearance_reader(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
-    """Return `link_clearances` of the scene as a function of (K, n) float arrays, unchecked.
+    """Return `link_clearances` of the scene as a function of (K, n) float64 arrays, unchecked.
 
     For hot loops that pass well-formed configurations (a sensor's thousands of small
     batches): the checks and dispatch of `link_clearances` are done once, here.
@@ -145,9 +146,7 @@ def clearance_reader(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
     if not scene.obstacles:
         return lambda qs: np.full((len(qs), dof), np.inf)
     if _compiled(scene):
-        edges, arm = scene.obstacle_edges, scene.arm
-        lengths, radius = np.asarray(arm.lengths, dtype=float), float(arm.link_radius)
-        return lambda qs: configuration_clearances(qs, lengths, radius, edges)
+        return clearances_of(scene.arm.lengths, scene.arm.link_radius, scene.obstacle_edges)
     return lambda qs: _shapely_clearances(scene, joints_from_config(scene.arm, qs))
 
 

@@ -18,13 +18,14 @@ loads it (see README, Performance).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numba
 import numpy as np
 import shapely
 
-__all__ = ["MAX_KERNEL_EDGES", "configuration_clearances", "edges_of", "mark_free_ball",
-           "motions_are_free", "segment_clearances", "warm_up"]
+__all__ = ["MAX_KERNEL_EDGES", "clearances_of", "configuration_clearances", "edges_of",
+           "mark_free_ball", "motions_are_free", "segment_clearances", "warm_up"]
 
 #: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
 MAX_KERNEL_EDGES = 4096
@@ -239,6 +240,18 @@ def configuration_clearances(qs: np.ndarray, lengths: np.ndarray, radius: float,
     (for the many small batches of a sensor-based planner).
     """
     return _configuration_clearances(_f64(qs), _f64(lengths), float(radius), _f64(edges))
+
+
+def clearances_of(lengths: np.ndarray, radius: float,
+                  edges: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Return `configuration_clearances` of one arm and scene as a function of ``qs`` alone.
+
+    The arm's and the obstacles' arrays are prepared once; ``qs`` (K, n) must already be a
+    C-ordered, writable float64 array (``np.array`` of a list of configurations is): the
+    sensor of a sensor-based planner asks thousands of small batches.
+    """
+    lengths, radius, edges = _f64(lengths), float(radius), _f64(edges)
+    return lambda qs: _configuration_clearances(qs, lengths, radius, edges)
 
 
 def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
