@@ -211,10 +211,6 @@ class KnownMap:
         h = 2 * np.pi / self.resolution
         return np.floor(wrap(qs) / h).astype(int) % self.resolution
 
-    def blocks_any(self, qs: np.ndarray) -> bool:
-        """Return whether any of ``qs`` (K, n) lies in a cell known blocked."""
-        return bool((self.state[tuple(self.cells_of(qs).T)] == 1).any())
-
     @property
     def known_fraction(self) -> float:
         """Return the fraction of cells known (free or blocked)."""
