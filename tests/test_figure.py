@@ -459,7 +459,8 @@ def test_draw_help_lists_every_control():
     text = " ".join(CliRunner().invoke(app, ["draw", "--help"]).stdout.split())
     for phrase in ("c, j, t:", "a: assist", "u: undo", "r: start over", "e: export",
                    "s: sketch", "o: polygon", "m: edit", "x: delete", "n: a new random",
-                   "1 to 6:", "--sensor", "--show-world", "Escape", "shift-click",
+                   "1 to 6:", "--sensor", "--show-world", "Escape", "shift-click", "arrows steer",
+                   "k switches WASD",
                    "middle button", "target box"):
         assert phrase in text, phrase
 
@@ -481,3 +482,53 @@ def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
     shown = ui.ax_c.images[0].get_array()
     np.testing.assert_array_equal(shown, cspace_slice(session.cmap, session.config[2]).T)
     assert path_is_free(scene, session.samples[1])
+
+
+def release(ui, k):
+    KeyEvent("key_release_event", ui.figure.canvas, k)._process()
+
+
+def test_arrow_keys_steer_at_a_set_rate_while_held(ui):
+    start = ui.session.config
+    key(ui, "right")  # a press moves at once
+    assert ui.session.config[0] == pytest.approx(start[0] + ui.session.step)
+    ui.key_tick()  # within 1 / rate of the last update: nothing
+    assert ui.session.sample_count == 2
+    ui.key_rate = 1e9  # every tick is due
+    key(ui, "up")  # both held: the diagonal shares one step
+    d = ui.session.config - start
+    assert d[1] > 0 and np.hypot(*(d - [ui.session.step, 0])) == pytest.approx(ui.session.step)
+    release(ui, "right")
+    release(ui, "up")
+    before = ui.session.sample_count
+    ui.key_tick()  # nothing held: no update
+    assert ui.session.sample_count == before and not ui.held
+    assert path_is_free(ui.session.scene, ui.session.samples[1])
+
+
+def test_keys_steer_the_tip_in_tip_mode_and_are_refused_like_the_mouse(ui):
+    key(ui, "t")
+    tip = tip_from_config(ui.session.scene.arm, ui.session.config)
+    key(ui, "left")
+    moved = tip_from_config(ui.session.scene.arm, ui.session.config) - tip
+    assert moved[0] < 0 and np.hypot(*moved) == pytest.approx(ui.session.tip_step, rel=1e-6)
+    key(ui, "c")
+    release(ui, "left")
+    ui.key_rate = 1e9
+    # Into the obstacle to the right of the start, in C-space (as the drag test): refused.
+    for _ in range(120):
+        key(ui, "right")
+    assert ui.session.moves_refused > 0 and "would collide" in ui.status.get_text()
+    assert path_is_free(ui.session.scene, ui.session.samples[1])
+
+
+def test_k_switches_wasd_steering_and_gives_a_and_s_back(ui):
+    assist = ui.session.assist
+    key(ui, "k")
+    start = ui.session.config
+    key(ui, "w")
+    assert ui.session.config[1] > start[1] and ui.session.assist == assist
+    release(ui, "w")
+    key(ui, "k")
+    key(ui, "a")  # assist again
+    assert ui.session.assist != assist and ui.tool.name == "steer"

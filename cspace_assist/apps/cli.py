@@ -461,7 +461,8 @@ DRAW_KEYS = """Mouse: drag in the C-space pane to move the C-point; in W-space t
 a joint turns that joint, the middle button (or the left in tip mode) drags the endpoint;
 shift-click in W-space sets the target there.
 
-Keys: c, j, t: C-space, joint or tip mode (also leave the sketch tool). a: assist (slide along
+Keys: arrows steer the C-point (the tip in tip mode) while held; k switches WASD steering on
+and off. c, j, t: C-space, joint or tip mode (also leave the sketch tool). a: assist (slide along
 obstacles). u: undo one move (hold to keep undoing). r: start over. e: export JSON and CSV.
 s: sketch tool (drag a stroke, or click waypoints and press enter; enter again follows the
 offered path). o: polygon tool (click vertices, enter adds the obstacle). m: edit tool (drag an

@@ -17,6 +17,10 @@ events into calls on those parts and draws; it holds no rules. Controls, as in t
   ``u`` undoes (hold it to keep undoing), ``r`` starts over, ``e`` exports, Escape leaves any
   tool, ``q`` closes; the buttons under the panes do the same. No other key of matplotlib's
   acts in this figure (its key handler is disconnected for this figure only);
+- keyboard steering: the arrow keys move the C-point (theta1 right and left, theta2 up and
+  down), or the tip in tip mode, at `KEY_RATE_HZ` updates a second while held, under the same
+  step rule and refusals; ``k`` switches WASD steering on and off (it takes ``a`` and ``s``
+  from the assist and the sketch tool while on);
 - sketch (``s``): drag a whole path on the C-space pane, or click waypoints and press
   ``enter``; the session marks where it would collide, offers the shortest collision-free path
   within a corridor round the stroke (so it keeps the stroke's way round the obstacles), and
@@ -64,8 +68,8 @@ from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "KNOWN_INTERVAL_S", "TRAJECTORY_LIMITS", "OperatorFigure",
-           "planner_keys"]
+__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "TRAJECTORY_LIMITS",
+           "OperatorFigure", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
@@ -75,6 +79,10 @@ KNOWN_INTERVAL_S = 0.15
 #: The joint limits of the exported trajectory: rad/s and rad/s^2, every joint.
 TRAJECTORY_LIMITS = (1.0, 2.0)
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
+#: Updates a second while a steering key is held.
+KEY_RATE_HZ = 20.0
+_ARROWS = {"right": (1, 0), "left": (-1, 0), "up": (0, 1), "down": (0, -1)}
+_WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
 _MODES = {"c": "cspace", "j": "joint", "t": "tip"}
 
 
@@ -179,11 +187,19 @@ class OperatorFigure:
             SteerTool(self), SketchTool(self), PolygonTool(self), EditTool(self))}
         self.tool: Tool = self.tools["steer"]
         canvas = figure.canvas
+        #: Steering keys held down, the WASD switch, and the updates a second while held.
+        self.held: set[str] = set()
+        self.wasd = False
+        self.key_rate = KEY_RATE_HZ
+        self._key_moved_at = -np.inf
+        self._key_timer = canvas.new_timer(interval=int(1000 / KEY_RATE_HZ))
+        self._key_timer.add_callback(self.key_tick)
         self._connections = [
             canvas.mpl_connect("button_press_event", self.on_press),
             canvas.mpl_connect("motion_notify_event", self.on_motion),
             canvas.mpl_connect("button_release_event", self.on_release),
             canvas.mpl_connect("key_press_event", self.on_key),
+            canvas.mpl_connect("key_release_event", self.on_key_release),
         ]
         self.show()
 
@@ -253,9 +269,15 @@ class OperatorFigure:
         key = event.key
         if key is None or self.target_entry.key(key):
             return
+        if key in self._steering_keys():
+            self.held.add(key)
+            self.key_tick()
+            self._key_timer.start()
+            return
         actions: dict[str, Callable[[], None]] = {
             "escape": lambda: self.use("steer"), "q": self.close, "a": self.toggle_assist,
-            "u": self.undo, "r": self.reset, "e": self.export, "n": self.random_scene}
+            "u": self.undo, "r": self.reset, "e": self.export, "n": self.random_scene,
+            "k": self.toggle_wasd}
         if key in _MODES:
             self.set_mode(_MODES[key])
         elif key in actions:
@@ -270,6 +292,33 @@ class OperatorFigure:
             self.run_planner(*planner_keys()[key])
         else:
             self.tool.key(key)
+
+    def on_key_release(self, event: Any) -> None:
+        """Stop steering with a key when it is let go."""
+        self.held.discard(event.key)
+        if not self.held:
+            self._key_timer.stop()
+
+    def _steering_keys(self) -> dict[str, tuple[int, int]]:
+        return {**_ARROWS, **(_WASD if self.wasd else {})}
+
+    def key_tick(self) -> None:
+        """Make one update in the direction of the keys held, at most `key_rate` a second."""
+        keys = self._steering_keys()
+        held = [keys[k] for k in self.held if k in keys]
+        now = time.monotonic()
+        if not held or now - self._key_moved_at < 1.0 / self.key_rate:
+            return
+        self._key_moved_at = now
+        move = self.session.request_direction(np.sum(held, axis=0))
+        self.say(move.message)
+
+    def toggle_wasd(self) -> None:
+        """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
+        self.wasd = not self.wasd
+        self.held.clear()
+        self.say("WASD steering on (k: off, a and s back to assist and sketch)" if self.wasd
+                 else "WASD steering off")
 
     # -- actions ------------------------------------------------------------------------------
 

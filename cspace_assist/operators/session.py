@@ -314,6 +314,25 @@ class OperatorSession:
         """Move toward configuration ``q`` the short way round the torus, one step at most."""
         return self._step_toward(self.config + short_difference(self.config, check_config(q)))
 
+    def request_direction(self, direction: np.ndarray) -> Move:
+        """Move one update in a direction given by keys, ``(right - left, up - down)``.
+
+        C-space and joint mode: theta1 grows to the right and theta2 upward, one ``step`` in
+        all (a diagonal shares it); tip mode: the endpoint moves by ``tip_step`` in W-space.
+        The same step rule and refusals as every request.
+        """
+        d = check_config(direction, 2)
+        size = float(np.hypot(*d))
+        if size == 0.0:
+            return Move(False, self.config)
+        unit = d / size
+        if self.mode == "tip":
+            return self.request_tip(tip_from_config(self.scene.arm, self.config) +
+                                    unit * self.tip_step)
+        change = np.zeros(self.scene.arm.dof)
+        change[:2] = unit * self.step
+        return self._step_toward(self.config + change)
+
     def joint_near(self, xy: np.ndarray) -> int:
         """Return the joint (1: shoulder, 2: elbow, 3: wrist) nearest to the point ``xy``."""
         joints = joints_from_config(self.scene.arm, self.config)
