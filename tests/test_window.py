@@ -118,7 +118,8 @@ class Draw:
 
 
 def test_draw_in_a_real_window(display, tmp_path):
-    """Drag the C-point up, type a target, export with e, close with q: both files hold it.
+    """Drag the C-point up, type a target, steer left with the arrow key, export with e, close
+    with q: both files hold it.
 
     Keys go through XTEST like the mouse, to the window under the pointer (Xvfb's focus
     follows the pointer when no window manager runs), as a real keyboard's would.
@@ -136,6 +137,7 @@ def test_draw_in_a_real_window(display, tmp_path):
         xdotool("type", "--delay", "30", "0.2, 1.4", env=display)
         xdotool("key", "Return", "l", "p", env=display)  # l, p: matplotlib's, now inert
         xdotool("mousemove", x, y - 60, env=display)  # back over the C-space pane
+        xdotool("key", "--delay", "120", "Left", "Left", "Left", env=display)  # theta1 down
         xdotool("key", "e", env=display)  # export
         assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + draw.said()
         draw.close()
@@ -147,6 +149,7 @@ def test_draw_in_a_real_window(display, tmp_path):
     assert rec.source == "operator" and rec.control_mode == "cspace"
     assert rec.metrics["valid"] is True
     assert len(rec.theta) > 5 and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
+    assert rec.theta[-1, 0] < rec.theta[0, 0] - 0.04  # three presses of the left arrow
     _, theta, _ = read_path_csv(tmp_path / "rec.csv")
     np.testing.assert_allclose(theta, rec.theta)  # the CSV written on close holds it all
 
