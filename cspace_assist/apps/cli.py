@@ -59,6 +59,9 @@ scene_app = typer.Typer(help="List, show, check and make scenes.", no_args_is_he
 app.add_typer(scene_app, name="scene")
 suite_app = typer.Typer(help="Make suites of tasks for the bench.", no_args_is_help=True)
 app.add_typer(suite_app, name="suite")
+study_app = typer.Typer(help="Run the paper's experiment with participants.",
+                        no_args_is_help=True)
+app.add_typer(study_app, name="study")
 
 # markup=False: names from files are printed as typed, never read as rich markup.
 console = Console(highlight=False, soft_wrap=True, markup=False)
@@ -234,6 +237,49 @@ def suite_random(
     console.print(f"wrote {_count(tasks, 'task')} to {out}/ (seeds {seed} to "
                   f"{seed + tasks - 1}, {obstacles} obstacles each); run them with "
                   f"`cspace-assist bench --suite {out}`")
+
+
+@study_app.command("run")
+def study_run(
+    protocol: Annotated[Path, typer.Argument(help="A study protocol (cspace-assist/study@1).")],
+    participant: Annotated[str, typer.Option(help="The participant's id: letters, digits, _ "
+                                                  "or -.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The study's folder; the "
+                                                          "participant's trials go in OUT/ID.")],
+    simulated: Annotated[bool, typer.Option(
+        help="Simulated operators as the participant (labelled simulated), headless: a dry "
+             "run of the protocol.")] = False,
+) -> None:
+    """Give a participant the protocol's trials, each recorded as it ends; resumable.
+
+    A second run for the same participant resumes at the first unfinished trial; one for a
+    participant who has finished adds nothing. The conditions' order follows the protocol
+    (fixed, or a latin square over the participants' order of arrival in OUT).
+    """
+    from ..core.study_io import check_participant, read_protocol, trial_plan
+    from .study import participant_position, run_study
+
+    with user_errors():
+        checked = read_protocol(protocol)
+        check_participant(participant)
+    if not simulated:
+        _fail("study run: interactive trials are not available in this version; run the "
+              "protocol with --simulated (a dry run with simulated participants)")
+    problem = parent_problem(out) if not out.exists() else (
+        None if out.is_dir() else "exists and is not a folder")
+    if problem:
+        _fail(f"--out {out}: {problem}")
+    with user_errors():
+        plan = trial_plan(checked, participant_position(out, participant))
+        done = sum((out / participant / t.file).exists() for t in plan)
+        with Progress(console=console, transient=True) as progress:
+            bar = progress.add_task(f"{participant}: {len(plan)} trials",
+                                    total=len(plan), completed=done)
+            written = run_study(checked, out, participant, simulated=True,
+                                progress=lambda trial: progress.advance(bar))
+    console.print(f"{participant}: {len(written)} trial{'' if len(written) == 1 else 's'} "
+                  f"recorded, {len(plan) - done - len(written)} left, {done} done before, "
+                  f"in {out / participant}/")
 
 
 def _count(n: int, noun: str) -> str:

@@ -581,16 +581,18 @@ class OperatorSession:
 
     # -- export -----------------------------------------------------------------------------
 
-    def export(self, file: str | os.PathLike[str]) -> PathRecord:
+    def export(self, file: str | os.PathLike[str],
+               extra: dict[str, object] | None = None) -> PathRecord:
         """Write the recording as path JSON or CSV (by suffix), atomically; return the record.
 
         The control mode recorded is the one used for most moves; all modes used and the
-        counters go into the metrics.
+        counters go into the metrics, with ``extra`` (a study's condition, trial, ...).
         """
         used = Counter(self._modes)
         mode = used.most_common(1)[0][0] if used else self.mode
         t, theta = self.samples
-        extra = {"moves_requested": self.moves_requested, "moves_refused": self.moves_refused,
-                 "reached": self.reached, "modes_used": sorted(used)}
+        metrics = {**(extra or {}), "moves_requested": self.moves_requested,
+                   "moves_refused": self.moves_refused, "reached": self.reached,
+                   "modes_used": sorted(used)}
         return write_path(file, self.scene, theta, t, source="operator", control_mode=mode,
-                          extra_metrics=extra)
+                          extra_metrics=metrics)

@@ -1,0 +1,204 @@
+"""Study protocols (``cspace-assist/study@1``): the paper's experiment, as a file.
+
+A protocol names the tasks (built-in scene names, or scene files in the protocol's folder),
+the conditions (``wspace-joint``, ``wspace-tip``, ``cspace``), the practice trials per
+condition (not scored), the order of the conditions (``fixed``, or ``latin-square``:
+counterbalanced by the participant's position) and each trial's time limit::
+
+    {"format": "cspace-assist/study@1", "name": "fig3-replication",
+     "tasks": ["paper-fig3", "narrow-passage", "scenes/mine.json"],
+     "conditions": ["wspace-joint", "wspace-tip", "cspace"],
+     "practice": 1, "order": "latin-square", "time_limit_s": 300}
+
+`read_protocol` checks it whole and reports every problem on its own line (file and field). A
+task file must lie inside the protocol's folder: no name in a protocol reaches elsewhere.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import SceneError
+from .fileio import InputFileError, parse_json, read_input_text
+from .scene import Scene
+from .scene_io import builtin_scene_names, load_scene, read_scene
+
+__all__ = ["CONDITIONS", "MAX_PRACTICE", "MAX_STUDY_TASKS", "MAX_TIME_LIMIT_S", "ORDERS",
+           "PARTICIPANT_ID", "STUDY_FORMAT", "Protocol", "StudyError", "Trial",
+           "check_participant", "read_protocol", "trial_plan"]
+
+STUDY_FORMAT = "cspace-assist/study@1"
+#: The conditions of the paper's experiment: W-space with joint or tip control, and C-space.
+CONDITIONS: tuple[str, ...] = ("wspace-joint", "wspace-tip", "cspace")
+ORDERS: tuple[str, ...] = ("fixed", "latin-square")
+#: Bounds of a protocol: tasks, practice trials per condition, seconds per trial.
+MAX_STUDY_TASKS = 100
+MAX_PRACTICE = 10
+MAX_TIME_LIMIT_S = 3600.0
+#: A participant's id: letters, digits, ``_`` and ``-``, 1 to 64 of them (it names a folder).
+PARTICIPANT_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
+_FIELDS = {"format", "name", "tasks", "conditions", "practice", "order", "time_limit_s"}
+
+
+class StudyError(SceneError):
+    """A study protocol (or a participant id) is invalid: one line per problem, as scenes."""
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """A checked study protocol: its tasks loaded, in the file's order."""
+
+    name: str
+    source: str
+    task_names: tuple[str, ...]
+    tasks: tuple[Scene, ...]
+    conditions: tuple[str, ...]
+    practice: int
+    order: str
+    time_limit_s: float
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One trial of a participant: its number (from 1), condition, task, and if it is practice.
+
+    ``file`` is the name of its recording in the participant's folder.
+    """
+
+    number: int
+    condition: str
+    task: int
+    practice: bool
+
+    @property
+    def file(self) -> str:
+        """Return the trial's file name, ``NNN-trial-<condition>-task<K>.json``."""
+        kind = "practice" if self.practice else "trial"
+        return f"{self.number:03d}-{kind}-{self.condition}-task{self.task + 1}.json"
+
+
+def check_participant(participant: str) -> str:
+    """Return the id if it can name a folder safely; else raise `StudyError`."""
+    if not PARTICIPANT_ID.fullmatch(participant):
+        raise StudyError("--participant", [("id", f"{participant[:70]!r}: use 1 to 64 letters, "
+                                                  "digits, _ or -")])
+    return participant
+
+
+def read_protocol(file: str | os.PathLike[str]) -> Protocol:
+    """Read and check a protocol file; its scene files are read from its own folder.
+
+    Raises
+    ------
+    StudyError
+        With one ``(field, message)`` per problem.
+    """
+    source = os.fspath(file)
+    try:
+        data = parse_json(read_input_text(file))
+    except InputFileError as exc:
+        raise StudyError(source, [(exc.field, str(exc))]) from None
+    problems: list[tuple[str, str]] = []
+    if not isinstance(data, dict):
+        raise StudyError(source, [("(top level)", "must be a JSON object")])
+    if data.get("format") != STUDY_FORMAT:
+        problems.append(("format", f"must be {STUDY_FORMAT!r}"))
+    for extra in sorted(set(data) - _FIELDS, key=str)[:5]:
+        problems.append((str(extra)[:40], "is not a field of a study protocol"))
+    name = data.get("name")
+    if not isinstance(name, str) or not 0 < len(name) <= 200 or not name.isprintable():
+        problems.append(("name", "must be a printable string of 1 to 200 characters"))
+    conditions = _conditions(data.get("conditions"), problems)
+    practice = _integer(data.get("practice", 0), "practice", 0, MAX_PRACTICE, problems)
+    order = data.get("order", "fixed")
+    if order not in ORDERS:
+        problems.append(("order", f"must be one of {', '.join(ORDERS)}"))
+    limit = data.get("time_limit_s", 300)
+    if (isinstance(limit, bool) or not isinstance(limit, (int, float))
+            or not math.isfinite(limit) or not 0 < limit <= MAX_TIME_LIMIT_S):
+        problems.append(("time_limit_s", f"must be a number of seconds in (0, "
+                                         f"{MAX_TIME_LIMIT_S:g}]"))
+    names, tasks = _tasks(data.get("tasks"), Path(source).parent, problems)
+    if problems:
+        raise StudyError(source, problems)
+    return Protocol(name, source, names, tasks, conditions, practice, order, float(limit))
+
+
+def _integer(value: Any, field: str, low: int, high: int,
+             problems: list[tuple[str, str]]) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        problems.append((field, f"must be an integer from {low} to {high}"))
+        return low
+    return value
+
+
+def _conditions(value: Any, problems: list[tuple[str, str]]) -> tuple[str, ...]:
+    if (not isinstance(value, list) or not value or len(set(map(str, value))) != len(value)
+            or any(c not in CONDITIONS for c in value)):
+        problems.append(("conditions", f"must be a list of distinct conditions of "
+                                       f"{', '.join(CONDITIONS)}"))
+        return ()
+    return tuple(value)
+
+
+def _tasks(value: Any, folder: Path, problems: list[tuple[str, str]]
+           ) -> tuple[tuple[str, ...], tuple[Scene, ...]]:
+    if not isinstance(value, list) or not 0 < len(value) <= MAX_STUDY_TASKS:
+        problems.append(("tasks", f"must be a list of 1 to {MAX_STUDY_TASKS} scenes"))
+        return (), ()
+    names, scenes = [], []
+    for k, task in enumerate(value):
+        field = f"tasks[{k}]"
+        if not isinstance(task, str) or not task.isprintable() or not 0 < len(task) <= 255:
+            problems.append((field, "must be a built-in scene name or a scene file's path"))
+            continue
+        try:
+            scene = _task_scene(task, folder)
+        except StudyError as exc:
+            problems.append((field, exc.problems[0][1]))
+            continue
+        except SceneError as exc:
+            problems.extend((field, line) for line in exc.lines()[:3])
+            continue
+        names.append(task)
+        scenes.append(scene)
+    return tuple(names), tuple(scenes)
+
+
+def _task_scene(task: str, folder: Path) -> Scene:
+    """Return the scene of a task: a built-in name, or a file inside the protocol's folder."""
+    if task in builtin_scene_names():
+        return load_scene(task)
+    path = Path(task)
+    inside = folder.resolve()
+    resolved = (inside / path).resolve()
+    if path.is_absolute() or ".." in path.parts or inside not in (resolved, *resolved.parents):
+        raise StudyError(task, [("", f"{task!r}: a task file must lie in the protocol's "
+                                     "folder (a relative path, without ..)")])
+    return read_scene(resolved)
+
+
+def trial_plan(protocol: Protocol, position: int) -> list[Trial]:
+    """Return the trials of the participant at ``position`` (0, 1, ...) in their order.
+
+    Conditions come in the protocol's order, or rotated by ``position`` for a latin square
+    (each condition comes first, second, ... equally often over as many participants as there
+    are conditions; with two conditions, alternately). Within a condition, ``practice`` trials
+    on the tasks in turn, then one scored trial per task.
+    """
+    conditions = list(protocol.conditions)
+    if protocol.order == "latin-square" and conditions:
+        shift = position % len(conditions)
+        conditions = conditions[shift:] + conditions[:shift]
+    trials: list[Trial] = []
+    for condition in conditions:
+        for k in range(protocol.practice):
+            trials.append(Trial(len(trials) + 1, condition, k % len(protocol.tasks), True))
+        for task in range(len(protocol.tasks)):
+            trials.append(Trial(len(trials) + 1, condition, task, False))
+    return trials

@@ -1,0 +1,104 @@
+"""The study runner: protocols, simulated participants, resuming (through the CLI and the API)."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from cspace_assist import load_scene, read_path
+from cspace_assist.apps.cli import app
+from cspace_assist.apps.study import run_study, simulated_trial
+from cspace_assist.core.scene_io import write_scene
+from cspace_assist.core.study_io import StudyError, read_protocol, trial_plan
+
+PROTOCOL = {"format": "cspace-assist/study@1", "name": "two by two",
+            "tasks": ["paper-fig3", "scenes/open.json"], "conditions": ["wspace-tip", "cspace"],
+            "practice": 1, "order": "latin-square", "time_limit_s": 60}
+
+
+@pytest.fixture
+def protocol(tmp_path):
+    (tmp_path / "scenes").mkdir()
+    write_scene(load_scene("open"), tmp_path / "scenes" / "open.json")
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps(PROTOCOL))
+    return file
+
+
+def test_four_simulated_participants_run_the_protocol_end_to_end(protocol, tmp_path):
+    out = tmp_path / "out"
+    for participant in ("P1", "P2", "P3", "P4"):
+        result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant",
+                                          participant, "--out", str(out), "--simulated"])
+        assert result.exit_code == 0, result.stderr
+    orders = []
+    for position, participant in enumerate(("P1", "P2", "P3", "P4")):
+        files = sorted(p for p in (out / participant).iterdir() if p.name[0].isdigit())
+        assert len(files) == 6  # per condition: one practice trial and two scored
+        records = [read_path(f) for f in files]
+        assert [r.metrics["trial"] for r in records] == list(range(1, 7))
+        assert [r.metrics["practice"] for r in records] == [True, False, False] * 2
+        assert all(r.metrics["simulated"] and r.metrics["participant"] == participant
+                   and r.metrics["position"] == position and r.metrics["valid"]
+                   for r in records)
+        assert {r.metrics["task"] for r in records} == {"paper-fig3", "scenes/open.json"}
+        orders.append(records[0].metrics["condition"])
+        cspace = [r for r in records if r.metrics["condition"] == "cspace"]
+        assert all(r.control_mode == "cspace" and r.metrics["reached"] for r in cspace)
+    assert orders == ["wspace-tip", "cspace", "wspace-tip", "cspace"]  # the latin square
+
+
+def test_an_interrupted_run_resumes_at_the_first_unfinished_trial(protocol, tmp_path):
+    checked = read_protocol(protocol)
+    out = tmp_path / "out"
+    ran = []
+
+    def crashing(trial, seed):
+        if len(ran) == 3:
+            raise KeyboardInterrupt  # the window closed, the machine went down
+        ran.append(trial.number)
+        return simulated_trial(checked, trial, seed)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(checked, out, "P1", run_trial=crashing)
+    kept = {p.name: p.read_bytes() for p in (out / "P1").iterdir()}
+    assert len([n for n in kept if n[0].isdigit()]) == 3
+    again = run_study(checked, out, "P1", simulated=True)
+    assert [p.name for p in again] == [t.file for t in trial_plan(checked, 0)][3:]
+    assert all((out / "P1" / n).read_bytes() == b for n, b in kept.items()
+               if n[0].isdigit())  # what was recorded stays as it was
+    assert run_study(checked, out, "P1", simulated=True) == []  # finished: nothing added
+
+
+@pytest.mark.parametrize(("change", "fields"), [
+    ({"format": "study"}, ["format"]),
+    ({"conditions": ["cspace", "cspace"], "practice": -1}, ["conditions", "practice"]),
+    ({"tasks": ["../outside.json", "nowhere"], "time_limit_s": 0},
+     ["tasks[0]", "tasks[1]", "time_limit_s"]),
+    ({"order": "random", "extra": 1}, ["extra", "order"]),
+])
+def test_bad_protocols_get_one_line_per_problem(protocol, change, fields):
+    protocol.write_text(json.dumps({**PROTOCOL, **change}))
+    result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
+                                      "--out", str(protocol.parent / "o"), "--simulated"])
+    assert result.exit_code == 2
+    lines = [line.removeprefix("error: ") for line in result.stderr.strip().splitlines()]
+    assert all(line.startswith(f"{protocol}: ") for line in lines), lines
+    assert sorted(line.split(": ")[1] for line in lines) == sorted(fields), lines
+    assert not (protocol.parent / "o").exists()
+
+
+def test_a_task_file_outside_the_protocols_folder_is_refused(tmp_path):
+    write_scene(load_scene("open"), tmp_path / "open.json")
+    inner = tmp_path / "study"
+    inner.mkdir()
+    (inner / "study.json").write_text(json.dumps({**PROTOCOL, "tasks": [str(tmp_path /
+                                                                            "open.json")]}))
+    with pytest.raises(StudyError, match="must lie in the protocol's folder"):
+        read_protocol(inner / "study.json")
+
+
+def test_interactive_trials_say_they_are_not_here_yet(protocol, tmp_path):
+    result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
+                                      "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and "--simulated" in result.stderr
