@@ -2,12 +2,15 @@
 
 import json
 
+import numpy as np
 import pytest
+from scipy.stats import wilcoxon
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene, read_path
 from cspace_assist.apps.cli import app
 from cspace_assist.apps.study import run_study, simulated_trial
+from cspace_assist.apps.study_report import paired_test, read_trials, study_report
 from cspace_assist.core.scene_io import write_scene
 from cspace_assist.core.study_io import StudyError, read_protocol, trial_plan
 
@@ -102,3 +105,40 @@ def test_interactive_trials_say_they_are_not_here_yet(protocol, tmp_path):
     result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
                                       "--out", str(tmp_path / "o")])
     assert result.exit_code == 2 and "--simulated" in result.stderr
+
+
+def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):
+    out = tmp_path / "out"
+    checked = read_protocol(protocol)
+    for participant in ("P1", "P2", "P3", "P4"):
+        run_study(checked, out, participant, simulated=True)
+    result = CliRunner().invoke(app, ["study", "report", str(out), "--out",
+                                      str(tmp_path / "report")])
+    assert result.exit_code == 0, result.stderr
+    text = " ".join(result.stdout.split())
+    for title in ("The paper's Table 1", "Trials (the paper's Table 2)", "Paired differences",
+                  "Learning curve", "wspace-tip - cspace"):
+        assert title in text, title
+    assert {p.name for p in (tmp_path / "report").iterdir()} >= {"table1.csv", "trials.csv",
+                                                                  "report.png"}
+    # The figures, against their definitions recomputed from the trial files.
+    rows, problems = read_trials(out)
+    assert not problems and len(rows) == 24
+    report = study_report(rows)
+    good = [r for r in rows if not r["practice"] and r["condition"] == "cspace"
+            and r["reached"] and r["valid"]]
+    lengths = np.array([r["path_length"] for r in good])
+    table = report["table1"]["cspace"]["path_length"]
+    assert table["mean"] == pytest.approx(lengths.mean())
+    assert table["std"] == pytest.approx(lengths.std(ddof=1))
+    assert all(r["ratio_to_lower_bound"] >= 1 for r in report["trials"]
+               if r["ratio_to_lower_bound"] == r["ratio_to_lower_bound"])
+
+
+def test_the_paired_test_is_scipys_wilcoxon_with_the_rank_biserial_effect():
+    differences = [3.0, -1.0, 2.0, 5.0, 4.0, -0.5]
+    test = paired_test(differences)
+    assert test["p"] == pytest.approx(wilcoxon(differences).pvalue)
+    # Ranks of |d|: 0.5 -> 1, 1 -> 2, 2 -> 3, 3 -> 4, 4 -> 5, 5 -> 6; negatives 1 + 2 = 3.
+    assert test["effect"] == pytest.approx((18 - 3) / 21)
+    assert paired_test([1.0])["p"] != paired_test([1.0])["p"]  # too few pairs: NaN

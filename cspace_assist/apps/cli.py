@@ -282,6 +282,79 @@ def study_run(
                   f"in {out / participant}/")
 
 
+#: The files `study report --out` writes.
+REPORT_FILES = ("table1.csv", "trials.csv", "paired.csv", "learning.csv", "report.png")
+
+
+@study_app.command("report")
+def study_report_command(
+    folder: Annotated[Path, typer.Argument(help="The study's folder (study run --out).")],
+    out: Annotated[Path | None, typer.Option(
+        help=f"Also write {', '.join(REPORT_FILES)} into this folder.")] = None,
+) -> None:
+    """Print the paper's Table 1 per condition, the trials, the paired tests, the learning curve.
+
+    Over the scored trials (not practice). Paired: participant and task matched, both trials
+    successful; Wilcoxon signed-rank test (two-sided) and the rank-biserial correlation.
+    """
+    from .study_report import read_trials, study_report
+
+    if not folder.is_dir():
+        _fail(f"{folder}: not a folder")
+    if out is not None:
+        stray = [p.name for p in out.iterdir() if p.name not in REPORT_FILES] if (
+            out.is_dir()) else []
+        problem = parent_problem(out) if not out.exists() else (
+            "exists and is not a folder" if not out.is_dir() else
+            f"holds other files ({stray[0]}, ...); name a new or empty folder" if stray else None)
+        if problem:
+            _fail(f"--out {out}: {problem}")
+    rows, problems = read_trials(folder)
+    for line in problems:
+        typer.echo(f"warning: {_printable(line)} (left out)", err=True)
+    if not any(not r["practice"] for r in rows):
+        _fail(f"{folder}: no scored trial recorded (run `cspace-assist study run` first)")
+    report = study_report(rows)
+    wide = _wide()
+    table = Table("condition", "trials", "success", "variable", "mean", "minimum", "maximum",
+                  "std. dev.", title="The paper's Table 1, per condition: successful scored "
+                                     "trials, over participants and tasks")
+    for c, row in report["table1"].items():
+        for field, label in (("path_length", "path length (rad)"), ("duration_s", "time (s)")):
+            d = row[field]
+            table.add_row(c, str(row["trials"]), f"{row['success_rate']:.0%}", label,
+                          *(f"{d[k]:.2f}" for k in ("mean", "min", "max", "std")) if d
+                          else ["-"] * 4)
+    wide.print(table)
+    trials = Table("participant", "condition", "task", "trial", "length (rad)",
+                   "ratio to bound", "time (s)", "reached", title="Trials (the paper's Table 2)")
+    for r in report["trials"]:
+        trials.add_row(r["participant"], r["condition"], r["task"], str(r["trial"]),
+                       f"{r['path_length']:.2f}", _fmt(r["ratio_to_lower_bound"], 2),
+                       f"{r['duration_s']:.1f}", "yes" if r["reached"] else "no")
+    wide.print(trials)
+    paired = Table("conditions", "variable", "pairs", "median difference", "Wilcoxon W", "p",
+                   "effect (rank-biserial)", title="Paired differences (first minus second)")
+    for p in report["paired"]:
+        paired.add_row(" - ".join(p["conditions"]), p["variable"], str(p["pairs"]),
+                       _fmt(p["median_difference"], 2), _fmt(p["statistic"], 1),
+                       _fmt(p["p"], 4), _fmt(p["effect"], 2))
+    wide.print(paired)
+    curve = Table("condition", "median length of scored trial 1, 2, ...",
+                  title="Learning curve")
+    for c, points in report["learning"].items():
+        curve.add_row(c, ", ".join(f"{v:.2f}" for v in points.values()))
+    wide.print(curve)
+    if out is not None:
+        from .study_report import write_report
+
+        try:
+            written = write_report(out, report)
+        except OSError as exc:
+            _fail(f"{out}: cannot write: {exc.strerror or exc}")
+        console.print(f"wrote {len(written)} files to {out}/")
+
+
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
