@@ -4,15 +4,20 @@ import json
 
 import numpy as np
 import pytest
+from matplotlib.backend_bases import KeyEvent, MouseEvent
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 from scipy.stats import wilcoxon
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene, read_path
 from cspace_assist.apps.cli import app
+from cspace_assist.apps.figure import OperatorFigure, TrialView
 from cspace_assist.apps.study import run_study, simulated_trial
 from cspace_assist.apps.study_report import paired_test, read_trials, study_report
 from cspace_assist.core.scene_io import write_scene
 from cspace_assist.core.study_io import StudyError, read_protocol, trial_plan
+from cspace_assist.operators.session import OperatorSession
 
 PROTOCOL = {"format": "cspace-assist/study@1", "name": "two by two",
             "tasks": ["paper-fig3", "scenes/open.json"], "conditions": ["wspace-tip", "cspace"],
@@ -101,10 +106,44 @@ def test_a_task_file_outside_the_protocols_folder_is_refused(tmp_path):
         read_protocol(inner / "study.json")
 
 
-def test_interactive_trials_say_they_are_not_here_yet(protocol, tmp_path):
+def test_without_a_display_study_run_points_to_the_dry_run(protocol, tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
                                       "--out", str(tmp_path / "o")])
     assert result.exit_code == 2 and "--simulated" in result.stderr
+
+
+def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
+    session = OperatorSession(load_scene("paper-fig3"), mode="cspace")
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(session, figure, trial=TrialView("cspace", "Trial 1 of 1", 30.0))
+    figure.canvas.draw()
+    now = [0.0]
+    ui.trial_clock = lambda: now[0]
+    ui._trial_began = 0.0
+    assert figure._suptitle.get_text() == "Trial 1 of 1"
+    KeyEvent("key_press_event", figure.canvas, "j")._process()  # another mode: refused
+    assert session.mode == "cspace" and "this trial is in cspace mode" in ui.status.get_text()
+    KeyEvent("key_press_event", figure.canvas, "n")._process()  # a new scene: refused
+    assert session.scene.name == "paper-fig3" and "not during a trial" in ui.status.get_text()
+    start = session.config
+    KeyEvent("key_press_event", figure.canvas, "left")._process()  # steering is the trial
+    assert session.config[0] < start[0]
+    elbow = session.scene.arm.l1 * np.array([np.cos(start[0]), np.sin(start[0])])
+    x, y = ui.ax_w.transData.transform(elbow)
+    MouseEvent("button_press_event", figure.canvas, x, y, button=1)._process()
+    assert session.mode == "cspace"  # W-space is refused in a C-space trial
+    now[0] = 29.0
+    ui.trial_tick()
+    assert not ui.trial_over and "1 s left" in ui.status.get_text()
+    now[0] = 30.5
+    ui.trial_tick()
+    assert ui.trial_over and "time is up" in ui.status.get_text()
+    moved = session.sample_count
+    KeyEvent("key_press_event", figure.canvas, "left")._process()
+    assert session.sample_count == moved  # over: nothing moves
 
 
 def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):

@@ -4,6 +4,7 @@ Skipped where Xvfb, xdotool or ImageMagick's ``import`` is missing; ``.ci/run`` 
 Set CSPACE_ASSIST_SCREENSHOT to a path to keep the screenshot.
 """
 
+import json
 import os
 import select
 import shutil
@@ -184,3 +185,41 @@ def test_draw_with_proximity_sensing_lifts_the_fog_where_the_arm_goes(display, t
     rec = read_path(record)
     assert rec.scene.information == Information("proximity", 0.15)
     assert rec.metrics["valid"] is True and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
+
+
+def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
+    """``study run`` (not simulated): one C-space trial, steered by the arrow keys, ends on time."""
+    protocol = tmp_path / "study.json"
+    protocol.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "window", "tasks": ["paper-fig3"],
+        "conditions": ["cspace"], "practice": 0, "order": "fixed", "time_limit_s": 6}))
+    log = tmp_path / "study.log"
+    with open(log, "w") as output:
+        app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "study", "run",
+                                str(protocol), "--participant", "P1", "--out",
+                                str(tmp_path / "out")], env=display, cwd=tmp_path,
+                               stdout=output, stderr=subprocess.STDOUT)
+    try:
+        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
+                         env=display).split()[0]
+        time.sleep(2.0)
+        geometry = {k: int(v) for k, v in (line.split("=") for line in xdotool(
+            "getwindowgeometry", "--shell", window, env=display).split()) if v.isdigit()}
+        # The pointer over the window (focus follows it), then the up arrow, held a while.
+        xdotool("mousemove", geometry["X"] + geometry["WIDTH"] // 2,
+                geometry["Y"] + geometry["HEIGHT"] // 3, env=display)
+        xdotool("keydown", "Up", env=display)
+        time.sleep(0.8)
+        xdotool("keyup", "Up", env=display)
+        assert wait_for(lambda: app.poll() is not None, 20), "the trial did not end on time; " \
+            + log.read_text()
+    finally:
+        if app.poll() is None:
+            app.kill()
+            app.wait(timeout=10)
+    assert app.returncode == 0, log.read_text()
+    record = read_path(tmp_path / "out" / "P1" / "001-trial-cspace-task1.json")
+    assert record.metrics["condition"] == "cspace" and not record.metrics["simulated"]
+    assert record.control_mode == "cspace" and record.metrics["valid"] is True
+    # Held for 0.8 s at 20 updates a second of 0.02 rad: theta2 grows by about 0.3 rad.
+    assert record.theta[-1, 1] > record.theta[0, 1] + 0.15

@@ -252,19 +252,22 @@ def study_run(
 ) -> None:
     """Give a participant the protocol's trials, each recorded as it ends; resumable.
 
+    Each trial opens the operator's figure locked to the condition's mode, with the
+    instruction and the time left; it ends when the target is reached or the time is up.
+
     A second run for the same participant resumes at the first unfinished trial; one for a
     participant who has finished adds nothing. The conditions' order follows the protocol
     (fixed, or a latin square over the participants' order of arrival in OUT).
     """
     from ..core.study_io import check_participant, read_protocol, trial_plan
-    from .study import participant_position, run_study
+    from .study import participant_position, run_study, window_trial
 
     with user_errors():
         checked = read_protocol(protocol)
         check_participant(participant)
-    if not simulated:
-        _fail("study run: interactive trials are not available in this version; run the "
-              "protocol with --simulated (a dry run with simulated participants)")
+    if not simulated and _headless():
+        _fail("no display for the trials' figure; run the protocol headless with --simulated "
+              "(a dry run with simulated participants)")
     problem = parent_problem(out) if not out.exists() else (
         None if out.is_dir() else "exists and is not a folder")
     if problem:
@@ -275,7 +278,10 @@ def study_run(
         with Progress(console=console, transient=True) as progress:
             bar = progress.add_task(f"{participant}: {len(plan)} trials",
                                     total=len(plan), completed=done)
-            written = run_study(checked, out, participant, simulated=True,
+            trial_runner = None if simulated else (
+                lambda trial, seed: window_trial(checked, trial, seed))
+            written = run_study(checked, out, participant, simulated=simulated,
+                                run_trial=trial_runner,
                                 progress=lambda trial: progress.advance(bar))
     console.print(f"{participant}: {len(written)} trial{'' if len(written) == 1 else 's'} "
                   f"recorded, {len(plan) - done - len(written)} left, {done} done before, "

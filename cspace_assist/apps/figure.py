@@ -34,6 +34,11 @@ events into calls on those parts and draws; it holds no rules. Controls, as in t
   a change that would put an obstacle on the arm is refused by the session. Obstacles keep
   their names (``O3`` stays ``O3`` when ``O2`` is deleted).
 
+In a study's trial (``trial``, a `TrialView`) the figure is locked to the trial's control mode
+(the other pane, the other modes, the tools, the planners, the target and the environment
+refuse, saying why), shows the instruction and the time left, and ends the trial, closing
+the window, when the target is reached or the time is up.
+
 With autosave, the recording is saved every `AUTOSAVE_EVERY` moves, whenever the target is
 reached (by a drag, a sketch or anything else), and before ``r`` or ``n`` start over, as a
 separate file ``<record>-1.json``, ``-2``, ...
@@ -44,6 +49,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -69,7 +75,7 @@ from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
 __all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "TRAJECTORY_LIMITS",
-           "OperatorFigure", "planner_keys"]
+           "OperatorFigure", "TrialView", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
@@ -84,6 +90,29 @@ KEY_RATE_HZ = 20.0
 _ARROWS = {"right": (1, 0), "left": (-1, 0), "up": (0, 1), "down": (0, -1)}
 _WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
 _MODES = {"c": "cspace", "j": "joint", "t": "tip"}
+
+
+@dataclass(frozen=True)
+class TrialView:
+    """A study trial as the figure runs it.
+
+    Parameters
+    ----------
+    mode : {"cspace", "joint", "tip"}
+        The control mode the trial is locked to.
+    instruction : str
+        Shown above the panes (the trial's number and what to do).
+    time_limit_s : float
+        Seconds from the window's opening; the trial ends then.
+    """
+
+    mode: str
+    instruction: str
+    time_limit_s: float
+
+
+#: Keys a trial answers besides steering: undo, WASD steering, close, leave a tool.
+_TRIAL_KEYS = {"u", "k", "q", "escape"}
 
 
 def planner_keys() -> dict[str, tuple[str, str]]:
@@ -141,7 +170,8 @@ class OperatorFigure:
 
     def __init__(self, session: OperatorSession, figure: Any = None, *,
                  resolution: int | None = None, record: str | os.PathLike[str] | None = None,
-                 autosave: bool = False, show_world: bool = False):
+                 autosave: bool = False, show_world: bool = False,
+                 trial: TrialView | None = None):
         if figure is None:
             import matplotlib.pyplot as plt
 
@@ -155,6 +185,11 @@ class OperatorFigure:
         self.message = ""
         self.autosave = autosave
         self.show_world = show_world
+        self.trial = trial
+        #: Whether the trial has ended (reached, or out of time); its clock, seconds.
+        self.trial_over = False
+        self.trial_clock: Callable[[], float] = time.monotonic
+        self._trial_began = self.trial_clock()
         self._saved_at = 0
         self._kept = 0  # attempts kept as separate files before r or n
         self._random_seed = 0
@@ -194,6 +229,14 @@ class OperatorFigure:
         self._key_moved_at = -np.inf
         self._key_timer = canvas.new_timer(interval=int(1000 / KEY_RATE_HZ))
         self._key_timer.add_callback(self.key_tick)
+        if trial is not None:
+            session.set_mode(trial.mode)
+            figure.suptitle(trial.instruction, fontsize=12)
+            for widget in (*self._buttons, self.target_entry):
+                widget.ax.set_visible(False)
+            self._trial_timer = canvas.new_timer(interval=250)
+            self._trial_timer.add_callback(self.trial_tick)
+            self._trial_timer.start()
         self._connections = [
             canvas.mpl_connect("button_press_event", self.on_press),
             canvas.mpl_connect("motion_notify_event", self.on_motion),
@@ -242,7 +285,9 @@ class OperatorFigure:
 
     def on_press(self, event: Any) -> None:
         """Give the keyboard to the target box on a click in it; else pass the press on."""
-        self.target_entry.click(event.inaxes is self.target_entry.ax)
+        if self.trial_over:
+            return
+        self.target_entry.click(self.trial is None and event.inaxes is self.target_entry.ax)
         toolbar = getattr(self.figure.canvas, "toolbar", None)
         if toolbar is not None and toolbar.mode:
             return  # the toolbar's pan or zoom has the mouse
@@ -267,8 +312,14 @@ class OperatorFigure:
     def on_key(self, event: Any) -> None:
         """Answer the figure's keys (see the module docstring); typed text goes to the box."""
         key = event.key
-        if key is None or self.target_entry.key(key):
+        if key is None or self.trial_over or self.target_entry.key(key):
             return
+        if self.trial is not None and key not in (*self._steering_keys(), *_TRIAL_KEYS):
+            if key not in _MODES:
+                self.say(f"not during a trial ({self.trial.mode} mode; arrows steer, u undoes)")
+                return
+            if not self.allows(_MODES[key]):
+                return
         if key in self._steering_keys():
             self.held.add(key)
             self.key_tick()
@@ -307,7 +358,7 @@ class OperatorFigure:
         keys = self._steering_keys()
         held = [keys[k] for k in self.held if k in keys]
         now = time.monotonic()
-        if not held or now - self._key_moved_at < 1.0 / self.key_rate:
+        if not held or now - self._key_moved_at < 0.8 / self.key_rate:  # timer jitter
             return
         self._key_moved_at = now
         move = self.session.request_direction(np.sum(held, axis=0))
@@ -332,8 +383,31 @@ class OperatorFigure:
         if announce:
             self._after_leaving(f"{name} tool")
 
+    def allows(self, mode: str) -> bool:
+        """Return whether the control ``mode`` may be used now; a trial locks one (says why)."""
+        if self.trial is None or mode == self.trial.mode:
+            return True
+        self.say(f"this trial is in {self.trial.mode} mode")
+        return False
+
+    def trial_tick(self) -> None:
+        """End the trial when the target is reached or the time is up; else show the time left."""
+        if self.trial is None or self.trial_over:
+            return
+        left = self.trial.time_limit_s - (self.trial_clock() - self._trial_began)
+        if self.session.reached or left <= 0:
+            self.trial_over = True
+            self._trial_timer.stop()
+            self._key_timer.stop()
+            self.say("target reached: trial done" if self.session.reached else "time is up")
+            self.close()
+            return
+        self.say(f"{left:.0f} s left")
+
     def set_mode(self, mode: str) -> None:
         """Choose the control mode; a tool in use is left."""
+        if not self.allows(mode):
+            return
         self.session.set_mode(mode)
         self.tool.leave()
         self.tool = self.tools["steer"]
@@ -350,6 +424,9 @@ class OperatorFigure:
 
     def reset(self) -> None:
         """Start over at the scene's start, keeping the attempt so far (with autosave)."""
+        if self.trial is not None:
+            self.say("not during a trial")
+            return
         kept = self._keep_attempt()
         self.session.reset()
         self._saved_at = 0

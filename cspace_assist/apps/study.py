@@ -28,7 +28,16 @@ from ..core.fileio import InputFileError, atomic_write_text, parse_json, read_in
 from ..core.study_io import Protocol, Trial, check_participant, trial_plan
 from ..operators.session import OperatorSession
 
-__all__ = ["participant_position", "run_study", "simulated_trial"]
+__all__ = ["CONDITION_MODES", "participant_position", "run_study", "simulated_trial",
+           "window_trial"]
+
+#: The control mode of each condition.
+CONDITION_MODES = {"cspace": "cspace", "wspace-joint": "joint", "wspace-tip": "tip"}
+_INSTRUCTIONS = {
+    "cspace": "move the C-point to the target T in C-space: drag it, or hold the arrow keys",
+    "wspace-joint": "move the arm to the red pose T in W-space: drag a link near its joint",
+    "wspace-tip": "move the arm to the red pose T in W-space: drag its endpoint",
+}
 
 _PARTICIPANT_FILE = "participant.json"
 
@@ -58,6 +67,29 @@ def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSess
     scene = protocol.tasks[trial.task]
     operator = cspace_operator if trial.condition == "cspace" else wspace_operator
     return operator(scene, seed, max_time=protocol.time_limit_s)
+
+
+def window_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession:
+    """Run one trial with a person at the operator's figure; return the session when it ends.
+
+    The figure is locked to the condition's mode, shows the trial's number, the instruction
+    and the time left, and closes when the target is reached or the time is up (or when the
+    participant closes it: the trial is recorded as it stands). ``seed`` is not used.
+    """
+    import matplotlib.pyplot as plt
+
+    from .figure import OperatorFigure, TrialView
+
+    count = len(trial_plan(protocol, 0))
+    mode = CONDITION_MODES[trial.condition]
+    session = OperatorSession(protocol.tasks[trial.task], mode=mode)
+    practice = " (practice)" if trial.practice else ""
+    view = TrialView(mode, f"Trial {trial.number} of {count}{practice}: "
+                           f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
+                     protocol.time_limit_s)
+    OperatorFigure(session, trial=view)
+    plt.show()
+    return session
 
 
 def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str, *,

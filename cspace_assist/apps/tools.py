@@ -68,15 +68,24 @@ class SteerTool(Tool):
         """Start a drag: the C-point, the tip, or the joint nearest the pointer."""
         session = self.ui.session
         if event.inaxes is self.ui.ax_c:
+            if not self.ui.allows("cspace"):
+                return
             session.set_mode("cspace")
             self._drag = "cspace"
         elif event.key == "shift":
+            if self.ui.trial is not None:
+                self.ui.say("not during a trial")
+                return
             self.ui.set_target(point)
             return
         elif event.button == 2 or (event.button == 1 and session.mode == "tip"):
+            if not self.ui.allows("tip"):
+                return
             session.set_mode("tip")
             self._drag = "tip"
         elif event.button == 1:
+            if not self.ui.allows("joint"):
+                return
             session.set_mode("joint")
             self._joint = session.joint_near(point)
             self._drag = "joint"
