@@ -1,0 +1,25 @@
+"""The tutorial notebook runs from top to bottom (docs/tutorial.ipynb, with ipympl's backend)."""
+
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat")
+nbclient = pytest.importorskip("nbclient")
+pytest.importorskip("ipympl")
+
+NOTEBOOK = Path(__file__).resolve().parent.parent / "docs" / "tutorial.ipynb"
+
+
+def test_the_tutorial_notebook_runs(tmp_path):
+    notebook = nbformat.read(NOTEBOOK, as_version=4)
+    nbclient.NotebookClient(notebook, timeout=300, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    outputs = "".join(o.get("text", "") for cell in notebook.cells if cell.cell_type == "code"
+                      for o in cell.get("outputs", []))
+    assert "a path exists: True" in outputs
+    assert "optimal: solved" in outputs and "rrtconnect: solved" in outputs
+    assert "simulated-cspace" in outputs and "mode cspace" in outputs
+    images = [o for cell in notebook.cells for o in cell.get("outputs", [])
+              if "image/png" in o.get("data", {})]
+    assert images  # the picture of W-space and C-space
