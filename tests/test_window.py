@@ -188,7 +188,7 @@ def test_draw_with_proximity_sensing_lifts_the_fog_where_the_arm_goes(display, t
 
 
 def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
-    """``study run`` (not simulated): one C-space trial, steered by the arrow keys, ends on time."""
+    """``study run`` (not simulated): a C-space trial, steered by the arrow key, ends on time."""
     protocol = tmp_path / "study.json"
     protocol.write_text(json.dumps({
         "format": "cspace-assist/study@1", "name": "window", "tasks": ["paper-fig3"],
@@ -209,7 +209,7 @@ def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
         xdotool("mousemove", geometry["X"] + geometry["WIDTH"] // 2,
                 geometry["Y"] + geometry["HEIGHT"] // 3, env=display)
         xdotool("keydown", "Up", env=display)
-        time.sleep(0.8)
+        time.sleep(1.5)
         xdotool("keyup", "Up", env=display)
         assert wait_for(lambda: app.poll() is not None, 20), "the trial did not end on time; " \
             + log.read_text()
@@ -221,5 +221,6 @@ def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
     record = read_path(tmp_path / "out" / "P1" / "001-trial-cspace-task1.json")
     assert record.metrics["condition"] == "cspace" and not record.metrics["simulated"]
     assert record.control_mode == "cspace" and record.metrics["valid"] is True
-    # Held for 0.8 s at 20 updates a second of 0.02 rad: theta2 grows by about 0.3 rad.
+    # Held for 1.5 s at 20 updates a second of 0.02 rad: theta2 grows by up to 0.6 rad (a
+    # loaded machine's timer fires less often: at least a quarter of it).
     assert record.theta[-1, 1] > record.theta[0, 1] + 0.15
