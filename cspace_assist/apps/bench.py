@@ -25,7 +25,6 @@ first sample away from the task's start) is reported and left out.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import hashlib
 import io
@@ -53,6 +52,7 @@ from ..core.fileio import (
     InputFileError,
     atomic_write_bytes,
     atomic_write_text,
+    csv_text,
     parent_problem,
     read_input_text,
 )
@@ -477,27 +477,39 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
     if scheduler is not None:
         return run_on_cluster(tasks, settings, scheduler, progress)
     warm_up()  # compiled once here, inherited by every worker
-    results: dict[str, tuple[list, dict]] = {}
     if workers <= 1:
+        results = {}
         for task in tasks:
-            key, records, paths = _run_one(task, settings)
-            results[key] = (records, paths)
+            key, records, drawn = _run_one(task, settings)
+            results[key] = (records, drawn)
             if progress:
                 progress(task.label)
-    else:
-        import multiprocessing
+        return _in_order(tasks, results)
+    import multiprocessing
 
-        context = multiprocessing.get_context("fork")
-        labels = {task.key: task.label for task in tasks}
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                                 initializer=end_with_parent,
-                                 initargs=(os.getpid(),)) as pool:
-            futures = [pool.submit(_run_one, task, settings) for task in tasks]
-            for future in as_completed(futures):
-                key, records, paths = future.result()
-                results[key] = (records, paths)
-                if progress:
-                    progress(labels[key])
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                             initializer=end_with_parent, initargs=(os.getpid(),)) as pool:
+        futures = [pool.submit(_run_one, task, settings) for task in tasks]
+        return _gather(tasks, as_completed(futures), progress)
+
+
+def _gather(tasks: list[Task], done: Any, progress: Callable[[str], None] | None
+            ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Drawn]]]:
+    """Collect the futures of `_run_one` as they complete (local or Dask): see `run_bench`."""
+    labels = {task.key: task.label for task in tasks}
+    results = {}
+    for future in done:
+        key, records, drawn = future.result()
+        results[key] = (records, drawn)
+        if progress:
+            progress(labels[key])
+    return _in_order(tasks, results)
+
+
+def _in_order(tasks: list[Task], results: dict[str, tuple[list, dict]]
+              ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Drawn]]]:
+    """Return the records in the tasks' order, and what each task's pictures show."""
     records = [r for task in tasks for r in results[task.key][0]]
     return records, {task.key: results[task.key][1] for task in tasks}
 
@@ -530,18 +542,10 @@ def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
         client = Client(scheduler, timeout=CLUSTER_CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"--scheduler {scheduler}: cannot reach it ({exc})") from exc
-    results: dict[str, tuple[list, dict]] = {}
-    labels = {task.key: task.label for task in tasks}
     with client:
         client.run(warm_up)
         futures = [client.submit(_run_one, task, settings, pure=False) for task in tasks]
-        for future in completed(futures):
-            key, records, drawn = future.result()
-            results[key] = (records, drawn)
-            if progress:
-                progress(labels[key])
-    records = [r for task in tasks for r in results[task.key][0]]
-    return records, {task.key: results[task.key][1] for task in tasks}
+        return _gather(tasks, completed(futures), progress)
 
 
 def _label(record: dict[str, Any]) -> str:
@@ -664,14 +668,6 @@ def _log_field(record: dict[str, Any], key: str) -> Any:
     return record[key]
 
 
-def _csv(records: list[dict[str, Any]]) -> str:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(records[0]), lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(records)
-    return buf.getvalue()
-
-
 def out_folder_problem(out: str | os.PathLike[str]) -> str | None:
     """Return why the bench cannot write its results to folder ``out``, or None if it can.
 
@@ -757,7 +753,7 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
     (root / "ompl").mkdir(parents=True)
     (root / "pictures").mkdir()
     stems = {t.key: file_stem(t.label, t.key) for t in tasks}
-    written = [atomic_write_text(root / "results.csv", _csv(records))]
+    written = [atomic_write_text(root / "results.csv", csv_text(records))]
     document = {"settings": dataclasses.asdict(settings), "versions": _versions(),
                 "scoring": SCORING,
                 "tasks": [{"name": t.name, "label": t.label, "id": t.key, "source": t.source,

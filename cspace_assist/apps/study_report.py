@@ -147,22 +147,11 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "learning": learning}
 
 
-def _csv(rows: list[dict[str, Any]]) -> str:
-    import csv
-    import io
-
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buf.getvalue()
-
-
 def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
     """Write table1.csv, trials.csv, paired.csv, learning.csv and report.png into ``out``."""
     from matplotlib.figure import Figure
 
-    from ..core.fileio import atomic_write_bytes, atomic_write_text
+    from ..core.fileio import atomic_write_bytes, atomic_write_text, csv_text
 
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
@@ -177,7 +166,7 @@ def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
     for name, rows in (("table1.csv", table1), ("trials.csv", trials),
                        ("paired.csv", paired), ("learning.csv", learning)):
         if rows:
-            written.append(atomic_write_text(root / name, _csv(rows)))
+            written.append(atomic_write_text(root / name, csv_text(rows)))
     fig = Figure(figsize=(11, 4.5), layout="constrained")
     ax_box, ax_curve = fig.subplots(1, 2)
     conditions = report["conditions"]

@@ -7,6 +7,8 @@ Writing is atomic: a reader sees the old file or the new one, never half of one.
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import stat
@@ -20,6 +22,7 @@ __all__ = [
     "InputFileError",
     "atomic_write_bytes",
     "atomic_write_text",
+    "csv_text",
     "parent_problem",
     "parse_json",
     "read_input_text",
@@ -104,6 +107,15 @@ def _parse_int(literal: str) -> int | float:
 
 def _refuse_constant(name: str) -> float:
     raise ValueError(f"{name} is not a number JSON allows")
+
+
+def csv_text(rows: list[dict[str, Any]]) -> str:
+    """Return rows of the same keys as CSV text: a header of the first row's keys, then rows."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
 
 
 def parent_problem(path: str | os.PathLike[str]) -> str | None:

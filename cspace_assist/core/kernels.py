@@ -159,6 +159,22 @@ def _reach(clear: np.ndarray, bound: np.ndarray, margin: float) -> float:
 
 
 @numba.njit(cache=True)
+def _reach_along(a: np.ndarray, b: np.ndarray, s: float, lengths: np.ndarray, radius: float,
+                 edges: np.ndarray, bound: np.ndarray, margin: float, q: np.ndarray,
+                 clear: np.ndarray) -> float:
+    """Return the reach at ``a + s (b - a)``, or NaN where the arm is in contact there.
+
+    ``q`` and ``clear`` (n,) are scratch space.
+    """
+    for k in range(len(q)):
+        q[k] = a[k] + s * (b[k] - a[k])
+    _link_clearances_at(q, lengths, radius, edges, clear)
+    if clear.min() < margin:
+        return math.nan
+    return _reach(clear, bound, margin)
+
+
+@numba.njit(cache=True)
 def _motions_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
                   coefficients: np.ndarray, edges: np.ndarray, margin: float,
                   first_spacing: float, max_refinements: int) -> np.ndarray:
@@ -187,13 +203,10 @@ def _motions_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, rad
         ok = True
         for j in range(pieces + 1):
             s = j / pieces
-            for k in range(dof):
-                q[k] = a[k] + s * (b[k] - a[k])
-            _link_clearances_at(q, lengths, radius, edges, clear)
-            if clear.min() < margin:
+            r = _reach_along(a, b, s, lengths, radius, edges, bound, margin, q, clear)
+            if math.isnan(r):  # contact
                 ok = False
                 break
-            r = _reach(clear, bound, margin)
             if j > 0:
                 s0s[top], r0s[top], s1s[top], r1s[top], depths[top] = (
                     previous_s, previous_r, s, r, 0)
@@ -208,13 +221,10 @@ def _motions_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, rad
                 ok = False  # within about 2**-48 of the motion of an obstacle: refused
                 break
             s = 0.5 * (s0 + s1)
-            for k in range(dof):
-                q[k] = a[k] + s * (b[k] - a[k])
-            _link_clearances_at(q, lengths, radius, edges, clear)
-            if clear.min() < margin:
+            r = _reach_along(a, b, s, lengths, radius, edges, bound, margin, q, clear)
+            if math.isnan(r):  # contact
                 ok = False
                 break
-            r = _reach(clear, bound, margin)
             s0s[top], r0s[top], s1s[top], r1s[top], depths[top] = s, r, s1, r1, depth + 1
             s0s[top + 1], r0s[top + 1], s1s[top + 1], r1s[top + 1], depths[top + 1] = (
                 s0, r0, s, r, depth + 1)
