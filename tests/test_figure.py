@@ -307,7 +307,10 @@ def test_random_drags_record_only_certified_paths(points, assist):
 # -- what a new user found in the figure --------------------------------------------------------
 
 def test_no_matplotlib_key_acts_and_other_figures_keep_theirs():
-    """Item 1: l, k, L, g, G, p... change nothing; rcParams are untouched."""
+    """Item 1: matplotlib's actions for l, k, L, g, G, p... do not fire; rcParams untouched.
+
+    (``k`` and ``left`` are the figure's own keys now: WASD steering, steering left.)
+    """
     import matplotlib
     import matplotlib.pyplot as plt
 

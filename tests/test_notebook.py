@@ -1,12 +1,15 @@
 """The tutorial notebook runs from top to bottom (docs/tutorial.ipynb, with ipympl's backend)."""
 
+import importlib.util
 from pathlib import Path
 
 import pytest
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
-pytest.importorskip("ipympl")
+# Looked for, not imported: importing ipympl here would make it this process's pyplot backend.
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("ipympl") is None,
+                                reason="needs the notebook extra (ipympl)")
 
 NOTEBOOK = Path(__file__).resolve().parent.parent / "docs" / "tutorial.ipynb"
 
