@@ -181,3 +181,19 @@ def test_the_paired_test_is_scipys_wilcoxon_with_the_rank_biserial_effect():
     # Ranks of |d|: 0.5 -> 1, 1 -> 2, 2 -> 3, 3 -> 4, 4 -> 5, 5 -> 6; negatives 1 + 2 = 3.
     assert test["effect"] == pytest.approx((18 - 3) / 21)
     assert paired_test([1.0])["p"] != paired_test([1.0])["p"]  # too few pairs: NaN
+
+
+def test_a_trial_file_that_is_not_one_is_a_warning_and_the_rest_reports(protocol, tmp_path):
+    out = tmp_path / "out"
+    run_study(read_protocol(protocol), out, "P1", simulated=True)
+    broken = out / "P1" / "002-trial-wspace-tip-task1.json"
+    data = json.loads(broken.read_text())
+    data["metrics"]["trial"] = "two"
+    broken.write_text(json.dumps(data))
+    (out / "P1" / "003-trial-wspace-tip-task2.json").write_text("{not json")
+    result = CliRunner().invoke(app, ["study", "report", str(out)])
+    assert result.exit_code == 0, result.stderr
+    warnings = result.stderr.strip().splitlines()
+    assert len(warnings) == 2 and all(w.startswith("warning: ") for w in warnings)
+    assert "002-trial-wspace-tip-task1.json: metrics: not a trial" in result.stderr
+    assert "The paper's Table 1" in result.stdout

@@ -53,13 +53,15 @@ def read_trials(folder: str | Path) -> tuple[list[dict[str, Any]], list[str]]:
                 problems.append(str(exc).splitlines()[0])
                 continue
             m = record.metrics
-            if not all(k in m for k in ("condition", "task", "trial", "practice")):
-                problems.append(f"{file}: metrics: not a trial of a study (no condition, task, "
-                                "trial or practice)")
+            if not (isinstance(m.get("condition"), str) and isinstance(m.get("task"), str)
+                    and isinstance(m.get("trial"), int) and not isinstance(m["trial"], bool)
+                    and isinstance(m.get("practice"), bool)):
+                problems.append(f"{file}: metrics: not a trial of a study (condition, task, "
+                                "trial and practice of their types)")
                 continue
-            rows.append({"participant": person.name, "condition": str(m["condition"]),
-                         "task": str(m["task"]), "trial": int(m["trial"]),
-                         "practice": bool(m["practice"]), "simulated": bool(m.get("simulated")),
+            rows.append({"participant": person.name, "condition": m["condition"][:40],
+                         "task": m["task"][:255], "trial": m["trial"],
+                         "practice": m["practice"], "simulated": m.get("simulated") is True,
                          "reached": bool(m.get("reached")), "valid": bool(m["valid"]),
                          "path_length": float(m["path_length"]),
                          "duration_s": float(m["duration_s"]),
