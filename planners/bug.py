@@ -442,6 +442,28 @@ def _leave_point(boundary: _Boundary, target: np.ndarray,
     return None
 
 
+def _check_lattice(step: float) -> None:
+    """Raise ValueError unless the lattice of ``step`` closes round the torus."""
+    m = TWO_PI / step
+    if abs(m - round(m)) > 1e-9:
+        raise ValueError(f"2 pi / step must be an integer, got {m}")
+
+
+def _line_leg(sensor: Sensor, path: list[np.ndarray], goal: np.ndarray, step: float,
+              budget: _Budget) -> tuple[str, str] | None:
+    """Walk from ``path[-1]`` straight toward ``goal``, extending ``path`` (Bug1 and Bug2).
+
+    Returns how the run ends, ``(status, message)``: reached, or the budget spent; None when
+    the walk hit an obstacle at ``path[-1]``.
+    """
+    points, arrived = _walk_line(sensor, path[-1], goal - path[-1], step)
+    path.extend(points)
+    if arrived:
+        return "solved", ""
+    stop = budget.spend(len(points))
+    return (stop, "budget spent on a line") if stop else None
+
+
 def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: float,
               time_limit: float = 10.0, max_steps: int = 2_000_000) -> Bug1Outcome:
     """Run Bug1 from ``start`` to ``target`` with a sensor; see the module docstring.
@@ -465,9 +487,7 @@ def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
         ``path`` is unwrapped, start first; it ends on a copy of the target when
         ``status == "solved"``.
     """
-    m = TWO_PI / step
-    if abs(m - round(m)) > 1e-9:
-        raise ValueError(f"2 pi / step must be an integer, got {m}")
+    _check_lattice(step)
     budget = _Budget(time.perf_counter() + time_limit, max_steps)
     path = [np.asarray(start, dtype=float)]
     boundaries: list[_Boundary] = []
@@ -482,13 +502,9 @@ def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
         return Bug1Outcome(status, np.array(path), boundaries, switches, message)
 
     while True:
-        points, arrived = _walk_line(sensor, path[-1], goal - path[-1], step)
-        path.extend(points)
-        if arrived:
-            return outcome("solved")
-        stop = budget.spend(len(points))
-        if stop:
-            return outcome(stop, "budget spent on a line")
+        ended = _line_leg(sensor, path, goal, step, budget)
+        if ended:
+            return outcome(*ended)
         heading = goal - path[-1]
         walk, j, stop = _follow_boundary(sensor, path[-1], heading / np.abs(heading).max(),
                                          step, budget)
@@ -625,9 +641,7 @@ def bug2_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
 
     Parameters and result as `bug1_path`; ``message`` says how a run without a path ended.
     """
-    m = TWO_PI / step
-    if abs(m - round(m)) > 1e-9:
-        raise ValueError(f"2 pi / step must be an integer, got {m}")
+    _check_lattice(step)
     budget = _Budget(time.perf_counter() + time_limit, max_steps)
     path = [np.asarray(start, dtype=float)]
     target = np.asarray(target, dtype=float)
@@ -647,13 +661,9 @@ def bug2_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
         return Bug1Outcome(status, np.array(path), boundaries, switches, message)
 
     while True:
-        points, arrived = _walk_line(sensor, path[-1], goal - path[-1], step)
-        path.extend(points)
-        if arrived:
-            return outcome("solved")
-        stop = budget.spend(len(points))
-        if stop:
-            return outcome(stop, "budget spent on a line")
+        ended = _line_leg(sensor, path, goal, step, budget)
+        if ended:
+            return outcome(*ended)
         # Follow the boundary with the obstacle on the right; round a boundary that winds round
         # the torus without leaving, the way to the M-line may lie behind: then follow it the
         # other way from here (the M-line moved by the period, so that it lies as it did).
