@@ -10,9 +10,9 @@ Three-link rows: the built-in ``three-link-demo`` and a 10-polygon three-link sc
 and 128^3, against the same shapely check at every cell centre (at 128^3 on a random tenth of
 the cells, seeded).
 
-Targets (2-core machine): 1024 x 1024 with 20 polygons in at most 15 ms, at least 200 times
-faster than the baseline, 0 disagreements; thick links within twice that time; 128^3 with 10
-polygons in at most 200 ms.
+Targets (2-core machine): 1024 x 1024 with 20 polygons in at most 15 ms, at least 1,500 times
+faster than the baseline, 0 disagreements; thick links within 1.5 times the thin links' time;
+128^3 with 10 polygons in at most 200 ms.
 
 Run: ``python benchmarks/bench_cspace_map.py [--quick]``
 """
@@ -34,7 +34,9 @@ from cspace_assist.core.cspace_map import cell_centres
 from cspace_assist.core.random_scene import random_scene
 
 TARGET_MS = 15.0
-TARGET_SPEEDUP = 200.0
+TARGET_SPEEDUP = 1500.0
+#: Thick links' map time, at most this many times the thin links'.
+TARGET_THICK_RATIO = 1.5
 TARGET_3D_MS = 200.0
 
 
@@ -130,13 +132,14 @@ def main() -> None:
     verdict = {
         "thin_ms_ok": thin["map_ms"] <= TARGET_MS,
         "thin_speedup_ok": thin["speedup"] >= TARGET_SPEEDUP,
-        "thick_ms_ok": thick["map_ms"] <= 2 * TARGET_MS,
+        "thick_ms_ok": thick["map_ms"] <= TARGET_THICK_RATIO * thin["map_ms"],
         "three_link_ms_ok": ten["map_ms"] <= TARGET_3D_MS,
         "no_disagreements": all(r["disagreements"] == 0 for r in rows + rows3),
     }
     print(f"\n20 polygons at {sizes[-1]}: thin {thin['map_ms']:.2f} ms "
           f"(target <= {TARGET_MS:g}), {thin['speedup']:.0f}x (target >= {TARGET_SPEEDUP:g}); "
-          f"thick {thick['map_ms']:.2f} ms (target <= {2 * TARGET_MS:g}); "
+          f"thick {thick['map_ms']:.2f} ms, {thick['map_ms'] / thin['map_ms']:.2f} times thin "
+          f"(target <= {TARGET_THICK_RATIO:g}); "
           f"10 polygons at 128^3: {ten['map_ms']:.1f} ms (target <= {TARGET_3D_MS:g}); "
           f"disagreements {sum(r['disagreements'] for r in rows + rows3)}")
     print(json.dumps({"benchmark": "cspace_map", "machine": platform.machine(),

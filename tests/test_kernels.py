@@ -6,7 +6,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cspace_assist import Arm, load_scene
+from cspace_assist import Arm, compute_cspace, load_scene
 from cspace_assist.core import collision, kernels
 from cspace_assist.core.collision import (
     are_free,
@@ -81,6 +81,7 @@ def test_each_kernel_is_compiled_once_whatever_arrays_it_is_given():
     are_free(scene, frozen)
     segments_are_free(scene, frozen, frozen[::-1])
     link_clearances(scene, frozen[:, ::-1])  # strided
+    compute_cspace(load_scene("three-link-demo"), 16)
     plan(scene.replace(information=Information("proximity", 0.1)), "replan", resolution=64)
     session = OperatorSession(scene.replace(information=Information("tactile")), step=0.05)
     session.request_config([3.0, 0.3])

@@ -16,13 +16,13 @@ blocks an interval of link 3's absolute direction, so of ``theta3``. Thick links
 ``r``) meet a polygon exactly when their centre segment meets the polygon grown by ``r``, whose
 boundary lies on the edges offset outwards by ``r`` and on discs of radius ``r`` round the
 vertices; a disc blocks the directions within ``arcsin(r / d)`` of its centre (fewer when it is
-only partly within reach). The intervals of all edges for all rows are computed as arrays,
-turned into runs of cells, merged where they overlap, and written by run lengths.
+only partly within reach). A compiled kernel (`cspace_assist.core.kernels.blocked_directions`)
+computes each row's intervals edge by edge and counts the cells they hold by differences, so no
+array of (row, edge) pairs is ever made.
 
-Bounds: edges and discs out of the arm's reach are dropped first, and the intervals of links 2
-and 3 are computed in blocks of rows of at most `_BLOCK_ENTRIES` (row, edge) pairs, so memory
-stays near ``N^n`` bytes for any number of edges; `check_resolution` refuses a map that would
-not fit in memory.
+Bounds: edges and discs out of the arm's reach are dropped first; the work is rows times pieces
+and the memory the map itself, near ``N^n`` bytes for any number of edges;
+`check_resolution` refuses a map that would not fit in memory.
 
 Components: free cells join the cells that share a face with them (4 neighbours in 2-D, 6 in
 3-D), occupied cells every cell that shares a face, an edge or a corner (8 in 2-D, 26 in 3-D),
@@ -43,6 +43,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .checks import check_config, check_configs
 from .errors import InputError
+from .kernels import blocked_directions
 from .scene import Scene
 from .torus import TWO_PI, wrap
 
@@ -58,8 +59,6 @@ DEFAULT_RESOLUTION = {2: 512, 3: 64}
 #: Bytes a map of N x N cells takes per cell with its components and distances (measured:
 #: the bool map, two int64 label maps, the wrapped padding of the distance transform).
 _BYTES_PER_CELL = 48
-#: Most (row, edge) pairs whose intervals are computed at once (about 16 arrays of float64).
-_BLOCK_ENTRIES = 2**20
 
 
 
@@ -287,18 +286,13 @@ def _primitives(scene: Scene, obstacles: tuple | None = None) -> _Primitives:
     ``obstacles`` replaces the scene's (the eroded ones of `blocked_cells`).
     """
     radius = scene.arm.link_radius
-    polygons = [
-        shapely.orient_polygons(p, exterior_cw=False)
-        for g in (scene.obstacles if obstacles is None else obstacles)
-        for p in shapely.get_parts(g) if not p.is_empty
-    ]
-    rings = [r for p in polygons for r in (p.exterior, *p.interiors)]
-    if not rings:
-        empty = np.empty((0, 2))
-        return _Primitives(empty, empty, empty, radius)
-    coords = [np.asarray(r.coords) for r in rings]
-    starts = np.concatenate([c[:-1] for c in coords])
-    ends = np.concatenate([c[1:] for c in coords])
+    parts = shapely.get_parts(np.array(scene.obstacles if obstacles is None else obstacles,
+                                       dtype=object))
+    polygons = shapely.orient_polygons(parts[~shapely.is_empty(parts)], exterior_cw=False)
+    # Consecutive coordinates of one closed ring are its edges.
+    coords, ring = shapely.get_coordinates(shapely.get_rings(polygons), return_index=True)
+    same = ring[:-1] == ring[1:]
+    starts, ends = coords[:-1][same], coords[1:][same]
     edge = ends - starts
     length = np.hypot(edge[:, 0], edge[:, 1])
     keep = length > 1e-12
@@ -318,111 +312,6 @@ def _primitives(scene: Scene, obstacles: tuple | None = None) -> _Primitives:
     near = np.hypot(*(starts + u[:, None] * edge).T) <= reach
     centres = centres[np.hypot(*centres.T) - radius <= reach] if len(centres) else centres
     return _Primitives(starts[near], ends[near], centres, radius)
-
-
-def _edge_intervals(
-    origin: np.ndarray, length: float, starts: np.ndarray, ends: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Directions in which a segment from ``origin`` meets each edge within its reach.
-
-    Parameters
-    ----------
-    origin : ndarray, shape (R, 2)
-        Where the segment starts (one per row), outside every edge.
-    length : float
-        The segment's length.
-    starts, ends : ndarray, shape (E, 2)
-
-    Returns
-    -------
-    rows, mid, half : ndarray, shape (K,)
-        One entry per (row, edge) pair that can touch: the row, and the blocked interval as its
-        middle direction and half width (radians).
-    """
-    e = ends - starts
-    ee = e[:, 0] ** 2 + e[:, 1] ** 2
-    wx = starts[None, :, 0] - origin[:, None, 0]
-    wy = starts[None, :, 1] - origin[:, None, 1]
-    we = wx * e[:, 0] + wy * e[:, 1]
-    disc = we**2 - ee * (wx**2 + wy**2 - length**2)
-    # The edge's points within reach are A + u (B - A) for u in [u_lo, u_hi] of [0, 1].
-    root = np.sqrt(np.maximum(disc, 0.0))
-    u_lo = np.maximum((-we - root) / ee, 0.0)
-    u_hi = np.minimum((-we + root) / ee, 1.0)
-    rows, cols = np.nonzero((disc >= 0) & (u_lo <= u_hi))
-    ex, ey = e[cols, 0], e[cols, 1]
-    wx, wy, u_lo, u_hi = wx[rows, cols], wy[rows, cols], u_lo[rows, cols], u_hi[rows, cols]
-    lo_x, lo_y = wx + u_lo * ex, wy + u_lo * ey
-    hi_x, hi_y = wx + u_hi * ex, wy + u_hi * ey
-    cross = lo_x * hi_y - lo_y * hi_x
-    half = 0.5 * np.arctan2(np.abs(cross), lo_x * hi_x + lo_y * hi_y)
-    mid = np.arctan2(lo_y, lo_x) + np.copysign(half, cross)
-    return rows, mid, half
-
-
-def _disc_intervals(
-    origin: np.ndarray, length: float, centres: np.ndarray, radius: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Directions in which a segment from ``origin`` meets each disc; as `_edge_intervals`.
-
-    With ``d`` the distance to a centre and ``s = sqrt(d^2 - r^2)`` the tangent length, the
-    segment meets the disc when its direction is within ``a`` of the centre's, where
-    ``cos a = (L'^2 + s^2) / (2 L' d)`` and ``L' = min(length, s)``; none when ``length < d - r``.
-    """
-    wx = centres[None, :, 0] - origin[:, None, 0]
-    wy = centres[None, :, 1] - origin[:, None, 1]
-    d2 = wx**2 + wy**2
-    rows, cols = np.nonzero(np.sqrt(d2) - radius <= length)
-    wx, wy, d2 = wx[rows, cols], wy[rows, cols], d2[rows, cols]
-    s2 = d2 - radius**2
-    reach = np.minimum(length, np.sqrt(s2))
-    cos_a = (reach**2 + s2) / (2 * reach * np.sqrt(d2))
-    return rows, np.arctan2(wy, wx), np.arccos(np.minimum(cos_a, 1.0))
-
-
-def _intervals(
-    prims: _Primitives, origin: np.ndarray, length: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return ``(rows, mid, half)`` for all primitives seen from each ``origin`` row."""
-    parts = [_edge_intervals(origin, length, prims.starts, prims.ends)]
-    if len(prims.centres):
-        parts.append(_disc_intervals(origin, length, prims.centres, prims.radius))
-    return tuple(np.concatenate(x) for x in zip(*parts, strict=True))
-
-
-def _rasterise(
-    rows: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_rows: int, n: int
-) -> np.ndarray:
-    """Mark, in an (n_rows, n) grid, the cells whose centre lies in ``[lo, hi]`` of its row.
-
-    ``rows``, ``lo`` and ``hi`` have one entry per interval; angles in radians, any winding;
-    each interval is narrower than 2pi. The intervals become runs of cells in the flattened
-    grid, are merged where they overlap, and the grid is filled by run lengths.
-    """
-    h = TWO_PI / n
-    k_lo = np.ceil(lo / h - 0.5).astype(np.int64)
-    count = np.floor(hi / h - 0.5).astype(np.int64) - k_lo + 1
-    keep = count > 0
-    if not keep.any():
-        return np.zeros((n_rows, n), dtype=bool)
-    rows, k_lo, count = rows[keep], k_lo[keep] % n, count[keep]
-    k_end = k_lo + count
-    wraps = k_end > n  # split [k_lo, k_end) into [k_lo, n) and [0, k_end - n)
-    base = rows * n
-    starts = np.concatenate([base + k_lo, base[wraps]])
-    ends = np.concatenate([base + np.minimum(k_end, n), base[wraps] + k_end[wraps] - n])
-    order = np.argsort(starts, kind="stable")
-    starts, ends = starts[order], ends[order]
-    first = np.ones(len(starts), dtype=bool)
-    first[1:] = starts[1:] > np.maximum.accumulate(ends)[:-1]
-    run_starts = starts[first]
-    run_ends = np.maximum.reduceat(ends, np.flatnonzero(first))
-    edges = np.empty(2 * len(run_starts) + 2, dtype=np.int64)
-    edges[0], edges[-1] = 0, n_rows * n
-    edges[1:-1:2], edges[2:-1:2] = run_starts, run_ends
-    values = np.zeros(len(edges) - 1, dtype=bool)
-    values[1::2] = True
-    return np.repeat(values, np.diff(edges)).reshape(n_rows, n)
 
 
 def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
@@ -459,11 +348,16 @@ def occupied_by(scene: Scene, obstacles: tuple, resolution: int) -> np.ndarray:
     them: the sensed parts of `cspace_assist.core.sensing.KnownMap`).
     """
     arm = scene.arm
-    if obstacles and shapely.dwithin(shapely.Point(0, 0), shapely.union_all(obstacles),
-                                     arm.link_radius):
-        return np.ones((resolution,) * arm.dof, dtype=bool)  # all blocked at the base
+    if _touches_base(obstacles, arm.link_radius):
+        return np.ones((resolution,) * arm.dof, dtype=bool)
     prims = _primitives(scene, tuple(obstacles))
     return _occupancy(scene, [prims] * arm.dof, resolution)
+
+
+def _touches_base(obstacles: tuple, radius: float) -> bool:
+    """Return whether an obstacle lies within ``radius`` of the base: then all is blocked."""
+    return bool(shapely.dwithin(shapely.Point(0, 0), np.array(obstacles, dtype=object),
+                                radius).any())
 
 
 def _occupancy(scene: Scene, link_prims: list[_Primitives], n: int) -> np.ndarray:
@@ -471,15 +365,15 @@ def _occupancy(scene: Scene, link_prims: list[_Primitives], n: int) -> np.ndarra
     arm = scene.arm
     occupied = np.ones((n,) * arm.dof, dtype=bool)
     centres = cell_centres(n)
-    rows, mid, half = _intervals(link_prims[0], np.zeros((1, 2)), arm.l1)
     # Link by link: the cells free so far (every other cell stays occupied), the absolute
     # angle of the last link placed and the joint the next link starts from; each link blocks
     # intervals of its own joint angle.
-    free_cells = np.flatnonzero(~_rasterise(rows, mid - half, mid + half, 1, n)[0])[:, None]
+    free_cells = np.flatnonzero(~_blocked(link_prims[0], np.zeros((1, 2)), np.zeros(1),
+                                          arm.l1, n)[0])[:, None]
     absolute = centres[free_cells[:, 0]]
     joint = arm.l1 * np.stack([np.cos(absolute), np.sin(absolute)], axis=1)
     for link in range(1, arm.dof):
-        blocked = _link_rows(link_prims[link], joint, absolute, arm.links[link], n)
+        blocked = _blocked(link_prims[link], joint, absolute, arm.links[link], n)
         if link == arm.dof - 1:
             occupied[tuple(free_cells.T)] = blocked
             break
@@ -520,27 +414,19 @@ def blocked_cells(scene: Scene, resolution: int | None = None) -> np.ndarray:
     for depth in reach:
         eroded = tuple(g for g in shapely.buffer(np.array(scene.obstacles, dtype=object),
                                                  -depth, quad_segs=_QUAD_SEGS) if not g.is_empty)
-        if eroded and shapely.dwithin(shapely.Point(0, 0), shapely.union_all(eroded),
-                                      arm.link_radius):
+        if _touches_base(eroded, arm.link_radius):
             return np.ones((n,) * arm.dof, dtype=bool)
         prims.append(_primitives(scene, eroded))
     return _occupancy(scene, prims, n)
 
 
-def _link_rows(prims: _Primitives, joint: np.ndarray, absolute: np.ndarray, length: float,
-               n: int) -> np.ndarray:
+def _blocked(prims: _Primitives, joint: np.ndarray, absolute: np.ndarray, length: float,
+             n: int) -> np.ndarray:
     """Return which cells of the next joint's angle block a link, shape (R, n) bool.
 
     Row ``r``: the link of ``length`` starts at ``joint[r]`` (outside every obstacle), its
     predecessor at absolute angle ``absolute[r]``; the link's own joint angle runs over the
-    cell centres. Computed in blocks of rows of at most `_BLOCK_ENTRIES` (row, piece) pairs.
+    cell centres (`cspace_assist.core.kernels.blocked_directions`).
     """
-    out = np.empty((len(joint), n), dtype=bool)
-    pieces = len(prims.starts) + len(prims.centres)
-    block = max(1, _BLOCK_ENTRIES // max(1, pieces))
-    for first in range(0, len(joint), block):
-        part = slice(first, first + block)
-        rows, mid, half = _intervals(prims, joint[part], length)
-        rel = mid - absolute[part][rows]
-        out[part] = _rasterise(rows, rel - half, rel + half, len(joint[part]), n)
-    return out
+    return blocked_directions(prims.starts, prims.ends, prims.centres, prims.radius, joint,
+                              absolute, length, n)

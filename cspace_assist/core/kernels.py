@@ -24,8 +24,9 @@ import numba
 import numpy as np
 import shapely
 
-__all__ = ["MAX_KERNEL_EDGES", "clearances_of", "configuration_clearances", "edges_of",
-           "mark_free_ball", "motions_are_free", "segment_clearances", "warm_up"]
+__all__ = ["MAX_KERNEL_EDGES", "blocked_directions", "clearances_of",
+           "configuration_clearances", "edges_of", "mark_free_ball", "motions_are_free",
+           "segment_clearances", "warm_up"]
 
 #: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
 MAX_KERNEL_EDGES = 4096
@@ -329,6 +330,110 @@ def mark_free_ball(state: np.ndarray, first: np.ndarray, counts: np.ndarray, her
                       _f64(coefficients), _f64(clear))
 
 
+@numba.njit(cache=True, inline="always")
+def _mark_interval(runs: np.ndarray, lo: float, hi: float, h: float, n: int) -> None:
+    """Add the cells whose centre ``(k + 1/2) h`` lies in ``[lo, hi]`` to a row's run counts.
+
+    ``runs`` (n + 1,) counts, by differences, how many intervals hold each cell; ``lo`` and
+    ``hi`` any winding, ``hi - lo`` below 2pi.
+    """
+    k_lo = math.ceil(lo / h - 0.5)
+    count = min(math.floor(hi / h - 0.5) - k_lo + 1, n)
+    if count <= 0:
+        return
+    first = k_lo % n
+    end = first + count
+    runs[first] += 1
+    if end <= n:
+        runs[end] -= 1
+    else:  # the run wraps: [first, n) and [0, end - n)
+        runs[n] -= 1
+        runs[0] += 1
+        runs[end - n] -= 1
+
+
+@numba.njit(cache=True)
+def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
+                        radius: float, origins: np.ndarray, offsets: np.ndarray, length: float,
+                        n: int) -> np.ndarray:
+    h = 2.0 * math.pi / n
+    out = np.empty((origins.shape[0], n), dtype=np.bool_)
+    runs = np.empty(n + 1, dtype=np.int64)
+    for r in range(origins.shape[0]):
+        runs[:] = 0
+        ox, oy, offset = origins[r, 0], origins[r, 1], offsets[r]
+        for e in range(starts.shape[0]):
+            ex, ey = ends[e, 0] - starts[e, 0], ends[e, 1] - starts[e, 1]
+            ee = ex * ex + ey * ey
+            wx, wy = starts[e, 0] - ox, starts[e, 1] - oy
+            we = wx * ex + wy * ey
+            disc = we * we - ee * (wx * wx + wy * wy - length * length)
+            if disc < 0.0:
+                continue
+            # The edge's points within reach are A + u (B - A) for u in [u_lo, u_hi] of [0, 1].
+            root = math.sqrt(disc)
+            u_lo = max((-we - root) / ee, 0.0)
+            u_hi = min((-we + root) / ee, 1.0)
+            if u_lo > u_hi:
+                continue
+            lo_x, lo_y = wx + u_lo * ex, wy + u_lo * ey
+            hi_x, hi_y = wx + u_hi * ex, wy + u_hi * ey
+            cross = lo_x * hi_y - lo_y * hi_x
+            half = 0.5 * math.atan2(abs(cross), lo_x * hi_x + lo_y * hi_y)
+            mid = math.atan2(lo_y, lo_x) + math.copysign(half, cross) - offset
+            _mark_interval(runs, mid - half, mid + half, h, n)
+        for c in range(centres.shape[0]):
+            wx, wy = centres[c, 0] - ox, centres[c, 1] - oy
+            d2 = wx * wx + wy * wy
+            if math.sqrt(d2) - radius > length:
+                continue
+            # With d the distance to the centre and s = sqrt(d^2 - r^2) the tangent length, the
+            # segment meets the disc within a of the centre's direction, where
+            # cos a = (L'^2 + s^2) / (2 L' d) and L' = min(length, s).
+            s2 = d2 - radius * radius
+            reach = min(length, math.sqrt(s2))
+            cos_a = (reach * reach + s2) / (2.0 * reach * math.sqrt(d2))
+            half = math.acos(min(cos_a, 1.0))
+            mid = math.atan2(wy, wx) - offset
+            _mark_interval(runs, mid - half, mid + half, h, n)
+        held = 0
+        for k in range(n):
+            held += runs[k]
+            out[r, k] = held > 0
+    return out
+
+
+def blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
+                       radius: float, origins: np.ndarray, offsets: np.ndarray, length: float,
+                       resolution: int) -> np.ndarray:
+    """Return which cells of a link's joint angle make it meet the obstacles, (R, N) bool.
+
+    Row ``r``: a segment of ``length`` from ``origins[r]`` (outside every obstacle) at the
+    absolute direction ``offsets[r] + theta``, ``theta`` the centre ``(k + 1/2) 2pi / N`` of
+    cell ``k``. Each edge blocks the directions toward its part within reach (an interval
+    narrower than pi), each disc of ``radius`` the directions within ``arcsin(r / d)`` of its
+    centre (fewer when it is only partly within reach); a cell is blocked when its centre lies
+    in any interval, ends included.
+
+    Parameters
+    ----------
+    starts, ends : ndarray, shape (E, 2)
+        Edges of nonzero length.
+    centres : ndarray, shape (V, 2)
+        Disc centres (V may be 0).
+    radius : float
+        The discs' radius.
+    origins : ndarray, shape (R, 2)
+    offsets : ndarray, shape (R,)
+        Radians added to each row's joint angle to give the absolute direction.
+    length : float
+    resolution : int
+        ``N``, cells per turn.
+    """
+    return _blocked_directions(_f64(starts), _f64(ends), _f64(centres), float(radius),
+                               _f64(origins), _f64(offsets), float(length), int(resolution))
+
+
 def warm_up() -> None:
     """Compile the kernels, or load them from numba's cache, now rather than at first use.
 
@@ -343,3 +448,5 @@ def warm_up() -> None:
                      1e-5, 0.1, 48)
     mark_free_ball(np.full((4, 4), -1, dtype=np.int8), np.zeros(2, dtype=int),
                    np.ones(2, dtype=int), np.zeros(2), coefficients, np.zeros(2))
+    blocked_directions(edges[:, :2], edges[:, 2:], edges[:, :2], 0.1, np.zeros((1, 2)),
+                       np.zeros(1), 1.0, 8)
