@@ -1,8 +1,9 @@
 """The optimal reference: the shortest collision-free path on the C-space map of the torus T^n.
 
 In the paper's metric (``sum_k |dtheta_k|``) moves between face-neighbouring cells are exact: a
-diagonal move costs as much as its side moves, so a breadth-first search over the free cells
-(2n neighbours, glued across the faces) finds a shortest path at the map's resolution. In the
+diagonal move costs as much as its side moves, so a shortest way in steps over the free cells
+(2n neighbours, glued across the faces; `planners.grid_search`, A*) is a shortest path at the
+map's resolution. In the
 Euclidean metric, Dijkstra's algorithm runs over all ``3^n - 1`` neighbours (a move across k
 axes costs ``h sqrt k``), which overestimates a straight diagonal course by at most 8.2% in
 2-D.
@@ -42,7 +43,7 @@ from cspace_assist.core.torus import (
     wrap,
 )
 
-from .grid_search import breadth_first
+from .grid_search import shortest_ways
 from .result import PlanResult, finish
 
 __all__ = ["certified_path_on_map", "corridor", "grow", "lower_bound", "optimal",
@@ -148,7 +149,7 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
         return None
     sinks = [_entry_cell(cmap, free, goal, entry_radius) for goal in targets]
     if metric == "l1":
-        pred = breadth_first(free, source, np.array([s for s in sinks if s is not None]))
+        pred = shortest_ways(free, source, np.array([s for s in sinks if s is not None]))
     else:
         _, pred = dijkstra(_graph(free, metric), directed=False, indices=source,
                            return_predecessors=True)
@@ -287,7 +288,7 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
         `cspace_assist.core.cspace_map.default_resolution` of the arm (512 for two links, 64 for
         three).
     metric : {"l1", "euclidean"}
-        The paper's metric (breadth-first search) or the Euclidean one (Dijkstra, all
+        The paper's metric (A* over face neighbours) or the Euclidean one (Dijkstra, all
         neighbours).
     max_growth, max_repairs : int
         See `certified_path_on_map`.

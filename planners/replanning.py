@@ -8,12 +8,13 @@ certified by the computer's segment check before the arm makes it, sensing after
 again when what it sensed blocks the rest of its way, or when a motion stops at contact: the
 contact is felt (tactile sensing), and the cell the motion would have entered is remembered
 as blocked for planning (a thin obstacle between cell centres may block no cell of the known
-map); and it keeps a cell away from what is known blocked when it can (a way between free
-cell centres can cut a corner). It reports ``"no_path"`` when the known map joins no path to
-the target at its resolution, without the remembered cells (those prove nothing).
+map; when that cell is remembered already, the next cell of the way that is not, so that no
+contact is wasted); and it keeps a cell away from what is known blocked when it can (a way
+between free cell centres can cut a corner). It reports ``"no_path"`` when the known map
+joins no path to the target at its resolution, without the remembered cells (those prove nothing).
 
-It is repeated search, not D* Lite: each search is one breadth-first search over the whole
-grid in compiled code (scipy), about 15 ms at 512 x 512, while D* Lite's saving, repairing
+It is repeated search, not D* Lite: each search is one compiled A* search over the grid
+(`planners.grid_search`), at most a few milliseconds at 512 x 512, while D* Lite's saving, repairing
 only the part of the search that a discovery changes, would run node by node in Python, at
 about a microsecond per node and many thousands of nodes per repair; and discoveries that
 block the way are few (a handful of rounds on the built-in scenes).
@@ -118,7 +119,8 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
             status, message = "no_path", "the known map joins no path to the target"
             break
         rounds += 1
-        q, contact, checked = _follow(scene, known, subdivide(way, MOTION_STEP), walked)
+        q, contact, checked = _follow(scene, known, subdivide(way, MOTION_STEP), walked,
+                                      remembered)
         checks += checked
         if contact is not None:  # remember the cell just past the contact: the obstacle's
             contacts += 1
@@ -133,16 +135,16 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
                   checks, known=known, **details)
 
 
-def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
-            walked: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None, int]:
+def _follow(scene: Scene, known: KnownMap, way: np.ndarray, walked: list[np.ndarray],
+            remembered: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, int]:
     """Move along ``way`` (K, n) from ``way[0]``, sensing after every motion.
 
     Stops when the arm at a later point of the way would touch what was sensed (tested
     every `AHEAD_STEP`; the motions themselves are certified), or before a motion that
     would collide: the arm feels the contact (`KnownMap.touch`) and stays where it is, clear of
     the obstacle. Appends the configurations reached to ``walked``; returns the last, the
-    point just past the contact (half a cell on) when it stopped before one, else None, and
-    the motions checked.
+    point past the contact (`_past_contact`, given the ``remembered`` cells, read only) when
+    it stopped before one, else None, and the motions checked.
     """
     # The way sampled every AHEAD_STEP, and where each of its points lies in the samples.
     counts = np.maximum(1, np.ceil(np.abs(np.diff(way, axis=0)).max(axis=1) / AHEAD_STEP))
@@ -153,9 +155,7 @@ def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
         if not segment_is_free(scene, q, way[k]):
             contact = stop_at_contact(scene, q, way[k])
             known.touch(contact)
-            d = way[k] - q
-            past = contact + d * (0.5 * (2 * np.pi / known.resolution) / np.abs(d).max())
-            return q, past, k
+            return q, _past_contact(known, q, contact, way[k:], remembered), k
         q = way[k]
         walked.append(q)
         known.visit(q)
@@ -164,3 +164,19 @@ def _follow(scene: Scene, known: KnownMap, way: np.ndarray,
                 return q, None, k
             seen = len(known.pieces)
     return q, None, len(way) - 1
+
+
+def _past_contact(known: KnownMap, q: np.ndarray, contact: np.ndarray, rest: np.ndarray,
+                  remembered: np.ndarray) -> np.ndarray:
+    """Return a point whose cell the next way should avoid after a contact.
+
+    Half a cell past ``contact`` along the refused motion ``q -> rest[0]``; when that cell is
+    already ``remembered`` (the way entered it again from another side), the first point of
+    the rest of the way ``rest`` (K, n) in a cell not remembered yet, so that each contact
+    teaches something new.
+    """
+    d = rest[0] - q
+    past = contact + d * (0.5 * (2 * np.pi / known.resolution) / np.abs(d).max())
+    cells = known.cells_of(np.concatenate([past[None], rest]))
+    fresh = np.flatnonzero(~remembered[tuple(cells.T)])
+    return np.concatenate([past[None], rest])[fresh[0]] if len(fresh) else past

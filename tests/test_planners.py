@@ -14,7 +14,7 @@ from cspace_assist.core.torus import TWO_PI, path_length, short_difference, toru
 from planners import PLANNERS, plan
 from planners.bug import PointSensor, bug1_path
 from planners.grid_optimum import _graph, grow
-from planners.grid_search import breadth_first
+from planners.grid_search import shortest_ways
 from planners.result import finish
 
 from common import arm_body, make_scene
@@ -263,14 +263,21 @@ def test_grow_is_a_binary_dilation_round_the_torus(shape):
         assert (grow(occupied, cells) == dilated[(slice(cells, -cells),) * len(shape)]).all()
 
 
-def test_the_compiled_search_finds_shortest_ways_on_the_torus():
-    free = np.random.default_rng(1).random((24, 24)) > 0.3
-    source = int(np.flatnonzero(free.ravel())[0])
-    pred = breadth_first(free, source, np.flatnonzero(free.ravel()))
+@pytest.mark.parametrize("shape", [(24, 24), (25, 17), (9, 10, 11)])
+@pytest.mark.parametrize("sink_count", [1, 3, None])
+def test_the_compiled_search_finds_shortest_ways_on_the_torus(shape, sink_count):
+    """Against scipy's hop counts; None: every free cell a sink (the unguided search)."""
+    rng = np.random.default_rng(sum(shape) + (sink_count or 0))
+    free = rng.random(shape) > 0.3
+    cells = np.flatnonzero(free.ravel())
+    source = int(cells[0])
+    sinks = cells if sink_count is None else rng.choice(cells, sink_count, replace=False)
+    pred = shortest_ways(free, source, sinks)
     hops = shortest_path(_graph(free, "l1"), directed=False, unweighted=True, indices=source)
-    for cell in np.flatnonzero(free.ravel()):
+    for cell in sinks:
         length, node = 0, cell
         while pred[node] != node and pred[node] >= 0:
+            assert free.ravel()[pred[node]]
             node, length = pred[node], length + 1
         assert (pred[cell] < 0) == np.isinf(hops[cell])
         if pred[cell] >= 0:

@@ -8,6 +8,7 @@ from cspace_assist.core.collision import are_free
 from cspace_assist.core.cspace_map import cell_centres
 from cspace_assist.core.scene import Information, is_reached
 from cspace_assist.core.sensing import sensing_samples
+from cspace_assist.core.torus import path_length, torus_distance
 from planners import PLANNERS, plan
 
 from common import oracle_free
@@ -16,12 +17,17 @@ MODELS = [Information("tactile"), Information("proximity", 0.15)]
 SENSOR_BASED = ("bug2", "replan")
 
 
-def assert_known_map_holds(scene, known, samples=400):
-    """Known-free cell centres are free and known-blocked ones collide (shapely decides)."""
+def assert_known_map_holds(scene, known, samples=400, blocked_known=True):
+    """Known-free cell centres are free and known-blocked ones collide (shapely decides).
+
+    ``blocked_known``: some cell must be known blocked (else there may be none).
+    """
     rng = np.random.default_rng(0)
     centres = cell_centres(known.resolution)
     for value, free in ((0, True), (1, False)):
         cells = np.argwhere(known.state == value)
+        if value == 1 and not blocked_known and not len(cells):
+            continue
         assert len(cells), value
         picked = cells[rng.choice(len(cells), min(samples, len(cells)), replace=False)]
         assert (are_free(scene, centres[picked]) == free).all(), value
@@ -41,7 +47,9 @@ def test_sensor_based_planners_reach_the_target_with_certified_paths(planner, na
     known = result.known
     assert 0 < result.details["known_fraction"] == known.known_fraction < 1
     assert known.information == information
-    assert_known_map_holds(scene, known)
+    # A way longer than the straight one was turned by something known blocked.
+    straight = path_length(result.path) <= torus_distance(result.path[0], result.path[-1]) + 1e-9
+    assert_known_map_holds(scene, known, blocked_known=not straight)
 
 
 @pytest.mark.parametrize("information", MODELS, ids=lambda i: i.label)
@@ -70,11 +78,14 @@ def test_more_sensing_knows_more():
     assert fractions[0] < fractions[1]
 
 
-def test_replan_plans_for_three_links():
-    scene = load_scene("three-link-demo").replace(information=Information("proximity", 0.1))
-    result = plan(scene, "replan", resolution=32)
-    assert result.succeeded and is_reached(scene, result.path[-1])
-    assert result.known.state.shape == (32, 32, 32)
+@pytest.mark.parametrize("information", MODELS, ids=lambda i: i.label)
+@pytest.mark.parametrize("resolution", [24, 32, 40])
+def test_replan_plans_for_three_links(information, resolution):
+    """Coarse maps: obstacles inside the arm's own cell; every contact must teach something."""
+    scene = load_scene("three-link-demo").replace(information=information)
+    result = plan(scene, "replan", resolution=resolution, time_limit=10.0)
+    assert result.succeeded and is_reached(scene, result.path[-1]), result.details
+    assert result.known.state.shape == (resolution,) * 3
 
 
 def test_the_registry_lists_them_as_sensor_based():
