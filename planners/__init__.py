@@ -22,14 +22,15 @@ from typing import Any, Literal
 
 import numpy as np
 
-from cspace_assist.core.collision import is_free, segment_is_free
+from cspace_assist.core import kernels
+from cspace_assist.core.collision import motion_checker, state_checker
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Scene, target_configs
 from cspace_assist.core.torus import path_length, short_difference, unwrap_path
 
+from . import bug_walk, grid_search
 from .bug import bug1, bug2
 from .grid_optimum import optimal
-from .grid_search import warm_up
 from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
 from .registry import FAMILIES, PLANNERS, Option, Planner, register, unregister
 from .replanning import replan
@@ -54,6 +55,7 @@ __all__ = [
     "register",
     "replan",
     "unregister",
+    "warm_up",
 ]
 
 MotionCheck = Literal["certified", "sampled"]
@@ -70,9 +72,9 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
           motion_check: MotionCheck) -> PlanResult:
     start, targets = scene.start.config, target_configs(scene)
     certified = motion_check == "certified"
-    run = run_ompl(lambda q: is_free(scene, q), start, targets, name,
-                   motion_is_valid=(lambda a, b: segment_is_free(scene, a, b)) if certified
-                   else None, seed=seed, time_limit=time_limit, simplify=simplify)
+    run = run_ompl(state_checker(scene), start, targets, name,
+                   motion_is_valid=motion_checker(scene) if certified else None, seed=seed,
+                   time_limit=time_limit, simplify=simplify)
     elapsed = run.solve_time  # OMPL's convention: simplification is timed apart
     checks = run.checks + run.motion_checks  # states, and motions when certified
     counts = {"motion_check": motion_check, "state_checks": run.checks,
@@ -208,3 +210,15 @@ def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
 @functools.cache
 def _warm_up() -> None:
     warm_up()
+
+
+def warm_up() -> None:
+    """Compile the kernels of the core and of the planners, or load them from numba's cache.
+
+    Call it before timing anything and before forking workers: a child process then inherits
+    the compiled code instead of compiling it within its own time limit. `plan` calls it once
+    per process.
+    """
+    kernels.warm_up()
+    grid_search.warm_up()
+    bug_walk.warm_up()

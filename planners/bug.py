@@ -45,6 +45,7 @@ import numpy as np
 
 from cspace_assist.core.collision import (
     CONTACT_MARGIN,
+    certificate_arguments,
     clearance_reader,
     motion_coefficients,
     motion_reach,
@@ -54,6 +55,7 @@ from cspace_assist.core.scene import Scene
 from cspace_assist.core.sensing import SENSING_STEP, KnownMap, known_along
 from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance
 
+from .bug_walk import CLOSED, ENCLOSED, GOING, BoundaryWalk, walk_chunk
 from .result import PlanResult, finish
 
 __all__ = ["Bug1Outcome", "PointSensor", "SceneSensor", "Sensor", "bug1", "bug1_path", "bug2",
@@ -130,6 +132,12 @@ class SceneSensor:
         self._clearances_of = clearance_reader(scene)
         # motion_bounds of a two-link move (d1, d2): (c11 |d1|, c12 |d1| + c22 |d2|)
         (self._c11, self._c12), (_, self._c22) = motion_coefficients(scene.arm).tolist()
+        arguments = certificate_arguments(scene)
+        self._walk_arguments = None if arguments is None else tuple(
+            np.require(x, dtype=np.float64, requirements=["C", "W"])
+            if isinstance(x, np.ndarray) else x for x in arguments)
+        self._walk_rule = np.array([self._c11, self._c12, self._c22, _MIN_REACH, _SLACK,
+                                    CONTACT_MARGIN])
 
     def _read(self, keys: list[tuple[float, float]]) -> None:
         """Read and cache the clearances of the configurations not read yet."""
@@ -209,6 +217,32 @@ class SceneSensor:
         if certified > 0:
             self._felt(points[0])
         return certified if certified < len(points) else -1
+
+    def follow_boundary(self, hit: np.ndarray, first_move: int, step: float,
+                        budget: _Budget) -> tuple[np.ndarray, int, str | None] | None:
+        """Follow a boundary as `_follow_boundary` does, compiled (`planners.bug_walk`).
+
+        The same moves and the same result; None where the kernels do not check the scene
+        (then `_follow_boundary` walks in Python). ``first_move``: the index of the blocked
+        heading among the eight moves.
+        """
+        if self._walk_arguments is None:
+            return None
+        walk = BoundaryWalk(np.asarray(hit, dtype=float), first_move, step)
+        while True:
+            last = self.contacts[-1] if self.contacts else (math.nan, math.nan)
+            felt, status, closing, taken, queries = walk_chunk(
+                walk, budget.max_steps - budget.steps, self._walk_arguments, self._walk_rule,
+                np.array(last), SENSING_STEP)
+            self.queries += queries
+            self.contacts.extend(map(tuple, felt.tolist()))
+            stop = budget.spend(taken) if taken else None
+            if status == CLOSED:
+                return walk.points(), closing, None
+            if status == ENCLOSED and walk.walked == 0:
+                return hit[None, :], 0, "enclosed"
+            if status != GOING or stop:
+                return walk.points(), walk.walked, "enclosed" if status == ENCLOSED else stop
 
     def first_blocked(self, points: np.ndarray) -> int:
         """Return the first ``k`` whose move is not certified free, or -1."""
@@ -358,6 +392,11 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
     None, ``"enclosed"`` (no free move at all), ``"left"`` (``leave(previous, point)`` said
     so after a move: Bug2's leave rule) or the budget's.
     """
+    k0 = int(np.argmax(_MOVE_UNITS @ heading))
+    if leave is None and isinstance(sensor, SceneSensor):
+        walked = sensor.follow_boundary(hit, k0, step, budget)
+        if walked is not None:
+            return walked
     m = round(TWO_PI / step)
 
     def first_free(a: int, b: int, moves: list[int]) -> int:
@@ -367,7 +406,6 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
         return moves[i] if i >= 0 else -1
 
     hx, hy = float(hit[0]), float(hit[1])
-    k0 = int(np.argmax(_MOVE_UNITS @ heading))
     # Turn left from the blocked heading: the first free move counter-clockwise from it.
     k = first_free(0, 0, [(k0 + i) % 8 for i in range(8)])
     if k < 0:
@@ -433,12 +471,16 @@ def _leave_point(boundary: _Boundary, target: np.ndarray,
     pts = boundary.points[:-1]
     nearest = pts + short_difference(pts, target)
     shifts = TWO_PI * np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)])
-    copies = nearest[:, None, :] + shifts[None, :, :]
-    dist = np.abs(copies - pts[:, None, :]).sum(axis=2)
-    for flat in np.argsort(dist, axis=None, kind="stable"):
-        step, shift = divmod(int(flat), len(shifts))
-        if is_open(_copy_key(copies[step, shift], target)):
-            return step, copies[step, shift]
+    copies = (nearest[:, None, :] + shifts[None, :, :]).reshape(-1, 2)
+    dist = np.abs(copies - np.repeat(pts, len(shifts), axis=0)).sum(axis=1)
+    order = np.argsort(dist, kind="stable")
+    keys = np.round((copies[order] - target) / TWO_PI).astype(np.int64)  # as _copy_key
+    # Whether a copy is open depends on its key alone: ask once per key, nearest first.
+    span = int(np.abs(keys).max()) * 2 + 1
+    _, first = np.unique(keys[:, 0] * span + keys[:, 1], return_index=True)
+    for i in np.sort(first):
+        if is_open((int(keys[i, 0]), int(keys[i, 1]))):
+            return int(order[i]) // len(shifts), copies[order[i]]
     return None
 
 

@@ -142,11 +142,5 @@ def shortest_ways(free: np.ndarray, source: int, sinks: np.ndarray) -> np.ndarra
 
 
 def warm_up() -> None:
-    """Compile the search and the core's kernels, or load them from the cache, now.
-
-    See `cspace_assist.core.kernels.warm_up`; `planners.plan` calls it once per process.
-    """
-    from cspace_assist.core import kernels
-
-    kernels.warm_up()
+    """Compile the search, or load it from numba's cache, now (see `planners.warm_up`)."""
     shortest_ways(np.ones((2, 2), dtype=bool), 0, np.array([3]))

@@ -23,7 +23,9 @@ re-checked afterwards.
 
 Bounds: a child that has not answered `DEADLINE_MARGIN_S` seconds after its time limit is
 killed and the run reported as a timeout; a child ends when its parent ends, however the parent
-ends (`cspace_assist.core.processes.end_with_parent`).
+ends (`cspace_assist.core.processes.end_with_parent`). A child that has sent its run is not
+waited for while it tears itself down: the next run reaps it, so at most the children of the
+runs still ending are unreaped at any time.
 
 OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
 report never reaches the terminal.
@@ -255,6 +257,7 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     if not hasattr(os, "fork"):
         return _plan_here(*args)
     _load_ompl()  # once, here: every child then has it (no sampler exists yet, so seeds hold)
+    _reap_ended()
     # A bare fork (not multiprocessing's): cheaper, and allowed in daemonic processes such as
     # a Dask worker's.
     read_end, write_end = os.pipe()
@@ -263,18 +266,38 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
         os.close(read_end)
         _child(write_end, os.getppid(), *args)
     os.close(write_end)
+    sent = None
     try:
         sent = _receive(read_end, pid, time_limit + DEADLINE_MARGIN_S)
     finally:
         if sent is None:  # past its deadline (or interrupted): stop it
             _kill(pid)
-        _, status = os.waitpid(pid, 0)
+        if sent:  # it has sent its run and is ending: reaped later, not waited for
+            _ending.append(pid)
+        else:
+            _, status = os.waitpid(pid, 0)
     if sent is None:
         return OmplRun(np.empty((0, len(start))), None, False, time_limit, 0.0, 0)
     if not sent:
         return OmplRun(np.empty((0, len(start))), None, False, 0.0, 0.0, 0,
                        error=f"the planning process died (status {status})")
     return pickle.loads(sent)  # noqa: S301 (our own child's result, through our own pipe)
+
+
+#: Children that sent their run and were left to end (a process of the parent's size takes
+#: about 3 ms to tear down); each later run reaps those that have ended.
+_ending: list[int] = []
+
+
+def _reap_ended() -> None:
+    """Reap the children of `_ending` that have ended (without waiting for the others)."""
+    for pid in list(_ending):
+        try:
+            done, _ = os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:  # reaped elsewhere already
+            done = pid
+        if done:
+            _ending.remove(pid)
 
 
 def _kill(pid: int) -> None:

@@ -1,6 +1,6 @@
 """Compile the kernels (or load them from numba's cache) before any test times anything."""
 
-from planners.grid_search import warm_up
+from planners import warm_up
 
 
 def pytest_sessionstart(session):

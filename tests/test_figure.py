@@ -12,7 +12,7 @@ from cspace_assist.apps.cli import app
 from cspace_assist.apps.figure import AUTOSAVE_EVERY, OperatorFigure
 from cspace_assist.apps.replay import ReplayPlayer
 from cspace_assist.core.arm import joints_from_config, tip_from_config
-from cspace_assist.core.torus import torus_distance, wrap
+from cspace_assist.core.torus import subdivide, torus_distance, wrap
 from cspace_assist.operators.session import OperatorSession
 
 
@@ -170,8 +170,9 @@ def test_a_sketch_is_checked_and_the_offer_executed(ui):
 def test_clicked_waypoints_are_checked_on_enter_and_the_offer_executed(ui):
     from planners import plan
 
-    reference = plan(ui.session.scene, "optimal").path
-    picks = reference[np.linspace(0, len(reference) - 1, 11).astype(int)[1:]]
+    # Evenly along it, the last short of the target (on the map's edge, a click may miss it).
+    reference = subdivide(plan(ui.session.scene, "optimal").path, 0.02)
+    picks = reference[np.linspace(0, len(reference) - 2, 11).astype(int)[1:]]
     start = ui.session.config
     key(ui, "s")
     for point in wrap(picks):

@@ -17,7 +17,7 @@ from cspace_assist.core.collision import (
 from cspace_assist.core.kernels import MAX_KERNEL_EDGES
 from cspace_assist.core.scene import Information
 from cspace_assist.operators.session import OperatorSession
-from planners import grid_search, plan
+from planners import bug_walk, grid_search, plan
 
 from common import make_scene, oracle_free, random_polygons, ring_with_hole
 
@@ -86,7 +86,10 @@ def test_each_kernel_is_compiled_once_whatever_arrays_it_is_given():
     session = OperatorSession(scene.replace(information=Information("tactile")), step=0.05)
     session.request_config([3.0, 0.3])
     assert session.known.known_fraction > 0
-    for module in (kernels, grid_search):
+    plan(scene, "bug1", resolution=128)
+    for module in (kernels, grid_search, bug_walk):
         for name, value in vars(module).items():
             if isinstance(value, numba.core.registry.CPUDispatcher):
-                assert len(value.signatures) <= 1, (name, value.signatures)
+                # The walk's hash tables map to int64 (walk states) and to float64 rows.
+                allowed = 2 if (module, name) == (bug_walk, "_rehash") else 1
+                assert len(value.signatures) <= allowed, (name, value.signatures)

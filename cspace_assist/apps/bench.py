@@ -472,7 +472,7 @@ def run_bench(tasks: list[Task], settings: Settings, *, workers: int = 1,
     ends. The same settings give the same records however the tasks are spread (each task's
     runs are seeded; only times differ).
     """
-    from planners.grid_search import warm_up
+    from planners import warm_up
 
     if scheduler is not None:
         return run_on_cluster(tasks, settings, scheduler, progress)
@@ -536,7 +536,7 @@ def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
         from distributed import as_completed as completed
     except ImportError as exc:
         raise InputError("--scheduler needs Dask: pip install 'cspace-assist[cluster]'") from exc
-    from planners.grid_search import warm_up
+    from planners import warm_up
 
     try:
         client = Client(scheduler, timeout=CLUSTER_CONNECT_TIMEOUT_S)

@@ -24,6 +24,7 @@ from .kernels import (
     clearances_of,
     configuration_clearances,
     motions_are_free,
+    motions_of,
     segment_clearances,
 )
 from .scene import Scene
@@ -31,17 +32,20 @@ from .scene import Scene
 __all__ = [
     "CONTACT_MARGIN",
     "are_free",
+    "certificate_arguments",
     "clearance",
     "clearance_reader",
     "is_free",
     "link_clearances",
     "motion_bounds",
     "motion_coefficients",
+    "motion_checker",
     "motion_reach",
     "path_is_free",
     "segment_is_free",
     "segments_are_free",
     "shapely_link_clearances",
+    "state_checker",
 ]
 
 #: Clearance (scene length units) below which a certified motion check counts the arm as
@@ -148,6 +152,31 @@ def clearance_reader(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
     if _compiled(scene):
         return clearances_of(scene.arm.lengths, scene.arm.link_radius, scene.obstacle_edges)
     return lambda qs: _shapely_clearances(scene, joints_from_config(scene.arm, qs))
+
+
+def state_checker(scene: Scene) -> Callable[[np.ndarray], bool]:
+    """Return `is_free` of the scene as a function of one configuration, unchecked.
+
+    For a planner's validity callback, called thousands of times with well-formed
+    configurations (n,) float64: the dispatch and the arrays are prepared once, here (about
+    3 us a call against 13 us for `is_free` on the built-in scenes).
+    """
+    if not _compiled(scene):
+        return lambda q: is_free(scene, q)
+    clearances = clearance_reader(scene)
+    return lambda q: bool(clearances(q.reshape(1, -1)).min() > 0)
+
+
+def motion_checker(scene: Scene) -> Callable[[np.ndarray, np.ndarray], bool]:
+    """Return `segment_is_free` of the scene as a function of ``(a, b)``, unchecked.
+
+    As `state_checker`, for a planner's motion callback: ``a`` and ``b`` (n,) float64.
+    """
+    arguments = certificate_arguments(scene)
+    if arguments is None:
+        return lambda a, b: segment_is_free(scene, a, b)
+    motions = motions_of(*arguments)
+    return lambda a, b: bool(motions(a.reshape(1, -1), b.reshape(1, -1))[0])
 
 
 def shapely_link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
@@ -264,12 +293,25 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     a, b = check_configs(starts, scene.arm.dof), check_configs(ends, scene.arm.dof)
     if a.shape != b.shape:
         raise InputError(f"starts and ends differ in shape: {a.shape} vs {b.shape}")
-    if _compiled(scene):
-        arm = scene.arm
-        return motions_are_free(a, b, arm.lengths, arm.link_radius, motion_coefficients(arm),
-                                scene.obstacle_edges, CONTACT_MARGIN, _FIRST_SPACING,
-                                _MAX_REFINEMENTS)
+    arguments = certificate_arguments(scene)
+    if arguments is not None:
+        return motions_are_free(a, b, *arguments)
     return _segments_are_free(scene, a, b, link_clearances)
+
+
+def certificate_arguments(scene: Scene) -> tuple | None:
+    """Return what the compiled certificate takes besides the motions, or None.
+
+    ``(lengths, link_radius, motion_coefficients, obstacle_edges, CONTACT_MARGIN,
+    first_spacing, max_refinements)`` for `cspace_assist.core.kernels.motions_are_free` (and
+    compiled callers of `cspace_assist.core.kernels.certify_motions`); None for a scene the
+    kernels do not check (no obstacles, or more than `MAX_KERNEL_EDGES` edges).
+    """
+    if not _compiled(scene):
+        return None
+    arm = scene.arm
+    return (arm.lengths, arm.link_radius, motion_coefficients(arm), scene.obstacle_edges,
+            CONTACT_MARGIN, _FIRST_SPACING, _MAX_REFINEMENTS)
 
 
 def _segments_are_free(scene: Scene, a: np.ndarray, b: np.ndarray,

@@ -24,9 +24,9 @@ import numba
 import numpy as np
 import shapely
 
-__all__ = ["MAX_KERNEL_EDGES", "blocked_directions", "clearances_of",
-           "configuration_clearances", "edges_of", "mark_free_ball", "motions_are_free",
-           "segment_clearances", "warm_up"]
+__all__ = ["MAX_KERNEL_EDGES", "blocked_directions", "certify_motions", "clearances_of",
+           "configuration_clearances", "edges_of", "link_clearances_at", "mark_free_ball",
+           "motions_are_free", "motions_of", "segment_clearances", "warm_up"]
 
 #: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
 MAX_KERNEL_EDGES = 4096
@@ -53,9 +53,9 @@ def edges_of(union: shapely.Geometry) -> np.ndarray:
 
 
 @numba.njit(cache=True, inline="always")
-def _point_segment(px: float, py: float, ax: float, ay: float, bx: float,
-                   by: float) -> float:
-    """Distance from point P to segment AB."""
+def _point_segment2(px: float, py: float, ax: float, ay: float, bx: float,
+                    by: float) -> float:
+    """Squared distance from point P to segment AB."""
     dx, dy = bx - ax, by - ay
     length2 = dx * dx + dy * dy
     t = 0.0
@@ -63,7 +63,7 @@ def _point_segment(px: float, py: float, ax: float, ay: float, bx: float,
         t = ((px - ax) * dx + (py - ay) * dy) / length2
         t = min(1.0, max(0.0, t))
     ex, ey = ax + t * dx - px, ay + t * dy - py
-    return math.sqrt(ex * ex + ey * ey)
+    return ex * ex + ey * ey
 
 
 @numba.njit(cache=True, inline="always")
@@ -73,9 +73,15 @@ def _orientation(ax: float, ay: float, bx: float, by: float, cx: float, cy: floa
 
 @numba.njit(cache=True)
 def _segment_to_edges(ax: float, ay: float, bx: float, by: float, edges: np.ndarray) -> float:
-    """Distance from segment AB to the polygon set bounded by ``edges`` (0 inside or across)."""
-    best = math.inf
+    """Distance from segment AB to the polygon set bounded by ``edges`` (0 inside or across).
+
+    An edge whose bounding box is no nearer to AB's than the nearest edge so far is passed
+    over (it can neither cross AB nor be nearer); the distances are compared squared and the
+    root taken once, which gives the same result (the root is monotonic and correctly rounded).
+    """
+    best2 = math.inf
     crossings = 0
+    lo_x, hi_x, lo_y, hi_y = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
     for e in range(edges.shape[0]):
         cx, cy, dx, dy = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
         # Even-odd rule for A: a ray from A toward +x crosses this edge.
@@ -83,6 +89,10 @@ def _segment_to_edges(ax: float, ay: float, bx: float, by: float, edges: np.ndar
             x = cx + (ay - cy) * (dx - cx) / (dy - cy)
             if x > ax:
                 crossings += 1
+        gap_x = max(0.0, min(cx, dx) - hi_x, lo_x - max(cx, dx))
+        gap_y = max(0.0, min(cy, dy) - hi_y, lo_y - max(cy, dy))
+        if gap_x * gap_x + gap_y * gap_y >= best2:
+            continue
         o1 = _orientation(ax, ay, bx, by, cx, cy)
         o2 = _orientation(ax, ay, bx, by, dx, dy)
         o3 = _orientation(cx, cy, dx, dy, ax, ay)
@@ -90,13 +100,15 @@ def _segment_to_edges(ax: float, ay: float, bx: float, by: float, edges: np.ndar
         if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
                 (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
             return 0.0  # a proper crossing
-        d = min(_point_segment(ax, ay, cx, cy, dx, dy), _point_segment(bx, by, cx, cy, dx, dy),
-                _point_segment(cx, cy, ax, ay, bx, by), _point_segment(dx, dy, ax, ay, bx, by))
-        if d < best:
-            best = d
+        d2 = min(_point_segment2(ax, ay, cx, cy, dx, dy),
+                 _point_segment2(bx, by, cx, cy, dx, dy),
+                 _point_segment2(cx, cy, ax, ay, bx, by),
+                 _point_segment2(dx, dy, ax, ay, bx, by))
+        if d2 < best2:
+            best2 = d2
     if crossings % 2 == 1:
         return 0.0  # A, hence the link, is inside an obstacle
-    return best
+    return math.sqrt(best2)
 
 
 @numba.njit(cache=True)
@@ -129,9 +141,12 @@ def segment_clearances(joints: np.ndarray, edges: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _link_clearances_at(q: np.ndarray, lengths: np.ndarray, radius: float,
+def link_clearances_at(q: np.ndarray, lengths: np.ndarray, radius: float,
                         edges: np.ndarray, out: np.ndarray) -> None:
-    """Write the clearance of each link of the arm at ``q`` into ``out`` (n,)."""
+    """Write the clearance of each link of the arm at ``q`` into ``out`` (n,).
+
+    Compiled, for other compiled code (the Bug walk of `planners.bug_walk`).
+    """
     x = y = angle = 0.0
     for k in range(len(q)):
         angle += q[k]
@@ -169,16 +184,17 @@ def _reach_along(a: np.ndarray, b: np.ndarray, s: float, lengths: np.ndarray, ra
     """
     for k in range(len(q)):
         q[k] = a[k] + s * (b[k] - a[k])
-    _link_clearances_at(q, lengths, radius, edges, clear)
+    link_clearances_at(q, lengths, radius, edges, clear)
     if clear.min() < margin:
         return math.nan
     return _reach(clear, bound, margin)
 
 
 @numba.njit(cache=True)
-def _motions_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
-                  coefficients: np.ndarray, edges: np.ndarray, margin: float,
-                  first_spacing: float, max_refinements: int) -> np.ndarray:
+def certify_motions(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
+                    coefficients: np.ndarray, edges: np.ndarray, margin: float,
+                    first_spacing: float, max_refinements: int) -> np.ndarray:
+    """`motions_are_free` for compiled callers: float64 arrays, C-ordered; bool (K,)."""
     count, dof = starts.shape
     free = np.ones(count, dtype=np.bool_)
     clear = np.empty(dof)
@@ -239,7 +255,7 @@ def _configuration_clearances(qs: np.ndarray, lengths: np.ndarray, radius: float
                               edges: np.ndarray) -> np.ndarray:
     out = np.empty(qs.shape)
     for m in range(qs.shape[0]):
-        _link_clearances_at(qs[m], lengths, radius, edges, out[m])
+        link_clearances_at(qs[m], lengths, radius, edges, out[m])
     return out
 
 
@@ -265,6 +281,21 @@ def clearances_of(lengths: np.ndarray, radius: float,
     return lambda qs: _configuration_clearances(qs, lengths, radius, edges)
 
 
+def motions_of(lengths: np.ndarray, radius: float, coefficients: np.ndarray, edges: np.ndarray,
+               margin: float, first_spacing: float,
+               max_refinements: int) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """Return `motions_are_free` of one arm and scene as a function of ``(starts, ends)``.
+
+    As `clearances_of`: the arrays are prepared once; ``starts`` and ``ends`` (K, n) must
+    already be C-ordered, writable float64 arrays (a planner's callback asks one at a time).
+    """
+    lengths, coefficients, edges = _f64(lengths), _f64(coefficients), _f64(edges)
+    radius, margin, first_spacing = float(radius), float(margin), float(first_spacing)
+    max_refinements = int(max_refinements)
+    return lambda starts, ends: certify_motions(starts, ends, lengths, radius, coefficients,
+                                                edges, margin, first_spacing, max_refinements)
+
+
 def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, radius: float,
                      coefficients: np.ndarray, edges: np.ndarray, margin: float,
                      first_spacing: float, max_refinements: int) -> np.ndarray:
@@ -275,9 +306,9 @@ def motions_are_free(starts: np.ndarray, ends: np.ndarray, lengths: np.ndarray, 
     ends' reaches leave uncovered, at most ``max_refinements`` times, and the same margin; so
     the same samples are taken and the answers are the same (the tests compare them).
     """
-    return _motions_free(_f64(starts), _f64(ends), _f64(lengths), float(radius),
-                         _f64(coefficients), _f64(edges), float(margin), float(first_spacing),
-                         int(max_refinements))
+    return certify_motions(_f64(starts), _f64(ends), _f64(lengths), float(radius),
+                           _f64(coefficients), _f64(edges), float(margin),
+                           float(first_spacing), int(max_refinements))
 
 
 @numba.njit(cache=True)
