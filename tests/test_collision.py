@@ -11,7 +11,9 @@ from cspace_assist.core.collision import (
     CONTACT_MARGIN,
     are_free,
     link_clearances,
+    motion_checker,
     segments_are_free,
+    state_checker,
 )
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.torus import TWO_PI
@@ -30,6 +32,24 @@ def test_is_free_agrees_with_an_independent_shapely_oracle(name):
         assert got.tolist() == expected
     assert got.tolist() == [is_free(scene, q) for q in qs]
     assert 0 < got.mean() < 1
+
+
+@pytest.mark.parametrize("name", ["four", "twenty", "hole", "multi", "thick", "empty", "many"])
+def test_the_planners_callbacks_answer_as_is_free_and_segment_is_free(name):
+    """The prepared callbacks of OMPL's checkers, also for scenes the kernels leave to shapely."""
+    if name == "empty":
+        scene = make_scene([])
+    elif name == "many":  # more edges than the kernels take
+        scene = make_scene([shapely.Point(1.2, 0.3).buffer(0.3, quad_segs=2048)])
+    else:
+        scene = SCENES[name]()
+    rng = np.random.default_rng(2)
+    qs = rng.uniform(0, TWO_PI, (300, 2))
+    ends = qs + rng.normal(0, 0.1, qs.shape)
+    free, motion_free = state_checker(scene), motion_checker(scene)
+    assert [free(q) for q in qs] == [is_free(scene, q) for q in qs]
+    assert [motion_free(a, b) for a, b in zip(qs, ends, strict=True)] == \
+        segments_are_free(scene, qs, ends).tolist()
 
 
 def test_thick_links_agree_with_the_capsule_away_from_contact():

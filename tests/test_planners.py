@@ -1,3 +1,5 @@
+import os
+
 import numpy as np
 import pytest
 import shapely
@@ -91,6 +93,24 @@ def test_seeds_make_ompl_runs_reproducible():
     np.testing.assert_array_equal(a.path, b.path)
     assert a.validity_checks == b.validity_checks
     assert c.path.shape != a.path.shape or not np.array_equal(c.path, a.path)
+
+
+def _children() -> set[int]:
+    """This process's child processes, zombies included (Linux's /proc)."""
+    found = set()
+    for task in os.listdir("/proc/self/task"):
+        with open(f"/proc/self/task/{task}/children") as f:
+            found.update(int(pid) for pid in f.read().split())
+    return found
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="reads Linux's /proc")
+def test_planning_children_are_reaped_not_left_behind():
+    before = _children()
+    scene = load_scene("paper-fig3")
+    for seed in range(12):
+        assert plan(scene, "rrtconnect", seed=seed).valid
+    assert len(_children() - before) <= 2  # at most those still tearing themselves down
 
 
 def test_ompl_paths_across_theta_pi_are_unwrapped(tmp_path):
