@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import platform
 import statistics
@@ -54,8 +55,10 @@ def spread(tasks: list, settings: Settings) -> dict[str, object]:
     for way in ("1 worker", "2 workers", "cluster of 2"):
         began = time.perf_counter()
         if way == "cluster of 2":
+            # Workers' logs below critical stay quiet: closing the cluster, a worker may log
+            # a heartbeat to a scheduler already gone, which is no failure of the bench.
             with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster:
+                              dashboard_address=None, silence_logs=logging.CRITICAL) as cluster:
                 began = time.perf_counter()  # the cluster's start-up is not the bench's
                 records, _ = run_bench(tasks, settings, scheduler=cluster.scheduler_address)
                 seconds[way] = time.perf_counter() - began

@@ -30,7 +30,9 @@ integer pair ``k``, and heads for one copy at a time, first the nearest:
 
 In a scene, the sensor (`SceneSensor`) calls a move free only when the certified segment
 check would accept it, so every move Bug1 makes is certified; the whole path is certified again
-at the end.
+at the end. With the scene's sensor Bug1 follows a boundary in compiled code
+(`planners.bug_walk`, the same moves as the walk here); Bug2, whose leave rule is asked at
+every step, and any other `Sensor` walk in Python.
 """
 
 from __future__ import annotations

@@ -148,20 +148,20 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
     if source is None:
         return None
     sinks = [_entry_cell(cmap, free, goal, entry_radius) for goal in targets]
+    entered = np.array([s for s in sinks if s is not None], dtype=np.int64)
     if metric == "l1":
-        pred = shortest_ways(free, source, np.array([s for s in sinks if s is not None]))
+        found = shortest_ways(free, source, entered)
     else:
         _, pred = dijkstra(_graph(free, metric), directed=False, indices=source,
                            return_predecessors=True)
+        found = [_way_back(pred, source, sink) for sink in entered]
+    way_to = dict(zip(entered.tolist(), found, strict=True))
     centres = cell_centres(cmap.resolution)
     paths = []
     for goal, sink in zip(targets, sinks, strict=True):
-        if sink is None or (sink != source and pred[sink] < 0):
+        if sink is None or not len(way_to[sink]):
             continue
-        nodes = [sink]
-        while nodes[-1] != source:  # at most the number of cells
-            nodes.append(int(pred[nodes[-1]]))
-        cells = centres[np.stack(np.unravel_index(np.array(nodes[::-1]), free.shape), axis=1)]
+        cells = centres[np.stack(np.unravel_index(way_to[sink], free.shape), axis=1)]
         path = unwrap_path(np.concatenate([start[None], cells]))
         end = path[-1] + short_difference(path[-1], goal)
         paths.append(_drop_collinear(np.concatenate([path, end[None]])))
@@ -169,6 +169,16 @@ def shortest_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray,
         return None
     lengths = [path_length(p) if metric == "l1" else euclidean_length(p) for p in paths]
     return paths[int(np.argmin(lengths))]
+
+
+def _way_back(pred: np.ndarray, source: int, sink: int) -> np.ndarray:
+    """Return the cells from ``source`` to ``sink`` by scipy's predecessors (empty: none)."""
+    if sink != source and pred[sink] < 0:
+        return np.empty(0, dtype=np.int64)
+    nodes = [sink]
+    while nodes[-1] != source:  # at most the number of cells
+        nodes.append(int(pred[nodes[-1]]))
+    return np.array(nodes[::-1], dtype=np.int64)
 
 
 def corridor(cmap: CSpaceMap, stroke: np.ndarray, width: int) -> np.ndarray:

@@ -37,9 +37,10 @@ def _heuristic(coords: np.ndarray, shape: np.ndarray, targets: np.ndarray) -> in
 
 
 @numba.njit(cache=True)
-def _shortest_ways(free: np.ndarray, shape: np.ndarray, source: int,
-                   sinks: np.ndarray, guiding: np.ndarray) -> np.ndarray:
-    size = free.size
+def _shortest_ways(free: np.ndarray, shape: np.ndarray, source: int, sinks: np.ndarray,
+                   guiding: np.ndarray, before: np.ndarray, reached: np.ndarray,
+                   state: np.ndarray, pool: np.ndarray,
+                   below: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     dims = len(shape)
     strides = np.ones(dims, dtype=np.int64)
     for k in range(dims - 2, -1, -1):
@@ -48,27 +49,23 @@ def _shortest_ways(free: np.ndarray, shape: np.ndarray, source: int,
     for t in range(len(guiding)):
         for k in range(dims):
             targets[t, k] = (guiding[t] // strides[k]) % shape[k]
-    pred = np.full(size, -1, dtype=np.int64)
-    steps = np.full(size, -1, dtype=np.int64)
-    settled = np.zeros(size, dtype=np.bool_)
-    is_sink = np.zeros(size, dtype=np.bool_)
+    # before: the cell before, + 1; reached: steps from the source, + 1 (int32: a map has at
+    # most 16384^2 = 2^28 cells); state: 1 a sink not settled, 2 settled; all zero at first
+    # (0: none). pool and below: the stacks' entries.
     left = 0
     for s in sinks:
-        if not is_sink[s]:
-            is_sink[s] = True
+        if state[s] == 0:
+            state[s] = 1
             left += 1
     # The three stacks of open cells share one pool of entries, linked from the top of each
-    # stack down. A cell is entered at most three times (its first way is at most two steps
-    # longer than its shortest, by the heuristic's consistency), so 3 * size entries suffice.
-    pool = np.empty(3 * size, dtype=np.int64)
-    below = np.empty(3 * size, dtype=np.int64)
+    # stack down.
     top = np.full(3, -1, dtype=np.int64)
     used = 0
     coords = np.empty(dims, dtype=np.int64)
     for k in range(dims):
         coords[k] = (source // strides[k]) % shape[k]
     priority = _heuristic(coords, shape, targets)
-    steps[source], pred[source] = 0, source
+    reached[source], before[source] = 1, source + 1
     pool[0], below[0], top[priority % 3], used = source, -1, 0, 1
     empty_in_a_row = 0
     while left > 0 and empty_in_a_row < 3:
@@ -80,11 +77,11 @@ def _shortest_ways(free: np.ndarray, shape: np.ndarray, source: int,
         empty_in_a_row = 0
         entry = top[which]
         node, top[which] = pool[entry], below[entry]
-        if settled[node]:
+        if state[node] == 2:
             continue  # an older entry of a cell settled from a shorter way
-        settled[node] = True
-        if is_sink[node]:
+        if state[node] == 1:
             left -= 1
+        state[node] = 2
         rest = node
         for k in range(dims):
             coords[k] = rest // strides[k]
@@ -98,25 +95,39 @@ def _shortest_ways(free: np.ndarray, shape: np.ndarray, source: int,
                 elif moved < 0:
                     moved = shape[k] - 1
                 neighbour = node + (moved - coordinate) * strides[k]
-                if not free[neighbour] or settled[neighbour]:
+                if not free[neighbour] or state[neighbour] == 2:
                     continue
-                if 0 <= steps[neighbour] <= steps[node] + 1:
+                if 0 < reached[neighbour] <= reached[node] + 1:
                     continue
-                steps[neighbour] = steps[node] + 1
-                pred[neighbour] = node
+                reached[neighbour] = reached[node] + 1
+                before[neighbour] = node + 1
                 coords[k] = moved
-                f = (steps[neighbour] + _heuristic(coords, shape, targets)) % 3
+                f = (reached[neighbour] - 1 + _heuristic(coords, shape, targets)) % 3
                 coords[k] = coordinate
                 pool[used], below[used], top[f] = neighbour, top[f], used
                 used += 1
-    for cell in range(size):
-        if not settled[cell]:
-            pred[cell] = -1
-    return pred
+    # Each sink's way, source first, one after the other; none for a sink not settled. Then
+    # the work arrays are left as they were given, all zero (only entered cells and sinks were
+    # written), so that the next search may take them again.
+    offsets = np.zeros(len(sinks) + 1, dtype=np.int64)
+    for i in range(len(sinks)):
+        offsets[i + 1] = offsets[i] + (reached[sinks[i]] if state[sinks[i]] == 2 else 0)
+    ways = np.empty(offsets[-1], dtype=np.int64)
+    for i in range(len(sinks)):
+        cell = sinks[i]
+        for j in range(offsets[i + 1] - 1, offsets[i] - 1, -1):
+            ways[j] = cell
+            cell = np.int64(before[cell]) - 1
+    for entry in range(used):
+        cell = pool[entry]
+        before[cell], reached[cell], state[cell] = 0, 0, 0
+    for s in sinks:
+        state[s] = 0
+    return ways, offsets
 
 
-def shortest_ways(free: np.ndarray, source: int, sinks: np.ndarray) -> np.ndarray:
-    """Return the predecessors on shortest ways from ``source`` over ``free`` cells.
+def shortest_ways(free: np.ndarray, source: int, sinks: np.ndarray) -> list[np.ndarray]:
+    """Return a shortest way from ``source`` over ``free`` cells to each of ``sinks``.
 
     Parameters
     ----------
@@ -124,21 +135,48 @@ def shortest_ways(free: np.ndarray, source: int, sinks: np.ndarray) -> np.ndarra
         The cells that may be entered; face neighbours are glued across the faces.
     source : int
         The start cell, as an index into ``free.ravel()``.
-    sinks : ndarray of int
+    sinks : ndarray of int, shape (K,)
         Cells to reach (flat indices); the search stops when all are settled.
 
     Returns
     -------
-    ndarray of int64, shape (N ** n,)
-        ``pred[c]`` is the cell before ``c`` on a shortest way from ``source`` (``source``
-        for itself) for every cell the search settled, every reachable sink among them; -1
-        elsewhere.
+    list of K ndarrays of int64
+        The cells of each sink's way (flat indices), ``source`` first and the sink last, each
+        a face neighbour of the one before; empty for a sink that cannot be reached. The
+        search costs what it settles, not the map's size.
     """
     flat = np.require(free, dtype=np.bool_, requirements=["C", "W"]).ravel()
     sinks = np.require(sinks, dtype=np.int64, requirements=["C", "W"])
     guiding = sinks if len(sinks) <= MAX_GUIDING_SINKS else sinks[:0].copy()
-    return _shortest_ways(flat, np.array(free.shape, dtype=np.int64), int(source), sinks,
-                          guiding)
+    ways, offsets = _shortest_ways(flat, np.array(free.shape, dtype=np.int64), int(source),
+                                   sinks, guiding, *_work_arrays(flat.size))
+    return [ways[offsets[i]:offsets[i + 1]] for i in range(len(sinks))]
+
+
+#: Maps of at most this many cells keep their search's work arrays between searches (about
+#: 9 bytes a cell, and the stacks' entries as far as they were ever used).
+CACHED_CELLS = 1 << 22
+_work: dict[int, tuple[np.ndarray, ...]] = {}
+
+
+def _work_arrays(size: int) -> tuple[np.ndarray, ...]:
+    """Return zeroed work arrays for a search over ``size`` cells (the last size's are kept).
+
+    Numpy's zeros come from the system as zero pages when first touched, and the search
+    leaves them zero again, so that a search costs what it settles, not the map's size,
+    and a map searched again pays no page faults. A cell is entered at most three times
+    (its first way is at most two steps longer than its shortest, by the heuristic's
+    consistency): 3 * size stack entries.
+    """
+    arrays = _work.get(size)
+    if arrays is None:
+        arrays = (np.zeros(size, dtype=np.int32), np.zeros(size, dtype=np.int32),
+                  np.zeros(size, dtype=np.int8), np.empty(3 * size, dtype=np.int64),
+                  np.empty(3 * size, dtype=np.int64))
+        _work.clear()
+        if size <= CACHED_CELLS:
+            _work[size] = arrays
+    return arrays
 
 
 def warm_up() -> None:

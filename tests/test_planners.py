@@ -292,13 +292,14 @@ def test_the_compiled_search_finds_shortest_ways_on_the_torus(shape, sink_count)
     cells = np.flatnonzero(free.ravel())
     source = int(cells[0])
     sinks = cells if sink_count is None else rng.choice(cells, sink_count, replace=False)
-    pred = shortest_ways(free, source, sinks)
+    ways = shortest_ways(free, source, sinks)
     hops = shortest_path(_graph(free, "l1"), directed=False, unweighted=True, indices=source)
-    for cell in sinks:
-        length, node = 0, cell
-        while pred[node] != node and pred[node] >= 0:
-            assert free.ravel()[pred[node]]
-            node, length = pred[node], length + 1
-        assert (pred[cell] < 0) == np.isinf(hops[cell])
-        if pred[cell] >= 0:
-            assert node == source and length == hops[cell]
+    for sink, way in zip(sinks, ways, strict=True):
+        if np.isinf(hops[sink]):
+            assert not len(way)
+            continue
+        assert way[0] == source and way[-1] == sink and len(way) - 1 == hops[sink]
+        assert free.ravel()[way].all()
+        steps = np.abs(np.diff(np.stack(np.unravel_index(way, shape), axis=1), axis=0))
+        steps = np.minimum(steps, np.array(shape) - steps)  # across the glued faces
+        assert (steps.sum(axis=1) == 1).all()  # face neighbours
