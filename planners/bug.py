@@ -30,9 +30,9 @@ integer pair ``k``, and heads for one copy at a time, first the nearest:
 
 In a scene, the sensor (`SceneSensor`) calls a move free only when the certified segment
 check would accept it, so every move Bug1 makes is certified; the whole path is certified again
-at the end. With the scene's sensor Bug1 follows a boundary in compiled code
-(`planners.bug_walk`, the same moves as the walk here); Bug2, whose leave rule is asked at
-every step, and any other `Sensor` walk in Python.
+at the end. With the scene's sensor Bug1 and Bug2 follow a boundary in compiled code
+(`planners.bug_walk`, the same moves as the walk here, Bug2's leave rule included); with any
+other `Sensor` they walk in Python.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ from cspace_assist.core.scene import Scene
 from cspace_assist.core.sensing import SENSING_STEP, KnownMap, known_along
 from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance
 
-from .bug_walk import CLOSED, ENCLOSED, GOING, BoundaryWalk, walk_chunk
+from .bug_walk import CLOSED, ENCLOSED, GOING, LEFT, BoundaryWalk, walk_chunk
 from .result import PlanResult, finish
 
 __all__ = ["Bug1Outcome", "PointSensor", "SceneSensor", "Sensor", "bug1", "bug1_path", "bug2",
@@ -220,17 +220,20 @@ class SceneSensor:
             self._felt(points[0])
         return certified if certified < len(points) else -1
 
-    def follow_boundary(self, hit: np.ndarray, first_move: int, step: float,
-                        budget: _Budget) -> tuple[np.ndarray, int, str | None] | None:
+    def follow_boundary(self, hit: np.ndarray, first_move: int, step: float, budget: _Budget,
+                        line: np.ndarray | None = None,
+                        flip: float = 1.0) -> tuple[np.ndarray, int, str | None] | None:
         """Follow a boundary as `_follow_boundary` does, compiled (`planners.bug_walk`).
 
         The same moves and the same result; None where the kernels do not check the scene
         (then `_follow_boundary` walks in Python). ``first_move``: the index of the blocked
-        heading among the eight moves.
+        heading among the eight moves; ``line``: Bug2's leave rule (`_m_line`), None for
+        none; ``flip``: -1 to walk in the mirror (``hit``, ``line`` and the result in it).
         """
         if self._walk_arguments is None:
             return None
-        walk = BoundaryWalk(np.asarray(hit, dtype=float), first_move, step)
+        walk = BoundaryWalk(np.asarray(hit, dtype=float), first_move, step, flip,
+                            np.empty(0) if line is None else line)
         while True:
             last = self.contacts[-1] if self.contacts else (math.nan, math.nan)
             felt, status, closing, taken, queries = walk_chunk(
@@ -244,7 +247,8 @@ class SceneSensor:
             if status == ENCLOSED and walk.walked == 0:
                 return hit[None, :], 0, "enclosed"
             if status != GOING or stop:
-                return walk.points(), walk.walked, "enclosed" if status == ENCLOSED else stop
+                ended = {ENCLOSED: "enclosed", LEFT: "left"}.get(status, stop)
+                return walk.points(), walk.walked, ended
 
     def first_blocked(self, points: np.ndarray) -> int:
         """Return the first ``k`` whose move is not certified free, or -1."""
@@ -395,10 +399,6 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
     so after a move: Bug2's leave rule) or the budget's.
     """
     k0 = int(np.argmax(_MOVE_UNITS @ heading))
-    if leave is None and isinstance(sensor, SceneSensor):
-        walked = sensor.follow_boundary(hit, k0, step, budget)
-        if walked is not None:
-            return walked
     m = round(TWO_PI / step)
 
     def first_free(a: int, b: int, moves: list[int]) -> int:
@@ -431,6 +431,32 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
         k = first_free(a, b, [(k + s) % 8 for s in _SCAN])
         if k < 0:
             return hit + step * np.array(cells, dtype=float), len(cells) - 1, "enclosed"
+
+
+def _walk_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step: float,
+                   budget: _Budget, m_line: tuple[np.ndarray, np.ndarray] | None = None,
+                   mirrored: bool = False) -> tuple[np.ndarray, int, str | None]:
+    """Follow the boundary from ``hit`` as `_follow_boundary` does, compiled where it can be.
+
+    With the obstacle on the right, or with ``mirrored`` on the left (the walk then runs in
+    the mirror ``(theta1, -theta2)``); ``heading`` (2,) is the blocked direction; ``m_line``
+    (origin, goal): Bug2's leave rule for that M-line. The scene's sensor walks compiled
+    (`SceneSensor.follow_boundary`), any other in Python; the same moves either way.
+    """
+    flip = _FLIP if mirrored else np.ones(2)
+    hit, heading = hit * flip, heading * flip
+    heading = heading / np.abs(heading).max()
+    line = None if m_line is None else _m_line(m_line[0] * flip, m_line[1] * flip, hit)
+    if isinstance(sensor, SceneSensor):
+        walked = sensor.follow_boundary(hit, int(np.argmax(_MOVE_UNITS @ heading)), step,
+                                        budget, line, float(flip[1]))
+        if walked is not None:
+            walk, j, stop = walked
+            return walk * flip, j, stop
+    seen = _Mirrored(sensor) if mirrored else sensor
+    leave = None if line is None else _m_line_leave(seen, line, step)
+    walk, j, stop = _follow_boundary(seen, hit, heading, step, budget, leave)
+    return walk * flip, j, stop
 
 
 def _arc(points: np.ndarray) -> np.ndarray:
@@ -549,9 +575,7 @@ def bug1_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
         ended = _line_leg(sensor, path, goal, step, budget)
         if ended:
             return outcome(*ended)
-        heading = goal - path[-1]
-        walk, j, stop = _follow_boundary(sensor, path[-1], heading / np.abs(heading).max(),
-                                         step, budget)
+        walk, j, stop = _walk_boundary(sensor, path[-1], goal - path[-1], step, budget)
         if stop == "enclosed":
             return outcome("no_path", "no free move from the hit point")
         path.extend(walk[1:])
@@ -637,19 +661,28 @@ def _known(scene: Scene, walked: np.ndarray, sensor: SceneSensor,
     return known, time.perf_counter() - began
 
 
-def _m_line_leave(sensor: Sensor, origin: np.ndarray, goal: np.ndarray, hit: np.ndarray,
-                  step: float) -> Callable[[Point, Point], bool]:
-    """Return Bug2's leave rule for the M-line ``origin -> goal`` after a hit at ``hit``.
+def _m_line(origin: np.ndarray, goal: np.ndarray, hit: np.ndarray) -> np.ndarray:
+    """Return Bug2's M-line ``origin -> goal`` after a hit at ``hit``, for its leave rule.
 
-    A boundary move ``p -> q`` leaves when it meets the M-line (crosses it, or ends within
-    half a step of it) between its ends, at a point at least a step nearer to the goal than
-    the hit point, and the first step from ``q`` toward the goal is free. Scalar arithmetic:
-    it is asked at every step of a boundary walk.
+    ``(ox, oy, gx, gy, ux, uy, length, hit_gap)``: the ends, the unit direction, the length
+    and the hit point's distance to the goal; shape (8,).
     """
     (ox, oy), (gx, gy) = origin.tolist(), goal.tolist()
     length = math.hypot(gx - ox, gy - oy)
     ux, uy = ((gx - ox) / length, (gy - oy) / length) if length > 0 else (0.0, 0.0)
-    hit_gap = math.hypot(gx - hit[0], gy - hit[1])
+    return np.array([ox, oy, gx, gy, ux, uy, length, math.hypot(gx - hit[0], gy - hit[1])])
+
+
+def _m_line_leave(sensor: Sensor, line: np.ndarray,
+                  step: float) -> Callable[[Point, Point], bool]:
+    """Return Bug2's leave rule for an M-line (`_m_line`).
+
+    A boundary move ``p -> q`` leaves when it meets the M-line (crosses it, or ends within
+    half a step of it) between its ends, at a point at least a step nearer to the goal than
+    the hit point, and the first step from ``q`` toward the goal is free. Scalar arithmetic:
+    it is asked at every step of a boundary walk (`planners.bug_walk` does the same, compiled).
+    """
+    ox, oy, gx, gy, ux, uy, length, hit_gap = line.tolist()
 
     def leave(p: Point, q: Point) -> bool:
         side_p = (p[1] - oy) * ux - (p[0] - ox) * uy  # the normal (-uy, ux)
@@ -657,12 +690,14 @@ def _m_line_leave(sensor: Sensor, origin: np.ndarray, goal: np.ndarray, hit: np.
         if side_p * side_q > 0 and abs(side_q) > step / 2:
             return False
         along = (q[0] - ox) * ux + (q[1] - oy) * uy
-        if not 0.0 <= along <= length or math.hypot(gx - q[0], gy - q[1]) > hit_gap - step:
+        dx, dy = gx - q[0], gy - q[1]
+        if not 0.0 <= along <= length or math.sqrt(dx * dx + dy * dy) > hit_gap - step:
             return False
-        here = np.array(q)
-        d = goal - here
-        first = here + d * (step / np.abs(d).max())
-        return sensor.first_free(here, first[None]) == 0
+        span = max(abs(dx), abs(dy))
+        if span == 0.0:
+            return True  # on the goal
+        first = (q[0] + dx * (step / span), q[1] + dy * (step / span))
+        return sensor.first_free(np.array(q), np.array([first])) == 0
 
     return leave
 
@@ -711,13 +746,15 @@ def bug2_path(sensor: Sensor, start: np.ndarray, target: np.ndarray, *, step: fl
         # Follow the boundary with the obstacle on the right; round a boundary that winds round
         # the torus without leaving, the way to the M-line may lie behind: then follow it the
         # other way from here (the M-line moved by the period, so that it lies as it did).
-        walk, j, stop = _circle(sensor, path[-1], origin, goal, step, budget, False)
+        walk, j, stop = _walk_boundary(sensor, path[-1], goal - path[-1], step, budget,
+                                       (origin, goal))
         if stop is None and (walk[-1] != walk[j]).any():
             period = walk[-1] - walk[j]
             if not _Boundary(walk[j:], period).shuts_off(goal):
                 path.extend(walk[1:])
                 origin, goal = origin + period, goal + period
-                walk, j, stop = _circle(sensor, path[-1], origin, goal, step, budget, True)
+                walk, j, stop = _walk_boundary(sensor, path[-1], goal - path[-1], step, budget,
+                                               (origin, goal), mirrored=True)
         if stop == "enclosed":
             return outcome("no_path", "no free move from the hit point")
         path.extend(walk[1:])
@@ -768,21 +805,6 @@ class _Mirrored:
 
 
 _FLIP = np.array([1.0, -1.0])
-
-
-def _circle(sensor: Sensor, hit: np.ndarray, origin: np.ndarray, goal: np.ndarray, step: float,
-            budget: _Budget, mirrored: bool) -> tuple[np.ndarray, int, str | None]:
-    """Follow the boundary from ``hit`` under Bug2's leave rule; see `_follow_boundary`.
-
-    With the obstacle on the right, or with ``mirrored`` on the left.
-    """
-    flip = _FLIP if mirrored else np.ones(2)
-    seen = _Mirrored(sensor) if mirrored else sensor
-    heading = (goal - hit) * flip
-    walk, j, stop = _follow_boundary(
-        seen, hit * flip, heading / np.abs(heading).max(), step, budget,
-        leave=_m_line_leave(seen, origin * flip, goal * flip, hit * flip, step))
-    return walk * flip, j, stop
 
 
 def bug2(scene: Scene, *, resolution: int = 512, time_limit: float = 10.0) -> PlanResult:

@@ -1,4 +1,7 @@
-"""The compiled boundary walk takes the same moves as the Python walk with the same sensor."""
+"""The compiled boundary walk takes the same moves as the Python walk with the same sensor.
+
+For Bug1, and for Bug2 (its leave rule and its walks in the mirror).
+"""
 
 import numpy as np
 import pytest
@@ -7,7 +10,7 @@ from cspace_assist import Arm, load_scene
 from cspace_assist.core.random_scene import random_scene
 from cspace_assist.core.torus import TWO_PI
 from planners import bug_walk
-from planners.bug import SceneSensor, bug1_path
+from planners.bug import SceneSensor, bug1_path, bug2_path
 
 SCENES = [load_scene(name) for name in ("paper-fig3", "narrow-passage", "no-path", "cluttered")]
 SCENES += [random_scene(seed, 6) for seed in range(4)]
@@ -31,13 +34,13 @@ class PythonWalk:
         return self._sensor.first_blocked(points)
 
 
-def both_walks(scene, **limits):
-    """Run Bug1 with the compiled walk and with the Python walk; return both outcomes."""
+def both_walks(scene, bug=bug1_path, **limits):
+    """Run a Bug with the compiled walk and with the Python walk; return both outcomes."""
     outcomes = []
     for wrap in (lambda s: s, PythonWalk):
         sensor = SceneSensor(scene)
-        outcome = bug1_path(wrap(sensor), scene.start.config, scene.target.config,
-                            step=TWO_PI / 256, **limits)
+        outcome = bug(wrap(sensor), scene.start.config, scene.target.config,
+                      step=TWO_PI / 256, **limits)
         outcomes.append((outcome, sensor))
     return outcomes
 
@@ -51,10 +54,10 @@ def assert_same(compiled, python):
     assert 0 < sensor_a.queries
 
 
+@pytest.mark.parametrize("bug", [bug1_path, bug2_path], ids=["bug1", "bug2"])
 @pytest.mark.parametrize("scene", SCENES, ids=lambda s: s.name)
-def test_the_compiled_walk_takes_the_python_walks_moves(scene):
-    compiled, python = both_walks(scene)
-    assert compiled[0].boundaries or compiled[0].status == "solved"
+def test_the_compiled_walk_takes_the_python_walks_moves(scene, bug):
+    compiled, python = both_walks(scene, bug)
     assert_same(compiled, python)
 
 
@@ -64,6 +67,25 @@ def test_a_walk_resumed_in_many_chunks_is_the_same_walk(monkeypatch):
     monkeypatch.setattr(bug_walk, "CHUNK_STEPS", 7)
     chunked = both_walks(scene)[0]
     assert_same(chunked, whole)
+
+
+def test_the_scenes_make_the_compiled_walk_leave_close_and_mirror(monkeypatch):
+    """What the comparison above is for: walks that close, leave, and run in the mirror."""
+    seen = []
+    follow = SceneSensor.follow_boundary
+
+    def recorded(self, hit, first_move, step, budget, line=None, flip=1.0):
+        walked = follow(self, hit, first_move, step, budget, line, flip)
+        seen.append((line is not None, flip, walked[2]))
+        return walked
+
+    monkeypatch.setattr(SceneSensor, "follow_boundary", recorded)
+    for scene in SCENES:
+        for bug in (bug1_path, bug2_path):
+            bug(SceneSensor(scene), scene.start.config, scene.target.config, step=TWO_PI / 256)
+    assert (False, 1.0, None) in seen  # Bug1 round a boundary
+    assert (True, 1.0, "left") in seen  # Bug2 leaves on its M-line
+    assert any(line and flip == -1.0 for line, flip, _ in seen)  # and walks in the mirror
 
 
 def test_the_step_budget_ends_both_walks_at_the_same_step():
