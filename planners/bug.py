@@ -57,17 +57,14 @@ from cspace_assist.core.scene import Scene
 from cspace_assist.core.sensing import SENSING_STEP, KnownMap, known_along
 from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance
 
-from .bug_walk import CLOSED, ENCLOSED, GOING, LEFT, BoundaryWalk, walk_chunk
+from .bug_walk import CLOSED, ENCLOSED, GOING, LEFT, MOVES, SCAN, BoundaryWalk, walk_chunk
 from .result import PlanResult, finish
 
 __all__ = ["Bug1Outcome", "PointSensor", "SceneSensor", "Sensor", "bug1", "bug1_path", "bug2",
            "bug2_path"]
 
-#: The eight lattice moves, counter-clockwise from +theta1.
-_MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)])
-_MOVE_UNITS = _MOVES / np.linalg.norm(_MOVES, axis=1, keepdims=True)
-#: Scan order relative to the last move: 90 degrees right first, then counter-clockwise.
-_SCAN = (-2, -1, 0, 1, 2, 3, 4, 5)
+#: The eight lattice moves (`planners.bug_walk.MOVES`) as unit vectors.
+_MOVE_UNITS = MOVES / np.linalg.norm(MOVES, axis=1, keepdims=True)
 _BATCH = 32
 #: A move is checked only if each end's clearance covers at least this share of it.
 _MIN_REACH = 0.25
@@ -404,7 +401,7 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
     def first_free(a: int, b: int, moves: list[int]) -> int:
         """Return the first of ``moves`` (direction indices) free from cell (a, b), or -1."""
         cell = np.array([a, b])
-        i = sensor.first_free(hit + step * cell, hit + step * (cell + _MOVES[moves]))
+        i = sensor.first_free(hit + step * cell, hit + step * (cell + MOVES[moves]))
         return moves[i] if i >= 0 else -1
 
     hx, hy = float(hit[0]), float(hit[1])
@@ -416,7 +413,7 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
     cells = [(0, 0)]
     seen: dict[tuple[int, int, int], int] = {}
     while True:
-        a, b = a + int(_MOVES[k][0]), b + int(_MOVES[k][1])
+        a, b = a + int(MOVES[k][0]), b + int(MOVES[k][1])
         cells.append((a, b))
         if leave is not None and leave((hx + step * cells[-2][0], hy + step * cells[-2][1]),
                                        (hx + step * a, hy + step * b)):
@@ -428,7 +425,7 @@ def _follow_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step:
         stop = budget.spend()
         if stop:
             return hit + step * np.array(cells, dtype=float), len(cells) - 1, stop
-        k = first_free(a, b, [(k + s) % 8 for s in _SCAN])
+        k = first_free(a, b, [(k + s) % 8 for s in SCAN.tolist()])
         if k < 0:
             return hit + step * np.array(cells, dtype=float), len(cells) - 1, "enclosed"
 

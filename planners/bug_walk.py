@@ -2,10 +2,11 @@
 
 `planners.bug._follow_boundary` follows a boundary on the lattice of step ``h`` anchored at
 the hit point, asking the scene's sensor (`planners.bug.SceneSensor`) at every step for the
-first certified move among eight; in Python each step costs tens of microseconds. Here the
-whole walk runs compiled with the sensor's rule, in the same arithmetic: each end's clearance
-(`cspace_assist.core.kernels.link_clearances_at`), the covering test of the two ends' reaches,
-the midpoint's when they leave a gap, and the full certificate
+first certified move among eight, and for Bug2 whether to leave on its M-line; in Python each
+step costs tens of microseconds. Here the whole walk runs compiled with the sensor's rule and
+Bug2's leave rule, also in the mirror (the obstacle on the left), in the same arithmetic:
+each end's clearance (`cspace_assist.core.kernels.link_clearances_at`), the covering test of
+the two ends' reaches, the midpoint's when they leave a gap, and the full certificate
 (`cspace_assist.core.kernels.certify_motions`) for a move still unsure; so it takes the same
 moves (the tests compare the two walks). Clearances are kept per point of the half-step
 lattice (the lattice points and the midpoints of moves) in a hash table, read only when a
@@ -27,8 +28,8 @@ import numpy as np
 
 from cspace_assist.core.kernels import certify_motions, link_clearances_at
 
-__all__ = ["CHUNK_STEPS", "CLOSED", "ENCLOSED", "GOING", "LEFT", "SPENT", "BoundaryWalk",
-           "walk_chunk", "warm_up"]
+__all__ = ["CHUNK_STEPS", "CLOSED", "ENCLOSED", "GOING", "LEFT", "MOVES", "SCAN", "SPENT",
+           "BoundaryWalk", "walk_chunk", "warm_up"]
 
 #: Steps a chunk takes at most (a few milliseconds) before the caller checks its time limit.
 CHUNK_STEPS = 4096
@@ -36,11 +37,11 @@ CHUNK_STEPS = 4096
 _ENTRIES_PER_STEP = 17
 #: An empty slot of a hash table (every key is >= 0).
 _EMPTY = -1
-#: The eight lattice moves, counter-clockwise from +theta1 (as `planners.bug._MOVES`).
-_MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
-                  dtype=np.int64)
-#: Scan order relative to the last move (as `planners.bug._SCAN`).
-_SCAN = np.array([-2, -1, 0, 1, 2, 3, 4, 5], dtype=np.int64)
+#: The eight lattice moves, counter-clockwise from +theta1 (both walks').
+MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
+                 dtype=np.int64)
+#: Scan order relative to the last move: 90 degrees right first, then counter-clockwise.
+SCAN = np.array([-2, -1, 0, 1, 2, 3, 4, 5], dtype=np.int64)
 #: Outcomes of a chunk.
 GOING, CLOSED, ENCLOSED, SPENT, LEFT = 0, 1, 2, 3, 4
 
@@ -221,7 +222,7 @@ def _first_free(a: int, b: int, dirs: np.ndarray, hx: float, hy: float, step: fl
     cp1, cp2 = _clearance(keys, values, 2 * a, 2 * b, hx, hy, step, flip, lengths, radius,
                           edges, q, out, counts)
     for i in range(len(dirs)):
-        da, db = _MOVES[dirs[i], 0], _MOVES[dirs[i], 1]
+        da, db = MOVES[dirs[i], 0], MOVES[dirs[i], 1]
         qx, qy = hx + step * (a + da), hy + step * (b + db)
         d1, d2 = abs(qx - px), abs(qy - py)
         m1, m2 = rule[0] * d1, rule[1] * d1 + rule[2] * d2
@@ -309,24 +310,24 @@ def _walk(hx: float, hy: float, step: float, flip: float, m: int, k0: int, a: in
             dirs[i] = (k0 + i) % 8
     else:
         for i in range(8):
-            dirs[i] = (k + _SCAN[i]) % 8
+            dirs[i] = (k + SCAN[i]) % 8
     while True:
         choice = _first_free(a, b, dirs, hx, hy, step, flip, clear_keys, clear_values,
                              lengths, radius, coefficients, edges, rule, certificate,
                              refinements, q, out, counts)
         if choice != 0:  # the first move tried was refused: a contact felt there
-            n_felt = _feel(hx + step * (a + _MOVES[dirs[0], 0]),
-                           hy + step * (b + _MOVES[dirs[0], 1]), flip, felt, n_felt, last,
+            n_felt = _feel(hx + step * (a + MOVES[dirs[0], 0]),
+                           hy + step * (b + MOVES[dirs[0], 1]), flip, felt, n_felt, last,
                            sensing_step)
         if choice < 0:
             status = ENCLOSED
             break
         k = dirs[choice]
-        a, b = a + _MOVES[k, 0], b + _MOVES[k, 1]
+        a, b = a + MOVES[k, 0], b + MOVES[k, 1]
         cells[n_cells, 0], cells[n_cells, 1] = a, b
         n_cells += 1
         if leaving:
-            left = _leaves(a - _MOVES[k, 0], b - _MOVES[k, 1], a, b, hx, hy, step, flip, line,
+            left = _leaves(a - MOVES[k, 0], b - MOVES[k, 1], a, b, hx, hy, step, flip, line,
                            clear_keys, clear_values, lengths, radius, coefficients, edges,
                            rule, certificate, refinements, q, out, counts, toward)
             if left == 1:
@@ -346,7 +347,7 @@ def _walk(hx: float, hy: float, step: float, flip: float, m: int, k0: int, a: in
             status = SPENT
             break
         for i in range(8):
-            dirs[i] = (k + _SCAN[i]) % 8
+            dirs[i] = (k + SCAN[i]) % 8
         if taken >= chunk or 2 * (counts[1] + _ENTRIES_PER_STEP) > len(clear_keys) or \
                 2 * (counts[2] + 1) > len(seen_keys):
             break  # the chunk is done, or a table must grow before the next step
