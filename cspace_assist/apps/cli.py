@@ -90,6 +90,15 @@ def _fail(message: str) -> NoReturn:
     raise typer.Exit(2)
 
 
+def _warm_up() -> None:
+    """Load the compiled kernels first, saying why the first run after an install waits."""
+    from planners import warm_up
+
+    with console.status("loading the compiled kernels (the first run after an install "
+                        "compiles them: about 16 s)"):
+        warm_up()
+
+
 @contextmanager
 def user_errors() -> Iterator[None]:
     """Turn input errors into one line each on standard error and exit code 2."""
@@ -272,6 +281,7 @@ def study_run(
         None if out.is_dir() else "exists and is not a folder")
     if problem:
         _fail(f"--out {out}: {problem}")
+    _warm_up()
     with user_errors():
         plan = trial_plan(checked, participant_position(out, participant))
         done = sum((out / participant / t.file).exists() for t in plan)
@@ -524,6 +534,8 @@ def plan_command(
 
     with user_errors():
         loaded = load_scene(scene)
+    _warm_up()
+    with user_errors():
         result = plan(loaded, planner, **given)
     if not result.succeeded:
         console.print(result.summary().replace(", NOT valid", ""))
@@ -667,6 +679,7 @@ def draw(
     from ..operators.session import OperatorSession
     from .figure import OperatorFigure
 
+    _warm_up()
     session = OperatorSession(loaded, step=step, tip_step=step, assist=assist,
                               resolution=resolution)
     figure = OperatorFigure(session, record=record, autosave=record is not None,
@@ -838,6 +851,8 @@ def bench(
                       "--record FILE.json` and pass it with --operator FILE.json.")
     settings = Settings(planners=names, runs=runs, time_limit=time_limit,
                         motion_check=motion_check, simulated=simulated, information=models)
+    if scheduler is None:  # the cluster's workers load their own
+        _warm_up()
     began = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
         bar = progress.add_task(f"{len(tasks)} tasks", total=len(tasks))

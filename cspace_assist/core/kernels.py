@@ -11,7 +11,7 @@ For obstacles with more than `MAX_KERNEL_EDGES` edges the brute-force loop would
 than shapely's indexed geometry, and `cspace_assist.core.collision` keeps using shapely.
 
 The kernels are compiled on first use and cached on disk beside this module (numba's
-``cache=True``): a fresh install pays the compilation once (about 2 s), every later process
+``cache=True``): a fresh install pays the compilation once (about 5 s), every later process
 loads it (see README, Performance).
 """
 
