@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cspace_assist import load_scene
-from cspace_assist.core.collision import are_free, segment_is_free
+from cspace_assist.core.collision import are_free, link_clearances, segment_is_free
 from cspace_assist.core.cspace_map import cell_centres, compute_cspace
 from cspace_assist.core.random_scene import random_scene
 from cspace_assist.core.scene import Information
@@ -79,6 +79,25 @@ def test_proximity_senses_only_what_is_near_and_grows_with_the_range():
     small.visit(q)
     large.visit(q)
     assert 0 < small.known_fraction <= large.known_fraction < 1
+
+
+@pytest.mark.parametrize("name", ["paper-fig3", "cluttered", "narrow-passage"])
+def test_a_visit_senses_what_is_within_range_and_nothing_farther(name):
+    """Visits farther than the range from every obstacle are passed over: they sense nothing."""
+    scene = load_scene(name)
+    information = Information("proximity", 0.1)
+    qs = np.random.default_rng(3).uniform(0, 2 * np.pi, (600, 2))
+    gap = link_clearances(scene, qs).min(axis=1)
+    within = qs[(gap > 0.05) & (gap <= 0.1)][:10]
+    beyond = qs[gap > 0.1][:10]
+    assert len(within) and len(beyond)
+    for q in within:
+        known = KnownMap(scene, 64, information)
+        known.visit(q)
+        expected = sensed_at(scene, q, information)
+        assert expected.area > 0
+        assert known.sensed.symmetric_difference(expected).area < 1e-9 * expected.area
+    assert all(sensed_at(scene, q, information).is_empty for q in beyond)
 
 
 def test_a_touch_reveals_the_obstacle_at_the_contact():

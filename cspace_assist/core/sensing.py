@@ -243,8 +243,14 @@ class KnownMap:
                 self._all_known = True
                 self.updates += 1
             return
-        self._learn(sensed_at(self.scene, qs, self.information))
-        for q, clear in zip(qs, link_clearances(self.scene, qs) - CONTACT_MARGIN, strict=True):
+        clearances = link_clearances(self.scene, qs)
+        if self.information.model == "proximity":
+            # An arm farther than the range from every obstacle senses nothing: only the
+            # others are cut with the obstacles (the same parts, without their shapely work).
+            near = clearances.min(axis=1) <= self.information.range
+            if near.any():
+                self._learn(sensed_at(self.scene, qs[near], self.information))
+        for q, clear in zip(qs, clearances - CONTACT_MARGIN, strict=True):
             self._free_ball(q, clear)
 
     def touch(self, q: np.ndarray) -> None:
