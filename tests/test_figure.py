@@ -536,3 +536,28 @@ def test_k_switches_wasd_steering_and_gives_a_and_s_back(ui):
     key(ui, "k")
     key(ui, "a")  # assist again
     assert ui.session.assist != assist and ui.tool.name == "steer"
+
+
+def test_the_status_line_is_drawn_at_most_every_interval_and_as_it_stands_at_a_drag_end(ui):
+    ui.status_interval = 1e9  # within the drag, nothing is due but a new message
+    strip = ui._status_strip.get_window_extent()
+    rows = slice(int(ui.figure.bbox.height - strip.y1), int(ui.figure.bbox.height - strip.y0))
+
+    def status_pixels():
+        return np.asarray(ui.figure.canvas.buffer_rgba())[rows].copy()
+
+    start = wrap(ui.session.config)
+    mouse(ui, "button_press_event", ui.ax_c, start)
+    mouse(ui, "motion_notify_event", ui.ax_c, start + [0.05, 0.0])
+    before = status_pixels()
+    for k in range(2, 8):
+        mouse(ui, "motion_notify_event", ui.ax_c, start + [0.05 * k, 0.0])
+    text = ui.status.get_text()
+    assert f"length {ui.session.path_length:7.3f} rad" in text  # the artist says it now
+    np.testing.assert_array_equal(status_pixels(), before)  # the canvas at the next interval
+    mouse(ui, "button_release_event", ui.ax_c, start + [0.35, 0.0])
+    assert not np.array_equal(status_pixels(), before)
+    # What the blits left on the canvas is what a full drawing of the figure gives.
+    blitted = np.asarray(ui.figure.canvas.buffer_rgba()).copy()
+    ui.figure.canvas.draw()
+    np.testing.assert_array_equal(blitted, np.asarray(ui.figure.canvas.buffer_rgba()))

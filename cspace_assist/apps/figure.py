@@ -55,6 +55,7 @@ from typing import Any
 
 import numpy as np
 import shapely
+from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
 from ..core.errors import CspaceAssistError
@@ -74,14 +75,18 @@ from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "TRAJECTORY_LIMITS",
-           "OperatorFigure", "TrialView", "planner_keys"]
+__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "STATUS_INTERVAL_S",
+           "TRAJECTORY_LIMITS", "OperatorFigure", "TrialView", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
 #: With incomplete information, the known map is drawn at most this often while the arm moves,
 #: seconds (see `OperatorFigure.known_interval`).
 KNOWN_INTERVAL_S = 0.15
+#: While the arm moves, the status line's figures (time, length) are drawn at most this often,
+#: seconds; a new message at once, and the line as it stands at the end of every drag.
+#: Rendering its text took about 40% of a drag step (bench_figure).
+STATUS_INTERVAL_S = 0.1
 #: The joint limits of the exported trajectory: rad/s and rad/s^2, every joint.
 TRAJECTORY_LIMITS = (1.0, 2.0)
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
@@ -205,9 +210,16 @@ class OperatorFigure:
         (self.tip_trace,) = self.ax_w.plot([], [], ":", color=colour, lw=1)
         (self.c_trace,) = self.ax_c.plot([], [], "-", color=colour, lw=1.5)
         (self.c_point,) = self.ax_c.plot([], [], "o", color=colour, ms=8, mec="white")
-        self.status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace")
-        self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point,
-                                self.status)
+        # The status line is part of the background: an opaque strip and the text over it,
+        # drawn into the blitted background when it is due (`_status_layer`).
+        self._status_strip = figure.add_artist(Rectangle(
+            (0.0, 0.02), 1.0, 0.05, transform=figure.transFigure,
+            facecolor=figure.get_facecolor(), edgecolor="none", zorder=2.9))
+        self.status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace", zorder=3)
+        self.status_interval = STATUS_INTERVAL_S
+        self._status_at = -np.inf
+        self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
+        self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
         self.sensed: Any = None
         #: With incomplete information, the known map is drawn at most this often, seconds
         #: (and at the end of every drag): it changes with almost every update of a drag.
@@ -308,6 +320,9 @@ class OperatorFigure:
         self.tool.release(event)
         if self.incomplete and self.sensed is not None:
             self._update_known(self.session.samples[1], now=True)
+        layer = self._status_layer(now=True)
+        if layer:
+            self.blit.draw_into_background(layer)
 
     def on_key(self, event: Any) -> None:
         """Answer the figure's keys (see the module docstring); typed text goes to the box."""
@@ -648,12 +663,31 @@ class OperatorFigure:
             return known_image(self.session.known, here)
         return cspace_slice(self.session.cmap, here).T
 
-    def _update_known(self, theta: np.ndarray, *, now: bool = False) -> bool:
+    def _status_layer(self, *, now: bool = False) -> tuple[Any, list[Any]] | None:
+        """Return the status line as a layer to draw into the background, when it is due.
+
+        Due when its text changed and a new message came, or ``now``, or `status_interval`
+        seconds have passed since it was last drawn; None otherwise (the text is set on the
+        artist all the same, for a full draw).
+        """
+        text = self.status.get_text()
+        if self._status_drawn is not None and text == self._status_drawn[0]:
+            return None
+        clock = time.monotonic()
+        fresh = self._status_drawn is None or self.message != self._status_drawn[1]
+        if not (now or fresh) and clock - self._status_at < self.status_interval:
+            return None
+        self._status_drawn, self._status_at = (text, self.message), clock
+        return (self._status_strip.get_window_extent(), [self._status_strip, self.status])
+
+    def _update_known(self, theta: np.ndarray, *, now: bool = False,
+                      also: tuple[Any, list[Any]] | None = None) -> bool:
         """Draw what became known since it was last drawn (incomplete information).
 
         At most every `known_interval` seconds unless ``now``: the image and what lies over it
         in C-space, and the sensed parts in W-space, are drawn into the blitted background
-        (`BlitManager.draw_into_background`). Returns whether it drew (and blitted).
+        (`BlitManager.draw_into_background`), with the layer ``also`` if given (the status
+        line). Returns whether it drew (and blitted).
         """
         known = self.session.known
         theta3 = float(theta[-1][2]) if len(theta[-1]) == 3 else None
@@ -667,7 +701,8 @@ class OperatorFigure:
         self.sensed.remove()
         self.sensed = plot_sensed(known, self.ax_w)
         self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
-                                       (self.ax_w.bbox, _pane_artists(self.ax_w)))
+                                       (self.ax_w.bbox, _pane_artists(self.ax_w)),
+                                       *([also] if also else []))
         return True
     def redraw(self, message: str) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
@@ -726,8 +761,9 @@ class OperatorFigure:
         last = wrap(theta[-1])
         self.c_point.set_data([last[0]], [last[1]])
         self.status.set_text(self.status_text() if status is None else status)
+        layer = self._status_layer()
         if self.incomplete and self.sensed is not None:
-            if self._update_known(theta):
+            if self._update_known(theta, also=layer):
                 return
         elif scene.arm.dof == 3 and self.ax_c.images:  # the slice at the arm's theta3
             drawn = self._drawn_map(float(theta[-1][2]))
@@ -736,6 +772,9 @@ class OperatorFigure:
                 image.set_data(drawn)
                 self.figure.canvas.draw_idle()
                 return
+        if layer:
+            self.blit.draw_into_background(layer)  # and the moving artists over it
+            return
         self.blit.update()
 
     # -- replay -------------------------------------------------------------------------------
