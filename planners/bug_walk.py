@@ -16,6 +16,10 @@ The walk runs in chunks of at most `CHUNK_STEPS` steps so that the caller can ke
 limit between them; what it has seen is kept in a `BoundaryWalk` between chunks, in hash
 tables of plain arrays (open addressing, linear probing), which cost nothing to pass in and
 out of compiled code (numba's typed dictionaries cost about 0.3 s a process to box).
+
+Bounds: a table holds at most `_ENTRIES_PER_STEP` keys a step (about three in practice) at
+a load of at most one half, and a walk takes at most the budget's steps (`planners.bug`:
+2,000,000 by default, and its time limit); a chunk's arrays hold `CHUNK_STEPS` cells.
 """
 
 from __future__ import annotations
