@@ -131,10 +131,7 @@ class SceneSensor:
         self._clearances_of = clearance_reader(scene)
         # motion_bounds of a two-link move (d1, d2): (c11 |d1|, c12 |d1| + c22 |d2|)
         (self._c11, self._c12), (_, self._c22) = motion_coefficients(scene.arm).tolist()
-        arguments = certificate_arguments(scene)
-        self._walk_arguments = None if arguments is None else tuple(
-            np.require(x, dtype=np.float64, requirements=["C", "W"])
-            if isinstance(x, np.ndarray) else x for x in arguments)
+        self._walk_arguments = certificate_arguments(scene)
         self._walk_rule = np.array([self._c11, self._c12, self._c22, _MIN_REACH, _SLACK,
                                     CONTACT_MARGIN])
 

@@ -315,12 +315,13 @@ class OperatorFigure:
     def on_release(self, event: Any) -> None:
         """Pass a release on to the tool (also off the panes: that ends a drag there).
 
-        What became known during the drag is drawn now.
+        What became known during the drag, and the status line as it stands, are drawn now.
         """
         self.tool.release(event)
-        if self.incomplete and self.sensed is not None:
-            self._update_known(self.session.samples[1], now=True)
         layer = self._status_layer(now=True)
+        if self.incomplete and self.sensed is not None:
+            if self._update_known(self.session.samples[1], now=True, also=layer):
+                return
         if layer:
             self.blit.draw_into_background(layer)
 
@@ -666,9 +667,9 @@ class OperatorFigure:
     def _status_layer(self, *, now: bool = False) -> tuple[Any, list[Any]] | None:
         """Return the status line as a layer to draw into the background, when it is due.
 
-        Due when its text changed and a new message came, or ``now``, or `status_interval`
-        seconds have passed since it was last drawn; None otherwise (the text is set on the
-        artist all the same, for a full draw).
+        Due when its text differs from the one drawn and either a new message came, or
+        ``now``, or `status_interval` seconds have passed since it was last drawn; None
+        otherwise (the artist holds the text all the same, for a full draw).
         """
         text = self.status.get_text()
         if self._status_drawn is not None and text == self._status_drawn[0]:

@@ -304,14 +304,15 @@ def certificate_arguments(scene: Scene) -> tuple | None:
 
     ``(lengths, link_radius, motion_coefficients, obstacle_edges, CONTACT_MARGIN,
     first_spacing, max_refinements)`` for `cspace_assist.core.kernels.motions_are_free` (and
-    compiled callers of `cspace_assist.core.kernels.certify_motions`); None for a scene the
-    kernels do not check (no obstacles, or more than `MAX_KERNEL_EDGES` edges).
+    compiled callers of `cspace_assist.core.kernels.certify_motions`: the arrays are C-ordered,
+    writable float64, the coefficients a copy); None for a scene the kernels do not check (no
+    obstacles, or more than `MAX_KERNEL_EDGES` edges).
     """
     if not _compiled(scene):
         return None
     arm = scene.arm
-    return (arm.lengths, arm.link_radius, motion_coefficients(arm), scene.obstacle_edges,
-            CONTACT_MARGIN, _FIRST_SPACING, _MAX_REFINEMENTS)
+    return (arm.lengths, arm.link_radius, np.array(motion_coefficients(arm)),
+            scene.obstacle_edges, CONTACT_MARGIN, _FIRST_SPACING, _MAX_REFINEMENTS)
 
 
 def _segments_are_free(scene: Scene, a: np.ndarray, b: np.ndarray,
