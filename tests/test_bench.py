@@ -13,14 +13,13 @@ from cspace_assist.apps.bench import (
     method_summary,
     run_bench,
     run_task,
-    scene_key,
     table1,
     write_outputs,
 )
 from cspace_assist.apps.cli import app
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Information
-from cspace_assist.core.scene_io import write_scene
+from cspace_assist.core.scene_io import scene_key, write_scene
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
 

@@ -151,8 +151,8 @@ def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):
     checked = read_protocol(protocol)
     for participant in ("P1", "P2", "P3", "P4"):
         run_study(checked, out, participant, simulated=True)
-    result = CliRunner().invoke(app, ["study", "report", str(out), "--out",
-                                      str(tmp_path / "report")])
+    result = CliRunner().invoke(app, ["study", "report", str(out), "--protocol", str(protocol),
+                                      "--out", str(tmp_path / "report")])
     assert result.exit_code == 0, result.stderr
     text = " ".join(result.stdout.split())
     for title in ("The paper's Table 1", "Trials (the paper's Table 2)", "Paired differences",
@@ -161,7 +161,7 @@ def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):
     assert {p.name for p in (tmp_path / "report").iterdir()} >= {"table1.csv", "trials.csv",
                                                                   "report.png"}
     # The figures, against their definitions recomputed from the trial files.
-    rows, problems = read_trials(out)
+    rows, problems = read_trials(out, checked)
     assert not problems and len(rows) == 24
     report = study_report(rows)
     good = [r for r in rows if not r["practice"] and r["condition"] == "cspace"
@@ -191,9 +191,9 @@ def test_a_trial_file_that_is_not_one_is_a_warning_and_the_rest_reports(protocol
     data["metrics"]["trial"] = "two"
     broken.write_text(json.dumps(data))
     (out / "P1" / "003-trial-wspace-tip-task2.json").write_text("{not json")
-    result = CliRunner().invoke(app, ["study", "report", str(out)])
+    result = CliRunner().invoke(app, ["study", "report", str(out), "--protocol", str(protocol)])
     assert result.exit_code == 0, result.stderr
     warnings = result.stderr.strip().splitlines()
     assert len(warnings) == 2 and all(w.startswith("warning: ") for w in warnings)
-    assert "002-trial-wspace-tip-task1.json: metrics: not a trial" in result.stderr
+    assert "002-trial-wspace-tip-task1.json: metrics.trial: not this trial's" in result.stderr
     assert "The paper's Table 1" in result.stdout

@@ -26,7 +26,6 @@ first sample away from the task's start) is reported and left out.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import io
 import json
 import math
@@ -56,11 +55,12 @@ from ..core.fileio import (
     parent_problem,
     read_input_text,
 )
-from ..core.path_io import PathRecord, path_metrics, read_path
+from ..core.path_io import PathRecord, path_metrics, read_path, run_problem
 from ..core.processes import end_with_parent
-from ..core.scene import REACH_TOLERANCE, Information, Scene, is_reached
-from ..core.scene_io import parse_information, scene_from_json, scene_to_dict
-from ..core.torus import euclidean_length, path_length, torus_distance
+from ..core.scene import Information, Scene, is_reached
+from ..core.scene_io import parse_information, scene_from_json, scene_key
+from ..core.text import printable
+from ..core.torus import euclidean_length, path_length
 
 __all__ = [
     "ALWAYS",
@@ -82,7 +82,6 @@ __all__ = [
     "run_bench",
     "run_on_cluster",
     "run_task",
-    "scene_key",
     "table1",
     "write_outputs",
 ]
@@ -108,16 +107,6 @@ SCORING = ("success: the target reached on a certified path; on a task with no p
            "the bracket of the reference)")
 #: The file in a results folder that marks it as the bench's own, so a later run may replace it.
 _MARKER = "results.json"
-
-
-def scene_key(scene: Scene) -> str:
-    """Return a short hash (12 hex digits) of the scene's content: the identity of a task.
-
-    The information model is not part of it: a task is the same under any model (the bench
-    runs it under each, see `Settings`).
-    """
-    text = json.dumps(scene_to_dict(scene.replace(information=Information())), sort_keys=True)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
 
 
 def file_stem(label: str, key: str) -> str:
@@ -255,17 +244,6 @@ def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
     return _distinct_labels(tasks), problems
 
 
-def _not_a_run(record: PathRecord) -> str | None:
-    """Return why a recording is not a run of its scene's task, or None if it is one."""
-    if len(record.theta) < 2:
-        return f"has {len(record.theta)} sample; a run has at least two"
-    away = float(torus_distance(record.theta[0], record.scene.start.config))
-    if away > REACH_TOLERANCE:
-        return (f"starts {away:.3g} rad from the task's start (more than {REACH_TOLERANCE:g}): "
-                "not a run of this task")
-    return None
-
-
 def match_recordings(tasks: list[Task], files: list[str | os.PathLike[str]]
                      ) -> tuple[list[Task], list[str]]:
     """Attach each operator recording to the task whose scene it embeds.
@@ -279,7 +257,7 @@ def match_recordings(tasks: list[Task], files: list[str | os.PathLike[str]]
     problems = []
     for file in files:
         record = read_path(file)
-        why = _not_a_run(record)
+        why = run_problem(record.scene, record.theta)
         if why:
             problems.append(f"{os.fspath(file)}: samples: {why}")
             continue
@@ -624,7 +602,7 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
              "0 experiment properties",
              f"Running on {socket.gethostname().split()[0] or 'localhost'}",
              f"Starting at {time.strftime('%Y-%m-%d %H:%M:%S')}",
-             "<<<|", _one_line(f"scene {task.label} from {task.source}"), "|>>>",
+             "<<<|", printable(f"scene {task.label} from {task.source}"), "|>>>",
              "<<<|", platform.processor() or platform.machine(), "|>>>",
              "0 is the random seed",
              f"{settings.time_limit} seconds per run",
@@ -649,7 +627,7 @@ def _ompl_log(task: Task, records: list[dict[str, Any]], settings: Settings,
     for method in methods:
         mine = [r for r in records if _label(r) == method]
         kind = mine[0]["kind"]
-        lines += [_one_line(re.sub(r"[\s\[\]]+", "_", method).strip("_")),
+        lines += [printable(re.sub(r"[\s\[\]]+", "_", method).strip("_")),
                   "1 common properties", f"kind = {kind}",
                   f"{len(props)} properties for each run"]
         lines += [f"{name} {kind_}" for name, kind_, _ in props]
@@ -683,11 +661,6 @@ def out_folder_problem(out: str | os.PathLike[str]) -> str | None:
     if root.is_dir() and any(root.iterdir()) and not (root / _MARKER).is_file():
         return "holds files that are not bench results; name an empty or a new folder"
     return None
-
-
-def _one_line(text: str) -> str:
-    """Return ``text`` with control characters replaced, for one line of a log."""
-    return re.sub(r"[\x00-\x1f\x7f-\x9f]", "?", text)
 
 
 def method_colours(methods: list[str]) -> dict[str, tuple[str, str]]:

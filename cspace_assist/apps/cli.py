@@ -10,7 +10,6 @@ from __future__ import annotations
 import io
 import math
 import os
-import re
 import shutil
 import sys
 import time
@@ -41,6 +40,7 @@ from ..core.scene_io import (
     scene_to_json,
     write_scene,
 )
+from ..core.text import printable
 from .bench import MAX_SUITE_FILES
 
 if TYPE_CHECKING:
@@ -79,14 +79,9 @@ MotionCheckOption = Annotated[Literal["certified", "sampled"], typer.Option(
          "is certified afterwards either way).")]
 
 
-def _printable(text: str) -> str:
-    """Return ``text`` with control characters shown as escapes, so it stays one line."""
-    return re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: repr(m.group())[1:-1], text)
-
-
 def _fail(message: str) -> NoReturn:
     """Print ``error: message`` on standard error, as one line, and exit with code 2."""
-    typer.echo(f"error: {_printable(message)}", err=True)
+    typer.echo(f"error: {printable(message)}", err=True)
     raise typer.Exit(2)
 
 
@@ -106,10 +101,13 @@ def user_errors() -> Iterator[None]:
         yield
     except SceneError as exc:
         for line in exc.lines():
-            typer.echo(f"error: {_printable(line)}", err=True)
+            typer.echo(f"error: {printable(line)}", err=True)
         raise typer.Exit(2) from None
     except CspaceAssistError as exc:
         _fail(str(exc))
+    except OSError as exc:  # the file system refused: a read-only or odd folder
+        where = f"{exc.filename}: " if exc.filename else ""
+        _fail(f"{where}{exc.strerror or exc}")
 
 
 def _version(value: bool) -> None:
@@ -258,6 +256,9 @@ def study_run(
     simulated: Annotated[bool, typer.Option(
         help="Simulated operators as the participant (labelled simulated), headless: a dry "
              "run of the protocol.")] = False,
+    redo_damaged: Annotated[bool, typer.Option(
+        help="Run again the trials whose file is damaged (unreadable, or not that trial's); "
+             "without it such a file stops the run, saying which.")] = False,
 ) -> None:
     """Give a participant the protocol's trials, each recorded as it ends; resumable.
 
@@ -269,7 +270,7 @@ def study_run(
     (fixed, or a latin square over the participants' order of arrival in OUT).
     """
     from ..core.study_io import check_participant, read_protocol, trial_plan
-    from .study import participant_position, run_study, window_trial
+    from .study import enrol, run_study, window_trial
 
     with user_errors():
         checked = read_protocol(protocol)
@@ -283,19 +284,21 @@ def study_run(
         _fail(f"--out {out}: {problem}")
     _warm_up()
     with user_errors():
-        plan = trial_plan(checked, participant_position(out, participant))
-        done = sum((out / participant / t.file).exists() for t in plan)
+        plan = trial_plan(checked, enrol(checked, out, participant))
+        before = {t.file for t in plan if (out / participant / t.file).exists()}
         with Progress(console=console, transient=True) as progress:
             bar = progress.add_task(f"{participant}: {len(plan)} trials",
-                                    total=len(plan), completed=done)
+                                    total=len(plan), completed=len(before))
             trial_runner = None if simulated else (
                 lambda trial, seed: window_trial(checked, trial, seed))
             written = run_study(checked, out, participant, simulated=simulated,
-                                run_trial=trial_runner,
+                                run_trial=trial_runner, redo_damaged=redo_damaged,
                                 progress=lambda trial: progress.advance(bar))
-    console.print(f"{participant}: {len(written)} trial{'' if len(written) == 1 else 's'} "
-                  f"recorded, {len(plan) - done - len(written)} left, {done} done before, "
-                  f"in {out / participant}/")
+    redone = sum(f.name in before for f in written)
+    left = sum(not (out / participant / t.file).exists() for t in plan)
+    console.print(f"{participant}: {_count(len(written), 'trial')} recorded"
+                  f"{f' ({redone} damaged, run again)' if redone else ''}, {left} left, "
+                  f"{len(before) - redone} done before, in {out / participant}/")
 
 
 #: The files `study report --out` writes.
@@ -305,6 +308,9 @@ REPORT_FILES = ("table1.csv", "trials.csv", "paired.csv", "learning.csv", "repor
 @study_app.command("report")
 def study_report_command(
     folder: Annotated[Path, typer.Argument(help="The study's folder (study run --out).")],
+    protocol: Annotated[Path, typer.Option(
+        help="The protocol the study ran: every trial is checked and scored against its "
+             "tasks.", metavar="PROTOCOL")],
     out: Annotated[Path | None, typer.Option(
         help=f"Also write {', '.join(REPORT_FILES)} into this folder.")] = None,
 ) -> None:
@@ -312,9 +318,16 @@ def study_report_command(
 
     Over the scored trials (not practice). Paired: participant and task matched, both trials
     successful; Wilcoxon signed-rank test (two-sided) and the rank-biserial correlation.
+
+    Every figure is recomputed from the recorded samples against the protocol's tasks; a
+    trial file that is not a trial of the protocol, embeds another scene, copies another or
+    fails the certified check is a warning line and left out.
     """
+    from ..core.study_io import read_protocol
     from .study_report import read_trials, study_report
 
+    with user_errors():
+        checked = read_protocol(protocol)
     if not folder.is_dir():
         _fail(f"{folder}: not a folder")
     if out is not None:
@@ -325,9 +338,10 @@ def study_report_command(
             f"holds other files ({stray[0]}, ...); name a new or empty folder" if stray else None)
         if problem:
             _fail(f"--out {out}: {problem}")
-    rows, problems = read_trials(folder)
+    with user_errors():
+        rows, problems = read_trials(folder, checked)
     for line in problems:
-        typer.echo(f"warning: {_printable(line)} (left out)", err=True)
+        typer.echo(f"warning: {printable(line)} (left out)", err=True)
     if not any(not r["practice"] for r in rows):
         _fail(f"{folder}: no scored trial recorded (run `cspace-assist study run` first)")
     report = study_report(rows)
@@ -338,28 +352,29 @@ def study_report_command(
     for c, row in report["table1"].items():
         for field, label in (("path_length", "path length (rad)"), ("duration_s", "time (s)")):
             d = row[field]
-            table.add_row(c, str(row["trials"]), f"{row['success_rate']:.0%}", label,
+            table.add_row(printable(c), str(row["trials"]), f"{row['success_rate']:.0%}", label,
                           *(f"{d[k]:.2f}" for k in ("mean", "min", "max", "std")) if d
                           else ["-"] * 4)
     wide.print(table)
     trials = Table("participant", "condition", "task", "trial", "length (rad)",
                    "ratio to bound", "time (s)", "reached", title="Trials (the paper's Table 2)")
     for r in report["trials"]:
-        trials.add_row(r["participant"], r["condition"], r["task"], str(r["trial"]),
+        trials.add_row(r["participant"], printable(r["condition"]), printable(r["task"]),
+                       str(r["trial"]),
                        f"{r['path_length']:.2f}", _fmt(r["ratio_to_lower_bound"], 2),
                        f"{r['duration_s']:.1f}", "yes" if r["reached"] else "no")
     wide.print(trials)
     paired = Table("conditions", "variable", "pairs", "median difference", "Wilcoxon W", "p",
                    "effect (rank-biserial)", title="Paired differences (first minus second)")
     for p in report["paired"]:
-        paired.add_row(" - ".join(p["conditions"]), p["variable"], str(p["pairs"]),
+        paired.add_row(printable(" - ".join(p["conditions"])), p["variable"], str(p["pairs"]),
                        _fmt(p["median_difference"], 2), _fmt(p["statistic"], 1),
                        _fmt(p["p"], 4), _fmt(p["effect"], 2))
     wide.print(paired)
     curve = Table("condition", "median length of scored trial 1, 2, ...",
                   title="Learning curve")
     for c, points in report["learning"].items():
-        curve.add_row(c, ", ".join(f"{v:.2f}" for v in points.values()))
+        curve.add_row(printable(c), ", ".join(f"{v:.2f}" for v in points.values()))
     wide.print(curve)
     if out is not None:
         from .study_report import write_report
@@ -845,7 +860,7 @@ def bench(
         tasks, problems = load_suite(suite)
         tasks, left_out = match_recordings(tasks, operator or [])
     for line in [*problems, *left_out]:
-        typer.echo(f"warning: {_printable(line)} (left out)", err=True)
+        typer.echo(f"warning: {printable(line)} (left out)", err=True)
     if not operator:
         console.print("No operator recording given: make one with `cspace-assist draw SCENE "
                       "--record FILE.json` and pass it with --operator FILE.json.")

@@ -23,13 +23,22 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from ..core.errors import InputError
-from ..core.fileio import InputFileError, atomic_write_text, parse_json, read_input_text
-from ..core.study_io import Protocol, Trial, check_participant, trial_plan
+from ..core.errors import CspaceAssistError, InputError, PathFormatError
+from ..core.fileio import (
+    InputFileError,
+    LockHeld,
+    atomic_write_text,
+    file_lock,
+    parse_json,
+    read_input_text,
+)
+from ..core.path_io import PathRecord, read_path
+from ..core.study_io import Protocol, Trial, check_participant, protocol_key, trial_plan
+from ..core.text import printable
 from ..operators.session import OperatorSession
 
-__all__ = ["CONDITION_MODES", "participant_position", "run_study", "simulated_trial",
-           "window_trial"]
+__all__ = ["CONDITION_MODES", "PARTICIPANT_FORMAT", "enrol", "run_study", "simulated_trial",
+           "read_trial", "recorded_position", "window_trial"]
 
 #: The control mode of each condition.
 CONDITION_MODES = {"cspace": "cspace", "wspace-joint": "joint", "wspace-tip": "tip"}
@@ -39,25 +48,92 @@ _INSTRUCTIONS = {
     "wspace-tip": "move the arm to the red pose T in W-space: drag its endpoint",
 }
 
+#: The format of a participant's file.
+PARTICIPANT_FORMAT = "cspace-assist/participant@1"
 _PARTICIPANT_FILE = "participant.json"
+#: Held in the study's folder while a participant's position is assigned (one at a time).
+_STUDY_LOCK = ".study.lock"
+#: Held in a participant's folder while their trials run (one run at a time).
+_RUN_LOCK = ".run.lock"
 
 
-def participant_position(out: Path, participant: str) -> int:
-    """Return the participant's position in ``out``, recording it at their first run."""
-    own = out / participant / _PARTICIPANT_FILE
-    if own.is_file():
-        try:
-            data = parse_json(read_input_text(own))
-            position = data["position"]
-            if isinstance(position, int) and not isinstance(position, bool) and position >= 0:
-                return position
-        except (InputFileError, KeyError, TypeError):
-            pass
-        raise InputError(f"{own}: position: not a participant file of cspace-assist; "
-                         "move it away to start this participant afresh")
-    others = [p for p in out.iterdir() if p.name != participant
-              and (p / _PARTICIPANT_FILE).is_file()] if out.is_dir() else []
-    return len(others)
+def enrol(protocol: Protocol, out: str | os.PathLike[str], participant: str) -> int:
+    """Return the participant's position in the study folder ``out``; enrol them if new.
+
+    A new participant's position is the number of participants enrolled before them, assigned
+    under a lock on the folder (two participants started at the same moment get two
+    positions) and kept in ``out/ID/participant.json`` with the protocol's `protocol_key`.
+
+    Raises
+    ------
+    InputError
+        If the participant was enrolled with another protocol, or their file is damaged.
+    OSError
+        If the folder cannot be made or written.
+    """
+    root = Path(out)
+    own = root / participant / _PARTICIPANT_FILE
+    root.mkdir(parents=True, exist_ok=True)
+    with file_lock(root / _STUDY_LOCK, wait=True):
+        if own.exists() or own.is_symlink():
+            return recorded_position(protocol, own, participant)
+        position = sum(1 for p in root.iterdir() if p.name != participant
+                       and (p / _PARTICIPANT_FILE).is_file())
+        own.parent.mkdir(exist_ok=True)
+        atomic_write_text(own, json.dumps(
+            {"format": PARTICIPANT_FORMAT, "participant": participant, "position": position,
+             "study": protocol.name, "protocol": protocol_key(protocol)}, indent=1) + "\n")
+    return position
+
+
+def recorded_position(protocol: Protocol, own: Path, participant: str) -> int:
+    """Return the position kept in a participant file, if it is one of this protocol.
+
+    Raises
+    ------
+    InputError
+        If the file is damaged, or the participant was enrolled with another protocol.
+    """
+    try:
+        data = parse_json(read_input_text(own))
+    except InputFileError as exc:
+        raise InputError(f"{own}: {exc.field}: {exc}; move it away to start this participant "
+                         "afresh") from None
+    position = data.get("position") if isinstance(data, dict) else None
+    if (isinstance(position, bool) or not isinstance(position, int) or position < 0
+            or data.get("format") != PARTICIPANT_FORMAT):
+        raise InputError(f"{own}: position: not a participant file of cspace-assist; move it "
+                         "away to start this participant afresh")
+    recorded = data.get("protocol")
+    same = (recorded == protocol_key(protocol) if recorded is not None
+            else data.get("study") == protocol.name)  # a file of an earlier version
+    if not same:
+        raise InputError(f"{own}: protocol: participant {participant} was enrolled in another "
+                         f"protocol (study {printable(str(data.get('study')))[:80]!r}); run this "
+                         "one with another --out or another participant id")
+    return position
+
+
+def read_trial(protocol: Protocol, trial: Trial, file: Path) -> PathRecord:
+    """Return the recording of a finished trial, checking that it says it is that trial.
+
+    ``file`` lies in the participant's folder, which names the participant.
+
+    Raises
+    ------
+    CspaceAssistError
+        If the file cannot be read as a path, or its metrics name another trial (the file is
+        damaged).
+    """
+    record = read_path(file)
+    m = record.metrics
+    expected = {"participant": file.parent.name, "trial": trial.number,
+                "condition": trial.condition, "task": protocol.task_names[trial.task],
+                "practice": trial.practice}
+    wrong = [k for k, v in expected.items() if m.get(k) != v or type(m.get(k)) is not type(v)]
+    if wrong:
+        raise PathFormatError(f"{file}: metrics.{wrong[0]}: not this trial's")
+    return record
 
 
 def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession:
@@ -94,7 +170,7 @@ def window_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession
 
 def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str, *,
               run_trial: Callable[[Trial, int], OperatorSession] | None = None,
-              simulated: bool = False,
+              simulated: bool = False, redo_damaged: bool = False,
               progress: Callable[[Trial], None] | None = None) -> list[Path]:
     """Run the participant's trials that have no recording yet; return the files written.
 
@@ -110,27 +186,58 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
         simulated participant (`simulated_trial`) when ``simulated``.
     simulated : bool
         Whether the participants are simulated (recorded in every trial's metrics).
+    redo_damaged : bool
+        Run again the trials whose file is damaged (`trial_file_problem`); without it such a
+        file stops the run before any trial, saying which.
     progress : callable, optional
         Called with each trial before it runs.
+
+    Raises
+    ------
+    InputError
+        If the participant was enrolled with another protocol, is being run by another
+        process, or has a damaged trial file (without ``redo_damaged``).
+    OSError
+        If the study's folder cannot be made or written.
     """
     check_participant(participant)
-    root = Path(out)
     if run_trial is None:
         if not simulated:
             raise InputError("run_study needs run_trial, or simulated=True")
 
         def run_trial(trial: Trial, seed: int) -> OperatorSession:
             return simulated_trial(protocol, trial, seed)
-    position = participant_position(root, participant)
-    folder = root / participant
-    folder.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(folder / _PARTICIPANT_FILE, json.dumps(
-        {"format": "cspace-assist/participant@1", "participant": participant,
-         "position": position, "study": protocol.name}, indent=1) + "\n")
+    position = enrol(protocol, out, participant)
+    folder = Path(out) / participant
+    try:
+        with file_lock(folder / _RUN_LOCK, wait=False):
+            return _run_trials(protocol, folder, participant, position, run_trial, simulated,
+                               redo_damaged, progress)
+    except LockHeld:
+        raise InputError(f"{folder}: participant {participant} is being run by another "
+                         "process; wait for it to end") from None
+
+
+def _run_trials(protocol: Protocol, folder: Path, participant: str, position: int,
+                run_trial: Callable[[Trial, int], OperatorSession], simulated: bool,
+                redo_damaged: bool, progress: Callable[[Trial], None] | None) -> list[Path]:
+    plan = trial_plan(protocol, position)
+    damaged = {}
+    for t in plan:
+        if (folder / t.file).exists():
+            try:
+                read_trial(protocol, t, folder / t.file)
+            except CspaceAssistError as exc:
+                damaged[t.file] = str(exc).splitlines()[0]
+    if damaged and not redo_damaged:
+        first = next(iter(damaged.values()))
+        raise InputError(f"{first} ({len(damaged)} damaged trial file"
+                         f"{'' if len(damaged) == 1 else 's'}); run them again with "
+                         "--redo-damaged, or move them away")
     written = []
-    for trial in trial_plan(protocol, position):
+    for trial in plan:
         file = folder / trial.file
-        if file.exists():
+        if file.exists() and trial.file not in damaged:
             continue  # done in an earlier run
         if progress:
             progress(trial)

@@ -14,11 +14,15 @@
   the first condition's values are larger);
 - the learning curve: per condition, the median length of the k-th scored trial.
 
-A trial file that cannot be read is reported in one line and left out.
+Every figure is recomputed from the recorded samples against the protocol's own task: a
+trial file that cannot be read, is not a trial of the participant's plan, embeds another
+scene, is a copy of another, or fails the certified check is reported in one line and left
+out (`read_trials`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 import re
@@ -28,7 +32,12 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import CspaceAssistError
-from ..core.path_io import read_path
+from ..core.path_io import PathRecord, path_metrics, run_problem
+from ..core.scene import is_reached
+from ..core.scene_io import scene_key, shown
+from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, trial_plan
+from ..core.text import printable
+from .study import read_trial, recorded_position
 
 __all__ = ["TRIAL_FILE", "paired_test", "read_trials", "study_report", "write_report"]
 
@@ -38,35 +47,112 @@ TRIAL_FILE = re.compile(r"\d{3}-(trial|practice)-[a-z-]+-task\d+\.json")
 MAX_PARTICIPANTS, MAX_TRIALS = 1000, 10_000
 
 
-def read_trials(folder: str | Path) -> tuple[list[dict[str, Any]], list[str]]:
-    """Return one row per trial of every participant in ``folder``, and one line per problem."""
-    rows, problems = [], []
-    participants = sorted(p for p in Path(folder).iterdir() if (p / "participant.json").is_file())
+def read_trials(folder: str | Path, protocol: Protocol
+                ) -> tuple[list[dict[str, Any]], list[str]]:
+    """Return one row per trial of every participant in ``folder``, and one line per problem.
+
+    Nothing a trial file says of itself is trusted: each file must be a trial of the
+    participant's plan (`trial_plan` at the position of their ``participant.json``, enrolled
+    with this protocol), named as that trial and saying so in its metrics, embedding the
+    protocol's task (matched by content, `scene_key`), starting at the task's start, its
+    motion certified collision-free along the whole path against the task's scene, and (for
+    a person's trial) not a copy of another file's samples. Whether it reached the target,
+    its lengths and its duration are computed again from the samples and must be what the
+    file says (a file whose metrics disagree with its samples was edited). A file that fails
+    any of this is one line of ``problems`` and left out.
+
+    Parameters
+    ----------
+    folder : path-like
+        The study's folder (``study run --out``).
+    protocol : Protocol
+        The protocol the study ran.
+
+    Returns
+    -------
+    rows : list of dict
+        participant, condition, task, trial, practice, simulated, reached, valid (always
+        True: an uncertified trial is left out), path_length and euclidean_length (rad),
+        duration_s, refused_moves (as recorded, or None), scene (the protocol's task).
+    problems : list of str
+    """
+    rows: list[dict[str, Any]] = []
+    problems: list[str] = []
+    keys = [scene_key(task) for task in protocol.tasks]
+    seen: dict[str, Path] = {}
+    participants = sorted(p for p in Path(folder).iterdir() if (p / "participant.json").exists())
     for person in participants[:MAX_PARTICIPANTS]:
+        if not PARTICIPANT_ID.fullmatch(person.name):
+            problems.append(f"{person}: not a participant's folder (the name is not an id)")
+            continue
+        try:
+            position = recorded_position(protocol, person / "participant.json", person.name)
+        except CspaceAssistError as exc:
+            problems.append(str(exc))
+            continue
+        plan = {t.file: t for t in trial_plan(protocol, position)}
         for file in sorted(f for f in person.iterdir() if TRIAL_FILE.fullmatch(f.name)):
             if len(rows) >= MAX_TRIALS:
                 problems.append(f"{folder}: more than {MAX_TRIALS} trials; the rest left out")
                 return rows, problems
+            trial = plan.get(file.name)
+            if trial is None:
+                problems.append(f"{file}: not a trial of {person.name}'s plan under this "
+                                "protocol")
+                continue
             try:
-                record = read_path(file)
+                record = read_trial(protocol, trial, file)
             except CspaceAssistError as exc:
                 problems.append(str(exc).splitlines()[0])
                 continue
-            m = record.metrics
-            if not (isinstance(m.get("condition"), str) and isinstance(m.get("task"), str)
-                    and isinstance(m.get("trial"), int) and not isinstance(m["trial"], bool)
-                    and isinstance(m.get("practice"), bool)):
-                problems.append(f"{file}: metrics: not a trial of a study (condition, task, "
-                                "trial and practice of their types)")
+            row = _checked_row(protocol, trial, file, record, keys, seen)
+            if isinstance(row, str):
+                problems.append(row)
                 continue
-            rows.append({"participant": person.name, "condition": m["condition"][:40],
-                         "task": m["task"][:255], "trial": m["trial"],
-                         "practice": m["practice"], "simulated": m.get("simulated") is True,
-                         "reached": bool(m.get("reached")), "valid": bool(m["valid"]),
-                         "path_length": float(m["path_length"]),
-                         "duration_s": float(m["duration_s"]),
-                         "refused_moves": m.get("moves_refused"), "scene": record.scene})
+            rows.append({"participant": person.name, **row})
     return rows, problems
+
+
+def _checked_row(protocol: Protocol, trial: Trial, file: Path, record: PathRecord,
+                 keys: list[str], seen: dict[str, Path]) -> dict[str, Any] | str:
+    """Return a trial's row, recomputed from its samples; or why it is left out."""
+    scene = protocol.tasks[trial.task]
+    if scene_key(record.scene) != keys[trial.task]:
+        name = printable(protocol.task_names[trial.task])
+        return f"{file}: scene: not the protocol's task {name!r} (its content differs)"
+    why = run_problem(scene, record.theta)
+    if why:
+        return f"{file}: samples: {why}"
+    simulated = record.metrics.get("simulated") is True
+    if not simulated:  # a person never repeats a trial sample for sample; a seeded model may
+        digest = hashlib.sha256(record.t.tobytes() + record.theta.tobytes()).hexdigest()
+        if digest in seen:
+            return f"{file}: samples: the same as {seen[digest]}'s: a copy"
+        seen[digest] = file
+    metrics = {**path_metrics(scene, record.t, record.theta),
+               "reached": is_reached(scene, record.theta[-1])}
+    if not metrics["valid"]:
+        return f"{file}: samples: the motion fails the certified collision check"
+    for key, value in metrics.items():
+        written = record.metrics.get(key)
+        if not _agrees(written, value):
+            return (f"{file}: metrics.{key}: says {shown(written)}, its samples give "
+                    f"{shown(value)}: the file was edited")
+    return {"condition": trial.condition, "task": protocol.task_names[trial.task],
+            "trial": trial.number, "practice": trial.practice, "simulated": simulated,
+            "reached": metrics["reached"], "valid": True,
+            "path_length": metrics["path_length"],
+            "euclidean_length": metrics["euclidean_length"],
+            "duration_s": metrics["duration_s"],
+            "refused_moves": record.metrics.get("moves_refused"), "scene": scene}
+
+
+def _agrees(written: Any, computed: bool | float) -> bool:
+    """Return whether a metric as a file wrote it is the one computed again from its samples."""
+    if isinstance(computed, bool) or isinstance(written, bool):
+        return written is computed
+    return (isinstance(written, (int, float)) and math.isfinite(written)
+            and math.isclose(written, computed, rel_tol=1e-9, abs_tol=1e-9))
 
 
 def _success(row: dict[str, Any]) -> bool:
@@ -106,8 +192,6 @@ def paired_test(differences: list[float]) -> dict[str, float]:
 def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Return the report's figures (see the module docstring) from `read_trials` rows."""
     from planners.grid_optimum import lower_bound
-
-    from .bench import scene_key
 
     scored = [r for r in rows if not r["practice"]]
     bounds: dict[str, float] = {}

@@ -8,12 +8,15 @@ Writing is atomic: a reader sees the old file or the new one, never half of one.
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import json
 import os
 import stat
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +25,9 @@ __all__ = [
     "InputFileError",
     "atomic_write_bytes",
     "atomic_write_text",
+    "LockHeld",
     "csv_text",
+    "file_lock",
     "parent_problem",
     "parse_json",
     "read_input_text",
@@ -172,3 +177,33 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` as UTF-8 to ``path`` atomically; see `atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+class LockHeld(Exception):
+    """Another process holds the lock that `file_lock` was asked for without waiting."""
+
+
+@contextmanager
+def file_lock(path: str | os.PathLike[str], *, wait: bool) -> Iterator[None]:
+    """Hold an exclusive lock on the file ``path`` (made if missing) for the ``with`` block.
+
+    The lock is the operating system's (``flock``): it ends with the block, or with the
+    process however it ends, so a crash never leaves a stale lock behind. With ``wait`` the
+    call waits for another holder to let go; without it, it raises `LockHeld` at once.
+
+    Raises
+    ------
+    LockHeld
+        Without ``wait``, when another process holds the lock.
+    OSError
+        When the lock file cannot be made or opened.
+    """
+    fd = os.open(os.fspath(path), os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            raise LockHeld(os.fspath(path)) from None
+        yield
+    finally:
+        os.close(fd)  # closing lets go of the lock

@@ -24,9 +24,9 @@ from .checks import check_configs
 from .collision import path_is_free
 from .errors import InputError, PathFormatError, SceneError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
-from .scene import Scene
+from .scene import REACH_TOLERANCE, Scene
 from .scene_io import scene_from_dict, scene_to_dict, shown
-from .torus import euclidean_length, path_length
+from .torus import euclidean_length, path_length, torus_distance
 
 __all__ = [
     "CSV_HEADER",
@@ -39,6 +39,7 @@ __all__ = [
     "path_to_dict",
     "read_path",
     "read_path_csv",
+    "run_problem",
     "write_path",
 ]
 
@@ -105,6 +106,27 @@ def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, An
         "duration_s": float(times[-1] - times[0]) if len(times) else 0.0,
         "valid": path_is_free(scene, qs),
     }
+
+
+def run_problem(scene: Scene, theta: np.ndarray) -> str | None:
+    """Return why a recording is not a run of the scene's task, or None if it is one.
+
+    A run has at least two samples and starts within `REACH_TOLERANCE` of the task's start.
+
+    Parameters
+    ----------
+    scene : Scene
+        The task's scene.
+    theta : ndarray, shape (N, n)
+        The recording's unwrapped configurations, radians.
+    """
+    if len(theta) < 2:
+        return f"has {len(theta)} sample; a run has at least two"
+    away = float(torus_distance(theta[0], scene.start.config))
+    if away > REACH_TOLERANCE:
+        return (f"starts {away:.3g} rad from the task's start (more than {REACH_TOLERANCE:g}): "
+                "not a run of this task")
+    return None
 
 
 def _make_record(scene: Scene, theta: np.ndarray, t: np.ndarray | None, source: str,

@@ -23,6 +23,7 @@ What validates, runs: every number is bounded by what the computations support.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -55,6 +56,7 @@ __all__ = [
     "read_scene",
     "scene_from_dict",
     "scene_from_json",
+    "scene_key",
     "scene_problems",
     "scene_to_dict",
     "scene_to_json",
@@ -490,3 +492,20 @@ def load_scene(name_or_path: str | os.PathLike[str]) -> Scene:
     known = ", ".join(builtin_scene_names())
     raise SceneError(text, [("scene", f"no such file or built-in scene (built-in: {known})")])
 
+
+def scene_key(scene: Scene) -> str:
+    """Return a short hash (12 hex digits) of the scene's content: the identity of a task.
+
+    The information model is not part of it: a task is the same under any model (the bench
+    runs it under each). The bench and the study report match recordings to their tasks by
+    it, never by name.
+
+    Examples
+    --------
+    >>> scene_key(load_scene("open")) == scene_key(load_scene("open").replace(name="other"))
+    False
+    >>> len(scene_key(load_scene("open")))
+    12
+    """
+    text = json.dumps(scene_to_dict(scene.replace(information=Information())), sort_keys=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]

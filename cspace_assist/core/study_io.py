@@ -16,6 +16,8 @@ task file must lie inside the protocol's folder: no name in a protocol reaches e
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 import re
@@ -26,11 +28,11 @@ from typing import Any
 from .errors import SceneError
 from .fileio import InputFileError, parse_json, read_input_text
 from .scene import Scene
-from .scene_io import builtin_scene_names, load_scene, read_scene
+from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
 __all__ = ["CONDITIONS", "MAX_PRACTICE", "MAX_STUDY_TASKS", "MAX_TIME_LIMIT_S", "ORDERS",
            "PARTICIPANT_ID", "STUDY_FORMAT", "Protocol", "StudyError", "Trial",
-           "check_participant", "read_protocol", "trial_plan"]
+           "check_participant", "protocol_key", "read_protocol", "trial_plan"]
 
 STUDY_FORMAT = "cspace-assist/study@1"
 #: The conditions of the paper's experiment: W-space with joint or tip control, and C-space.
@@ -124,6 +126,7 @@ def read_protocol(file: str | os.PathLike[str]) -> Protocol:
         problems.append(("time_limit_s", f"must be a number of seconds in (0, "
                                          f"{MAX_TIME_LIMIT_S:g}]"))
     names, tasks = _tasks(data.get("tasks"), Path(source).parent, problems)
+    problems.extend(_unsupported(names, tasks, conditions))
     if problems:
         raise StudyError(source, problems)
     return Protocol(name, source, names, tasks, conditions, practice, order, float(limit))
@@ -175,12 +178,40 @@ def _task_scene(task: str, folder: Path) -> Scene:
     if task in builtin_scene_names():
         return load_scene(task)
     path = Path(task)
-    inside = folder.resolve()
-    resolved = (inside / path).resolve()
+    try:
+        inside = folder.resolve()
+        resolved = (inside / path).resolve()
+    except (OSError, RuntimeError):  # a symlink loop (RuntimeError before Python 3.13)
+        raise StudyError(task, [("", f"{task!r}: cannot be resolved (a symlink loop?)")]) from None
     if path.is_absolute() or ".." in path.parts or inside not in (resolved, *resolved.parents):
         raise StudyError(task, [("", f"{task!r}: a task file must lie in the protocol's "
                                      "folder (a relative path, without ..)")])
     return read_scene(resolved)
+
+
+def _unsupported(names: tuple[str, ...], tasks: tuple[Scene, ...],
+                 conditions: tuple[str, ...]) -> list[tuple[str, str]]:
+    """Return one problem per task and condition that a trial cannot run (arms not of two links).
+
+    The operator's figure steers two-link arms; a three-link task would fail in every trial
+    after the participant's folder and earlier trials were written, so it is refused first.
+    """
+    return [(f"tasks[{k}]", f"{names[k]!r} has a {scene.arm.dof}-link arm; condition {c} "
+                            "runs two-link arms only")
+            for k, scene in enumerate(tasks) if scene.arm.dof != 2 for c in conditions]
+
+
+def protocol_key(protocol: Protocol) -> str:
+    """Return a short hash (16 hex digits) of what a protocol makes a participant do.
+
+    Its name, its tasks' content (`scene_key`, so a task is the same under any file name),
+    conditions, practice, order and time limit: two protocols with the same key give the same
+    trials. A participant's folder records it, so that a run with another protocol is refused.
+    """
+    text = json.dumps([protocol.name, [scene_key(t) for t in protocol.tasks],
+                       list(protocol.task_names), list(protocol.conditions), protocol.practice,
+                       protocol.order, protocol.time_limit_s])
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
 def trial_plan(protocol: Protocol, position: int) -> list[Trial]:

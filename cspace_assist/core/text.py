@@ -1,0 +1,29 @@
+"""Text from files and users, made safe to print on one terminal line."""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["printable"]
+
+#: Control characters (C0, DEL, C1) and lone surrogates: what a terminal would act on, or
+#: what cannot be encoded.
+_UNPRINTABLE = re.compile(r"[\x00-\x1f\x7f-\x9f\ud800-\udfff]")
+
+
+def printable(text: str) -> str:
+    r"""Return ``text`` with control characters and lone surrogates shown as escapes.
+
+    A name read from a file can hold ``\x1b[2J`` (clear the screen) or a newline that would
+    forge a line of output; printed through this it stays one inert line.
+
+    Examples
+    --------
+    >>> printable("paper\x1b[2J-fig3")
+    'paper\\x1b[2J-fig3'
+    >>> printable("line\nbreak")
+    'line\\nbreak'
+    """
+    return _UNPRINTABLE.sub(lambda m: m.group().encode("unicode_escape",
+                                                       "backslashreplace").decode("ascii"),
+                            text)
