@@ -17,6 +17,7 @@ No planner imports matplotlib; only `planners.ompl_adapter` imports ompl.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any, Literal
 
@@ -115,6 +116,12 @@ SEED = Option("seed", int, 0, "seed of the sampling planner; the same seed, the 
               low=0, high=MAX_SEED)
 TIME_LIMIT = Option("time_limit", float, 1.0, "seconds the planner may take", low=0.0,
                     high=MAX_TIME_LIMIT_S, low_open=True)
+#: The seed a deterministic planner takes, so that one set of options serves every planner.
+UNUSED_SEED = Option("seed", int, 0, "accepted and recorded; this planner is deterministic, "
+                     "so the seed does not change its result", low=0, high=MAX_SEED)
+REFERENCE_TIME_LIMIT = Option("time_limit", float, 60.0, "seconds for the map, the search "
+                              "and the lower bound (status timeout past them)", low=0.0,
+                              high=MAX_TIME_LIMIT_S, low_open=True)
 RESOLUTION = Option("resolution", int, None, "cells of the map along each joint axis (512 for "
                     "two links, 64 for three by default)", low=4, high=16384)
 SIMPLIFY = Option("simplify", bool, True, "simplify OMPL's path (shortcuts, certified)")
@@ -126,19 +133,26 @@ def _options(*options: Option) -> dict[str, Option]:
     return {o.name: o for o in options}
 
 
+def _seeded(result: PlanResult, seed: int) -> PlanResult:
+    """Return a deterministic planner's result with the seed it was given recorded."""
+    return dataclasses.replace(result, seed=seed)
+
+
 def _bug(planner: Any) -> Any:
-    def run(scene: Scene, resolution: int | None, time_limit: float) -> PlanResult:
-        return planner(scene, resolution=resolution or 512, time_limit=time_limit)
+    def run(scene: Scene, resolution: int | None, time_limit: float, seed: int) -> PlanResult:
+        return _seeded(planner(scene, resolution=resolution or 512, time_limit=time_limit),
+                       seed)
     return run
 
 
-def _replan(scene: Scene, resolution: int | None, time_limit: float) -> PlanResult:
-    return replan(scene, resolution=resolution, time_limit=time_limit)
+def _replan(scene: Scene, resolution: int | None, time_limit: float, seed: int) -> PlanResult:
+    return _seeded(replan(scene, resolution=resolution, time_limit=time_limit), seed)
 
 
 def _optimal(metric: str) -> Any:
-    def run(scene: Scene, resolution: int | None) -> PlanResult:
-        return optimal(scene, resolution=resolution, metric=metric)
+    def run(scene: Scene, resolution: int | None, time_limit: float, seed: int) -> PlanResult:
+        return _seeded(optimal(scene, resolution=resolution, metric=metric,
+                               time_limit=time_limit), seed)
     return run
 
 
@@ -149,20 +163,21 @@ def _sampling(name: str) -> Any:
     return run
 
 
+_SENSOR_OPTIONS = _options(RESOLUTION, TIME_LIMIT, UNUSED_SEED)
+_REFERENCE_OPTIONS = _options(RESOLUTION, REFERENCE_TIME_LIMIT, UNUSED_SEED)
 register(Planner("bug1", "sensor-based", "Bug1 on the torus, sensing only near its current "
-                 "configuration", (2,), _options(RESOLUTION, TIME_LIMIT), _bug(bug1), key="1",
-                 colour="#ff7f0e"))
+                 "configuration", (2,), _SENSOR_OPTIONS, _bug(bug1), key="1", colour="#ff7f0e"))
 register(Planner("bug2", "sensor-based", "Bug2 on the torus: the M-line to the nearest copy of "
-                 "the target, left where it is met nearer", (2,), _options(RESOLUTION, TIME_LIMIT),
-                 _bug(bug2), key="5", colour="#e377c2"))
+                 "the target, left where it is met nearer", (2,), _SENSOR_OPTIONS, _bug(bug2),
+                 key="5", colour="#e377c2"))
 register(Planner("replan", "sensor-based", "plan on what is known, the unknown taken as free; "
-                 "move, sense, plan again (repeated search)", (2, 3),
-                 _options(RESOLUTION, TIME_LIMIT), _replan, key="6", colour="#bcbd22"))
+                 "move, sense, plan again (repeated search)", (2, 3), _SENSOR_OPTIONS, _replan,
+                 key="6", colour="#bcbd22"))
 register(Planner("optimal", "reference", "shortest path on the C-space map in the paper's "
-                 "metric (the reference)", (2, 3), _options(RESOLUTION), _optimal("l1"),
+                 "metric (the reference)", (2, 3), _REFERENCE_OPTIONS, _optimal("l1"),
                  key="4", colour="#17becf"))
 register(Planner("optimal-euclidean", "reference", "shortest path on the C-space map in the "
-                 "Euclidean metric", (2, 3), _options(RESOLUTION), _optimal("euclidean")))
+                 "Euclidean metric", (2, 3), _REFERENCE_OPTIONS, _optimal("euclidean")))
 for _name, _cls in OMPL_PLANNERS.items():
     _keys = {"rrtconnect": ("2", "#9467bd"), "prm": ("3", "#8c564b")}.get(_name, (None, None))
     register(Planner(_name, "sampling", f"OMPL {_cls}", (2, 3),

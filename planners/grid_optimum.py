@@ -21,8 +21,8 @@ blocked as ``blocked_cells``.
 
 from __future__ import annotations
 
-import functools
 import itertools
+import math
 import time
 from typing import Literal
 
@@ -46,8 +46,8 @@ from cspace_assist.core.torus import (
 from .grid_search import shortest_ways
 from .result import PlanResult, finish
 
-__all__ = ["certified_path_on_map", "corridor", "grow", "lower_bound", "optimal",
-           "shortest_path_on_map"]
+__all__ = ["PEAK_BYTES_PER_CELL", "STAGE_S_PER_CELL", "certified_path_on_map", "corridor",
+           "grow", "lower_bound", "memory_estimate", "optimal", "shortest_path_on_map"]
 
 Metric = Literal["l1", "euclidean"]
 
@@ -286,8 +286,42 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
     return None, "failed", {"grown_cells": max_growth, "blocked_cells": blocked}
 
 
+#: Peak bytes per map cell of the optimum with its lower bound, by joints and metric: the
+#: largest of tracemalloc's peaks at 256 to 2048 cells (two joints) and 32 to 96 (three),
+#: rounded up by a tenth (tests/test_optimum_limits.py holds it against measured peaks).
+PEAK_BYTES_PER_CELL = {(2, "l1"): 205, (2, "euclidean"): 145, (3, "l1"): 290,
+                       (3, "euclidean"): 380}
+#: Seconds per map cell of the stages that run in scipy and cannot be stopped once started:
+#: the lower bound's search, and the Euclidean metric's Dijkstra (with its graph), by joints
+#: (measured here: 1.0e-6 and 3.7e-6 s for the bound, 1.0e-6 to 1.6e-6 and 5.3e-6 to 11e-6 s
+#: for Dijkstra, rounded down). The time limit refuses to start one whose cells would not fit
+#: in the time left.
+STAGE_S_PER_CELL = {("lower_bound", 2): 0.8e-6, ("lower_bound", 3): 3.0e-6,
+                    ("euclidean", 2): 0.8e-6, ("euclidean", 3): 4.0e-6}
+
+
+def _stage_s(stage: str, dof: int, n: int) -> float:
+    """Return the predicted seconds of an unstoppable stage at ``n`` cells per axis."""
+    return STAGE_S_PER_CELL[stage, min(dof, 3)] * n**dof
+
+
+def memory_estimate(dof: int, resolution: int, metric: Metric = "l1") -> int:
+    """Return the estimated peak memory of `optimal` with its lower bound, bytes.
+
+    The map, the search and the lower bound's corner graph and distances together; the
+    lower bound's graph is the largest part.
+
+    Examples
+    --------
+    >>> memory_estimate(2, 512) / 2**20  # MiB
+    51.25
+    """
+    return PEAK_BYTES_PER_CELL[min(dof, 3), metric] * resolution**dof
+
+
 def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1",
-            max_growth: int = 2, max_repairs: int = 4, bound: bool = True) -> PlanResult:
+            max_growth: int = 2, max_repairs: int = 4, bound: bool = True,
+            time_limit: float = math.inf) -> PlanResult:
     """Plan the shortest path on the C-space map; see the module docstring.
 
     Parameters
@@ -303,11 +337,17 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
     max_growth, max_repairs : int
         See `certified_path_on_map`.
     bound : bool
-        Also compute `lower_bound` (0.1 to 0.4 s at 512, timed apart as
-        ``details["lower_bound_s"]``, not in the planning time), given as ``details["lower_bound"]``
+        Also compute `lower_bound` (0.1 to 0.4 s at 512, part of the planning time and also
+        given alone as ``details["lower_bound_s"]``), given as ``details["lower_bound"]``
         in the paper's metric: with the certified path's length it brackets the length of
         every collision-free path. ``inf`` proves that there is none (a failed search is then
         reported as ``"no_path"``).
+    time_limit : float
+        Seconds for everything (the map, the search toward each of the target's
+        configurations, the lower bound). Each stage starts only with time left (one that
+        cannot be stopped only if its cells, at `STAGE_S_PER_CELL`, fit in it); otherwise
+        the status is ``"timeout"``, with the path found so far and ``details["stopped"]``
+        saying where.
 
     Returns
     -------
@@ -316,26 +356,51 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
         y). ``status`` ``"no_path"`` when start and target lie in different free components of
         the exact map; ``details`` gives ``resolution``, ``metric``, ``grown_cells`` and
         ``blocked_cells`` (cells blocked by repairs).
+
+    Raises
+    ------
+    InputError
+        If the map, the search and the lower bound would not fit in the memory available
+        (`memory_estimate`).
     """
+    from cspace_assist.core.cspace_map import check_memory, check_resolution, default_resolution
+
     name = "optimal" if metric == "l1" else "optimal-euclidean"
+    dof = scene.arm.dof
+    n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
+    check_memory(memory_estimate(dof, n, metric), f"resolution {n}: {name}")
     began = time.perf_counter()
-    cmap = compute_cspace(scene, resolution)
+    deadline = began + time_limit
+    cmap = compute_cspace(scene, n)
     # To the nearest of the target's configurations (both elbows of a target given as x, y).
-    found = [certified_path_on_map(cmap, scene.start.config, target, metric=metric,
-                                   max_growth=max_growth, max_repairs=max_repairs)
-             for target in target_configs(scene)]
+    found = []
+    for target in target_configs(scene):
+        left = deadline - time.perf_counter()
+        if left <= 0 or metric == "euclidean" and _stage_s("euclidean", dof, n) > left:
+            break
+        found.append(certified_path_on_map(cmap, scene.start.config, target, metric=metric,
+                                           max_growth=max_growth, max_repairs=max_repairs))
     solved = [f for f in found if f[0] is not None]
     lengths = [(path_length(f[0]) if metric == "l1" else euclidean_length(f[0])) for f in solved]
     path, status, details = (solved[int(np.argmin(lengths))] if solved else
-                             next((f for f in found if f[1] == "failed"), found[0]))
-    elapsed = time.perf_counter() - began
-    if bound:  # timed apart: the planner's time stays the search's
-        began = time.perf_counter()
-        details["lower_bound"] = lower_bound(scene, cmap.resolution)
-        details["lower_bound_s"] = time.perf_counter() - began
-        if details["lower_bound"] == np.inf and status != "solved":  # proved: no path
-            status = "no_path"
-    return finish(scene, name, status, path, elapsed, cmap.occupied.size,
+                             next((f for f in found if f[1] == "failed"),
+                                  found[0] if found else (None, "timeout", {})))
+    if len(found) < len(target_configs(scene)):
+        status = "timeout"
+        details["stopped"] = "the search toward every target configuration did not fit in time"
+    if bound and status != "timeout":
+        left = deadline - time.perf_counter()
+        if (scene, n) in _BOUNDS or _stage_s("lower_bound", dof, n) < left:
+            stage = time.perf_counter()
+            details["lower_bound"] = lower_bound(scene, n)
+            details["lower_bound_s"] = time.perf_counter() - stage
+            if details["lower_bound"] == np.inf and status != "solved":  # proved: no path
+                status = "no_path"
+        else:
+            status = "timeout"
+            details["stopped"] = (f"the lower bound's search over {n**dof} cells would not "
+                                  f"end in the {max(left, 0):.3g} s left")
+    return finish(scene, name, status, path, time.perf_counter() - began, cmap.occupied.size,
                   resolution=cmap.resolution, metric=metric, **details)
 
 
@@ -366,11 +431,19 @@ def lower_bound(scene: Scene, resolution: int | None = None) -> float:
     from cspace_assist.core.cspace_map import check_resolution, default_resolution
 
     dof = scene.arm.dof
-    return _lower_bound(scene, check_resolution(
-        default_resolution(dof) if resolution is None else resolution, dof))
+    n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
+    if (scene, n) not in _BOUNDS:
+        if len(_BOUNDS) >= _MAX_BOUNDS:
+            _BOUNDS.pop(next(iter(_BOUNDS)))  # the oldest
+        _BOUNDS[scene, n] = _lower_bound(scene, n)
+    return _BOUNDS[scene, n]
 
 
-@functools.lru_cache(maxsize=64)
+#: The lower bounds computed in this process, by (scene, resolution): at most `_MAX_BOUNDS`.
+_BOUNDS: dict[tuple[Scene, int], float] = {}
+_MAX_BOUNDS = 64
+
+
 def _lower_bound(scene: Scene, n: int) -> float:
     from scipy.sparse.csgraph import shortest_path
 

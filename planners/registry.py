@@ -108,6 +108,15 @@ class Planner:
     key: str | None = None
     colour: str | None = None
 
+    @property
+    def seeded(self) -> bool:
+        """Return whether a seed changes its result: a sampling planner that takes one.
+
+        The built-in deterministic planners take a seed too (recorded, without effect), so
+        that one set of options serves every planner.
+        """
+        return self.family == "sampling" and "seed" in self.options
+
     def takes(self, dof: int) -> bool:
         """Return whether the planner plans for an arm of ``dof`` joints."""
         return dof in self.dofs

@@ -174,8 +174,9 @@ def test_unknown_planner_and_bad_settings():
         plan(scene, "rrt", time_limit=0)
     with pytest.raises(InputError, match="option motion_check must be one of certified, sampled"):
         plan(scene, "rrt", motion_check="exact")
-    with pytest.raises(InputError, match=r"optimal takes no option seed \(it takes: resolution\)"):
-        plan(scene, "optimal", seed=3)
+    with pytest.raises(InputError, match=r"optimal takes no option simplify \(it takes: "
+                                         r"resolution, time_limit, seed\)"):
+        plan(scene, "optimal", simplify=True)
     assert {"bug1", "rrt", "rrtconnect", "prm", "optimal"} <= set(PLANNERS)
 
 

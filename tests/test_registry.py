@@ -89,7 +89,8 @@ def test_bug1_refuses_three_links_in_one_line(tmp_path):
 
 
 def test_the_command_line_refuses_an_option_the_planner_does_not_take(tmp_path):
-    result = CliRunner().invoke(app, ["plan", "open", "--planner", "optimal", "--seed", "3",
+    result = CliRunner().invoke(app, ["plan", "open", "--planner", "optimal", "--simplify",
                                       "--out", str(tmp_path / "p.json")])
     assert result.exit_code == 2
-    assert "--seed: optimal takes no such option (its options: --resolution)" in result.stderr
+    assert ("--simplify: optimal takes no such option (its options: --resolution, --time-limit, "
+            "--seed)") in result.stderr

@@ -367,8 +367,10 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                                            label))
             continue
         limit = ({"time_limit": max(settings.time_limit, SENSOR_BASED_TIME_LIMIT_S)}
-                 if planner.family == "sensor-based" else {})
-        for seed in range(settings.runs) if "seed" in planner.options else [None]:
+                 if planner.family == "sensor-based" else
+                 {"time_limit": planner.options["time_limit"].default} if kind == "reference"
+                 else {})
+        for seed in range(settings.runs) if planner.seeded else [None]:
             options = planner.pick(**{**common, **limit},
                                    **({} if seed is None else {"seed": seed}))
             result = plan(scene.replace(information=model), name, **options)

@@ -475,8 +475,10 @@ def _print_planners() -> None:
     table = Table("planner", "family", "arms", "options (default)", "what it is",
                   title="Planners (--planner NAME)", highlight=False)
     for name, record in PLANNERS.items():
-        options = ", ".join(f"{_flag(o.name)} ({'auto' if o.default is None else o.default})"
-                            for o in record.options.values())
+        options = ", ".join(
+            f"{_flag(o.name)} ({'auto' if o.default is None else o.default})"
+            if o.name != "seed" or record.seeded else "--seed (no effect: deterministic)"
+            for o in record.options.values())
         table.add_row(name, record.family, record.arms(), options or "-", record.description)
     _wide().print(table)
     console.print("Left out: " + "; ".join(f"{k} ({v})" for k, v in EXCLUDED_PLANNERS.items()))
@@ -490,9 +492,12 @@ def plan_command(
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Where to write the path: FILE.json or FILE.csv.")] = None,
     seed: Annotated[int | None, typer.Option(
-        min=0, max=MAX_SEED, help="Seed of the sampling planners (default 0).")] = None,
+        min=0, max=MAX_SEED, help="Seed of the sampling planners (default 0); every planner "
+                                  "takes it, and a deterministic one's result does not depend "
+                                  "on it.")] = None,
     time_limit: Annotated[float | None, typer.Option(
-        min=0.001, max=3600.0, help="Seconds for the planner (default 1).")] = None,
+        min=0.001, max=3600.0, help="Seconds for the planner, everything it does included "
+                                    "(default 1; the optimum's 60).")] = None,
     simplify: Annotated[bool | None, typer.Option(
         "--simplify/--no-simplify", help="Simplify OMPL paths (default: simplify).")] = None,
     motion_check: Annotated[Literal["certified", "sampled"] | None, typer.Option(
@@ -594,6 +599,8 @@ def _why_no_path(scene: Scene, result: object, resolution: int | None) -> str:
             return (f"no path at resolution {resolution}, but the {size} map has one: the "
                     "resolution is too coarse to decide")
         return "no path exists"
+    if result.status == "timeout" and "stopped" in result.details:
+        return f"no path found in time: {result.details['stopped']}"
     return {"timeout": "no path found in time", "failed": "the planner failed"}.get(
         result.status, "the path failed the certified check")
 

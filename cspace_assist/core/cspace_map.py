@@ -48,7 +48,8 @@ from .scene import Scene
 from .torus import TWO_PI, wrap
 
 __all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap",
-           "blocked_cells", "cell_centres", "check_resolution", "compute_cspace",
+           "blocked_cells", "cell_centres", "check_memory",
+    "check_resolution", "compute_cspace",
            "default_resolution", "label_on_torus", "occupied_by"]
 
 #: The finest map computed, cells per axis: for two joints, and for three.
@@ -90,13 +91,30 @@ def check_resolution(resolution: object, dof: int = 2) -> int:
         raise InputError(f"resolution must be an integer from 4 to {largest} for {dof} "
                          f"joints, got {resolution!r}")
     n = int(resolution)
-    need = _BYTES_PER_CELL * n**dof
+    check_memory(_BYTES_PER_CELL * n**dof, f"resolution {n}: the map")
+    return n
+
+
+def check_memory(need: int, what: str) -> None:
+    """Refuse a computation that needs more than half the memory available now.
+
+    Parameters
+    ----------
+    need : int
+        The computation's estimated peak, bytes.
+    what : str
+        What needs it, for the message (``"resolution 8192: the optimum"``).
+
+    Raises
+    ------
+    InputError
+        Giving the estimate and what is available.
+    """
     available = _available_memory()
     if available is not None and need > available // 2:
-        raise InputError(f"resolution {n}: the map needs about {need / 2**30:.1f} GiB and "
+        raise InputError(f"{what} needs about {need / 2**30:.1f} GiB and "
                          f"{available / 2**30:.1f} GiB of memory is available; use a smaller "
                          "resolution")
-    return n
 
 
 def default_resolution(dof: int) -> int:
