@@ -83,7 +83,7 @@ def test_an_uncertified_path_is_not_written_and_limits_are_checked(tmp_path):
     assert not (tmp_path / "x.traj.json").exists()
     with pytest.raises(InputError, match="max velocity must be positive"):
         time_parameterize(through, 0.0, 1.0)
-    with pytest.raises(InputError, match="more than 1000000 points"):
+    with pytest.raises(InputError, match="more than the 100000 allowed"):
         time_parameterize(np.array([[0.0, 0.0], [1000.0, 0.0]]), 1e-3, 1e-3, 1e-3)
 
 
@@ -106,3 +106,68 @@ def test_the_figures_export_writes_the_trajectory_too(tmp_path):
     vmax, amax = TRAJECTORY_LIMITS
     assert np.abs(traj.velocities).max() <= vmax and np.abs(traj.accelerations).max() <= amax
     np.testing.assert_allclose(traj.positions[-1], session.config)
+
+
+def test_a_grid_staircase_is_shortened_inside_the_free_space_before_timing(tmp_path):
+    import shapely
+
+    from cspace_assist.core.arm import joints_from_config
+    from cspace_assist.core.torus import path_length
+    from cspace_assist.core.trajectory import shorten
+    from planners import plan
+
+    scene = load_scene("paper-fig3")
+    staircase = plan(scene, "optimal").path
+    short = shorten(scene, staircase)
+    assert len(short) < len(staircase) // 10
+    assert path_length(short) <= path_length(staircase) + 1e-9
+    np.testing.assert_array_equal(short[[0, -1]], staircase[[0, -1]])
+    # Oracle: shapely finds the arm clear of every obstacle all along the shortened path.
+    obstacles = shapely.union_all(scene.obstacles)
+    for a, b in zip(short[:-1], short[1:], strict=True):
+        arms = joints_from_config(scene.arm, a + np.linspace(0, 1, 400)[:, None] * (b - a))
+        assert not any(shapely.LineString(j).intersects(obstacles) for j in arms)
+    traj = write_trajectory(tmp_path / "f.traj.json", scene, staircase, 1.0, 2.0)
+    data = json.loads((tmp_path / "f.traj.json").read_text())
+    assert data["duration_s"] == pytest.approx(traj.t[-1])
+    assert data["duration_as_planned_s"] > 2 * data["duration_s"]  # stops at 123 corners
+    assert data["corners"]["shortened"] < data["corners"]["as_planned"]
+
+
+def test_a_trajectory_too_long_to_write_is_refused_with_its_estimate_before_computing(tmp_path):
+    import time
+
+    out = tmp_path / "f.traj.json"
+    began = time.perf_counter()
+    result = CliRunner().invoke(app, ["plan", "paper-fig3", "--planner", "optimal", "--out",
+                                      str(out), "--max-acceleration", "1e-6"])
+    assert result.exit_code == 2 and not out.exists()
+    assert time.perf_counter() - began < 10.0
+    assert "points (about" in result.stderr and "raise the velocity or acceleration" in (
+        result.stderr)
+    assert "sample period" not in result.stderr.replace("a point every", "")
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-1", "0"])
+def test_limits_that_are_not_finite_positive_numbers_are_refused_as_such(tmp_path, value):
+    result = CliRunner().invoke(app, ["plan", "open", "--planner", "optimal", "--out",
+                                      str(tmp_path / "f.traj.json"), "--max-velocity", value])
+    text = " ".join(result.output.replace("│", " ").split())
+    assert result.exit_code == 2 and "must be a finite number from 1e-06 to 1000" in text
+
+
+@pytest.mark.parametrize(("stamp", "later"), [
+    ({"sec": True, "nanosec": 0}, None), ({"sec": -1, "nanosec": 0}, None),
+    ({"sec": 10**299, "nanosec": 0}, None), ({"sec": 0, "nanosec": 10**9}, None),
+    ({"sec": 5, "nanosec": 0}, {"sec": 4, "nanosec": 0}),
+])
+def test_bad_time_stamps_are_refused_naming_the_point(tmp_path, stamp, later):
+    point = {"positions": [0.0, 0.0], "velocities": [0.0, 0.0], "accelerations": [0.0, 0.0]}
+    points = [{**point, "time_from_start": stamp}]
+    if later:
+        points.append({**point, "time_from_start": later})
+    file = tmp_path / "t.json"
+    file.write_text(json.dumps({"format": "cspace-assist/joint-trajectory@1",
+                                "joint_names": ["j1", "j2"], "points": points}))
+    with pytest.raises(Exception, match=r"points\[\d\]\.time_from_start"):
+        read_trajectory(file)

@@ -14,7 +14,7 @@ import shutil
 import sys
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal, NoReturn
@@ -484,6 +484,16 @@ def _print_planners() -> None:
     console.print("Left out: " + "; ".join(f"{k} ({v})" for k, v in EXCLUDED_PLANNERS.items()))
 
 
+def _within(low: float, high: float) -> Callable[[float], float]:
+    """Return an option callback that takes a finite number from ``low`` to ``high``."""
+    def check(value: float) -> float:
+        if not (math.isfinite(value) and low <= value <= high):
+            raise typer.BadParameter(f"must be a finite number from {low:g} to {high:g}, got "
+                                     f"{value!r}")
+        return value
+    return check
+
+
 @app.command("plan")
 def plan_command(
     scene: SceneArg,
@@ -509,10 +519,11 @@ def plan_command(
     plot: Annotated[Path | None, typer.Option(
         help="Also draw the path over W-space and C-space into FILE.png.")] = None,
     max_velocity: Annotated[float, typer.Option(
-        min=1e-6, max=1e3, help="For FILE.traj.json: each joint's speed limit, rad/s.")] = 1.0,
+        callback=_within(1e-6, 1e3),
+        help="For FILE.traj.json: each joint's speed limit, rad/s (1e-6 to 1000).")] = 1.0,
     max_acceleration: Annotated[float, typer.Option(
-        min=1e-6, max=1e4, help="For FILE.traj.json: each joint's acceleration limit, "
-                                "rad/s^2.")] = 2.0,
+        callback=_within(1e-6, 1e4), help="For FILE.traj.json: each joint's acceleration "
+                                          "limit, rad/s^2 (1e-6 to 10000).")] = 2.0,
 ) -> None:
     """Run one planner on a scene's task, print a summary and export the path.
 
@@ -567,11 +578,13 @@ def plan_command(
     if out.name.lower().endswith(".traj.json"):
         from ..core.trajectory import write_trajectory
 
+        timed = []
         with user_errors():
-            _write(out, lambda: write_trajectory(out, loaded, result.path, max_velocity,
-                                                 max_acceleration))
+            _write(out, lambda: timed.append(write_trajectory(
+                out, loaded, result.path, max_velocity, max_acceleration)))
         console.print(f"wrote {out} (a joint trajectory under {max_velocity:g} rad/s and "
-                      f"{max_acceleration:g} rad/s^2)")
+                      f"{max_acceleration:g} rad/s^2: {timed[0].t[-1]:.1f} s, the path as "
+                      f"planned {timed[0].as_planned_s:.1f} s)")
     else:
         with user_errors():
             _write(out, lambda: write_path(out, loaded, result.path, t, source=planner,

@@ -3,12 +3,15 @@
 The format ``cspace-assist/joint-trajectory@1`` is shaped as ``trajectory_msgs/JointTrajectory``
 in JSON: ``joint_names`` and ``points``, each with ``positions``, ``velocities`` and
 ``accelerations`` (radians, per second, per second squared) and ``time_from_start`` as
-``{"sec", "nanosec"}``. The path is followed exactly: it is straight between its vertices in
-joint space (the path every check certified), so the arm comes to rest at every corner and
+``{"sec", "nanosec"}``. The path is first shortened inside the free space it certified
+(`shorten`: each vertex joined to the farthest later one that a certified straight motion
+reaches, so a grid path's staircase becomes a few long stretches), then followed exactly: it
+is straight between its vertices in joint space, so the arm comes to rest at every corner and
 runs each straight stretch (collinear vertices merged) with a trapezoidal profile, the fastest
 one under the per-joint limits ``max_velocity`` and ``max_acceleration``. It starts and ends at
 rest on the path's ends. Points are given at every change of phase and every
-``sample_period`` seconds between.
+``sample_period`` seconds between; their number is bounded (`MAX_POINTS`) and checked before
+anything is computed.
 """
 
 from __future__ import annotations
@@ -21,26 +24,35 @@ from typing import Any
 import numpy as np
 
 from .checks import check_configs
-from .collision import path_is_free
+from .collision import path_is_free, segments_are_free
 from .errors import InputError, PathFormatError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import Scene
 
-__all__ = ["TRAJECTORY_FORMAT", "Trajectory", "read_trajectory", "time_parameterize",
-           "write_trajectory"]
+__all__ = ["MAX_POINTS", "TRAJECTORY_FORMAT", "Trajectory", "point_count", "read_trajectory",
+           "shorten", "time_parameterize", "write_trajectory"]
 
 TRAJECTORY_FORMAT = "cspace-assist/joint-trajectory@1"
-#: Most points written (a bound on the file a sample period can make).
-MAX_POINTS = 1_000_000
+#: Largest time stamp read, seconds (as path files).
+MAX_TIME_S = 1e9
+#: Most points written: about 18 MB of JSON for two joints, 83 minutes at the 0.05 s period.
+MAX_POINTS = 100_000
+#: Bytes of the JSON of one point per joint, and per point (the time stamp and brackets): an
+#: upper bound on what `write_trajectory` writes (``indent=1``, floats of up to 24 characters).
+_POINT_BYTES_PER_JOINT, _POINT_BYTES = 3 * 28, 120
 
 
 class Trajectory:
-    """A timed path: ``t`` (M,) seconds, ``positions``, ``velocities``, ``accelerations`` (M, n)."""
+    """A timed path: ``t`` (M,) seconds, ``positions``, ``velocities``, ``accelerations`` (M, n).
+
+    ``as_planned_s``: the duration of the path before `shorten`, seconds (None if not known).
+    """
 
     def __init__(self, t: np.ndarray, positions: np.ndarray, velocities: np.ndarray,
-                 accelerations: np.ndarray):
+                 accelerations: np.ndarray, as_planned_s: float | None = None):
         self.t, self.positions = t, positions
         self.velocities, self.accelerations = velocities, accelerations
+        self.as_planned_s = as_planned_s
 
 
 def _limits(value: float | np.ndarray, dof: int, name: str) -> np.ndarray:
@@ -83,6 +95,48 @@ def _profile(d: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[float, 
     return speed, accel, 2 * speed / accel + (1.0 - speed * speed / accel) / speed
 
 
+def shorten(scene: Scene, path: np.ndarray) -> np.ndarray:
+    """Return the path with its corners cut where a certified straight motion allows.
+
+    From each kept vertex the path jumps to the farthest later vertex that a straight motion
+    reaches collision-free (`segments_are_free`, the certified check; one batch of motions
+    per kept vertex). Each jump replaces a piece of the path by a straight motion between two
+    of its points, so neither length grows (the triangle inequality), and the result is
+    certified wherever the input was.
+
+    Parameters
+    ----------
+    scene : Scene
+    path : array_like, shape (K, n)
+        Unwrapped configurations, radians; certified collision-free.
+
+    Returns
+    -------
+    ndarray, shape (M, n)
+        A subsequence of the path's vertices, M <= K, with the same ends.
+    """
+    qs = check_configs(path, scene.arm.dof)
+    kept = [0]
+    while kept[-1] < len(qs) - 1:
+        i = kept[-1]
+        ahead = np.arange(i + 1, len(qs))
+        free = segments_are_free(scene, np.repeat(qs[i:i + 1], len(ahead), axis=0), qs[ahead])
+        kept.append(int(ahead[np.flatnonzero(free)[-1]]) if free.any() else i + 1)
+    return qs[kept]
+
+
+def _phases(vertices: np.ndarray, vmax: np.ndarray, amax: np.ndarray
+            ) -> list[tuple[float, float, float]]:
+    """Return each stretch's trapezoid (`_profile`) between consecutive vertices."""
+    return [_profile(b - a, vmax, amax) for a, b in zip(vertices[:-1], vertices[1:],
+                                                         strict=True)]
+
+
+def point_count(phases: list[tuple[float, float, float]], sample_period: float) -> int:
+    """Return the number of points a timing of these stretches gives (an upper bound)."""
+    return 1 + sum(math.ceil(total / sample_period) + 3 for _, _, total in phases)
+
+
 def time_parameterize(path: np.ndarray, max_velocity: float | np.ndarray,
                       max_acceleration: float | np.ndarray,
                       sample_period: float = 0.05) -> Trajectory:
@@ -104,19 +158,22 @@ def time_parameterize(path: np.ndarray, max_velocity: float | np.ndarray,
     if not 0 < sample_period < math.inf:
         raise InputError(f"sample period must be positive, got {sample_period}")
     vertices = _stretches(qs)
+    stretches = _phases(vertices, vmax, amax)
+    count = point_count(stretches, sample_period)
+    if count > MAX_POINTS:
+        duration = sum(total for _, _, total in stretches)
+        size = count * (_POINT_BYTES + _POINT_BYTES_PER_JOINT * dof)
+        raise InputError(f"the trajectory would take {duration:.4g} s: {count:.3g} points "
+                         f"(about {size / 1e6:.3g} MB) at a point every {sample_period:g} s, "
+                         f"more than the {MAX_POINTS} allowed; raise the velocity or "
+                         "acceleration limit")
     times, positions, velocities, accelerations = [0.0], [vertices[0]], [np.zeros(dof)], \
         [np.zeros(dof)]
     clock = 0.0
-    for a, b in zip(vertices[:-1], vertices[1:], strict=True):
+    for a, b, (top, accel, total) in zip(vertices[:-1], vertices[1:], stretches, strict=True):
         d = b - a
-        top, accel, total = _profile(d, vmax, amax)
         ramp = top / accel
         phases = sorted({0.0, ramp, total - ramp, total})
-        count = sum(math.ceil((hi - lo) / sample_period) for lo, hi in zip(
-            phases[:-1], phases[1:], strict=True))
-        if len(times) + count > MAX_POINTS:
-            raise InputError(f"the trajectory would have more than {MAX_POINTS} points; use a "
-                             "longer sample period")
         local = np.unique(np.concatenate([np.arange(lo, hi, sample_period) for lo, hi in zip(
             phases[:-1], phases[1:], strict=True)] + [np.array([total])]))
         # Drop the stretch's start (the last point already) and times a rounding apart.
@@ -151,6 +208,10 @@ def write_trajectory(file: str | os.PathLike[str], scene: Scene, path: np.ndarra
                      sample_period: float = 0.05) -> Trajectory:
     """Write a certified path as a joint trajectory, atomically; return the trajectory.
 
+    The path is shortened first (`shorten`); the file gives the trajectory's duration and the
+    duration of the path as planned (``duration_s``, ``duration_as_planned_s``) and the
+    corners at which the arm stops in each.
+
     Raises
     ------
     UnsafePathError
@@ -161,12 +222,19 @@ def write_trajectory(file: str | os.PathLike[str], scene: Scene, path: np.ndarra
     amax = _limits(max_acceleration, scene.arm.dof, "max acceleration")
     if not path_is_free(scene, qs):
         raise UnsafePathError(f"{file}: the path is not certified collision-free; not written")
-    trajectory = time_parameterize(qs, vmax, amax, sample_period)
+    short = shorten(scene, qs)
+    if not path_is_free(scene, short):  # certified by construction; checked as every export
+        raise UnsafePathError(f"{file}: the shortened path is not certified; not written")
+    trajectory = time_parameterize(short, vmax, amax, sample_period)
+    trajectory.as_planned_s = sum(total for _, _, total in _phases(_stretches(qs), vmax, amax))
     document = {
         "format": TRAJECTORY_FORMAT,
         "scene": scene.name,
         "joint_names": [f"joint{k + 1}" for k in range(scene.arm.dof)],
         "limits": {"max_velocity": vmax.tolist(), "max_acceleration": amax.tolist()},
+        "duration_s": float(trajectory.t[-1]),
+        "duration_as_planned_s": trajectory.as_planned_s,
+        "corners": {"as_planned": len(_stretches(qs)) - 2, "shortened": len(_stretches(short)) - 2},
         "points": [{"positions": p.tolist(), "velocities": v.tolist(),
                     "accelerations": a.tolist(), "time_from_start": _stamp(float(t))}
                    for t, p, v, a in zip(trajectory.t, trajectory.positions,
@@ -214,8 +282,13 @@ def read_trajectory(file: str | os.PathLike[str]) -> Trajectory:
                 raise fail(f"points[{i}].{key}", f"must be {len(names)} finite numbers")
             values.append(value)
         stamp = point.get("time_from_start")
-        if not (isinstance(stamp, dict) and isinstance(stamp.get("sec"), int)
-                and isinstance(stamp.get("nanosec"), int) and 0 <= stamp["nanosec"] < 10**9):
-            raise fail(f"points[{i}].time_from_start", "must be {sec, nanosec} integers")
-        times.append(stamp["sec"] + stamp["nanosec"] * 1e-9)
+        sec, nanosec = (stamp.get("sec"), stamp.get("nanosec")) if isinstance(
+            stamp, dict) else (None, None)
+        if not (type(sec) is int and type(nanosec) is int and 0 <= sec <= MAX_TIME_S
+                and 0 <= nanosec < 10**9):
+            raise fail(f"points[{i}].time_from_start", f"must be {{sec, nanosec}} integers, "
+                                                       f"sec from 0 to {MAX_TIME_S:g}")
+        if times and sec + nanosec * 1e-9 < times[-1]:
+            raise fail(f"points[{i}].time_from_start", "times must not decrease")
+        times.append(sec + nanosec * 1e-9)
     return Trajectory(np.array(times), *(np.array(v, dtype=float) for v in rows.values()))
