@@ -56,7 +56,7 @@ from ..core.fileio import (
     read_input_text,
 )
 from ..core.path_io import PathRecord, path_metrics, read_path, run_problem
-from ..core.processes import end_with_parent
+from ..core.processes import end_with_parent, terminate_as_exit
 from ..core.scene import Information, Scene, is_reached
 from ..core.scene_io import parse_information, scene_from_json, scene_key
 from ..core.text import printable
@@ -66,6 +66,7 @@ __all__ = [
     "ALWAYS",
     "BUILTIN_SUITES",
     "Drawn",
+    "MAX_INFORMATION_MODELS",
     "MAX_SUITE_FILES",
     "NOT_APPLICABLE",
     "REFERENCE",
@@ -100,6 +101,9 @@ NOT_APPLICABLE = "not_applicable"
 SENSOR_BASED_TIME_LIMIT_S = 10.0
 #: Most scene files read from a suite folder.
 MAX_SUITE_FILES = 1000
+#: Most information models one bench runs under (each runs every sensor-based planner and
+#: the C-space simulated operator on every task again).
+MAX_INFORMATION_MODELS = 16
 #: How a run is scored, as the table's caption says it.
 SCORING = ("success: the target reached on a certified path; on a task with no path, a proof "
            "that there is none (a timeout there is undecided). Ratio: the path's length over a "
@@ -705,17 +709,22 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
         for stale in root.resolve().parent.glob(f".{root.name}.{kind}-*"):
             shutil.rmtree(stale, ignore_errors=True)
     staging = root.resolve().parent / f".{root.name}.staging-{os.getpid()}"
-    try:
-        written = _write_set(staging, tasks, records, drawn, settings, total_s)
-        if root.exists():
-            old = root.resolve().parent / f".{root.name}.old-{os.getpid()}"
-            os.replace(root, old)
-            os.replace(staging, root)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(staging, root)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    with terminate_as_exit():  # SIGTERM and SIGINT leave no staging folder behind
+        try:
+            written = _write_set(staging, tasks, records, drawn, settings, total_s)
+            if root.exists():
+                old = root.resolve().parent / f".{root.name}.old-{os.getpid()}"
+                os.replace(root, old)
+                try:
+                    os.replace(staging, root)
+                except BaseException:
+                    os.replace(old, root)  # the earlier results back in their place
+                    raise
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.replace(staging, root)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     return [root / p.relative_to(staging) for p in written]
 
 

@@ -28,7 +28,7 @@ from rich.table import Table
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
 from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
-from ..core.errors import CspaceAssistError, InputError, SceneError
+from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
 from ..core.fileio import atomic_write_bytes, parent_problem, writable_folder_problem
 from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
 from ..core.scene import INFORMATION_MODELS, Information, Pose, Scene
@@ -41,7 +41,7 @@ from ..core.scene_io import (
     write_scene,
 )
 from ..core.text import printable
-from .bench import MAX_SUITE_FILES
+from .bench import MAX_INFORMATION_MODELS, MAX_SUITE_FILES
 
 if TYPE_CHECKING:
     from .bench import Settings
@@ -124,6 +124,20 @@ def main(
     """Assisted teleoperation of planar arms through their configuration space."""
     # Degenerate geometry makes shapely warn about NaNs it handles; users need not see them.
     warnings.filterwarnings("ignore", category=RuntimeWarning, module="shapely")
+    # A field a file should not have (a typo) is one warning line each time it is read.
+    warnings.simplefilter("always", UnknownFieldWarning)
+    if warnings.showwarning is not _show_warning:
+        _show_warning.default = warnings.showwarning  # type: ignore[attr-defined]
+        warnings.showwarning = _show_warning
+
+
+def _show_warning(message: Warning | str, category: type[Warning], *args: object,
+                  **kwargs: object) -> None:
+    """Print a file's unknown field as one ``warning:`` line; other warnings as Python does."""
+    if issubclass(category, UnknownFieldWarning):
+        typer.echo(f"warning: {printable(str(message))}", err=True)
+    else:
+        _show_warning.default(message, category, *args, **kwargs)  # type: ignore[attr-defined]
 
 
 def _pose_text(scene: Scene, pose: Pose) -> str:
@@ -872,8 +886,11 @@ def bench(
     if problem:
         _fail(f"--out {out}: {problem}")
     with user_errors():
-        models = tuple(dict.fromkeys(parse_information(m).label
-                                     for m in information.split(",") if m.strip()))
+        given = [m for m in information.split(",") if m.strip()]
+        if len(given) > MAX_INFORMATION_MODELS:
+            raise InputError(f"--information: at most {MAX_INFORMATION_MODELS} models, got "
+                             f"{len(given)} (each runs every sensor-based planner on every task)")
+        models = tuple(dict.fromkeys(parse_information(m).label for m in given))
         if not models:
             raise InputError("--information: name at least one model (complete, tactile, "
                              "proximity:R)")

@@ -12,6 +12,7 @@ __all__ = [
     "OutOfReachError",
     "PathFormatError",
     "SceneError",
+    "UnknownFieldWarning",
     "UnsafePathError",
 ]
 
@@ -56,3 +57,11 @@ class PathFormatError(CspaceAssistError):
 
 class UnsafePathError(CspaceAssistError):
     """A path was to be exported or returned but is not certified collision-free."""
+
+
+class UnknownFieldWarning(UserWarning):
+    """A file holds a field that its format does not have (a typo?); it is ignored.
+
+    The message names the file and the field; the command line prints it as one
+    ``warning:`` line.
+    """

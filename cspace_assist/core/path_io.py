@@ -25,7 +25,7 @@ from .collision import path_is_free
 from .errors import InputError, PathFormatError, SceneError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import REACH_TOLERANCE, Scene
-from .scene_io import scene_from_dict, scene_to_dict, shown
+from .scene_io import scene_from_dict, scene_to_dict, shown, warn_unknown
 from .torus import euclidean_length, path_length, torus_distance
 
 __all__ = [
@@ -51,6 +51,8 @@ def csv_header(dof: int) -> tuple[str, ...]:
     """Return the CSV header for an arm of ``dof`` joints: ``t,theta1,...,theta<dof>,x,y``."""
     return ("t", *(f"theta{k + 1}" for k in range(dof)), "x", "y")
 CONTROL_MODES = ("cspace", "joint", "tip")
+#: The top-level fields of a path file.
+_PATH_FIELDS = {"format", "scene", "source", "control_mode", "samples", "metrics"}
 #: Largest sample time in a path file, seconds (about 31 years).
 MAX_TIME_S = 1e9
 #: Largest magnitude of an unwrapped angle in a path file, radians: a path starts within the
@@ -244,6 +246,7 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
     for key in ("scene", "source", "samples", "metrics"):
         if key not in data:
             raise _fail(source, key, "missing")
+    warn_unknown(data, _PATH_FIELDS, source)
     try:
         scene = scene_from_dict(data["scene"], source)
     except SceneError as exc:

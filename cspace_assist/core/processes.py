@@ -6,8 +6,11 @@ import ctypes
 import os
 import signal
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
-__all__ = ["end_with_parent"]
+__all__ = ["end_with_parent", "terminate_as_exit"]
 
 _PR_SET_PDEATHSIG = 1
 
@@ -28,3 +31,25 @@ def end_with_parent(parent_pid: int) -> None:
         return
     if os.getppid() != parent_pid:  # the parent died before the request took effect
         os._exit(1)
+
+
+@contextmanager
+def terminate_as_exit() -> Iterator[None]:
+    """Within the block, SIGTERM raises ``SystemExit(143)``, so that ``finally`` clauses run.
+
+    By default SIGTERM ends the process where it stands, leaving what a block was cleaning up
+    (a staging folder) behind; SIGINT already raises ``KeyboardInterrupt``. Outside the main
+    thread (where Python cannot set handlers) the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

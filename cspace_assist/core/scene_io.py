@@ -27,6 +27,7 @@ import hashlib
 import json
 import math
 import os
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -37,9 +38,10 @@ from shapely.geometry import mapping, shape
 
 from .arm import DOFS, ELBOWS, Arm, config_from_tip, joints_from_config
 from .collision import CONTACT_MARGIN
-from .errors import InputError, SceneError
+from .errors import InputError, SceneError, UnknownFieldWarning
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import INFORMATION_MODELS, Information, Pose, Scene
+from .text import printable
 
 __all__ = [
     "LENGTH_RANGE",
@@ -60,6 +62,7 @@ __all__ = [
     "scene_problems",
     "scene_to_dict",
     "scene_to_json",
+    "warn_unknown",
     "write_scene",
 ]
 
@@ -96,8 +99,8 @@ def name_problem(name: Any) -> str | None:
         return f"must be a non-empty string, got {shown(name)}"
     if len(name) > MAX_NAME_LENGTH:
         return f"must be at most {MAX_NAME_LENGTH} characters, got {len(name)}"
-    if any(ord(c) < 32 or 127 <= ord(c) < 160 for c in name):
-        return f"must not hold control characters, got {shown(name)}"
+    if any(ord(c) < 32 or 127 <= ord(c) < 160 or 0xD800 <= ord(c) < 0xE000 for c in name):
+        return f"must not hold control characters or lone surrogates, got {shown(name)}"
     return None
 
 
@@ -340,6 +343,28 @@ def scene_problems(scene: Scene) -> list[tuple[str, str]]:
     return problems
 
 
+#: The fields of a scene file, of its arm (by version), of a pose and of its information.
+_SCENE_FIELDS = {1: {"format", "name", "arm", "obstacles", "start", "target"},
+                 2: {"format", "name", "arm", "obstacles", "start", "target", "information"}}
+_ARM_FIELDS = {1: {"l1", "l2", "link_radius"}, 2: {"links", "link_radius"}}
+_POSE_FIELDS = {"theta", "xy", "elbow", "phi"}
+_INFORMATION_FIELDS = {"model", "range"}
+
+
+def warn_unknown(data: Any, known: set[str], source: str, prefix: str = "") -> None:
+    """Warn (`UnknownFieldWarning`) of each key of ``data`` that is not a ``known`` field.
+
+    A typo such as ``"informaton"`` would otherwise leave what the user asked for silently
+    off. At most five fields are named.
+    """
+    if not isinstance(data, dict):
+        return
+    for key in sorted((k for k in data if k not in known), key=str)[:5]:
+        warnings.warn(f"{source}: {prefix}{printable(str(key))[:40]}: is not a field of this "
+                      "format; ignored",
+                      UnknownFieldWarning, stacklevel=3)
+
+
 def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
     """Build and validate a `Scene` from a dictionary in either scene format.
 
@@ -366,6 +391,12 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
         raise SceneError(source, [("format", f"unknown format {shown(fmt)} (expected "
                                              f"{expected})")])
     version = _FORMATS.index(fmt) + 1
+    warn_unknown(data, _SCENE_FIELDS[version], source)
+    warn_unknown(data.get("arm"), _ARM_FIELDS[version], source, "arm.")
+    for key in ("start", "target"):
+        warn_unknown(data.get(key), _POSE_FIELDS, source, f"{key}.")
+    if version == 2:
+        warn_unknown(data.get("information"), _INFORMATION_FIELDS, source, "information.")
     for key in ("arm", "obstacles", "start", "target"):
         if key not in data:
             problems.add(key, "missing")
