@@ -428,4 +428,4 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, monkeypatch):
                                       "--out", str(tmp_path / "o")])
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot reach it" in lines[0]
+    assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot reach a Dask" in lines[0]

@@ -157,3 +157,59 @@ def test_path_files_through_bench_operator(tmp_path_factory, base_path, changes,
     assert files_outside(root, out) == before
 
 
+
+
+class _Peer:
+    """A loopback peer that accepts connections and then says nothing, or sends garbage."""
+
+    def __init__(self, reply: bytes | None):
+        import socket
+        import threading
+
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.port = self.server.getsockname()[1]
+        self.reply = reply
+        self.held = []
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self):
+        while True:
+            try:
+                conn, _ = self.server.accept()
+            except OSError:
+                return
+            self.held.append(conn)
+            if self.reply is not None:
+                try:
+                    conn.sendall(self.reply)
+                except OSError:
+                    pass
+
+
+@pytest.mark.parametrize("reply", [None, b"\xff" * 64, b"HTTP/1.1 200 OK\r\n\r\nhello",
+                                   (2**60).to_bytes(8, "little") + b"x" * 32])
+def test_a_scheduler_that_is_not_one_is_one_line_within_the_timeout(tmp_path, monkeypatch,
+                                                                    reply):
+    pytest.importorskip("distributed")
+    from cspace_assist.apps import bench
+
+    monkeypatch.setattr(bench, "CLUSTER_CONNECT_TIMEOUT_S", 3.0)
+    peer = _Peer(reply)
+    began = time.perf_counter()
+    result = runner.invoke(app, ["bench", "--scheduler", f"tcp://127.0.0.1:{peer.port}",
+                                 "--out", str(tmp_path / "o")])
+    assert time.perf_counter() - began < 3.0 + 10.0
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: --scheduler tcp://127.0.0.1:{peer.port}")
+    peer.server.close()
+
+
+@pytest.mark.parametrize("address", ["tls://127.0.0.1:8786", "ucx://127.0.0.1:8786",
+                                     "127.0.0.1:8786", "tcp://host:port", "tcp://a b:1",
+                                     "inproc://x", "tcp://\x1b[2J:1"])
+def test_scheduler_addresses_other_than_tcp_are_one_line(tmp_path, address):
+    result = runner.invoke(app, ["bench", "--scheduler", address, "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "tcp://HOST:PORT" in lines[0] and "\x1b" not in lines[0]

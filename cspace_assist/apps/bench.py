@@ -36,6 +36,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -513,7 +514,8 @@ def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
     Raises
     ------
     InputError
-        If Dask is not installed or the scheduler cannot be reached.
+        If Dask is not installed, the address is not tcp://HOST:PORT, or no Dask scheduler
+        answers there within `CLUSTER_CONNECT_TIMEOUT_S` (`_connect`).
     """
     try:
         from distributed import Client
@@ -522,14 +524,50 @@ def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
         raise InputError("--scheduler needs Dask: pip install 'cspace-assist[cluster]'") from exc
     from planners import warm_up
 
-    try:
-        client = Client(scheduler, timeout=CLUSTER_CONNECT_TIMEOUT_S)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"--scheduler {scheduler}: cannot reach it ({exc})") from exc
+    client = _connect(Client, scheduler)
     with client:
         client.run(warm_up)
         futures = [client.submit(_run_one, task, settings, pure=False) for task in tasks]
         return _gather(tasks, completed(futures), progress)
+
+
+#: The addresses ``--scheduler`` takes: Dask's TCP transport (tls:// needs certificates the
+#: command line cannot pass, ucx:// a library the extra does not install).
+SCHEDULER_ADDRESS = re.compile(r"tcp://[A-Za-z0-9.\-\[\]:]{1,255}:\d{1,5}")
+
+
+def _connect(client_type: Any, scheduler: str) -> Any:
+    """Return a client of the scheduler, within `CLUSTER_CONNECT_TIMEOUT_S` for everything.
+
+    The connection, Dask's handshake and the scheduler's first answer are waited for in a
+    thread, for at most the timeout in all: a peer that accepts the connection and never
+    answers, or answers with frames that are not Dask's, is one `InputError`, not a hang or a
+    traceback.
+    """
+    if not SCHEDULER_ADDRESS.fullmatch(scheduler):
+        raise InputError(f"--scheduler {printable(scheduler)[:100]}: give a Dask scheduler's "
+                         "address as tcp://HOST:PORT (tls:// and ucx:// are not supported)")
+    done: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            client = client_type(scheduler, timeout=CLUSTER_CONNECT_TIMEOUT_S)
+            client.scheduler_info()  # its first answer
+            done["client"] = client
+        except BaseException as exc:  # whatever a foreign peer makes Dask raise
+            done["error"] = exc
+
+    thread = threading.Thread(target=connect, name="scheduler-connect", daemon=True)
+    thread.start()
+    thread.join(CLUSTER_CONNECT_TIMEOUT_S + 1.0)
+    if thread.is_alive():
+        raise InputError(f"--scheduler {scheduler}: no answer from a Dask scheduler within "
+                         f"{CLUSTER_CONNECT_TIMEOUT_S:g} s (is that address one?)")
+    if "error" in done:
+        exc = done["error"]
+        raise InputError(f"--scheduler {scheduler}: cannot reach a Dask scheduler there "
+                         f"({type(exc).__name__}: {printable(str(exc))[:200]})")
+    return done["client"]
 
 
 def _label(record: dict[str, Any]) -> str:
