@@ -94,3 +94,10 @@ def test_a_signal_during_the_bench_write_leaves_no_staging_folder(tmp_path, sign
     child.join(20)
     assert child.exitcode is not None
     assert [p.name for p in tmp_path.iterdir()] == []  # no staging, no half of a results folder
+
+
+def test_counts_of_one_are_singular(tmp_path):
+    file = tmp_path / "open.json"
+    file.write_text(json.dumps(scene_to_dict(load_scene("open"))))
+    result = runner.invoke(app, ["scene", "validate", str(file)])
+    assert result.exit_code == 0 and result.stdout.rstrip().endswith("with 1 obstacle")

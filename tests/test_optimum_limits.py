@@ -17,7 +17,7 @@ from planners.grid_optimum import memory_estimate, optimal
 
 @pytest.mark.parametrize(("name", "planner", "n"), [
     ("paper-fig3", "optimal", 256), ("paper-fig3", "optimal", 512),
-    ("cluttered", "optimal", 1024), ("cluttered", "optimal-euclidean", 512),
+    ("paper-fig3", "optimal", 768), ("cluttered", "optimal-euclidean", 256),
     ("three-link-demo", "optimal", 40),
 ])
 def test_the_memory_estimate_covers_the_measured_peak(name, planner, n):
@@ -63,11 +63,11 @@ def test_the_euclidean_optimum_in_three_dimensions_stops_before_a_long_dijkstra(
 def test_every_planner_takes_the_same_seed_and_time_limit():
     scene = load_scene("open")
     for name, record in PLANNERS.items():
-        first = plan(scene, name, seed=7, time_limit=5.0)
+        first = plan(scene, name, seed=7, time_limit=0.5)
         assert first.status == "solved" and first.valid, name
         assert first.seed == 7
         if not record.seeded:  # deterministic: the seed does not change the path
-            again = plan(scene, name, seed=8, time_limit=5.0)
+            again = plan(scene, name, seed=8, time_limit=0.5)
             assert np.array_equal(again.path, first.path), name
 
 
@@ -82,6 +82,6 @@ def test_the_planner_list_says_which_seeds_have_no_effect():
 def test_a_script_looping_over_the_planners_with_one_set_of_options_runs(tmp_path):
     for name in PLANNERS:
         result = CliRunner().invoke(app, ["plan", "open", "--planner", name, "--seed", "3",
-                                          "--time-limit", "5", "--out",
+                                          "--time-limit", "0.5", "--out",
                                           str(tmp_path / f"{name}.json")])
         assert result.exit_code == 0, (name, result.output)

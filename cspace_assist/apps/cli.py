@@ -193,7 +193,8 @@ def scene_validate(
     """Check a scene file; print each problem on its own line (exit 2) or "valid" (exit 0)."""
     with user_errors():
         loaded = read_scene(file)
-    console.print(f"{file}: valid scene {loaded.name!r} with {len(loaded.obstacles)} obstacles")
+    console.print(f"{file}: valid scene {printable(loaded.name)!r} with "
+                  f"{_count(len(loaded.obstacles), 'obstacle')}")
 
 
 @scene_app.command("random")
@@ -219,7 +220,7 @@ def scene_random(
         scene = random_scene(seed, obstacles, size=(size_min, size_max), shape=shape,
                              arm=Arm(link_radius=link_radius), connected=connected)
         _write(out, lambda: write_scene(scene, out))
-    console.print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles")
+    console.print(f"wrote {out}: {scene.name}, {_count(len(scene.obstacles), 'obstacle')}")
 
 
 @suite_app.command("random")
@@ -256,7 +257,7 @@ def suite_random(
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     console.print(f"wrote {_count(tasks, 'task')} to {out}/ (seeds {seed} to "
-                  f"{seed + tasks - 1}, {obstacles} obstacles each); run them with "
+                  f"{seed + tasks - 1}, {_count(obstacles, 'obstacle')} each); run them with "
                   f"`cspace-assist bench --suite {out}`")
 
 

@@ -7,7 +7,11 @@ whether it was practice and whether the participant was simulated. A trial's fil
 atomically when it ends, so a crash loses at most the trial under way, and a second run for
 the participant resumes at the first trial without a file (one who finished adds nothing).
 The participant's position in DIR (the number of participants who started before them),
-which sets the latin square's order, is kept in ``DIR/ID/participant.json`` at the first run.
+which sets the latin square's order, is assigned under a lock on DIR and kept in
+``DIR/ID/participant.json`` at the first run (`enrol`), with the protocol's key: a later run
+with another protocol is refused. A participant's trials run under a lock of their own (a
+second run at the same time is refused), and a trial file that is damaged stops the run
+unless it is to be run again (``redo_damaged``).
 
 With ``simulated`` the participants are the simulated operators
 (`cspace_assist.operators.simulated`, labelled simulated): the C-space operator for ``cspace``,
