@@ -373,8 +373,8 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
             continue
         limit = ({"time_limit": max(settings.time_limit, SENSOR_BASED_TIME_LIMIT_S)}
                  if planner.family == "sensor-based" else
-                 {"time_limit": planner.options["time_limit"].default} if kind == "reference"
-                 else {})
+                 {"time_limit": planner.options["time_limit"].default}
+                 if kind == "reference" and "time_limit" in planner.options else {})
         for seed in range(settings.runs) if planner.seeded else [None]:
             options = planner.pick(**{**common, **limit},
                                    **({} if seed is None else {"seed": seed}))

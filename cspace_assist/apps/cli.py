@@ -126,9 +126,11 @@ def main(
     warnings.filterwarnings("ignore", category=RuntimeWarning, module="shapely")
     # A field a file should not have (a typo) is one warning line each time it is read.
     warnings.simplefilter("always", UnknownFieldWarning)
-    if warnings.showwarning is not _show_warning:
-        _show_warning.default = warnings.showwarning  # type: ignore[attr-defined]
-        warnings.showwarning = _show_warning
+    warnings.showwarning = _show_warning
+
+
+#: How Python shows a warning, for the warnings that are not a file's unknown field.
+_PYTHON_SHOWWARNING = warnings.showwarning
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *args: object,
@@ -137,7 +139,7 @@ def _show_warning(message: Warning | str, category: type[Warning], *args: object
     if issubclass(category, UnknownFieldWarning):
         typer.echo(f"warning: {printable(str(message))}", err=True)
     else:
-        _show_warning.default(message, category, *args, **kwargs)  # type: ignore[attr-defined]
+        _PYTHON_SHOWWARNING(message, category, *args, **kwargs)
 
 
 def _pose_text(scene: Scene, pose: Pose) -> str:

@@ -41,8 +41,8 @@ from ..core.study_io import Protocol, Trial, check_participant, protocol_key, tr
 from ..core.text import printable
 from ..operators.session import OperatorSession
 
-__all__ = ["CONDITION_MODES", "PARTICIPANT_FORMAT", "enrol", "run_study", "simulated_trial",
-           "read_trial", "recorded_position", "window_trial"]
+__all__ = ["CONDITION_MODES", "PARTICIPANT_FILE", "PARTICIPANT_FORMAT", "enrol", "read_trial",
+           "recorded_position", "run_study", "simulated_trial", "window_trial"]
 
 #: The control mode of each condition.
 CONDITION_MODES = {"cspace": "cspace", "wspace-joint": "joint", "wspace-tip": "tip"}
@@ -54,7 +54,8 @@ _INSTRUCTIONS = {
 
 #: The format of a participant's file.
 PARTICIPANT_FORMAT = "cspace-assist/participant@1"
-_PARTICIPANT_FILE = "participant.json"
+#: The participant's file in their folder: their position and the protocol's key.
+PARTICIPANT_FILE = "participant.json"
 #: Held in the study's folder while a participant's position is assigned (one at a time).
 _STUDY_LOCK = ".study.lock"
 #: Held in a participant's folder while their trials run (one run at a time).
@@ -76,13 +77,13 @@ def enrol(protocol: Protocol, out: str | os.PathLike[str], participant: str) -> 
         If the folder cannot be made or written.
     """
     root = Path(out)
-    own = root / participant / _PARTICIPANT_FILE
+    own = root / participant / PARTICIPANT_FILE
     root.mkdir(parents=True, exist_ok=True)
     with file_lock(root / _STUDY_LOCK, wait=True):
         if own.exists() or own.is_symlink():
             return recorded_position(protocol, own, participant)
         position = sum(1 for p in root.iterdir() if p.name != participant
-                       and (p / _PARTICIPANT_FILE).is_file())
+                       and (p / PARTICIPANT_FILE).is_file())
         own.parent.mkdir(exist_ok=True)
         atomic_write_text(own, json.dumps(
             {"format": PARTICIPANT_FORMAT, "participant": participant, "position": position,

@@ -37,7 +37,7 @@ from ..core.scene import is_reached
 from ..core.scene_io import scene_key, shown
 from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, trial_plan
 from ..core.text import printable
-from .study import read_trial, recorded_position
+from .study import PARTICIPANT_FILE, read_trial, recorded_position
 
 __all__ = ["TRIAL_FILE", "paired_test", "read_trials", "study_report", "write_report"]
 
@@ -80,13 +80,13 @@ def read_trials(folder: str | Path, protocol: Protocol
     problems: list[str] = []
     keys = [scene_key(task) for task in protocol.tasks]
     seen: dict[str, Path] = {}
-    participants = sorted(p for p in Path(folder).iterdir() if (p / "participant.json").exists())
+    participants = sorted(p for p in Path(folder).iterdir() if (p / PARTICIPANT_FILE).exists())
     for person in participants[:MAX_PARTICIPANTS]:
         if not PARTICIPANT_ID.fullmatch(person.name):
             problems.append(f"{person}: not a participant's folder (the name is not an id)")
             continue
         try:
-            position = recorded_position(protocol, person / "participant.json", person.name)
+            position = recorded_position(protocol, person / PARTICIPANT_FILE, person.name)
         except CspaceAssistError as exc:
             problems.append(str(exc))
             continue

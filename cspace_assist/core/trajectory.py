@@ -226,7 +226,8 @@ def write_trajectory(file: str | os.PathLike[str], scene: Scene, path: np.ndarra
     if not path_is_free(scene, short):  # certified by construction; checked as every export
         raise UnsafePathError(f"{file}: the shortened path is not certified; not written")
     trajectory = time_parameterize(short, vmax, amax, sample_period)
-    trajectory.as_planned_s = sum(total for _, _, total in _phases(_stretches(qs), vmax, amax))
+    planned = _stretches(qs)
+    trajectory.as_planned_s = sum(total for _, _, total in _phases(planned, vmax, amax))
     document = {
         "format": TRAJECTORY_FORMAT,
         "scene": scene.name,
@@ -234,7 +235,7 @@ def write_trajectory(file: str | os.PathLike[str], scene: Scene, path: np.ndarra
         "limits": {"max_velocity": vmax.tolist(), "max_acceleration": amax.tolist()},
         "duration_s": float(trajectory.t[-1]),
         "duration_as_planned_s": trajectory.as_planned_s,
-        "corners": {"as_planned": len(_stretches(qs)) - 2, "shortened": len(_stretches(short)) - 2},
+        "corners": {"as_planned": len(planned) - 2, "shortened": len(_stretches(short)) - 2},
         "points": [{"positions": p.tolist(), "velocities": v.tolist(),
                     "accelerations": a.tolist(), "time_from_start": _stamp(float(t))}
                    for t, p, v, a in zip(trajectory.t, trajectory.positions,
