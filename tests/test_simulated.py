@@ -84,3 +84,22 @@ def test_the_sensing_operator_stops_where_the_known_map_proves_no_way():
                                seed=0)
     assert not session.reached and session.elapsed < 60
     assert session.known.known_fraction > 0
+
+
+def test_the_wspace_operator_turns_the_elbow_over_when_tip_mode_cannot(tmp_path):
+    # On `open` tip mode brings the endpoint onto T's with the elbow bent the other way; the
+    # operator must turn the elbow over in joint mode instead of sitting there (0 of 16 before).
+    from cspace_assist.core.arm import config_from_tip, elbow_of_config, tip_from_config
+    from cspace_assist.core.collision import clearance
+    from cspace_assist.core.scene import Pose, is_reached
+
+    scene = load_scene("open")
+    assert all(wspace_operator(scene, seed).reached for seed in range(4))
+    target = np.array(scene.target.config)
+    other = "down" if elbow_of_config(target) == "up" else "up"
+    mirrored = config_from_tip(scene.arm, tip_from_config(scene.arm, target), other)
+    assert clearance(scene, mirrored) > 0.05 and not is_reached(scene, mirrored)
+    there = scene.replace(start=Pose(tuple(float(v) for v in mirrored)))
+    session = wspace_operator(there, 0)
+    assert session.reached
+    assert "joint" in session.export(tmp_path / "r.json").metrics["modes_used"]

@@ -19,9 +19,12 @@ that advances ``1 / rate`` seconds per update, and return the session.
   and they stop.
 - `wspace_operator`: a person in W-space (the paper's section 2, and its Table 1). They drag
   the endpoint toward the target's endpoint in tip mode, one ``tip_step`` per update, then turn
-  the joints toward the target's angles. After ``patience`` refused updates in a row (a dead
-  end) they back-track: they swing the joints toward a random configuration for ``backtrack``
-  updates, and try again. They give up after ``max_time`` seconds.
+  the joints toward the target's angles (the short way round; when that turn is refused, one
+  joint at a time). Tip mode keeps the elbow as it bends, so when it bends the other way from
+  the target's they first turn the elbow over in joint mode (joint 2 alone, toward the
+  target's angle). After ``patience`` refused updates in a row (a dead end) they back-track:
+  they swing the joints toward a random configuration for ``backtrack`` updates, and try
+  again. They give up after ``max_time`` seconds.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import numpy as np
 
 from ..core.scene import Scene, target_configs
 from ..core.sensing import sensing_samples
+from ..core.torus import short_difference
 from .session import OperatorSession
 
 __all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator",
@@ -159,6 +163,15 @@ def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
     return len(ahead) > 1 and session.known.collides(sensing_samples(np.array(ahead)))
 
 
+def _other_elbow(q: np.ndarray, target: np.ndarray) -> bool:
+    """Return whether the elbow bends the other way from the target's (by the sign of sin).
+
+    A straight elbow (``|sin theta2| < 0.05``) at either end bends neither way.
+    """
+    here, there = np.sin(q[1]), np.sin(target[1])
+    return min(abs(here), abs(there)) > 0.05 and (here > 0) != (there > 0)
+
+
 def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
     """Simulate a person moving the arm in W-space; see the module docstring.
 
@@ -183,16 +196,25 @@ def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
     stuck, backtrack, detour = 0, 0, target
     while not session.reached and clock.now < p["max_time"]:
         clock.now += dt
+        q = session.config
+        toward = q + short_difference(q, target)  # the target's angles, the short way round
         if backtrack > 0:
             session.set_mode("joint")
             move = session.request_config(detour)
             backtrack -= 1
-        elif np.linalg.norm(tip_from_config(scene.arm, session.config) - target_tip) > 0.05:
+        elif _other_elbow(q, target):
+            session.set_mode("joint")  # tip mode keeps the elbow: turn it over first
+            move = session.request_config(np.array([q[0], toward[1]]))
+        elif np.linalg.norm(tip_from_config(scene.arm, q) - target_tip) > 0.05:
             session.set_mode("tip")
             move = session.request_tip(target_tip)
         else:
             session.set_mode("joint")
-            move = session.request_config(target)
+            move = session.request_config(toward)
+            for one in ((q[0], toward[1]), (toward[0], q[1])):  # refused: one joint at a time
+                if move.accepted:
+                    break
+                move = session.request_config(np.array(one))
         stuck = 0 if move.accepted else stuck + 1
         if stuck >= p["patience"]:
             # A dead end: swing the joints somewhere else for a while, then try again.
