@@ -47,6 +47,15 @@ def drag(ui, ax, points, button=1):
     mouse(ui, "button_release_event", ax, points[-1], button)
 
 
+def play(ui):
+    """Tick the sketch tool until it has played its offer; return the ticks."""
+    ticks = 0
+    while ui.tool.playing is not None and ticks < 100_000:
+        ui.tool.tick()
+        ticks += 1
+    return ticks
+
+
 def test_a_drag_in_cspace_moves_the_arm_and_records_it(ui):
     start = ui.session.config
     goal = wrap(start + [0.0, 0.6])
@@ -162,6 +171,8 @@ def test_a_sketch_is_checked_and_the_offer_executed(ui):
     assert path_is_free(ui.session.scene, ui.tool.offer.path)
     assert "enter follows" in ui.message
     key(ui, "enter")
+    assert ui.session.sample_count <= 2  # played, not jumped to
+    assert play(ui) > 10
     assert ui.message == "followed the offered path"
     assert torus_distance(ui.session.config, stroke[-1]) < 1e-6  # at the stroke's end
     assert path_is_free(ui.session.scene, ui.session.samples[1])
@@ -185,6 +196,7 @@ def test_clicked_waypoints_are_checked_on_enter_and_the_offer_executed(ui):
     assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.message
     assert path_is_free(ui.session.scene, ui.tool.offer.path)
     key(ui, "enter")  # follows it
+    play(ui)
     assert torus_distance(ui.session.config, picks[-1]) < 1e-6
     assert path_is_free(ui.session.scene, ui.session.samples[1])
 
@@ -352,6 +364,7 @@ def test_reaching_the_target_by_a_sketch_saves_the_recording(tmp_path):
         mouse(ui, "button_release_event", ui.ax_c, q)
     key(ui, "enter")  # check the way
     key(ui, "enter")  # follow the offer
+    play(ui)
     assert session.reached
     saved = read_path(tmp_path / "rec.json")
     assert saved.metrics["reached"] is True and len(saved.t) == session.sample_count
@@ -561,3 +574,71 @@ def test_the_status_line_is_drawn_at_most_every_interval_and_as_it_stands_at_a_d
     blitted = np.asarray(ui.figure.canvas.buffer_rgba()).copy()
     ui.figure.canvas.draw()
     np.testing.assert_array_equal(blitted, np.asarray(ui.figure.canvas.buffer_rgba()))
+
+
+def test_a_sketch_offer_is_played_at_the_operators_step_rate_and_a_key_stops_it():
+    from planners import plan
+
+    now = [0.0]
+    session = OperatorSession(load_scene("paper-fig3"), step=0.02, clock=lambda: now[0])
+    ui = headless(session, 128)
+    offer = session.sketch_offer(wrap(plan(session.scene, "optimal").path))
+    key(ui, "s")
+    ui.tool.offer = offer
+    key(ui, "enter")
+    ticks = 0
+    while ui.tool.playing is not None:
+        now[0] += 1.0 / ui.key_rate  # the timer's ticks, as the recording's clock sees them
+        ui.tool.tick()
+        ticks += 1
+    length = session.path_length
+    assert ticks >= length / (np.sqrt(2) * 0.02)  # one step of at most 0.02 rad a tick
+    t, _ = session.samples
+    assert t[-1] - t[0] == pytest.approx((ticks - 1) / ui.key_rate, abs=2 / ui.key_rate)
+    assert t[-1] - t[0] > 5.0  # 6.7 rad took 0.2 s before
+    # A key stops a playing offer where the arm is.
+    session.reset()
+    ui.tool.offer = session.sketch_offer(wrap(plan(session.scene, "optimal").path))
+    key(ui, "enter")
+    for _ in range(5):
+        ui.tool.tick()
+    here = session.config
+    key(ui, "left")
+    assert ui.tool.playing is None and "stopped following" in ui.message
+    ui.tool.tick()
+    np.testing.assert_array_equal(session.config, here)
+
+
+def test_the_window_title_follows_a_new_random_scene():
+    import matplotlib.pyplot as plt
+
+    ui = OperatorFigure(OperatorSession(load_scene("open")), resolution=64)
+    try:
+        manager = ui.figure.canvas.manager
+        assert manager.get_window_title() == "cspace-assist: open"
+        key(ui, "n")
+        assert ui.session.scene.name != "open"
+        assert manager.get_window_title() == f"cspace-assist: {ui.session.scene.name}"
+    finally:
+        plt.close(ui.figure)
+
+
+def test_the_cspace_image_gives_the_toolbar_no_value_readout(ui):
+    assert not any(a.get_mouseover() for a in ui.ax_c.get_children())
+
+
+def test_the_sensing_view_has_a_legend_and_counts_the_sensed_obstacles():
+    from cspace_assist.core.scene import Information
+
+    scene = load_scene("paper-fig3").replace(information=Information("proximity", 0.15))
+    ui = headless(OperatorSession(scene, step=0.02), 64)
+    labels = [t.get_text() for t in ui.ax_c.get_legend().get_texts()]
+    assert {"fog: not known", "known free", "known blocked"} <= set(labels)
+    known = ui.session.known
+    sensed = sum(1 for o in scene.obstacles if known.sensed.intersection(o).area > 0)
+    assert ui.ax_w.get_title() == f"W-space: {sensed} of 4 obstacles sensed"
+    start = ui.session.config
+    drag(ui, ui.ax_c, [wrap(start), *np.linspace(wrap(start), wrap(start + [1.2, 0.0]), 40)])
+    known = ui.session.known
+    after = sum(1 for o in scene.obstacles if known.sensed.intersection(o).area > 0)
+    assert ui.ax_w.get_title() == f"W-space: {after} of 4 obstacles sensed"

@@ -70,6 +70,7 @@ from .plotting import (
     plot_path,
     plot_sensed,
     plot_workspace,
+    sensed_title,
 )
 from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
@@ -181,7 +182,6 @@ class OperatorFigure:
             import matplotlib.pyplot as plt
 
             figure = plt.figure(figsize=(12, 6.4))
-            figure.canvas.manager.set_window_title(f"cspace-assist: {session.scene.name}")
         self.session = session
         if resolution is not None:
             session.resolution = resolution
@@ -230,6 +230,7 @@ class OperatorFigure:
         self._buttons = self._make_buttons()
         self.target_entry = TextEntry(figure.add_axes((0.74, 0.09, 0.16, 0.05)),
                                       "target x, y", self.type_target, self.blit)
+        self.key_rate = KEY_RATE_HZ
         self.tools: dict[str, Tool] = {tool.name: tool for tool in (
             SteerTool(self), SketchTool(self), PolygonTool(self), EditTool(self))}
         self.tool: Tool = self.tools["steer"]
@@ -237,7 +238,6 @@ class OperatorFigure:
         #: Steering keys held down, the WASD switch, and the updates a second while held.
         self.held: set[str] = set()
         self.wasd = False
-        self.key_rate = KEY_RATE_HZ
         self._key_moved_at = -np.inf
         self._key_timer = canvas.new_timer(interval=int(1000 / KEY_RATE_HZ))
         self._key_timer.add_callback(self.key_tick)
@@ -249,6 +249,7 @@ class OperatorFigure:
             self._trial_timer = canvas.new_timer(interval=250)
             self._trial_timer.add_callback(self.trial_tick)
             self._trial_timer.start()
+        self._title_window()
         self._connections = [
             canvas.mpl_connect("button_press_event", self.on_press),
             canvas.mpl_connect("motion_notify_event", self.on_motion),
@@ -297,7 +298,7 @@ class OperatorFigure:
 
     def on_press(self, event: Any) -> None:
         """Give the keyboard to the target box on a click in it; else pass the press on."""
-        if self.trial_over:
+        if self.trial_over or self.tool.interrupt():
             return
         self.target_entry.click(self.trial is None and event.inaxes is self.target_entry.ax)
         toolbar = getattr(self.figure.canvas, "toolbar", None)
@@ -328,7 +329,7 @@ class OperatorFigure:
     def on_key(self, event: Any) -> None:
         """Answer the figure's keys (see the module docstring); typed text goes to the box."""
         key = event.key
-        if key is None or self.trial_over or self.target_entry.key(key):
+        if key is None or self.trial_over or self.tool.interrupt() or self.target_entry.key(key):
             return
         if self.trial is not None and key not in (*self._steering_keys(), *_TRIAL_KEYS):
             if key not in _MODES:
@@ -647,6 +648,7 @@ class OperatorFigure:
         self.sensed, self._known_drawn = None, None
         if known is not None:
             self.sensed = plot_sensed(known, self.ax_w)
+            self.ax_w.set_title(sensed_title(scene, known))
             self._known_drawn = (known, known.updates, self._theta3_cell(theta3))
 
     def _theta3_cell(self, theta3: float | None) -> int:
@@ -701,10 +703,24 @@ class OperatorFigure:
         image.set_data(self._drawn_map(theta3))
         self.sensed.remove()
         self.sensed = plot_sensed(known, self.ax_w)
+        self.ax_w.title.set_text(sensed_title(self.session.scene, known))
         self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
                                        (self.ax_w.bbox, _pane_artists(self.ax_w)),
+                                       self._title_layer(self.ax_w),
                                        *([also] if also else []))
         return True
+
+    def _title_layer(self, ax: Any) -> tuple[Any, list[Any]]:
+        """Return a pane's title as a layer: an opaque strip above the pane and the title.
+
+        The strip (not part of the figure, so a full draw never draws it) clears the old
+        title's pixels, however long it was.
+        """
+        box = ax.get_position()
+        strip = Rectangle((box.x0, box.y1), box.width, 0.06, transform=self.figure.transFigure,
+                          facecolor=self.figure.get_facecolor(), edgecolor="none")
+        strip.set_figure(self.figure)
+        return strip.get_window_extent(), [strip, ax.title]
     def redraw(self, message: str) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
         for ax, moving in ((self.ax_w, (self.arm, self.tip_trace)),
@@ -721,6 +737,7 @@ class OperatorFigure:
             else:
                 plot_path(scene, path, self.ax_w, self.ax_c, colour=colour, label=kind)
         self._draw_panes()
+        self._title_window()
         if any(":" in kind for kind, _, _ in self._overlays):  # planners: name them
             self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                              borderaxespad=0)
@@ -728,6 +745,12 @@ class OperatorFigure:
         self._autosave()
         self.show()
         self.figure.canvas.draw_idle()
+
+    def _title_window(self) -> None:
+        """Name the scene in the window's title (a new scene after ``n`` renames it)."""
+        manager = getattr(self.figure.canvas, "manager", None)
+        if manager is not None:
+            manager.set_window_title(f"cspace-assist: {self.session.scene.name}")
 
     def say(self, message: str) -> None:
         """Put ``message`` in the status line and redraw what moves (autosaving if due)."""

@@ -35,6 +35,7 @@ __all__ = [
     "obstacle_patch",
     "plot_path",
     "plot_sensed",
+    "sensed_title",
     "sensed_patch",
     "plot_path_on_figure",
     "plot_arm",
@@ -142,6 +143,15 @@ def sensed_patch(known: KnownMap) -> Any:
                               edgecolor="black", lw=0.6, gid="sensed")
 
 
+def sensed_title(scene: Scene, known: KnownMap) -> str:
+    """Return W-space's title with incomplete information: how many obstacles were sensed.
+
+    An obstacle counts as sensed when some part of it of positive area is known.
+    """
+    count = sum(1 for geom in scene.obstacles if known.sensed.intersection(geom).area > 0)
+    return f"W-space: {count} of {len(scene.obstacles)} obstacles sensed"
+
+
 def plot_sensed(known: KnownMap, ax: Axes | None = None) -> Any:
     """Draw what the arm has sensed of the obstacles in W-space; return the patch."""
     return _axes(ax).add_patch(sensed_patch(known))
@@ -233,6 +243,7 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     else:
         image = ax.imshow(known_image(known, theta3), origin="lower",
                           extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest")
+    image.set_mouseover(False)  # the toolbar gives the angles; the cell's value says nothing
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
         s = _on_square(cmap.scene.start.config[None, :2])
@@ -243,7 +254,16 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
         artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=14, mec="white",
                            label="T" if len(targets) == 1 else "T (both elbows)",
                            clip_on=False, zorder=5)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
+        handles = ax.get_legend_handles_labels()[0]
+        if known is not None:  # what the colours of the known map mean
+            from matplotlib.patches import Patch
+
+            handles += [Patch(facecolor=colour, edgecolor="#808080", lw=0.5, label=label)
+                        for colour, label in zip(KNOWN_COLOURS, ("fog: not known",
+                                                                  "known free",
+                                                                  "known blocked"), strict=True)]
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                  borderaxespad=0)
     ax.set_xticks(_PI_TICKS, _PI_LABELS)
     ax.set_yticks(_PI_TICKS, _PI_LABELS)
     ax.set_xlim(0, TWO_PI)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import shapely
 
-from ..core.torus import unwrap_path, wrap
+from ..core.torus import short_difference, unwrap_path, wrap
 
 if TYPE_CHECKING:
     from ..operators.session import Offer
@@ -52,6 +52,10 @@ class Tool:
 
     def leave(self) -> None:
         """Forget the tool's clicks and clear its marks."""
+
+    def interrupt(self) -> bool:
+        """Stop what the tool is doing by itself, if anything; return whether it stopped."""
+        return False
 
 
 class SteerTool(Tool):
@@ -129,6 +133,10 @@ class SketchTool(Tool):
         self._stroke: list[np.ndarray] | None = None
         self.waypoints: list[np.ndarray] = []
         self.offer: Offer | None = None
+        #: The offered path's waypoints not yet reached while it is played, (K, n) or None.
+        self.playing: np.ndarray | None = None
+        self._timer = ui.figure.canvas.new_timer(interval=int(1000 / ui.key_rate))
+        self._timer.add_callback(self.tick)
 
     def press(self, event: Any, point: np.ndarray) -> None:
         """Begin a stroke (or a click) in C-space."""
@@ -186,16 +194,53 @@ class SketchTool(Tool):
         self.ui.redraw(f"sketch: {len(self.waypoints)} waypoints (enter checks the way)")
 
     def execute(self) -> None:
-        """Follow the offered path under the session's rules; the marks go."""
-        moves = self.ui.session.execute(self.offer.path)
+        """Follow the offered path under the session's rules, at the operator's step rate.
+
+        One update per tick of a timer at the figure's `key_rate` (as a held arrow key), so
+        the recording's time is the time a person would take; the marks go. Any key or a
+        press in a pane stops it where it is.
+        """
+        self.playing = np.atleast_2d(self.offer.path)
         self.offer = None
         self.ui.clear_overlays("stroke", "offer")
-        refused = [m for m in moves if not m.accepted]
-        self.ui.redraw(refused[0].message if refused else "followed the offered path")
+        self.ui.redraw("following the offered path (any key stops)")
+        self._timer.start()
+
+    def tick(self) -> None:
+        """Make the next update of the offered path; stop at its end or at a refusal."""
+        if self.playing is None:
+            return
+        session = self.ui.session
+        while len(self.playing) and np.abs(short_difference(session.config,
+                                                            self.playing[0])).max() <= 1e-12:
+            self.playing = self.playing[1:]
+        if not len(self.playing):
+            self.stop("followed the offered path")
+            return
+        move = session.request_config(self.playing[0])
+        if not move.accepted:
+            self.stop(move.message)
+        else:
+            self.ui.say(move.message or "following the offered path (any key stops)")
+
+    def interrupt(self) -> bool:
+        """Stop playing the offered path (a key or a press came); return whether it played."""
+        if self.playing is None:
+            return False
+        self.stop("stopped following the offered path")
+        return True
+
+    def stop(self, message: str) -> None:
+        """Stop playing the offered path where the arm is."""
+        self._timer.stop()
+        self.playing = None
+        self.ui.say(message)
 
     def leave(self) -> None:
         """Forget the stroke, the waypoints and the offer; clear their marks."""
-        self._stroke, self.waypoints, self.offer = None, [], None
+        if self.playing is not None:
+            self._timer.stop()
+        self._stroke, self.waypoints, self.offer, self.playing = None, [], None, None
         self.ui.clear_overlays("stroke", "offer")
 
 
