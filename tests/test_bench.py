@@ -193,7 +193,7 @@ def test_tasks_that_share_a_name_stay_apart(tmp_path, suite):
     assert left_out == []
     labels = [t.label for t in tasks]
     assert len(labels) == len(set(labels)) == 3
-    assert labels[2] == f"paper-fig3 (#{tasks[2].key[:6]}, 3 obstacles)"
+    assert labels[2] == f"paper-fig3 (edited: 3 obstacles, not 4; #{tasks[2].key[:6]})"
     records, paths = run_bench(tasks, NONE)
     operators = [r for r in records if r["kind"] == "operator"]
     assert sorted(r["task"] for r in operators) == sorted(labels[1:])  # each counted once

@@ -84,6 +84,7 @@ __all__ = [
     "run_bench",
     "run_on_cluster",
     "run_task",
+    "scene_difference",
     "table1",
     "write_outputs",
 ]
@@ -146,15 +147,46 @@ class Task:
 
 
 def _distinct_labels(tasks: list[Task]) -> list[Task]:
-    """Label tasks that share a name but not a scene apart: ``name (#key, K obstacles)``."""
-    seen: dict[str, str] = {}
+    """Label tasks that share a name but not a scene apart, saying what differs.
+
+    The first task of a name keeps it; a later one is ``name (edited: <what differs from the
+    first>; #key)``, e.g. ``paper-fig3 (edited: 5 obstacles, not 4; #1a2b3c)``.
+    """
+    first: dict[str, Task] = {}
     out = []
     for task in tasks:
-        first = seen.setdefault(task.name, task.key)
-        label = task.name if first == task.key else (
-            f"{task.name} (#{task.key[:6]}, {len(task.scene.obstacles)} obstacles)")
+        original = first.setdefault(task.name, task)
+        label = task.name if original.key == task.key else (
+            f"{task.name} (edited: {scene_difference(original.scene, task.scene)}; "
+            f"#{task.key[:6]})")
         out.append(dataclasses.replace(task, label=label))
     return out
+
+
+def scene_difference(first: Scene, other: Scene) -> str:
+    """Return in a few words how ``other`` differs from ``first`` (scenes of one name).
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> fig3 = load_scene("paper-fig3")
+    >>> scene_difference(fig3, fig3.replace(obstacles=fig3.obstacles[:3]))
+    '3 obstacles, not 4'
+    """
+    parts = []
+    if first.arm != other.arm:
+        parts.append("another arm")
+    a, b = len(first.obstacles), len(other.obstacles)
+    changed = 0 if a != b else sum(not x.equals_exact(y, 0.0) for x, y in zip(
+        first.obstacles, other.obstacles, strict=True))
+    if a != b:
+        parts.append(f"{b} obstacle{'s' if b != 1 else ''}, not {a}")
+    elif changed:
+        parts.append(f"{changed} obstacle{'s' if changed != 1 else ''} changed")
+    for name in ("start", "target"):
+        if getattr(first, name) != getattr(other, name):
+            parts.append(f"another {name}")
+    return ", ".join(parts) or "the same content, written otherwise"
 
 
 @dataclass(frozen=True)
@@ -799,11 +831,16 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
         scene = task.scene.replace(information=Information())
         fig = cspace_figure(compute_cspace(scene, settings.resolution), title=task.label)
         shown = drawn.get(task.key, {})
-        for method, what in shown.items():
-            if what.path is not None:
-                colour, style = styles[method]
+        runs = _success_counts([r for r in records if r["task_id"] == task.key])
+        for k, (method, (good, total)) in enumerate(runs.items()):
+            colour, style = styles[method]
+            label = f"{method} ({good}/{total})"
+            what = shown.get(method)
+            if what is not None and what.path is not None:  # shifted apart: equal paths show
                 plot_path_on_figure(fig, scene, what.path, colour=colour, linestyle=style,
-                                    label=method)
+                                    label=label, offset=PATH_OFFSET_PT * (k - len(runs) / 2))
+            else:  # no certified path: its entry stays, saying so
+                fig.axes[-1].plot([], [], style, color=colour, label=label)
         fig.axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
                          borderaxespad=0)
         written.append(_save(fig, root / "pictures" / f"{stems[task.key]}.png"))
@@ -820,6 +857,21 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
     written.append(atomic_write_text(root / _MARKER,
                                      json.dumps(document, indent=1, default=str) + "\n"))
     return written
+
+
+#: Points between the paths of two methods in a bench picture (equal paths side by side).
+PATH_OFFSET_PT = 0.8
+
+
+def _success_counts(records: list[dict[str, Any]]) -> dict[str, tuple[int, int]]:
+    """Return, per method label in order of appearance, its successful runs and its runs."""
+    counts: dict[str, tuple[int, int]] = {}
+    for r in records:
+        if r["status"] == NOT_APPLICABLE:
+            continue
+        good, total = counts.get(_label(r), (0, 0))
+        counts[_label(r)] = (good + bool(r["success"]), total + 1)
+    return counts
 
 
 def _save(fig: Any, path: Path) -> Path:

@@ -391,7 +391,8 @@ def study_report_command(
     curve = Table("condition", "median length of scored trial 1, 2, ...",
                   title="Learning curve")
     for c, points in report["learning"].items():
-        curve.add_row(printable(c), ", ".join(f"{v:.2f}" for v in points.values()))
+        curve.add_row(printable(c), ", ".join(f"{v:.2f}" for v in points.values())
+                      or "no successful trial")
     wide.print(curve)
     if out is not None:
         from .study_report import write_report
@@ -787,6 +788,13 @@ def _fmt(value: float, digits: int = 3) -> str:
     return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
 
 
+def _fold(table: Table, *names: str) -> None:
+    """Wrap the named columns' long cells onto more lines instead of cutting them short."""
+    for column in table.columns:
+        if column.header in names:
+            column.overflow = "fold"
+
+
 def _bench_table(records: list[dict], settings: Settings) -> Table:
     from .bench import NOT_APPLICABLE, SCORING, SENSOR_BASED_TIME_LIMIT_S
 
@@ -802,6 +810,7 @@ def _bench_table(records: list[dict], settings: Settings) -> Table:
                   "euclidean", "planning (s)", "motion (s)", "checks", "refused", "known",
                   title="Operators against algorithms (medians over successful runs)",
                   caption=caption)
+    _fold(table, "task", "sensing", "method")
     for task in dict.fromkeys(r["task_id"] for r in records):
         groups = dict.fromkeys((r["information"], r["method"]) for r in records
                                if r["task_id"] == task)
@@ -920,6 +929,7 @@ def bench(
     summary = Table("method", "runs", "success", "undecided", "median ratio to the lower bound",
                     "median known", title="Summary over all tasks, per information model "
                                           "[in brackets; none: complete]")
+    _fold(summary, "method")
     for method, row in method_summary(records).items():
         known = row["median_known_fraction"]
         summary.add_row(method, str(row["runs"]), f"{row['success_rate']:.0%}",

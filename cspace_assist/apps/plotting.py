@@ -323,7 +323,8 @@ def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     from matplotlib.figure import Figure
 
     panes = 1 + (cmap.dof - 1)
-    fig = Figure(figsize=(5.5 * panes, 5.4), layout="constrained")
+    # Three links: the slices' titles take two lines, and the suptitle needs room above them.
+    fig = Figure(figsize=(5.5 * panes, 5.4 if cmap.dof == 2 else 6.2), layout="constrained")
     ax_w, *ax_cs = fig.subplots(1, panes)
     plot_workspace(cmap.scene, ax_w)
     if cmap.dof == 2:
@@ -346,7 +347,8 @@ def plot_path_on_figure(fig: Figure, scene: Scene, path: np.ndarray, **style: An
 
 def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
               ax_cspace: Axes | None = None, *, colour: str = "#7b3294",
-              linestyle: str = "-", label: str | None = None) -> list[Any]:
+              linestyle: str = "-", label: str | None = None,
+              offset: float = 0.0) -> list[Any]:
     """Draw a path: the endpoint's trace in W-space, the C-point's trace in C-space.
 
     Parameters
@@ -361,21 +363,33 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     colour, linestyle, label : str
         The C-space trace's line style; the W-space trace is dotted, or dashed when
         ``linestyle`` is not solid.
+    offset : float
+        Points to shift both traces by, up and to the right on the page: paths that are the
+        same (two planners' optimal ways) are then drawn side by side, not one over the other.
 
     Returns
     -------
     list
         The artists drawn.
     """
+    from matplotlib.transforms import offset_copy
+
     artists: list[Any] = []
     qs = np.asarray(path, dtype=float)
+
+    def shifted(ax: Axes) -> dict[str, Any]:
+        if not offset:
+            return {}
+        return {"transform": offset_copy(ax.transData, ax.figure, x=offset, y=offset,
+                                         units="points")}
+
     if ax_workspace is not None:
         tips = tip_from_config(scene.arm, qs)
         artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":" if linestyle == "-" else "--",
-                                     color=colour, lw=1.5, label=label)
+                                     color=colour, lw=1.5, label=label, **shifted(ax_workspace))
     if ax_cspace is not None:
         line = wrapped_polyline(qs[:, :2])
         artists += ax_cspace.plot(line[:, 0], line[:, 1], linestyle, color=colour, lw=1.8,
-                                  label=label)
+                                  label=label, **shifted(ax_cspace))
     return artists
 

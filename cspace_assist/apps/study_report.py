@@ -39,7 +39,8 @@ from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, trial_plan
 from ..core.text import printable
 from .study import PARTICIPANT_FILE, read_trial, recorded_position
 
-__all__ = ["TRIAL_FILE", "paired_test", "read_trials", "study_report", "write_report"]
+__all__ = ["TRIAL_FILE", "paired_test", "read_trials", "report_figure", "study_report",
+           "write_report"]
 
 #: The name of a trial's file in a participant's folder.
 TRIAL_FILE = re.compile(r"\d{3}-(trial|practice)-[a-z-]+-task\d+\.json")
@@ -235,8 +236,6 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
     """Write table1.csv, trials.csv, paired.csv, learning.csv and report.png into ``out``."""
-    from matplotlib.figure import Figure
-
     from ..core.fileio import atomic_write_bytes, atomic_write_text, csv_text
 
     root = Path(out)
@@ -253,6 +252,24 @@ def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
                        ("paired.csv", paired), ("learning.csv", learning)):
         if rows:
             written.append(atomic_write_text(root / name, csv_text(rows)))
+    fig = report_figure(report)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    written.append(atomic_write_bytes(root / "report.png", buf.getvalue()))
+    return written
+
+
+def report_figure(report: dict[str, Any]) -> Any:
+    """Return the report's picture: lengths per condition (box plots) and the learning curve.
+
+    The learning curve's axis counts scored trials (integer ticks); a condition with no
+    successful trial keeps its legend entry, saying so.
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
+
     fig = Figure(figsize=(11, 4.5), layout="constrained")
     ax_box, ax_curve = fig.subplots(1, 2)
     conditions = report["conditions"]
@@ -264,14 +281,11 @@ def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
     ax_box.set_ylabel("path length (rad, the paper's metric)")
     ax_box.set_title("Successful scored trials per condition")
     for c, points in report["learning"].items():
-        ax_curve.plot(list(points), list(points.values()), "o-", label=c)
+        ax_curve.plot(list(points), list(points.values()), "o-",
+                      label=c if points else f"{c} (no successful trial)")
+    ax_curve.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax_curve.set_xlabel("scored trial of the condition")
     ax_curve.set_ylabel("median path length (rad)")
     ax_curve.set_title("Learning curve")
     ax_curve.legend()
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    written.append(atomic_write_bytes(root / "report.png", buf.getvalue()))
-    return written
+    return fig
