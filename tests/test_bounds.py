@@ -101,3 +101,20 @@ def test_counts_of_one_are_singular(tmp_path):
     file.write_text(json.dumps(scene_to_dict(load_scene("open"))))
     result = runner.invoke(app, ["scene", "validate", str(file)])
     assert result.exit_code == 0 and result.stdout.rstrip().endswith("with 1 obstacle")
+
+
+@pytest.mark.parametrize("command", [["bench"], ["plan"], ["draw"], ["replay"], ["cspace"],
+                                     ["scene", "validate"], ["study", "run"],
+                                     ["study", "report"]])
+def test_help_texts_reflow_keep_brackets_and_name_arguments_in_capitals(command):
+    result = runner.invoke(app, [*command, "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0
+    usage = next(line for line in result.output.splitlines() if "Usage:" in line)
+    arguments = usage.split("[OPTIONS]")[1].strip(" {}[].")
+    assert arguments == "" or arguments.isupper(), usage
+    if command == ["bench"]:
+        text = " ".join(result.output.replace("│", " ").split())
+        assert "'cspace-assist[cluster]'" in text
+        # A docstring paragraph is one paragraph, not its source's lines.
+        line = next(li for li in result.output.splitlines() if "Writes results.csv" in li)
+        assert "Planner Arena" in line

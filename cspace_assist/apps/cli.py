@@ -54,13 +54,18 @@ app = typer.Typer(
     no_args_is_help=True,
     pretty_exceptions_show_locals=False,
     add_completion=False,
+    # Help texts as Markdown: paragraphs reflow to the terminal, and brackets such as
+    # [cluster] stay text (rich markup would eat them).
+    rich_markup_mode="markdown",
 )
-scene_app = typer.Typer(help="List, show, check and make scenes.", no_args_is_help=True)
+scene_app = typer.Typer(help="List, show, check and make scenes.", no_args_is_help=True,
+                        rich_markup_mode="markdown")
 app.add_typer(scene_app, name="scene")
-suite_app = typer.Typer(help="Make suites of tasks for the bench.", no_args_is_help=True)
+suite_app = typer.Typer(help="Make suites of tasks for the bench.", no_args_is_help=True,
+                        rich_markup_mode="markdown")
 app.add_typer(suite_app, name="suite")
 study_app = typer.Typer(help="Run the paper's experiment with participants.",
-                        no_args_is_help=True)
+                        no_args_is_help=True, rich_markup_mode="markdown")
 app.add_typer(study_app, name="study")
 
 # markup=False: names from files are printed as typed, never read as rich markup.
@@ -190,7 +195,7 @@ def scene_show(
 
 @scene_app.command("validate")
 def scene_validate(
-    file: Annotated[Path, typer.Argument(help="The scene JSON file to check.")],
+    file: Annotated[Path, typer.Argument(help="The scene JSON file to check.", metavar="FILE")],
 ) -> None:
     """Check a scene file; print each problem on its own line (exit 2) or "valid" (exit 0)."""
     with user_errors():
@@ -265,7 +270,8 @@ def suite_random(
 
 @study_app.command("run")
 def study_run(
-    protocol: Annotated[Path, typer.Argument(help="A study protocol (cspace-assist/study@1).")],
+    protocol: Annotated[Path, typer.Argument(
+        help="A study protocol (cspace-assist/study@1).", metavar="PROTOCOL")],
     participant: Annotated[str, typer.Option(help="The participant's id: letters, digits, _ "
                                                   "or -.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="The study's folder; the "
@@ -324,7 +330,8 @@ REPORT_FILES = ("table1.csv", "trials.csv", "paired.csv", "learning.csv", "repor
 
 @study_app.command("report")
 def study_report_command(
-    folder: Annotated[Path, typer.Argument(help="The study's folder (study run --out).")],
+    folder: Annotated[Path, typer.Argument(help="The study's folder (study run --out).",
+                                          metavar="FOLDER")],
     protocol: Annotated[Path, typer.Option(
         help="The protocol the study ran: every trial is checked and scored against its "
              "tasks.", metavar="PROTOCOL")],
@@ -748,7 +755,8 @@ def draw(
 
 @app.command("replay")
 def replay(
-    file: Annotated[Path, typer.Argument(help="A path JSON file, e.g. from draw --record.")],
+    file: Annotated[Path, typer.Argument(help="A path JSON file, e.g. from draw --record.",
+                                        metavar="FILE")],
     speed: Annotated[float, typer.Option(min=0.01, max=1000.0,
                                          help="Playback speed; 1 is real time.")] = 1.0,
     skip_idle: Annotated[bool, typer.Option(
