@@ -132,10 +132,13 @@ def _pane_artists(ax: Any) -> list[Any]:
     """Return what a full draw draws inside the axes ``ax`` but the animated, in its order.
 
     The axes' background first (a full draw draws it first whatever its z-order), then the
-    rest in z-order.
+    rest in z-order. A legend placed beside the axes (C-space's) is left out: a layer keeps
+    the pixels inside the axes only, so drawing it there would be wasted.
     """
+    legend = ax.get_legend()
+    beside = legend is not None and legend.get_bbox_to_anchor().x0 >= ax.bbox.x1
     inside = (*ax.images, *ax.lines, *ax.texts, *ax.patches, *ax.collections,
-              *ax.spines.values(), *([ax.get_legend()] if ax.get_legend() else []))
+              *ax.spines.values(), *([legend] if legend and not beside else []))
     return [ax.patch, *sorted((a for a in inside if a.get_visible() and not a.get_animated()),
                               key=lambda a: a.get_zorder())]
 
@@ -703,24 +706,31 @@ class OperatorFigure:
         image.set_data(self._drawn_map(theta3))
         self.sensed.remove()
         self.sensed = plot_sensed(known, self.ax_w)
-        self.ax_w.title.set_text(sensed_title(self.session.scene, known))
+        title = sensed_title(self.session.scene, known)
+        retitled = title != self.ax_w.get_title()  # rarely: once per obstacle first sensed
+        self.ax_w.title.set_text(title)
         self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
                                        (self.ax_w.bbox, _pane_artists(self.ax_w)),
-                                       self._title_layer(self.ax_w),
+                                       *([self._title_layer(self.ax_w)] if retitled else []),
                                        *([also] if also else []))
         return True
 
     def _title_layer(self, ax: Any) -> tuple[Any, list[Any]]:
-        """Return a pane's title as a layer: an opaque strip above the pane and the title.
+        """Return a pane's title as a layer: an opaque strip above the pane, and the title.
 
         The strip (not part of the figure, so a full draw never draws it) clears the old
-        title's pixels, however long it was.
+        title's pixels, however long it was; it starts 2 pixels above the pane, clear of the
+        top spine's antialiased row (drawn twice, it would darken).
         """
-        box = ax.get_position()
-        strip = Rectangle((box.x0, box.y1), box.width, 0.06, transform=self.figure.transFigure,
-                          facecolor=self.figure.get_facecolor(), edgecolor="none")
+        from matplotlib.transforms import IdentityTransform
+
+        box = ax.bbox  # display pixels
+        strip = Rectangle((box.x0, box.y1 + 2), box.width, 0.06 * self.figure.bbox.height,
+                          transform=IdentityTransform(), facecolor=self.figure.get_facecolor(),
+                          edgecolor="none")
         strip.set_figure(self.figure)
         return strip.get_window_extent(), [strip, ax.title]
+
     def redraw(self, message: str) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) and the moving artists."""
         for ax, moving in ((self.ax_w, (self.arm, self.tip_trace)),

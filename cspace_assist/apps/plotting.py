@@ -146,10 +146,11 @@ def sensed_patch(known: KnownMap) -> Any:
 def sensed_title(scene: Scene, known: KnownMap) -> str:
     """Return W-space's title with incomplete information: how many obstacles were sensed.
 
-    An obstacle counts as sensed when some part of it of positive area is known.
+    An obstacle counts as sensed when some part of it of positive area is known
+    (`KnownMap.sensed_obstacles`).
     """
-    count = sum(1 for geom in scene.obstacles if known.sensed.intersection(geom).area > 0)
-    return f"W-space: {count} of {len(scene.obstacles)} obstacles sensed"
+    return (f"W-space: {len(known.sensed_obstacles())} of {len(scene.obstacles)} obstacles "
+            "sensed")
 
 
 def plot_sensed(known: KnownMap, ax: Axes | None = None) -> Any:

@@ -168,6 +168,8 @@ class KnownMap:
         #: Counts the updates that changed `state` or `sensed` (a display redraws on a change).
         self.updates = 0
         self._edges: tuple[int, np.ndarray] | None = None  # (pieces, edges of sensed)
+        self._sensed_obstacles: set[int] = set()
+        self._pieces_counted = 0  # of `pieces`, those `sensed_obstacles` has looked at
 
     @property
     def state(self) -> np.ndarray:
@@ -264,6 +266,24 @@ class KnownMap:
         qs = check_configs(qs, self.scene.arm.dof)
         if len(qs):
             self._learn(sensed_at(self.scene, qs, self.information, contact=True))
+
+    def sensed_obstacles(self) -> frozenset[int]:
+        """Return the indices of the obstacles of which a part of positive area is known.
+
+        Only the pieces sensed since the last call are looked at, each against the obstacles
+        not yet counted whose bounds it meets.
+        """
+        obstacles = self.scene.obstacles
+        for piece in self.pieces[self._pieces_counted:]:
+            unseen = [k for k in range(len(obstacles)) if k not in self._sensed_obstacles]
+            if not unseen:
+                break
+            near = shapely.intersects(np.array([obstacles[k] for k in unseen]), piece)
+            self._sensed_obstacles.update(
+                k for k, hit in zip(unseen, near, strict=True)
+                if hit and shapely.intersection(obstacles[k], piece).area > 0)
+        self._pieces_counted = len(self.pieces)
+        return frozenset(self._sensed_obstacles)
 
     def _learn(self, parts: shapely.Geometry) -> None:
         """Add sensed obstacle parts; mark the cells their new pieces block."""
