@@ -159,6 +159,59 @@ def test_path_files_through_bench_operator(tmp_path_factory, base_path, changes,
 
 
 
+STUDY = {"format": "cspace-assist/study@1", "name": "fuzz", "tasks": ["open"],
+         "conditions": ["cspace"], "practice": 0, "order": "fixed", "time_limit_s": 30}
+TRIAL_FIELDS = [("format",), ("samples",), ("samples", 0, "t"), ("samples", 1, "theta"),
+                ("samples", -1, "theta", 0), ("metrics",), ("metrics", "trial"),
+                ("metrics", "condition"), ("metrics", "task"), ("metrics", "practice"),
+                ("metrics", "participant"), ("metrics", "path_length"),
+                ("metrics", "duration_s"), ("metrics", "valid"), ("metrics", "reached"),
+                ("metrics", "simulated"), ("metrics", "moves_refused"),
+                *[("scene", *f) for f in SCENE_FIELDS[:12]]]
+PARTICIPANT_FIELDS = [("format",), ("position",), ("protocol",), ("study",)]
+
+
+@pytest.fixture(scope="module")
+def base_study(tmp_path_factory):
+    """A protocol and one simulated participant's folder, as files to mutate."""
+    from cspace_assist.apps.study import run_study
+    from cspace_assist.core.study_io import read_protocol
+
+    root = tmp_path_factory.mktemp("study")
+    (root / "study.json").write_text(json.dumps(STUDY))
+    run_study(read_protocol(root / "study.json"), root / "out", "P1", simulated=True)
+    folder = root / "out" / "P1"
+    return {f.name: json.loads(f.read_text()) for f in folder.glob("*.json")}
+
+
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits(TRIAL_FIELDS), st.lists(st.tuples(st.sampled_from(PARTICIPANT_FIELDS), NASTY,
+                                               st.booleans()), max_size=1), GARBAGE)
+def test_study_files_through_the_report_and_a_resumed_run(tmp_path_factory, base_study,
+                                                          trial_changes, participant_changes,
+                                                          garbage):
+    root = tmp_path_factory.mktemp("fuzz")
+    (root / "study.json").write_text(json.dumps(STUDY))
+    folder = root / "out" / "P1"
+    folder.mkdir(parents=True)
+    trial = next(n for n in base_study if n != "participant.json")
+    (folder / trial).write_bytes(encoded(mutate(base_study[trial], trial_changes), garbage))
+    (folder / "participant.json").write_text(json.dumps(mutate(
+        base_study["participant.json"], participant_changes)))
+    before = files_outside(root, root / "out")
+    results = []
+    for args in (["study", "report", root / "out", "--protocol", root / "study.json"],
+                 ["study", "run", root / "study.json", "--participant", "P1", "--out",
+                  root / "out", "--simulated"]):
+        started = time.perf_counter()
+        results.append(runner.invoke(app, [str(a) for a in args]))
+        check(results[-1], started)
+    assert files_outside(root, root / "out") == before
+    if not trial_changes and garbage == "none" and not participant_changes:
+        assert results[0].exit_code == 0 and "left out" not in results[0].stderr
+
+
 class _Peer:
     """A loopback peer that accepts connections and then says nothing, or sends garbage."""
 
