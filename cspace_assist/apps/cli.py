@@ -40,7 +40,7 @@ from ..core.scene_io import (
     scene_to_json,
     write_scene,
 )
-from ..core.text import printable
+from ..core.text import counted, printable
 from .bench import MAX_INFORMATION_MODELS, MAX_SUITE_FILES
 
 if TYPE_CHECKING:
@@ -201,7 +201,7 @@ def scene_validate(
     with user_errors():
         loaded = read_scene(file)
     console.print(f"{file}: valid scene {printable(loaded.name)!r} with "
-                  f"{_count(len(loaded.obstacles), 'obstacle')}")
+                  f"{counted(len(loaded.obstacles), 'obstacle')}")
 
 
 @scene_app.command("random")
@@ -227,7 +227,7 @@ def scene_random(
         scene = random_scene(seed, obstacles, size=(size_min, size_max), shape=shape,
                              arm=Arm(link_radius=link_radius), connected=connected)
         _write(out, lambda: write_scene(scene, out))
-    console.print(f"wrote {out}: {scene.name}, {_count(len(scene.obstacles), 'obstacle')}")
+    console.print(f"wrote {out}: {scene.name}, {counted(len(scene.obstacles), 'obstacle')}")
 
 
 @suite_app.command("random")
@@ -263,8 +263,8 @@ def suite_random(
         _fail(f"{out}: cannot write: {exc.strerror or exc}")
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    console.print(f"wrote {_count(tasks, 'task')} to {out}/ (seeds {seed} to "
-                  f"{seed + tasks - 1}, {_count(obstacles, 'obstacle')} each); run them with "
+    console.print(f"wrote {counted(tasks, 'task')} to {out}/ (seeds {seed} to "
+                  f"{seed + tasks - 1}, {counted(obstacles, 'obstacle')} each); run them with "
                   f"`cspace-assist bench --suite {out}`")
 
 
@@ -319,7 +319,7 @@ def study_run(
                                 progress=lambda trial: progress.advance(bar))
     redone = sum(f.name in before for f in written)
     left = sum(not (out / participant / t.file).exists() for t in plan)
-    console.print(f"{participant}: {_count(len(written), 'trial')} recorded"
+    console.print(f"{participant}: {counted(len(written), 'trial')} recorded"
                   f"{f' ({redone} damaged, run again)' if redone else ''}, {left} left, "
                   f"{len(before) - redone} done before, in {out / participant}/")
 
@@ -408,11 +408,7 @@ def study_report_command(
             written = write_report(out, report)
         except OSError as exc:
             _fail(f"{out}: cannot write: {exc.strerror or exc}")
-        console.print(f"wrote {len(written)} files to {out}/")
-
-
-def _count(n: int, noun: str) -> str:
-    return f"{n} {noun}{'' if n == 1 else 's'}"
+        console.print(f"wrote {counted(len(written), 'file')} to {out}/")
 
 
 def _check_out(out: Path, option: str, scene: str | None = None) -> None:
@@ -472,9 +468,9 @@ def cspace(
     _check_out(out, "--out", scene)
     with user_errors():
         cmap = compute_cspace(load_scene(scene), resolution)
-    console.print(f"{cmap.scene.name}: {_count(len(cmap.scene.obstacles), 'W-space obstacle')}, "
-                  f"{_count(cmap.virtual_obstacle_count, 'virtual obstacle')}, "
-                  f"{_count(cmap.free_component_count, 'free component')}, "
+    console.print(f"{cmap.scene.name}: {counted(len(cmap.scene.obstacles), 'W-space obstacle')}, "
+                  f"{counted(cmap.virtual_obstacle_count, 'virtual obstacle')}, "
+                  f"{counted(cmap.free_component_count, 'free component')}, "
                   f"path exists: {'yes' if cmap.path_exists else 'no'} "
                   f"({' x '.join([str(cmap.resolution)] * cmap.dof)} map)")
     data = _npy_bytes(cmap) if suffix == ".npy" else _png_bytes(cmap)
@@ -619,7 +615,7 @@ def plan_command(
                 "seed": result.seed,
                 **{k: result.details[k] for k in ("motion_check",) if k in result.details},
             }))
-        console.print(f"wrote {out} ({len(result.path)} samples, "
+        console.print(f"wrote {out} ({counted(len(result.path), 'sample')}, "
                       f"{path_length(result.path):.3f} rad)")
     if plot is not None:
         picture = _png_bytes(compute_cspace(loaded, resolution), {planner: result.path})

@@ -17,6 +17,7 @@ from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import CSpaceMap
 from ..core.scene import Scene, target_configs
 from ..core.sensing import KnownMap
+from ..core.text import counted
 from ..core.torus import TWO_PI, wrap, wrapped_polyline
 
 World = Literal["shown", "faint", "hidden"]
@@ -121,7 +122,7 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.set_title(f"W-space: {len(scene.obstacles)} obstacles")
+    ax.set_title(f"W-space: {counted(len(scene.obstacles), 'obstacle')}")
     return artists
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["printable"]
+__all__ = ["counted", "printable"]
 
 #: Control characters (C0, DEL, C1) and lone surrogates: what a terminal would act on, or
 #: what cannot be encoded.
@@ -27,3 +27,14 @@ def printable(text: str) -> str:
     return _UNPRINTABLE.sub(lambda m: m.group().encode("unicode_escape",
                                                        "backslashreplace").decode("ascii"),
                             text)
+
+
+def counted(n: int, noun: str) -> str:
+    """Return ``n`` and the noun, plural unless there is one.
+
+    Examples
+    --------
+    >>> counted(1, "obstacle"), counted(4, "obstacle"), counted(0, "trial")
+    ('1 obstacle', '4 obstacles', '0 trials')
+    """
+    return f"{n} {noun}{'' if n == 1 else 's'}"

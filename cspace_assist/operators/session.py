@@ -57,6 +57,7 @@ from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap, stop_at_contact
+from ..core.text import counted
 from ..core.torus import path_length, short_difference
 
 __all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Edit", "Mode", "Move", "Offer",
@@ -504,7 +505,7 @@ class OperatorSession:
         blocked = ~are_free(self.scene, qs)
         offer, _, _ = certified_path_on_map(self.cmap, self.config, qs[-1],
                                             within=corridor(self.cmap, qs, width))
-        where = f"collides at {int(blocked.sum())} points; " if blocked.any() else ""
+        where = f"collides at {counted(int(blocked.sum()), 'point')}; " if blocked.any() else ""
         note = "enter follows the offered path" if offer is not None else "no free path near it"
         return Offer(qs, qs[blocked], offer, f"sketch {where}{note}")
 
