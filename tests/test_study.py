@@ -20,7 +20,7 @@ from cspace_assist.core.study_io import StudyError, read_protocol, trial_plan
 from cspace_assist.operators.session import OperatorSession
 
 PROTOCOL = {"format": "cspace-assist/study@1", "name": "two by two",
-            "tasks": ["paper-fig3", "scenes/open.json"], "conditions": ["wspace-tip", "cspace"],
+            "tasks": ["paper-fig3", "scenes/open.json"], "conditions": ["wspace", "cspace"],
             "practice": 1, "order": "latin-square", "time_limit_s": 60}
 
 
@@ -53,7 +53,7 @@ def test_four_simulated_participants_run_the_protocol_end_to_end(protocol, tmp_p
         orders.append(records[0].metrics["condition"])
         cspace = [r for r in records if r.metrics["condition"] == "cspace"]
         assert all(r.control_mode == "cspace" and r.metrics["reached"] for r in cspace)
-    assert orders == ["wspace-tip", "cspace", "wspace-tip", "cspace"]  # the latin square
+    assert orders == ["wspace", "cspace", "wspace", "cspace"]  # the latin square
 
 
 def test_an_interrupted_run_resumes_at_the_first_unfinished_trial(protocol, tmp_path):
@@ -118,14 +118,14 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     session = OperatorSession(load_scene("paper-fig3"), mode="cspace")
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    ui = OperatorFigure(session, figure, trial=TrialView("cspace", "Trial 1 of 1", 30.0))
+    ui = OperatorFigure(session, figure, trial=TrialView(("cspace",), "Trial 1 of 1", 30.0))
     figure.canvas.draw()
     now = [0.0]
     ui.trial_clock = lambda: now[0]
     ui._trial_began = 0.0
     assert figure._suptitle.get_text() == "Trial 1 of 1"
     KeyEvent("key_press_event", figure.canvas, "j")._process()  # another mode: refused
-    assert session.mode == "cspace" and "this trial is in cspace mode" in ui.status.get_text()
+    assert session.mode == "cspace" and "this trial allows cspace mode only" in ui.status.get_text()
     KeyEvent("key_press_event", figure.canvas, "n")._process()  # a new scene: refused
     assert session.scene.name == "paper-fig3" and "not during a trial" in ui.status.get_text()
     start = session.config
@@ -156,7 +156,7 @@ def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):
     assert result.exit_code == 0, result.stderr
     text = " ".join(result.stdout.split())
     for title in ("The paper's Table 1", "Trials (the paper's Table 2)", "Paired differences",
-                  "Learning curve", "wspace-tip - cspace"):
+                  "Learning curve", "wspace - cspace"):
         assert title in text, title
     assert {p.name for p in (tmp_path / "report").iterdir()} >= {"table1.csv", "trials.csv",
                                                                   "report.png"}
@@ -186,14 +186,14 @@ def test_the_paired_test_is_scipys_wilcoxon_with_the_rank_biserial_effect():
 def test_a_trial_file_that_is_not_one_is_a_warning_and_the_rest_reports(protocol, tmp_path):
     out = tmp_path / "out"
     run_study(read_protocol(protocol), out, "P1", simulated=True)
-    broken = out / "P1" / "002-trial-wspace-tip-task1.json"
+    broken = out / "P1" / "002-trial-wspace-task1.json"
     data = json.loads(broken.read_text())
     data["metrics"]["trial"] = "two"
     broken.write_text(json.dumps(data))
-    (out / "P1" / "003-trial-wspace-tip-task2.json").write_text("{not json")
+    (out / "P1" / "003-trial-wspace-task2.json").write_text("{not json")
     result = CliRunner().invoke(app, ["study", "report", str(out), "--protocol", str(protocol)])
     assert result.exit_code == 0, result.stderr
     warnings = result.stderr.strip().splitlines()
     assert len(warnings) == 2 and all(w.startswith("warning: ") for w in warnings)
-    assert "002-trial-wspace-tip-task1.json: metrics.trial: not this trial's" in result.stderr
+    assert "002-trial-wspace-task1.json: metrics.trial: not this trial's" in result.stderr
     assert "The paper's Table 1" in result.stdout

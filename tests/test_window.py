@@ -224,3 +224,41 @@ def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
     # Held for 1.5 s at 20 updates a second of 0.02 rad: theta2 grows by up to 0.6 rad (a
     # loaded machine's timer fires less often: at least a quarter of it).
     assert record.theta[-1, 1] > record.theta[0, 1] + 0.15
+
+
+def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path):
+    """A ``wspace`` trial (the paper's W-space control): the window has no C-space pane."""
+    protocol = tmp_path / "study.json"
+    protocol.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "window", "tasks": ["cluttered"],
+        "conditions": ["wspace"], "practice": 0, "order": "fixed", "time_limit_s": 5}))
+    log = tmp_path / "study.log"
+    with open(log, "w") as output:
+        app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "study", "run",
+                                str(protocol), "--participant", "P1", "--out",
+                                str(tmp_path / "out")], env=display, cwd=tmp_path,
+                               stdout=output, stderr=subprocess.STDOUT)
+    try:
+        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
+                         env=display).split()[0]
+        time.sleep(2.0)
+        geometry = {k: int(v) for k, v in (line.split("=") for line in xdotool(
+            "getwindowgeometry", "--shell", window, env=display).split()) if v.isdigit()}
+        image = screenshot(tmp_path / "wspace-trial.png", display)
+        assert wait_for(lambda: app.poll() is not None, 20), log.read_text()
+    finally:
+        if app.poll() is None:
+            app.kill()
+            app.wait(timeout=10)
+    assert app.returncode == 0, log.read_text()
+    x, y, w, h = geometry["X"], geometry["Y"], geometry["WIDTH"], geometry["HEIGHT"]
+    rgb = image[..., :3]
+    # Where C-space's pane would be (its axes span 0.5 to 0.84 of the width, 0.2 to 0.92 of
+    # the height from the bottom): only the window's background, no maze, frame or C-point.
+    pane = rgb[y + int(0.12 * h):y + int(0.75 * h), x + int(0.52 * w):x + int(0.82 * w)]
+    drawn = np.any(np.abs(pane - pane[0, 0]) > 0.1, axis=-1).mean()
+    assert drawn < 0.005, f"{drawn:.1%} of the C-space pane's place is drawn"
+    left = rgb[y + int(0.12 * h):y + int(0.75 * h), x + int(0.08 * w):x + int(0.38 * w)]
+    assert np.any(np.abs(left - left[0, 0]) > 0.1, axis=-1).mean() > 0.01  # W-space is
+    record = read_path(tmp_path / "out" / "P1" / "001-trial-wspace-task1.json")
+    assert record.metrics["condition"] == "wspace"

@@ -76,7 +76,8 @@ from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "STATUS_INTERVAL_S",
+__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "MESSAGE_HOLD_S",
+           "STATUS_INTERVAL_S",
            "TRAJECTORY_LIMITS", "OperatorFigure", "TrialView", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
@@ -104,19 +105,25 @@ class TrialView:
 
     Parameters
     ----------
-    mode : {"cspace", "joint", "tip"}
-        The control mode the trial is locked to.
+    modes : tuple of str
+        The control modes the trial allows (of "cspace", "joint", "tip"); the first is the
+        one it starts in.
     instruction : str
         Shown above the panes (the trial's number and what to do).
     time_limit_s : float
         Seconds from the window's opening; the trial ends then.
+    panes : tuple of str
+        The panes shown (of "wspace", "cspace"): a W-space trial shows no C-space at all.
     """
 
-    mode: str
+    modes: tuple[str, ...]
     instruction: str
     time_limit_s: float
+    panes: tuple[str, ...] = ("wspace", "cspace")
 
 
+#: Seconds a message stays in the status line before an empty one may clear it.
+MESSAGE_HOLD_S = 3.0
 #: Keys a trial answers besides steering: undo, WASD steering, close, leave a tool.
 _TRIAL_KEYS = {"u", "k", "q", "escape"}
 
@@ -191,6 +198,8 @@ class OperatorFigure:
         self.figure = figure
         self.record = Path(record) if record else Path(f"operator-{session.scene.name}.json")
         self.message = ""
+        self._message_at = -np.inf
+        self._time_left: float | None = None  # a trial's, shown beside the message
         self.autosave = autosave
         self.show_world = show_world
         self.trial = trial
@@ -245,8 +254,11 @@ class OperatorFigure:
         self._key_timer = canvas.new_timer(interval=int(1000 / KEY_RATE_HZ))
         self._key_timer.add_callback(self.key_tick)
         if trial is not None:
-            session.set_mode(trial.mode)
+            session.set_mode(trial.modes[0])
             figure.suptitle(trial.instruction, fontsize=12)
+            if "cspace" not in trial.panes:  # W-space control: no C-space at all
+                for artist in (self.ax_c, self.c_trace, self.c_point):
+                    artist.set_visible(False)
             for widget in (*self._buttons, self.target_entry):
                 widget.ax.set_visible(False)
             self._trial_timer = canvas.new_timer(interval=250)
@@ -307,6 +319,10 @@ class OperatorFigure:
         toolbar = getattr(self.figure.canvas, "toolbar", None)
         if toolbar is not None and toolbar.mode:
             return  # the toolbar's pan or zoom has the mouse
+        if event.inaxes is None and not self.ax_c.get_visible() and self.ax_c.bbox.contains(
+                event.x, event.y):
+            self.say("C-space is not shown in this trial: steer the arm in W-space")
+            return
         if event.xdata is None or event.inaxes not in (self.ax_w, self.ax_c):
             return
         self.tool.press(event, np.array([event.xdata, event.ydata]))
@@ -336,7 +352,8 @@ class OperatorFigure:
             return
         if self.trial is not None and key not in (*self._steering_keys(), *_TRIAL_KEYS):
             if key not in _MODES:
-                self.say(f"not during a trial ({self.trial.mode} mode; arrows steer, u undoes)")
+                self.say(f"not during a trial ({' and '.join(self.trial.modes)}; arrows "
+                         "steer, u undoes)")
                 return
             if not self.allows(_MODES[key]):
                 return
@@ -404,10 +421,11 @@ class OperatorFigure:
             self._after_leaving(f"{name} tool")
 
     def allows(self, mode: str) -> bool:
-        """Return whether the control ``mode`` may be used now; a trial locks one (says why)."""
-        if self.trial is None or mode == self.trial.mode:
+        """Return whether the control ``mode`` may be used now; a trial locks it (says why)."""
+        if self.trial is None or mode in self.trial.modes:
             return True
-        self.say(f"this trial is in {self.trial.mode} mode")
+        self.say(f"this trial allows {' and '.join(self.trial.modes)} mode"
+                 f"{'s' if len(self.trial.modes) > 1 else ''} only")
         return False
 
     def trial_tick(self) -> None:
@@ -422,7 +440,8 @@ class OperatorFigure:
             self.say("target reached: trial done" if self.session.reached else "time is up")
             self.close()
             return
-        self.say(f"{left:.0f} s left")
+        self._time_left = left
+        self.show()  # the countdown is its own field: a message beside it stays
 
     def set_mode(self, mode: str) -> None:
         """Choose the control mode; a tool in use is left."""
@@ -763,8 +782,16 @@ class OperatorFigure:
             manager.set_window_title(f"cspace-assist: {self.session.scene.name}")
 
     def say(self, message: str) -> None:
-        """Put ``message`` in the status line and redraw what moves (autosaving if due)."""
-        self.message = message
+        """Put ``message`` in the status line and redraw what moves (autosaving if due).
+
+        A message stays at least `MESSAGE_HOLD_S` seconds: an empty one (an accepted move)
+        does not wipe it sooner; another message replaces it at once.
+        """
+        now = time.monotonic()
+        if message or now - self._message_at >= MESSAGE_HOLD_S:
+            if message != self.message:
+                self._message_at = now
+            self.message = message
         self._autosave()
         self.show()
 
@@ -776,6 +803,8 @@ class OperatorFigure:
                  f"refused {s.moves_refused}"]
         if self.incomplete:
             parts.append(f"known {100 * s.known.known_fraction:4.1f}%")
+        if self._time_left is not None:
+            parts.append(f"{max(self._time_left, 0):.0f} s left")
         if s.reached:
             parts.append("REACHED")
         if self.message:

@@ -15,9 +15,10 @@ unless it is to be run again (``redo_damaged``).
 
 With ``simulated`` the participants are the simulated operators
 (`cspace_assist.operators.simulated`, labelled simulated): the C-space operator for ``cspace``,
-the W-space operator for ``wspace-joint`` and ``wspace-tip``, seeded by the participant's
-position and the trial's number, within the trial's time limit; headless, for dry runs and
-tests.
+the W-space operator for the W-space conditions, using the condition's modes only, seeded by
+the participant's position and the trial's number, within the trial's time limit; headless,
+for dry runs and tests. A protocol with a task that cannot be completed under a condition's
+control is refused before any trial (`completion_problems`).
 """
 
 from __future__ import annotations
@@ -37,20 +38,49 @@ from ..core.fileio import (
     read_input_text,
 )
 from ..core.path_io import PathRecord, read_path
-from ..core.study_io import Protocol, Trial, check_participant, protocol_key, trial_plan
+from ..core.study_io import (
+    Protocol,
+    StudyError,
+    Trial,
+    check_participant,
+    protocol_key,
+    trial_plan,
+)
 from ..core.text import printable
 from ..operators.session import OperatorSession
 
-__all__ = ["CONDITION_MODES", "PARTICIPANT_FILE", "PARTICIPANT_FORMAT", "enrol", "read_trial",
+__all__ = ["PARTICIPANT_FILE", "PARTICIPANT_FORMAT", "completion_problems", "enrol", "read_trial",
            "recorded_position", "run_study", "simulated_trial", "window_trial"]
 
-#: The control mode of each condition.
-CONDITION_MODES = {"cspace": "cspace", "wspace-joint": "joint", "wspace-tip": "tip"}
 _INSTRUCTIONS = {
     "cspace": "move the C-point to the target T in C-space: drag it, or hold the arrow keys",
+    "wspace": "move the arm to the red pose T in W-space: drag a link near its joint (j), or "
+              "its endpoint (t)",
     "wspace-joint": "move the arm to the red pose T in W-space: drag a link near its joint",
     "wspace-tip": "move the arm to the red pose T in W-space: drag its endpoint",
 }
+
+
+def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
+    """Return one ``(field, message)`` per task and condition whose trial cannot be completed.
+
+    Under each condition's control modes (`cspace_assist.operators.reachability`): a trial
+    that cannot reach its target measures nothing, so `run_study` refuses such a protocol
+    before any trial. Tip control keeps the elbow and stays off the straight arm, so a
+    target that needs a straight arm or the other elbow is refused for ``wspace-tip``.
+    """
+    from ..core.cspace_map import compute_cspace
+    from ..operators.reachability import completion_problem
+
+    lines = []
+    for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks, strict=True)):
+        cmap = compute_cspace(scene)
+        for condition in protocol.conditions:
+            why = completion_problem(scene, protocol.modes(condition), cmap)
+            if why:
+                lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed under "
+                                             f"condition {condition}: {why}"))
+    return lines
 
 #: The format of a participant's file.
 PARTICIPANT_FORMAT = "cspace-assist/participant@1"
@@ -68,9 +98,14 @@ def enrol(protocol: Protocol, out: str | os.PathLike[str], participant: str) -> 
     A new participant's position is the number of participants enrolled before them, assigned
     under a lock on the folder (two participants started at the same moment get two
     positions) and kept in ``out/ID/participant.json`` with the protocol's `protocol_key`.
+    Before a participant is enrolled, the protocol's every task is checked to be completable
+    under every condition (`completion_problems`); a participant enrolled already ran a
+    protocol of the same key, checked then.
 
     Raises
     ------
+    StudyError
+        One line per task and condition that cannot be completed (nothing is written).
     InputError
         If the participant was enrolled with another protocol, or their file is damaged.
     OSError
@@ -78,6 +113,10 @@ def enrol(protocol: Protocol, out: str | os.PathLike[str], participant: str) -> 
     """
     root = Path(out)
     own = root / participant / PARTICIPANT_FILE
+    if not (own.exists() or own.is_symlink()):
+        problems = completion_problems(protocol)  # once, before anything is written
+        if problems:
+            raise StudyError(protocol.source, problems)
     root.mkdir(parents=True, exist_ok=True)
     with file_lock(root / _STUDY_LOCK, wait=True):
         if own.exists() or own.is_symlink():
@@ -146,8 +185,10 @@ def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSess
     from ..operators.simulated import cspace_operator, wspace_operator
 
     scene = protocol.tasks[trial.task]
-    operator = cspace_operator if trial.condition == "cspace" else wspace_operator
-    return operator(scene, seed, max_time=protocol.time_limit_s)
+    if trial.condition == "cspace":
+        return cspace_operator(scene, seed, max_time=protocol.time_limit_s)
+    return wspace_operator(scene, seed, modes=protocol.modes(trial.condition),
+                           max_time=protocol.time_limit_s)
 
 
 def window_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession:
@@ -162,12 +203,12 @@ def window_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession
     from .figure import OperatorFigure, TrialView
 
     count = len(trial_plan(protocol, 0))
-    mode = CONDITION_MODES[trial.condition]
-    session = OperatorSession(protocol.tasks[trial.task], mode=mode)
+    modes = protocol.modes(trial.condition)
+    session = OperatorSession(protocol.tasks[trial.task], mode=modes[0])
     practice = " (practice)" if trial.practice else ""
-    view = TrialView(mode, f"Trial {trial.number} of {count}{practice}: "
-                           f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
-                     protocol.time_limit_s)
+    view = TrialView(modes, f"Trial {trial.number} of {count}{practice}: "
+                            f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
+                     protocol.time_limit_s, protocol.panes[trial.condition])
     OperatorFigure(session, trial=view)
     plt.show()
     return session

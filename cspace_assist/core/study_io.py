@@ -1,13 +1,16 @@
 """Study protocols (``cspace-assist/study@1``): the paper's experiment, as a file.
 
 A protocol names the tasks (built-in scene names, or scene files in the protocol's folder),
-the conditions (``wspace-joint``, ``wspace-tip``, ``cspace``), the practice trials per
-condition (not scored), the order of the conditions (``fixed``, or ``latin-square``:
-counterbalanced by the participant's position) and each trial's time limit::
+the conditions (`CONDITION_MODES`: ``wspace``, the paper's W-space control with joint and tip
+modes, ``wspace-joint``, ``wspace-tip``, and ``cspace``), the practice trials per condition
+(not scored), the order of the conditions (``fixed``, or ``latin-square``: counterbalanced by
+the participant's position), each trial's time limit, and optionally the panes a condition
+shows (``"show": {"cspace": ["wspace", "cspace"]}``; by default `CONDITION_PANES`: W-space
+conditions show W-space only)::
 
     {"format": "cspace-assist/study@1", "name": "fig3-replication",
      "tasks": ["paper-fig3", "narrow-passage", "scenes/mine.json"],
-     "conditions": ["wspace-joint", "wspace-tip", "cspace"],
+     "conditions": ["wspace", "cspace"],
      "practice": 1, "order": "latin-square", "time_limit_s": 300}
 
 `read_protocol` checks it whole and reports every problem on its own line (file and field). A
@@ -16,6 +19,7 @@ task file must lie inside the protocol's folder: no name in a protocol reaches e
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -30,13 +34,26 @@ from .fileio import InputFileError, parse_json, read_input_text
 from .scene import Scene
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
-__all__ = ["CONDITIONS", "MAX_PRACTICE", "MAX_STUDY_TASKS", "MAX_TIME_LIMIT_S", "ORDERS",
-           "PARTICIPANT_ID", "STUDY_FORMAT", "Protocol", "StudyError", "Trial",
-           "check_participant", "protocol_key", "read_protocol", "trial_plan"]
+__all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "MAX_PRACTICE", "MAX_STUDY_TASKS",
+           "MAX_TIME_LIMIT_S", "ORDERS", "PANES", "PARTICIPANT_ID", "STUDY_FORMAT", "Protocol",
+           "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
+           "trial_plan"]
 
 STUDY_FORMAT = "cspace-assist/study@1"
-#: The conditions of the paper's experiment: W-space with joint or tip control, and C-space.
-CONDITIONS: tuple[str, ...] = ("wspace-joint", "wspace-tip", "cspace")
+#: The control modes of each condition: the paper's W-space control (joint and tip modes,
+#: its Section 2.1), W-space with one of them, and C-space control.
+CONDITION_MODES: dict[str, tuple[str, ...]] = {
+    "wspace": ("joint", "tip"), "wspace-joint": ("joint",), "wspace-tip": ("tip",),
+    "cspace": ("cspace",)}
+#: The conditions of a study.
+CONDITIONS: tuple[str, ...] = tuple(CONDITION_MODES)
+#: The panes an interface has, and those each condition shows unless the protocol's ``show``
+#: says otherwise: in the paper the W-space subjects saw W-space only, the C-space subjects
+#: C-space and the arm in W-space.
+PANES: tuple[str, ...] = ("wspace", "cspace")
+CONDITION_PANES: dict[str, tuple[str, ...]] = {
+    "wspace": ("wspace",), "wspace-joint": ("wspace",), "wspace-tip": ("wspace",),
+    "cspace": ("wspace", "cspace")}
 ORDERS: tuple[str, ...] = ("fixed", "latin-square")
 #: Bounds of a protocol: tasks, practice trials per condition, seconds per trial.
 MAX_STUDY_TASKS = 100
@@ -44,7 +61,8 @@ MAX_PRACTICE = 10
 MAX_TIME_LIMIT_S = 3600.0
 #: A participant's id: letters, digits, ``_`` and ``-``, 1 to 64 of them (it names a folder).
 PARTICIPANT_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
-_FIELDS = {"format", "name", "tasks", "conditions", "practice", "order", "time_limit_s"}
+_FIELDS = {"format", "name", "tasks", "conditions", "practice", "order", "time_limit_s",
+           "show"}
 
 
 class StudyError(SceneError):
@@ -63,6 +81,12 @@ class Protocol:
     practice: int
     order: str
     time_limit_s: float
+    #: The panes each condition shows (`CONDITION_PANES`, or the protocol's ``show``).
+    panes: dict[str, tuple[str, ...]] = dataclasses.field(default_factory=dict)
+
+    def modes(self, condition: str) -> tuple[str, ...]:
+        """Return the control modes of a condition (`CONDITION_MODES`)."""
+        return CONDITION_MODES[condition]
 
 
 @dataclass(frozen=True)
@@ -127,9 +151,32 @@ def read_protocol(file: str | os.PathLike[str]) -> Protocol:
                                          f"{MAX_TIME_LIMIT_S:g}]"))
     names, tasks = _tasks(data.get("tasks"), Path(source).parent, problems)
     problems.extend(_unsupported(names, tasks, conditions))
+    panes = _panes(data.get("show", {}), conditions, problems)
     if problems:
         raise StudyError(source, problems)
-    return Protocol(name, source, names, tasks, conditions, practice, order, float(limit))
+    return Protocol(name, source, names, tasks, conditions, practice, order, float(limit), panes)
+
+
+def _panes(value: Any, conditions: tuple[str, ...], problems: list[tuple[str, str]]
+           ) -> dict[str, tuple[str, ...]]:
+    """Return the panes of each condition: `CONDITION_PANES`, changed by ``show``."""
+    panes = {c: CONDITION_PANES[c] for c in conditions}
+    if not isinstance(value, dict):
+        problems.append(("show", "must be an object: condition -> list of panes"))
+        return panes
+    for condition, shown in value.items():
+        field = f"show.{str(condition)[:40]}"
+        if condition not in conditions:
+            problems.append((field, "is not a condition of this protocol"))
+        elif (not isinstance(shown, list) or not shown or len(set(map(str, shown))) != len(shown)
+              or any(p not in PANES for p in shown)):
+            problems.append((field, f"must be a list of distinct panes of {', '.join(PANES)}"))
+        elif "wspace" not in shown or (condition == "cspace" and "cspace" not in shown):
+            problems.append((field, "must show the pane its control steers in (and W-space, "
+                                    "where the arm is)"))
+        else:
+            panes[condition] = tuple(shown)
+    return panes
 
 
 def _integer(value: Any, field: str, low: int, high: int,
@@ -210,7 +257,9 @@ def protocol_key(protocol: Protocol) -> str:
     """
     text = json.dumps([protocol.name, [scene_key(t) for t in protocol.tasks],
                        list(protocol.task_names), list(protocol.conditions), protocol.practice,
-                       protocol.order, protocol.time_limit_s])
+                       protocol.order, protocol.time_limit_s,
+                       sorted((c, list(p)) for c, p in protocol.panes.items()
+                              if p != CONDITION_PANES[c])])
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 

@@ -19,12 +19,17 @@ that advances ``1 / rate`` seconds per update, and return the session.
   and they stop.
 - `wspace_operator`: a person in W-space (the paper's section 2, and its Table 1). They drag
   the endpoint toward the target's endpoint in tip mode, one ``tip_step`` per update, then turn
-  the joints toward the target's angles (the short way round; when that turn is refused, one
-  joint at a time). Tip mode keeps the elbow as it bends, so when it bends the other way from
-  the target's they first turn the elbow over in joint mode (joint 2 alone, toward the
-  target's angle). After ``patience`` refused updates in a row (a dead end) they back-track:
-  they swing the joints toward a random configuration for ``backtrack`` updates, and try
-  again. They give up after ``max_time`` seconds.
+  the joints toward the target's angles, the short way round. In joint mode they turn one
+  joint at a time, as a person dragging one link does: the one farther from the target's
+  angle, the other when that is refused, and a quarter step when both are (a nudge in a
+  narrow place). Tip mode keeps the elbow as it bends, so when it bends the other way from
+  the target's they first turn the elbow over in joint mode. After ``patience`` refused
+  updates in a row (a dead end) they back-track: they swing the joints toward a random
+  configuration for ``backtrack`` updates, then turn the joints toward the target for as
+  many before dragging the endpoint again. Given a study condition's modes they use those
+  only (`wspace_operator`'s ``modes``): with tip mode alone they back-track by dragging the
+  endpoint toward a random point for ``tip_backtrack`` updates. They give up after
+  ``max_time`` seconds.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ import numpy as np
 from ..core.scene import Scene, target_configs
 from ..core.sensing import sensing_samples
 from ..core.torus import short_difference
-from .session import OperatorSession
+from .session import Move, OperatorSession
 
 __all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator",
            "sensing_operator", "wspace_operator"]
@@ -49,9 +54,10 @@ CSPACE_DEFAULTS = {"rate": 20.0, "speed": 0.6, "wobble": 0.03, "patience": 10,
 #: and how many updates pass between two looks at the known map.
 SENSING_DEFAULTS = {**CSPACE_DEFAULTS, "look_every": 5}
 #: Parameters of the W-space operator: updates per second, endpoint step (scene units), joint
-#: step (rad), refused updates before back-tracking, back-tracking updates, give-up time (s).
+#: step (rad), refused updates before back-tracking, back-tracking updates (swinging the
+#: joints; dragging the endpoint with tip mode alone), give-up time (s).
 WSPACE_DEFAULTS = {"rate": 20.0, "tip_step": 0.03, "step": 0.03, "patience": 8,
-                   "backtrack": 25, "max_time": 120.0}
+                   "backtrack": 100, "tip_backtrack": 25, "max_time": 120.0}
 
 
 class _Clock:
@@ -163,6 +169,28 @@ def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
     return len(ahead) > 1 and session.known.collides(sensing_samples(np.array(ahead)))
 
 
+def _turn_joints(session: OperatorSession, goal: np.ndarray) -> Move:
+    """Turn one joint toward ``goal`` in joint mode: the farther first, the other if refused.
+
+    A step that is refused is tried again a quarter as long (a person nudges the link in a
+    narrow place) before the other joint is tried.
+    """
+    session.set_mode("joint")
+    q = session.config
+    move = Move(False, q)
+    for scale in (1.0, 0.25):
+        for k in np.argsort(-np.abs(goal - q)):
+            d = goal[k] - q[k]
+            if abs(d) < 1e-12:
+                continue
+            one = q.copy()
+            one[k] += np.sign(d) * min(abs(d), scale * session.step)
+            move = session.request_config(one)
+            if move.accepted:
+                return move
+    return move
+
+
 def _other_elbow(q: np.ndarray, target: np.ndarray) -> bool:
     """Return whether the elbow bends the other way from the target's (by the sign of sin).
 
@@ -172,7 +200,8 @@ def _other_elbow(q: np.ndarray, target: np.ndarray) -> bool:
     return min(abs(here), abs(there)) > 0.05 and (here > 0) != (there > 0)
 
 
-def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
+def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", "tip"),
+                    **params: float) -> OperatorSession:
     """Simulate a person moving the arm in W-space; see the module docstring.
 
     Parameters
@@ -180,6 +209,11 @@ def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
     scene : Scene
     seed : int
         Seed of the operator's back-tracking choices.
+    modes : tuple of str
+        The control modes they may use (a study condition's): ``("joint", "tip")``, the
+        paper's W-space control, or one of them. With tip mode alone they drag the endpoint
+        only, back-tracking toward a random point within reach; with joint mode alone they
+        turn one joint at a time.
     **params
         Any of `WSPACE_DEFAULTS`.
     """
@@ -188,36 +222,39 @@ def wspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
     p = {**WSPACE_DEFAULTS, **params}
     rng = np.random.default_rng(seed)
     clock = _Clock()
-    session = OperatorSession(scene, step=p["step"], tip_step=p["tip_step"], mode="tip",
-                              clock=clock)
+    tip, joint = "tip" in modes, "joint" in modes
+    session = OperatorSession(scene, step=p["step"], tip_step=p["tip_step"],
+                              mode="tip" if tip else "joint", clock=clock)
     dt = 1.0 / p["rate"]
     target = target_configs(scene)[0]
     target_tip = tip_from_config(scene.arm, target)
-    stuck, backtrack, detour = 0, 0, target
+    reach = scene.arm.reach[1]
+    stuck, backtrack, detour, by_joints = 0, 0, target, 0
     while not session.reached and clock.now < p["max_time"]:
         clock.now += dt
         q = session.config
         toward = q + short_difference(q, target)  # the target's angles, the short way round
         if backtrack > 0:
-            session.set_mode("joint")
-            move = session.request_config(detour)
+            move = (_turn_joints(session, detour) if joint else session.request_tip(detour))
             backtrack -= 1
-        elif _other_elbow(q, target):
+        elif joint and tip and _other_elbow(q, target):
             session.set_mode("joint")  # tip mode keeps the elbow: turn it over first
             move = session.request_config(np.array([q[0], toward[1]]))
-        elif np.linalg.norm(tip_from_config(scene.arm, q) - target_tip) > 0.05:
+        elif joint and by_joints > 0:  # after a dead end: the joints toward T's angles
+            move = _turn_joints(session, toward)
+            by_joints -= 1
+        elif tip and np.linalg.norm(tip_from_config(scene.arm, q) - target_tip) > 0.05:
             session.set_mode("tip")
             move = session.request_tip(target_tip)
-        else:
-            session.set_mode("joint")
-            move = session.request_config(toward)
-            for one in ((q[0], toward[1]), (toward[0], q[1])):  # refused: one joint at a time
-                if move.accepted:
-                    break
-                move = session.request_config(np.array(one))
+        elif joint:
+            move = _turn_joints(session, toward)
+        else:  # tip mode only, the endpoint on T's: the last small steps of the endpoint
+            move = session.request_tip(target_tip)
         stuck = 0 if move.accepted else stuck + 1
         if stuck >= p["patience"]:
-            # A dead end: swing the joints somewhere else for a while, then try again.
-            detour = session.config + rng.uniform(-np.pi, np.pi, 2)
-            backtrack, stuck = int(p["backtrack"]), 0
+            # A dead end: swing the joints (or the endpoint) somewhere else, then try again.
+            detour = (session.config + rng.uniform(-np.pi, np.pi, 2) if joint
+                      else rng.uniform(-reach, reach, 2))
+            backtrack = int(p["backtrack"] if joint else p["tip_backtrack"])
+            stuck, by_joints = 0, backtrack
     return session

@@ -1,0 +1,162 @@
+"""Study conditions that match the paper: what each shows, what each allows, what can be done."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.backend_bases import KeyEvent, MouseEvent
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from typer.testing import CliRunner
+
+from cspace_assist import load_scene, read_path
+from cspace_assist.apps.cli import app
+from cspace_assist.apps.figure import MESSAGE_HOLD_S, OperatorFigure, TrialView
+from cspace_assist.apps.study import completion_problems, run_study
+from cspace_assist.core.scene import Pose
+from cspace_assist.core.scene_io import builtin_scene_names, write_scene
+from cspace_assist.core.study_io import CONDITION_MODES, StudyError, read_protocol
+from cspace_assist.operators.reachability import completion_problem, tip_band
+from cspace_assist.operators.session import OperatorSession
+from cspace_assist.operators.simulated import wspace_operator
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+runner = CliRunner()
+
+
+def trial_figure(scene, modes, panes):
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(OperatorSession(scene, mode=modes[0]), figure, resolution=64,
+                        trial=TrialView(modes, "Trial 1 of 1", 30.0, panes))
+    figure.canvas.draw()
+    return ui
+
+
+def drawn_in(ui, ax):
+    """The artists a full draw of the figure draws inside ``ax`` (none if it is hidden)."""
+    return [a for a in (ax, *ax.get_children()) if a.get_visible()] if ax.get_visible() else []
+
+
+def test_a_wspace_trial_draws_no_cspace_and_a_cspace_trial_draws_both():
+    scene = load_scene("paper-fig3")
+    wspace = trial_figure(scene, CONDITION_MODES["wspace"], ("wspace",))
+    assert drawn_in(wspace, wspace.ax_c) == []
+    assert not wspace.c_point.get_visible() and not wspace.c_trace.get_visible()
+    assert drawn_in(wspace, wspace.ax_w)
+    # No toolbar readout either: the hidden pane is never the axes under the pointer.
+    x, y = wspace.ax_c.transAxes.transform((0.5, 0.5))
+    assert wspace.figure.canvas.inaxes((x, y)) is None
+    MouseEvent("button_press_event", wspace.figure.canvas, x, y, button=1)._process()
+    assert "C-space is not shown in this trial" in wspace.status.get_text()
+    cspace = trial_figure(scene, CONDITION_MODES["cspace"], ("wspace", "cspace"))
+    assert drawn_in(cspace, cspace.ax_c) and drawn_in(cspace, cspace.ax_w)
+
+
+def test_the_wspace_condition_allows_joint_and_tip_modes_and_no_other():
+    ui = trial_figure(load_scene("paper-fig3"), ("joint", "tip"), ("wspace",))
+    KeyEvent("key_press_event", ui.figure.canvas, "t")._process()
+    assert ui.session.mode == "tip"
+    KeyEvent("key_press_event", ui.figure.canvas, "c")._process()
+    assert ui.session.mode == "tip" and "allows joint and tip modes only" in ui.message
+
+
+def test_a_refusal_stays_beside_the_countdown():
+    ui = trial_figure(load_scene("paper-fig3"), ("cspace",), ("wspace", "cspace"))
+    now = [0.0]
+    ui.trial_clock = lambda: now[0]
+    ui._trial_began = 0.0
+    KeyEvent("key_press_event", ui.figure.canvas, "j")._process()
+    refusal = ui.message
+    assert "allows cspace mode only" in refusal
+    now[0] = 1.0
+    ui.trial_tick()  # the countdown: its own field, the refusal stays
+    ui.say("")  # an accepted move within the hold time does not wipe it
+    text = ui.status.get_text()
+    assert refusal in text and "29 s left" in text
+    ui._message_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
+    ui.say("")
+    assert refusal not in ui.status.get_text()
+
+
+def readme_protocol():
+    text = README.read_text(encoding="utf-8")
+    block = re.search(r"```json\n(\{\"format\": \"cspace-assist/study@1\".*?)```", text, re.S)
+    return json.loads(block.group(1))
+
+
+def test_the_readme_protocol_and_every_built_in_task_pass_the_completability_check(tmp_path):
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps(readme_protocol()))
+    assert completion_problems(read_protocol(file)) == []
+    for name in builtin_scene_names():
+        scene = load_scene(name)
+        if scene.arm.dof != 2 or name == "no-path":
+            continue
+        for condition in ("wspace", "wspace-joint", "cspace"):
+            assert completion_problem(scene, CONDITION_MODES[condition]) is None, (name,
+                                                                                  condition)
+
+
+def test_an_unreachable_condition_is_refused_before_any_trial_one_line_each(tmp_path):
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({**readme_protocol(), "conditions": ["wspace-tip", "cspace"]}))
+    result = runner.invoke(app, ["study", "run", str(file), "--participant", "P1", "--out",
+                                 str(tmp_path / "out"), "--simulated"])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    # paper-fig3 needs a straight arm, narrow-passage the other elbow; cluttered can be done.
+    assert len(lines) == 2 and all("condition wspace-tip" in line for line in lines)
+    assert "straighter" in lines[0] and "other elbow" in lines[1]
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(StudyError):
+        run_study(read_protocol(file), tmp_path / "out", "P1", simulated=True)
+
+
+def test_tip_control_completes_what_the_check_says_and_keeps_its_elbow_band():
+    # Oracle: the simulated operator with tip mode only, which never leaves the elbow band.
+    cluttered = load_scene("cluttered")
+    assert completion_problem(cluttered, ("tip",)) is None
+    session = wspace_operator(cluttered, 0, modes=("tip",))
+    assert session.reached
+    low, high = tip_band(cluttered, "up")
+    theta2 = np.mod(session.samples[1][:, 1], 2 * np.pi)
+    assert np.all((theta2 >= low - 1e-9) & (theta2 <= high + 1e-9))
+    # The same target given with the other elbow's angles cannot be reached in tip mode.
+    t = np.array(cluttered.target.config)
+    other = cluttered.replace(target=Pose((float(t[0] + t[1]), float(-t[1]))))
+    assert "other elbow" in completion_problem(other, ("tip",))
+
+
+def test_simulated_participants_use_their_conditions_modes_only(tmp_path):
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    write_scene(load_scene("cluttered"), scenes / "c.json")
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "modes",
+                                "tasks": ["scenes/c.json"],
+                                "conditions": ["wspace-tip", "wspace-joint", "wspace"],
+                                "time_limit_s": 60}))
+    written = run_study(read_protocol(file), tmp_path / "out", "P1", simulated=True)
+    for path in written:
+        record = read_path(path)
+        condition = record.metrics["condition"]
+        assert set(record.metrics["modes_used"]) <= set(CONDITION_MODES[condition]), path
+    tip = read_path(next(p for p in written if "wspace-tip" in p.name))
+    assert tip.metrics["modes_used"] == ["tip"] and tip.control_mode == "tip"
+
+
+def test_a_protocol_names_a_conditions_panes_otherwise_and_is_checked(tmp_path):
+    file = tmp_path / "study.json"
+    base = readme_protocol()
+    file.write_text(json.dumps({**base, "show": {"wspace": ["wspace", "cspace"]}}))
+    assert read_protocol(file).panes["wspace"] == ("wspace", "cspace")
+    for show, field in (({"cspace": ["wspace"]}, "show.cspace"),
+                        ({"wspace-tip": ["wspace"]}, "show.wspace-tip"),
+                        ({"wspace": ["maze"]}, "show.wspace"), ([], "show")):
+        file.write_text(json.dumps({**base, "show": show}))
+        with pytest.raises(StudyError) as caught:
+            read_protocol(file)
+        assert [f for f, _ in caught.value.problems] == [field]
