@@ -8,7 +8,11 @@ redrawn C-space map. It prints median and 95th-percentile
 milliseconds, with a full redraw of the figure measured in the same run as the baseline, and
 the JSON line last.
 
-Targets: a drag step at most 10 ms median; an obstacle move at most 50 ms.
+It also times the operator console's inputs without drawing (`cspace_assist.operators.console`:
+a mode asked for, a message, a tick of the trial's clock and the status fields).
+
+Targets: a drag step at most 10 ms median; an obstacle move at most 50 ms; a console input at
+most 1 ms.
 
 Run: ``python benchmarks/bench_figure.py``
 """
@@ -28,6 +32,7 @@ from cspace_assist import load_scene
 from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.core.scene import Information
 from cspace_assist.core.torus import wrap
+from cspace_assist.operators.console import Console, TrialLock
 from cspace_assist.operators.session import OperatorSession
 
 RESOLUTION = 512
@@ -63,6 +68,21 @@ def drag(information: Information) -> tuple[OperatorFigure, list[float]]:
     return ui, drags
 
 
+def console_inputs() -> list[float]:
+    """Time a console's inputs without drawing: a mode asked for, a message, a tick, the line."""
+    console = Console(OperatorSession(load_scene("paper-fig3")),
+                      trial=TrialLock(("joint", "tip"), "Trial 1", 300.0, ("wspace",)))
+    times = []
+    for k in range(200):
+        began = time.perf_counter()
+        console.allows("cspace" if k % 2 else "tip")
+        console.say("" if k % 3 else "refused")
+        console.tick()
+        console.status_fields()
+        times.append(1000 * (time.perf_counter() - began))
+    return times
+
+
 def main() -> None:
     _, sensed = drag(Information("proximity", 0.1))
     ui, drags = drag(Information())
@@ -88,7 +108,8 @@ def main() -> None:
     assert abs(moved - 0.12) < 1e-6, f"the obstacle moved {moved}, not 0.12"
 
     rows = {"drag_step": stats(drags), "drag_step_proximity": stats(sensed),
-            "full_redraw": stats(full), "obstacle_move": stats(moves)}
+            "full_redraw": stats(full), "obstacle_move": stats(moves),
+            "console_input": stats(console_inputs())}
     ratio = rows["full_redraw"]["median_ms"] / rows["drag_step"]["median_ms"]
     print(f"{'measure':>20} {'median ms':>10} {'p95 ms':>8} {'mean ms':>8}")
     for name, row in rows.items():
@@ -98,7 +119,9 @@ def main() -> None:
     print(f"\ndrag step {ratio:.1f}x faster than a full redraw; targets: drag <= 10 ms "
           f"({'met' if rows['drag_step']['median_ms'] <= 10 else 'MISSED'}; with proximity "
           f"sensing {sensing:.2f} ms, {'met' if sensing <= 10 else 'MISSED'}), obstacle move "
-          f"<= 50 ms ({'met' if rows['obstacle_move']['median_ms'] <= 50 else 'MISSED'})")
+          f"<= 50 ms ({'met' if rows['obstacle_move']['median_ms'] <= 50 else 'MISSED'}), a "
+          f"console input <= 1 ms "
+          f"({'met' if rows['console_input']['median_ms'] <= 1 else 'MISSED'})")
     print(json.dumps({"benchmark": "figure", "machine": platform.machine(),
                       "resolution": RESOLUTION, "rows": rows,
                       "drag_speedup_over_full_redraw": round(ratio, 1)}))

@@ -13,11 +13,12 @@ from typer.testing import CliRunner
 
 from cspace_assist import load_scene, read_path
 from cspace_assist.apps.cli import app
-from cspace_assist.apps.figure import MESSAGE_HOLD_S, OperatorFigure, TrialView
+from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.apps.study import completion_problems, run_study
 from cspace_assist.core.scene import Pose
 from cspace_assist.core.scene_io import builtin_scene_names, write_scene
 from cspace_assist.core.study_io import CONDITION_MODES, StudyError, read_protocol
+from cspace_assist.operators.console import MESSAGE_HOLD_S, TrialLock
 from cspace_assist.operators.reachability import completion_problem, tip_band
 from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.simulated import wspace_operator
@@ -30,7 +31,7 @@ def trial_figure(scene, modes, panes):
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
     ui = OperatorFigure(OperatorSession(scene, mode=modes[0]), figure, resolution=64,
-                        trial=TrialView(modes, "Trial 1 of 1", 30.0, panes))
+                        trial=TrialLock(modes, "Trial 1 of 1", 30.0, panes))
     figure.canvas.draw()
     return ui
 
@@ -66,8 +67,8 @@ def test_the_wspace_condition_allows_joint_and_tip_modes_and_no_other():
 def test_a_refusal_stays_beside_the_countdown():
     ui = trial_figure(load_scene("paper-fig3"), ("cspace",), ("wspace", "cspace"))
     now = [0.0]
-    ui.trial_clock = lambda: now[0]
-    ui._trial_began = 0.0
+    ui.console.clock = lambda: now[0]
+    ui.console.began = 0.0
     KeyEvent("key_press_event", ui.figure.canvas, "j")._process()
     refusal = ui.message
     assert "allows cspace mode only" in refusal
@@ -76,7 +77,7 @@ def test_a_refusal_stays_beside_the_countdown():
     ui.say("")  # an accepted move within the hold time does not wipe it
     text = ui.status.get_text()
     assert refusal in text and "29 s left" in text
-    ui._message_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
+    ui.console._message_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
     ui.say("")
     assert refusal not in ui.status.get_text()
 

@@ -12,11 +12,12 @@ from typer.testing import CliRunner
 
 from cspace_assist import load_scene, read_path
 from cspace_assist.apps.cli import app
-from cspace_assist.apps.figure import OperatorFigure, TrialView
+from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.apps.study import run_study, simulated_trial
 from cspace_assist.apps.study_report import paired_test, read_trials, study_report
 from cspace_assist.core.scene_io import write_scene
 from cspace_assist.core.study_io import StudyError, read_protocol, trial_plan
+from cspace_assist.operators.console import TrialLock
 from cspace_assist.operators.session import OperatorSession
 
 PROTOCOL = {"format": "cspace-assist/study@1", "name": "two by two",
@@ -118,11 +119,11 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     session = OperatorSession(load_scene("paper-fig3"), mode="cspace")
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    ui = OperatorFigure(session, figure, trial=TrialView(("cspace",), "Trial 1 of 1", 30.0))
+    ui = OperatorFigure(session, figure, trial=TrialLock(("cspace",), "Trial 1 of 1", 30.0))
     figure.canvas.draw()
     now = [0.0]
-    ui.trial_clock = lambda: now[0]
-    ui._trial_began = 0.0
+    ui.console.clock = lambda: now[0]
+    ui.console.began = 0.0
     assert figure._suptitle.get_text() == "Trial 1 of 1"
     KeyEvent("key_press_event", figure.canvas, "j")._process()  # another mode: refused
     assert session.mode == "cspace" and "this trial allows cspace mode only" in ui.status.get_text()
@@ -137,10 +138,10 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     assert session.mode == "cspace"  # W-space is refused in a C-space trial
     now[0] = 29.0
     ui.trial_tick()
-    assert not ui.trial_over and "1 s left" in ui.status.get_text()
+    assert not ui.console.over and "1 s left" in ui.status.get_text()
     now[0] = 30.5
     ui.trial_tick()
-    assert ui.trial_over and "time is up" in ui.status.get_text()
+    assert ui.console.over and "time is up" in ui.status.get_text()
     moved = session.sample_count
     KeyEvent("key_press_event", figure.canvas, "left")._process()
     assert session.sample_count == moved  # over: nothing moves

@@ -34,10 +34,11 @@ events into calls on those parts and draws; it holds no rules. Controls, as in t
   a change that would put an obstacle on the arm is refused by the session. Obstacles keep
   their names (``O3`` stays ``O3`` when ``O2`` is deleted).
 
-In a study's trial (``trial``, a `TrialView`) the figure is locked to the trial's control mode
-(the other pane, the other modes, the tools, the planners, the target and the environment
-refuse, saying why), shows the instruction and the time left, and ends the trial, closing
-the window, when the target is reached or the time is up.
+In a study's trial (``trial``, a `cspace_assist.operators.console.TrialLock`, whose lock,
+clock and messages the figure's `Console` decides) the figure is locked to the trial's control
+modes and panes (a W-space trial draws no C-space; the other modes, the tools, the planners,
+the target and the environment refuse, saying why), shows the instruction and the time left,
+and ends the trial, closing the window, when the target is reached or the time is up.
 
 With autosave, the recording is saved every `AUTOSAVE_EVERY` moves, whenever the target is
 reached (by a drag, a sketch or anything else), and before ``r`` or ``n`` start over, as a
@@ -49,7 +50,6 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -61,6 +61,7 @@ from ..core.arm import joints_from_config, tip_from_config
 from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord
 from ..core.torus import wrap, wrapped_polyline
+from ..operators.console import Console, TrialLock
 from ..operators.session import Edit, OperatorSession
 from .blitting import BlitManager
 from .plotting import (
@@ -76,9 +77,8 @@ from .replay import ReplayPlayer
 from .tools import EditTool, PolygonTool, SketchTool, SteerTool, Tool
 from .widgets import TextEntry
 
-__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "MESSAGE_HOLD_S",
-           "STATUS_INTERVAL_S",
-           "TRAJECTORY_LIMITS", "OperatorFigure", "TrialView", "planner_keys"]
+__all__ = ["AUTOSAVE_EVERY", "KEY_RATE_HZ", "KNOWN_INTERVAL_S", "STATUS_INTERVAL_S",
+           "TRAJECTORY_LIMITS", "OperatorFigure", "planner_keys"]
 
 #: With autosave, the recording is written after this many new samples.
 AUTOSAVE_EVERY = 25
@@ -99,31 +99,6 @@ _WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
 _MODES = {"c": "cspace", "j": "joint", "t": "tip"}
 
 
-@dataclass(frozen=True)
-class TrialView:
-    """A study trial as the figure runs it.
-
-    Parameters
-    ----------
-    modes : tuple of str
-        The control modes the trial allows (of "cspace", "joint", "tip"); the first is the
-        one it starts in.
-    instruction : str
-        Shown above the panes (the trial's number and what to do).
-    time_limit_s : float
-        Seconds from the window's opening; the trial ends then.
-    panes : tuple of str
-        The panes shown (of "wspace", "cspace"): a W-space trial shows no C-space at all.
-    """
-
-    modes: tuple[str, ...]
-    instruction: str
-    time_limit_s: float
-    panes: tuple[str, ...] = ("wspace", "cspace")
-
-
-#: Seconds a message stays in the status line before an empty one may clear it.
-MESSAGE_HOLD_S = 3.0
 #: Keys a trial answers besides steering: undo, WASD steering, close, leave a tool.
 _TRIAL_KEYS = {"u", "k", "q", "escape"}
 
@@ -187,7 +162,7 @@ class OperatorFigure:
     def __init__(self, session: OperatorSession, figure: Any = None, *,
                  resolution: int | None = None, record: str | os.PathLike[str] | None = None,
                  autosave: bool = False, show_world: bool = False,
-                 trial: TrialView | None = None):
+                 trial: TrialLock | None = None):
         if figure is None:
             import matplotlib.pyplot as plt
 
@@ -197,16 +172,10 @@ class OperatorFigure:
             session.resolution = resolution
         self.figure = figure
         self.record = Path(record) if record else Path(f"operator-{session.scene.name}.json")
-        self.message = ""
-        self._message_at = -np.inf
-        self._time_left: float | None = None  # a trial's, shown beside the message
+        #: The interface's decisions: the trial's lock and clock, the messages.
+        self.console = Console(session, trial=trial)
         self.autosave = autosave
         self.show_world = show_world
-        self.trial = trial
-        #: Whether the trial has ended (reached, or out of time); its clock, seconds.
-        self.trial_over = False
-        self.trial_clock: Callable[[], float] = time.monotonic
-        self._trial_began = self.trial_clock()
         self._saved_at = 0
         self._kept = 0  # attempts kept as separate files before r or n
         self._random_seed = 0
@@ -254,9 +223,8 @@ class OperatorFigure:
         self._key_timer = canvas.new_timer(interval=int(1000 / KEY_RATE_HZ))
         self._key_timer.add_callback(self.key_tick)
         if trial is not None:
-            session.set_mode(trial.modes[0])
             figure.suptitle(trial.instruction, fontsize=12)
-            if "cspace" not in trial.panes:  # W-space control: no C-space at all
+            if not self.console.shows("cspace"):  # W-space control: no C-space at all
                 for artist in (self.ax_c, self.c_trace, self.c_point):
                     artist.set_visible(False)
             for widget in (*self._buttons, self.target_entry):
@@ -313,7 +281,7 @@ class OperatorFigure:
 
     def on_press(self, event: Any) -> None:
         """Give the keyboard to the target box on a click in it; else pass the press on."""
-        if self.trial_over or self.tool.interrupt():
+        if self.console.over or self.tool.interrupt():
             return
         self.target_entry.click(self.trial is None and event.inaxes is self.target_entry.ax)
         toolbar = getattr(self.figure.canvas, "toolbar", None)
@@ -348,7 +316,7 @@ class OperatorFigure:
     def on_key(self, event: Any) -> None:
         """Answer the figure's keys (see the module docstring); typed text goes to the box."""
         key = event.key
-        if key is None or self.trial_over or self.tool.interrupt() or self.target_entry.key(key):
+        if key is None or self.console.over or self.tool.interrupt() or self.target_entry.key(key):
             return
         if self.trial is not None and key not in (*self._steering_keys(), *_TRIAL_KEYS):
             if key not in _MODES:
@@ -420,28 +388,27 @@ class OperatorFigure:
         if announce:
             self._after_leaving(f"{name} tool")
 
+    @property
+    def trial(self) -> TrialLock | None:
+        """Return the study trial the figure runs, or None (`Console.trial`)."""
+        return self.console.trial
+
     def allows(self, mode: str) -> bool:
-        """Return whether the control ``mode`` may be used now; a trial locks it (says why)."""
-        if self.trial is None or mode in self.trial.modes:
+        """Return whether the control ``mode`` may be used now (the console says why not)."""
+        if self.console.allows(mode):
             return True
-        self.say(f"this trial allows {' and '.join(self.trial.modes)} mode"
-                 f"{'s' if len(self.trial.modes) > 1 else ''} only")
+        self.show()
         return False
 
     def trial_tick(self) -> None:
-        """End the trial when the target is reached or the time is up; else show the time left."""
-        if self.trial is None or self.trial_over:
-            return
-        left = self.trial.time_limit_s - (self.trial_clock() - self._trial_began)
-        if self.session.reached or left <= 0:
-            self.trial_over = True
+        """Advance the trial's clock; when it ends, stop and close the window."""
+        if self.console.tick():
             self._trial_timer.stop()
             self._key_timer.stop()
-            self.say("target reached: trial done" if self.session.reached else "time is up")
+            self.show()
             self.close()
-            return
-        self._time_left = left
-        self.show()  # the countdown is its own field: a message beside it stays
+        elif self.trial is not None and not self.console.over:
+            self.show()  # the countdown is its own field: a message beside it stays
 
     def set_mode(self, mode: str) -> None:
         """Choose the control mode; a tool in use is left."""
@@ -553,7 +520,7 @@ class OperatorFigure:
                 self.session.export(self.record)
                 self._saved_at = count
             except (CspaceAssistError, OSError) as exc:
-                self.message = f"autosave failed: {exc}"
+                self.console.say(f"autosave failed: {exc}")
 
     def run_planner(self, name: str, colour: str = "#9467bd") -> None:
         """Plan from here with ``name`` and draw the path in its colour, its length in the legend.
@@ -770,7 +737,7 @@ class OperatorFigure:
         if any(":" in kind for kind, _, _ in self._overlays):  # planners: name them
             self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                              borderaxespad=0)
-        self.message = message
+        self.console.say(message)
         self._autosave()
         self.show()
         self.figure.canvas.draw_idle()
@@ -781,35 +748,21 @@ class OperatorFigure:
         if manager is not None:
             manager.set_window_title(f"cspace-assist: {self.session.scene.name}")
 
-    def say(self, message: str) -> None:
-        """Put ``message`` in the status line and redraw what moves (autosaving if due).
+    @property
+    def message(self) -> str:
+        """Return the status line's message (`Console.message`)."""
+        return self.console.message
 
-        A message stays at least `MESSAGE_HOLD_S` seconds: an empty one (an accepted move)
-        does not wipe it sooner; another message replaces it at once.
-        """
-        now = time.monotonic()
-        if message or now - self._message_at >= MESSAGE_HOLD_S:
-            if message != self.message:
-                self._message_at = now
-            self.message = message
+    def say(self, message: str) -> None:
+        """Put ``message`` in the status line (`Console.say`) and redraw what moves."""
+        self.console.say(message)
         self._autosave()
         self.show()
 
     def status_text(self) -> str:
-        """Return the status line: mode, time, path length, refused moves, reached, message."""
-        s = self.session
-        parts = [f"mode {s.mode}" + (" +assist" if s.assist else ""),
-                 f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
-                 f"refused {s.moves_refused}"]
-        if self.incomplete:
-            parts.append(f"known {100 * s.known.known_fraction:4.1f}%")
-        if self._time_left is not None:
-            parts.append(f"{max(self._time_left, 0):.0f} s left")
-        if s.reached:
-            parts.append("REACHED")
-        if self.message:
-            parts.append(self.message)
-        return " | ".join(parts)
+        """Return the status line (`Console.status_fields`), fields joined by bars."""
+        known = self.session.known.known_fraction if self.incomplete else None
+        return " | ".join(self.console.status_fields(known))
 
     def show(self, theta: np.ndarray | None = None, status: str | None = None) -> None:
         """Draw the moving artists for a recording (N, n), the session's by default; blit."""

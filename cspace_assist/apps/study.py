@@ -200,13 +200,14 @@ def window_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession
     """
     import matplotlib.pyplot as plt
 
-    from .figure import OperatorFigure, TrialView
+    from ..operators.console import TrialLock
+    from .figure import OperatorFigure
 
     count = len(trial_plan(protocol, 0))
     modes = protocol.modes(trial.condition)
     session = OperatorSession(protocol.tasks[trial.task], mode=modes[0])
     practice = " (practice)" if trial.practice else ""
-    view = TrialView(modes, f"Trial {trial.number} of {count}{practice}: "
+    view = TrialLock(modes, f"Trial {trial.number} of {count}{practice}: "
                             f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
                      protocol.time_limit_s, protocol.panes[trial.condition])
     OperatorFigure(session, trial=view)
