@@ -642,3 +642,16 @@ def test_the_sensing_view_has_a_legend_and_counts_the_sensed_obstacles():
     known = ui.session.known
     after = sum(1 for o in scene.obstacles if known.sensed.intersection(o).area > 0)
     assert ui.ax_w.get_title() == f"W-space: {after} of 4 obstacles sensed"
+
+
+def test_quick_presses_of_an_arrow_key_are_one_update_each():
+    # A window may hand over several presses at once; each is one update (the rate limit is
+    # for the timer's ticks while a key is held).
+    session = OperatorSession(load_scene("open"), step=0.02)
+    ui = headless(session, 64)
+    start = session.config
+    for _ in range(3):
+        KeyEvent("key_press_event", ui.figure.canvas, "up")._process()
+        KeyEvent("key_release_event", ui.figure.canvas, "up")._process()
+    assert session.sample_count == 4
+    assert session.config[1] == pytest.approx(start[1] + 0.06)

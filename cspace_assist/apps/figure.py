@@ -174,6 +174,7 @@ class OperatorFigure:
         self.record = Path(record) if record else Path(f"operator-{session.scene.name}.json")
         #: The interface's decisions: the trial's lock and clock, the messages.
         self.console = Console(session, trial=trial)
+        self._window_title = ""
         self.autosave = autosave
         self.show_world = show_world
         self._saved_at = 0
@@ -327,7 +328,7 @@ class OperatorFigure:
                 return
         if key in self._steering_keys():
             self.held.add(key)
-            self.key_tick()
+            self.key_tick(pressed=True)
             self._key_timer.start()
             return
         actions: dict[str, Callable[[], None]] = {
@@ -358,13 +359,18 @@ class OperatorFigure:
     def _steering_keys(self) -> dict[str, tuple[int, int]]:
         return {**_ARROWS, **(_WASD if self.wasd else {})}
 
-    def key_tick(self) -> None:
-        """Make one update in the direction of the keys held, at most `key_rate` a second."""
+    def key_tick(self, *, pressed: bool = False) -> None:
+        """Make one update in the direction of the keys held, at most `key_rate` a second.
+
+        A key just ``pressed`` always moves once: three quick presses are three updates, even
+        when the window handles them in one burst; the timer's ticks while a key is held keep
+        to the rate.
+        """
         keys = self._steering_keys()
         held = [keys[k] for k in self.held if k in keys]
         now = time.monotonic()
-        if not held or now - self._key_moved_at < 0.8 / self.key_rate:  # timer jitter
-            return
+        if not held or (not pressed and now - self._key_moved_at < 0.8 / self.key_rate):
+            return  # the timer's jitter
         self._key_moved_at = now
         move = self.session.request_direction(np.sum(held, axis=0))
         self.say(move.message)
@@ -743,10 +749,15 @@ class OperatorFigure:
         self.figure.canvas.draw_idle()
 
     def _title_window(self) -> None:
-        """Name the scene in the window's title (a new scene after ``n`` renames it)."""
+        """Name the scene in the window's title (a new scene after ``n`` renames it).
+
+        Only when the name changed: a window manager may redraw the window for a new title.
+        """
         manager = getattr(self.figure.canvas, "manager", None)
-        if manager is not None:
-            manager.set_window_title(f"cspace-assist: {self.session.scene.name}")
+        title = f"cspace-assist: {self.session.scene.name}"
+        if manager is not None and title != self._window_title:
+            manager.set_window_title(title)
+            self._window_title = title
 
     @property
     def message(self) -> str:
