@@ -187,38 +187,61 @@ def test_draw_with_proximity_sensing_lifts_the_fog_where_the_arm_goes(display, t
     assert rec.metrics["valid"] is True and rec.theta[-1, 1] > rec.theta[0, 1] + 0.1
 
 
+class StudyWindow:
+    """``study run`` (not simulated) of a one-task, one-condition protocol under Xvfb.
+
+    Used as a context: on entry the trial's window is open and ``geometry`` holds its place;
+    on exit the run is ended (killed if it still runs).
+    """
+
+    def __init__(self, env, tmp, task, condition, seconds):
+        self.env, self.tmp = env, tmp
+        protocol = tmp / "study.json"
+        protocol.write_text(json.dumps({
+            "format": "cspace-assist/study@1", "name": "window", "tasks": [task],
+            "conditions": [condition], "practice": 0, "order": "fixed",
+            "time_limit_s": seconds}))
+        self.log = tmp / "study.log"
+        with open(self.log, "w") as output:
+            self.app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "study", "run",
+                                         str(protocol), "--participant", "P1", "--out",
+                                         str(tmp / "out")], env=env, cwd=tmp, stdout=output,
+                                        stderr=subprocess.STDOUT)
+
+    def __enter__(self):
+        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
+                         env=self.env).split()[0]
+        time.sleep(2.0)
+        self.geometry = {k: int(v) for k, v in (line.split("=") for line in xdotool(
+            "getwindowgeometry", "--shell", window, env=self.env).split()) if v.isdigit()}
+        return self
+
+    def ended(self):
+        """Wait for the trial to end on its own; return whether it did."""
+        return wait_for(lambda: self.app.poll() is not None, 20)
+
+    def __exit__(self, *exc):
+        if self.app.poll() is None:
+            self.app.kill()
+            self.app.wait(timeout=10)
+
+    def record(self, condition):
+        assert self.app.returncode == 0, self.log.read_text()
+        return read_path(self.tmp / "out" / "P1" / f"001-trial-{condition}-task1.json")
+
+
 def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
     """``study run`` (not simulated): a C-space trial, steered by the arrow key, ends on time."""
-    protocol = tmp_path / "study.json"
-    protocol.write_text(json.dumps({
-        "format": "cspace-assist/study@1", "name": "window", "tasks": ["paper-fig3"],
-        "conditions": ["cspace"], "practice": 0, "order": "fixed", "time_limit_s": 6}))
-    log = tmp_path / "study.log"
-    with open(log, "w") as output:
-        app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "study", "run",
-                                str(protocol), "--participant", "P1", "--out",
-                                str(tmp_path / "out")], env=display, cwd=tmp_path,
-                               stdout=output, stderr=subprocess.STDOUT)
-    try:
-        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
-                         env=display).split()[0]
-        time.sleep(2.0)
-        geometry = {k: int(v) for k, v in (line.split("=") for line in xdotool(
-            "getwindowgeometry", "--shell", window, env=display).split()) if v.isdigit()}
+    with StudyWindow(display, tmp_path, "paper-fig3", "cspace", 6) as trial:
+        geometry = trial.geometry
         # The pointer over the window (focus follows it), then the up arrow, held a while.
         xdotool("mousemove", geometry["X"] + geometry["WIDTH"] // 2,
                 geometry["Y"] + geometry["HEIGHT"] // 3, env=display)
         xdotool("keydown", "Up", env=display)
         time.sleep(1.5)
         xdotool("keyup", "Up", env=display)
-        assert wait_for(lambda: app.poll() is not None, 20), "the trial did not end on time; " \
-            + log.read_text()
-    finally:
-        if app.poll() is None:
-            app.kill()
-            app.wait(timeout=10)
-    assert app.returncode == 0, log.read_text()
-    record = read_path(tmp_path / "out" / "P1" / "001-trial-cspace-task1.json")
+        assert trial.ended(), "the trial did not end on time; " + trial.log.read_text()
+    record = trial.record("cspace")
     assert record.metrics["condition"] == "cspace" and not record.metrics["simulated"]
     assert record.control_mode == "cspace" and record.metrics["valid"] is True
     # Held for 1.5 s at 20 updates a second of 0.02 rad: theta2 grows by up to 0.6 rad (a
@@ -228,30 +251,11 @@ def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
 
 def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path):
     """A ``wspace`` trial (the paper's W-space control): the window has no C-space pane."""
-    protocol = tmp_path / "study.json"
-    protocol.write_text(json.dumps({
-        "format": "cspace-assist/study@1", "name": "window", "tasks": ["cluttered"],
-        "conditions": ["wspace"], "practice": 0, "order": "fixed", "time_limit_s": 5}))
-    log = tmp_path / "study.log"
-    with open(log, "w") as output:
-        app = subprocess.Popen([sys.executable, "-m", "cspace_assist", "study", "run",
-                                str(protocol), "--participant", "P1", "--out",
-                                str(tmp_path / "out")], env=display, cwd=tmp_path,
-                               stdout=output, stderr=subprocess.STDOUT)
-    try:
-        window = xdotool("search", "--sync", "--onlyvisible", "--name", "cspace-assist",
-                         env=display).split()[0]
-        time.sleep(2.0)
-        geometry = {k: int(v) for k, v in (line.split("=") for line in xdotool(
-            "getwindowgeometry", "--shell", window, env=display).split()) if v.isdigit()}
+    with StudyWindow(display, tmp_path, "cluttered", "wspace", 5) as trial:
         image = screenshot(tmp_path / "wspace-trial.png", display)
-        assert wait_for(lambda: app.poll() is not None, 20), log.read_text()
-    finally:
-        if app.poll() is None:
-            app.kill()
-            app.wait(timeout=10)
-    assert app.returncode == 0, log.read_text()
-    x, y, w, h = geometry["X"], geometry["Y"], geometry["WIDTH"], geometry["HEIGHT"]
+        assert trial.ended(), trial.log.read_text()
+    g = trial.geometry
+    x, y, w, h = g["X"], g["Y"], g["WIDTH"], g["HEIGHT"]
     rgb = image[..., :3]
     # Where C-space's pane would be (its axes span 0.5 to 0.84 of the width, 0.2 to 0.92 of
     # the height from the bottom): only the window's background, no maze, frame or C-point.
@@ -260,5 +264,4 @@ def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path)
     assert drawn < 0.005, f"{drawn:.1%} of the C-space pane's place is drawn"
     left = rgb[y + int(0.12 * h):y + int(0.75 * h), x + int(0.08 * w):x + int(0.38 * w)]
     assert np.any(np.abs(left - left[0, 0]) > 0.1, axis=-1).mean() > 0.01  # W-space is
-    record = read_path(tmp_path / "out" / "P1" / "001-trial-wspace-task1.json")
-    assert record.metrics["condition"] == "wspace"
+    assert trial.record("wspace").metrics["condition"] == "wspace"
