@@ -8,11 +8,12 @@ redrawn C-space map. It prints median and 95th-percentile
 milliseconds, with a full redraw of the figure measured in the same run as the baseline, and
 the JSON line last.
 
-It also times the operator console's inputs without drawing (`cspace_assist.operators.console`:
-a mode asked for, a message, a tick of the trial's clock and the status fields).
+It also times the operator console's inputs without drawing (`cspace_assist.operators.console`):
+a drag event on the C-space pane (the session's updates toward the pointer) and the view made
+after it, and in a trial a refused mode key and a tick of the trial's clock with its view.
 
-Targets: a drag step at most 10 ms median; an obstacle move at most 50 ms; a console input at
-most 1 ms.
+Targets: a drag step at most 10 ms median; an obstacle move at most 50 ms; a console input
+(the drag event, headless) at most 1 ms.
 
 Run: ``python benchmarks/bench_figure.py``
 """
@@ -53,8 +54,9 @@ def drag(information: Information) -> tuple[OperatorFigure, list[float]]:
     """Drag the C-point 200 events up in the scene "open"; return the figure and the times."""
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    session = OperatorSession(load_scene("open").replace(information=information), step=0.01)
-    ui = OperatorFigure(session, figure, resolution=RESOLUTION)
+    session = OperatorSession(load_scene("open").replace(information=information), step=0.01,
+                              resolution=RESOLUTION)
+    ui = OperatorFigure(Console(session), figure)
     figure.canvas.draw()
     start = wrap(session.config)
     event(ui, "button_press_event", ui.ax_c, start)
@@ -68,19 +70,33 @@ def drag(information: Information) -> tuple[OperatorFigure, list[float]]:
     return ui, drags
 
 
-def console_inputs() -> list[float]:
-    """Time a console's inputs without drawing: a mode asked for, a message, a tick, the line."""
-    console = Console(OperatorSession(load_scene("paper-fig3")),
-                      trial=TrialLock(("joint", "tip"), "Trial 1", 300.0, ("wspace",)))
-    times = []
+def console_inputs() -> tuple[list[float], list[float]]:
+    """Time console inputs without drawing; return the drag events' and the trial's times.
+
+    A drag event on the C-space pane and the view after it (the drag of `drag`, headless);
+    in a W-space trial, a refused mode key, a tick of its clock, and the view.
+    """
+    session = OperatorSession(load_scene("open"), step=0.01, resolution=RESOLUTION)
+    console = Console(session)
+    start = wrap(session.config)
+    console.press("cspace", start)
+    drags = []
+    for k in range(1, 201):
+        began = time.perf_counter()
+        console.drag("cspace", wrap(start + np.array([0.0, 0.004 * k])))
+        console.view()
+        drags.append(1000 * (time.perf_counter() - began))
+    console.release("cspace")
+    trial = Console(OperatorSession(load_scene("paper-fig3")),
+                    trial=TrialLock(("joint", "tip"), "Trial 1", 300.0, ("wspace",)))
+    keys = []
     for k in range(200):
         began = time.perf_counter()
-        console.allows("cspace" if k % 2 else "tip")
-        console.say("" if k % 3 else "refused")
-        console.tick()
-        console.status_fields()
-        times.append(1000 * (time.perf_counter() - began))
-    return times
+        trial.key("c" if k % 2 else "t")
+        trial.tick()
+        trial.view()
+        keys.append(1000 * (time.perf_counter() - began))
+    return drags, keys
 
 
 def main() -> None:
@@ -109,7 +125,8 @@ def main() -> None:
 
     rows = {"drag_step": stats(drags), "drag_step_proximity": stats(sensed),
             "full_redraw": stats(full), "obstacle_move": stats(moves),
-            "console_input": stats(console_inputs())}
+            **dict(zip(("console_drag_input", "console_trial_key"),
+                       (stats(times) for times in console_inputs()), strict=True))}
     ratio = rows["full_redraw"]["median_ms"] / rows["drag_step"]["median_ms"]
     print(f"{'measure':>20} {'median ms':>10} {'p95 ms':>8} {'mean ms':>8}")
     for name, row in rows.items():
@@ -121,7 +138,7 @@ def main() -> None:
           f"sensing {sensing:.2f} ms, {'met' if sensing <= 10 else 'MISSED'}), obstacle move "
           f"<= 50 ms ({'met' if rows['obstacle_move']['median_ms'] <= 50 else 'MISSED'}), a "
           f"console input <= 1 ms "
-          f"({'met' if rows['console_input']['median_ms'] <= 1 else 'MISSED'})")
+          f"({'met' if rows['console_drag_input']['median_ms'] <= 1 else 'MISSED'})")
     print(json.dumps({"benchmark": "figure", "machine": platform.machine(),
                       "resolution": RESOLUTION, "rows": rows,
                       "drag_speedup_over_full_redraw": round(ratio, 1)}))

@@ -18,7 +18,7 @@ from cspace_assist.apps.study import completion_problems, run_study
 from cspace_assist.core.scene import Pose
 from cspace_assist.core.scene_io import builtin_scene_names, write_scene
 from cspace_assist.core.study_io import CONDITION_MODES, StudyError, read_protocol
-from cspace_assist.operators.console import MESSAGE_HOLD_S, TrialLock
+from cspace_assist.operators.console import MESSAGE_HOLD_S, Console, TrialLock
 from cspace_assist.operators.reachability import completion_problem, tip_band
 from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.simulated import wspace_operator
@@ -30,8 +30,8 @@ runner = CliRunner()
 def trial_figure(scene, modes, panes):
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    ui = OperatorFigure(OperatorSession(scene, mode=modes[0]), figure, resolution=64,
-                        trial=TrialLock(modes, "Trial 1 of 1", 30.0, panes))
+    ui = OperatorFigure(Console(OperatorSession(scene, mode=modes[0], resolution=64),
+                                trial=TrialLock(modes, "Trial 1 of 1", 30.0, panes)), figure)
     figure.canvas.draw()
     return ui
 
@@ -61,7 +61,7 @@ def test_the_wspace_condition_allows_joint_and_tip_modes_and_no_other():
     KeyEvent("key_press_event", ui.figure.canvas, "t")._process()
     assert ui.session.mode == "tip"
     KeyEvent("key_press_event", ui.figure.canvas, "c")._process()
-    assert ui.session.mode == "tip" and "allows joint and tip modes only" in ui.message
+    assert ui.session.mode == "tip" and "allows joint and tip modes only" in ui.console.message
 
 
 def test_a_refusal_stays_beside_the_countdown():
@@ -70,15 +70,17 @@ def test_a_refusal_stays_beside_the_countdown():
     ui.console.clock = lambda: now[0]
     ui.console.began = 0.0
     KeyEvent("key_press_event", ui.figure.canvas, "j")._process()
-    refusal = ui.message
+    refusal = ui.console.message
     assert "allows cspace mode only" in refusal
     now[0] = 1.0
-    ui.trial_tick()  # the countdown: its own field, the refusal stays
-    ui.say("")  # an accepted move within the hold time does not wipe it
+    ui.tick()  # the countdown: its own field, the refusal stays
+    ui.console.say("")  # an accepted move within the hold time does not wipe it
+    ui.draw()
     text = ui.status.get_text()
     assert refusal in text and "29 s left" in text
     ui.console._message_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
-    ui.say("")
+    ui.console.say("")
+    ui.draw()
     assert refusal not in ui.status.get_text()
 
 
@@ -120,7 +122,7 @@ def test_tip_control_completes_what_the_check_says_and_keeps_its_elbow_band():
     # Oracle: the simulated operator with tip mode only, which never leaves the elbow band.
     cluttered = load_scene("cluttered")
     assert completion_problem(cluttered, ("tip",)) is None
-    session = wspace_operator(cluttered, 0, modes=("tip",))
+    session = wspace_operator(cluttered, 0, modes=("tip",)).session
     assert session.reached
     low, high = tip_band(cluttered, "up")
     theta2 = np.mod(session.samples[1][:, 1], 2 * np.pi)

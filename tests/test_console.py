@@ -1,11 +1,27 @@
-"""The operator console, headless: a trial's lock and clock, what is shown, the messages."""
+"""The operator console, headless, through its public inputs: pane events, keys, ticks.
+
+A trial's lock and clock, what is shown, the messages, the tools, the recording policy, the
+key rate and the replay; no matplotlib (the figure's tests check that it draws the view).
+"""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from cspace_assist import load_scene
-from cspace_assist.operators.console import MESSAGE_HOLD_S, Console, TrialLock
+from cspace_assist import load_scene, path_is_free, read_path
+from cspace_assist.core.arm import joints_from_config, tip_from_config
+from cspace_assist.core.collision import segments_are_free
+from cspace_assist.core.torus import subdivide, torus_distance, wrap
+from cspace_assist.operators.console import (
+    MESSAGE_HOLD_S,
+    Console,
+    TrialLock,
+    playback_times,
+)
+from cspace_assist.operators.recording import AUTOSAVE_EVERY, RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
+from cspace_assist.operators.tools import UPDATES_PER_EVENT
 
 
 class Clock:
@@ -84,3 +100,343 @@ def test_the_status_fields_are_the_sessions_figures(known):
     fields = c.status_fields(known)
     assert fields[0] == "mode joint" and fields[2] == "length   0.000 rad"
     assert ("known 25.0%" in fields) is (known is not None)
+
+
+# -- the console's inputs, headless: the tools, the keys, the clock, the recording -------------
+
+@pytest.fixture
+def free():
+    """A console over paper-fig3 without a trial, on a clock the test moves."""
+    clock = Clock()
+    session = OperatorSession(load_scene("paper-fig3"), step=0.02, clock=clock, resolution=128)
+    return Console(session, clock=clock)
+
+
+def drag(c, pane, points, button=1):
+    """Press at the first point, drag through the rest, release at the last."""
+    c.press(pane, points[0], button=button)
+    for p in points[1:]:
+        c.drag(pane, p)
+    c.release(pane)
+
+
+def play(c):
+    """Tick the console until its sketch tool has played the offer; return the ticks."""
+    ticks = 0
+    while c.tool.busy and ticks < 100_000:
+        c.clock.now += 1.0 / c.key_rate
+        c.tick()
+        ticks += 1
+    return ticks
+
+
+def test_a_drag_in_cspace_follows_the_pointer_under_the_step_rule(free):
+    start = free.session.config
+    drag(free, "cspace", [wrap(start), wrap(start + [0.0, 0.3])])
+    # One event makes at most UPDATES_PER_EVENT steps of at most 0.02 rad.
+    assert free.session.config[1] == pytest.approx(start[1] + UPDATES_PER_EVENT * 0.02)
+    assert free.session.mode == "cspace" and free.tool.dragging is None
+    assert path_is_free(free.session.scene, free.session.samples[1])
+    view = free.view()
+    np.testing.assert_array_equal(view.theta, free.session.samples[1])
+    assert "pose" in view.changed and "pose" not in free.view().changed
+
+
+def test_the_view_says_what_to_draw_and_what_changed(free):
+    view = free.view()
+    assert view.panes == ("wspace", "cspace") and view.controls and view.tool == "steer"
+    assert view.status[0] == "mode cspace" and not view.ticking and not view.closed
+    free.key("4")  # the optimum from here: an overlay record
+    view = free.view()
+    assert "overlays" in view.changed and view.message.startswith("optimal: ")
+    (overlay,) = view.overlays
+    assert overlay.kind == "planner" and overlay.label.startswith("optimal: ")
+    assert path_is_free(free.session.scene, overlay.path)
+    assert view.message_left_s == pytest.approx(MESSAGE_HOLD_S)
+    free.key("q")
+    view = free.view()
+    assert view.closed and "closed" in view.changed
+
+
+def test_a_typed_target_that_is_not_two_numbers_is_refused(free):
+    before = free.session.scene.target
+    for text in ("0.2", "a, b", "nan, 1", "1, 2, 3"):
+        free.type_target(text)
+        assert free.session.scene.target == before and "two numbers" in free.message
+    free.type_target("0.2, 1.4")
+    assert free.session.scene.target.xy == pytest.approx((0.2, 1.4))
+    assert free.view().target_text == "0.2, 1.4" and free.message == "target set"
+
+
+def test_clicked_waypoints_are_checked_on_enter_and_the_offer_followed_tick_by_tick(free):
+    from planners import plan
+
+    # Evenly along it, the last short of the target.
+    reference = subdivide(plan(free.session.scene, "optimal").path, 0.02)
+    picks = reference[np.linspace(0, len(reference) - 2, 11).astype(int)[1:]]
+    start = free.session.config
+    free.key("s")
+    for point in wrap(picks):
+        free.press("cspace", point)
+        free.release("cspace")
+    assert free.message == "sketch: 10 waypoints (enter checks the way)"
+    assert [o.kind for o in free.overlays] == ["stroke"]
+    np.testing.assert_array_equal(free.session.config, start)  # clicks do not move the arm
+    free.key("enter")  # checks the way through them
+    assert "offer" in [o.kind for o in free.overlays], free.message
+    assert path_is_free(free.session.scene, free.tool.offer.path)
+    free.key("enter")  # follows it, one update per tick
+    assert free.view().ticking and free.session.sample_count == 1
+    assert play(free) > 10 and free.message == "followed the offered path"
+    assert torus_distance(free.session.config, picks[-1]) < 1e-6
+    assert path_is_free(free.session.scene, free.session.samples[1])
+    assert not free.overlays and not free.view().ticking
+
+
+def test_a_sketch_offer_is_played_at_the_key_rate_and_a_key_stops_it(free):
+    from planners import plan
+
+    session = free.session
+    free.key("s")
+    drag(free, "cspace", list(wrap(plan(session.scene, "optimal").path)))
+    free.key("enter")
+    ticks = play(free)
+    assert ticks >= session.path_length / (np.sqrt(2) * 0.02)  # a step of 0.02 rad a tick
+    t, _ = session.samples
+    assert t[-1] - t[0] == pytest.approx((ticks - 1) / free.key_rate, abs=2 / free.key_rate)
+    assert t[-1] - t[0] > 5.0  # 6.7 rad
+    session.reset()
+    drag(free, "cspace", list(wrap(plan(session.scene, "optimal").path)))
+    free.key("enter")
+    for _ in range(5):
+        free.tick()
+    here = session.config
+    free.key("left")  # any key stops it where the arm is, and does nothing else
+    assert not free.tool.busy and "stopped following" in free.message
+    free.tick()
+    np.testing.assert_array_equal(session.config, here)
+    free.press("cspace", wrap(here))
+    np.testing.assert_array_equal(session.config, here)
+
+
+def test_a_sketch_that_reaches_the_target_is_autosaved(tmp_path):
+    from planners import plan
+
+    clock = Clock()
+    session = OperatorSession(load_scene("paper-fig3"), step=0.05, clock=clock, resolution=128)
+    c = Console(session, clock=clock,
+                recording=RecordingPolicy(tmp_path / "rec.json", autosave=True))
+    c.key("s")
+    drag(c, "cspace", list(wrap(plan(session.scene, "optimal", resolution=128).path)))
+    c.key("enter")
+    play(c)
+    assert session.reached
+    saved = read_path(tmp_path / "rec.json")
+    assert saved.metrics["reached"] is True and len(saved.t) == session.sample_count
+
+
+def test_autosave_writes_the_recording_as_it_grows(tmp_path):
+    session = OperatorSession(load_scene("open"), step=0.01)
+    c = Console(session, recording=RecordingPolicy(tmp_path / "auto.json", autosave=True))
+    start = session.config
+    drag(c, "cspace", [wrap(start)] + [wrap(start + [0.01 * k, 0.0]) for k in range(1, 40)])
+    assert session.sample_count > AUTOSAVE_EVERY
+    assert AUTOSAVE_EVERY <= len(read_path(tmp_path / "auto.json").theta) <= session.sample_count
+
+
+def test_without_autosave_nothing_is_written_unasked(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    c = Console(OperatorSession(load_scene("open"), resolution=32))
+    start = c.session.config
+    drag(c, "cspace", [wrap(start), wrap(start + [0.0, 0.1])])
+    c.key("r")
+    assert "not recorded: use --record" in c.message and list(tmp_path.iterdir()) == []
+    drag(c, "cspace", [wrap(start), wrap(start + [0.0, 0.1])])
+    c.key("e")
+    assert sorted(f.name for f in tmp_path.iterdir()) == [
+        "operator-open.csv", "operator-open.json", "operator-open.traj.json"]
+
+
+def test_r_and_n_keep_the_attempt_as_a_separate_file(tmp_path):
+    session = OperatorSession(load_scene("paper-fig3"), step=0.02, resolution=64)
+    c = Console(session, recording=RecordingPolicy(tmp_path / "rec.json", autosave=True))
+    start = session.config
+    drag(c, "cspace", [wrap(start), wrap(start + [0.0, 0.3])])
+    samples = session.sample_count
+    c.key("r")
+    assert "kept as rec-1.json" in c.message and session.sample_count == 1
+    assert len(read_path(tmp_path / "rec-1.json").t) == samples
+    drag(c, "cspace", [wrap(start), wrap(start + [0.0, 0.2])])
+    c.key("n")
+    assert "random scene, seed 1" in c.message and "kept as rec-2.json" in c.message
+    assert (tmp_path / "rec-2.json").exists() and session.sample_count == 1
+    c.key("n")
+    assert "random scene, seed 2" in c.message and not (tmp_path / "rec-3.json").exists()
+
+
+def test_undo_says_what_it_did(free):
+    start = free.session.config
+    drag(free, "cspace", [wrap(start), wrap(start + [0.0, 0.2])])
+    free.key("u")
+    assert free.message.startswith("undo: back 0.0") and "hold u" in free.message
+
+
+def test_arrow_keys_steer_at_the_key_rate_while_held(free):
+    session = free.session
+    start = session.config
+    free.key("right")  # a press moves at once
+    assert session.config[0] == pytest.approx(start[0] + session.step)
+    assert free.view().ticking  # a key is held: the interface ticks the console
+    free.tick()  # within 1 / rate of the last update: nothing
+    assert session.sample_count == 2
+    free.clock.now += 1.0 / free.key_rate
+    free.tick()
+    assert session.sample_count == 3
+    free.key("up")  # both held: the diagonal shares one step
+    d = session.config - session.samples[1][-2]
+    assert d[1] > 0 and np.hypot(*d) == pytest.approx(session.step)
+    free.key_release("right")
+    free.key_release("up")
+    free.clock.now += 1.0
+    free.tick()  # nothing held: no update
+    assert session.sample_count == 4 and not free.held and not free.view().ticking
+    for _ in range(3):  # quick presses: one update each, whatever the rate
+        free.key("up")
+        free.key_release("up")
+    assert session.sample_count == 7
+
+
+def test_keys_steer_the_tip_in_tip_mode_and_are_refused_like_the_mouse(free):
+    session = free.session
+    free.key("t")
+    tip = tip_from_config(session.scene.arm, session.config)
+    free.key("left")
+    moved = tip_from_config(session.scene.arm, session.config) - tip
+    assert moved[0] < 0 and np.hypot(*moved) == pytest.approx(session.tip_step, rel=1e-6)
+    free.key_release("left")
+    free.key("c")
+    for _ in range(120):  # into the obstacle right of the start, in C-space: refused
+        free.key("right")
+        free.key_release("right")
+    assert session.moves_refused > 0 and "would collide" in free.message
+    assert path_is_free(session.scene, session.samples[1])
+
+
+def test_k_switches_wasd_steering_and_gives_a_and_s_back(free):
+    assist = free.session.assist
+    free.key("k")
+    start = free.session.config
+    free.key("w")
+    assert free.session.config[1] > start[1] and free.session.assist == assist
+    free.key_release("w")
+    free.key("k")
+    free.key("a")  # assist again
+    assert free.session.assist != assist and free.tool.name == "steer"
+
+
+def test_polygon_and_edit_tools_change_the_environment(free):
+    session = free.session
+    count = len(session.scene.obstacles)
+    free.key("o")
+    for vertex in [(1.2, 1.2), (1.5, 1.2), (1.4, 1.5)]:
+        free.press("wspace", vertex)
+        free.release("wspace")
+    assert free.message == "polygon: 3 vertices (enter adds it)"
+    free.key("enter")
+    assert len(session.scene.obstacles) == count + 1 and free.message == f"O{count + 1} added"
+    assert free.tool.name == "steer" and "scene" in free.view().changed
+    free.key("m")
+    centre = np.array(session.scene.obstacles[0].representative_point().coords[0])
+    free.press("wspace", centre)
+    assert free.view().dragged == 0
+    free.drag("wspace", centre + [0.0, 0.1])
+    view = free.view()
+    assert view.dragged == 0 and "obstacle" in view.changed
+    free.release(None)  # off every pane: deleted
+    assert free.message == "obstacle O1 deleted" and free.view().dragged is None
+    assert len(session.scene.obstacles) == count
+    # One on the arm is refused, and the obstacles stay as they were.
+    arm = joints_from_config(session.scene.arm, session.config)
+    mid = (arm[1] + arm[2]) / 2
+    free.key("o")
+    for vertex in (mid + [-0.05, -0.05], mid + [0.05, -0.05], mid + [0.0, 0.05]):
+        free.press("wspace", vertex)
+    free.key("enter")
+    assert "refused" in free.message and len(session.scene.obstacles) == count
+
+
+def test_a_trial_refuses_what_it_is_not_and_says_why():
+    c, clock = console(modes=("tip",), panes=("wspace",))
+    c.press("cspace", np.zeros(2))
+    assert c.message == "C-space is not shown in this trial: steer the arm in W-space"
+    for k in ("n", "r", "e", "s", "4", "a"):
+        c.key(k)
+        assert c.message.startswith("not during a trial (tip; arrows steer"), k
+    c.key("j")
+    assert c.message == "this trial allows tip mode only" and c.session.mode == "tip"
+    tip = tip_from_config(c.session.scene.arm, c.session.config)
+    c.press("wspace", tip + [0.3, 0.3], shift=True)  # a target: not in a trial
+    assert c.message == "not during a trial" and c.session.scene.target.xy is None
+    elbow = joints_from_config(c.session.scene.arm, c.session.config)[1]
+    c.press("wspace", elbow, button=1)  # the left button drags the tip in tip mode
+    c.drag("wspace", tip + [0.0, 0.05])
+    assert c.session.mode == "tip" and c.session.sample_count > 1
+    clock.now += 31.0
+    assert c.tick() and c.message == "time is up" and c.view().closed
+    before = c.session.sample_count
+    c.press("wspace", tip)
+    c.drag("wspace", tip + [0.1, 0.0])
+    c.key("up")
+    assert c.session.sample_count == before  # nothing moves after the trial
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.0, 6.28), st.floats(0.0, 6.28)), min_size=2, max_size=12),
+       st.booleans(), st.sampled_from(["cspace", "wspace"]), st.sampled_from([1, 2]))
+def test_random_drags_record_only_certified_paths(points, assist, pane, button):
+    session = OperatorSession(load_scene("cluttered"), step=0.05, assist=assist, resolution=64)
+    c = Console(session)
+    scale = 1.0 if pane == "cspace" else 0.3  # W-space points within the reach
+    drag(c, pane, [np.array(p) * scale - (0.0 if pane == "cspace" else 0.9) for p in points],
+         button=button)
+    _, theta = session.samples
+    assert path_is_free(session.scene, theta)
+    assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
+
+
+def test_a_replay_is_a_read_only_console(tmp_path):
+    from cspace_assist.core.path_io import write_path
+
+    scene = load_scene("paper-fig3")
+    theta = np.array([scene.start.config + [0.4 * k, 0.0] for k in range(6)])  # into O1
+    write_path(tmp_path / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302],
+               allow_invalid=True)
+    record = read_path(tmp_path / "bad.json")
+    np.testing.assert_allclose(playback_times(record.t), [0, 1, 2, 3, 4, 5])
+    np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
+    clock = Clock()
+    c = Console(OperatorSession(record.scene, resolution=32), replay=record, clock=clock)
+    bad = ~segments_are_free(scene, theta[:-1], theta[1:])
+    assert c.uncertified == bad.sum() > 0
+    (marks,) = c.view().overlays
+    assert marks.kind == "uncertified" and len(marks.path) == bad.sum()
+    assert c.replay_at(3.5) == 4
+    view = c.view()
+    np.testing.assert_array_equal(view.theta, theta[:4])
+    assert not view.controls and "time  300.0 s" in view.status
+    assert f"{c.uncertified} segments NOT certified (red crosses)" in view.status
+    c.play(2.0)
+    assert c.view().ticking
+    clock.now += 2.0  # 4 s of playback: the fifth sample
+    c.tick()
+    assert len(c.view().theta) == 5
+    clock.now += 10.0
+    c.tick()
+    assert len(c.view().theta) == 6 and not c.view().ticking
+    for act in (lambda: c.key("r"), lambda: c.key("u"), lambda: c.press("cspace", [1.0, 1.0]),
+                lambda: c.key("e"), lambda: c.key("4"), lambda: c.type_target("0.2, 1.4")):
+        act()
+    assert c.session.sample_count == 1 and c.session.scene == record.scene
+    assert not (tmp_path / "operator-paper-fig3.json").exists() and len(c.overlays) == 1
+    c.key("q")
+    assert c.view().closed

@@ -1,7 +1,5 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from matplotlib.backend_bases import KeyEvent, MouseEvent
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -9,20 +7,25 @@ from typer.testing import CliRunner
 
 from cspace_assist import compute_cspace, load_scene, path_is_free, read_path
 from cspace_assist.apps.cli import app
-from cspace_assist.apps.figure import AUTOSAVE_EVERY, OperatorFigure
-from cspace_assist.apps.replay import ReplayPlayer
+from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.core.arm import joints_from_config, tip_from_config
-from cspace_assist.core.torus import subdivide, torus_distance, wrap
+from cspace_assist.core.torus import torus_distance, wrap
+from cspace_assist.operators.console import Console
+from cspace_assist.operators.recording import RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
 
 
-def headless(session, resolution=64, **options):
-    """The operator's figure of a session on the Agg canvas, drawn once."""
+def headless(session, resolution=64, *, record=None, autosave=False, show_world=False,
+             **console):
+    """The operator's figure of a console over ``session`` on the Agg canvas, drawn once."""
+    if resolution is not None:
+        session.resolution = resolution
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    controller = OperatorFigure(session, figure, resolution=resolution, **options)
+    ui = OperatorFigure(Console(session, recording=RecordingPolicy(record, autosave=autosave),
+                                **console), figure, show_world=show_world)
     figure.canvas.draw()
-    return controller
+    return ui
 
 
 @pytest.fixture
@@ -45,15 +48,6 @@ def drag(ui, ax, points, button=1):
     for p in points[1:]:
         mouse(ui, "motion_notify_event", ax, p, button)
     mouse(ui, "button_release_event", ax, points[-1], button)
-
-
-def play(ui):
-    """Tick the sketch tool until it has played its offer; return the ticks."""
-    ticks = 0
-    while ui.tool.playing is not None and ticks < 100_000:
-        ui.tool.tick()
-        ticks += 1
-    return ticks
 
 
 def test_a_drag_in_cspace_moves_the_arm_and_records_it(ui):
@@ -135,22 +129,6 @@ def test_a_typed_target_is_set_and_its_keys_do_nothing_else(ui):
     assert ui.session.mode == "joint"
 
 
-def test_a_typed_target_that_is_not_two_numbers_is_refused(ui):
-    before = ui.session.scene.target
-    ui.type_target("0.2")
-    assert ui.session.scene.target == before and "two numbers" in ui.message
-
-
-def test_autosave_writes_the_recording_as_it_grows(tmp_path):
-    session = OperatorSession(load_scene("open"), step=0.01)
-    ui = headless(session, 64, record=tmp_path / "auto.json", autosave=True)
-    start = session.config
-    drag(ui, ui.ax_c, [wrap(start)] + [wrap(start + [0.01 * k, 0.0]) for k in range(1, 40)])
-    assert len(session.samples[0]) > AUTOSAVE_EVERY
-    saved = read_path(tmp_path / "auto.json")
-    assert len(saved.theta) >= AUTOSAVE_EVERY
-
-
 def test_draw_without_a_display_says_so_and_exits_2(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
@@ -165,53 +143,37 @@ def test_a_sketch_is_checked_and_the_offer_executed(ui):
     reference = plan(ui.session.scene, "optimal").path
     stroke = wrap(reference + np.array([0.04, -0.03]))  # drawn a little off the optimum
     key(ui, "s")
-    assert ui.tool.name == "sketch"
+    assert ui.console.tool.name == "sketch"
     drag(ui, ui.ax_c, list(stroke))
-    assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.message
-    assert path_is_free(ui.session.scene, ui.tool.offer.path)
-    assert "enter follows" in ui.message
+    assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.console.message
+    assert path_is_free(ui.session.scene, ui.console.tool.offer.path)
+    assert "enter follows" in ui.console.message
     key(ui, "enter")
     assert ui.session.sample_count <= 2  # played, not jumped to
-    assert play(ui) > 10
-    assert ui.message == "followed the offered path"
+    assert not any(line.get_label() in ("stroke", "offer") for line in ui.ax_c.lines)
+    for _ in range(3):  # the figure's timer ticks the console and draws the arm
+        ui.tick()
+        np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.session.config)[:, None])
+    while ui.console.tool.busy:
+        ui.console.tick()
+    ui.draw()
+    assert ui.console.message == "followed the offered path"
     assert torus_distance(ui.session.config, stroke[-1]) < 1e-6  # at the stroke's end
     assert path_is_free(ui.session.scene, ui.session.samples[1])
-
-
-def test_clicked_waypoints_are_checked_on_enter_and_the_offer_executed(ui):
-    from planners import plan
-
-    # Evenly along it, the last short of the target (on the map's edge, a click may miss it).
-    reference = subdivide(plan(ui.session.scene, "optimal").path, 0.02)
-    picks = reference[np.linspace(0, len(reference) - 2, 11).astype(int)[1:]]
-    start = ui.session.config
-    key(ui, "s")
-    for point in wrap(picks):
-        mouse(ui, "button_press_event", ui.ax_c, point)
-        mouse(ui, "button_release_event", ui.ax_c, point)
-    assert "10 waypoints" in ui.message
-    assert not any(line.get_label() == "offer" for line in ui.ax_c.lines)
-    np.testing.assert_array_equal(ui.session.config, start)  # clicks do not move the arm
-    key(ui, "enter")  # checks the way through them
-    assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.message
-    assert path_is_free(ui.session.scene, ui.tool.offer.path)
-    key(ui, "enter")  # follows it
-    play(ui)
-    assert torus_distance(ui.session.config, picks[-1]) < 1e-6
-    assert path_is_free(ui.session.scene, ui.session.samples[1])
+    np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.session.config)[:, None])
 
 
 def test_a_sketch_through_an_obstacle_is_marked(ui):
     start = ui.session.config
     key(ui, "s")
     drag(ui, ui.ax_c, [wrap(start + [0.1 * k, -0.02 * k]) for k in range(12)])
-    assert "collides at" in ui.message
+    assert "collides at" in ui.console.message
     assert any(line.get_marker() == "x" for line in ui.ax_c.lines)
 
 
 def test_planner_keys_draw_each_path_in_its_colour_with_its_length(ui):
     key(ui, "4")
-    assert ui.message.startswith("optimal: ") and "you so far" in ui.message
+    assert ui.console.message.startswith("optimal: ") and "you so far" in ui.console.message
     key(ui, "2")
     lines = {line.get_label(): line for line in ui.ax_c.lines if ":" in line.get_label()}
     assert sorted(label.split(":")[0] for label in lines) == ["optimal", "rrtconnect"]
@@ -223,20 +185,20 @@ def test_planner_keys_draw_each_path_in_its_colour_with_its_length(ui):
 
 
 def test_environments_change_the_map(ui):
-    before = ui.cmap.occupied.copy()
+    before = ui.session.cmap.occupied.copy()
     key(ui, "n")
-    assert "random scene, seed 1" in ui.message
-    assert not np.array_equal(ui.cmap.occupied, before)
+    assert "random scene, seed 1" in ui.console.message
+    assert not np.array_equal(ui.session.cmap.occupied, before)
     assert len(ui.session.samples[0]) == 1  # a new scene starts over
     count = len(ui.session.scene.obstacles)
     key(ui, "o")
     for vertex in [(1.2, 1.2), (1.5, 1.2), (1.4, 1.5)]:
         mouse(ui, "button_press_event", ui.ax_w, vertex)
-    occupied = ui.cmap.occupied.copy()
+    occupied = ui.session.cmap.occupied.copy()
     key(ui, "enter")
     assert len(ui.session.scene.obstacles) == count + 1
-    assert ui.cmap.occupied.sum() > occupied.sum()
-    assert ui.message == f"O{count + 1} added"
+    assert ui.session.cmap.occupied.sum() > occupied.sum()
+    assert ui.console.message == f"O{count + 1} added"
     labels = {t.get_text() for t in ui.ax_w.texts}
     assert {f"O{k}" for k in range(1, count + 2)} <= labels  # the labels stay after o
 
@@ -251,31 +213,23 @@ def test_dragging_and_deleting_obstacles(ui):
     x, y = ui.ax_w.transData.transform(centre + [0.0, 0.1])
     KeyEvent("key_press_event", ui.figure.canvas, "x", x, y)._process()
     assert len(ui.session.scene.obstacles) == 3
-    np.testing.assert_array_equal(ui.cmap.occupied,
+    np.testing.assert_array_equal(ui.session.cmap.occupied,
                                   compute_cspace(ui.session.scene, 128).occupied)
 
 
-def test_an_obstacle_onto_the_arm_is_refused(ui):
-    arm = joints_from_config(ui.session.scene.arm, ui.session.config)
-    mid = (arm[1] + arm[2]) / 2
-    key(ui, "o")
-    for vertex in (mid + [-0.05, -0.05], mid + [0.05, -0.05], mid + [0.0, 0.05]):
-        mouse(ui, "button_press_event", ui.ax_w, vertex)
-    key(ui, "enter")
-    assert "refused" in ui.message and len(ui.session.scene.obstacles) == 4
-
-
-def test_replay_shows_the_recording_as_it_was(ui, tmp_path):
+def test_a_replay_draws_the_recording_as_it_was_and_no_controls(ui, tmp_path):
     start = ui.session.config
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
-    ui.export()
+    ui.console.export()
     record = read_path(tmp_path / "rec.json")
-    shown = headless(OperatorSession(record.scene), 64)
-    player = ReplayPlayer(shown, record)
-    assert player.frame(0.0) == 1
-    assert player.frame(1e9) == len(record.t)
+    shown = headless(OperatorSession(record.scene), 64, replay=record)
+    np.testing.assert_allclose(shown.c_point.get_data(), wrap(record.theta[0])[:, None])
+    assert not any(b.ax.get_visible() for b in shown._buttons)
+    assert not shown.target_entry.ax.get_visible()
+    shown.console.replay_at(1e9)
+    shown.draw()
     np.testing.assert_allclose(shown.c_point.get_data(), wrap(record.theta[-1])[:, None])
-    assert shown.start_replay(record) is not None
+    assert f"sample {len(record.t)}/{len(record.t)}" in shown.status.get_text()
 
 
 def test_replay_without_a_display_exits_2(monkeypatch, tmp_path):
@@ -300,21 +254,7 @@ def test_dragging_an_obstacle_off_the_pane_deletes_it(ui):
     x, y = ui.figure.transFigure.transform((0.5, 0.97))  # above the panes
     MouseEvent("button_release_event", ui.figure.canvas, x, y, button=1)._process()
     assert len(ui.session.scene.obstacles) == 3
-    assert ui.message == "obstacle O2 deleted"
-
-
-@settings(max_examples=15, deadline=None)
-@given(st.lists(st.tuples(st.floats(0.0, 6.28), st.floats(0.0, 6.28)), min_size=2, max_size=12),
-       st.booleans())
-def test_random_drags_record_only_certified_paths(points, assist):
-    session = OperatorSession(load_scene("cluttered"), step=0.05, assist=assist)
-    ui = headless(session, 64)
-    drag(ui, ui.ax_c, [np.array(p) for p in points])
-    _, theta = session.samples
-    assert path_is_free(session.scene, theta)
-    assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
-
-
+    assert ui.console.message == "obstacle O2 deleted"
 
 
 # -- what a new user found in the figure --------------------------------------------------------
@@ -328,7 +268,7 @@ def test_no_matplotlib_key_acts_and_other_figures_keep_theirs():
     import matplotlib.pyplot as plt
 
     keymaps = {k: list(v) for k, v in matplotlib.rcParams.items() if k.startswith("keymap.")}
-    ui = OperatorFigure(OperatorSession(load_scene("paper-fig3")), resolution=64)
+    ui = OperatorFigure(Console(OperatorSession(load_scene("paper-fig3"), resolution=64)))
     assert ui.figure.canvas.manager.get_window_title() == "cspace-assist: paper-fig3"
     limits = (ui.ax_c.get_xlim(), ui.ax_c.get_ylim())
     for k in ("l", "k", "L", "g", "G", "p", "f", "h", "left", "ctrl+s"):
@@ -347,29 +287,6 @@ def test_no_matplotlib_key_acts_and_other_figures_keep_theirs():
     plt.close("all")
 
 
-def test_reaching_the_target_by_a_sketch_saves_the_recording(tmp_path):
-    """Item 2."""
-    session = OperatorSession(load_scene("paper-fig3"), step=0.05)
-    ui = headless(session, 128, record=tmp_path / "rec.json", autosave=True)
-    from planners import plan
-
-    way = plan(session.scene, "optimal", resolution=128).path
-    key(ui, "s")
-    # Clicks just inside the pane: the target (0, 0) is its corner, where a click may land
-    # outside it; 0.01 rad off is within the reach tolerance.
-    clicks = np.clip(wrap(way[:: max(1, len(way) // 8)][1:].tolist() + [way[-1].tolist()]),
-                     0.01, 2 * np.pi - 0.01)
-    for q in clicks:
-        mouse(ui, "button_press_event", ui.ax_c, q)
-        mouse(ui, "button_release_event", ui.ax_c, q)
-    key(ui, "enter")  # check the way
-    key(ui, "enter")  # follow the offer
-    play(ui)
-    assert session.reached
-    saved = read_path(tmp_path / "rec.json")
-    assert saved.metrics["reached"] is True and len(saved.t) == session.sample_count
-
-
 def test_a_mode_key_or_escape_leaves_the_sketch_tool_and_clears_its_marks(ui):
     """Item 3."""
     start = ui.session.config
@@ -378,7 +295,7 @@ def test_a_mode_key_or_escape_leaves_the_sketch_tool_and_clears_its_marks(ui):
         drag(ui, ui.ax_c, [wrap(start + [0.0, d]) for d in np.linspace(0, 0.8, 12)])
         assert any(line.get_label() == "stroke" for line in ui.ax_c.lines)
         key(ui, leave)
-        assert ui.tool.name == "steer"
+        assert ui.console.tool.name == "steer"
         assert not any(line.get_label() in ("stroke", "offer") for line in ui.ax_c.lines)
     before = ui.session.sample_count
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])  # steers again
@@ -404,9 +321,7 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
     assert ui.session.mode == "tip"
 
 
-def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
-    """Item 6."""
-    from cspace_assist.apps.replay import playback_times
+def test_a_replay_marks_uncertified_segments_with_crosses(tmp_path):
     from cspace_assist.core.path_io import write_path
 
     scene = load_scene("paper-fig3")
@@ -414,52 +329,27 @@ def test_replay_marks_uncertified_segments_and_skips_idle_gaps(tmp_path):
     write_path(tmp_path / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302],
                allow_invalid=True)
     record = read_path(tmp_path / "bad.json")
-    np.testing.assert_allclose(playback_times(record.t), [0, 1, 2, 3, 4, 5])
-    np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
-    shown = headless(OperatorSession(scene), 64)
-    timer = shown.start_replay(record, skip_idle=True)
-    timer.stop()
-    assert any(line.get_marker() == "x" for line in shown.ax_c.lines)
-    player = ReplayPlayer(shown, record, skip_idle=True)
-    count = player.uncertified
-    assert count > 0 and player.frame(3.5) == 4
+    shown = headless(OperatorSession(scene), 64, replay=record)
+    marks = [line for line in shown.ax_c.lines if line.get_marker() == "x"]
+    assert len(marks) == 1 and len(marks[0].get_xdata()) == shown.console.uncertified > 0
+    shown.console.replay_at(3.5)
+    shown.draw()
     status = shown.status.get_text()
-    assert "time  300.0 s" in status and f"{count} segment" in status and "NOT certified" in status
+    assert "time  300.0 s" in status and "NOT certified" in status
     assert "--skip-idle" in CliRunner().invoke(app, ["replay", "--help"]).stdout
-
-
-def test_undo_says_what_it_did(ui):
-    """Item 7: u gives a message."""
-    start = ui.session.config
-    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.2])])
-    key(ui, "u")
-    assert ui.message.startswith("undo: back 0.0") and "hold u" in ui.message
-
-
-def test_r_and_n_keep_the_attempt_as_a_separate_file(tmp_path):
-    """Item 7: the recording is not thrown away."""
-    session = OperatorSession(load_scene("paper-fig3"), step=0.02)
-    ui = headless(session, 64, record=tmp_path / "rec.json", autosave=True)
-    start = session.config
-    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
-    samples = session.sample_count
-    key(ui, "r")
-    assert "kept as rec-1.json" in ui.message and session.sample_count == 1
-    assert len(read_path(tmp_path / "rec-1.json").t) == samples
-    drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.2])])
-    key(ui, "n")
-    assert "kept as rec-2.json" in ui.message and (tmp_path / "rec-2.json").exists()
 
 
 def test_names_titles_legends_and_coordinates(ui):
     """Item 7: stable obstacle names, the target box after n, unclipped legends, toolbar text."""
     key(ui, "m")
-    ui.edit(lambda session: session.delete_obstacle(1))
-    assert ui.message == "obstacle O2 deleted"
-    assert {t.get_text() for t in ui.ax_w.texts} >= {"O1", "O3", "O4"}
-    ui.edit(lambda session: session.move_obstacle(1, np.array([0.0, 0.01])))
-    assert ui.message == "obstacle O3 moved"
-    ui.type_target("0.2, 1.4")
+    ui.console.edit(lambda session: session.delete_obstacle(1))
+    ui.draw()
+    assert ui.console.message == "obstacle O2 deleted"
+    assert {t.get_text() for t in ui.ax_w.texts} & {"O1", "O2", "O3", "O4"} == {"O1", "O3", "O4"}
+    ui.console.edit(lambda session: session.move_obstacle(1, np.array([0.0, 0.01])))
+    assert ui.console.message == "obstacle O3 moved"
+    ui.console.type_target("0.2, 1.4")
+    ui.draw()
     assert ui.target_entry.text == "0.2, 1.4"
     key(ui, "n")
     assert ui.target_entry.text == ""
@@ -505,52 +395,6 @@ def release(ui, k):
     KeyEvent("key_release_event", ui.figure.canvas, k)._process()
 
 
-def test_arrow_keys_steer_at_a_set_rate_while_held(ui):
-    start = ui.session.config
-    key(ui, "right")  # a press moves at once
-    assert ui.session.config[0] == pytest.approx(start[0] + ui.session.step)
-    ui.key_tick()  # within 1 / rate of the last update: nothing
-    assert ui.session.sample_count == 2
-    ui.key_rate = 1e9  # every tick is due
-    key(ui, "up")  # both held: the diagonal shares one step
-    d = ui.session.config - start
-    assert d[1] > 0 and np.hypot(*(d - [ui.session.step, 0])) == pytest.approx(ui.session.step)
-    release(ui, "right")
-    release(ui, "up")
-    before = ui.session.sample_count
-    ui.key_tick()  # nothing held: no update
-    assert ui.session.sample_count == before and not ui.held
-    assert path_is_free(ui.session.scene, ui.session.samples[1])
-
-
-def test_keys_steer_the_tip_in_tip_mode_and_are_refused_like_the_mouse(ui):
-    key(ui, "t")
-    tip = tip_from_config(ui.session.scene.arm, ui.session.config)
-    key(ui, "left")
-    moved = tip_from_config(ui.session.scene.arm, ui.session.config) - tip
-    assert moved[0] < 0 and np.hypot(*moved) == pytest.approx(ui.session.tip_step, rel=1e-6)
-    key(ui, "c")
-    release(ui, "left")
-    ui.key_rate = 1e9
-    # Into the obstacle to the right of the start, in C-space (as the drag test): refused.
-    for _ in range(120):
-        key(ui, "right")
-    assert ui.session.moves_refused > 0 and "would collide" in ui.status.get_text()
-    assert path_is_free(ui.session.scene, ui.session.samples[1])
-
-
-def test_k_switches_wasd_steering_and_gives_a_and_s_back(ui):
-    assist = ui.session.assist
-    key(ui, "k")
-    start = ui.session.config
-    key(ui, "w")
-    assert ui.session.config[1] > start[1] and ui.session.assist == assist
-    release(ui, "w")
-    key(ui, "k")
-    key(ui, "a")  # assist again
-    assert ui.session.assist != assist and ui.tool.name == "steer"
-
-
 def test_the_status_line_is_drawn_at_most_every_interval_and_as_it_stands_at_a_drag_end(ui):
     ui.status_interval = 1e9  # within the drag, nothing is due but a new message
     strip = ui._status_strip.get_window_extent()
@@ -576,43 +420,10 @@ def test_the_status_line_is_drawn_at_most_every_interval_and_as_it_stands_at_a_d
     np.testing.assert_array_equal(blitted, np.asarray(ui.figure.canvas.buffer_rgba()))
 
 
-def test_a_sketch_offer_is_played_at_the_operators_step_rate_and_a_key_stops_it():
-    from planners import plan
-
-    now = [0.0]
-    session = OperatorSession(load_scene("paper-fig3"), step=0.02, clock=lambda: now[0])
-    ui = headless(session, 128)
-    offer = session.sketch_offer(wrap(plan(session.scene, "optimal").path))
-    key(ui, "s")
-    ui.tool.offer = offer
-    key(ui, "enter")
-    ticks = 0
-    while ui.tool.playing is not None:
-        now[0] += 1.0 / ui.key_rate  # the timer's ticks, as the recording's clock sees them
-        ui.tool.tick()
-        ticks += 1
-    length = session.path_length
-    assert ticks >= length / (np.sqrt(2) * 0.02)  # one step of at most 0.02 rad a tick
-    t, _ = session.samples
-    assert t[-1] - t[0] == pytest.approx((ticks - 1) / ui.key_rate, abs=2 / ui.key_rate)
-    assert t[-1] - t[0] > 5.0  # 6.7 rad took 0.2 s before
-    # A key stops a playing offer where the arm is.
-    session.reset()
-    ui.tool.offer = session.sketch_offer(wrap(plan(session.scene, "optimal").path))
-    key(ui, "enter")
-    for _ in range(5):
-        ui.tool.tick()
-    here = session.config
-    key(ui, "left")
-    assert ui.tool.playing is None and "stopped following" in ui.message
-    ui.tool.tick()
-    np.testing.assert_array_equal(session.config, here)
-
-
 def test_the_window_title_follows_a_new_random_scene():
     import matplotlib.pyplot as plt
 
-    ui = OperatorFigure(OperatorSession(load_scene("open")), resolution=64)
+    ui = OperatorFigure(Console(OperatorSession(load_scene("open"), resolution=64)))
     try:
         manager = ui.figure.canvas.manager
         assert manager.get_window_title() == "cspace-assist: open"

@@ -106,3 +106,73 @@ print("ok")
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          cwd=ROOT, check=False)
     assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr
+
+
+#: Calls that write a file (the names a call ends in).
+WRITERS = {"open", "write_text", "write_bytes", "savefig", "write_path", "write_trajectory",
+           "write_scene", "atomic_write_text", "atomic_write_bytes", "export", "export_trial"}
+#: The operator's interfaces in apps/: they turn events into console inputs and draw.
+INTERFACES = ("cspace_assist.apps.figure", "cspace_assist.apps.widgets")
+APPS = [p for p in MODULES if module_name(p).startswith("cspace_assist.apps.")]
+
+
+def calls_of(path: Path) -> list[tuple[int, str, str]]:
+    """Return (line, called name, receiver's source) of every call in a module."""
+    tree = ast.parse(path.read_text(), str(path))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            func = node.func
+            if isinstance(func, ast.Attribute):
+                found.append((node.lineno, func.attr, ast.unparse(func.value)))
+            elif isinstance(func, ast.Name):
+                found.append((node.lineno, func.id, ""))
+    return found
+
+
+@pytest.mark.parametrize("path", APPS, ids=[module_name(p) for p in APPS])
+def test_an_operators_recording_is_written_only_through_a_console(path):
+    """In apps/, a recording is exported by a console (its recording policy) and no other way;
+    the interfaces write nothing themselves (their export button calls the console's)."""
+    name = module_name(path)
+    exports = [(line, f"{receiver}.{called}") for line, called, receiver in calls_of(path)
+               if called in ("export", "export_trial") and not receiver.endswith("console")]
+    assert exports == [], f"{name} exports a recording without its console: {exports}"
+    if name in INTERFACES:
+        writes = [(line, called) for line, called, _ in calls_of(path) if called in WRITERS]
+        assert writes == [], f"{name} writes a file itself: {writes}"
+
+
+def test_the_layer_test_sees_a_write_in_an_interface(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("def f(session, console, fig):\n    session.export('a.json')\n"
+                     "    console.export()\n    fig.savefig('b.png')\n")
+    assert [(c, r) for _, c, r in calls_of(probe) if c in WRITERS] == [
+        ("export", "session"), ("export", "console"), ("savefig", "fig")]
+
+
+def test_the_figure_holds_no_tool_state():
+    """The tools are the console's (operators/tools.py); the figure keeps drawing state only."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist import load_scene
+    from cspace_assist.apps.figure import OperatorFigure
+    from cspace_assist.operators.console import Console
+    from cspace_assist.operators.session import OperatorSession
+    from cspace_assist.operators.tools import Tool
+
+    assert not (ROOT / "cspace_assist" / "apps" / "tools.py").exists()
+    for path in APPS:
+        classes = [n.name for n in ast.walk(ast.parse(path.read_text()))
+                   if isinstance(n, ast.ClassDef)]
+        assert not [c for c in classes if c.endswith("Tool")], module_name(path)
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    console = Console(OperatorSession(load_scene("open"), resolution=16))
+    ui = OperatorFigure(console, figure)
+    held = {k: v for k, v in vars(ui).items() if isinstance(v, Tool) or (
+        isinstance(v, dict) and any(isinstance(t, Tool) for t in v.values()))}
+    assert held == {}
+    assert not {"tool", "tools", "held", "wasd", "overlays", "record", "autosave",
+                "trial"} & set(vars(ui))

@@ -17,7 +17,7 @@ def fig3():
 def test_the_cspace_operator_reaches_the_target_close_to_the_optimum(fig3):
     scene, optimum = fig3
     for seed in range(2):
-        session = cspace_operator(scene, seed)
+        session = cspace_operator(scene, seed).session
         _, theta = session.samples
         assert session.reached and path_is_free(scene, theta)
         assert session.path_length < 1.5 * optimum  # the paper: C-space is nearly optimal
@@ -25,7 +25,7 @@ def test_the_cspace_operator_reaches_the_target_close_to_the_optimum(fig3):
 
 def test_the_wspace_operator_moves_only_along_certified_motions(fig3):
     scene, _ = fig3
-    session = wspace_operator(scene, 0, max_time=20.0)
+    session = wspace_operator(scene, 0, max_time=20.0).session
     t, theta = session.samples
     assert len(theta) > 10 and path_is_free(scene, theta)
     assert t[-1] <= 20.0 + 1e-9
@@ -34,13 +34,13 @@ def test_the_wspace_operator_moves_only_along_certified_motions(fig3):
 def test_simulated_operators_repeat_with_a_seed(fig3):
     scene, _ = fig3
     for operator in (cspace_operator, wspace_operator):
-        a = operator(scene, 3, max_time=10.0).samples[1]
-        b = operator(scene, 3, max_time=10.0).samples[1]
+        a = operator(scene, 3, max_time=10.0).session.samples[1]
+        b = operator(scene, 3, max_time=10.0).session.samples[1]
         np.testing.assert_array_equal(a, b)
 
 
 def test_without_a_way_the_cspace_operator_gives_up_at_once():
-    session = cspace_operator(load_scene("no-path"), 0)
+    session = cspace_operator(load_scene("no-path"), 0).session
     assert not session.reached and session.sample_count == 1 and session.elapsed == 0.0
 
 
@@ -58,7 +58,7 @@ def test_seeing_no_way_the_cspace_operator_backs_off_and_looks_again(fig3, monke
         return real(scene, q)
 
     monkeypatch.setattr(simulated, "_way_round", way_round)
-    session = cspace_operator(scene, 0)
+    session = cspace_operator(scene, 0).session
     assert len(looks) >= 3 and session.reached
     assert not np.allclose(looks[2], looks[1])  # it looked again from further back
     assert path_is_free(scene, session.samples[1])
@@ -69,19 +69,19 @@ def test_seeing_no_way_the_cspace_operator_backs_off_and_looks_again(fig3, monke
 @pytest.mark.parametrize("name", ["paper-fig3", "narrow-passage"])
 def test_the_sensing_operator_reaches_the_target_seeing_only_what_was_sensed(name, information):
     scene = load_scene(name).replace(information=information)
-    session = sensing_operator(scene, seed=0)
+    session = sensing_operator(scene, seed=0).session
     assert session.reached and path_is_free(scene, session.samples[1])
     known = session.known
     assert 0 < known.known_fraction < 0.5  # it never saw the whole maze
     # It went further than the operator who sees the whole maze, never less far than the bound.
-    seeing = cspace_operator(load_scene(name), seed=0)
+    seeing = cspace_operator(load_scene(name), seed=0).session
     bound = plan(load_scene(name), "optimal").details["lower_bound"]
     assert bound <= seeing.path_length <= session.path_length * 1.05
 
 
 def test_the_sensing_operator_stops_where_the_known_map_proves_no_way():
     session = sensing_operator(load_scene("no-path").replace(information=Information("tactile")),
-                               seed=0)
+                               seed=0).session
     assert not session.reached and session.elapsed < 60
     assert session.known.known_fraction > 0
 
@@ -94,12 +94,12 @@ def test_the_wspace_operator_turns_the_elbow_over_when_tip_mode_cannot(tmp_path)
     from cspace_assist.core.scene import Pose, is_reached
 
     scene = load_scene("open")
-    assert all(wspace_operator(scene, seed).reached for seed in range(4))
+    assert all(wspace_operator(scene, seed).session.reached for seed in range(4))
     target = np.array(scene.target.config)
     other = "down" if elbow_of_config(target) == "up" else "up"
     mirrored = config_from_tip(scene.arm, tip_from_config(scene.arm, target), other)
     assert clearance(scene, mirrored) > 0.05 and not is_reached(scene, mirrored)
     there = scene.replace(start=Pose(tuple(float(v) for v in mirrored)))
-    session = wspace_operator(there, 0)
+    session = wspace_operator(there, 0).session
     assert session.reached
     assert "joint" in session.export(tmp_path / "r.json").metrics["modes_used"]

@@ -17,7 +17,7 @@ from cspace_assist.apps.study import run_study, simulated_trial
 from cspace_assist.apps.study_report import paired_test, read_trials, study_report
 from cspace_assist.core.scene_io import write_scene
 from cspace_assist.core.study_io import StudyError, read_protocol, trial_plan
-from cspace_assist.operators.console import TrialLock
+from cspace_assist.operators.console import Console, TrialLock
 from cspace_assist.operators.session import OperatorSession
 
 PROTOCOL = {"format": "cspace-assist/study@1", "name": "two by two",
@@ -119,7 +119,8 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     session = OperatorSession(load_scene("paper-fig3"), mode="cspace")
     figure = Figure(figsize=(12, 6.4))
     FigureCanvasAgg(figure)
-    ui = OperatorFigure(session, figure, trial=TrialLock(("cspace",), "Trial 1 of 1", 30.0))
+    ui = OperatorFigure(Console(session, trial=TrialLock(("cspace",), "Trial 1 of 1", 30.0)),
+                        figure)
     figure.canvas.draw()
     now = [0.0]
     ui.console.clock = lambda: now[0]
@@ -137,10 +138,10 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     MouseEvent("button_press_event", figure.canvas, x, y, button=1)._process()
     assert session.mode == "cspace"  # W-space is refused in a C-space trial
     now[0] = 29.0
-    ui.trial_tick()
+    ui.tick()
     assert not ui.console.over and "1 s left" in ui.status.get_text()
     now[0] = 30.5
-    ui.trial_tick()
+    ui.tick()
     assert ui.console.over and "time is up" in ui.status.get_text()
     moved = session.sample_count
     KeyEvent("key_press_event", figure.canvas, "left")._process()

@@ -88,19 +88,24 @@ def test_an_uncertified_path_is_not_written_and_limits_are_checked(tmp_path):
 
 
 def test_the_figures_export_writes_the_trajectory_too(tmp_path):
+    from matplotlib.backend_bases import KeyEvent
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from cspace_assist.apps.figure import TRAJECTORY_LIMITS, OperatorFigure
+    from cspace_assist.apps.figure import OperatorFigure
+    from cspace_assist.operators.console import Console
+    from cspace_assist.operators.recording import TRAJECTORY_LIMITS, RecordingPolicy
     from cspace_assist.operators.session import OperatorSession
 
     figure = Figure()
     FigureCanvasAgg(figure)
-    session = OperatorSession(load_scene("open"))
+    session = OperatorSession(load_scene("open"), resolution=32)
     for _ in range(5):
         session.request_config(session.config + [0.02, 0.01])
-    ui = OperatorFigure(session, figure, resolution=32, record=tmp_path / "rec.json")
-    files = ui.export()
+    ui = OperatorFigure(Console(session, recording=RecordingPolicy(tmp_path / "rec.json")), figure)
+    KeyEvent("key_press_event", figure.canvas, "e")._process()  # the figure's export key
+    files = RecordingPolicy(tmp_path / "rec.json").export_set()
+    assert all(f.exists() for f in files) and ui.console.message.startswith("exported")
     assert [f.name for f in files] == ["rec.json", "rec.csv", "rec.traj.json"]
     traj = read_trajectory(tmp_path / "rec.traj.json")
     vmax, amax = TRAJECTORY_LIMITS

@@ -430,7 +430,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[dict[str, Any]], dict
                                                model.label))
                 continue
             for seed in range(settings.simulated_runs):
-                session = operator(scene.replace(information=model), seed)
+                session = operator(scene.replace(information=model), seed).session
                 t, theta = session.samples
                 valid = path_metrics(scene, t, theta)["valid"]
                 status = "solved" if session.reached else "no_path" if (

@@ -732,21 +732,23 @@ def draw(
               f"`cspace-assist cspace {scene} --out FILE.png`")
     import matplotlib.pyplot as plt
 
+    from ..operators.console import Console
+    from ..operators.recording import RecordingPolicy
     from ..operators.session import OperatorSession
     from .figure import OperatorFigure
 
     _warm_up()
     session = OperatorSession(loaded, step=step, tip_step=step, assist=assist,
                               resolution=resolution)
-    figure = OperatorFigure(session, record=record, autosave=record is not None,
-                            show_world=show_world)
+    console = Console(session, recording=RecordingPolicy(record, autosave=record is not None))
+    figure = OperatorFigure(console, show_world=show_world)
     if record is not None:
-        figure.figure.canvas.mpl_connect("close_event", lambda _: figure.export())
+        figure.figure.canvas.mpl_connect("close_event", lambda _: console.export())
     try:
         plt.show()
     finally:
         if record is not None and session.sample_count > 1:
-            figure.export()
+            console.export()
 
 
 @app.command("replay")
@@ -774,13 +776,15 @@ def replay(
               "`cspace-assist plan ... --plot FILE.png`")
     import matplotlib.pyplot as plt
 
+    from ..operators.console import Console
     from ..operators.session import OperatorSession
     from .figure import OperatorFigure
 
-    figure = OperatorFigure(OperatorSession(record.scene), resolution=resolution)
-    timer = figure.start_replay(record, speed, skip_idle=skip_idle)
+    console = Console(OperatorSession(record.scene, resolution=resolution), replay=record,
+                      skip_idle=skip_idle)
+    console.play(speed)
+    OperatorFigure(console)
     plt.show()
-    timer.stop()
 
 
 def _median(values: list[float | None]) -> float:

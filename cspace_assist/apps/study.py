@@ -15,10 +15,12 @@ unless it is to be run again (``redo_damaged``).
 
 With ``simulated`` the participants are the simulated operators
 (`cspace_assist.operators.simulated`, labelled simulated): the C-space operator for ``cspace``,
-the W-space operator for the W-space conditions, using the condition's modes only, seeded by
-the participant's position and the trial's number, within the trial's time limit; headless,
-for dry runs and tests. A protocol with a task that cannot be completed under a condition's
-control is refused before any trial (`completion_problems`).
+the W-space operator for the W-space conditions, each driving a console under the trial's
+lock (`trial_lock`: the condition's modes and panes, the time limit) as a person's figure
+does, seeded by the participant's position and the trial's number; headless, for dry runs
+and tests. Every trial file is written by its console (`Console.export_trial`). A protocol
+with a task that cannot be completed under a condition's control is refused before any trial
+(`completion_problems`).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from ..core.study_io import (
     trial_plan,
 )
 from ..core.text import printable
+from ..operators.console import Console, TrialLock
 from ..operators.session import OperatorSession
 
 __all__ = ["PARTICIPANT_FILE", "PARTICIPANT_FORMAT", "completion_problems", "enrol", "read_trial",
@@ -180,43 +183,48 @@ def read_trial(protocol: Protocol, trial: Trial, file: Path) -> PathRecord:
     return record
 
 
-def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession:
-    """Run one trial with a simulated participant; return the session (see the module)."""
+def trial_lock(protocol: Protocol, trial: Trial) -> TrialLock:
+    """Return the console's lock of one trial: its condition's modes and panes, its time."""
+    count = len(trial_plan(protocol, 0))
+    practice = " (practice)" if trial.practice else ""
+    return TrialLock(protocol.modes(trial.condition),
+                     f"Trial {trial.number} of {count}{practice}: "
+                     f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
+                     protocol.time_limit_s, protocol.panes[trial.condition])
+
+
+def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
+    """Run one trial with a simulated participant on a console under the trial's lock."""
     from ..operators.simulated import cspace_operator, wspace_operator
 
-    scene = protocol.tasks[trial.task]
+    scene, lock = protocol.tasks[trial.task], trial_lock(protocol, trial)
     if trial.condition == "cspace":
-        return cspace_operator(scene, seed, max_time=protocol.time_limit_s)
-    return wspace_operator(scene, seed, modes=protocol.modes(trial.condition),
-                           max_time=protocol.time_limit_s)
+        return cspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
+    return wspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
 
 
-def window_trial(protocol: Protocol, trial: Trial, seed: int) -> OperatorSession:
-    """Run one trial with a person at the operator's figure; return the session when it ends.
+def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
+    """Run one trial with a person at the operator's figure; return its console when it ends.
 
-    The figure is locked to the condition's mode, shows the trial's number, the instruction
-    and the time left, and closes when the target is reached or the time is up (or when the
-    participant closes it: the trial is recorded as it stands). ``seed`` is not used.
+    The console is locked to the condition's modes and panes; the figure shows the trial's
+    number, the instruction and the time left, and closes when the target is reached or the
+    time is up (or when the participant closes it: the trial is recorded as it stands).
+    ``seed`` is not used.
     """
     import matplotlib.pyplot as plt
 
-    from ..operators.console import TrialLock
     from .figure import OperatorFigure
 
-    count = len(trial_plan(protocol, 0))
-    modes = protocol.modes(trial.condition)
-    session = OperatorSession(protocol.tasks[trial.task], mode=modes[0])
-    practice = " (practice)" if trial.practice else ""
-    view = TrialLock(modes, f"Trial {trial.number} of {count}{practice}: "
-                            f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
-                     protocol.time_limit_s, protocol.panes[trial.condition])
-    OperatorFigure(session, trial=view)
+    lock = trial_lock(protocol, trial)
+    console = Console(OperatorSession(protocol.tasks[trial.task], mode=lock.modes[0]),
+                      trial=lock)
+    OperatorFigure(console)
     plt.show()
-    return session
+    return console
 
 
 def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str, *,
-              run_trial: Callable[[Trial, int], OperatorSession] | None = None,
+              run_trial: Callable[[Trial, int], Console] | None = None,
               simulated: bool = False, redo_damaged: bool = False,
               progress: Callable[[Trial], None] | None = None) -> list[Path]:
     """Run the participant's trials that have no recording yet; return the files written.
@@ -229,7 +237,7 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
     participant : str
         The participant's id (letters, digits, ``_``, ``-``).
     run_trial : callable, optional
-        ``run_trial(trial, seed)`` runs one trial and returns its session; by default the
+        ``run_trial(trial, seed)`` runs one trial and returns its console; by default the
         simulated participant (`simulated_trial`) when ``simulated``.
     simulated : bool
         Whether the participants are simulated (recorded in every trial's metrics).
@@ -252,7 +260,7 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
         if not simulated:
             raise InputError("run_study needs run_trial, or simulated=True")
 
-        def run_trial(trial: Trial, seed: int) -> OperatorSession:
+        def run_trial(trial: Trial, seed: int) -> Console:
             return simulated_trial(protocol, trial, seed)
     position = enrol(protocol, out, participant)
     folder = Path(out) / participant
@@ -266,7 +274,7 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
 
 
 def _run_trials(protocol: Protocol, folder: Path, participant: str, position: int,
-                run_trial: Callable[[Trial, int], OperatorSession], simulated: bool,
+                run_trial: Callable[[Trial, int], Console], simulated: bool,
                 redo_damaged: bool, progress: Callable[[Trial], None] | None) -> list[Path]:
     plan = trial_plan(protocol, position)
     damaged = {}
@@ -288,8 +296,8 @@ def _run_trials(protocol: Protocol, folder: Path, participant: str, position: in
             continue  # done in an earlier run
         if progress:
             progress(trial)
-        session = run_trial(trial, 1000 * position + trial.number)
-        session.export(file, extra={
+        console = run_trial(trial, 1000 * position + trial.number)
+        console.export_trial(file, extra={
             "study": protocol.name, "participant": participant, "position": position,
             "condition": trial.condition, "task": protocol.task_names[trial.task],
             "trial": trial.number, "practice": trial.practice, "simulated": simulated,

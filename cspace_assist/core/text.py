@@ -29,12 +29,14 @@ def printable(text: str) -> str:
                             text)
 
 
-def counted(n: int, noun: str) -> str:
-    """Return ``n`` and the noun, plural unless there is one.
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """Return ``n`` and the noun, plural unless there is one (``noun + "s"`` by default).
 
     Examples
     --------
     >>> counted(1, "obstacle"), counted(4, "obstacle"), counted(0, "trial")
     ('1 obstacle', '4 obstacles', '0 trials')
+    >>> counted(3, "vertex", "vertices")
+    '3 vertices'
     """
-    return f"{n} {noun}{'' if n == 1 else 's'}"
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"

@@ -1,17 +1,40 @@
-"""The operator console: what an interface decides that is not drawing, headless.
+"""The operator console: everything an interface decides that is not drawing, headless.
 
-One console per interface session, over an `OperatorSession` (the rules of teleoperation). This
-first part owns a study trial's lock and clock, what is visible, and the messages; an interface
-(the matplotlib figure today; a notebook widget, a web page or a gamepad alike) asks it and
-draws what it says, so the same decisions hold everywhere and are tested without a window.
+One console per interface session, over an `OperatorSession` (the rules of teleoperation).
+An interface (the matplotlib figure; a notebook widget, a web page or a gamepad alike) turns
+its events into the console's inputs and draws the console's `View`; the same decisions then
+hold everywhere, for people and for the simulated participants, and are tested without a
+window.
 
-- A trial (`TrialLock`) allows its condition's control modes only and shows its panes only;
-  `Console.allows` answers a mode and says why not, `Console.shows` a pane.
-- The trial's clock: `Console.tick` ends the trial when the target is reached or the time is
-  up (`Console.over`), and keeps the time left, shown as its own field of the status line.
-- Messages: `Console.say`; a message stays at least `MESSAGE_HOLD_S` seconds (an empty one,
-  an accepted move, does not wipe it sooner; another message replaces it at once).
-- `Console.status_fields`: the status line, field by field.
+Inputs:
+
+- pane events: `Console.press`, `Console.drag`, `Console.release` at a point on a pane
+  (``"wspace"``: x, y in scene units; ``"cspace"``: the slice's theta1, theta2 in radians);
+- keys: `Console.key` (with the pane and point under the pointer, for the keys that act
+  there) and `Console.key_release`;
+- the clock: `Console.tick`, at `Console.key_rate` while `View.ticking` (held steering keys,
+  a sketch's offer played, a trial's countdown, a replay);
+- commands, which the keys and an interface's buttons call: `set_mode`, `use`,
+  `toggle_assist`, `undo`, `reset`, `export`, `random_scene`, `run_planner`, `type_target`,
+  `set_target`, `close`.
+
+State it owns: the tools (`cspace_assist.operators.tools`: steer, sketch, polygon, edit), the
+trial's lock and clock (`TrialLock`), what is visible, the recording policy
+(`cspace_assist.operators.recording`: autosave, kept attempts, the export set), the random
+scenes' seeds, the key-steering rate and the keys held, the planners' paths, the messages (a
+message stays at least `MESSAGE_HOLD_S` seconds: an empty one, an accepted move, does not
+wipe it sooner; another message replaces it at once) and a replay's progress.
+
+Keys, as in the paper's interface and beyond it: ``c``, ``j``, ``t`` choose the control mode
+(and leave any tool); ``a`` the assist; ``u`` undoes; ``r`` starts over; ``e`` exports; ``n``
+a new random scene; ``s`` sketch, ``o`` polygon, ``m`` edit (again: back to steering); ``x``
+deletes the obstacle under the pointer; ``escape`` leaves any tool; ``q`` closes; ``k``
+switches WASD steering; the arrow keys (and WASD) steer at `KEY_RATE_HZ` while held, a
+press always moving once; the planner registry's keys plan from here. In a trial only the
+steering keys, its modes' keys, ``u``, ``k``, ``q`` and ``escape`` act; the rest say why not.
+
+A replay (`Console.replaying`) is a console in a read-only state: it shows a recording as it
+was at any moment and takes no input but ``q``; no controls are shown.
 """
 
 from __future__ import annotations
@@ -19,14 +42,67 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
+import numpy as np
+
+from ..core.errors import CspaceAssistError
+from ..core.path_io import PathRecord
 from ..core.study_io import PANES
-from .session import OperatorSession
+from ..core.text import counted
+from .recording import RecordingPolicy
+from .session import Edit, Move, OperatorSession
+from .tools import TOOLS, Tool
 
-__all__ = ["MESSAGE_HOLD_S", "Console", "TrialLock"]
+__all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "MESSAGE_HOLD_S", "PICK_RADIUS",
+           "RANDOM_OBSTACLES", "Console", "Overlay", "TrialLock", "View", "planner_keys",
+           "playback_times"]
 
 #: Seconds a message stays before an empty one may clear it.
 MESSAGE_HOLD_S = 3.0
+#: Updates a second while a steering key is held; the console's ticks come at this rate.
+KEY_RATE_HZ = 20.0
+#: A press within this distance of an obstacle (scene units) picks it.
+PICK_RADIUS = 0.05
+#: Obstacles of the random scene ``n`` makes.
+RANDOM_OBSTACLES = 8
+#: With skip-idle, a pause of a replayed recording longer than this (seconds) plays this long.
+IDLE_GAP_S = 1.0
+#: What `View.changed` may name: ``scene`` (the obstacles, the map or the target: the panes
+#: are drawn afresh), ``overlays``, ``pose`` (the arm), ``status``, ``obstacle`` (the one
+#: being dragged moved, or a drag began or ended), ``closed``.
+CHANGES = frozenset({"scene", "overlays", "pose", "status", "obstacle", "closed"})
+_ARROWS = {"right": (1, 0), "left": (-1, 0), "up": (0, 1), "down": (0, -1)}
+_WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
+_MODE_KEYS = {"c": "cspace", "j": "joint", "t": "tip"}
+_TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
+#: Keys a trial answers besides steering and its modes: undo, WASD steering, close, escape.
+_TRIAL_KEYS = {"u", "k", "q", "escape"}
+_PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
+
+
+def planner_keys() -> dict[str, tuple[str, str]]:
+    """Return the planner keys: key -> (planner, colour), from the planner registry."""
+    from planners import PLANNERS
+
+    return {p.key: (p.name, p.colour or "#9467bd") for p in PLANNERS.values() if p.key}
+
+
+def playback_times(t: np.ndarray, skip_idle: bool = True) -> np.ndarray:
+    """Return when each sample is shown in a replay, seconds from the first, shape (N,).
+
+    With ``skip_idle`` a pause longer than `IDLE_GAP_S` between two samples is played as
+    `IDLE_GAP_S`; the recording's own times are not changed.
+
+    Examples
+    --------
+    >>> playback_times(np.array([0.0, 0.5, 10.0, 10.5])).tolist()
+    [0.0, 0.5, 1.5, 2.0]
+    """
+    gaps = np.diff(np.asarray(t, dtype=float), prepend=float(t[0]))
+    if skip_idle:
+        gaps = np.minimum(gaps, IDLE_GAP_S)
+    return np.cumsum(gaps)
 
 
 @dataclass(frozen=True)
@@ -52,6 +128,81 @@ class TrialLock:
     panes: tuple[str, ...] = PANES
 
 
+@dataclass(frozen=True, eq=False)
+class Overlay:
+    """A path the view shows over the panes.
+
+    Parameters
+    ----------
+    kind : str
+        ``"stroke"`` (a sketch), ``"offer"`` (the sketch's offer), ``"collision"`` and
+        ``"uncertified"`` (marks at points, not a line), ``"planner"`` (a planner's path).
+    label : str
+        The legend's text (a planner's: its name and length, "RRTConnect: 4.12 rad").
+    path : ndarray, shape (K, n)
+        Configurations, unwrapped radians.
+    colour : str, optional
+        A planner's colour (the registry's); the interface's own for the other kinds.
+    """
+
+    kind: str
+    label: str
+    path: np.ndarray
+    colour: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """What an interface draws, read-only; `Console.view` makes one.
+
+    Parameters
+    ----------
+    theta : ndarray, shape (N, n)
+        The configurations to draw, unwrapped radians: the recording so far, or the part of
+        a replayed recording shown; the arm stands at the last.
+    status : tuple of str
+        The status line, field by field (`Console.status_fields`).
+    message : str
+        The message (also the status line's last field).
+    message_left_s : float
+        Seconds the message stays at least.
+    instruction : str
+        The trial's instruction ("" outside a trial).
+    panes : tuple of str
+        The panes shown, of ``("wspace", "cspace")``.
+    controls : bool
+        Whether the buttons and the target box are shown (not in a trial or a replay).
+    overlays : tuple of Overlay
+    tool : str
+        The active tool's name.
+    target_text : str
+        The target box's text.
+    dragged : int or None
+        The obstacle being dragged (edit tool), drawn as it moves.
+    ticking : bool
+        Whether the console needs `Console.tick` at `Console.key_rate`.
+    closed : bool
+        Whether the interface should close (``q``, or the trial ended).
+    changed : frozenset of str
+        What changed since the last view (of `CHANGES`).
+    """
+
+    theta: np.ndarray
+    status: tuple[str, ...]
+    message: str
+    message_left_s: float
+    instruction: str
+    panes: tuple[str, ...]
+    controls: bool
+    overlays: tuple[Overlay, ...]
+    tool: str
+    target_text: str
+    dragged: int | None
+    ticking: bool
+    closed: bool
+    changed: frozenset[str]
+
+
 class Console:
     """The decisions of one interface session over ``session`` (see the module docstring).
 
@@ -59,45 +210,77 @@ class Console:
     ----------
     session : OperatorSession
     trial : TrialLock, optional
-        Locks the session to a study trial's modes, panes and time; the session starts in
+        Locks the console to a study trial's modes, panes and time; the session starts in
         the trial's first mode.
     clock : callable, optional
-        Seconds, for the trial's time and the messages' hold (`time.monotonic`).
+        Seconds, for the trial's time, the messages' hold, the key rate and a replay
+        (`time.monotonic`).
+    recording : RecordingPolicy, optional
+        Where the recording goes (`export`) and when it is saved; nothing is written
+        unasked by default.
+    replay : PathRecord, optional
+        Show this recording instead of steering (a read-only console); see `replay_at`.
+    skip_idle : bool
+        In a replay, play pauses longer than `IDLE_GAP_S` as `IDLE_GAP_S`.
 
     Examples
     --------
     >>> from cspace_assist import load_scene
     >>> console = Console(OperatorSession(load_scene("open")),
     ...                   trial=TrialLock(("joint", "tip"), "Trial 1", 60.0, ("wspace",)))
-    >>> console.allows("cspace"), console.shows("cspace"), console.message
-    (False, False, 'this trial allows joint and tip modes only')
+    >>> console.press("cspace", np.zeros(2))
+    >>> console.view().message
+    'C-space is not shown in this trial: steer the arm in W-space'
+    >>> console.key("c")
+    >>> console.message
+    'this trial allows joint and tip modes only'
     """
 
     def __init__(self, session: OperatorSession, *, trial: TrialLock | None = None,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic,
+                 recording: RecordingPolicy | None = None, replay: PathRecord | None = None,
+                 skip_idle: bool = True):
         self.session = session
         self.trial = trial
         self.clock = clock
+        self.recording = recording or RecordingPolicy()
         self.message = ""
         self._message_at = -float("inf")
         #: Whether the trial has ended (reached, or out of time).
         self.over = False
+        #: Whether the interface was asked to close.
+        self.closed = False
         #: The trial's seconds left at the last tick (None without a trial).
         self.time_left: float | None = None
         self.began = clock()
+        self.tools: dict[str, Tool] = {name: tool(self) for name, tool in TOOLS.items()}
+        self.tool: Tool = self.tools["steer"]
+        #: Updates a second while a steering key is held (and the ticks' rate).
+        self.key_rate = KEY_RATE_HZ
+        #: Steering keys held down, and whether WASD steers.
+        self.held: set[str] = set()
+        self.wasd = False
+        self._key_moved_at = -float("inf")
+        self._random_seed = 0
+        self.overlays: list[Overlay] = []
+        self.target_text = ""
+        self._changes: set[str] = set(CHANGES - {"closed", "obstacle"})
+        self._viewed: tuple[int, tuple[str, ...]] | None = None  # (samples, status) viewed
         if trial is not None:
             session.set_mode(trial.modes[0])
+        self._replay = replay
+        if replay is not None:
+            self._shown_at = playback_times(replay.t, skip_idle)
+            self._shown = 1
+            self._played_from: tuple[float, float] | None = None  # (clock, speed)
+            self._mark_uncertified(replay)
 
-    def say(self, message: str) -> None:
-        """Put ``message`` in the status line, keeping the one there if it is too young.
+    # -- what is allowed and shown ----------------------------------------------------------
 
-        An empty message clears the line only after `MESSAGE_HOLD_S` seconds.
-        """
-        now = self.clock()
-        if message or now - self._message_at >= MESSAGE_HOLD_S:
-            if message != self.message:
-                self._message_at = now
-            self.message = message
+    @property
+    def replaying(self) -> bool:
+        """Return whether the console shows a recording (read-only)."""
+        return self._replay is not None
 
     def allows(self, mode: str) -> bool:
         """Return whether the control ``mode`` may be used now; if not, say why."""
@@ -112,26 +295,377 @@ class Console:
         """Return whether the pane (of `PANES`) is shown."""
         return self.trial is None or pane in self.trial.panes
 
-    def tick(self) -> bool:
-        """Advance the trial's clock; return whether the trial ended now.
+    def _in_trial(self, what: str = "not during a trial") -> bool:
+        """Return whether a trial runs; if so, say that ``what`` is not for it."""
+        if self.trial is None:
+            return False
+        self.say(what)
+        return True
 
-        It ends when the target is reached or the time is up, saying which.
+    # -- messages and changes ---------------------------------------------------------------
+
+    def say(self, message: str) -> None:
+        """Put ``message`` in the status line, keeping the one there if it is too young.
+
+        An empty message clears the line only after `MESSAGE_HOLD_S` seconds.
         """
+        now = self.clock()
+        if message or now - self._message_at >= MESSAGE_HOLD_S:
+            if message != self.message:
+                self._message_at = now
+            self.message = message
+
+    def changed(self, *what: str) -> None:
+        """Note what changed for the next view (of `CHANGES`); the tools call it."""
+        self._changes.update(what)
+
+    def add_overlay(self, kind: str, label: str, path: np.ndarray,
+                    colour: str | None = None) -> None:
+        """Show a path (K, n) over the panes; see `Overlay`."""
+        self.overlays.append(Overlay(kind, label, np.asarray(path, dtype=float), colour))
+        self._changes.add("overlays")
+
+    def clear_overlays(self, *kinds: str) -> None:
+        """Stop showing the overlays of these kinds."""
+        kept = [o for o in self.overlays if o.kind not in kinds]
+        if len(kept) != len(self.overlays):
+            self.overlays = kept
+            self._changes.add("overlays")
+
+    # -- pane events ------------------------------------------------------------------------
+
+    def _takes_input(self) -> bool:
+        """Return whether an input may act: not after the trial, not in a replay."""
+        if self.replaying:
+            self.say("a replay: nothing to steer (q closes)")
+        return not (self.over or self.closed or self.replaying)
+
+    def press(self, pane: str, point: np.ndarray, *, button: int = 1,
+              shift: bool = False) -> Move | None:
+        """Take a press of ``button`` at ``point`` on ``pane`` (see `Tool.press`).
+
+        A press stops a played offer and does nothing else; one on a hidden pane says why.
+        Returns the last update made, if any.
+        """
+        if not self._takes_input() or self.tool.interrupt():
+            return self._after(None)
+        if not self.shows(pane):
+            self.say(f"{_PANE_NAMES.get(pane, pane)} is not shown in this trial: steer the "
+                     "arm in W-space")
+            return self._after(None)
+        if shift and self._in_trial():
+            return self._after(None)
+        return self._after(self.tool.press(pane, np.asarray(point, dtype=float), button, shift))
+
+    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+        """Take a pointer motion with a button down; return the last update made, if any."""
+        if not self._takes_input():
+            return None
+        return self._after(self.tool.drag(pane, np.asarray(point, dtype=float)))
+
+    def release(self, pane: str | None = None) -> None:
+        """Take the release of the button on ``pane``, or off every pane (None)."""
+        if not self.replaying:
+            self.tool.release(pane)
+            self._after(None)
+
+    def _after(self, move: Move | None) -> Move | None:
+        """Save the recording if it is due (the recording policy); return ``move``."""
+        failed = self.recording.after_change(self.session)
+        if failed:
+            self.say(failed)
+        return move
+
+    # -- keys -------------------------------------------------------------------------------
+
+    def steering_keys(self) -> dict[str, tuple[int, int]]:
+        """Return the steering keys now: key -> (right - left, up - down)."""
+        return {**_ARROWS, **(_WASD if self.wasd else {})}
+
+    def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None) -> None:
+        """Take a key press (see the module docstring).
+
+        ``pane`` and ``point`` are under the pointer, for the keys that act there (``x``).
+        """
+        if key == "q" and not self.over:
+            self.close()
+            return
+        if not self._takes_input() or self.tool.interrupt():
+            return
+        if self.trial is not None and key not in (*self.steering_keys(), *_TRIAL_KEYS):
+            if key not in _MODE_KEYS:
+                self.say(f"not during a trial ({' and '.join(self.trial.modes)}; arrows "
+                         "steer, u undoes)")
+                return
+            if not self.allows(_MODE_KEYS[key]):
+                return
+        if key in self.steering_keys():
+            self.held.add(key)
+            self._steer_by_keys(pressed=True)
+        elif key in _MODE_KEYS:
+            self.set_mode(_MODE_KEYS[key])
+        elif key in _TOOL_KEYS:
+            self.use("steer" if self.tool.name == _TOOL_KEYS[key] else _TOOL_KEYS[key])
+        elif key == "x" and pane == "wspace" and point is not None:
+            index = self.obstacle_at(point)
+            if index is not None:
+                self.edit(lambda s: s.delete_obstacle(index))
+        elif key in planner_keys():
+            self.run_planner(*planner_keys()[key])
+        elif key in self._commands():
+            self._commands()[key]()
+        else:
+            self.tool.key(key)
+        self._after(None)
+
+    def _commands(self) -> dict[str, Callable[[], Any]]:
+        return {"escape": lambda: self.use("steer"), "a": self.toggle_assist, "u": self.undo,
+                "r": self.reset, "e": self.export, "n": self.random_scene,
+                "k": self.toggle_wasd}
+
+    def key_release(self, key: str) -> None:
+        """Stop steering with a key when it is let go."""
+        self.held.discard(key)
+
+    def _steer_by_keys(self, *, pressed: bool = False) -> None:
+        """Make one update in the direction of the keys held, at most `key_rate` a second.
+
+        A key just ``pressed`` always moves once: three quick presses are three updates, even
+        when an interface hands them over in one burst; the ticks while a key is held keep to
+        the rate (with a margin for a timer's jitter).
+        """
+        keys = self.steering_keys()
+        held = [keys[k] for k in self.held if k in keys]
+        now = self.clock()
+        if not held or (not pressed and now - self._key_moved_at < 0.8 / self.key_rate):
+            return
+        self._key_moved_at = now
+        self.say(self.session.request_direction(np.sum(held, axis=0)).message)
+
+    def toggle_wasd(self) -> None:
+        """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
+        self.wasd = not self.wasd
+        self.held.clear()
+        self.say("WASD steering on (k: off, a and s back to assist and sketch)" if self.wasd
+                 else "WASD steering off")
+
+    # -- the clock --------------------------------------------------------------------------
+
+    def tick(self) -> bool:
+        """Advance the console's clock: the trial's, a held key's, a played offer's, a replay's.
+
+        The trial ends when the target is reached or the time is up, saying which, and the
+        interface is asked to close. Returns whether the trial ended now.
+        """
+        if self.replaying:
+            self._replay_tick()
+            return False
+        if not self.over:
+            self._steer_by_keys()
+            self.tool.tick()
+            self._after(None)
         if self.trial is None or self.over:
             return False
         self.time_left = self.trial.time_limit_s - (self.clock() - self.began)
         if not (self.session.reached or self.time_left <= 0):
             return False
         self.over = True
+        self.held.clear()
         self.say("target reached: trial done" if self.session.reached else "time is up")
+        self.close()
         return True
+
+    # -- commands ---------------------------------------------------------------------------
+
+    def use(self, name: str, *, announce: bool = True) -> None:
+        """Switch to the tool ``name`` (of `TOOLS`), leaving the one in use.
+
+        In a trial only steering is allowed. ``announce`` says so in the status line.
+        """
+        if name != "steer" and self._in_trial():
+            return
+        self.tool.leave()
+        self.tool = self.tools[name]
+        if announce:
+            self.say(f"{name} tool")
+
+    def set_mode(self, mode: str) -> None:
+        """Choose the control mode; a tool in use is left."""
+        if not self.allows(mode):
+            return
+        self.session.set_mode(mode)
+        self.tool.leave()
+        self.tool = self.tools["steer"]
+        self.say(f"{mode} mode")
+
+    def toggle_assist(self) -> None:
+        """Switch the assist (sliding along obstacles) on or off."""
+        if self._in_trial():
+            return
+        self.session.assist = not self.session.assist
+        self.say(f"assist {'on' if self.session.assist else 'off'}")
+
+    def undo(self) -> None:
+        """Move back one move (the session says how far)."""
+        if self._takes_input():
+            self.say(self.session.undo().message)
+            self._after(None)
+
+    def reset(self) -> None:
+        """Start over at the scene's start, keeping the attempt so far (with autosave)."""
+        if self._in_trial() or not self._takes_input():
+            return
+        kept = self.recording.keep_attempt(self.session)
+        self.session.reset()
+        self.say("back at the start" + kept)
+
+    def random_scene(self) -> None:
+        """Replace the scene by a new seeded random one (its seed said) and start over."""
+        from ..core.random_scene import random_scene
+
+        if self._in_trial() or not self._takes_input():
+            return
+        kept = self.recording.keep_attempt(self.session)
+        self._random_seed += 1
+        self.use("steer", announce=False)
+        scene = random_scene(self._random_seed, RANDOM_OBSTACLES, arm=self.session.scene.arm)
+        self.session.replace_scene(scene.replace(information=self.session.scene.information))
+        self.overlays, self.target_text = [], ""
+        self.changed("scene", "overlays")
+        self.say(f"random scene, seed {self._random_seed}" + kept)
+
+    def run_planner(self, name: str, colour: str = "#9467bd") -> None:
+        """Plan from here with ``name``; show its path, its length in the legend.
+
+        Running a planner again replaces its own path only.
+        """
+        from planners import PLANNERS
+
+        if self._in_trial() or not self._takes_input():
+            return
+        result = self.session.plan_from_here(name, **PLANNERS[name].pick(seed=0, time_limit=2.0))
+        self.overlays = [o for o in self.overlays
+                         if not (o.kind == "planner" and o.label.startswith(f"{name}:"))]
+        self.changed("overlays")
+        if not result.succeeded:
+            self.say(f"{name}: {result.status}")
+            return
+        self.add_overlay("planner", f"{name}: {result.path_length:.2f} rad", result.path, colour)
+        self.say(f"{name}: {result.path_length:.3f} rad (you so far: "
+                 f"{self.session.path_length:.3f} rad)")
+
+    def type_target(self, text: str) -> None:
+        """Set the target from typed text ``"x, y"`` (scene units; a space also separates)."""
+        try:
+            point = np.array([float(v) for v in text.replace(",", " ").split()])
+        except ValueError:
+            point = np.empty(0)
+        if point.shape != (2,) or not np.isfinite(point).all():
+            self.say(f"target: type two numbers, x and y, not {text!r}")
+            return
+        self.set_target(point)
+
+    def set_target(self, point: np.ndarray) -> None:
+        """Make the endpoint position ``point`` the target (the session refuses a collision)."""
+        if self._in_trial() or not self._takes_input():
+            return
+        try:
+            self.session.set_target_xy(point)
+        except CspaceAssistError as exc:
+            self.say(str(exc))
+            return
+        self.target_text = f"{point[0]:.3g}, {point[1]:.3g}"
+        self.changed("scene")
+        self.say("target set")
+
+    def obstacle_at(self, point: np.ndarray) -> int | None:
+        """Return the index of the obstacle within `PICK_RADIUS` of a W-space point, or None."""
+        import shapely
+
+        here = shapely.Point(np.asarray(point, dtype=float))
+        hits = [i for i, g in enumerate(self.session.scene.obstacles)
+                if g.distance(here) < PICK_RADIUS]
+        return hits[0] if hits else None
+
+    def edit(self, change: Callable[[OperatorSession], Edit]) -> bool:
+        """Make an edit of the environment through the session; say what it did."""
+        if self._in_trial():
+            return False
+        done = change(self.session)
+        if done.accepted:
+            self.changed("scene")
+        self.say(done.message)
+        return done.accepted
+
+    def export(self) -> list:
+        """Write the export set (the recording policy's); return the paths written."""
+        if self.replaying:
+            self.say("a replay: nothing to export")
+            return []
+        files, message = self.recording.export(self.session)
+        self.say(message)
+        return files
+
+    def export_trial(self, file: Any, extra: dict[str, object]) -> None:
+        """Write a study trial's recording to ``file``, with the trial's fields ``extra``."""
+        self.session.export(file, extra=extra)
+
+    def close(self) -> None:
+        """Ask the interface to close."""
+        self.closed = True
+        self.held.clear()
+        self.tool.interrupt()
+        self._changes.add("closed")
+
+    # -- replay -----------------------------------------------------------------------------
+
+    def _mark_uncertified(self, record: PathRecord) -> None:
+        """Mark the segments of a replayed recording that fail the certified check."""
+        from ..core.collision import segments_are_free
+
+        theta = record.theta
+        bad = (~segments_are_free(self.session.scene, theta[:-1], theta[1:]) if len(theta) > 1
+               else np.zeros(0, dtype=bool))
+        self.uncertified = int(bad.sum())
+        if bad.any():
+            self.add_overlay("uncertified", "uncertified",
+                             0.5 * (theta[:-1][bad] + theta[1:][bad]))
+
+    def play(self, speed: float = 1.0) -> None:
+        """Play the replayed recording from its start at ``speed`` times real time."""
+        self._played_from = (self.clock(), float(speed))
+        self._replay_tick()
+
+    def replay_at(self, t: float) -> int:
+        """Show the replayed recording ``t`` seconds of playback in; return the samples shown."""
+        self._shown = max(1, int(np.searchsorted(self._shown_at, t, side="right")))
+        self._changes.add("pose")
+        return self._shown
+
+    def _replay_tick(self) -> None:
+        if self._played_from is None:
+            return
+        began, speed = self._played_from
+        if self.replay_at(speed * (self.clock() - began)) >= len(self._replay.t):
+            self._played_from = None
+
+    # -- the view ---------------------------------------------------------------------------
 
     def status_fields(self, known_fraction: float | None = None) -> list[str]:
         """Return the status line's fields: mode, time, length, refused moves, and the rest.
 
         ``known_fraction`` is shown when given (incomplete information); then the trial's
-        time left, REACHED, and the message.
+        time left, REACHED, and the message. A replay's: its source, time and sample.
         """
+        if self.replaying:
+            record = self._replay
+            fields = [f"replay {record.source}",
+                      f"time {record.t[self._shown - 1] - record.t[0]:6.1f} s",
+                      f"sample {self._shown}/{len(record.t)}"]
+            if self.uncertified:
+                fields.append(f"{counted(self.uncertified, 'segment')} NOT certified "
+                              "(red crosses)")
+            return fields
         s = self.session
         fields = [f"mode {s.mode}" + (" +assist" if s.assist else ""),
                   f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
@@ -145,3 +679,43 @@ class Console:
         if self.message:
             fields.append(self.message)
         return fields
+
+    @property
+    def ticking(self) -> bool:
+        """Return whether the console needs its ticks now."""
+        if self.replaying:
+            return self._played_from is not None
+        return not self.closed and (bool(self.held) or self.tool.busy or
+                                    (self.trial is not None and not self.over))
+
+    def theta(self) -> np.ndarray:
+        """Return the configurations shown, (N, n): the recording, or a replay's part."""
+        if self.replaying:
+            return self._replay.theta[:self._shown]
+        return self.session.samples[1]
+
+    def view(self, known_fraction: float | None = None) -> View:
+        """Return what to draw, and what changed since the last view.
+
+        ``known_fraction`` is the status line's (incomplete information; the interface knows
+        whether it draws the known map).
+        """
+        status = tuple(self.status_fields(known_fraction))
+        viewed = (self.session.sample_count, status)
+        if self._viewed is None or viewed[0] != self._viewed[0]:
+            self._changes.add("pose")
+        if self._viewed is None or viewed[1] != self._viewed[1]:
+            self._changes.add("status")
+        self._viewed = viewed
+        changed, self._changes = frozenset(self._changes), set()
+        tool = self.tool
+        return View(
+            theta=self.theta(), status=status, message=self.message,
+            message_left_s=max(0.0, MESSAGE_HOLD_S - (self.clock() - self._message_at)),
+            instruction=self.trial.instruction if self.trial else "",
+            panes=tuple(p for p in PANES if self.shows(p)),
+            controls=self.trial is None and not self.replaying,
+            overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
+            dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
+            changed=changed)
+

@@ -1,7 +1,10 @@
 """Simulated operators: models of a person at the controls, for the bench. Always "simulated".
 
-Both drive an `OperatorSession` under the same rules as a person at the figure, with a clock
-that advances ``1 / rate`` seconds per update, and return the session.
+Each drives an operator console (`cspace_assist.operators.console.Console`) through the inputs
+a person's interface gives it: presses, drags and releases on its panes, and keys; under a
+study trial's lock (``trial``) the same locks, panes and time limit hold for them as for a
+person. A clock advances ``1 / rate`` seconds per update (the console ticks with it); each
+returns the console it drove (its ``session`` holds the recording).
 
 - `cspace_operator`: a person in C-space with the whole maze in view (the paper's section 3).
   They see a way round the virtual obstacles (the shortest on a 512 x 512 map), and move the
@@ -38,13 +41,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..core.arm import joints_from_config, tip_from_config
 from ..core.scene import Scene, target_configs
 from ..core.sensing import sensing_samples
-from ..core.torus import short_difference
-from .session import Move, OperatorSession
+from ..core.torus import short_difference, wrap
+from .console import Console, TrialLock
+from .session import OperatorSession
 
-__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "WSPACE_DEFAULTS", "cspace_operator",
-           "sensing_operator", "wspace_operator"]
+__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "WSPACE_DEFAULTS", "SimulatedClock",
+           "cspace_operator", "sensing_operator", "wspace_operator"]
 
 #: Parameters of the C-space operator: updates per second, pointer speed (rad/s), pointer
 #: imprecision (rad), refused updates before looking again, give-up time (s), arm step (rad).
@@ -60,14 +65,64 @@ WSPACE_DEFAULTS = {"rate": 20.0, "tip_step": 0.03, "step": 0.03, "patience": 8,
                    "backtrack": 100, "tip_backtrack": 25, "max_time": 120.0}
 
 
-class _Clock:
-    """A clock that the simulation advances by hand."""
+class SimulatedClock:
+    """A clock that the simulation advances by hand: ``now`` seconds.
+
+    Examples
+    --------
+    >>> clock = SimulatedClock()
+    >>> clock.now += 0.05
+    >>> clock()
+    0.05
+    """
 
     def __init__(self) -> None:
         self.now = 0.0
 
     def __call__(self) -> float:
+        """Return ``now``."""
         return self.now
+
+
+class _Hand:
+    """The simulated person's hand on the console: a button held on a pane, and keys.
+
+    A grip is (pane, button, joint): what the hand holds. Taking another grip lets the one
+    held go and presses again where the new one begins, as a person does.
+    """
+
+    def __init__(self, console: Console):
+        self.console = console
+        self.grip: tuple[str, int, int] | None = None
+
+    def drag(self, grip: tuple[str, int, int], press_at: np.ndarray,
+             point: np.ndarray) -> bool:
+        """Hold ``grip`` (pressed at ``press_at``), drag to ``point``; return if the arm moved."""
+        console = self.console
+        if self.grip != grip:
+            self.let_go()
+            console.press(grip[0], press_at, button=grip[1])
+            self.grip = grip
+        before = console.session.config
+        console.drag(grip[0], point)
+        return not np.array_equal(before, console.session.config)
+
+    def key(self, key: str) -> None:
+        """Let go, and press ``key``."""
+        self.let_go()
+        self.console.key(key)
+
+    def let_go(self) -> None:
+        """Release the button held, if any."""
+        if self.grip is not None:
+            self.console.release(self.grip[0])
+            self.grip = None
+
+
+def _console(scene: Scene, trial: TrialLock | None, **session: object) -> Console:
+    """Return a console over a new session of ``scene`` on a `SimulatedClock`."""
+    clock = SimulatedClock()
+    return Console(OperatorSession(scene, clock=clock, **session), trial=trial, clock=clock)
 
 
 def _way_round(scene: Scene, q: np.ndarray) -> np.ndarray | None:
@@ -80,7 +135,8 @@ def _way_round(scene: Scene, q: np.ndarray) -> np.ndarray | None:
     return q + (result.path - result.path[0])
 
 
-def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
+def cspace_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
+                    **params: float) -> Console:
     """Simulate a person steering the C-point through the maze; see the module docstring.
 
     Parameters
@@ -88,14 +144,17 @@ def cspace_operator(scene: Scene, seed: int, **params: float) -> OperatorSession
     scene : Scene
     seed : int
         Seed of the operator's imprecision.
+    trial : TrialLock, optional
+        A study trial's lock, under which the console runs.
     **params
         Any of `CSPACE_DEFAULTS`.
     """
     p = {**CSPACE_DEFAULTS, **params}
-    return _steer(scene, seed, p, lambda session: _way_round(scene, session.config))
+    return _steer(scene, seed, p, lambda session: _way_round(scene, session.config), trial)
 
 
-def sensing_operator(scene: Scene, seed: int, **params: float) -> OperatorSession:
+def sensing_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
+                     **params: float) -> Console:
     """Simulate a person in C-space who sees only what the arm sensed; see the module docstring.
 
     Parameters
@@ -104,6 +163,8 @@ def sensing_operator(scene: Scene, seed: int, **params: float) -> OperatorSessio
         Its ``information`` is what the arm senses.
     seed : int
         Seed of the operator's imprecision.
+    trial : TrialLock, optional
+        A study trial's lock, under which the console runs.
     **params
         Any of `SENSING_DEFAULTS`.
     """
@@ -115,17 +176,18 @@ def sensing_operator(scene: Scene, seed: int, **params: float) -> OperatorSessio
     def look(session: OperatorSession) -> np.ndarray | None:
         return way_on_known(session.known, session.config, targets)
 
-    return _steer(scene, seed, p, look, sensing=True)
+    return _steer(scene, seed, p, look, trial, sensing=True)
 
 
 def _steer(scene: Scene, seed: int, p: dict[str, float],
-           look: Callable[[OperatorSession], np.ndarray | None], *,
-           sensing: bool = False) -> OperatorSession:
-    """Drive a session along the ways ``look`` shows, with the pointer model of the module."""
+           look: Callable[[OperatorSession], np.ndarray | None], trial: TrialLock | None, *,
+           sensing: bool = False) -> Console:
+    """Drag the C-point along the ways ``look`` shows, with the pointer model of the module."""
     rng = np.random.default_rng(seed)
-    clock = _Clock()
-    session = OperatorSession(scene, step=p["step"], mode="cspace", clock=clock)
+    console = _console(scene, trial, step=p["step"], mode="cspace")
+    session, clock, hand = console.session, console.clock, _Hand(console)
     dt = 1.0 / p["rate"]
+    grip = ("cspace", 1, 0)
 
     def arc_of(way: np.ndarray | None) -> np.ndarray | None:
         if way is None:
@@ -135,12 +197,17 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
     way = look(session)
     arc = arc_of(way)
     error, progress, stuck, lost, updates = np.zeros(2), 0.0, 0, 0, 0
-    while not session.reached and clock.now < p["max_time"]:
+    while not (session.reached or console.over) and clock.now < p["max_time"]:
         clock.now += dt
+        console.tick()
         if way is None:  # no way seen from here: back off the way it came, and look again
             lost += 1
-            if sensing or lost > p["patience"] or not session.undo().accepted:
+            if sensing or lost > p["patience"]:
                 break  # with incomplete information, no way on the known map proves none
+            before = session.config
+            hand.key("u")
+            if np.array_equal(before, session.config):
+                break
             way, progress, stuck = look(session), 0.0, 0
             arc = arc_of(way)
             continue
@@ -150,15 +217,16 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
         at = min(progress, arc[-1])
         pointer = np.array([np.interp(at, arc, way[:, k]) for k in range(2)])
         error = 0.9 * error + rng.normal(0.0, p["wobble"] * np.sqrt(1 - 0.9**2), 2)
-        move = session.request_config(pointer + error * (at < arc[-1]))
-        stuck = 0 if move.accepted else stuck + 1
+        moved = hand.drag(grip, wrap(session.config[:2]), wrap(pointer + error * (at < arc[-1])))
+        stuck = 0 if moved else stuck + 1
         updates += 1
         blocked = sensing and updates % int(p["look_every"]) == 0 and _blocked_ahead(
             session, way, arc, at)
         if stuck >= p["patience"] or blocked:
             way, progress, stuck = look(session), 0.0, 0
             arc = arc_of(way)
-    return session
+    hand.let_go()
+    return console
 
 
 def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
@@ -169,26 +237,49 @@ def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
     return len(ahead) > 1 and session.known.collides(sensing_samples(np.array(ahead)))
 
 
-def _turn_joints(session: OperatorSession, goal: np.ndarray) -> Move:
+def _turn_joint(hand: _Hand, k: int, angle: float) -> bool:
+    """Drag link ``k`` (0-based) so that joint ``k`` turns toward ``angle``; return if it moved.
+
+    The hand presses on the link, a third of the way from its joint, and drags the pointer to
+    where the link's end would be at ``angle``.
+    """
+    console = hand.console
+    session = console.session
+    if session.mode == "tip":
+        hand.key("j")  # the left button would drag the endpoint in tip mode
+    arm, q = session.scene.arm, session.config
+    joints = joints_from_config(arm, q)
+    on_link = joints[k] + (joints[k + 1] - joints[k]) / 3.0
+    turned = q.copy()
+    turned[k] = angle
+    return hand.drag(("wspace", 1, k + 1), on_link, joints_from_config(arm, turned)[k + 1])
+
+
+def _turn_joints(hand: _Hand, goal: np.ndarray) -> bool:
     """Turn one joint toward ``goal`` in joint mode: the farther first, the other if refused.
 
     A step that is refused is tried again a quarter as long (a person nudges the link in a
-    narrow place) before the other joint is tried.
+    narrow place) before the other joint is tried. Returns whether the arm moved.
     """
-    session.set_mode("joint")
+    session = hand.console.session
     q = session.config
-    move = Move(False, q)
     for scale in (1.0, 0.25):
         for k in np.argsort(-np.abs(goal - q)):
             d = goal[k] - q[k]
-            if abs(d) < 1e-12:
-                continue
-            one = q.copy()
-            one[k] += np.sign(d) * min(abs(d), scale * session.step)
-            move = session.request_config(one)
-            if move.accepted:
-                return move
-    return move
+            if abs(d) >= 1e-12 and _turn_joint(
+                    hand, int(k), q[k] + np.sign(d) * min(abs(d), scale * session.step)):
+                return True
+    return False
+
+
+def _drag_tip(hand: _Hand, toward: np.ndarray) -> bool:
+    """Drag the endpoint one ``tip_step`` toward ``toward`` (middle button); return if it moved."""
+    session = hand.console.session
+    tip = tip_from_config(session.scene.arm, session.config)
+    d = np.asarray(toward, dtype=float) - tip
+    dist = float(np.linalg.norm(d))
+    pointer = tip + d * min(1.0, session.tip_step / dist) if dist > 0 else tip
+    return hand.drag(("wspace", 2, 0), tip, pointer)
 
 
 def _other_elbow(q: np.ndarray, target: np.ndarray) -> bool:
@@ -200,8 +291,8 @@ def _other_elbow(q: np.ndarray, target: np.ndarray) -> bool:
     return min(abs(here), abs(there)) > 0.05 and (here > 0) != (there > 0)
 
 
-def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", "tip"),
-                    **params: float) -> OperatorSession:
+def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", "tip"), *,
+                    trial: TrialLock | None = None, **params: float) -> Console:
     """Simulate a person moving the arm in W-space; see the module docstring.
 
     Parameters
@@ -214,47 +305,49 @@ def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", 
         paper's W-space control, or one of them. With tip mode alone they drag the endpoint
         only, back-tracking toward a random point within reach; with joint mode alone they
         turn one joint at a time.
+    trial : TrialLock, optional
+        A study trial's lock, under which the console runs (its modes are the ones used).
     **params
         Any of `WSPACE_DEFAULTS`.
     """
-    from ..core.arm import tip_from_config
-
     p = {**WSPACE_DEFAULTS, **params}
     rng = np.random.default_rng(seed)
-    clock = _Clock()
+    modes = trial.modes if trial is not None else modes
     tip, joint = "tip" in modes, "joint" in modes
-    session = OperatorSession(scene, step=p["step"], tip_step=p["tip_step"],
-                              mode="tip" if tip else "joint", clock=clock)
+    console = _console(scene, trial, step=p["step"], tip_step=p["tip_step"],
+                       mode="tip" if tip else "joint")
+    session, clock, hand = console.session, console.clock, _Hand(console)
     dt = 1.0 / p["rate"]
     target = target_configs(scene)[0]
     target_tip = tip_from_config(scene.arm, target)
     reach = scene.arm.reach[1]
     stuck, backtrack, detour, by_joints = 0, 0, target, 0
-    while not session.reached and clock.now < p["max_time"]:
+    while not (session.reached or console.over) and clock.now < p["max_time"]:
         clock.now += dt
+        console.tick()
         q = session.config
         toward = q + short_difference(q, target)  # the target's angles, the short way round
         if backtrack > 0:
-            move = (_turn_joints(session, detour) if joint else session.request_tip(detour))
+            moved = _turn_joints(hand, detour) if joint else _drag_tip(hand, detour)
             backtrack -= 1
-        elif joint and tip and _other_elbow(q, target):
-            session.set_mode("joint")  # tip mode keeps the elbow: turn it over first
-            move = session.request_config(np.array([q[0], toward[1]]))
+        elif joint and tip and _other_elbow(q, target):  # tip mode keeps the elbow: turn it
+            step = np.sign(toward[1] - q[1]) * min(abs(toward[1] - q[1]), session.step)
+            moved = _turn_joint(hand, 1, q[1] + step)
         elif joint and by_joints > 0:  # after a dead end: the joints toward T's angles
-            move = _turn_joints(session, toward)
+            moved = _turn_joints(hand, toward)
             by_joints -= 1
         elif tip and np.linalg.norm(tip_from_config(scene.arm, q) - target_tip) > 0.05:
-            session.set_mode("tip")
-            move = session.request_tip(target_tip)
+            moved = _drag_tip(hand, target_tip)
         elif joint:
-            move = _turn_joints(session, toward)
+            moved = _turn_joints(hand, toward)
         else:  # tip mode only, the endpoint on T's: the last small steps of the endpoint
-            move = session.request_tip(target_tip)
-        stuck = 0 if move.accepted else stuck + 1
+            moved = _drag_tip(hand, target_tip)
+        stuck = 0 if moved else stuck + 1
         if stuck >= p["patience"]:
             # A dead end: swing the joints (or the endpoint) somewhere else, then try again.
             detour = (session.config + rng.uniform(-np.pi, np.pi, 2) if joint
                       else rng.uniform(-reach, reach, 2))
             backtrack = int(p["backtrack"] if joint else p["tip_backtrack"])
             stuck, by_joints = 0, backtrack
-    return session
+    hand.let_go()
+    return console

@@ -1,0 +1,376 @@
+"""The console's tools: one small state machine per way of using the pointer, headless.
+
+A tool takes the pane events the console passes on (press, drag and release at a point on a
+named pane: ``"wspace"`` or ``"cspace"``), the keys the console does not answer itself, and
+the console's ticks. Every handler is a few lines behind early returns (matplotlib's
+``poly_editor.py``), and `Tool.leave` is the clean way out of each: it forgets the tool's
+clicks and takes its overlays away. The rules (what moves, what is refused, what is offered)
+are the session's; a tool turns inputs into session calls and tells the console what to show.
+
+- `SteerTool`: drag the C-point, turn the joint nearest the press, drag the tip; a press with
+  shift in W-space sets the target there.
+- `SketchTool`: a stroke, or clicked waypoints and enter, is checked by the session; enter
+  follows the offered path at the console's key rate, one update per tick.
+- `PolygonTool`: clicked W-space vertices; enter adds the obstacle.
+- `EditTool`: drag an obstacle; released off W-space, it is deleted.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..core.text import counted
+from ..core.torus import short_difference, unwrap_path, wrap
+from .session import Move, Offer
+
+if TYPE_CHECKING:
+    from .console import Console
+
+__all__ = ["TOOLS", "UPDATES_PER_EVENT", "EditTool", "PolygonTool", "SketchTool", "SteerTool",
+           "Tool"]
+
+#: Updates made for one pointer event while dragging: the arm keeps up with a moving pointer,
+#: each update still at most one step.
+UPDATES_PER_EVENT = 8
+
+
+class Tool:
+    """The base of the tools: ignores everything; `name` is what the status line calls it.
+
+    Parameters
+    ----------
+    console : Console
+        Whose session the tool drives and whose view it changes.
+    """
+
+    name = "steer"
+
+    def __init__(self, console: Console):
+        self.console = console
+
+    def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
+        """Take a press of ``button`` (1 left, 2 middle, 3 right) at ``point`` on ``pane``.
+
+        ``point`` is in the pane's coordinates: (x, y) scene units in W-space, the slice's
+        (theta1, theta2) radians in C-space. Returns the last update made, if any.
+        """
+        return None
+
+    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+        """Take a pointer motion with a button down; return the last update made, if any."""
+        return None
+
+    def release(self, pane: str | None) -> None:
+        """Take the release of the button, on ``pane`` or off every pane (None)."""
+
+    def key(self, key: str) -> bool:
+        """Take a key the console does not answer itself; return whether it was taken."""
+        return False
+
+    def tick(self) -> None:
+        """Take a tick of the console's clock (a tool that plays something moves on)."""
+
+    def leave(self) -> None:
+        """Forget the tool's clicks and take its overlays away."""
+
+    def interrupt(self) -> bool:
+        """Stop what the tool is doing by itself, if anything; return whether it stopped."""
+        return False
+
+    @property
+    def busy(self) -> bool:
+        """Return whether the tool needs the console's ticks (it plays something)."""
+        return False
+
+
+class SteerTool(Tool):
+    """Steer the arm: drag the C-point, turn a joint, drag the tip; shift-press sets a target."""
+
+    name = "steer"
+
+    def __init__(self, console: Console):
+        super().__init__(console)
+        #: What the drag moves: "cspace", "joint" or "tip", or None between drags.
+        self.dragging: str | None = None
+        self.joint = 1
+
+    def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
+        """Start a drag: the C-point, the tip, or the joint nearest the pointer."""
+        console, session = self.console, self.console.session
+        if pane == "cspace":
+            if not console.allows("cspace"):
+                return None
+            session.set_mode("cspace")
+            self.dragging = "cspace"
+        elif shift:
+            console.set_target(point)
+            return None
+        elif button == 2 or (button == 1 and session.mode == "tip"):
+            if not console.allows("tip"):
+                return None
+            session.set_mode("tip")
+            self.dragging = "tip"
+        elif button == 1:
+            if not console.allows("joint"):
+                return None
+            session.set_mode("joint")
+            self.joint = session.joint_near(point)
+            self.dragging = "joint"
+        return self._follow(point) if self.dragging else None
+
+    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+        """Move the arm toward the pointer, in the pane the drag began in."""
+        if self.dragging is None or pane != ("cspace" if self.dragging == "cspace" else "wspace"):
+            return None
+        return self._follow(point)
+
+    def release(self, pane: str | None) -> None:
+        """End the drag."""
+        self.dragging = None
+
+    def _follow(self, point: np.ndarray) -> Move:
+        """Make up to `UPDATES_PER_EVENT` updates toward ``point``; stop at the first refusal."""
+        session = self.console.session
+        for _ in range(UPDATES_PER_EVENT):
+            if self.dragging == "cspace":  # the slice's (theta1, theta2), the other angles kept
+                move = session.request_config(np.concatenate([point, session.config[2:]]))
+            elif self.dragging == "tip":
+                move = session.request_tip(point)
+            else:
+                move = session.request_joint(self.joint, point)
+            if not move.accepted:
+                break
+        self.console.say(move.message)
+        return move
+
+
+class SketchTool(Tool):
+    """Sketch a path in C-space (a stroke, or clicked waypoints and enter); enter follows it."""
+
+    name = "sketch"
+
+    def __init__(self, console: Console):
+        super().__init__(console)
+        self._stroke: list[np.ndarray] | None = None
+        #: The clicked waypoints, C-space points (2,) or (n,).
+        self.waypoints: list[np.ndarray] = []
+        #: The session's answer to the last sketch, or None.
+        self.offer: Offer | None = None
+        #: The offered path's waypoints not yet reached while it is played, (K, n) or None.
+        self.playing: np.ndarray | None = None
+
+    @property
+    def busy(self) -> bool:
+        """Return whether the offered path is being played."""
+        return self.playing is not None
+
+    def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
+        """Begin a stroke (or a click) in C-space."""
+        if pane == "cspace":
+            self._stroke = [point]
+        return None
+
+    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+        """Extend the stroke."""
+        if self._stroke is not None and pane == "cspace":
+            self._stroke.append(point)
+        return None
+
+    def release(self, pane: str | None) -> None:
+        """Check a drawn stroke at once; a click adds a waypoint."""
+        if self._stroke is None:
+            return
+        stroke, self._stroke = np.array(self._stroke), None
+        if np.abs(stroke - stroke[0]).max() > 2 * self.console.session.cmap.cell_size:  # drawn
+            self.waypoints = []
+            self.check(stroke)
+        else:  # a click: one more waypoint
+            self.add_waypoint(stroke[0])
+
+    def key(self, key: str) -> bool:
+        """Enter checks the waypoints, or follows the offer."""
+        if key != "enter":
+            return False
+        if self.waypoints:
+            way = np.array([wrap(self._here()), *self.waypoints])
+            self.waypoints = []
+            self.check(way)
+        elif self.offer is not None and self.offer.path is not None:
+            self.execute()
+        return True
+
+    def _here(self) -> np.ndarray:
+        """Return the arm's configuration as the sketch's points give it: the slice's angles."""
+        return self.console.session.config[:2]
+
+    def _full(self, points: np.ndarray) -> np.ndarray:
+        """Return C-space points (K, 2) with the arm's other angles appended, (K, n)."""
+        rest = self.console.session.config[2:]
+        return np.hstack([points, np.broadcast_to(rest, (len(points), len(rest)))])
+
+    def check(self, stroke: np.ndarray) -> Offer:
+        """Ask the session for an offer on a stroke (K, 2) or (K, n); show it and its collisions."""
+        stroke = np.asarray(stroke, dtype=float)
+        offer = self.console.session.sketch_offer(self._full(stroke[:, :2]))
+        self.offer = offer
+        console = self.console
+        console.clear_overlays("stroke", "offer", "collision")
+        console.add_overlay("stroke", "stroke", offer.stroke)
+        if len(offer.collisions):
+            console.add_overlay("collision", "stroke", offer.collisions)
+        if offer.path is not None:
+            console.add_overlay("offer", "offer", offer.path)
+        console.say(offer.message)
+        return offer
+
+    def add_waypoint(self, point: np.ndarray) -> None:
+        """Add a clicked C-space point and show the way through the waypoints."""
+        self.waypoints.append(np.asarray(point, dtype=float)[:2])
+        self.offer = None
+        console = self.console
+        console.clear_overlays("stroke", "offer", "collision")
+        way = unwrap_path(self._full(np.array([wrap(self._here()), *self.waypoints])))
+        console.add_overlay("stroke", "stroke", way)
+        console.say(f"sketch: {counted(len(self.waypoints), 'waypoint')} (enter checks the way)")
+
+    def execute(self) -> None:
+        """Follow the offered path under the session's rules, one update per tick.
+
+        The console ticks at its `Console.key_rate` (as a held arrow key does), so the
+        recording's time is the time a person would take; the marks go. Any key or a press in
+        a pane stops it where it is.
+        """
+        self.playing = np.atleast_2d(self.offer.path)
+        self.offer = None
+        self.console.clear_overlays("stroke", "offer", "collision")
+        self.console.say("following the offered path (any key stops)")
+
+    def tick(self) -> None:
+        """Make the next update of the offered path; stop at its end or at a refusal."""
+        if self.playing is None:
+            return
+        session = self.console.session
+        while len(self.playing) and np.abs(short_difference(session.config,
+                                                            self.playing[0])).max() <= 1e-12:
+            self.playing = self.playing[1:]
+        if not len(self.playing):
+            self.stop("followed the offered path")
+            return
+        move = session.request_config(self.playing[0])
+        if not move.accepted:
+            self.stop(move.message)
+        else:
+            self.console.say(move.message or "following the offered path (any key stops)")
+
+    def interrupt(self) -> bool:
+        """Stop playing the offered path (a key or a press came); return whether it played."""
+        if self.playing is None:
+            return False
+        self.stop("stopped following the offered path")
+        return True
+
+    def stop(self, message: str) -> None:
+        """Stop playing the offered path where the arm is."""
+        self.playing = None
+        self.console.say(message)
+
+    def leave(self) -> None:
+        """Forget the stroke, the waypoints and the offer; take their overlays away."""
+        self._stroke, self.waypoints, self.offer, self.playing = None, [], None, None
+        self.console.clear_overlays("stroke", "offer", "collision")
+
+
+class PolygonTool(Tool):
+    """Add an obstacle: press its vertices in W-space, enter adds it."""
+
+    name = "polygon"
+
+    def __init__(self, console: Console):
+        super().__init__(console)
+        #: The vertices pressed so far, W-space points (2,).
+        self.vertices: list[np.ndarray] = []
+
+    def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
+        """Add a vertex."""
+        if pane == "wspace":
+            self.vertices.append(np.asarray(point, dtype=float))
+            self.console.say(f"polygon: {counted(len(self.vertices), 'vertex', 'vertices')} "
+                             "(enter adds it)")
+        return None
+
+    def key(self, key: str) -> bool:
+        """Enter adds the polygon (the session refuses one on the arm)."""
+        import shapely
+
+        if key != "enter":
+            return False
+        vertices, self.vertices = self.vertices, []
+        polygon = shapely.Polygon(vertices) if len(vertices) >= 3 else None
+        self.console.use("steer", announce=False)
+        self.console.edit(lambda s: s.add_obstacle(polygon))
+        return True
+
+    def leave(self) -> None:
+        """Forget the vertices."""
+        self.vertices = []
+
+
+class EditTool(Tool):
+    """Drag an obstacle in W-space; released off the pane, it is deleted."""
+
+    name = "edit"
+
+    def __init__(self, console: Console):
+        super().__init__(console)
+        self._grab: tuple[int, np.ndarray] | None = None
+
+    @property
+    def dragged(self) -> int | None:
+        """Return the index of the obstacle being dragged, or None."""
+        return None if self._grab is None else self._grab[0]
+
+    def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
+        """Grab the obstacle under the pointer."""
+        if pane != "wspace":
+            return None
+        index = self.console.obstacle_at(point)
+        if index is not None:
+            self._grab = (index, np.asarray(point, dtype=float))
+            self.console.changed("obstacle")
+        return None
+
+    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+        """Move the grabbed obstacle with the pointer (the session refuses it onto the arm)."""
+        if self._grab is None or pane != "wspace":
+            return None
+        index, grabbed = self._grab
+        done = self.console.session.move_obstacle(index, np.asarray(point) - grabbed)
+        self.console.say(done.message)
+        if done.accepted:
+            self._grab = (index, np.asarray(point, dtype=float))
+            self.console.changed("obstacle")
+        return None
+
+    def release(self, pane: str | None) -> None:
+        """Drop the obstacle; off W-space it is deleted."""
+        if self._grab is None:
+            return
+        index, self._grab = self._grab[0], None
+        self.console.changed("obstacle")
+        if pane != "wspace":  # dragged off the pane: deleted
+            self.console.edit(lambda s: s.delete_obstacle(index))
+        else:
+            self.console.changed("scene")
+
+    def leave(self) -> None:
+        """Let go of a grabbed obstacle."""
+        if self._grab is not None:
+            self._grab = None
+            self.console.changed("obstacle", "scene")
+
+
+#: The tools by name, in the order of the status line's help.
+TOOLS: dict[str, type[Tool]] = {tool.name: tool for tool in (SteerTool, SketchTool,
+                                                              PolygonTool, EditTool)}
