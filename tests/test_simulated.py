@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
 
-from cspace_assist import load_scene, path_is_free
+from cspace_assist import load_scene, path_is_free, read_path
 from cspace_assist.core.scene import Information
 from cspace_assist.operators import simulated
+from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.simulated import cspace_operator, sensing_operator, wspace_operator
 from planners import plan
 
@@ -103,3 +104,49 @@ def test_the_wspace_operator_turns_the_elbow_over_when_tip_mode_cannot(tmp_path)
     session = wspace_operator(there, 0).session
     assert session.reached
     assert "joint" in session.export(tmp_path / "r.json").metrics["modes_used"]
+
+
+def test_simulated_operators_drive_the_console_through_its_inputs_only(monkeypatch, tmp_path):
+    """Every move a simulated operator makes comes from a press, a drag or a key of the console,
+    under the trial's lock: in wspace-tip, the middle button on W-space only, tip mode only."""
+    from cspace_assist.core.study_io import CONDITION_MODES
+    from cspace_assist.operators import console as console_module
+    from cspace_assist.operators.console import TrialLock
+
+    inputs = []
+    for name in ("press", "drag", "key"):
+        real = getattr(console_module.Console, name)
+
+        def spy(self, *args, _real=real, _name=name, **kwargs):
+            inputs.append((_name, args[0] if args else None, kwargs.get("button")))
+            return _real(self, *args, **kwargs)
+
+        monkeypatch.setattr(console_module.Console, name, spy)
+    moved_outside = []
+    real_attempt = OperatorSession._attempt
+
+    def attempt(self, new):
+        import sys
+
+        frame, callers = sys._getframe(1), set()
+        while frame is not None:  # the functions this move was made for
+            callers.add(frame.f_code.co_name)
+            frame = frame.f_back
+        if not callers & {"press", "drag", "key", "tick"}:
+            moved_outside.append(new)
+        return real_attempt(self, new)
+
+    monkeypatch.setattr(OperatorSession, "_attempt", attempt)
+    scene = load_scene("cluttered")
+    lock = TrialLock(CONDITION_MODES["wspace-tip"], "Trial 1", 60.0, ("wspace",))
+    console = wspace_operator(scene, 0, trial=lock)
+    assert console.session.reached and console.trial is lock
+    assert {pane for kind, pane, _ in inputs if kind != "key"} == {"wspace"}
+    assert {button for kind, _, button in inputs if kind == "press"} == {2}
+    console.export_trial(tmp_path / "trial.json", {"condition": "wspace-tip"})
+    assert read_path(tmp_path / "trial.json").metrics["modes_used"] == ["tip"]
+    assert moved_outside == []
+    inputs.clear()
+    console = cspace_operator(load_scene("paper-fig3"), 0)
+    assert console.session.reached and moved_outside == []
+    assert {pane for kind, pane, _ in inputs if kind != "key"} == {"cspace"}
