@@ -24,6 +24,7 @@ from typing import Any, Literal
 import numpy as np
 
 from cspace_assist.core import kernels
+from cspace_assist.core.checks import MAX_SEED
 from cspace_assist.core.collision import motion_checker, state_checker
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Scene, target_configs
@@ -62,8 +63,6 @@ __all__ = [
 MotionCheck = Literal["certified", "sampled"]
 #: The longest time limit of one run, seconds.
 MAX_TIME_LIMIT_S = 3600.0
-#: Seeds are 0 to this; OMPL takes a 32-bit seed and is given ``seed + 1``.
-MAX_SEED = 2**31 - 2
 #: How OMPL may check motions while it plans (see `plan`).
 MOTION_CHECKS: tuple[MotionCheck, ...] = ("certified", "sampled")
 

@@ -55,7 +55,13 @@ from cspace_assist.core.collision import (
 )
 from cspace_assist.core.scene import Scene
 from cspace_assist.core.sensing import SENSING_STEP, KnownMap, known_along
-from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance
+from cspace_assist.core.torus import (
+    TWO_PI,
+    arc_lengths,
+    path_length,
+    short_difference,
+    torus_distance,
+)
 
 from .bug_walk import CLOSED, ENCLOSED, GOING, LEFT, MOVES, SCAN, BoundaryWalk, walk_chunk
 from .result import PlanResult, finish
@@ -289,7 +295,7 @@ class _Boundary:
 
     @property
     def perimeter(self) -> float:
-        return float(_arc(self.points)[-1])
+        return float(arc_lengths(self.points)[-1])
 
     def position(self, s: int) -> np.ndarray:
         """Return the point ``s`` steps along the curve from ``points[0]`` (any integer ``s``)."""
@@ -298,7 +304,7 @@ class _Boundary:
 
     def arc_at(self, s: int) -> float:
         """Return the length along the curve from ``points[0]`` to step ``s`` (signed)."""
-        arc = _arc(self.points)
+        arc = arc_lengths(self.points)
         turns, i = divmod(s, len(self.points) - 1)
         return float(turns * arc[-1] + arc[i])
 
@@ -451,11 +457,6 @@ def _walk_boundary(sensor: Sensor, hit: np.ndarray, heading: np.ndarray, step: f
     leave = None if line is None else _m_line_leave(seen, line, step)
     walk, j, stop = _follow_boundary(seen, hit, heading, step, budget, leave)
     return walk * flip, j, stop
-
-
-def _arc(points: np.ndarray) -> np.ndarray:
-    """Cumulative length of a walk in the paper's metric, shape (K,)."""
-    return np.concatenate([[0.0], np.cumsum(np.abs(np.diff(points, axis=0)).sum(axis=1))])
 
 
 def _travel(boundary: _Boundary, s_from: int, s_to: int) -> list[np.ndarray]:

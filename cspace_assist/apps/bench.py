@@ -60,6 +60,7 @@ from ..core.path_io import PathRecord, path_metrics, read_path, run_problem
 from ..core.processes import end_with_parent, terminate_as_exit
 from ..core.scene import Information, Scene, is_reached
 from ..core.scene_io import parse_information, scene_from_json, scene_key
+from ..core.statistics import describe
 from ..core.text import printable
 from ..core.torus import euclidean_length, path_length
 
@@ -91,7 +92,6 @@ __all__ = [
 
 _SUITES = resources.files("cspace_assist") / "suites"
 BUILTIN_SUITES: tuple[str, ...] = ("default",)
-SIMULATED = ("simulated-cspace", "simulated-wspace")
 #: The method every ratio is taken against, and the planners every bench runs besides those
 #: asked for (all read from the planner registry, `planners.PLANNERS`).
 REFERENCE = "optimal"
@@ -645,13 +645,7 @@ def table1(records: list[dict[str, Any]], method: str) -> dict[str, dict[str, fl
     """
     mine = [r for r in records if _label(r) == method and r["success"]
             and r["status"] == "solved"]
-    out = {}
-    for field in ("path_length", "duration_s"):
-        values = np.array([r[field] for r in mine], dtype=float)
-        out[field] = ({"mean": float(values.mean()), "min": float(values.min()),
-                       "max": float(values.max()), "std": float(values.std(ddof=1))
-                       if len(values) > 1 else 0.0} if len(values) else {})
-    return out
+    return {field: describe([r[field] for r in mine]) for field in ("path_length", "duration_s")}
 
 
 # -- outputs ------------------------------------------------------------------------------------

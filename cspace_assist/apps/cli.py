@@ -27,6 +27,7 @@ from rich.table import Table
 
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
+from ..core.checks import MAX_SEED
 from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
 from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
 from ..core.fileio import atomic_write_bytes, parent_problem, writable_folder_problem
@@ -41,6 +42,7 @@ from ..core.scene_io import (
     write_scene,
 )
 from ..core.text import counted, printable
+from ..core.torus import arc_lengths
 from .bench import MAX_INFORMATION_MODELS, MAX_SUITE_FILES
 
 if TYPE_CHECKING:
@@ -71,8 +73,6 @@ app.add_typer(study_app, name="study")
 # markup=False: names from files are printed as typed, never read as rich markup.
 console = Console(highlight=False, soft_wrap=True, markup=False)
 
-#: Seeds the command line takes (OMPL's is 32 bits; see planners.MAX_SEED).
-MAX_SEED = 2**31 - 2
 ResolutionOption = Annotated[int | None, typer.Option(
     "--resolution", "-n", min=16, max=MAX_RESOLUTION,
     help="C-space map cells per axis (default 512 for two links, 64 for three).")]
@@ -595,7 +595,7 @@ def plan_command(
         raise typer.Exit(1)
     console.print(result.summary())
     # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric.
-    t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(result.path, axis=0)).sum(axis=1))])
+    t = arc_lengths(result.path)
     if out.name.lower().endswith(".traj.json"):
         from ..core.trajectory import write_trajectory
 

@@ -35,6 +35,7 @@ from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord, path_metrics, run_problem
 from ..core.scene import is_reached
 from ..core.scene_io import scene_key, shown
+from ..core.statistics import describe
 from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, trial_plan
 from ..core.text import printable
 from .study import PARTICIPANT_FILE, read_trial, recorded_position
@@ -160,14 +161,6 @@ def _success(row: dict[str, Any]) -> bool:
     return row["reached"] and row["valid"]
 
 
-def _describe(values: list[float]) -> dict[str, float]:
-    if not values:
-        return {}
-    a = np.array(values)
-    return {"mean": float(a.mean()), "min": float(a.min()), "max": float(a.max()),
-            "std": float(a.std(ddof=1)) if len(a) > 1 else 0.0, "n": len(a)}
-
-
 def paired_test(differences: list[float]) -> dict[str, float]:
     """Return the Wilcoxon signed-rank test of paired differences and its effect size.
 
@@ -209,8 +202,8 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
         mine = [r for r in scored if r["condition"] == c]
         good = [r for r in mine if _success(r)]
         tables[c] = {"trials": len(mine), "success_rate": len(good) / len(mine),
-                     "path_length": _describe([r["path_length"] for r in good]),
-                     "duration_s": _describe([r["duration_s"] for r in good])}
+                     "path_length": describe([r["path_length"] for r in good]),
+                     "duration_s": describe([r["duration_s"] for r in good])}
     paired = []
     for a, b in itertools.combinations(conditions, 2):
         first = {(r["participant"], r["task"]): r for r in scored if r["condition"] == a}

@@ -130,10 +130,6 @@ class Arm:
         total = sum(self.links)
         return max(0.0, 2 * max(self.links) - total), total
 
-    def reach_from(self, joint: int) -> float:
-        """Return the length from joint ``joint`` (1-based) to the arm's end."""
-        return sum(self.links[joint - 1:])
-
 
 def joints_from_config(arm: Arm, q: np.ndarray) -> np.ndarray:
     """Return the positions of every joint and of the tip (paper eqs. 3-4 for two links).

@@ -6,7 +6,10 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["check_config", "check_configs"]
+__all__ = ["MAX_SEED", "check_config", "check_configs"]
+
+#: Seeds are 0 to this, everywhere (OMPL takes a 32-bit seed and is given ``seed + 1``).
+MAX_SEED = 2**31 - 2
 
 
 def _wanted(dof: int | None) -> str:

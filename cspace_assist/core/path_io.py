@@ -50,7 +50,10 @@ CSV_HEADER = ("t", "theta1", "theta2", "x", "y")
 def csv_header(dof: int) -> tuple[str, ...]:
     """Return the CSV header for an arm of ``dof`` joints: ``t,theta1,...,theta<dof>,x,y``."""
     return ("t", *(f"theta{k + 1}" for k in range(dof)), "x", "y")
-CONTROL_MODES = ("cspace", "joint", "tip")
+
+
+#: The operator's control modes (the paper's C-space control, and W-space joint and tip modes).
+CONTROL_MODES: tuple[str, ...] = ("cspace", "joint", "tip")
 #: The top-level fields of a path file.
 _PATH_FIELDS = {"format", "scene", "source", "control_mode", "samples", "metrics"}
 #: Largest sample time in a path file, seconds (about 31 years).

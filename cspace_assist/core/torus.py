@@ -13,6 +13,7 @@ from .checks import check_config, check_configs
 
 __all__ = [
     "TWO_PI",
+    "arc_lengths",
     "euclidean_length",
     "path_length",
     "short_difference",
@@ -67,6 +68,20 @@ def path_length(path: np.ndarray) -> float:
     """
     qs = check_configs(path)
     return float(torus_distance(qs[:-1], qs[1:]).sum())
+
+
+def arc_lengths(path: np.ndarray) -> np.ndarray:
+    """Return the paper's length along an (N, n) path up to each sample, radians, shape (N,).
+
+    The cumulative sums of `path_length`'s terms, from 0 at the first sample.
+
+    Examples
+    --------
+    >>> arc_lengths(np.array([[0.0, 0.0], [0.1, 0.2], [0.1, 0.0]])).round(3).tolist()
+    [0.0, 0.3, 0.5]
+    """
+    qs = check_configs(path)
+    return np.concatenate([[0.0], np.cumsum(torus_distance(qs[:-1], qs[1:]))])
 
 
 def euclidean_length(path: np.ndarray) -> float:

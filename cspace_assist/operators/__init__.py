@@ -1,10 +1,14 @@
-"""The operators: the session that owns every rule of teleoperation, and simulated operators.
+"""The operators: the session, the console and the simulated operators.
 
-Imports the core and `planners`, never matplotlib: the same session runs under the figure, in
-the bench and in tests.
+The session holds every rule of teleoperation, the console every decision of an interface.
+
+Imports the core and `planners`, never matplotlib: the same session and console run under the
+figure, in the bench, for simulated participants and in tests.
 """
 
-from .session import MODES, Move, OperatorSession
+from .console import Console, TrialLock
+from .session import Move, OperatorSession
 from .simulated import cspace_operator, wspace_operator
 
-__all__ = ["MODES", "Move", "OperatorSession", "cspace_operator", "wspace_operator"]
+__all__ = ["Console", "Move", "OperatorSession", "TrialLock", "cspace_operator",
+           "wspace_operator"]

@@ -54,17 +54,16 @@ from ..core.checks import check_config, check_configs
 from ..core.collision import are_free, is_free, segment_is_free, segments_are_free
 from ..core.cspace_map import CSpaceMap, compute_cspace
 from ..core.errors import InputError, OutOfReachError
-from ..core.path_io import PathRecord, write_path
+from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap, stop_at_contact
 from ..core.text import counted
 from ..core.torus import path_length, short_difference
 
-__all__ = ["MODES", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Edit", "Mode", "Move", "Offer",
+__all__ = ["TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Edit", "Mode", "Move", "Offer",
            "OperatorSession"]
 
 Mode = Literal["cspace", "joint", "tip"]
-MODES: tuple[str, ...] = ("cspace", "joint", "tip")
 #: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
 #: elbow then stays bent by at least about 0.28 rad (for l1 = 1, l2 = 0.8), where a pixel of
 #: pointer motion moves it by 0.03 rad at most, and keeps its branch; a fully stretched arm
@@ -235,8 +234,8 @@ class OperatorSession:
 
     def set_mode(self, mode: Mode) -> None:
         """Choose the control mode: ``"cspace"``, ``"joint"`` or ``"tip"``."""
-        if mode not in MODES:
-            raise InputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if mode not in CONTROL_MODES:
+            raise InputError(f"mode must be one of {', '.join(CONTROL_MODES)}, got {mode!r}")
         self.mode = mode
 
     @property
