@@ -69,6 +69,27 @@ class PlanResult:
         """Return whether the planner solved the task with a certified path."""
         return self.status == "solved" and self.valid
 
+    def why_not(self, scene: Scene, resolution: int | None = None) -> str:
+        """Say why the plan gave no certified path (for a result that did not succeed).
+
+        A "no path" found on a map coarser than the arm's default (``resolution``) is checked
+        on the default map: a way there means the coarse map could not decide.
+        """
+        from cspace_assist.core.cspace_map import compute_cspace, default_resolution
+
+        finer = default_resolution(scene.arm.dof)
+        if self.status == "no_path":
+            if resolution is not None and resolution < finer and compute_cspace(
+                    scene, finer).path_exists:
+                size = " x ".join([str(finer)] * scene.arm.dof)
+                return (f"no path at resolution {resolution}, but the {size} map has one: the "
+                        "resolution is too coarse to decide")
+            return "no path exists"
+        if self.status == "timeout" and "stopped" in self.details:
+            return f"no path found in time: {self.details['stopped']}"
+        return {"timeout": "no path found in time", "failed": "the planner failed"}.get(
+            self.status, "the path failed the certified check")
+
     def summary(self) -> str:
         """Return one line: status, time, length, checks and validity."""
         length = "-" if np.isnan(self.path_length) else f"{self.path_length:.3f} rad"

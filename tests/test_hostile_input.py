@@ -325,3 +325,29 @@ def test_ctrl_c_during_start_up_prints_no_traceback(tmp_path):
     _, err = proc.communicate(timeout=30)
     assert "Traceback" not in err
     assert proc.returncode != 0 or err == ""
+
+
+def test_a_folder_of_results_is_swapped_in_whole_or_not_at_all(tmp_path):
+    from cspace_assist.apps.study_report import report_folder_problem
+    from cspace_assist.core.fileio import replace_folder
+
+    out = tmp_path / "report"
+
+    def first(root):
+        return [atomic_write_text(root / "table1.csv", "a\n"),
+                atomic_write_text(root / "report.png", "png")]
+
+    assert replace_folder(out, first) == [out / "table1.csv", out / "report.png"]
+    assert report_folder_problem(out) is None  # an earlier report's folder may be replaced
+
+    def failing(root):
+        atomic_write_text(root / "table1.csv", "half of a second report\n")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        replace_folder(out, failing)
+    assert (out / "table1.csv").read_text() == "a\n"  # the first report, whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging folder left
+    (out / "notes.txt").write_text("mine")
+    assert report_folder_problem(out).startswith("holds other files (notes.txt")
+    assert report_folder_problem(out / "table1.csv") == "exists and is not a folder"

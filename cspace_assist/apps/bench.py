@@ -32,7 +32,6 @@ import math
 import os
 import platform
 import re
-import shutil
 import socket
 import subprocess
 import sys
@@ -55,9 +54,10 @@ from ..core.fileio import (
     csv_text,
     parent_problem,
     read_input_text,
+    replace_folder,
 )
 from ..core.path_io import PathRecord, path_metrics, read_path, run_problem
-from ..core.processes import end_with_parent, terminate_as_exit
+from ..core.processes import end_with_parent
 from ..core.scene import Information, Scene, is_reached
 from ..core.scene_io import parse_information, scene_from_json, scene_key
 from ..core.statistics import describe
@@ -756,40 +756,20 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
     its first run (``<task>-known-<model>.png``); the ratios of all runs.
 
     The whole set is written into a staging folder beside ``out`` and then put in the place
-    of ``out`` by renames, so a reader never sees two runs mixed and a killed bench leaves the
-    earlier results whole. File names come from `file_stem`, never from raw names. Returns the
-    files written, under ``out``.
+    of ``out`` (`cspace_assist.core.fileio.replace_folder`), so a reader never sees two runs
+    mixed and a killed bench leaves the earlier results whole. File names come from
+    `file_stem`, never from raw names. Returns the files written, under ``out``.
 
     Raises
     ------
     OSError
         If ``out`` cannot be written (see `out_folder_problem`) or OMPL's script fails.
     """
-    root = Path(out)
-    problem = out_folder_problem(root)
+    problem = out_folder_problem(out)
     if problem:
         raise OSError(problem)
-    for kind in ("staging", "old"):  # left by a killed bench
-        for stale in root.resolve().parent.glob(f".{root.name}.{kind}-*"):
-            shutil.rmtree(stale, ignore_errors=True)
-    staging = root.resolve().parent / f".{root.name}.staging-{os.getpid()}"
-    with terminate_as_exit():  # SIGTERM and SIGINT leave no staging folder behind
-        try:
-            written = _write_set(staging, tasks, records, drawn, settings, total_s)
-            if root.exists():
-                old = root.resolve().parent / f".{root.name}.old-{os.getpid()}"
-                os.replace(root, old)
-                try:
-                    os.replace(staging, root)
-                except BaseException:
-                    os.replace(old, root)  # the earlier results back in their place
-                    raise
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(staging, root)
-        finally:
-            shutil.rmtree(staging, ignore_errors=True)
-    return [root / p.relative_to(staging) for p in written]
+    return replace_folder(out, lambda staging: _write_set(staging, tasks, records, drawn,
+                                                          settings, total_s))
 
 
 def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
@@ -798,7 +778,7 @@ def _write_set(root: Path, tasks: list[Task], records: list[dict[str, Any]],
     from ..core.cspace_map import compute_cspace
     from .plotting import cspace_figure, known_figure, plot_path_on_figure
 
-    (root / "ompl").mkdir(parents=True)
+    (root / "ompl").mkdir()
     (root / "pictures").mkdir()
     stems = {t.key: file_stem(t.label, t.key) for t in tasks}
     written = [atomic_write_text(root / "results.csv", csv_text(records))]

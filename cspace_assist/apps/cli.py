@@ -28,7 +28,7 @@ from rich.table import Table
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
 from ..core.checks import MAX_SEED
-from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace, default_resolution
+from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace
 from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
 from ..core.fileio import atomic_write_bytes, parent_problem, writable_folder_problem
 from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
@@ -44,9 +44,10 @@ from ..core.scene_io import (
 from ..core.text import counted, printable
 from ..core.torus import arc_lengths
 from .bench import MAX_INFORMATION_MODELS, MAX_SUITE_FILES
+from .study_report import REPORT_FILES
 
 if TYPE_CHECKING:
-    from .bench import Settings
+    pass
 
 __all__ = ["app"]
 
@@ -324,8 +325,6 @@ def study_run(
                   f"{len(before) - redone} done before, in {out / participant}/")
 
 
-#: The files `study report --out` writes.
-REPORT_FILES = ("table1.csv", "trials.csv", "paired.csv", "learning.csv", "report.png")
 
 
 @study_app.command("report")
@@ -336,7 +335,8 @@ def study_report_command(
         help="The protocol the study ran: every trial is checked and scored against its "
              "tasks.", metavar="PROTOCOL")],
     out: Annotated[Path | None, typer.Option(
-        help=f"Also write {', '.join(REPORT_FILES)} into this folder.")] = None,
+        help=f"Also write {', '.join(REPORT_FILES)} as this folder (a new one, or an "
+             "earlier report's).")] = None,
 ) -> None:
     """Print the paper's Table 1 per condition, the trials, the paired tests, the learning curve.
 
@@ -348,59 +348,26 @@ def study_report_command(
     fails the certified check is a warning line and left out.
     """
     from ..core.study_io import read_protocol
-    from .study_report import read_trials, study_report
+    from .study_report import read_trials, report_folder_problem, study_report
 
     with user_errors():
         checked = read_protocol(protocol)
     if not folder.is_dir():
         _fail(f"{folder}: not a folder")
-    if out is not None:
-        stray = [p.name for p in out.iterdir() if p.name not in REPORT_FILES] if (
-            out.is_dir()) else []
-        problem = parent_problem(out) if not out.exists() else (
-            "exists and is not a folder" if not out.is_dir() else
-            f"holds other files ({stray[0]}, ...); name a new or empty folder" if stray else None)
-        if problem:
-            _fail(f"--out {out}: {problem}")
+    if out is not None and report_folder_problem(out):
+        _fail(f"--out {out}: {report_folder_problem(out)}")
     with user_errors():
         rows, problems = read_trials(folder, checked)
     for line in problems:
         typer.echo(f"warning: {printable(line)} (left out)", err=True)
     if not any(not r["practice"] for r in rows):
         _fail(f"{folder}: no scored trial recorded (run `cspace-assist study run` first)")
+    from .tables import study_tables
+
     report = study_report(rows)
     wide = _wide()
-    table = Table("condition", "trials", "success", "variable", "mean", "minimum", "maximum",
-                  "std. dev.", title="The paper's Table 1, per condition: successful scored "
-                                     "trials, over participants and tasks")
-    for c, row in report["table1"].items():
-        for field, label in (("path_length", "path length (rad)"), ("duration_s", "time (s)")):
-            d = row[field]
-            table.add_row(printable(c), str(row["trials"]), f"{row['success_rate']:.0%}", label,
-                          *(f"{d[k]:.2f}" for k in ("mean", "min", "max", "std")) if d
-                          else ["-"] * 4)
-    wide.print(table)
-    trials = Table("participant", "condition", "task", "trial", "length (rad)",
-                   "ratio to bound", "time (s)", "reached", title="Trials (the paper's Table 2)")
-    for r in report["trials"]:
-        trials.add_row(r["participant"], printable(r["condition"]), printable(r["task"]),
-                       str(r["trial"]),
-                       f"{r['path_length']:.2f}", _fmt(r["ratio_to_lower_bound"], 2),
-                       f"{r['duration_s']:.1f}", "yes" if r["reached"] else "no")
-    wide.print(trials)
-    paired = Table("conditions", "variable", "pairs", "median difference", "Wilcoxon W", "p",
-                   "effect (rank-biserial)", title="Paired differences (first minus second)")
-    for p in report["paired"]:
-        paired.add_row(printable(" - ".join(p["conditions"])), p["variable"], str(p["pairs"]),
-                       _fmt(p["median_difference"], 2), _fmt(p["statistic"], 1),
-                       _fmt(p["p"], 4), _fmt(p["effect"], 2))
-    wide.print(paired)
-    curve = Table("condition", "median length of scored trial 1, 2, ...",
-                  title="Learning curve")
-    for c, points in report["learning"].items():
-        curve.add_row(printable(c), ", ".join(f"{v:.2f}" for v in points.values())
-                      or "no successful trial")
-    wide.print(curve)
+    for table in study_tables(report):
+        wide.print(table)
     if out is not None:
         from .study_report import write_report
 
@@ -591,7 +558,7 @@ def plan_command(
         result = plan(loaded, planner, **given)
     if not result.succeeded:
         console.print(result.summary().replace(", NOT valid", ""))
-        console.print(f"{_why_no_path(loaded, result, resolution)}; nothing written")
+        console.print(f"{result.why_not(loaded, resolution)}; nothing written")
         raise typer.Exit(1)
     console.print(result.summary())
     # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric.
@@ -621,22 +588,6 @@ def plan_command(
         picture = _png_bytes(compute_cspace(loaded, resolution), {planner: result.path})
         _write(plot, lambda: atomic_write_bytes(plot, picture))
         console.print(f"wrote {plot}")
-
-
-def _why_no_path(scene: Scene, result: object, resolution: int | None) -> str:
-    """Say why a plan gave no certified path; a coarse map's "no path" is checked finer."""
-    finer = default_resolution(scene.arm.dof)
-    if result.status == "no_path":
-        if resolution is not None and resolution < finer and compute_cspace(
-                scene, finer).path_exists:
-            size = " x ".join([str(finer)] * scene.arm.dof)
-            return (f"no path at resolution {resolution}, but the {size} map has one: the "
-                    "resolution is too coarse to decide")
-        return "no path exists"
-    if result.status == "timeout" and "stopped" in result.details:
-        return f"no path found in time: {result.details['stopped']}"
-    return {"timeout": "no path found in time", "failed": "the planner failed"}.get(
-        result.status, "the path failed the certified check")
 
 
 def _headless() -> bool:
@@ -787,69 +738,6 @@ def replay(
     plt.show()
 
 
-def _median(values: list[float | None]) -> float:
-    finite = [v for v in values if v is not None and np.isfinite(v)]
-    return float(np.median(finite)) if finite else float("nan")
-
-
-def _fmt(value: float, digits: int = 3) -> str:
-    return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
-
-
-def _fold(table: Table, *names: str) -> None:
-    """Wrap the named columns' long cells onto more lines instead of cutting them short."""
-    for column in table.columns:
-        if column.header in names:
-            column.overflow = "fold"
-
-
-def _bench_table(records: list[dict], settings: Settings) -> Table:
-    from .bench import NOT_APPLICABLE, SCORING, SENSOR_BASED_TIME_LIMIT_S
-
-    n = settings.resolution
-    cells = f"{n} x {n} map" if n else "512 x 512 map (64^3 for three links)"
-    caption = (f"Sampling planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
-               f"{settings.motion_check} motion checks; the optimum and the sensor-based "
-               f"planners: {cells} (these up to {SENSOR_BASED_TIME_LIMIT_S:g} s). "
-               f"{SCORING[0].upper()}"
-               f"{SCORING[1:]}. Planning: the planner's time; motion: the operator's time. "
-               "Checks: collision queries (the optimum reads its map instead).")
-    table = Table("task", "sensing", "method", "success", "length (rad)", "ratio to bound",
-                  "euclidean", "planning (s)", "motion (s)", "checks", "refused", "known",
-                  title="Operators against algorithms (medians over successful runs)",
-                  caption=caption)
-    _fold(table, "task", "sensing", "method")
-    for task in dict.fromkeys(r["task_id"] for r in records):
-        groups = dict.fromkeys((r["information"], r["method"]) for r in records
-                               if r["task_id"] == task)
-        models = list(dict.fromkeys(("complete", *settings.information)))
-        for information, method in sorted(groups, key=lambda g: models.index(g[0])
-                                          if g[0] in models else len(models)):
-            mine = [r for r in records if r["task_id"] == task and r["method"] == method
-                    and r["information"] == information]
-            label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
-            if mine[0]["status"] == NOT_APPLICABLE:
-                table.add_row(mine[0]["task"], information, label, mine[0]["outcome"].replace(
-                    "not applicable", "n/a"), *["-"] * 8)
-                continue
-            good = [r for r in mine if r["success"]]
-            invalid = sum(1 for r in mine if r["status"] == "solved" and not r["valid"])
-            undecided = sum(1 for r in mine if r["outcome"] == "undecided")
-            notes = [f"{invalid} invalid"] * bool(invalid) + [f"{undecided} undecided"] * bool(
-                undecided)
-            success = f"{len(good)}/{len(mine)}" + (f" ({', '.join(notes)})" if notes else "")
-            fractions = [r["known_fraction"] for r in mine if r["known_fraction"] is not None]
-            table.add_row(mine[0]["task"], information, label, success,
-                          *(_fmt(_median([r[key] for r in good]), digits) for key, digits in (
-                              ("path_length", 3), ("ratio_to_lower_bound", 2),
-                              ("euclidean_length", 3), ("planning_time_s", 3),
-                              ("duration_s", 1), ("validity_checks", 0),
-                              ("refused_moves", 0))),
-                          f"{np.median(fractions):.0%}" if fractions else "-")
-        table.add_section()
-    return table
-
-
 @app.command("bench")
 def bench(
     suite: Annotated[str, typer.Option(help="A built-in suite (default) or a folder of scene "
@@ -891,10 +779,8 @@ def bench(
         Settings,
         load_suite,
         match_recordings,
-        method_summary,
         out_folder_problem,
         run_bench,
-        table1,
         write_outputs,
     )
 
@@ -932,29 +818,11 @@ def bench(
             records, paths = run_bench(tasks, settings, workers=workers, scheduler=scheduler,
                                        progress=lambda name: progress.advance(bar))
     total = time.perf_counter() - began
+    from .tables import bench_tables
+
     wide = _wide()
-    wide.print(_bench_table(records, settings))
-    summary = Table("method", "runs", "success", "undecided", "median ratio to the lower bound",
-                    "median known", title="Summary over all tasks, per information model "
-                                          "[in brackets; none: complete]")
-    _fold(summary, "method")
-    for method, row in method_summary(records).items():
-        known = row["median_known_fraction"]
-        summary.add_row(method, str(row["runs"]), f"{row['success_rate']:.0%}",
-                        str(row["undecided"]), _fmt(row["median_ratio"], 2),
-                        f"{known:.0%}" if math.isfinite(known) else "-")
-    wide.print(summary)
-    operators = [m for m in method_summary(records) if m.startswith(("simulated", "operator"))]
-    if operators:
-        stats = Table("operator", "variable", "mean", "minimum", "maximum", "std. dev.",
-                      title="Descriptive statistics (the paper's Table 1), successful runs")
-        for method in operators:
-            for field, label in (("path_length", "path length"), ("duration_s", "time (s)")):
-                row = table1(records, method)[field]
-                if row:
-                    stats.add_row(method, label, *(f"{row[k]:.2f}" for k in
-                                                   ("mean", "min", "max", "std")))
-        wide.print(stats)
+    for table in bench_tables(records, settings):
+        wide.print(table)
     try:
         written = write_outputs(out, tasks, records, paths, settings, total)
     except OSError as exc:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import math
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -40,9 +41,11 @@ from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, trial_plan
 from ..core.text import printable
 from .study import PARTICIPANT_FILE, read_trial, recorded_position
 
-__all__ = ["TRIAL_FILE", "paired_test", "read_trials", "report_figure", "study_report",
-           "write_report"]
+__all__ = ["REPORT_FILES", "TRIAL_FILE", "paired_test", "read_trials", "report_figure",
+           "report_folder_problem", "study_report", "write_report"]
 
+#: The files a report writes (`write_report`).
+REPORT_FILES = ("table1.csv", "trials.csv", "paired.csv", "learning.csv", "report.png")
 #: The name of a trial's file in a participant's folder.
 TRIAL_FILE = re.compile(r"\d{3}-(trial|practice)-[a-z-]+-task\d+\.json")
 #: Most participants and trials read from a study folder.
@@ -227,12 +230,37 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "learning": learning}
 
 
-def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
-    """Write table1.csv, trials.csv, paired.csv, learning.csv and report.png into ``out``."""
-    from ..core.fileio import atomic_write_bytes, atomic_write_text, csv_text
+def report_folder_problem(out: str | os.PathLike[str]) -> str | None:
+    """Return why a report cannot be written as folder ``out``, or None if it can.
+
+    The folder may be missing (its parent must exist), empty, or hold an earlier report's
+    files (`REPORT_FILES`) only; any other folder is left alone.
+    """
+    from ..core.fileio import parent_problem
 
     root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
+    if not root.exists():
+        return parent_problem(root)
+    if not root.is_dir():
+        return "exists and is not a folder"
+    stray = sorted(p.name for p in root.iterdir() if p.name not in REPORT_FILES)
+    return f"holds other files ({stray[0]}, ...); name a new or empty folder" if stray else None
+
+
+def write_report(out: str | Path, report: dict[str, Any]) -> list[Path]:
+    """Write table1.csv, trials.csv, paired.csv, learning.csv and report.png as folder ``out``.
+
+    The set is written whole and swapped in (`cspace_assist.core.fileio.replace_folder`): an
+    earlier report in ``out`` is replaced, never mixed with this one.
+    """
+    from ..core.fileio import replace_folder
+
+    return replace_folder(out, lambda root: _write_report_set(root, report))
+
+
+def _write_report_set(root: Path, report: dict[str, Any]) -> list[Path]:
+    from ..core.fileio import atomic_write_bytes, atomic_write_text, csv_text
+
     table1 = [{"condition": c, "trials": t["trials"], "success_rate": t["success_rate"],
                "variable": v, **t[v]} for c, t in report["table1"].items()
               for v in ("path_length", "duration_s") if t[v]]

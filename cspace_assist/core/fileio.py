@@ -2,7 +2,8 @@
 
 Reading treats every file as hostile: only regular files (a FIFO or a device would block or
 never end), at most `MAX_INPUT_BYTES`, UTF-8 text, JSON of bounded nesting.
-Writing is atomic: a reader sees the old file or the new one, never half of one.
+Writing is atomic: a reader sees the old file or the new one, never half of one; a folder of
+results (the bench's, a study report's) is written whole and swapped in (`replace_folder`).
 """
 
 from __future__ import annotations
@@ -12,10 +13,11 @@ import fcntl
 import io
 import json
 import os
+import shutil
 import stat
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -31,6 +33,7 @@ __all__ = [
     "parent_problem",
     "parse_json",
     "read_input_text",
+    "replace_folder",
     "writable_folder_problem",
 ]
 
@@ -177,6 +180,45 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` as UTF-8 to ``path`` atomically; see `atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def replace_folder(out: str | os.PathLike[str],
+                   write_set: Callable[[Path], list[Path]]) -> list[Path]:
+    """Write a folder's files with ``write_set`` into a staging folder, then swap it in.
+
+    ``write_set(staging)`` writes every file into the empty folder ``staging`` (beside
+    ``out``) and returns them; the staging folder then takes ``out``'s place by renames, so a
+    reader never sees two sets mixed, and a set that fails, or a process killed (SIGTERM and
+    SIGINT included) while it writes, leaves ``out`` as it was and no staging folder behind.
+    Staging and old folders that a process killed by SIGKILL left are removed first. Returns
+    the files written, under ``out``.
+    """
+    from .processes import terminate_as_exit
+
+    root = Path(out)
+    parent = root.resolve().parent
+    for kind in ("staging", "old"):  # left by a killed process
+        for stale in parent.glob(f".{root.name}.{kind}-*"):
+            shutil.rmtree(stale, ignore_errors=True)
+    staging = parent / f".{root.name}.staging-{os.getpid()}"
+    with terminate_as_exit():
+        try:
+            staging.mkdir()
+            written = write_set(staging)
+            if root.exists():
+                old = parent / f".{root.name}.old-{os.getpid()}"
+                os.replace(root, old)
+                try:
+                    os.replace(staging, root)
+                except BaseException:
+                    os.replace(old, root)  # the earlier set back in its place
+                    raise
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.replace(staging, root)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+    return [root / p.relative_to(staging) for p in written]
 
 
 class LockHeld(Exception):
