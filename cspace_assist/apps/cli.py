@@ -10,7 +10,6 @@ from __future__ import annotations
 import io
 import math
 import os
-import shutil
 import sys
 import time
 import warnings
@@ -30,7 +29,12 @@ from ..core.arm import Arm, tip_from_config
 from ..core.checks import MAX_SEED
 from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace
 from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
-from ..core.fileio import atomic_write_bytes, parent_problem, writable_folder_problem
+from ..core.fileio import (
+    atomic_write_bytes,
+    parent_problem,
+    replace_folder,
+    writable_folder_problem,
+)
 from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
 from ..core.scene import INFORMATION_MODELS, Information, Pose, Scene
 from ..core.scene_io import (
@@ -249,21 +253,19 @@ def suite_random(
         None if out.is_dir() and not any(out.iterdir()) else "exists and is not an empty folder")
     if problem:
         _fail(f"--out {out}: {problem}")
-    staging = out.resolve().parent / f".{out.name}.staging-{os.getpid()}"
-    try:
-        staging.mkdir()
+
+    def write_suite(staging: Path) -> list[Path]:
+        files = []
         with Progress(console=console, transient=True) as progress:
             bar = progress.add_task(f"{tasks} random tasks", total=tasks)
             for k in range(tasks):
-                with user_errors():
-                    scene = random_scene(seed + k, obstacles)
-                write_scene(scene, staging / f"random-{seed + k}.json")
+                files.append(staging / f"random-{seed + k}.json")
+                write_scene(random_scene(seed + k, obstacles), files[-1])
                 progress.advance(bar)
-        os.replace(staging, out)  # onto a missing or empty folder: the suite appears whole
-    except OSError as exc:
-        _fail(f"{out}: cannot write: {exc.strerror or exc}")
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        return files
+
+    with user_errors():
+        replace_folder(out, write_suite)  # the suite appears whole, or not at all
     console.print(f"wrote {counted(tasks, 'task')} to {out}/ (seeds {seed} to "
                   f"{seed + tasks - 1}, {counted(obstacles, 'obstacle')} each); run them with "
                   f"`cspace-assist bench --suite {out}`")
