@@ -28,7 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from cspace_assist.apps.bench import Settings, load_suite, run_bench
+from cspace_assist.apps.bench import Settings, run_bench
+from cspace_assist.apps.bench_suite import load_suite
 from cspace_assist.core.cspace_map import compute_cspace
 from cspace_assist.core.random_scene import random_scene
 from cspace_assist.core.scene_io import write_scene
@@ -42,9 +43,9 @@ def same(records: list[dict], timing: bool = False) -> list[tuple]:
     The records of the planners that depend on timing are left out, or with ``timing`` are
     the only ones kept.
     """
-    return [(r["task_id"], r["method"], r["information"], r["seed"], r["status"], r["valid"],
-             None if math.isnan(r["path_length"]) else round(r["path_length"], 9))
-            for r in records if (r["method"] in TIMING_DEPENDENT) == timing]
+    return [(r.task_id, r.method, r.information, r.seed, r.status, r.valid,
+             None if math.isnan(r.path_length) else round(r.path_length, 9))
+            for r in records if (r.method in TIMING_DEPENDENT) == timing]
 
 
 def spread(tasks: list, settings: Settings) -> dict[str, object]:

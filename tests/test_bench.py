@@ -5,17 +5,9 @@ import pytest
 from typer.testing import CliRunner
 
 from cspace_assist import load_scene
-from cspace_assist.apps.bench import (
-    Settings,
-    file_stem,
-    load_suite,
-    match_recordings,
-    method_summary,
-    run_bench,
-    run_task,
-    table1,
-    write_outputs,
-)
+from cspace_assist.apps.bench import Settings, run_bench, run_task, write_outputs
+from cspace_assist.apps.bench_scoring import method_summary, table1
+from cspace_assist.apps.bench_suite import file_stem, load_suite, match_recordings
 from cspace_assist.apps.cli import app
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Information
@@ -75,12 +67,12 @@ def test_recordings_are_matched_to_their_task_or_add_one(suite, tmp_path):
     assert [f for f, _ in by_name["paper-fig3"].recordings] == [str(rec)]
     assert by_name["cluttered"].recordings and len(matched) == 3  # an unknown scene: a new task
     records, _ = run_task(by_name["paper-fig3"], FAST)
-    mine = [r for r in records if r["kind"] == "operator"]
-    assert len(mine) == 1 and mine[0]["success"] and mine[0]["valid"]
-    optimum = next(r for r in records if r["method"] == "optimal")
-    assert mine[0]["ratio_to_lower_bound"] == pytest.approx(optimum["ratio_to_lower_bound"],
+    mine = [r for r in records if r.kind == "operator"]
+    assert len(mine) == 1 and mine[0].success and mine[0].valid
+    optimum = next(r for r in records if r.method == "optimal")
+    assert mine[0].ratio_to_lower_bound == pytest.approx(optimum.ratio_to_lower_bound,
                                                             rel=1e-6)  # it drove the optimum
-    assert 1.0 <= optimum["ratio_to_lower_bound"] <= 1.02  # the reference's bracket
+    assert 1.0 <= optimum.ratio_to_lower_bound <= 1.02  # the reference's bracket
 
 
 def test_an_invalid_recording_is_reported_invalid(suite, tmp_path):
@@ -92,8 +84,8 @@ def test_an_invalid_recording_is_reported_invalid(suite, tmp_path):
     tasks, _ = match_recordings(load_suite(suite)[0], [rec])
     task = next(t for t in tasks if t.recordings)
     records, _ = run_task(task, FAST)
-    mine = next(r for r in records if r["kind"] == "operator")
-    assert mine["valid"] is False and mine["success"] is False
+    mine = next(r for r in records if r.kind == "operator")
+    assert mine.valid is False and mine.success is False
 
 
 def test_runs_are_reproducible_with_seeds(suite):
@@ -101,15 +93,16 @@ def test_runs_are_reproducible_with_seeds(suite):
     a, _ = run_task(tasks[1], FAST)
     b, _ = run_task(tasks[1], FAST)
     fields = ("method", "seed", "status", "valid", "path_length", "validity_checks")
-    assert [tuple(r[f] for f in fields) for r in a] == [tuple(r[f] for f in fields) for r in b]
-    kinds = {r["kind"] for r in a}
+    assert [tuple(getattr(r, f) for f in fields) for r in a] == [
+        tuple(getattr(r, f) for f in fields) for r in b]
+    kinds = {r.kind for r in a}
     assert kinds == {"reference", "planner", "simulated"}
 
 
 def test_outputs_and_the_ompl_database(suite, tmp_path):
     tasks, _ = load_suite(suite)
     records, paths = run_bench(tasks, FAST, workers=2)
-    assert {r["task"] for r in records} == {"open", "paper-fig3"}
+    assert {r.task for r in records} == {"open", "paper-fig3"}
     out = tmp_path / "out"
     written = write_outputs(out, tasks, records, paths, FAST, 1.0)
     stems = {t.name: file_stem(t.label, t.key) for t in tasks}
@@ -126,8 +119,8 @@ def test_outputs_and_the_ompl_database(suite, tmp_path):
     assert document["settings"]["runs"] == 2 and "ompl" in document["versions"]
     summary = method_summary(records)
     assert 1.0 <= summary["optimal"]["median_ratio"] <= 1.02
-    assert all(r["ratio_to_lower_bound"] >= 1.0 for r in records
-               if r["ratio_to_lower_bound"] == r["ratio_to_lower_bound"])  # never below 1
+    assert all(r.ratio_to_lower_bound >= 1.0 for r in records
+               if r.ratio_to_lower_bound == r.ratio_to_lower_bound)  # never below 1
     assert table1(records, "simulated-cspace")["path_length"]["min"] > 0
 
 
@@ -195,9 +188,9 @@ def test_tasks_that_share_a_name_stay_apart(tmp_path, suite):
     assert len(labels) == len(set(labels)) == 3
     assert labels[2] == f"paper-fig3 (edited: 3 obstacles, not 4; #{tasks[2].key[:6]})"
     records, paths = run_bench(tasks, NONE)
-    operators = [r for r in records if r["kind"] == "operator"]
-    assert sorted(r["task"] for r in operators) == sorted(labels[1:])  # each counted once
-    assert len({r["task_id"] for r in records}) == 3
+    operators = [r for r in records if r.kind == "operator"]
+    assert sorted(r.task for r in operators) == sorted(labels[1:])  # each counted once
+    assert len({r.task_id for r in records}) == 3
     out = tmp_path / "out"
     write_outputs(out, tasks, records, paths, NONE, 1.0)
     assert len(list((out / "pictures").glob("paper-fig3-*.png"))) == 2
@@ -234,11 +227,11 @@ def test_a_proof_of_no_path_is_a_success_and_a_timeout_there_undecided():
     task = next(t for t in tasks if t.name == "no-path")
     records, _ = run_task(task, Settings(planners=("rrtconnect",), runs=1, time_limit=1.0,
                                          simulated=False))  # Bug1's limit too: not to time out
-    by_method = {r["method"]: r for r in records}
-    assert by_method["optimal"]["success"] and by_method["optimal"]["outcome"] == "success"
-    assert by_method["bug1"]["success"]
-    assert by_method["rrtconnect"]["outcome"] == "undecided"
-    assert not by_method["rrtconnect"]["success"]
+    by_method = {r.method: r for r in records}
+    assert by_method["optimal"].success and by_method["optimal"].outcome == "success"
+    assert by_method["bug1"].success
+    assert by_method["rrtconnect"].outcome == "undecided"
+    assert not by_method["rrtconnect"].success
     summary = method_summary(records)
     assert summary["optimal"]["success_rate"] == 1.0
     assert summary["rrtconnect"]["undecided"] == 1
@@ -249,15 +242,15 @@ def test_times_are_two_columns_and_the_optimum_counts_no_checks(suite):
     tasks, _ = load_suite(suite)
     records, _ = run_task(tasks[1], FAST)
     for r in records:
-        if r["kind"] in ("reference", "planner"):
-            assert r["planning_time_s"] >= 0 and r["duration_s"] is None
+        if r.kind in ("reference", "planner"):
+            assert r.planning_time_s >= 0 and r.duration_s is None
         else:
-            assert r["planning_time_s"] is None and r["duration_s"] > 0
-    assert next(r for r in records if r["method"] == "optimal")["validity_checks"] is None
+            assert r.planning_time_s is None and r.duration_s > 0
+    assert next(r for r in records if r.method == "optimal").validity_checks is None
 
 
 def test_every_method_has_its_own_colour_apart_from_the_scene_colours():
-    from cspace_assist.apps.bench import method_colours
+    from cspace_assist.apps.bench_pictures import method_colours
     from cspace_assist.apps.plotting import COLOURS
 
     methods = ["optimal", "bug1", "rrt", "rrtconnect", "prm", "simulated-cspace",
@@ -276,7 +269,7 @@ def test_results_replace_an_earlier_run_as_a_whole(tmp_path, suite):
     out = tmp_path / "out"
     write_outputs(out, tasks, records, paths, NONE, 1.0)
     (out / "pictures" / "from-an-earlier-run.png").write_bytes(b"old")
-    write_outputs(out, tasks[:1], [r for r in records if r["task_id"] == tasks[0].key],
+    write_outputs(out, tasks[:1], [r for r in records if r.task_id == tasks[0].key],
                   paths, NONE, 1.0)
     assert not (out / "pictures" / "from-an-earlier-run.png").exists()
     assert len(list((out / "ompl").glob("*.log"))) == 1
@@ -362,8 +355,8 @@ def test_every_task_runs_under_each_information_model(tmp_path):
     settings = Settings(planners=("rrtconnect",), runs=1, time_limit=0.3, simulated_runs=1,
                         information=("complete", "tactile", "proximity:0.15"))
     records, drawn = run_bench(chosen, settings)
-    fig3 = [r for r in records if r["task"] == "paper-fig3"]
-    by = {(r["method"], r["information"]) for r in fig3}
+    fig3 = [r for r in records if r.task == "paper-fig3"]
+    by = {(r.method, r.information) for r in fig3}
     for model in settings.information:  # the sensor-based methods under every model
         for method in ("bug1", "bug2", "replan", "simulated-cspace"):
             assert (method, model) in by, (method, model)
@@ -371,19 +364,19 @@ def test_every_task_runs_under_each_information_model(tmp_path):
     assert {i for m, i in by if m in ("optimal", "rrtconnect", "simulated-wspace")} == {
         "complete"}
     for r in fig3:
-        if r["information"] != "complete" and r["method"] != "rrtconnect":
-            assert 0 < r["known_fraction"] < 1 and r["success"], r
+        if r.information != "complete" and r.method != "rrtconnect":
+            assert 0 < r.known_fraction < 1 and r.success, r
     # On the task with no path, sensing methods prove it from what they sensed.
-    blocked = [r for r in records if r["task"] == "no-path" and r["method"] in (
+    blocked = [r for r in records if r.task == "no-path" and r.method in (
         "bug1", "bug2", "replan", "simulated-cspace")]
-    assert blocked and all(r["status"] == "no_path" and r["success"] for r in blocked)
+    assert blocked and all(r.status == "no_path" and r.success for r in blocked)
     summary = method_summary(records)
     assert {"bug2 [tactile]", "replan [proximity:0.15]", "simulated-cspace [tactile]"} <= set(
         summary)
     # The task is the same under every model: one id for the recording of a sensed session.
-    assert len({r["task_id"] for r in fig3}) == 1
+    assert len({r.task_id for r in fig3}) == 1
     sensed = load_scene("paper-fig3").replace(information=Information("tactile"))
-    assert scene_key(sensed) == fig3[0]["task_id"]
+    assert scene_key(sensed) == fig3[0].task_id
     out = tmp_path / "out"
     write_outputs(out, chosen, records, drawn, settings, 1.0)
     stem = file_stem(chosen[0].label, chosen[0].key)
@@ -411,9 +404,9 @@ def test_a_dask_cluster_gives_the_results_of_the_local_pool(tmp_path):
                                   dashboard_address=None) as cluster:
         remote, drawn = run_bench(chosen, settings, scheduler=cluster.scheduler_address)
     def same(r):  # NaN (no path) compares as equal; lengths to 1e-9 rad
-        length = None if r["path_length"] != r["path_length"] else round(r["path_length"], 9)
-        return (r["task_id"], r["method"], r["information"], r["seed"], r["status"],
-                r["valid"], length)
+        length = None if r.path_length != r.path_length else round(r.path_length, 9)
+        return (r.task_id, r.method, r.information, r.seed, r.status,
+                r.valid, length)
 
     assert [same(r) for r in remote] == [same(r) for r in local]
     assert len(remote) >= 18 and set(drawn) == {t.key for t in chosen}

@@ -70,7 +70,6 @@ def test_an_unknown_field_in_a_path_is_one_warning_naming_it(tmp_path):
 
 def _write_slowly(out, started):
     def slow(root, *args):
-        root.mkdir()
         (root / "results.json").write_text("{}")
         started.set()
         time.sleep(30)

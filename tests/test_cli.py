@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cspace_assist import compute_cspace, load_scene
-from cspace_assist.apps.bench import load_suite
+from cspace_assist.apps.bench_suite import load_suite
 from cspace_assist.apps.cli import app
 from cspace_assist.core.path_io import read_path
 from cspace_assist.core.scene_io import read_scene

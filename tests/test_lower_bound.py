@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cspace_assist import load_scene
-from cspace_assist.apps.bench import load_suite
+from cspace_assist.apps.bench_suite import load_suite
 from cspace_assist.core.collision import are_free
 from cspace_assist.core.cspace_map import blocked_cells, cell_centres, compute_cspace
 from planners import PLANNERS, plan

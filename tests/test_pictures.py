@@ -4,9 +4,11 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from cspace_assist import compute_cspace, load_scene
-from cspace_assist.apps.bench import Settings, scene_difference, write_outputs
-from cspace_assist.apps.cli import _bench_table
+from cspace_assist.apps.bench import Settings, write_outputs
+from cspace_assist.apps.bench_scoring import RunRecord
+from cspace_assist.apps.bench_suite import scene_difference
 from cspace_assist.apps.plotting import cspace_figure, plot_path_on_figure
+from cspace_assist.apps.tables import results_table
 from planners import plan
 
 
@@ -42,29 +44,30 @@ def test_equal_paths_of_two_methods_are_drawn_apart():
 
 
 def test_a_method_without_a_path_keeps_its_legend_entry_with_its_count(tmp_path):
-    from cspace_assist.apps.bench import load_suite, run_bench
+    from cspace_assist.apps.bench import run_bench
+    from cspace_assist.apps.bench_suite import load_suite
 
     tasks = [t for t in load_suite("default")[0] if t.name == "paper-fig3"]
     settings = Settings(planners=("rrt",), runs=2, time_limit=0.001, simulated=False)
     records, drawn = run_bench(tasks, settings)
-    rrt = [r for r in records if r["method"] == "rrt"]
-    assert not any(r["success"] for r in rrt)  # 1 ms: no path
+    rrt = [r for r in records if r.method == "rrt"]
+    assert not any(r.success for r in rrt)  # 1 ms: no path
     write_outputs(tmp_path / "out", tasks, records, drawn, settings, 0.0)
     # Read the labels back from the picture's legend, as drawn.
-    from cspace_assist.apps import bench
+    from cspace_assist.apps import bench_pictures
 
     shown = []
-    real = bench._save
+    real = bench_pictures.save_png
 
     def keep(fig, path):
         shown.extend(t.get_text() for t in fig.axes[-1].get_legend().get_texts())
         return real(fig, path)
 
-    bench._save = keep
+    bench_pictures.save_png = keep
     try:
         write_outputs(tmp_path / "out", tasks, records, drawn, settings, 0.0)
     finally:
-        bench._save = real
+        bench_pictures.save_png = real
     assert "rrt (0/2)" in shown
     assert any(label.startswith("optimal (1/1)") for label in shown)
 
@@ -73,13 +76,12 @@ def test_the_bench_table_wraps_long_method_names_instead_of_cutting_them():
     from rich.console import Console
 
     name = "operator:run-of-participant-seventeen.json"
-    record = {"task": "paper-fig3", "task_id": "k", "method": name, "information": "complete",
-              "kind": "operator", "status": "solved", "outcome": "success", "success": True,
-              "valid": True, "path_length": 7.0, "ratio_to_lower_bound": 1.04,
-              "euclidean_length": 5.0, "planning_time_s": None, "duration_s": 30.0,
-              "validity_checks": None, "refused_moves": 3, "known_fraction": None}
+    record = RunRecord(task="paper-fig3", task_id="k", method=name, information="complete",
+                       kind="operator", seed=None, status="solved", outcome="success",
+                       success=True, valid=True, path_length=7.0, ratio_to_lower_bound=1.04,
+                       euclidean_length=5.0, duration_s=30.0, refused_moves=3)
     console = Console(width=100, record=True)
-    console.print(_bench_table([record], Settings()))
+    console.print(results_table([record], Settings()))
     text = console.export_text()
     cells = [line.split("│")[3].strip() for line in text.splitlines() if line.count("│") > 4]
     assert "".join(cells).startswith(name) and "…" not in "".join(cells)

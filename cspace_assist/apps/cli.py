@@ -47,7 +47,8 @@ from ..core.scene_io import (
 )
 from ..core.text import counted, printable
 from ..core.torus import arc_lengths
-from .bench import MAX_INFORMATION_MODELS, MAX_SUITE_FILES
+from .bench import MAX_INFORMATION_MODELS
+from .bench_suite import MAX_SUITE_FILES
 from .study_report import REPORT_FILES
 
 if TYPE_CHECKING:
@@ -777,14 +778,8 @@ def bench(
     """
     from planners import PLANNERS
 
-    from .bench import (
-        Settings,
-        load_suite,
-        match_recordings,
-        out_folder_problem,
-        run_bench,
-        write_outputs,
-    )
+    from .bench import Settings, out_folder_problem, run_bench, write_outputs
+    from .bench_suite import load_suite, match_recordings
 
     names = tuple(dict.fromkeys(n.strip() for n in planners.split(",") if n.strip()))
     unknown = [n for n in names if n not in PLANNERS]

@@ -14,16 +14,15 @@ import numpy as np
 from rich.table import Table
 
 from ..core.text import printable
-from .bench import (
-    NOT_APPLICABLE,
-    SCORING,
-    SENSOR_BASED_TIME_LIMIT_S,
-    Settings,
-    method_summary,
-    table1,
-)
+from .bench import SENSOR_BASED_TIME_LIMIT_S, Settings
+from .bench_scoring import NOT_APPLICABLE, SCORING, RunRecord, method_summary, table1
 
 __all__ = ["bench_tables", "fmt", "fold", "results_table", "study_tables"]
+
+#: The fields of the results table given as medians over successful runs, with their decimals.
+MEDIANS = (("path_length", 3), ("ratio_to_lower_bound", 2), ("euclidean_length", 3),
+           ("planning_time_s", 3), ("duration_s", 1), ("validity_checks", 0),
+           ("refused_moves", 0))
 
 
 def _median(values: list[float | None]) -> float:
@@ -44,7 +43,7 @@ def fold(table: Table, *names: str) -> None:
             column.overflow = "fold"
 
 
-def results_table(records: list[dict[str, Any]], settings: Settings) -> Table:
+def results_table(records: list[RunRecord], settings: Settings) -> Table:
     """Return the bench's table: per task and method, success and medians over successes."""
     n = settings.resolution
     cells = f"{n} x {n} map" if n else "512 x 512 map (64^3 for three links)"
@@ -59,38 +58,35 @@ def results_table(records: list[dict[str, Any]], settings: Settings) -> Table:
                   title="Operators against algorithms (medians over successful runs)",
                   caption=caption)
     fold(table, "task", "sensing", "method")
-    for task in dict.fromkeys(r["task_id"] for r in records):
-        groups = dict.fromkeys((r["information"], r["method"]) for r in records
-                               if r["task_id"] == task)
+    for task in dict.fromkeys(r.task_id for r in records):
+        groups = dict.fromkeys((r.information, r.method) for r in records
+                               if r.task_id == task)
         models = list(dict.fromkeys(("complete", *settings.information)))
         for information, method in sorted(groups, key=lambda g: models.index(g[0])
                                           if g[0] in models else len(models)):
-            mine = [r for r in records if r["task_id"] == task and r["method"] == method
-                    and r["information"] == information]
-            label = method + (" (simulated)" if mine[0]["kind"] == "simulated" else "")
-            if mine[0]["status"] == NOT_APPLICABLE:
-                table.add_row(mine[0]["task"], information, label, mine[0]["outcome"].replace(
+            mine = [r for r in records if r.task_id == task and r.method == method
+                    and r.information == information]
+            label = method + (" (simulated)" if mine[0].kind == "simulated" else "")
+            if mine[0].status == NOT_APPLICABLE:
+                table.add_row(mine[0].task, information, label, mine[0].outcome.replace(
                     "not applicable", "n/a"), *["-"] * 8)
                 continue
-            good = [r for r in mine if r["success"]]
-            invalid = sum(1 for r in mine if r["status"] == "solved" and not r["valid"])
-            undecided = sum(1 for r in mine if r["outcome"] == "undecided")
+            good = [r for r in mine if r.success]
+            invalid = sum(1 for r in mine if r.status == "solved" and not r.valid)
+            undecided = sum(1 for r in mine if r.outcome == "undecided")
             notes = [f"{invalid} invalid"] * bool(invalid) + [f"{undecided} undecided"] * bool(
                 undecided)
             success = f"{len(good)}/{len(mine)}" + (f" ({', '.join(notes)})" if notes else "")
-            fractions = [r["known_fraction"] for r in mine if r["known_fraction"] is not None]
-            table.add_row(mine[0]["task"], information, label, success,
-                          *(fmt(_median([r[key] for r in good]), digits) for key, digits in (
-                              ("path_length", 3), ("ratio_to_lower_bound", 2),
-                              ("euclidean_length", 3), ("planning_time_s", 3),
-                              ("duration_s", 1), ("validity_checks", 0),
-                              ("refused_moves", 0))),
+            fractions = [r.known_fraction for r in mine if r.known_fraction is not None]
+            table.add_row(mine[0].task, information, label, success,
+                          *(fmt(_median([getattr(r, key) for r in good]), digits)
+                            for key, digits in MEDIANS),
                           f"{np.median(fractions):.0%}" if fractions else "-")
         table.add_section()
     return table
 
 
-def bench_tables(records: list[dict[str, Any]], settings: Settings) -> list[Table]:
+def bench_tables(records: list[RunRecord], settings: Settings) -> list[Table]:
     """Return the bench's tables: the results, the summary per method, Table 1 per operator."""
     summary = Table("method", "runs", "success", "undecided", "median ratio to the lower bound",
                     "median known", title="Summary over all tasks, per information model "
