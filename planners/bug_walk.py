@@ -1,7 +1,7 @@
 """Bug's boundary walk in a scene, compiled (numba): the same walk, the same moves.
 
-`planners.bug._follow_boundary` follows a boundary on the lattice of step ``h`` anchored at
-the hit point, asking the scene's sensor (`planners.bug.SceneSensor`) at every step for the
+`planners.bug_follow.follow_boundary` follows a boundary on the lattice of step ``h`` anchored at
+the hit point, asking the scene's sensor (`planners.bug_sensors.SceneSensor`) at every step for the
 first certified move among eight, and for Bug2 whether to leave on its M-line; in Python each
 step costs tens of microseconds. Here the whole walk runs compiled with the sensor's rule and
 Bug2's leave rule, also in the mirror (the obstacle on the left), in the same arithmetic:
@@ -79,7 +79,7 @@ class BoundaryWalk:
     blocked at the hit, from which the walk turns left; ``step``: the lattice step, radians.
     ``flip``: -1 for a walk in the mirror ``(theta1, -theta2)`` (the obstacle on the left in
     the scene), where ``hit`` and the cells are given. ``line``: Bug2's M-line,
-    `planners.bug._m_line` in the walk's frame, or empty (Bug1: no leave rule). ``cells``:
+    `planners.bug_follow.m_line` in the walk's frame, or empty (Bug1: no leave rule). ``cells``:
     the lattice cells walked (the hit's first), as chunks of (K, 2) int arrays;
     ``a, b, k``: where the walk is and its last move (-1 before the first); ``seen``: walk
     state -> index in the cells; ``clearances``: half-lattice point -> the links' clearances.
@@ -128,7 +128,7 @@ def _rehash(keys: np.ndarray, values: np.ndarray,
 
 @numba.njit(cache=True, inline="always")
 def _reach(c1: float, c2: float, m1: float, m2: float, half: float) -> float:
-    """Scalar `cspace_assist.core.collision.motion_reach` (as `planners.bug._reach`)."""
+    """Scalar `cspace_assist.core.collision.motion_reach` (as `planners.bug_sensors._reach`)."""
     r1 = (c1 - half) / m1 if m1 > 0 else (math.inf if c1 >= half else -math.inf)
     r2 = (c2 - half) / m2 if m2 > 0 else (math.inf if c2 >= half else -math.inf)
     return r1 if r1 < r2 else r2
@@ -251,9 +251,9 @@ def _leaves(pa: int, pb: int, a: int, b: int, hx: float, hy: float, step: float,
             lengths: np.ndarray, radius: float, coefficients: np.ndarray, edges: np.ndarray,
             rule: np.ndarray, certificate: np.ndarray, refinements: int, q: np.ndarray,
             out: np.ndarray, counts: np.ndarray, toward: np.ndarray) -> int:
-    """Bug2's leave rule (as `planners.bug._m_line_leave`) for the move from cell pa, pb.
+    """Bug2's leave rule (as `planners.bug_follow.m_line_leave`) for the move from cell pa, pb.
 
-    ``line``: (ox, oy, gx, gy, ux, uy, length, hit_gap) of `planners.bug._m_line`. Returns 1
+    ``line``: (ox, oy, gx, gy, ux, uy, length, hit_gap) of `planners.bug_follow.m_line`. Returns 1
     to leave, 0 not to, and -1 when the move toward the goal was asked and refused (its end,
     in the walk's frame, is left in ``toward``: a contact felt).
     """

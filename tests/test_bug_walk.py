@@ -10,7 +10,8 @@ from cspace_assist import Arm, load_scene
 from cspace_assist.core.random_scene import random_scene
 from cspace_assist.core.torus import TWO_PI
 from planners import bug_walk
-from planners.bug import SceneSensor, bug1_path, bug2_path
+from planners.bug import bug1_path, bug2_path
+from planners.bug_sensors import SceneSensor
 
 SCENES = [load_scene(name) for name in ("paper-fig3", "narrow-passage", "no-path", "cluttered")]
 SCENES += [random_scene(seed, 6) for seed in range(4)]

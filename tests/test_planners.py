@@ -14,7 +14,8 @@ from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Pose
 from cspace_assist.core.torus import TWO_PI, path_length, short_difference, torus_distance, wrap
 from planners import PLANNERS, plan
-from planners.bug import PointSensor, bug1_path
+from planners.bug import bug1_path
+from planners.bug_sensors import PointSensor
 from planners.grid_optimum import _graph, grow
 from planners.grid_search import shortest_ways
 from planners.result import finish

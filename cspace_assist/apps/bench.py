@@ -155,7 +155,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
         kind = "reference" if name == REFERENCE else "planner"
         if not planner.takes(scene.arm.dof):
             records.append(not_applicable(task, name, kind, f"{planner.arms()} arms only",
-                                           label))
+                                          label))
             continue
         limit = ({"time_limit": max(settings.time_limit, SENSOR_BASED_TIME_LIMIT_S)}
                  if planner.family == "sensor-based" else
@@ -169,10 +169,10 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
                 bound = result.details.get("lower_bound", math.nan)
             checks = None if kind == "reference" else result.validity_checks
             keep(name, run_record(task, name, kind, seed=seed, status=result.status,
-                               valid=result.valid, path=result.path,
-                               planning_time_s=result.planning_time, checks=checks,
-                               information=label,
-                               known_fraction=result.details.get("known_fraction")),
+                                  valid=result.valid, path=result.path,
+                                  planning_time_s=result.planning_time, checks=checks,
+                                  information=label,
+                                  known_fraction=result.details.get("known_fraction")),
                  result.path, result.known)
     if settings.simulated:
         operators = [("simulated-cspace", m, cspace_operator if m.model == "complete"
@@ -181,7 +181,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
         for name, model, operator in operators:
             if scene.arm.dof != 2:
                 records.append(not_applicable(task, name, "simulated", "two-link arms only",
-                                               model.label))
+                                              model.label))
                 continue
             for seed in range(settings.simulated_runs):
                 session = operator(scene.replace(information=model), seed).session
@@ -191,19 +191,19 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
                     name == "simulated-cspace" and _sees_no_way(session)) else "failed"
                 known = session.known if model.model != "complete" else None
                 keep(name, run_record(task, name, "simulated", seed=seed, status=status,
-                                   valid=valid, path=theta, duration_s=float(t[-1] - t[0]),
-                                   refused=session.moves_refused, information=model.label,
-                                   known_fraction=known and known.known_fraction),
+                                      valid=valid, path=theta, duration_s=float(t[-1] - t[0]),
+                                      refused=session.moves_refused, information=model.label,
+                                      known_fraction=known and known.known_fraction),
                      theta, known)
     for file, rec in task.recordings:
         metrics = path_metrics(scene, rec.t, rec.theta)
         reached = is_reached(scene, rec.theta[-1])
         name = f"operator:{Path(file).name}"
         keep(name, run_record(task, name, "operator", seed=None,
-                           status="solved" if reached else "failed", valid=metrics["valid"],
-                           path=rec.theta, duration_s=metrics["duration_s"],
-                           refused=rec.metrics.get("moves_refused"),
-                           information=rec.scene.information.label), rec.theta)
+                              status="solved" if reached else "failed", valid=metrics["valid"],
+                              path=rec.theta, duration_s=metrics["duration_s"],
+                              refused=rec.metrics.get("moves_refused"),
+                              information=rec.scene.information.label), rec.theta)
     score(records, bound)
     return records, drawn
 

@@ -37,7 +37,7 @@ def versions() -> dict[str, str]:
 
 
 def ompl_log(task: Task, records: list[RunRecord], settings: Settings,
-              total_s: float) -> str:
+             total_s: float) -> str:
     """One experiment in the log grammar of OMPL's Benchmark, every method as a planner."""
     from .. import __version__
 
