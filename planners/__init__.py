@@ -232,6 +232,10 @@ def warm_up() -> None:
     Call it before timing anything and before forking workers: a child process then inherits
     the compiled code instead of compiling it within its own time limit. `plan` calls it once
     per process.
+
+    Examples
+    --------
+    >>> warm_up()  # once per process: then planning times count planning only
     """
     kernels.warm_up()
     grid_search.warm_up()

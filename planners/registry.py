@@ -153,7 +153,17 @@ PLANNERS: dict[str, Planner] = {}
 
 
 def register(planner: Planner) -> Planner:
-    """Add a planner to `PLANNERS` (replacing one of the same name); return it."""
+    """Add a planner to `PLANNERS` (replacing one of the same name); return it.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from planners import PLANNERS
+    >>> mine = register(dataclasses.replace(PLANNERS["rrtconnect"], name="my-rrtconnect", key=None))
+    >>> "my-rrtconnect" in PLANNERS
+    True
+    >>> unregister("my-rrtconnect")
+    """
     if planner.family not in FAMILIES:
         raise InputError(f"{planner.name}: family must be one of {', '.join(FAMILIES)}, got "
                          f"{planner.family!r}")
@@ -162,5 +172,15 @@ def register(planner: Planner) -> Planner:
 
 
 def unregister(name: str) -> None:
-    """Remove a planner from `PLANNERS`."""
+    """Remove a planner from `PLANNERS`.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from planners import PLANNERS
+    >>> _ = register(dataclasses.replace(PLANNERS["prm"], name="my-prm", key=None))
+    >>> unregister("my-prm")
+    >>> "my-prm" in PLANNERS
+    False
+    """
     PLANNERS.pop(name, None)

@@ -94,6 +94,15 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
         The path the arm took (every motion certified); ``known`` is what it knew at the end;
         ``validity_checks`` counts the motions checked; ``details`` gives the rounds planned,
         the contacts felt and the walked length.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.core.scene import Information
+    >>> result = replan(load_scene("paper-fig3").replace(information=Information("tactile")),
+    ...                 resolution=64)
+    >>> result.status, result.valid
+    ('solved', True)
     """
     dof = scene.arm.dof
     n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)

@@ -73,6 +73,13 @@ def is_free(scene: Scene, q: np.ndarray) -> bool:
     Exact: the arm's links (capsules of radius ``scene.arm.link_radius``) against the
     obstacles; touching counts as collision. This is the validity checker that planners call
     once per state, so it computes the joints with scalar math (eqs. 3-4).
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("paper-fig3")
+    >>> is_free(scene, scene.start.config), is_free(scene, [4.8, 0.39])
+    (True, False)
     """
     angles = check_config(q, scene.arm.dof).tolist()
     x = y = absolute = 0.0
@@ -194,7 +201,15 @@ def _shapely_clearances(scene: Scene, joints: np.ndarray) -> np.ndarray:
 
 
 def clearance(scene: Scene, q: np.ndarray) -> np.ndarray | float:
-    """Return the arm's clearance: the smaller of `link_clearances`, a float or shape (N,)."""
+    """Return the arm's clearance: the smaller of `link_clearances`, a float or shape (N,).
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("paper-fig3")
+    >>> round(clearance(scene, scene.start.config), 3)
+    0.119
+    """
     c = link_clearances(scene, q).min(axis=-1)
     return float(c) if np.ndim(c) == 0 else c
 
@@ -355,6 +370,14 @@ def segment_is_free(scene: Scene, a: np.ndarray, b: np.ndarray) -> bool:
     """Return whether the straight motion from ``a`` to ``b`` (shape (n,)) is certified free.
 
     See `segments_are_free` for the certificate and its margin.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("paper-fig3")
+    >>> q = scene.start.config
+    >>> segment_is_free(scene, q, q + [0.1, 0.0]), segment_is_free(scene, q, q + [2.0, 0.0])
+    (True, False)
     """
     dof = scene.arm.dof
     return bool(segments_are_free(scene, check_config(a, dof)[None],
@@ -367,6 +390,14 @@ def path_is_free(scene: Scene, path: np.ndarray) -> bool:
     A path of one sample is free if that configuration has clearance of at least the margin.
     Consecutive samples more than pi apart in a joint are taken as given (the long way), so a
     wrapped path must be unwrapped first (`cspace_assist.core.torus.unwrap_path`).
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("paper-fig3")
+    >>> q = scene.start.config
+    >>> path_is_free(scene, [q, q + [0.1, 0.0], q + [0.1, 0.1]])
+    True
     """
     qs = check_configs(path, scene.arm.dof)
     if len(qs) == 1:

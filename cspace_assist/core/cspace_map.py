@@ -138,6 +138,13 @@ class CSpaceMap:
     occupied : ndarray of bool, shape (N,) * n
         ``occupied[i, j, ...]`` is True when the configuration at the centre of that cell
         collides; the first index is ``theta1``'s cell, the second ``theta2``'s, and so on.
+
+    Examples
+    --------
+    >>> from cspace_assist import compute_cspace, load_scene
+    >>> cmap = compute_cspace(load_scene("paper-fig3"), 64)
+    >>> cmap.occupied.shape, cmap.path_exists, cmap.virtual_obstacle_count
+    ((64, 64), True, 1)
     """
 
     scene: Scene

@@ -18,7 +18,17 @@ __all__ = [
 
 
 class CspaceAssistError(Exception):
-    """Base class of every error caused by input: the CLI prints it as one line."""
+    """Base class of every error caused by input: the CLI prints it as one line.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> try:
+    ...     load_scene("no-such-scene")
+    ... except CspaceAssistError as exc:
+    ...     print(str(exc).split(":")[0])
+    no-such-scene
+    """
 
 
 class InputError(CspaceAssistError, ValueError):

@@ -83,6 +83,17 @@ class PathRecord:
     metrics : dict
         At least ``path_length`` and ``euclidean_length`` (radians), ``duration_s`` (seconds)
         and ``valid`` (certified collision-free).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("open")
+    >>> file = pathlib.Path(tempfile.mkdtemp()) / "steps.json"
+    >>> record = write_path(file, scene, [scene.start.config, scene.start.config + [0.0, 0.1]],
+    ...                     [0.0, 0.5], source="example")
+    >>> record.source, record.t.tolist(), record.metrics["duration_s"]
+    ('example', [0.0, 0.5], 0.5)
     """
 
     scene: Scene
@@ -203,6 +214,17 @@ def write_path(
     allow_invalid : bool
         Write a path that fails the certified check, marked ``"valid": false``. Without it such
         a path raises `UnsafePathError` and nothing is written.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("open")
+    >>> q = scene.start.config
+    >>> file = pathlib.Path(tempfile.mkdtemp()) / "steps.json"
+    >>> record = write_path(file, scene, [q, q + [0.1, 0.0]], source="example")
+    >>> record.metrics["valid"], round(record.metrics["path_length"], 3)
+    (True, 0.1)
     """
     suffix = Path(file).suffix.lower()
     if suffix not in (".json", ".csv"):
@@ -299,7 +321,19 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
 
 
 def read_path(file: str | os.PathLike[str]) -> PathRecord:
-    """Read a path JSON file; see `path_from_dict` for the checks."""
+    """Read a path JSON file; see `path_from_dict` for the checks.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("open")
+    >>> file = pathlib.Path(tempfile.mkdtemp()) / "steps.json"
+    >>> _ = write_path(file, scene, [scene.start.config, scene.start.config + [0.0, 0.1]])
+    >>> record = read_path(file)
+    >>> record.scene.name, record.theta.shape
+    ('open', (2, 2))
+    """
     name = os.fspath(file)
     try:
         data = parse_json(read_input_text(name))

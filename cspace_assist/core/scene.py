@@ -42,6 +42,11 @@ class Pose:
     phi : float or None
         For a three-link arm given by ``xy``: the tip's orientation (the absolute angle of
         link 3), radians.
+
+    Examples
+    --------
+    >>> Pose.at([0.5, 1.0]).theta
+    (0.5, 1.0)
     """
 
     theta: tuple[float, ...]
@@ -98,6 +103,15 @@ class Scene:
     start, target : Pose
     information : Information
         What the arm senses (`Information`); complete by default.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("paper-fig3")
+    >>> scene.start.theta, scene.target.theta
+    ((4.0068, 0.3866), (0.0, 0.0))
+    >>> len(scene.replace(obstacles=scene.obstacles[:1]).obstacles)
+    1
     """
 
     name: str

@@ -514,6 +514,12 @@ def load_scene(name_or_path: str | os.PathLike[str]) -> Scene:
     ------
     SceneError
         If there is no such built-in scene or file, or the file is invalid.
+
+    Examples
+    --------
+    >>> scene = load_scene("paper-fig3")
+    >>> scene.name, len(scene.obstacles), scene.arm.links
+    ('paper-fig3', 4, (1.0, 0.8))
     """
     text = os.fspath(name_or_path)
     if text in builtin_scene_names():

@@ -82,7 +82,13 @@ _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
 
 
 def planner_keys() -> dict[str, tuple[str, str]]:
-    """Return the planner keys: key -> (planner, colour), from the planner registry."""
+    """Return the planner keys: key -> (planner, colour), from the planner registry.
+
+    Examples
+    --------
+    >>> planner_keys()["4"][0]
+    'optimal'
+    """
     from planners import PLANNERS
 
     return {p.key: (p.name, p.colour or "#9467bd") for p in PLANNERS.values() if p.key}
@@ -120,6 +126,12 @@ class TrialLock:
         Seconds from the console's start; the trial ends then.
     panes : tuple of str
         The panes shown (of `PANES`): a W-space trial shows no C-space at all.
+
+    Examples
+    --------
+    >>> lock = TrialLock(("tip",), "Trial 3 of 8: tip mode", 120.0, ("wspace",))
+    >>> lock.modes[0], lock.panes
+    ('tip', ('wspace',))
     """
 
     modes: tuple[str, ...]
@@ -143,6 +155,15 @@ class Overlay:
         Configurations, unwrapped radians.
     colour : str, optional
         A planner's colour (the registry's); the interface's own for the other kinds.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> console = Console(OperatorSession(load_scene("paper-fig3"), resolution=64))
+    >>> console.key("4")  # the optimum from here
+    >>> overlay = console.view().overlays[0]
+    >>> overlay.kind, overlay.label.split(":")[0], overlay.path.shape[1]
+    ('planner', 'optimal', 2)
     """
 
     kind: str
@@ -185,6 +206,16 @@ class View:
         Whether the interface should close (``q``, or the trial ended).
     changed : frozenset of str
         What changed since the last view (of `CHANGES`).
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> console = Console(OperatorSession(load_scene("open"), resolution=32))
+    >>> view = console.view()
+    >>> view.panes, view.tool, view.status[0], sorted(view.changed)
+    (('wspace', 'cspace'), 'steer', 'mode cspace', ['overlays', 'pose', 'scene', 'status'])
+    >>> console.view().changed  # nothing since
+    frozenset()
     """
 
     theta: np.ndarray

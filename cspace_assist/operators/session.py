@@ -506,7 +506,7 @@ class OperatorSession:
                                             within=corridor(self.cmap, qs, width))
         where = f"collides at {counted(int(blocked.sum()), 'point')}; " if blocked.any() else ""
         note = "enter follows the offered path" if offer is not None else "no free path near it"
-        return Offer(qs, qs[blocked], offer, f"sketch {where}{note}")
+        return Offer(qs, qs[blocked], offer, f"sketch: {where}{note}")
 
     def plan_from_here(self, name: str, **options: object) -> object:
         """Run planner ``name`` from the arm's configuration to the target; see `planners.plan`.

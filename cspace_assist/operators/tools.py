@@ -43,6 +43,11 @@ class Tool:
     ----------
     console : Console
         Whose session the tool drives and whose view it changes.
+
+    Examples
+    --------
+    >>> sorted(TOOLS)
+    ['edit', 'polygon', 'sketch', 'steer']
     """
 
     name = "steer"
@@ -86,7 +91,20 @@ class Tool:
 
 
 class SteerTool(Tool):
-    """Steer the arm: drag the C-point, turn a joint, drag the tip; shift-press sets a target."""
+    """Steer the arm: drag the C-point, turn a joint, drag the tip; shift-press sets a target.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.operators.console import Console
+    >>> from cspace_assist.operators.session import OperatorSession
+    >>> console = Console(OperatorSession(load_scene("open"), step=0.02, resolution=32))
+    >>> q = console.session.config
+    >>> _ = console.press("cspace", q)
+    >>> _ = console.drag("cspace", q + [0.0, 0.05])  # followed: 0.05 rad in three steps
+    >>> round(float(console.session.config[1] - q[1]), 3), console.session.sample_count
+    (0.05, 4)
+    """
 
     name = "steer"
 
@@ -147,7 +165,25 @@ class SteerTool(Tool):
 
 
 class SketchTool(Tool):
-    """Sketch a path in C-space (a stroke, or clicked waypoints and enter); enter follows it."""
+    """Sketch a path in C-space (a stroke, or clicked waypoints and enter); enter follows it.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.operators.console import Console
+    >>> from cspace_assist.operators.session import OperatorSession
+    >>> console = Console(OperatorSession(load_scene("open"), resolution=64))
+    >>> console.key("s")
+    >>> q = console.session.config
+    >>> for k in range(10):  # a stroke up the C-space pane
+    ...     _ = (console.press if k == 0 else console.drag)("cspace", q + [0.0, 0.05 * k])
+    >>> console.release("cspace")
+    >>> console.message
+    'sketch: enter follows the offered path'
+    >>> console.key("enter")  # then the console's ticks follow it
+    >>> console.tool.busy
+    True
+    """
 
     name = "sketch"
 
@@ -283,7 +319,21 @@ class SketchTool(Tool):
 
 
 class PolygonTool(Tool):
-    """Add an obstacle: press its vertices in W-space, enter adds it."""
+    """Add an obstacle: press its vertices in W-space, enter adds it.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.operators.console import Console
+    >>> from cspace_assist.operators.session import OperatorSession
+    >>> console = Console(OperatorSession(load_scene("open"), resolution=32))
+    >>> console.key("o")
+    >>> for vertex in [(1.2, 1.2), (1.5, 1.2), (1.4, 1.5)]:
+    ...     _ = console.press("wspace", vertex)
+    >>> console.key("enter")
+    >>> console.message, len(console.session.scene.obstacles)
+    ('O2 added', 2)
+    """
 
     name = "polygon"
 
@@ -318,7 +368,21 @@ class PolygonTool(Tool):
 
 
 class EditTool(Tool):
-    """Drag an obstacle in W-space; released off the pane, it is deleted."""
+    """Drag an obstacle in W-space; released off the pane, it is deleted.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.operators.console import Console
+    >>> from cspace_assist.operators.session import OperatorSession
+    >>> console = Console(OperatorSession(load_scene("paper-fig3"), resolution=32))
+    >>> console.key("m")
+    >>> centre = console.session.scene.obstacles[0].representative_point().coords[0]
+    >>> _ = console.press("wspace", centre)
+    >>> console.release(None)  # dropped off every pane: deleted
+    >>> console.message
+    'obstacle O1 deleted'
+    """
 
     name = "edit"
 
