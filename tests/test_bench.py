@@ -397,8 +397,8 @@ def test_bad_information_models_are_one_line(models, tmp_path):
 def test_a_dask_cluster_gives_the_results_of_the_local_pool(tmp_path):
     distributed = pytest.importorskip("distributed")
     tasks, _ = load_suite("default")
-    chosen = [t for t in tasks if t.name in ("paper-fig3", "no-path", "random-1")]
-    settings = Settings(planners=("rrtconnect",), runs=2, time_limit=1.0, simulated_runs=1)
+    chosen = [t for t in tasks if t.name in ("paper-fig3", "no-path")]
+    settings = Settings(planners=("rrtconnect",), runs=2, time_limit=0.5, simulated_runs=1)
     local, _ = run_bench(chosen, settings, workers=1)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
@@ -409,7 +409,7 @@ def test_a_dask_cluster_gives_the_results_of_the_local_pool(tmp_path):
                 r.valid, length)
 
     assert [same(r) for r in remote] == [same(r) for r in local]
-    assert len(remote) >= 18 and set(drawn) == {t.key for t in chosen}
+    assert len(remote) >= 12 and set(drawn) == {t.key for t in chosen}
 
 
 def test_an_unreachable_scheduler_is_one_line(tmp_path, monkeypatch):

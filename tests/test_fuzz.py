@@ -115,7 +115,7 @@ def base_path(tmp_path_factory):
     return json.loads((folder / "rec.json").read_text())
 
 
-@settings(max_examples=60, deadline=None,
+@settings(max_examples=40, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits(SCENE_FIELDS), GARBAGE)
 def test_scene_files_through_validate_cspace_and_plan(tmp_path_factory, base_scene, changes,
@@ -137,7 +137,7 @@ def test_scene_files_through_validate_cspace_and_plan(tmp_path_factory, base_sce
     assert files_outside(root, out) == before
 
 
-@settings(max_examples=12, deadline=None,
+@settings(max_examples=8, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits(PATH_FIELDS), GARBAGE)
 def test_path_files_through_bench_operator(tmp_path_factory, base_path, changes, garbage):

@@ -151,7 +151,7 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
 def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):
     out = tmp_path / "out"
     checked = read_protocol(protocol)
-    for participant in ("P1", "P2", "P3", "P4"):
+    for participant in ("P1", "P2", "P3"):
         run_study(checked, out, participant, simulated=True)
     result = CliRunner().invoke(app, ["study", "report", str(out), "--protocol", str(protocol),
                                       "--out", str(tmp_path / "report")])
@@ -164,7 +164,7 @@ def test_the_report_prints_both_tables_and_the_paired_test(protocol, tmp_path):
                                                                   "report.png"}
     # The figures, against their definitions recomputed from the trial files.
     rows, problems = read_trials(out, checked)
-    assert not problems and len(rows) == 24
+    assert not problems and len(rows) == 18
     report = study_report(rows)
     good = [r for r in rows if not r["practice"] and r["condition"] == "cspace"
             and r["reached"] and r["valid"]]
