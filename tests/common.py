@@ -71,3 +71,16 @@ def oracle_free(scene: Scene, q) -> bool:
     """
     body = arm_body(scene.arm, q)
     return not any(body.intersects(g) for g in scene.obstacles)
+
+
+def uncertified_recording(folder):
+    """A recording on paper-fig3 that drives into O1 (its later segments fail the certified
+    check), with a pause of 298 s; returns the path record read back."""
+    from cspace_assist.core.path_io import read_path, write_path
+    from cspace_assist.core.scene_io import load_scene
+
+    scene = load_scene("paper-fig3")
+    theta = np.array([scene.start.config + [0.4 * k, 0.0] for k in range(6)])
+    write_path(folder / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302], allow_invalid=True)
+    return read_path(folder / "bad.json")
+

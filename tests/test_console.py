@@ -23,6 +23,8 @@ from cspace_assist.operators.recording import AUTOSAVE_EVERY, RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.tools import UPDATES_PER_EVENT
 
+from common import uncertified_recording
+
 
 class Clock:
     def __init__(self):
@@ -405,13 +407,8 @@ def test_random_drags_record_only_certified_paths(points, assist, pane, button):
 
 
 def test_a_replay_is_a_read_only_console(tmp_path):
-    from cspace_assist.core.path_io import write_path
-
-    scene = load_scene("paper-fig3")
-    theta = np.array([scene.start.config + [0.4 * k, 0.0] for k in range(6)])  # into O1
-    write_path(tmp_path / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302],
-               allow_invalid=True)
-    record = read_path(tmp_path / "bad.json")
+    record = uncertified_recording(tmp_path)
+    scene, theta = record.scene, record.theta
     np.testing.assert_allclose(playback_times(record.t), [0, 1, 2, 3, 4, 5])
     np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
     clock = Clock()

@@ -14,6 +14,8 @@ from cspace_assist.operators.console import Console
 from cspace_assist.operators.recording import RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
 
+from common import uncertified_recording
+
 
 def headless(session, resolution=64, *, record=None, autosave=False, show_world=False,
              **console):
@@ -322,14 +324,8 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
 
 
 def test_a_replay_marks_uncertified_segments_with_crosses(tmp_path):
-    from cspace_assist.core.path_io import write_path
-
-    scene = load_scene("paper-fig3")
-    theta = np.array([scene.start.config + [0.4 * k, 0.0] for k in range(6)])  # into O1
-    write_path(tmp_path / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302],
-               allow_invalid=True)
-    record = read_path(tmp_path / "bad.json")
-    shown = headless(OperatorSession(scene), 64, replay=record)
+    record = uncertified_recording(tmp_path)
+    shown = headless(OperatorSession(record.scene), 64, replay=record)
     marks = [line for line in shown.ax_c.lines if line.get_marker() == "x"]
     assert len(marks) == 1 and len(marks[0].get_xdata()) == shown.console.uncertified > 0
     shown.console.replay_at(3.5)
