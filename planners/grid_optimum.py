@@ -43,7 +43,7 @@ from cspace_assist.core.torus import (
     wrap,
 )
 
-from .grid_search import shortest_ways
+from .grid_search import edge_distances, shortest_ways
 from .result import PlanResult, finish
 
 __all__ = ["PEAK_BYTES_PER_CELL", "STAGE_S_PER_CELL", "certified_path_on_map", "corridor",
@@ -287,16 +287,17 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
 
 
 #: Peak bytes per map cell of the optimum with its lower bound, by joints and metric: the
-#: largest of tracemalloc's peaks at 256 to 2048 cells (two joints) and 32 to 96 (three),
-#: rounded up by a tenth (tests/test_optimum_limits.py holds it against measured peaks).
-PEAK_BYTES_PER_CELL = {(2, "l1"): 205, (2, "euclidean"): 145, (3, "l1"): 290,
-                       (3, "euclidean"): 380}
-#: Seconds per map cell of the stages that run in scipy and cannot be stopped once started:
-#: the lower bound's search, and the Euclidean metric's Dijkstra (with its graph), by joints
-#: (measured here: 1.0e-6 and 3.7e-6 s for the bound, 1.0e-6 to 1.6e-6 and 5.3e-6 to 11e-6 s
-#: for Dijkstra, rounded down). The time limit refuses to start one whose cells would not fit
-#: in the time left.
-STAGE_S_PER_CELL = {("lower_bound", 2): 0.8e-6, ("lower_bound", 3): 3.0e-6,
+#: largest of tracemalloc's peaks at 256 to 768 cells (two joints: 72 and 105 bytes) and 40
+#: to 96 (three: 73 and 332), rounded up by about a tenth (tests/test_optimum_limits.py holds
+#: it against measured peaks).
+PEAK_BYTES_PER_CELL = {(2, "l1"): 80, (2, "euclidean"): 115, (3, "l1"): 80,
+                       (3, "euclidean"): 370}
+#: Seconds per map cell of the stages that cannot be stopped once started: the lower bound's
+#: search (compiled, `planners.grid_search.edge_distances`) and the Euclidean metric's
+#: Dijkstra (scipy, with its graph), by joints (measured here: 0.13e-6 and 0.51e-6 s for the
+#: bound, 1.0e-6 to 1.6e-6 and 5.3e-6 to 11e-6 s for Dijkstra, rounded down). The time limit
+#: refuses to start one whose cells would not fit in the time left.
+STAGE_S_PER_CELL = {("lower_bound", 2): 0.1e-6, ("lower_bound", 3): 0.4e-6,
                     ("euclidean", 2): 0.8e-6, ("euclidean", 3): 4.0e-6}
 
 
@@ -445,14 +446,11 @@ _MAX_BOUNDS = 64
 
 
 def _lower_bound(scene: Scene, n: int) -> float:
-    from scipy.sparse.csgraph import shortest_path
-
     from cspace_assist.core.cspace_map import blocked_cells
 
     dof = scene.arm.dof
     h = 2 * np.pi / n
-    possible = ~blocked_cells(scene, n)
-    graph = _corner_graph(possible)
+    edges = corner_edges(~blocked_cells(scene, n))
     offsets = np.array(list(itertools.product((0, 1), repeat=dof)))  # a cell's corners
 
     def corners(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -460,39 +458,38 @@ def _lower_bound(scene: Scene, n: int) -> float:
         here = wrap(q)
         cell = np.floor(here / h).astype(int) % n
         away = np.abs(here - (cell + offsets) * h).sum(axis=1)
-        return np.ravel_multi_index(tuple(((cell + offsets) % n).T), possible.shape), away
+        return np.ravel_multi_index(tuple(((cell + offsets) % n).T), edges.shape[1:]), away
 
     start_nodes, start_away = corners(scene.start.config)
-    grid = shortest_path(graph, directed=False, unweighted=True, indices=start_nodes)
     bounds = []
     for target in target_configs(scene):
         target_nodes, target_away = corners(target)
-        spans = grid[:, target_nodes] * h - start_away[:, None] - target_away[None, :]
+        steps = edge_distances(edges, start_nodes, target_nodes).astype(float)
+        steps[steps < 0] = np.inf  # no way between two corners: no path (an infinite bound)
+        spans = steps * h - start_away[:, None] - target_away[None, :]
         bounds.append(max(float(spans.max()), float(torus_distance(scene.start.config,
                                                                      target))))
     return min(bounds) * (1 - _ROUNDING)
 
 
-def _corner_graph(possible: np.ndarray) -> csr_matrix:
-    """Return the graph of the grid's corners joined by the cell edges that lie in F.
+def corner_edges(possible: np.ndarray) -> np.ndarray:
+    """Return which edges of the grid's corners lie in F, per axis: shape (n,) + possible.shape.
 
-    Corner ``c`` sits at ``c h``; the edge from ``c`` along axis ``a`` is in F when any of
-    the cells that share it (index ``c_a`` along ``a``, ``c_b`` or ``c_b - 1`` along each other
-    axis ``b``) is. Unit weights; on the torus.
+    Corner ``c`` sits at ``c h``; the edge from ``c`` to ``c + e_a`` (along axis ``a``) is in F
+    when any of the cells that share it (index ``c_a`` along ``a``, ``c_b`` or ``c_b - 1`` along
+    each other axis ``b``) is. On the torus.
+
+    Examples
+    --------
+    >>> possible = np.zeros((4, 4), dtype=bool)
+    >>> possible[1, 1] = True  # one cell: the four edges of its square
+    >>> [sorted(map(tuple, np.argwhere(e).tolist())) for e in corner_edges(possible)]
+    [[(1, 1), (1, 2)], [(1, 1), (2, 1)]]
     """
-    dims, size = possible.ndim, possible.size
-    index = np.arange(size).reshape(possible.shape)
-    axes = tuple(range(dims))
-    starts, ends = [], []
+    axes = tuple(range(possible.ndim))
+    edges = np.zeros((possible.ndim, *possible.shape), dtype=bool)
     for axis in axes:
         others = [b for b in axes if b != axis]
-        edge_in = np.zeros_like(possible)
         for shift in itertools.product((0, 1), repeat=len(others)):
-            edge_in |= np.roll(possible, shift, axis=others) if others else possible
-        step = [0] * dims
-        step[axis] = -1
-        neighbour = np.roll(index, step, axis=axes)
-        starts.append(index[edge_in])
-        ends.append(neighbour[edge_in])
-    rows, cols = np.concatenate(starts), np.concatenate(ends)
-    return csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(size, size))
+            edges[axis] |= np.roll(possible, shift, axis=others) if others else possible
+    return edges

@@ -1,5 +1,9 @@
 """Shortest ways over the free cells of a torus grid, compiled (numba).
 
+Two searches: `shortest_ways` over cells (the optimum's way), and `edge_distances`, a
+breadth-first search over the grid's corners joined by the edges that lie in the free space
+(the optimum's lower bound).
+
 On a map of T^n with 2n face neighbours glued across the faces, a shortest way in steps is a
 shortest path in the paper's metric (`planners.grid_optimum`). The search is A* with the
 torus L1 distance to the nearest sink as its heuristic: it never overestimates (each step
@@ -16,7 +20,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["MAX_GUIDING_SINKS", "shortest_ways", "warm_up"]
+__all__ = ["MAX_GUIDING_SINKS", "edge_distances", "shortest_ways", "warm_up"]
 
 #: With more sinks than this the heuristic (a minimum over the sinks) is left out: the search
 #: is then breadth-first, every cell within the farthest sink's distance settled.
@@ -153,6 +157,78 @@ def shortest_ways(free: np.ndarray, source: int, sinks: np.ndarray) -> list[np.n
     return [ways[offsets[i]:offsets[i + 1]] for i in range(len(sinks))]
 
 
+@numba.njit(cache=True)
+def _edge_distances(edges: np.ndarray, shape: np.ndarray, sources: np.ndarray,
+                    sinks: np.ndarray, steps: np.ndarray, queue: np.ndarray) -> np.ndarray:
+    # steps: -1 everywhere (left so); queue: room for every corner.
+    dims = len(shape)
+    strides = np.ones(dims, dtype=np.int64)
+    for k in range(dims - 2, -1, -1):
+        strides[k] = strides[k + 1] * shape[k + 1]
+    out = np.full((len(sources), len(sinks)), -1, dtype=np.int64)
+    for i in range(len(sources)):
+        left = len(sinks)
+        head, tail = 0, 1
+        queue[0] = sources[i]
+        steps[sources[i]] = 0
+        while head < tail and left > 0:
+            node = queue[head]
+            head += 1
+            for j in range(len(sinks)):
+                if sinks[j] == node and out[i, j] < 0:
+                    out[i, j] = steps[node]
+                    left -= 1
+            for k in range(dims):
+                coordinate = (node // strides[k]) % shape[k]
+                up = node + strides[k] if coordinate + 1 < shape[k] else (
+                    node - coordinate * strides[k])
+                down = node - strides[k] if coordinate > 0 else (
+                    node + (shape[k] - 1) * strides[k])
+                # The edge from a corner to the next along axis k is edges[k, corner].
+                if edges[k, node] and steps[up] < 0:
+                    steps[up] = steps[node] + 1
+                    queue[tail] = up
+                    tail += 1
+                if edges[k, down] and steps[down] < 0:
+                    steps[down] = steps[node] + 1
+                    queue[tail] = down
+                    tail += 1
+        for e in range(tail):
+            steps[queue[e]] = -1
+    return out
+
+
+def edge_distances(edges: np.ndarray, sources: np.ndarray, sinks: np.ndarray) -> np.ndarray:
+    """Return the fewest edges from each source corner to each sink corner of a torus grid.
+
+    Parameters
+    ----------
+    edges : ndarray of bool, shape (n,) + (N,) * n
+        ``edges[k]`` marks, at each corner, whether the edge from it to the next corner along
+        axis k may be walked (glued across the faces); the edges are undirected.
+    sources, sinks : ndarray of int, shape (S,) and (K,)
+        Corners as flat indices into ``edges[k].ravel()``.
+
+    Returns
+    -------
+    ndarray of int64, shape (S, K)
+        The distances in edges; -1 where a sink cannot be reached. Each search stops when it
+        has reached every sink, so it costs what it settles.
+
+    Examples
+    --------
+    >>> ring = np.ones((2, 4, 4), dtype=bool)  # every edge of a 4 x 4 torus
+    >>> edge_distances(ring, np.array([0]), np.array([0, 5, 10])).tolist()
+    [[0, 2, 4]]
+    """
+    dims = edges.shape[0]
+    flat = np.require(edges.reshape(dims, -1), dtype=np.bool_, requirements=["C"])
+    size = flat.shape[1]  # the work arrays: 12 bytes a corner
+    return _edge_distances(flat, np.array(edges.shape[1:], dtype=np.int64),
+                           np.require(sources, dtype=np.int64), np.require(sinks, dtype=np.int64),
+                           np.full(size, -1, dtype=np.int32), np.empty(size, dtype=np.int64))
+
+
 #: Maps of at most this many cells keep their search's work arrays between searches (about
 #: 9 bytes a cell, and the stacks' entries as far as they were ever used).
 CACHED_CELLS = 1 << 22
@@ -182,3 +258,4 @@ def _work_arrays(size: int) -> tuple[np.ndarray, ...]:
 def warm_up() -> None:
     """Compile the search, or load it from numba's cache, now (see `planners.warm_up`)."""
     shortest_ways(np.ones((2, 2), dtype=bool), 0, np.array([3]))
+    edge_distances(np.ones((2, 2, 2), dtype=bool), np.array([0]), np.array([3]))

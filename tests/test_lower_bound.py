@@ -61,3 +61,38 @@ def test_the_bound_takes_either_elbow_and_three_links():
     assert 0 < result.details["lower_bound"] <= result.path_length
     fig3 = load_scene("paper-fig3")
     assert lower_bound(fig3, 256) <= plan(fig3, "optimal", resolution=256).path_length
+
+
+@pytest.mark.parametrize("shape", [(9, 7), (6, 5, 4)])
+def test_the_corner_search_finds_the_distances_of_a_plain_breadth_first_search(shape):
+    """The compiled search over the corners against scipy's, on a graph built here cell by
+    cell from random free cells (each edge walked when a cell beside it is free)."""
+    import itertools
+
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import shortest_path
+
+    from planners.grid_optimum import corner_edges
+    from planners.grid_search import edge_distances
+
+    rng = np.random.default_rng(len(shape))
+    possible = rng.random(shape) < 0.35
+    size, dims = possible.size, len(shape)
+    rows, cols = [], []
+    for corner in itertools.product(*map(range, shape)):
+        for axis in range(dims):
+            others = [b for b in range(dims) if b != axis]
+            beside = [tuple((corner[b] - (b in others and shift[others.index(b)])) % shape[b]
+                            for b in range(dims))
+                      for shift in itertools.product((0, 1), repeat=len(others))]
+            if any(possible[cell] for cell in beside):
+                after = list(corner)
+                after[axis] = (after[axis] + 1) % shape[axis]
+                rows.append(np.ravel_multi_index(corner, shape))
+                cols.append(np.ravel_multi_index(tuple(after), shape))
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(size, size)).tocsr()
+    sources, sinks = rng.choice(size, 4, replace=False), rng.choice(size, 5, replace=False)
+    oracle = shortest_path(graph, directed=False, unweighted=True, indices=sources)[:, sinks]
+    found = edge_distances(corner_edges(possible), sources, sinks).astype(float)
+    found[found < 0] = np.inf
+    np.testing.assert_array_equal(found, oracle)

@@ -36,8 +36,9 @@ def test_the_memory_estimate_covers_the_measured_peak(name, planner, n):
 
 
 def test_a_computation_beyond_the_memory_available_is_refused_with_its_estimate(monkeypatch):
-    monkeypatch.setattr(cspace_map, "_available_memory", lambda: 200 * 2**20)
-    with pytest.raises(InputError, match=r"resolution 1024: optimal needs about 0\.2 GiB"):
+    monkeypatch.setattr(cspace_map, "_available_memory", lambda: 120 * 2**20)
+    with pytest.raises(InputError, match=r"resolution 1024: optimal needs about 80 MiB and "
+                                         r"120 MiB of memory is available"):
         plan(load_scene("paper-fig3"), "optimal", resolution=1024)
 
 

@@ -112,9 +112,13 @@ def check_memory(need: int, what: str) -> None:
     """
     available = _available_memory()
     if available is not None and need > available // 2:
-        raise InputError(f"{what} needs about {need / 2**30:.1f} GiB and "
-                         f"{available / 2**30:.1f} GiB of memory is available; use a smaller "
-                         "resolution")
+        raise InputError(f"{what} needs about {_bytes_text(need)} and {_bytes_text(available)} "
+                         "of memory is available; use a smaller resolution")
+
+
+def _bytes_text(size: int) -> str:
+    """Return a size in GiB (one decimal), or in MiB below one GiB: ``"1.5 GiB"``, ``"80 MiB"``."""
+    return f"{size / 2**30:.1f} GiB" if size >= 2**30 else f"{size / 2**20:.0f} MiB"
 
 
 def default_resolution(dof: int) -> int:
