@@ -122,7 +122,7 @@ REFERENCE_TIME_LIMIT = Option("time_limit", float, 60.0, "seconds for the map, t
                               "and the lower bound (status timeout past them)", low=0.0,
                               high=MAX_TIME_LIMIT_S, low_open=True)
 RESOLUTION = Option("resolution", int, None, "cells of the map along each joint axis (512 for "
-                    "two links, 64 for three by default)", low=4, high=16384)
+                    "two links, 128 for three by default)", low=4, high=16384)
 SIMPLIFY = Option("simplify", bool, True, "simplify OMPL's path (shortcuts, certified)")
 MOTION_CHECK = Option("motion_check", str, "certified", "how OMPL checks a motion while it "
                       "plans: certified, or sampled as OMPL does", choices=MOTION_CHECKS)

@@ -82,7 +82,7 @@ def replan(scene: Scene, *, resolution: int | None = None, time_limit: float = 1
     scene : Scene
         The arm senses under ``scene.information``.
     resolution : int, optional
-        Cells of the known map along each joint axis (512 for two links, 64 for three).
+        Cells of the known map along each joint axis (512 for two links, 128 for three).
     time_limit : float
         Seconds before giving up with ``"timeout"``.
     max_rounds : int

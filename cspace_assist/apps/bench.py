@@ -86,7 +86,7 @@ class Settings:
     seeded one, their time limit (s; the sensor-based planners get at least
     `SENSOR_BASED_TIME_LIMIT_S`) and how OMPL checks motions (see `planners.plan`),
     whether to run the simulated operators (and how many runs of each), the map resolution
-    of the optimum and of Bug1 (None: 512 for two links, 64 for three), and the information
+    of the optimum and of Bug1 (None: 512 for two links, 128 for three), and the information
     models (`Information.label`: ``complete``, ``tactile``, ``proximity:R``).
 
     Under each information model run the sensor-based planners (Bug1, and Bug2 and replan

@@ -81,7 +81,7 @@ console = Console(highlight=False, soft_wrap=True, markup=False)
 
 ResolutionOption = Annotated[int | None, typer.Option(
     "--resolution", "-n", min=16, max=MAX_RESOLUTION,
-    help="C-space map cells per axis (default 512 for two links, 64 for three).")]
+    help="C-space map cells per axis (default 512 for two links, 128 for three).")]
 
 SceneArg = Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")]
@@ -506,7 +506,7 @@ def plan_command(
              "OMPL does (the path is certified afterwards either way).")] = None,
     resolution: Annotated[int | None, typer.Option(
         min=16, max=MAX_RESOLUTION, help="Map resolution of the optimum and Bug1's step 2pi/N "
-                                         "(default 512 for two links, 64 for three).")] = None,
+                                         "(default 512 for two links, 128 for three).")] = None,
     plot: Annotated[Path | None, typer.Option(
         help="Also draw the path over W-space and C-space into FILE.png.")] = None,
     max_velocity: Annotated[float, typer.Option(

@@ -46,7 +46,7 @@ def fold(table: Table, *names: str) -> None:
 def results_table(records: list[RunRecord], settings: Settings) -> Table:
     """Return the bench's table: per task and method, success and medians over successes."""
     n = settings.resolution
-    cells = f"{n} x {n} map" if n else "512 x 512 map (64^3 for three links)"
+    cells = f"{n} x {n} map" if n else "512 x 512 map (128^3 for three links)"
     caption = (f"Sampling planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
                f"{settings.motion_check} motion checks; the optimum and the sensor-based "
                f"planners: {cells} (these up to {SENSOR_BASED_TIME_LIMIT_S:g} s). "

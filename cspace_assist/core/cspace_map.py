@@ -55,8 +55,11 @@ __all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceM
 #: The finest map computed, cells per axis: for two joints, and for three.
 MAX_RESOLUTION = 16384
 MAX_RESOLUTION_3D = 256
-#: The resolution used when none is given: per number of joints.
-DEFAULT_RESOLUTION = {2: 512, 3: 64}
+#: The resolution used when none is given: per number of joints. Three joints at 128^3: a
+#: sharp slice in the operator's figure (128 x 128), the map in about 10 ms and 2 MB, the
+#: optimum with its lower bound in about 1.1 s (64^3: 3 ms, 0.26 MB, 0.7 s; 256^3: 67 ms,
+#: 16 MB and 19 s, on three-link-demo).
+DEFAULT_RESOLUTION = {2: 512, 3: 128}
 #: Bytes a map of N x N cells takes per cell with its components and distances (measured:
 #: the bool map, two int64 label maps, the wrapped padding of the distance transform).
 _BYTES_PER_CELL = 48
@@ -351,7 +354,7 @@ def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
     scene : Scene
     resolution : int, optional
         ``N``, the number of cells along each joint axis (see `check_resolution`); 512 for
-        two links and 64 for three when omitted (`default_resolution`).
+        two links and 128 for three when omitted (`default_resolution`).
 
     Returns
     -------

@@ -315,7 +315,7 @@ class KnownMap:
         here = wrap(q)
         first = np.floor((here - half) / h - 0.5).astype(int)
         counts = np.ceil((here + half) / h - 0.5).astype(int) - first + 1
-        # Bounded: at most N + 2 cells a side, 512^2 or 64^3 by default; only the cells not
+        # Bounded: at most N + 2 cells a side, 512^2 or 128^3 by default; only the cells not
         # known yet are tested (a drag's balls overlap). The known-free cells never conflict
         # with pending pieces.
         if mark_free_ball(self._state, first, counts, here, coeff, clear):
