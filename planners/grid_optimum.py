@@ -309,13 +309,13 @@ def _stage_s(stage: str, dof: int, n: int) -> float:
 def memory_estimate(dof: int, resolution: int, metric: Metric = "l1") -> int:
     """Return the estimated peak memory of `optimal` with its lower bound, bytes.
 
-    The map, the search and the lower bound's corner graph and distances together; the
-    lower bound's graph is the largest part.
+    The map, the search and the lower bound's corner edges and distances together
+    (`PEAK_BYTES_PER_CELL`).
 
     Examples
     --------
     >>> memory_estimate(2, 512) / 2**20  # MiB
-    51.25
+    20.0
     """
     return PEAK_BYTES_PER_CELL[min(dof, 3), metric] * resolution**dof
 

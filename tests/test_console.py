@@ -12,8 +12,9 @@ from hypothesis import strategies as st
 from cspace_assist import load_scene, path_is_free, read_path
 from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.collision import segments_are_free
-from cspace_assist.core.torus import subdivide, torus_distance, wrap
+from cspace_assist.core.torus import short_difference, subdivide, torus_distance, wrap
 from cspace_assist.operators.console import (
+    MAX_SCROLL_NOTCHES,
     MESSAGE_HOLD_S,
     Console,
     TrialLock,
@@ -437,3 +438,74 @@ def test_a_replay_is_a_read_only_console(tmp_path):
     assert not (tmp_path / "operator-paper-fig3.json").exists() and len(c.overlays) == 1
     c.key("q")
     assert c.view().closed
+
+
+# -- three links on the console -------------------------------------------------------------------
+
+@pytest.fixture
+def three():
+    """A console over three-link-demo on a clock the test moves."""
+    clock = Clock()
+    session = OperatorSession(load_scene("three-link-demo"), step=0.02, clock=clock,
+                              resolution=32)
+    return Console(session, clock=clock)
+
+
+def test_brackets_and_the_wheel_turn_theta3_under_the_step_rule(three):
+    session = three.session
+    start = session.config
+    three.key("]")
+    three.key_release("]")
+    np.testing.assert_allclose(session.config - start, [0.0, 0.0, 0.02])
+    assert f"θ3 {session.config[2] % (2 * np.pi):4.2f}" in three.status_fields()
+    three.scroll("cspace", -3)  # three notches down
+    np.testing.assert_allclose(session.config - start, [0.0, 0.0, -0.04], atol=1e-12)
+    three.scroll("cspace", 10_000)  # a fast wheel: at most MAX_SCROLL_NOTCHES updates
+    assert session.config[2] - start[2] == pytest.approx(-0.04 + MAX_SCROLL_NOTCHES * 0.02)
+    three.scroll("wspace", 1)
+    assert "turns theta3 over C-space" in three.message
+    two = Console(OperatorSession(load_scene("open"), resolution=32))
+    two.scroll("cspace", 1)
+    assert "for three links" in two.message and two.session.sample_count == 1
+    assert "]" not in two.steering_keys()
+    assert path_is_free(session.scene, session.samples[1])
+
+
+def test_three_link_tip_mode_holds_the_orientation_and_shift_turns_it(three):
+    session = three.session
+    arm = session.scene.arm
+    three.key("t")
+    q = session.config
+    tip, phi = tip_from_config(arm, q), q.sum()
+    three.press("wspace", tip, button=2)
+    three.drag("wspace", tip + [0.05, 0.02])
+    moved = session.config
+    np.testing.assert_allclose(tip_from_config(arm, moved), tip + [0.05, 0.02], atol=1e-9)
+    assert moved.sum() == pytest.approx(phi)  # the orientation held (forward kinematics)
+    here = tip_from_config(arm, moved)
+    three.drag("wspace", here + [0.3, 0.3], shift=True)  # link 3 from the pointer to the tip
+    turned = session.config
+    np.testing.assert_allclose(tip_from_config(arm, turned), here, atol=1e-9)  # the tip held
+    assert abs(short_difference(moved.sum(), turned.sum())) > 0.05
+    assert "φ" in " ".join(three.status_fields())
+    three.release("wspace")
+    before = session.config.sum()
+    three.key("[")  # in tip mode the brackets turn the orientation too
+    assert short_difference(before, session.config.sum()) == pytest.approx(-0.02)
+    assert path_is_free(session.scene, session.samples[1])
+
+
+def test_a_typed_three_link_target_takes_an_orientation_or_keeps_the_present_one(three):
+    arm = three.session.scene.arm
+    three.type_target("0.5, 1.2, 1.0")
+    target = three.session.scene.target
+    np.testing.assert_allclose(tip_from_config(arm, np.array(target.theta)), [0.5, 1.2],
+                               atol=1e-9)
+    assert short_difference(1.0, np.sum(target.theta)) == pytest.approx(0.0, abs=1e-9)
+    assert three.view().target_text == "0.5, 1.2, 1"
+    present = three.session.config.sum()
+    three.type_target("0.5 1.2")
+    assert short_difference(present, np.sum(three.session.scene.target.theta)) == (
+        pytest.approx(0.0, abs=1e-9))
+    three.type_target("0.5, 1.2, 1.0, 2.0")
+    assert "x, y and optionally phi" in three.message

@@ -353,8 +353,11 @@ def test_the_picture_of_a_three_link_scene_shows_two_slices(tmp_path):
     assert len(fig.axes) == 3 and titles[0].startswith("W-space")
     start, target = load_scene("three-link-demo").start.theta[2], \
         load_scene("three-link-demo").target.theta[2]
-    assert f"slice at θ3 = {start % TWO_PI:.2f} rad" in titles[1]
-    assert f"slice at θ3 = {target % TWO_PI:.2f} rad" in titles[2]
+    h = TWO_PI / 32  # a slice is named by the theta3 of its cells' centre
+    for theta3, title in ((start, titles[1]), (target, titles[2])):
+        centre = (np.floor(theta3 % TWO_PI / h) + 0.5) * h
+        assert abs(centre - theta3 % TWO_PI) <= h / 2
+        assert f"slice at θ3 = {centre:.2f} rad" in title
 
 
 def test_a_bench_with_a_three_link_task_shows_what_cannot_run(tmp_path):

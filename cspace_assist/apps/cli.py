@@ -619,6 +619,11 @@ its length (the sensor-based ones sense under the scene's information model).
 Escape: leave any tool. Click the target box, type x, y and press enter to set a target
 (escape or enter gives the keyboard back).
 
+Three links: the C-space pane is the (θ1, θ2) slice at the arm's θ3; the scroll wheel over it,
+or [ and ] (held to repeat), turn θ3 under the same step rule and refusals. Tip mode holds the
+tip's orientation φ; shift held while dragging the tip turns φ instead (link 3 points from the
+pointer to the tip), and [ and ] turn it too. The target box takes x, y or x, y, φ.
+
 With --record, r and n first save the recording so far beside FILE.json as FILE-1.json, ...
 
 With --sensor tactile or --sensor proximity --range R (or a scene whose information model is

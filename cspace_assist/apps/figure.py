@@ -39,6 +39,7 @@ from ..operators.console import Console, View
 from .blitting import BlitManager
 from .plotting import (
     COLOURS,
+    cspace_title,
     obstacle_patch,
     plot_cspace,
     plot_path,
@@ -172,6 +173,7 @@ class OperatorFigure:
             canvas.mpl_connect("button_release_event", self.on_release),
             canvas.mpl_connect("key_press_event", self.on_key),
             canvas.mpl_connect("key_release_event", self.on_key_release),
+            canvas.mpl_connect("scroll_event", self.on_scroll),
         ]
         self._redraw(view)
         self._show(view)
@@ -255,7 +257,14 @@ class OperatorFigure:
             return
         pane, point = self._pane_at(event)
         if pane is not None:
-            self.console.drag(pane, point)
+            self.console.drag(pane, point, shift=event.key == "shift")
+            self.draw()
+
+    def on_scroll(self, event: Any) -> None:
+        """Pass a turn of the scroll wheel over a pane on to the console (theta3)."""
+        pane, _ = self._pane_at(event)
+        if pane is not None and event.step:
+            self.console.scroll(pane, int(round(event.step)))
             self.draw()
 
     def on_release(self, event: Any) -> None:
@@ -500,10 +509,12 @@ class OperatorFigure:
             if self._update_known(theta, now=now, also=layer):
                 return
         elif scene.arm.dof == 3 and self.ax_c.images:  # the slice at the arm's theta3
-            drawn = self._drawn_map(float(theta[-1][2]))
+            theta3 = float(theta[-1][2])
+            drawn = self._drawn_map(theta3)
             image = self.ax_c.images[0]
             if not np.array_equal(image.get_array(), drawn):
                 image.set_data(drawn)
+                self.ax_c.set_title(cspace_title(self.session.cmap, theta3))
                 self.figure.canvas.draw_idle()
                 return
         if layer:

@@ -41,6 +41,7 @@ __all__ = [
     "plot_path_on_figure",
     "plot_arm",
     "plot_cspace",
+    "cspace_title",
     "plot_workspace",
 ]
 
@@ -253,9 +254,12 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
                            label="S", clip_on=False, zorder=5)
         targets = target_configs(cmap.scene)
         t = _on_square(targets[:, :2])
+        label = "T" if len(targets) == 1 else "T (both elbows)"
+        if cmap.dof == 3:  # where T lies along theta3: the slice it needs
+            needs = ", ".join(f"{q[2] % TWO_PI:.2f}" for q in targets)
+            label += f", θ3 = {needs}"
         artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=14, mec="white",
-                           label="T" if len(targets) == 1 else "T (both elbows)",
-                           clip_on=False, zorder=5)
+                           label=label, clip_on=False, zorder=5)
         handles = ax.get_legend_handles_labels()[0]
         if known is not None:  # what the colours of the known map mean
             from matplotlib.patches import Patch
@@ -273,15 +277,29 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_aspect("equal")
     ax.set_xlabel("θ1 (rad); arrows mark the glued edges")
     ax.set_ylabel("θ2 (rad)")
+    ax.set_title(cspace_title(cmap, theta3, known))
+    return artists
+
+
+def cspace_title(cmap: CSpaceMap, theta3: float | None = None,
+                 known: KnownMap | None = None) -> str:
+    """Return the C-space pane's title: what it shows, the map's size and the slice's theta3.
+
+    For three links the slice is named by the theta3 of its cell's centre, the angle whose
+    cells are drawn (``theta3`` radians, any value).
+    """
     size = "×".join([str(cmap.resolution)] * cmap.dof)
-    where = f"\nslice at θ3 = {theta3 % TWO_PI:.2f} rad" if cmap.dof == 3 else ""
+    where = ""
+    if cmap.dof == 3:
+        h = TWO_PI / cmap.resolution
+        centre = (np.floor((theta3 % TWO_PI) / h) + 0.5) * h
+        where = f"\nslice at θ3 = {centre:.2f} rad"
     if known is None:
         count = cmap.virtual_obstacle_count
         what = f"{count} virtual obstacle{'s' if count != 1 else ''}"
     else:
         what = f"as sensed, {known.information.label}; fog: unknown"
-    ax.set_title(f"C-space: {what} ({size}){where}")
-    return artists
+    return f"C-space: {what} ({size}){where}"
 
 
 def _wrap_marks(ax: Axes) -> list[Any]:

@@ -9,7 +9,8 @@ window.
 Inputs:
 
 - pane events: `Console.press`, `Console.drag`, `Console.release` at a point on a pane
-  (``"wspace"``: x, y in scene units; ``"cspace"``: the slice's theta1, theta2 in radians);
+  (``"wspace"``: x, y in scene units; ``"cspace"``: the slice's theta1, theta2 in radians),
+  and `Console.scroll` (over C-space, for three links: theta3 a step a notch);
 - keys: `Console.key` (with the pane and point under the pointer, for the keys that act
   there) and `Console.key_release`;
 - the clock: `Console.tick`, at `Console.key_rate` while `View.ticking` (held steering keys,
@@ -30,8 +31,10 @@ Keys, as in the paper's interface and beyond it: ``c``, ``j``, ``t`` choose the 
 a new random scene; ``s`` sketch, ``o`` polygon, ``m`` edit (again: back to steering); ``x``
 deletes the obstacle under the pointer; ``escape`` leaves any tool; ``q`` closes; ``k``
 switches WASD steering; the arrow keys (and WASD) steer at `KEY_RATE_HZ` while held, a
-press always moving once; the planner registry's keys plan from here. In a trial only the
-steering keys, its modes' keys, ``u``, ``k``, ``q`` and ``escape`` act; the rest say why not.
+press always moving once, and for three links ``[`` and ``]`` turn theta3 (the tip's
+orientation in tip mode) the same way; the planner registry's keys plan from here. In a trial
+only the steering keys, its modes' keys, ``u``, ``k``, ``q`` and ``escape`` act; the rest say
+why not.
 
 A replay (`Console.replaying`) is a console in a read-only state: it shows a recording as it
 was at any moment and takes no input but ``q``; no controls are shown.
@@ -49,14 +52,15 @@ import numpy as np
 from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord
 from ..core.study_io import PANES
-from ..core.text import counted
+from ..core.text import counted, printable
+from ..core.torus import TWO_PI
 from .recording import RecordingPolicy
 from .session import Edit, Move, OperatorSession
 from .tools import TOOLS, Tool
 
-__all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "MESSAGE_HOLD_S", "PICK_RADIUS",
-           "RANDOM_OBSTACLES", "Console", "Overlay", "TrialLock", "View", "planner_keys",
-           "playback_times"]
+__all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "MAX_SCROLL_NOTCHES", "MESSAGE_HOLD_S",
+           "PICK_RADIUS", "RANDOM_OBSTACLES", "Console", "Overlay", "TrialLock", "View",
+           "planner_keys", "playback_times"]
 
 #: Seconds a message stays before an empty one may clear it.
 MESSAGE_HOLD_S = 3.0
@@ -64,6 +68,8 @@ MESSAGE_HOLD_S = 3.0
 KEY_RATE_HZ = 20.0
 #: A press within this distance of an obstacle (scene units) picks it.
 PICK_RADIUS = 0.05
+#: Most updates one scroll event makes (a fast wheel sends many notches at once).
+MAX_SCROLL_NOTCHES = 8
 #: Obstacles of the random scene ``n`` makes.
 RANDOM_OBSTACLES = 8
 #: With skip-idle, a pause of a replayed recording longer than this (seconds) plays this long.
@@ -74,6 +80,8 @@ IDLE_GAP_S = 1.0
 CHANGES = frozenset({"scene", "overlays", "pose", "status", "obstacle", "closed"})
 _ARROWS = {"right": (1, 0), "left": (-1, 0), "up": (0, 1), "down": (0, -1)}
 _WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
+#: Three links: theta3 down and up (or the tip's orientation, in tip mode).
+_TURN = {"[": (0, 0, -1), "]": (0, 0, 1)}
 _MODE_KEYS = {"c": "cspace", "j": "joint", "t": "tip"}
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
 #: Keys a trial answers besides steering and its modes: undo, WASD steering, close, escape.
@@ -388,11 +396,38 @@ class Console:
             return self._after(None)
         return self._after(self.tool.press(pane, np.asarray(point, dtype=float), button, shift))
 
-    def drag(self, pane: str, point: np.ndarray) -> Move | None:
-        """Take a pointer motion with a button down; return the last update made, if any."""
+    def drag(self, pane: str, point: np.ndarray, *, shift: bool = False) -> Move | None:
+        """Take a pointer motion with a button down; return the last update made, if any.
+
+        ``shift`` held during a tip drag of a three-link arm turns the tip's orientation.
+        """
         if not self._takes_input():
             return None
-        return self._after(self.tool.drag(pane, np.asarray(point, dtype=float)))
+        return self._after(self.tool.drag(pane, np.asarray(point, dtype=float), shift))
+
+    def scroll(self, pane: str, notches: int) -> Move | None:
+        """Take a turn of the scroll wheel over ``pane``: over C-space, theta3 by a step a notch.
+
+        Three links only (elsewhere it says so); at most `MAX_SCROLL_NOTCHES` updates an
+        event, each under the same step rule and refusals as every move, stopping at the
+        first refusal. Returns the last update made.
+        """
+        if not self._takes_input() or self.tool.interrupt():
+            return None
+        session = self.session
+        if pane != "cspace" or session.scene.arm.dof < 3:
+            self.say("the scroll wheel turns theta3 over C-space, for three links")
+            return None
+        if not self.shows("cspace") or not self.allows("cspace"):
+            return None
+        session.set_mode("cspace")
+        move = None
+        for _ in range(min(abs(int(notches)), MAX_SCROLL_NOTCHES)):
+            move = session.request_direction(np.array([0.0, 0.0, np.sign(notches)]))
+            if not move.accepted:
+                break
+        self.say(move.message if move is not None else "")
+        return self._after(move)
 
     def release(self, pane: str | None = None) -> None:
         """Take the release of the button on ``pane``, or off every pane (None)."""
@@ -409,9 +444,10 @@ class Console:
 
     # -- keys -------------------------------------------------------------------------------
 
-    def steering_keys(self) -> dict[str, tuple[int, int]]:
-        """Return the steering keys now: key -> (right - left, up - down)."""
-        return {**_ARROWS, **(_WASD if self.wasd else {})}
+    def steering_keys(self) -> dict[str, tuple[int, ...]]:
+        """Return the steering keys now: key -> (right - left, up - down[, turn])."""
+        turn = _TURN if self.session.scene.arm.dof >= 3 else {}
+        return {**_ARROWS, **(_WASD if self.wasd else {}), **turn}
 
     def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None) -> None:
         """Take a key press (see the module docstring).
@@ -471,7 +507,9 @@ class Console:
         if not held or (not pressed and now - self._key_moved_at < 0.8 / self.key_rate):
             return
         self._key_moved_at = now
-        self.say(self.session.request_direction(np.sum(held, axis=0)).message)
+        width = max(len(h) for h in held)
+        direction = np.sum([np.pad(h, (0, width - len(h))) for h in held], axis=0)
+        self.say(self.session.request_direction(direction.astype(float)).message)
 
     def toggle_wasd(self) -> None:
         """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
@@ -586,26 +624,36 @@ class Console:
                  f"{self.session.path_length:.3f} rad)")
 
     def type_target(self, text: str) -> None:
-        """Set the target from typed text ``"x, y"`` (scene units; a space also separates)."""
-        try:
-            point = np.array([float(v) for v in text.replace(",", " ").split()])
-        except ValueError:
-            point = np.empty(0)
-        if point.shape != (2,) or not np.isfinite(point).all():
-            self.say(f"target: type two numbers, x and y, not {text!r}")
-            return
-        self.set_target(point)
+        """Set the target from typed text ``"x, y"``, for three links ``"x, y[, phi]"``.
 
-    def set_target(self, point: np.ndarray) -> None:
-        """Make the endpoint position ``point`` the target (the session refuses a collision)."""
+        Scene units and radians; a space also separates. Without ``phi`` a three-link target
+        keeps the tip's present orientation.
+        """
+        three = self.session.scene.arm.dof == 3
+        try:
+            values = np.array([float(v) for v in text.replace(",", " ").split()])
+        except ValueError:
+            values = np.empty(0)
+        if len(values) not in ((2, 3) if three else (2,)) or not np.isfinite(values).all():
+            wanted = "x, y and optionally phi" if three else "two numbers, x and y"
+            self.say(f"target: type {wanted}, not {printable(text)[:40]!r}")
+            return
+        self.set_target(values[:2], float(values[2]) if len(values) == 3 else None)
+
+    def set_target(self, point: np.ndarray, phi: float | None = None) -> None:
+        """Make the endpoint position ``point`` the target (the session refuses a collision).
+
+        ``phi``: the tip's orientation for three links (the present one by default).
+        """
         if self._in_trial() or not self._takes_input():
             return
         try:
-            self.session.set_target_xy(point)
+            self.session.set_target_xy(point, phi=phi)
         except CspaceAssistError as exc:
             self.say(str(exc))
             return
-        self.target_text = f"{point[0]:.3g}, {point[1]:.3g}"
+        self.target_text = f"{point[0]:.3g}, {point[1]:.3g}" + (
+            f", {phi:.3g}" if phi is not None else "")
         self.changed("scene")
         self.say("target set")
 
@@ -701,6 +749,10 @@ class Console:
         fields = [f"mode {s.mode}" + (" +assist" if s.assist else ""),
                   f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
                   f"refused {s.moves_refused}"]
+        if s.scene.arm.dof >= 3:  # the angles the C-space slice does not show
+            q = s.config
+            fields.append(f"θ3 {q[2] % TWO_PI:4.2f}" + (f" φ {q.sum() % TWO_PI:4.2f}"
+                                                        if s.mode == "tip" else ""))
         if known_fraction is not None:
             fields.append(f"known {100 * known_fraction:4.1f}%")
         if self.time_left is not None:

@@ -13,10 +13,13 @@ Requests, as in the paper's interface:
   round the torus, so it wraps across the square's edges.
 - `request_joint`: W-space joint mode; joint k turns so that its link points at a point.
 - `request_tip`: W-space tip mode; the endpoint moves toward a point by at most ``tip_step``
-  and inverse kinematics keeps the current elbow branch. Near the edge of the reach the
-  inverse is ill-conditioned (a pixel of pointer motion can swing the elbow), so the point is
-  first pulled inside the reach by `TIP_REACH_MARGIN` and no joint moves more than
-  `OperatorSession.tip_joint_bound` per update.
+  and inverse kinematics keeps the current elbow branch (and, for three links, the tip's
+  orientation phi). Near the edge of the reach the inverse is ill-conditioned (a pixel of
+  pointer motion can swing the elbow), so the point is first pulled inside the reach by
+  `TIP_REACH_MARGIN` and no joint moves more than `OperatorSession.tip_joint_bound` per
+  update.
+- `request_phi`: three links, tip mode; link 3 turns about the tip (held where it is) toward
+  an orientation, by at most ``step`` radians per update.
 
 The session owns every other rule of teleoperation too, so that a headless driver gets them
 all: edits of the environment (`add_obstacle`, `move_obstacle`, `delete_obstacle`, refused
@@ -315,22 +318,28 @@ class OperatorSession:
         return self._step_toward(self.config + short_difference(self.config, check_config(q)))
 
     def request_direction(self, direction: np.ndarray) -> Move:
-        """Move one update in a direction given by keys, ``(right - left, up - down)``.
+        """Move one update in a direction given by keys, ``(right - left, up - down[, turn])``.
 
-        C-space and joint mode: theta1 grows to the right and theta2 upward, one ``step`` in
-        all (a diagonal shares it); tip mode: the endpoint moves by ``tip_step`` in W-space.
-        The same step rule and refusals as every request.
+        C-space and joint mode: theta1 grows to the right, theta2 upward and theta3 with
+        ``turn`` (arms of three links), one ``step`` in all (a diagonal shares it); tip mode:
+        the endpoint moves by ``tip_step`` in W-space, or with ``turn`` alone the tip's
+        orientation by ``step``. The same step rule and refusals as every request.
         """
-        d = check_config(direction, 2)
-        size = float(np.hypot(*d))
+        d = check_config(direction)
+        if len(d) not in (2, 3) or (len(d) == 3 and self.scene.arm.dof < 3 and d[2] != 0):
+            raise InputError(f"a direction has 2 components (3 for three links), got {len(d)}")
+        size = float(np.linalg.norm(d))
         if size == 0.0:
             return Move(False, self.config)
         unit = d / size
         if self.mode == "tip":
-            return self.request_tip(tip_from_config(self.scene.arm, self.config) +
-                                    unit * self.tip_step)
+            q = self.config
+            if not unit[:2].any():  # the third key alone: turn the tip's orientation
+                return self.request_phi(float(q.sum()) + np.sign(unit[2]) * self.step)
+            return self.request_tip(tip_from_config(self.scene.arm, q) +
+                                    unit[:2] / np.linalg.norm(unit[:2]) * self.tip_step)
         change = np.zeros(self.scene.arm.dof)
-        change[:2] = unit * self.step
+        change[:len(unit)] = unit * self.step
         return self._step_toward(self.config + change)
 
     def joint_near(self, xy: np.ndarray) -> int:
@@ -369,8 +378,9 @@ class OperatorSession:
         if dist < 1e-12:
             return Move(False, q)
         new_tip = tip + d * min(1.0, self.tip_step / dist)
+        phi = float(q.sum()) if arm.dof == 3 else None  # three links: the orientation held
         try:
-            goal = config_from_tip(arm, new_tip, self._tip_elbow(q))
+            goal = config_from_tip(arm, new_tip, self._tip_elbow(q), phi)
         except OutOfReachError as exc:
             self.moves_requested += 1
             self.moves_refused += 1
@@ -380,6 +390,34 @@ class OperatorSession:
         bound = self.tip_joint_bound
         if largest > bound:  # ill-conditioned near the reach's edge: a bounded step
             change *= bound / largest
+        return self._attempt(q + change)
+
+    def request_phi(self, phi: float) -> Move:
+        """Turn link 3 about the tip toward the orientation ``phi`` (radians), tip held.
+
+        Three links, tip mode: at most ``step`` of orientation per update, the elbow branch
+        kept, no joint moving more than `tip_joint_bound`; the same refusals as every move.
+        """
+        arm, q = self.scene.arm, self.config
+        if arm.dof != 3:
+            return Move(False, q, "the tip's orientation turns for three links only")
+        self._start_clock()
+        here = float(q.sum())
+        turn = float(short_difference(here, float(phi)))
+        if abs(turn) < 1e-12:
+            return Move(False, q)
+        tip = tip_from_config(arm, q)
+        try:
+            goal = config_from_tip(arm, tip, self._tip_elbow(q),
+                                   here + np.clip(turn, -self.step, self.step))
+        except OutOfReachError:
+            self.moves_requested += 1
+            self.moves_refused += 1
+            return Move(False, q, "out of reach: the wrist cannot go round the tip there")
+        change = short_difference(q, goal)
+        largest = float(np.abs(change).max())
+        if largest > self.tip_joint_bound:
+            change *= self.tip_joint_bound / largest
         return self._attempt(q + change)
 
     @property
@@ -393,9 +431,20 @@ class OperatorSession:
         return TIP_JOINT_FACTOR * self.tip_step / min(arm.l1, arm.l2)
 
     def _within_reach(self, xy: np.ndarray) -> np.ndarray:
-        """Return ``xy`` pulled inside the outer reach by `TIP_REACH_MARGIN` of the reach."""
-        inner, outer = self.scene.arm.reach
-        limit = outer * (1.0 - TIP_REACH_MARGIN)
+        """Return ``xy`` pulled inside the outer reach by `TIP_REACH_MARGIN` of the reach.
+
+        For three links with the orientation held, the reach is the wrist's: the wrist point
+        ``xy - l3 (cos phi, sin phi)`` is pulled inside links 1 and 2's outer reach.
+        """
+        arm = self.scene.arm
+        if arm.dof == 3:
+            phi = float(self.config.sum())
+            hand = arm.links[2] * np.array([np.cos(phi), np.sin(phi)])
+            outer = (arm.links[0] + arm.links[1]) * (1.0 - TIP_REACH_MARGIN)
+            wrist = xy - hand
+            r = float(np.hypot(*wrist))
+            return (wrist * (outer / r) if r > outer else wrist) + hand
+        limit = arm.reach[1] * (1.0 - TIP_REACH_MARGIN)
         r = float(np.hypot(*xy))
         return xy * (limit / r) if r > limit else xy
 

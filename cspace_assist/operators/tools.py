@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..core.arm import tip_from_config
 from ..core.text import counted
 from ..core.torus import short_difference, unwrap_path, wrap
 from .session import Move, Offer
@@ -63,8 +64,11 @@ class Tool:
         """
         return None
 
-    def drag(self, pane: str, point: np.ndarray) -> Move | None:
-        """Take a pointer motion with a button down; return the last update made, if any."""
+    def drag(self, pane: str, point: np.ndarray, shift: bool = False) -> Move | None:
+        """Take a pointer motion with a button down (``shift`` held or not).
+
+        Returns the last update made, if any.
+        """
         return None
 
     def release(self, pane: str | None) -> None:
@@ -92,6 +96,9 @@ class Tool:
 
 class SteerTool(Tool):
     """Steer the arm: drag the C-point, turn a joint, drag the tip; shift-press sets a target.
+
+    For three links the tip's drag holds its orientation phi; with shift held during it, link
+    3 turns about the tip instead, pointing from the pointer to the tip.
 
     Examples
     --------
@@ -138,22 +145,30 @@ class SteerTool(Tool):
             self.dragging = "joint"
         return self._follow(point) if self.dragging else None
 
-    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+    def drag(self, pane: str, point: np.ndarray, shift: bool = False) -> Move | None:
         """Move the arm toward the pointer, in the pane the drag began in."""
         if self.dragging is None or pane != ("cspace" if self.dragging == "cspace" else "wspace"):
             return None
-        return self._follow(point)
+        return self._follow(point, turn=shift and self.dragging == "tip")
 
     def release(self, pane: str | None) -> None:
         """End the drag."""
         self.dragging = None
 
-    def _follow(self, point: np.ndarray) -> Move:
-        """Make up to `UPDATES_PER_EVENT` updates toward ``point``; stop at the first refusal."""
+    def _follow(self, point: np.ndarray, turn: bool = False) -> Move:
+        """Make up to `UPDATES_PER_EVENT` updates toward ``point``; stop at the first refusal.
+
+        ``turn``: the tip's orientation toward the pointer instead (three links).
+        """
         session = self.console.session
+        if turn and session.scene.arm.dof != 3:
+            turn = False
         for _ in range(UPDATES_PER_EVENT):
             if self.dragging == "cspace":  # the slice's (theta1, theta2), the other angles kept
                 move = session.request_config(np.concatenate([point, session.config[2:]]))
+            elif turn:  # link 3 from the pointer to the tip
+                tip = tip_from_config(session.scene.arm, session.config)
+                move = session.request_phi(float(np.arctan2(*(tip - point)[::-1])))
             elif self.dragging == "tip":
                 move = session.request_tip(point)
             else:
@@ -208,7 +223,7 @@ class SketchTool(Tool):
             self._stroke = [point]
         return None
 
-    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+    def drag(self, pane: str, point: np.ndarray, shift: bool = False) -> Move | None:
         """Extend the stroke."""
         if self._stroke is not None and pane == "cspace":
             self._stroke.append(point)
@@ -405,7 +420,7 @@ class EditTool(Tool):
             self.console.changed("obstacle")
         return None
 
-    def drag(self, pane: str, point: np.ndarray) -> Move | None:
+    def drag(self, pane: str, point: np.ndarray, shift: bool = False) -> Move | None:
         """Move the grabbed obstacle with the pointer (the session refuses it onto the arm)."""
         if self._grab is None or pane != "wspace":
             return None
