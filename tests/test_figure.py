@@ -9,7 +9,7 @@ from cspace_assist import compute_cspace, load_scene, path_is_free, read_path
 from cspace_assist.apps.cli import app
 from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.core.arm import joints_from_config, tip_from_config
-from cspace_assist.core.torus import torus_distance, wrap
+from cspace_assist.core.torus import short_difference, torus_distance, wrap
 from cspace_assist.operators.console import Console
 from cspace_assist.operators.recording import RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
@@ -474,3 +474,31 @@ def test_quick_presses_of_an_arrow_key_are_one_update_each():
         KeyEvent("key_release_event", ui.figure.canvas, "up")._process()
     assert session.sample_count == 4
     assert session.config[1] == pytest.approx(start[1] + 0.06)
+
+
+def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
+    from cspace_assist.apps.plotting import OVERVIEW_SLICES, overview_angles
+
+    session = OperatorSession(load_scene("three-link-demo"), step=0.05)
+    ui = headless(session, 32)
+    cmap = session.cmap
+    assert len(ui.ax_slices) == OVERVIEW_SLICES and ui.ax_strip is not None
+    for ax, theta3 in zip(ui.ax_slices, overview_angles(cmap), strict=True):
+        cell = int(theta3 / (2 * np.pi / 32))
+        np.testing.assert_array_equal(ax.images[0].get_array(), cmap.occupied[:, :, cell].T)
+    # The strip: each theta3 cell's share of blocked cells, counted here from the map.
+    (strip,) = ui.ax_strip.collections
+    heights = strip.get_paths()[0].vertices[:, 1]
+    assert heights.max() == pytest.approx(cmap.occupied.mean(axis=(0, 1)).max())
+    for _ in range(20):  # theta3 up by 1 rad: the frame moves to the nearest slice
+        key(ui, "]")
+        KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
+    here = wrap(session.config)
+    nearest = int(np.argmin(np.abs(short_difference(here[2], overview_angles(cmap)))))
+    frame = ui.slice_frame.get_bbox()
+    assert ui.ax_slices[nearest].get_position().x0 == pytest.approx(frame.x0 + 0.003)
+    for point in ui.slice_points:
+        np.testing.assert_allclose(np.ravel(point.get_data()), here[:2])
+    assert ui.strip_mark.get_xdata()[0] == pytest.approx(here[2])
+    two = headless(OperatorSession(load_scene("open")), 32)
+    assert two.ax_slices == [] and two.ax_strip is None

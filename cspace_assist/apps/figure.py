@@ -34,14 +34,17 @@ import shapely
 from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
-from ..core.torus import wrap, wrapped_polyline
+from ..core.torus import short_difference, wrap, wrapped_polyline
 from ..operators.console import Console, View
 from .blitting import BlitManager
 from .plotting import (
     COLOURS,
+    OVERVIEW_SLICES,
     cspace_title,
     obstacle_patch,
+    overview_angles,
     plot_cspace,
+    plot_overview,
     plot_path,
     plot_sensed,
     plot_workspace,
@@ -127,7 +130,9 @@ class OperatorFigure:
         self._dragged_index: int | None = None
         self._own_keys_only(figure)
         self.ax_w, self.ax_c = figure.subplots(1, 2)
-        figure.subplots_adjust(left=0.06, right=0.84, bottom=0.2, top=0.92, wspace=0.3)
+        three = console.session.scene.arm.dof == 3
+        figure.subplots_adjust(left=0.06, right=0.84, bottom=0.47 if three else 0.2, top=0.92,
+                               wspace=0.3)
         self.ax_w.format_coord = lambda x, y: f"x={x:.3f}, y={y:.3f}"
         self.ax_c.format_coord = self._cspace_coord
         colour = COLOURS["arm"]
@@ -145,6 +150,7 @@ class OperatorFigure:
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
+        self._make_overview(three)
         self.sensed: Any = None
         #: With incomplete information, the known map is drawn at most this often, seconds
         #: (and at the end of every drag): it changes with almost every update of a drag.
@@ -153,7 +159,8 @@ class OperatorFigure:
         self._known_drawn: tuple[Any, ...] | None = None  # (map, updates, theta3 cell) drawn
         self._buttons = self._make_buttons()
         self.target_entry = TextEntry(figure.add_axes((0.74, 0.09, 0.16, 0.05)),
-                                      "target x, y", self._type_target, self.blit)
+                                      "target x, y, φ" if three else "target x, y",
+                                      self._type_target, self.blit)
         canvas = figure.canvas
         self._timer = canvas.new_timer(interval=int(1000 / console.key_rate))
         self._timer.add_callback(self.tick)
@@ -162,7 +169,7 @@ class OperatorFigure:
         if view.instruction:
             figure.suptitle(view.instruction, fontsize=12)
         if "cspace" not in view.panes:  # W-space control: no C-space at all
-            for artist in (self.ax_c, self.c_trace, self.c_point):
+            for artist in (self.ax_c, self.c_trace, self.c_point, *self._overview_artists()):
                 artist.set_visible(False)
         if not view.controls:
             for widget in (*self._buttons, self.target_entry):
@@ -178,6 +185,60 @@ class OperatorFigure:
         self._redraw(view)
         self._show(view)
         self._keep_ticking(view)
+
+    def _make_overview(self, three: bool) -> None:
+        """Make the overview of a three-link C-space under the panes (see `plot_overview`).
+
+        Small multiples of slices at evenly spaced theta3 and the strip of their blocked
+        fractions; what moves (the C-point in every slice, the frame round the slice nearest
+        the arm's theta3, the arm's theta3 on the strip) is blitted.
+        """
+        self.ax_slices: list[Any] = []
+        self.ax_strip: Any = None
+        self.slice_points: list[Any] = []
+        self.slice_frame: Any = None
+        self.strip_mark: Any = None
+        if not three:
+            return
+        figure, width = self.figure, 0.78 / OVERVIEW_SLICES
+        self.ax_slices = [figure.add_axes((0.06 + k * width, 0.25, 0.85 * width, 0.12))
+                          for k in range(OVERVIEW_SLICES)]
+        self.ax_strip = figure.add_axes((0.06, 0.18, 0.78 - 0.15 * width, 0.04))
+        for ax in (*self.ax_slices, self.ax_strip):
+            ax.set_navigate(False)
+        colour = COLOURS["arm"]
+        self.slice_points = [ax.plot([], [], "o", color=colour, ms=3)[0] for ax in self.ax_slices]
+        self.slice_frame = figure.add_artist(Rectangle((0, 0), 0, 0, transform=figure.transFigure,
+                                                       fill=False, ec=colour, lw=2))
+        self.strip_mark = self.ax_strip.axvline(0.0, color=colour, lw=2)
+        self.blit.add(*self._overview_artists())
+
+    def _overview_artists(self) -> list[Any]:
+        """Return the overview's axes' moving artists (none for two links)."""
+        if self.ax_strip is None:
+            return []
+        return [*self.slice_points, self.slice_frame, self.strip_mark]
+
+    def _draw_overview(self) -> None:
+        """Draw the overview's slices and strip afresh, its moving artists kept."""
+        for ax, point in zip(self.ax_slices, self.slice_points, strict=True):
+            ax.cla()
+            ax.add_line(point)
+        self.ax_strip.cla()
+        plot_overview(self.session.cmap, self.ax_slices, self.ax_strip)
+        self.ax_strip.add_line(self.strip_mark)
+
+    def _show_overview(self, q: np.ndarray) -> None:
+        """Show the C-point in every slice, the nearest slice framed, theta3 on the strip."""
+        here = wrap(q)
+        for point in self.slice_points:
+            point.set_data([here[0]], [here[1]])
+        angles = overview_angles(self.session.cmap, len(self.ax_slices))
+        nearest = int(np.argmin(np.abs(short_difference(here[2], angles))))
+        box = self.ax_slices[nearest].get_position()
+        self.slice_frame.set_bounds(box.x0 - 0.003, box.y0 - 0.005, box.width + 0.006,
+                                    box.height + 0.01)
+        self.strip_mark.set_xdata([here[2], here[2]])
 
     @staticmethod
     def _own_keys_only(figure: Any) -> None:
@@ -378,6 +439,8 @@ class OperatorFigure:
                 plot_path(scene, overlay.path, self.ax_w, self.ax_c, label=overlay.label,
                           colour=overlay.colour or OVERLAY_COLOURS[overlay.kind])
         self._draw_panes()
+        if self.ax_strip is not None:
+            self._draw_overview()
         self._title_window()
         if any(o.kind == "planner" for o in view.overlays):  # planners: name them
             self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
@@ -503,6 +566,8 @@ class OperatorFigure:
         self.c_trace.set_data(trace[:, 0], trace[:, 1])
         last = wrap(theta[-1])
         self.c_point.set_data([last[0]], [last[1]])
+        if self.ax_strip is not None:
+            self._show_overview(theta[-1])
         self.status.set_text(" | ".join(view.status))
         layer = self._status_layer(view.message, now=now)
         if self.incomplete and self.sensed is not None:
@@ -512,10 +577,12 @@ class OperatorFigure:
             theta3 = float(theta[-1][2])
             drawn = self._drawn_map(theta3)
             image = self.ax_c.images[0]
-            if not np.array_equal(image.get_array(), drawn):
+            if not np.array_equal(image.get_array(), drawn):  # a new slice: that pane only
                 image.set_data(drawn)
-                self.ax_c.set_title(cspace_title(self.session.cmap, theta3))
-                self.figure.canvas.draw_idle()
+                self.ax_c.title.set_text(cspace_title(self.session.cmap, theta3))
+                self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
+                                               self._title_layer(self.ax_c),
+                                               *([layer] if layer else []))
                 return
         if layer:
             self.blit.draw_into_background(layer)  # and the moving artists over it

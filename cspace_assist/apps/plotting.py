@@ -42,6 +42,9 @@ __all__ = [
     "plot_arm",
     "plot_cspace",
     "cspace_title",
+    "OVERVIEW_SLICES",
+    "overview_angles",
+    "plot_overview",
     "plot_workspace",
 ]
 
@@ -356,6 +359,63 @@ def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     fig.suptitle(f"{title or cmap.scene.name}: {cmap.free_component_count} free components, "
                  f"{exists}")
     return fig
+
+
+#: Slices in the overview of a three-link C-space, at evenly spaced theta3.
+OVERVIEW_SLICES = 8
+
+
+def overview_angles(cmap: CSpaceMap, count: int = OVERVIEW_SLICES) -> np.ndarray:
+    """Return the theta3 of the overview's slices: ``count`` cells' centres, evenly spaced.
+
+    Examples
+    --------
+    >>> from cspace_assist import compute_cspace, load_scene
+    >>> overview_angles(compute_cspace(load_scene("three-link-demo"), 32), 4).round(2).tolist()
+    [0.1, 1.67, 3.24, 4.81]
+    """
+    n = cmap.resolution
+    cells = np.arange(count) * n // count
+    return (cells + 0.5) * (TWO_PI / n)
+
+
+def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes) -> list[Any]:
+    """Draw the whole 3-D C-obstacle of a three-link arm: small multiples and a strip.
+
+    ``axes`` (one per slice of `overview_angles`) get the (theta1, theta2) slice at each
+    theta3, with S and T where they project; ``strip`` the blocked fraction of every theta3
+    cell's slice, with S's and T's theta3 marked. Returns the artists drawn.
+    """
+    artists: list[Any] = []
+    targets = target_configs(cmap.scene)
+    for ax, theta3 in zip(axes, overview_angles(cmap, len(axes)), strict=True):
+        image = ax.imshow(cspace_slice(cmap, theta3).T, origin="lower",
+                          extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
+                          interpolation="nearest")
+        image.set_mouseover(False)
+        s, t = _on_square(cmap.scene.start.config[None, :2]), _on_square(targets[:, :2])
+        artists += [image, *ax.plot(s[:, 0], s[:, 1], "o", color=COLOURS["start"], ms=3),
+                    *ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=6)]
+        ax.set_xlim(0, TWO_PI)
+        ax.set_ylim(0, TWO_PI)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"θ3 {theta3:.2f}", fontsize=7, pad=2)
+    n = cmap.resolution
+    centres = (np.arange(n) + 0.5) * (TWO_PI / n)
+    blocked = cmap.occupied.reshape(n * n, n).mean(axis=0)
+    artists.append(strip.fill_between(centres, blocked, color=COLOURS["obstacle"], lw=0))
+    for pose, colour in ((cmap.scene.start, COLOURS["start"]), (cmap.scene.target,
+                                                                 COLOURS["target"])):
+        artists.append(strip.axvline(float(pose.config[2]) % TWO_PI, color=colour, lw=1))
+    top = max(float(blocked.max()), 0.01)
+    strip.set_xlim(0, TWO_PI)
+    strip.set_ylim(0, 1.1 * top)
+    strip.set_xticks(_PI_TICKS, _PI_LABELS, fontsize=7)
+    strip.set_yticks([0, top], ["0", f"{top:.0%}"], fontsize=7)
+    strip.set_title("each θ3's share of blocked cells (S green, T red)", fontsize=7, pad=2,
+                    loc="left")
+    return artists
 
 
 def plot_path_on_figure(fig: Figure, scene: Scene, path: np.ndarray, **style: Any) -> list[Any]:
