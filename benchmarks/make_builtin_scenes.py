@@ -14,6 +14,12 @@ promises, checked on the exact C-space map at several resolutions:
 - ``three-link-demo``: a three-link arm among six polygons; start and target connected on the
   map of T^3 at 32, 64 and 128 cells per axis, all eight straight ways between them blocked,
   so the way round an obstacle must be found.
+- ``three-link-maze``: a three-link arm among seven polygons, start and target at the same
+  theta3; every way between them turns theta3 by more than 1 rad (on the maps at 64 and 128
+  cells per axis, no window of theta3 1 rad wide holding both joins them), the straight ways
+  are blocked, and the optimum (certified) turns theta3 by more than 1 rad at both.
+- ``three-link-no-path``: the no-path posts for a three-link arm: two posts within link 1's
+  reach cut the shoulder's circle in two, start and target on different sides.
 
 Run: ``python benchmarks/make_builtin_scenes.py`` (prints what it chose).
 """
@@ -165,8 +171,80 @@ def three_link_demo() -> Scene:
     raise RuntimeError("no three-link scene found")
 
 
+THREE_LINKS = Arm(links=(1.0, 0.7, 0.5))
+
+
+def _turns_theta3(cmap: CSpaceMap, a: np.ndarray, b: np.ndarray, width: float = 1.0) -> bool:
+    """Return whether every way from ``a`` to ``b`` on the map turns theta3 by more than ``width``.
+
+    A way that turns theta3 by at most ``width`` stays in some window of theta3 that wide and
+    holding both ends; none joins them when the map's free cells inside each such window (half
+    a cell apart) put ``a`` and ``b`` in different components.
+    """
+    n = cmap.resolution
+    h = 2 * np.pi / n
+    low, high = sorted((a[2], b[2]))
+    if high - low > width:
+        return True
+    ends = cmap.cells_of(np.array([a, b]))
+    centres = (np.arange(n) + 0.5) * h
+    for start in np.arange(high - width, low + 1e-9, h / 2):
+        inside = (centres - start) % (2 * np.pi) <= width
+        labels = label_on_torus(~cmap.occupied & inside[None, None, :])
+        if labels[tuple(ends[0])] and labels[tuple(ends[0])] == labels[tuple(ends[1])]:
+            return False
+    return True
+
+
+def three_link_maze() -> Scene:
+    from planners import plan
+
+    for seed in range(400):
+        rng = np.random.default_rng(seed)
+        polys: list[shapely.Polygon] = []
+        while len(polys) < 7:
+            r, phi = rng.uniform(0.9, 2.1), rng.uniform(0, 2 * np.pi)
+            pts = r * np.array([np.cos(phi), np.sin(phi)]) + rng.normal(0, 0.12, (7, 2))
+            p = shapely.MultiPoint(np.round(pts, 3)).convex_hull
+            if all(p.distance(o) > 0.12 for o in polys):
+                polys.append(p)
+        placeholder = Pose((0.0, 0.0, 0.0))
+        scene = Scene("three-link-maze", THREE_LINKS, tuple(polys), placeholder, placeholder)
+        cmap = compute_cspace(scene, 64)
+        centres = cell_centres(64)
+        cells = np.argwhere(cmap.free_labels > 0)
+        for _ in range(40):
+            a, b = cells[rng.integers(len(cells), size=2)]
+            b = b.copy()
+            b[2] = a[2]  # the same theta3: the turn is the maze's
+            if cmap.free_labels[tuple(b)] == 0:
+                continue
+            poses = [Pose(tuple(round(float(centres[k]), 4) for k in c)) for c in (a, b)]
+            scene = scene.replace(start=poses[0], target=poses[1])
+            if min(clearance(scene, p.config) for p in poses) < 0.05:
+                continue
+            maps = [compute_cspace(scene, n) for n in (64, 128)]
+            if not (all(m.path_exists for m in maps) and _blocked_all_ways(scene)):
+                continue
+            if not all(_turns_theta3(m, scene.start.config, scene.target.config) for m in maps):
+                continue
+            optima = [plan(scene, "optimal", resolution=n) for n in (64, 128)]
+            if all(r.succeeded and np.ptp(r.path[:, 2]) > 1.0 for r in optima):
+                print(f"three-link-maze: seed {seed}")
+                return scene
+    raise RuntimeError("no three-link maze found")
+
+
+def three_link_no_path() -> Scene:
+    posts = tuple(affinity.translate(shapely.box(-0.08, -0.08, 0.08, 0.08), 0.6 * np.cos(a),
+                                     0.6 * np.sin(a)) for a in (np.pi / 2, 3 * np.pi / 2))
+    return Scene("three-link-no-path", THREE_LINKS, posts, Pose((np.pi, 0.6, 0.3)),
+                 Pose((0.0, 0.4, -0.3)))
+
+
 def main() -> None:
-    for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered, three_link_demo):
+    for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered, three_link_demo,
+                 three_link_maze, three_link_no_path):
         scene = make()
         assert is_free(scene, scene.start.config) and is_free(scene, scene.target.config)
         m = compute_cspace(scene)

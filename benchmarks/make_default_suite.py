@@ -1,8 +1,9 @@
 """Regenerate the bench's default suite in ``cspace_assist/suites/default/`` (deterministic).
 
-The suite is the built-in scenes paper-fig3, narrow-passage, no-path and cluttered, and three
-seeded random scenes of eight obstacles (seeds 1, 2, 3; start and target connected). Each task
-is one scene file: the scene with its start and target.
+The suite is the built-in scenes paper-fig3, narrow-passage, no-path and cluttered, three
+seeded random scenes of eight obstacles (seeds 1, 2, 3; start and target connected), and the
+three-link built-ins three-link-demo, three-link-maze and three-link-no-path. Each task is one
+scene file: the scene with its start and target.
 
 Run: ``python benchmarks/make_default_suite.py``
 """
@@ -22,6 +23,7 @@ def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     scenes = [load_scene(n) for n in ("paper-fig3", "narrow-passage", "no-path", "cluttered")]
     scenes += [random_scene(seed, 8) for seed in (1, 2, 3)]
+    scenes += [load_scene(n) for n in ("three-link-demo", "three-link-maze", "three-link-no-path")]
     for scene in scenes:
         print(write_scene(scene, OUT / f"{scene.name}.json"))
 

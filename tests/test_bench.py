@@ -39,8 +39,10 @@ def recording(tmp_path, scene_name="paper-fig3", name="rec.json"):
 def test_the_default_suite_is_built_in():
     tasks, problems = load_suite("default")
     names = {t.name for t in tasks}
-    assert {"paper-fig3", "narrow-passage", "no-path", "cluttered"} <= names
-    assert len(tasks) == 7 and problems == []
+    assert {"paper-fig3", "narrow-passage", "no-path", "cluttered", "three-link-demo",
+            "three-link-maze", "three-link-no-path"} <= names
+    assert len(tasks) == 10 and problems == []
+    assert sum(t.scene.arm.dof == 3 for t in tasks) == 3
 
 
 def test_a_broken_scene_file_is_one_line_and_the_rest_runs(suite):
