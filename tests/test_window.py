@@ -155,6 +155,50 @@ def test_draw_in_a_real_window(display, tmp_path):
     np.testing.assert_allclose(theta, rec.theta)  # the CSV written on close holds it all
 
 
+def test_draw_three_links_in_a_real_window(display, tmp_path):
+    """``draw three-link-maze``: ``]`` and the wheel turn theta3 (the title follows), a drag in
+    the slice, tip mode with phi held, export with e; no traceback on any of it."""
+    record = tmp_path / "rec.json"
+    draw = Draw(display, tmp_path, "three-link-maze", "--record", str(record))
+    try:
+        g = draw.geometry
+        half, top = g["WIDTH"] // 2, g["Y"] + int(0.5 * g["HEIGHT"])  # the panes, not the overview
+        title = (slice(g["Y"], g["Y"] + int(0.08 * g["HEIGHT"])), slice(g["X"] + half, None))
+        before = screenshot(tmp_path / "before.png", display)
+        x, y = find_cpoint(before[:top], half)
+        xdotool("mousemove", x + 40, y + 40, env=display)  # over the slice
+        xdotool("key", "--delay", "150", "bracketright", "bracketright", "bracketright",
+                env=display)
+        for _ in range(3):
+            xdotool("click", "4", env=display)  # the wheel up: theta3 up
+            time.sleep(0.15)
+        time.sleep(0.5)
+        turned = screenshot(tmp_path / "turned.png", display)
+        assert not np.array_equal(turned[title], before[title]), "the title did not follow"
+        x, y = find_cpoint(turned[:top], half)  # at theta2 6.14, the square's top: drag down
+        xdotool("mousemove", x, y, "mousedown", "1", env=display)
+        for k in range(1, 11):
+            xdotool("mousemove", x, y + 4 * k, env=display)
+            time.sleep(0.05)
+        xdotool("mouseup", "1", env=display)
+        xdotool("key", "--delay", "150", "t", "Up", "Up", "Up", "e", env=display)
+        assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + draw.said()
+        draw.close()
+    finally:
+        draw.kill()
+    assert draw.app.returncode == 0 and "Traceback" not in draw.log.read_text(), draw.said()
+    rec = read_path(record)
+    assert rec.metrics["valid"] is True and set(rec.metrics["modes_used"]) >= {"cspace", "tip"}
+    theta = rec.theta
+    assert theta[:, 2].max() > theta[0, 2] + 0.08  # three presses and three notches of 0.02
+    assert theta[:, 1].min() < theta[0, 1] - 0.05  # the drag down in the slice
+    from cspace_assist.core.arm import tip_from_config
+
+    tips = tip_from_config(rec.scene.arm, theta[-3:])  # the up arrow in tip mode
+    assert tips[-1, 1] > tips[0, 1] + 0.02
+    np.testing.assert_allclose(theta[-3:].sum(axis=1), theta[-3].sum(), atol=1e-9)  # phi held
+
+
 def colour_count(image, colour, left):
     """Count the pixels of ``colour`` (hex) right of column ``left``."""
     rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)]) / 255
