@@ -502,3 +502,14 @@ def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
     assert ui.strip_mark.get_xdata()[0] == pytest.approx(here[2])
     two = headless(OperatorSession(load_scene("open")), 32)
     assert two.ax_slices == [] and two.ax_strip is None
+
+
+def test_a_bracket_released_under_its_tk_name_is_let_go():
+    # Tk's backend names the key "]" when it is pressed and "bracketright" when let go: the
+    # figure gives the console one name, or the held key would turn theta3 on every tick.
+    session = OperatorSession(load_scene("three-link-demo"), step=0.02)
+    ui = headless(session, 32)
+    key(ui, "]")
+    assert ui.console.held == {"]"}
+    KeyEvent("key_release_event", ui.figure.canvas, "bracketright")._process()
+    assert ui.console.held == set() and not ui.console.view().ticking

@@ -65,6 +65,9 @@ STATUS_INTERVAL_S = 0.1
 OVERLAY_COLOURS = {"stroke": "#fdae61", "offer": "#1a9641", "collision": COLOURS["target"],
                    "uncertified": COLOURS["target"]}
 _MARKS = ("collision", "uncertified")
+#: Key names a backend gives otherwise on release than on press (Tk: "]" pressed, released as
+#: "bracketright"): the console gets the press's name both times, or a held key would stick.
+_KEY_NAMES = {"bracketright": "]", "bracketleft": "["}
 
 
 def _pane_artists(ax: Any) -> list[Any]:
@@ -338,7 +341,7 @@ class OperatorFigure:
 
     def on_key(self, event: Any) -> None:
         """Give a key to the target box while it is typed in; else to the console."""
-        key = event.key
+        key = _KEY_NAMES.get(event.key, event.key)
         if key is None or self.target_entry.key(key):
             return
         pane, point = self._pane_at(event)
@@ -348,7 +351,7 @@ class OperatorFigure:
     def on_key_release(self, event: Any) -> None:
         """Let the console know a key was let go."""
         if event.key is not None:
-            self.console.key_release(event.key)
+            self.console.key_release(_KEY_NAMES.get(event.key, event.key))
             self.draw()
 
     def tick(self) -> None:
