@@ -142,19 +142,32 @@ def cluttered() -> Scene:
     raise RuntimeError("no cluttered scene found")
 
 
+THREE_LINKS = Arm(links=(1.0, 0.7, 0.5))
+
+
+def _scattered(rng: np.random.Generator, count: int, radii: tuple[float, float],
+               spread: float, gap: float) -> tuple[shapely.Polygon, ...]:
+    """Return ``count`` convex polygons round the base, each at least ``gap`` from the others.
+
+    Each is the hull of 7 points scattered (normal, ``spread``) about a centre at a radius in
+    ``radii``.
+    """
+    polys: list[shapely.Polygon] = []
+    while len(polys) < count:
+        r, phi = rng.uniform(*radii), rng.uniform(0, 2 * np.pi)
+        pts = r * np.array([np.cos(phi), np.sin(phi)]) + rng.normal(0, spread, (7, 2))
+        p = shapely.MultiPoint(np.round(pts, 3)).convex_hull
+        if all(p.distance(o) > gap for o in polys):
+            polys.append(p)
+    return tuple(polys)
+
+
 def three_link_demo() -> Scene:
-    arm = Arm(links=(1.0, 0.7, 0.5))
     for seed in range(1000):
         rng = np.random.default_rng(seed)
-        polys: list[shapely.Polygon] = []
-        while len(polys) < 6:
-            r, phi = rng.uniform(0.6, 2.0), rng.uniform(0, 2 * np.pi)
-            pts = r * np.array([np.cos(phi), np.sin(phi)]) + rng.normal(0, 0.1, (7, 2))
-            p = shapely.MultiPoint(np.round(pts, 3)).convex_hull
-            if all(p.distance(o) > 0.15 for o in polys):
-                polys.append(p)
         placeholder = Pose((0.0, 0.0, 0.0))
-        scene = Scene("three-link-demo", arm, tuple(polys), placeholder, placeholder)
+        scene = Scene("three-link-demo", THREE_LINKS, _scattered(rng, 6, (0.6, 2.0), 0.1, 0.15),
+                      placeholder, placeholder)
         cmap = compute_cspace(scene, 64)
         centres = cell_centres(64)
         cells = np.argwhere(cmap.free_labels > 0)
@@ -169,9 +182,6 @@ def three_link_demo() -> Scene:
                 print(f"three-link-demo: seed {seed}")
                 return scene
     raise RuntimeError("no three-link scene found")
-
-
-THREE_LINKS = Arm(links=(1.0, 0.7, 0.5))
 
 
 def _turns_theta3(cmap: CSpaceMap, a: np.ndarray, b: np.ndarray, width: float = 1.0) -> bool:
@@ -201,15 +211,9 @@ def three_link_maze() -> Scene:
 
     for seed in range(400):
         rng = np.random.default_rng(seed)
-        polys: list[shapely.Polygon] = []
-        while len(polys) < 7:
-            r, phi = rng.uniform(0.9, 2.1), rng.uniform(0, 2 * np.pi)
-            pts = r * np.array([np.cos(phi), np.sin(phi)]) + rng.normal(0, 0.12, (7, 2))
-            p = shapely.MultiPoint(np.round(pts, 3)).convex_hull
-            if all(p.distance(o) > 0.12 for o in polys):
-                polys.append(p)
         placeholder = Pose((0.0, 0.0, 0.0))
-        scene = Scene("three-link-maze", THREE_LINKS, tuple(polys), placeholder, placeholder)
+        scene = Scene("three-link-maze", THREE_LINKS, _scattered(rng, 7, (0.9, 2.1), 0.12, 0.12),
+                      placeholder, placeholder)
         cmap = compute_cspace(scene, 64)
         centres = cell_centres(64)
         cells = np.argwhere(cmap.free_labels > 0)
