@@ -47,11 +47,12 @@ def edited(**changes):
 
 def test_builtin_names():
     assert builtin_scene_names() == ["cluttered", "narrow-passage", "no-path", "open",
-                                     "paper-fig3", "three-link-demo"]
+                                     "paper-fig3", "three-link-demo", "three-link-maze",
+                                     "three-link-no-path"]
 
 
 @pytest.mark.parametrize("name", ["cluttered", "narrow-passage", "no-path", "open", "paper-fig3",
-                                  "three-link-demo"])
+                                  "three-link-demo", "three-link-maze", "three-link-no-path"])
 def test_builtin_scenes_round_trip_through_json(name, tmp_path):
     scene = load_scene(name)
     assert scene.name == name
