@@ -379,18 +379,7 @@ class OperatorSession:
             return Move(False, q)
         new_tip = tip + d * min(1.0, self.tip_step / dist)
         phi = float(q.sum()) if arm.dof == 3 else None  # three links: the orientation held
-        try:
-            goal = config_from_tip(arm, new_tip, self._tip_elbow(q), phi)
-        except OutOfReachError as exc:
-            self.moves_requested += 1
-            self.moves_refused += 1
-            return Move(False, q, f"out of reach: {exc}")
-        change = short_difference(q, goal)
-        largest = float(np.abs(change).max())
-        bound = self.tip_joint_bound
-        if largest > bound:  # ill-conditioned near the reach's edge: a bounded step
-            change *= bound / largest
-        return self._attempt(q + change)
+        return self._move_tip_to(new_tip, phi)
 
     def request_phi(self, phi: float) -> Move:
         """Turn link 3 about the tip toward the orientation ``phi`` (radians), tip held.
@@ -406,14 +395,24 @@ class OperatorSession:
         turn = float(short_difference(here, float(phi)))
         if abs(turn) < 1e-12:
             return Move(False, q)
-        tip = tip_from_config(arm, q)
+        return self._move_tip_to(tip_from_config(arm, q),
+                                 here + float(np.clip(turn, -self.step, self.step)),
+                                 "the wrist cannot go round the tip there")
+
+    def _move_tip_to(self, tip: np.ndarray, phi: float | None, why: str | None = None) -> Move:
+        """Move toward the configuration that puts the tip at ``tip`` (orientation ``phi``).
+
+        The elbow branch kept, no joint moving more than `tip_joint_bound` (ill-conditioned
+        near the reach's edge: a bounded step); a point the arm cannot reach is refused, saying
+        ``why`` (the inverse kinematics' reason by default).
+        """
+        q = self.config
         try:
-            goal = config_from_tip(arm, tip, self._tip_elbow(q),
-                                   here + np.clip(turn, -self.step, self.step))
-        except OutOfReachError:
+            goal = config_from_tip(self.scene.arm, tip, self._tip_elbow(q), phi)
+        except OutOfReachError as exc:
             self.moves_requested += 1
             self.moves_refused += 1
-            return Move(False, q, "out of reach: the wrist cannot go round the tip there")
+            return Move(False, q, f"out of reach: {why or exc}")
         change = short_difference(q, goal)
         largest = float(np.abs(change).max())
         if largest > self.tip_joint_bound:
