@@ -26,6 +26,7 @@ Run: ``python benchmarks/make_builtin_scenes.py`` (prints what it chose).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -162,21 +163,37 @@ def _scattered(rng: np.random.Generator, count: int, radii: tuple[float, float],
     return tuple(polys)
 
 
+def _three_link_tasks(scene: Scene, rng: np.random.Generator, tries: int,
+                      same_theta3: bool = False) -> Iterator[Scene]:
+    """Yield the scene with start and target at free cell centres of its 64^3 map.
+
+    ``tries`` pairs of free cells drawn with ``rng``; with ``same_theta3`` the target takes the
+    start's theta3 (a pair whose target cell is then blocked is passed over). Both poses at
+    least 0.05 from the obstacles.
+    """
+    cmap = compute_cspace(scene, 64)
+    centres = cell_centres(64)
+    cells = np.argwhere(cmap.free_labels > 0)
+    for _ in range(tries):
+        a, b = cells[rng.integers(len(cells), size=2)]
+        if same_theta3:
+            b = b.copy()
+            b[2] = a[2]
+            if cmap.free_labels[tuple(b)] == 0:
+                continue
+        poses = [Pose(tuple(round(float(centres[k]), 4) for k in c)) for c in (a, b)]
+        task = scene.replace(start=poses[0], target=poses[1])
+        if min(clearance(task, p.config) for p in poses) >= 0.05:
+            yield task
+
+
 def three_link_demo() -> Scene:
     for seed in range(1000):
         rng = np.random.default_rng(seed)
         placeholder = Pose((0.0, 0.0, 0.0))
-        scene = Scene("three-link-demo", THREE_LINKS, _scattered(rng, 6, (0.6, 2.0), 0.1, 0.15),
+        world = Scene("three-link-demo", THREE_LINKS, _scattered(rng, 6, (0.6, 2.0), 0.1, 0.15),
                       placeholder, placeholder)
-        cmap = compute_cspace(scene, 64)
-        centres = cell_centres(64)
-        cells = np.argwhere(cmap.free_labels > 0)
-        for _ in range(50):
-            a, b = cells[rng.integers(len(cells), size=2)]
-            poses = [Pose(tuple(round(float(centres[k]), 4) for k in c)) for c in (a, b)]
-            scene = scene.replace(start=poses[0], target=poses[1])
-            if min(clearance(scene, p.config) for p in poses) < 0.05:
-                continue
+        for scene in _three_link_tasks(world, rng, 50):
             maps = [compute_cspace(scene, n) for n in (32, 64, 128)]
             if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
                 print(f"three-link-demo: seed {seed}")
@@ -212,21 +229,10 @@ def three_link_maze() -> Scene:
     for seed in range(400):
         rng = np.random.default_rng(seed)
         placeholder = Pose((0.0, 0.0, 0.0))
-        scene = Scene("three-link-maze", THREE_LINKS, _scattered(rng, 7, (0.9, 2.1), 0.12, 0.12),
+        world = Scene("three-link-maze", THREE_LINKS, _scattered(rng, 7, (0.9, 2.1), 0.12, 0.12),
                       placeholder, placeholder)
-        cmap = compute_cspace(scene, 64)
-        centres = cell_centres(64)
-        cells = np.argwhere(cmap.free_labels > 0)
-        for _ in range(40):
-            a, b = cells[rng.integers(len(cells), size=2)]
-            b = b.copy()
-            b[2] = a[2]  # the same theta3: the turn is the maze's
-            if cmap.free_labels[tuple(b)] == 0:
-                continue
-            poses = [Pose(tuple(round(float(centres[k]), 4) for k in c)) for c in (a, b)]
-            scene = scene.replace(start=poses[0], target=poses[1])
-            if min(clearance(scene, p.config) for p in poses) < 0.05:
-                continue
+        # The same theta3 at both ends: the turn is the maze's.
+        for scene in _three_link_tasks(world, rng, 40, same_theta3=True):
             maps = [compute_cspace(scene, n) for n in (64, 128)]
             if not (all(m.path_exists for m in maps) and _blocked_all_ways(scene)):
                 continue
