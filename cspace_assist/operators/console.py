@@ -459,14 +459,15 @@ class Console:
             return
         if not self._takes_input() or self.tool.interrupt():
             return
-        if self.trial is not None and key not in (*self.steering_keys(), *_TRIAL_KEYS):
+        steering, planners, commands = self.steering_keys(), planner_keys(), self._commands()
+        if self.trial is not None and key not in (*steering, *_TRIAL_KEYS):
             if key not in _MODE_KEYS:
                 self.say(f"not during a trial ({' and '.join(self.trial.modes)}; arrows "
                          "steer, u undoes)")
                 return
             if not self.allows(_MODE_KEYS[key]):
                 return
-        if key in self.steering_keys():
+        if key in steering:
             self.held.add(key)
             self._steer_by_keys(pressed=True)
         elif key in _MODE_KEYS:
@@ -477,10 +478,10 @@ class Console:
             index = self.obstacle_at(point)
             if index is not None:
                 self.edit(lambda s: s.delete_obstacle(index))
-        elif key in planner_keys():
-            self.run_planner(*planner_keys()[key])
-        elif key in self._commands():
-            self._commands()[key]()
+        elif key in planners:
+            self.run_planner(*planners[key])
+        elif key in commands:
+            commands[key]()
         else:
             self.tool.key(key)
         self._after(None)
