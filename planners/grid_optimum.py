@@ -330,7 +330,7 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
     scene : Scene
     resolution : int, optional
         Cells along each joint axis; the optimum is exact at this resolution. By default
-        `cspace_assist.core.cspace_map.default_resolution` of the arm (512 for two links, 64 for
+        `cspace_assist.core.cspace_map.default_resolution` of the arm (512 for two links, 128 for
         three).
     metric : {"l1", "euclidean"}
         The paper's metric (A* over face neighbours) or the Euclidean one (Dijkstra, all

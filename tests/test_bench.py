@@ -119,6 +119,10 @@ def test_outputs_and_the_ompl_database(suite, tmp_path):
         assert {"optimal", "bug1", "rrtconnect", "simulated-cspace"} <= planners
     document = json.loads((out / "results.json").read_text())
     assert document["settings"]["runs"] == 2 and "ompl" in document["versions"]
+    # Two links only: no slice operator (the slice is the whole map), no 3-D comparison.
+    assert document["higher_dimensional"] == {}
+    assert "simulated-cspace-slice" not in {r.method for r in records}
+    assert not (out / "pictures" / "higher-dimensional.png").exists()
     summary = method_summary(records)
     assert 1.0 <= summary["optimal"]["median_ratio"] <= 1.02
     assert all(r.ratio_to_lower_bound >= 1.0 for r in records

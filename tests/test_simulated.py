@@ -150,3 +150,83 @@ def test_simulated_operators_drive_the_console_through_its_inputs_only(monkeypat
     console = cspace_operator(load_scene("paper-fig3"), 0)
     assert console.session.reached and moved_outside == []
     assert {pane for kind, pane, _ in inputs if kind != "key"} == {"cspace"}
+
+
+# -- three links: the whole map, the slice only, W-space ------------------------------------
+
+
+@pytest.fixture(scope="module")
+def maze():
+    scene = load_scene("three-link-maze")
+    return scene, plan(scene, "optimal")
+
+
+def _inputs(monkeypatch):
+    """Spy on the console's inputs: a list of (input, pane) that grows as they come."""
+    from cspace_assist.operators import console as console_module
+
+    seen = []
+    for name in ("press", "drag", "scroll", "key"):
+        real = getattr(console_module.Console, name)
+
+        def spy(self, *args, _real=real, _name=name, **kwargs):
+            seen.append((_name, args[0] if args else None))
+            return _real(self, *args, **kwargs)
+
+        monkeypatch.setattr(console_module.Console, name, spy)
+    return seen
+
+
+def test_the_three_link_cspace_operator_follows_the_3d_way_with_drag_and_wheel(maze, monkeypatch):
+    scene, optimum = maze
+    inputs = _inputs(monkeypatch)
+    session = cspace_operator(scene, 0).session
+    _, theta = session.samples
+    assert session.reached and path_is_free(scene, theta)
+    # The maze makes every way turn theta3 by more than 1 rad: the wheel turned it.
+    assert np.ptp(theta[:, 2]) > 1.0
+    assert {kind for kind, _ in inputs} >= {"drag", "scroll"}
+    assert {pane for kind, pane in inputs if kind != "key"} == {"cspace"}
+    assert session.path_length < 2.0 * optimum.path_length
+
+
+@pytest.mark.parametrize("name", ["three-link-demo", "three-link-maze"])
+def test_the_slice_operator_drags_where_the_slice_shows_a_way_and_else_turns_theta3(
+        name, monkeypatch):
+    """The slice operator sees the slice at the arm's theta3 only: where it joins S to T's
+    (theta1, theta2) (three-link-demo) its first input is a press in C-space to drag along
+    it; where it does not (three-link-maze) it turns the wheel first."""
+    from cspace_assist.core.cspace_map import CSpaceMap, compute_cspace, slice_cells
+    from cspace_assist.core.scene import target_configs
+
+    scene = load_scene(name)
+    cmap = compute_cspace(scene)
+    goal = target_configs(scene)[0]
+    in_slice = CSpaceMap(scene, slice_cells(cmap.occupied, scene.start.config))
+    joined = in_slice.connects(scene.start.config[:2], goal[:2])
+    assert joined == (name == "three-link-demo")  # the two cases of the strategy
+    inputs = _inputs(monkeypatch)
+    session = simulated.slice_operator(scene, 0).session
+    _, theta = session.samples
+    assert session.reached and path_is_free(scene, theta)
+    assert all(pane == "cspace" for kind, pane in inputs if kind != "key")
+    assert inputs[0][0] == ("press" if joined else "scroll")
+
+
+def test_the_slice_operator_turns_the_wheel_until_the_slice_shows_a_way():
+    """A slice that shows no way: the operator turns theta3 (the wheel only) until one does;
+    on a task with no path it keeps looking until it gives up, never claiming success."""
+    scene = load_scene("three-link-no-path")
+    session = simulated.slice_operator(scene, 0, max_time=5.0).session
+    _, theta = session.samples
+    assert not session.reached and path_is_free(scene, theta)
+    assert np.ptp(theta[:, 2]) > 1.0 and session.elapsed <= 5.0 + 1e-9
+
+
+def test_the_three_link_wspace_operator_steers_in_wspace_only(monkeypatch):
+    scene = load_scene("three-link-demo")
+    inputs = _inputs(monkeypatch)
+    session = wspace_operator(scene, 0, max_time=15.0).session
+    _, theta = session.samples
+    assert theta.shape[1] == 3 and len(theta) > 10 and path_is_free(scene, theta)
+    assert {pane for kind, pane in inputs if kind != "key"} == {"wspace"}

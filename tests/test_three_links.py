@@ -360,7 +360,10 @@ def test_the_picture_of_a_three_link_scene_shows_two_slices(tmp_path):
         assert f"slice at θ3 = {centre:.2f} rad" in title
 
 
-def test_a_bench_with_a_three_link_task_shows_what_cannot_run(tmp_path):
+def test_a_bench_with_a_three_link_task_answers_the_papers_question(tmp_path):
+    """Bug1 says it cannot run; the three simulated operators run (the whole map, the slice
+    only, W-space), and the comparison is printed, in results.json and in pictures/, its
+    figures those of the records."""
     from typer.testing import CliRunner
 
     from cspace_assist import load_scene
@@ -372,17 +375,35 @@ def test_a_bench_with_a_three_link_task_shows_what_cannot_run(tmp_path):
     write_scene(load_scene("three-link-demo"), suite / "demo.json")
     out = tmp_path / "out"
     result = CliRunner().invoke(app, ["bench", "--suite", str(suite), "--planners",
-                                      "rrtconnect", "--runs", "2", "--out", str(out)])
+                                      "rrtconnect", "--runs", "2", "--out", str(out)],
+                                env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
-    records = json.loads((out / "results.json").read_text())["records"]
+    document = json.loads((out / "results.json").read_text())
     by_method = {}
-    for r in records:
+    for r in document["records"]:
         by_method.setdefault(r["method"], []).append(r)
     assert by_method["bug1"][0]["status"] == "not_applicable"
     assert by_method["bug1"][0]["outcome"] == "not applicable: two-link arms only"
-    assert all(r["status"] == "not_applicable" for m in ("simulated-cspace", "simulated-wspace")
-               for r in by_method[m])
+    for method in ("simulated-cspace", "simulated-cspace-slice", "simulated-wspace"):
+        assert len(by_method[method]) == 3
+        assert all(r["status"] != "not_applicable" for r in by_method[method])
+    assert all(r["success"] for r in by_method["simulated-cspace"])
     assert by_method["optimal"][0]["success"] and len(by_method["rrtconnect"]) == 2
     row = next(line for line in result.stdout.splitlines() if "bug1" in line)
     assert "n/a: two-link" in " ".join(row.split())
-    assert "bug1" not in json.loads((out / "results.json").read_text())["summary"]
+    assert "bug1" not in document["summary"]
+    compared = document["higher_dimensional"]
+    assert list(compared) == ["simulated-wspace", "simulated-cspace-slice", "simulated-cspace",
+                              "rrtconnect", "optimal"]
+    for method, row in compared.items():
+        mine = by_method[method]
+        assert row["successes"] == sum(r["success"] for r in mine) and row["runs"] == len(mine)
+        lengths = [r["path_length"] / by_method["optimal"][0]["path_length"]
+                   for r in mine if r["success"]]
+        if lengths:
+            assert row["median_ratio_to_optimum"] == pytest.approx(np.median(lengths))
+    assert "Does a 3-D C-space still help?" in result.stdout
+    line = next(line for line in result.stdout.splitlines() if "the slice only" in line)
+    slice_row = compared["simulated-cspace-slice"]
+    assert f"{slice_row['successes']}/{slice_row['runs']}" in line
+    assert (out / "pictures" / "higher-dimensional.png").stat().st_size > 10_000

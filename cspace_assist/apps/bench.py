@@ -8,9 +8,13 @@ records and their scoring `cspace_assist.apps.bench_scoring`'s, the OMPL logs
 A suite is a folder of scene files (or the name of a built-in suite); each scene, with its
 start and target, is a task. For every task the bench runs the optimal reference once, Bug1
 once (it is deterministic), each chosen OMPL planner ``runs`` times with seeds ``0..runs-1``,
-the simulated operators (`cspace_assist.operators.simulated`, always labelled "simulated") and the
-operator recordings that were made on that task's scene. Every path is certified again; one
-that fails counts as a failure and is shown as invalid.
+the simulated operators (`cspace_assist.operators.simulated`, always labelled "simulated":
+``simulated-cspace`` sees the whole map, for three links the slice and its overview;
+``simulated-cspace-slice``, for three links, the slice alone; ``simulated-wspace`` steers in
+W-space) and the operator recordings that were made on that task's scene. Over the tasks of
+three or more links the bench also answers the paper's question, whether a C-space of more
+than two dimensions still helps (`bench_scoring.higher_dimensional_comparison`). Every path
+is certified again; one that fails counts as a failure and is shown as invalid.
 
 A scene file of a suite that cannot be read is reported in one line (file and field) and left
 out; the rest of the suite still runs. An operator recording that cannot be read stops the
@@ -53,6 +57,7 @@ from .bench_scoring import (
     REFERENCE,
     SCORING,
     RunRecord,
+    higher_dimensional_comparison,
     method_summary,
     not_applicable,
     run_record,
@@ -125,7 +130,12 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
     """
     from planners import PLANNERS, plan
 
-    from ..operators.simulated import cspace_operator, sensing_operator, wspace_operator
+    from ..operators.simulated import (
+        cspace_operator,
+        sensing_operator,
+        slice_operator,
+        wspace_operator,
+    )
 
     scene, records, drawn = task.scene.replace(information=Information()), [], {}
     models = [parse_information(label) for label in settings.information]
@@ -177,12 +187,10 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
     if settings.simulated:
         operators = [("simulated-cspace", m, cspace_operator if m.model == "complete"
                       else sensing_operator) for m in models]
+        if scene.arm.dof >= 3:  # two links: the slice is the whole map
+            operators.append(("simulated-cspace-slice", Information(), slice_operator))
         operators.append(("simulated-wspace", Information(), wspace_operator))
         for name, model, operator in operators:
-            if scene.arm.dof != 2:
-                records.append(not_applicable(task, name, "simulated", "two-link arms only",
-                                              model.label))
-                continue
             for seed in range(settings.simulated_runs):
                 session = operator(scene.replace(information=model), seed).session
                 t, theta = session.samples
@@ -406,7 +414,10 @@ def _write_set(root: Path, tasks: list[Task], records: list[RunRecord],
                 "tasks": [{"name": t.name, "label": t.label, "id": t.key, "source": t.source,
                            "files": stems[t.key],
                            "recordings": [f for f, _ in t.recordings]} for t in tasks],
-                "summary": method_summary(records), "records": rows}
+                "summary": method_summary(records),
+                "higher_dimensional": higher_dimensional_comparison(
+                    records, {t.key for t in tasks if t.scene.arm.dof >= 3}),
+                "records": rows}
     logs = []
     for task in tasks:
         mine = [r for r in records if r.task_id == task.key]

@@ -20,11 +20,11 @@ from ..core.fileio import (
 )
 from ..core.scene import Information
 from ..core.scene_io import parse_information
-from .bench_scoring import NOT_APPLICABLE, RunRecord
+from .bench_scoring import NOT_APPLICABLE, RunRecord, higher_dimensional_comparison
 from .bench_suite import Task
 
-__all__ = ["PATH_OFFSET_PT", "Drawn", "method_colours", "ratio_chart", "save_png",
-           "success_counts", "write_pictures"]
+__all__ = ["PATH_OFFSET_PT", "Drawn", "comparison_chart", "method_colours", "ratio_chart",
+           "save_png", "success_counts", "write_pictures"]
 
 #: Points between the paths of two methods in a bench picture (equal paths side by side).
 PATH_OFFSET_PT = 0.8
@@ -94,6 +94,42 @@ def ratio_chart(records: list[RunRecord]) -> Any:
     return fig
 
 
+def comparison_chart(records: list[RunRecord], tasks: list[Task]) -> Any | None:
+    """Return the paper's question as bars, or None without a task of three or more links.
+
+    Per method of `bench_scoring.COMPARED`: its share of successful runs (left) and its
+    median path length over the optimum's (right), over the tasks of three or more links.
+    """
+    from matplotlib.figure import Figure
+
+    rows = higher_dimensional_comparison(records, {t.key for t in tasks if t.scene.arm.dof >= 3})
+    if not rows:
+        return None
+    fig = Figure(figsize=(10, 0.5 * len(rows) + 1.8), layout="constrained")
+    left, right = fig.subplots(1, 2, sharey=True)
+    labels = [row["what"] for row in rows.values()]
+    y = np.arange(len(rows))[::-1]
+    colours = ["#1f77b4" if m.startswith("simulated") else "#8c8c8c" for m in rows]
+    shares = [100 * row["success_rate"] for row in rows.values()]
+    left.barh(y, shares, color=colours)
+    for k, share, row in zip(y, shares, rows.values(), strict=True):  # the count beside its bar
+        inside = share > 80
+        left.text(share - 2 if inside else share + 2, k, f"{row['successes']}/{row['runs']}",
+                  va="center", ha="right" if inside else "left", fontsize=8,
+                  color="white" if inside else "black")
+    left.set_yticks(y, labels)
+    left.set_xlim(0, 100)
+    left.set_xlabel("successful runs (%)")
+    ratios = [row["median_ratio_to_optimum"] for row in rows.values()]
+    right.barh(y, [r if math.isfinite(r) else 0.0 for r in ratios], color=colours)
+    right.axvline(1.0, color="#1a9641", ls="--", lw=1, label="the optimum")
+    right.set_xlabel("median length / the optimum's (rad / rad)")
+    right.legend(loc="lower right", fontsize=8)
+    fig.suptitle("Does a 3-D C-space still help? Tasks of three or more links "
+                 "(blue: simulated operators)")
+    return fig
+
+
 def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
                    drawn: dict[str, dict[str, Drawn]], information: tuple[str, ...],
                    resolution: int | None, stems: dict[str, str]) -> list[Path]:
@@ -102,7 +138,8 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
     Per task (``<stem>.png``, the stems by task key), W-space and C-space with every method's
     first certified path; per task and information model that is not complete, what each
     method knew at the end of its first run (``<stem>-known-<model>.png``); the ratios of all
-    runs (``ratio-to-lower-bound.png``).
+    runs (``ratio-to-lower-bound.png``); over the tasks of three or more links, the paper's
+    question (``higher-dimensional.png``, `comparison_chart`).
     """
     from ..core.cspace_map import compute_cspace
     from .plotting import cspace_figure, known_figure, plot_path_on_figure
@@ -136,4 +173,7 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
                 written.append(save_png(known_figure(scene, knew, f"{task.label}: {model}"),
                                         folder / f"{stems[task.key]}-known-{slug}.png"))
     written.append(save_png(ratio_chart(records), folder / "ratio-to-lower-bound.png"))
+    comparison = comparison_chart(records, tasks)
+    if comparison is not None:
+        written.append(save_png(comparison, folder / "higher-dimensional.png"))
     return written

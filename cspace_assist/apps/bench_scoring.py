@@ -19,8 +19,9 @@ import numpy as np
 from ..core.statistics import describe
 from ..core.torus import euclidean_length, path_length
 
-__all__ = ["NOT_APPLICABLE", "REFERENCE", "SCORING", "RunRecord", "method_label",
-           "method_summary", "not_applicable", "run_record", "score", "table1"]
+__all__ = ["COMPARED", "NOT_APPLICABLE", "REFERENCE", "SCORING", "RunRecord",
+           "higher_dimensional_comparison", "method_label", "method_summary", "not_applicable",
+           "run_record", "score", "table1"]
 
 #: The method every ratio is taken against (read from the planner registry, `planners.PLANNERS`).
 REFERENCE = "optimal"
@@ -31,6 +32,14 @@ SCORING = ("success: the target reached on a certified path; on a task with no p
            "that there is none (a timeout there is undecided). Ratio: the path's length over a "
            "certified lower bound on every path of the task (never below 1; the optimum's is "
            "the bracket of the reference)")
+
+
+#: The methods of the paper's question over the tasks of three or more links ("does the
+#: three-dimensional C-space still help?"), in the order shown, with what each stands for.
+COMPARED = {"simulated-wspace": "W-space: tip and joints (simulated)",
+            "simulated-cspace-slice": "C-space: the slice only (simulated)",
+            "simulated-cspace": "C-space: the slice and the overview (simulated)",
+            "rrtconnect": "RRTConnect", "prm": "PRM", REFERENCE: "the optimum on the map"}
 
 
 def method_label(method: str, information: str) -> str:
@@ -201,3 +210,37 @@ def table1(records: list[RunRecord], method: str) -> dict[str, dict[str, float]]
     mine = [r for r in records if r.label == method and r.success and r.status == "solved"]
     return {field: describe([getattr(r, field) for r in mine])
             for field in ("path_length", "duration_s")}
+
+
+def higher_dimensional_comparison(records: list[RunRecord],
+                                  task_ids: set[str]) -> dict[str, dict[str, float]]:
+    """Return the paper's question over the given tasks (those of three or more links).
+
+    Per method of `COMPARED` that ran on them (complete information): its `method_summary`
+    row (runs, success rate, median ratio to the lower bound over tasks), the successful
+    runs, the median over tasks of its median path length over the optimum's (the
+    reference's certified path on the map: the bound of three links is weak), and ``what``
+    the method stands for. Empty without such tasks.
+
+    Examples
+    --------
+    >>> higher_dimensional_comparison([], set())
+    {}
+    """
+    mine = [r for r in records if r.task_id in task_ids and r.information == "complete"
+            and r.method in COMPARED]
+    summary = method_summary(mine)
+    optimum = {r.task_id: r.path_length for r in mine if r.method == REFERENCE
+               and r.success and r.status == "solved"}
+
+    def to_optimum(method: str) -> float:
+        per_task = [np.median([r.path_length / optimum[task] for r in mine
+                               if r.method == method and r.task_id == task and r.success
+                               and r.status == "solved"] or [math.nan]) for task in optimum]
+        per_task = [v for v in per_task if math.isfinite(v)]
+        return float(np.median(per_task)) if per_task else math.nan
+
+    return {method: {"what": COMPARED[method], **summary[method],
+                     "successes": sum(r.success for r in mine if r.method == method),
+                     "median_ratio_to_optimum": to_optimum(method)}
+            for method in COMPARED if method in summary}

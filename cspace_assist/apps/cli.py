@@ -823,7 +823,7 @@ def bench(
     from .tables import bench_tables
 
     wide = _wide()
-    for table in bench_tables(records, settings):
+    for table in bench_tables(records, settings, tasks):
         wide.print(table)
     try:
         written = write_outputs(out, tasks, records, paths, settings, total)

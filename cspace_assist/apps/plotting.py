@@ -14,7 +14,7 @@ import shapely
 from shapely.plotting import patch_from_polygon
 
 from ..core.arm import joints_from_config, tip_from_config
-from ..core.cspace_map import CSpaceMap
+from ..core.cspace_map import CSpaceMap, slice_cells
 from ..core.scene import Scene, target_configs
 from ..core.sensing import KnownMap
 from ..core.text import counted
@@ -223,8 +223,7 @@ def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
 def _slice(cells: np.ndarray, theta3: float | None) -> np.ndarray:
     if cells.ndim == 2:
         return cells
-    n = cells.shape[-1]
-    return cells[:, :, int(np.floor((theta3 % TWO_PI) / (TWO_PI / n))) % n]
+    return slice_cells(cells, [0.0, 0.0, theta3])
 
 
 def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True,

@@ -15,9 +15,17 @@ from rich.table import Table
 
 from ..core.text import printable
 from .bench import SENSOR_BASED_TIME_LIMIT_S, Settings
-from .bench_scoring import NOT_APPLICABLE, SCORING, RunRecord, method_summary, table1
+from .bench_scoring import (
+    NOT_APPLICABLE,
+    SCORING,
+    RunRecord,
+    higher_dimensional_comparison,
+    method_summary,
+    table1,
+)
+from .bench_suite import Task
 
-__all__ = ["bench_tables", "fmt", "fold", "results_table", "study_tables"]
+__all__ = ["bench_tables", "comparison_table", "fmt", "fold", "results_table", "study_tables"]
 
 #: The fields of the results table given as medians over successful runs, with their decimals.
 MEDIANS = (("path_length", 3), ("ratio_to_lower_bound", 2), ("euclidean_length", 3),
@@ -86,8 +94,34 @@ def results_table(records: list[RunRecord], settings: Settings) -> Table:
     return table
 
 
-def bench_tables(records: list[RunRecord], settings: Settings) -> list[Table]:
-    """Return the bench's tables: the results, the summary per method, Table 1 per operator."""
+def comparison_table(records: list[RunRecord], tasks: list[Task]) -> Table | None:
+    """Return the paper's question over the tasks of three or more links, or None without one.
+
+    Per method of `bench_scoring.COMPARED`: successful runs, the median over tasks of its
+    median ratio to the lower bound and of its median length over the optimum's.
+    """
+    higher = [t for t in tasks if t.scene.arm.dof >= 3]
+    rows = higher_dimensional_comparison(records, {t.key for t in higher})
+    if not rows:
+        return None
+    table = Table("control", "method", "success", "median ratio to the lower bound",
+                  "median length / optimum",
+                  title="Does a 3-D C-space still help? (the paper's immediate problem)",
+                  caption=f"Over the {len(higher)} task(s) of three or more links: "
+                          + ", ".join(printable(t.label) for t in higher) + ".")
+    fold(table, "control", "method")
+    for method, row in rows.items():
+        table.add_row(row["what"], method, f"{row['successes']}/{row['runs']}",
+                      fmt(row["median_ratio"], 2), fmt(row["median_ratio_to_optimum"], 2))
+    return table
+
+
+def bench_tables(records: list[RunRecord], settings: Settings,
+                 tasks: list[Task] | None = None) -> list[Table]:
+    """Return the bench's tables: the results, the summary per method, Table 1 per operator.
+
+    Over the ``tasks`` of three or more links, also the paper's question (`comparison_table`).
+    """
     summary = Table("method", "runs", "success", "undecided", "median ratio to the lower bound",
                     "median known", title="Summary over all tasks, per information model "
                                           "[in brackets; none: complete]")
@@ -110,6 +144,9 @@ def bench_tables(records: list[RunRecord], settings: Settings) -> list[Table]:
                     stats.add_row(method, label, *(f"{row[k]:.2f}" for k in
                                                    ("mean", "min", "max", "std")))
         tables.append(stats)
+    comparison = comparison_table(records, tasks or [])
+    if comparison is not None:
+        tables.append(comparison)
     return tables
 
 

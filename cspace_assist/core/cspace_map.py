@@ -50,7 +50,7 @@ from .torus import TWO_PI, wrap
 __all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap",
            "blocked_cells", "cell_centres", "check_memory",
     "check_resolution", "compute_cspace",
-           "default_resolution", "label_on_torus", "occupied_by"]
+           "default_resolution", "label_on_torus", "occupied_by", "slice_cells"]
 
 #: The finest map computed, cells per axis: for two joints, and for three.
 MAX_RESOLUTION = 16384
@@ -132,6 +132,36 @@ def default_resolution(dof: int) -> int:
 def cell_centres(resolution: int) -> np.ndarray:
     """Return the angles of the cell centres ``(k + 1/2) 2pi / N``, shape (N,), radians."""
     return (np.arange(resolution) + 0.5) * (TWO_PI / resolution)
+
+
+def slice_cells(cells: np.ndarray, q: np.ndarray, shown: tuple[int, int] = (0, 1)) -> np.ndarray:
+    """Return the 2-D slice of a map of T^n through configuration ``q``, shape (N, N).
+
+    Parameters
+    ----------
+    cells : ndarray, shape (N,) * n
+        Any per-cell array of the torus (an occupancy map, a known-map state).
+    q : array_like, shape (n,)
+        Radians; the joints not shown are held at the cells of their angles here.
+    shown : (int, int)
+        The two joints the slice shows (0-based): its first index runs along ``shown[0]``'s
+        cells, its second along ``shown[1]``'s.
+
+    Examples
+    --------
+    >>> cells = np.arange(4**3).reshape(4, 4, 4)
+    >>> slice_cells(cells, [0.0, 0.0, 2.0])[1, 2] == cells[1, 2, 1]
+    np.True_
+    """
+    if cells.ndim == 2 and tuple(shown) == (0, 1):
+        return cells
+    n = cells.shape[0]
+    at = np.floor(wrap(check_config(q, cells.ndim)) / (TWO_PI / n)).astype(int) % n
+    index: list[object] = [int(k) for k in at]
+    for axis in shown:
+        index[axis] = slice(None)
+    sliced = cells[tuple(index)]
+    return sliced if shown[0] < shown[1] else sliced.T
 
 
 @dataclass(frozen=True, eq=False)

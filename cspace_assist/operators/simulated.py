@@ -42,19 +42,24 @@ from collections.abc import Callable
 import numpy as np
 
 from ..core.arm import joints_from_config, tip_from_config
+from ..core.cspace_map import CSpaceMap, cell_centres, slice_cells
 from ..core.scene import Scene, target_configs
 from ..core.sensing import sensing_samples
-from ..core.torus import short_difference, wrap
+from ..core.torus import short_difference, torus_distance, wrap
 from .console import Console, TrialLock
 from .session import OperatorSession
 
-__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "WSPACE_DEFAULTS", "SimulatedClock",
-           "cspace_operator", "sensing_operator", "wspace_operator"]
+__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "SLICE_DEFAULTS", "WSPACE_DEFAULTS",
+           "SimulatedClock", "cspace_operator", "sensing_operator", "slice_operator",
+           "wspace_operator"]
 
 #: Parameters of the C-space operator: updates per second, pointer speed (rad/s), pointer
 #: imprecision (rad), refused updates before looking again, give-up time (s), arm step (rad).
 CSPACE_DEFAULTS = {"rate": 20.0, "speed": 0.6, "wobble": 0.03, "patience": 10,
                    "max_time": 120.0, "step": 0.03}
+#: Parameters of the slice-only C-space operator (three links): those of `CSPACE_DEFAULTS`,
+#: and the drags to a random place of the slice before the wheel turns the other way.
+SLICE_DEFAULTS = {**CSPACE_DEFAULTS, "wanders": 3}
 #: Parameters of the C-space operator with incomplete information: those of `CSPACE_DEFAULTS`,
 #: and how many updates pass between two looks at the known map.
 SENSING_DEFAULTS = {**CSPACE_DEFAULTS, "look_every": 5}
@@ -129,7 +134,7 @@ def _way_round(scene: Scene, q: np.ndarray) -> np.ndarray | None:
     """Return the way the C-space operator sees from ``q``: the shortest path on the map."""
     from planners.grid_optimum import optimal
 
-    result = optimal(scene.starting_at(q), resolution=512, bound=False)
+    result = optimal(scene.starting_at(q), bound=False)  # the default map: 512^2, 128^3
     if result.status != "solved":
         return None
     return q + (result.path - result.path[0])
@@ -179,6 +184,79 @@ def sensing_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
     return _steer(scene, seed, p, look, trial, sensing=True)
 
 
+class _Pointer:
+    """Where the simulated person's pointer is along a way: ``speed`` rad/s, with a wobble.
+
+    The pointer runs along the way (K, n) by arc length, plus a smooth random error of about
+    ``wobble`` rad in the (theta1, theta2) the hand drags (none once it has reached the way's
+    end); theta3 (three links) is the wheel's, turned a notch at a time, without wobble.
+    """
+
+    def __init__(self, way: np.ndarray, rng: np.random.Generator, p: dict[str, float]):
+        self.way, self.rng, self.p = way, rng, p
+        self.arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(way, axis=0),
+                                                                   axis=1))])
+        self.progress, self.error = 0.0, np.zeros(way.shape[1])
+        self._wobbles = np.arange(way.shape[1]) < 2
+
+    @property
+    def at(self) -> float:
+        """Return how far along the way the pointer is, radians of arc."""
+        return min(self.progress, float(self.arc[-1]))
+
+    @property
+    def at_end(self) -> bool:
+        """Return whether the pointer has reached the way's end."""
+        return self.progress >= self.arc[-1]
+
+    def advance(self, dt: float) -> np.ndarray:
+        """Move on by ``dt`` seconds; return the pointer, shape (n,), radians (unwrapped)."""
+        self.progress += self.p["speed"] * dt
+        at = self.at
+        here = np.array([np.interp(at, self.arc, self.way[:, k])
+                         for k in range(self.way.shape[1])])
+        self.error = 0.9 * self.error + self._wobbles * self.rng.normal(
+            0.0, self.p["wobble"] * np.sqrt(1 - 0.9**2), len(here))
+        return here + self.error * (not self.at_end)
+
+    def ahead(self) -> np.ndarray:
+        """Return the way from the pointer's place on it to its end, shape (K', n)."""
+        here = [np.array([np.interp(self.at, self.arc, self.way[:, k])
+                          for k in range(self.way.shape[1])])]
+        return np.array(here + list(self.way[self.arc > self.at]))
+
+
+_CSPACE_GRIP = ("cspace", 1, 0)
+
+
+def _point_at(hand: _Hand, pointer: np.ndarray) -> bool:
+    """Drag the C-point toward ``pointer`` (n,); return whether it moved.
+
+    The slice's angles by the drag; theta3 (three links) by the wheel, a notch when it is half
+    a step away or more.
+    """
+    session = hand.console.session
+    moved = hand.drag(_CSPACE_GRIP, wrap(session.config[:2]), wrap(pointer[:2]))
+    if len(pointer) > 2:
+        moved |= _wheel_toward(hand, float(pointer[2]))
+    return moved
+
+
+def _wheel_toward(hand: _Hand, theta3: float) -> bool:
+    """Turn the wheel a notch toward ``theta3`` (the short way) if it is half a step away."""
+    session = hand.console.session
+    gap = float(short_difference(session.config[2], theta3))
+    if abs(gap) < session.step / 2:
+        return False
+    return _wheel(hand, int(np.sign(gap)))
+
+
+def _wheel(hand: _Hand, notches: int) -> bool:
+    """Turn the wheel over C-space by ``notches``; return whether theta3 turned."""
+    move = hand.console.scroll("cspace", notches)
+    return move is not None and move.accepted
+
+
 def _steer(scene: Scene, seed: int, p: dict[str, float],
            look: Callable[[OperatorSession], np.ndarray | None], trial: TrialLock | None, *,
            sensing: bool = False) -> Console:
@@ -187,20 +265,16 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
     console = _console(scene, trial, step=p["step"], mode="cspace")
     session, clock, hand = console.session, console.clock, _Hand(console)
     dt = 1.0 / p["rate"]
-    grip = ("cspace", 1, 0)
 
-    def arc_of(way: np.ndarray | None) -> np.ndarray | None:
-        if way is None:
-            return None
-        return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(way, axis=0), axis=1))])
+    def pointer_on(way: np.ndarray | None) -> _Pointer | None:
+        return None if way is None else _Pointer(way, rng, p)
 
-    way = look(session)
-    arc = arc_of(way)
-    error, progress, stuck, lost, updates = np.zeros(2), 0.0, 0, 0, 0
+    pointer = pointer_on(look(session))
+    stuck, lost, updates = 0, 0, 0
     while not (session.reached or console.over) and clock.now < p["max_time"]:
         clock.now += dt
         console.tick()
-        if way is None:  # no way seen from here: back off the way it came, and look again
+        if pointer is None:  # no way seen from here: back off the way it came, and look again
             lost += 1
             if sensing or lost > p["patience"]:
                 break  # with incomplete information, no way on the known map proves none
@@ -208,33 +282,126 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
             hand.key("u")
             if np.array_equal(before, session.config):
                 break
-            way, progress, stuck = look(session), 0.0, 0
-            arc = arc_of(way)
+            pointer, stuck = pointer_on(look(session)), 0
             continue
         lost = 0
-        progress += p["speed"] * dt
-        # The pointer: where the way is after ``progress`` rad of it, plus a smooth error.
-        at = min(progress, arc[-1])
-        pointer = np.array([np.interp(at, arc, way[:, k]) for k in range(2)])
-        error = 0.9 * error + rng.normal(0.0, p["wobble"] * np.sqrt(1 - 0.9**2), 2)
-        moved = hand.drag(grip, wrap(session.config[:2]), wrap(pointer + error * (at < arc[-1])))
+        moved = _point_at(hand, pointer.advance(dt))
         stuck = 0 if moved else stuck + 1
         updates += 1
-        blocked = sensing and updates % int(p["look_every"]) == 0 and _blocked_ahead(
-            session, way, arc, at)
+        blocked = (sensing and updates % int(p["look_every"]) == 0
+                   and _blocked_ahead(session, pointer.ahead()))
         if stuck >= p["patience"] or blocked:
-            way, progress, stuck = look(session), 0.0, 0
-            arc = arc_of(way)
+            pointer, stuck = pointer_on(look(session)), 0
     hand.let_go()
     return console
 
 
-def _blocked_ahead(session: OperatorSession, way: np.ndarray, arc: np.ndarray,
-                   at: float) -> bool:
-    """Return whether what the arm sensed blocks the way after ``at`` rad of it."""
-    ahead = [np.array([np.interp(at, arc, way[:, k]) for k in range(way.shape[1])])]
-    ahead += list(way[arc > at])
-    return len(ahead) > 1 and session.known.collides(sensing_samples(np.array(ahead)))
+def _blocked_ahead(session: OperatorSession, ahead: np.ndarray) -> bool:
+    """Return whether what the arm sensed blocks the rest of the way, ``ahead`` (K, n)."""
+    return len(ahead) > 1 and session.known.collides(sensing_samples(ahead))
+
+
+def slice_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
+                   **params: float) -> Console:
+    """Simulate a person in C-space who sees only the slice at the arm's theta3 (three links).
+
+    The strategy, in the slice the figure shows (the session's map at the arm's theta3):
+
+    1. Look: the shortest way in the slice from the C-point to the target's (theta1, theta2)
+       (of the target configuration nearest the start). If there is one, drag along it with
+       the pointer model of `cspace_operator`, then turn the wheel toward the target's theta3.
+    2. When the slice shows no way, or the wheel is refused ``patience`` times in a row at the
+       way's end, turn the wheel one notch an update, first the short way toward the target's
+       theta3, and look again whenever the slice changes (a new theta3 cell).
+    3. When the wheel is refused ``patience`` times in a row while turning, drag toward a
+       random free place of the slice's region around the C-point (the way there in the
+       slice), then turn again; after ``wanders`` such drags without a new slice, turn the
+       other way.
+
+    They give up after ``max_time`` seconds.
+
+    Parameters
+    ----------
+    scene : Scene
+        A three-link task.
+    seed : int
+        Seed of the operator's imprecision and wandering.
+    trial : TrialLock, optional
+        A study trial's lock, under which the console runs.
+    **params
+        Any of `SLICE_DEFAULTS`.
+    """
+    p = {**SLICE_DEFAULTS, **params}
+    rng = np.random.default_rng(seed)
+    console = _console(scene, trial, step=p["step"], mode="cspace")
+    session, clock, hand = console.session, console.clock, _Hand(console)
+    dt = 1.0 / p["rate"]
+    targets = target_configs(scene)
+    goal = targets[int(np.argmin(torus_distance(targets, scene.start.config)))]
+    turn = int(np.sign(short_difference(scene.start.config[2], goal[2]))) or 1
+    pointer: _Pointer | None = None
+    to_goal, stuck, wandered = False, 0, 0
+
+    def slice_map() -> CSpaceMap:
+        cmap = session.cmap
+        return CSpaceMap(cmap.scene, slice_cells(cmap.occupied, session.config))
+
+    def look() -> _Pointer | None:
+        way = _way_on(slice_map(), session.config[:2], goal[:2])
+        return None if way is None else _Pointer(way, rng, p)
+
+    pointer, to_goal = look(), True
+    seen = session.cmap.cell_of(session.config)[2]
+    while not (session.reached or console.over) and clock.now < p["max_time"]:
+        clock.now += dt
+        console.tick()
+        if pointer is not None:  # along a way in the slice; at its end, the wheel
+            here = pointer.advance(dt)
+            if to_goal and pointer.at_end and np.abs(short_difference(
+                    session.config[:2], goal[:2])).max() < session.step:
+                moved = _wheel_toward(hand, float(goal[2]))
+            else:
+                moved = hand.drag(_CSPACE_GRIP, wrap(session.config[:2]), wrap(here))
+            stuck = 0 if moved else stuck + 1
+            if stuck >= p["patience"] or (not to_goal and pointer.at_end):
+                pointer, stuck = None, 0  # turn the wheel again
+            continue
+        if _wheel(hand, turn):
+            stuck = 0
+            cell = session.cmap.cell_of(session.config)[2]
+            if cell != seen:  # a new slice: look at it
+                seen, wandered = cell, 0
+                pointer, to_goal = look(), True
+            continue
+        stuck += 1
+        if stuck < p["patience"]:
+            continue
+        stuck, wandered = 0, wandered + 1
+        if wandered > p["wanders"]:
+            turn, wandered = -turn, 0
+        pointer, to_goal = _wander(slice_map(), session.config[:2], rng, p), False
+    hand.let_go()
+    return console
+
+
+def _wander(cmap: CSpaceMap, at: np.ndarray, rng: np.random.Generator,
+            p: dict[str, float]) -> _Pointer | None:
+    """Return a pointer along the way to a random free cell of ``at``'s region of a 2-D map."""
+    labels = cmap.free_labels
+    region = cmap.free_components_of(at)
+    cells = np.argwhere(np.isin(labels, list(region))) if region else np.empty((0, 2))
+    if not len(cells):
+        return None
+    place = cell_centres(cmap.resolution)[cells[rng.integers(len(cells))]]
+    way = _way_on(cmap, at, place)
+    return None if way is None else _Pointer(way, rng, p)
+
+
+def _way_on(cmap: CSpaceMap, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """Return the shortest way from ``a`` to ``b`` over the free cells of a map, or None."""
+    from planners.grid_optimum import shortest_path_on_map
+
+    return shortest_path_on_map(cmap, a, b)
 
 
 def _turn_joint(hand: _Hand, k: int, angle: float) -> bool:
@@ -345,7 +512,7 @@ def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", 
         stuck = 0 if moved else stuck + 1
         if stuck >= p["patience"]:
             # A dead end: swing the joints (or the endpoint) somewhere else, then try again.
-            detour = (session.config + rng.uniform(-np.pi, np.pi, 2) if joint
+            detour = (session.config + rng.uniform(-np.pi, np.pi, scene.arm.dof) if joint
                       else rng.uniform(-reach, reach, 2))
             backtrack = int(p["backtrack"] if joint else p["tip_backtrack"])
             stuck, by_joints = 0, backtrack
