@@ -163,3 +163,65 @@ def test_a_protocol_names_a_conditions_panes_otherwise_and_is_checked(tmp_path):
         with pytest.raises(StudyError) as caught:
             read_protocol(file)
         assert [f for f, _ in caught.value.problems] == [field]
+
+
+# -- three links: the slice alone, the slice and the overview -------------------------------
+
+
+def three_link_protocol(tmp_path, **changes):
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "slices",
+                                "tasks": ["three-link-demo", "three-link-maze"],
+                                "conditions": ["cspace-slice", "cspace-overview"],
+                                "time_limit_s": 120, **changes}))
+    return file
+
+
+def test_the_slice_conditions_need_an_arm_of_three_links_one_line_each(tmp_path):
+    file = three_link_protocol(tmp_path, tasks=["paper-fig3", "three-link-demo"])
+    with pytest.raises(StudyError) as caught:
+        read_protocol(file)
+    assert caught.value.problems == [
+        ("tasks[0]", f"'paper-fig3' has a two-link arm; condition {c} needs three or more "
+                     "links (its C-space is shown as a slice)")
+        for c in ("cspace-slice", "cspace-overview")]
+    result = runner.invoke(app, ["study", "run", str(file), "--participant", "P1", "--out",
+                                 str(tmp_path / "out"), "--simulated"])
+    assert result.exit_code == 2 and not (tmp_path / "out").exists()
+    assert len(result.stderr.strip().splitlines()) == 2
+
+
+def test_the_slice_conditions_show_what_they_say_and_keep_it(tmp_path):
+    protocol = read_protocol(three_link_protocol(tmp_path))
+    assert protocol.panes == {"cspace-slice": ("wspace", "cspace"),
+                              "cspace-overview": ("wspace", "cspace", "overview")}
+    assert completion_problems(protocol) == []
+    scene = load_scene("three-link-demo")
+    alone = trial_figure(scene, ("cspace",), protocol.panes["cspace-slice"])
+    both = trial_figure(scene, ("cspace",), protocol.panes["cspace-overview"])
+    assert alone.ax_slices == [] and alone.console.view().panes == ("wspace", "cspace")
+    assert len(both.ax_slices) > 0 and "overview" in both.console.view().panes
+    assert all(drawn_in(both, ax) for ax in both.ax_slices)
+    for show in ({"cspace-slice": ["wspace", "cspace", "overview"]},
+                 {"cspace-overview": ["wspace", "cspace"]},
+                 {"cspace-slice": ["wspace", "overview"]}):
+        with pytest.raises(StudyError) as caught:
+            read_protocol(three_link_protocol(tmp_path, show=show))
+        assert [f for f, _ in caught.value.problems] == [f"show.{next(iter(show))}"]
+
+
+def test_a_simulated_three_link_study_runs_each_condition_with_its_operator(tmp_path):
+    protocol = read_protocol(three_link_protocol(tmp_path))
+    written = run_study(protocol, tmp_path / "out", "P1", simulated=True)
+    trials = [read_path(p) for p in written]
+    assert {t.metrics["condition"] for t in trials} == {"cspace-slice", "cspace-overview"}
+    for trial in trials:
+        assert trial.scene.arm.dof == 3 and trial.metrics["modes_used"] == ["cspace"]
+        assert trial.metrics["valid"]
+    from cspace_assist.apps.study_report import read_trials, study_report
+
+    rows, problems = read_trials(tmp_path / "out", protocol)  # recomputed from the samples
+    assert problems == [] and len(rows) == len(trials)
+    report = study_report(rows)
+    assert set(report["table1"]) == {"cspace-slice", "cspace-overview"}
+    assert all(report["table1"][c]["trials"] == 2 for c in report["table1"])

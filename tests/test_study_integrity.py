@@ -15,7 +15,7 @@ import pytest
 import shapely
 from typer.testing import CliRunner
 
-from cspace_assist import load_scene
+from cspace_assist import load_scene, read_path
 from cspace_assist.apps.cli import app
 from cspace_assist.apps.study import enrol, run_study
 from cspace_assist.apps.study_report import read_trials
@@ -274,15 +274,16 @@ def test_a_task_that_is_a_symlink_loop_is_one_line(tmp_path):
     assert [field for field, _ in caught.value.problems] == ["tasks[0]"]
 
 
-def test_three_link_tasks_are_refused_before_any_trial_one_line_per_condition(tmp_path):
+def test_three_link_tasks_run_under_the_two_link_conditions_too(tmp_path):
+    """C-space and W-space control steer three links as well (the slice and the wheel; three
+    joints): a protocol may mix two- and three-link tasks, and every trial is checked."""
     protocol = tmp_path / "study.json"
     protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["open", "three-link-demo"]}))
     result = runner.invoke(app, ["study", "run", str(protocol), "--participant", "P1",
                                  "--out", str(tmp_path / "out"), "--simulated"])
-    assert result.exit_code == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 2 and all("tasks[1]" in line and "three-link-demo" in line
-                                   and "two-link arms only" in line for line in lines)
-    assert {line.split("condition ")[1].split()[0] for line in lines} == {"cspace",
-                                                                         "wspace-joint"}
-    assert not (tmp_path / "out").exists()
+    assert result.exit_code == 0, result.output
+    rows, problems = read_trials(tmp_path / "out", read_protocol(protocol))
+    assert problems == [] and len(rows) == 4
+    assert {r["task"] for r in rows} == {"open", "three-link-demo"}
+    three = [read_path(f) for f in sorted((tmp_path / "out" / "P1").glob("*task2.json"))]
+    assert len(three) == 2 and all(r.theta.shape[1] == 3 for r in three)

@@ -134,8 +134,9 @@ class OperatorFigure:
         self._own_keys_only(figure)
         self.ax_w, self.ax_c = figure.subplots(1, 2)
         three = console.session.scene.arm.dof == 3
-        figure.subplots_adjust(left=0.06, right=0.84, bottom=0.47 if three else 0.2, top=0.92,
-                               wspace=0.3)
+        overview = console.shows("overview")
+        figure.subplots_adjust(left=0.06, right=0.84, bottom=0.47 if overview else 0.2,
+                               top=0.92, wspace=0.3)
         self.ax_w.format_coord = lambda x, y: f"x={x:.3f}, y={y:.3f}"
         self.ax_c.format_coord = self._cspace_coord
         colour = COLOURS["arm"]
@@ -153,7 +154,7 @@ class OperatorFigure:
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
-        self._make_overview(three)
+        self._make_overview(overview)
         self.sensed: Any = None
         #: With incomplete information, the known map is drawn at most this often, seconds
         #: (and at the end of every drag): it changes with almost every update of a drag.
@@ -189,7 +190,7 @@ class OperatorFigure:
         self._show(view)
         self._keep_ticking(view)
 
-    def _make_overview(self, three: bool) -> None:
+    def _make_overview(self, shown: bool) -> None:
         """Make the overview of a three-link C-space under the panes (see `plot_overview`).
 
         Small multiples of slices at evenly spaced theta3 and the strip of their blocked
@@ -201,7 +202,7 @@ class OperatorFigure:
         self.slice_points: list[Any] = []
         self.slice_frame: Any = None
         self.strip_mark: Any = None
-        if not three:
+        if not shown:
             return
         figure, width = self.figure, 0.78 / OVERVIEW_SLICES
         self.ax_slices = [figure.add_axes((0.06 + k * width, 0.25, 0.85 * width, 0.12))

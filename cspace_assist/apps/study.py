@@ -14,8 +14,9 @@ second run at the same time is refused), and a trial file that is damaged stops 
 unless it is to be run again (``redo_damaged``).
 
 With ``simulated`` the participants are the simulated operators
-(`cspace_assist.operators.simulated`, labelled simulated): the C-space operator for ``cspace``,
-the W-space operator for the W-space conditions, each driving a console under the trial's
+(`cspace_assist.operators.simulated`, labelled simulated): the C-space operator for ``cspace``
+and ``cspace-overview``, the slice operator for ``cspace-slice``, the W-space operator for
+the W-space conditions, each driving a console under the trial's
 lock (`trial_lock`: the condition's modes and panes, the time limit) as a person's figure
 does, seeded by the participant's position and the trial's number; headless, for dry runs
 and tests. Every trial file is written by its console (`Console.export_trial`). A protocol
@@ -61,7 +62,13 @@ _INSTRUCTIONS = {
               "its endpoint (t)",
     "wspace-joint": "move the arm to the red pose T in W-space: drag a link near its joint",
     "wspace-tip": "move the arm to the red pose T in W-space: drag its endpoint",
+    "cspace-slice": "move the C-point to the target T: drag it in the slice, turn θ3 with the "
+                    "wheel or [ and ]",
+    "cspace-overview": "move the C-point to the target T: drag it in the slice, turn θ3 with "
+                       "the wheel or [ and ] (the overview shows every θ3)",
 }
+#: Added to the C-space instruction for an arm of three or more links.
+_THETA3 = "; turn θ3 with the wheel or [ and ]"
 
 
 def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
@@ -187,20 +194,30 @@ def trial_lock(protocol: Protocol, trial: Trial) -> TrialLock:
     """Return the console's lock of one trial: its condition's modes and panes, its time."""
     count = len(trial_plan(protocol, 0))
     practice = " (practice)" if trial.practice else ""
+    what = _INSTRUCTIONS[trial.condition]
+    if trial.condition == "cspace" and protocol.tasks[trial.task].arm.dof >= 3:
+        what += _THETA3
     return TrialLock(protocol.modes(trial.condition),
                      f"Trial {trial.number} of {count}{practice}: "
-                     f"{_INSTRUCTIONS[trial.condition]}; {protocol.time_limit_s:g} s",
+                     f"{what}; {protocol.time_limit_s:g} s",
                      protocol.time_limit_s, protocol.panes[trial.condition])
 
 
 def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
-    """Run one trial with a simulated participant on a console under the trial's lock."""
-    from ..operators.simulated import cspace_operator, wspace_operator
+    """Run one trial with a simulated participant on a console under the trial's lock.
+
+    The C-space conditions: the C-space operator, who sees the whole map (for three links,
+    the slice and the overview), or the slice operator where the trial shows no overview of
+    a three-link C-space (``cspace-slice``); the W-space conditions: the W-space operator.
+    """
+    from ..operators.simulated import cspace_operator, slice_operator, wspace_operator
 
     scene, lock = protocol.tasks[trial.task], trial_lock(protocol, trial)
-    if trial.condition == "cspace":
-        return cspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
-    return wspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
+    if "cspace" not in lock.modes:
+        return wspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
+    sees_all = scene.arm.dof == 2 or "overview" in lock.panes
+    operator = cspace_operator if sees_all else slice_operator
+    return operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
 
 
 def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:

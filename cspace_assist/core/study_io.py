@@ -2,7 +2,9 @@
 
 A protocol names the tasks (built-in scene names, or scene files in the protocol's folder),
 the conditions (`CONDITION_MODES`: ``wspace``, the paper's W-space control with joint and tip
-modes, ``wspace-joint``, ``wspace-tip``, and ``cspace``), the practice trials per condition
+modes, ``wspace-joint``, ``wspace-tip``, ``cspace``, and for arms of three or more links
+``cspace-slice``, the slice alone, and ``cspace-overview``, the slice with the overview of
+the whole C-obstacle), the practice trials per condition
 (not scored), the order of the conditions (``fixed``, or ``latin-square``: counterbalanced by
 the participant's position), each trial's time limit, and optionally the panes a condition
 shows (``"show": {"cspace": ["wspace", "cspace"]}``; by default `CONDITION_PANES`: W-space
@@ -34,7 +36,8 @@ from .fileio import InputFileError, parse_json, read_input_text
 from .scene import Scene
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
-__all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "MAX_PRACTICE", "MAX_STUDY_TASKS",
+__all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "HIGHER_DIMENSIONAL",
+           "MAX_PRACTICE", "MAX_STUDY_TASKS",
            "MAX_TIME_LIMIT_S", "ORDERS", "PANES", "PARTICIPANT_ID", "STUDY_FORMAT", "Protocol",
            "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
            "trial_plan"]
@@ -44,16 +47,21 @@ STUDY_FORMAT = "cspace-assist/study@1"
 #: its Section 2.1), W-space with one of them, and C-space control.
 CONDITION_MODES: dict[str, tuple[str, ...]] = {
     "wspace": ("joint", "tip"), "wspace-joint": ("joint",), "wspace-tip": ("tip",),
-    "cspace": ("cspace",)}
+    "cspace": ("cspace",), "cspace-slice": ("cspace",), "cspace-overview": ("cspace",)}
 #: The conditions of a study.
 CONDITIONS: tuple[str, ...] = tuple(CONDITION_MODES)
-#: The panes an interface has, and those each condition shows unless the protocol's ``show``
-#: says otherwise: in the paper the W-space subjects saw W-space only, the C-space subjects
-#: C-space and the arm in W-space.
-PANES: tuple[str, ...] = ("wspace", "cspace")
+#: The conditions that need an arm of three or more links: the slice of C-space alone, and
+#: the slice with the overview of the whole C-obstacle (the paper's "immediate problem").
+HIGHER_DIMENSIONAL: tuple[str, ...] = ("cspace-slice", "cspace-overview")
+#: The panes an interface has (the overview: of a C-space of three or more joints, beside its
+#: slice), and those each condition shows unless the protocol's ``show`` says otherwise: in
+#: the paper the W-space subjects saw W-space only, the C-space subjects C-space and the arm
+#: in W-space; ``cspace`` shows all of C-space there is.
+PANES: tuple[str, ...] = ("wspace", "cspace", "overview")
 CONDITION_PANES: dict[str, tuple[str, ...]] = {
     "wspace": ("wspace",), "wspace-joint": ("wspace",), "wspace-tip": ("wspace",),
-    "cspace": ("wspace", "cspace")}
+    "cspace": ("wspace", "cspace", "overview"), "cspace-slice": ("wspace", "cspace"),
+    "cspace-overview": ("wspace", "cspace", "overview")}
 ORDERS: tuple[str, ...] = ("fixed", "latin-square")
 #: Bounds of a protocol: tasks, practice trials per condition, seconds per trial.
 MAX_STUDY_TASKS = 100
@@ -171,9 +179,17 @@ def _panes(value: Any, conditions: tuple[str, ...], problems: list[tuple[str, st
         elif (not isinstance(shown, list) or not shown or len(set(map(str, shown))) != len(shown)
               or any(p not in PANES for p in shown)):
             problems.append((field, f"must be a list of distinct panes of {', '.join(PANES)}"))
-        elif "wspace" not in shown or (condition == "cspace" and "cspace" not in shown):
+        elif "wspace" not in shown or ("cspace" in CONDITION_MODES[condition]
+                                       and "cspace" not in shown):
             problems.append((field, "must show the pane its control steers in (and W-space, "
                                     "where the arm is)"))
+        elif "overview" in shown and "cspace" not in shown:
+            problems.append((field, "shows the overview beside the C-space slice: show "
+                                    "cspace too"))
+        elif condition in HIGHER_DIMENSIONAL and (
+                ("overview" in shown) != (condition == "cspace-overview")):
+            problems.append((field, f"{condition} is defined by whether it shows the "
+                                    "overview: leave the overview to the condition"))
         else:
             panes[condition] = tuple(shown)
     return panes
@@ -238,14 +254,15 @@ def _task_scene(task: str, folder: Path) -> Scene:
 
 def _unsupported(names: tuple[str, ...], tasks: tuple[Scene, ...],
                  conditions: tuple[str, ...]) -> list[tuple[str, str]]:
-    """Return one problem per task and condition that a trial cannot run (arms not of two links).
+    """Return one problem per task and condition that does not fit the task's arm.
 
-    The operator's figure steers two-link arms; a three-link task would fail in every trial
-    after the participant's folder and earlier trials were written, so it is refused first.
+    ``cspace-slice`` and ``cspace-overview`` compare ways of showing a C-space of three or
+    more joints: a two-link task has no slice to show, so it is refused before any trial.
     """
-    return [(f"tasks[{k}]", f"{names[k]!r} has a {scene.arm.dof}-link arm; condition {c} "
-                            "runs two-link arms only")
-            for k, scene in enumerate(tasks) if scene.arm.dof != 2 for c in conditions]
+    return [(f"tasks[{k}]", f"{names[k]!r} has a two-link arm; condition {c} needs three or "
+                            "more links (its C-space is shown as a slice)")
+            for k, scene in enumerate(tasks) if scene.arm.dof < 3
+            for c in conditions if c in HIGHER_DIMENSIONAL]
 
 
 def protocol_key(protocol: Protocol) -> str:

@@ -198,7 +198,8 @@ class View:
     instruction : str
         The trial's instruction ("" outside a trial).
     panes : tuple of str
-        The panes shown, of ``("wspace", "cspace")``.
+        The panes shown, of ``("wspace", "cspace", "overview")`` (the overview: three or
+        more joints).
     controls : bool
         Whether the buttons and the target box are shown (not in a trial or a replay).
     overlays : tuple of Overlay
@@ -331,7 +332,12 @@ class Console:
         return False
 
     def shows(self, pane: str) -> bool:
-        """Return whether the pane (of `PANES`) is shown."""
+        """Return whether the pane (of `PANES`) is shown.
+
+        The overview is of a C-space of three or more joints, beside its slice: never for two.
+        """
+        if pane == "overview" and (self.session.scene.arm.dof < 3 or not self.shows("cspace")):
+            return False
         return self.trial is None or pane in self.trial.panes
 
     def _in_trial(self, what: str = "not during a trial") -> bool:

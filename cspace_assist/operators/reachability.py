@@ -6,7 +6,8 @@ trial that cannot be completed under them measures nothing. On the task's C-spac
 - C-space control, or joint control (a joint at a time: a staircase of face moves between
   cells), completes the task when a free component joins S and T (`CSpaceMap.path_exists`).
 - Tip control alone keeps the elbow as it bends (`OperatorSession.request_tip`) and the
-  endpoint `TIP_REACH_MARGIN` inside the outer reach, so it moves the arm within one band of
+  endpoint `TIP_REACH_MARGIN` inside the outer reach (for three links: the wrist inside links
+  1 and 2's, the tip's orientation turning too), so it moves the arm within one band of
   elbow angles: ``theta2`` in ``[theta_min, pi]`` with the elbow down (``sin theta2 >= 0``,
   `elbow_of_config`), ``[pi, 2 pi - theta_min]`` with it up, ``theta_min`` the elbow angle
   of the endpoint at the margin. Within a band the endpoint determines the arm, so tip
@@ -41,8 +42,8 @@ def tip_band(scene: Scene, elbow: str) -> tuple[float, float]:
     >>> round(low, 3), round(high, 3)
     (0.285, 3.142)
     """
-    arm = scene.arm
-    limit = arm.reach[1] * (1.0 - TIP_REACH_MARGIN)
+    arm = scene.arm  # three links: the wrist's reach, links 1 and 2 (the orientation turns)
+    limit = (arm.l1 + arm.l2) * (1.0 - TIP_REACH_MARGIN)
     cos_min = (limit**2 - arm.l1**2 - arm.l2**2) / (2 * arm.l1 * arm.l2)
     low = math.acos(max(-1.0, min(1.0, cos_min)))
     return (low, math.pi) if elbow == "down" else (math.pi, TWO_PI - low)
@@ -55,7 +56,7 @@ def completion_problem(scene: Scene, modes: tuple[str, ...],
     Parameters
     ----------
     scene : Scene
-        A two-link task.
+        A two- or three-link task.
     modes : tuple of str
         Of ``"cspace"``, ``"joint"``, ``"tip"``.
     cmap : CSpaceMap, optional
@@ -71,7 +72,8 @@ def completion_problem(scene: Scene, modes: tuple[str, ...],
     low, high = tip_band(scene, elbow)
     theta2 = cell_centres(cmap.resolution)
     band = (theta2 >= low) & (theta2 <= high)
-    labels = label_on_torus(~cmap.occupied & band[None, :])
+    along_theta2 = (1, -1) + (1,) * (cmap.dof - 2)
+    labels = label_on_torus(~cmap.occupied & band.reshape(along_theta2))
     starts = _labels_near(cmap, labels, start)
     why = (f"the target needs the elbow {'straighter' if low > 0 else 'otherwise'} than tip "
            f"control keeps it (elbow {elbow}, theta2 kept in [{low:.3f}, {high:.3f}] rad)")
@@ -85,14 +87,14 @@ def completion_problem(scene: Scene, modes: tuple[str, ...],
                 why = (f"the target needs the other elbow ({'down' if elbow == 'up' else 'up'}; "
                        f"tip control keeps the start's, {elbow})")
             continue
-        if starts & _labels_near(cmap, labels, np.array([target[0], nearest])):
+        if starts & _labels_near(cmap, labels, np.array([target[0], nearest, *target[2:]])):
             return None
         why = f"no way with the elbow kept {elbow} joins S and T round the obstacles"
     return why
 
 
 def _labels_near(cmap: CSpaceMap, labels: np.ndarray, q: np.ndarray) -> set[int]:
-    """Return the band components of ``q``'s cell and its 8 neighbours."""
+    """Return the band components of ``q``'s cell and its neighbours (8, or 26 in 3-D)."""
     n = cmap.resolution
     cell = cmap.cell_of(q)
     near = labels[np.ix_(*[(c + np.arange(-1, 2)) % n for c in cell])]

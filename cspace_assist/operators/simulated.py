@@ -12,7 +12,14 @@ returns the console it drove (its ``session`` holds the recording).
   a smooth random error of about ``wobble`` rad. When the arm has been refused for ``patience``
   updates in a row, they look again and pick a new way from where the arm is; if they see none
   from there, they back off the way they came (undo), one update at a time, ``patience`` times
-  at most, looking again after each. With no way from the start they give up at once.
+  at most, looking again after each. With no way from the start they give up at once. For
+  three links they see the whole 3-D map (the slice and its overview): the shortest way on the
+  128^3 grid; the hand drags the slice's (theta1, theta2) along it and turns the scroll wheel
+  a notch (one step of theta3) whenever the way's theta3 is half a step away or more.
+- `slice_operator`: the same person for three links seeing the slice alone (the slice at the
+  arm's theta3): the way in the slice to the target's (theta1, theta2), then the wheel toward
+  its theta3; where the slice shows no way, the wheel turns until one does (its docstring
+  gives the strategy).
 - `sensing_operator`: the same person in C-space with incomplete information (the scene's
   ``information`` model): they see only what the arm sensed (`OperatorSession.known`), and head
   along the shortest way that takes the unknown as free (`planners.replanning.way_on_known`),
