@@ -20,6 +20,9 @@ promises, checked on the exact C-space map at several resolutions:
   are blocked, and the optimum (certified) turns theta3 by more than 1 rad at both.
 - ``three-link-no-path``: the no-path posts for a three-link arm: two posts within link 1's
   reach cut the shoulder's circle in two, start and target on different sides.
+- ``four-link-demo``: a four-link arm among six polygons; start and target connected on the
+  map of T^4 at 16, 24 and 32 cells per axis, all sixteen straight ways between them
+  blocked.
 
 Run: ``python benchmarks/make_builtin_scenes.py`` (prints what it chose).
 """
@@ -163,16 +166,16 @@ def _scattered(rng: np.random.Generator, count: int, radii: tuple[float, float],
     return tuple(polys)
 
 
-def _three_link_tasks(scene: Scene, rng: np.random.Generator, tries: int,
-                      same_theta3: bool = False) -> Iterator[Scene]:
-    """Yield the scene with start and target at free cell centres of its 64^3 map.
+def _free_tasks(scene: Scene, rng: np.random.Generator, tries: int, resolution: int = 64,
+                same_theta3: bool = False) -> Iterator[Scene]:
+    """Yield the scene with start and target at free cell centres of its map (64 per axis).
 
     ``tries`` pairs of free cells drawn with ``rng``; with ``same_theta3`` the target takes the
     start's theta3 (a pair whose target cell is then blocked is passed over). Both poses at
     least 0.05 from the obstacles.
     """
-    cmap = compute_cspace(scene, 64)
-    centres = cell_centres(64)
+    cmap = compute_cspace(scene, resolution)
+    centres = cell_centres(resolution)
     cells = np.argwhere(cmap.free_labels > 0)
     for _ in range(tries):
         a, b = cells[rng.integers(len(cells), size=2)]
@@ -193,7 +196,7 @@ def three_link_demo() -> Scene:
         placeholder = Pose((0.0, 0.0, 0.0))
         world = Scene("three-link-demo", THREE_LINKS, _scattered(rng, 6, (0.6, 2.0), 0.1, 0.15),
                       placeholder, placeholder)
-        for scene in _three_link_tasks(world, rng, 50):
+        for scene in _free_tasks(world, rng, 50):
             maps = [compute_cspace(scene, n) for n in (32, 64, 128)]
             if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
                 print(f"three-link-demo: seed {seed}")
@@ -232,7 +235,7 @@ def three_link_maze() -> Scene:
         world = Scene("three-link-maze", THREE_LINKS, _scattered(rng, 7, (0.9, 2.1), 0.12, 0.12),
                       placeholder, placeholder)
         # The same theta3 at both ends: the turn is the maze's.
-        for scene in _three_link_tasks(world, rng, 40, same_theta3=True):
+        for scene in _free_tasks(world, rng, 40, same_theta3=True):
             maps = [compute_cspace(scene, n) for n in (64, 128)]
             if not (all(m.path_exists for m in maps) and _blocked_all_ways(scene)):
                 continue
@@ -252,9 +255,26 @@ def three_link_no_path() -> Scene:
                  Pose((0.0, 0.4, -0.3)))
 
 
+FOUR_LINKS = Arm(links=(1.0, 0.7, 0.5, 0.3))
+
+
+def four_link_demo() -> Scene:
+    for seed in range(1000):
+        rng = np.random.default_rng(seed)
+        placeholder = Pose((0.0,) * 4)
+        world = Scene("four-link-demo", FOUR_LINKS, _scattered(rng, 6, (0.7, 2.3), 0.1, 0.15),
+                      placeholder, placeholder)
+        for scene in _free_tasks(world, rng, 50, resolution=24):
+            maps = [compute_cspace(scene, n) for n in (16, 24, 32)]
+            if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
+                print(f"four-link-demo: seed {seed}")
+                return scene
+    raise RuntimeError("no four-link scene found")
+
+
 def main() -> None:
     for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered, three_link_demo,
-                 three_link_maze, three_link_no_path):
+                 three_link_maze, three_link_no_path, four_link_demo):
         scene = make()
         assert is_free(scene, scene.start.config) and is_free(scene, scene.target.config)
         m = compute_cspace(scene)

@@ -24,8 +24,10 @@ from typing import Any, Literal
 import numpy as np
 
 from cspace_assist.core import kernels
+from cspace_assist.core.arm import DOFS
 from cspace_assist.core.checks import MAX_SEED
 from cspace_assist.core.collision import motion_checker, state_checker
+from cspace_assist.core.cspace_map import MAX_MAP_JOINTS
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Scene, target_configs
 from cspace_assist.core.torus import path_length, short_difference, unwrap_path
@@ -162,6 +164,8 @@ def _sampling(name: str) -> Any:
     return run
 
 
+#: The arms the map-based planners take: as many joints as the map has (MAX_MAP_JOINTS).
+MAP_DOFS = tuple(d for d in DOFS if d <= MAX_MAP_JOINTS)
 _SENSOR_OPTIONS = _options(RESOLUTION, TIME_LIMIT, UNUSED_SEED)
 _REFERENCE_OPTIONS = _options(RESOLUTION, REFERENCE_TIME_LIMIT, UNUSED_SEED)
 register(Planner("bug1", "sensor-based", "Bug1 on the torus, sensing only near its current "
@@ -170,16 +174,16 @@ register(Planner("bug2", "sensor-based", "Bug2 on the torus: the M-line to the n
                  "the target, left where it is met nearer", (2,), _SENSOR_OPTIONS, _bug(bug2),
                  key="5", colour="#e377c2"))
 register(Planner("replan", "sensor-based", "plan on what is known, the unknown taken as free; "
-                 "move, sense, plan again (repeated search)", (2, 3), _SENSOR_OPTIONS, _replan,
+                 "move, sense, plan again (repeated search)", MAP_DOFS, _SENSOR_OPTIONS, _replan,
                  key="6", colour="#bcbd22"))
 register(Planner("optimal", "reference", "shortest path on the C-space map in the paper's "
-                 "metric (the reference)", (2, 3), _REFERENCE_OPTIONS, _optimal("l1"),
+                 "metric (the reference)", MAP_DOFS, _REFERENCE_OPTIONS, _optimal("l1"),
                  key="4", colour="#17becf"))
 register(Planner("optimal-euclidean", "reference", "shortest path on the C-space map in the "
-                 "Euclidean metric", (2, 3), _REFERENCE_OPTIONS, _optimal("euclidean")))
+                 "Euclidean metric", MAP_DOFS, _REFERENCE_OPTIONS, _optimal("euclidean")))
 for _name, _cls in OMPL_PLANNERS.items():
     _keys = {"rrtconnect": ("2", "#9467bd"), "prm": ("3", "#8c564b")}.get(_name, (None, None))
-    register(Planner(_name, "sampling", f"OMPL {_cls}", (2, 3),
+    register(Planner(_name, "sampling", f"OMPL {_cls}", DOFS,
                      _options(SEED, TIME_LIMIT, SIMPLIFY, MOTION_CHECK), _sampling(_name),
                      *_keys))
 

@@ -287,23 +287,26 @@ def certified_path_on_map(cmap: CSpaceMap, start: np.ndarray, target: np.ndarray
 
 
 #: Peak bytes per map cell of the optimum with its lower bound, by joints and metric: the
-#: largest of tracemalloc's peaks at 256 to 768 cells (two joints: 72 and 105 bytes) and 40
-#: to 96 (three: 73 and 332), rounded up by about a tenth (tests/test_optimum_limits.py holds
+#: largest of tracemalloc's peaks at 256 to 768 cells (two joints: 72 and 105 bytes), 40 to
+#: 96 (three: 73 and 332) and 20 to 40 (four: 74, and 960 for the Euclidean search alone,
+#: its 80 neighbours a cell), rounded up by about a tenth (tests/test_optimum_limits.py holds
 #: it against measured peaks).
 PEAK_BYTES_PER_CELL = {(2, "l1"): 80, (2, "euclidean"): 115, (3, "l1"): 80,
-                       (3, "euclidean"): 370}
+                       (3, "euclidean"): 370, (4, "l1"): 80, (4, "euclidean"): 1150}
 #: Seconds per map cell of the stages that cannot be stopped once started: the lower bound's
 #: search (compiled, `planners.grid_search.edge_distances`) and the Euclidean metric's
-#: Dijkstra (scipy, with its graph), by joints (measured here: 0.13e-6 and 0.51e-6 s for the
-#: bound, 1.0e-6 to 1.6e-6 and 5.3e-6 to 11e-6 s for Dijkstra, rounded down). The time limit
-#: refuses to start one whose cells would not fit in the time left.
+#: Dijkstra (scipy, with its graph), by joints (measured here: 0.13e-6, 0.51e-6 and 0.46e-6
+#: to 0.71e-6 s for the bound, 1.0e-6 to 1.6e-6, 5.3e-6 to 11e-6 and 2.3e-6 to 8.7e-6 s for
+#: Dijkstra, rounded down). The time limit refuses to start one whose cells would not fit in
+#: the time left.
 STAGE_S_PER_CELL = {("lower_bound", 2): 0.1e-6, ("lower_bound", 3): 0.4e-6,
-                    ("euclidean", 2): 0.8e-6, ("euclidean", 3): 4.0e-6}
+                    ("lower_bound", 4): 0.4e-6, ("euclidean", 2): 0.8e-6,
+                    ("euclidean", 3): 4.0e-6, ("euclidean", 4): 2.0e-6}
 
 
 def _stage_s(stage: str, dof: int, n: int) -> float:
     """Return the predicted seconds of an unstoppable stage at ``n`` cells per axis."""
-    return STAGE_S_PER_CELL[stage, min(dof, 3)] * n**dof
+    return STAGE_S_PER_CELL[stage, dof] * n**dof
 
 
 def memory_estimate(dof: int, resolution: int, metric: Metric = "l1") -> int:
@@ -317,7 +320,7 @@ def memory_estimate(dof: int, resolution: int, metric: Metric = "l1") -> int:
     >>> memory_estimate(2, 512) / 2**20  # MiB
     20.0
     """
-    return PEAK_BYTES_PER_CELL[min(dof, 3), metric] * resolution**dof
+    return PEAK_BYTES_PER_CELL[dof, metric] * resolution**dof
 
 
 def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1",

@@ -122,11 +122,16 @@ class Planner:
         return dof in self.dofs
 
     def arms(self) -> str:
-        """Return the arms it takes in words: ``"two-link"``, ``"two- and three-link"``."""
-        words = {2: "two", 3: "three"}
+        """Return the arms it takes in words: ``"two-link"``, ``"two- to four-link"``.
+
+        The joint counts it takes are consecutive (2, 3, ...).
+        """
+        words = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
         names = [words.get(d, str(d)) for d in self.dofs]
-        return (names[0] if len(names) == 1 else " and ".join(
-            [n + "-" for n in names[:-1]] + [names[-1]])) + "-link"
+        if len(names) == 1:
+            return f"{names[0]}-link"
+        joined = " and " if len(names) == 2 else " to "
+        return f"{names[0]}-{joined}{names[-1]}-link"
 
     def check_options(self, given: dict[str, Any]) -> dict[str, Any]:
         """Return every option, the given ones checked, the others at their defaults.

@@ -463,7 +463,7 @@ def test_brackets_and_the_wheel_turn_theta3_under_the_step_rule(three):
     three.scroll("cspace", 10_000)  # a fast wheel: at most MAX_SCROLL_NOTCHES updates
     assert session.config[2] - start[2] == pytest.approx(-0.04 + MAX_SCROLL_NOTCHES * 0.02)
     three.scroll("wspace", 1)
-    assert "turns theta3 over C-space" in three.message
+    assert "turns a third joint over C-space" in three.message
     two = Console(OperatorSession(load_scene("open"), resolution=32))
     two.scroll("cspace", 1)
     assert "for three links" in two.message and two.session.sample_count == 1

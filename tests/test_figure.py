@@ -383,7 +383,7 @@ def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
     from cspace_assist.apps.plotting import cspace_slice
 
     shown = ui.ax_c.images[0].get_array()
-    np.testing.assert_array_equal(shown, cspace_slice(session.cmap, session.config[2]).T)
+    np.testing.assert_array_equal(shown, cspace_slice(session.cmap, session.config).T)
     # The T star says which theta3 the target needs; the wheel turns theta3, the title follows.
     target = [line.get_label() for line in ui.ax_c.lines if line.get_label().startswith("T")]
     assert target == [f"T, θ3 = {scene.target.config[2] % (2 * np.pi):.2f}"]

@@ -18,7 +18,8 @@ from planners.grid_optimum import memory_estimate, optimal
 @pytest.mark.parametrize(("name", "planner", "n"), [
     ("paper-fig3", "optimal", 256), ("paper-fig3", "optimal", 512),
     ("paper-fig3", "optimal", 768), ("cluttered", "optimal-euclidean", 256),
-    ("three-link-demo", "optimal", 40),
+    ("three-link-demo", "optimal", 40), ("four-link-demo", "optimal", 24),
+    ("four-link-demo", "optimal-euclidean", 12),
 ])
 def test_the_memory_estimate_covers_the_measured_peak(name, planner, n):
     scene = load_scene(name)

@@ -22,10 +22,12 @@ def test_three_link_pictures_keep_titles_apart_and_labels_inside():
     fig = cspace_figure(compute_cspace(load_scene("three-link-demo")))
     renderer = extents(fig)
     heading = fig._suptitle.get_window_extent(renderer)
+    assert {ax.get_label() for ax in fig.axes} == {"wspace", "cspace", "overview"}
     for ax in fig.axes:
         assert not heading.overlaps(ax.title.get_window_extent(renderer)), ax.get_title()
-        label = ax.xaxis.label.get_window_extent(renderer)
-        assert label.y0 >= 0 and label.y1 <= fig.bbox.height
+        if ax.xaxis.label.get_text():  # the overview's small multiples have none
+            label = ax.xaxis.label.get_window_extent(renderer)
+            assert label.y0 >= 0 and label.y1 <= fig.bbox.height
 
 
 def test_equal_paths_of_two_methods_are_drawn_apart():

@@ -66,8 +66,10 @@ def test_the_two_link_forms_still_work():
     assert Arm(1.0, 0.8) == Arm(l1=1.0, l2=0.8) == Arm(links=(1.0, 0.8))
     assert Arm(1.0, 0.8, 0.05).link_radius == 0.05 and Arm().dof == 2
     assert ARM3.dof == 3 and ARM3.reach == pytest.approx((0.0, 2.2))
-    with pytest.raises(InputError, match="an arm has 2 or 3 links, got 4"):
-        Arm(links=(1, 1, 1, 1))
+    with pytest.raises(InputError, match="an arm has 2 to 6 links, got 7"):
+        Arm(links=(1,) * 7)
+    with pytest.raises(InputError, match="an arm has 2 to 6 links, got 1"):
+        Arm(links=(1,))
     with pytest.raises(InputError, match="either as l1, l2 or as links="):
         Arm(1.0, links=(1.0, 2.0))
 
@@ -144,7 +146,10 @@ def test_a_two_link_scene_with_sensing_is_written_as_version_2():
 
 
 @pytest.mark.parametrize("changes, field, message", [
-    ({"arm": {"links": [1.0, 0.7, 0.5, 0.2]}}, "arm.links", "a list of 2 or 3 link lengths"),
+    ({"arm": {"links": [1.0] * 7}}, "arm.links", "a list of 2 to 6 link lengths"),
+    ({"arm": {"links": [1.0, 0.7, 0.5, 0.2]}}, "start.theta", "a list of 4 numbers"),
+    ({"arm": {"links": [1.0, 0.7, 0.5, 0.2]}, "start": {"theta": [0.3, 0.2, 0.1, 0.0]}},
+     "target", "an arm of four or more links is given by its angles"),
     ({"arm": {"l1": 1.0, "l2": 0.8}}, "arm.links", "missing"),
     ({"start": {"theta": [0.1, 0.2]}}, "start.theta", "a list of 3 numbers"),
     ({"target": {"xy": [-1.2, 0.8], "elbow": "up"}}, "target.phi", "missing"),
@@ -344,13 +349,23 @@ def test_three_link_demo_validates_maps_and_plans_to_certified_paths(tmp_path):
         assert header == "t,theta1,theta2,theta3,x,y"
 
 
-def test_the_picture_of_a_three_link_scene_shows_two_slices(tmp_path):
+def test_the_picture_of_a_three_link_scene_shows_two_slices_and_the_overview(tmp_path):
     from cspace_assist import load_scene
-    from cspace_assist.apps.plotting import cspace_figure
+    from cspace_assist.apps.plotting import OVERVIEW_SLICES, cspace_figure, overview_angles
 
-    fig = cspace_figure(compute_cspace(load_scene("three-link-demo"), 32))
-    titles = [ax.get_title() for ax in fig.axes]
-    assert len(fig.axes) == 3 and titles[0].startswith("W-space")
+    cmap = compute_cspace(load_scene("three-link-demo"), 32)
+    fig = cspace_figure(cmap)
+    titles = [ax.get_title() for ax in fig.axes if ax.get_label() != "overview"]
+    assert len(titles) == 3 and titles[0].startswith("W-space")
+    overview = [ax for ax in fig.axes if ax.get_label() == "overview"]
+    assert len(overview) == OVERVIEW_SLICES + 1  # the small multiples and the strip
+    for ax, theta3 in zip(overview, overview_angles(cmap), strict=False):
+        # Each small multiple is the map's slice at its theta3 (the oracle: the map itself).
+        k = int(theta3 / (TWO_PI / 32))
+        np.testing.assert_array_equal(ax.images[0].get_array(), cmap.occupied[:, :, k].T)
+    strip = overview[-1]
+    blocked = strip.collections[0].get_paths()[0].vertices[:, 1].max()
+    assert blocked == pytest.approx(cmap.occupied.mean(axis=(0, 1)).max())
     start, target = load_scene("three-link-demo").start.theta[2], \
         load_scene("three-link-demo").target.theta[2]
     h = TWO_PI / 32  # a slice is named by the theta3 of its cells' centre

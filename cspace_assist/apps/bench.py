@@ -131,6 +131,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
     from planners import PLANNERS, plan
 
     from ..operators.simulated import (
+        SIMULATED_JOINTS,
         cspace_operator,
         sensing_operator,
         slice_operator,
@@ -191,6 +192,10 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
             operators.append(("simulated-cspace-slice", Information(), slice_operator))
         operators.append(("simulated-wspace", Information(), wspace_operator))
         for name, model, operator in operators:
+            if scene.arm.dof > SIMULATED_JOINTS:
+                records.append(not_applicable(task, name, "simulated",
+                                              "two- and three-link arms only", model.label))
+                continue
             for seed in range(settings.simulated_runs):
                 session = operator(scene.replace(information=model), seed).session
                 t, theta = session.samples

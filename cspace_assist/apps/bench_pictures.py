@@ -142,7 +142,7 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
     question (``higher-dimensional.png``, `comparison_chart`).
     """
     from ..core.cspace_map import compute_cspace
-    from .plotting import cspace_figure, known_figure, plot_path_on_figure
+    from .plotting import cspace_figure, figure_slices, known_figure, plot_path_on_figure
 
     folder.mkdir()
     written = []
@@ -151,6 +151,7 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
         scene = task.scene.replace(information=Information())
         fig = cspace_figure(compute_cspace(scene, resolution), title=task.label)
         shown = drawn.get(task.key, {})
+        legend_ax = figure_slices(fig)[-1]
         runs = success_counts([r for r in records if r.task_id == task.key])
         for k, (method, (good, total)) in enumerate(runs.items()):
             colour, style = styles[method]
@@ -160,9 +161,9 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
                 plot_path_on_figure(fig, scene, what.path, colour=colour, linestyle=style,
                                     label=label, offset=PATH_OFFSET_PT * (k - len(runs) / 2))
             else:  # no certified path: its entry stays, saying so
-                fig.axes[-1].plot([], [], style, color=colour, label=label)
-        fig.axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
-                            borderaxespad=0)
+                legend_ax.plot([], [], style, color=colour, label=label)
+        legend_ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
+                         borderaxespad=0)
         written.append(save_png(fig, folder / f"{stems[task.key]}.png"))
         for label in information:
             model = parse_information(label).label

@@ -405,14 +405,14 @@ def _npy_bytes(cmap: CSpaceMap) -> bytes:
 
 
 def _png_bytes(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> bytes:
-    from .plotting import cspace_figure, plot_path_on_figure
+    from .plotting import cspace_figure, figure_slices, plot_path_on_figure
 
     fig = cspace_figure(cmap)
     for label, path in (paths or {}).items():
         plot_path_on_figure(fig, cmap.scene, path, label=label)
     if paths:
-        fig.axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
-                         borderaxespad=0)
+        figure_slices(fig)[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                                      borderaxespad=0)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return buf.getvalue()

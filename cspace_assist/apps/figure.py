@@ -34,13 +34,15 @@ import shapely
 from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
+from ..core.scene import target_configs
 from ..core.torus import short_difference, wrap, wrapped_polyline
-from ..operators.console import Console, View
+from ..operators.console import Console, Overlay, View
 from .blitting import BlitManager
 from .plotting import (
     COLOURS,
     OVERVIEW_SLICES,
     cspace_title,
+    joint_label,
     obstacle_patch,
     overview_angles,
     plot_cspace,
@@ -133,7 +135,7 @@ class OperatorFigure:
         self._dragged_index: int | None = None
         self._own_keys_only(figure)
         self.ax_w, self.ax_c = figure.subplots(1, 2)
-        three = console.session.scene.arm.dof == 3
+        three = console.session.scene.arm.dof >= 3
         overview = console.shows("overview")
         figure.subplots_adjust(left=0.06, right=0.84, bottom=0.47 if overview else 0.2,
                                top=0.92, wspace=0.3)
@@ -154,7 +156,11 @@ class OperatorFigure:
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
+        self._paths_in_slice: list[tuple[Overlay, list[Any]]] = []  # overlays' C-space paths
+        self._slice_drawn: tuple[Any, ...] | None = None  # `_slice_key` of the slice drawn
+        self._overview_drawn: tuple[Any, ...] | None = None  # `_overview_key` of the overview
         self._make_overview(overview)
+        self._make_dials()
         self.sensed: Any = None
         #: With incomplete information, the known map is drawn at most this often, seconds
         #: (and at the end of every drag): it changes with almost every update of a drag.
@@ -217,6 +223,43 @@ class OperatorFigure:
         self.strip_mark = self.ax_strip.axvline(0.0, color=colour, lw=2)
         self.blit.add(*self._overview_artists())
 
+    def _make_dials(self) -> None:
+        """Make a dial per joint for arms of four links or more, right of the overview.
+
+        Each shows its joint's angle (a needle, blitted) and the target's (a red tick); the
+        dials of the joints in the slice are named in bold.
+        """
+        self.dials: list[tuple[int, Any, Any]] = []  # (joint, needle, axes)
+        dof = self.session.scene.arm.dof
+        if dof < 4 or self.ax_strip is None:
+            return
+        for k in range(dof):
+            row, column = divmod(k, 2)
+            ax = self.figure.add_axes((0.865 + 0.065 * column, 0.37 - 0.095 * row, 0.055,
+                                       0.075))
+            ax.set_navigate(False)
+            (needle,) = ax.plot([], [], color=COLOURS["arm"], lw=2, solid_capstyle="round")
+            self.dials.append((k, needle, ax))
+        self.blit.add(*(needle for _, needle, _ in self.dials))
+
+    def _draw_dials(self) -> None:
+        """Draw the dials afresh (the target's ticks, the names), their needles kept."""
+        from matplotlib.patches import Circle
+
+        target = target_configs(self.session.scene)[0]
+        for k, needle, ax in self.dials:
+            ax.cla()
+            ax.add_line(needle)
+            ax.add_patch(Circle((0, 0), 1.0, fill=False, lw=0.8, ec=COLOURS["reach"]))
+            ax.plot([0, np.cos(target[k])], [0, np.sin(target[k])], color=COLOURS["target"],
+                    lw=1)
+            ax.set_xlim(-1.25, 1.25)
+            ax.set_ylim(-1.25, 1.25)
+            ax.set_aspect("equal")
+            ax.set_axis_off()
+            ax.set_title(joint_label(k), fontsize=8, pad=1,
+                         fontweight="bold" if k in self.console.shown else "normal")
+
     def _overview_artists(self) -> list[Any]:
         """Return the overview's axes' moving artists (none for two links)."""
         if self.ax_strip is None:
@@ -224,25 +267,40 @@ class OperatorFigure:
         return [*self.slice_points, self.slice_frame, self.strip_mark]
 
     def _draw_overview(self) -> None:
-        """Draw the overview's slices and strip afresh, its moving artists kept."""
+        """Draw the overview's slices and strip afresh, its moving artists kept.
+
+        Along the joint the wheel turns, the slice's pair shown, through the arm's angles of
+        the other joints (four links or more: `_overview_key` says when to draw it again).
+        """
         for ax, point in zip(self.ax_slices, self.slice_points, strict=True):
             ax.cla()
             ax.add_line(point)
         self.ax_strip.cla()
-        plot_overview(self.session.cmap, self.ax_slices, self.ax_strip)
+        console = self.console
+        plot_overview(self.session.cmap, self.ax_slices, self.ax_strip, at=self.session.config,
+                      shown=console.shown, turned=console.turned)
         self.ax_strip.add_line(self.strip_mark)
+        self._overview_drawn = self._overview_key(self.session.config)
+
+    def _overview_key(self, q: np.ndarray) -> tuple[Any, ...]:
+        """Return what the overview's images depend on: the pair, and the other joints' cells."""
+        console = self.console
+        kept = (*console.shown, console.turned)
+        rest = [k for k in range(len(q)) if k not in kept]
+        return (kept, tuple(self.session.cmap.cells_of(q[None])[0, rest]))
 
     def _show_overview(self, q: np.ndarray) -> None:
-        """Show the C-point in every slice, the nearest slice framed, theta3 on the strip."""
+        """Show the C-point in every slice, the nearest slice framed, its angle on the strip."""
         here = wrap(q)
+        (a, b), turned = self.console.shown, self.console.turned
         for point in self.slice_points:
-            point.set_data([here[0]], [here[1]])
+            point.set_data([here[a]], [here[b]])
         angles = overview_angles(self.session.cmap, len(self.ax_slices))
-        nearest = int(np.argmin(np.abs(short_difference(here[2], angles))))
+        nearest = int(np.argmin(np.abs(short_difference(here[turned], angles))))
         box = self.ax_slices[nearest].get_position()
         self.slice_frame.set_bounds(box.x0 - 0.003, box.y0 - 0.005, box.width + 0.006,
                                     box.height + 0.01)
-        self.strip_mark.set_xdata([here[2], here[2]])
+        self.strip_mark.set_xdata([here[turned], here[turned]])
 
     @staticmethod
     def _own_keys_only(figure: Any) -> None:
@@ -255,9 +313,10 @@ class OperatorFigure:
 
     def _cspace_coord(self, x: float, y: float) -> str:
         """Return the toolbar's text over C-space: the angles and where the tip would be."""
-        q = np.array([x, y, *self.session.config[2:]])
+        q = self.console.in_slice(np.array([x, y]))
         tip = tip_from_config(self.session.scene.arm, q)
-        return f"θ1={x:.3f}, θ2={y:.3f} rad; tip at ({tip[0]:.3f}, {tip[1]:.3f})"
+        a, b = (joint_label(k) for k in self.console.shown)
+        return f"{a}={x:.3f}, {b}={y:.3f} rad; tip at ({tip[0]:.3f}, {tip[1]:.3f})"
 
     def _make_buttons(self) -> list[Any]:
         """Make the buttons under the panes: each calls a command of the console."""
@@ -434,22 +493,37 @@ class OperatorFigure:
             for line in moving:
                 ax.add_line(line)
         scene = self.session.scene
+        pair = list(view.shown)
+        self._paths_in_slice = []
         for overlay in view.overlays:
             if overlay.kind in _MARKS:
                 marks = wrap(overlay.path)
-                self.ax_c.plot(marks[:, 0], marks[:, 1], "x", color=OVERLAY_COLOURS[overlay.kind],
-                               ms=6, label=overlay.label)
+                self.ax_c.plot(marks[:, pair[0]], marks[:, pair[1]], "x",
+                               color=OVERLAY_COLOURS[overlay.kind], ms=6, label=overlay.label)
             else:
-                plot_path(scene, overlay.path, self.ax_w, self.ax_c, label=overlay.label,
+                plot_path(scene, overlay.path, self.ax_w, None,
                           colour=overlay.colour or OVERLAY_COLOURS[overlay.kind])
+                self._paths_in_slice.append((overlay, self._plot_in_slice(overlay)))
         self._draw_panes()
         if self.ax_strip is not None:
             self._draw_overview()
+        self._draw_dials()
         self._title_window()
         if any(o.kind == "planner" for o in view.overlays):  # planners: name them
             self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                              borderaxespad=0)
         self.figure.canvas.draw_idle()
+
+    def _plot_in_slice(self, overlay: Overlay) -> list[Any]:
+        """Draw an overlay's path in C-space through the arm's configuration (`plot_path`).
+
+        Three links or more: solid where it lies in the slice, faint elsewhere.
+        """
+        at = self.session.config if self.session.scene.arm.dof >= 3 else None
+        return plot_path(self.session.scene, overlay.path, None, self.ax_c, at=at,
+                         shown=self.console.shown, resolution=self.session.cmap.resolution,
+                         label=overlay.label,
+                         colour=overlay.colour or OVERLAY_COLOURS[overlay.kind])
 
     def _draw_panes(self) -> None:
         """Draw W-space and C-space (the map, or what is known of it) into cleared axes.
@@ -458,31 +532,32 @@ class OperatorFigure:
         arm moves, so they are blitted, with everything drawn over the map in C-space.
         """
         scene = self.session.scene
-        theta3 = float(self.session.config[2]) if scene.arm.dof == 3 else None
+        q = self.session.config
         world = "shown" if not self.incomplete else "faint" if self.show_world else "hidden"
         plot_workspace(scene, self.ax_w, labels=self.session.obstacle_names, world=world)
         known = self.session.known if self.incomplete else None
-        plot_cspace(self.session.cmap, self.ax_c, theta3=theta3, known=known)
+        plot_cspace(self.session.cmap, self.ax_c, at=q, known=known, shown=self.console.shown)
         self.sensed, self._known_drawn = None, None
+        self._slice_drawn = self._slice_key(q)
         if known is not None:
             self.sensed = plot_sensed(known, self.ax_w)
             self.ax_w.set_title(sensed_title(scene, known))
-            self._known_drawn = (known, known.updates, self._theta3_cell(theta3))
+            self._known_drawn = (known, known.updates, self._slice_key(q))
 
-    def _theta3_cell(self, theta3: float | None) -> int:
-        """Return the map's cell of ``theta3`` (0 for two links): which slice is drawn."""
-        if theta3 is None:
-            return 0
-        return self.session.cmap.cells_of(np.array([[0.0, 0.0, theta3]]))[0, 2]
+    def _slice_key(self, q: np.ndarray) -> tuple[Any, ...]:
+        """Return which slice is drawn at ``q``: the pair shown and the other joints' cells."""
+        shown = self.console.shown
+        rest = [k for k in range(len(q)) if k not in shown]
+        return (shown, tuple(self.session.cmap.cells_of(q[None])[0, rest]))
 
-    def _drawn_map(self, theta3: float | None = None) -> np.ndarray:
+    def _drawn_map(self, q: np.ndarray | None = None) -> np.ndarray:
         """Return the C-space image's data: the map's slice (transposed) or what is known."""
         from .plotting import cspace_slice, known_image
 
-        here = float(self.session.config[-1]) if theta3 is None else theta3
+        here = self.session.config if q is None else q
         if self.incomplete:
-            return known_image(self.session.known, here)
-        return cspace_slice(self.session.cmap, here).T
+            return known_image(self.session.known, here, self.console.shown)
+        return cspace_slice(self.session.cmap, here, self.console.shown).T
 
     def _status_layer(self, message: str, *,
                       now: bool = False) -> tuple[Any, list[Any]] | None:
@@ -512,14 +587,13 @@ class OperatorFigure:
         line). Returns whether it drew (and blitted).
         """
         known = self.session.known
-        theta3 = float(theta[-1][2]) if len(theta[-1]) == 3 else None
-        drawn = (known, known.updates, self._theta3_cell(theta3))
+        drawn = (known, known.updates, self._slice_key(theta[-1]))
         clock = time.monotonic()
         if drawn == self._known_drawn or (not now and clock - self._known_at < self.known_interval):
             return False
         self._known_drawn, self._known_at = drawn, clock
         image = self.ax_c.images[0]
-        image.set_data(self._drawn_map(theta3))
+        image.set_data(self._drawn_map(theta[-1]))
         self.sensed.remove()
         self.sensed = plot_sensed(known, self.ax_w)
         title = sensed_title(self.session.scene, known)
@@ -529,6 +603,30 @@ class OperatorFigure:
                                        (self.ax_w.bbox, _pane_artists(self.ax_w)),
                                        *([self._title_layer(self.ax_w)] if retitled else []),
                                        *([also] if also else []))
+        return True
+
+    def _new_slice(self, q: np.ndarray, layer: tuple[Any, list[Any]] | None) -> bool:
+        """Draw the slice through ``q`` if it is another than the one drawn; return if it was.
+
+        The C-space pane alone (its image, the overlays' paths solid where they lie in the new
+        slice, its title) is drawn into the blitted background, with the overview when its
+        images change too (four links or more) and the status ``layer``.
+        """
+        key = self._slice_key(q)
+        if key == self._slice_drawn:
+            return False
+        self._slice_drawn = key
+        self.ax_c.images[0].set_data(self._drawn_map(q))
+        self.ax_c.title.set_text(cspace_title(self.session.cmap, q, shown=self.console.shown))
+        for k, (overlay, artists) in enumerate(self._paths_in_slice):
+            for artist in artists:
+                artist.remove()
+            self._paths_in_slice[k] = (overlay, self._plot_in_slice(overlay))
+        layers = [(self.ax_c.bbox, _pane_artists(self.ax_c)), self._title_layer(self.ax_c)]
+        if self.ax_strip is not None and self._overview_key(q) != self._overview_drawn:
+            self._draw_overview()
+            layers += [(ax.bbox, _pane_artists(ax)) for ax in (*self.ax_slices, self.ax_strip)]
+        self.blit.draw_into_background(*layers, *([layer] if layer else []))
         return True
 
     def _title_layer(self, ax: Any) -> tuple[Any, list[Any]]:
@@ -566,27 +664,22 @@ class OperatorFigure:
         self.arm.set_data(joints[:, 0], joints[:, 1])
         tips = tip_from_config(scene.arm, theta)
         self.tip_trace.set_data(tips[:, 0], tips[:, 1])
-        trace = wrapped_polyline(theta[:, :2])
+        pair = list(view.shown)
+        trace = wrapped_polyline(theta[:, pair])
         self.c_trace.set_data(trace[:, 0], trace[:, 1])
         last = wrap(theta[-1])
-        self.c_point.set_data([last[0]], [last[1]])
+        self.c_point.set_data([last[pair[0]]], [last[pair[1]]])
         if self.ax_strip is not None:
             self._show_overview(theta[-1])
+        for k, needle, _ in self.dials:
+            needle.set_data([0.0, np.cos(last[k])], [0.0, np.sin(last[k])])
         self.status.set_text(" | ".join(view.status))
         layer = self._status_layer(view.message, now=now)
         if self.incomplete and self.sensed is not None:
             if self._update_known(theta, now=now, also=layer):
                 return
-        elif scene.arm.dof == 3 and self.ax_c.images:  # the slice at the arm's theta3
-            theta3 = float(theta[-1][2])
-            drawn = self._drawn_map(theta3)
-            image = self.ax_c.images[0]
-            if not np.array_equal(image.get_array(), drawn):  # a new slice: that pane only
-                image.set_data(drawn)
-                self.ax_c.title.set_text(cspace_title(self.session.cmap, theta3))
-                self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
-                                               self._title_layer(self.ax_c),
-                                               *([layer] if layer else []))
+        elif scene.arm.dof >= 3 and self.ax_c.images:  # the slice through the arm's angles
+            if self._new_slice(theta[-1], layer):
                 return
         if layer:
             self.blit.draw_into_background(layer)  # and the moving artists over it

@@ -42,7 +42,12 @@ __all__ = [
     "plot_arm",
     "plot_cspace",
     "cspace_title",
+    "OFF_SLICE_ALPHA",
     "OVERVIEW_SLICES",
+    "figure_slices",
+    "fine_path",
+    "in_slice",
+    "joint_label",
     "overview_angles",
     "plot_overview",
     "plot_workspace",
@@ -169,26 +174,30 @@ def _circle(radius: float) -> Any:
     return Circle((0, 0), radius, fill=False, ls=":", color=COLOURS["reach"], lw=0.8)
 
 
-def cspace_slice(cmap: CSpaceMap, theta3: float | None = None) -> np.ndarray:
-    """Return the (theta1, theta2) occupancy drawn for a map, shape (N, N) bool.
+def cspace_slice(cmap: CSpaceMap, at: np.ndarray | None = None,
+                 shown: tuple[int, int] = (0, 1)) -> np.ndarray:
+    """Return the occupancy drawn for a map, shape (N, N) bool, indexed [shown[0], shown[1]].
 
-    The map itself for two joints; for three, its slice at the cell of ``theta3`` (radians).
+    The map itself for two joints; for three or more, its slice of the ``shown`` joints
+    through configuration ``at`` (radians, shape (n,); the start by default).
     """
-    return _slice(cmap.occupied, theta3)
+    return _slice(cmap.occupied, _through(cmap.scene, at), shown)
 
 
-def known_image(known: KnownMap | np.ndarray, theta3: float | None = None) -> np.ndarray:
-    """Return the picture of what is known, shape (N, N, 4) uint8 RGBA, indexed [theta2, theta1].
+def known_image(known: KnownMap | np.ndarray, at: np.ndarray | None = None,
+                shown: tuple[int, int] = (0, 1)) -> np.ndarray:
+    """Return the picture of what is known, shape (N, N, 4) uint8 RGBA, indexed [rows, columns].
 
-    The (theta1, theta2) slice of ``known.state`` (or of a state array; at ``theta3`` for
-    three joints) in the colours of `KNOWN_COLOURS`, ready for ``imshow(..., origin="lower")``:
-    colouring it here spares matplotlib's colour mapping at every redraw.
+    The slice of ``known.state`` (or of a state array) of the ``shown`` joints through ``at``
+    (three joints or more; columns along ``shown[0]``) in the colours of `KNOWN_COLOURS`,
+    ready for ``imshow(..., origin="lower")``: colouring it here spares matplotlib's colour
+    mapping at every redraw.
     """
     from matplotlib.colors import to_rgba_array
 
     state = known.state if isinstance(known, KnownMap) else np.asarray(known)
     palette = (to_rgba_array(KNOWN_COLOURS) * 255).round().astype(np.uint8)
-    return palette[_slice(state, theta3).T + 1]
+    return palette[_slice(state, at, shown).T + 1]
 
 
 def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
@@ -205,9 +214,8 @@ def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
     fig = Figure(figsize=(3.6 * columns, 3.8 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
     for ax, (method, run) in zip(axes, runs.items(), strict=False):
-        theta3 = float(scene.start.config[2]) if scene.arm.dof == 3 else None
-        ax.imshow(known_image(run.known, theta3), origin="lower", extent=(0, TWO_PI, 0, TWO_PI),
-                  interpolation="nearest")
+        ax.imshow(known_image(run.known, scene.start.config), origin="lower",
+                  extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest")
         if run.known_path is not None and len(run.known_path) > 1:
             plot_path(scene, run.known_path, None, ax, colour=COLOURS["arm"])
         known = float((np.asarray(run.known) >= 0).mean())
@@ -220,46 +228,67 @@ def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
     return fig
 
 
-def _slice(cells: np.ndarray, theta3: float | None) -> np.ndarray:
+def _slice(cells: np.ndarray, at: np.ndarray | None, shown: tuple[int, int]) -> np.ndarray:
     if cells.ndim == 2:
         return cells
-    return slice_cells(cells, [0.0, 0.0, theta3])
+    return slice_cells(cells, at, shown)
+
+
+def _through(scene: Scene, at: np.ndarray | None) -> np.ndarray:
+    """Return the configuration a slice goes through: ``at``, or the scene's start."""
+    return np.asarray(scene.start.config if at is None else at, dtype=float)
+
+
+def _hidden(dof: int, shown: tuple[int, ...]) -> list[int]:
+    """Return the joints a slice of ``shown`` does not show (0-based)."""
+    return [k for k in range(dof) if k not in shown]
+
+
+def joint_label(k: int) -> str:
+    """Return how the pictures name joint ``k`` (0-based): ``"θ1"``."""
+    return f"θ{k + 1}"
 
 
 def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True,
-                theta3: float | None = None, known: KnownMap | None = None) -> list[Any]:
+                at: np.ndarray | None = None, known: KnownMap | None = None,
+                shown: tuple[int, int] = (0, 1)) -> list[Any]:
     """Draw C-space: virtual obstacles dark on the torus square, start, target, wrapped edges.
 
     ``theta1`` runs along the horizontal axis and ``theta2`` along the vertical one, in
     radians. Arrows on the edges mark which edges are glued (single arrows: left to right;
-    double arrows: bottom to top). For a three-link arm the square is the slice at ``theta3``
-    (the start's by default), and the start and target are drawn where they project onto it.
-    With ``known`` (incomplete information), what the operator knows is drawn instead of the
-    map: fog where nothing is known, known blocked dark, known free white. The image is the
-    first artist returned (``ax.images[0]``).
+    double arrows: bottom to top). For an arm of three links or more the square is the slice
+    of the ``shown`` joints through configuration ``at`` (the start by default), and the
+    start and target are drawn where they project onto it (T's label gives the angles of the
+    joints not shown that it needs). With ``known`` (incomplete information), what the
+    operator knows is drawn instead of the map: fog where nothing is known, known blocked
+    dark, known free white. The image is the first artist returned (``ax.images[0]``).
     """
     ax = _axes(ax)
-    if cmap.dof == 3 and theta3 is None:
-        theta3 = float(cmap.scene.start.theta[2])
+    at = _through(cmap.scene, at)
+    shown = (0, 1) if cmap.dof == 2 else tuple(shown)
     if known is None:
-        image = ax.imshow(cspace_slice(cmap, theta3).T, origin="lower",
+        image = ax.imshow(cspace_slice(cmap, at, shown).T, origin="lower",
                           extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
                           interpolation="nearest")
     else:
-        image = ax.imshow(known_image(known, theta3), origin="lower",
+        image = ax.imshow(known_image(known, at, shown), origin="lower",
                           extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest")
     image.set_mouseover(False)  # the toolbar gives the angles; the cell's value says nothing
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
-        s = _on_square(cmap.scene.start.config[None, :2])
+        s = _on_square(cmap.scene.start.config[None, list(shown)])
         artists += ax.plot(s[:, 0], s[:, 1], "o", color=COLOURS["start"], ms=8, mec="white",
                            label="S", clip_on=False, zorder=5)
         targets = target_configs(cmap.scene)
-        t = _on_square(targets[:, :2])
+        t = _on_square(targets[:, list(shown)])
         label = "T" if len(targets) == 1 else "T (both elbows)"
-        if cmap.dof == 3:  # where T lies along theta3: the slice it needs
-            needs = ", ".join(f"{q[2] % TWO_PI:.2f}" for q in targets)
-            label += f", θ3 = {needs}"
+        hidden = _hidden(cmap.dof, shown)
+        if len(hidden) == 1:  # where T lies along the other joint: the slice it needs
+            needs = ", ".join(f"{q[hidden[0]] % TWO_PI:.2f}" for q in targets)
+            label += f", {joint_label(hidden[0])} = {needs}"
+        elif hidden:
+            label += ", " + "; ".join(", ".join(f"{joint_label(k)} = {q[k] % TWO_PI:.2f}"
+                                               for k in hidden) for q in targets)
         artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=14, mec="white",
                            label=label, clip_on=False, zorder=5)
         handles = ax.get_legend_handles_labels()[0]
@@ -277,25 +306,28 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_xlim(0, TWO_PI)
     ax.set_ylim(0, TWO_PI)
     ax.set_aspect("equal")
-    ax.set_xlabel("θ1 (rad); arrows mark the glued edges")
-    ax.set_ylabel("θ2 (rad)")
-    ax.set_title(cspace_title(cmap, theta3, known))
+    ax.set_xlabel(f"{joint_label(shown[0])} (rad); arrows mark the glued edges")
+    ax.set_ylabel(f"{joint_label(shown[1])} (rad)")
+    ax.set_title(cspace_title(cmap, at, known, shown))
     return artists
 
 
-def cspace_title(cmap: CSpaceMap, theta3: float | None = None,
-                 known: KnownMap | None = None) -> str:
-    """Return the C-space pane's title: what it shows, the map's size and the slice's theta3.
+def cspace_title(cmap: CSpaceMap, at: np.ndarray | None = None,
+                 known: KnownMap | None = None, shown: tuple[int, int] = (0, 1)) -> str:
+    """Return the C-space pane's title: what it shows, the map's size and where the slice is.
 
-    For three links the slice is named by the theta3 of its cell's centre, the angle whose
-    cells are drawn (``theta3`` radians, any value).
+    For three links or more the slice is named by the angles, of the joints not shown, of
+    its cells' centres: the angles whose cells are drawn (through ``at``, radians, any
+    values; the start by default).
     """
     size = "×".join([str(cmap.resolution)] * cmap.dof)
     where = ""
-    if cmap.dof == 3:
+    if cmap.dof >= 3:
         h = TWO_PI / cmap.resolution
-        centre = (np.floor((theta3 % TWO_PI) / h) + 0.5) * h
-        where = f"\nslice at θ3 = {centre:.2f} rad"
+        at = _through(cmap.scene, at)
+        centres = [(np.floor((at[k] % TWO_PI) / h) + 0.5) * h for k in _hidden(cmap.dof, shown)]
+        where = "\nslice at " + ", ".join(f"{joint_label(k)} = {c:.2f}" for k, c in zip(
+            _hidden(cmap.dof, shown), centres, strict=True)) + " rad"
     if known is None:
         count = cmap.virtual_obstacle_count
         what = f"{count} virtual obstacle{'s' if count != 1 else ''}"
@@ -337,35 +369,53 @@ def _on_square(qs: np.ndarray) -> np.ndarray:
 def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     """Return a new figure with W-space beside C-space (the paper's figures 3 and 4).
 
-    For a three-link arm, C-space is shown as two (theta1, theta2) slices: at the start's and
-    at the target's theta3. ``fig.axes[0]`` is W-space, the others C-space. Made with
+    For an arm of three links or more, C-space is shown as two (theta1, theta2) slices, at
+    the start's and at the target's configuration, and under them the overview of the whole
+    C-obstacle through the start (`plot_overview`: small multiples along theta3, and each
+    theta3's blocked share). Axes are labelled ``"wspace"``, ``"cspace"`` (the slices) and
+    ``"overview"`` (``ax.get_label()``); ``fig.axes[0]`` is W-space. Made with
     ``matplotlib.figure.Figure`` directly, so it needs no display and no pyplot. ``title``
     replaces the scene's name in the heading.
     """
     from matplotlib.figure import Figure
 
-    panes = 1 + (cmap.dof - 1)
-    # Three links: the slices' titles take two lines, and the suptitle needs room above them.
-    fig = Figure(figsize=(5.5 * panes, 5.4 if cmap.dof == 2 else 6.2), layout="constrained")
-    ax_w, *ax_cs = fig.subplots(1, panes)
-    plot_workspace(cmap.scene, ax_w)
+    scene = cmap.scene
     if cmap.dof == 2:
-        plot_cspace(cmap, ax_cs[0])
+        fig = Figure(figsize=(11, 5.4), layout="constrained")
+        ax_w, ax_c = fig.subplots(1, 2)
+        plot_workspace(scene, ax_w)
+        plot_cspace(cmap, ax_c)
+        ax_cs = [ax_c]
     else:
-        for ax, pose in zip(ax_cs, (cmap.scene.start, cmap.scene.target), strict=True):
-            plot_cspace(cmap, ax, theta3=float(pose.config[2]))
+        fig = Figure(figsize=(16.5, 9.0), layout="constrained")
+        top, bottom = fig.subfigures(2, 1, height_ratios=(2.6, 1.0))
+        ax_w, *ax_cs = top.subplots(1, 3)
+        plot_workspace(scene, ax_w)
+        for ax, pose in zip(ax_cs, (scene.start, scene.target), strict=True):
+            plot_cspace(cmap, ax, at=pose.config)
+        grid = bottom.add_gridspec(2, OVERVIEW_SLICES, height_ratios=(3.0, 1.0))
+        slices = [bottom.add_subplot(grid[0, k]) for k in range(OVERVIEW_SLICES)]
+        strip = bottom.add_subplot(grid[1, :])
+        plot_overview(cmap, slices, strip)
+        for ax in (*slices, strip):
+            ax.set_label("overview")
+        bottom.suptitle("the whole C-obstacle through S: slices along θ3, and each θ3's share "
+                        "of blocked cells", fontsize=10)
+    ax_w.set_label("wspace")
+    for ax in ax_cs:
+        ax.set_label("cspace")
     exists = "a path exists" if cmap.path_exists else "no path exists"
-    fig.suptitle(f"{title or cmap.scene.name}: {cmap.free_component_count} free components, "
+    fig.suptitle(f"{title or scene.name}: {cmap.free_component_count} free components, "
                  f"{exists}")
     return fig
 
 
-#: Slices in the overview of a three-link C-space, at evenly spaced theta3.
+#: Slices in the overview of a C-space of three joints or more, along the turned joint.
 OVERVIEW_SLICES = 8
 
 
 def overview_angles(cmap: CSpaceMap, count: int = OVERVIEW_SLICES) -> np.ndarray:
-    """Return the theta3 of the overview's slices: ``count`` cells' centres, evenly spaced.
+    """Return the angles of the overview's slices: ``count`` cells' centres, evenly spaced.
 
     Examples
     --------
@@ -378,56 +428,121 @@ def overview_angles(cmap: CSpaceMap, count: int = OVERVIEW_SLICES) -> np.ndarray
     return (cells + 0.5) * (TWO_PI / n)
 
 
-def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes) -> list[Any]:
-    """Draw the whole 3-D C-obstacle of a three-link arm: small multiples and a strip.
+def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
+                  at: np.ndarray | None = None, shown: tuple[int, int] = (0, 1),
+                  turned: int | None = None) -> list[Any]:
+    """Draw the whole C-obstacle of three joints or more: small multiples and a strip.
 
-    ``axes`` (one per slice of `overview_angles`) get the (theta1, theta2) slice at each
-    theta3, with S and T where they project; ``strip`` the blocked fraction of every theta3
-    cell's slice, with S's and T's theta3 marked. Returns the artists drawn.
+    ``axes`` (one per slice of `overview_angles`) get the slice of the ``shown`` joints at
+    each angle of the ``turned`` joint (the one after the pair by default), through ``at``
+    (the start by default; four joints or more: the other joints at its angles), with S and T
+    where they project; ``strip`` the blocked fraction of every cell of the turned joint,
+    with S's and T's angles of it marked. Returns the artists drawn.
     """
+    scene = cmap.scene
+    at = _through(scene, at)
+    turned = (shown[1] + 1) % cmap.dof if turned is None else turned
+    part = slice_cells(cmap.occupied, at, (*shown, turned))  # (N, N, N): the pair, turned
     artists: list[Any] = []
-    targets = target_configs(cmap.scene)
-    for ax, theta3 in zip(axes, overview_angles(cmap, len(axes)), strict=True):
-        image = ax.imshow(cspace_slice(cmap, theta3).T, origin="lower",
+    targets = target_configs(scene)
+    name = joint_label(turned)
+    h = TWO_PI / cmap.resolution
+    for ax, angle in zip(axes, overview_angles(cmap, len(axes)), strict=True):
+        image = ax.imshow(part[:, :, int(angle / h)].T, origin="lower",
                           extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
                           interpolation="nearest")
         image.set_mouseover(False)
-        s, t = _on_square(cmap.scene.start.config[None, :2]), _on_square(targets[:, :2])
+        s = _on_square(scene.start.config[None, list(shown)])
+        t = _on_square(targets[:, list(shown)])
         artists += [image, *ax.plot(s[:, 0], s[:, 1], "o", color=COLOURS["start"], ms=3),
                     *ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=6)]
         ax.set_xlim(0, TWO_PI)
         ax.set_ylim(0, TWO_PI)
         ax.set_xticks([])
         ax.set_yticks([])
-        ax.set_title(f"θ3 {theta3:.2f}", fontsize=7, pad=2)
+        ax.set_title(f"{name} {angle:.2f}", fontsize=7, pad=2)
     n = cmap.resolution
-    centres = (np.arange(n) + 0.5) * (TWO_PI / n)
-    blocked = cmap.occupied.reshape(n * n, n).mean(axis=0)
+    centres = (np.arange(n) + 0.5) * h
+    blocked = part.reshape(n * n, n).mean(axis=0)
     artists.append(strip.fill_between(centres, blocked, color=COLOURS["obstacle"], lw=0))
-    for pose, colour in ((cmap.scene.start, COLOURS["start"]), (cmap.scene.target,
-                                                                 COLOURS["target"])):
-        artists.append(strip.axvline(float(pose.config[2]) % TWO_PI, color=colour, lw=1))
+    for pose, colour in ((scene.start, COLOURS["start"]), (scene.target, COLOURS["target"])):
+        artists.append(strip.axvline(float(pose.config[turned]) % TWO_PI, color=colour, lw=1))
     top = max(float(blocked.max()), 0.01)
     strip.set_xlim(0, TWO_PI)
     strip.set_ylim(0, 1.1 * top)
     strip.set_xticks(_PI_TICKS, _PI_LABELS, fontsize=7)
     strip.set_yticks([0, top], ["0", f"{top:.0%}"], fontsize=7)
-    strip.set_title("each θ3's share of blocked cells (S green, T red)", fontsize=7, pad=2,
+    strip.set_title(f"each {name}'s share of blocked cells (S green, T red)", fontsize=7, pad=2,
                     loc="left")
     return artists
 
 
+def figure_slices(fig: Figure) -> list[Axes]:
+    """Return the C-space panes of a `cspace_figure` (one, or two slices), the legend's last."""
+    return [ax for ax in fig.axes if ax.get_label() == "cspace"]
+
+
 def plot_path_on_figure(fig: Figure, scene: Scene, path: np.ndarray, **style: Any) -> list[Any]:
-    """Draw a path on a `cspace_figure`: W-space once, every C-space slice; see `plot_path`."""
-    ax_w, *ax_cs = fig.axes
-    return [artist for k, ax_c in enumerate(ax_cs)
-            for artist in plot_path(scene, path, ax_w if k == 0 else None, ax_c, **style)]
+    """Draw a path on a `cspace_figure`: W-space once, every C-space slice; see `plot_path`.
+
+    On the slices of three joints or more the path is solid where it lies in the slice and
+    faint elsewhere (`in_slice`).
+    """
+    ax_w = next(ax for ax in fig.axes if ax.get_label() == "wspace")
+    slices = figure_slices(fig)
+    poses = (scene.start, scene.target)
+    artists = []
+    for k, ax_c in enumerate(slices):
+        at = poses[k].config if scene.arm.dof >= 3 else None
+        artists += plot_path(scene, path, ax_w if k == 0 else None, ax_c, at=at, **style)
+    return artists
+
+
+#: The opacity of a path's pieces that lie off the C-space slice drawn (three joints or more).
+OFF_SLICE_ALPHA = 0.3
+
+
+def in_slice(path: np.ndarray, at: np.ndarray, shown: tuple[int, int],
+             resolution: int) -> np.ndarray:
+    """Return which pieces of a path lie in the slice through ``at``, shape (K - 1,) bool.
+
+    A piece (from sample k to k + 1) lies in the slice when its middle's cells of the joints
+    not shown are ``at``'s, on a map of ``resolution`` cells per axis.
+
+    Examples
+    --------
+    >>> path = np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 1.0], [0.5, 0.0, 3.0]])
+    >>> in_slice(path, np.array([0.0, 0.0, 1.0]), (0, 1), 64).tolist()
+    [True, False]
+    """
+    qs = np.asarray(path, dtype=float)
+    hidden = _hidden(qs.shape[1], shown)
+    h = TWO_PI / resolution
+    middles = (qs[1:, hidden] + qs[:-1, hidden]) / 2
+    cells = np.floor(np.mod(middles, TWO_PI) / h).astype(int) % resolution
+    here = np.floor(np.mod(np.asarray(at, dtype=float)[hidden], TWO_PI) / h).astype(int)
+    return (cells == here % resolution).all(axis=1)
+
+
+def fine_path(path: np.ndarray, step: float) -> np.ndarray:
+    """Return the path with samples added so that no joint turns more than ``step`` between two.
+
+    ``path`` (K, n) unwrapped radians; the samples lie on its straight segments.
+    """
+    qs = np.asarray(path, dtype=float)
+    if len(qs) < 2:
+        return qs
+    pieces = np.maximum(1, np.ceil(np.abs(np.diff(qs, axis=0)).max(axis=1) / step)).astype(int)
+    out = [qs[k] + np.outer(np.arange(m) / m, qs[k + 1] - qs[k])
+           for k, m in enumerate(pieces)]
+    return np.concatenate([*out, qs[-1:]])
 
 
 def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
               ax_cspace: Axes | None = None, *, colour: str = "#7b3294",
-              linestyle: str = "-", label: str | None = None,
-              offset: float = 0.0) -> list[Any]:
+              linestyle: str = "-", label: str | None = None, offset: float = 0.0,
+              at: np.ndarray | None = None, shown: tuple[int, int] = (0, 1),
+              resolution: int | None = None) -> list[Any]:
     """Draw a path: the endpoint's trace in W-space, the C-point's trace in C-space.
 
     Parameters
@@ -436,8 +551,8 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     path : array_like, shape (N, n)
         Unwrapped configurations, radians.
     ax_workspace, ax_cspace : Axes, optional
-        Either may be omitted to draw in one pane only. The C-space trace, of (theta1,
-        theta2), is broken where it crosses an edge of the square
+        Either may be omitted to draw in one pane only. The C-space trace, of the ``shown``
+        joints, is broken where it crosses an edge of the square
         (`cspace_assist.core.torus.wrapped_polyline`).
     colour, linestyle, label : str
         The C-space trace's line style; the W-space trace is dotted, or dashed when
@@ -445,13 +560,22 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
     offset : float
         Points to shift both traces by, up and to the right on the page: paths that are the
         same (two planners' optimal ways) are then drawn side by side, not one over the other.
+    at : array_like, shape (n,), optional
+        Three joints or more: the configuration the C-space slice goes through. The trace is
+        then a line collection, solid where the path lies in the slice (`in_slice`, on a map
+        of ``resolution`` cells, the default one of the arm) and faint elsewhere
+        (`OFF_SLICE_ALPHA`): a path that turns the other joints may cross what one slice
+        shows blocked without colliding.
 
     Returns
     -------
     list
         The artists drawn.
     """
+    from matplotlib.collections import LineCollection
     from matplotlib.transforms import offset_copy
+
+    from ..core.cspace_map import default_resolution
 
     artists: list[Any] = []
     qs = np.asarray(path, dtype=float)
@@ -466,9 +590,22 @@ def plot_path(scene: Scene, path: np.ndarray, ax_workspace: Axes | None = None,
         tips = tip_from_config(scene.arm, qs)
         artists += ax_workspace.plot(tips[:, 0], tips[:, 1], ":" if linestyle == "-" else "--",
                                      color=colour, lw=1.5, label=label, **shifted(ax_workspace))
-    if ax_cspace is not None:
-        line = wrapped_polyline(qs[:, :2])
+    if ax_cspace is None:
+        return artists
+    pair = list(shown)
+    if at is None or qs.shape[1] < 3:
+        line = wrapped_polyline(qs[:, pair])
         artists += ax_cspace.plot(line[:, 0], line[:, 1], linestyle, color=colour, lw=1.8,
                                   label=label, **shifted(ax_cspace))
+        return artists
+    n = resolution or default_resolution(qs.shape[1])
+    fine = fine_path(qs, np.pi / n)
+    points = wrap(fine[:, pair])
+    pieces = np.stack([points[:-1], points[1:]], axis=1)
+    whole = (np.abs(np.diff(fine[:, pair], axis=0)) < np.pi).all(axis=1) & (
+        np.abs(pieces[:, 1] - pieces[:, 0]) < np.pi).all(axis=1)  # not across a glued edge
+    alphas = np.where(in_slice(fine, at, shown, n), 1.0, OFF_SLICE_ALPHA)[whole]
+    lines = LineCollection(pieces[whole], colors=colour, linestyles=linestyle, lw=1.8,
+                           alpha=alphas, label=label, **shifted(ax_cspace))
+    artists.append(ax_cspace.add_collection(lines))
     return artists
-

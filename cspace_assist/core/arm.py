@@ -2,14 +2,16 @@
 
 Conventions (DESIGN.md): angles in radians; ``theta1`` is link 1 measured from the +x axis,
 counter-clockwise; ``theta_k`` is link k relative to link k-1. The shoulder J1 sits at the
-origin. Two and three links are supported; nothing here assumes a number.
+origin. Arms of two to six links (`DOFS`); nothing here assumes a number.
 
 The elbow branches of the inverse kinematics are named by the sign of ``sin(theta2)``:
 ``"down"`` is the paper's eq. 1 (``theta2 = arccos(...)`` in ``[0, pi]``), ``"up"`` its mirror
 (``theta2`` in ``(-pi, 0)``). With the tip to the right of the base, "up" puts the elbow above
-the line from base to tip. A three-link arm's inverse takes the tip position and the tip's
-orientation ``phi`` (the absolute angle of link 3) and solves eqs. 1-2 for the wrist point
-``tip - l3 (cos phi, sin phi)``.
+the line from base to tip. An arm of three or more links takes, besides the tip position, the
+tip's orientation ``phi`` (the absolute angle of the last link) and, for four links or more,
+the hand's shape ``hand`` (``theta4 .. theta_n``: links 3 to n held as one rigid hand); eqs.
+1-2 are solved for the wrist point J3, the tip less the hand (three links:
+``tip - l3 (cos phi, sin phi)``).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ __all__ = [
 Elbow = Literal["up", "down"]
 ELBOWS: tuple[Elbow, Elbow] = ("down", "up")
 #: The numbers of links an arm may have.
-DOFS: tuple[int, ...] = (2, 3)
+DOFS: tuple[int, ...] = (2, 3, 4, 5, 6)
 
 #: Relative slack on the reach annulus, so a point computed by forward kinematics at a fully
 #: stretched or folded arm is still accepted by the inverse.
@@ -48,7 +50,7 @@ _REACH_RTOL = 1e-9
 
 @dataclass(frozen=True, init=False)
 class Arm:
-    """A planar revolute arm of two or three links.
+    """A planar revolute arm of two to six links.
 
     Parameters
     ----------
@@ -86,8 +88,7 @@ class Arm:
             raise InputError(f"arm links and link_radius must be numbers, got {links!r}, "
                              f"{link_radius!r}") from None
         if len(lengths) not in DOFS:
-            raise InputError(f"an arm has {' or '.join(map(str, DOFS))} links, got "
-                             f"{len(lengths)}")
+            raise InputError(f"an arm has {DOFS[0]} to {DOFS[-1]} links, got {len(lengths)}")
         if not all(np.isfinite(v) for v in (*lengths, radius)):
             raise InputError(f"arm links and link_radius must be finite, got {lengths}, {radius}")
         if min(lengths) <= 0:
@@ -174,8 +175,8 @@ def _two_link_inverse(l1: float, l2: float, pts: np.ndarray) -> np.ndarray:
     return np.stack(solutions, axis=1)
 
 
-def configs_from_tip(arm: Arm, xy: np.ndarray, phi: float | np.ndarray | None = None
-                     ) -> np.ndarray:
+def configs_from_tip(arm: Arm, xy: np.ndarray, phi: float | np.ndarray | None = None,
+                     hand: np.ndarray | None = None) -> np.ndarray:
     """Return both inverse-kinematics solutions (paper eqs. 1-2).
 
     Parameters
@@ -184,8 +185,12 @@ def configs_from_tip(arm: Arm, xy: np.ndarray, phi: float | np.ndarray | None = 
     xy : array_like, shape (2,) or (N, 2)
         Endpoint positions in scene length units.
     phi : float or array_like of shape (N,), optional
-        For a three-link arm (required there): the tip's orientation, the absolute angle of
-        link 3 in radians. Eqs. 1-2 are solved for the wrist ``xy - l3 (cos phi, sin phi)``.
+        For an arm of three or more links (required there): the tip's orientation, the
+        absolute angle of the last link, radians.
+    hand : array_like, shape (n - 3,), optional
+        For four links or more (required there): the relative angles ``theta4 .. theta_n``
+        the hand keeps, radians. Eqs. 1-2 are solved for the wrist point J3, the tip less
+        the hand's links.
 
     Returns
     -------
@@ -196,24 +201,43 @@ def configs_from_tip(arm: Arm, xy: np.ndarray, phi: float | np.ndarray | None = 
     Raises
     ------
     OutOfReachError
-        If a point (for three links: its wrist point) is out of the two first links' reach.
+        If a point (for three links or more: its wrist point) is out of the two first links'
+        reach.
     InputError
-        If ``phi`` is missing for three links or given for two.
+        If ``phi`` or ``hand`` is missing where it is needed or given where it is not.
+
+    Examples
+    --------
+    >>> arm = Arm(links=(1.0, 0.8, 0.5, 0.3))
+    >>> q = np.array([0.3, 0.9, -0.4, 0.6])
+    >>> both = configs_from_tip(arm, tip_from_config(arm, q), q.sum(), hand=q[3:])
+    >>> bool(np.allclose(tip_from_config(arm, both), tip_from_config(arm, q)))
+    True
     """
     pts = np.asarray(xy, dtype=float)
     single = pts.ndim == 1
     pts = pts[None, :] if single else pts
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise InputError(f"endpoint positions have shape (2,) or (N, 2), got {np.shape(xy)}")
-    if (arm.dof == 3) != (phi is not None):
-        need = "a three-link arm needs the tip's orientation phi" if arm.dof == 3 else \
-            "phi is the tip's orientation of a three-link arm; a two-link arm takes none"
+    if (arm.dof >= 3) != (phi is not None):
+        need = ("an arm of three or more links needs the tip's orientation phi" if arm.dof >= 3
+                else "phi is the tip's orientation of three or more links; a two-link arm "
+                     "takes none")
         raise InputError(need)
+    if (arm.dof >= 4) != (hand is not None):
+        raise InputError("an arm of four or more links needs the hand's angles theta4.. "
+                         "(links 3 to n held)" if arm.dof >= 4 else
+                         "the hand's angles are for arms of four or more links")
+    held = np.zeros(0) if hand is None else check_config(hand, arm.dof - 3)
     l1, l2 = arm.links[:2]
     if phi is not None:
         angles = np.broadcast_to(np.asarray(phi, dtype=float), (len(pts),))
-        l3 = arm.links[2]
-        wrist = pts - l3 * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        # Absolute angles of links 3..n: the last is phi, each one before less the next joint.
+        behind = np.concatenate([np.cumsum(held[::-1])[::-1], [0.0]])
+        absolute = angles[:, None] - behind[None, :]  # (N, n - 2)
+        reach = arm.lengths[2:] * np.exp(1j * absolute)
+        offset = reach.sum(axis=1)
+        wrist = pts - np.stack([offset.real, offset.imag], axis=1)
     else:
         wrist = pts
     r = np.hypot(wrist[:, 0], wrist[:, 1])
@@ -229,17 +253,19 @@ def configs_from_tip(arm: Arm, xy: np.ndarray, phi: float | np.ndarray | None = 
         )
     out = _two_link_inverse(l1, l2, wrist)
     if phi is not None:
-        t3 = angles[:, None] - out[..., 0] - out[..., 1]
-        out = np.concatenate([out, t3[..., None]], axis=-1)
+        t3 = absolute[:, :1] - out[..., 0] - out[..., 1]
+        rest = np.broadcast_to(held, (*out.shape[:2], len(held)))
+        out = np.concatenate([out, t3[..., None], rest], axis=-1)
     out = np.mod(out, 2 * np.pi)
     return out[0] if single else out
 
 
 def config_from_tip(arm: Arm, xy: np.ndarray, elbow: Elbow,
-                    phi: float | np.ndarray | None = None) -> np.ndarray:
+                    phi: float | np.ndarray | None = None,
+                    hand: np.ndarray | None = None) -> np.ndarray:
     """Return the configuration, shape (n,) or (N, n), that puts the tip at ``xy`` with ``elbow``.
 
-    ``phi`` as in `configs_from_tip` (three links only).
+    ``phi`` and ``hand`` as in `configs_from_tip` (three links or more; four or more).
 
     Raises
     ------
@@ -250,11 +276,12 @@ def config_from_tip(arm: Arm, xy: np.ndarray, elbow: Elbow,
     """
     if elbow not in ELBOWS:
         raise InputError(f"elbow must be 'up' or 'down', got {elbow!r}")
-    return configs_from_tip(arm, xy, phi)[..., ELBOWS.index(elbow), :]
+    return configs_from_tip(arm, xy, phi, hand)[..., ELBOWS.index(elbow), :]
 
 
 def config_from_tip_nearest(arm: Arm, xy: np.ndarray, current: np.ndarray,
-                            phi: float | None = None) -> np.ndarray:
+                            phi: float | None = None, hand: np.ndarray | None = None
+                            ) -> np.ndarray:
     """Return the inverse-kinematics solution nearest to ``current`` on the torus.
 
     Parameters
@@ -266,14 +293,16 @@ def config_from_tip_nearest(arm: Arm, xy: np.ndarray, current: np.ndarray,
         The present configuration; the returned one is unwrapped next to it, so that
         ``result - current`` is the short joint motion.
     phi : float, optional
-        The tip's orientation, for a three-link arm.
+        The tip's orientation, for three links or more.
+    hand : array_like, shape (n - 3,), optional
+        The hand's angles, for four links or more (`configs_from_tip`).
 
     Returns
     -------
     ndarray, shape (n,)
     """
     current = check_config(current, arm.dof)
-    both = configs_from_tip(arm, check_config(xy, 2), phi)
+    both = configs_from_tip(arm, check_config(xy, 2), phi, hand)
     best = both[int(np.argmin(torus_distance(both, current)))]
     return current + short_difference(current, best)
 

@@ -47,19 +47,23 @@ from .kernels import blocked_directions
 from .scene import Scene
 from .torus import TWO_PI, wrap
 
-__all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MAX_RESOLUTION_3D", "CSpaceMap",
-           "blocked_cells", "cell_centres", "check_memory",
-    "check_resolution", "compute_cspace",
-           "default_resolution", "label_on_torus", "occupied_by", "slice_cells"]
+__all__ = ["DEFAULT_RESOLUTION", "MAX_MAP_JOINTS", "MAX_RESOLUTION", "MAX_RESOLUTIONS",
+           "CSpaceMap", "blocked_cells", "cell_centres", "check_memory", "check_resolution",
+           "compute_cspace", "default_resolution", "label_on_torus", "occupied_by",
+           "slice_cells"]
 
-#: The finest map computed, cells per axis: for two joints, and for three.
-MAX_RESOLUTION = 16384
-MAX_RESOLUTION_3D = 256
+#: The most joints a map is computed for: N^n cells (arms of five or six links are planned
+#: by the sampling planners only).
+MAX_MAP_JOINTS = 4
+#: The finest map computed, cells per axis, per number of joints (`MAX_RESOLUTION`: two).
+MAX_RESOLUTIONS = {2: 16384, 3: 256, 4: 64}
+MAX_RESOLUTION = MAX_RESOLUTIONS[2]
 #: The resolution used when none is given: per number of joints. Three joints at 128^3: a
 #: sharp slice in the operator's figure (128 x 128), the map in about 10 ms and 2 MB, the
 #: optimum with its lower bound in about 1.1 s (64^3: 3 ms, 0.26 MB, 0.7 s; 256^3: 67 ms,
-#: 16 MB and 19 s, on three-link-demo).
-DEFAULT_RESOLUTION = {2: 512, 3: 128}
+#: 16 MB and 19 s, on three-link-demo). Four joints at 32^4: a million cells, as many as
+#: 100^3 (the map, the optimum and its bound in about as long).
+DEFAULT_RESOLUTION = {2: 512, 3: 128, 4: 32}
 #: Bytes a map of N x N cells takes per cell with its components and distances (measured:
 #: the bool map, two int64 label maps, the wrapped padding of the distance transform).
 _BYTES_PER_CELL = 48
@@ -84,11 +88,12 @@ def check_resolution(resolution: object, dof: int = 2) -> int:
     Raises
     ------
     InputError
-        If it is not an integer from 4 to `MAX_RESOLUTION` (`MAX_RESOLUTION_3D` for three
-        joints), or the map would not fit in the memory available (the message gives the
-        estimate).
+        If the arm has more than `MAX_MAP_JOINTS` joints, if it is not an integer from 4 to
+        `MAX_RESOLUTIONS` of its joints, or if the map would not fit in the memory available
+        (the message gives the estimate).
     """
-    largest = MAX_RESOLUTION if dof == 2 else MAX_RESOLUTION_3D
+    _check_map_joints(dof)
+    largest = MAX_RESOLUTIONS[dof]
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or not (
             4 <= resolution <= largest):
         raise InputError(f"resolution must be an integer from 4 to {largest} for {dof} "
@@ -124,8 +129,22 @@ def _bytes_text(size: int) -> str:
     return f"{size / 2**30:.1f} GiB" if size >= 2**30 else f"{size / 2**20:.0f} MiB"
 
 
+def _check_map_joints(dof: int) -> None:
+    """Refuse a map of more than `MAX_MAP_JOINTS` joints, saying what plans for such an arm."""
+    if dof > MAX_MAP_JOINTS:
+        raise InputError(f"the C-space map is made for arms of up to {MAX_MAP_JOINTS} joints "
+                         f"(this arm has {dof}): plan with a sampling planner (rrtconnect)")
+
+
 def default_resolution(dof: int) -> int:
-    """Return the map resolution used for an arm of ``dof`` joints when none is given."""
+    """Return the map resolution used for an arm of ``dof`` joints when none is given.
+
+    Raises
+    ------
+    InputError
+        For more than `MAX_MAP_JOINTS` joints.
+    """
+    _check_map_joints(dof)
     return DEFAULT_RESOLUTION[dof]
 
 
@@ -134,8 +153,8 @@ def cell_centres(resolution: int) -> np.ndarray:
     return (np.arange(resolution) + 0.5) * (TWO_PI / resolution)
 
 
-def slice_cells(cells: np.ndarray, q: np.ndarray, shown: tuple[int, int] = (0, 1)) -> np.ndarray:
-    """Return the 2-D slice of a map of T^n through configuration ``q``, shape (N, N).
+def slice_cells(cells: np.ndarray, q: np.ndarray, shown: tuple[int, ...] = (0, 1)) -> np.ndarray:
+    """Return the slice of a map of T^n through configuration ``q``, shape (N,) * len(shown).
 
     Parameters
     ----------
@@ -143,25 +162,27 @@ def slice_cells(cells: np.ndarray, q: np.ndarray, shown: tuple[int, int] = (0, 1
         Any per-cell array of the torus (an occupancy map, a known-map state).
     q : array_like, shape (n,)
         Radians; the joints not shown are held at the cells of their angles here.
-    shown : (int, int)
-        The two joints the slice shows (0-based): its first index runs along ``shown[0]``'s
-        cells, its second along ``shown[1]``'s.
+    shown : tuple of int
+        The joints the slice keeps (0-based, distinct), in the order of its axes: ``(0, 1)``
+        the (theta1, theta2) slice; three joints a 3-D part of a map of four joints or more.
 
     Examples
     --------
     >>> cells = np.arange(4**3).reshape(4, 4, 4)
     >>> slice_cells(cells, [0.0, 0.0, 2.0])[1, 2] == cells[1, 2, 1]
     np.True_
+    >>> slice_cells(cells, [0.0, 2.0, 0.0], shown=(2, 0))[3, 1] == cells[1, 1, 3]
+    np.True_
     """
-    if cells.ndim == 2 and tuple(shown) == (0, 1):
+    if tuple(shown) == tuple(range(cells.ndim)):
         return cells
     n = cells.shape[0]
     at = np.floor(wrap(check_config(q, cells.ndim)) / (TWO_PI / n)).astype(int) % n
     index: list[object] = [int(k) for k in at]
     for axis in shown:
         index[axis] = slice(None)
-    sliced = cells[tuple(index)]
-    return sliced if shown[0] < shown[1] else sliced.T
+    kept = cells[tuple(index)]  # its axes in increasing joint order
+    return np.transpose(kept, np.argsort(np.argsort(shown)))
 
 
 @dataclass(frozen=True, eq=False)

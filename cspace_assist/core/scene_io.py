@@ -168,7 +168,7 @@ def _arm(value: Any, version: int, problems: _Problems) -> Arm | None:
             problems.add("arm.links", "missing")
             return None
         if not isinstance(links, list) or len(links) not in DOFS:
-            problems.add("arm.links", f"must be a list of {' or '.join(map(str, DOFS))} link "
+            problems.add("arm.links", f"must be a list of {DOFS[0]} to {DOFS[-1]} link "
                                       f"lengths, got {shown(links)}")
             return None
         fields = [(f"arm.links[{i}]", v) for i, v in enumerate(links)]
@@ -280,7 +280,12 @@ def _pose(value: Any, field: str, arm: Arm | None, dof: int, problems: _Problems
     """Parse a start or target of an arm of ``dof`` joints (``arm`` None if it was bad)."""
     angles = ", ".join(f"t{k + 1}" for k in range(dof))
     tip = '"xy": [x, y], "phi": angle, "elbow"' if dof == 3 else '"xy": [x, y], "elbow"'
-    if not isinstance(value, dict) or ("theta" in value) == ("xy" in value):
+    if dof >= 4:  # x, y and phi leave four links or more redundant
+        if not isinstance(value, dict) or set(value) != {"theta"}:
+            problems.add(field, f'must be {{"theta": [{angles}]}} (an arm of four or more '
+                                'links is given by its angles)')
+            return None
+    elif not isinstance(value, dict) or ("theta" in value) == ("xy" in value):
         problems.add(field, f'must be {{"theta": [{angles}]}} or {{{tip}: "up"|"down"}}')
         return None
     if "theta" in value:

@@ -84,8 +84,9 @@ _WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
 _TURN = {"[": (0, 0, -1), "]": (0, 0, 1)}
 _MODE_KEYS = {"c": "cspace", "j": "joint", "t": "tip"}
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
-#: Keys a trial answers besides steering and its modes: undo, WASD steering, close, escape.
-_TRIAL_KEYS = {"u", "k", "q", "escape"}
+#: Keys a trial answers besides steering and its modes: undo, WASD steering, close, the
+#: slice's joints, escape.
+_TRIAL_KEYS = {"u", "k", "q", "p", "escape"}
 _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
 
 
@@ -215,6 +216,10 @@ class View:
         Whether the interface should close (``q``, or the trial ended).
     changed : frozenset of str
         What changed since the last view (of `CHANGES`).
+    shown : (int, int)
+        The joints the C-space slice shows (0-based; `Console.shown`).
+    turned : int or None
+        The joint the wheel and ``[`` ``]`` turn (three links or more; `Console.turned`).
 
     Examples
     --------
@@ -241,6 +246,8 @@ class View:
     ticking: bool
     closed: bool
     changed: frozenset[str]
+    shown: tuple[int, int] = (0, 1)
+    turned: int | None = None
 
 
 class Console:
@@ -304,6 +311,8 @@ class Console:
         self._random_seed = 0
         self.overlays: list[Overlay] = []
         self.target_text = ""
+        #: The joints the C-space slice shows (0-based): three links or more cycle them.
+        self.shown: tuple[int, int] = (0, 1)
         self._changes: set[str] = set(CHANGES - {"closed", "obstacle"})
         self._viewed: tuple[int, tuple[str, ...]] | None = None  # (samples, status) viewed
         if trial is not None:
@@ -316,6 +325,46 @@ class Console:
             self._mark_uncertified(replay)
 
     # -- what is allowed and shown ----------------------------------------------------------
+
+    @property
+    def turned(self) -> int | None:
+        """Return the joint the wheel and ``[`` ``]`` turn: the one after the slice's, or None.
+
+        Three links or more (two links: the slice is the whole C-space).
+        """
+        dof = self.session.scene.arm.dof
+        return (self.shown[1] + 1) % dof if dof >= 3 else None
+
+    def in_slice(self, points: np.ndarray) -> np.ndarray:
+        """Return points of the slice, (2,) or (K, 2) radians, as configurations (n,) or (K, n).
+
+        The slice's joints take the points' angles, the others the arm's present ones.
+        """
+        points = np.asarray(points, dtype=float)
+        q = np.array(np.broadcast_to(self.session.config, (*points.shape[:-1],
+                                                           self.session.scene.arm.dof)))
+        q[..., list(self.shown)] = points[..., :2]
+        return q
+
+    def keys_joints(self) -> tuple[int, int, int]:
+        """Return the joints the steering keys drive: right-left, up-down, ``]``-``[``."""
+        return (*self.shown, self.turned if self.turned is not None else 2)
+
+    def cycle_slice(self) -> None:
+        """Show the next pair of joints in the C-space slice: (1, 2), (2, 3), ..., (n, 1).
+
+        The wheel and ``[`` ``]`` then turn the joint after the pair; the other joints keep
+        their angles (the slice goes through the arm's configuration).
+        """
+        dof = self.session.scene.arm.dof
+        if dof < 3:
+            self.say("two links: the C-space pane shows all of C-space")
+            return
+        first = (self.shown[0] + 1) % dof
+        self.shown = (first, (first + 1) % dof)
+        self.changed("scene")
+        self.say(f"the slice shows θ{self.shown[0] + 1} and θ{self.shown[1] + 1}; the wheel "
+                 f"turns θ{self.turned + 1}")
 
     @property
     def replaying(self) -> bool:
@@ -422,14 +471,15 @@ class Console:
             return None
         session = self.session
         if pane != "cspace" or session.scene.arm.dof < 3:
-            self.say("the scroll wheel turns theta3 over C-space, for three links")
+            self.say("the scroll wheel turns a third joint over C-space, for three links or more")
             return None
         if not self.shows("cspace") or not self.allows("cspace"):
             return None
         session.set_mode("cspace")
         move = None
         for _ in range(min(abs(int(notches)), MAX_SCROLL_NOTCHES)):
-            move = session.request_direction(np.array([0.0, 0.0, np.sign(notches)]))
+            move = session.request_direction(np.array([0.0, 0.0, np.sign(notches)]),
+                                             self.keys_joints())
             if not move.accepted:
                 break
         self.say(move.message if move is not None else "")
@@ -495,7 +545,7 @@ class Console:
     def _commands(self) -> dict[str, Callable[[], Any]]:
         return {"escape": lambda: self.use("steer"), "a": self.toggle_assist, "u": self.undo,
                 "r": self.reset, "e": self.export, "n": self.random_scene,
-                "k": self.toggle_wasd}
+                "k": self.toggle_wasd, "p": self.cycle_slice}
 
     def key_release(self, key: str) -> None:
         """Stop steering with a key when it is let go."""
@@ -516,7 +566,8 @@ class Console:
         self._key_moved_at = now
         width = max(len(h) for h in held)
         direction = np.sum([np.pad(h, (0, width - len(h))) for h in held], axis=0)
-        self.say(self.session.request_direction(direction.astype(float)).message)
+        self.say(self.session.request_direction(direction.astype(float),
+                                                self.keys_joints()).message)
 
     def toggle_wasd(self) -> None:
         """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
@@ -631,12 +682,12 @@ class Console:
                  f"{self.session.path_length:.3f} rad)")
 
     def type_target(self, text: str) -> None:
-        """Set the target from typed text ``"x, y"``, for three links ``"x, y[, phi]"``.
+        """Set the target from typed text ``"x, y"``, for three links or more ``"x, y[, phi]"``.
 
-        Scene units and radians; a space also separates. Without ``phi`` a three-link target
-        keeps the tip's present orientation.
+        Scene units and radians; a space also separates. Without ``phi`` the target keeps the
+        tip's present orientation (and, four links or more, the hand's angles).
         """
-        three = self.session.scene.arm.dof == 3
+        three = self.session.scene.arm.dof >= 3
         try:
             values = np.array([float(v) for v in text.replace(",", " ").split()])
         except ValueError:
@@ -650,7 +701,7 @@ class Console:
     def set_target(self, point: np.ndarray, phi: float | None = None) -> None:
         """Make the endpoint position ``point`` the target (the session refuses a collision).
 
-        ``phi``: the tip's orientation for three links (the present one by default).
+        ``phi``: the tip's orientation for three links or more (the present one by default).
         """
         if self._in_trial() or not self._takes_input():
             return
@@ -758,8 +809,9 @@ class Console:
                   f"refused {s.moves_refused}"]
         if s.scene.arm.dof >= 3:  # the angles the C-space slice does not show
             q = s.config
-            fields.append(f"θ3 {q[2] % TWO_PI:4.2f}" + (f" φ {q.sum() % TWO_PI:4.2f}"
-                                                        if s.mode == "tip" else ""))
+            hidden = " ".join(f"θ{k + 1} {q[k] % TWO_PI:4.2f}" for k in range(len(q))
+                              if k not in self.shown)
+            fields.append(hidden + (f" φ {q.sum() % TWO_PI:4.2f}" if s.mode == "tip" else ""))
         if known_fraction is not None:
             fields.append(f"known {100 * known_fraction:4.1f}%")
         if self.time_left is not None:
@@ -807,5 +859,5 @@ class Console:
             controls=self.trial is None and not self.replaying,
             overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
             dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
-            changed=changed)
+            changed=changed, shown=self.shown, turned=self.turned)
 

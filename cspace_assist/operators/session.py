@@ -285,8 +285,10 @@ class OperatorSession:
 
         Either elbow counts as reaching the target (`cspace_assist.core.scene.target_configs`); if
         the preferred elbow's configuration collides and the other's does not, the target's
-        configuration (the one planners head for) is the other's. For a three-link arm ``phi``
-        is the tip's orientation, the arm's present one by default.
+        configuration (the one planners head for) is the other's. For three links or more
+        ``phi`` is the tip's orientation, the arm's present one by default; four links or more
+        keep the hand's present angles (`cspace_assist.core.arm.configs_from_tip`), and the
+        target is then given by its angles (the only pose of such an arm in the scene format).
 
         Raises
         ------
@@ -297,19 +299,25 @@ class OperatorSession:
         """
         point = check_config(xy, 2)
         arm = self.scene.arm
-        if arm.dof == 3 and phi is None:
+        if arm.dof >= 3 and phi is None:
             phi = float(self.config.sum())
+        hand = self._hand()
         preferred = elbow or elbow_of_config(self.config)
         order = [preferred] + [e for e in ELBOWS if e != preferred]
-        candidates = np.array([config_from_tip(arm, point, e, phi) for e in order])
+        candidates = np.array([config_from_tip(arm, point, e, phi, hand) for e in order])
         free = are_free(self.scene, candidates)
         if not free.any():
             raise InputError(f"target ({point[0]:.3g}, {point[1]:.3g}): the arm collides there "
                              "with either elbow")
         k = int(np.argmax(free))
-        pose = Pose(tuple(float(v) for v in candidates[k]), (float(point[0]), float(point[1])),
-                    order[k], phi)
+        theta = tuple(float(v) for v in candidates[k])
+        pose = (Pose(theta) if hand is not None else
+                Pose(theta, (float(point[0]), float(point[1])), order[k], phi))
         self.scene = self.scene.replace(target=pose)
+
+    def _hand(self) -> np.ndarray | None:
+        """Return the hand's angles tip mode holds (theta4..: four links or more), or None."""
+        return self.config[3:] if self.scene.arm.dof >= 4 else None
 
     # -- requests ---------------------------------------------------------------------------
 
@@ -317,17 +325,22 @@ class OperatorSession:
         """Move toward configuration ``q`` the short way round the torus, one step at most."""
         return self._step_toward(self.config + short_difference(self.config, check_config(q)))
 
-    def request_direction(self, direction: np.ndarray) -> Move:
+    def request_direction(self, direction: np.ndarray,
+                          joints: tuple[int, int, int] = (0, 1, 2)) -> Move:
         """Move one update in a direction given by keys, ``(right - left, up - down[, turn])``.
 
-        C-space and joint mode: theta1 grows to the right, theta2 upward and theta3 with
-        ``turn`` (arms of three links), one ``step`` in all (a diagonal shares it); tip mode:
-        the endpoint moves by ``tip_step`` in W-space, or with ``turn`` alone the tip's
-        orientation by ``step``. The same step rule and refusals as every request.
+        C-space and joint mode: joint ``joints[0]`` (theta1 by default) grows to the right,
+        ``joints[1]`` upward and ``joints[2]`` with ``turn`` (three links or more), one
+        ``step`` in all (a diagonal shares it); tip mode: the endpoint moves by ``tip_step``
+        in W-space, or with ``turn`` alone the tip's orientation by ``step``. The same step
+        rule and refusals as every request.
         """
         d = check_config(direction)
-        if len(d) not in (2, 3) or (len(d) == 3 and self.scene.arm.dof < 3 and d[2] != 0):
+        dof = self.scene.arm.dof
+        if len(d) not in (2, 3) or (len(d) == 3 and dof < 3 and d[2] != 0):
             raise InputError(f"a direction has 2 components (3 for three links), got {len(d)}")
+        if len(set(joints)) != 3 or not all(0 <= j < max(dof, 3) for j in joints):
+            raise InputError(f"the keys' joints must be three distinct joints, got {joints}")
         size = float(np.linalg.norm(d))
         if size == 0.0:
             return Move(False, self.config)
@@ -338,9 +351,9 @@ class OperatorSession:
                 return self.request_phi(float(q.sum()) + np.sign(unit[2]) * self.step)
             return self.request_tip(tip_from_config(self.scene.arm, q) +
                                     unit[:2] / np.linalg.norm(unit[:2]) * self.tip_step)
-        change = np.zeros(self.scene.arm.dof)
-        change[:len(unit)] = unit * self.step
-        return self._step_toward(self.config + change)
+        change = np.zeros(max(dof, 3))
+        change[list(joints[:len(unit)])] = unit * self.step
+        return self._step_toward(self.config + change[:dof])
 
     def joint_near(self, xy: np.ndarray) -> int:
         """Return the joint (1: shoulder, 2: elbow, 3: wrist) nearest to the point ``xy``."""
@@ -378,18 +391,19 @@ class OperatorSession:
         if dist < 1e-12:
             return Move(False, q)
         new_tip = tip + d * min(1.0, self.tip_step / dist)
-        phi = float(q.sum()) if arm.dof == 3 else None  # three links: the orientation held
+        phi = float(q.sum()) if arm.dof >= 3 else None  # three links or more: phi held
         return self._move_tip_to(new_tip, phi)
 
     def request_phi(self, phi: float) -> Move:
-        """Turn link 3 about the tip toward the orientation ``phi`` (radians), tip held.
+        """Turn the hand about the tip toward the orientation ``phi`` (radians), tip held.
 
-        Three links, tip mode: at most ``step`` of orientation per update, the elbow branch
-        kept, no joint moving more than `tip_joint_bound`; the same refusals as every move.
+        Three links or more, tip mode: the last link's absolute angle turns by at most
+        ``step`` per update (links 3 to n as one rigid hand), the elbow branch kept, no joint
+        moving more than `tip_joint_bound`; the same refusals as every move.
         """
         arm, q = self.scene.arm, self.config
-        if arm.dof != 3:
-            return Move(False, q, "the tip's orientation turns for three links only")
+        if arm.dof < 3:
+            return Move(False, q, "the tip's orientation turns for three links or more")
         self._start_clock()
         here = float(q.sum())
         turn = float(short_difference(here, float(phi)))
@@ -408,7 +422,7 @@ class OperatorSession:
         """
         q = self.config
         try:
-            goal = config_from_tip(self.scene.arm, tip, self._tip_elbow(q), phi)
+            goal = config_from_tip(self.scene.arm, tip, self._tip_elbow(q), phi, self._hand())
         except OutOfReachError as exc:
             self.moves_requested += 1
             self.moves_refused += 1
@@ -432,13 +446,14 @@ class OperatorSession:
     def _within_reach(self, xy: np.ndarray) -> np.ndarray:
         """Return ``xy`` pulled inside the outer reach by `TIP_REACH_MARGIN` of the reach.
 
-        For three links with the orientation held, the reach is the wrist's: the wrist point
-        ``xy - l3 (cos phi, sin phi)`` is pulled inside links 1 and 2's outer reach.
+        For three links or more with the orientation (and the hand) held, the reach is the
+        wrist's: the wrist point J3, ``xy`` less the hand, is pulled inside links 1 and 2's
+        outer reach.
         """
         arm = self.scene.arm
-        if arm.dof == 3:
-            phi = float(self.config.sum())
-            hand = arm.links[2] * np.array([np.cos(phi), np.sin(phi)])
+        if arm.dof >= 3:
+            joints = joints_from_config(arm, self.config)
+            hand = joints[-1] - joints[2]  # from the wrist J3 to the tip
             outer = (arm.links[0] + arm.links[1]) * (1.0 - TIP_REACH_MARGIN)
             wrist = xy - hand
             r = float(np.hypot(*wrist))

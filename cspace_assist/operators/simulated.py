@@ -56,10 +56,14 @@ from ..core.torus import short_difference, torus_distance, wrap
 from .console import Console, TrialLock
 from .session import OperatorSession
 
-__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "SLICE_DEFAULTS", "WSPACE_DEFAULTS",
+__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "SIMULATED_JOINTS", "SLICE_DEFAULTS",
+           "WSPACE_DEFAULTS",
            "SimulatedClock", "cspace_operator", "sensing_operator", "slice_operator",
            "wspace_operator"]
 
+#: The most joints the simulated operators steer: the C-space ones drag two joints and turn
+#: the third with the wheel.
+SIMULATED_JOINTS = 3
 #: Parameters of the C-space operator: updates per second, pointer speed (rad/s), pointer
 #: imprecision (rad), refused updates before looking again, give-up time (s), arm step (rad).
 CSPACE_DEFAULTS = {"rate": 20.0, "speed": 0.6, "wobble": 0.03, "patience": 10,

@@ -161,11 +161,11 @@ class SteerTool(Tool):
         ``turn``: the tip's orientation toward the pointer instead (three links).
         """
         session = self.console.session
-        if turn and session.scene.arm.dof != 3:
+        if turn and session.scene.arm.dof < 3:
             turn = False
         for _ in range(UPDATES_PER_EVENT):
-            if self.dragging == "cspace":  # the slice's (theta1, theta2), the other angles kept
-                move = session.request_config(np.concatenate([point, session.config[2:]]))
+            if self.dragging == "cspace":  # the slice's two joints, the other angles kept
+                move = session.request_config(self.console.in_slice(point))
             elif turn:  # link 3 from the pointer to the tip
                 tip = tip_from_config(session.scene.arm, session.config)
                 move = session.request_phi(float(np.arctan2(*(tip - point)[::-1])))
@@ -254,12 +254,11 @@ class SketchTool(Tool):
 
     def _here(self) -> np.ndarray:
         """Return the arm's configuration as the sketch's points give it: the slice's angles."""
-        return self.console.session.config[:2]
+        return self.console.session.config[list(self.console.shown)]
 
     def _full(self, points: np.ndarray) -> np.ndarray:
-        """Return C-space points (K, 2) with the arm's other angles appended, (K, n)."""
-        rest = self.console.session.config[2:]
-        return np.hstack([points, np.broadcast_to(rest, (len(points), len(rest)))])
+        """Return slice points (K, 2) as configurations (K, n): the arm's other angles kept."""
+        return self.console.in_slice(points)
 
     def check(self, stroke: np.ndarray) -> Offer:
         """Ask the session for an offer on a stroke (K, 2) or (K, n); show it and its collisions."""
