@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cspace_assist.core.errors import InputError
+from cspace_assist.core.text import number_word
 
 __all__ = ["FAMILIES", "PLANNERS", "Option", "Planner", "register", "unregister"]
 
@@ -126,8 +127,7 @@ class Planner:
 
         The joint counts it takes are consecutive (2, 3, ...).
         """
-        words = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
-        names = [words.get(d, str(d)) for d in self.dofs]
+        names = [number_word(d) for d in self.dofs]
         if len(names) == 1:
             return f"{names[0]}-link"
         joined = " and " if len(names) == 2 else " to "

@@ -240,6 +240,19 @@ def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
     return console
 
 
+def _check_simulated_arms(protocol: Protocol) -> None:
+    """Refuse tasks whose arms the simulated participants cannot steer, one line each."""
+    from ..operators.simulated import SIMULATED_JOINTS
+
+    problems = [(f"tasks[{k}]", f"{printable(name)!r} has a {scene.arm.dof}-link arm; the "
+                                f"simulated participants steer up to {SIMULATED_JOINTS} links")
+                for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks,
+                                                      strict=True))
+                if scene.arm.dof > SIMULATED_JOINTS]
+    if problems:
+        raise StudyError(protocol.source, problems)
+
+
 def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str, *,
               run_trial: Callable[[Trial, int], Console] | None = None,
               simulated: bool = False, redo_damaged: bool = False,
@@ -269,6 +282,9 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
     InputError
         If the participant was enrolled with another protocol, is being run by another
         process, or has a damaged trial file (without ``redo_damaged``).
+    StudyError
+        If a task cannot be completed under a condition (`completion_problems`), or, with
+        ``simulated``, has an arm of more links than the simulated participants steer.
     OSError
         If the study's folder cannot be made or written.
     """
@@ -279,6 +295,8 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
 
         def run_trial(trial: Trial, seed: int) -> Console:
             return simulated_trial(protocol, trial, seed)
+    if simulated:
+        _check_simulated_arms(protocol)
     position = enrol(protocol, out, participant)
     folder = Path(out) / participant
     try:

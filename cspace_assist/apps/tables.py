@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 from rich.table import Table
 
-from ..core.text import printable
+from ..core.cspace_map import DEFAULT_RESOLUTION
+from ..core.text import number_word, printable
 from .bench import SENSOR_BASED_TIME_LIMIT_S, Settings
 from .bench_scoring import (
     NOT_APPLICABLE,
@@ -54,7 +55,10 @@ def fold(table: Table, *names: str) -> None:
 def results_table(records: list[RunRecord], settings: Settings) -> Table:
     """Return the bench's table: per task and method, success and medians over successes."""
     n = settings.resolution
-    cells = f"{n} x {n} map" if n else "512 x 512 map (128^3 for three links)"
+    finer = ", ".join(f"{cells}^{d} for {number_word(d)} links"
+                      for d, cells in sorted(DEFAULT_RESOLUTION.items()) if d > 2)
+    cells = f"{n} x {n} map" if n else f"{DEFAULT_RESOLUTION[2]} x {DEFAULT_RESOLUTION[2]} map " \
+                                       f"({finer})"
     caption = (f"Sampling planners: seeds 0-{settings.runs - 1}, {settings.time_limit:g} s, "
                f"{settings.motion_check} motion checks; the optimum and the sensor-based "
                f"planners: {cells} (these up to {SENSOR_BASED_TIME_LIMIT_S:g} s). "

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["counted", "printable"]
+__all__ = ["counted", "number_word", "printable"]
+
+_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
 
 #: Control characters (C0, DEL, C1) and lone surrogates: what a terminal would act on, or
 #: what cannot be encoded.
@@ -40,3 +42,14 @@ def counted(n: int, noun: str, plural: str | None = None) -> str:
     '3 vertices'
     """
     return f"{n} {noun if n == 1 else plural or noun + 's'}"
+
+
+def number_word(n: int) -> str:
+    """Return a small number in words (``"three"``), a larger one in digits.
+
+    Examples
+    --------
+    >>> number_word(4), number_word(12)
+    ('four', '12')
+    """
+    return _WORDS[n] if 0 <= n < len(_WORDS) else str(n)
