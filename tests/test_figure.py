@@ -497,8 +497,9 @@ def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
     nearest = int(np.argmin(np.abs(short_difference(here[2], overview_angles(cmap)))))
     frame = ui.slice_frame.get_bbox()
     assert ui.ax_slices[nearest].get_position().x0 == pytest.approx(frame.x0 + 0.003)
-    for point in ui.slice_points:
-        np.testing.assert_allclose(np.ravel(point.get_data()), here[:2])
+    marks = ui.figure.transFigure.transform(ui.slice_marks.get_xydata())  # display pixels
+    for ax, mark in zip(ui.ax_slices, marks, strict=True):  # the C-point in every slice
+        np.testing.assert_allclose(ax.transData.inverted().transform(mark), here[:2])
     assert ui.strip_mark.get_xdata()[0] == pytest.approx(here[2])
     two = headless(OperatorSession(load_scene("open")), 32)
     assert two.ax_slices == [] and two.ax_strip is None

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 import shapely
+from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
@@ -205,7 +206,7 @@ class OperatorFigure:
         """
         self.ax_slices: list[Any] = []
         self.ax_strip: Any = None
-        self.slice_points: list[Any] = []
+        self.slice_marks: Any = None
         self.slice_frame: Any = None
         self.strip_mark: Any = None
         if not shown:
@@ -217,7 +218,9 @@ class OperatorFigure:
         for ax in (*self.ax_slices, self.ax_strip):
             ax.set_navigate(False)
         colour = COLOURS["arm"]
-        self.slice_points = [ax.plot([], [], "o", color=colour, ms=3)[0] for ax in self.ax_slices]
+        # The C-point in every small multiple: one line in figure coordinates, one draw.
+        self.slice_marks = figure.add_artist(Line2D([], [], ls="", marker="o", ms=3,
+                                                    color=colour, transform=figure.transFigure))
         self.slice_frame = figure.add_artist(Rectangle((0, 0), 0, 0, transform=figure.transFigure,
                                                        fill=False, ec=colour, lw=2))
         self.strip_mark = self.ax_strip.axvline(0.0, color=colour, lw=2)
@@ -264,7 +267,7 @@ class OperatorFigure:
         """Return the overview's axes' moving artists (none for two links)."""
         if self.ax_strip is None:
             return []
-        return [*self.slice_points, self.slice_frame, self.strip_mark]
+        return [self.slice_marks, self.slice_frame, self.strip_mark]
 
     def _draw_overview(self) -> None:
         """Draw the overview's slices and strip afresh, its moving artists kept.
@@ -272,9 +275,8 @@ class OperatorFigure:
         Along the joint the wheel turns, the slice's pair shown, through the arm's angles of
         the other joints (four links or more: `_overview_key` says when to draw it again).
         """
-        for ax, point in zip(self.ax_slices, self.slice_points, strict=True):
+        for ax in self.ax_slices:
             ax.cla()
-            ax.add_line(point)
         self.ax_strip.cla()
         console = self.console
         plot_overview(self.session.cmap, self.ax_slices, self.ax_strip, at=self.session.config,
@@ -293,8 +295,10 @@ class OperatorFigure:
         """Show the C-point in every slice, the nearest slice framed, its angle on the strip."""
         here = wrap(q)
         (a, b), turned = self.console.shown, self.console.turned
-        for point in self.slice_points:
-            point.set_data([here[a]], [here[b]])
+        to_figure = self.figure.transFigure.inverted()
+        marks = np.array([to_figure.transform(ax.transData.transform((here[a], here[b])))
+                          for ax in self.ax_slices])
+        self.slice_marks.set_data(marks[:, 0], marks[:, 1])
         angles = overview_angles(self.session.cmap, len(self.ax_slices))
         nearest = int(np.argmin(np.abs(short_difference(here[turned], angles))))
         box = self.ax_slices[nearest].get_position()
@@ -437,6 +441,9 @@ class OperatorFigure:
             self._ticking = False
             self.status.set_text(" | ".join(view.status))
             self._close()
+            return
+        if not view.changed and not now:  # a key let go, a tick with nothing new
+            self._keep_ticking(view)
             return
         if self._dragged_index is not None and view.dragged != self._dragged_index:
             self._end_obstacle_drag()
