@@ -157,7 +157,8 @@ def test_draw_in_a_real_window(display, tmp_path):
 
 def test_draw_three_links_in_a_real_window(display, tmp_path):
     """``draw three-link-maze``: ``]`` and the wheel turn theta3 (the title follows), a drag in
-    the slice, tip mode with phi held, export with e; no traceback on any of it."""
+    the slice, tip mode with phi held, export with e, p through every pair of joints; no
+    traceback on any of it."""
     record = tmp_path / "rec.json"
     draw = Draw(display, tmp_path, "three-link-maze", "--record", str(record))
     try:
@@ -183,6 +184,8 @@ def test_draw_three_links_in_a_real_window(display, tmp_path):
         xdotool("mouseup", "1", env=display)
         xdotool("key", "--delay", "150", "t", "Up", "Up", "Up", "e", env=display)
         assert wait_for((tmp_path / "rec.csv").exists), "e wrote no CSV; " + draw.said()
+        xdotool("key", "--delay", "150", "p", "p", "p", env=display)  # every pair, and back
+        time.sleep(0.5)
         draw.close()
     finally:
         draw.kill()
