@@ -220,6 +220,7 @@ def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
         raise InputError(f"unknown planner {name!r}; the planners are: {', '.join(PLANNERS)}")
     if not record.takes(scene.arm.dof):
         raise InputError(f"{name} plans for {record.arms()} arms only")
+    scene.require_static(name)
     checked = record.check_options(options)
     _warm_up()  # compiled before any time limit runs (and before OMPL forks its child)
     return record.run(scene, **checked)

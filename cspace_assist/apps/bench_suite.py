@@ -149,6 +149,9 @@ def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
         except SceneError as exc:
             problems.extend(exc.lines())
             continue
+        if scene.moving:  # the bench plans and scores static tasks (checked in time: not yet)
+            problems.append(f"{name}: motions: moving obstacles are not benched yet")
+            continue
         task = Task.of(scene, name)
         twin = next((t for t in tasks if t.key == task.key), None)
         if twin is not None:

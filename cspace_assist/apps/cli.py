@@ -197,6 +197,19 @@ def scene_show(
     console.print(f"  obstacles {len(loaded.obstacles)}, total area {area:.3f}")
     console.print(f"  start     {_pose_text(loaded, loaded.start)}")
     console.print(f"  target    {_pose_text(loaded, loaded.target)}")
+    for line in _motion_lines(loaded):
+        console.print(f"  moving    {line}")
+
+
+def _motion_lines(scene: Scene) -> list[str]:
+    """Return one line per moving obstacle: its repeat, keyframes and top speeds."""
+    lines = []
+    for m in scene.motions:
+        translation, rotation = m.top_speeds
+        lines.append(f"O{m.obstacle + 1}: {m.repeat}, {counted(len(m.keyframes), 'keyframe')} "
+                     f"over {m.period:g} s, top speed {translation:.3g} units/s and "
+                     f"{rotation:.3g} rad/s (its points at most {m.top_speed:.3g} units/s)")
+    return lines
 
 
 @scene_app.command("validate")
@@ -206,8 +219,11 @@ def scene_validate(
     """Check a scene file; print each problem on its own line (exit 2) or "valid" (exit 0)."""
     with user_errors():
         loaded = read_scene(file)
+    moving = f", {len(loaded.motions)} moving" if loaded.motions else ""
     console.print(f"{file}: valid scene {printable(loaded.name)!r} with "
-                  f"{counted(len(loaded.obstacles), 'obstacle')}")
+                  f"{counted(len(loaded.obstacles), 'obstacle')}{moving}")
+    for line in _motion_lines(loaded):
+        console.print(f"  {line}")
 
 
 @scene_app.command("random")

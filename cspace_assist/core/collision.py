@@ -67,12 +67,14 @@ def _arm_polylines(scene: Scene, qs: np.ndarray) -> np.ndarray:
     return shapely.linestrings(joints_from_config(scene.arm, qs))
 
 
-def is_free(scene: Scene, q: np.ndarray) -> bool:
+def is_free(scene: Scene, q: np.ndarray, t: float | None = None) -> bool:
     """Return whether the arm at configuration ``q`` (shape (n,), radians) touches no obstacle.
 
     Exact: the arm's links (capsules of radius ``scene.arm.link_radius``) against the
     obstacles; touching counts as collision. This is the validity checker that planners call
-    once per state, so it computes the joints with scalar math (eqs. 3-4).
+    once per state, so it computes the joints with scalar math (eqs. 3-4). Among moving
+    obstacles (``scene.motions``) it needs the time ``t``, seconds
+    (`cspace_assist.core.spacetime.is_free_at`); a static scene ignores it.
 
     Examples
     --------
@@ -81,6 +83,12 @@ def is_free(scene: Scene, q: np.ndarray) -> bool:
     >>> is_free(scene, scene.start.config), is_free(scene, [4.8, 0.39])
     (True, False)
     """
+    if scene.motions:
+        if t is None:
+            scene.require_static("is_free without a time")
+        from .spacetime import is_free_at
+
+        return is_free_at(scene, q, t)
     angles = check_config(q, scene.arm.dof).tolist()
     x = y = absolute = 0.0
     points = [(0.0, 0.0)]
@@ -98,8 +106,9 @@ def is_free(scene: Scene, q: np.ndarray) -> bool:
 def are_free(scene: Scene, qs: np.ndarray) -> np.ndarray:
     """Return, for a batch of configurations of shape (N, n), a bool array of shape (N,).
 
-    Element ``i`` is `is_free` of ``qs[i]``, computed in one call.
+    Element ``i`` is `is_free` of ``qs[i]``, computed in one call (a static scene).
     """
+    scene.require_static("are_free")
     qs = check_configs(qs, scene.arm.dof)
     if _compiled(scene):
         return link_clearances(scene, qs).min(axis=1) > 0
@@ -134,6 +143,7 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
         Distance (scene length units) from each link to the nearest obstacle, less the link
         radius: zero or negative means contact. ``inf`` when there are no obstacles.
     """
+    scene.require_static("link_clearances")
     single = np.ndim(qs) == 1
     dof = scene.arm.dof
     qs = check_configs(qs, dof)
@@ -305,6 +315,7 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     motion, so an accepted motion keeps at least ``m / 2`` from every obstacle along its whole
     length, however thin the obstacle.
     """
+    scene.require_static("segments_are_free")
     a, b = check_configs(starts, scene.arm.dof), check_configs(ends, scene.arm.dof)
     if a.shape != b.shape:
         raise InputError(f"starts and ends differ in shape: {a.shape} vs {b.shape}")
@@ -366,10 +377,14 @@ def _segments_are_free(scene: Scene, a: np.ndarray, b: np.ndarray,
     return free
 
 
-def segment_is_free(scene: Scene, a: np.ndarray, b: np.ndarray) -> bool:
+def segment_is_free(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float | None = None,
+                    t1: float | None = None) -> bool:
     """Return whether the straight motion from ``a`` to ``b`` (shape (n,)) is certified free.
 
-    See `segments_are_free` for the certificate and its margin.
+    See `segments_are_free` for the certificate and its margin. Among moving obstacles
+    (``scene.motions``) the motion runs from ``a`` at time ``t0`` to ``b`` at ``t1``, seconds,
+    and is certified at every instant (`cspace_assist.core.spacetime`); a static scene
+    ignores the times.
 
     Examples
     --------
@@ -379,6 +394,12 @@ def segment_is_free(scene: Scene, a: np.ndarray, b: np.ndarray) -> bool:
     >>> segment_is_free(scene, q, q + [0.1, 0.0]), segment_is_free(scene, q, q + [2.0, 0.0])
     (True, False)
     """
+    if scene.motions:
+        if t0 is None or t1 is None:
+            scene.require_static("segment_is_free without times")
+        from .spacetime import segment_is_free_in_time
+
+        return segment_is_free_in_time(scene, a, b, t0, t1)
     dof = scene.arm.dof
     return bool(segments_are_free(scene, check_config(a, dof)[None],
                                   check_config(b, dof)[None])[0])

@@ -16,6 +16,8 @@ from shapely.geometry.base import BaseGeometry
 
 from .arm import Arm, Elbow, configs_from_tip
 from .checks import check_config
+from .errors import InputError
+from .motion import Motion
 from .torus import torus_distance, wrap
 
 __all__ = ["INFORMATION_MODELS", "REACH_TOLERANCE", "Information", "Pose", "Scene", "is_reached",
@@ -103,6 +105,10 @@ class Scene:
     start, target : Pose
     information : Information
         What the arm senses (`Information`); complete by default.
+    motions : tuple of Motion
+        The obstacles that move (`cspace_assist.core.motion.Motion`, at most one each);
+        none by default: a static scene. ``obstacles`` are then their geometry before any
+        motion; `Scene.at` gives the obstacles where they are at a time.
 
     Examples
     --------
@@ -120,6 +126,48 @@ class Scene:
     start: Pose
     target: Pose
     information: Information = Information()
+    motions: tuple[Motion, ...] = ()
+
+    @property
+    def moving(self) -> bool:
+        """Return whether any obstacle moves."""
+        return bool(self.motions)
+
+    def at(self, t: float) -> Scene:
+        """Return the static scene of the obstacles where they are at time ``t`` (seconds).
+
+        Examples
+        --------
+        >>> from cspace_assist.core.motion import Keyframe, Motion
+        >>> post = shapely.box(1.0, 0.0, 1.2, 0.2)
+        >>> slide = Motion.of(post, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+        ...                             Keyframe(1.0, (0.0, 1.0), 0.0)], "hold")
+        >>> scene = Scene("s", Arm(), (post,), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+        ...               motions=(slide,))
+        >>> scene.at(0.5).obstacles[0].bounds
+        (1.0, 0.5, 1.2, 0.7)
+        """
+        if not self.motions:
+            return self
+        obstacles = list(self.obstacles)
+        for motion in self.motions:
+            obstacles[motion.obstacle] = motion.moved(obstacles[motion.obstacle], t)
+        return self.replace(obstacles=tuple(obstacles), motions=())
+
+    def require_static(self, what: str) -> None:
+        """Refuse a time-blind use of a scene whose obstacles move, saying ``what`` it was.
+
+        Raises
+        ------
+        InputError
+            If the scene has motions (the safety invariant holds in time: a static check of
+            moving obstacles would certify what may collide).
+        """
+        if self.motions:
+            moving = ", ".join(f"O{m.obstacle + 1}" for m in self.motions)
+            raise InputError(f"{what}: scene {self.name!r} has moving obstacles ({moving}); "
+                             "it is checked in time (is_free(scene, q, t), segment_is_free("
+                             "scene, a, b, t0, t1)) and not yet planned or steered")
 
     @cached_property
     def obstacle_edges(self) -> np.ndarray:

@@ -40,6 +40,7 @@ from .arm import DOFS, ELBOWS, Arm, config_from_tip, joints_from_config
 from .collision import CONTACT_MARGIN
 from .errors import InputError, SceneError, UnknownFieldWarning
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
+from .motion import MAX_KEYFRAMES, MAX_SPEED, MAX_TIME_S, MAX_TURN_RATE, REPEATS, Keyframe, Motion
 from .scene import INFORMATION_MODELS, Information, Pose, Scene
 from .text import printable
 
@@ -321,20 +322,26 @@ def scene_problems(scene: Scene) -> list[tuple[str, str]]:
     """Return what makes a well-formed scene unusable, as ``(field, message)`` pairs.
 
     Checks that no obstacle covers the shoulder, and that the start and the target are free
-    with at least `CONTACT_MARGIN` of clearance (so that a certified motion can leave them).
+    with at least `CONTACT_MARGIN` of clearance (so that a certified motion can leave them):
+    among moving obstacles the start where they are at time 0, the target from the fixed
+    ones (a moving obstacle may pass over it and leave it).
     """
     problems: list[tuple[str, str]] = []
     base = shapely.Point(0.0, 0.0)
     radius = scene.arm.link_radius
-    covering = [i for i, g in enumerate(scene.obstacles) if shapely.dwithin(base, g, radius)]
+    covering = [i for i, g in enumerate(scene.at(0.0).obstacles)
+                if shapely.dwithin(base, g, radius)]
     for i in covering:
         problems.append((f"obstacles[{i}]", "covers the arm's base (the shoulder at (0, 0))"))
     if covering:
         return problems
-    obstacles = np.array(scene.obstacles, dtype=object)
+    at_start = np.array(scene.at(0.0).obstacles, dtype=object)
+    moving = {m.obstacle for m in scene.motions}
     for field, pose in (("start", scene.start), ("target", scene.target)):
         arm_line = shapely.linestrings(joints_from_config(scene.arm, pose.config))
-        gaps = shapely.distance(arm_line, obstacles) - radius
+        gaps = shapely.distance(arm_line, at_start) - radius
+        if field == "target":  # a moving obstacle may leave the target free later
+            gaps[list(moving)] = np.inf
         theta = ", ".join(f"{t:.4g}" for t in pose.theta)
         hit = np.flatnonzero(gaps <= 0)
         near = np.flatnonzero((gaps > 0) & (gaps < CONTACT_MARGIN))
@@ -350,7 +357,10 @@ def scene_problems(scene: Scene) -> list[tuple[str, str]]:
 
 #: The fields of a scene file, of its arm (by version), of a pose and of its information.
 _SCENE_FIELDS = {1: {"format", "name", "arm", "obstacles", "start", "target"},
-                 2: {"format", "name", "arm", "obstacles", "start", "target", "information"}}
+                 2: {"format", "name", "arm", "obstacles", "start", "target", "information",
+                     "motions"}}
+_MOTION_FIELDS = {"obstacle", "pivot", "keyframes", "repeat"}
+_KEYFRAME_FIELDS = {"t", "offset", "angle"}
 _ARM_FIELDS = {1: {"l1", "l2", "link_radius"}, 2: {"links", "link_radius"}}
 _POSE_FIELDS = {"theta", "xy", "elbow", "phi"}
 _INFORMATION_FIELDS = {"model", "range"}
@@ -430,13 +440,92 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
                                           f"{vertices}")
     poses = {key: _pose(data[key], key, arm, dof, problems)
              for key in ("start", "target") if key in data}
+    motions: tuple[Motion, ...] = ()
+    if version == 2 and "motions" in data:
+        motions = _motions(data["motions"], obstacles, problems, source)
     if problems.items:
         raise SceneError(source, problems.items)
-    scene = Scene(name, arm, tuple(obstacles), poses["start"], poses["target"], information)
+    scene = Scene(name, arm, tuple(obstacles), poses["start"], poses["target"], information,
+                  motions)
     semantic = scene_problems(scene)
     if semantic:
         raise SceneError(source, semantic)
     return scene
+
+
+def _motions(value: Any, obstacles: list[Any], problems: _Problems,
+             source: str) -> tuple[Motion, ...]:
+    """Parse ``"motions"``: at most one per obstacle, each bounded (see `motion`'s limits)."""
+    if not isinstance(value, list) or len(value) > max(len(obstacles), 1):
+        problems.add("motions", "must be a list of at most one motion per obstacle")
+        return ()
+    out, moved = [], set()
+    for k, item in enumerate(value):
+        field = f"motions[{k}]"
+        warn_unknown(item, _MOTION_FIELDS, source, f"{field}.")
+        if not isinstance(item, dict):
+            problems.add(field, "must be an object with obstacle, keyframes and repeat")
+            continue
+        index = item.get("obstacle")
+        if isinstance(index, bool) or not isinstance(index, int) or not (
+                0 <= index < len(obstacles)):
+            problems.add(f"{field}.obstacle", f"must be an index into obstacles (0 to "
+                                              f"{len(obstacles) - 1}), got {shown(index)}")
+            continue
+        if index in moved:
+            problems.add(f"{field}.obstacle", f"obstacle {index} already has a motion")
+            continue
+        moved.add(index)
+        repeat = item.get("repeat", "hold")
+        if repeat not in REPEATS:
+            problems.add(f"{field}.repeat", f"must be one of {', '.join(REPEATS)}, got "
+                                            f"{shown(repeat)}")
+            continue
+        pivot = _point(item["pivot"], f"{field}.pivot", problems) if "pivot" in item else None
+        keyframes = _keyframes(item.get("keyframes"), f"{field}.keyframes", problems, source)
+        if keyframes is None or ("pivot" in item and pivot is None) or obstacles[index] is None:
+            continue
+        motion = Motion.of(obstacles[index], index, keyframes, repeat, pivot)
+        if repeat == "loop" and not motion.closed:
+            problems.add(f"{field}.keyframes", "a loop's last keyframe must be its first "
+                                               "(offset and angle), or the obstacle would jump")
+            continue
+        translation, rotation = motion.top_speeds
+        if translation > MAX_SPEED or rotation > MAX_TURN_RATE:
+            problems.add(f"{field}.keyframes", f"moves faster than {MAX_SPEED:g} units/s or "
+                                               f"{MAX_TURN_RATE:g} rad/s (top: "
+                                               f"{translation:.4g} units/s, {rotation:.4g} "
+                                               "rad/s)")
+            continue
+        out.append(motion)
+    return tuple(out)
+
+
+def _keyframes(value: Any, field: str, problems: _Problems, source: str) -> list[Keyframe] | None:
+    """Parse a motion's keyframes: 1 to `MAX_KEYFRAMES`, times from 0 up, within limits."""
+    if not isinstance(value, list) or not 0 < len(value) <= MAX_KEYFRAMES:
+        problems.add(field, f"must be a list of 1 to {MAX_KEYFRAMES} keyframes")
+        return None
+    out: list[Keyframe] = []
+    for k, frame in enumerate(value):
+        at = f"{field}[{k}]"
+        warn_unknown(frame, _KEYFRAME_FIELDS, source, f"{at}.")
+        if not isinstance(frame, dict) or "t" not in frame:
+            problems.add(at, 'must be {"t": seconds, "offset": [dx, dy], "angle": radians}')
+            return None
+        t = _number(frame["t"], f"{at}.t", problems, low=0.0, high=MAX_TIME_S)
+        offset = _point(frame.get("offset", [0.0, 0.0]), f"{at}.offset", problems)
+        angle = _number(frame.get("angle", 0.0), f"{at}.angle", problems, low=-MAX_ANGLE,
+                        high=MAX_ANGLE)
+        if t is None or offset is None or angle is None:
+            return None
+        if (k == 0 and t != 0.0) or (k > 0 and t <= out[-1].t):
+            problems.add(f"{at}.t", "keyframe times start at 0 and increase, got "
+                                    f"{t:g} after {out[-1].t:g}" if k else
+                                    f"the first keyframe is at t = 0, got {t:g}")
+            return None
+        out.append(Keyframe(t, offset, angle))
+    return out
 
 
 def _dof_hint(arm: Any, version: int) -> int:
@@ -462,7 +551,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
     Anything else (three links, or a sensing model) is written as version 2.
     """
     arm = scene.arm
-    version_1 = arm.dof == 2 and scene.information == Information()
+    version_1 = arm.dof == 2 and scene.information == Information() and not scene.motions
     out: dict[str, Any] = {"format": SCENE_FORMAT if version_1 else SCENE_FORMAT_V2,
                            "name": scene.name}
     if version_1:
@@ -476,6 +565,11 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         info = scene.information
         out["information"] = {"model": info.model, **(
             {"range": info.range} if info.range is not None else {})}
+    if scene.motions:
+        out["motions"] = [{"obstacle": m.obstacle, "pivot": list(m.pivot),
+                           "keyframes": [{"t": k.t, "offset": list(k.offset), "angle": k.angle}
+                                         for k in m.keyframes], "repeat": m.repeat}
+                          for m in scene.motions]
     return out
 
 

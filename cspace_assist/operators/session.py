@@ -154,6 +154,7 @@ class OperatorSession:
                  clock: Callable[[], float] = time.monotonic, resolution: int | None = None):
         if not (step > 0 and tip_step > 0):
             raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
+        scene.require_static("the operator's session")
         self._scene = scene
         self._resolution = resolution
         self._cmap: CSpaceMap | None = None

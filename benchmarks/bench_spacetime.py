@@ -1,0 +1,75 @@
+"""Benchmark: the certified motion check in space and time against the static one.
+
+A 20-polygon two-link scene of which 5 polygons move (seeded keyframes, looping), and 400
+operator-sized motions (0.02 rad in 0.05 s, at a free configuration and a random time): the
+median microseconds of `segment_is_free(scene, a, b, t0, t1)` beside the static check of
+the same motion among the obstacles frozen at ``t0`` (`segment_is_free(scene.at(t0), a, b)`,
+its compiled edges made before the clock runs), measured in the same run, and the ratio.
+The arm at rest over the same interval is timed too.
+
+Target (issue "a dynamic environment"): the check in time at most 3 times the static one.
+The last line is one JSON object with the same figures.
+
+Run: ``python benchmarks/bench_spacetime.py``
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from cspace_assist import is_free, segment_is_free
+from cspace_assist.core.arm import Arm
+from cspace_assist.core.motion import Keyframe, Motion
+from cspace_assist.core.random_scene import random_scene
+
+TARGET_RATIO = 3.0
+
+
+def moving_scene(seed: int = 0):
+    """Return a random 20-polygon scene whose first 5 polygons loop through 4 keyframes."""
+    scene = random_scene(seed, 20, arm=Arm(1.0, 0.8))
+    rng = np.random.default_rng(seed)
+    motions = []
+    for k in range(5):
+        frames = [Keyframe(0.0, (0.0, 0.0), 0.0)]
+        frames += [Keyframe(float(t), tuple(float(v) for v in rng.normal(0, 0.3, 2)),
+                            float(rng.normal(0, 0.5))) for t in (1.0, 2.0, 3.0)]
+        frames.append(Keyframe(4.0, (0.0, 0.0), 0.0))
+        motions.append(Motion.of(scene.obstacles[k], k, frames, "loop"))
+    return scene.replace(motions=tuple(motions))
+
+
+def main() -> None:
+    scene = moving_scene()
+    rng = np.random.default_rng(1)
+    cases = []
+    while len(cases) < 400:
+        a, t0 = rng.uniform(0, 2 * np.pi, 2), float(rng.uniform(0, 8))
+        if is_free(scene, a, t0):
+            cases.append((a, a + rng.normal(0, 1, 2) * 0.02 / np.sqrt(2), t0))
+    timed = {"in time": [], "static": [], "at rest": []}
+    for a, b, t0 in cases:
+        frozen = scene.at(t0)
+        segment_is_free(frozen, a, a)  # its edges and union made before the clock runs
+        for name, args in (("in time", (scene, a, b, t0, t0 + 0.05)), ("static", (frozen, a, b)),
+                           ("at rest", (scene, a, a, t0, t0 + 0.05))):
+            began = time.perf_counter()
+            segment_is_free(*args)
+            timed[name].append(1e6 * (time.perf_counter() - began))
+    medians = {name: statistics.median(times) for name, times in timed.items()}
+    ratio = medians["in time"] / medians["static"]
+    for name, us in medians.items():
+        print(f"{name:10s} {us:9.1f} us median")
+    print(f"in time / static: {ratio:.2f} (target <= {TARGET_RATIO:g}: "
+          f"{'met' if ratio <= TARGET_RATIO else 'NOT met'})")
+    print(json.dumps({"machine": platform.machine(), "medians_us": medians, "ratio": ratio,
+                      "target_ratio": TARGET_RATIO, "met": ratio <= TARGET_RATIO}))
+
+
+if __name__ == "__main__":
+    main()

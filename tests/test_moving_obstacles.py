@@ -1,0 +1,307 @@
+"""Moving obstacles: the scene format's motions, where obstacles are, and the checks in time.
+
+Oracles: the keyframes' formula written out for positions; vertices sampled densely for the
+speed bounds; shapely at the obstacles' positions every 1e-4 s and the arm's every 1e-4 rad
+for the certified motions (0 false accepts), and obstacles built to strike the arm.
+"""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import shapely
+from shapely import affinity
+from shapely.geometry import box
+from typer.testing import CliRunner
+
+from cspace_assist import Arm, Pose, Scene, compute_cspace, is_free, load_scene, segment_is_free
+from cspace_assist.apps.cli import app
+from cspace_assist.core.arm import joints_from_config
+from cspace_assist.core.errors import InputError, SceneError
+from cspace_assist.core.motion import MAX_KEYFRAMES, Keyframe, Motion
+from cspace_assist.core.scene_io import (
+    builtin_scene_names,
+    scene_from_dict,
+    scene_to_dict,
+    scene_to_json,
+)
+from cspace_assist.operators.session import OperatorSession
+from planners import plan
+
+runner = CliRunner()
+
+
+def gate_data(**motion):
+    """A two-link scene whose obstacle 0 rises and turns, bouncing (it may be changed)."""
+    return {"format": "cspace-assist/scene@2", "name": "gate",
+            "arm": {"links": [1.0, 0.8], "link_radius": 0.0},
+            "obstacles": [{"type": "Polygon", "coordinates": [[[1.2, 0.1], [1.4, 0.1],
+                                                               [1.4, 0.4], [1.2, 0.4],
+                                                               [1.2, 0.1]]]},
+                          {"type": "Polygon", "coordinates": [[[-1.5, -0.2], [-1.3, -0.2],
+                                                               [-1.3, 0.2], [-1.5, 0.2],
+                                                               [-1.5, -0.2]]]}],
+            "start": {"theta": [0.0, 0.0]}, "target": {"theta": [1.5, 0.0]},
+            "motions": [{"obstacle": 0, "keyframes": [
+                {"t": 0, "offset": [0, 0], "angle": 0},
+                {"t": 2, "offset": [0, 1.0], "angle": 0.5}], "repeat": "bounce", **motion}]}
+
+
+# -- the format ------------------------------------------------------------------------------
+
+def test_a_moving_scene_round_trips_and_static_scenes_are_unchanged_byte_for_byte(tmp_path):
+    scene = scene_from_dict(gate_data(), "g.json")
+    assert scene.moving and scene.motions[0].pivot == (1.3, 0.25)  # the centroid
+    assert scene_from_dict(json.loads(scene_to_json(scene))) == scene
+    assert scene_to_dict(scene)["format"] == "cspace-assist/scene@2"
+    from importlib.resources import files
+
+    for name in builtin_scene_names():
+        text = (files("cspace_assist") / "scenes" / f"{name}.json").read_text()
+        assert scene_to_json(load_scene(name)) == text, name
+        assert "motions" not in text
+
+
+@pytest.mark.parametrize(("change", "field", "message"), [
+    ({"obstacle": 5}, "motions[0].obstacle", "must be an index into obstacles (0 to 1)"),
+    ({"repeat": "spin"}, "motions[0].repeat", "must be one of loop, bounce, hold"),
+    ({"keyframes": []}, "motions[0].keyframes", f"1 to {MAX_KEYFRAMES} keyframes"),
+    ({"keyframes": [{"t": 0}] * (MAX_KEYFRAMES + 1)}, "motions[0].keyframes",
+     f"1 to {MAX_KEYFRAMES} keyframes"),
+    ({"keyframes": [{"t": 1}]}, "motions[0].keyframes[0].t", "the first keyframe is at t = 0"),
+    ({"keyframes": [{"t": 0}, {"t": 2}, {"t": 2}]}, "motions[0].keyframes[2].t",
+     "start at 0 and increase"),
+    ({"keyframes": [{"t": 0}, {"t": 2e6}]}, "motions[0].keyframes[1].t", "1e+06"),
+    ({"keyframes": [{"t": 0}, {"t": 0.01, "offset": [2, 0]}]}, "motions[0].keyframes",
+     "moves faster than 100 units/s"),
+    ({"keyframes": [{"t": 0}, {"t": 0.01, "angle": 3.0}]}, "motions[0].keyframes",
+     "100 rad/s"),
+    ({"keyframes": [{"t": 0, "offset": [0, "up"]}]}, "motions[0].keyframes[0].offset[1]",
+     "number"),
+    ({"pivot": [0, 1, 2]}, "motions[0].pivot", "a list of two numbers"),
+    ({"repeat": "loop"}, "motions[0].keyframes", "a loop's last keyframe must be its first"),
+])
+def test_each_bound_of_a_motion_has_its_own_line(change, field, message):
+    with pytest.raises(SceneError) as caught:
+        scene_from_dict(gate_data(**change), "g.json")
+    assert [f for f, _ in caught.value.problems] == [field]
+    assert message in caught.value.problems[0][1], caught.value.problems
+
+
+def test_two_motions_of_one_obstacle_and_a_start_struck_at_time_zero_are_refused():
+    data = gate_data()
+    data["motions"].append(copy.deepcopy(data["motions"][0]))
+    with pytest.raises(SceneError) as caught:
+        scene_from_dict(data, "g.json")
+    assert caught.value.problems == [("motions[1].obstacle", "obstacle 0 already has a motion")]
+    # The first keyframe puts obstacle 1 across the stretched arm: the start is not free then.
+    data = gate_data()
+    data["motions"].append({"obstacle": 1, "keyframes": [{"t": 0, "offset": [2.4, 0.0]}]})
+    with pytest.raises(SceneError) as caught:
+        scene_from_dict(data, "g.json")
+    assert caught.value.problems[0][0] == "start"
+
+
+# -- where obstacles are, how fast they move -------------------------------------------------
+
+def test_obstacles_are_where_loop_bounce_and_hold_put_them():
+    post = box(1.0, 0.0, 1.2, 0.2)
+    frames = [Keyframe(0.0, (0.0, 0.0), 0.0), Keyframe(2.0, (1.0, 0.0), np.pi / 2),
+              Keyframe(3.0, (1.0, 1.0), np.pi / 2)]
+    expected_local = {"loop": {4.0: 1.0, 7.5: 1.5}, "bounce": {4.0: 2.0, 7.5: 1.5},
+                      "hold": {4.0: 3.0, 7.5: 3.0}}
+    for repeat, cases in expected_local.items():
+        motion = Motion.of(post, 0, frames, repeat)
+        for t, local in cases.items():
+            # The oracle: the keyframes' formula at the local time, applied by hand.
+            dx = np.interp(local, [0, 2, 3], [0, 1, 1])
+            dy = np.interp(local, [0, 2, 3], [0, 0, 1])
+            angle = np.interp(local, [0, 2, 3], [0, np.pi / 2, np.pi / 2])
+            hand = affinity.translate(affinity.rotate(post, angle, origin=(1.1, 0.1),
+                                                      use_radians=True), dx, dy)
+            assert motion.moved(post, t).equals_exact(hand, 1e-12), (repeat, t)
+
+
+@pytest.mark.parametrize("repeat", ["loop", "bounce", "hold"])
+def test_the_speed_bound_holds_for_every_vertex_over_any_window(repeat):
+    rng = np.random.default_rng(7)
+    post = box(0.5, 0.5, 0.9, 0.6)
+    times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.2, 1.0, 5))])
+    frames = [Keyframe(float(t), (float(x), float(y)), float(a)) for t, x, y, a in
+              zip(times, rng.normal(0, 0.5, 6), rng.normal(0, 0.5, 6), rng.normal(0, 1, 6),
+                  strict=True)]
+    if repeat == "loop":  # a loop ends where it began
+        frames[-1] = Keyframe(frames[-1].t, frames[0].offset, frames[0].angle)
+    motion = Motion.of(post, 0, frames, repeat, pivot=(0.2, 0.1))
+    for _ in range(25):
+        t0 = rng.uniform(0, 3 * times[-1])
+        t1 = t0 + rng.uniform(0, times[-1])
+        bound = motion.speed_bound(t0, t1)
+        ts = np.linspace(t0, t1, 300)
+        points = np.array([shapely.get_coordinates(motion.moved(post, t)) for t in ts])
+        fastest = (np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)
+                   / np.diff(ts)).max()
+        assert fastest <= bound * (1 + 1e-9) + 1e-9, (t0, t1, fastest, bound)
+
+
+# -- the checks in time ----------------------------------------------------------------------
+
+def _played_time(motion, t):
+    """The keyframe time a time plays, written out (the oracle's own, not the code's)."""
+    end = motion.keyframes[-1].t
+    if motion.repeat == "hold" or end == 0:
+        return np.minimum(t, end)
+    if motion.repeat == "loop":
+        return np.mod(t, end)
+    u = np.mod(t, 2 * end)
+    return np.where(u <= end, u, 2 * end - u)
+
+
+def _polygons_at(geometry, motion, taus):
+    """The obstacle (a polygon without holes) at each time: rotated, then moved, by hand."""
+    times = [k.t for k in motion.keyframes]
+    local = _played_time(motion, taus)
+    dx, dy, angle = (np.interp(local, times, [k.offset[0] for k in motion.keyframes]),
+                     np.interp(local, times, [k.offset[1] for k in motion.keyframes]),
+                     np.interp(local, times, [k.angle for k in motion.keyframes]))
+    ring = np.asarray(geometry.exterior.coords) - motion.pivot
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    x = c * ring[None, :, 0] - s * ring[None, :, 1] + motion.pivot[0] + dx[:, None]
+    y = s * ring[None, :, 0] + c * ring[None, :, 1] + motion.pivot[1] + dy[:, None]
+    return shapely.polygons(np.stack([x, y], axis=-1))
+
+
+def _collides_densely(scene, a, b, t0, t1):
+    """The oracle: the arm every 1e-4 rad and the obstacles every 1e-4 s, by shapely."""
+    steps = int(np.ceil(max((t1 - t0) / 1e-4, np.abs(b - a).max() / 1e-4))) + 1
+    taus = np.linspace(t0, t1, steps)
+    qs = a + np.outer((taus - t0) / max(t1 - t0, 1e-300), b - a)
+    arms = shapely.linestrings(joints_from_config(scene.arm, qs))
+    for k, geometry in enumerate(scene.obstacles):
+        motion = next((m for m in scene.motions if m.obstacle == k), None)
+        where = _polygons_at(geometry, motion, taus) if motion else geometry
+        if shapely.dwithin(arms, where, scene.arm.link_radius).any():
+            return True
+    return False
+
+
+def _random_moving_scene(rng, thin):
+    """Two-link arm, a fixed box and two moving bars (thin ones 0.004 wide, fast)."""
+    width = 0.004 if thin else 0.1
+    bars = [box(-width / 2, -0.3, width / 2, 0.3) for _ in range(2)]
+    bars = [affinity.translate(b, *rng.uniform(-1.4, 1.4, 2)) for b in bars]
+    fixed = box(-1.6, 1.2, -1.2, 1.5)
+    motions = []
+    for k, bar in enumerate(bars):
+        frames = [Keyframe(0.0, (0.0, 0.0), 0.0)]
+        for t in (0.5, 1.0, 1.5):
+            frames.append(Keyframe(t, tuple(rng.normal(0, 0.6, 2)), float(rng.normal(0, 3))))
+        repeat = rng.choice(["loop", "bounce", "hold"])
+        if repeat == "loop":
+            frames.append(Keyframe(2.0, (0.0, 0.0), 0.0))
+        motions.append(Motion.of(bar, k, frames, repeat))
+    return Scene("moving", Arm(1.0, 0.8), (*bars, fixed), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+                 motions=tuple(motions))
+
+
+@pytest.mark.parametrize("thin", [False, True])
+def test_certified_motions_in_time_are_free_under_the_dense_oracle(thin):
+    rng = np.random.default_rng(11 + thin)
+    accepted = 0
+    for _ in range(80):
+        scene = _random_moving_scene(rng, thin)
+        a = rng.uniform(0, 2 * np.pi, 2)
+        b = a + rng.normal(0, 0.1, 2) * rng.integers(0, 2)  # half of them: the arm at rest
+        t0 = rng.uniform(0, 3)
+        t1 = t0 + rng.uniform(0.01, 0.04)
+        if not is_free(scene, a, t0):
+            continue
+        if segment_is_free(scene, a, b, t0, t1):
+            accepted += 1
+            assert not _collides_densely(scene, a, b, t0, t1), (a, b, t0, t1)
+    assert accepted >= 30  # the oracle checked that many certified motions
+
+
+def test_a_loop_that_jumps_is_never_certified_across_its_restart():
+    post = box(1.0, 1.0, 1.1, 1.1)
+    jump = Motion.of(post, 0, [Keyframe(0.0, (0.0, 0.0), 0.0), Keyframe(1.0, (0.5, 0.0), 0.0)],
+                     "loop")
+    scene = Scene("jump", Arm(1.0, 0.8), (post,), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+                  motions=(jump,))
+    still = np.array([-1.0, 0.0])  # far from the post
+    assert segment_is_free(scene, still, still, 0.2, 0.9)
+    assert not segment_is_free(scene, still, still, 0.9, 1.1)  # across the jump
+
+
+def test_a_still_arm_is_struck_by_a_thin_fast_rod_and_a_thin_bar_between_samples():
+    rod = box(0.5, -0.001, 2.0, 0.001)  # a thin rod turning about the base at 20 rad/s
+    spin = Motion.of(rod, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+                              Keyframe(0.3, (0.0, 0.0), 6.0)], "hold", pivot=(0.0, 0.0))
+    still = np.array([1.0, 0.3])  # the arm stands at theta1 = 1 rad: the rod reaches it
+    scene = Scene("rod", Arm(1.0, 0.8), (rod,), Pose((1.0, 0.3)), Pose((2.0, 0.3)),
+                  motions=(spin,))
+    for t0 in (0.0, 0.05, 0.11):
+        assert is_free(scene, still, t0) == (not _collides_densely(scene, still, still, t0,
+                                                                     t0))
+    # At t = 0.05 s the rod points at 1 rad, through link 1; samples at 0.03 and 0.08 s miss.
+    assert is_free(scene, still, 0.03) and is_free(scene, still, 0.08)
+    assert not segment_is_free(scene, still, still, 0.03, 0.08)
+    assert _collides_densely(scene, still, still, 0.03, 0.08)  # the oracle agrees it strikes
+    assert segment_is_free(scene, still, still, 0.1, 0.2)  # the rod past the arm
+    # A bar 0.002 wide crosses the stretched arm at 50 units/s between two samples.
+    bar = box(1.0, 1.0, 1.002, 1.3)
+    fall = Motion.of(bar, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+                              Keyframe(0.05, (0.0, -2.5), 0.0)], "hold")
+    scene = Scene("bar", Arm(1.0, 0.8), (bar,), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+                  motions=(fall,))
+    here = np.array([0.0, 0.0])
+    assert is_free(scene, here, 0.0) and is_free(scene, here, 0.05)
+    assert not segment_is_free(scene, here, here, 0.0, 0.05)
+    assert not segment_is_free(scene, here, here + [0.01, 0.0], 0.0, 0.05)
+
+
+def test_a_static_scene_ignores_the_times_and_time_blind_uses_of_a_moving_one_are_refused():
+    fig3 = load_scene("paper-fig3")
+    q = fig3.start.config
+    assert segment_is_free(fig3, q, q + [0.1, 0.0], 0.0, 1.0) == segment_is_free(
+        fig3, q, q + [0.1, 0.0])
+    scene = scene_from_dict(gate_data(), "g.json")
+    for use in (lambda: is_free(scene, [0.0, 0.0]),
+                lambda: segment_is_free(scene, [0.0, 0.0], [0.1, 0.0]),
+                lambda: compute_cspace(scene), lambda: plan(scene, "rrtconnect"),
+                lambda: OperatorSession(scene)):
+        with pytest.raises(InputError, match="has moving obstacles \\(O1\\)"):
+            use()
+    with pytest.raises(InputError, match="ends before it starts"):
+        segment_is_free(scene, [0.0, 0.0], [0.0, 0.0], 1.0, 0.5)
+    with pytest.raises(InputError, match="finite time"):
+        segment_is_free(scene, [0.0, 0.0], [0.0, 0.0], 0.0, float("inf"))
+
+
+def test_the_command_line_says_which_obstacles_move_and_refuses_to_plan_them(tmp_path):
+    file = tmp_path / "gate.json"
+    file.write_text(json.dumps(gate_data()))
+    shown = runner.invoke(app, ["scene", "show", str(file)])
+    assert shown.exit_code == 0
+    assert ("moving    O1: bounce, 2 keyframes over 2 s, top speed 0.5 units/s and 0.25 rad/s"
+            in shown.stdout)
+    valid = runner.invoke(app, ["scene", "validate", str(file)])
+    assert valid.exit_code == 0 and "with 2 obstacles, 1 moving" in valid.stdout
+    planned = runner.invoke(app, ["plan", str(file), "--planner", "rrtconnect", "--out",
+                                  str(tmp_path / "p.json")])
+    assert planned.exit_code == 2 and not (tmp_path / "p.json").exists()
+    assert len(planned.stderr.strip().splitlines()) == 1
+
+
+def test_the_bench_leaves_a_moving_scene_out_of_a_suite_in_one_line(tmp_path):
+    from cspace_assist.apps.bench_suite import load_suite
+    from cspace_assist.core.scene_io import write_scene
+
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "gate.json").write_text(json.dumps(gate_data()))
+    write_scene(load_scene("open"), suite / "open.json")
+    tasks, problems = load_suite(suite)
+    assert [t.name for t in tasks] == ["open"]
+    assert problems == [f"{suite / 'gate.json'}: motions: moving obstacles are not benched yet"]
