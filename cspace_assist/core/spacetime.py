@@ -30,7 +30,8 @@ from .collision import CONTACT_MARGIN, motion_bounds, segment_is_free
 from .errors import InputError
 from .scene import Scene
 
-__all__ = ["MAX_TIME_STEPS", "clearances_at", "is_free_at", "segment_is_free_in_time"]
+__all__ = ["MAX_TIME_STEPS", "clearances_at", "first_contact", "is_free_at",
+           "segment_is_free_in_time"]
 
 #: Most steps the check in time takes for one motion before it refuses it.
 MAX_TIME_STEPS = 100_000
@@ -97,13 +98,40 @@ def segment_is_free_in_time(scene: Scene, a: np.ndarray, b: np.ndarray, t0: floa
     >>> segment_is_free_in_time(scene, still, still, 0.0, 1.5)  # it strikes the still arm
     False
     """
+    return first_contact(scene, a, b, t0, t1) is None
+
+
+def first_contact(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
+                  t1: float) -> tuple[float, int] | None:
+    """Return where the certificate stops on the motion from ``a`` at ``t0`` to ``b`` at ``t1``.
+
+    None when the whole motion is certified free; otherwise ``(tau, obstacle)``: the first
+    time the check measured a clearance below the margin (or, after `MAX_TIME_STEPS`, where
+    it gave up), and the index of the obstacle nearest the arm then. Every instant before
+    ``tau`` is certified free.
+
+    Examples
+    --------
+    >>> from cspace_assist import Arm, Pose, Scene
+    >>> from cspace_assist.core.motion import Keyframe, Motion
+    >>> post = shapely.box(1.5, -1.0, 1.7, -0.8)  # its top reaches y = 0 at t = 0.8 s
+    >>> rise = Motion.of(post, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+    ...                            Keyframe(2.0, (0.0, 2.0), 0.0)], "hold")
+    >>> scene = Scene("s", Arm(), (post,), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+    ...               motions=(rise,))
+    >>> tau, obstacle = first_contact(scene, [0.0, 0.0], [0.0, 0.0], 0.0, 2.0)
+    >>> round(tau, 3), obstacle
+    (0.8, 0)
+    """
     dof = scene.arm.dof
     a, b = check_config(a, dof), check_config(b, dof)
     t0, t1 = _time(t0, "t0"), _time(t1, "t1")
     if t1 < t0:
         raise InputError(f"a motion ends before it starts: t0 {t0:g} s, t1 {t1:g} s")
     if t1 == t0:  # an instant: the obstacles stand still while the arm moves
-        return segment_is_free(scene.at(t0), a, b)
+        if segment_is_free(scene.at(t0), a, b):
+            return None
+        return t0, int(np.argmin(clearances_at(scene, a, t0).min(axis=1, initial=np.inf)))
     # Each link's points move at most this fast (scene units a second), each obstacle's at
     # most its bound over the whole motion: rates[j, k] for obstacle j and link k.
     link_speeds = motion_bounds(scene.arm, np.abs(b - a)) / (t1 - t0)
@@ -111,20 +139,19 @@ def segment_is_free_in_time(scene: Scene, a: np.ndarray, b: np.ndarray, t0: floa
     for m in scene.motions:
         speeds[m.obstacle] = m.speed_bound(t0, t1)
     rates = speeds[:, None] + link_speeds[None, :]
-    if not np.isfinite(rates).all():  # an obstacle that jumps cannot be outrun
-        return False
     moving = rates > 0
     tau = t0
     for _ in range(MAX_TIME_STEPS):
         q = a + (b - a) * ((tau - t0) / (t1 - t0))
         clear = clearances_at(scene, q, tau)
-        if (clear < CONTACT_MARGIN).any():
-            return False
+        nearest = int(np.argmin(clear.min(axis=1))) if len(clear) else -1
+        if (clear < CONTACT_MARGIN).any() or not np.isfinite(rates).all():
+            return tau, nearest  # contact, or an obstacle that jumps: it cannot be outrun
         if tau >= t1 or not moving.any():  # nothing moves: what is clear now stays clear
-            return True
+            return None
         step = float(((clear[moving] - CONTACT_MARGIN) / rates[moving]).min())
         tau = min(t1, tau + step) if tau + step > tau else math.nextafter(tau, math.inf)
-    return False
+    return tau, nearest
 
 
 def _time(value: object, field: str) -> float:
