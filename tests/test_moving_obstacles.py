@@ -269,10 +269,14 @@ def test_a_static_scene_ignores_the_times_and_time_blind_uses_of_a_moving_one_ar
     scene = scene_from_dict(gate_data(), "g.json")
     for use in (lambda: is_free(scene, [0.0, 0.0]),
                 lambda: segment_is_free(scene, [0.0, 0.0], [0.1, 0.0]),
-                lambda: compute_cspace(scene), lambda: plan(scene, "rrtconnect"),
-                lambda: OperatorSession(scene)):
+                lambda: compute_cspace(scene), lambda: plan(scene, "rrtconnect")):
         with pytest.raises(InputError, match="has moving obstacles \\(O1\\)"):
             use()
+    from cspace_assist.apps.figure import OperatorFigure
+    from cspace_assist.operators.console import Console
+
+    with pytest.raises(InputError, match="the operator's figure does not draw them yet"):
+        OperatorFigure(Console(OperatorSession(scene)))
     with pytest.raises(InputError, match="ends before it starts"):
         segment_is_free(scene, [0.0, 0.0], [0.0, 0.0], 1.0, 0.5)
     with pytest.raises(InputError, match="finite time"):
@@ -305,3 +309,86 @@ def test_the_bench_leaves_a_moving_scene_out_of_a_suite_in_one_line(tmp_path):
     tasks, problems = load_suite(suite)
     assert [t.name for t in tasks] == ["open"]
     assert problems == [f"{suite / 'gate.json'}: motions: moving obstacles are not benched yet"]
+
+
+# -- the session and the console over time ---------------------------------------------------
+
+def rising_post():
+    """A post that rises through the stretched arm: its top reaches y = 0 at t = 0.8 s."""
+    post = box(1.5, -1.0, 1.7, -0.8)
+    rise = Motion.of(post, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+                               Keyframe(2.0, (0.0, 2.0), 0.0)], "hold")
+    return Scene("rising", Arm(1.0, 0.8), (post,), Pose((0.0, 0.0)), Pose((1.2, 0.0)),
+                 motions=(rise,))
+
+
+def world_console(scene, trial=None):
+    from cspace_assist.operators.console import Console
+    from cspace_assist.operators.simulated import SimulatedClock
+
+    clock = SimulatedClock()
+    return Console(OperatorSession(scene, clock=clock, step=0.02), trial=trial, clock=clock)
+
+
+def test_a_still_arm_is_warned_then_struck_and_the_strike_is_recorded(tmp_path):
+    from cspace_assist import read_path
+
+    console = world_console(rising_post())
+    session, clock = console.session, console.clock
+    warned = []
+    while clock.now < 1.5 and session.struck is None:
+        clock.now = round(clock.now + 0.05, 10)
+        console.tick()
+        warned.append(" ".join(console.status_fields()))
+    first = warned[0].split("WARNING O1 strikes in ")[1]  # within the 1 s horizon at once
+    assert float(first.split(" s")[0]) == pytest.approx(0.75, abs=0.051)
+    strike = session.struck
+    assert strike is not None and strike.obstacle == 0 and strike.t == pytest.approx(0.8, abs=1e-3)
+    assert "struck by O1 at 0.80 s" in console.message
+    assert not session.request_direction(np.array([1.0, 0.0])).accepted  # it is over
+    t, theta = session.samples
+    assert t[-1] == pytest.approx(0.8, abs=1e-3) and np.ptp(theta, axis=0).max() == 0
+    assert np.all(np.diff(t) > 0)  # the rest recorded, in the world's time
+    assert t[-1] < strike.t  # the recording stops at the last instant certified before it
+    record = session.export(tmp_path / "struck.json")
+    assert record.metrics["struck"] == {"obstacle": 0, "t": strike.t}
+    again = read_path(tmp_path / "struck.json")
+    assert again.metrics["valid"] is True and again.metrics["reached"] is False
+    assert again.scene == session.scene and again.t[-1] == pytest.approx(0.8, abs=1e-2)
+    assert not _collides_densely(again.scene, theta[0], theta[-1], t[0], t[-1])
+
+
+def test_an_arm_that_moves_out_of_the_way_in_time_is_not_struck_and_its_path_is_certified():
+    console = world_console(rising_post())
+    session, clock = console.session, console.clock
+    console.key("right")  # held: theta1 turns up at the key rate, the arm out of the post's way
+    for _ in range(40):
+        clock.now = round(clock.now + 0.05, 10)
+        console.tick()
+    console.key_release("right")
+    assert session.struck is None and session.config[0] > 0.5
+    t, theta = session.samples
+    from cspace_assist.core.path_io import path_metrics
+
+    assert path_metrics(session.scene, t, theta)["valid"]
+    for k in range(len(t) - 1):  # the oracle, on every recorded segment
+        assert not _collides_densely(session.scene, theta[k], theta[k + 1], t[k], t[k + 1])
+
+
+def test_a_strike_ends_a_trial_as_struck_and_time_blind_requests_are_refused():
+    from cspace_assist.operators.console import TrialLock
+
+    lock = TrialLock(("cspace",), "Trial 1 of 1", 30.0, ("wspace", "cspace"))
+    console = world_console(rising_post(), trial=lock)
+    clock = console.clock
+    ended = False
+    while not ended and clock.now < 2.0:
+        clock.now = round(clock.now + 0.05, 10)
+        ended = console.tick()
+    assert ended and console.over and console.closed
+    assert console.message == "struck by O1 at 0.80 s: trial over"
+    session = world_console(rising_post()).session
+    edit = session.add_obstacle(box(-1.0, 1.0, -0.8, 1.2))
+    assert not edit.accepted and "the obstacles move" in edit.message
+    with pytest.raises(InputError, match="has moving obstacles"):
+        session.plan_from_here("rrtconnect")

@@ -35,6 +35,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
+from ..core.errors import InputError
 from ..core.scene import target_configs
 from ..core.torus import short_difference, wrap, wrapped_polyline
 from ..operators.console import Console, Overlay, View
@@ -123,6 +124,10 @@ class OperatorFigure:
     """
 
     def __init__(self, console: Console, figure: Any = None, *, show_world: bool = False):
+        if console.session.scene.moving:  # its maze would stand still while the world moves
+            raise InputError(f"scene {console.session.scene.name!r} has moving obstacles: the "
+                             "operator's figure does not draw them yet (the console and the "
+                             "session steer among them headless)")
         if figure is None:
             import matplotlib.pyplot as plt
 

@@ -112,15 +112,22 @@ def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, An
     scene : Scene
     t : array_like, shape (N,)
     theta : array_like, shape (N, n)
-        Unwrapped configurations.
+        Unwrapped configurations. Among moving obstacles the path is certified in time: the
+        arm moves linearly from each sample to the next over their times.
     """
     qs = check_configs(theta, scene.arm.dof)
     times = np.asarray(t, dtype=float)
+    if scene.moving:  # certified in space and time: each segment over its samples' times
+        from .spacetime import path_is_free_in_time
+
+        valid = path_is_free_in_time(scene, times, qs)
+    else:
+        valid = path_is_free(scene, qs)
     return {
         "path_length": path_length(qs),
         "euclidean_length": euclidean_length(qs),
         "duration_s": float(times[-1] - times[0]) if len(times) else 0.0,
-        "valid": path_is_free(scene, qs),
+        "valid": valid,
     }
 
 

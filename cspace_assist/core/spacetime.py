@@ -31,7 +31,7 @@ from .errors import InputError
 from .scene import Scene
 
 __all__ = ["MAX_TIME_STEPS", "clearances_at", "first_contact", "is_free_at",
-           "segment_is_free_in_time"]
+           "path_is_free_in_time", "segment_is_free_in_time"]
 
 #: Most steps the check in time takes for one motion before it refuses it.
 MAX_TIME_STEPS = 100_000
@@ -152,6 +152,38 @@ def first_contact(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
         step = float(((clear[moving] - CONTACT_MARGIN) / rates[moving]).min())
         tau = min(t1, tau + step) if tau + step > tau else math.nextafter(tau, math.inf)
     return tau, nearest
+
+
+def path_is_free_in_time(scene: Scene, t: np.ndarray, path: np.ndarray) -> bool:
+    """Return whether a timed path (times (N,), configurations (N, n)) is certified free.
+
+    The arm moves linearly from each sample to the next over their times; one sample is the
+    arm at that instant. Times must not decrease.
+
+    Examples
+    --------
+    >>> from cspace_assist import Arm, Pose, Scene
+    >>> from cspace_assist.core.motion import Keyframe, Motion
+    >>> post = shapely.box(1.5, -1.0, 1.7, -0.8)
+    >>> rise = Motion.of(post, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+    ...                            Keyframe(2.0, (0.0, 2.0), 0.0)], "hold")
+    >>> scene = Scene("s", Arm(), (post,), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+    ...               motions=(rise,))
+    >>> down = [[0.5, 0.0], [0.0, 0.0]]  # the arm comes down before the post rises, or after
+    >>> path_is_free_in_time(scene, [0.0, 0.4], down), path_is_free_in_time(scene, [0.0, 1.6], down)
+    (True, False)
+    """
+    times = np.asarray(t, dtype=float)
+    qs = np.asarray(path, dtype=float)
+    if len(times) != len(qs) or not len(qs):
+        raise InputError(f"a timed path has as many times as samples, got {len(times)} and "
+                         f"{len(qs)}")
+    if len(qs) == 1:
+        return is_free_at(scene, qs[0], times[0])
+    if (np.diff(times) < 0).any():
+        raise InputError("a timed path's times must not decrease")
+    return all(first_contact(scene, qs[k], qs[k + 1], times[k], times[k + 1]) is None
+               for k in range(len(qs) - 1))
 
 
 def _time(value: object, field: str) -> float:

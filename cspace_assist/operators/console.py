@@ -581,24 +581,32 @@ class Console:
     def tick(self) -> bool:
         """Advance the console's clock: the trial's, a held key's, a played offer's, a replay's.
 
-        The trial ends when the target is reached or the time is up, saying which, and the
-        interface is asked to close. Returns whether the trial ended now.
+        Among moving obstacles the world moves on (`OperatorSession.advance`): a strike is
+        said, and ends a trial as struck. The trial ends when the target is reached, the time
+        is up or the arm was struck, saying which, and the interface is asked to close.
+        Returns whether the trial ended now.
         """
         if self.replaying:
             self._replay_tick()
             return False
         if not self.over:
+            struck = self.session.advance()
+            if struck is not None and self.message != struck.message:
+                self.say(struck.message)
+                self.held.clear()
             self._steer_by_keys()
             self.tool.tick()
             self._after(None)
         if self.trial is None or self.over:
             return False
         self.time_left = self.trial.time_limit_s - (self.clock() - self.began)
-        if not (self.session.reached or self.time_left <= 0):
+        struck = self.session.struck
+        if not (self.session.reached or self.time_left <= 0 or struck is not None):
             return False
         self.over = True
         self.held.clear()
-        self.say("target reached: trial done" if self.session.reached else "time is up")
+        self.say("target reached: trial done" if self.session.reached else
+                 f"{struck.message}: trial over" if struck is not None else "time is up")
         self.close()
         return True
 
@@ -812,6 +820,11 @@ class Console:
             hidden = " ".join(f"θ{k + 1} {q[k] % TWO_PI:4.2f}" for k in range(len(q))
                               if k not in self.shown)
             fields.append(hidden + (f" φ {q.sum() % TWO_PI:4.2f}" if s.mode == "tip" else ""))
+        if s.scene.moving:  # the world's time, and what threatens the arm where it stands
+            threat = s.threat() if s.struck is None else None
+            fields.append(f"world {s.elapsed:5.1f} s" + (
+                f" | WARNING {threat.message}" if threat is not None else "") + (
+                f" | STRUCK by {s.struck.name}" if s.struck is not None else ""))
         if known_fraction is not None:
             fields.append(f"known {100 * known_fraction:4.1f}%")
         if self.time_left is not None:
@@ -828,7 +841,8 @@ class Console:
         if self.replaying:
             return self._played_from is not None
         return not self.closed and (bool(self.held) or self.tool.busy or
-                                    (self.trial is not None and not self.over))
+                                    (self.trial is not None and not self.over) or
+                                    (self.session.scene.moving and not self.over))
 
     def theta(self) -> np.ndarray:
         """Return the configurations shown, (N, n): the recording, or a replay's part."""

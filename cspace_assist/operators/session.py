@@ -60,11 +60,12 @@ from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap, stop_at_contact
+from ..core.spacetime import first_contact
 from ..core.text import counted
 from ..core.torus import path_length, short_difference
 
-__all__ = ["TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "Edit", "Mode", "Move", "Offer",
-           "OperatorSession"]
+__all__ = ["REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "WARNING_HORIZON_S", "Edit",
+           "Mode", "Move", "Offer", "OperatorSession", "Strike", "Threat"]
 
 Mode = Literal["cspace", "joint", "tip"]
 #: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
@@ -97,6 +98,40 @@ class Move:
     config: np.ndarray
     message: str = ""
     slid: bool = False
+
+
+#: Among moving obstacles: the arm at rest is recorded at most this often (seconds), and an
+#: obstacle that will strike it within this horizon is warned of.
+REST_SAMPLE_S = 0.05
+WARNING_HORIZON_S = 1.0
+
+
+@dataclass(frozen=True)
+class Strike:
+    """A moving obstacle struck the arm: at time ``t`` (s), obstacle ``obstacle`` (its name)."""
+
+    t: float
+    obstacle: int
+    name: str
+
+    @property
+    def message(self) -> str:
+        """Return what the operator is told."""
+        return f"struck by {self.name} at {self.t:.2f} s"
+
+
+@dataclass(frozen=True)
+class Threat:
+    """A moving obstacle will strike the arm where it stands in ``seconds`` (its name)."""
+
+    seconds: float
+    obstacle: int
+    name: str
+
+    @property
+    def message(self) -> str:
+        """Return the warning the operator is shown."""
+        return f"{self.name} strikes in {self.seconds:.1f} s"
 
 
 @dataclass(frozen=True)
@@ -154,7 +189,9 @@ class OperatorSession:
                  clock: Callable[[], float] = time.monotonic, resolution: int | None = None):
         if not (step > 0 and tip_step > 0):
             raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
-        scene.require_static("the operator's session")
+        if scene.moving and scene.information.model != "complete":
+            raise InputError(f"scene {scene.name!r}: moving obstacles are steered among with "
+                             "complete information only")
         self._scene = scene
         self._resolution = resolution
         self._cmap: CSpaceMap | None = None
@@ -191,7 +228,12 @@ class OperatorSession:
 
     @property
     def cmap(self) -> CSpaceMap:
-        """Return the C-space map of the scene (computed once per change of the obstacles)."""
+        """Return the C-space map of the scene (computed once per change of the obstacles).
+
+        Among moving obstacles: the map of where they are now (`world`), computed afresh.
+        """
+        if self._scene.moving:
+            return compute_cspace(self.world, self.resolution)
         if self._cmap is None:
             self._cmap = compute_cspace(self._scene, self.resolution)
         elif self._cmap.scene is not self._scene:
@@ -199,11 +241,16 @@ class OperatorSession:
         return self._cmap
 
     def reset(self) -> None:
-        """Start over: the arm at the scene's start, an empty recording, zero counters."""
+        """Start over: the arm at the scene's start, an empty recording, zero counters.
+
+        Among moving obstacles the world's clock starts again too (at the scene's time 0).
+        """
         self._configs = [self.scene.start.config.copy()]
         self._times = [0.0]
-        self._modes: list[str] = []
-        self._began: float | None = None
+        self._modes: list[str | None] = []  # None: a sample of the arm at rest (moving world)
+        self._began: float | None = self._clock() if self.scene.moving else None
+        #: Where and when a moving obstacle struck the arm, or None.
+        self.struck: Strike | None = None
         self._history: list[np.ndarray] = []
         self._elbow: str | None = None  # the branch tip mode keeps while the arm is straight
         self.moves_requested = 0
@@ -259,8 +306,70 @@ class OperatorSession:
 
     @property
     def elapsed(self) -> float:
-        """Return the seconds since the first request (0 before it)."""
+        """Return the seconds since the first request (0 before it).
+
+        Among moving obstacles: since the session (or its reset) began, the world's time.
+        """
         return 0.0 if self._began is None else self._clock() - self._began
+
+    @property
+    def world(self) -> Scene:
+        """Return the scene as it is now: the obstacles where they are at the world's time."""
+        return self._scene.at(self.elapsed) if self._scene.moving else self._scene
+
+    def advance(self) -> Strike | None:
+        """Bring a moving world up to now; return the strike if an obstacle hit the arm.
+
+        The arm at rest since the last sample is certified over the time passed (an obstacle
+        can strike a still arm) and recorded at most every `REST_SAMPLE_S` seconds, so the
+        recording says where the arm stood when. A strike (the first instant the check could
+        not clear the arm) ends the session's moves; the recording stops just before it.
+        Static scenes: nothing to do.
+        """
+        if not self.scene.moving or self.struck is not None:
+            return self.struck
+        t0, now = self._times[-1], self.elapsed
+        if now - t0 < REST_SAMPLE_S:
+            return None
+        q = self.config
+        contact = first_contact(self.scene, q, q, t0, now)
+        if contact is None:
+            self._record_rest(q, now)
+            return None
+        self._strike(q, *contact)
+        return self.struck
+
+    def threat(self, horizon: float = WARNING_HORIZON_S) -> Threat | None:
+        """Return the obstacle that will strike the arm where it stands within ``horizon`` s.
+
+        None in a static scene, when no strike is within the horizon, or after a strike.
+        """
+        if not self.scene.moving or self.struck is not None:
+            return None
+        now = self.elapsed
+        contact = first_contact(self.scene, self.config, self.config, now, now + horizon)
+        if contact is None:
+            return None
+        return Threat(contact[0] - now, contact[1], self.obstacle_names[contact[1]])
+
+    def _strike(self, q: np.ndarray, tau: float, obstacle: int) -> None:
+        """Note the strike by ``obstacle`` at time ``tau``, the arm at rest at ``q``.
+
+        The recording keeps the arm's rest up to the last instant certified before the strike
+        (a microsecond to 10 ms earlier), so what is recorded stays certified and exportable;
+        the strike itself is in `struck` (and the export's metrics).
+        """
+        t0 = self._times[-1]
+        for early in (1e-6, 1e-4, 1e-3, 1e-2):
+            if tau - early > t0 and first_contact(self.scene, q, q, t0, tau - early) is None:
+                self._record_rest(q, tau - early)
+                break
+        self.struck = Strike(float(tau), obstacle, self.obstacle_names[obstacle])
+
+    def _record_rest(self, q: np.ndarray, t: float) -> None:
+        self._configs.append(np.asarray(q, dtype=float))
+        self._times.append(float(t))
+        self._modes.append(None)
 
     @property
     def path_length(self) -> float:
@@ -306,7 +415,7 @@ class OperatorSession:
         preferred = elbow or elbow_of_config(self.config)
         order = [preferred] + [e for e in ELBOWS if e != preferred]
         candidates = np.array([config_from_tip(arm, point, e, phi, hand) for e in order])
-        free = are_free(self.scene, candidates)
+        free = are_free(self.world, candidates)
         if not free.any():
             raise InputError(f"target ({point[0]:.3g}, {point[1]:.3g}): the arm collides there "
                              "with either elbow")
@@ -493,7 +602,9 @@ class OperatorSession:
         """
         if not self._history:
             return Move(False, self.config, "nothing to undo")
-        if not segment_is_free(self.scene, self.config, self._history[-1]):
+        if self.struck is not None:
+            return Move(False, self.config, self.struck.message)
+        if not self._certified(self.config, self._history[-1]):
             return Move(False, self.config, "the way back would collide")
         back = self._history.pop()
         distance = float(np.abs(back - self.config).sum())
@@ -506,6 +617,8 @@ class OperatorSession:
 
     def _edit(self, obstacles: tuple, names: list[str], message: str) -> Edit:
         """Replace the obstacles unless one would touch the arm where it is now."""
+        if self.scene.moving:
+            return Edit(False, "refused: the obstacles move; change them in the scene file")
         scene = self.scene.replace(obstacles=tuple(obstacles))
         if not is_free(scene, self.config):
             return Edit(False, "refused: the obstacle would hit the arm")
@@ -600,11 +713,24 @@ class OperatorSession:
             return Move(False, q)
         return self._attempt(q + d * min(1.0, self.step / dist))
 
+    def _certified(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Return whether the motion from ``a`` to ``b`` is certified free.
+
+        Among moving obstacles, over its time: from the last sample's to now, as recorded.
+        """
+        if not self.scene.moving:
+            return segment_is_free(self.scene, a, b)
+        t0 = self._times[-1]
+        return segment_is_free(self.scene, a, b, t0, max(self.elapsed, t0))
+
     def _attempt(self, new: np.ndarray) -> Move:
         """Accept the motion to ``new`` if it is certified; otherwise slide or wait."""
         self.moves_requested += 1
         q = self.config
-        if segment_is_free(self.scene, q, new):
+        if self.struck is not None or self.advance() is not None:
+            self.moves_refused += 1
+            return Move(False, q, self.struck.message)
+        if self._certified(q, new):
             self._history.append(q)
             self._record(new)
             return Move(True, self.config)
@@ -631,7 +757,11 @@ class OperatorSession:
         options = np.array([o for o in options if np.dot(o, d) > 0])
         if not len(options):
             return None
-        free = segments_are_free(self.scene, np.broadcast_to(q, options.shape), q + options)
+        if self.scene.moving:
+            free = np.array([self._certified(q, q + o) for o in options], dtype=bool)
+        else:
+            free = segments_are_free(self.scene, np.broadcast_to(q, options.shape),
+                                     q + options)
         if not free.any():
             return None
         progress = np.where(free, options @ d, -np.inf)
@@ -652,11 +782,14 @@ class OperatorSession:
         The control mode recorded is the one used for most moves; all modes used and the
         counters go into the metrics, with ``extra`` (a study's condition, trial, ...).
         """
-        used = Counter(self._modes)
+        used = Counter(m for m in self._modes if m is not None)
         mode = used.most_common(1)[0][0] if used else self.mode
         t, theta = self.samples
         metrics = {**(extra or {}), "moves_requested": self.moves_requested,
                    "moves_refused": self.moves_refused, "reached": self.reached,
                    "modes_used": sorted(used)}
+        if self.scene.moving:
+            metrics["struck"] = None if self.struck is None else {
+                "obstacle": self.struck.obstacle, "t": self.struck.t}
         return write_path(file, self.scene, theta, t, source="operator", control_mode=mode,
                           extra_metrics=metrics)
