@@ -238,3 +238,48 @@ def test_a_simulated_study_refuses_four_link_tasks_before_any_trial(tmp_path):
     assert caught.value.problems == [("tasks[1]", "'four-link-demo' has a 4-link arm; the "
                                                   "simulated participants steer up to 3 links")]
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", ["three-link-demo", "four-link-demo"])
+def test_every_planner_key_answers_an_arm_it_cannot_plan_for_in_the_status_line(name):
+    console = Console(OperatorSession(load_scene(name), resolution=16))
+    for key in "15":  # Bug1 and Bug2: two-link arms only
+        console.key(key)
+        assert "plans for two-link arms only" in console.message
+    console.key("2")  # RRTConnect plans for them
+    assert console.message.startswith("rrtconnect: ")
+
+
+@pytest.mark.parametrize("name", ["three-link-demo", "four-link-demo"])
+def test_no_key_of_the_control_table_raises_for_more_links(name):
+    """Every key the README's control table lists, on the console of three and four links."""
+    console = Console(OperatorSession(load_scene(name), resolution=16))
+    q = console.session.config
+    keys = ["right", "up", "[", "]", "p", "k", "w", "k", "c", "j", "t", "a", "a", "u", "r",
+            "s", "escape", "o", "escape", "m", "escape", *"123456", "n", "e", "c"]
+    for key in keys:
+        console.key(key, "cspace", q[:2])
+        console.key_release(key)
+        console.tick()
+    console.press("cspace", console.session.config[list(console.shown)])
+    console.drag("cspace", console.session.config[list(console.shown)] + 0.05)
+    console.release("cspace")
+    console.scroll("cspace", 3)
+    console.type_target("0.5, 0.5")
+    assert console.session.config.shape == (console.session.scene.arm.dof,)
+
+
+@pytest.mark.parametrize("links", [3, 4])
+def test_scene_random_makes_arms_of_more_links_with_a_connected_task(links, tmp_path):
+    from typer.testing import CliRunner
+
+    from cspace_assist.apps.cli import app
+    from cspace_assist.core.scene_io import read_scene
+
+    out = tmp_path / "r.json"
+    result = CliRunner().invoke(app, ["scene", "random", "--links", str(links), "--seed", "3",
+                                      "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    scene = read_scene(out)
+    assert scene.arm.dof == links and len(scene.start.theta) == links
+    assert compute_cspace(scene).path_exists  # connected on the default map too

@@ -27,7 +27,7 @@ from rich.table import Table
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
 from ..core.checks import MAX_SEED
-from ..core.cspace_map import MAX_RESOLUTION, CSpaceMap, compute_cspace
+from ..core.cspace_map import MAX_MAP_JOINTS, MAX_RESOLUTION, CSpaceMap, compute_cspace
 from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
 from ..core.fileio import (
     atomic_write_bytes,
@@ -226,6 +226,10 @@ def scene_validate(
         console.print(f"  {line}")
 
 
+#: The arms `scene random --links` makes: those of the built-in scenes.
+RANDOM_ARMS = {2: (1.0, 0.8), 3: (1.0, 0.7, 0.5), 4: (1.0, 0.7, 0.5, 0.3)}
+
+
 @scene_app.command("random")
 def scene_random(
     out: Annotated[Path, typer.Option("--out", "-o", help="Where to write the scene JSON.")],
@@ -237,6 +241,8 @@ def scene_random(
     size_min: Annotated[float, typer.Option(help="Smallest obstacle diameter.")] = 0.15,
     size_max: Annotated[float, typer.Option(help="Largest obstacle diameter.")] = 0.45,
     link_radius: Annotated[float, typer.Option(min=0.0, help="Half the links' thickness.")] = 0.0,
+    links: Annotated[int, typer.Option(min=2, max=MAX_MAP_JOINTS, help=(
+        "Links of the arm: 2 (1.0, 0.8), 3 (1.0, 0.7, 0.5) or 4 (1.0, 0.7, 0.5, 0.3)."))] = 2,
     connected: Annotated[bool, typer.Option(
         help="Guarantee that the target is reachable from the start.")] = True,
 ) -> None:
@@ -246,8 +252,9 @@ def scene_random(
     """
     _check_out(out, "--out")
     with user_errors():
+        arm = Arm(links=RANDOM_ARMS[links], link_radius=link_radius)
         scene = random_scene(seed, obstacles, size=(size_min, size_max), shape=shape,
-                             arm=Arm(link_radius=link_radius), connected=connected)
+                             arm=arm, connected=connected)
         _write(out, lambda: write_scene(scene, out))
     console.print(f"wrote {out}: {scene.name}, {counted(len(scene.obstacles), 'obstacle')}")
 

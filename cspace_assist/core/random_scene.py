@@ -10,7 +10,7 @@ from shapely import affinity
 
 from .arm import Arm
 from .collision import clearance
-from .cspace_map import cell_centres, compute_cspace
+from .cspace_map import cell_centres, compute_cspace, default_resolution
 from .errors import InputError
 from .scene import Pose, Scene
 from .torus import torus_distance
@@ -57,8 +57,8 @@ def _polygon(
 
 def _obstacles(rng: np.random.Generator, arm: Arm, count: int, size: tuple[float, float],
                shape: str) -> tuple[shapely.Polygon, ...]:
-    inner = 0.15 * (arm.l1 + arm.l2)
-    outer = arm.l1 + arm.l2
+    inner = 0.15 * arm.reach[1]
+    outer = arm.reach[1]
     base = shapely.Point(0, 0)
     out: list[shapely.Polygon] = []
     for _ in range(_DRAWS_PER_OBSTACLE * count):
@@ -91,8 +91,8 @@ def random_name(seed: int, obstacles: int = 8, size: tuple[float, float] = (0.15
         parts.append(f"{obstacles}{shape}")
     if tuple(size) != (0.15, 0.45):
         parts.append(f"{size[0]:g}-{size[1]:g}")
-    if (arm.l1, arm.l2) != (Arm().l1, Arm().l2):
-        parts.append(f"l{arm.l1:g}-{arm.l2:g}")
+    if arm.links != Arm().links:
+        parts.append("l" + "-".join(f"{length:g}" for length in arm.links))
     if arm.link_radius:
         parts.append(f"r{arm.link_radius:g}")
     if not connected:
@@ -108,7 +108,7 @@ def random_scene(
     shape: Shape = "mixed",
     arm: Arm | None = None,
     connected: bool = True,
-    resolution: int = 256,
+    resolution: int | None = None,
     name: str | None = None,
     max_tries: int = 100,
 ) -> Scene:
@@ -125,12 +125,14 @@ def random_scene(
     shape : {"convex", "box", "star", "mixed"}
         Convex hulls of random points, rotated boxes, non-convex stars, or a mix.
     arm : Arm, optional
-        Defaults to ``Arm(1.0, 0.8)``.
+        Defaults to ``Arm(1.0, 0.8)``; two to `MAX_MAP_JOINTS` links. The obstacles lie
+        within its reach.
     connected : bool
         Guarantee that the target can be reached from the start (checked on the C-space map at
         ``resolution``); otherwise start and target are only free.
-    resolution : int
-        Map resolution used to place start and target.
+    resolution : int, optional
+        Map resolution used to place start and target: 256 for two links, half the default
+        map's for more (64 for three, 16 for four).
     name : str, optional
         Defaults to `random_name` of the settings.
     max_tries : int
@@ -143,20 +145,22 @@ def random_scene(
         (at most ``max_tries`` layouts of at most ``50 * obstacles`` draws each).
     """
     arm = arm or Arm()
+    if resolution is None:
+        resolution = 256 if arm.dof == 2 else default_resolution(arm.dof) // 2
     if not 0 <= obstacles <= MAX_RANDOM_OBSTACLES:
         raise InputError(f"obstacles must be from 0 to {MAX_RANDOM_OBSTACLES}, got {obstacles}")
-    if not 0 < size[0] <= size[1] <= 2 * (arm.l1 + arm.l2):
+    if not 0 < size[0] <= size[1] <= 2 * arm.reach[1]:
         raise InputError(f"size must be a range 0 < low <= high <= twice the arm's reach "
-                         f"({2 * (arm.l1 + arm.l2):g}), got {tuple(size)}")
+                         f"({2 * arm.reach[1]:g}), got {tuple(size)}")
     if shape not in SHAPES:
         raise InputError(f"shape must be one of {', '.join(SHAPES)}, got {shape!r}")
-    if arm.link_radius > min(arm.l1, arm.l2):
-        raise InputError(f"link radius must be at most the shorter link "
-                         f"({min(arm.l1, arm.l2):g}), got {arm.link_radius:g}")
+    if arm.link_radius > min(arm.links):
+        raise InputError(f"link radius must be at most the shortest link "
+                         f"({min(arm.links):g}), got {arm.link_radius:g}")
     if not 0 <= seed < 2**63:
         raise InputError(f"seed must be from 0 to 2**63 - 1, got {seed}")
     rng = np.random.default_rng(seed)
-    placeholder = Pose((0.0, 0.0))
+    placeholder = Pose((0.0,) * arm.dof)
     centres = cell_centres(resolution)
     label = name or random_name(seed, obstacles, size, shape, arm, connected)
     blocked = 0  # layouts in a row that left no free configuration at all
@@ -182,8 +186,7 @@ def random_scene(
                 continue
             if min(clearance(scene, qa), clearance(scene, qb)) < _POSE_CLEARANCE:
                 continue
-            return scene.replace(start=Pose((float(qa[0]), float(qa[1]))),
-                                 target=Pose((float(qb[0]), float(qb[1]))))
+            return scene.replace(start=Pose.at(qa), target=Pose.at(qb))
     raise InputError(
         f"no random scene with a free{' and connected' if connected else ''} start and target "
         f"after {max_tries} layouts; try fewer or smaller obstacles"

@@ -678,7 +678,12 @@ class Console:
 
         if self._in_trial() or not self._takes_input():
             return
-        result = self.session.plan_from_here(name, **PLANNERS[name].pick(seed=0, time_limit=2.0))
+        try:
+            result = self.session.plan_from_here(name, **PLANNERS[name].pick(seed=0,
+                                                                             time_limit=2.0))
+        except CspaceAssistError as exc:  # an arm or a world the planner does not take
+            self.say(str(exc))
+            return
         self.overlays = [o for o in self.overlays
                          if not (o.kind == "planner" and o.label.startswith(f"{name}:"))]
         self.changed("overlays")

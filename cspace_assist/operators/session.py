@@ -678,6 +678,8 @@ class OperatorSession:
         from ..core.torus import unwrap_path
 
         qs = unwrap_path(check_configs(stroke, self.scene.arm.dof))
+        if self.scene.moving:  # a sketch is a path in space; the world moves in time
+            return Offer(qs, qs[:0], None, "sketch: not among moving obstacles")
         blocked = ~are_free(self.scene, qs)
         offer, _, _ = certified_path_on_map(self.cmap, self.config, qs[-1],
                                             within=corridor(self.cmap, qs, width))
