@@ -195,7 +195,7 @@ def test_a_scene_at_the_bounds_runs(tmp_path):
 def test_random_scenes_give_up_after_bounded_tries():
     began = time.perf_counter()
     one_error_line(run("scene", "random", "--link-radius", "5", "--out", "r.json"),
-                   "link radius must be at most the shorter link (0.8), got 5")
+                   "link radius must be at most the shortest link (0.8), got 5")
     one_error_line(run("scene", "random", "--obstacles", "1000", "--size-min", "3.5",
                        "--size-max", "3.6", "--out", "r.json"), "try fewer or smaller obstacles")
     too_many = run("scene", "random", "--obstacles", "100000", "--out", "r.json")
