@@ -20,6 +20,9 @@ promises, checked on the exact C-space map at several resolutions:
   are blocked, and the optimum (certified) turns theta3 by more than 1 rad at both.
 - ``three-link-no-path``: the no-path posts for a three-link arm: two posts within link 1's
   reach cut the shoulder's circle in two, start and target on different sides.
+- ``moving-gate``: the ``no-path`` posts, the one at pi/2 a gate that slides out of the arm's
+  reach and back (closed 2 s, moving 1 s, open 2 s, moving 1 s, in a loop): a way from start
+  to target exists only while it is open.
 - ``four-link-demo``: a four-link arm among six polygons; start and target connected on the
   map of T^4 at 16, 24 and 32 cells per axis, all sixteen straight ways between them
   blocked.
@@ -255,6 +258,21 @@ def three_link_no_path() -> Scene:
                  Pose((0.0, 0.4, -0.3)))
 
 
+def moving_gate() -> Scene:
+    """Return the no-path posts, the one at pi/2 a gate: closed 2 s, out 2 s, in a loop."""
+    from cspace_assist.core.motion import Keyframe, Motion
+
+    scene = no_path().replace(name="moving-gate")
+    closed, opened = (0.0, 0.0), (0.0, 1.6)  # radius 0.6, then 2.2: beyond the arm's reach
+    frames = [Keyframe(t, where, 0.0) for t, where in
+              ((0.0, closed), (2.0, closed), (3.0, opened), (5.0, opened), (6.0, closed))]
+    gate = Motion.of(scene.obstacles[0], 0, frames, "loop")
+    scene = scene.replace(motions=(gate,))
+    assert not compute_cspace(scene.at(1.0)).path_exists  # closed: no way
+    assert compute_cspace(scene.at(4.0)).path_exists  # open: a way through pi/2
+    return scene
+
+
 FOUR_LINKS = Arm(links=(1.0, 0.7, 0.5, 0.3))
 
 
@@ -274,10 +292,11 @@ def four_link_demo() -> Scene:
 
 def main() -> None:
     for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered, three_link_demo,
-                 three_link_maze, three_link_no_path, four_link_demo):
+                 three_link_maze, three_link_no_path, four_link_demo, moving_gate):
         scene = make()
-        assert is_free(scene, scene.start.config) and is_free(scene, scene.target.config)
-        m = compute_cspace(scene)
+        at_start = scene.at(0.0)
+        assert is_free(at_start, scene.start.config) and is_free(at_start, scene.target.config)
+        m = compute_cspace(at_start)
         path = write_scene(scene, OUT / f"{scene.name}.json")
         print(f"{scene.name:15s} obstacles={len(scene.obstacles):2d} "
               f"virtual={m.virtual_obstacle_count:2d} free_components={m.free_component_count:2d} "

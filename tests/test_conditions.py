@@ -96,7 +96,7 @@ def test_the_readme_protocol_and_every_built_in_task_pass_the_completability_che
     assert completion_problems(read_protocol(file)) == []
     for name in builtin_scene_names():
         scene = load_scene(name)
-        if scene.arm.dof != 2 or name == "no-path":
+        if scene.arm.dof != 2 or name == "no-path" or scene.moving:
             continue
         for condition in ("wspace", "wspace-joint", "cspace"):
             assert completion_problem(scene, CONDITION_MODES[condition]) is None, (name,

@@ -60,7 +60,7 @@ def test_a_moving_scene_round_trips_and_static_scenes_are_unchanged_byte_for_byt
     for name in builtin_scene_names():
         text = (files("cspace_assist") / "scenes" / f"{name}.json").read_text()
         assert scene_to_json(load_scene(name)) == text, name
-        assert "motions" not in text
+        assert ("motions" in text) == (name == "moving-gate")
 
 
 @pytest.mark.parametrize(("change", "field", "message"), [
@@ -392,3 +392,12 @@ def test_a_strike_ends_a_trial_as_struck_and_time_blind_requests_are_refused():
     assert not edit.accepted and "the obstacles move" in edit.message
     with pytest.raises(InputError, match="has moving obstacles"):
         session.plan_from_here("rrtconnect")
+
+
+def test_moving_gate_opens_a_way_only_while_the_gate_is_out():
+    gate = load_scene("moving-gate")
+    assert gate.moving and gate.motions[0].repeat == "loop"
+    for t, way in ((1.0, False), (4.0, True), (7.0, False), (10.0, True)):
+        assert compute_cspace(gate.at(t), 128).path_exists == way, t
+    result = runner.invoke(app, ["scene", "list"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0 and "moving-gate (moving; at t = 0)" in result.stdout

@@ -46,14 +46,14 @@ def edited(**changes):
 
 
 def test_builtin_names():
-    assert builtin_scene_names() == ["cluttered", "four-link-demo", "narrow-passage", "no-path",
-                                     "open", "paper-fig3", "three-link-demo", "three-link-maze",
-                                     "three-link-no-path"]
+    assert builtin_scene_names() == ["cluttered", "four-link-demo", "moving-gate",
+                                     "narrow-passage", "no-path", "open", "paper-fig3",
+                                     "three-link-demo", "three-link-maze", "three-link-no-path"]
 
 
 @pytest.mark.parametrize("name", ["cluttered", "narrow-passage", "no-path", "open", "paper-fig3",
                                   "three-link-demo", "three-link-maze", "three-link-no-path",
-                                  "four-link-demo"])
+                                  "four-link-demo", "moving-gate"])
 def test_builtin_scenes_round_trip_through_json(name, tmp_path):
     scene = load_scene(name)
     assert scene.name == name

@@ -170,11 +170,12 @@ def scene_list() -> None:
                   "path exists", title="Built-in scenes (each map at the resolution every "
                                        "command uses by default)")
     for name in builtin_scene_names():
-        cmap = compute_cspace(load_scene(name))
+        scene = load_scene(name)
+        cmap = compute_cspace(scene.at(0.0))  # moving obstacles: where they are at time 0
         size = " x ".join([str(cmap.resolution)] * cmap.dof)
-        table.add_row(name, str(cmap.dof), str(len(cmap.scene.obstacles)), size,
-                      str(cmap.virtual_obstacle_count), str(cmap.free_component_count),
-                      "yes" if cmap.path_exists else "no")
+        table.add_row(name + (" (moving; at t = 0)" if scene.moving else ""), str(cmap.dof),
+                      str(len(cmap.scene.obstacles)), size, str(cmap.virtual_obstacle_count),
+                      str(cmap.free_component_count), "yes" if cmap.path_exists else "no")
     _wide().print(table)
 
 
