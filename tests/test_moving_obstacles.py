@@ -272,11 +272,6 @@ def test_a_static_scene_ignores_the_times_and_time_blind_uses_of_a_moving_one_ar
                 lambda: compute_cspace(scene), lambda: plan(scene, "rrtconnect")):
         with pytest.raises(InputError, match="has moving obstacles \\(O1\\)"):
             use()
-    from cspace_assist.apps.figure import OperatorFigure
-    from cspace_assist.operators.console import Console
-
-    with pytest.raises(InputError, match="the operator's figure does not draw them yet"):
-        OperatorFigure(Console(OperatorSession(scene)))
     with pytest.raises(InputError, match="ends before it starts"):
         segment_is_free(scene, [0.0, 0.0], [0.0, 0.0], 1.0, 0.5)
     with pytest.raises(InputError, match="finite time"):
@@ -401,3 +396,36 @@ def test_moving_gate_opens_a_way_only_while_the_gate_is_out():
         assert compute_cspace(gate.at(t), 128).path_exists == way, t
     result = runner.invoke(app, ["scene", "list"], env={"COLUMNS": "200"})
     assert result.exit_code == 0 and "moving-gate (moving; at t = 0)" in result.stdout
+
+
+def test_the_figure_draws_the_moving_world_each_frame():
+    """moving-gate on the Agg figure: each tick the maze is the map of where the obstacles
+    are at the world's time (the oracle: the map of the scene at that time), and the gate's
+    patch in W-space is where the motion puts it."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist.apps.figure import OperatorFigure
+    from cspace_assist.apps.plotting import cspace_slice
+    from cspace_assist.operators.console import Console
+    from cspace_assist.operators.simulated import SimulatedClock
+
+    scene = load_scene("moving-gate")
+    clock = SimulatedClock()
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(Console(OperatorSession(scene, clock=clock, resolution=128),
+                                clock=clock), figure)
+    figure.canvas.draw()
+    drawn = {}
+    for t in (1.0, 4.0):
+        clock.now = t
+        ui.tick()
+        drawn[t] = ui.ax_c.images[0].get_array().copy()
+        np.testing.assert_array_equal(drawn[t], cspace_slice(compute_cspace(scene.at(t),
+                                                                             128)).T)
+        gate = [p for p in ui.ax_w.patches if p.get_gid() == "obstacle-0"]
+        top = max(p.get_path().vertices[:, 1].max() for p in gate)
+        assert top == pytest.approx(scene.at(t).obstacles[0].bounds[3])
+    assert not np.array_equal(drawn[1.0], drawn[4.0])  # the gate closed, then open
+    assert "world   4.0 s" in ui.status.get_text()

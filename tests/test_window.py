@@ -312,3 +312,22 @@ def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path)
     left = rgb[y + int(0.12 * h):y + int(0.75 * h), x + int(0.08 * w):x + int(0.38 * w)]
     assert np.any(np.abs(left - left[0, 0]) > 0.1, axis=-1).mean() > 0.01  # W-space is
     assert trial.record("wspace").metrics["condition"] == "wspace"
+
+
+def test_draw_moving_gate_in_a_real_window_moves_the_maze(display, tmp_path):
+    """``draw moving-gate``: the gate slides and the C-space maze with it, frame by frame
+    (two screenshots 2.5 s apart differ in the C-space pane); no traceback."""
+    draw = Draw(display, tmp_path, "moving-gate")
+    try:
+        g = draw.geometry
+        half = g["WIDTH"] // 2
+        pane = (slice(g["Y"] + int(0.1 * g["HEIGHT"]), g["Y"] + int(0.75 * g["HEIGHT"])),
+                slice(g["X"] + half, None))
+        first = screenshot(tmp_path / "first.png", display)
+        time.sleep(2.5)
+        second = screenshot(tmp_path / "second.png", display)
+        assert not np.array_equal(first[pane], second[pane]), "the maze did not move"
+        draw.close()
+    finally:
+        draw.kill()
+    assert draw.app.returncode == 0 and "Traceback" not in draw.log.read_text(), draw.said()

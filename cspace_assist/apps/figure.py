@@ -35,7 +35,6 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
-from ..core.errors import InputError
 from ..core.scene import target_configs
 from ..core.torus import short_difference, wrap, wrapped_polyline
 from ..operators.console import Console, Overlay, View
@@ -124,10 +123,6 @@ class OperatorFigure:
     """
 
     def __init__(self, console: Console, figure: Any = None, *, show_world: bool = False):
-        if console.session.scene.moving:  # its maze would stand still while the world moves
-            raise InputError(f"scene {console.session.scene.name!r} has moving obstacles: the "
-                             "operator's figure does not draw them yet (the console and the "
-                             "session steer among them headless)")
         if figure is None:
             import matplotlib.pyplot as plt
 
@@ -163,6 +158,10 @@ class OperatorFigure:
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
         self._paths_in_slice: list[tuple[Overlay, list[Any]]] = []  # overlays' C-space paths
+        #: Among moving obstacles: the map of the frame drawn, and what each frame redraws
+        #: (the C-space pane's artists, the moving obstacles' patches).
+        self._frame_map: Any = None
+        self._world_artists: list[Any] = []
         self._slice_drawn: tuple[Any, ...] | None = None  # `_slice_key` of the slice drawn
         self._overview_drawn: tuple[Any, ...] | None = None  # `_overview_key` of the overview
         self._make_overview(overview)
@@ -284,7 +283,7 @@ class OperatorFigure:
             ax.cla()
         self.ax_strip.cla()
         console = self.console
-        plot_overview(self.session.cmap, self.ax_slices, self.ax_strip, at=self.session.config,
+        plot_overview(self._cmap(), self.ax_slices, self.ax_strip, at=self.session.config,
                       shown=console.shown, turned=console.turned)
         self.ax_strip.add_line(self.strip_mark)
         self._overview_drawn = self._overview_key(self.session.config)
@@ -294,7 +293,7 @@ class OperatorFigure:
         console = self.console
         kept = (*console.shown, console.turned)
         rest = [k for k in range(len(q)) if k not in kept]
-        return (kept, tuple(self.session.cmap.cells_of(q[None])[0, rest]))
+        return (kept, tuple(self._cmap().cells_of(q[None])[0, rest]))
 
     def _show_overview(self, q: np.ndarray) -> None:
         """Show the C-point in every slice, the nearest slice framed, its angle on the strip."""
@@ -304,7 +303,7 @@ class OperatorFigure:
         marks = np.array([to_figure.transform(ax.transData.transform((here[a], here[b])))
                           for ax in self.ax_slices])
         self.slice_marks.set_data(marks[:, 0], marks[:, 1])
-        angles = overview_angles(self.session.cmap, len(self.ax_slices))
+        angles = overview_angles(self._cmap(), len(self.ax_slices))
         nearest = int(np.argmin(np.abs(short_difference(here[turned], angles))))
         box = self.ax_slices[nearest].get_position()
         self.slice_frame.set_bounds(box.x0 - 0.003, box.y0 - 0.005, box.width + 0.006,
@@ -516,10 +515,12 @@ class OperatorFigure:
                 plot_path(scene, overlay.path, self.ax_w, None,
                           colour=overlay.colour or OVERLAY_COLOURS[overlay.kind])
                 self._paths_in_slice.append((overlay, self._plot_in_slice(overlay)))
+        self._frame_map = None
         self._draw_panes()
         if self.ax_strip is not None:
             self._draw_overview()
         self._draw_dials()
+        self._animate_world()
         self._title_window()
         if any(o.kind == "planner" for o in view.overlays):  # planners: name them
             self.ax_c.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
@@ -533,7 +534,7 @@ class OperatorFigure:
         """
         at = self.session.config if self.session.scene.arm.dof >= 3 else None
         return plot_path(self.session.scene, overlay.path, None, self.ax_c, at=at,
-                         shown=self.console.shown, resolution=self.session.cmap.resolution,
+                         shown=self.console.shown, resolution=self._cmap().resolution,
                          label=overlay.label,
                          colour=overlay.colour or OVERLAY_COLOURS[overlay.kind])
 
@@ -548,7 +549,7 @@ class OperatorFigure:
         world = "shown" if not self.incomplete else "faint" if self.show_world else "hidden"
         plot_workspace(scene, self.ax_w, labels=self.session.obstacle_names, world=world)
         known = self.session.known if self.incomplete else None
-        plot_cspace(self.session.cmap, self.ax_c, at=q, known=known, shown=self.console.shown)
+        plot_cspace(self._cmap(), self.ax_c, at=q, known=known, shown=self.console.shown)
         self.sensed, self._known_drawn = None, None
         self._slice_drawn = self._slice_key(q)
         if known is not None:
@@ -556,11 +557,46 @@ class OperatorFigure:
             self.ax_w.set_title(sensed_title(scene, known))
             self._known_drawn = (known, known.updates, self._slice_key(q))
 
+    def _cmap(self) -> Any:
+        """Return the map drawn: the session's, or among moving obstacles this frame's."""
+        if not self.session.scene.moving:
+            return self.session.cmap
+        if self._frame_map is None:
+            self._frame_map = self.session.cmap  # the map of where they are now
+        return self._frame_map
+
+    def _animate_world(self) -> None:
+        """Among moving obstacles: blit the C-space pane and the moving obstacles each frame."""
+        self.blit.remove(*self._world_artists)
+        self._world_artists = []
+        if not self.session.scene.moving:
+            return
+        moving = {f"obstacle-{m.obstacle}" for m in self.session.scene.motions}
+        patches = [p for p in self.ax_w.patches if p.get_gid() in moving]
+        self._world_artists = [*_pane_artists(self.ax_c)[1:], *patches]
+        self.blit.add(*self._world_artists)
+
+    def _show_world(self) -> None:
+        """Move the world on to now: the map of this frame, the moving obstacles where they are."""
+        self._frame_map = None
+        self.ax_c.images[0].set_data(self._drawn_map())
+        world = self.session.world
+        for index in (m.obstacle for m in self.session.scene.motions):
+            old = [p for p in self._world_artists if p.get_gid() == f"obstacle-{index}"]
+            self.blit.remove(*old)
+            for patch in old:
+                patch.remove()
+                self._world_artists.remove(patch)
+            new = [self.ax_w.add_patch(obstacle_patch(poly, index))
+                   for poly in shapely.get_parts(world.obstacles[index])]
+            self._world_artists += new
+            self.blit.add(*new)
+
     def _slice_key(self, q: np.ndarray) -> tuple[Any, ...]:
         """Return which slice is drawn at ``q``: the pair shown and the other joints' cells."""
         shown = self.console.shown
         rest = [k for k in range(len(q)) if k not in shown]
-        return (shown, tuple(self.session.cmap.cells_of(q[None])[0, rest]))
+        return (shown, tuple(self._cmap().cells_of(q[None])[0, rest]))
 
     def _drawn_map(self, q: np.ndarray | None = None) -> np.ndarray:
         """Return the C-space image's data: the map's slice (transposed) or what is known."""
@@ -569,7 +605,7 @@ class OperatorFigure:
         here = self.session.config if q is None else q
         if self.incomplete:
             return known_image(self.session.known, here, self.console.shown)
-        return cspace_slice(self.session.cmap, here, self.console.shown).T
+        return cspace_slice(self._cmap(), here, self.console.shown).T
 
     def _status_layer(self, message: str, *,
                       now: bool = False) -> tuple[Any, list[Any]] | None:
@@ -629,7 +665,7 @@ class OperatorFigure:
             return False
         self._slice_drawn = key
         self.ax_c.images[0].set_data(self._drawn_map(q))
-        self.ax_c.title.set_text(cspace_title(self.session.cmap, q, shown=self.console.shown))
+        self.ax_c.title.set_text(cspace_title(self._cmap(), q, shown=self.console.shown))
         for k, (overlay, artists) in enumerate(self._paths_in_slice):
             for artist in artists:
                 artist.remove()
@@ -676,6 +712,8 @@ class OperatorFigure:
         self.arm.set_data(joints[:, 0], joints[:, 1])
         tips = tip_from_config(scene.arm, theta)
         self.tip_trace.set_data(tips[:, 0], tips[:, 1])
+        if scene.moving:
+            self._show_world()
         pair = list(view.shown)
         trace = wrapped_polyline(theta[:, pair])
         self.c_trace.set_data(trace[:, 0], trace[:, 1])
