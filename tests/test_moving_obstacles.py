@@ -429,3 +429,37 @@ def test_the_figure_draws_the_moving_world_each_frame():
         assert top == pytest.approx(scene.at(t).obstacles[0].bounds[3])
     assert not np.array_equal(drawn[1.0], drawn[4.0])  # the gate closed, then open
     assert "world   4.0 s" in ui.status.get_text()
+
+
+def test_the_warning_cells_hold_every_cell_an_obstacle_blocks_within_the_horizon():
+    console = world_console(load_scene("moving-gate"))
+    session, clock = console.session, console.clock
+    for now in (1.5, 5.2):
+        clock.now = now
+        warning = session.warning_cells()
+        blocked_now = session.cmap.occupied
+        for t in np.linspace(now, now + 1.0, 41):  # the oracle: the maps at 41 instants
+            later = compute_cspace(session.scene.at(t), session.cmap.resolution).occupied
+            assert not (later & ~blocked_now & ~warning).any(), t
+        assert warning.any() and not (warning & blocked_now).any()
+
+
+def test_space_pauses_the_world_for_teaching_but_not_in_a_trial():
+    from cspace_assist.operators.console import TrialLock
+
+    console = world_console(load_scene("moving-gate"))
+    session, clock = console.session, console.clock
+    clock.now = 1.0
+    console.key("space")
+    assert session.paused and "PAUSED" in " ".join(console.status_fields())
+    clock.now = 3.0
+    console.tick()
+    assert session.elapsed == pytest.approx(1.0)  # the world stood still
+    console.key("space")
+    clock.now = 3.5
+    assert session.elapsed == pytest.approx(1.5)  # and runs on from where it was
+    lock = TrialLock(("cspace",), "Trial 1 of 1", 30.0, ("wspace", "cspace"))
+    trial = world_console(load_scene("moving-gate"), trial=lock)
+    trial.key("space")
+    assert not trial.session.paused
+    assert trial.message == "the world cannot be paused during a trial"

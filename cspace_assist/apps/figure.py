@@ -35,6 +35,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from ..core.arm import joints_from_config, tip_from_config
+from ..core.cspace_map import slice_cells
 from ..core.scene import target_configs
 from ..core.torus import short_difference, wrap, wrapped_polyline
 from ..operators.console import Console, Overlay, View
@@ -70,7 +71,10 @@ OVERLAY_COLOURS = {"stroke": "#fdae61", "offer": "#1a9641", "collision": COLOURS
 _MARKS = ("collision", "uncertified")
 #: Key names a backend gives otherwise on release than on press (Tk: "]" pressed, released as
 #: "bracketright"): the console gets the press's name both times, or a held key would stick.
-_KEY_NAMES = {"bracketright": "]", "bracketleft": "["}
+_KEY_NAMES = {"bracketright": "]", "bracketleft": "[", " ": "space"}
+#: Among moving obstacles: the colour of the free cells an obstacle may block within the
+#: warning horizon (`OperatorSession.warning_cells`), drawn over the maze.
+WARNING_RGBA = (255, 127, 14, 110)
 
 
 def _pane_artists(ax: Any) -> list[Any]:
@@ -162,6 +166,7 @@ class OperatorFigure:
         #: (the C-space pane's artists, the moving obstacles' patches).
         self._frame_map: Any = None
         self._world_artists: list[Any] = []
+        self._warning: Any = None  # the warning shade's image
         self._slice_drawn: tuple[Any, ...] | None = None  # `_slice_key` of the slice drawn
         self._overview_drawn: tuple[Any, ...] | None = None  # `_overview_key` of the overview
         self._make_overview(overview)
@@ -573,13 +578,29 @@ class OperatorFigure:
             return
         moving = {f"obstacle-{m.obstacle}" for m in self.session.scene.motions}
         patches = [p for p in self.ax_w.patches if p.get_gid() in moving]
+        base = self.ax_c.images[0]
+        self._warning = self.ax_c.imshow(self._warning_image(), origin="lower",
+                                         extent=base.get_extent(), interpolation="nearest",
+                                         zorder=base.get_zorder() + 0.5)
         self._world_artists = [*_pane_artists(self.ax_c)[1:], *patches]
         self.blit.add(*self._world_artists)
+
+    def _warning_image(self) -> np.ndarray:
+        """Return the warning shade over the maze: RGBA (N, N, 4) uint8, indexed [row, column].
+
+        The free cells of the slice that a moving obstacle may block within the horizon.
+        """
+        cells = self.session.warning_cells()
+        shade = slice_cells(cells, self.session.config, self.console.shown).T
+        out = np.zeros((*shade.shape, 4), dtype=np.uint8)
+        out[shade] = WARNING_RGBA
+        return out
 
     def _show_world(self) -> None:
         """Move the world on to now: the map of this frame, the moving obstacles where they are."""
         self._frame_map = None
         self.ax_c.images[0].set_data(self._drawn_map())
+        self._warning.set_data(self._warning_image())
         world = self.session.world
         for index in (m.obstacle for m in self.session.scene.motions):
             old = [p for p in self._world_artists if p.get_gid() == f"obstacle-{index}"]

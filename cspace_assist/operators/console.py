@@ -85,8 +85,8 @@ _TURN = {"[": (0, 0, -1), "]": (0, 0, 1)}
 _MODE_KEYS = {"c": "cspace", "j": "joint", "t": "tip"}
 _TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
 #: Keys a trial answers besides steering and its modes: undo, WASD steering, close, the
-#: slice's joints, escape.
-_TRIAL_KEYS = {"u", "k", "q", "p", "escape"}
+#: slice's joints, the pause (to refuse it), escape.
+_TRIAL_KEYS = {"u", "k", "q", "p", "space", "escape"}
 _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
 
 
@@ -545,7 +545,7 @@ class Console:
     def _commands(self) -> dict[str, Callable[[], Any]]:
         return {"escape": lambda: self.use("steer"), "a": self.toggle_assist, "u": self.undo,
                 "r": self.reset, "e": self.export, "n": self.random_scene,
-                "k": self.toggle_wasd, "p": self.cycle_slice}
+                "k": self.toggle_wasd, "p": self.cycle_slice, "space": self.toggle_pause}
 
     def key_release(self, key: str) -> None:
         """Stop steering with a key when it is let go."""
@@ -568,6 +568,17 @@ class Console:
         direction = np.sum([np.pad(h, (0, width - len(h))) for h in held], axis=0)
         self.say(self.session.request_direction(direction.astype(float),
                                                 self.keys_joints()).message)
+
+    def toggle_pause(self) -> None:
+        """Pause the moving world, or let it run on (for teaching; not during a trial)."""
+        session = self.session
+        if not session.scene.moving:
+            self.say("nothing moves in this scene: there is nothing to pause")
+            return
+        if self._in_trial("the world cannot be paused during a trial"):
+            return
+        session.set_paused(not session.paused)
+        self.say("the world is paused (space: on)" if session.paused else "the world moves on")
 
     def toggle_wasd(self) -> None:
         """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
@@ -827,7 +838,7 @@ class Console:
             fields.append(hidden + (f" φ {q.sum() % TWO_PI:4.2f}" if s.mode == "tip" else ""))
         if s.scene.moving:  # the world's time, and what threatens the arm where it stands
             threat = s.threat() if s.struck is None else None
-            fields.append(f"world {s.elapsed:5.1f} s" + (
+            fields.append(f"world {s.elapsed:5.1f} s" + (" PAUSED" if s.paused else "") + (
                 f" | WARNING {threat.message}" if threat is not None else "") + (
                 f" | STRUCK by {s.struck.name}" if s.struck is not None else ""))
         if known_fraction is not None:

@@ -51,11 +51,12 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import shapely
 
 from ..core.arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
 from ..core.checks import check_config, check_configs
 from ..core.collision import are_free, is_free, segment_is_free, segments_are_free
-from ..core.cspace_map import CSpaceMap, compute_cspace
+from ..core.cspace_map import CSpaceMap, compute_cspace, occupied_by
 from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
@@ -104,6 +105,8 @@ class Move:
 #: obstacle that will strike it within this horizon is warned of.
 REST_SAMPLE_S = 0.05
 WARNING_HORIZON_S = 1.0
+#: Instants of the horizon at which `OperatorSession.warning_cells` places each obstacle.
+WARNING_SAMPLES = 11
 
 
 @dataclass(frozen=True)
@@ -249,6 +252,7 @@ class OperatorSession:
         self._times = [0.0]
         self._modes: list[str | None] = []  # None: a sample of the arm at rest (moving world)
         self._began: float | None = self._clock() if self.scene.moving else None
+        self._paused_at: float | None = None  # when the world was paused (moving obstacles)
         #: Where and when a moving obstacle struck the arm, or None.
         self.struck: Strike | None = None
         self._history: list[np.ndarray] = []
@@ -310,7 +314,48 @@ class OperatorSession:
 
         Among moving obstacles: since the session (or its reset) began, the world's time.
         """
-        return 0.0 if self._began is None else self._clock() - self._began
+        if self._began is None:
+            return 0.0
+        return (self._paused_at if self._paused_at is not None else self._clock()) - self._began
+
+    @property
+    def paused(self) -> bool:
+        """Return whether the world's clock is paused (moving obstacles, for teaching)."""
+        return self._paused_at is not None
+
+    def set_paused(self, paused: bool) -> None:
+        """Freeze the world's clock, or let it run on from where it was (moving obstacles).
+
+        While paused the obstacles stand still; the arm's moves are certified among them as
+        they stand (each an instant of the world's time).
+        """
+        if not self.scene.moving or paused == self.paused:
+            return
+        if paused:
+            self._paused_at = self._clock()
+        else:
+            self._began += self._clock() - self._paused_at
+            self._paused_at = None
+
+    def warning_cells(self, horizon: float = WARNING_HORIZON_S) -> np.ndarray | None:
+        """Return the free cells a moving obstacle may block within ``horizon`` seconds.
+
+        Shape (N,) * n bool, on the map of now (`cmap`): the region each moving obstacle
+        sweeps, its places at `WARNING_SAMPLES` instants of the horizon grown by half the way
+        its points can go between two (its speed bound), so every cell it can reach is among
+        them (a superset: a warning, not a certificate). None for a static scene.
+        """
+        if not self.scene.moving:
+            return None
+        now = self.elapsed
+        times = np.linspace(now, now + horizon, WARNING_SAMPLES)
+        swept = []
+        for m in self.scene.motions:
+            base = self.scene.obstacles[m.obstacle]
+            reach = m.speed_bound(now, now + horizon) * (times[1] - times[0]) / 2
+            swept.append(shapely.union_all([m.moved(base, t) for t in times]).buffer(reach))
+        cmap = self.cmap
+        return occupied_by(self.world, tuple(swept), cmap.resolution) & ~cmap.occupied
 
     @property
     def world(self) -> Scene:
