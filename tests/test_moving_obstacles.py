@@ -421,7 +421,7 @@ def test_the_figure_draws_the_moving_world_each_frame():
     for t in (1.0, 4.0):
         clock.now = t
         ui.tick()
-        drawn[t] = ui.ax_c.images[0].get_array().copy()
+        drawn[t] = np.asarray(ui.ax_c.images[0].get_array())[..., 0] < 128  # dark: blocked
         np.testing.assert_array_equal(drawn[t], cspace_slice(compute_cspace(scene.at(t),
                                                                              128)).T)
         gate = [p for p in ui.ax_w.patches if p.get_gid() == "obstacle-0"]

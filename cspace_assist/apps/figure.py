@@ -166,7 +166,6 @@ class OperatorFigure:
         #: (the C-space pane's artists, the moving obstacles' patches).
         self._frame_map: Any = None
         self._world_artists: list[Any] = []
-        self._warning: Any = None  # the warning shade's image
         self._slice_drawn: tuple[Any, ...] | None = None  # `_slice_key` of the slice drawn
         self._overview_drawn: tuple[Any, ...] | None = None  # `_overview_key` of the overview
         self._make_overview(overview)
@@ -578,29 +577,35 @@ class OperatorFigure:
             return
         moving = {f"obstacle-{m.obstacle}" for m in self.session.scene.motions}
         patches = [p for p in self.ax_w.patches if p.get_gid() in moving]
-        base = self.ax_c.images[0]
-        self._warning = self.ax_c.imshow(self._warning_image(), origin="lower",
-                                         extent=base.get_extent(), interpolation="nearest",
-                                         zorder=base.get_zorder() + 0.5)
+        self.ax_c.images[0].set_data(self._world_image())
         self._world_artists = [*_pane_artists(self.ax_c)[1:], *patches]
         self.blit.add(*self._world_artists)
 
-    def _warning_image(self) -> np.ndarray:
-        """Return the warning shade over the maze: RGBA (N, N, 4) uint8, indexed [row, column].
+    def _world_image(self) -> np.ndarray:
+        """Return the maze of now with its warning shade: RGBA (N, N, 4) uint8, [row, column].
 
-        The free cells of the slice that a moving obstacle may block within the horizon.
+        One image colour-mapped here (a frame draws one image, no colour map): the maze's
+        blocked cells as the static map draws them, the free cells a moving obstacle may block
+        within the horizon in `WARNING_RGBA` over white.
         """
-        cells = self.session.warning_cells()
-        shade = slice_cells(cells, self.session.config, self.console.shown).T
-        out = np.zeros((*shade.shape, 4), dtype=np.uint8)
-        out[shade] = WARNING_RGBA
-        return out
+        from matplotlib import colormaps
+
+        q, shown = self.session.config, self.console.shown
+        blocked = slice_cells(self._cmap().occupied, q, shown).T
+        shade = slice_cells(self.session.warning_cells(), q, shown).T
+        greys = colormaps["Greys"]  # as plot_cspace draws a map: vmin 0, vmax 1.25
+        palette = np.array([greys(0.0), greys(1 / 1.25)]) * 255
+        warning = np.array(WARNING_RGBA, dtype=float)
+        alpha = warning[3] / 255
+        shaded = np.append(palette[0, :3] * (1 - alpha) + warning[:3] * alpha, 255)
+        out = palette[blocked.astype(int)]
+        out[shade] = shaded
+        return out.round().astype(np.uint8)
 
     def _show_world(self) -> None:
         """Move the world on to now: the map of this frame, the moving obstacles where they are."""
         self._frame_map = None
-        self.ax_c.images[0].set_data(self._drawn_map())
-        self._warning.set_data(self._warning_image())
+        self.ax_c.images[0].set_data(self._world_image())
         world = self.session.world
         for index in (m.obstacle for m in self.session.scene.motions):
             old = [p for p in self._world_artists if p.get_gid() == f"obstacle-{index}"]
