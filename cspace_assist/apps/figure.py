@@ -413,9 +413,9 @@ class OperatorFigure:
 
     def on_key(self, event: Any) -> None:
         """Give a key to the target box while it is typed in; else to the console."""
-        key = _KEY_NAMES.get(event.key, event.key)
-        if key is None or self.target_entry.key(key):
+        if event.key is None or self.target_entry.key(event.key):
             return
+        key = _KEY_NAMES.get(event.key, event.key)  # the console's names ("]", "space")
         pane, point = self._pane_at(event)
         self.console.key(key, pane, point)
         self.draw()
