@@ -7,8 +7,12 @@ the same motion among the obstacles frozen at ``t0`` (`segment_is_free(scene.at(
 its compiled edges made before the clock runs), measured in the same run, and the ratio.
 The arm at rest over the same interval is timed too.
 
-Target (issue "a dynamic environment"): the check in time at most 3 times the static one.
-The last line is one JSON object with the same figures.
+It also times a frame of the operator's figure on that scene (Agg backend; the world moved
+on 0.05 s, its 512 x 512 map recomputed with the warning shade, the maze, the moving
+obstacles and the arm blitted), beside a full redraw of the figure.
+
+Targets (issue "a dynamic environment"): the check in time at most 3 times the static one; a
+frame at most 25 ms. The last line is one JSON object with the same figures.
 
 Run: ``python benchmarks/bench_spacetime.py``
 """
@@ -28,6 +32,7 @@ from cspace_assist.core.motion import Keyframe, Motion
 from cspace_assist.core.random_scene import random_scene
 
 TARGET_RATIO = 3.0
+TARGET_FRAME_MS = 25.0
 
 
 def moving_scene(seed: int = 0):
@@ -62,13 +67,49 @@ def main() -> None:
             segment_is_free(*args)
             timed[name].append(1e6 * (time.perf_counter() - began))
     medians = {name: statistics.median(times) for name, times in timed.items()}
+    frame_ms, full_ms = figure_frames(scene)
     ratio = medians["in time"] / medians["static"]
     for name, us in medians.items():
         print(f"{name:10s} {us:9.1f} us median")
     print(f"in time / static: {ratio:.2f} (target <= {TARGET_RATIO:g}: "
           f"{'met' if ratio <= TARGET_RATIO else 'NOT met'})")
+    print(f"a frame of the figure {frame_ms:.1f} ms median, a full redraw {full_ms:.1f} ms "
+          f"(target <= {TARGET_FRAME_MS:g} ms: "
+          f"{'met' if frame_ms <= TARGET_FRAME_MS else 'NOT met'})")
     print(json.dumps({"machine": platform.machine(), "medians_us": medians, "ratio": ratio,
-                      "target_ratio": TARGET_RATIO, "met": ratio <= TARGET_RATIO}))
+                      "target_ratio": TARGET_RATIO, "met": ratio <= TARGET_RATIO,
+                      "frame_ms": frame_ms, "full_redraw_ms": full_ms,
+                      "target_frame_ms": TARGET_FRAME_MS,
+                      "frame_met": frame_ms <= TARGET_FRAME_MS}))
+
+
+def figure_frames(scene) -> tuple[float, float]:
+    """Return the median milliseconds of a frame of the figure, and of a full redraw."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist.apps.figure import OperatorFigure
+    from cspace_assist.operators.console import Console
+    from cspace_assist.operators.session import OperatorSession
+    from cspace_assist.operators.simulated import SimulatedClock
+
+    clock = SimulatedClock()
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(Console(OperatorSession(scene, clock=clock), clock=clock), figure)
+    figure.canvas.draw()
+    frames = []
+    for _ in range(60):
+        clock.now += 0.05
+        began = time.perf_counter()
+        ui.tick()
+        frames.append(1000 * (time.perf_counter() - began))
+    full = []
+    for _ in range(5):
+        began = time.perf_counter()
+        figure.canvas.draw()
+        full.append(1000 * (time.perf_counter() - began))
+    return statistics.median(frames[5:]), statistics.median(full)
 
 
 if __name__ == "__main__":
