@@ -9,12 +9,14 @@ window.
 Inputs:
 
 - pane events: `Console.press`, `Console.drag`, `Console.release` at a point on a pane
-  (``"wspace"``: x, y in scene units; ``"cspace"``: the slice's theta1, theta2 in radians),
-  and `Console.scroll` (over C-space, for three links: theta3 a step a notch);
+  (``"wspace"``: x, y in scene units; ``"cspace"``: the slice's two joints' angles in radians,
+  theta1 and theta2 unless ``p`` chose another pair), and `Console.scroll` (over C-space, for
+  three links or more: the joint after the slice's pair, a step a notch);
 - keys: `Console.key` (with the pane and point under the pointer, for the keys that act
   there) and `Console.key_release`;
 - the clock: `Console.tick`, at `Console.key_rate` while `View.ticking` (held steering keys,
-  a sketch's offer played, a trial's countdown, a replay);
+  a sketch's offer played, a trial's countdown, a replay, a moving world: each tick moves it
+  on, `OperatorSession.advance`, and a strike ends a trial);
 - commands, which the keys and an interface's buttons call: `set_mode`, `use`,
   `toggle_assist`, `undo`, `reset`, `export`, `random_scene`, `run_planner`, `type_target`,
   `set_target`, `close`.
@@ -31,10 +33,11 @@ Keys, as in the paper's interface and beyond it: ``c``, ``j``, ``t`` choose the 
 a new random scene; ``s`` sketch, ``o`` polygon, ``m`` edit (again: back to steering); ``x``
 deletes the obstacle under the pointer; ``escape`` leaves any tool; ``q`` closes; ``k``
 switches WASD steering; the arrow keys (and WASD) steer at `KEY_RATE_HZ` while held, a
-press always moving once, and for three links ``[`` and ``]`` turn theta3 (the tip's
-orientation in tip mode) the same way; the planner registry's keys plan from here. In a trial
-only the steering keys, its modes' keys, ``u``, ``k``, ``q`` and ``escape`` act; the rest say
-why not.
+press always moving once, and for three links or more ``[`` and ``]`` turn the joint after
+the slice's pair (the tip's orientation in tip mode) the same way and ``p`` shows the next
+pair of joints; ``space`` pauses a moving world (not in a trial); the planner registry's keys
+plan from here. In a trial only the steering keys, its modes' keys, ``u``, ``k``, ``q``,
+``p`` and ``escape`` act; the rest say why not.
 
 A replay (`Console.replaying`) is a console in a read-only state: it shows a recording as it
 was at any moment and takes no input but ``q``; no controls are shown.
