@@ -193,18 +193,27 @@ def _free_tasks(scene: Scene, rng: np.random.Generator, tries: int, resolution: 
             yield task
 
 
-def three_link_demo() -> Scene:
+def _demo(name: str, arm: Arm, radii: tuple[float, float], task_cells: int,
+          check_cells: tuple[int, ...]) -> Scene:
+    """Return the first seeded scene of six polygons whose task is joined round an obstacle.
+
+    Start and target at free cells of the ``task_cells`` map, joined on the maps of every
+    ``check_cells``, all ``2^n`` straight ways between them blocked.
+    """
     for seed in range(1000):
         rng = np.random.default_rng(seed)
-        placeholder = Pose((0.0, 0.0, 0.0))
-        world = Scene("three-link-demo", THREE_LINKS, _scattered(rng, 6, (0.6, 2.0), 0.1, 0.15),
-                      placeholder, placeholder)
-        for scene in _free_tasks(world, rng, 50):
-            maps = [compute_cspace(scene, n) for n in (32, 64, 128)]
+        placeholder = Pose((0.0,) * arm.dof)
+        world = Scene(name, arm, _scattered(rng, 6, radii, 0.1, 0.15), placeholder, placeholder)
+        for scene in _free_tasks(world, rng, 50, resolution=task_cells):
+            maps = [compute_cspace(scene, n) for n in check_cells]
             if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
-                print(f"three-link-demo: seed {seed}")
+                print(f"{name}: seed {seed}")
                 return scene
-    raise RuntimeError("no three-link scene found")
+    raise RuntimeError(f"no {name} scene found")
+
+
+def three_link_demo() -> Scene:
+    return _demo("three-link-demo", THREE_LINKS, (0.6, 2.0), 64, (32, 64, 128))
 
 
 def _turns_theta3(cmap: CSpaceMap, a: np.ndarray, b: np.ndarray, width: float = 1.0) -> bool:
@@ -277,17 +286,7 @@ FOUR_LINKS = Arm(links=(1.0, 0.7, 0.5, 0.3))
 
 
 def four_link_demo() -> Scene:
-    for seed in range(1000):
-        rng = np.random.default_rng(seed)
-        placeholder = Pose((0.0,) * 4)
-        world = Scene("four-link-demo", FOUR_LINKS, _scattered(rng, 6, (0.7, 2.3), 0.1, 0.15),
-                      placeholder, placeholder)
-        for scene in _free_tasks(world, rng, 50, resolution=24):
-            maps = [compute_cspace(scene, n) for n in (16, 24, 32)]
-            if all(m.path_exists for m in maps) and _blocked_all_ways(scene):
-                print(f"four-link-demo: seed {seed}")
-                return scene
-    raise RuntimeError("no four-link scene found")
+    return _demo("four-link-demo", FOUR_LINKS, (0.7, 2.3), 24, (16, 24, 32))
 
 
 def main() -> None:
