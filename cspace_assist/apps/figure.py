@@ -26,6 +26,7 @@ ends. A replay (a console with ``replay``) shows no controls either.
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Any
 
@@ -75,6 +76,23 @@ _KEY_NAMES = {"bracketright": "]", "bracketleft": "[", " ": "space"}
 #: Among moving obstacles: the colour of the free cells an obstacle may block within the
 #: warning horizon (`OperatorSession.warning_cells`), drawn over the maze.
 WARNING_RGBA = (255, 127, 14, 110)
+
+
+@functools.cache
+def _world_palette() -> np.ndarray:
+    """Return the moving world's image colours, (4, 4) uint8 RGBA: free, blocked, shaded.
+
+    Index ``blocked | shaded << 1``: free white and blocked grey as `plot_cspace` draws a map
+    (``Greys``, vmin 0, vmax 1.25), shaded free cells `WARNING_RGBA` over white.
+    """
+    from matplotlib import colormaps
+
+    greys = colormaps["Greys"]
+    free, blocked = np.array(greys(0.0)) * 255, np.array(greys(1 / 1.25)) * 255
+    warning = np.array(WARNING_RGBA, dtype=float)
+    alpha = warning[3] / 255
+    shaded = np.append(free[:3] * (1 - alpha) + warning[:3] * alpha, 255)
+    return np.array([free, blocked, shaded, blocked]).round().astype(np.uint8)
 
 
 def _pane_artists(ax: Any) -> list[Any]:
@@ -588,19 +606,10 @@ class OperatorFigure:
         blocked cells as the static map draws them, the free cells a moving obstacle may block
         within the horizon in `WARNING_RGBA` over white.
         """
-        from matplotlib import colormaps
-
         q, shown = self.session.config, self.console.shown
         blocked = slice_cells(self._cmap().occupied, q, shown).T
         shade = slice_cells(self.session.warning_cells(), q, shown).T
-        greys = colormaps["Greys"]  # as plot_cspace draws a map: vmin 0, vmax 1.25
-        palette = np.array([greys(0.0), greys(1 / 1.25)]) * 255
-        warning = np.array(WARNING_RGBA, dtype=float)
-        alpha = warning[3] / 255
-        shaded = np.append(palette[0, :3] * (1 - alpha) + warning[:3] * alpha, 255)
-        out = palette[blocked.astype(int)]
-        out[shade] = shaded
-        return out.round().astype(np.uint8)
+        return _world_palette()[blocked.view(np.uint8) | (shade.view(np.uint8) << 1)]
 
     def _show_world(self) -> None:
         """Move the world on to now: the map of this frame, the moving obstacles where they are."""

@@ -353,7 +353,9 @@ class OperatorSession:
         for m in self.scene.motions:
             base = self.scene.obstacles[m.obstacle]
             reach = m.speed_bound(now, now + horizon) * (times[1] - times[0]) / 2
-            swept.append(shapely.union_all([m.moved(base, t) for t in times]).buffer(reach))
+            places = shapely.union_all([m.moved(base, t) for t in times])
+            # Mitred corners hold the round ones (and keep the edges few for the map).
+            swept.append(places.buffer(reach, join_style="mitre", mitre_limit=2.0))
         cmap = self.cmap
         return occupied_by(self.world, tuple(swept), cmap.resolution) & ~cmap.occupied
 
