@@ -420,8 +420,7 @@ def _write_set(root: Path, tasks: list[Task], records: list[RunRecord],
                            "files": stems[t.key],
                            "recordings": [f for f, _ in t.recordings]} for t in tasks],
                 "summary": method_summary(records),
-                "higher_dimensional": higher_dimensional_comparison(
-                    records, {t.key for t in tasks if t.scene.arm.dof >= 3}),
+                "higher_dimensional": higher_dimensional_comparison(records, tasks),
                 "records": rows}
     logs = []
     for task in tasks:

@@ -102,7 +102,7 @@ def comparison_chart(records: list[RunRecord], tasks: list[Task]) -> Any | None:
     """
     from matplotlib.figure import Figure
 
-    rows = higher_dimensional_comparison(records, {t.key for t in tasks if t.scene.arm.dof >= 3})
+    rows = higher_dimensional_comparison(records, tasks)
     if not rows:
         return None
     fig = Figure(figsize=(10, 0.5 * len(rows) + 1.8), layout="constrained")

@@ -20,8 +20,8 @@ from ..core.statistics import describe
 from ..core.torus import euclidean_length, path_length
 
 __all__ = ["COMPARED", "NOT_APPLICABLE", "REFERENCE", "SCORING", "RunRecord",
-           "higher_dimensional_comparison", "method_label", "method_summary", "not_applicable",
-           "run_record", "score", "table1"]
+           "higher_dimensional_comparison", "higher_dimensional_tasks", "method_label",
+           "method_summary", "not_applicable", "run_record", "score", "table1"]
 
 #: The method every ratio is taken against (read from the planner registry, `planners.PLANNERS`).
 REFERENCE = "optimal"
@@ -212,9 +212,14 @@ def table1(records: list[RunRecord], method: str) -> dict[str, dict[str, float]]
             for field in ("path_length", "duration_s")}
 
 
+def higher_dimensional_tasks(tasks: list[Any]) -> list[Any]:
+    """Return the tasks (`bench_suite.Task`) whose arms have three or more links."""
+    return [t for t in tasks if t.scene.arm.dof >= 3]
+
+
 def higher_dimensional_comparison(records: list[RunRecord],
-                                  task_ids: set[str]) -> dict[str, dict[str, float]]:
-    """Return the paper's question over the given tasks (those of three or more links).
+                                  tasks: list[Any]) -> dict[str, dict[str, float]]:
+    """Return the paper's question over the tasks of three or more links (`Task`s).
 
     Per method of `COMPARED` that ran on them (complete information): its `method_summary`
     row (runs, success rate, median ratio to the lower bound over tasks), the successful
@@ -224,9 +229,10 @@ def higher_dimensional_comparison(records: list[RunRecord],
 
     Examples
     --------
-    >>> higher_dimensional_comparison([], set())
+    >>> higher_dimensional_comparison([], [])
     {}
     """
+    task_ids = {t.key for t in higher_dimensional_tasks(tasks)}
     mine = [r for r in records if r.task_id in task_ids and r.information == "complete"
             and r.method in COMPARED]
     summary = method_summary(mine)

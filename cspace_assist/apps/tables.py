@@ -21,6 +21,7 @@ from .bench_scoring import (
     SCORING,
     RunRecord,
     higher_dimensional_comparison,
+    higher_dimensional_tasks,
     method_summary,
     table1,
 )
@@ -104,8 +105,8 @@ def comparison_table(records: list[RunRecord], tasks: list[Task]) -> Table | Non
     Per method of `bench_scoring.COMPARED`: successful runs, the median over tasks of its
     median ratio to the lower bound and of its median length over the optimum's.
     """
-    higher = [t for t in tasks if t.scene.arm.dof >= 3]
-    rows = higher_dimensional_comparison(records, {t.key for t in higher})
+    higher = higher_dimensional_tasks(tasks)
+    rows = higher_dimensional_comparison(records, tasks)
     if not rows:
         return None
     table = Table("control", "method", "success", "median ratio to the lower bound",
