@@ -6,7 +6,11 @@
   C-space torus (two-link arms);
 - ``replan``: plan on what the arm's sensors made known, move, sense, plan again (any arm);
 - ``optimal`` (the paper's metric) and ``optimal-euclidean``: the shortest path on the map;
-- ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`.
+- ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`;
+- among moving obstacles (``Planner.in_time``; the others refuse such a scene):
+  ``optimal-in-time``, the earliest arrival over cells x time steps (`planners.time_optimum`),
+  and ``rrt-in-time``, OMPL's RRT over ``SpaceTimeStateSpace``; their results carry
+  ``times`` and are certified in space and time.
 
 Every planner is one record of `planners.registry`, registered here, in one place; a planner
 registered from anywhere else (`register`) is planned, listed and benched the same way.
@@ -23,22 +27,30 @@ from typing import Any, Literal
 
 import numpy as np
 
-from cspace_assist.core import kernels
+from cspace_assist.core import kernels, timed_kernels
 from cspace_assist.core.arm import DOFS
 from cspace_assist.core.checks import MAX_SEED
-from cspace_assist.core.collision import motion_checker, state_checker
+from cspace_assist.core.collision import is_free, motion_checker, segment_is_free, state_checker
 from cspace_assist.core.cspace_map import MAX_MAP_JOINTS
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene import Scene, target_configs
-from cspace_assist.core.torus import path_length, short_difference, unwrap_path
+from cspace_assist.core.spacetime import TOP_JOINT_SPEED
+from cspace_assist.core.torus import path_length, short_difference, torus_distance, unwrap_path
 
 from . import bug_walk, grid_search
 from .bug import bug1, bug2
 from .grid_optimum import optimal
-from .ompl_adapter import EXCLUDED_PLANNERS, OMPL_PLANNERS, run_ompl
+from .ompl_adapter import (
+    EXCLUDED_PLANNERS,
+    OMPL_PLANNERS,
+    OMPL_PLANNERS_IN_TIME,
+    run_ompl,
+    run_ompl_in_time,
+)
 from .registry import FAMILIES, PLANNERS, Option, Planner, register, unregister
 from .replanning import replan
 from .result import STATUSES, PlanResult, finish
+from .time_optimum import DEFAULT_HORIZON_S, MAX_HORIZON_S, optimal_in_time
 
 __all__ = [
     "EXCLUDED_PLANNERS",
@@ -70,6 +82,56 @@ MOTION_CHECKS: tuple[MotionCheck, ...] = ("certified", "sampled")
 
 
 
+def _anchored(path: np.ndarray, start: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Return OMPL's path (wrapped to (-pi, pi]) unwrapped from the scene's own start.
+
+    It ends on the target configuration (of any elbow) that OMPL reached: snapped to it when
+    OMPL's goal state is it up to rounding, joined to it otherwise.
+    """
+    qs = unwrap_path(np.concatenate([start[None], path[1:]]))
+    gaps = short_difference(qs[-1], targets)
+    gap = gaps[int(np.argmin(np.abs(gaps).sum(axis=1)))]
+    if np.abs(gap).max() < 1e-9:
+        qs[-1] += gap
+        return qs
+    return np.concatenate([qs, (qs[-1] + gap)[None]])
+
+
+def _ompl_in_time(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
+                  speed: float, horizon: float) -> PlanResult:
+    start, targets = scene.start.config, target_configs(scene)
+    earliest = float(torus_distance(start, targets).min()) / speed  # the straight way
+    label = f"{name}-in-time"
+    if earliest > horizon:
+        return finish(scene, label, "timeout", None, 0.0, 0, seed, stopped=(
+            f"the target is {earliest:.1f} s away at {speed:g} rad/s, beyond the horizon"))
+    run = run_ompl_in_time(lambda q, t: is_free(scene, q, t),
+                           lambda a, ta, b, tb: segment_is_free(scene, a, b, ta, tb),
+                           start, targets, name, speed=speed, earliest=earliest,
+                           horizon=horizon, seed=seed, time_limit=time_limit, simplify=simplify)
+    counts = {"state_checks": run.checks, "motion_checks": run.motion_checks, "speed": speed}
+    checks = run.checks + run.motion_checks
+    if run.error is not None or not run.exact:
+        status = "failed" if run.error is not None or run.solve_time < 0.9 * time_limit else (
+            "timeout")
+        return finish(scene, label, status, None, run.solve_time, checks, seed,
+                      **({"error": run.error} if run.error else {}), **counts)
+    raw = _anchored(run.raw, start, targets)
+    raw_times = run.raw_times if len(raw) == len(run.raw_times) else np.r_[
+        run.raw_times, run.raw_times[-1]]
+    details = {"raw_path_length": path_length(raw), "simplify_time": run.simplify_time,
+               **counts}
+    if run.simplified is not None:
+        simplified = _anchored(run.simplified, start, targets)
+        if len(simplified) == len(run.simplified_times):
+            result = finish(scene, label, "solved", simplified, run.solve_time, checks, seed,
+                            times=run.simplified_times, **details)
+            if result.valid:
+                return result
+    return finish(scene, label, "solved", raw, run.solve_time, checks, seed, times=raw_times,
+                  **details)
+
+
 def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
           motion_check: MotionCheck) -> PlanResult:
     start, targets = scene.start.config, target_configs(scene)
@@ -89,15 +151,7 @@ def _ompl(scene: Scene, name: str, seed: int, time_limit: float, simplify: bool,
         return finish(scene, name, status, None, elapsed, checks, seed, **counts)
 
     def anchored(path: np.ndarray) -> np.ndarray:
-        # OMPL's states are wrapped to (-pi, pi]: unwrap from the scene's own start, and end
-        # on the target configuration (of any elbow) that OMPL reached.
-        qs = unwrap_path(np.concatenate([start[None], path[1:]]))
-        gaps = short_difference(qs[-1], targets)
-        gap = gaps[int(np.argmin(np.abs(gaps).sum(axis=1)))]
-        if np.abs(gap).max() < 1e-9:  # OMPL's goal state, up to rounding: snap it
-            qs[-1] += gap
-            return qs
-        return np.concatenate([qs, (qs[-1] + gap)[None]])
+        return _anchored(path, start, targets)
 
     raw = anchored(run.raw)
     details = {"raw_path_length": path_length(raw), "solve_time": run.solve_time,
@@ -126,6 +180,11 @@ REFERENCE_TIME_LIMIT = Option("time_limit", float, 60.0, "seconds for the map, t
 RESOLUTION = Option("resolution", int, None, "cells of the map along each joint axis (512 for "
                     "two links, 128 for three by default)", low=4, high=16384)
 SIMPLIFY = Option("simplify", bool, True, "simplify OMPL's path (shortcuts, certified)")
+SPEED = Option("speed", float, TOP_JOINT_SPEED, "the arm's top joint speed, rad/s in the "
+               "paper's metric (a held steering key's by default)", low=0.0, high=1000.0,
+               low_open=True)
+HORIZON = Option("horizon", float, DEFAULT_HORIZON_S, "seconds of the moving world searched",
+                 low=0.0, high=MAX_HORIZON_S, low_open=True)
 MOTION_CHECK = Option("motion_check", str, "certified", "how OMPL checks a motion while it "
                       "plans: certified, or sampled as OMPL does", choices=MOTION_CHECKS)
 
@@ -154,6 +213,19 @@ def _optimal(metric: str) -> Any:
     def run(scene: Scene, resolution: int | None, time_limit: float, seed: int) -> PlanResult:
         return _seeded(optimal(scene, resolution=resolution, metric=metric,
                                time_limit=time_limit), seed)
+    return run
+
+
+def _optimal_in_time(scene: Scene, resolution: int | None, speed: float, horizon: float,
+                     time_limit: float, seed: int) -> PlanResult:
+    return _seeded(optimal_in_time(scene, resolution=resolution, speed=speed, horizon=horizon,
+                                   time_limit=time_limit), seed)
+
+
+def _sampling_in_time(name: str) -> Any:
+    def run(scene: Scene, seed: int, time_limit: float, simplify: bool, speed: float,
+            horizon: float) -> PlanResult:
+        return _ompl_in_time(scene, name, seed, time_limit, simplify, speed, horizon)
     return run
 
 
@@ -186,6 +258,15 @@ for _name, _cls in OMPL_PLANNERS.items():
     register(Planner(_name, "sampling", f"OMPL {_cls}", DOFS,
                      _options(SEED, TIME_LIMIT, SIMPLIFY, MOTION_CHECK), _sampling(_name),
                      *_keys))
+register(Planner("optimal-in-time", "reference", "the earliest arrival among moving obstacles, "
+                 "over cells x time steps at the arm's top speed (the reference in time)",
+                 MAP_DOFS, _options(RESOLUTION, SPEED, HORIZON, REFERENCE_TIME_LIMIT,
+                                    UNUSED_SEED), _optimal_in_time, in_time=True))
+for _name, _cls in OMPL_PLANNERS_IN_TIME.items():
+    register(Planner(f"{_name}-in-time", "sampling", f"OMPL {_cls} over SpaceTimeStateSpace: "
+                     "forward in time, within the speed limit, certified in time", DOFS,
+                     _options(SEED, TIME_LIMIT, SIMPLIFY, SPEED, HORIZON),
+                     _sampling_in_time(_name), in_time=True))
 
 
 def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
@@ -220,7 +301,11 @@ def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
         raise InputError(f"unknown planner {name!r}; the planners are: {', '.join(PLANNERS)}")
     if not record.takes(scene.arm.dof):
         raise InputError(f"{name} plans for {record.arms()} arms only")
-    scene.require_static(name)
+    if scene.moving and not record.in_time:
+        in_time = ", ".join(n for n, p in PLANNERS.items() if p.in_time)
+        moving = ", ".join(f"O{m.obstacle + 1}" for m in scene.motions)
+        raise InputError(f"{name} plans static scenes; scene {scene.name!r} has moving "
+                         f"obstacles ({moving}): plan it in time ({in_time})")
     checked = record.check_options(options)
     _warm_up()  # compiled before any time limit runs (and before OMPL forks its child)
     return record.run(scene, **checked)
@@ -243,5 +328,6 @@ def warm_up() -> None:
     >>> warm_up()  # once per process: then planning times count planning only
     """
     kernels.warm_up()
+    timed_kernels.warm_up()
     grid_search.warm_up()
     bug_walk.warm_up()

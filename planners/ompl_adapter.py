@@ -27,6 +27,11 @@ ends (`cspace_assist.core.processes.end_with_parent`). A child that has sent its
 waited for while it tears itself down: the next run reaps it, so at most the children of the
 runs still ending are unreaped at any time.
 
+Among moving obstacles (`run_ompl_in_time`) the space is OMPL's ``SpaceTimeStateSpace`` over
+the same joints (its ST-RRT* has no Python bindings in OMPL 2.x): a motion is valid only
+forward in time, within the arm's speed, and certified in space and time; the goal is the
+target at any time from the earliest possible arrival on.
+
 OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
 report never reaches the terminal.
 """
@@ -48,8 +53,8 @@ import numpy as np
 from cspace_assist.core.processes import end_with_parent
 from cspace_assist.core.torus import short_difference
 
-__all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "TIMING_DEPENDENT",
-           "OmplRun", "run_ompl"]
+__all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OMPL_PLANNERS_IN_TIME",
+           "TIMING_DEPENDENT", "OmplRun", "run_ompl", "run_ompl_in_time"]
 
 #: Planner name (lower case, as on the command line) -> OMPL class in ``ompl.geometric``.
 OMPL_PLANNERS: dict[str, str] = {
@@ -103,6 +108,8 @@ class OmplRun:
     checks: int
     motion_checks: int = 0
     error: str | None = None
+    raw_times: np.ndarray | None = None
+    simplified_times: np.ndarray | None = None
 
 
 def _states(path: object, dof: int) -> np.ndarray:
@@ -182,6 +189,144 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks)
 
 
+#: The planners `run_ompl_in_time` takes: those that grow a tree forward from the start (a
+#: goal in space and time has no state to grow a second tree from).
+OMPL_PLANNERS_IN_TIME: dict[str, str] = {"rrt": "RRT"}
+
+
+def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
+                       motion_is_valid: Callable[[np.ndarray, float, np.ndarray, float], bool],
+                       start: np.ndarray, target: np.ndarray, planner: str, seed: int,
+                       time_limit: float, speed: float, earliest: float, horizon: float,
+                       simplify: bool) -> OmplRun:
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(int(seed) + 1)
+    dof = len(start)
+    joints = ob.CompoundStateSpace()
+    for _ in range(dof):
+        joints.addSubspace(ob.SO2StateSpace(), 1.0)
+    space = ob.SpaceTimeStateSpace(joints, float(speed))
+    space.setTimeBounds(0.0, float(horizon))
+    setup = og.SimpleSetup(space)
+    information = setup.getSpaceInformation()
+    checks = motion_checks = 0
+    rng = np.random.default_rng(seed)
+
+    def config(state: object) -> np.ndarray:
+        return _config(state[0], dof)
+
+    def checker(state: object) -> bool:
+        nonlocal checks
+        checks += 1
+        return bool(is_valid_at(config(state), state[1].position))
+
+    class ForwardMotions(ob.MotionValidator):
+        """Forward in time, within the speed limit, certified in space and time."""
+
+        def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
+            nonlocal motion_checks
+            motion_checks += 1
+            ta, tb = a[1].position, b[1].position
+            qa, qb = config(a), config(b)
+            step = short_difference(qa, qb)
+            if not tb > ta or np.abs(step).sum() > speed * (tb - ta) * (1 + 1e-9):
+                return False
+            return bool(motion_is_valid(qa, ta, qa + step, tb))
+
+    class Arrival(ob.GoalSampleableRegion):
+        """The target's configurations at any time from the earliest arrival on."""
+
+        def distanceGoal(self, state: object) -> float:  # noqa: N802 (OMPL's name)
+            return float(np.abs(short_difference(config(state), target)).sum(axis=1).min())
+
+        def sampleGoal(self, state: object) -> None:  # noqa: N802 (OMPL's name)
+            q = target[rng.integers(len(target))]
+            for k in range(dof):
+                state[0][k].value = float(q[k])
+            joints.enforceBounds(state[0])
+            state[1].position = float(rng.uniform(earliest, horizon))
+
+        def maxSampleCount(self) -> int:  # noqa: N802 (OMPL's name)
+            return 1 << 30
+
+    setup.setStateValidityChecker(checker)
+    validator = ForwardMotions(information)  # kept alive by this frame while OMPL plans
+    information.setMotionValidator(validator)
+    goal = Arrival(information)
+    goal.setThreshold(1e-9)
+    first = space.allocState()
+    for k in range(dof):
+        first[0][k].value = float(start[k])
+    joints.enforceBounds(first[0])
+    first[1].position = 0.0
+    setup.setStartState(first)
+    setup.setGoal(goal)
+    setup.setPlanner(getattr(og, OMPL_PLANNERS_IN_TIME[planner])(information))
+    began = time.perf_counter()
+    setup.solve(float(time_limit))
+    solve_time = time.perf_counter() - began
+
+    def timed(path: object) -> tuple[np.ndarray, np.ndarray]:
+        count = path.getStateCount()
+        states = [path.getState(i) for i in range(count)]
+        return (np.array([config(x) for x in states], dtype=float).reshape(-1, dof),
+                np.array([x[1].position for x in states], dtype=float))
+
+    exact = bool(setup.haveExactSolutionPath())
+    raw, raw_times = timed(setup.getSolutionPath()) if exact else (np.empty((0, dof)),
+                                                                    np.empty(0))
+    simplified = simplified_times = None
+    simplify_time = 0.0
+    if exact and simplify:
+        began = time.perf_counter()
+        path = setup.getSolutionPath()
+        setup.getPathSimplifier().reduceVertices(path)
+        simplify_time = time.perf_counter() - began
+        simplified, simplified_times = timed(path)
+    return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks,
+                   raw_times=raw_times, simplified_times=simplified_times)
+
+
+def run_ompl_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
+                     motion_is_valid: Callable[[np.ndarray, float, np.ndarray, float], bool],
+                     start: np.ndarray, target: np.ndarray, planner: str, *, speed: float,
+                     earliest: float, horizon: float, seed: int = 0,
+                     time_limit: float = 1.0, simplify: bool = True) -> OmplRun:
+    """Plan in space and time with an OMPL planner over ``SpaceTimeStateSpace``.
+
+    A state is a configuration (n SO2 spaces, the paper's metric) and a time in [0,
+    ``horizon``] s; the goal is any of the target's configurations at any time from
+    ``earliest`` on (sampled uniformly). A motion is valid only forward in time, at most
+    ``speed`` radians a second, and certified by ``motion_is_valid(qa, ta, qb, tb)`` (``qb``
+    the short way from ``qa``). ``simplify`` runs OMPL's ``reduceVertices`` (its shortcuts
+    keep to the motion check). Runs in a child process, as `run_ompl` does.
+
+    Parameters
+    ----------
+    is_valid_at : callable
+        ``is_valid_at(q, t)``: whether the configuration (n,) is free at time t.
+    start : array_like, shape (n,)
+    target : array_like, shape (n,) or (K, n)
+    planner : str
+        A key of `OMPL_PLANNERS_IN_TIME`.
+
+    Returns
+    -------
+    OmplRun
+        ``raw_times`` (and ``simplified_times``) give each state's time.
+    """
+    if planner not in OMPL_PLANNERS_IN_TIME:
+        raise KeyError(planner)
+    start = np.asarray(start, float)
+    args = (is_valid_at, motion_is_valid, start, np.asarray(target, float).reshape(
+        -1, len(start)), planner, seed, time_limit, speed, earliest, horizon, simplify)
+    return _in_child(_plan_here_in_time, args, len(start), time_limit)
+
+
 @functools.cache
 def _load_ompl() -> None:
     """Import OMPL's modules and silence its log, in this process, creating no sampler."""
@@ -191,13 +336,14 @@ def _load_ompl() -> None:
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
 
 
-def _child(write_end: int, parent_pid: int, *args: object) -> None:
+def _child(write_end: int, parent_pid: int, plan_here: Callable[..., OmplRun], dof: int,
+           args: tuple) -> None:
     """Plan in the forked child; send the pickled `OmplRun` through ``write_end``; exit."""
     end_with_parent(parent_pid)
     try:
-        outcome = _plan_here(*args)
+        outcome = plan_here(*args)
     except BaseException as exc:  # reported to the parent, which turns it into "failed"
-        outcome = OmplRun(np.empty((0, len(args[2]))), None, False, 0.0, 0.0, 0, error=(
+        outcome = OmplRun(np.empty((0, dof)), None, False, 0.0, 0.0, 0, error=(
             f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
     try:
         with os.fdopen(write_end, "wb") as pipe:
@@ -252,10 +398,16 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     if planner not in OMPL_PLANNERS:
         raise KeyError(planner)
     start = np.asarray(start, float)
-    args = (is_valid, motion_is_valid, start, np.asarray(target, float).reshape(-1, len(start)),
-            planner, seed, time_limit, simplify)
+    return _in_child(_plan_here, (is_valid, motion_is_valid, start, np.asarray(
+        target, float).reshape(-1, len(start)), planner, seed, time_limit, simplify),
+        len(start), time_limit)
+
+
+def _in_child(plan_here: Callable[..., OmplRun], args: tuple, dof: int,
+              time_limit: float) -> OmplRun:
+    """Return ``plan_here(*args)`` run in a forked child (see the module docstring)."""
     if not hasattr(os, "fork"):
-        return _plan_here(*args)
+        return plan_here(*args)
     _load_ompl()  # once, here: every child then has it (no sampler exists yet, so seeds hold)
     _reap_ended()
     # A bare fork (not multiprocessing's): cheaper, and allowed in daemonic processes such as
@@ -264,7 +416,7 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     pid = os.fork()
     if pid == 0:
         os.close(read_end)
-        _child(write_end, os.getppid(), *args)
+        _child(write_end, os.getppid(), plan_here, dof, args)
     os.close(write_end)
     sent = None
     try:
@@ -277,9 +429,9 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
         else:
             _, status = os.waitpid(pid, 0)
     if sent is None:
-        return OmplRun(np.empty((0, len(start))), None, False, time_limit, 0.0, 0)
+        return OmplRun(np.empty((0, dof)), None, False, time_limit, 0.0, 0)
     if not sent:
-        return OmplRun(np.empty((0, len(start))), None, False, 0.0, 0.0, 0,
+        return OmplRun(np.empty((0, dof)), None, False, 0.0, 0.0, 0,
                        error=f"the planning process died (status {status})")
     return pickle.loads(sent)  # noqa: S301 (our own child's result, through our own pipe)
 

@@ -98,6 +98,9 @@ class Planner:
     key, colour : str, optional
         The operator's figure runs the planner from the arm's configuration on this key and
         draws its path in this colour.
+    in_time : bool
+        Whether it plans among moving obstacles (in space and time, its result with
+        ``times``); the others plan static scenes only.
     """
 
     name: str
@@ -108,6 +111,7 @@ class Planner:
     run: Callable[..., Any] = field(repr=False)
     key: str | None = None
     colour: str | None = None
+    in_time: bool = False
 
     @property
     def seeded(self) -> bool:

@@ -10,6 +10,7 @@ import numpy as np
 from cspace_assist.core.collision import path_is_free
 from cspace_assist.core.scene import Scene
 from cspace_assist.core.sensing import KnownMap
+from cspace_assist.core.spacetime import least_clearance, path_is_free_in_time
 from cspace_assist.core.torus import euclidean_length, path_length, unwrap_path
 
 __all__ = ["STATUSES", "PlanResult", "Status", "finish"]
@@ -50,6 +51,10 @@ class PlanResult:
         For the sensor-based planners, what their sensors made known by the end, under the
         scene's information model (`cspace_assist.core.sensing.KnownMap`); its
         ``known_fraction`` is also ``details["known_fraction"]``.
+    times : ndarray, shape (N,), or None
+        Among moving obstacles, when the arm is at each sample of ``path`` (seconds from the
+        scene's time 0; linear between), and ``valid`` is certified in space and time
+        (`cspace_assist.core.spacetime.path_is_free_in_time`); None for a static scene.
     """
 
     planner: str
@@ -63,6 +68,7 @@ class PlanResult:
     seed: int | None = None
     details: dict[str, Any] = field(default_factory=dict)
     known: KnownMap | None = None
+    times: np.ndarray | None = None
 
     @property
     def succeeded(self) -> bool:
@@ -100,16 +106,29 @@ class PlanResult:
 
 def finish(scene: Scene, planner: str, status: Status, path: np.ndarray | None,
            planning_time: float, validity_checks: int, seed: int | None = None,
-           known: KnownMap | None = None, **details: Any) -> PlanResult:
-    """Build a `PlanResult`: unwrap the path, measure it and certify it against ``scene``."""
+           known: KnownMap | None = None, times: np.ndarray | None = None,
+           **details: Any) -> PlanResult:
+    """Build a `PlanResult`: unwrap the path, measure it and certify it against ``scene``.
+
+    With ``times`` (shape (N,), seconds; a scene with moving obstacles) the path is certified
+    in space and time, and ``details`` gains ``arrival_time`` (the last sample's time) and
+    ``min_clearance`` (`cspace_assist.core.spacetime.least_clearance`).
+    """
     if path is None or len(path) == 0:
         qs = np.empty((0, scene.arm.dof))
         valid, length, euclid = False, float("nan"), float("nan")
+        times = None if times is None else np.empty(0)
     else:
         qs = unwrap_path(np.asarray(path, dtype=float))
-        valid = path_is_free(scene, qs)
+        if times is None:
+            valid = path_is_free(scene, qs)
+        else:
+            times = np.asarray(times, dtype=float)
+            valid = path_is_free_in_time(scene, times, qs)
+            details["arrival_time"] = float(times[-1])
+            details["min_clearance"] = least_clearance(scene, times, qs)
         length, euclid = path_length(qs), euclidean_length(qs)
     if known is not None:
         details["known_fraction"] = known.known_fraction
     return PlanResult(planner, status, qs, float(planning_time), int(validity_checks), valid,
-                      length, euclid, seed, details, known)
+                      length, euclid, seed, details, known, times)

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+from shapely import affinity
 from shapely.geometry import Polygon, box
 
 from cspace_assist import Arm, Pose, Scene, clearance
+from cspace_assist.core.arm import joints_from_config
+from cspace_assist.core.motion import Keyframe, Motion
 
 ARM = Arm(1.0, 0.8)
 
@@ -84,3 +87,62 @@ def uncertified_recording(folder):
     write_path(folder / "bad.json", scene, theta, [0, 1, 2, 300, 301, 302], allow_invalid=True)
     return read_path(folder / "bad.json")
 
+
+# -- moving obstacles: the dense oracle -------------------------------------------------------
+
+def _played_time(motion, t):
+    """The keyframe time a time plays, written out (the oracle's own, not the code's)."""
+    end = motion.keyframes[-1].t
+    if motion.repeat == "hold" or end == 0:
+        return np.minimum(t, end)
+    if motion.repeat == "loop":
+        return np.mod(t, end)
+    u = np.mod(t, 2 * end)
+    return np.where(u <= end, u, 2 * end - u)
+
+
+def _polygons_at(geometry, motion, taus):
+    """The obstacle (a polygon without holes) at each time: rotated, then moved, by hand."""
+    times = [k.t for k in motion.keyframes]
+    local = _played_time(motion, taus)
+    dx, dy, angle = (np.interp(local, times, [k.offset[0] for k in motion.keyframes]),
+                     np.interp(local, times, [k.offset[1] for k in motion.keyframes]),
+                     np.interp(local, times, [k.angle for k in motion.keyframes]))
+    ring = np.asarray(geometry.exterior.coords) - motion.pivot
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    x = c * ring[None, :, 0] - s * ring[None, :, 1] + motion.pivot[0] + dx[:, None]
+    y = s * ring[None, :, 0] + c * ring[None, :, 1] + motion.pivot[1] + dy[:, None]
+    return shapely.polygons(np.stack([x, y], axis=-1))
+
+
+def collides_densely(scene, a, b, t0, t1):
+    """The oracle: the arm every 1e-4 rad and the obstacles every 1e-4 s, by shapely."""
+    steps = int(np.ceil(max((t1 - t0) / 1e-4, np.abs(b - a).max() / 1e-4))) + 1
+    taus = np.linspace(t0, t1, steps)
+    qs = a + np.outer((taus - t0) / max(t1 - t0, 1e-300), b - a)
+    arms = shapely.linestrings(joints_from_config(scene.arm, qs))
+    for k, geometry in enumerate(scene.obstacles):
+        motion = next((m for m in scene.motions if m.obstacle == k), None)
+        where = _polygons_at(geometry, motion, taus) if motion else geometry
+        if shapely.dwithin(arms, where, scene.arm.link_radius).any():
+            return True
+    return False
+
+
+def random_moving_scene(rng, thin):
+    """Two-link arm, a fixed box and two moving bars (thin ones 0.004 wide, fast)."""
+    width = 0.004 if thin else 0.1
+    bars = [box(-width / 2, -0.3, width / 2, 0.3) for _ in range(2)]
+    bars = [affinity.translate(b, *rng.uniform(-1.4, 1.4, 2)) for b in bars]
+    fixed = box(-1.6, 1.2, -1.2, 1.5)
+    motions = []
+    for k, bar in enumerate(bars):
+        frames = [Keyframe(0.0, (0.0, 0.0), 0.0)]
+        for t in (0.5, 1.0, 1.5):
+            frames.append(Keyframe(t, tuple(rng.normal(0, 0.6, 2)), float(rng.normal(0, 3))))
+        repeat = rng.choice(["loop", "bounce", "hold"])
+        if repeat == "loop":
+            frames.append(Keyframe(2.0, (0.0, 0.0), 0.0))
+        motions.append(Motion.of(bar, k, frames, repeat))
+    return Scene("moving", Arm(1.0, 0.8), (*bars, fixed), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
+                 motions=tuple(motions))

@@ -17,7 +17,6 @@ from typer.testing import CliRunner
 
 from cspace_assist import Arm, Pose, Scene, compute_cspace, is_free, load_scene, segment_is_free
 from cspace_assist.apps.cli import app
-from cspace_assist.core.arm import joints_from_config
 from cspace_assist.core.errors import InputError, SceneError
 from cspace_assist.core.motion import MAX_KEYFRAMES, Keyframe, Motion
 from cspace_assist.core.scene_io import (
@@ -28,6 +27,8 @@ from cspace_assist.core.scene_io import (
 )
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
+
+from common import collides_densely, random_moving_scene
 
 runner = CliRunner()
 
@@ -147,70 +148,12 @@ def test_the_speed_bound_holds_for_every_vertex_over_any_window(repeat):
 
 # -- the checks in time ----------------------------------------------------------------------
 
-def _played_time(motion, t):
-    """The keyframe time a time plays, written out (the oracle's own, not the code's)."""
-    end = motion.keyframes[-1].t
-    if motion.repeat == "hold" or end == 0:
-        return np.minimum(t, end)
-    if motion.repeat == "loop":
-        return np.mod(t, end)
-    u = np.mod(t, 2 * end)
-    return np.where(u <= end, u, 2 * end - u)
-
-
-def _polygons_at(geometry, motion, taus):
-    """The obstacle (a polygon without holes) at each time: rotated, then moved, by hand."""
-    times = [k.t for k in motion.keyframes]
-    local = _played_time(motion, taus)
-    dx, dy, angle = (np.interp(local, times, [k.offset[0] for k in motion.keyframes]),
-                     np.interp(local, times, [k.offset[1] for k in motion.keyframes]),
-                     np.interp(local, times, [k.angle for k in motion.keyframes]))
-    ring = np.asarray(geometry.exterior.coords) - motion.pivot
-    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
-    x = c * ring[None, :, 0] - s * ring[None, :, 1] + motion.pivot[0] + dx[:, None]
-    y = s * ring[None, :, 0] + c * ring[None, :, 1] + motion.pivot[1] + dy[:, None]
-    return shapely.polygons(np.stack([x, y], axis=-1))
-
-
-def _collides_densely(scene, a, b, t0, t1):
-    """The oracle: the arm every 1e-4 rad and the obstacles every 1e-4 s, by shapely."""
-    steps = int(np.ceil(max((t1 - t0) / 1e-4, np.abs(b - a).max() / 1e-4))) + 1
-    taus = np.linspace(t0, t1, steps)
-    qs = a + np.outer((taus - t0) / max(t1 - t0, 1e-300), b - a)
-    arms = shapely.linestrings(joints_from_config(scene.arm, qs))
-    for k, geometry in enumerate(scene.obstacles):
-        motion = next((m for m in scene.motions if m.obstacle == k), None)
-        where = _polygons_at(geometry, motion, taus) if motion else geometry
-        if shapely.dwithin(arms, where, scene.arm.link_radius).any():
-            return True
-    return False
-
-
-def _random_moving_scene(rng, thin):
-    """Two-link arm, a fixed box and two moving bars (thin ones 0.004 wide, fast)."""
-    width = 0.004 if thin else 0.1
-    bars = [box(-width / 2, -0.3, width / 2, 0.3) for _ in range(2)]
-    bars = [affinity.translate(b, *rng.uniform(-1.4, 1.4, 2)) for b in bars]
-    fixed = box(-1.6, 1.2, -1.2, 1.5)
-    motions = []
-    for k, bar in enumerate(bars):
-        frames = [Keyframe(0.0, (0.0, 0.0), 0.0)]
-        for t in (0.5, 1.0, 1.5):
-            frames.append(Keyframe(t, tuple(rng.normal(0, 0.6, 2)), float(rng.normal(0, 3))))
-        repeat = rng.choice(["loop", "bounce", "hold"])
-        if repeat == "loop":
-            frames.append(Keyframe(2.0, (0.0, 0.0), 0.0))
-        motions.append(Motion.of(bar, k, frames, repeat))
-    return Scene("moving", Arm(1.0, 0.8), (*bars, fixed), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
-                 motions=tuple(motions))
-
-
 @pytest.mark.parametrize("thin", [False, True])
 def test_certified_motions_in_time_are_free_under_the_dense_oracle(thin):
     rng = np.random.default_rng(11 + thin)
     accepted = 0
     for _ in range(80):
-        scene = _random_moving_scene(rng, thin)
+        scene = random_moving_scene(rng, thin)
         a = rng.uniform(0, 2 * np.pi, 2)
         b = a + rng.normal(0, 0.1, 2) * rng.integers(0, 2)  # half of them: the arm at rest
         t0 = rng.uniform(0, 3)
@@ -219,7 +162,7 @@ def test_certified_motions_in_time_are_free_under_the_dense_oracle(thin):
             continue
         if segment_is_free(scene, a, b, t0, t1):
             accepted += 1
-            assert not _collides_densely(scene, a, b, t0, t1), (a, b, t0, t1)
+            assert not collides_densely(scene, a, b, t0, t1), (a, b, t0, t1)
     assert accepted >= 30  # the oracle checked that many certified motions
 
 
@@ -242,12 +185,12 @@ def test_a_still_arm_is_struck_by_a_thin_fast_rod_and_a_thin_bar_between_samples
     scene = Scene("rod", Arm(1.0, 0.8), (rod,), Pose((1.0, 0.3)), Pose((2.0, 0.3)),
                   motions=(spin,))
     for t0 in (0.0, 0.05, 0.11):
-        assert is_free(scene, still, t0) == (not _collides_densely(scene, still, still, t0,
+        assert is_free(scene, still, t0) == (not collides_densely(scene, still, still, t0,
                                                                      t0))
     # At t = 0.05 s the rod points at 1 rad, through link 1; samples at 0.03 and 0.08 s miss.
     assert is_free(scene, still, 0.03) and is_free(scene, still, 0.08)
     assert not segment_is_free(scene, still, still, 0.03, 0.08)
-    assert _collides_densely(scene, still, still, 0.03, 0.08)  # the oracle agrees it strikes
+    assert collides_densely(scene, still, still, 0.03, 0.08)  # the oracle agrees it strikes
     assert segment_is_free(scene, still, still, 0.1, 0.2)  # the rod past the arm
     # A bar 0.002 wide crosses the stretched arm at 50 units/s between two samples.
     bar = box(1.0, 1.0, 1.002, 1.3)
@@ -350,7 +293,7 @@ def test_a_still_arm_is_warned_then_struck_and_the_strike_is_recorded(tmp_path):
     again = read_path(tmp_path / "struck.json")
     assert again.metrics["valid"] is True and again.metrics["reached"] is False
     assert again.scene == session.scene and again.t[-1] == pytest.approx(0.8, abs=1e-2)
-    assert not _collides_densely(again.scene, theta[0], theta[-1], t[0], t[-1])
+    assert not collides_densely(again.scene, theta[0], theta[-1], t[0], t[-1])
 
 
 def test_an_arm_that_moves_out_of_the_way_in_time_is_not_struck_and_its_path_is_certified():
@@ -367,7 +310,7 @@ def test_an_arm_that_moves_out_of_the_way_in_time_is_not_struck_and_its_path_is_
 
     assert path_metrics(session.scene, t, theta)["valid"]
     for k in range(len(t) - 1):  # the oracle, on every recorded segment
-        assert not _collides_densely(session.scene, theta[k], theta[k + 1], t[k], t[k + 1])
+        assert not collides_densely(session.scene, theta[k], theta[k + 1], t[k], t[k + 1])
 
 
 def test_a_strike_ends_a_trial_as_struck_and_time_blind_requests_are_refused():

@@ -531,6 +531,12 @@ def plan_command(
     resolution: Annotated[int | None, typer.Option(
         min=16, max=MAX_RESOLUTION, help="Map resolution of the optimum and Bug1's step 2pi/N "
                                          "(default 512 for two links, 128 for three).")] = None,
+    speed: Annotated[float | None, typer.Option(
+        min=1e-6, max=1000.0, help="Among moving obstacles: the arm's top joint speed, rad/s "
+                                   "in the paper's metric (default 0.4, a held key's).")] = None,
+    horizon: Annotated[float | None, typer.Option(
+        min=0.001, max=3600.0, help="Among moving obstacles: seconds of the world searched "
+                                    "(default 60).")] = None,
     plot: Annotated[Path | None, typer.Option(
         help="Also draw the path over W-space and C-space into FILE.png.")] = None,
     max_velocity: Annotated[float, typer.Option(
@@ -568,7 +574,8 @@ def plan_command(
         _check_out(plot, "--plot", scene)
     record = PLANNERS[planner]
     values = {"seed": seed, "time_limit": time_limit, "simplify": simplify,
-              "motion_check": motion_check, "resolution": resolution}
+              "motion_check": motion_check, "resolution": resolution, "speed": speed,
+              "horizon": horizon}
     given = {name: value for name, value in values.items() if value is not None}
     for name in given:
         if name not in record.options:
@@ -580,6 +587,12 @@ def plan_command(
 
     with user_errors():
         loaded = load_scene(scene)
+    if plot is not None and loaded.moving:
+        _fail(f"{plot}: --plot draws a still world; among moving obstacles watch the plan with "
+              "`cspace-assist replay FILE`")
+    if out.name.lower().endswith(".traj.json") and loaded.moving:
+        _fail(f"{out}: a trajectory retimes the path, and among moving obstacles the plan's "
+              "times are what is certified: export FILE.json or FILE.csv")
     _warm_up()
     with user_errors():
         result = plan(loaded, planner, **given)
@@ -588,8 +601,14 @@ def plan_command(
         console.print(f"{result.why_not(loaded, resolution)}; nothing written")
         raise typer.Exit(1)
     console.print(result.summary())
-    # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric.
-    t = arc_lengths(result.path)
+    if result.times is not None:
+        console.print(f"arrives at {result.details['arrival_time']:.2f} s (no path arrives "
+                      f"before {result.details.get('arrival_lower_bound', 0.0):.2f} s at "
+                      f"{result.details['speed']:g} rad/s), least clearance "
+                      f"{result.details['min_clearance']:.3f}")
+    # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric;
+    # among moving obstacles the clock is the plan's.
+    t = arc_lengths(result.path) if result.times is None else result.times
     if out.name.lower().endswith(".traj.json"):
         from ..core.trajectory import write_trajectory
 

@@ -23,6 +23,8 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from . import timed_kernels
+
 __all__ = ["MAX_KEYFRAMES", "MAX_SPEED", "MAX_TIME_S", "MAX_TURN_RATE", "REPEATS", "Keyframe",
            "Motion"]
 
@@ -93,14 +95,14 @@ class Motion:
 
     @cached_property
     def _times(self) -> np.ndarray:
-        return np.array([k.t for k in self.keyframes])
+        return np.array([k.t for k in self.keyframes], dtype=float)
 
     @cached_property
     def _poses(self) -> np.ndarray:
         """Return (K, 3): dx, dy, angle per keyframe."""
-        return np.array([[*k.offset, k.angle] for k in self.keyframes])
+        return np.array([[*k.offset, k.angle] for k in self.keyframes], dtype=float)
 
-    @property
+    @cached_property
     def closed(self) -> bool:
         """Return whether the last keyframe's pose is the first's (a loop that does not jump)."""
         return bool(np.array_equal(self._poses[0], self._poses[-1]))
@@ -112,25 +114,34 @@ class Motion:
 
     def local_time(self, t: float) -> float:
         """Return the time along the keyframes that time ``t`` (seconds) plays, in [0, period]."""
-        end = self.period
-        t = max(float(t), 0.0)
-        if end <= 0.0 or self.repeat == "hold":
-            return min(t, end)
-        if self.repeat == "loop":
-            return math.fmod(t, end)
-        u = math.fmod(t, 2.0 * end)  # bounce
-        return u if u <= end else 2.0 * end - u
+        return float(timed_kernels.local_time(self._times, self.repeat_code, float(t)))
+
+    @property
+    def repeat_code(self) -> int:
+        """Return ``repeat`` as the compiled kernels take it (`timed_kernels.REPEAT_CODES`)."""
+        return timed_kernels.REPEAT_CODES[self.repeat]
+
+    def segment_end(self, t: float) -> float:
+        """Return the time (s) at which the keyframe segment playing at ``t`` ends.
+
+        Within a segment the obstacle moves at one speed (`segment_speeds`); ``inf`` when it
+        holds still from ``t`` on. Always later than ``t``.
+
+        Examples
+        --------
+        >>> gate = shapely.box(0.0, 1.0, 0.2, 1.4)
+        >>> motion = Motion.of(gate, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+        ...                              Keyframe(1.0, (0.0, 0.0), 0.0),
+        ...                              Keyframe(3.0, (1.0, 0.0), 0.0)], "bounce")
+        >>> motion.segment_end(0.5), motion.segment_end(1.0), motion.segment_end(4.0)
+        (1.0, 3.0, 5.0)
+        """
+        return float(timed_kernels.segment_end(self._times, self.repeat_code, float(t)))
 
     def pose_at(self, t: float) -> tuple[tuple[float, float], float]:
         """Return ``(offset, angle)`` at time ``t``, interpolated between keyframes."""
-        u = self.local_time(t)
-        times, poses = self._times, self._poses
-        k = min(max(int(np.searchsorted(times, u, side="right")) - 1, 0), len(times) - 1)
-        if k == len(times) - 1:
-            dx, dy, angle = poses[k]
-        else:
-            w = (u - times[k]) / (times[k + 1] - times[k])
-            dx, dy, angle = poses[k] + w * (poses[k + 1] - poses[k])
+        dx, dy, angle = timed_kernels.pose_at(self._times, self._poses, self.repeat_code,
+                                              float(t))
         return (float(dx), float(dy)), float(angle)
 
     def moved(self, geometry: BaseGeometry, t: float) -> BaseGeometry:

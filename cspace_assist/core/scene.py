@@ -166,8 +166,8 @@ class Scene:
         if self.motions:
             moving = ", ".join(f"O{m.obstacle + 1}" for m in self.motions)
             raise InputError(f"{what}: scene {self.name!r} has moving obstacles ({moving}); "
-                             "it is checked in time (is_free(scene, q, t), segment_is_free("
-                             "scene, a, b, t0, t1)) and not yet planned or steered")
+                             "check it in time (is_free(scene, q, t), segment_is_free(scene, "
+                             "a, b, t0, t1)) or plan it with a planner in time")
 
     @cached_property
     def obstacle_edges(self) -> np.ndarray:
@@ -175,6 +175,16 @@ class Scene:
         from .kernels import edges_of
 
         return edges_of(self.obstacle_union)
+
+    @cached_property
+    def timed_arrays(self) -> tuple[np.ndarray, ...] | None:
+        """Return the obstacles and motions as the compiled check in time takes them.
+
+        See `cspace_assist.core.spacetime.timed_arrays`; computed once per scene.
+        """
+        from .spacetime import timed_arrays
+
+        return timed_arrays(self)
 
     @cached_property
     def obstacle_union(self) -> BaseGeometry:

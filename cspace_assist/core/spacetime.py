@@ -15,6 +15,13 @@ clear of every obstacle until ``tau + min_jk (d_jk - m) / (v_k + v_j)``; the che
 there and measures again, until ``t1`` is covered. A clearance below the margin ``m``
 (`CONTACT_MARGIN`) is contact and refuses the motion; a motion that would need more than
 `MAX_TIME_STEPS` steps (the arm within a hair of an obstacle for long) is refused too.
+An obstacle's speed bound is taken over the keyframe segment it is in (each step ends where
+a segment does: `cspace_assist.core.motion.Motion.segment_end`), so that an obstacle that
+holds still between its moves costs no more than a fixed one while it holds.
+
+The advancement runs compiled (`cspace_assist.core.timed_kernels.first_contact`, the links
+against each obstacle's edges placed at each instant); obstacles of more than
+`cspace_assist.core.kernels.MAX_KERNEL_EDGES` edges are measured by shapely instead.
 """
 
 from __future__ import annotations
@@ -24,17 +31,29 @@ import math
 import numpy as np
 import shapely
 
+from . import timed_kernels
 from .arm import joints_from_config
 from .checks import check_config
 from .collision import CONTACT_MARGIN, motion_bounds, segment_is_free
 from .errors import InputError
+from .kernels import MAX_KERNEL_EDGES, _f64, edges_of
 from .scene import Scene
 
-__all__ = ["MAX_TIME_STEPS", "clearances_at", "first_contact", "is_free_at",
+__all__ = ["CLEARANCE_EVERY_S", "MAX_CLEARANCE_SAMPLES", "MAX_TIME_STEPS", "TOP_JOINT_SPEED",
+           "clearances_at", "first_contact", "is_free_at", "least_clearance",
            "path_is_free_in_time", "segment_is_free_in_time"]
 
 #: Most steps the check in time takes for one motion before it refuses it.
 MAX_TIME_STEPS = 100_000
+#: The arm's top joint speed among moving obstacles, radians a second in the paper's metric
+#: (the sum over joints of |dtheta_k| / dt): what a held steering key of the console gives
+#: (0.02 rad a tick at 20 ticks a second), so that the planners over time and the operators
+#: race at one speed.
+TOP_JOINT_SPEED = 0.4
+#: `least_clearance` measures a timed path at its samples and this often between them
+#: (seconds), at most `MAX_CLEARANCE_SAMPLES` instants in all.
+CLEARANCE_EVERY_S = 0.01
+MAX_CLEARANCE_SAMPLES = 4000
 
 
 def clearances_at(scene: Scene, q: np.ndarray, t: float) -> np.ndarray:
@@ -43,12 +62,8 @@ def clearances_at(scene: Scene, q: np.ndarray, t: float) -> np.ndarray:
     The distance from link ``k``'s centre segment at configuration ``q`` to obstacle ``j``
     where it is at ``t``, less the link radius: zero or less is contact.
     """
-    joints = joints_from_config(scene.arm, check_config(q, scene.arm.dof))
-    links = shapely.linestrings(np.stack([joints[:-1], joints[1:]], axis=1))
-    world = np.array(scene.at(float(t)).obstacles, dtype=object)
-    if not len(world):
-        return np.zeros((0, scene.arm.dof))
-    return shapely.distance(world[:, None], links[None, :]) - scene.arm.link_radius
+    return _clearances(scene, np.array(scene.obstacles, dtype=object),
+                       check_config(q, scene.arm.dof), float(t))
 
 
 def is_free_at(scene: Scene, q: np.ndarray, t: float) -> bool:
@@ -132,26 +147,86 @@ def first_contact(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
         if segment_is_free(scene.at(t0), a, b):
             return None
         return t0, int(np.argmin(clearances_at(scene, a, t0).min(axis=1, initial=np.inf)))
-    # Each link's points move at most this fast (scene units a second), each obstacle's at
-    # most its bound over the whole motion: rates[j, k] for obstacle j and link k.
     link_speeds = motion_bounds(scene.arm, np.abs(b - a)) / (t1 - t0)
-    speeds = np.zeros(len(scene.obstacles))
     for m in scene.motions:
-        speeds[m.obstacle] = m.speed_bound(t0, t1)
-    rates = speeds[:, None] + link_speeds[None, :]
-    moving = rates > 0
+        if m.repeat == "loop" and not m.closed and not math.isfinite(m.speed_bound(t0, t1)):
+            return t0, m.obstacle  # a loop that jumps across its restart: no bound
+    arrays = scene.timed_arrays
+    if arrays is None:
+        return _first_contact_by_shapely(scene, a, b, t0, t1, link_speeds)
+    tau, obstacle = timed_kernels.first_contact(
+        _f64(a), _f64(b), t0, t1, _f64(scene.arm.links), float(scene.arm.link_radius),
+        _f64(link_speeds), *arrays, CONTACT_MARGIN, MAX_TIME_STEPS)
+    return None if math.isnan(tau) else (float(tau), int(obstacle))
+
+
+def timed_arrays(scene: Scene) -> tuple[np.ndarray, ...] | None:
+    """Return the obstacles and motions as `timed_kernels.first_contact` takes them.
+
+    ``(edges, offsets, obstacle_of, times, poses, counts, repeats, pivots, speeds)``; None
+    when the obstacles have more than `MAX_KERNEL_EDGES` edges (shapely measures then).
+    Read it as ``scene.timed_arrays``, computed once per scene.
+    """
+    pieces = [edges_of(o) for o in scene.obstacles]
+    offsets = np.cumsum([0, *(len(p) for p in pieces)]).astype(np.int64)
+    if offsets[-1] > MAX_KERNEL_EDGES:
+        return None
+    motions = scene.motions
+    width = max((len(m.keyframes) for m in motions), default=1)
+    times = np.zeros((len(motions), width))
+    poses = np.zeros((len(motions), width, 3))
+    speeds = np.zeros((len(motions), max(width - 1, 1)))
+    for i, m in enumerate(motions):
+        count = len(m.keyframes)
+        times[i, :count] = [k.t for k in m.keyframes]
+        poses[i, :count] = [[*k.offset, k.angle] for k in m.keyframes]
+        speeds[i, :count - 1] = m.segment_speeds
+    return (_f64(np.concatenate(pieces) if pieces else np.empty((0, 4))), offsets,
+            np.array([m.obstacle for m in motions], dtype=np.int64), times, poses,
+            np.array([len(m.keyframes) for m in motions], dtype=np.int64),
+            np.array([m.repeat_code for m in motions], dtype=np.int64),
+            _f64(np.reshape([m.pivot for m in motions], (-1, 2))), speeds)
+
+
+def _first_contact_by_shapely(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
+                              t1: float, link_speeds: np.ndarray) -> tuple[float, int] | None:
+    """`first_contact` for obstacles of many edges: the same advancement, shapely measuring."""
+    base = np.array(scene.obstacles, dtype=object)
+    speeds = np.zeros(len(base))
     tau = t0
+    nearest = -1
     for _ in range(MAX_TIME_STEPS):
         q = a + (b - a) * ((tau - t0) / (t1 - t0))
-        clear = clearances_at(scene, q, tau)
+        clear = _clearances(scene, base, q, tau)
         nearest = int(np.argmin(clear.min(axis=1))) if len(clear) else -1
-        if (clear < CONTACT_MARGIN).any() or not np.isfinite(rates).all():
-            return tau, nearest  # contact, or an obstacle that jumps: it cannot be outrun
-        if tau >= t1 or not moving.any():  # nothing moves: what is clear now stays clear
+        until = min([t1, *(m.segment_end(tau) for m in scene.motions)])
+        for m in scene.motions:
+            speeds[m.obstacle] = m.speed_bound(tau, until)
+        rates = speeds[:, None] + link_speeds[None, :]
+        if (clear < CONTACT_MARGIN).any():
+            return tau, nearest
+        if tau >= t1:
             return None
-        step = float(((clear[moving] - CONTACT_MARGIN) / rates[moving]).min())
+        moving = rates > 0
+        step = float(((clear[moving] - CONTACT_MARGIN) / rates[moving]).min()) if (
+            moving.any()) else math.inf
+        if until >= t1 and step == math.inf:  # nothing moves: what is clear now stays clear
+            return None
+        step = min(step, until - tau)
         tau = min(t1, tau + step) if tau + step > tau else math.nextafter(tau, math.inf)
     return tau, nearest
+
+
+def _clearances(scene: Scene, base: np.ndarray, q: np.ndarray, t: float) -> np.ndarray:
+    """Return `clearances_at` with the obstacles' geometries given (``base``, shape (K,))."""
+    joints = joints_from_config(scene.arm, q)
+    links = shapely.linestrings(np.stack([joints[:-1], joints[1:]], axis=1))
+    if not len(base):
+        return np.zeros((0, scene.arm.dof))
+    world = base.copy()
+    for m in scene.motions:
+        world[m.obstacle] = m.moved(base[m.obstacle], t)
+    return shapely.distance(world[:, None], links[None, :]) - scene.arm.link_radius
 
 
 def path_is_free_in_time(scene: Scene, t: np.ndarray, path: np.ndarray) -> bool:
@@ -184,6 +259,40 @@ def path_is_free_in_time(scene: Scene, t: np.ndarray, path: np.ndarray) -> bool:
         raise InputError("a timed path's times must not decrease")
     return all(first_contact(scene, qs[k], qs[k + 1], times[k], times[k + 1]) is None
                for k in range(len(qs) - 1))
+
+
+def least_clearance(scene: Scene, t: np.ndarray, path: np.ndarray) -> float:
+    """Return the least clearance of the arm from any obstacle along a timed path, units.
+
+    Measured (not certified) at each sample's time and every `CLEARANCE_EVERY_S` seconds
+    between, at most `MAX_CLEARANCE_SAMPLES` instants, evenly spread over a longer path: a
+    figure for the bench's table (how close the run came), the certificate being
+    `path_is_free_in_time`. ``inf`` without obstacles.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Non-decreasing times, seconds.
+    path : array_like, shape (N, n)
+        Unwrapped configurations, radians; linear between samples.
+    """
+    times = np.asarray(t, dtype=float)
+    qs = np.asarray(path, dtype=float).reshape(len(times), scene.arm.dof)
+    if not len(scene.obstacles) or not len(times):
+        return math.inf
+    count = int(min(MAX_CLEARANCE_SAMPLES, max(len(times),
+                    math.ceil((times[-1] - times[0]) / CLEARANCE_EVERY_S) + 1)))
+    instants = np.union1d(times, np.linspace(times[0], times[-1], count))
+    instants = instants[np.linspace(0, len(instants) - 1, min(len(instants), count)).astype(int)]
+    least = math.inf
+    for tau in instants:
+        k = min(int(np.searchsorted(times, tau, side="right")) - 1, len(times) - 2)
+        k = max(k, 0)
+        span = times[k + 1] - times[k] if len(times) > 1 else 0.0
+        u = (tau - times[k]) / span if span > 0 else 0.0
+        q = qs[k] if len(times) == 1 else qs[k] + (qs[k + 1] - qs[k]) * u
+        least = min(least, float(clearances_at(scene, q, tau).min()))
+    return least
 
 
 def _time(value: object, field: str) -> float:

@@ -322,7 +322,8 @@ class Console:
             session.set_mode(trial.modes[0])
         self._replay = replay
         if replay is not None:
-            self._shown_at = playback_times(replay.t, skip_idle)
+            # Among moving obstacles the world plays with the arm, in the recording's time.
+            self._shown_at = playback_times(replay.t, skip_idle and not session.scene.moving)
             self._shown = 1
             self._played_from: tuple[float, float] | None = None  # (clock, speed)
             self._mark_uncertified(replay)
@@ -784,12 +785,20 @@ class Console:
     # -- replay -----------------------------------------------------------------------------
 
     def _mark_uncertified(self, record: PathRecord) -> None:
-        """Mark the segments of a replayed recording that fail the certified check."""
-        from ..core.collision import segments_are_free
+        """Mark the segments of a replayed recording that fail the certified check.
 
-        theta = record.theta
-        bad = (~segments_are_free(self.session.scene, theta[:-1], theta[1:]) if len(theta) > 1
-               else np.zeros(0, dtype=bool))
+        Among moving obstacles each segment is certified over its samples' times.
+        """
+        from ..core.collision import segment_is_free, segments_are_free
+
+        theta, scene = record.theta, self.session.scene
+        if scene.moving:
+            bad = np.array([not segment_is_free(scene, theta[k], theta[k + 1], record.t[k],
+                                                record.t[k + 1]) for k in range(len(theta) - 1)],
+                           dtype=bool)
+        else:
+            bad = (~segments_are_free(scene, theta[:-1], theta[1:]) if len(theta) > 1
+                   else np.zeros(0, dtype=bool))
         self.uncertified = int(bad.sum())
         if bad.any():
             self.add_overlay("uncertified", "uncertified",
@@ -801,8 +810,13 @@ class Console:
         self._replay_tick()
 
     def replay_at(self, t: float) -> int:
-        """Show the replayed recording ``t`` seconds of playback in; return the samples shown."""
+        """Show the replayed recording ``t`` seconds of playback in; return the samples shown.
+
+        Among moving obstacles the world is shown at the recording's time then.
+        """
         self._shown = max(1, int(np.searchsorted(self._shown_at, t, side="right")))
+        if self.session.scene.moving:
+            self.session.show_world_at(float(self._replay.t[0]) + max(float(t), 0.0))
         self._changes.add("pose")
         return self._shown
 

@@ -337,6 +337,16 @@ class OperatorSession:
             self._began += self._clock() - self._paused_at
             self._paused_at = None
 
+    def show_world_at(self, t: float) -> None:
+        """Hold the world's clock at time ``t`` (seconds): a replay shows the world then.
+
+        The world is left paused there; static scenes: nothing to do.
+        """
+        if not self.scene.moving:
+            return
+        now = self._clock()
+        self._began, self._paused_at = now - float(t), now
+
     def warning_cells(self, horizon: float = WARNING_HORIZON_S) -> np.ndarray | None:
         """Return the free cells a moving obstacle may block within ``horizon`` seconds.
 
