@@ -11,8 +11,14 @@ It also times a frame of the operator's figure on that scene (Agg backend; the w
 on 0.05 s, its 512 x 512 map recomputed with the warning shade, the maze, the moving
 obstacles and the arm blitted), beside a full redraw of the figure.
 
+And the map alone at 512 x 512 on that scene: computed whole at each instant
+(`compute_cspace(scene.at(t))`, the baseline) beside `MovingMap.at(t)`, which keeps the fixed
+obstacles' cells and computes the moving ones' only; and the time-expanded optimum
+(`optimal-in-time`) on moving-gate at 256 x 256.
+
 Targets (issue "a dynamic environment"): the check in time at most 3 times the static one; a
-frame at most 25 ms. The last line is one JSON object with the same figures.
+frame at most 25 ms; the map alone at most 1 ms; the optimum in time at most 1 s. The last
+line is one JSON object with the same figures.
 
 Run: ``python benchmarks/bench_spacetime.py``
 """
@@ -26,13 +32,16 @@ import time
 
 import numpy as np
 
-from cspace_assist import is_free, segment_is_free
+from cspace_assist import compute_cspace, is_free, load_scene, segment_is_free
 from cspace_assist.core.arm import Arm
 from cspace_assist.core.motion import Keyframe, Motion
+from cspace_assist.core.moving_map import MovingMap
 from cspace_assist.core.random_scene import random_scene
 
 TARGET_RATIO = 3.0
 TARGET_FRAME_MS = 25.0
+TARGET_MAP_MS = 1.0
+TARGET_OPTIMUM_S = 1.0
 
 
 def moving_scene(seed: int = 0):
@@ -68,6 +77,8 @@ def main() -> None:
             timed[name].append(1e6 * (time.perf_counter() - began))
     medians = {name: statistics.median(times) for name, times in timed.items()}
     frame_ms, full_ms = figure_frames(scene)
+    whole_ms, kept_ms = map_alone(scene)
+    optimum_s = optimum_in_time()
     ratio = medians["in time"] / medians["static"]
     for name, us in medians.items():
         print(f"{name:10s} {us:9.1f} us median")
@@ -76,11 +87,49 @@ def main() -> None:
     print(f"a frame of the figure {frame_ms:.1f} ms median, a full redraw {full_ms:.1f} ms "
           f"(target <= {TARGET_FRAME_MS:g} ms: "
           f"{'met' if frame_ms <= TARGET_FRAME_MS else 'NOT met'})")
+    print(f"the map alone at 512 x 512: {kept_ms:.2f} ms median with the fixed cells kept, "
+          f"{whole_ms:.2f} ms computed whole ({whole_ms / kept_ms:.1f} times; target <= "
+          f"{TARGET_MAP_MS:g} ms: {'met' if kept_ms <= TARGET_MAP_MS else 'NOT met'})")
+    print(f"optimal-in-time on moving-gate at 256 x 256: {optimum_s:.3f} s median (target <= "
+          f"{TARGET_OPTIMUM_S:g} s: {'met' if optimum_s <= TARGET_OPTIMUM_S else 'NOT met'})")
     print(json.dumps({"machine": platform.machine(), "medians_us": medians, "ratio": ratio,
                       "target_ratio": TARGET_RATIO, "met": ratio <= TARGET_RATIO,
                       "frame_ms": frame_ms, "full_redraw_ms": full_ms,
                       "target_frame_ms": TARGET_FRAME_MS,
-                      "frame_met": frame_ms <= TARGET_FRAME_MS}))
+                      "frame_met": frame_ms <= TARGET_FRAME_MS, "map_whole_ms": whole_ms,
+                      "map_kept_ms": kept_ms, "target_map_ms": TARGET_MAP_MS,
+                      "map_met": kept_ms <= TARGET_MAP_MS, "optimum_in_time_s": optimum_s,
+                      "target_optimum_s": TARGET_OPTIMUM_S,
+                      "optimum_met": optimum_s <= TARGET_OPTIMUM_S}))
+
+
+def map_alone(scene) -> tuple[float, float]:
+    """Return the median ms of the 512 x 512 map of an instant: whole, and the fixed part kept."""
+    maps = MovingMap(scene, 512)
+    maps.at(0.0)  # the fixed cells, once
+    whole, kept = [], []
+    for t in np.linspace(0.0, 4.0, 41):
+        began = time.perf_counter()
+        expected = compute_cspace(scene.at(t), 512).occupied
+        whole.append(1000 * (time.perf_counter() - began))
+        began = time.perf_counter()
+        got = maps.at(t).occupied
+        kept.append(1000 * (time.perf_counter() - began))
+        assert np.array_equal(got, expected)
+    return statistics.median(whole), statistics.median(kept)
+
+
+def optimum_in_time() -> float:
+    """Return the median seconds of optimal-in-time on moving-gate at 256 x 256 (5 runs)."""
+    from planners import plan
+
+    scene = load_scene("moving-gate")
+    runs = []
+    for _ in range(5):
+        result = plan(scene, "optimal-in-time", resolution=256)
+        assert result.valid
+        runs.append(result.planning_time)
+    return statistics.median(runs)
 
 
 def figure_frames(scene) -> tuple[float, float]:

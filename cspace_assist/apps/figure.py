@@ -53,6 +53,7 @@ from .plotting import (
     plot_path,
     plot_sensed,
     plot_workspace,
+    polygon_path,
     sensed_title,
 )
 from .widgets import TextEntry
@@ -80,10 +81,11 @@ WARNING_RGBA = (255, 127, 14, 110)
 
 @functools.cache
 def _world_palette() -> np.ndarray:
-    """Return the moving world's image colours, (4, 4) uint8 RGBA: free, blocked, shaded.
+    """Return the moving world's image colours as (4,) uint32 RGBA words: free, blocked, shaded.
 
     Index ``blocked | shaded << 1``: free white and blocked grey as `plot_cspace` draws a map
-    (``Greys``, vmin 0, vmax 1.25), shaded free cells `WARNING_RGBA` over white.
+    (``Greys``, vmin 0, vmax 1.25), shaded free cells `WARNING_RGBA` over white. One uint32
+    a colour, so that colouring a frame's image is one take of 4-byte words.
     """
     from matplotlib import colormaps
 
@@ -92,7 +94,8 @@ def _world_palette() -> np.ndarray:
     warning = np.array(WARNING_RGBA, dtype=float)
     alpha = warning[3] / 255
     shaded = np.append(free[:3] * (1 - alpha) + warning[:3] * alpha, 255)
-    return np.array([free, blocked, shaded, blocked]).round().astype(np.uint8)
+    rgba = np.array([free, blocked, shaded, blocked]).round().astype(np.uint8)
+    return np.ascontiguousarray(rgba).view(np.uint32).ravel()
 
 
 def _pane_artists(ax: Any) -> list[Any]:
@@ -609,7 +612,9 @@ class OperatorFigure:
         q, shown = self.session.config, self.console.shown
         blocked = slice_cells(self._cmap().occupied, q, shown).T
         shade = slice_cells(self.session.warning_cells(), q, shown).T
-        return _world_palette()[blocked.view(np.uint8) | (shade.view(np.uint8) << 1)]
+        index = blocked.view(np.uint8) | (shade.view(np.uint8) << 1)
+        words = np.take(_world_palette(), index)
+        return words.view(np.uint8).reshape(*index.shape, 4)
 
     def _show_world(self) -> None:
         """Move the world on to now: the map of this frame, the moving obstacles where they are."""
@@ -617,13 +622,18 @@ class OperatorFigure:
         self.ax_c.images[0].set_data(self._world_image())
         world = self.session.world
         for index in (m.obstacle for m in self.session.scene.motions):
-            old = [p for p in self._world_artists if p.get_gid() == f"obstacle-{index}"]
+            gid = f"obstacle-{index}"
+            old = [p for p in self._world_artists if p.get_gid() == gid]
+            parts = shapely.get_parts(world.obstacles[index])
+            if len(old) == len(parts):  # a rigid motion: the same parts, moved in place
+                for patch, part in zip(old, parts, strict=True):
+                    patch.set_path(polygon_path(part))
+                continue
             self.blit.remove(*old)
             for patch in old:
                 patch.remove()
                 self._world_artists.remove(patch)
-            new = [self.ax_w.add_patch(obstacle_patch(poly, index))
-                   for poly in shapely.get_parts(world.obstacles[index])]
+            new = [self.ax_w.add_patch(obstacle_patch(poly, index)) for poly in parts]
             self._world_artists += new
             self.blit.add(*new)
 

@@ -141,6 +141,11 @@ def obstacle_patch(polygon: shapely.Polygon, index: int, **kwargs: Any) -> Any:
     return patch_from_polygon(polygon, gid=f"obstacle-{index}", **style)
 
 
+def polygon_path(polygon: shapely.Polygon) -> Any:
+    """Return the matplotlib Path of a polygon, as `obstacle_patch` draws it (to move a patch)."""
+    return patch_from_polygon(polygon).get_path()
+
+
 def sensed_patch(known: KnownMap) -> Any:
     """Return the patch of the obstacle parts the arm has sensed (`KnownMap.sensed`)."""
     from matplotlib.patches import PathPatch
@@ -338,7 +343,9 @@ def cspace_title(cmap: CSpaceMap, at: np.ndarray | None = None,
 
 def _wrap_marks(ax: Axes) -> list[Any]:
     """Draw the torus identification arrows on the four edges of the square."""
-    style = {"arrowstyle": "-|>", "color": "#f0a30a", "lw": 2, "mutation_scale": 14}
+    # Not shrunk at their ends: cheap to draw again with each frame of a moving world.
+    style = {"arrowstyle": "-|>", "color": "#f0a30a", "lw": 2, "mutation_scale": 14,
+             "shrinkA": 0, "shrinkB": 0}
     artists = []
     m, d = np.pi, 0.25
     for x in (0.0, TWO_PI):  # left and right edges are glued: one arrow each

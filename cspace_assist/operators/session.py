@@ -58,6 +58,7 @@ from ..core.checks import check_config, check_configs
 from ..core.collision import are_free, is_free, segment_is_free, segments_are_free
 from ..core.cspace_map import CSpaceMap, compute_cspace, occupied_by
 from ..core.errors import InputError, OutOfReachError
+from ..core.moving_map import MovingMap
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap, stop_at_contact
@@ -65,7 +66,8 @@ from ..core.spacetime import first_contact
 from ..core.text import counted
 from ..core.torus import path_length, short_difference
 
-__all__ = ["REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "WARNING_HORIZON_S", "Edit",
+__all__ = ["REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "WARNING_HORIZON_S",
+           "WARNING_REFRESH_S", "Edit",
            "Mode", "Move", "Offer", "OperatorSession", "Strike", "Threat"]
 
 Mode = Literal["cspace", "joint", "tip"]
@@ -105,8 +107,10 @@ class Move:
 #: obstacle that will strike it within this horizon is warned of.
 REST_SAMPLE_S = 0.05
 WARNING_HORIZON_S = 1.0
-#: Instants of the horizon at which `OperatorSession.warning_cells` places each obstacle.
+#: Instants of the horizon at which `OperatorSession.warning_cells` places each obstacle,
+#: and how long (seconds of the world) its region is kept.
 WARNING_SAMPLES = 11
+WARNING_REFRESH_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -198,6 +202,7 @@ class OperatorSession:
         self._scene = scene
         self._resolution = resolution
         self._cmap: CSpaceMap | None = None
+        self._warning: tuple | None = None  # (what, when, cells) of `warning_cells`
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
         self.tip_step = float(tip_step)
@@ -215,7 +220,8 @@ class OperatorSession:
 
     @scene.setter
     def scene(self, scene: Scene) -> None:
-        if scene.obstacles != self._scene.obstacles or scene.arm != self._scene.arm:
+        if (scene.obstacles, scene.arm, scene.motions) != (
+                self._scene.obstacles, self._scene.arm, self._scene.motions):
             self._cmap = None
         self._scene = scene
 
@@ -233,10 +239,17 @@ class OperatorSession:
     def cmap(self) -> CSpaceMap:
         """Return the C-space map of the scene (computed once per change of the obstacles).
 
-        Among moving obstacles: the map of where they are now (`world`), computed afresh.
+        Among moving obstacles: the map of where they are now (`world`): the fixed obstacles'
+        cells kept, the moving ones' computed afresh
+        (`cspace_assist.core.moving_map.MovingMap`).
         """
         if self._scene.moving:
-            return compute_cspace(self.world, self.resolution)
+            now = self.elapsed
+            if self._cmap is None:  # a new scene or resolution: the fixed cells afresh
+                self._moving_map = MovingMap(self._scene, self.resolution)
+            if self._cmap is None or self._cmap_at != now:  # one map an instant
+                self._cmap, self._cmap_at = self._moving_map.at(now), now
+            return self._cmap
         if self._cmap is None:
             self._cmap = compute_cspace(self._scene, self.resolution)
         elif self._cmap.scene is not self._scene:
@@ -351,23 +364,32 @@ class OperatorSession:
         """Return the free cells a moving obstacle may block within ``horizon`` seconds.
 
         Shape (N,) * n bool, on the map of now (`cmap`): the region each moving obstacle
-        sweeps, its places at `WARNING_SAMPLES` instants of the horizon grown by half the way
-        its points can go between two (its speed bound), so every cell it can reach is among
-        them (a superset: a warning, not a certificate). None for a static scene.
+        sweeps, its places at `WARNING_SAMPLES` instants grown by half the way its points can
+        go between two (its speed bound), so every cell it can reach is among them (a
+        superset: a warning, not a certificate). None for a static scene.
+
+        The region is swept over the horizon and `WARNING_REFRESH_S` more, and kept that long:
+        until then it holds every cell of the horizon from now (a frame of the figure pays
+        for the sweep a few times a second, not every frame).
         """
         if not self.scene.moving:
             return None
         now = self.elapsed
-        times = np.linspace(now, now + horizon, WARNING_SAMPLES)
-        swept = []
-        for m in self.scene.motions:
-            base = self.scene.obstacles[m.obstacle]
-            reach = m.speed_bound(now, now + horizon) * (times[1] - times[0]) / 2
-            places = shapely.union_all([m.moved(base, t) for t in times])
-            # Mitred corners hold the round ones (and keep the edges few for the map).
-            swept.append(places.buffer(reach, join_style="mitre", mitre_limit=2.0))
-        cmap = self.cmap
-        return occupied_by(self.world, tuple(swept), cmap.resolution) & ~cmap.occupied
+        key = (self._scene, self.resolution, horizon)
+        kept = self._warning
+        if kept is None or kept[0] != key or not kept[1] <= now <= kept[1] + WARNING_REFRESH_S:
+            ahead = horizon + WARNING_REFRESH_S
+            times = np.linspace(now, now + ahead, WARNING_SAMPLES)
+            swept = []
+            for m in self.scene.motions:
+                base = self.scene.obstacles[m.obstacle]
+                reach = m.speed_bound(now, now + ahead) * (times[1] - times[0]) / 2
+                places = shapely.union_all([m.moved(base, t) for t in times])
+                # Mitred corners hold the round ones (and keep the edges few for the map).
+                swept.append(places.buffer(reach, join_style="mitre", mitre_limit=2.0))
+            cells = occupied_by(self.world, tuple(swept), self.cmap.resolution)
+            kept = self._warning = (key, now, cells)
+        return kept[2] & ~self.cmap.occupied
 
     @property
     def world(self) -> Scene:
