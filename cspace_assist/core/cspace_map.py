@@ -48,9 +48,9 @@ from .scene import Scene
 from .torus import TWO_PI, wrap
 
 __all__ = ["DEFAULT_RESOLUTION", "MAX_MAP_JOINTS", "MAX_RESOLUTION", "MAX_RESOLUTIONS",
-           "CSpaceMap", "blocked_cells", "cell_centres", "check_memory", "check_resolution",
-           "compute_cspace", "default_resolution", "label_on_torus", "occupied_by",
-           "slice_cells"]
+           "CSpaceMap", "Pieces", "blocked_cells", "cell_centres", "check_memory",
+           "check_resolution", "compute_cspace", "default_resolution", "label_on_torus",
+           "occupied_by", "occupied_by_pieces", "pieces_of", "slice_cells"]
 
 #: The most joints a map is computed for: N^n cells (arms of five or six links are planned
 #: by the sampling planners only).
@@ -350,7 +350,7 @@ def label_on_torus(mask: np.ndarray, connectivity: int | None = None) -> np.ndar
 
 
 @dataclass(frozen=True)
-class _Primitives:
+class Pieces:
     """Obstacle boundary pieces that a link's centre segment must not meet.
 
     ``starts``/``ends``: (E, 2) segment end points; ``centres``: (V, 2) disc centres with radius
@@ -362,11 +362,23 @@ class _Primitives:
     centres: np.ndarray
     radius: float
 
+    def moved(self, turn: np.ndarray, shift: np.ndarray) -> Pieces:
+        """Return the pieces of the obstacles moved rigidly: ``xy @ turn + shift`` (2 x 2, 2)."""
+        return Pieces(self.starts @ turn + shift, self.ends @ turn + shift,
+                      self.centres @ turn + shift, self.radius)
 
-def _primitives(scene: Scene, obstacles: tuple | None = None) -> _Primitives:
+    @staticmethod
+    def joined(pieces: list[Pieces]) -> Pieces:
+        """Return the pieces of several obstacles together (of one arm's radius)."""
+        return Pieces(*(np.concatenate([getattr(p, name) for p in pieces]).reshape(-1, 2)
+                        for name in ("starts", "ends", "centres")), pieces[0].radius)
+
+
+def pieces_of(scene: Scene, obstacles: tuple | None = None) -> Pieces:
     """Return the edges (offset outwards for thick links) and vertex discs of the obstacles.
 
-    ``obstacles`` replaces the scene's (the eroded ones of `blocked_cells`).
+    ``obstacles`` replaces the scene's (the eroded ones of `blocked_cells`). All of them, near
+    the arm or not: `occupied_by_pieces` leaves out those beyond its reach.
     """
     radius = scene.arm.link_radius
     parts = shapely.get_parts(np.array(scene.obstacles if obstacles is None else obstacles,
@@ -387,14 +399,24 @@ def _primitives(scene: Scene, obstacles: tuple | None = None) -> _Primitives:
         starts, ends = starts + radius * normal, ends + radius * normal
     else:
         centres = np.empty((0, 2))
-    # Pieces farther from the base than the arm reaches cannot meet it: drop them.
+    return Pieces(starts, ends, centres, radius)
+
+
+def _near(scene: Scene, pieces: Pieces) -> Pieces:
+    """Return the pieces that the arm can reach: those farther from the base cannot meet it."""
     reach = scene.arm.reach[1]
+    starts, ends, centres, radius = pieces.starts, pieces.ends, pieces.centres, pieces.radius
     edge = ends - starts
     u = np.clip(-(starts * edge).sum(axis=1) / np.maximum((edge * edge).sum(axis=1), 1e-300),
                 0.0, 1.0)
     near = np.hypot(*(starts + u[:, None] * edge).T) <= reach
     centres = centres[np.hypot(*centres.T) - radius <= reach] if len(centres) else centres
-    return _Primitives(starts[near], ends[near], centres, radius)
+    return Pieces(starts[near], ends[near], centres, radius)
+
+
+def _primitives(scene: Scene, obstacles: tuple | None = None) -> Pieces:
+    """Return `pieces_of` the obstacles that the arm can reach."""
+    return _near(scene, pieces_of(scene, obstacles))
 
 
 def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
@@ -438,13 +460,22 @@ def occupied_by(scene: Scene, obstacles: tuple, resolution: int) -> np.ndarray:
     return _occupancy(scene, [prims] * arm.dof, resolution)
 
 
+def occupied_by_pieces(scene: Scene, pieces: Pieces, resolution: int) -> np.ndarray:
+    """Return `occupied_by` for obstacles given as their pieces (`pieces_of`, maybe moved).
+
+    The caller has checked that no obstacle lies within the link radius of the base (then
+    every cell is blocked).
+    """
+    return _occupancy(scene, [_near(scene, pieces)] * scene.arm.dof, resolution)
+
+
 def _touches_base(obstacles: tuple, radius: float) -> bool:
     """Return whether an obstacle lies within ``radius`` of the base: then all is blocked."""
     return bool(shapely.dwithin(shapely.Point(0, 0), np.array(obstacles, dtype=object),
                                 radius).any())
 
 
-def _occupancy(scene: Scene, link_prims: list[_Primitives], n: int) -> np.ndarray:
+def _occupancy(scene: Scene, link_prims: list[Pieces], n: int) -> np.ndarray:
     """Return which cell centres collide, link by link, each link against its own primitives."""
     arm = scene.arm
     occupied = np.ones((n,) * arm.dof, dtype=bool)
@@ -504,7 +535,7 @@ def blocked_cells(scene: Scene, resolution: int | None = None) -> np.ndarray:
     return _occupancy(scene, prims, n)
 
 
-def _blocked(prims: _Primitives, joint: np.ndarray, absolute: np.ndarray, length: float,
+def _blocked(prims: Pieces, joint: np.ndarray, absolute: np.ndarray, length: float,
              n: int) -> np.ndarray:
     """Return which cells of the next joint's angle block a link, shape (R, n) bool.
 

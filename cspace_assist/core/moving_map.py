@@ -3,11 +3,12 @@
 A map of a moving world at time ``t`` is the fixed obstacles' cells (`MovingMap.fixed`, the
 same at every instant) joined with the cells of the moving obstacles placed at ``t``
 (`MovingMap.at`); only the latter are computed again, so a frame of the figure or a step of
-a time-expanded search costs what the moving obstacles cost. `MovingMap.swept` gives the
-cells that a moving obstacle may block at some instant of an interval: each one's places at
-the interval's ends, grown by half the way its points can go in the interval (its speed
-bound), hold every place between (a point moving at speed at most ``v`` for a time ``dt`` is
-within ``v dt / 2`` of where it began or where it ended).
+a time-expanded search costs what the moving obstacles cost. Their boundary pieces
+(`cspace_assist.core.cspace_map.pieces_of`) are made once and moved rigidly to each instant.
+`MovingMap.swept` gives the cells that a moving obstacle may block at some instant of an
+interval: each one's places at the interval's ends, grown by half the way its points can go
+in the interval (its speed bound), hold every place between (a point moving at speed at most
+``v`` for a time ``dt`` is within ``v dt / 2`` of where it began or where it ended).
 """
 
 from __future__ import annotations
@@ -17,7 +18,15 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from .cspace_map import CSpaceMap, check_resolution, default_resolution, occupied_by
+from .cspace_map import (
+    CSpaceMap,
+    Pieces,
+    check_resolution,
+    default_resolution,
+    occupied_by,
+    occupied_by_pieces,
+    pieces_of,
+)
 from .scene import Scene
 
 __all__ = ["MovingMap"]
@@ -64,13 +73,29 @@ class MovingMap:
             return np.zeros((self.resolution,) * self.scene.arm.dof, dtype=bool)
         return occupied_by(self.scene, obstacles, self.resolution)
 
+    @cached_property
+    def _at_rest(self) -> list[Pieces]:
+        """Return each moving obstacle's pieces where it is at rest (the motions' order)."""
+        return [pieces_of(self.scene, (self.scene.obstacles[k],)) for k in self._moving]
+
     def at(self, t: float) -> CSpaceMap:
         """Return the map of the world at time ``t`` (seconds): fixed and moving obstacles."""
         world = self.scene.at(t)
         if not self._moving:
             return CSpaceMap(world, self.fixed)
-        placed = tuple(world.obstacles[k] for k in self._moving)
-        return CSpaceMap(world, self.fixed | self._cells(placed))
+        radius = self.scene.arm.link_radius
+        base = shapely.Point(0.0, 0.0)
+        placed = []
+        for m, pieces in zip(self.scene.motions, self._at_rest, strict=True):
+            (dx, dy), angle = m.pose_at(t)
+            c, s = np.cos(angle), np.sin(angle)
+            turn = np.array([[c, s], [-s, c]])  # row vectors: xy @ turn turns by angle
+            shift = np.array([dx, dy]) + np.asarray(m.pivot) - np.asarray(m.pivot) @ turn
+            if shapely.dwithin(world.obstacles[m.obstacle], base, radius):
+                return CSpaceMap(world, np.ones_like(self.fixed))  # it covers the base
+            placed.append(pieces.moved(turn, shift))
+        return CSpaceMap(world, self.fixed | occupied_by_pieces(
+            self.scene, Pieces.joined(placed), self.resolution))
 
     def swept(self, t0: float, t1: float) -> np.ndarray:
         """Return the cells some obstacle occupies at some instant of ``[t0, t1]``, (N,) * n.
