@@ -23,6 +23,12 @@ promises, checked on the exact C-space map at several resolutions:
 - ``moving-gate``: the ``no-path`` posts, the one at pi/2 a gate that slides out of the arm's
   reach and back (closed 2 s, moving 1 s, open 2 s, moving 1 s, in a loop): a way from start
   to target exists only while it is open.
+- ``sweeper``: a wiper, a thin bar from 1.3 to 2.0 from the base, swings to and fro across the
+  upper half of the reach (from 2.9 down to 0.2 rad about the base and back, 8 s each way,
+  0.34 rad/s: slower than the arm's top speed of 0.4 rad/s, so that an arm warned in time can
+  get out of its way) while the arm must turn from pointing down to pointing up (a fixed post
+  low on the left); the straight ways at the arm's top speed are struck, and the earliest
+  certified arrival waits for the wiper (more than 2 s after the arrival's lower bound).
 - ``four-link-demo``: a four-link arm among six polygons; start and target connected on the
   map of T^4 at 16, 24 and 32 cells per axis, all sixteen straight ways between them
   blocked.
@@ -282,6 +288,28 @@ def moving_gate() -> Scene:
     return scene
 
 
+def sweeper() -> Scene:
+    """Return the wiper swinging across the upper half of the reach (see the module)."""
+    from cspace_assist.core.motion import Keyframe, Motion
+    from cspace_assist.core.spacetime import TOP_JOINT_SPEED, path_is_free_in_time
+    from planners import plan
+
+    wiper = shapely.box(1.3, -0.04, 2.0, 0.04)
+    swing = Motion.of(wiper, 0, [Keyframe(0.0, (0.0, 0.0), 2.9), Keyframe(8.0, (0.0, 0.0), 0.2)],
+                      "bounce", pivot=(0.0, 0.0))
+    post = shapely.box(-1.75, -0.35, -1.45, -0.05)
+    scene = Scene("sweeper", ARM, (wiper, post), Pose((-np.pi / 2, 0.0)), Pose((np.pi / 2, 0.0)),
+                  motions=(swing,))
+    t = np.linspace(0.0, np.pi / TOP_JOINT_SPEED, 50)
+    for way in (1.0, -1.0):  # up through 0, and down through pi: both struck
+        straight = np.stack([-np.pi / 2 + way * TOP_JOINT_SPEED * t, 0.0 * t], axis=1)
+        assert not path_is_free_in_time(scene, t, straight)
+    best = plan(scene, "optimal-in-time", resolution=256)
+    assert best.valid
+    assert best.details["arrival_time"] > best.details["arrival_lower_bound"] + 2.0
+    return scene
+
+
 FOUR_LINKS = Arm(links=(1.0, 0.7, 0.5, 0.3))
 
 
@@ -291,7 +319,7 @@ def four_link_demo() -> Scene:
 
 def main() -> None:
     for make in (paper_fig3, open_scene, narrow_passage, no_path, cluttered, three_link_demo,
-                 three_link_maze, three_link_no_path, four_link_demo, moving_gate):
+                 three_link_maze, three_link_no_path, four_link_demo, moving_gate, sweeper):
         scene = make()
         at_start = scene.at(0.0)
         assert is_free(at_start, scene.start.config) and is_free(at_start, scene.target.config)

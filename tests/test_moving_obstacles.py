@@ -61,7 +61,7 @@ def test_a_moving_scene_round_trips_and_static_scenes_are_unchanged_byte_for_byt
     for name in builtin_scene_names():
         text = (files("cspace_assist") / "scenes" / f"{name}.json").read_text()
         assert scene_to_json(load_scene(name)) == text, name
-        assert ("motions" in text) == (name == "moving-gate")
+        assert ("motions" in text) == (name in ("moving-gate", "sweeper"))
 
 
 @pytest.mark.parametrize(("change", "field", "message"), [
@@ -234,19 +234,6 @@ def test_the_command_line_says_which_obstacles_move_and_refuses_to_plan_them(tmp
                                   str(tmp_path / "p.json")])
     assert planned.exit_code == 2 and not (tmp_path / "p.json").exists()
     assert len(planned.stderr.strip().splitlines()) == 1
-
-
-def test_the_bench_leaves_a_moving_scene_out_of_a_suite_in_one_line(tmp_path):
-    from cspace_assist.apps.bench_suite import load_suite
-    from cspace_assist.core.scene_io import write_scene
-
-    suite = tmp_path / "suite"
-    suite.mkdir()
-    (suite / "gate.json").write_text(json.dumps(gate_data()))
-    write_scene(load_scene("open"), suite / "open.json")
-    tasks, problems = load_suite(suite)
-    assert [t.name for t in tasks] == ["open"]
-    assert problems == [f"{suite / 'gate.json'}: motions: moving obstacles are not benched yet"]
 
 
 # -- the session and the console over time ---------------------------------------------------

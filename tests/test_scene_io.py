@@ -48,12 +48,13 @@ def edited(**changes):
 def test_builtin_names():
     assert builtin_scene_names() == ["cluttered", "four-link-demo", "moving-gate",
                                      "narrow-passage", "no-path", "open", "paper-fig3",
-                                     "three-link-demo", "three-link-maze", "three-link-no-path"]
+                                     "sweeper", "three-link-demo", "three-link-maze",
+                                     "three-link-no-path"]
 
 
 @pytest.mark.parametrize("name", ["cluttered", "narrow-passage", "no-path", "open", "paper-fig3",
                                   "three-link-demo", "three-link-maze", "three-link-no-path",
-                                  "four-link-demo", "moving-gate"])
+                                  "four-link-demo", "moving-gate", "sweeper"])
 def test_builtin_scenes_round_trip_through_json(name, tmp_path):
     scene = load_scene(name)
     assert scene.name == name

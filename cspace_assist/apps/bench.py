@@ -55,8 +55,10 @@ from ..core.text import printable
 from .bench_pictures import Drawn, write_pictures
 from .bench_scoring import (
     REFERENCE,
+    REFERENCE_IN_TIME,
     SCORING,
     RunRecord,
+    dynamic_comparison,
     higher_dimensional_comparison,
     method_summary,
     not_applicable,
@@ -66,7 +68,7 @@ from .bench_scoring import (
 from .bench_suite import Task, file_stem
 from .ompl_log import ompl_log, versions
 
-__all__ = ["ALWAYS", "CLUSTER_CONNECT_TIMEOUT_S", "MAX_INFORMATION_MODELS",
+__all__ = ["ALWAYS", "CLUSTER_CONNECT_TIMEOUT_S", "DYNAMIC_TIME_LIMIT_S", "MAX_INFORMATION_MODELS",
            "SENSOR_BASED_TIME_LIMIT_S", "Settings", "out_folder_problem", "run_bench",
            "run_on_cluster", "run_task", "write_outputs"]
 
@@ -79,6 +81,9 @@ SENSOR_BASED_TIME_LIMIT_S = 10.0
 #: Most information models one bench runs under (each runs every sensor-based planner and
 #: the C-space simulated operator on every task again).
 MAX_INFORMATION_MODELS = 16
+#: The time limit of the planners in time among moving obstacles, seconds (or the bench's
+#: time limit, if longer): OMPL's RRT over space-time needs a few seconds.
+DYNAMIC_TIME_LIMIT_S = 3.0
 #: The file in a results folder that marks it as the bench's own, so a later run may replace it.
 _MARKER = "results.json"
 
@@ -128,6 +133,8 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
     drawn : dict
         What the pictures show per method (`method_label`): a `Drawn`.
     """
+    if task.scene.moving:
+        return _run_dynamic_task(task, settings)
     from planners import PLANNERS, plan
 
     from ..operators.simulated import (
@@ -218,6 +225,79 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
                               refused=rec.metrics.get("moves_refused"),
                               information=rec.scene.information.label), rec.theta)
     score(records, bound)
+    return records, drawn
+
+
+def _run_dynamic_task(task: Task, settings: Settings
+                      ) -> tuple[list[RunRecord], dict[str, Drawn]]:
+    """Run the methods in time on a task among moving obstacles (complete information).
+
+    The earliest arrival (`REFERENCE_IN_TIME`) once, OMPL's RRT over space-time ``runs``
+    times (at least `DYNAMIC_TIME_LIMIT_S` each), the simulated operators (C-space with and
+    without the warning shade, W-space), and the recordings; every path certified again in
+    space and time.
+    """
+    from planners import PLANNERS, plan
+
+    from ..operators.simulated import SIMULATED_JOINTS, moving_operator, wspace_operator
+
+    scene, records, drawn = task.scene.replace(information=Information()), [], {}
+
+    def keep(record: RunRecord, path: np.ndarray) -> None:
+        records.append(record)
+        if record.success and drawn.get(record.label, Drawn()).path is None:
+            drawn[record.label] = Drawn(path=path)
+        drawn.setdefault(record.label, Drawn())
+
+    bound = math.nan
+    names = [REFERENCE_IN_TIME, *(n for n in PLANNERS if PLANNERS[n].in_time
+                                  and n != REFERENCE_IN_TIME)]
+    for name in names:
+        planner = PLANNERS[name]
+        kind = "reference" if name == REFERENCE_IN_TIME else "planner"
+        if not planner.takes(scene.arm.dof):
+            records.append(not_applicable(task, name, kind, f"{planner.arms()} arms only"))
+            continue
+        limit = max(settings.time_limit, DYNAMIC_TIME_LIMIT_S)
+        for seed in range(settings.runs) if planner.seeded else [None]:
+            options = planner.pick(time_limit=limit, resolution=settings.resolution,
+                                   **({} if seed is None else {"seed": seed}))
+            result = plan(scene, name, **options)
+            if kind == "reference":
+                bound = result.details.get("lower_bound", math.nan)
+            keep(run_record(task, name, kind, seed=seed, status=result.status,
+                            valid=result.valid, path=result.path,
+                            planning_time_s=result.planning_time, times=result.times,
+                            checks=None if kind == "reference" else result.validity_checks),
+                 result.path)
+    if settings.simulated:
+        operators = [("simulated-cspace", lambda s, k: moving_operator(s, k, shade=True)),
+                     ("simulated-cspace-unshaded", lambda s, k: moving_operator(s, k,
+                                                                                 shade=False)),
+                     ("simulated-wspace", wspace_operator)]
+        for name, operator in operators:
+            if scene.arm.dof > SIMULATED_JOINTS or (name != "simulated-wspace"
+                                                    and scene.arm.dof != 2):
+                records.append(not_applicable(task, name, "simulated",
+                                              "two-link arms among moving obstacles only"))
+                continue
+            for seed in range(settings.simulated_runs):
+                session = operator(scene, seed).session
+                t, theta = session.samples
+                keep(run_record(task, name, "simulated", seed=seed,
+                                status="solved" if session.reached else "failed",
+                                valid=path_metrics(scene, t, theta)["valid"], path=theta,
+                                duration_s=float(t[-1] - t[0]), refused=session.moves_refused,
+                                times=t, struck=session.struck is not None), theta)
+    for file, rec in task.recordings:
+        metrics = path_metrics(scene, rec.t, rec.theta)  # certified again, in time
+        name = f"operator:{Path(file).name}"
+        keep(run_record(task, name, "operator", seed=None,
+                        status="solved" if is_reached(scene, rec.theta[-1]) else "failed",
+                        valid=metrics["valid"], path=rec.theta, duration_s=metrics["duration_s"],
+                        refused=rec.metrics.get("moves_refused"), times=rec.t,
+                        struck=bool(rec.metrics.get("struck"))), rec.theta)
+    score(records, bound, REFERENCE_IN_TIME)
     return records, drawn
 
 
@@ -421,6 +501,7 @@ def _write_set(root: Path, tasks: list[Task], records: list[RunRecord],
                            "recordings": [f for f, _ in t.recordings]} for t in tasks],
                 "summary": method_summary(records),
                 "higher_dimensional": higher_dimensional_comparison(records, tasks),
+                "dynamic": dynamic_comparison(records),
                 "records": rows}
     logs = []
     for task in tasks:

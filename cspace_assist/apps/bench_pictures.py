@@ -136,20 +136,33 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
     """Write a bench's pictures into ``folder``; return the files.
 
     Per task (``<stem>.png``, the stems by task key), W-space and C-space with every method's
-    first certified path; per task and information model that is not complete, what each
+    first certified path (among moving obstacles, `plotting.moving_cspace_figure` over the
+    runs' time); per task and information model that is not complete, what each
     method knew at the end of its first run (``<stem>-known-<model>.png``); the ratios of all
     runs (``ratio-to-lower-bound.png``); over the tasks of three or more links, the paper's
     question (``higher-dimensional.png``, `comparison_chart`).
     """
     from ..core.cspace_map import compute_cspace
-    from .plotting import cspace_figure, figure_slices, known_figure, plot_path_on_figure
+    from .plotting import (
+        cspace_figure,
+        figure_slices,
+        known_figure,
+        moving_cspace_figure,
+        plot_path_on_figure,
+    )
 
     folder.mkdir()
     written = []
     styles = method_colours(list(dict.fromkeys(r.label for r in records)))
     for task in tasks:
         scene = task.scene.replace(information=Information())
-        fig = cspace_figure(compute_cspace(scene, resolution), title=task.label)
+        if scene.moving:  # the C-space of the runs' time: blocked throughout, and at times
+            until = max([r.duration_s or 0.0 for r in records if r.task_id == task.key]
+                        + [r.arrival_time_s or 0.0 for r in records if r.task_id == task.key]
+                        + [1.0])
+            fig = moving_cspace_figure(scene, until, title=task.label)
+        else:
+            fig = cspace_figure(compute_cspace(scene, resolution), title=task.label)
         shown = drawn.get(task.key, {})
         legend_ax = figure_slices(fig)[-1]
         runs = success_counts([r for r in records if r.task_id == task.key])

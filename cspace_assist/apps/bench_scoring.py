@@ -19,12 +19,15 @@ import numpy as np
 from ..core.statistics import describe
 from ..core.torus import euclidean_length, path_length
 
-__all__ = ["COMPARED", "NOT_APPLICABLE", "REFERENCE", "SCORING", "RunRecord",
-           "higher_dimensional_comparison", "higher_dimensional_tasks", "method_label",
+__all__ = ["COMPARED", "NOT_APPLICABLE", "REFERENCE", "REFERENCE_IN_TIME", "SCORING", "RunRecord",
+           "dynamic_comparison", "higher_dimensional_comparison", "higher_dimensional_tasks",
+           "method_label",
            "method_summary", "not_applicable", "run_record", "score", "table1"]
 
-#: The method every ratio is taken against (read from the planner registry, `planners.PLANNERS`).
+#: The method every ratio is taken against (read from the planner registry, `planners.PLANNERS`),
+#: and among moving obstacles the earliest arrival over cells x time steps.
 REFERENCE = "optimal"
+REFERENCE_IN_TIME = "optimal-in-time"
 #: The status of a method that cannot run on a task's arm: shown, never counted as a failure.
 NOT_APPLICABLE = "not_applicable"
 #: How a run is scored, as the table's caption says it.
@@ -88,6 +91,11 @@ class RunRecord:
     lower_bound, ratio_to_lower_bound : float
         The task's certified lower bound on every path's length, and the path's length over
         it (NaN unless the run succeeded on a path).
+    arrival_time_s, struck, min_clearance : float, bool, float or None
+        Among moving obstacles (None on a static task): when the run reached the target
+        (seconds of the world; None if it did not), whether an obstacle struck the arm (a
+        struck run never succeeds), and the least clearance measured along the run
+        (`cspace_assist.core.spacetime.least_clearance`, scene units).
     """
 
     task: str
@@ -109,6 +117,9 @@ class RunRecord:
     known_fraction: float | None = None
     lower_bound: float = math.nan
     ratio_to_lower_bound: float = math.nan
+    arrival_time_s: float | None = None
+    struck: bool | None = None
+    min_clearance: float | None = None
 
     @property
     def label(self) -> str:
@@ -124,19 +135,34 @@ def run_record(task: Any, method: str, kind: str, *, seed: int | None, status: s
                valid: bool, path: np.ndarray | None, planning_time_s: float | None = None,
                duration_s: float | None = None, checks: int | None = None,
                refused: int | None = None, information: str = "complete",
-               known_fraction: float | None = None) -> RunRecord:
+               known_fraction: float | None = None, times: np.ndarray | None = None,
+               struck: bool = False) -> RunRecord:
     """Return the record of a run of ``method`` on ``task`` (a `Task`), its path measured.
 
     ``path`` is (N, n) unwrapped radians, or None; ``success`` is provisional until `score`.
+    Among moving obstacles ``times`` (N,) gives when the arm was at each sample (seconds of
+    the world) and ``struck`` whether an obstacle struck it: the record then has its arrival
+    time (when it reached the target) and least clearance. A struck run is status
+    ``"struck"``.
     """
+    from ..core.spacetime import least_clearance
+
     has_path = path is not None and len(path) > 1
+    timed = {}
+    if task.scene.moving:
+        timed = {"struck": bool(struck), "arrival_time_s": None, "min_clearance": None}
+        if times is not None and has_path:
+            timed["min_clearance"] = least_clearance(task.scene, times, path)
+            if status == "solved" and not struck:
+                timed["arrival_time_s"] = float(times[-1])
+        status = "struck" if struck else status
     return RunRecord(
         task=task.label, task_id=task.key, method=method, information=information, kind=kind,
         seed=seed, status=status, valid=bool(valid), success=bool(valid and status == "solved"),
         outcome="", path_length=path_length(path) if has_path else math.nan,
         euclidean_length=euclidean_length(path) if has_path else math.nan,
         planning_time_s=planning_time_s, duration_s=duration_s, validity_checks=checks,
-        refused_moves=refused, known_fraction=known_fraction)
+        refused_moves=refused, known_fraction=known_fraction, **timed)
 
 
 def not_applicable(task: Any, method: str, kind: str, why: str,
@@ -148,10 +174,14 @@ def not_applicable(task: Any, method: str, kind: str, why: str,
     return record
 
 
-def score(records: list[RunRecord], bound: float) -> None:
-    """Score one task's records (see the module) and set their ratios to the lower ``bound``."""
+def score(records: list[RunRecord], bound: float, reference: str = REFERENCE) -> None:
+    """Score one task's records (see the module) and set their ratios to the lower ``bound``.
+
+    ``reference`` is the method whose "no path" decides a task without one
+    (`REFERENCE_IN_TIME` among moving obstacles).
+    """
     found = any(r.valid and r.status == "solved" for r in records)
-    no_path = not found and any(r.method == REFERENCE and r.status == "no_path"
+    no_path = not found and any(r.method == reference and r.status == "no_path"
                                 for r in records)
     for r in records:
         r.lower_bound = bound
@@ -250,3 +280,38 @@ def higher_dimensional_comparison(records: list[RunRecord],
                      "successes": sum(r.success for r in mine if r.method == method),
                      "median_ratio_to_optimum": to_optimum(method)}
             for method in COMPARED if method in summary}
+
+
+def dynamic_comparison(records: list[RunRecord]) -> dict[str, dict[str, dict[str, Any]]]:
+    """Return, per task among moving obstacles and per method, how the runs went in time.
+
+    Keyed by task label, then method: runs, successes, struck runs, the median arrival time
+    (s) of the successful runs and its ratio to the reference's (`REFERENCE_IN_TIME`, the
+    earliest certified arrival on its map), and the median least clearance over all runs
+    (scene units). Empty without such tasks.
+
+    Examples
+    --------
+    >>> dynamic_comparison([])
+    {}
+    """
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    timed = [r for r in records if r.struck is not None]
+    for task in dict.fromkeys(r.task for r in timed):
+        mine = [r for r in timed if r.task == task and r.status != NOT_APPLICABLE]
+        best = [r.arrival_time_s for r in mine if r.method == REFERENCE_IN_TIME and r.success]
+        rows = {}
+        for method in dict.fromkeys(r.method for r in mine):
+            runs = [r for r in mine if r.method == method]
+            arrivals = [r.arrival_time_s for r in runs if r.success]
+            clear = [r.min_clearance for r in runs if r.min_clearance is not None]
+            arrival = float(np.median(arrivals)) if arrivals else math.nan
+            rows[method] = {"kind": runs[0].kind, "runs": len(runs),
+                            "successes": sum(r.success for r in runs),
+                            "struck": sum(bool(r.struck) for r in runs),
+                            "median_arrival_s": arrival,
+                            "median_arrival_to_optimum": arrival / best[0] if best else math.nan,
+                            "median_min_clearance": float(np.median(clear)) if clear
+                            else math.nan}
+        out[task] = rows
+    return out

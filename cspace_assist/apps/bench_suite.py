@@ -33,7 +33,9 @@ __all__ = ["BUILTIN_SUITES", "MAX_SUITE_FILES", "Task", "file_stem", "load_suite
            "match_recordings", "scene_difference"]
 
 _SUITES = resources.files("cspace_assist") / "suites"
-BUILTIN_SUITES: tuple[str, ...] = ("default",)
+#: The built-in suites: ``default`` (static tasks of two and three links) and ``dynamic``
+#: (tasks among moving obstacles).
+BUILTIN_SUITES: tuple[str, ...] = ("default", "dynamic")
 
 
 #: Most scene files read from a suite folder.
@@ -111,6 +113,8 @@ def scene_difference(first: Scene, other: Scene) -> str:
     for name in ("start", "target"):
         if getattr(first, name) != getattr(other, name):
             parts.append(f"another {name}")
+    if first.motions != other.motions:
+        parts.append("other motions")
     return ", ".join(parts) or "the same content, written otherwise"
 
 
@@ -148,9 +152,6 @@ def load_suite(suite: str | os.PathLike[str]) -> tuple[list[Task], list[str]]:
             scene = scene_from_json(body, name)
         except SceneError as exc:
             problems.extend(exc.lines())
-            continue
-        if scene.moving:  # the bench plans and scores static tasks (checked in time: not yet)
-            problems.append(f"{name}: motions: moving obstacles are not benched yet")
             continue
         task = Task.of(scene, name)
         twin = next((t for t in tasks if t.key == task.key), None)

@@ -7,6 +7,7 @@ core imports matplotlib.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -482,6 +483,45 @@ def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
     strip.set_title(f"each {name}'s share of blocked cells (S green, T red)", fontsize=7, pad=2,
                     loc="left")
     return artists
+
+
+#: The instants `moving_cspace_figure` maps the world at, at most, and how often (seconds).
+MOVING_FIGURE_INSTANTS = 600
+MOVING_FIGURE_EVERY_S = 0.1
+
+
+def moving_cspace_figure(scene: Scene, until: float, resolution: int = 256,
+                         title: str | None = None) -> Figure:
+    """Return `cspace_figure` for a world whose obstacles move (two links), over ``[0, until]``.
+
+    W-space shows the obstacles at time 0; C-space shows in grey the cells blocked at every
+    instant of ``[0, until]`` seconds and in orange those blocked at some instants only (the
+    maps every `MOVING_FIGURE_EVERY_S` seconds, at most `MOVING_FIGURE_INSTANTS` of them), so
+    that a path certified in time crosses orange but never grey.
+    """
+    from ..core.cspace_map import CSpaceMap
+    from ..core.moving_map import MovingMap
+
+    maps = MovingMap(scene, resolution)
+    count = int(min(MOVING_FIGURE_INSTANTS,
+                    max(2, math.ceil(max(until, 0.0) / MOVING_FIGURE_EVERY_S) + 1)))
+    always = np.ones((resolution,) * scene.arm.dof, dtype=bool)
+    ever = np.zeros_like(always)
+    for t in np.linspace(0.0, max(until, 0.0), count):
+        occupied = maps.at(float(t)).occupied
+        always &= occupied
+        ever |= occupied
+    fig = cspace_figure(CSpaceMap(scene.at(0.0), always), title=title)
+    sometimes = (ever & ~always).T
+    for ax in figure_slices(fig):
+        overlay = np.zeros((*sometimes.shape, 4))
+        overlay[sometimes] = (1.0, 0.5, 0.05, 0.45)
+        ax.imshow(overlay, origin="lower", extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest",
+                  zorder=1.5)
+    fig.suptitle(f"{title or scene.name}: obstacles at t = 0 s; C-space over the first "
+                 f"{until:.0f} s: grey blocked throughout, orange at times (paths certified in "
+                 "time cross orange, never grey)", fontsize=10)
+    return fig
 
 
 def figure_slices(fig: Figure) -> list[Axes]:

@@ -20,6 +20,7 @@ from .bench_scoring import (
     NOT_APPLICABLE,
     SCORING,
     RunRecord,
+    dynamic_comparison,
     higher_dimensional_comparison,
     higher_dimensional_tasks,
     method_summary,
@@ -121,6 +122,34 @@ def comparison_table(records: list[RunRecord], tasks: list[Task]) -> Table | Non
     return table
 
 
+def dynamic_table(records: list[RunRecord]) -> Table | None:
+    """Return the runs among moving obstacles in time, or None without such a task.
+
+    Per task and method (`bench_scoring.dynamic_comparison`): successes, struck runs, the
+    median arrival time and its ratio to the earliest certified one, the median least
+    clearance.
+    """
+    rows = dynamic_comparison(records)
+    if not rows:
+        return None
+    table = Table("task", "method", "success", "struck", "arrival (s)", "arrival / optimum",
+                  "least clearance", title="Among moving obstacles (certified in space and time)",
+                  caption="Arrival: median over successful runs, seconds of the world; the "
+                          "optimum: the earliest certified arrival on its map at the arm's top "
+                          "speed (0.4 rad/s). Least clearance: median over runs of the least "
+                          "measured along each (scene units). A struck run never succeeds.")
+    fold(table, "task", "method")
+    for task, methods in rows.items():
+        for method, row in methods.items():
+            label = method + (" (simulated)" if row["kind"] == "simulated" else "")
+            table.add_row(printable(task), label, f"{row['successes']}/{row['runs']}",
+                          str(row["struck"]), fmt(row["median_arrival_s"], 2),
+                          fmt(row["median_arrival_to_optimum"], 2),
+                          fmt(row["median_min_clearance"], 3))
+        table.add_section()
+    return table
+
+
 def bench_tables(records: list[RunRecord], settings: Settings,
                  tasks: list[Task] | None = None) -> list[Table]:
     """Return the bench's tables: the results, the summary per method, Table 1 per operator.
@@ -152,6 +181,9 @@ def bench_tables(records: list[RunRecord], settings: Settings,
     comparison = comparison_table(records, tasks or [])
     if comparison is not None:
         tables.append(comparison)
+    dynamic = dynamic_table(records)
+    if dynamic is not None:
+        tables.append(dynamic)
     return tables
 
 

@@ -27,6 +27,14 @@ returns the console it drove (its ``session`` holds the recording).
   pick a new way when what was sensed blocks the rest of theirs, as well as after
   ``patience`` refusals. When the known map shows no way at all, it proves that there is none
   and they stop.
+- `moving_operator`: a person in C-space among moving obstacles, watching the maze change.
+  Every ``look_every`` updates (a person's reaction, 0.1 s) they look at the maze of now and,
+  with the warning shade (``shade``), take the shaded cells as blocked too: they head along
+  the shortest way on what they see to the target, with the pointer model above at the arm's
+  top speed. Seeing no way, they wait where they are; with the shade, if the arm stands in
+  it they move out to the nearest free cell that the shade over three horizons leaves
+  clear (``ESCAPE_LOOK_AHEAD``). Without the shade they see only
+  where the obstacles are now, and may be struck.
 - `wspace_operator`: a person in W-space (the paper's section 2, and its Table 1). They drag
   the endpoint toward the target's endpoint in tip mode, one ``tip_step`` per update, then turn
   the joints toward the target's angles, the short way round. In joint mode they turn one
@@ -54,12 +62,11 @@ from ..core.scene import Scene, target_configs
 from ..core.sensing import sensing_samples
 from ..core.torus import short_difference, torus_distance, wrap
 from .console import Console, TrialLock
-from .session import OperatorSession
+from .session import WARNING_HORIZON_S, OperatorSession
 
-__all__ = ["CSPACE_DEFAULTS", "SENSING_DEFAULTS", "SIMULATED_JOINTS", "SLICE_DEFAULTS",
-           "WSPACE_DEFAULTS",
-           "SimulatedClock", "cspace_operator", "sensing_operator", "slice_operator",
-           "wspace_operator"]
+__all__ = ["CSPACE_DEFAULTS", "MOVING_DEFAULTS", "SENSING_DEFAULTS", "SIMULATED_JOINTS",
+           "SLICE_DEFAULTS", "WSPACE_DEFAULTS", "SimulatedClock", "cspace_operator",
+           "moving_operator", "sensing_operator", "slice_operator", "wspace_operator"]
 
 #: The most joints the simulated operators steer: the C-space ones drag two joints and turn
 #: the third with the wheel.
@@ -74,6 +81,14 @@ SLICE_DEFAULTS = {**CSPACE_DEFAULTS, "wanders": 3}
 #: Parameters of the C-space operator with incomplete information: those of `CSPACE_DEFAULTS`,
 #: and how many updates pass between two looks at the known map.
 SENSING_DEFAULTS = {**CSPACE_DEFAULTS, "look_every": 5}
+#: Parameters of the C-space operator among moving obstacles: those of `CSPACE_DEFAULTS` at
+#: the arm's top speed (0.02 rad an update at 20 updates a second: 0.4 rad/s), how many
+#: updates pass between two looks at the maze, and the map's resolution.
+MOVING_DEFAULTS = {**CSPACE_DEFAULTS, "speed": 0.4, "step": 0.02, "look_every": 2,
+                   "resolution": 256}
+#: How many warning horizons ahead the operator among moving obstacles looks when it escapes
+#: the shade.
+ESCAPE_LOOK_AHEAD = 3
 #: Parameters of the W-space operator: updates per second, endpoint step (scene units), joint
 #: step (rad), refused updates before back-tracking, back-tracking updates (swinging the
 #: joints; dragging the endpoint with tip mode alone), give-up time (s).
@@ -307,6 +322,96 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
     return console
 
 
+def moving_operator(scene: Scene, seed: int, *, shade: bool = True,
+                    trial: TrialLock | None = None, **params: float) -> Console:
+    """Simulate a person steering among moving obstacles; see the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its obstacles move (two links: the figure's maze is the whole map).
+    seed : int
+        Seed of the operator's imprecision.
+    shade : bool
+        Whether they see the warning shade (the cells an obstacle may block within the
+        warning horizon) and keep out of it.
+    trial : TrialLock, optional
+        A study trial's lock, under which the console runs.
+    **params
+        Any of `MOVING_DEFAULTS`.
+    """
+    p = {**MOVING_DEFAULTS, **params}
+    rng = np.random.default_rng(seed)
+    console = _console(scene, trial, step=p["step"], mode="cspace",
+                       resolution=int(p["resolution"]))
+    session, clock, hand = console.session, console.clock, _Hand(console)
+    dt = 1.0 / p["rate"]
+    pointer: _Pointer | None = None
+    updates = 0
+    while _going(console) and clock.now < p["max_time"]:
+        clock.now += dt
+        console.tick()
+        if not _going(console):
+            break
+        if updates % int(p["look_every"]) == 0 or pointer is None or pointer.at_end:
+            way = _way_in_sight(session, shade)
+            pointer = None if way is None else _Pointer(way, rng, p)
+        updates += 1
+        if pointer is None:  # no way in sight: wait where the arm is
+            hand.let_go()
+            continue
+        _point_at(hand, pointer.advance(dt))
+    hand.let_go()
+    return console
+
+
+def _going(console: Console) -> bool:
+    """Return whether a simulated run goes on: not reached, not over, not struck."""
+    session = console.session
+    return not (session.reached or console.over or session.struck is not None)
+
+
+def _way_in_sight(session: OperatorSession, shade: bool) -> np.ndarray | None:
+    """Return the way a person sees now among moving obstacles, (K, n) unwrapped, or None.
+
+    The shortest way over the free cells of the maze of now (less the warning shade's cells,
+    with ``shade``) from the arm's cell to the target's; with the shade and the arm in it and
+    no such way, the way out of it to the nearest unshaded free cell.
+    """
+    from planners.grid_search import shortest_ways
+
+    cmap = session.cmap
+    free = ~cmap.occupied
+    shaded = session.warning_cells() if shade else None
+    seen = free & ~shaded if shaded is not None else free
+    n = cmap.resolution
+    q = session.config
+    source = int(np.ravel_multi_index(cmap.cell_of(q), free.shape))
+    sinks = np.array([np.ravel_multi_index(cmap.cell_of(t), free.shape)
+                      for t in target_configs(session.scene)], dtype=np.int64)
+    ways = [w for w in shortest_ways(seen, source, sinks) if len(w)]
+    if not ways and shaded is not None and shaded.ravel()[source]:
+        # In the shade with no way on: out of it, to the nearest free cell that a longer look
+        # ahead leaves unshaded (the nearest unshaded one may lie in the obstacle's way).
+        ahead = session.warning_cells(ESCAPE_LOOK_AHEAD * WARNING_HORIZON_S)
+        cells = np.argwhere(free & ~ahead)
+        if not len(cells):
+            cells = np.argwhere(seen)
+        if not len(cells):
+            return None
+        gaps = np.abs(cells - np.array(cmap.cell_of(q)))
+        near = cells[int(np.argmin(np.minimum(gaps, n - gaps).sum(axis=1)))]
+        ways = [w for w in shortest_ways(free, source, np.array(
+            [np.ravel_multi_index(tuple(near), free.shape)], dtype=np.int64)) if len(w)]
+    if not ways:
+        return None
+    way = min(ways, key=len)
+    centres = cell_centres(n)[np.stack(np.unravel_index(way, free.shape), axis=1)]
+    return q + np.concatenate([[np.zeros(len(q))],
+                               np.cumsum(short_difference(centres[:-1], centres[1:]), axis=0)
+                               + short_difference(q, centres[0])])
+
+
 def _blocked_ahead(session: OperatorSession, ahead: np.ndarray) -> bool:
     """Return whether what the arm sensed blocks the rest of the way, ``ahead`` (K, n)."""
     return len(ahead) > 1 and session.known.collides(sensing_samples(ahead))
@@ -500,7 +605,7 @@ def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", 
     target_tip = tip_from_config(scene.arm, target)
     reach = scene.arm.reach[1]
     stuck, backtrack, detour, by_joints = 0, 0, target, 0
-    while not (session.reached or console.over) and clock.now < p["max_time"]:
+    while _going(console) and clock.now < p["max_time"]:
         clock.now += dt
         console.tick()
         q = session.config
