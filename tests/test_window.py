@@ -331,3 +331,57 @@ def test_draw_moving_gate_in_a_real_window_moves_the_maze(display, tmp_path):
     finally:
         draw.kill()
     assert draw.app.returncode == 0 and "Traceback" not in draw.log.read_text(), draw.said()
+
+
+def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, tmp_path):
+    """``draw moving-gate --step 0.05``: a held Left arrow, pressed while the gate is shut,
+    waits at it and steers through when it opens; then link 2, turned up across the gate's
+    way (Up held), is struck when the gate next moves. The recording, exported with e as the
+    arm goes (its last sample tells the world's time: the arm at rest is sampled every 0.05
+    s), is certified in space and time and says struck.
+
+    The step: under Xvfb a frame takes about 0.1 s, so a held key makes about 8 updates a
+    second; at 0.05 rad an update the arm crosses the gate's way in the 3 s it is open."""
+    record = tmp_path / "rec.json"
+    draw = Draw(display, tmp_path, "moving-gate", "--record", str(record), "--step", "0.05")
+
+    def now():
+        # Export (a whole certified recording: not too often, or it slows the ticks), then
+        # read where the arm is, and when.
+        time.sleep(0.6)
+        xdotool("key", "e", env=display)
+        time.sleep(0.2)
+        rec = read_path(record)
+        return rec.t[-1], rec.theta[-1], rec.metrics.get("struck")
+
+    def hold(key, until, seconds):
+        xdotool("keydown", key, env=display)
+        try:
+            return wait_for(lambda: until(*now()), seconds=seconds)
+        finally:
+            xdotool("keyup", key, env=display)
+
+    try:
+        g = draw.geometry
+        xdotool("mousemove", g["X"] + int(0.75 * g["WIDTH"]), g["Y"] + int(0.4 * g["HEIGHT"]),
+                env=display)  # over C-space
+        # Toward the gate (theta1 = pi / 2) and short of it; then wait for it to shut.
+        assert hold("Left", lambda t, q, struck: q[0] < 2.3, 20.0), draw.said()
+        phase = now()[0] % 6.0  # the gate's loop: shut from 0 to 2 s, out from 3 to 5 s
+        time.sleep(0.0 if phase < 0.8 else 6.0 - phase)
+        through = hold("Left", lambda t, q, struck: q[0] < 1.15 or struck, 12.0)
+        assert through and now()[2] is None, "not through the gate; " + draw.said()
+        # Link 2 up across the gate's way (x = 0 above the post): with theta1 from 0.8 to
+        # 1.15 and theta2 from 1.75 to about 2.15 it crosses x = 0 (or ends within the gate's
+        # width) between y = 0.8 and 1.2, where the gate's next move strikes it.
+        hold("Up", lambda t, q, struck: struck is not None or q[1] > 1.75, 10.0)
+        assert wait_for(lambda: now()[2] is not None, seconds=8.0), "not struck; " + draw.said()
+        draw.close()
+    finally:
+        draw.kill()
+    assert draw.app.returncode == 0 and "Traceback" not in draw.log.read_text(), draw.said()
+    rec = read_path(record)
+    assert rec.metrics["valid"] is True  # certified in space and time, up to the strike
+    assert rec.metrics["struck"]["obstacle"] == 0 and rec.metrics["struck"]["t"] > rec.t[-1]
+    assert rec.theta[:, 0].min() < 1.15
+    assert rec.theta[-1, 1] > rec.theta[0, 1] + 0.8  # link 2 was turned up
