@@ -9,8 +9,9 @@
 - ``rrt``, ``rrtconnect``, ``prm`` and the other OMPL planners of `OMPL_PLANNERS`;
 - among moving obstacles (``Planner.in_time``; the others refuse such a scene):
   ``optimal-in-time``, the earliest arrival over cells x time steps (`planners.time_optimum`),
-  and ``rrt-in-time``, OMPL's RRT over ``SpaceTimeStateSpace``; their results carry
-  ``times`` and are certified in space and time.
+  ``replan-in-time``, the shortest way on the maze of now at every tick
+  (`planners.replanning_in_time`), and ``rrt-in-time``, OMPL's RRT over
+  ``SpaceTimeStateSpace``; their results carry ``times`` and are certified in space and time.
 
 Every planner is one record of `planners.registry`, registered here, in one place; a planner
 registered from anywhere else (`register`) is planned, listed and benched the same way.
@@ -49,6 +50,7 @@ from .ompl_adapter import (
 )
 from .registry import FAMILIES, PLANNERS, Option, Planner, register, unregister
 from .replanning import replan
+from .replanning_in_time import replan_in_time
 from .result import STATUSES, PlanResult, finish
 from .time_optimum import DEFAULT_HORIZON_S, MAX_HORIZON_S, optimal_in_time
 
@@ -70,6 +72,7 @@ __all__ = [
     "plan",
     "register",
     "replan",
+    "replan_in_time",
     "unregister",
     "warm_up",
 ]
@@ -222,6 +225,12 @@ def _optimal_in_time(scene: Scene, resolution: int | None, speed: float, horizon
                                    time_limit=time_limit), seed)
 
 
+def _replan_in_time(scene: Scene, resolution: int | None, speed: float, horizon: float,
+                    time_limit: float, seed: int) -> PlanResult:
+    return _seeded(replan_in_time(scene, resolution=resolution, speed=speed, horizon=horizon,
+                                  time_limit=time_limit), seed)
+
+
 def _sampling_in_time(name: str) -> Any:
     def run(scene: Scene, seed: int, time_limit: float, simplify: bool, speed: float,
             horizon: float) -> PlanResult:
@@ -262,6 +271,10 @@ register(Planner("optimal-in-time", "reference", "the earliest arrival among mov
                  "over cells x time steps at the arm's top speed (the reference in time)",
                  MAP_DOFS, _options(RESOLUTION, SPEED, HORIZON, REFERENCE_TIME_LIMIT,
                                     UNUSED_SEED), _optimal_in_time, in_time=True))
+register(Planner("replan-in-time", "sensor-based", "among moving obstacles: the shortest way "
+                 "on the maze of now at every tick, blind to where the obstacles go", MAP_DOFS,
+                 _options(RESOLUTION, SPEED, HORIZON, TIME_LIMIT, UNUSED_SEED), _replan_in_time,
+                 in_time=True))
 for _name, _cls in OMPL_PLANNERS_IN_TIME.items():
     register(Planner(f"{_name}-in-time", "sampling", f"OMPL {_cls} over SpaceTimeStateSpace: "
                      "forward in time, within the speed limit, certified in time", DOFS,

@@ -56,7 +56,7 @@ def test_a_dynamic_task_runs_its_methods_in_time_and_scores_struck_runs_as_failu
     task = Task.of(load_scene("moving-gate"), "moving-gate")
     records, drawn = run_task(task, Settings(runs=1, simulated_runs=2))
     methods = list(dict.fromkeys(r.method for r in records))
-    assert methods == [REFERENCE_IN_TIME, "rrt-in-time", "simulated-cspace",
+    assert methods == [REFERENCE_IN_TIME, "replan-in-time", "rrt-in-time", "simulated-cspace",
                        "simulated-cspace-unshaded", "simulated-wspace"]
     reference = records[0]
     assert reference.success and reference.arrival_time_s > 9.0
@@ -84,7 +84,7 @@ def test_bench_on_a_dynamic_suite_prints_the_table_in_time_and_writes_it(tmp_pat
     assert "Among moving obstacles (certified in space and time)" in result.stdout
     document = json.loads((out / "results.json").read_text())
     rows = document["dynamic"]["moving-gate"]
-    assert set(rows) == {REFERENCE_IN_TIME, "rrt-in-time"}
+    assert set(rows) == {REFERENCE_IN_TIME, "replan-in-time", "rrt-in-time"}
     for record in document["records"]:
         assert record["struck"] is False
         assert record["success"] == (record["valid"] and record["status"] == "solved")

@@ -77,7 +77,7 @@ def test_the_planner_list_says_which_seeds_have_no_effect():
     result = CliRunner().invoke(app, ["plan", "open", "--planner", "list"])
     assert result.exit_code == 0
     deterministic = [name for name, record in PLANNERS.items() if not record.seeded]
-    assert len(deterministic) == 6
+    assert len(deterministic) == 7
     assert result.stdout.count("deterministic)") == len(deterministic)
 
 

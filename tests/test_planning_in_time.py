@@ -98,8 +98,8 @@ def test_a_static_scene_is_a_still_world_for_the_planners_in_time():
 
 def test_time_blind_planners_refuse_a_moving_scene_and_name_the_planners_in_time():
     in_time = [n for n, p in PLANNERS.items() if p.in_time]
-    assert in_time == ["optimal-in-time", "rrt-in-time"]
-    with pytest.raises(InputError, match="optimal-in-time, rrt-in-time"):
+    assert in_time == ["optimal-in-time", "replan-in-time", "rrt-in-time"]
+    with pytest.raises(InputError, match="optimal-in-time, replan-in-time, rrt-in-time"):
         plan(load_scene("moving-gate"), "rrtconnect")
 
 
@@ -194,3 +194,26 @@ def test_a_plan_replays_with_its_world_and_a_late_copy_is_marked_uncertified(tmp
     late_console = Console(OperatorSession(scene, resolution=64),
                            replay=read_path(tmp_path / "late.json"))
     assert late_console.uncertified > 0
+
+
+def test_replanning_at_every_tick_is_certified_and_no_earlier_than_the_optimum():
+    scene = load_scene("moving-gate")
+    replanned = plan(scene, "replan-in-time", resolution=128)
+    best = plan(scene, "optimal-in-time", resolution=128)
+    assert replanned.status == "solved" and replanned.valid
+    _assert_timed_path_is_sound(scene, replanned, TOP_JOINT_SPEED)
+    assert replanned.details["arrival_time"] >= best.details["arrival_lower_bound"]
+    assert replanned.details["waits"] > 0  # it waited at the shut gate
+
+
+def test_replanning_blind_to_a_fast_obstacle_is_struck_and_says_when():
+    scene = load_scene("moving-gate")
+    # The gate sweeps across the start's link 1 within the first second, and back.
+    post = box(-1.08, -0.08, -0.92, 0.08)  # at the start's elbow (theta1 = pi)
+    sweep = Motion.of(post, 3, [Keyframe(0.0, (0.0, 0.6), 0.0), Keyframe(1.0, (0.0, -0.6), 0.0)],
+                      "bounce")
+    struck_scene = scene.replace(obstacles=(*scene.obstacles, post), motions=(
+        *scene.motions, sweep))
+    result = plan(struck_scene, "replan-in-time", resolution=64)
+    assert result.status == "failed" and 0 < result.details["struck"] < 2.0
+    assert result.valid  # what it did before the strike is certified
