@@ -251,12 +251,16 @@ def test_every_planner_key_answers_an_arm_it_cannot_plan_for_in_the_status_line(
 
 
 @pytest.mark.parametrize("name", ["three-link-demo", "four-link-demo"])
-def test_no_key_of_the_control_table_raises_for_more_links(name):
-    """Every key the README's control table lists, on the console of three and four links."""
+def test_no_key_of_the_control_table_raises_for_more_links(name, tmp_path, monkeypatch):
+    """Every key the README's control table lists, on the console of three and four links.
+
+    ``e`` exports into the working folder: the test's own."""
+    monkeypatch.chdir(tmp_path)
     console = Console(OperatorSession(load_scene(name), resolution=16))
     q = console.session.config
     keys = ["right", "up", "[", "]", "p", "k", "w", "k", "c", "j", "t", "a", "a", "u", "r",
-            "s", "escape", "o", "escape", "m", "escape", *"123456", "n", "e", "c"]
+            "s", "escape", "o", "escape", "m", "escape", *"123456", "n", "e", "c", "v",
+            "space"]
     for key in keys:
         console.key(key, "cspace", q[:2])
         console.key_release(key)
@@ -267,6 +271,7 @@ def test_no_key_of_the_control_table_raises_for_more_links(name):
     console.scroll("cspace", 3)
     console.type_target("0.5, 0.5")
     assert console.session.config.shape == (console.session.scene.arm.dof,)
+    assert sorted(p.suffix for p in tmp_path.iterdir())  # the export went here
 
 
 @pytest.mark.parametrize("links", [3, 4])

@@ -393,3 +393,50 @@ def test_space_pauses_the_world_for_teaching_but_not_in_a_trial():
     trial.key("space")
     assert not trial.session.paused
     assert trial.message == "the world cannot be paused during a trial"
+
+
+def falling_post():
+    """A post that comes down on the stretched arm's tip: it strikes it at 1.2 s."""
+    post = box(1.7, 0.3, 1.9, 0.5)
+    fall = Motion.of(post, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+                               Keyframe(4.0, (0.0, -1.0), 0.0)], "hold")
+    return Scene("falling", Arm(1.0, 0.8), (post,), Pose((0.0, 0.0)), Pose((1.2, 0.0)),
+                 motions=(fall,))
+
+
+def test_evade_moves_the_still_arm_out_of_the_way_recorded_as_assisted(tmp_path):
+    from cspace_assist import read_path
+
+    left = world_console(falling_post())
+    right = world_console(falling_post())
+    right.key("v")  # evade on
+    assert right.session.evade and right.message.startswith("evade on")
+    for console in (left, right):
+        while console.clock.now < 4.0 and console.session.struck is None:
+            console.clock.now = round(console.clock.now + 0.05, 10)
+            console.tick()
+    assert left.session.struck is not None and left.session.struck.t == pytest.approx(1.2, abs=1e-3)
+    session = right.session
+    assert session.struck is None and session.moves_evaded > 0
+    assert session.moves_requested == 0  # nobody steered: the computer moved it
+    t, theta = session.samples
+    for k in range(len(t) - 1):  # every evasion certified, under the dense oracle too
+        assert not collides_densely(session.scene, theta[k], theta[k + 1], t[k], t[k + 1]), k
+    session.export(tmp_path / "evaded.json")
+    record = read_path(tmp_path / "evaded.json")
+    assert record.metrics["moves_evaded"] == session.moves_evaded
+    assert "evade" in record.metrics["modes_used"] and record.control_mode == "cspace"
+    assert "+evade" in right.status_fields()[0]
+
+
+def test_evade_is_off_by_default_refused_in_a_trial_and_has_nothing_to_do_in_a_still_world():
+    from cspace_assist.operators.console import Console, TrialLock
+
+    assert not OperatorSession(falling_post()).evade
+    lock = TrialLock(("cspace",), "Trial 1 of 1", 30.0, ("wspace", "cspace"))
+    trial = world_console(falling_post(), trial=lock)
+    trial.key("v")
+    assert not trial.session.evade
+    still = Console(OperatorSession(load_scene("open"), resolution=32))
+    still.key("v")
+    assert not still.session.evade and "nothing to evade" in still.message

@@ -35,7 +35,8 @@ deletes the obstacle under the pointer; ``escape`` leaves any tool; ``q`` closes
 switches WASD steering; the arrow keys (and WASD) steer at `KEY_RATE_HZ` while held, a
 press always moving once, and for three links or more ``[`` and ``]`` turn the joint after
 the slice's pair (the tip's orientation in tip mode) the same way and ``p`` shows the next
-pair of joints; ``space`` pauses a moving world (not in a trial); the planner registry's keys
+pair of joints; ``space`` pauses a moving world and ``v`` switches evade (the computer moves
+the arm out of a moving obstacle's way; neither in a trial); the planner registry's keys
 plan from here. In a trial only the steering keys, its modes' keys, ``u``, ``k``, ``q``,
 ``p`` and ``escape`` act; the rest say why not.
 
@@ -549,7 +550,8 @@ class Console:
     def _commands(self) -> dict[str, Callable[[], Any]]:
         return {"escape": lambda: self.use("steer"), "a": self.toggle_assist, "u": self.undo,
                 "r": self.reset, "e": self.export, "n": self.random_scene,
-                "k": self.toggle_wasd, "p": self.cycle_slice, "space": self.toggle_pause}
+                "k": self.toggle_wasd, "p": self.cycle_slice, "space": self.toggle_pause,
+                "v": self.toggle_evade}
 
     def key_release(self, key: str) -> None:
         """Stop steering with a key when it is let go."""
@@ -609,6 +611,8 @@ class Console:
             if struck is not None and self.message != struck.message:
                 self.say(struck.message)
                 self.held.clear()
+            elif self.session.evade_if_threatened() is not None:
+                self.say("evade: the computer moved the arm out of the way")
             self._steer_by_keys()
             self.tool.tick()
             self._after(None)
@@ -654,6 +658,22 @@ class Console:
             return
         self.session.assist = not self.session.assist
         self.say(f"assist {'on' if self.session.assist else 'off'}")
+
+    def toggle_evade(self) -> None:
+        """Switch evade on or off: the computer moves the arm out of a moving obstacle's way.
+
+        Off by default, and refused during a study trial (the participant's moves are
+        measured); among moving obstacles only.
+        """
+        if self._in_trial():
+            return
+        if not self.session.scene.moving:
+            self.say("nothing moves in this scene: there is nothing to evade")
+            return
+        self.session.evade = not self.session.evade
+        self.say(f"evade {'on' if self.session.evade else 'off'}: "
+                 + ("the computer moves the arm out of a moving obstacle's way" if
+                    self.session.evade else "the arm stays where it is steered"))
 
     def undo(self) -> None:
         """Move back one move (the session says how far)."""
@@ -845,7 +865,8 @@ class Console:
                               "(red crosses)")
             return fields
         s = self.session
-        fields = [f"mode {s.mode}" + (" +assist" if s.assist else ""),
+        fields = [f"mode {s.mode}" + (" +assist" if s.assist else "") + (
+                      " +evade" if s.evade else ""),
                   f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
                   f"refused {s.moves_refused}"]
         if s.scene.arm.dof >= 3:  # the angles the C-space slice does not show

@@ -42,6 +42,7 @@ drive the same session headless.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import os
 import time
@@ -66,7 +67,7 @@ from ..core.spacetime import first_contact
 from ..core.text import counted
 from ..core.torus import path_length, short_difference
 
-__all__ = ["REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "WARNING_HORIZON_S",
+__all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "WARNING_HORIZON_S",
            "WARNING_REFRESH_S", "Edit",
            "Mode", "Move", "Offer", "OperatorSession", "Strike", "Threat"]
 
@@ -107,6 +108,9 @@ class Move:
 #: obstacle that will strike it within this horizon is warned of.
 REST_SAMPLE_S = 0.05
 WARNING_HORIZON_S = 1.0
+#: With `OperatorSession.evade` on, the longest move out of an obstacle's way the computer
+#: looks for, in steps.
+EVADE_MAX_STEPS = 20
 #: Instants of the horizon at which `OperatorSession.warning_cells` places each obstacle,
 #: and how long (seconds of the world) its region is kept.
 WARNING_SAMPLES = 11
@@ -185,6 +189,9 @@ class OperatorSession:
         The control mode recorded with the moves (see `set_mode`).
     assist : bool
         Slide along obstacles instead of stopping at them.
+    evade : bool
+        Among moving obstacles, let the computer move the arm out of an obstacle's way when
+        one would strike it where it stands (`evade_if_threatened`); off by default.
     clock : callable
         Returns seconds; the recording's times count from the first request.
     resolution : int, optional
@@ -192,7 +199,7 @@ class OperatorSession:
     """
 
     def __init__(self, scene: Scene, *, step: float = 0.02, tip_step: float = 0.02,
-                 mode: Mode = "cspace", assist: bool = False,
+                 mode: Mode = "cspace", assist: bool = False, evade: bool = False,
                  clock: Callable[[], float] = time.monotonic, resolution: int | None = None):
         if not (step > 0 and tip_step > 0):
             raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
@@ -207,6 +214,7 @@ class OperatorSession:
         self.step = float(step)
         self.tip_step = float(tip_step)
         self.assist = assist
+        self.evade = evade
         self._clock = clock
         self.set_mode(mode)
         self.reset()
@@ -272,6 +280,7 @@ class OperatorSession:
         self._elbow: str | None = None  # the branch tip mode keeps while the arm is straight
         self.moves_requested = 0
         self.moves_refused = 0
+        self.moves_evaded = 0
         self._sense_afresh()
 
     def _sense_afresh(self) -> None:
@@ -430,6 +439,40 @@ class OperatorSession:
         if contact is None:
             return None
         return Threat(contact[0] - now, contact[1], self.obstacle_names[contact[1]])
+
+    def evade_if_threatened(self, horizon: float = WARNING_HORIZON_S) -> Move | None:
+        """With `evade` on, move the arm one step out of the way of an obstacle about to strike.
+
+        When an obstacle would strike the arm where it stands within ``horizon`` seconds
+        (`threat`), the computer looks for the smallest move out of its way: in steps of
+        ``step`` (1 to `EVADE_MAX_STEPS`) along the 3^n - 1 directions of the joints (each
+        joint +, - or still), the first place at which the arm at rest is certified free for
+        the horizon. It makes the move's first step, certified over its interval like every
+        move, recorded as assisted (mode ``"evade"``, counted in ``moves_evaded``); the next
+        tick looks again. None when evade is off, nothing threatens, or no such move is found.
+        """
+        if not (self.evade and self.scene.moving) or self.struck is not None:
+            return None
+        if self.threat(horizon) is None:
+            return None
+        q, now = self.config, self.elapsed
+        dof = self.scene.arm.dof
+        directions = np.array([d for d in itertools.product((-1.0, 0.0, 1.0), repeat=dof)
+                               if any(d)])
+        directions /= np.linalg.norm(directions, axis=1)[:, None]
+        for steps in range(1, EVADE_MAX_STEPS + 1):
+            for d in directions:
+                away = q + d * steps * self.step
+                first = q + d * self.step
+                if first_contact(self.scene, away, away, now, now + horizon) is not None:
+                    continue
+                if not self._certified(q, first):
+                    continue
+                self._history.append(q)
+                self._record(first, mode="evade")
+                self.moves_evaded += 1
+                return Move(True, self.config, "evaded")
+        return None
 
     def _strike(self, q: np.ndarray, tau: float, obstacle: int) -> None:
         """Note the strike by ``obstacle`` at time ``tau``, the arm at rest at ``q``.
@@ -848,11 +891,12 @@ class OperatorSession:
         progress = np.where(free, options @ d, -np.inf)
         return options[int(np.argmax(progress))]
 
-    def _record(self, new: np.ndarray) -> None:
+    def _record(self, new: np.ndarray, mode: str | None = None) -> None:
+        """Record a move to ``new`` now, made in ``mode`` (the control mode's by default)."""
         self._unsensed.append(np.asarray(new, dtype=float))
         self._configs.append(np.asarray(new, dtype=float))
         self._times.append(max(self.elapsed, self._times[-1]))
-        self._modes.append(self.mode)
+        self._modes.append(mode or self.mode)
 
     # -- export -----------------------------------------------------------------------------
 
@@ -864,7 +908,8 @@ class OperatorSession:
         counters go into the metrics, with ``extra`` (a study's condition, trial, ...).
         """
         used = Counter(m for m in self._modes if m is not None)
-        mode = used.most_common(1)[0][0] if used else self.mode
+        steered = Counter({m: c for m, c in used.items() if m in CONTROL_MODES})
+        mode = steered.most_common(1)[0][0] if steered else self.mode
         t, theta = self.samples
         metrics = {**(extra or {}), "moves_requested": self.moves_requested,
                    "moves_refused": self.moves_refused, "reached": self.reached,
@@ -872,5 +917,6 @@ class OperatorSession:
         if self.scene.moving:
             metrics["struck"] = None if self.struck is None else {
                 "obstacle": self.struck.obstacle, "t": self.struck.t}
+            metrics["moves_evaded"] = self.moves_evaded  # the computer's, with evade on
         return write_path(file, self.scene, theta, t, source="operator", control_mode=mode,
                           extra_metrics=metrics)
