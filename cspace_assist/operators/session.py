@@ -67,9 +67,9 @@ from ..core.spacetime import first_contact
 from ..core.text import counted
 from ..core.torus import path_length, short_difference
 
-__all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "WARNING_HORIZON_S",
-           "WARNING_REFRESH_S", "Edit",
-           "Mode", "Move", "Offer", "OperatorSession", "Strike", "Threat"]
+__all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN",
+           "WARNING_HORIZON_S", "WARNING_REFRESH_S", "Edit", "Mode", "Move", "Offer",
+           "OperatorSession", "Strike", "Threat"]
 
 Mode = Literal["cspace", "joint", "tip"]
 #: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
