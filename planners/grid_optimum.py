@@ -434,6 +434,8 @@ def lower_bound(scene: Scene, resolution: int | None = None) -> float:
     """
     from cspace_assist.core.cspace_map import check_resolution, default_resolution
 
+    scene.require_static("the lower bound (among moving obstacles: of scene.fixed_part(), "
+                         "which bounds every path in time too)")
     dof = scene.arm.dof
     n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
     if (scene, n) not in _BOUNDS:

@@ -122,10 +122,7 @@ def optimal_in_time(scene: Scene, *, resolution: int | None = None,
     check_memory(need + 8 * n**dof, f"resolution {n}: optimal-in-time")
     began = time.perf_counter()
     deadline = began + time_limit
-    fixed_only = scene.replace(obstacles=tuple(
-        o for k, o in enumerate(scene.obstacles) if k not in {m.obstacle for m in scene.motions}),
-        motions=())
-    bound = lower_bound(fixed_only, n)
+    bound = lower_bound(scene.fixed_part(), n)
     details = {"lower_bound": bound, "arrival_lower_bound": bound / speed, "resolution": n,
                "dt": dt, "speed": speed}
     if bound == math.inf:

@@ -199,3 +199,42 @@ def test_a_trial_file_that_is_not_one_is_a_warning_and_the_rest_reports(protocol
     assert len(warnings) == 2 and all(w.startswith("warning: ") for w in warnings)
     assert "002-trial-wspace-task1.json: metrics.trial: not this trial's" in result.stderr
     assert "The paper's Table 1" in result.stdout
+
+
+def test_a_study_of_dynamic_tasks_runs_simulated_participants_certified_in_time(tmp_path):
+    protocol = tmp_path / "dynamic.json"
+    protocol.write_text(json.dumps({**PROTOCOL, "name": "dynamic",
+                                    "tasks": ["moving-gate", "sweeper"], "practice": 0,
+                                    "time_limit_s": 40}))
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
+                                      "--out", str(out), "--simulated"])
+    assert result.exit_code == 0, result.stderr
+    records = [read_path(f) for f in sorted((out / "P1").iterdir()) if f.name[0].isdigit()]
+    assert {r.metrics["task"] for r in records} == {"moving-gate", "sweeper"}
+    for record in records:
+        assert record.scene.moving and record.metrics["valid"]  # certified in space and time
+        assert "struck" in record.metrics
+        if record.metrics["struck"] is not None:
+            assert not record.metrics["reached"]
+    rows, problems = read_trials(out, read_protocol(protocol))
+    assert problems == [] and len(rows) == len(records)
+    report = study_report(rows)
+    assert set(report["conditions"]) == {"wspace", "cspace"}
+
+
+def test_a_dynamic_task_with_no_arrival_within_the_trial_is_refused_before_any_trial(tmp_path):
+    from cspace_assist.core.motion import Keyframe, Motion
+
+    gate = load_scene("moving-gate")
+    shut = Motion.of(gate.obstacles[0], 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+                                            Keyframe(1.0, (0.0, 0.0), 0.0)], "hold")
+    write_scene(gate.replace(name="shut", motions=(shut,)), tmp_path / "shut.json")
+    protocol = tmp_path / "shut-study.json"
+    protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["shut.json"], "practice": 0}))
+    result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
+                                      "--out", str(tmp_path / "out"), "--simulated"])
+    assert result.exit_code == 2
+    assert "'shut.json' cannot be completed: no certified arrival within the trial's 60 s" in (
+        result.stderr)
+    assert not (tmp_path / "out" / "P1").exists()

@@ -163,7 +163,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
 
     common = {"time_limit": settings.time_limit, "resolution": settings.resolution,
               "motion_check": settings.motion_check}
-    sensing = [n for n, p in PLANNERS.items() if p.family == "sensor-based"
+    sensing = [n for n, p in PLANNERS.items() if p.family == "sensor-based" and not p.in_time
                and (n in ALWAYS or n in settings.planners or incomplete)]
     once = [REFERENCE, *(n for n in settings.planners if n not in sensing)]
     runs = [(n, Information()) for n in once] + [(n, m) for m in models for n in sensing]

@@ -41,6 +41,7 @@ from ..core.fileio import (
     read_input_text,
 )
 from ..core.path_io import PathRecord, read_path
+from ..core.scene import Scene
 from ..core.study_io import (
     Protocol,
     StudyError,
@@ -84,6 +85,12 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
 
     lines = []
     for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks, strict=True)):
+        if scene.moving:  # a certified arrival within the trial's time; the modes' bands
+            why = _no_arrival(scene, protocol.time_limit_s)
+            if why:
+                lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed: {why}"))
+                continue
+            scene = scene.fixed_part()
         cmap = compute_cspace(scene)
         for condition in protocol.conditions:
             why = completion_problem(scene, protocol.modes(condition), cmap)
@@ -91,6 +98,23 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
                 lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed under "
                                              f"condition {condition}: {why}"))
     return lines
+
+#: The map on which a dynamic task's earliest arrival is checked (cells per joint axis).
+ARRIVAL_CHECK_RESOLUTION = 128
+
+
+def _no_arrival(scene: Scene, time_limit: float) -> str | None:
+    """Return why no certified arrival among moving obstacles fits in a trial, or None."""
+    from planners import plan
+
+    result = plan(scene, "optimal-in-time", resolution=ARRIVAL_CHECK_RESOLUTION,
+                  horizon=time_limit)
+    if result.succeeded:
+        return None
+    return (f"no certified arrival within the trial's {time_limit:g} s at the arm's top speed "
+            f"(the earliest arrival over cells x time, {ARRIVAL_CHECK_RESOLUTION}^"
+            f"{scene.arm.dof} cells: {result.status})")
+
 
 #: The format of a participant's file.
 PARTICIPANT_FORMAT = "cspace-assist/participant@1"
@@ -208,13 +232,22 @@ def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
 
     The C-space conditions: the C-space operator, who sees the whole map (for three links,
     the slice and the overview), or the slice operator where the trial shows no overview of
-    a three-link C-space (``cspace-slice``); the W-space conditions: the W-space operator.
+    a three-link C-space (``cspace-slice``), and among moving obstacles the operator who
+    watches the maze move, the warning shade shown; the W-space conditions: the W-space
+    operator.
     """
-    from ..operators.simulated import cspace_operator, slice_operator, wspace_operator
+    from ..operators.simulated import (
+        cspace_operator,
+        moving_operator,
+        slice_operator,
+        wspace_operator,
+    )
 
     scene, lock = protocol.tasks[trial.task], trial_lock(protocol, trial)
     if "cspace" not in lock.modes:
         return wspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
+    if scene.moving:
+        return moving_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
     sees_all = scene.arm.dof == 2 or "overview" in lock.panes
     operator = cspace_operator if sees_all else slice_operator
     return operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
@@ -245,10 +278,11 @@ def _check_simulated_arms(protocol: Protocol) -> None:
     from ..operators.simulated import SIMULATED_JOINTS
 
     problems = [(f"tasks[{k}]", f"{printable(name)!r} has a {scene.arm.dof}-link arm; the "
-                                f"simulated participants steer up to {SIMULATED_JOINTS} links")
+                                f"simulated participants steer up to {SIMULATED_JOINTS} links"
+                                + (" (two among moving obstacles)" if scene.moving else ""))
                 for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks,
                                                       strict=True))
-                if scene.arm.dof > SIMULATED_JOINTS]
+                if scene.arm.dof > (2 if scene.moving else SIMULATED_JOINTS)]
     if problems:
         raise StudyError(protocol.source, problems)
 

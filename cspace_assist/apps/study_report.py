@@ -195,7 +195,7 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
     for r in scored:
         key = scene_key(r["scene"])
         if key not in bounds:
-            bounds[key] = lower_bound(r["scene"])
+            bounds[key] = lower_bound(r["scene"].fixed_part())  # among moving obstacles too
         bound = bounds[key]
         r["ratio_to_lower_bound"] = (r["path_length"] / bound if _success(r)
                                      and 0 < bound < math.inf else math.nan)

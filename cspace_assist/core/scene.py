@@ -154,6 +154,16 @@ class Scene:
             obstacles[motion.obstacle] = motion.moved(obstacles[motion.obstacle], t)
         return self.replace(obstacles=tuple(obstacles), motions=())
 
+    def fixed_part(self) -> Scene:
+        """Return the scene of the fixed obstacles alone (those no motion moves), static.
+
+        Every collision-free motion among moving obstacles is one among the fixed ones, so
+        what this scene rules out (a lower bound, an unreachable target) holds in time too.
+        """
+        moving = {m.obstacle for m in self.motions}
+        return self.replace(obstacles=tuple(o for k, o in enumerate(self.obstacles)
+                                            if k not in moving), motions=())
+
     def require_static(self, what: str) -> None:
         """Refuse a time-blind use of a scene whose obstacles move, saying ``what`` it was.
 
