@@ -357,6 +357,9 @@ def test_the_figure_draws_the_moving_world_each_frame():
         gate = [p for p in ui.ax_w.patches if p.get_gid() == "obstacle-0"]
         top = max(p.get_path().vertices[:, 1].max() for p in gate)
         assert top == pytest.approx(scene.at(t).obstacles[0].bounds[3])
+        (label,) = [a for a in ui.ax_w.texts if a.get_gid() == "label-0"]
+        assert label.get_text() == "O1"  # its name goes with it
+        assert label.xy == pytest.approx(scene.at(t).obstacles[0].bounds[2:])
     assert not np.array_equal(drawn[1.0], drawn[4.0])  # the gate closed, then open
     assert "world   4.0 s" in ui.status.get_text()
 

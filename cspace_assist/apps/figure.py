@@ -596,8 +596,9 @@ class OperatorFigure:
         self._world_artists = []
         if not self.session.scene.moving:
             return
-        moving = {f"obstacle-{m.obstacle}" for m in self.session.scene.motions}
-        patches = [p for p in self.ax_w.patches if p.get_gid() in moving]
+        moving = {f"{what}-{m.obstacle}" for m in self.session.scene.motions
+                  for what in ("obstacle", "label")}
+        patches = [p for p in (*self.ax_w.patches, *self.ax_w.texts) if p.get_gid() in moving]
         self.ax_c.images[0].set_data(self._world_image())
         self._world_artists = [*_pane_artists(self.ax_c)[1:], *patches]
         self.blit.add(*self._world_artists)
@@ -622,6 +623,8 @@ class OperatorFigure:
         self.ax_c.images[0].set_data(self._world_image())
         world = self.session.world
         for index in (m.obstacle for m in self.session.scene.motions):
+            for label in (a for a in self._world_artists if a.get_gid() == f"label-{index}"):
+                label.xy = tuple(world.obstacles[index].bounds[2:])  # its name goes with it
             gid = f"obstacle-{index}"
             old = [p for p in self._world_artists if p.get_gid() == gid]
             parts = shapely.get_parts(world.obstacles[index])

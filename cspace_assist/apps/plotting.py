@@ -119,7 +119,8 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
             _, _, right, top = geom.bounds
             name = labels[k] if labels is not None else f"O{k + 1}"
             artists.append(ax.annotate(name, (right, top), xytext=(2, 2),
-                                       textcoords="offset points", fontsize=8, color="#303030"))
+                                       textcoords="offset points", fontsize=8, color="#303030",
+                                       gid=f"label-{k}"))
     if show_poses:
         artists += plot_arm(scene, scene.start.config, ax, colour=COLOURS["start"], label="S")
         artists += plot_arm(scene, scene.target.config, ax, colour=COLOURS["target"], label="T")
