@@ -93,3 +93,33 @@ def test_each_kernel_is_compiled_once_whatever_arrays_it_is_given():
                 # The walk's hash tables map to int64 (walk states) and to float64 rows.
                 allowed = 2 if (module, name) == (bug_walk, "_rehash") else 1
                 assert len(value.signatures) <= allowed, (name, value.signatures)
+
+
+def test_the_map_kernel_split_between_two_threads_gives_the_rows_it_gives_alone(monkeypatch):
+    """Rows of a link's blocked directions, split in two threads and in one, are the same;
+    so is a three-link map, and one made in a forked child (its own thread)."""
+    import os
+
+    rng = np.random.default_rng(4)
+    starts = rng.uniform(-1.5, 1.5, (40, 2))
+    ends = starts + rng.normal(0, 0.3, (40, 2))
+    centres = rng.uniform(-1.5, 1.5, (10, 2))
+    origins = rng.uniform(-1.0, 1.0, (5000, 2))
+    offsets = rng.uniform(-np.pi, np.pi, 5000)
+    args = (starts, ends, centres, 0.05, origins, offsets, 0.7, 128)
+    monkeypatch.setattr(kernels, "SPLIT_ROWS", 10**9)
+    alone = kernels.blocked_directions(*args)
+    scene = load_scene("three-link-maze")
+    whole = compute_cspace(scene, 64).occupied
+    monkeypatch.setattr(kernels, "SPLIT_ROWS", 16)
+    np.testing.assert_array_equal(kernels.blocked_directions(*args), alone)
+    np.testing.assert_array_equal(compute_cspace(scene, 64).occupied, whole)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: its own pool, the same rows
+        same = np.array_equal(kernels.blocked_directions(*args), alone)
+        os.write(write, b"1" if same else b"0")
+        os._exit(0)
+    os.close(write)
+    assert os.read(read, 1) == b"1"
+    os.waitpid(pid, 0)

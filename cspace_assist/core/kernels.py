@@ -18,7 +18,9 @@ loads it (see README, Performance).
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -383,12 +385,12 @@ def _mark_interval(runs: np.ndarray, lo: float, hi: float, h: float, n: int) -> 
         runs[end - n] -= 1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
                         radius: float, origins: np.ndarray, offsets: np.ndarray, length: float,
-                        n: int) -> np.ndarray:
+                        n: int, out: np.ndarray) -> None:
+    # Writes row r of the result into out[r] (shape (R, n)).
     h = 2.0 * math.pi / n
-    out = np.empty((origins.shape[0], n), dtype=np.bool_)
     runs = np.empty(n + 1, dtype=np.int64)
     for r in range(origins.shape[0]):
         runs[:] = 0
@@ -431,7 +433,6 @@ def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarra
         for k in range(n):
             held += runs[k]
             out[r, k] = held > 0
-    return out
 
 
 def blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
@@ -461,8 +462,35 @@ def blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray
     resolution : int
         ``N``, cells per turn.
     """
-    return _blocked_directions(_f64(starts), _f64(ends), _f64(centres), float(radius),
-                               _f64(origins), _f64(offsets), float(length), int(resolution))
+    args = (_f64(starts), _f64(ends), _f64(centres), float(radius))
+    origins, offsets = _f64(origins), _f64(offsets)
+    rows, n = origins.shape[0], int(resolution)
+    out = np.empty((rows, n), dtype=np.bool_)
+    if rows < SPLIT_ROWS:
+        _blocked_directions(*args, origins, offsets, float(length), n, out)
+        return out
+    half = rows // 2  # the two halves on two cores: the kernel releases the GIL
+    other = _pool().submit(_blocked_directions, *args, origins[half:], offsets[half:],
+                           float(length), n, out[half:])
+    _blocked_directions(*args, origins[:half], offsets[:half], float(length), n, out[:half])
+    other.result()
+    return out
+
+
+#: `blocked_directions` splits its rows between two threads from this many rows on (the
+#: last link of a three-link map at 128^3 has about 10,000); below it a thread's hand-over
+#: costs about what it saves (tried on the 512 rows of a two-link map: no gain).
+SPLIT_ROWS = 4096
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+
+
+def _pool() -> ThreadPoolExecutor:
+    """Return this process's pool of one thread (a forked child makes its own)."""
+    pid = os.getpid()
+    if pid not in _POOLS:
+        _POOLS.clear()  # a parent's thread does not live on in a forked child
+        _POOLS[pid] = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cspace-map")
+    return _POOLS[pid]
 
 
 def warm_up() -> None:
