@@ -121,20 +121,28 @@ def _config(state: object, dof: int) -> np.ndarray:
     return np.array([state[k].value for k in range(dof)])
 
 
+def _joint_space(dof: int, seed: int) -> object:
+    """Silence OMPL, seed it (``seed + 1``: it refuses 0) and return (SO2)^dof, unit weights."""
+    from ompl import base as ob
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(int(seed) + 1)
+    space = ob.CompoundStateSpace()
+    for _ in range(dof):
+        space.addSubspace(ob.SO2StateSpace(), 1.0)
+    return space
+
+
 def _plan_here(is_valid: Callable[[np.ndarray], bool],
                motion_is_valid: Callable[[np.ndarray, np.ndarray], bool] | None,
                start: np.ndarray, target: np.ndarray, planner: str, seed: int,
                time_limit: float, simplify: bool) -> OmplRun:
     from ompl import base as ob
     from ompl import geometric as og
-    from ompl import util as ou
 
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)
-    ou.RNG.setSeed(int(seed) + 1)
     dof = len(start)
-    space = ob.CompoundStateSpace()
-    for _ in range(dof):
-        space.addSubspace(ob.SO2StateSpace(), 1.0)
+    space = _joint_space(dof, seed)
     setup = og.SimpleSetup(space)
     checks = 0
 
@@ -201,14 +209,9 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
                        simplify: bool) -> OmplRun:
     from ompl import base as ob
     from ompl import geometric as og
-    from ompl import util as ou
 
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)
-    ou.RNG.setSeed(int(seed) + 1)
     dof = len(start)
-    joints = ob.CompoundStateSpace()
-    for _ in range(dof):
-        joints.addSubspace(ob.SO2StateSpace(), 1.0)
+    joints = _joint_space(dof, seed)
     space = ob.SpaceTimeStateSpace(joints, float(speed))
     space.setTimeBounds(0.0, float(horizon))
     setup = og.SimpleSetup(space)
