@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.spacetime import least_clearance
 from ..core.statistics import describe
 from ..core.torus import euclidean_length, path_length
 
@@ -145,8 +146,6 @@ def run_record(task: Any, method: str, kind: str, *, seed: int | None, status: s
     time (when it reached the target) and least clearance. A struck run is status
     ``"struck"``.
     """
-    from ..core.spacetime import least_clearance
-
     has_path = path is not None and len(path) > 1
     timed = {}
     if task.scene.moving:

@@ -209,6 +209,7 @@ class OperatorSession:
         self._scene = scene
         self._resolution = resolution
         self._cmap: CSpaceMap | None = None
+        self._cmap_at = math.nan  # among moving obstacles: the world's time of `_cmap`
         self._warning: tuple | None = None  # (what, when, cells) of `warning_cells`
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
