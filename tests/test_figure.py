@@ -514,3 +514,42 @@ def test_a_bracket_released_under_its_tk_name_is_let_go():
     assert ui.console.held == {"]"}
     KeyEvent("key_release_event", ui.figure.canvas, "bracketright")._process()
     assert ui.console.held == set() and not ui.console.view().ticking
+
+
+def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
+    """X's autorepeat sends a release and a press of the same instant 25 times a second: the
+    key stays held and steers at the console's ticks, with no move or draw of its own; the
+    ticks keep to the console's rate (the timer waits the period less the tick's time)."""
+    from types import SimpleNamespace
+
+    from cspace_assist.operators.simulated import SimulatedClock
+
+    clock = SimulatedClock()
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(Console(OperatorSession(load_scene("open"), step=0.02,
+                                                resolution=64, clock=clock), clock=clock),
+                        figure)
+    canvas = figure.canvas
+    canvas.draw()
+
+    def event(kind, time_ms):
+        KeyEvent(kind, canvas, "right", guiEvent=SimpleNamespace(time=time_ms))._process()
+
+    event("key_press_event", 1000)  # a fresh press: one move at once, and the clock runs
+    start = ui.session.config.copy()
+    assert ui.session.sample_count == 2 and ui._ticking
+    for k in range(1, 26):  # a second of autorepeat, and the console's ticks at 20 a second
+        event("key_release_event", 1000 + 40 * k)
+        event("key_press_event", 1000 + 40 * k)
+        if k % 2 == 0:
+            clock.now += 0.08
+            ui.tick()
+    moves = ui.session.sample_count - 2
+    assert moves == 12  # one a tick, none from the 25 repeated presses
+    assert ui.session.config[0] == pytest.approx(start[0] + 0.02 * moves)
+    assert "right" in ui.console.held
+    assert 1 <= ui._timer.interval <= 50
+    event("key_release_event", 3000)  # let go for good: the next tick stops the clock
+    ui.tick()
+    assert not ui._ticking and "right" not in ui.console.held

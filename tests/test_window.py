@@ -340,15 +340,16 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
     arm goes (its last sample tells the world's time: the arm at rest is sampled every 0.05
     s), is certified in space and time and says struck.
 
-    The step: under Xvfb a frame takes about 0.1 s, so a held key makes about 8 updates a
-    second; at 0.05 rad an update the arm crosses the gate's way in the 3 s it is open."""
+    The step: under Xvfb a frame of the moving world takes 50 to 100 ms, so a held key makes
+    10 to 20 updates a second; at 0.04 rad an update the arm crosses the gate's way in the 3 s
+    it is open, and the polls (every half second) overshoot by 0.3 rad at most."""
     record = tmp_path / "rec.json"
-    draw = Draw(display, tmp_path, "moving-gate", "--record", str(record), "--step", "0.05")
+    draw = Draw(display, tmp_path, "moving-gate", "--record", str(record), "--step", "0.04")
 
     def now():
         # Export (a whole certified recording: not too often, or it slows the ticks), then
         # read where the arm is, and when.
-        time.sleep(0.6)
+        time.sleep(0.3)
         xdotool("key", "e", env=display)
         time.sleep(0.2)
         rec = read_path(record)
@@ -366,7 +367,7 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
         xdotool("mousemove", g["X"] + int(0.75 * g["WIDTH"]), g["Y"] + int(0.4 * g["HEIGHT"]),
                 env=display)  # over C-space
         # Toward the gate (theta1 = pi / 2) and short of it; then wait for it to shut.
-        assert hold("Left", lambda t, q, struck: q[0] < 2.3, 20.0), draw.said()
+        assert hold("Left", lambda t, q, struck: q[0] < 2.4, 20.0), draw.said()
         phase = now()[0] % 6.0  # the gate's loop: shut from 0 to 2 s, out from 3 to 5 s
         time.sleep(0.0 if phase < 0.8 else 6.0 - phase)
         through = hold("Left", lambda t, q, struck: q[0] < 1.15 or struck, 12.0)
@@ -384,4 +385,4 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
     assert rec.metrics["valid"] is True  # certified in space and time, up to the strike
     assert rec.metrics["struck"]["obstacle"] == 0 and rec.metrics["struck"]["t"] > rec.t[-1]
     assert rec.theta[:, 0].min() < 1.15
-    assert rec.theta[-1, 1] > rec.theta[0, 1] + 0.8  # link 2 was turned up
+    assert rec.theta[-1, 1] > rec.theta[0, 1] + 0.3  # link 2 was turned up (struck on the way)

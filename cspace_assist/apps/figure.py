@@ -98,6 +98,11 @@ def _world_palette() -> np.ndarray:
     return np.ascontiguousarray(rgba).view(np.uint32).ravel()
 
 
+def _stamp(event: Any) -> int | None:
+    """Return the window system's time of a key event (ms), or None for one made by hand."""
+    return getattr(getattr(event, "guiEvent", None), "time", None)
+
+
 def _pane_artists(ax: Any) -> list[Any]:
     """Return what a full draw draws inside the axes ``ax`` but the animated, in its order.
 
@@ -205,6 +210,7 @@ class OperatorFigure:
         self._timer = canvas.new_timer(interval=int(1000 / console.key_rate))
         self._timer.add_callback(self.tick)
         self._ticking = False
+        self._released: tuple[str, int | None] | None = None  # the last key let go, and when
         view = console.view(self._known_fraction())
         if view.instruction:
             figure.suptitle(view.instruction, fontsize=12)
@@ -438,19 +444,39 @@ class OperatorFigure:
             return
         key = _KEY_NAMES.get(event.key, event.key)  # the console's names ("]", "space")
         pane, point = self._pane_at(event)
+        if (key, _stamp(event)) == self._released and self._ticking:
+            # X's autorepeat: a release and a press of the same instant, 25 times a second.
+            # The key stays held and the clock steers and draws, at the console's rate.
+            self.console.key(key, pane, point, repeat=True)
+            return
         self.console.key(key, pane, point)
         self.draw()
 
     def on_key_release(self, event: Any) -> None:
-        """Let the console know a key was let go."""
+        """Let the console know a key was let go.
+
+        In a window, while the clock runs, the next tick draws (a release may be the first
+        half of an autorepeat); events made by hand (no window's event) draw at once.
+        """
         if event.key is not None:
-            self.console.key_release(_KEY_NAMES.get(event.key, event.key))
-            self.draw()
+            key = _KEY_NAMES.get(event.key, event.key)
+            self.console.key_release(key)
+            self._released = (key, _stamp(event))
+            if _stamp(event) is None or not self._ticking:
+                self.draw()
 
     def tick(self) -> None:
-        """Give the console a tick of its clock and draw what it says."""
+        """Give the console a tick of its clock and draw what it says.
+
+        The timer waits its interval after each tick has run, so the interval is the period
+        less the tick's own time: the ticks keep to the console's rate while a frame takes
+        less than a period.
+        """
+        began = time.monotonic()
         self.console.tick()
         self.draw()
+        spent_ms = 1000 * (time.monotonic() - began)
+        self._timer.interval = max(1, int(1000 / self.console.key_rate - spent_ms))
 
     def _type_target(self, text: str) -> None:
         self.console.type_target(text)

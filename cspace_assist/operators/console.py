@@ -510,11 +510,18 @@ class Console:
         turn = _TURN if self.session.scene.arm.dof >= 3 else {}
         return {**_ARROWS, **(_WASD if self.wasd else {}), **turn}
 
-    def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None) -> None:
+    def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None, *,
+            repeat: bool = False) -> None:
         """Take a key press (see the module docstring).
 
         ``pane`` and ``point`` are under the pointer, for the keys that act there (``x``).
+        ``repeat``: the key's autorepeat while it is held down (an interface that can tell);
+        a steering key then stays held and steers at `key_rate`, without the move of a fresh
+        press, so that the speed of a held key is the console's, not the keyboard's.
         """
+        if repeat and key in self.steering_keys() and self._takes_input():
+            self.held.add(key)
+            return
         if key == "q" and not self.over:
             self.close()
             return
