@@ -553,3 +553,24 @@ def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
     event("key_release_event", 3000)  # let go for good: the next tick stops the clock
     ui.tick()
     assert not ui._ticking and "right" not in ui.console.held
+
+
+@pytest.mark.parametrize("name", ["paper-fig3", "three-link-maze", "four-link-demo"])
+def test_the_axes_under_the_pointer_are_matplotlibs_answer(name):
+    """The figure finds the axes under an event by their boxes: the same as matplotlib's own
+    ``FigureCanvasBase.inaxes`` (the axes' patches through their transforms) everywhere."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(Console(OperatorSession(load_scene(name), resolution=16)), figure)
+    canvas = figure.canvas
+    canvas.draw()
+    width, height = canvas.get_width_height()
+    found = 0
+    for x in np.linspace(0.5, width - 0.5, 41):
+        for y in np.linspace(0.5, height - 0.5, 29):
+            ours = canvas.inaxes((x, y))
+            assert ours is FigureCanvasBase.inaxes(canvas, (x, y)), (x, y)
+            found += ours is not None
+    assert found > 300 and canvas.inaxes == ui._axes_under

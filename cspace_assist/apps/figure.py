@@ -207,6 +207,7 @@ class OperatorFigure:
                                       "target x, y, φ" if three else "target x, y",
                                       self._type_target, self.blit)
         canvas = figure.canvas
+        canvas.inaxes = self._axes_under  # every event asks it: see `_axes_under`
         self._timer = canvas.new_timer(interval=int(1000 / console.key_rate))
         self._timer.add_callback(self.tick)
         self._ticking = False
@@ -464,6 +465,19 @@ class OperatorFigure:
             self._released = (key, _stamp(event))
             if _stamp(event) is None or not self._ticking:
                 self.draw()
+
+    def _axes_under(self, xy: tuple[float, float]) -> Any:
+        """Return the topmost visible axes whose box holds the pixel ``xy``, or None.
+
+        What matplotlib's ``FigureCanvasBase.inaxes`` answers for every mouse and key event,
+        found by each axes' bounding box instead of its background patch through its full
+        transform: the same answer for this figure's axes (rectangles all), and about a
+        hundredth of the time; with the overview's nine axes and the buttons' it was about
+        4 ms an event (ties go to the last, as matplotlib's).
+        """
+        x, y = xy
+        hits = [a for a in self.figure.get_axes() if a.get_visible() and a.bbox.contains(x, y)]
+        return max(reversed(hits), key=lambda a: a.get_zorder()) if hits else None
 
     def tick(self) -> None:
         """Give the console a tick of its clock and draw what it says.
