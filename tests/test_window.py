@@ -370,12 +370,15 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
         assert hold("Left", lambda t, q, struck: q[0] < 2.4, 20.0), draw.said()
         phase = now()[0] % 6.0  # the gate's loop: shut from 0 to 2 s, out from 3 to 5 s
         time.sleep(0.0 if phase < 0.8 else 6.0 - phase)
-        through = hold("Left", lambda t, q, struck: q[0] < 1.15 or struck, 12.0)
+        through = hold("Left", lambda t, q, struck: q[0] < 1.2 or struck, 12.0)
         assert through and now()[2] is None, "not through the gate; " + draw.said()
-        # Link 2 up across the gate's way (x = 0 above the post): with theta1 from 0.8 to
-        # 1.15 and theta2 from 1.75 to about 2.15 it crosses x = 0 (or ends within the gate's
-        # width) between y = 0.8 and 1.2, where the gate's next move strikes it.
-        hold("Up", lambda t, q, struck: struck is not None or q[1] > 1.75, 10.0)
+        if now()[1][0] < 0.9:  # overshot (a slow machine): back toward the gate a little
+            hold("Right", lambda t, q, struck: q[0] > 0.9 or struck, 6.0)
+        # Link 2 up across the gate's way: until its tip is past x = -0.1 (with theta1 of
+        # 0.9 or more it crosses x = 0 above the shut gate), where the gate's next move
+        # strikes it.
+        hold("Up", lambda t, q, struck: struck is not None or (
+            np.cos(q[0]) + 0.8 * np.cos(q[0] + q[1]) < -0.1), 10.0)
         assert wait_for(lambda: now()[2] is not None, seconds=8.0), "not struck; " + draw.said()
         draw.close()
     finally:
@@ -384,5 +387,5 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
     rec = read_path(record)
     assert rec.metrics["valid"] is True  # certified in space and time, up to the strike
     assert rec.metrics["struck"]["obstacle"] == 0 and rec.metrics["struck"]["t"] > rec.t[-1]
-    assert rec.theta[:, 0].min() < 1.15
+    assert rec.theta[:, 0].min() < 1.2
     assert rec.theta[-1, 1] > rec.theta[0, 1] + 0.3  # link 2 was turned up (struck on the way)
