@@ -103,7 +103,7 @@ def optimal_in_time(scene: Scene, *, resolution: int | None = None,
     --------
     >>> from cspace_assist import load_scene
     >>> result = optimal_in_time(load_scene("moving-gate"), resolution=128)
-    >>> result.status, result.valid, result.details["arrival_time"] > 4.0  # waits for the gate
+    >>> result.status, result.valid, result.details["arrival_time"] > 4.0  # the gate out by then
     ('solved', True, True)
     """
     dof = scene.arm.dof

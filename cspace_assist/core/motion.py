@@ -144,15 +144,24 @@ class Motion:
                                               float(t))
         return (float(dx), float(dy)), float(angle)
 
+    def placement(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the rigid motion to time ``t`` as ``(turn, shift)``, (2, 2) and (2,).
+
+        A point ``xy`` (row vectors) goes to ``xy @ turn + shift``: turned about the pivot
+        by the angle, then moved by the offset.
+        """
+        (dx, dy), angle = self.pose_at(t)
+        c, s = math.cos(angle), math.sin(angle)
+        pivot = np.array(self.pivot)
+        turn = np.array([[c, s], [-s, c]])  # row vectors: (x, y) @ turn rotates by angle
+        return turn, pivot + np.array([dx, dy]) - pivot @ turn
+
     def moved(self, geometry: BaseGeometry, t: float) -> BaseGeometry:
         """Return ``geometry`` where the motion puts it at time ``t``."""
         (dx, dy), angle = self.pose_at(t)
         if not (angle or dx or dy):
             return geometry
-        c, s = math.cos(angle), math.sin(angle)
-        px, py = self.pivot
-        turn = np.array([[c, s], [-s, c]])  # row vectors: (x, y) @ turn rotates by angle
-        shift = np.array([px + dx, py + dy]) - np.array([px, py]) @ turn
+        turn, shift = self.placement(t)
         return shapely.transform(geometry, lambda xy: xy @ turn + shift)
 
     @cached_property

@@ -87,13 +87,9 @@ class MovingMap:
         base = shapely.Point(0.0, 0.0)
         placed = []
         for m, pieces in zip(self.scene.motions, self._at_rest, strict=True):
-            (dx, dy), angle = m.pose_at(t)
-            c, s = np.cos(angle), np.sin(angle)
-            turn = np.array([[c, s], [-s, c]])  # row vectors: xy @ turn turns by angle
-            shift = np.array([dx, dy]) + np.asarray(m.pivot) - np.asarray(m.pivot) @ turn
             if shapely.dwithin(world.obstacles[m.obstacle], base, radius):
                 return CSpaceMap(world, np.ones_like(self.fixed))  # it covers the base
-            placed.append(pieces.moved(turn, shift))
+            placed.append(pieces.moved(*m.placement(t)))
         return CSpaceMap(world, self.fixed | occupied_by_pieces(
             self.scene, Pieces.joined(placed), self.resolution))
 
