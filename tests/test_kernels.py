@@ -2,6 +2,7 @@
 
 import numba
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -123,3 +124,78 @@ def test_the_map_kernel_split_between_two_threads_gives_the_rows_it_gives_alone(
     os.close(write)
     assert os.read(read, 1) == b"1"
     os.waitpid(pid, 0)
+
+
+def exact_blocked_directions(starts, ends, centres, radius, origins, offsets, length, n):
+    """The map kernel's rule, row by row and piece by piece with numpy's arctangent: a cell
+    is blocked when its centre (k + 1/2) h lies in a piece's interval of directions."""
+    h = 2 * np.pi / n
+    out = np.zeros((len(origins), n), dtype=bool)
+
+    def mark(row, lo, hi):
+        for k in range(int(np.ceil(lo / h - 0.5)), int(np.floor(hi / h - 0.5)) + 1):
+            out[row, k % n] = True
+
+    for r, (origin, offset) in enumerate(zip(origins, offsets, strict=True)):
+        for a, b in zip(starts, ends, strict=True):
+            w, e = a - origin, b - a
+            we, ee = w @ e, e @ e
+            disc = we * we - ee * (w @ w - length * length)
+            if disc < 0:
+                continue
+            u_lo = max((-we - np.sqrt(disc)) / ee, 0.0)
+            u_hi = min((-we + np.sqrt(disc)) / ee, 1.0)
+            if u_lo > u_hi:
+                continue
+            lo, hi = w + u_lo * e, w + u_hi * e
+            cross = lo[0] * hi[1] - lo[1] * hi[0]
+            half = 0.5 * np.arctan2(abs(cross), lo @ hi)
+            mid = np.arctan2(lo[1], lo[0]) + np.copysign(half, cross) - offset
+            mark(r, mid - half, mid + half)
+        for c in centres:
+            w = c - origin
+            d = np.hypot(*w)
+            if d - radius > length:
+                continue
+            s = np.sqrt(d * d - radius * radius)
+            reach = min(length, s)
+            half = np.arccos(min((reach * reach + s * s) / (2 * reach * d), 1.0))
+            mid = np.arctan2(w[1], w[0]) - offset
+            mark(r, mid - half, mid + half)
+    return out
+
+
+@pytest.mark.parametrize("n", [8, 128, 2048])
+def test_the_map_kernel_blocks_the_exact_intervals(n):
+    """Rows of random pieces, and rows where a piece's end points exactly at a cell centre (the
+    near arctangent cannot tell: the exact one decides), are the plain rule's; so are rows
+    among many long edges (the grid of pieces coarsened)."""
+    rng = np.random.default_rng(n)
+    h = 2 * np.pi / n
+    starts = rng.uniform(-1.5, 1.5, (60, 2))
+    ends = starts + rng.normal(0, 0.3, (60, 2))
+    centres = rng.uniform(-1.5, 1.5, (15, 2))
+    # Pieces seen from the origin at a cell centre's direction (offset 0): edge ends, edges
+    # along a centre's ray, and discs whose tangents are not at centres but whose middles are.
+    k = rng.integers(n, size=40)
+    ray = np.stack([np.cos((k + 0.5) * h), np.sin((k + 0.5) * h)], axis=1)
+    side = np.stack([-ray[:, 1], ray[:, 0]], axis=1)
+    origins = rng.uniform(-1.0, 1.0, (400, 2))  # outside every disc, as a map's rows are
+    discs = np.concatenate([centres, 0.8 * ray])
+    origins = origins[np.hypot(*(origins[:, None] - discs).T).min(axis=0) > 0.05][:300]
+    offsets = rng.uniform(-7, 7, len(origins))
+    on_ray = [(0.4 * ray, 0.4 * ray + 0.3 * side), (0.5 * ray, 0.9 * ray)]
+    exact_starts = np.concatenate([starts] + [a for a, _ in on_ray])
+    exact_ends = np.concatenate([ends] + [b for _, b in on_ray])
+    exact_origins = np.concatenate([origins, np.zeros((5, 2))])
+    exact_offsets = np.concatenate([offsets, np.zeros(5)])
+    for pieces in ((starts, ends, centres, 0.05), (exact_starts, exact_ends, 0.8 * ray, 0.02)):
+        for rows in ((origins, offsets), (exact_origins, exact_offsets)):
+            args = (*pieces, *rows, 0.7, n)
+            np.testing.assert_array_equal(kernels.blocked_directions(*args),
+                                          exact_blocked_directions(*args))
+    long_starts = rng.uniform(-3, 3, (400, 2))
+    long_ends = -long_starts + rng.normal(0, 0.1, (400, 2))
+    args = (long_starts, long_ends, np.empty((0, 2)), 0.0, origins[:40], offsets[:40], 0.3, n)
+    np.testing.assert_array_equal(kernels.blocked_directions(*args),
+                                  exact_blocked_directions(*args))

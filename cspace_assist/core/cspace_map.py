@@ -17,8 +17,9 @@ blocks an interval of link 3's absolute direction, so of ``theta3``. Thick links
 boundary lies on the edges offset outwards by ``r`` and on discs of radius ``r`` round the
 vertices; a disc blocks the directions within ``arcsin(r / d)`` of its centre (fewer when it is
 only partly within reach). A compiled kernel (`cspace_assist.core.kernels.blocked_directions`)
-computes each row's intervals edge by edge and counts the cells they hold by differences, so no
-array of (row, edge) pairs is ever made.
+computes each row's intervals from the pieces near its joint (a grid of the pieces, made once a
+link) and counts the cells they hold by differences, so no array of (row, edge) pairs is ever
+made; the last link's rows are written into the map itself.
 
 Bounds: edges and discs out of the arm's reach are dropped first; the work is rows times pieces
 and the memory the map itself, near ``N^n`` bytes for any number of edges;
@@ -43,7 +44,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .checks import check_config, check_configs
 from .errors import InputError
-from .kernels import blocked_directions
+from .kernels import blocked_directions, free_rows
 from .scene import Scene
 from .torus import TWO_PI, wrap
 
@@ -479,24 +480,16 @@ def _occupancy(scene: Scene, link_prims: list[Pieces], n: int) -> np.ndarray:
     """Return which cell centres collide, link by link, each link against its own primitives."""
     arm = scene.arm
     occupied = np.ones((n,) * arm.dof, dtype=bool)
-    centres = cell_centres(n)
-    # Link by link: the cells free so far (every other cell stays occupied), the absolute
-    # angle of the last link placed and the joint the next link starts from; each link blocks
-    # intervals of its own joint angle.
-    free_cells = np.flatnonzero(~_blocked(link_prims[0], np.zeros((1, 2)), np.zeros(1),
-                                          arm.l1, n)[0])[:, None]
-    absolute = centres[free_cells[:, 0]]
-    joint = arm.l1 * np.stack([np.cos(absolute), np.sin(absolute)], axis=1)
-    for link in range(1, arm.dof):
+    # Link by link: the rows of cells free so far (every other cell stays occupied), each with
+    # the joint the next link starts from, the absolute angle of the last link placed and its
+    # flat index among the cells of the joints so far; each link blocks intervals of its own
+    # joint angle, and the last link's rows are written into the map.
+    joint, absolute, index = np.zeros((1, 2)), np.zeros(1), np.zeros(1, dtype=np.int64)
+    for link in range(arm.dof - 1):
         blocked = _blocked(link_prims[link], joint, absolute, arm.links[link], n)
-        if link == arm.dof - 1:
-            occupied[tuple(free_cells.T)] = blocked
-            break
-        rows, cols = np.nonzero(~blocked)
-        free_cells = np.concatenate([free_cells[rows], cols[:, None]], axis=1)
-        absolute = absolute[rows] + centres[cols]
-        joint = joint[rows] + arm.links[link] * np.stack([np.cos(absolute), np.sin(absolute)],
-                                                        axis=1)
+        joint, absolute, index = free_rows(blocked, joint, absolute, index, arm.links[link])
+    _blocked(link_prims[-1], joint, absolute, arm.links[-1], n,
+             into=(occupied.reshape(-1, n), index))
     return occupied
 
 
@@ -536,12 +529,14 @@ def blocked_cells(scene: Scene, resolution: int | None = None) -> np.ndarray:
 
 
 def _blocked(prims: Pieces, joint: np.ndarray, absolute: np.ndarray, length: float,
-             n: int) -> np.ndarray:
+             n: int, into: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Return which cells of the next joint's angle block a link, shape (R, n) bool.
 
     Row ``r``: the link of ``length`` starts at ``joint[r]`` (outside every obstacle), its
     predecessor at absolute angle ``absolute[r]``; the link's own joint angle runs over the
-    cell centres (`cspace_assist.core.kernels.blocked_directions`).
+    cell centres (`cspace_assist.core.kernels.blocked_directions`). ``into``: the rows (M, n)
+    to write row ``r`` into, at ``into[1][r]``, instead (returned).
     """
+    out, out_rows = (None, None) if into is None else into
     return blocked_directions(prims.starts, prims.ends, prims.centres, prims.radius, joint,
-                              absolute, length, n)
+                              absolute, length, n, out=out, out_rows=out_rows)

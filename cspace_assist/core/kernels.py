@@ -27,8 +27,8 @@ import numpy as np
 import shapely
 
 __all__ = ["MAX_KERNEL_EDGES", "blocked_directions", "certify_motions", "clearances_of",
-           "configuration_clearances", "edges_of", "link_clearances_at", "mark_free_ball",
-           "motions_are_free", "motions_of", "segment_clearances", "warm_up"]
+           "configuration_clearances", "edges_of", "free_rows", "link_clearances_at",
+           "mark_free_ball", "motions_are_free", "motions_of", "segment_clearances", "warm_up"]
 
 #: Beyond this many obstacle edges the checks use shapely's indexed geometry instead.
 MAX_KERNEL_EDGES = 4096
@@ -363,6 +363,53 @@ def mark_free_ball(state: np.ndarray, first: np.ndarray, counts: np.ndarray, her
                       _f64(coefficients), _f64(clear))
 
 
+#: Coefficients of atan(z) / z as a polynomial in z^2 for |z| <= tan(pi / 8) (a minimax fit:
+#: its error there is below 1.2e-10).
+_ATAN_COEFFICIENTS = (0.9999999962705711, -0.3333327110592549, 0.19997023132693226,
+                      -0.1422416064726228, 0.10480595261182252, -0.05837789281901379)
+#: A bound on the error of `_atan2_near`, radians (80 times the fit's).
+_ATAN_ERROR = 1e-8
+
+
+@numba.njit(cache=True, inline="always")
+def _atan2_near(y: float, x: float) -> float:
+    """Return ``atan2(y, x)`` within `_ATAN_ERROR`, or NaN for a zero or NaN vector.
+
+    A third of the cost of ``math.atan2``: the octant's ratio, reduced to at most
+    tan(pi / 8) by atan(z) = pi/4 + atan((z - 1) / (z + 1)), and a polynomial there.
+    """
+    ax, ay = abs(x), abs(y)
+    big = max(ax, ay)
+    if not big > 0.0:
+        return math.nan
+    z = min(ax, ay) / big
+    shift = 0.0
+    if z > 0.41421356237309503:
+        z = (z - 1.0) / (z + 1.0)
+        shift = 0.7853981633974483
+    c0, c1, c2, c3, c4, c5 = _ATAN_COEFFICIENTS
+    z2 = z * z
+    a = shift + z * (c0 + z2 * (c1 + z2 * (c2 + z2 * (c3 + z2 * (c4 + z2 * c5)))))
+    if ay > ax:
+        a = 1.5707963267948966 - a
+    if x < 0.0:
+        a = 3.141592653589793 - a
+    return math.copysign(a, y)
+
+
+@numba.njit(cache=True, inline="always")
+def _decided(lo: float, hi: float, h: float, tolerance: float) -> bool:
+    """Return whether no cell centre lies within ``tolerance`` cells of ``lo`` or ``hi``.
+
+    Then an interval whose ends are known within ``tolerance * h`` holds the same cells as
+    the exact one (`_mark_interval` counts the centres ``(k + 1/2) h`` within it); NaN ends
+    are not decided.
+    """
+    t_lo, t_hi = lo / h - 0.5, hi / h - 0.5
+    return (abs(t_lo - math.floor(t_lo + 0.5)) > tolerance
+            and abs(t_hi - math.floor(t_hi + 0.5)) > tolerance)
+
+
 @numba.njit(cache=True, inline="always")
 def _mark_interval(runs: np.ndarray, lo: float, hi: float, h: float, n: int) -> None:
     """Add the cells whose centre ``(k + 1/2) h`` lies in ``[lo, hi]`` to a row's run counts.
@@ -385,59 +432,213 @@ def _mark_interval(runs: np.ndarray, lo: float, hi: float, h: float, n: int) -> 
         runs[end - n] -= 1
 
 
+#: A grid of the pieces has at most this many cells along each axis.
+_GRID_CELLS = 32
+
+
+@numba.njit(cache=True)
+def _grid_ranges(boxes: np.ndarray, x0: float, y0: float, size: float, cells: int,
+                 ranges: np.ndarray) -> int:
+    """Write each box's cell ranges ``i0, i1, j0, j1`` into ``ranges`` (K, 4); return the sum.
+
+    Boxes beyond the grid are clipped to its border cells, as are the queries, so a box and a
+    query that overlap always share a cell.
+    """
+    total = 0
+    for b in range(boxes.shape[0]):
+        for axis in range(2):
+            origin = x0 if axis == 0 else y0
+            lo = int(math.floor((boxes[b, axis] - origin) / size))
+            hi = int(math.floor((boxes[b, axis + 2] - origin) / size))
+            ranges[b, 2 * axis] = max(0, min(cells - 1, lo))
+            ranges[b, 2 * axis + 1] = max(0, min(cells - 1, hi))
+        total += ((ranges[b, 1] - ranges[b, 0] + 1) * (ranges[b, 3] - ranges[b, 2] + 1))
+    return total
+
+
+@numba.njit(cache=True)
+def _grid_of(boxes: np.ndarray, x0: float, y0: float, size: float,
+             cells: int) -> tuple[float, int, np.ndarray, np.ndarray]:
+    """Return a grid of boxes (K, 4: x_min, y_min, x_max, y_max): size, cells, first, items.
+
+    Cell ``c = i * cells + j`` (column ``i`` from ``x0``, row ``j`` from ``y0``, of side
+    ``size``) holds the boxes ``items[first[c]:first[c + 1]]`` that overlap it. The grid is
+    coarsened (``cells`` halved, ``size`` doubled) while the boxes would take more than four
+    cells each on average, so its memory is bounded by the boxes': at most ``4 K + cells^2``
+    items.
+    """
+    ranges = np.empty((boxes.shape[0], 4), dtype=np.int64)
+    while True:
+        total = _grid_ranges(boxes, x0, y0, size, cells, ranges)
+        if cells == 1 or total <= 4 * boxes.shape[0] + cells * cells:
+            break
+        cells = (cells + 1) // 2
+        size *= 2.0
+    first = np.zeros(cells * cells + 1, dtype=np.int64)
+    for b in range(boxes.shape[0]):
+        for i in range(ranges[b, 0], ranges[b, 1] + 1):
+            for j in range(ranges[b, 2], ranges[b, 3] + 1):
+                first[i * cells + j + 1] += 1
+    for c in range(cells * cells):
+        first[c + 1] += first[c]
+    fill = first[:-1].copy()
+    items = np.empty(first[-1], dtype=np.int64)
+    for b in range(boxes.shape[0]):
+        for i in range(ranges[b, 0], ranges[b, 1] + 1):
+            for j in range(ranges[b, 2], ranges[b, 3] + 1):
+                items[fill[i * cells + j]] = b
+                fill[i * cells + j] += 1
+    return size, cells, first, items
+
+
+@numba.njit(cache=True)
+def _frame_of(origins: np.ndarray, length: float) -> tuple[float, float, float, int]:
+    """Return the grid ``x0, y0, size, cells`` over the squares round the rows' origins (R, 2).
+
+    The squares have half side ``length``; a cell is as wide as a square (so that a row looks
+    in at most four cells) unless that makes more than `_GRID_CELLS` along an axis.
+    """
+    x_lo, y_lo, x_hi, y_hi = math.inf, math.inf, -math.inf, -math.inf
+    for r in range(origins.shape[0]):
+        x_lo, x_hi = min(x_lo, origins[r, 0]), max(x_hi, origins[r, 0])
+        y_lo, y_hi = min(y_lo, origins[r, 1]), max(y_hi, origins[r, 1])
+    extent = max(x_hi - x_lo, y_hi - y_lo) + 2.0 * length
+    size = max(2.0 * length, extent / _GRID_CELLS)
+    cells = max(1, min(_GRID_CELLS, int(math.ceil(extent / size))))
+    return x_lo - length, y_lo - length, size, cells
+
+
+@numba.njit(cache=True, inline="always")
+def _query_cells(x: float, y: float, reach: float, x0: float, y0: float, size: float,
+                 cells: int) -> tuple[int, int, int, int]:
+    """Return the cell ranges ``i0, i1, j0, j1`` of the square of half side ``reach`` at (x, y)."""
+    i0 = max(0, min(cells - 1, int(math.floor((x - reach - x0) / size))))
+    i1 = max(0, min(cells - 1, int(math.floor((x + reach - x0) / size))))
+    j0 = max(0, min(cells - 1, int(math.floor((y - reach - y0) / size))))
+    j1 = max(0, min(cells - 1, int(math.floor((y + reach - y0) / size))))
+    return i0, i1, j0, j1
+
+
+#: Rows are shared between threads in blocks of this many.
+_BLOCK_ROWS = 64
+
+
+@numba.njit(cache=True, inline="always")
+def _rows_of_part(rows: int, part: int, parts: int) -> np.ndarray:
+    """Return the rows of blocks ``part, part + parts, ...`` of `_BLOCK_ROWS` rows, in order."""
+    mine = np.empty(rows, dtype=np.int64)
+    count = 0
+    for first in range(part * _BLOCK_ROWS, rows, parts * _BLOCK_ROWS):
+        for r in range(first, min(first + _BLOCK_ROWS, rows)):
+            mine[count] = r
+            count += 1
+    return mine[:count]
+
+
 @numba.njit(cache=True, nogil=True)
 def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
                         radius: float, origins: np.ndarray, offsets: np.ndarray, length: float,
-                        n: int, out: np.ndarray) -> None:
-    # Writes row r of the result into out[r] (shape (R, n)).
+                        n: int, x0: float, y0: float, edge_size: float, edge_cells: int,
+                        edge_first: np.ndarray,
+                        edge_items: np.ndarray, disc_size: float, disc_cells: int,
+                        disc_first: np.ndarray,
+                        disc_items: np.ndarray, out: np.ndarray, out_rows: np.ndarray,
+                        part: int, parts: int) -> None:
+    # Writes row r of the result into out[out_rows[r]] (out: shape (M, n)), for the rows of
+    # the blocks of `_BLOCK_ROWS` numbered part, part + parts, ... (so that two threads share
+    # the work of every part of the C-space, dense or not). The pieces near
+    # a row's origin are those of the grid cells (`_grid_of`, from x0, y0)
+    # under the square of half side `length` round it; a piece in several of those cells is
+    # taken once (`seen` holds the last row that took it).
     h = 2.0 * math.pi / n
+    # An end from the near arctangent is within twice its error of the exact one (plus the
+    # rounding of angles of a few turns).
+    tolerance = (2.0 * _ATAN_ERROR + 1e-12) / h
     runs = np.empty(n + 1, dtype=np.int64)
-    for r in range(origins.shape[0]):
-        runs[:] = 0
+    edge_seen = np.full(starts.shape[0], -1, dtype=np.int64)
+    disc_seen = np.full(centres.shape[0], -1, dtype=np.int64)
+    length2 = length * length
+    for r in _rows_of_part(origins.shape[0], part, parts):
         ox, oy, offset = origins[r, 0], origins[r, 1], offsets[r]
-        for e in range(starts.shape[0]):
-            ex, ey = ends[e, 0] - starts[e, 0], ends[e, 1] - starts[e, 1]
-            ee = ex * ex + ey * ey
-            wx, wy = starts[e, 0] - ox, starts[e, 1] - oy
-            we = wx * ex + wy * ey
-            disc = we * we - ee * (wx * wx + wy * wy - length * length)
-            if disc < 0.0:
-                continue
-            # The edge's points within reach are A + u (B - A) for u in [u_lo, u_hi] of [0, 1].
-            root = math.sqrt(disc)
-            u_lo = max((-we - root) / ee, 0.0)
-            u_hi = min((-we + root) / ee, 1.0)
-            if u_lo > u_hi:
-                continue
-            lo_x, lo_y = wx + u_lo * ex, wy + u_lo * ey
-            hi_x, hi_y = wx + u_hi * ex, wy + u_hi * ey
-            cross = lo_x * hi_y - lo_y * hi_x
-            half = 0.5 * math.atan2(abs(cross), lo_x * hi_x + lo_y * hi_y)
-            mid = math.atan2(lo_y, lo_x) + math.copysign(half, cross) - offset
-            _mark_interval(runs, mid - half, mid + half, h, n)
-        for c in range(centres.shape[0]):
-            wx, wy = centres[c, 0] - ox, centres[c, 1] - oy
-            d2 = wx * wx + wy * wy
-            if math.sqrt(d2) - radius > length:
-                continue
-            # With d the distance to the centre and s = sqrt(d^2 - r^2) the tangent length, the
-            # segment meets the disc within a of the centre's direction, where
-            # cos a = (L'^2 + s^2) / (2 L' d) and L' = min(length, s).
-            s2 = d2 - radius * radius
-            reach = min(length, math.sqrt(s2))
-            cos_a = (reach * reach + s2) / (2.0 * reach * math.sqrt(d2))
-            half = math.acos(min(cos_a, 1.0))
-            mid = math.atan2(wy, wx) - offset
-            _mark_interval(runs, mid - half, mid + half, h, n)
+        marked = False
+        i0, i1, j0, j1 = _query_cells(ox, oy, length, x0, y0, edge_size, edge_cells)
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                cell = i * edge_cells + j
+                for t in range(edge_first[cell], edge_first[cell + 1]):
+                    e = edge_items[t]
+                    if edge_seen[e] == r:
+                        continue
+                    edge_seen[e] = r
+                    ex, ey = ends[e, 0] - starts[e, 0], ends[e, 1] - starts[e, 1]
+                    ee = ex * ex + ey * ey
+                    wx, wy = starts[e, 0] - ox, starts[e, 1] - oy
+                    we = wx * ex + wy * ey
+                    disc = we * we - ee * (wx * wx + wy * wy - length2)
+                    if disc < 0.0:
+                        continue
+                    # The edge's points within reach: A + u (B - A), u in [u_lo, u_hi] of [0, 1].
+                    root = math.sqrt(disc)
+                    u_lo = max((-we - root) / ee, 0.0)
+                    u_hi = min((-we + root) / ee, 1.0)
+                    if u_lo > u_hi:
+                        continue
+                    if not marked:
+                        runs[:] = 0
+                        marked = True
+                    lo_x, lo_y = wx + u_lo * ex, wy + u_lo * ey
+                    hi_x, hi_y = wx + u_hi * ex, wy + u_hi * ey
+                    cross = lo_x * hi_y - lo_y * hi_x
+                    dot = lo_x * hi_x + lo_y * hi_y
+                    # The ends from the near arctangent, unless a cell centre lies so near
+                    # one that its error might move it across: then from the exact one.
+                    half = 0.5 * _atan2_near(abs(cross), dot)
+                    mid = _atan2_near(lo_y, lo_x) + math.copysign(half, cross) - offset
+                    if not _decided(mid - half, mid + half, h, tolerance):
+                        half = 0.5 * math.atan2(abs(cross), dot)
+                        mid = math.atan2(lo_y, lo_x) + math.copysign(half, cross) - offset
+                    _mark_interval(runs, mid - half, mid + half, h, n)
+        i0, i1, j0, j1 = _query_cells(ox, oy, length, x0, y0, disc_size, disc_cells)
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                cell = i * disc_cells + j
+                for t in range(disc_first[cell], disc_first[cell + 1]):
+                    c = disc_items[t]
+                    if disc_seen[c] == r:
+                        continue
+                    disc_seen[c] = r
+                    wx, wy = centres[c, 0] - ox, centres[c, 1] - oy
+                    d2 = wx * wx + wy * wy
+                    if math.sqrt(d2) - radius > length:
+                        continue
+                    # With d the distance to the centre and s = sqrt(d^2 - r^2) the tangent
+                    # length, the segment meets the disc within a of the centre's direction,
+                    # where cos a = (L'^2 + s^2) / (2 L' d) and L' = min(length, s).
+                    s2 = d2 - radius * radius
+                    reach = min(length, math.sqrt(s2))
+                    cos_a = (reach * reach + s2) / (2.0 * reach * math.sqrt(d2))
+                    half = math.acos(min(cos_a, 1.0))
+                    mid = _atan2_near(wy, wx) - offset
+                    if not _decided(mid - half, mid + half, h, tolerance):
+                        mid = math.atan2(wy, wx) - offset
+                    if not marked:
+                        runs[:] = 0
+                        marked = True
+                    _mark_interval(runs, mid - half, mid + half, h, n)
+        row = out_rows[r]
+        if not marked:
+            out[row, :] = False
+            continue
         held = 0
         for k in range(n):
             held += runs[k]
-            out[r, k] = held > 0
+            out[row, k] = held > 0
 
 
 def blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
                        radius: float, origins: np.ndarray, offsets: np.ndarray, length: float,
-                       resolution: int) -> np.ndarray:
+                       resolution: int, out: np.ndarray | None = None,
+                       out_rows: np.ndarray | None = None) -> np.ndarray:
     """Return which cells of a link's joint angle make it meet the obstacles, (R, N) bool.
 
     Row ``r``: a segment of ``length`` from ``origins[r]`` (outside every obstacle) at the
@@ -445,7 +646,9 @@ def blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray
     cell ``k``. Each edge blocks the directions toward its part within reach (an interval
     narrower than pi), each disc of ``radius`` the directions within ``arcsin(r / d)`` of its
     centre (fewer when it is only partly within reach); a cell is blocked when its centre lies
-    in any interval, ends included.
+    in any interval, ends included. A row meets only the pieces of a grid's cells within
+    ``length`` of its origin (`_grid_of`: built once a call, at most 32 x 32 cells, its memory
+    bounded by the pieces').
 
     Parameters
     ----------
@@ -461,20 +664,87 @@ def blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray
     length : float
     resolution : int
         ``N``, cells per turn.
+    out : ndarray of bool, shape (M, N), optional
+        Written in place and returned instead: row ``r`` into ``out[out_rows[r]]`` (the rows
+        of an occupancy map, whose other rows are left as they are).
+    out_rows : ndarray of int, shape (R,), optional
+        Distinct rows of ``out``; required with it.
     """
-    args = (_f64(starts), _f64(ends), _f64(centres), float(radius))
+    starts, ends, centres = _f64(starts), _f64(ends), _f64(centres)
     origins, offsets = _f64(origins), _f64(offsets)
-    rows, n = origins.shape[0], int(resolution)
-    out = np.empty((rows, n), dtype=np.bool_)
-    if rows < SPLIT_ROWS:
-        _blocked_directions(*args, origins, offsets, float(length), n, out)
+    rows, n, length, radius = origins.shape[0], int(resolution), float(length), float(radius)
+    if out is None:
+        out = np.empty((rows, n), dtype=np.bool_)
+        out_rows = np.arange(rows)
+    out_rows = np.require(out_rows, dtype=np.int64, requirements=["C"])
+    if rows == 0:
         return out
-    half = rows // 2  # the two halves on two cores: the kernel releases the GIL
-    other = _pool().submit(_blocked_directions, *args, origins[half:], offsets[half:],
-                           float(length), n, out[half:])
-    _blocked_directions(*args, origins[:half], offsets[:half], float(length), n, out[:half])
+    frame = _frame_of(origins, length)
+    edge_boxes = np.concatenate([np.minimum(starts, ends), np.maximum(starts, ends)], axis=1)
+    disc_boxes = np.concatenate([centres - radius, centres + radius], axis=1)
+    grids = (*_grid_of(edge_boxes, *frame), *_grid_of(disc_boxes, *frame))
+    args = (starts, ends, centres, radius, origins, offsets, length, n, *frame[:2], *grids,
+            out, out_rows)
+    if rows < SPLIT_ROWS:
+        _blocked_directions(*args, 0, 1)
+        return out
+    # Alternate blocks of rows on two cores: the kernel releases the GIL.
+    other = _pool().submit(_blocked_directions, *args, 1, 2)
+    _blocked_directions(*args, 0, 2)
     other.result()
     return out
+
+
+@numba.njit(cache=True)
+def _free_rows(blocked: np.ndarray, joints: np.ndarray, absolute: np.ndarray,
+               index: np.ndarray, length: float,
+               n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    count = 0
+    for r in range(blocked.shape[0]):
+        for k in range(n):
+            count += not blocked[r, k]
+    out_joints = np.empty((count, 2))
+    out_absolute = np.empty(count)
+    out_index = np.empty(count, dtype=np.int64)
+    h = 2.0 * math.pi / n
+    m = 0
+    for r in range(blocked.shape[0]):
+        for k in range(n):
+            if blocked[r, k]:
+                continue
+            angle = absolute[r] + (k + 0.5) * h
+            out_absolute[m] = angle
+            out_joints[m, 0] = joints[r, 0] + length * math.cos(angle)
+            out_joints[m, 1] = joints[r, 1] + length * math.sin(angle)
+            out_index[m] = index[r] * n + k
+            m += 1
+    return out_joints, out_absolute, out_index
+
+
+def free_rows(blocked: np.ndarray, joints: np.ndarray, absolute: np.ndarray, index: np.ndarray,
+              length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the rows of the next link from a link's free cells (`blocked_directions`).
+
+    Parameters
+    ----------
+    blocked : ndarray of bool, shape (R, N)
+        A link's blocked cells, row ``r`` starting at ``joints[r]`` with its predecessor at
+        the absolute angle ``absolute[r]`` (radians), the row's flat cell ``index[r]``.
+    joints : ndarray, shape (R, 2)
+    absolute : ndarray, shape (R,)
+    index : ndarray of int, shape (R,)
+    length : float
+        The link's length.
+
+    Returns
+    -------
+    joints, absolute, index : ndarray, shapes (F, 2), (F,), (F,)
+        For each of the F free cells ``(r, k)`` in order: the link's far end, its absolute
+        angle ``absolute[r] + (k + 1/2) 2pi / N``, and the flat cell ``index[r] * N + k``.
+    """
+    return _free_rows(np.require(blocked, dtype=np.bool_, requirements=["C"]), _f64(joints),
+                      _f64(absolute), np.require(index, dtype=np.int64, requirements=["C"]),
+                      float(length), blocked.shape[1])
 
 
 #: `blocked_directions` splits its rows between two threads from this many rows on (the
@@ -507,5 +777,6 @@ def warm_up() -> None:
                      1e-5, 0.1, 48)
     mark_free_ball(np.full((4, 4), -1, dtype=np.int8), np.zeros(2, dtype=int),
                    np.ones(2, dtype=int), np.zeros(2), coefficients, np.zeros(2))
-    blocked_directions(edges[:, :2], edges[:, 2:], edges[:, :2], 0.1, np.zeros((1, 2)),
-                       np.zeros(1), 1.0, 8)
+    blocked = blocked_directions(edges[:, :2], edges[:, 2:], edges[:, :2], 0.1,
+                                 np.zeros((1, 2)), np.zeros(1), 1.0, 8)
+    free_rows(blocked, np.zeros((1, 2)), np.zeros(1), np.zeros(1, dtype=np.int64), 1.0)
