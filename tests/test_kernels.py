@@ -199,3 +199,18 @@ def test_the_map_kernel_blocks_the_exact_intervals(n):
     args = (long_starts, long_ends, np.empty((0, 2)), 0.0, origins[:40], offsets[:40], 0.3, n)
     np.testing.assert_array_equal(kernels.blocked_directions(*args),
                                   exact_blocked_directions(*args))
+
+
+def test_the_near_arctangent_is_within_its_bound():
+    """The map kernel's arctangent against numpy's: within `_ATAN_ERROR` on random vectors of
+    every octant and scale, on the axes, the diagonals and the octants' edges; NaN at zero."""
+    rng = np.random.default_rng(5)
+    angles = np.concatenate([rng.uniform(-np.pi, np.pi, 4000), np.arange(-8, 9) * np.pi / 8,
+                             np.arctan(np.sqrt(2) - 1) + np.array([-1e-12, 0, 1e-12])])
+    scales = 10.0 ** rng.uniform(-8, 4, len(angles))
+    xs, ys = scales * np.cos(angles), scales * np.sin(angles)
+    xs = np.concatenate([xs, [0.0, -0.0, 1.0, -1.0, 1.0, -1.0]])
+    ys = np.concatenate([ys, [1.0, -1.0, 0.0, 0.0, -0.0, -0.0]])
+    near = np.array([kernels._atan2_near(y, x) for x, y in zip(xs, ys, strict=True)])
+    assert np.abs(near - np.arctan2(ys, xs)).max() < kernels._ATAN_ERROR
+    assert np.isnan(kernels._atan2_near(0.0, 0.0)) and np.isnan(kernels._atan2_near(np.nan, 1.0))
