@@ -379,10 +379,9 @@ def _atan2_near(y: float, x: float) -> float:
     tan(pi / 8) by atan(z) = pi/4 + atan((z - 1) / (z + 1)), and a polynomial there.
     """
     ax, ay = abs(x), abs(y)
-    big = max(ax, ay)
-    if not big > 0.0:
+    if not ax + ay > 0.0:  # zero, or NaN
         return math.nan
-    z = min(ax, ay) / big
+    z = min(ax, ay) / max(ax, ay)
     shift = 0.0
     if z > 0.41421356237309503:
         z = (z - 1.0) / (z + 1.0)
