@@ -387,14 +387,14 @@ def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
     # The T star says which theta3 the target needs; the wheel turns theta3, the title follows.
     target = [line.get_label() for line in ui.ax_c.lines if line.get_label().startswith("T")]
     assert target == [f"T, θ3 = {scene.target.config[2] % (2 * np.pi):.2f}"]
-    title = ui.ax_c.get_title()
+    title = ui.cspace_title
     x, y = ui.ax_c.transData.transform((1.0, 1.0))
     for _ in range(4):
         MouseEvent("scroll_event", ui.figure.canvas, x, y, step=1)._process()
-    assert ui.session.mode == "cspace" and ui.ax_c.get_title() != title
+    assert ui.session.mode == "cspace" and ui.cspace_title != title
     h = 2 * np.pi / session.cmap.resolution
     centre = (np.floor(session.config[2] % (2 * np.pi) / h) + 0.5) * h
-    assert ui.ax_c.get_title().endswith(f"slice at θ3 = {centre:.2f} rad")
+    assert ui.cspace_title.endswith(f"slice at θ3 = {centre:.2f} rad")
     assert f"θ3 {session.config[2] % (2 * np.pi):4.2f}" in ui.status.get_text()
     assert path_is_free(scene, session.samples[1])
 

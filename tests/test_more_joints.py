@@ -212,7 +212,7 @@ def test_a_four_link_scene_opens_in_the_figure_with_dials_and_the_pair_key():
         np.testing.assert_allclose(needle.get_xydata()[1], [np.cos(q[k]), np.sin(q[k])])
     KeyEvent("key_press_event", ui.figure.canvas, "p")._process()
     assert ui.ax_c.get_xlabel().startswith("θ2") and ui.ax_c.get_ylabel().startswith("θ3")
-    assert "slice at θ1 = " in ui.ax_c.get_title() and "θ4 = " in ui.ax_c.get_title()
+    assert "slice at θ1 = " in ui.cspace_title and "θ4 = " in ui.cspace_title
     shown = ui.ax_c.images[0].get_array()
     np.testing.assert_array_equal(shown, slice_cells(ui.session.cmap.occupied, q, (1, 2)).T)
     x, y = ui.ax_c.transData.transform((1.0, 1.0))

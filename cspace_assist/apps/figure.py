@@ -27,6 +27,7 @@ ends. A replay (a console with ``replay``) shows no controls either.
 from __future__ import annotations
 
 import functools
+import re
 import time
 from typing import Any
 
@@ -34,6 +35,7 @@ import numpy as np
 import shapely
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
+from matplotlib.text import Text
 
 from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import slice_cells
@@ -183,6 +185,14 @@ class OperatorFigure:
             (0.0, 0.02), 1.0, 0.05, transform=figure.transFigure,
             facecolor=figure.get_facecolor(), edgecolor="none", zorder=2.9))
         self.status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace", zorder=3)
+        # Three joints or more: the C-space title's last line, where the slice is, is a text
+        # of its own over the title's last line (left empty), so that a new slice redraws
+        # those glyphs alone (`_slice_label_layer`).
+        self.slice_label = figure.text(0.5, 1.0, "", ha="center", va="baseline",
+                                       transform=self.ax_c.title.get_transform(),
+                                       fontproperties=self.ax_c.title.get_fontproperties())
+        self._slice_label_span = (np.inf, -np.inf)  # the columns its texts have covered
+        self._slice_label_extents: dict[tuple[str, tuple[float, ...]], Any] = {}
         self.status_interval = STATUS_INTERVAL_S
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
@@ -615,6 +625,7 @@ class OperatorFigure:
         plot_workspace(scene, self.ax_w, labels=self.session.obstacle_names, world=world)
         known = self.session.known if self.incomplete else None
         plot_cspace(self._cmap(), self.ax_c, at=q, known=known, shown=self.console.shown)
+        self._split_cspace_title()
         self.sensed, self._known_drawn = None, None
         self._slice_drawn = self._slice_key(q)
         if known is not None:
@@ -753,24 +764,78 @@ class OperatorFigure:
             return False
         self._slice_drawn = key
         self.ax_c.images[0].set_data(self._drawn_map(q))
-        self.ax_c.title.set_text(cspace_title(self._cmap(), q, shown=self.console.shown))
+        retitled = self._split_cspace_title(cspace_title(self._cmap(), q,
+                                                         shown=self.console.shown))
         for k, (overlay, artists) in enumerate(self._paths_in_slice):
             for artist in artists:
                 artist.remove()
             self._paths_in_slice[k] = (overlay, self._plot_in_slice(overlay))
-        layers = [(self.ax_c.bbox, _pane_artists(self.ax_c)), self._title_layer(self.ax_c)]
+        layers = [(self.ax_c.bbox, _pane_artists(self.ax_c)),
+                  self._title_layer(self.ax_c) if retitled else self._slice_label_layer()]
         if self.ax_strip is not None and self._overview_key(q) != self._overview_drawn:
             self._draw_overview()
             layers += [(ax.bbox, _pane_artists(ax)) for ax in (*self.ax_slices, self.ax_strip)]
         self.blit.draw_into_background(*layers, *([layer] if layer else []))
         return True
 
-    def _title_layer(self, ax: Any) -> tuple[Any, list[Any]]:
+    @property
+    def cspace_title(self) -> str:
+        """Return the C-space pane's title as shown: its lines and the slice's."""
+        return self.ax_c.get_title() + self.slice_label.get_text()
+
+    def _split_cspace_title(self, title: str | None = None) -> bool:
+        """Show the C-space title (``title``, or the one plotted): the slice's line apart.
+
+        The title keeps its first line and an empty last one; `slice_label` shows the last
+        line there (nothing for two joints). Returns whether the title's first line changed.
+        """
+        full = self.ax_c.get_title() if title is None else title
+        head, newline, where = full.partition("\n")
+        changed = head + newline != self.ax_c.get_title()
+        self.ax_c.title.set_text(head + newline)
+        self.slice_label.set_text(where)
+        return changed
+
+    def _slice_label_layer(self) -> tuple[Any, list[Any], tuple[object, ...]]:
+        """Return the slice's line of the C-space title as a layer, keyed by its text.
+
+        An opaque strip from just above the pane to the line's top, as wide as the pane and
+        every text the line has shown, clears the old line; the line over it.
+        """
+        from matplotlib.transforms import IdentityTransform
+
+        label = self.slice_label
+        label.set_position(self.ax_c.title.get_position())
+        box = self.ax_c.bbox
+        # Its extent as that of the same text with zeros for digits (as wide: the font's
+        # digits are), measured once a figure size: a text's layout costs about its drawing.
+        shape = (re.sub(r"\d", "0", label.get_text()), tuple(self.figure.bbox.bounds))
+        if shape not in self._slice_label_extents:
+            if len(self._slice_label_extents) >= 64:  # resized many times: start again
+                self._slice_label_extents.clear()
+            probe = Text(*label.get_position(), shape[0], transform=label.get_transform(),
+                         ha="center", va="baseline", fontproperties=label.get_fontproperties())
+            probe.set_figure(self.figure)
+            self._slice_label_extents[shape] = probe.get_window_extent(
+                self.figure.canvas.get_renderer())
+        extent = self._slice_label_extents[shape]
+        left, right = self._slice_label_span
+        left, right = min(left, box.x0, extent.x0 - 2), max(right, box.x1, extent.x1 + 2)
+        self._slice_label_span = (left, right)
+        strip = Rectangle((left, box.y1 + 2), right - left, extent.y1 + 1 - (box.y1 + 2),
+                          transform=IdentityTransform(), facecolor=self.figure.get_facecolor(),
+                          edgecolor="none")
+        strip.set_figure(self.figure)
+        return strip.get_window_extent(), [strip, label], ("slice label", label.get_text())
+
+    def _title_layer(self, ax: Any) -> tuple[Any, list[Any], tuple[object, ...]]:
         """Return a pane's title as a layer: an opaque strip above the pane, and the title.
 
         The strip (not part of the figure, so a full draw never draws it) clears the old
         title's pixels, however long it was; it starts 2 pixels above the pane, clear of the
-        top spine's antialiased row (drawn twice, it would darken).
+        top spine's antialiased row (drawn twice, it would darken). Keyed by the pane and the
+        text: a title drawn once is put back from its pixels (a glyph costs matplotlib about
+        0.15 ms; a slice's title has 60).
         """
         from matplotlib.transforms import IdentityTransform
 
@@ -779,7 +844,9 @@ class OperatorFigure:
                           transform=IdentityTransform(), facecolor=self.figure.get_facecolor(),
                           edgecolor="none")
         strip.set_figure(self.figure)
-        return strip.get_window_extent(), [strip, ax.title]
+        texts = [ax.title, *([self.slice_label] if ax is self.ax_c else [])]
+        return strip.get_window_extent(), [strip, *texts], ("title", id(ax), *(
+            text.get_text() for text in texts))
 
     def _title_window(self) -> None:
         """Name the scene in the window's title (a new scene after ``n`` renames it).

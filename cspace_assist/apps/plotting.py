@@ -20,6 +20,7 @@ from ..core.scene import Scene, target_configs
 from ..core.sensing import KnownMap
 from ..core.text import counted
 from ..core.torus import TWO_PI, wrap, wrapped_polyline
+from .cell_image import show_cells
 
 World = Literal["shown", "faint", "hidden"]
 
@@ -67,6 +68,8 @@ _MAX_LABELLED = 30
 KNOWN_COLOURS = ("#b8c4d0", "#ffffff", COLOURS["obstacle"])
 _PI_TICKS = (0.0, np.pi / 2, np.pi, 3 * np.pi / 2, TWO_PI)
 _PI_LABELS = ("0", "π/2", "π", "3π/2", "2π")
+#: The torus square's extent in its panes: (left, right, bottom, top), radians.
+_SQUARE = (0.0, TWO_PI, 0.0, TWO_PI)
 
 
 def _axes(ax: Axes | None) -> Axes:
@@ -197,8 +200,8 @@ def known_image(known: KnownMap | np.ndarray, at: np.ndarray | None = None,
 
     The slice of ``known.state`` (or of a state array) of the ``shown`` joints through ``at``
     (three joints or more; columns along ``shown[0]``) in the colours of `KNOWN_COLOURS`,
-    ready for ``imshow(..., origin="lower")``: colouring it here spares matplotlib's colour
-    mapping at every redraw.
+    ready for `show_cells` (or ``imshow(..., origin="lower")``): colouring it here spares
+    the colour mapping at every redraw.
     """
     from matplotlib.colors import to_rgba_array
 
@@ -221,8 +224,7 @@ def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
     fig = Figure(figsize=(3.6 * columns, 3.8 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
     for ax, (method, run) in zip(axes, runs.items(), strict=False):
-        ax.imshow(known_image(run.known, scene.start.config), origin="lower",
-                  extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest")
+        show_cells(ax, known_image(run.known, scene.start.config), _SQUARE)
         if run.known_path is not None and len(run.known_path) > 1:
             plot_path(scene, run.known_path, None, ax, colour=COLOURS["arm"])
         known = float((np.asarray(run.known) >= 0).mean())
@@ -274,12 +276,10 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     at = _through(cmap.scene, at)
     shown = (0, 1) if cmap.dof == 2 else tuple(shown)
     if known is None:
-        image = ax.imshow(cspace_slice(cmap, at, shown).T, origin="lower",
-                          extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
-                          interpolation="nearest")
+        image = show_cells(ax, cspace_slice(cmap, at, shown).T, _SQUARE, cmap="Greys", vmin=0,
+                           vmax=1.25)
     else:
-        image = ax.imshow(known_image(known, at, shown), origin="lower",
-                          extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest")
+        image = show_cells(ax, known_image(known, at, shown), _SQUARE)
     image.set_mouseover(False)  # the toolbar gives the angles; the cell's value says nothing
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
@@ -457,9 +457,8 @@ def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
     name = joint_label(turned)
     h = TWO_PI / cmap.resolution
     for ax, angle in zip(axes, overview_angles(cmap, len(axes)), strict=True):
-        image = ax.imshow(part[:, :, int(angle / h)].T, origin="lower",
-                          extent=(0, TWO_PI, 0, TWO_PI), cmap="Greys", vmin=0, vmax=1.25,
-                          interpolation="nearest")
+        image = show_cells(ax, part[:, :, int(angle / h)].T, _SQUARE, cmap="Greys", vmin=0,
+                           vmax=1.25)
         image.set_mouseover(False)
         s = _on_square(scene.start.config[None, list(shown)])
         t = _on_square(targets[:, list(shown)])
@@ -517,8 +516,7 @@ def moving_cspace_figure(scene: Scene, until: float, resolution: int = 256,
     for ax in figure_slices(fig):
         overlay = np.zeros((*sometimes.shape, 4))
         overlay[sometimes] = (1.0, 0.5, 0.05, 0.45)
-        ax.imshow(overlay, origin="lower", extent=(0, TWO_PI, 0, TWO_PI), interpolation="nearest",
-                  zorder=1.5)
+        show_cells(ax, overlay, _SQUARE, zorder=1.5)
     fig.suptitle(f"{title or scene.name}: obstacles at t = 0 s; C-space over the first "
                  f"{until:.0f} s: grey blocked throughout, orange at times (paths certified in "
                  "time cross orange, never grey)", fontsize=10)
