@@ -8,7 +8,8 @@ Measured in one run, medians (milliseconds), each beside a baseline of the same 
 - the optimum on three-link-maze at 128^3: the search alone, and with its lower bound
   (baseline: the map alone);
 - the operator's figure on three-link-demo (Agg backend, synthetic events): a theta3 step
-  (``]``: the slice, its title, the overview's frame and marks, the status line, blitted), a
+  (``]``: the slice, its title, the overview's frame and marks, the status line, blitted;
+  every step, and apart the steps that cross into another slice, about two in five), a
   drag step in the slice, and a drag step of an obstacle (the edit tool) to a new 3-D map
   with its slice and overview (baseline: a full redraw of the figure).
 
@@ -45,7 +46,8 @@ from cspace_assist.operators.session import OperatorSession
 from planners.grid_optimum import optimal
 
 TARGETS_MS = {"map 128^3": 5.0, "map 256^3": 40.0, "map 32^4": 1000.0,
-              "optimum maze 128^3": 100.0, "theta3 step": 10.0, "drag step": 10.0,
+              "optimum maze 128^3": 100.0, "theta3 step": 10.0,
+              "theta3 step to a new slice": 10.0, "drag step": 10.0,
               "obstacle move": 100.0}
 
 
@@ -102,11 +104,14 @@ def figure_steps() -> dict[str, tuple[float, float]]:
         KeyEvent("key_press_event", canvas, name)._process()
         KeyEvent("key_release_event", canvas, name)._process()
 
-    steps = []
+    steps, new_slices = [], []  # every step; those that drew another slice
     for k in range(60):
+        drawn = ui._slice_drawn
         began = time.perf_counter()
         key("]" if k % 40 < 20 else "[")
         steps.append(1000 * (time.perf_counter() - began))
+        if ui._slice_drawn != drawn:
+            new_slices.append(steps[-1])
     q = ui.session.config
     x, y = ui.ax_c.transData.transform(wrap(q[:2]))
     MouseEvent("button_press_event", canvas, x, y, button=1)._process()
@@ -130,6 +135,7 @@ def figure_steps() -> dict[str, tuple[float, float]]:
     MouseEvent("button_release_event", canvas, px, py, button=1)._process()
     full = median_ms(canvas.draw, 5)
     return {"theta3 step": (statistics.median(steps), full),
+            "theta3 step to a new slice": (statistics.median(new_slices), full),
             "drag step": (statistics.median(drags), full),
             "obstacle move": (statistics.median(moves), full)}
 

@@ -399,6 +399,27 @@ def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
     assert path_is_free(scene, session.samples[1])
 
 
+def test_slices_blitted_as_theta3_turns_are_what_a_full_drawing_gives():
+    """Brackets turn theta3 over new slices and back over slices drawn before (their title
+    lines put back from the pixels kept): the canvas, never drawn in full, is at every step
+    what a full drawing of a second figure in the same state gives, pixel for pixel."""
+    figures = [headless(OperatorSession(load_scene("three-link-demo"), step=0.05), 64)
+               for _ in range(2)]
+    ui, full = figures
+    ui.status_interval = 1e9  # the status line as it was drawn: only the slices change
+    titles = []
+    for key in "]]]]]][[[[[[[[]]]":
+        for figure in figures:
+            KeyEvent("key_press_event", figure.figure.canvas, key)._process()
+            release(figure, key)
+        titles.append(ui.cspace_title)
+        full.status.set_text(ui._status_drawn[0])  # the text the canvas shows
+        full.figure.canvas.draw()
+        np.testing.assert_array_equal(np.asarray(ui.figure.canvas.buffer_rgba()),
+                                      np.asarray(full.figure.canvas.buffer_rgba()))
+    assert len(set(titles)) >= 4 and titles[-1] in titles[:6]  # new slices, then old ones
+
+
 def release(ui, k):
     KeyEvent("key_release_event", ui.figure.canvas, k)._process()
 

@@ -27,6 +27,7 @@ ends. A replay (a console with ``replay``) shows no controls either.
 from __future__ import annotations
 
 import functools
+import math
 import re
 import time
 from typing import Any
@@ -35,7 +36,7 @@ import numpy as np
 import shapely
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
-from matplotlib.text import Text
+from matplotlib.text import Annotation, Text
 
 from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import slice_cells
@@ -192,7 +193,7 @@ class OperatorFigure:
                                        transform=self.ax_c.title.get_transform(),
                                        fontproperties=self.ax_c.title.get_fontproperties())
         self._slice_label_span = (np.inf, -np.inf)  # the columns its texts have covered
-        self._slice_label_extents: dict[tuple[str, tuple[float, ...]], Any] = {}
+        self._probed: dict[tuple[object, ...], Any] = {}  # `_probe_extent`'s measures
         self.status_interval = STATUS_INTERVAL_S
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
@@ -746,8 +747,8 @@ class OperatorFigure:
         title = sensed_title(self.session.scene, known)
         retitled = title != self.ax_w.get_title()  # rarely: once per obstacle first sensed
         self.ax_w.title.set_text(title)
-        self.blit.draw_into_background((self.ax_c.bbox, _pane_artists(self.ax_c)),
-                                       (self.ax_w.bbox, _pane_artists(self.ax_w)),
+        self.blit.draw_into_background(self._pane_layer(self.ax_c),
+                                       self._pane_layer(self.ax_w),
                                        *([self._title_layer(self.ax_w)] if retitled else []),
                                        *([also] if also else []))
         return True
@@ -770,11 +771,11 @@ class OperatorFigure:
             for artist in artists:
                 artist.remove()
             self._paths_in_slice[k] = (overlay, self._plot_in_slice(overlay))
-        layers = [(self.ax_c.bbox, _pane_artists(self.ax_c)),
+        layers = [self._pane_layer(self.ax_c),
                   self._title_layer(self.ax_c) if retitled else self._slice_label_layer()]
         if self.ax_strip is not None and self._overview_key(q) != self._overview_drawn:
             self._draw_overview()
-            layers += [(ax.bbox, _pane_artists(ax)) for ax in (*self.ax_slices, self.ax_strip)]
+            layers += [self._pane_layer(ax) for ax in (*self.ax_slices, self.ax_strip)]
         self.blit.draw_into_background(*layers, *([layer] if layer else []))
         return True
 
@@ -796,57 +797,108 @@ class OperatorFigure:
         self.slice_label.set_text(where)
         return changed
 
+    def _pane_layer(self, ax: Any) -> tuple[Any, list[Any]]:
+        """Return a pane as a layer: what a full draw draws on the pixels the pane touches.
+
+        The layer keeps every pixel the pane touches, so the image's last columns are new
+        too; an opaque strip of the figure's colour over them first (what a full draw has
+        beneath the pane), then the pane's artists, then the ends of its ticks: the pixels its
+        edge covers in part are drawn once, as in a full draw, not again over what the
+        background had (which darkened the spines' antialiased columns at every new slice).
+        """
+        from matplotlib.transforms import Bbox
+
+        box = ax.bbox
+        touched = Bbox.from_extents(math.floor(box.x0), math.floor(box.y0), math.ceil(box.x1),
+                                    math.ceil(box.y1))
+        ticks = [(axis.get_zorder(), line) for axis in (ax.xaxis, ax.yaxis)
+                 if axis.get_visible() for tick in axis.get_major_ticks()
+                 for line in (tick.tick1line, tick.tick2line)
+                 if line.get_visible() and tick.get_visible()]
+        patch, *rest = _pane_artists(ax)
+        drawn = sorted([(a.get_zorder(), a) for a in rest] + ticks, key=lambda za: za[0])
+        return touched, [self._strip(*touched.extents), patch, *(a for _, a in drawn)]
+
     def _slice_label_layer(self) -> tuple[Any, list[Any], tuple[object, ...]]:
         """Return the slice's line of the C-space title as a layer, keyed by its text.
 
-        An opaque strip from just above the pane to the line's top, as wide as the pane and
-        every text the line has shown, clears the old line; the line over it.
+        An opaque strip over the line's rows, as wide as the pane and every text the line has
+        shown, clears the old line; the line over it. The rows are those of the same text with
+        zeros for digits (as wide and as tall: the font's digits are), measured once.
         """
-        from matplotlib.transforms import IdentityTransform
-
         label = self.slice_label
         label.set_position(self.ax_c.title.get_position())
         box = self.ax_c.bbox
-        # Its extent as that of the same text with zeros for digits (as wide: the font's
-        # digits are), measured once a figure size: a text's layout costs about its drawing.
-        shape = (re.sub(r"\d", "0", label.get_text()), tuple(self.figure.bbox.bounds))
-        if shape not in self._slice_label_extents:
-            if len(self._slice_label_extents) >= 64:  # resized many times: start again
-                self._slice_label_extents.clear()
-            probe = Text(*label.get_position(), shape[0], transform=label.get_transform(),
-                         ha="center", va="baseline", fontproperties=label.get_fontproperties())
-            probe.set_figure(self.figure)
-            self._slice_label_extents[shape] = probe.get_window_extent(
-                self.figure.canvas.get_renderer())
-        extent = self._slice_label_extents[shape]
+        extent = self._probe_extent(label, re.sub(r"\d", "0", label.get_text()))
         left, right = self._slice_label_span
         left, right = min(left, box.x0, extent.x0 - 2), max(right, box.x1, extent.x1 + 2)
         self._slice_label_span = (left, right)
-        strip = Rectangle((left, box.y1 + 2), right - left, extent.y1 + 1 - (box.y1 + 2),
-                          transform=IdentityTransform(), facecolor=self.figure.get_facecolor(),
-                          edgecolor="none")
-        strip.set_figure(self.figure)
+        strip = self._strip(left, max(extent.y0 - 1, self._pane_top(self.ax_c) + 1), right,
+                            extent.y1 + 1)
         return strip.get_window_extent(), [strip, label], ("slice label", label.get_text())
 
     def _title_layer(self, ax: Any) -> tuple[Any, list[Any], tuple[object, ...]]:
         """Return a pane's title as a layer: an opaque strip above the pane, and the title.
 
         The strip (not part of the figure, so a full draw never draws it) clears the old
-        title's pixels, however long it was; it starts 2 pixels above the pane, clear of the
-        top spine's antialiased row (drawn twice, it would darken). Keyed by the pane and the
-        text: a title drawn once is put back from its pixels (a glyph costs matplotlib about
-        0.15 ms; a slice's title has 60).
+        title's pixels, however long it was: from the lowest row a glyph on the title's last
+        line reaches (clear of the pane's top spine and the wrap marks that stick out above
+        it) to above the new title. Keyed by the pane and the text: a title drawn once is put
+        back from its pixels (a glyph costs matplotlib about 0.15 ms).
+        """
+        box = ax.bbox  # display pixels
+        texts = [ax.title, *([self.slice_label] if ax is self.ax_c else [])]
+        floor = max(self._pane_top(ax) + 1, self._probe_extent(ax.title, "|").y0 - 1)
+        top = max(box.y1 + 0.06 * self.figure.bbox.height,
+                  ax.title.get_window_extent(self.figure.canvas.get_renderer()).y1 + 1)
+        strip = self._strip(box.x0, floor, box.x1, top)
+        return strip.get_window_extent(), [strip, *texts], ("title", id(ax), *(
+            text.get_text() for text in texts))
+
+    def _strip(self, left: float, bottom: float, right: float, top: float) -> Rectangle:
+        """Return an opaque rectangle of the figure's colour over display pixels.
+
+        Not part of the figure: a full draw never draws it.
         """
         from matplotlib.transforms import IdentityTransform
 
-        box = ax.bbox  # display pixels
-        strip = Rectangle((box.x0, box.y1 + 2), box.width, 0.06 * self.figure.bbox.height,
+        strip = Rectangle((left, bottom), right - left, top - bottom,
                           transform=IdentityTransform(), facecolor=self.figure.get_facecolor(),
                           edgecolor="none")
         strip.set_figure(self.figure)
-        texts = [ax.title, *([self.slice_label] if ax is self.ax_c else [])]
-        return strip.get_window_extent(), [strip, *texts], ("title", id(ax), *(
-            text.get_text() for text in texts))
+        return strip
+
+    def _pane_top(self, ax: Any) -> float:
+        """Return the top display row of a pane and of what sticks out above it.
+
+        What sticks out: the wrap marks and the spine's antialiased row; measured once a
+        figure size.
+        """
+        key = ("top", id(ax), len(ax.texts), tuple(self.figure.bbox.bounds))
+        if key not in self._probed:
+            renderer = self.figure.canvas.get_renderer()
+            self._probed[key] = math.ceil(max([ax.bbox.y1, *(
+                text.get_window_extent(renderer).y1 for text in ax.texts
+                if isinstance(text, Annotation))])) + 1  # and its antialiased row
+        return self._probed[key]
+
+    def _probe_extent(self, anchor: Text, text: str) -> Any:
+        """Return the display extent ``text`` would have in ``anchor``'s place and font.
+
+        Measured once a text, place and figure size (a text's layout costs about as much as
+        drawing it); at most 64 kept.
+        """
+        key = (id(anchor), text, tuple(anchor.get_position()), tuple(self.figure.bbox.bounds))
+        if key not in self._probed:
+            if len(self._probed) >= 64:  # resized many times: start again
+                self._probed.clear()
+            probe = Text(*anchor.get_position(), text, transform=anchor.get_transform(),
+                         ha=anchor.get_horizontalalignment(),
+                         va=anchor.get_verticalalignment(),
+                         fontproperties=anchor.get_fontproperties())
+            probe.set_figure(self.figure)
+            self._probed[key] = probe.get_window_extent(self.figure.canvas.get_renderer())
+        return self._probed[key]
 
     def _title_window(self) -> None:
         """Name the scene in the window's title (a new scene after ``n`` renames it).
