@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import functools
 import math
-import re
 import time
 from typing import Any
 
@@ -36,7 +35,8 @@ import numpy as np
 import shapely
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
-from matplotlib.text import Annotation, Text
+from matplotlib.text import Text
+from matplotlib.transforms import Bbox, IdentityTransform
 
 from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import slice_cells
@@ -47,6 +47,8 @@ from .blitting import BlitManager
 from .plotting import (
     COLOURS,
     OVERVIEW_SLICES,
+    WRAP_MARKS_GID,
+    WRAP_MARKS_REACH_PT,
     cspace_title,
     joint_label,
     obstacle_patch,
@@ -59,6 +61,7 @@ from .plotting import (
     polygon_path,
     sensed_title,
 )
+from .slotted_line import SlottedLine
 from .widgets import TextEntry
 
 __all__ = ["KNOWN_INTERVAL_S", "OVERLAY_COLOURS", "STATUS_INTERVAL_S", "OperatorFigure"]
@@ -119,6 +122,23 @@ def _pane_artists(ax: Any) -> list[Any]:
               *ax.spines.values(), *([legend] if legend and not beside else []))
     return [ax.patch, *sorted((a for a in inside if a.get_visible() and not a.get_animated()),
                               key=lambda a: a.get_zorder())]
+
+
+def _tick_marks(lines: tuple[Line2D, ...]) -> Line2D:
+    """Return one line of markers that draws what the visible tick lines of an axis side do.
+
+    Each tick line is a marker at one point; one line of them all is one marker drawing
+    instead of one a tick.
+    """
+    shown = [line for line in lines if line.get_visible()]
+    first = shown[0]
+    points = np.concatenate([line.get_xydata() for line in shown])
+    marks = Line2D(points[:, 0], points[:, 1], transform=first.get_transform(), ls="none",
+                   marker=first.get_marker(), ms=first.get_markersize(),
+                   mew=first.get_markeredgewidth(), color=first.get_color(),
+                   antialiased=first.get_antialiased())
+    marks.set_figure(first.get_figure())
+    return marks
 
 
 class OperatorFigure:
@@ -186,14 +206,15 @@ class OperatorFigure:
             (0.0, 0.02), 1.0, 0.05, transform=figure.transFigure,
             facecolor=figure.get_facecolor(), edgecolor="none", zorder=2.9))
         self.status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace", zorder=3)
-        # Three joints or more: the C-space title's last line, where the slice is, is a text
-        # of its own over the title's last line (left empty), so that a new slice redraws
-        # those glyphs alone (`_slice_label_layer`).
-        self.slice_label = figure.text(0.5, 1.0, "", ha="center", va="baseline",
-                                       transform=self.ax_c.title.get_transform(),
-                                       fontproperties=self.ax_c.title.get_fontproperties())
-        self._slice_label_span = (np.inf, -np.inf)  # the columns its texts have covered
+        # Three joints or more: the C-space title's last line, where the slice is, lies over
+        # the title's last line (left empty) as texts of its own, so that a new slice redraws
+        # the digits that changed alone (`SlottedLine`, `_slice_digit_layers`).
+        self.slice_line = SlottedLine(figure, self.ax_c.title)
+        self._digits_drawn: list[str] = []  # the slice line's digits as the canvas shows them
+        self._title_span = (np.inf, -np.inf)  # the columns the C-space titles have covered
         self._probed: dict[tuple[object, ...], Any] = {}  # `_probe_extent`'s measures
+        figure.canvas.mpl_connect("resize_event", lambda event: self.slice_line.place())
+        figure.canvas.mpl_connect("draw_event", lambda event: self._drew_slice_line())
         self.status_interval = STATUS_INTERVAL_S
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
@@ -771,8 +792,8 @@ class OperatorFigure:
             for artist in artists:
                 artist.remove()
             self._paths_in_slice[k] = (overlay, self._plot_in_slice(overlay))
-        layers = [self._pane_layer(self.ax_c),
-                  self._title_layer(self.ax_c) if retitled else self._slice_label_layer()]
+        layers = [self._pane_layer(self.ax_c), *([self._title_layer(self.ax_c)] if retitled
+                                                 else self._slice_digit_layers())]
         if self.ax_strip is not None and self._overview_key(q) != self._overview_drawn:
             self._draw_overview()
             layers += [self._pane_layer(ax) for ax in (*self.ax_slices, self.ax_strip)]
@@ -782,20 +803,24 @@ class OperatorFigure:
     @property
     def cspace_title(self) -> str:
         """Return the C-space pane's title as shown: its lines and the slice's."""
-        return self.ax_c.get_title() + self.slice_label.get_text()
+        return self.ax_c.get_title() + self.slice_line.get_text()
 
     def _split_cspace_title(self, title: str | None = None) -> bool:
         """Show the C-space title (``title``, or the one plotted): the slice's line apart.
 
-        The title keeps its first line and an empty last one; `slice_label` shows the last
-        line there (nothing for two joints). Returns whether the title's first line changed.
+        The title keeps its first line and an empty last one; `slice_line` shows the last
+        line there (nothing for two joints). Returns whether anything but the slice line's
+        digits changed.
         """
         full = self.ax_c.get_title() if title is None else title
         head, newline, where = full.partition("\n")
         changed = head + newline != self.ax_c.get_title()
         self.ax_c.title.set_text(head + newline)
-        self.slice_label.set_text(where)
-        return changed
+        return self.slice_line.set_text(where) or changed
+
+    def _drew_slice_line(self) -> None:
+        """Note the slice line's digits as a full draw drew them."""
+        self._digits_drawn = [part.get_text() for part in self.slice_line.parts]
 
     def _pane_layer(self, ax: Any) -> tuple[Any, list[Any]]:
         """Return a pane as a layer: what a full draw draws on the pixels the pane touches.
@@ -806,36 +831,38 @@ class OperatorFigure:
         edge covers in part are drawn once, as in a full draw, not again over what the
         background had (which darkened the spines' antialiased columns at every new slice).
         """
-        from matplotlib.transforms import Bbox
-
         box = ax.bbox
         touched = Bbox.from_extents(math.floor(box.x0), math.floor(box.y0), math.ceil(box.x1),
                                     math.ceil(box.y1))
-        ticks = [(axis.get_zorder(), line) for axis in (ax.xaxis, ax.yaxis)
-                 if axis.get_visible() for tick in axis.get_major_ticks()
-                 for line in (tick.tick1line, tick.tick2line)
-                 if line.get_visible() and tick.get_visible()]
+        ticks = [(axis.get_zorder(), _tick_marks(lines)) for axis in (ax.xaxis, ax.yaxis)
+                 if axis.get_visible() for lines in zip(*(
+                     (tick.tick1line, tick.tick2line) for tick in axis.get_major_ticks()
+                     if tick.get_visible()), strict=True)
+                 if any(line.get_visible() for line in lines)]
         patch, *rest = _pane_artists(ax)
         drawn = sorted([(a.get_zorder(), a) for a in rest] + ticks, key=lambda za: za[0])
-        return touched, [self._strip(*touched.extents), patch, *(a for _, a in drawn)]
+        return touched, [self._strip(touched)[1], patch, *(a for _, a in drawn)]
 
-    def _slice_label_layer(self) -> tuple[Any, list[Any], tuple[object, ...]]:
-        """Return the slice's line of the C-space title as a layer, keyed by its text.
+    def _slice_digit_layers(self) -> list[tuple[Any, list[Any], tuple[object, ...]]]:
+        """Return the slice line's digits that changed since drawn as layers, keyed.
 
-        An opaque strip over the line's rows, as wide as the pane and every text the line has
-        shown, clears the old line; the line over it. The rows are those of the same text with
-        zeros for digits (as wide and as tall: the font's digits are), measured once.
+        Each: an opaque strip over the digit's slot (clear of what sticks out above the
+        pane), the digit over it; keyed by slot, place and digit, so that a digit drawn once
+        in its slot is put back from its pixels.
         """
-        label = self.slice_label
-        label.set_position(self.ax_c.title.get_position())
-        box = self.ax_c.bbox
-        extent = self._probe_extent(label, re.sub(r"\d", "0", label.get_text()))
-        left, right = self._slice_label_span
-        left, right = min(left, box.x0, extent.x0 - 2), max(right, box.x1, extent.x1 + 2)
-        self._slice_label_span = (left, right)
-        strip = self._strip(left, max(extent.y0 - 1, self._pane_top(self.ax_c) + 1), right,
-                            extent.y1 + 1)
-        return strip.get_window_extent(), [strip, label], ("slice label", label.get_text())
+        line, layers = self.slice_line, []
+        drawn = self._digits_drawn
+        floor = self._pane_top(self.ax_c) + 1
+        for k, slot in line.digit_slots():
+            digit = line.parts[k].get_text()
+            if k < len(drawn) and drawn[k] == digit:
+                continue
+            box, strip = self._strip(Bbox.from_extents(slot.x0, max(slot.y0 - 1, floor),
+                                                       slot.x1, slot.y1 + 1))
+            layers.append((box, [strip, line.parts[k]],
+                           ("slice digit", k, slot.x0, slot.y0, digit)))
+        self._digits_drawn = [part.get_text() for part in line.parts]
+        return layers
 
     def _title_layer(self, ax: Any) -> tuple[Any, list[Any], tuple[object, ...]]:
         """Return a pane's title as a layer: an opaque strip above the pane, and the title.
@@ -847,48 +874,51 @@ class OperatorFigure:
         back from its pixels (a glyph costs matplotlib about 0.15 ms).
         """
         box = ax.bbox  # display pixels
-        texts = [ax.title, *([self.slice_label] if ax is self.ax_c else [])]
+        renderer = self.figure.canvas.get_renderer()
+        texts = [ax.title, *(self.slice_line.parts if ax is self.ax_c else [])]
+        extents = [text.get_window_extent(renderer) for text in texts if text.get_text()]
+        left = min([box.x0, *(e.x0 - 1 for e in extents)])
+        right = max([box.x1, *(e.x1 + 1 for e in extents)])
+        if ax is self.ax_c:  # and as wide as every title it has shown
+            left, right = min(left, self._title_span[0]), max(right, self._title_span[1])
+            self._title_span = (left, right)
+            self._digits_drawn = [part.get_text() for part in self.slice_line.parts]
         floor = max(self._pane_top(ax) + 1, self._probe_extent(ax.title, "|").y0 - 1)
-        top = max(box.y1 + 0.06 * self.figure.bbox.height,
-                  ax.title.get_window_extent(self.figure.canvas.get_renderer()).y1 + 1)
-        strip = self._strip(box.x0, floor, box.x1, top)
-        return strip.get_window_extent(), [strip, *texts], ("title", id(ax), *(
+        top = max([box.y1 + 0.06 * self.figure.bbox.height, *(e.y1 + 1 for e in extents)])
+        box, strip = self._strip(Bbox.from_extents(left, floor, right, top))
+        return box, [strip, *texts], ("title", id(ax), *(
             text.get_text() for text in texts))
 
-    def _strip(self, left: float, bottom: float, right: float, top: float) -> Rectangle:
-        """Return an opaque rectangle of the figure's colour over display pixels.
+    def _strip(self, box: Bbox) -> tuple[Bbox, Rectangle]:
+        """Return a box of display pixels and an opaque rectangle of the figure's colour over it.
 
         Not part of the figure: a full draw never draws it.
         """
-        from matplotlib.transforms import IdentityTransform
-
-        strip = Rectangle((left, bottom), right - left, top - bottom,
+        strip = Rectangle((box.x0, box.y0), box.width, box.height,
                           transform=IdentityTransform(), facecolor=self.figure.get_facecolor(),
                           edgecolor="none")
         strip.set_figure(self.figure)
-        return strip
+        return box, strip
 
     def _pane_top(self, ax: Any) -> float:
         """Return the top display row of a pane and of what sticks out above it.
 
-        What sticks out: the wrap marks and the spine's antialiased row; measured once a
-        figure size.
+        What sticks out: the wrap marks' heads (`WRAP_MARKS_REACH_PT`) and their
+        antialiased row.
         """
-        key = ("top", id(ax), len(ax.texts), tuple(self.figure.bbox.bounds))
-        if key not in self._probed:
-            renderer = self.figure.canvas.get_renderer()
-            self._probed[key] = math.ceil(max([ax.bbox.y1, *(
-                text.get_window_extent(renderer).y1 for text in ax.texts
-                if isinstance(text, Annotation))])) + 1  # and its antialiased row
-        return self._probed[key]
+        marks = any(line.get_gid() == WRAP_MARKS_GID for line in ax.lines)
+        reach = WRAP_MARKS_REACH_PT * self.figure.dpi / 72 if marks else 0.0
+        return math.ceil(ax.bbox.y1 + reach) + 1
 
     def _probe_extent(self, anchor: Text, text: str) -> Any:
         """Return the display extent ``text`` would have in ``anchor``'s place and font.
 
-        Measured once a text, place and figure size (a text's layout costs about as much as
-        drawing it); at most 64 kept.
+        Measured once a text, place, alignment, font and resolution (a text's layout costs
+        about as much as drawing it); at most 64 kept.
         """
-        key = (id(anchor), text, tuple(anchor.get_position()), tuple(self.figure.bbox.bounds))
+        place = tuple(anchor.get_transform().transform(anchor.get_position()))  # display
+        key = (text, place, anchor.get_horizontalalignment(), anchor.get_verticalalignment(),
+               hash(anchor.get_fontproperties()), self.figure.dpi)
         if key not in self._probed:
             if len(self._probed) >= 64:  # resized many times: start again
                 self._probed.clear()

@@ -343,21 +343,40 @@ def cspace_title(cmap: CSpaceMap, at: np.ndarray | None = None,
     return f"C-space: {what} ({size}){where}"
 
 
+#: The ``gid`` of the torus identification arrows' artists (`_wrap_marks`).
+WRAP_MARKS_GID = "wrap marks"
+#: The size of the arrows' heads, points; their half width is a quarter of it.
+_WRAP_HEAD_PT = 12
+#: How far the arrows stick out beyond the square's edges, points: a head's half width.
+WRAP_MARKS_REACH_PT = _WRAP_HEAD_PT / 4
+
+
 def _wrap_marks(ax: Axes) -> list[Any]:
-    """Draw the torus identification arrows on the four edges of the square."""
-    # Not shrunk at their ends: cheap to draw again with each frame of a moving world.
-    style = {"arrowstyle": "-|>", "color": "#f0a30a", "lw": 2, "mutation_scale": 14,
-             "shrinkA": 0, "shrinkB": 0}
-    artists = []
+    """Draw the torus identification arrows on the four edges of the square.
+
+    Single arrows up the left and right edges (glued to each other), double arrows along the
+    bottom and top: the shafts one line, the heads one line of markers a direction (three
+    artists, cheap to draw again with each new slice or frame of a moving world).
+    """
+    from matplotlib.markers import MarkerStyle
+    from matplotlib.path import Path
+    from matplotlib.transforms import Affine2D
+
     m, d = np.pi, 0.25
-    for x in (0.0, TWO_PI):  # left and right edges are glued: one arrow each
-        artists.append(ax.annotate("", (x, m + d), (x, m - d), arrowprops=style,
-                                   annotation_clip=False))
-    for y in (0.0, TWO_PI):  # bottom and top edges are glued: two arrows each
-        for off in (-0.18, 0.18):
-            artists.append(ax.annotate("", (m + off + d, y), (m + off - d, y), arrowprops=style,
-                                       annotation_clip=False))
-    return artists
+    style = {"color": "#f0a30a", "clip_on": False, "zorder": 3, "gid": WRAP_MARKS_GID}
+    ups = [(x, m - d, m + d) for x in (0.0, TWO_PI)]  # x, from y, to y
+    rights = [(y, m + off - d, m + off + d) for y in (0.0, TWO_PI) for off in (-0.18, 0.18)]
+    shafts = [[(x, a), (x, b), (np.nan, np.nan)] for x, a, b in ups]
+    shafts += [[(a, y), (b, y), (np.nan, np.nan)] for y, a, b in rights]
+    xy = np.concatenate(shafts)
+    # A head's tip at its marker's point: a triangle pointing along +x from the origin back.
+    head = Path([(0.0, 0.0), (-1.0, -0.5), (-1.0, 0.5), (0.0, 0.0)], closed=True)
+    heads = {"ls": "none", "ms": _WRAP_HEAD_PT, **style}
+    return [*ax.plot(xy[:, 0], xy[:, 1], "-", lw=2, solid_capstyle="butt", **style),
+            *ax.plot([b for _, _, b in rights], [y for y, _, _ in rights],
+                     marker=MarkerStyle(head), **heads),
+            *ax.plot([x for x, _, _ in ups], [b for _, _, b in ups],
+                     marker=MarkerStyle(head, transform=Affine2D().rotate_deg(90)), **heads)]
 
 
 def _on_square(qs: np.ndarray) -> np.ndarray:

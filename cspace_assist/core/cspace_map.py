@@ -252,12 +252,12 @@ class CSpaceMap:
         """
         return label_on_torus(self.occupied, connectivity=3**self.dof - 1)
 
-    @property
+    @cached_property
     def free_component_count(self) -> int:
         """Return the number of connected components of free space on the torus."""
         return int(self.free_labels.max(initial=0))
 
-    @property
+    @cached_property
     def virtual_obstacle_count(self) -> int:
         """Return the number of virtual obstacles: connected occupied regions on the torus."""
         return int(self.obstacle_labels.max(initial=0))
