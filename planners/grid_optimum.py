@@ -491,10 +491,24 @@ def corner_edges(possible: np.ndarray) -> np.ndarray:
     >>> [sorted(map(tuple, np.argwhere(e).tolist())) for e in corner_edges(possible)]
     [[(1, 1), (1, 2)], [(1, 1), (2, 1)]]
     """
-    axes = tuple(range(possible.ndim))
-    edges = np.zeros((possible.ndim, *possible.shape), dtype=bool)
-    for axis in axes:
-        others = [b for b in axes if b != axis]
-        for shift in itertools.product((0, 1), repeat=len(others)):
-            edges[axis] |= np.roll(possible, shift, axis=others) if others else possible
+    edges = np.empty((possible.ndim, *possible.shape), dtype=bool)
+    for axis in range(possible.ndim):
+        # The union over shifts of 0 or 1 along each other axis, one axis at a time.
+        near = possible
+        for other in range(possible.ndim):
+            if other != axis:
+                near = _or_with_previous(near, other)
+        edges[axis] = near
     return edges
+
+
+def _or_with_previous(cells: np.ndarray, axis: int) -> np.ndarray:
+    """Return ``cells | np.roll(cells, 1, axis)`` (each cell or the one before it, wrapped)."""
+    out = cells.copy()
+    after = [slice(None)] * cells.ndim
+    before = [slice(None)] * cells.ndim
+    after[axis], before[axis] = slice(1, None), slice(None, -1)
+    out[tuple(after)] |= cells[tuple(before)]
+    after[axis], before[axis] = slice(0, 1), slice(-1, None)
+    out[tuple(after)] |= cells[tuple(before)]
+    return out

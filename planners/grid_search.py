@@ -157,44 +157,88 @@ def shortest_ways(free: np.ndarray, source: int, sinks: np.ndarray) -> list[np.n
     return [ways[offsets[i]:offsets[i + 1]] for i in range(len(sinks))]
 
 
+#: `edge_distances` searches from this many sources at once: one bit of a word each.
+_SOURCES_AT_ONCE = 16
+
+
 @numba.njit(cache=True)
 def _edge_distances(edges: np.ndarray, shape: np.ndarray, sources: np.ndarray,
-                    sinks: np.ndarray, steps: np.ndarray, queue: np.ndarray) -> np.ndarray:
-    # steps: -1 everywhere (left so); queue: room for every corner.
+                    sinks: np.ndarray, reached: np.ndarray, fresh: np.ndarray,
+                    arrived: np.ndarray, level: np.ndarray, after: np.ndarray) -> np.ndarray:
+    # A breadth-first search from up to 16 sources at once, level by level, source i being
+    # bit i of a corner's words: reached (the sources that have reached it), fresh (those
+    # that reached it at this level), arrived (at the next). level / after: the corners of
+    # this level and the next (room for every corner). All words zero on entry. Sources a
+    # few edges apart (a cell's corners) reach most corners within a few levels of each
+    # other, so a corner is taken a few times, not once a source.
     dims = len(shape)
     strides = np.ones(dims, dtype=np.int64)
     for k in range(dims - 2, -1, -1):
         strides[k] = strides[k + 1] * shape[k + 1]
     out = np.full((len(sources), len(sinks)), -1, dtype=np.int64)
-    for i in range(len(sources)):
-        left = len(sinks)
-        head, tail = 0, 1
-        queue[0] = sources[i]
-        steps[sources[i]] = 0
-        while head < tail and left > 0:
-            node = queue[head]
-            head += 1
-            for j in range(len(sinks)):
-                if sinks[j] == node and out[i, j] < 0:
-                    out[i, j] = steps[node]
-                    left -= 1
-            for k in range(dims):
-                coordinate = (node // strides[k]) % shape[k]
-                up = node + strides[k] if coordinate + 1 < shape[k] else (
-                    node - coordinate * strides[k])
-                down = node - strides[k] if coordinate > 0 else (
-                    node + (shape[k] - 1) * strides[k])
-                # The edge from a corner to the next along axis k is edges[k, corner].
-                if edges[k, node] and steps[up] < 0:
-                    steps[up] = steps[node] + 1
-                    queue[tail] = up
-                    tail += 1
-                if edges[k, down] and steps[down] < 0:
-                    steps[down] = steps[node] + 1
-                    queue[tail] = down
-                    tail += 1
-        for e in range(tail):
-            steps[queue[e]] = -1
+    sink = np.zeros(len(reached), dtype=np.bool_)
+    for j in range(len(sinks)):
+        sink[sinks[j]] = True
+    for first in range(0, len(sources), _SOURCES_AT_ONCE):
+        count = min(_SOURCES_AT_ONCE, len(sources) - first)
+        left = count * len(sinks)
+        here = 0
+        for i in range(count):
+            node = sources[first + i]
+            if reached[node] == 0:
+                level[here] = node
+                here += 1
+            reached[node] |= np.uint16(1 << i)
+            fresh[node] |= np.uint16(1 << i)
+        steps = 0
+        while here > 0 and left > 0:
+            for e in range(here):  # the sinks this level reaches
+                node = level[e]
+                if sink[node]:
+                    for j in range(len(sinks)):
+                        if sinks[j] == node:
+                            for i in range(count):
+                                if fresh[node] >> i & 1 and out[first + i, j] < 0:
+                                    out[first + i, j] = steps
+                                    left -= 1
+            there = 0
+            for e in range(here):
+                node = level[e]
+                bits = fresh[node]
+                fresh[node] = 0
+                for k in range(dims):
+                    coordinate = (node // strides[k]) % shape[k]
+                    up = node + strides[k] if coordinate + 1 < shape[k] else (
+                        node - coordinate * strides[k])
+                    down = node - strides[k] if coordinate > 0 else (
+                        node + (shape[k] - 1) * strides[k])
+                    # The edge from a corner to the next along axis k is edges[k, corner].
+                    if edges[k, node]:
+                        new = bits & ~reached[up]
+                        if new:
+                            reached[up] |= new
+                            if arrived[up] == 0:
+                                after[there] = up
+                                there += 1
+                            arrived[up] |= new
+                    if edges[k, down]:
+                        new = bits & ~reached[down]
+                        if new:
+                            reached[down] |= new
+                            if arrived[down] == 0:
+                                after[there] = down
+                                there += 1
+                            arrived[down] |= new
+            for e in range(there):  # the next level's words become this level's
+                node = after[e]
+                fresh[node] = arrived[node]
+                arrived[node] = 0
+                level[e] = node
+            here = there
+            steps += 1
+        if first + count < len(sources):  # words zero again for the next sources
+            reached[:] = 0
+            fresh[:] = 0
     return out
 
 
@@ -223,10 +267,11 @@ def edge_distances(edges: np.ndarray, sources: np.ndarray, sinks: np.ndarray) ->
     """
     dims = edges.shape[0]
     flat = np.require(edges.reshape(dims, -1), dtype=np.bool_, requirements=["C"])
-    size = flat.shape[1]  # the work arrays: 12 bytes a corner
+    size = flat.shape[1]  # the work arrays: 15 bytes a corner
+    words = [np.zeros(size, dtype=np.uint16) for _ in range(3)]
     return _edge_distances(flat, np.array(edges.shape[1:], dtype=np.int64),
                            np.require(sources, dtype=np.int64), np.require(sinks, dtype=np.int64),
-                           np.full(size, -1, dtype=np.int32), np.empty(size, dtype=np.int64))
+                           *words, np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32))
 
 
 #: Maps of at most this many cells keep their search's work arrays between searches (about

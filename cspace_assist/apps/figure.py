@@ -214,7 +214,8 @@ class OperatorFigure:
         self._title_span = (np.inf, -np.inf)  # the columns the C-space titles have covered
         self._probed: dict[tuple[object, ...], Any] = {}  # `_probe_extent`'s measures
         figure.canvas.mpl_connect("resize_event", lambda event: self.slice_line.place())
-        figure.canvas.mpl_connect("draw_event", lambda event: self._drew_slice_line())
+        figure.canvas.mpl_connect("draw_event", lambda event: self._drew())
+        self._tick_marks: dict[int, list[tuple[float, Line2D]]] = {}  # `_pane_layer`'s, by axes
         self.status_interval = STATUS_INTERVAL_S
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
@@ -818,9 +819,10 @@ class OperatorFigure:
         self.ax_c.title.set_text(head + newline)
         return self.slice_line.set_text(where) or changed
 
-    def _drew_slice_line(self) -> None:
-        """Note the slice line's digits as a full draw drew them."""
+    def _drew(self) -> None:
+        """After a full draw: note the slice line's digits as drawn, forget the panes' ticks."""
         self._digits_drawn = [part.get_text() for part in self.slice_line.parts]
+        self._tick_marks.clear()
 
     def _pane_layer(self, ax: Any) -> tuple[Any, list[Any]]:
         """Return a pane as a layer: what a full draw draws on the pixels the pane touches.
@@ -834,11 +836,14 @@ class OperatorFigure:
         box = ax.bbox
         touched = Bbox.from_extents(math.floor(box.x0), math.floor(box.y0), math.ceil(box.x1),
                                     math.ceil(box.y1))
-        ticks = [(axis.get_zorder(), _tick_marks(lines)) for axis in (ax.xaxis, ax.yaxis)
-                 if axis.get_visible() for lines in zip(*(
-                     (tick.tick1line, tick.tick2line) for tick in axis.get_major_ticks()
-                     if tick.get_visible()), strict=True)
-                 if any(line.get_visible() for line in lines)]
+        if id(ax) not in self._tick_marks:  # the ticks stay as they are until a full draw
+            self._tick_marks[id(ax)] = [
+                (axis.get_zorder(), _tick_marks(lines)) for axis in (ax.xaxis, ax.yaxis)
+                if axis.get_visible() for lines in zip(*(
+                    (tick.tick1line, tick.tick2line) for tick in axis.get_major_ticks()
+                    if tick.get_visible()), strict=True)
+                if any(line.get_visible() for line in lines)]
+        ticks = self._tick_marks[id(ax)]
         patch, *rest = _pane_artists(ax)
         drawn = sorted([(a.get_zorder(), a) for a in rest] + ticks, key=lambda za: za[0])
         return touched, [self._strip(touched)[1], patch, *(a for _, a in drawn)]
