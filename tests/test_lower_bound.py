@@ -95,8 +95,14 @@ def test_the_corner_search_finds_the_distances_of_a_plain_breadth_first_search(s
                 rows.append(np.ravel_multi_index(corner, shape))
                 cols.append(np.ravel_multi_index(tuple(after), shape))
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(size, size)).tocsr()
-    sources, sinks = rng.choice(size, 4, replace=False), rng.choice(size, 5, replace=False)
-    oracle = shortest_path(graph, directed=False, unweighted=True, indices=sources)[:, sinks]
-    found = edge_distances(corner_edges(possible), sources, sinks).astype(float)
-    found[found < 0] = np.inf
-    np.testing.assert_array_equal(found, oracle)
+    # A cell's corners (as the bound asks), scattered corners, and more sources than one
+    # search takes at once (16) with a sink among them.
+    cell = np.ravel_multi_index(tuple((np.array(list(itertools.product((0, 1), repeat=dims)))
+                                       + 2).T % np.array(shape)[:, None]), shape)
+    for sources in (cell, rng.choice(size, 4, replace=False), rng.choice(size, 21,
+                                                                         replace=False)):
+        sinks = np.concatenate([rng.choice(size, 5, replace=False), sources[:1]])
+        oracle = shortest_path(graph, directed=False, unweighted=True, indices=sources)[:, sinks]
+        found = edge_distances(corner_edges(possible), sources, sinks).astype(float)
+        found[found < 0] = np.inf
+        np.testing.assert_array_equal(found, oracle)
