@@ -201,19 +201,24 @@ class OperatorFigure:
         (self.c_trace,) = self.ax_c.plot([], [], "-", color=colour, lw=1.5)
         (self.c_point,) = self.ax_c.plot([], [], "o", color=colour, ms=8, mec="white")
         # The status line is part of the background: an opaque strip and the text over it,
-        # drawn into the blitted background when it is due (`_status_layer`).
+        # drawn into the blitted background when it is due (`_status_layers`).
         self._status_strip = figure.add_artist(Rectangle(
             (0.0, 0.02), 1.0, 0.05, transform=figure.transFigure,
             facecolor=figure.get_facecolor(), edgecolor="none", zorder=2.9))
-        self.status = figure.text(0.06, 0.04, "", fontsize=10, family="monospace", zorder=3)
+        # Its numbers change every tick: a `SlottedLine` redraws the digits that changed.
+        anchor = Text(0.06, 0.04, "", fontsize=10, family="monospace", zorder=3,
+                      transform=figure.transFigure)
+        anchor.set_figure(figure)
+        self.status = SlottedLine(figure, anchor)
         # Three joints or more: the C-space title's last line, where the slice is, lies over
         # the title's last line (left empty) as texts of its own, so that a new slice redraws
-        # the digits that changed alone (`SlottedLine`, `_slice_digit_layers`).
+        # the digits that changed alone.
         self.slice_line = SlottedLine(figure, self.ax_c.title)
-        self._digits_drawn: list[str] = []  # the slice line's digits as the canvas shows them
+        #: The slotted lines' parts and texts as the canvas shows them (`_line_layers`).
+        self._lines_drawn: dict[int, list[tuple[Text, str]]] = {}
         self._title_span = (np.inf, -np.inf)  # the columns the C-space titles have covered
         self._probed: dict[tuple[object, ...], Any] = {}  # `_probe_extent`'s measures
-        figure.canvas.mpl_connect("resize_event", lambda event: self.slice_line.place())
+        figure.canvas.mpl_connect("resize_event", lambda event: self._place_lines())
         figure.canvas.mpl_connect("draw_event", lambda event: self._drew())
         self._tick_marks: dict[int, list[tuple[float, Line2D]]] = {}  # `_pane_layer`'s, by axes
         self.status_interval = STATUS_INTERVAL_S
@@ -729,32 +734,36 @@ class OperatorFigure:
             return known_image(self.session.known, here, self.console.shown)
         return cspace_slice(self._cmap(), here, self.console.shown).T
 
-    def _status_layer(self, message: str, *,
-                      now: bool = False) -> tuple[Any, list[Any]] | None:
-        """Return the status line as a layer to draw into the background, when it is due.
+    def _status_layers(self, message: str, *, now: bool = False) -> list[tuple[Any, ...]]:
+        """Return the status line as layers to draw into the background, when it is due.
 
         Due when its text differs from the one drawn and either a new message came, or
-        ``now``, or `status_interval` seconds have passed since it was last drawn; None
-        otherwise (the artist holds the text all the same, for a full draw).
+        ``now``, or `status_interval` seconds have passed since it was last drawn; none
+        otherwise (the line holds the text all the same, for a full draw). The digits that
+        changed (`_line_layers`), or the whole line over its strip when its shape changed.
         """
         text = self.status.get_text()
         if self._status_drawn is not None and text == self._status_drawn[0]:
-            return None
+            return []
         clock = time.monotonic()
         fresh = self._status_drawn is None or message != self._status_drawn[1]
         if not (now or fresh) and clock - self._status_at < self.status_interval:
-            return None
+            return []
         self._status_drawn, self._status_at = (text, message), clock
-        return (self._status_strip.get_window_extent(), [self._status_strip, self.status])
+        digits = self._line_layers(self.status)
+        if digits is not None:
+            return digits
+        return [(self._status_strip.get_window_extent(), [self._status_strip,
+                                                          *self.status.parts])]
 
     def _update_known(self, theta: np.ndarray, *, now: bool = False,
-                      also: tuple[Any, list[Any]] | None = None) -> bool:
+                      also: list[tuple[Any, ...]] = ()) -> bool:
         """Draw what became known since it was last drawn (incomplete information).
 
         At most every `known_interval` seconds unless ``now``: the image and what lies over it
         in C-space, and the sensed parts in W-space, are drawn into the blitted background
-        (`BlitManager.draw_into_background`), with the layer ``also`` if given (the status
-        line). Returns whether it drew (and blitted).
+        (`BlitManager.draw_into_background`), with the layers ``also`` (the status line's).
+        Returns whether it drew (and blitted).
         """
         known = self.session.known
         drawn = (known, known.updates, self._slice_key(theta[-1]))
@@ -772,15 +781,15 @@ class OperatorFigure:
         self.blit.draw_into_background(self._pane_layer(self.ax_c),
                                        self._pane_layer(self.ax_w),
                                        *([self._title_layer(self.ax_w)] if retitled else []),
-                                       *([also] if also else []))
+                                       *also)
         return True
 
-    def _new_slice(self, q: np.ndarray, layer: tuple[Any, list[Any]] | None) -> bool:
+    def _new_slice(self, q: np.ndarray, also: list[tuple[Any, ...]]) -> bool:
         """Draw the slice through ``q`` if it is another than the one drawn; return if it was.
 
         The C-space pane alone (its image, the overlays' paths solid where they lie in the new
         slice, its title) is drawn into the blitted background, with the overview when its
-        images change too (four links or more) and the status ``layer``.
+        images change too (four links or more) and the layers ``also`` (the status line's).
         """
         key = self._slice_key(q)
         if key == self._slice_drawn:
@@ -793,12 +802,14 @@ class OperatorFigure:
             for artist in artists:
                 artist.remove()
             self._paths_in_slice[k] = (overlay, self._plot_in_slice(overlay))
-        layers = [self._pane_layer(self.ax_c), *([self._title_layer(self.ax_c)] if retitled
-                                                 else self._slice_digit_layers())]
+        digits = None if retitled else self._line_layers(self.slice_line,
+                                                         self._pane_top(self.ax_c) + 1)
+        layers = [self._pane_layer(self.ax_c),
+                  *([self._title_layer(self.ax_c)] if digits is None else digits)]
         if self.ax_strip is not None and self._overview_key(q) != self._overview_drawn:
             self._draw_overview()
             layers += [self._pane_layer(ax) for ax in (*self.ax_slices, self.ax_strip)]
-        self.blit.draw_into_background(*layers, *([layer] if layer else []))
+        self.blit.draw_into_background(*layers, *also)
         return True
 
     @property
@@ -819,10 +830,43 @@ class OperatorFigure:
         self.ax_c.title.set_text(head + newline)
         return self.slice_line.set_text(where) or changed
 
+    def _place_lines(self) -> None:
+        """Lay the slotted lines out again (the figure's size changed)."""
+        for line in (self.status, self.slice_line):
+            line.place()
+
     def _drew(self) -> None:
-        """After a full draw: note the slice line's digits as drawn, forget the panes' ticks."""
-        self._digits_drawn = [part.get_text() for part in self.slice_line.parts]
+        """After a full draw: note the slotted lines as drawn, forget the panes' ticks."""
+        for line in (self.status, self.slice_line):
+            self._note_drawn(line)
         self._tick_marks.clear()
+
+    def _note_drawn(self, line: SlottedLine) -> None:
+        """Note a slotted line's parts and texts as the canvas now shows them."""
+        self._lines_drawn[id(line)] = [(part, part.get_text()) for part in line.parts]
+
+    def _line_layers(self, line: SlottedLine,
+                     floor: float = -math.inf) -> list[tuple[Any, ...]] | None:
+        """Return the layers that bring a slotted line on the canvas up to date, keyed.
+
+        Its digits that changed since drawn, each over an opaque strip on its slot (from
+        ``floor`` up, display pixels), keyed by line, slot, place and digit, so that a digit
+        drawn once in its slot is put back from its pixels; None when its parts are others
+        (its shape changed: the caller draws it whole). Notes the line as drawn.
+        """
+        drawn = self._lines_drawn.get(id(line))
+        self._note_drawn(line)
+        if drawn is None or [part for part, _ in drawn] != line.parts:
+            return None
+        layers: list[tuple[Any, ...]] = []
+        for k, slot in line.digit_slots():
+            digit = line.parts[k].get_text()
+            if drawn[k][1] != digit:
+                box, strip = self._strip(Bbox.from_extents(
+                    slot.x0, max(slot.y0 - 1, floor), slot.x1, slot.y1 + 1))
+                layers.append((box, [strip, line.parts[k]],
+                               ("digit", id(line), k, slot.x0, slot.y0, digit)))
+        return layers
 
     def _pane_layer(self, ax: Any) -> tuple[Any, list[Any]]:
         """Return a pane as a layer: what a full draw draws on the pixels the pane touches.
@@ -848,27 +892,6 @@ class OperatorFigure:
         drawn = sorted([(a.get_zorder(), a) for a in rest] + ticks, key=lambda za: za[0])
         return touched, [self._strip(touched)[1], patch, *(a for _, a in drawn)]
 
-    def _slice_digit_layers(self) -> list[tuple[Any, list[Any], tuple[object, ...]]]:
-        """Return the slice line's digits that changed since drawn as layers, keyed.
-
-        Each: an opaque strip over the digit's slot (clear of what sticks out above the
-        pane), the digit over it; keyed by slot, place and digit, so that a digit drawn once
-        in its slot is put back from its pixels.
-        """
-        line, layers = self.slice_line, []
-        drawn = self._digits_drawn
-        floor = self._pane_top(self.ax_c) + 1
-        for k, slot in line.digit_slots():
-            digit = line.parts[k].get_text()
-            if k < len(drawn) and drawn[k] == digit:
-                continue
-            box, strip = self._strip(Bbox.from_extents(slot.x0, max(slot.y0 - 1, floor),
-                                                       slot.x1, slot.y1 + 1))
-            layers.append((box, [strip, line.parts[k]],
-                           ("slice digit", k, slot.x0, slot.y0, digit)))
-        self._digits_drawn = [part.get_text() for part in line.parts]
-        return layers
-
     def _title_layer(self, ax: Any) -> tuple[Any, list[Any], tuple[object, ...]]:
         """Return a pane's title as a layer: an opaque strip above the pane, and the title.
 
@@ -887,7 +910,7 @@ class OperatorFigure:
         if ax is self.ax_c:  # and as wide as every title it has shown
             left, right = min(left, self._title_span[0]), max(right, self._title_span[1])
             self._title_span = (left, right)
-            self._digits_drawn = [part.get_text() for part in self.slice_line.parts]
+            self._note_drawn(self.slice_line)
         floor = max(self._pane_top(ax) + 1, self._probe_extent(ax.title, "|").y0 - 1)
         top = max([box.y1 + 0.06 * self.figure.bbox.height, *(e.y1 + 1 for e in extents)])
         box, strip = self._strip(Bbox.from_extents(left, floor, right, top))
@@ -966,14 +989,14 @@ class OperatorFigure:
         for k, needle, _ in self.dials:
             needle.set_data([0.0, np.cos(last[k])], [0.0, np.sin(last[k])])
         self.status.set_text(" | ".join(view.status))
-        layer = self._status_layer(view.message, now=now)
+        status = self._status_layers(view.message, now=now)
         if self.incomplete and self.sensed is not None:
-            if self._update_known(theta, now=now, also=layer):
+            if self._update_known(theta, now=now, also=status):
                 return
         elif scene.arm.dof >= 3 and self.ax_c.images:  # the slice through the arm's angles
-            if self._new_slice(theta[-1], layer):
+            if self._new_slice(theta[-1], status):
                 return
-        if layer:
-            self.blit.draw_into_background(layer)  # and the moving artists over it
+        if status:
+            self.blit.draw_into_background(*status)  # and the moving artists over it
             return
         self.blit.update()

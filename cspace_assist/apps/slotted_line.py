@@ -23,15 +23,15 @@ _PARTS = re.compile(r"\d|\D+")
 
 
 class SlottedLine:
-    """A line of text centred at an anchor text's place, drawn as its parts.
+    """A line of text at an anchor text's place, aligned as it is, drawn as its parts.
 
     Parameters
     ----------
     figure : matplotlib Figure
         The parts are figure texts: a full draw draws them.
     anchor : matplotlib Text
-        Its place (position and transform, the line's baseline), alignment and font are the
-        line's (an axes' title: the line lies over the title's last line).
+        Its place (position and transform, the line's baseline), horizontal alignment and
+        font are the line's (an axes' title: the line lies over the title's last line).
     """
 
     def __init__(self, figure: Any, anchor: Text):
@@ -58,22 +58,28 @@ class SlottedLine:
         for part in self.parts:
             part.remove()
         self.parts = [self.figure.text(0.0, 0.0, piece, ha="left", va="baseline",
-                                       fontproperties=self.anchor.get_fontproperties())
+                                       fontproperties=self.anchor.get_fontproperties(),
+                                       zorder=self.anchor.get_zorder())
                       for piece in pieces]
         self.place()
         return True
 
     def place(self) -> None:
-        """Lay the parts out along the anchor's baseline, centred, each from a pixel's edge."""
+        """Lay the parts out along the anchor's baseline, each from a pixel's edge.
+
+        Aligned as the anchor is: left, centre or right.
+        """
         if not self.parts:
             return
         widths = [self._width(part.get_text()) for part in self.parts]
-        centre = self.anchor.get_transform().transform(self.anchor.get_position())[0]
-        left = round(centre - sum(widths) / 2)
+        at = self.anchor.get_transform().transform(self.anchor.get_position())[0]
+        share = {"left": 0.0, "center": 0.5, "right": 1.0}[
+            self.anchor.get_horizontalalignment()]
+        left = round(at - share * sum(widths))
         for part, width in zip(self.parts, widths, strict=True):
             part.set_position(self.anchor.get_position())
             part.set_transform(offset_copy(self.anchor.get_transform(), fig=self.figure,
-                                           x=left - centre, y=0, units="dots"))
+                                           x=left - at, y=0, units="dots"))
             left = round(left + width)
 
     def digit_slots(self) -> list[tuple[int, Bbox]]:
