@@ -557,6 +557,14 @@ def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarra
     edge_seen = np.full(starts.shape[0], -1, dtype=np.int64)
     disc_seen = np.full(centres.shape[0], -1, dtype=np.int64)
     length2 = length * length
+    # Each grid item's edge, in the items' order: start x, y, the edge's x, y, its squared
+    # length (read in turn as a row's cells are walked).
+    edge_data = np.empty((len(edge_items), 5))
+    for t in range(len(edge_items)):
+        e = edge_items[t]
+        ex, ey = ends[e, 0] - starts[e, 0], ends[e, 1] - starts[e, 1]
+        edge_data[t, 0], edge_data[t, 1] = starts[e, 0], starts[e, 1]
+        edge_data[t, 2], edge_data[t, 3], edge_data[t, 4] = ex, ey, ex * ex + ey * ey
     for r in _rows_of_part(origins.shape[0], part, parts):
         ox, oy, offset = origins[r, 0], origins[r, 1], offsets[r]
         marked = False
@@ -569,9 +577,8 @@ def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarra
                     if edge_seen[e] == r:
                         continue
                     edge_seen[e] = r
-                    ex, ey = ends[e, 0] - starts[e, 0], ends[e, 1] - starts[e, 1]
-                    ee = ex * ex + ey * ey
-                    wx, wy = starts[e, 0] - ox, starts[e, 1] - oy
+                    ex, ey, ee = edge_data[t, 2], edge_data[t, 3], edge_data[t, 4]
+                    wx, wy = edge_data[t, 0] - ox, edge_data[t, 1] - oy
                     we = wx * ex + wy * ey
                     disc = we * we - ee * (wx * wx + wy * wy - length2)
                     if disc < 0.0:
