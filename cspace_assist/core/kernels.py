@@ -713,15 +713,20 @@ def _free_rows(blocked: np.ndarray, joints: np.ndarray, absolute: np.ndarray,
     out_absolute = np.empty(count)
     out_index = np.empty(count, dtype=np.int64)
     h = 2.0 * math.pi / n
+    cos_c = np.empty(n)
+    sin_c = np.empty(n)
+    for k in range(n):
+        cos_c[k], sin_c[k] = math.cos((k + 0.5) * h), math.sin((k + 0.5) * h)
     m = 0
     for r in range(blocked.shape[0]):
+        cos_a, sin_a = math.cos(absolute[r]), math.sin(absolute[r])
         for k in range(n):
             if blocked[r, k]:
                 continue
-            angle = absolute[r] + (k + 0.5) * h
-            out_absolute[m] = angle
-            out_joints[m, 0] = joints[r, 0] + length * math.cos(angle)
-            out_joints[m, 1] = joints[r, 1] + length * math.sin(angle)
+            out_absolute[m] = absolute[r] + (k + 0.5) * h
+            # cos and sin of the sum from those of its terms
+            out_joints[m, 0] = joints[r, 0] + length * (cos_a * cos_c[k] - sin_a * sin_c[k])
+            out_joints[m, 1] = joints[r, 1] + length * (sin_a * cos_c[k] + cos_a * sin_c[k])
             out_index[m] = index[r] * n + k
             m += 1
     return out_joints, out_absolute, out_index
