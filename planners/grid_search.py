@@ -213,6 +213,8 @@ def _edge_distances(edges: np.ndarray, shape: np.ndarray, sources: np.ndarray,
                     down = node - strides[k] if coordinate > 0 else (
                         node + (shape[k] - 1) * strides[k])
                     # The edge from a corner to the next along axis k is edges[k, corner].
+                    # (Up and down written out: an inlined helper made the search four
+                    # times slower.)
                     if edges[k, node]:
                         new = bits & ~reached[up]
                         if new:

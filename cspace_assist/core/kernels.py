@@ -604,6 +604,8 @@ def _blocked_directions(starts: np.ndarray, ends: np.ndarray, centres: np.ndarra
                         half = 0.5 * math.atan2(abs(cross), dot)
                         mid = math.atan2(lo_y, lo_x) + math.copysign(half, cross) - offset
                     _mark_interval(runs, mid - half, mid + half, h, n)
+        # The discs near the row as the edges above (written out: a shared helper that
+        # gathered a row's items first made the kernel a quarter slower).
         i0, i1, j0, j1 = _query_cells(ox, oy, length, x0, y0, disc_size, disc_cells)
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
