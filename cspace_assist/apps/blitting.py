@@ -7,8 +7,8 @@ from typing import Any
 
 __all__ = ["CACHED_LAYERS", "BlitManager"]
 
-#: The most layers whose pixels `BlitManager.draw_into_background` keeps (one a slice's title:
-#: a turn of theta3 at 128 cells; about 0.1 MB each).
+#: The most layers whose pixels `BlitManager.draw_into_background` keeps (a digit in its slot
+#: of a title or the status line, a pane's title: at most about 0.1 MB each).
 CACHED_LAYERS = 256
 
 

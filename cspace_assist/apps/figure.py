@@ -29,6 +29,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -757,7 +758,7 @@ class OperatorFigure:
                                                           *self.status.parts])]
 
     def _update_known(self, theta: np.ndarray, *, now: bool = False,
-                      also: list[tuple[Any, ...]] = ()) -> bool:
+                      also: Sequence[tuple[Any, ...]] = ()) -> bool:
         """Draw what became known since it was last drawn (incomplete information).
 
         At most every `known_interval` seconds unless ``now``: the image and what lies over it
@@ -784,7 +785,7 @@ class OperatorFigure:
                                        *also)
         return True
 
-    def _new_slice(self, q: np.ndarray, also: list[tuple[Any, ...]]) -> bool:
+    def _new_slice(self, q: np.ndarray, also: Sequence[tuple[Any, ...]]) -> bool:
         """Draw the slice through ``q`` if it is another than the one drawn; return if it was.
 
         The C-space pane alone (its image, the overlays' paths solid where they lie in the new
@@ -898,8 +899,8 @@ class OperatorFigure:
         The strip (not part of the figure, so a full draw never draws it) clears the old
         title's pixels, however long it was: from the lowest row a glyph on the title's last
         line reaches (clear of the pane's top spine and the wrap marks that stick out above
-        it) to above the new title. Keyed by the pane and the text: a title drawn once is put
-        back from its pixels (a glyph costs matplotlib about 0.15 ms).
+        it) to above the new title. Keyed by the pane, the strip and the text: a title drawn
+        once is put back from its pixels (a glyph costs matplotlib about 0.15 ms).
         """
         box = ax.bbox  # display pixels
         renderer = self.figure.canvas.get_renderer()
@@ -914,7 +915,7 @@ class OperatorFigure:
         floor = max(self._pane_top(ax) + 1, self._probe_extent(ax.title, "|").y0 - 1)
         top = max([box.y1 + 0.06 * self.figure.bbox.height, *(e.y1 + 1 for e in extents)])
         box, strip = self._strip(Bbox.from_extents(left, floor, right, top))
-        return box, [strip, *texts], ("title", id(ax), *(
+        return box, [strip, *texts], ("title", id(ax), tuple(box.extents), *(
             text.get_text() for text in texts))
 
     def _strip(self, box: Bbox) -> tuple[Bbox, Rectangle]:
