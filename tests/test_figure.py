@@ -399,16 +399,19 @@ def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
     assert path_is_free(scene, session.samples[1])
 
 
-def test_slices_blitted_as_theta3_turns_are_what_a_full_drawing_gives():
+@pytest.mark.parametrize(("name", "resolution", "keys"), [
+    ("three-link-demo", 64, "]]]]]][[[[[[[[]]]"), ("four-link-demo", 32, "]]p]][[p[")])
+def test_slices_blitted_as_theta3_turns_are_what_a_full_drawing_gives(name, resolution, keys):
     """Brackets turn theta3 over new slices and back over slices drawn before (their title
-    lines put back from the pixels kept): the canvas, never drawn in full, is at every step
-    what a full drawing of a second figure in the same state gives, pixel for pixel."""
-    figures = [headless(OperatorSession(load_scene("three-link-demo"), step=0.05), 64)
+    lines put back from the pixels kept), and for four links p shows another pair (a title of
+    another shape): the canvas, never drawn in full, is at every step what a full drawing of
+    a second figure in the same state gives, pixel for pixel."""
+    figures = [headless(OperatorSession(load_scene(name), step=0.05), resolution)
                for _ in range(2)]
     ui, full = figures
     ui.status_interval = 1e9  # the status line as it was drawn: only the slices change
     titles = []
-    for key in "]]]]]][[[[[[[[]]]":
+    for key in keys:
         for figure in figures:
             KeyEvent("key_press_event", figure.figure.canvas, key)._process()
             release(figure, key)
@@ -417,7 +420,7 @@ def test_slices_blitted_as_theta3_turns_are_what_a_full_drawing_gives():
         full.figure.canvas.draw()
         np.testing.assert_array_equal(np.asarray(ui.figure.canvas.buffer_rgba()),
                                       np.asarray(full.figure.canvas.buffer_rgba()))
-    assert len(set(titles)) >= 4 and titles[-1] in titles[:6]  # new slices, then old ones
+    assert len(set(titles)) >= 4 and titles[-1] in titles[:-1]  # new slices, then old ones
 
 
 def release(ui, k):
