@@ -903,9 +903,8 @@ class OperatorFigure:
         once is put back from its pixels (a glyph costs matplotlib about 0.15 ms).
         """
         box = ax.bbox  # display pixels
-        renderer = self.figure.canvas.get_renderer()
         texts = [ax.title, *(self.slice_line.parts if ax is self.ax_c else [])]
-        extents = [text.get_window_extent(renderer) for text in texts if text.get_text()]
+        extents = [text.get_window_extent() for text in texts if text.get_text()]
         left = min([box.x0, *(e.x0 - 1 for e in extents)])
         right = max([box.x1, *(e.x1 + 1 for e in extents)])
         if ax is self.ax_c:  # and as wide as every title it has shown
@@ -956,7 +955,7 @@ class OperatorFigure:
                          va=anchor.get_verticalalignment(),
                          fontproperties=anchor.get_fontproperties())
             probe.set_figure(self.figure)
-            self._probed[key] = probe.get_window_extent(self.figure.canvas.get_renderer())
+            self._probed[key] = probe.get_window_extent()  # with the figure's renderer
         return self._probed[key]
 
     def _title_window(self) -> None:

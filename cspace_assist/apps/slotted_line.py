@@ -117,7 +117,7 @@ class SlottedLine:
                          transform=self.anchor.get_transform(), ha="left", va="baseline",
                          fontproperties=self.anchor.get_fontproperties())
             probe.set_figure(self.figure)
-            self._extents[key] = probe.get_window_extent(self.figure.canvas.get_renderer())
+            self._extents[key] = probe.get_window_extent()  # with the figure's renderer
         return self._extents[key]
 
 
