@@ -283,3 +283,40 @@ def test_a_three_link_session_steers_and_takes_a_target():
     target = session.scene.target
     np.testing.assert_allclose(tip_from_config(scene.arm, target.config), [1.2, 0.9])
     assert target.phi == pytest.approx(float(session.config.sum()))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 300))
+def test_the_recorded_samples_grow_and_keep_the_length_of_the_path(seed, count):
+    """The samples' arrays as appended (past their first rooms), and the length kept as they
+    come the same, bit for bit, as the length of the path they make."""
+    from cspace_assist.core.torus import path_length
+    from cspace_assist.operators.samples import Samples
+
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(-4, 4, 3)
+    qs = np.concatenate([start[None], start + np.cumsum(rng.normal(0, 0.3, (count, 3)), 0)])
+    ts = np.concatenate([[0.0], np.cumsum(rng.uniform(0, 0.1, count))])
+    samples = Samples(start)
+    for t, q in zip(ts[1:], qs[1:], strict=True):
+        samples.append(t, q)
+    assert len(samples) == count + 1 and samples.last_time == ts[-1]
+    np.testing.assert_array_equal(samples.configs, qs)
+    np.testing.assert_array_equal(samples.times, ts)
+    assert samples.path_length == path_length(qs)
+    samples.configs[0] += 1.0  # a copy: the recording is unchanged
+    np.testing.assert_array_equal(samples.configs, qs)
+
+
+def test_a_long_session_keeps_every_move_and_the_length_of_its_path():
+    """Thousands of moves (the samples past many doublings of their room): every one is
+    recorded, the arm stands at the last, and the length is that of the path recorded."""
+    from cspace_assist.core.torus import path_length
+
+    session = OperatorSession(load_scene("open"), step=0.02)
+    for k in range(3000):
+        session.request_direction(np.array([np.cos(k / 40), 1.0]))
+    t, theta = session.samples
+    assert len(theta) == session.sample_count == 3001 and (np.diff(t) >= 0).all()
+    np.testing.assert_array_equal(theta[-1], session.config)
+    assert session.path_length == path_length(theta) > 0

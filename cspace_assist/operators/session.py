@@ -65,7 +65,8 @@ from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap, stop_at_contact
 from ..core.spacetime import first_contact
 from ..core.text import counted
-from ..core.torus import path_length, short_difference
+from ..core.torus import short_difference
+from .samples import Samples
 
 __all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN",
            "WARNING_HORIZON_S", "WARNING_REFRESH_S", "Edit", "Mode", "Move", "Offer",
@@ -270,8 +271,7 @@ class OperatorSession:
 
         Among moving obstacles the world's clock starts again too (at the scene's time 0).
         """
-        self._configs = [self.scene.start.config.copy()]
-        self._times = [0.0]
+        self._samples = Samples(self.scene.start.config)
         self._modes: list[str | None] = []  # None: a sample of the arm at rest (moving world)
         self._began: float | None = self._clock() if self.scene.moving else None
         self._paused_at: float | None = None  # when the world was paused (moving obstacles)
@@ -319,17 +319,17 @@ class OperatorSession:
     @property
     def config(self) -> np.ndarray:
         """Return the current configuration, shape (n,), unwrapped radians."""
-        return self._configs[-1].copy()
+        return self._samples.last_config.copy()
 
     @property
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the recording: times (N,) in seconds and configurations (N, n) unwrapped."""
-        return np.array(self._times), np.array(self._configs)
+        return self._samples.times, self._samples.configs
 
     @property
     def sample_count(self) -> int:
         """Return the number of recorded samples (without building the arrays)."""
-        return len(self._configs)
+        return len(self._samples)
 
     @property
     def elapsed(self) -> float:
@@ -417,7 +417,7 @@ class OperatorSession:
         """
         if not self.scene.moving or self.struck is not None:
             return self.struck
-        t0, now = self._times[-1], self.elapsed
+        t0, now = self._samples.last_time, self.elapsed
         if now - t0 < REST_SAMPLE_S:
             return None
         q = self.config
@@ -482,7 +482,7 @@ class OperatorSession:
         (a microsecond to 10 ms earlier), so what is recorded stays certified and exportable;
         the strike itself is in `struck` (and the export's metrics).
         """
-        t0 = self._times[-1]
+        t0 = self._samples.last_time
         for early in (1e-6, 1e-4, 1e-3, 1e-2):
             if tau - early > t0 and first_contact(self.scene, q, q, t0, tau - early) is None:
                 self._record_rest(q, tau - early)
@@ -490,14 +490,13 @@ class OperatorSession:
         self.struck = Strike(float(tau), obstacle, self.obstacle_names[obstacle])
 
     def _record_rest(self, q: np.ndarray, t: float) -> None:
-        self._configs.append(np.asarray(q, dtype=float))
-        self._times.append(float(t))
+        self._samples.append(float(t), q)
         self._modes.append(None)
 
     @property
     def path_length(self) -> float:
         """Return the recorded path's length in the paper's metric, radians."""
-        return path_length(np.array(self._configs))
+        return self._samples.path_length
 
     @property
     def reached(self) -> bool:
@@ -845,7 +844,7 @@ class OperatorSession:
         """
         if not self.scene.moving:
             return segment_is_free(self.scene, a, b)
-        t0 = self._times[-1]
+        t0 = self._samples.last_time
         return segment_is_free(self.scene, a, b, t0, max(self.elapsed, t0))
 
     def _attempt(self, new: np.ndarray) -> Move:
@@ -895,8 +894,7 @@ class OperatorSession:
     def _record(self, new: np.ndarray, mode: str | None = None) -> None:
         """Record a move to ``new`` now, made in ``mode`` (the control mode's by default)."""
         self._unsensed.append(np.asarray(new, dtype=float))
-        self._configs.append(np.asarray(new, dtype=float))
-        self._times.append(max(self.elapsed, self._times[-1]))
+        self._samples.append(max(self.elapsed, self._samples.last_time), new)
         self._modes.append(mode or self.mode)
 
     # -- export -----------------------------------------------------------------------------

@@ -1,0 +1,82 @@
+"""A session's recorded samples, kept in arrays that grow, with their length as they come.
+
+An operator's recording grows by one sample a move for as long as a trial lasts (an hour at
+the console's 20 moves a second is 72,000 samples). Kept as Python lists, every redraw turned
+them into arrays and summed the path again (about 65 ms a step at 72,000 samples); here the
+arrays grow by doubling, so a sample costs the same at any length, and the path length is the
+sum of the segments' lengths kept as they were recorded: the same sum, bit for bit, as
+`cspace_assist.core.torus.path_length` of the samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.torus import torus_distance
+
+__all__ = ["Samples"]
+
+
+class Samples:
+    """Times and configurations of a recording, appended one at a time.
+
+    Parameters
+    ----------
+    start : array_like, shape (n,)
+        The first configuration, radians, recorded at time 0.
+
+    Examples
+    --------
+    >>> samples = Samples([0.0, 0.0])
+    >>> samples.append(0.5, [0.1, -0.2])
+    >>> len(samples), samples.last_time, round(samples.path_length, 6)
+    (2, 0.5, 0.3)
+    """
+
+    def __init__(self, start: np.ndarray):
+        start = np.asarray(start, dtype=float)
+        self._times = np.zeros(16)
+        self._configs = np.zeros((16, len(start)))
+        self._steps = np.zeros(16)  # the length of the segment ending at each sample
+        self._configs[0] = start
+        self._count = 1
+
+    def __len__(self) -> int:
+        return self._count
+
+    def append(self, t: float, q: np.ndarray) -> None:
+        """Record configuration ``q`` (n,) radians at time ``t`` seconds."""
+        if self._count == len(self._times):  # double the room
+            self._times = np.concatenate([self._times, np.zeros_like(self._times)])
+            self._configs = np.concatenate([self._configs, np.zeros_like(self._configs)])
+            self._steps = np.concatenate([self._steps, np.zeros_like(self._steps)])
+        k = self._count
+        self._times[k] = t
+        self._configs[k] = q
+        self._steps[k] = torus_distance(self._configs[k - 1], self._configs[k])
+        self._count += 1
+
+    @property
+    def times(self) -> np.ndarray:
+        """Return the times, shape (N,), seconds (a copy)."""
+        return self._times[:self._count].copy()
+
+    @property
+    def configs(self) -> np.ndarray:
+        """Return the configurations, shape (N, n), unwrapped radians (a copy)."""
+        return self._configs[:self._count].copy()
+
+    @property
+    def last_time(self) -> float:
+        """Return the last sample's time, seconds."""
+        return float(self._times[self._count - 1])
+
+    @property
+    def last_config(self) -> np.ndarray:
+        """Return the last configuration, shape (n,), radians (a view: copy to keep)."""
+        return self._configs[self._count - 1]
+
+    @property
+    def path_length(self) -> float:
+        """Return the recorded path's length in the paper's metric, radians."""
+        return float(self._steps[1:self._count].sum())
