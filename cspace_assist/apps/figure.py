@@ -63,6 +63,7 @@ from .plotting import (
     sensed_title,
 )
 from .slotted_line import SlottedLine
+from .traces import GrowingTrace
 from .widgets import TextEntry
 
 __all__ = ["KNOWN_INTERVAL_S", "OVERLAY_COLOURS", "STATUS_INTERVAL_S", "OperatorFigure"]
@@ -226,6 +227,10 @@ class OperatorFigure:
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
+        # The traces as the recording grows: the new samples' part drawn alone.
+        self._tips = GrowingTrace(lambda th: tip_from_config(self.session.scene.arm, th),
+                                  pointwise=True)
+        self._c_points = GrowingTrace(wrapped_polyline, pointwise=False)
         self._paths_in_slice: list[tuple[Overlay, list[Any]]] = []  # overlays' C-space paths
         #: Among moving obstacles: the map of the frame drawn, and what each frame redraws
         #: (the C-space pane's artists, the moving obstacles' patches).
@@ -975,12 +980,12 @@ class OperatorFigure:
         theta = view.theta
         joints = joints_from_config(scene.arm, theta[-1])
         self.arm.set_data(joints[:, 0], joints[:, 1])
-        tips = tip_from_config(scene.arm, theta)
+        tips = self._tips.of(theta, key=scene)
         self.tip_trace.set_data(tips[:, 0], tips[:, 1])
         if scene.moving:
             self._show_world()
         pair = list(view.shown)
-        trace = wrapped_polyline(theta[:, pair])
+        trace = self._c_points.of(theta[:, pair], key=tuple(pair))
         self.c_trace.set_data(trace[:, 0], trace[:, 1])
         last = wrap(theta[-1])
         self.c_point.set_data([last[pair[0]]], [last[pair[1]]])
