@@ -62,7 +62,7 @@ from .plotting import (
     polygon_path,
     sensed_title,
 )
-from .slotted_line import SlottedLine
+from .slotted_line import SlottedLine, text_extent
 from .traces import GrowingTrace
 from .widgets import TextEntry
 
@@ -219,7 +219,6 @@ class OperatorFigure:
         #: The slotted lines' parts and texts as the canvas shows them (`_line_layers`).
         self._lines_drawn: dict[int, list[tuple[Text, str]]] = {}
         self._title_span = (np.inf, -np.inf)  # the columns the C-space titles have covered
-        self._probed: dict[tuple[object, ...], Any] = {}  # `_probe_extent`'s measures
         figure.canvas.mpl_connect("resize_event", lambda event: self._place_lines())
         figure.canvas.mpl_connect("draw_event", lambda event: self._drew())
         self._tick_marks: dict[int, list[tuple[float, Line2D]]] = {}  # `_pane_layer`'s, by axes
@@ -916,7 +915,7 @@ class OperatorFigure:
             left, right = min(left, self._title_span[0]), max(right, self._title_span[1])
             self._title_span = (left, right)
             self._note_drawn(self.slice_line)
-        floor = max(self._pane_top(ax) + 1, self._probe_extent(ax.title, "|").y0 - 1)
+        floor = max(self._pane_top(ax) + 1, text_extent(ax.title, "|").y0 - 1)
         top = max([box.y1 + 0.06 * self.figure.bbox.height, *(e.y1 + 1 for e in extents)])
         box, strip = self._strip(Bbox.from_extents(left, floor, right, top))
         return box, [strip, *texts], ("title", id(ax), tuple(box.extents), *(
@@ -942,26 +941,6 @@ class OperatorFigure:
         marks = any(line.get_gid() == WRAP_MARKS_GID for line in ax.lines)
         reach = WRAP_MARKS_REACH_PT * self.figure.dpi / 72 if marks else 0.0
         return math.ceil(ax.bbox.y1 + reach) + 1
-
-    def _probe_extent(self, anchor: Text, text: str) -> Any:
-        """Return the display extent ``text`` would have in ``anchor``'s place and font.
-
-        Measured once a text, place, alignment, font and resolution (a text's layout costs
-        about as much as drawing it); at most 64 kept.
-        """
-        place = tuple(anchor.get_transform().transform(anchor.get_position()))  # display
-        key = (text, place, anchor.get_horizontalalignment(), anchor.get_verticalalignment(),
-               hash(anchor.get_fontproperties()), self.figure.dpi)
-        if key not in self._probed:
-            if len(self._probed) >= 64:  # resized many times: start again
-                self._probed.clear()
-            probe = Text(*anchor.get_position(), text, transform=anchor.get_transform(),
-                         ha=anchor.get_horizontalalignment(),
-                         va=anchor.get_verticalalignment(),
-                         fontproperties=anchor.get_fontproperties())
-            probe.set_figure(self.figure)
-            self._probed[key] = probe.get_window_extent()  # with the figure's renderer
-        return self._probed[key]
 
     def _title_window(self) -> None:
         """Name the scene in the window's title (a new scene after ``n`` renames it).

@@ -17,7 +17,7 @@ from typing import Any
 from matplotlib.text import Text
 from matplotlib.transforms import Bbox, offset_copy
 
-__all__ = ["SlottedLine"]
+__all__ = ["SlottedLine", "text_extent"]
 
 _PARTS = re.compile(r"\d|\D+")
 
@@ -38,7 +38,6 @@ class SlottedLine:
         self.figure = figure
         self.anchor = anchor
         self.parts: list[Text] = []
-        self._extents: dict[tuple[object, ...], Bbox] = {}  # `_extent`'s measures
 
     def get_text(self) -> str:
         """Return the line."""
@@ -103,22 +102,33 @@ class SlottedLine:
         return self._extent(re.sub(r"\d", "0", piece)).width
 
     def _extent(self, piece: str) -> Bbox:
-        """Return the display extent of ``piece`` at the anchor's place and font.
+        """Return the display extent of ``piece`` at the anchor's place and font."""
+        return text_extent(self.anchor, piece)
 
-        Measured once a piece, place and resolution (a text's layout costs about what its
-        drawing does); at most 256 kept.
-        """
-        place = tuple(self.anchor.get_transform().transform(self.anchor.get_position()))
-        key = (piece, place, self.figure.dpi)
-        if key not in self._extents:
-            if len(self._extents) >= 256:  # many lines, places and resolutions: start again
-                self._extents.clear()
-            probe = Text(*self.anchor.get_position(), piece,
-                         transform=self.anchor.get_transform(), ha="left", va="baseline",
-                         fontproperties=self.anchor.get_fontproperties())
-            probe.set_figure(self.figure)
-            self._extents[key] = probe.get_window_extent()  # with the figure's renderer
-        return self._extents[key]
+
+#: `text_extent`'s measures: at most `_MEASURES` kept.
+_measured: dict[tuple[object, ...], Bbox] = {}
+_MEASURES = 256
+
+
+def text_extent(anchor: Text, text: str) -> Bbox:
+    """Return the display extent ``text`` would have from ``anchor``'s place, in its font.
+
+    Left-aligned at the anchor's point on its baseline. Measured once a text, place, font and
+    resolution (a text's layout costs about what its drawing does), with the figure's own
+    renderer.
+    """
+    figure = anchor.get_figure(root=True)
+    place = tuple(anchor.get_transform().transform(anchor.get_position()))
+    key = (text, place, hash(anchor.get_fontproperties()), figure.dpi)
+    if key not in _measured:
+        if len(_measured) >= _MEASURES:  # many lines, places and resolutions: start again
+            _measured.clear()
+        probe = Text(*anchor.get_position(), text, transform=anchor.get_transform(),
+                     ha="left", va="baseline", fontproperties=anchor.get_fontproperties())
+        probe.set_figure(figure)
+        _measured[key] = probe.get_window_extent()
+    return _measured[key]
 
 
 def _is_digit(part: Text) -> bool:
