@@ -22,7 +22,7 @@ from cspace_assist.core.cspace_map import check_resolution
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.fileio import atomic_write_text
 from cspace_assist.core.path_io import read_path
-from cspace_assist.core.scene_io import scene_to_dict, scene_to_json
+from cspace_assist.core.scene_io import read_scene, scene_to_dict, scene_to_json
 
 runner = CliRunner()
 
@@ -351,3 +351,27 @@ def test_a_folder_of_results_is_swapped_in_whole_or_not_at_all(tmp_path):
     (out / "notes.txt").write_text("mine")
     assert report_folder_problem(out).startswith("holds other files (notes.txt")
     assert report_folder_problem(out / "table1.csv") == "exists and is not a folder"
+
+
+@pytest.mark.parametrize("name", [r"$\notacommand{x}$", "../../outside/x", "a/b\\c:$5$"])
+def test_a_scene_name_is_shown_as_written_and_never_names_a_path(tmp_path, monkeypatch, name):
+    """A name with matplotlib's mathematics markup draws as written (it raised at drawing
+    time), and the operator's default record file is named from a slug of it, here."""
+    from cspace_assist.operators.recording import RecordingPolicy
+    from cspace_assist.operators.session import OperatorSession
+
+    data = scene_to_dict(load_scene("paper-fig3"))
+    data["name"] = name
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text(json.dumps(data))
+    out = tmp_path / "picture.png"
+    result = CliRunner().invoke(app, ["cspace", str(scene_file), "--out", str(out), "-n", "64"])
+    assert result.exit_code == 0, result.output
+    assert out.stat().st_size > 0
+    monkeypatch.chdir(tmp_path)
+    session = OperatorSession(read_scene(scene_file), step=0.02)
+    record = RecordingPolicy().record_for(session)
+    assert record.parent == type(record)(".") and record.name.startswith("operator-")
+    assert set(record.stem) <= set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                   "0123456789._-")
+

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import io
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from ..core.fileio import (
 )
 from ..core.scene import Information
 from ..core.scene_io import parse_information
+from ..core.text import plain, slug
 from .bench_scoring import NOT_APPLICABLE, RunRecord, higher_dimensional_comparison
 from .bench_suite import Task
 
@@ -85,7 +85,7 @@ def ratio_chart(records: list[RunRecord]) -> Any:
     ax = fig.subplots()
     shown = [(m, d) for m, d in zip(methods, data, strict=True) if d]
     if shown:
-        ax.boxplot([d for _, d in shown], tick_labels=[m for m, _ in shown])
+        ax.boxplot([d for _, d in shown], tick_labels=[plain(m) for m, _ in shown])
     ax.axhline(1.0, color="#1a9641", ls="--", lw=1, label="lower bound: no path is shorter")
     ax.set_ylabel("path length / lower bound (paper's metric)")
     ax.set_title("Ratio to the certified lower bound, every successful run of every task")
@@ -107,7 +107,7 @@ def comparison_chart(records: list[RunRecord], tasks: list[Task]) -> Any | None:
         return None
     fig = Figure(figsize=(10, 0.5 * len(rows) + 1.8), layout="constrained")
     left, right = fig.subplots(1, 2, sharey=True)
-    labels = [row["what"] for row in rows.values()]
+    labels = [plain(row["what"]) for row in rows.values()]
     y = np.arange(len(rows))[::-1]
     colours = ["#1f77b4" if m.startswith("simulated") else "#8c8c8c" for m in rows]
     shares = [100 * row["success_rate"] for row in rows.values()]
@@ -168,7 +168,7 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
         runs = success_counts([r for r in records if r.task_id == task.key])
         for k, (method, (good, total)) in enumerate(runs.items()):
             colour, style = styles[method]
-            label = f"{method} ({good}/{total})"
+            label = f"{plain(method)} ({good}/{total})"
             what = shown.get(method)
             if what is not None and what.path is not None:  # shifted apart: equal paths show
                 plot_path_on_figure(fig, scene, what.path, colour=colour, linestyle=style,
@@ -183,9 +183,9 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
             knew = {m: w for m, w in shown.items() if w.known is not None
                     and m.endswith(f"[{model}]")}
             if knew:
-                slug = re.sub(r"[^A-Za-z0-9.]+", "-", model)
+                picture = f"{stems[task.key]}-known-{slug(model, 'known')}.png"
                 written.append(save_png(known_figure(scene, knew, f"{task.label}: {model}"),
-                                        folder / f"{stems[task.key]}-known-{slug}.png"))
+                                        folder / picture))
     written.append(save_png(ratio_chart(records), folder / "ratio-to-lower-bound.png"))
     comparison = comparison_chart(records, tasks)
     if comparison is not None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -28,6 +27,7 @@ from ..core.fileio import (
 from ..core.path_io import PathRecord, read_path, run_problem
 from ..core.scene import Scene
 from ..core.scene_io import scene_from_json, scene_key
+from ..core.text import slug
 
 __all__ = ["BUILTIN_SUITES", "MAX_SUITE_FILES", "Task", "file_stem", "load_suite",
            "match_recordings", "scene_difference"]
@@ -48,8 +48,7 @@ def file_stem(label: str, key: str) -> str:
     Only ASCII letters, digits, ``.``, ``_`` and ``-`` remain, so no label can name a path
     outside the results folder; the key keeps two tasks with similar labels apart.
     """
-    slug = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.")[:40] or "task"
-    return f"{slug}-{key[:8]}"
+    return f"{slug(label, 'task')}-{key[:8]}"
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import CSpaceMap, slice_cells
 from ..core.scene import Scene, target_configs
 from ..core.sensing import KnownMap
-from ..core.text import counted
+from ..core.text import counted, plain
 from ..core.torus import TWO_PI, wrap, wrapped_polyline
 from .cell_image import show_cells
 
@@ -228,12 +228,13 @@ def known_figure(scene: Scene, runs: dict[str, Any], title: str) -> Figure:
         if run.known_path is not None and len(run.known_path) > 1:
             plot_path(scene, run.known_path, None, ax, colour=COLOURS["arm"])
         known = float((np.asarray(run.known) >= 0).mean())
-        ax.set_title(f"{method}\nknown {100 * known:.1f}%", fontsize=9)
+        ax.set_title(f"{plain(method)}\nknown {100 * known:.1f}%", fontsize=9)
         ax.set_xticks(_PI_TICKS, _PI_LABELS, fontsize=7)
         ax.set_yticks(_PI_TICKS, _PI_LABELS, fontsize=7)
     for ax in axes[count:]:
         ax.set_visible(False)
-    fig.suptitle(f"{title}: what each run knew at its end (fog: unknown, dark: known blocked)")
+    fig.suptitle(f"{plain(title)}: what each run knew at its end (fog: unknown, dark: known "
+                 "blocked)")
     return fig
 
 
@@ -433,7 +434,7 @@ def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     for ax in ax_cs:
         ax.set_label("cspace")
     exists = "a path exists" if cmap.path_exists else "no path exists"
-    fig.suptitle(f"{title or scene.name}: {cmap.free_component_count} free components, "
+    fig.suptitle(f"{plain(title or scene.name)}: {cmap.free_component_count} free components, "
                  f"{exists}")
     return fig
 
@@ -536,7 +537,7 @@ def moving_cspace_figure(scene: Scene, until: float, resolution: int = 256,
         overlay = np.zeros((*sometimes.shape, 4))
         overlay[sometimes] = (1.0, 0.5, 0.05, 0.45)
         show_cells(ax, overlay, _SQUARE, zorder=1.5)
-    fig.suptitle(f"{title or scene.name}: obstacles at t = 0 s; C-space over the first "
+    fig.suptitle(f"{plain(title or scene.name)}: obstacles at t = 0 s; C-space over the first "
                  f"{until:.0f} s: grey blocked throughout, orange at times (paths certified in "
                  "time cross orange, never grey)", fontsize=10)
     return fig

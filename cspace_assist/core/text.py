@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["counted", "number_word", "printable"]
+__all__ = ["counted", "number_word", "plain", "printable", "slug"]
 
 _WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
 
@@ -29,6 +29,35 @@ def printable(text: str) -> str:
     return _UNPRINTABLE.sub(lambda m: m.group().encode("unicode_escape",
                                                        "backslashreplace").decode("ascii"),
                             text)
+
+
+def slug(text: str, default: str, most: int = 40) -> str:
+    """Return ``text`` as a safe piece of a file name: ASCII letters, digits, ``.``, ``_``, ``-``.
+
+    Every other run of characters becomes one ``-``, leading and trailing dots and dashes go,
+    and at most ``most`` characters remain (``default`` if none do), so that no name from a
+    file can name a path elsewhere (``../``, a separator, a drive).
+
+    Examples
+    --------
+    >>> slug("paper-fig3", "scene"), slug("../../etc/passwd", "scene"), slug("$$", "scene")
+    ('paper-fig3', 'etc-passwd', 'scene')
+    """
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip("-.")[:most].strip("-.") or default
+
+
+def plain(text: str) -> str:
+    r"""Return ``text`` to show as it is in a matplotlib text: its dollar signs escaped.
+
+    matplotlib reads ``$...$`` as mathematics (and raises at drawing time on what it cannot
+    parse); a name from a file is shown as written.
+
+    Examples
+    --------
+    >>> print(plain("$x$ costs 5$"))
+    \$x\$ costs 5\$
+    """
+    return text.replace("$", r"\$")
 
 
 def counted(n: int, noun: str, plural: str | None = None) -> str:

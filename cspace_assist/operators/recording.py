@@ -18,6 +18,7 @@ import os
 from pathlib import Path
 
 from ..core.errors import CspaceAssistError
+from ..core.text import slug
 from .session import OperatorSession
 
 __all__ = ["AUTOSAVE_EVERY", "TRAJECTORY_LIMITS", "RecordingPolicy"]
@@ -53,8 +54,11 @@ class RecordingPolicy:
         self._kept = 0  # attempts kept as separate files
 
     def record_for(self, session: OperatorSession) -> Path:
-        """Return the record file: the one given, or ``operator-<scene>.json``."""
-        return self.record or Path(f"operator-{session.scene.name}.json")
+        """Return the record file: the one given, or ``operator-<scene>.json`` here.
+
+        ``<scene>`` is a `slug` of the scene's name: a name from a file never names a path.
+        """
+        return self.record or Path(f"operator-{slug(session.scene.name, 'scene')}.json")
 
     def export_set(self, session: OperatorSession | None = None) -> list[Path]:
         """Return the files `export` writes: JSON, CSV and the trajectory, in that order."""
