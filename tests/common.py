@@ -116,10 +116,16 @@ def _polygons_at(geometry, motion, taus):
 
 
 def collides_densely(scene, a, b, t0, t1):
-    """The oracle: the arm every 1e-4 rad and the obstacles every 1e-4 s, by shapely."""
+    """The oracle: the arm every 1e-4 rad and the obstacles every 1e-4 s, by shapely.
+
+    The samples are fractions of the motion, each an instant and a configuration, so that a
+    motion over a few ulps of time is sampled along its whole sweep too.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     steps = int(np.ceil(max((t1 - t0) / 1e-4, np.abs(b - a).max() / 1e-4))) + 1
-    taus = np.linspace(t0, t1, steps)
-    qs = a + np.outer((taus - t0) / max(t1 - t0, 1e-300), b - a)
+    fractions = np.linspace(0.0, 1.0, steps)
+    taus = t0 + fractions * (t1 - t0)
+    qs = a + np.outer(fractions, b - a)
     arms = shapely.linestrings(joints_from_config(scene.arm, qs))
     for k, geometry in enumerate(scene.obstacles):
         motion = next((m for m in scene.motions if m.obstacle == k), None)

@@ -42,7 +42,9 @@ def test_simulated_operators_repeat_with_a_seed(fig3):
 
 def test_without_a_way_the_cspace_operator_gives_up_at_once():
     session = cspace_operator(load_scene("no-path"), 0).session
-    assert not session.reached and session.sample_count == 1 and session.elapsed == 0.0
+    # At once: within its first update (the clock runs from when the task is shown).
+    assert not session.reached and session.sample_count == 1
+    assert session.elapsed <= 1.0 / simulated.CSPACE_DEFAULTS["rate"]
 
 
 def test_seeing_no_way_the_cspace_operator_backs_off_and_looks_again(fig3, monkeypatch):

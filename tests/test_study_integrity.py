@@ -81,13 +81,16 @@ def test_the_untouched_study_reports_every_trial_with_figures_from_the_samples(s
 
 
 def straight_through(data):
-    """Replace the samples by the straight segment from S to T (through paper-fig3's walls)."""
+    """Replace the samples by the straight segment from S to T (through paper-fig3's walls).
+
+    At the protocol's top speed (0.4 rad/s), so that only the collision check can catch it.
+    """
     start = np.array(data["samples"][0]["theta"])
     target = [float(v) for v in start + (np.mod(-start + np.pi, 2 * np.pi) - np.pi)]  # T = 0
     start = [float(v) for v in start]
-    data["samples"] = [{"t": 0.0, "theta": start}, {"t": 1.0, "theta": target}]
-    data["metrics"].update(path_length=float(np.abs(np.subtract(target, start)).sum()),
-                           duration_s=1.0)
+    length = float(np.abs(np.subtract(target, start)).sum())
+    data["samples"] = [{"t": 0.0, "theta": start}, {"t": length / 0.4, "theta": target}]
+    data["metrics"].update(path_length=length, duration_s=length / 0.4, first_move_s=0.0)
 
 
 @pytest.mark.parametrize(("change", "why"), [
@@ -287,3 +290,51 @@ def test_three_link_tasks_run_under_the_two_link_conditions_too(tmp_path):
     assert {r["task"] for r in rows} == {"open", "three-link-demo"}
     three = [read_path(f) for f in sorted((tmp_path / "out" / "P1").glob("*task2.json"))]
     assert len(three) == 2 and all(r.theta.shape[1] == 3 for r in three)
+
+
+def _times(change):
+    """An edit of a trial's sample times (the metrics left as they were)."""
+    def edit_times(data):
+        t = np.array([s["t"] for s in data["samples"]])
+        for sample, new in zip(data["samples"], change(t), strict=True):
+            sample["t"] = float(new)
+    return edit_times
+
+
+def _jump(data):
+    last = data["samples"][-1]
+    data["samples"].append({"t": last["t"] + 0.05,
+                            "theta": [last["theta"][0] + 0.43, last["theta"][1]]})
+
+
+@pytest.mark.parametrize(("change", "why"), [
+    (_times(lambda t: 0 * t), "does not come after"),
+    (_times(lambda t: t / 100), "faster than the protocol's top speed of 0.4 rad/s"),
+    (_times(lambda t: t * 100 / t[-1]), "past the time limit of 60 s"),
+    (_times(lambda t: t + 3.5), "starts at 3.5 s"),
+    (_jump, "moves 0.43 rad in 0.05 s"),
+    (lambda d: d["metrics"].update(protocol="0" * 16), "not recorded under this protocol"),
+])
+def test_a_trial_whose_clock_is_edited_is_one_warning_and_left_out(study, change, why):
+    protocol, out = study
+    edit(cspace_fig3(out), change)
+    warnings = report(protocol, out).stderr.strip().splitlines()
+    assert len(warnings) == 1 and why in warnings[0], warnings
+    rows, _ = read_trials(out, read_protocol(protocol))
+    assert len(rows) == 7
+
+
+@pytest.mark.parametrize("disguise", [
+    lambda d: d["metrics"].update(simulated=True),
+    _times(lambda t: t + np.r_[np.zeros(len(t) - 1), 1e-9]),
+])
+def test_a_copy_of_a_persons_trial_is_caught_however_disguised(study, disguise):
+    protocol, out = study
+    edit(cspace_fig3(out), lambda d: d["metrics"].update(simulated=False))  # a person's
+    copy = out / "P2" / "001-trial-cspace-task1.json"
+    shutil.copy(cspace_fig3(out), copy)
+    edit(copy, lambda d: d["metrics"].update(participant="P2", position=1))
+    edit(copy, disguise)
+    rows, problems = read_trials(out, read_protocol(protocol))
+    assert len(problems) == 1 and "a copy" in problems[0] and "P2" in problems[0]
+    assert len(rows) == 7

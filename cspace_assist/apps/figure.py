@@ -220,6 +220,7 @@ class OperatorFigure:
         self._lines_drawn: dict[int, list[tuple[Text, str]]] = {}
         self._title_span = (np.inf, -np.inf)  # the columns the C-space titles have covered
         figure.canvas.mpl_connect("resize_event", lambda event: self._place_lines())
+        self._started = False  # whether the first full draw started the console's clocks
         figure.canvas.mpl_connect("draw_event", lambda event: self._drew())
         self._tick_marks: dict[int, list[tuple[float, Line2D]]] = {}  # `_pane_layer`'s, by axes
         self.status_interval = STATUS_INTERVAL_S
@@ -841,7 +842,13 @@ class OperatorFigure:
             line.place()
 
     def _drew(self) -> None:
-        """After a full draw: note the slotted lines as drawn, forget the panes' ticks."""
+        """After a full draw: note the slotted lines as drawn, forget the panes' ticks.
+
+        The first full draw shows the task: the console's clocks start then.
+        """
+        if not self._started:
+            self._started = True
+            self.console.start()
         for line in (self.status, self.slice_line):
             self._note_drawn(line)
         self._tick_marks.clear()

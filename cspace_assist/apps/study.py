@@ -224,7 +224,8 @@ def trial_lock(protocol: Protocol, trial: Trial) -> TrialLock:
     return TrialLock(protocol.modes(trial.condition),
                      f"Trial {trial.number} of {count}{practice}: "
                      f"{what}; {protocol.time_limit_s:g} s",
-                     protocol.time_limit_s, protocol.panes[trial.condition])
+                     protocol.time_limit_s, protocol.panes[trial.condition],
+                     step=protocol.step, tip_step=protocol.tip_step, key_rate=protocol.key_rate)
 
 
 def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
@@ -370,6 +371,6 @@ def _run_trials(protocol: Protocol, folder: Path, participant: str, position: in
             "study": protocol.name, "participant": participant, "position": position,
             "condition": trial.condition, "task": protocol.task_names[trial.task],
             "trial": trial.number, "practice": trial.practice, "simulated": simulated,
-            "time_limit_s": protocol.time_limit_s})
+            "time_limit_s": protocol.time_limit_s, "protocol": protocol_key(protocol)})
         written.append(file)
     return written

@@ -14,15 +14,17 @@
   the first condition's values are larger);
 - the learning curve: per condition, the median length of the k-th scored trial.
 
-Every figure is recomputed from the recorded samples against the protocol's own task: a
-trial file that cannot be read, is not a trial of the participant's plan, embeds another
-scene, is a copy of another, or fails the certified check is reported in one line and left
-out (`read_trials`).
+Every figure is recomputed from the recorded samples against the protocol's own task, and
+the clock is checked as the samples are: a trial file that cannot be read, is not a trial of
+the participant's plan under this protocol, embeds another scene, is a copy of another, fails
+the certified check, or whose times do not start at 0 and increase, move the arm faster than
+the protocol's step rule allows or outlast the time limit, is reported in one line and left
+out (`read_trials`). A trial run without a move, or with every move refused, is a scored
+failure.
 """
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import math
 import os
@@ -37,8 +39,9 @@ from ..core.path_io import PathRecord, path_metrics, run_problem
 from ..core.scene import is_reached
 from ..core.scene_io import scene_key, shown
 from ..core.statistics import describe
-from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, trial_plan
+from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, protocol_key, trial_plan
 from ..core.text import printable
+from ..operators.session import MAX_LEAD_S
 from .study import PARTICIPANT_FILE, read_trial, recorded_position
 
 __all__ = ["REPORT_FILES", "TRIAL_FILE", "paired_test", "read_trials", "report_figure",
@@ -48,8 +51,14 @@ __all__ = ["REPORT_FILES", "TRIAL_FILE", "paired_test", "read_trials", "report_f
 REPORT_FILES = ("table1.csv", "trials.csv", "paired.csv", "learning.csv", "report.png")
 #: The name of a trial's file in a participant's folder.
 TRIAL_FILE = re.compile(r"\d{3}-(trial|practice)-[a-z-]+-task\d+\.json")
-#: Most participants and trials read from a study folder.
-MAX_PARTICIPANTS, MAX_TRIALS = 1000, 10_000
+#: Most participants and trials read from a study folder, and entries of it looked at.
+MAX_PARTICIPANTS, MAX_TRIALS, MAX_FOLDER_ENTRIES = 10_000, 100_000, 1_000_000
+#: A trial's recording may end this long after its time limit: the arm still on its way to
+#: its last sample (at most `cspace_assist.operators.session.MAX_LEAD_S` and a move) and the
+#: last tick's lateness.
+TRIAL_END_SLACK_S = MAX_LEAD_S + 1.0
+#: Two recordings whose samples agree this closely (seconds and radians) are one: a copy.
+COPY_TOLERANCE = 1e-6
 
 
 def read_trials(folder: str | Path, protocol: Protocol
@@ -58,13 +67,19 @@ def read_trials(folder: str | Path, protocol: Protocol
 
     Nothing a trial file says of itself is trusted: each file must be a trial of the
     participant's plan (`trial_plan` at the position of their ``participant.json``, enrolled
-    with this protocol), named as that trial and saying so in its metrics, embedding the
-    protocol's task (matched by content, `scene_key`), starting at the task's start, its
-    motion certified collision-free along the whole path against the task's scene, and (for
-    a person's trial) not a copy of another file's samples. Whether it reached the target,
-    its lengths and its duration are computed again from the samples and must be what the
-    file says (a file whose metrics disagree with its samples was edited). A file that fails
-    any of this is one line of ``problems`` and left out.
+    with this protocol), named as that trial and saying so in its metrics (with this
+    protocol's `protocol_key`), embedding the protocol's task (matched by content,
+    `scene_key`), starting at the task's start at time 0, its times increasing, no motion
+    faster than the protocol's top speed (``step * key_rate``, the paper's metric), its end
+    within the time limit (`TRIAL_END_SLACK_S`), its motion certified collision-free along
+    the whole path (in time among moving obstacles) against the task's scene, and not a copy
+    of another file's samples (within `COPY_TOLERANCE`, simulated or not; recordings without
+    a motion are alike by nature, and so are two simulated participants' of a model that is
+    deterministic there). Whether it reached the target, its lengths and its times
+    are computed again from the samples and must be what the file says (a file whose
+    metrics disagree with its samples was edited). A file that fails any of this is one line
+    of ``problems`` and left out. A trial of a single sample (the arm never moved) is a
+    scored failure.
 
     Parameters
     ----------
@@ -78,14 +93,23 @@ def read_trials(folder: str | Path, protocol: Protocol
     rows : list of dict
         participant, condition, task, trial, practice, simulated, reached, valid (always
         True: an uncertified trial is left out), path_length and euclidean_length (rad),
-        duration_s, refused_moves (as recorded, or None), scene (the protocol's task).
+        duration_s and first_move_s (s, None without a move), refused_moves (as recorded,
+        or None), scene (the protocol's task).
     problems : list of str
     """
     rows: list[dict[str, Any]] = []
     problems: list[str] = []
     keys = [scene_key(task) for task in protocol.tasks]
-    seen: dict[str, Path] = {}
-    participants = sorted(p for p in Path(folder).iterdir() if (p / PARTICIPANT_FILE).exists())
+    seen: dict[tuple, list[tuple[PathRecord, Path]]] = {}
+    entries = list(itertools.islice(Path(folder).iterdir(), MAX_FOLDER_ENTRIES + 1))
+    if len(entries) > MAX_FOLDER_ENTRIES:
+        problems.append(f"{folder}: more than {MAX_FOLDER_ENTRIES} entries; the first "
+                        f"{MAX_FOLDER_ENTRIES} looked at, the rest left out")
+    participants = sorted(p for p in entries[:MAX_FOLDER_ENTRIES]
+                          if (p / PARTICIPANT_FILE).exists())
+    if len(participants) > MAX_PARTICIPANTS:
+        problems.append(f"{folder}: {len(participants)} participants; the first "
+                        f"{MAX_PARTICIPANTS} by name read, the rest left out")
     for person in participants[:MAX_PARTICIPANTS]:
         if not PARTICIPANT_ID.fullmatch(person.name):
             problems.append(f"{person}: not a participant's folder (the name is not an id)")
@@ -119,21 +143,25 @@ def read_trials(folder: str | Path, protocol: Protocol
 
 
 def _checked_row(protocol: Protocol, trial: Trial, file: Path, record: PathRecord,
-                 keys: list[str], seen: dict[str, Path]) -> dict[str, Any] | str:
+                 keys: list[str], seen: dict[tuple, list[tuple[PathRecord, Path]]]
+                 ) -> dict[str, Any] | str:
     """Return a trial's row, recomputed from its samples; or why it is left out."""
     scene = protocol.tasks[trial.task]
+    if record.metrics.get("protocol") != protocol_key(protocol):
+        return (f"{file}: metrics.protocol: not recorded under this protocol (another study, "
+                "or an earlier version of cspace-assist)")
     if scene_key(record.scene) != keys[trial.task]:
         name = printable(protocol.task_names[trial.task])
         return f"{file}: scene: not the protocol's task {name!r} (its content differs)"
-    why = run_problem(scene, record.theta)
+    why = (run_problem(scene, record.theta) if len(record.theta) > 1 else
+           run_problem(scene, np.repeat(record.theta, 2, axis=0)))  # one sample: no move
+    why = why or clock_problem(protocol, record.t, record.theta)
     if why:
         return f"{file}: samples: {why}"
+    copy = _copy_of(record, file, seen)
+    if copy is not None:
+        return f"{file}: samples: the same as {copy}'s (within {COPY_TOLERANCE:g}): a copy"
     simulated = record.metrics.get("simulated") is True
-    if not simulated:  # a person never repeats a trial sample for sample; a seeded model may
-        digest = hashlib.sha256(record.t.tobytes() + record.theta.tobytes()).hexdigest()
-        if digest in seen:
-            return f"{file}: samples: the same as {seen[digest]}'s: a copy"
-        seen[digest] = file
     metrics = {**path_metrics(scene, record.t, record.theta),
                "reached": is_reached(scene, record.theta[-1])}
     if not metrics["valid"]:
@@ -148,12 +176,73 @@ def _checked_row(protocol: Protocol, trial: Trial, file: Path, record: PathRecor
             "reached": metrics["reached"], "valid": True,
             "path_length": metrics["path_length"],
             "euclidean_length": metrics["euclidean_length"],
-            "duration_s": metrics["duration_s"],
+            "duration_s": metrics["duration_s"], "first_move_s": metrics["first_move_s"],
             "refused_moves": record.metrics.get("moves_refused"), "scene": scene}
 
 
-def _agrees(written: Any, computed: bool | float) -> bool:
+def clock_problem(protocol: Protocol, t: np.ndarray, theta: np.ndarray) -> str | None:
+    """Return why a trial's times cannot be a run under the protocol's console, or None.
+
+    The times start at 0 (when the task was shown) and increase; no motion is faster than
+    the protocol's top speed (``step * key_rate`` rad/s in the paper's metric, a relative
+    1e-9 for rounding); the recording ends within the time limit (`TRIAL_END_SLACK_S`).
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Seconds.
+    theta : ndarray, shape (N, n)
+        Unwrapped radians.
+    """
+    if t[0] != 0.0:
+        return f"starts at {t[0]:.6g} s; a trial's time starts at 0, when the task is shown"
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        k = int(np.argmax(steps <= 0)) + 1
+        return f"t[{k}] = {t[k]:.9g} s does not come after t[{k - 1}] = {t[k - 1]:.9g} s"
+    top = protocol.step * protocol.key_rate
+    lengths = np.abs(np.diff(theta, axis=0)).sum(axis=1)
+    fast = lengths > top * steps * (1 + 1e-9) + 1e-12
+    if fast.any():
+        k = int(np.argmax(fast))
+        return (f"moves {lengths[k]:.4g} rad in {steps[k]:.4g} s from t = {t[k]:.4g} s, "
+                f"faster than the protocol's top speed of {top:g} rad/s")
+    if t[-1] > protocol.time_limit_s + TRIAL_END_SLACK_S:
+        return (f"lasts {t[-1]:.4g} s, past the time limit of {protocol.time_limit_s:g} s")
+    return None
+
+
+def _copy_of(record: PathRecord, file: Path,
+             seen: dict[tuple, list[tuple[PathRecord, Path]]]) -> Path | None:
+    """Return the file ``record`` copies (within `COPY_TOLERANCE`), or None; note it seen.
+
+    Recordings are grouped by their number of samples and their end time in cells of 0.01 s
+    on two grids offset by half a cell (two times within the tolerance share a cell of one
+    of them), and compared sample by sample within a group. One without a motion (the arm
+    kept still) is no one's copy, and two simulated ones may be alike (a model that is
+    deterministic on the task); a person's and a simulated one may not.
+    """
+    if not (record.theta[1:] != record.theta[:-1]).any():
+        return None
+    simulated = record.metrics.get("simulated") is True
+    end = float(record.t[-1]) / 0.01
+    groups = [seen.setdefault((len(record.t), record.theta.shape[1], grid,
+                               math.floor(end + grid / 2)), []) for grid in (0, 1)]
+    for other, where in itertools.chain(*groups):
+        if simulated and other.metrics.get("simulated") is True:
+            continue
+        if (np.abs(other.t - record.t).max() <= COPY_TOLERANCE
+                and np.abs(other.theta - record.theta).max() <= COPY_TOLERANCE):
+            return where
+    for group in groups:
+        group.append((record, file))
+    return None
+
+
+def _agrees(written: Any, computed: bool | float | None) -> bool:
     """Return whether a metric as a file wrote it is the one computed again from its samples."""
+    if computed is None or written is None:
+        return written is computed
     if isinstance(computed, bool) or isinstance(written, bool):
         return written is computed
     return (isinstance(written, (int, float)) and math.isfinite(written)
@@ -206,7 +295,8 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
         good = [r for r in mine if _success(r)]
         tables[c] = {"trials": len(mine), "success_rate": len(good) / len(mine),
                      "path_length": describe([r["path_length"] for r in good]),
-                     "duration_s": describe([r["duration_s"] for r in good])}
+                     "duration_s": describe([r["duration_s"] for r in good]),
+                     "first_move_s": describe([r["first_move_s"] for r in good])}
     paired = []
     for a, b in itertools.combinations(conditions, 2):
         first = {(r["participant"], r["task"]): r for r in scored if r["condition"] == a}
@@ -263,7 +353,7 @@ def _write_report_set(root: Path, report: dict[str, Any]) -> list[Path]:
 
     table1 = [{"condition": c, "trials": t["trials"], "success_rate": t["success_rate"],
                "variable": v, **t[v]} for c, t in report["table1"].items()
-              for v in ("path_length", "duration_s") if t[v]]
+              for v in ("path_length", "duration_s", "first_move_s") if t[v]]
     trials = [{k: v for k, v in r.items() if k != "scene"} for r in report["trials"]]
     paired = [{**p, "conditions": " - ".join(p["conditions"])} for p in report["paired"]]
     learning = [{"condition": c, "scored_trial": k, "median_path_length": v}

@@ -105,7 +105,13 @@ class PathRecord:
 
 
 def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, Any]:
-    """Return the metrics of a path: lengths (radians), duration (s) and certified validity.
+    """Return the metrics of a path: lengths (radians), times (s) and certified validity.
+
+    ``duration_s`` runs from the first sample to the last; ``first_move_s`` from the first
+    sample to the start of the first motion (the last sample before the configuration first
+    changes; None if it never does): a session records when the task was shown as its first
+    sample, and (with a top speed, as in a study's trials) the arm's rest before each move,
+    so that these are the time to complete the task and the time to the first move.
 
     Parameters
     ----------
@@ -127,8 +133,26 @@ def path_metrics(scene: Scene, t: np.ndarray, theta: np.ndarray) -> dict[str, An
         "path_length": path_length(qs),
         "euclidean_length": euclidean_length(qs),
         "duration_s": float(times[-1] - times[0]) if len(times) else 0.0,
+        "first_move_s": first_move_time(times, qs),
         "valid": valid,
     }
+
+
+def first_move_time(t: np.ndarray, theta: np.ndarray) -> float | None:
+    """Return the seconds from the first sample to the start of the first motion, or None.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+    theta : ndarray, shape (N, n)
+
+    Examples
+    --------
+    >>> first_move_time(np.array([0.0, 2.5, 2.6]), np.array([[0.0, 0.0], [0.0, 0.0], [0.1, 0.0]]))
+    2.5
+    """
+    moved = np.flatnonzero(np.any(theta[1:] != theta[:-1], axis=1))
+    return float(t[moved[0]] - t[0]) if len(moved) else None
 
 
 def run_problem(scene: Scene, theta: np.ndarray) -> str | None:

@@ -34,7 +34,7 @@ import shapely
 from . import timed_kernels
 from .arm import joints_from_config
 from .checks import check_config
-from .collision import CONTACT_MARGIN, motion_bounds, segment_is_free
+from .collision import CONTACT_MARGIN, is_free, motion_bounds
 from .errors import InputError
 from .kernels import MAX_KERNEL_EDGES, _f64, edges_of
 from .scene import Scene
@@ -81,8 +81,6 @@ def is_free_at(scene: Scene, q: np.ndarray, t: float) -> bool:
     >>> is_free_at(scene, [0.0, 0.0], 0.0), is_free_at(scene, [0.0, 0.0], 1.0)
     (True, False)
     """
-    from .collision import is_free
-
     return is_free(scene.at(_time(t, "t")), q)
 
 
@@ -91,7 +89,9 @@ def segment_is_free_in_time(scene: Scene, a: np.ndarray, b: np.ndarray, t0: floa
     """Return whether the motion from ``a`` at ``t0`` to ``b`` at ``t1`` is certified free.
 
     See the module docstring for the certificate. ``a == b`` checks the arm at rest over the
-    interval; ``t0 == t1`` is an instant (the static check among the obstacles then).
+    interval; ``t0 == t1`` is an instant: the arm at rest then is checked, and a motion
+    (``a != b``) in no time is refused, as is one too fast for the resolution of time at
+    ``t0`` to certify (over a few ulps of ``t0``, say).
 
     Raises
     ------
@@ -143,11 +143,12 @@ def first_contact(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
     t0, t1 = _time(t0, "t0"), _time(t1, "t1")
     if t1 < t0:
         raise InputError(f"a motion ends before it starts: t0 {t0:g} s, t1 {t1:g} s")
-    if t1 == t0:  # an instant: the obstacles stand still while the arm moves
-        if segment_is_free(scene.at(t0), a, b):
+    if t1 == t0:  # an instant: the arm at rest then; no motion takes no time
+        if np.array_equal(a, b) and is_free(scene.at(t0), a):
             return None
-        return t0, int(np.argmin(clearances_at(scene, a, t0).min(axis=1, initial=np.inf)))
-    link_speeds = motion_bounds(scene.arm, np.abs(b - a)) / (t1 - t0)
+        return t0, _nearest_obstacle(scene, a, t0)
+    with np.errstate(over="ignore"):  # a motion over a few ulps: its speed bound inf
+        link_speeds = motion_bounds(scene.arm, np.abs(b - a)) / (t1 - t0)
     for m in scene.motions:
         if m.repeat == "loop" and not m.closed and not math.isfinite(m.speed_bound(t0, t1)):
             return t0, m.obstacle  # a loop that jumps across its restart: no bound
@@ -212,9 +213,17 @@ def _first_contact_by_shapely(scene: Scene, a: np.ndarray, b: np.ndarray, t0: fl
             moving.any()) else math.inf
         if until >= t1 and step == math.inf:  # nothing moves: what is clear now stays clear
             return None
-        step = min(step, until - tau)
-        tau = min(t1, tau + step) if tau + step > tau else math.nextafter(tau, math.inf)
+        after = timed_kernels.certified_until(tau, step, until)
+        if after <= tau:  # no instant after tau is certified: refused (a motion too fast)
+            return tau, nearest
+        tau = after
     return tau, nearest
+
+
+def _nearest_obstacle(scene: Scene, q: np.ndarray, t: float) -> int:
+    """Return the index of the obstacle nearest the arm at ``q`` at time ``t`` (-1: none)."""
+    clear = clearances_at(scene, q, t)
+    return int(np.argmin(clear.min(axis=1))) if len(clear) else -1
 
 
 def _clearances(scene: Scene, base: np.ndarray, q: np.ndarray, t: float) -> np.ndarray:

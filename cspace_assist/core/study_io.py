@@ -6,9 +6,12 @@ modes, ``wspace-joint``, ``wspace-tip``, ``cspace``, and for arms of three or mo
 ``cspace-slice``, the slice alone, and ``cspace-overview``, the slice with the overview of
 the whole C-obstacle), the practice trials per condition
 (not scored), the order of the conditions (``fixed``, or ``latin-square``: counterbalanced by
-the participant's position), each trial's time limit, and optionally the panes a condition
-shows (``"show": {"cspace": ["wspace", "cspace"]}``; by default `CONDITION_PANES`: W-space
-conditions show W-space only)::
+the participant's position), each trial's time limit, the step rule every participant
+moves under (``step``, radians an update in C-space and joint mode, ``tip_step``, scene units
+an update in tip mode, and ``key_rate``, updates a second: a person's held key and a
+simulated participant alike; the arm's top speed is ``step * key_rate`` radians a second in
+the paper's metric), and optionally the panes a condition shows (``"show": {"cspace":
+["wspace", "cspace"]}``; by default `CONDITION_PANES`: W-space conditions show W-space only)::
 
     {"format": "cspace-assist/study@1", "name": "fig3-replication",
      "tasks": ["paper-fig3", "narrow-passage", "scenes/mine.json"],
@@ -37,8 +40,8 @@ from .scene import Scene
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
 __all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "HIGHER_DIMENSIONAL",
-           "MAX_PRACTICE", "MAX_STUDY_TASKS",
-           "MAX_TIME_LIMIT_S", "ORDERS", "PANES", "PARTICIPANT_ID", "STUDY_FORMAT", "Protocol",
+           "MAX_PRACTICE", "MAX_STUDY_TASKS", "MAX_TIME_LIMIT_S", "ORDERS", "PANES",
+           "PARTICIPANT_ID", "STEP_RULE", "STEP_RULE_BOUNDS", "STUDY_FORMAT", "Protocol",
            "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
            "trial_plan"]
 
@@ -69,8 +72,13 @@ MAX_PRACTICE = 10
 MAX_TIME_LIMIT_S = 3600.0
 #: A participant's id: letters, digits, ``_`` and ``-``, 1 to 64 of them (it names a folder).
 PARTICIPANT_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
+#: The step rule of a protocol by default: the operator session's step and tip step, and
+#: the console's key rate (the arm's top speed 0.02 * 20 = 0.4 rad/s, the planners' over time).
+STEP_RULE = {"step": 0.02, "tip_step": 0.02, "key_rate": 20.0}
+#: The step rule's bounds: (low, high], a field each.
+STEP_RULE_BOUNDS = {"step": (0.0, 0.2), "tip_step": (0.0, 0.2), "key_rate": (0.0, 60.0)}
 _FIELDS = {"format", "name", "tasks", "conditions", "practice", "order", "time_limit_s",
-           "show"}
+           "show", *STEP_RULE}
 
 
 class StudyError(SceneError):
@@ -91,6 +99,10 @@ class Protocol:
     time_limit_s: float
     #: The panes each condition shows (`CONDITION_PANES`, or the protocol's ``show``).
     panes: dict[str, tuple[str, ...]] = dataclasses.field(default_factory=dict)
+    #: The step rule every participant moves under (`STEP_RULE`'s fields).
+    step: float = STEP_RULE["step"]
+    tip_step: float = STEP_RULE["tip_step"]
+    key_rate: float = STEP_RULE["key_rate"]
 
     def modes(self, condition: str) -> tuple[str, ...]:
         """Return the control modes of a condition (`CONDITION_MODES`)."""
@@ -160,9 +172,22 @@ def read_protocol(file: str | os.PathLike[str]) -> Protocol:
     names, tasks = _tasks(data.get("tasks"), Path(source).parent, problems)
     problems.extend(_unsupported(names, tasks, conditions))
     panes = _panes(data.get("show", {}), conditions, problems)
+    rule = {field: _number(data.get(field, default), field, *STEP_RULE_BOUNDS[field], problems)
+            for field, default in STEP_RULE.items()}
     if problems:
         raise StudyError(source, problems)
-    return Protocol(name, source, names, tasks, conditions, practice, order, float(limit), panes)
+    return Protocol(name, source, names, tasks, conditions, practice, order, float(limit), panes,
+                    **rule)
+
+
+def _number(value: Any, field: str, low: float, high: float,
+            problems: list[tuple[str, str]]) -> float:
+    """Return a number in ``(low, high]``; else note the problem (and return ``high``)."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not math.isfinite(value) or not low < value <= high):
+        problems.append((field, f"must be a number in ({low:g}, {high:g}]"))
+        return high
+    return float(value)
 
 
 def _panes(value: Any, conditions: tuple[str, ...], problems: list[tuple[str, str]]
@@ -269,14 +294,17 @@ def protocol_key(protocol: Protocol) -> str:
     """Return a short hash (16 hex digits) of what a protocol makes a participant do.
 
     Its name, its tasks' content (`scene_key`, so a task is the same under any file name),
-    conditions, practice, order and time limit: two protocols with the same key give the same
-    trials. A participant's folder records it, so that a run with another protocol is refused.
+    conditions, practice, order, time limit, panes and step rule (each of the last two only
+    where it is not the default, so that the keys of protocols without them stay as they
+    were): two protocols with the same key give the same trials. A participant's folder
+    records it, so that a run with another protocol is refused.
     """
+    rule = {f: getattr(protocol, f) for f, v in STEP_RULE.items() if getattr(protocol, f) != v}
     text = json.dumps([protocol.name, [scene_key(t) for t in protocol.tasks],
                        list(protocol.task_names), list(protocol.conditions), protocol.practice,
                        protocol.order, protocol.time_limit_s,
                        sorted((c, list(p)) for c, p in protocol.panes.items()
-                              if p != CONDITION_PANES[c])])
+                              if p != CONDITION_PANES[c]), *([rule] if rule else [])])
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 

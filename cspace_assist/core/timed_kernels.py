@@ -21,7 +21,8 @@ import numpy as np
 
 from .kernels import _segment_to_edges
 
-__all__ = ["REPEAT_CODES", "first_contact", "local_time", "pose_at", "segment_end"]
+__all__ = ["REPEAT_CODES", "certified_until", "first_contact", "local_time", "pose_at",
+           "segment_end"]
 
 #: A motion's ``repeat`` as the kernels take it.
 REPEAT_CODES = {"hold": 0, "loop": 1, "bounce": 2}
@@ -183,9 +184,30 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
             return math.nan, -1
         if step == math.inf and until >= t1:  # nothing moves: what is clear now stays clear
             return math.nan, -1
-        step = min(step, until - tau)
-        tau = min(t1, tau + step) if tau + step > tau else np.nextafter(tau, math.inf)
+        after = certified_until(tau, step, until)
+        if after <= tau:  # no instant after tau is certified: refused (a motion too fast)
+            return tau, nearest
+        tau = after
     return tau, nearest
+
+
+@numba.njit(cache=True)
+def certified_until(tau: float, step: float, until: float) -> float:
+    """Return the next instant the check in time measures at, never past what is certified.
+
+    The clearances at ``tau`` certify ``[tau, tau + step]`` (``step`` >= 0, s, real-valued);
+    ``until`` (> ``tau``) is where the obstacles' speed bounds end (a keyframe segment's end,
+    or the motion's). The sum ``tau + step`` rounded to the nearest double may lie past the
+    certified instant; then the double below it is taken. A result equal to ``tau`` means no
+    later double is certified: the motion is faster than time's resolution at ``tau`` can
+    certify (a motion over a few ulps, say), and the check refuses it rather than jump.
+    """
+    if until - tau <= step:
+        return until
+    after = tau + step
+    if after - tau > step:
+        after = np.nextafter(after, -math.inf)
+    return after
 
 
 def warm_up() -> None:

@@ -55,7 +55,7 @@ import numpy as np
 
 from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord
-from ..core.study_io import PANES
+from ..core.study_io import PANES, STEP_RULE
 from ..core.text import counted, printable
 from ..core.torus import TWO_PI
 from .recording import RecordingPolicy
@@ -69,7 +69,7 @@ __all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "MAX_SCROLL_NOTCHES", "MESSAG
 #: Seconds a message stays before an empty one may clear it.
 MESSAGE_HOLD_S = 3.0
 #: Updates a second while a steering key is held; the console's ticks come at this rate.
-KEY_RATE_HZ = 20.0
+KEY_RATE_HZ = STEP_RULE["key_rate"]
 #: A press within this distance of an obstacle (scene units) picks it.
 PICK_RADIUS = 0.05
 #: Most updates one scroll event makes (a fast wheel sends many notches at once).
@@ -136,21 +136,33 @@ class TrialLock:
     instruction : str
         Shown above the panes (the trial's number and what to do).
     time_limit_s : float
-        Seconds from the console's start; the trial ends then.
+        Seconds from when the task is shown (`Console.start`); the trial ends then.
     panes : tuple of str
         The panes shown (of `PANES`): a W-space trial shows no C-space at all.
+    step, tip_step, key_rate : float
+        The step rule (`cspace_assist.core.study_io.STEP_RULE`): radians an update, scene
+        units an update in tip mode, updates a second. The console moves its session under
+        it whoever drives it, the arm's top speed ``step * key_rate``.
 
     Examples
     --------
     >>> lock = TrialLock(("tip",), "Trial 3 of 8: tip mode", 120.0, ("wspace",))
-    >>> lock.modes[0], lock.panes
-    ('tip', ('wspace',))
+    >>> lock.modes[0], lock.panes, lock.top_speed
+    ('tip', ('wspace',), 0.4)
     """
 
     modes: tuple[str, ...]
     instruction: str
     time_limit_s: float
     panes: tuple[str, ...] = PANES
+    step: float = STEP_RULE["step"]
+    tip_step: float = STEP_RULE["tip_step"]
+    key_rate: float = STEP_RULE["key_rate"]
+
+    @property
+    def top_speed(self) -> float:
+        """Return the arm's top speed under the step rule, rad/s in the paper's metric."""
+        return self.step * self.key_rate
 
 
 @dataclass(frozen=True, eq=False)
@@ -319,8 +331,11 @@ class Console:
         self.shown: tuple[int, int] = (0, 1)
         self._changes: set[str] = set(CHANGES - {"closed", "obstacle"})
         self._viewed: tuple[int, tuple[str, ...]] | None = None  # (samples, status) viewed
-        if trial is not None:
+        if trial is not None:  # the trial's step rule, whoever drives the console
             session.set_mode(trial.modes[0])
+            session.step, session.tip_step = trial.step, trial.tip_step
+            session.top_speed = trial.top_speed
+            self.key_rate = trial.key_rate
         self._replay = replay
         if replay is not None:
             # Among moving obstacles the world plays with the arm, in the recording's time.
@@ -328,6 +343,18 @@ class Console:
             self._shown = 1
             self._played_from: tuple[float, float] | None = None  # (clock, speed)
             self._mark_uncertified(replay)
+
+    def start(self) -> None:
+        """Start the clocks now: the task is shown (an interface calls it at its first frame).
+
+        The trial's time and the recording's (a moving world's too) count from now, so that
+        the time to complete a task includes the time to think before the first move. Only
+        before the first move.
+        """
+        if self.session.sample_count == 1 and not self.replaying:
+            self.began = self.clock()
+            self.session.start_clock()
+            self._changes.add("status")
 
     # -- what is allowed and shown ----------------------------------------------------------
 
@@ -631,6 +658,7 @@ class Console:
             return False
         self.over = True
         self.held.clear()
+        self.session.hold()  # the arm at rest to the trial's end (its time up)
         self.say("target reached: trial done" if self.session.reached else
                  f"{struck.message}: trial over" if struck is not None else "time is up")
         self.close()
@@ -799,7 +827,13 @@ class Console:
         return files
 
     def export_trial(self, file: Any, extra: dict[str, object]) -> None:
-        """Write a study trial's recording to ``file``, with the trial's fields ``extra``."""
+        """Write a study trial's recording to ``file``, with the trial's fields ``extra``.
+
+        A trial left before it ended (the window closed, a simulated participant giving up)
+        is recorded to now, the arm at rest since its last move.
+        """
+        if not self.over:
+            self.session.hold()
         self.session.export(file, extra=extra)
 
     def close(self) -> None:

@@ -63,12 +63,12 @@ from ..core.moving_map import MovingMap
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap, stop_at_contact
-from ..core.spacetime import first_contact
+from ..core.spacetime import TOP_JOINT_SPEED, first_contact
 from ..core.text import counted
 from ..core.torus import short_difference
 from .samples import Samples
 
-__all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN",
+__all__ = ["EVADE_MAX_STEPS", "MAX_LEAD_S", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN",
            "WARNING_HORIZON_S", "WARNING_REFRESH_S", "Edit", "Mode", "Move", "Offer",
            "OperatorSession", "Strike", "Threat"]
 
@@ -97,12 +97,16 @@ class Move:
         Why a request was refused ("would collide", "out of reach: ..."), or "".
     slid : bool
         Whether the assist replaced a refused step by a slide along the obstacle.
+    waited : bool
+        Whether the request waits for the arm, still on its way to its last sample (a
+        session with a top speed): not refused, to be asked again.
     """
 
     accepted: bool
     config: np.ndarray
     message: str = ""
     slid: bool = False
+    waited: bool = False
 
 
 #: Among moving obstacles: the arm at rest is recorded at most this often (seconds), and an
@@ -116,6 +120,9 @@ EVADE_MAX_STEPS = 20
 #: and how long (seconds of the world) its region is kept.
 WARNING_SAMPLES = 11
 WARNING_REFRESH_S = 0.25
+#: How far (seconds) the recording of a session with a top speed may run ahead of its clock:
+#: the arm still on its way to the last sample. A request beyond it waits for the arm.
+MAX_LEAD_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -194,14 +201,26 @@ class OperatorSession:
         Among moving obstacles, let the computer move the arm out of an obstacle's way when
         one would strike it where it stands (`evade_if_threatened`); off by default.
     clock : callable
-        Returns seconds; the recording's times count from the first request.
+        Returns seconds; the recording's times count from the session's start (or reset, or
+        `start_clock`): when the task is shown, so that the time to complete it includes the
+        time to think before the first move, as the paper's does.
     resolution : int, optional
         Cells per axis of the session's C-space map (`cmap`); the arm's default when omitted.
+    top_speed : float, optional
+        The arm's top speed, radians a second in the paper's metric (the sum over joints of
+        ``|dtheta_k|``; a study's step times its key rate). Each move then takes at least its
+        length over the top speed: it starts when requested (or when the arm arrives from the
+        last one) and is recorded when it ends, a rest recorded before it; a request while the
+        recording runs more than `MAX_LEAD_S` ahead of the clock waits (refused, not
+        counted). Moving scenes take `cspace_assist.core.spacetime.TOP_JOINT_SPEED` when it
+        is not given (the planners over time race at it); static ones none (a move takes no
+        time of its own).
     """
 
     def __init__(self, scene: Scene, *, step: float = 0.02, tip_step: float = 0.02,
                  mode: Mode = "cspace", assist: bool = False, evade: bool = False,
-                 clock: Callable[[], float] = time.monotonic, resolution: int | None = None):
+                 clock: Callable[[], float] = time.monotonic, resolution: int | None = None,
+                 top_speed: float | None = None):
         if not (step > 0 and tip_step > 0):
             raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
         if scene.moving and scene.information.model != "complete":
@@ -217,6 +236,7 @@ class OperatorSession:
         self.tip_step = float(tip_step)
         self.assist = assist
         self.evade = evade
+        self.top_speed = top_speed
         self._clock = clock
         self.set_mode(mode)
         self.reset()
@@ -269,11 +289,12 @@ class OperatorSession:
     def reset(self) -> None:
         """Start over: the arm at the scene's start, an empty recording, zero counters.
 
-        Among moving obstacles the world's clock starts again too (at the scene's time 0).
+        The clock starts again (the task shown afresh); among moving obstacles the world's
+        with it (at the scene's time 0).
         """
         self._samples = Samples(self.scene.start.config)
-        self._modes: list[str | None] = []  # None: a sample of the arm at rest (moving world)
-        self._began: float | None = self._clock() if self.scene.moving else None
+        self._modes: list[str | None] = []  # None: a sample of the arm at rest
+        self._began = self._clock()
         self._paused_at: float | None = None  # when the world was paused (moving obstacles)
         #: Where and when a moving obstacle struck the arm, or None.
         self.struck: Strike | None = None
@@ -333,13 +354,33 @@ class OperatorSession:
 
     @property
     def elapsed(self) -> float:
-        """Return the seconds since the first request (0 before it).
+        """Return the seconds since the session (or its reset, or `start_clock`) began.
 
-        Among moving obstacles: since the session (or its reset) began, the world's time.
+        Among moving obstacles: the world's time.
         """
-        if self._began is None:
-            return 0.0
         return (self._paused_at if self._paused_at is not None else self._clock()) - self._began
+
+    def start_clock(self) -> None:
+        """Make now time 0: the task is shown now (an interface calls it at its first frame).
+
+        Only before the first move; among moving obstacles the world starts now too.
+        """
+        if len(self._samples) == 1 and self.struck is None:
+            self._began = self._clock()
+            self._paused_at = None
+
+    @property
+    def top_speed(self) -> float | None:
+        """Return the arm's top speed (rad/s, the paper's metric), or None (see the class)."""
+        if self._top_speed is None and self.scene.moving:
+            return TOP_JOINT_SPEED
+        return self._top_speed
+
+    @top_speed.setter
+    def top_speed(self, speed: float | None) -> None:
+        if speed is not None and not (math.isfinite(speed) and speed > 0):
+            raise InputError(f"top_speed must be a positive number of rad/s, got {speed}")
+        self._top_speed = None if speed is None else float(speed)
 
     @property
     def paused(self) -> bool:
@@ -417,16 +458,28 @@ class OperatorSession:
         """
         if not self.scene.moving or self.struck is not None:
             return self.struck
-        t0, now = self._samples.last_time, self.elapsed
-        if now - t0 < REST_SAMPLE_S:
-            return None
+        if self.elapsed - self._samples.last_time >= REST_SAMPLE_S:
+            self._rest_until(self.elapsed)
+        return self.struck
+
+    def hold(self) -> None:
+        """Record the arm at rest until now (a trial's end: its time up, the arm still).
+
+        Among moving obstacles the rest is certified first, as `advance` does; nothing is
+        recorded after a strike or while the recording runs ahead of the clock.
+        """
+        if self.struck is None and self.elapsed > self._samples.last_time:
+            self._rest_until(self.elapsed)
+
+    def _rest_until(self, now: float) -> None:
+        """Record the arm at rest from the last sample to ``now``, certified; or the strike."""
         q = self.config
-        contact = first_contact(self.scene, q, q, t0, now)
+        contact = (first_contact(self.scene, q, q, self._samples.last_time, now)
+                   if self.scene.moving else None)
         if contact is None:
             self._record_rest(q, now)
-            return None
-        self._strike(q, *contact)
-        return self.struck
+        else:
+            self._strike(q, *contact)
 
     def threat(self, horizon: float = WARNING_HORIZON_S) -> Threat | None:
         """Return the obstacle that will strike the arm where it stands within ``horizon`` s.
@@ -467,10 +520,10 @@ class OperatorSession:
                 first = q + d * self.step
                 if first_contact(self.scene, away, away, now, now + horizon) is not None:
                     continue
-                if not self._certified(q, first):
+                if not self._certified(q, first, now):
                     continue
                 self._history.append(q)
-                self._record(first, mode="evade")
+                self._record(first, now, mode="evade")
                 self.moves_evaded += 1
                 return Move(True, self.config, "evaded")
         return None
@@ -613,7 +666,6 @@ class OperatorSession:
         cannot go, is refused with a message, not an exception. No joint moves more than
         `tip_joint_bound` in one update.
         """
-        self._start_clock()
         arm = self.scene.arm
         q = self.config
         tip = tip_from_config(arm, q)
@@ -636,7 +688,6 @@ class OperatorSession:
         arm, q = self.scene.arm, self.config
         if arm.dof < 3:
             return Move(False, q, "the tip's orientation turns for three links or more")
-        self._start_clock()
         here = float(q.sum())
         turn = float(short_difference(here, float(phi)))
         if abs(turn) < 1e-12:
@@ -726,11 +777,15 @@ class OperatorSession:
             return Move(False, self.config, "nothing to undo")
         if self.struck is not None:
             return Move(False, self.config, self.struck.message)
-        if not self._certified(self.config, self._history[-1]):
+        now = self.elapsed
+        why = self._waits(now)
+        if why is not None:
+            return Move(False, self.config, why, waited=not why)
+        if not self._certified(self.config, self._history[-1], now):
             return Move(False, self.config, "the way back would collide")
         back = self._history.pop()
         distance = float(np.abs(back - self.config).sum())
-        self._record(back)
+        self._record(back, now)
         left = len(self._history)
         return Move(True, self.config, f"undo: back {distance:.3f} rad ({left} more "
                                        f"move{'' if left == 1 else 's'} to undo; hold u)")
@@ -823,46 +878,74 @@ class OperatorSession:
 
     # -- the rules --------------------------------------------------------------------------
 
-    def _start_clock(self) -> None:
-        if self._began is None:
-            self._began = self._clock()
-
     def _step_toward(self, goal: np.ndarray) -> Move:
         """Take one step of at most ``step`` from the current configuration toward ``goal``."""
-        self._start_clock()
         q = self.config
         d = goal - q
         dist = float(np.linalg.norm(d))
-        if dist == 0.0:
+        if dist < 1e-12:  # there already, but for rounding
             return Move(False, q)
         return self._attempt(q + d * min(1.0, self.step / dist))
 
-    def _certified(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Return whether the motion from ``a`` to ``b`` is certified free.
+    def _times(self, a: np.ndarray, b: np.ndarray, now: float) -> tuple[float, float]:
+        """Return when the motion from ``a`` to ``b``, requested at ``now``, starts and ends (s).
 
-        Among moving obstacles, over its time: from the last sample's to now, as recorded.
+        Without a top speed: from the last sample to now (the arm moved since). With one: it
+        starts now, or when the arm arrives from the last move, and takes its length in the
+        paper's metric over the top speed.
+        """
+        last, speed = self._samples.last_time, self.top_speed
+        if speed is None:
+            return last, max(now, last)
+        start = max(now, last)
+        end = start + float(np.abs(b - a).sum()) / speed
+        return start, max(end, math.nextafter(start, math.inf))  # a move takes some time
+
+    def _waits(self, now: float) -> str | None:
+        """Return why a move requested at ``now`` cannot start, or None if it can.
+
+        "" while the arm is still on its way (the recording more than `MAX_LEAD_S` ahead of
+        the clock: the request waits, said nowhere); a message while the world is paused.
+        """
+        if self.paused:
+            return "the world is paused: space lets it run on (a move takes time)"
+        speed = self.top_speed
+        if speed is not None and self._samples.last_time > now + MAX_LEAD_S:
+            return ""
+        return None
+
+    def _certified(self, a: np.ndarray, b: np.ndarray, now: float) -> bool:
+        """Return whether the motion from ``a`` to ``b``, requested at ``now``, is certified.
+
+        Among moving obstacles, over its times (`_times`), the arm at rest before it starts.
         """
         if not self.scene.moving:
             return segment_is_free(self.scene, a, b)
-        t0 = self._samples.last_time
-        return segment_is_free(self.scene, a, b, t0, max(self.elapsed, t0))
+        start, end = self._times(a, b, now)
+        last = self._samples.last_time
+        if start > last and first_contact(self.scene, a, a, last, start) is not None:
+            return False
+        return segment_is_free(self.scene, a, b, start, end)
 
     def _attempt(self, new: np.ndarray) -> Move:
         """Accept the motion to ``new`` if it is certified; otherwise slide or wait."""
+        q, now = self.config, self.elapsed
+        why = self._waits(now)
+        if why is not None:
+            return Move(False, q, why, waited=not why)
         self.moves_requested += 1
-        q = self.config
         if self.struck is not None or self.advance() is not None:
             self.moves_refused += 1
             return Move(False, q, self.struck.message)
-        if self._certified(q, new):
+        if self._certified(q, new, now):
             self._history.append(q)
-            self._record(new)
+            self._record(new, now)
             return Move(True, self.config)
         if self.assist:
-            slide = self._slide(q, new - q)
+            slide = self._slide(q, new - q, now)
             if slide is not None:
                 self._history.append(q)
-                self._record(q + slide)
+                self._record(q + slide, now)
                 return Move(True, self.config, slid=True)
         self.moves_refused += 1
         if self.scene.information.model == "tactile":  # felt where the motion would touch
@@ -870,7 +953,7 @@ class OperatorSession:
                 self._contacts.append((q, new))
         return Move(False, q, "would collide")
 
-    def _slide(self, q: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+    def _slide(self, q: np.ndarray, d: np.ndarray, now: float) -> np.ndarray | None:
         """Return the certified move that goes furthest along ``d``: part of it or one joint."""
         fractions = (0.5, 0.25, 0.125)
         options = [d * f for f in fractions]
@@ -882,7 +965,7 @@ class OperatorSession:
         if not len(options):
             return None
         if self.scene.moving:
-            free = np.array([self._certified(q, q + o) for o in options], dtype=bool)
+            free = np.array([self._certified(q, q + o, now) for o in options], dtype=bool)
         else:
             free = segments_are_free(self.scene, np.broadcast_to(q, options.shape),
                                      q + options)
@@ -891,10 +974,17 @@ class OperatorSession:
         progress = np.where(free, options @ d, -np.inf)
         return options[int(np.argmax(progress))]
 
-    def _record(self, new: np.ndarray, mode: str | None = None) -> None:
-        """Record a move to ``new`` now, made in ``mode`` (the control mode's by default)."""
+    def _record(self, new: np.ndarray, now: float, mode: str | None = None) -> None:
+        """Record the move to ``new`` requested at ``now``, made in ``mode`` (the control mode's).
+
+        At its times (`_times`): with a top speed, the arm's rest until the move starts first.
+        """
+        q = self.config
+        start, end = self._times(q, new, now)
+        if start > self._samples.last_time:
+            self._record_rest(q, start)
         self._unsensed.append(np.asarray(new, dtype=float))
-        self._samples.append(max(self.elapsed, self._samples.last_time), new)
+        self._samples.append(end, new)
         self._modes.append(mode or self.mode)
 
     # -- export -----------------------------------------------------------------------------

@@ -128,15 +128,20 @@ class _Hand:
 
     def drag(self, grip: tuple[str, int, int], press_at: np.ndarray,
              point: np.ndarray) -> bool:
-        """Hold ``grip`` (pressed at ``press_at``), drag to ``point``; return if the arm moved."""
+        """Hold ``grip`` (pressed at ``press_at``), drag to ``point``; return if the arm moved.
+
+        An arm that waits for itself (a top speed) follows on: that counts as moving, not as a
+        refusal.
+        """
         console = self.console
         if self.grip != grip:
             self.let_go()
             console.press(grip[0], press_at, button=grip[1])
             self.grip = grip
         before = console.session.config
-        console.drag(grip[0], point)
-        return not np.array_equal(before, console.session.config)
+        move = console.drag(grip[0], point)
+        return (not np.array_equal(before, console.session.config)
+                or (move is not None and move.waited))
 
     def key(self, key: str) -> None:
         """Let go, and press ``key``."""
@@ -148,6 +153,35 @@ class _Hand:
         if self.grip is not None:
             self.console.release(self.grip[0])
             self.grip = None
+
+
+def _params(defaults: dict[str, float], params: dict[str, float],
+            trial: TrialLock | None) -> dict[str, float]:
+    """Return an operator's parameters: the defaults, the caller's, and a trial's step rule.
+
+    Under a study trial's lock the simulated participant moves as a person does: at the
+    lock's step, tip step and key rate (`TrialLock`), whatever else was asked.
+    """
+    p = {**defaults, **params}
+    if trial is not None:
+        p.update(step=trial.step, rate=trial.key_rate)
+        if "tip_step" in p:
+            p["tip_step"] = trial.tip_step
+    return p
+
+
+def _next_update(console: Console, dt: float, max_time: float) -> bool:
+    """Advance the simulated clock ``dt`` s and tick the console; False once past ``max_time``.
+
+    The clock counts updates (``k * dt``), so that a sum of ``dt`` never overshoots it.
+    """
+    clock = console.clock
+    updates = round(clock.now / dt) + 1
+    if updates * dt > max_time + 1e-9:
+        return False
+    clock.now = updates * dt
+    console.tick()
+    return True
 
 
 def _console(scene: Scene, trial: TrialLock | None, **session: object) -> Console:
@@ -180,7 +214,7 @@ def cspace_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
     **params
         Any of `CSPACE_DEFAULTS`.
     """
-    p = {**CSPACE_DEFAULTS, **params}
+    p = _params(CSPACE_DEFAULTS, params, trial)
     return _steer(scene, seed, p, lambda session: _way_round(scene, session.config), trial)
 
 
@@ -201,7 +235,7 @@ def sensing_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
     """
     from planners.replanning import way_on_known
 
-    p = {**SENSING_DEFAULTS, **params}
+    p = _params(SENSING_DEFAULTS, params, trial)
     targets = target_configs(scene)
 
     def look(session: OperatorSession) -> np.ndarray | None:
@@ -280,7 +314,7 @@ def _wheel_toward(hand: _Hand, theta3: float) -> bool:
 def _wheel(hand: _Hand, notches: int) -> bool:
     """Turn the wheel over C-space by ``notches``; return whether theta3 turned."""
     move = hand.console.scroll("cspace", notches)
-    return move is not None and move.accepted
+    return move is not None and (move.accepted or move.waited)
 
 
 def _steer(scene: Scene, seed: int, p: dict[str, float],
@@ -289,7 +323,7 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
     """Drag the C-point along the ways ``look`` shows, with the pointer model of the module."""
     rng = np.random.default_rng(seed)
     console = _console(scene, trial, step=p["step"], mode="cspace")
-    session, clock, hand = console.session, console.clock, _Hand(console)
+    session, hand = console.session, _Hand(console)
     dt = 1.0 / p["rate"]
 
     def pointer_on(way: np.ndarray | None) -> _Pointer | None:
@@ -297,9 +331,7 @@ def _steer(scene: Scene, seed: int, p: dict[str, float],
 
     pointer = pointer_on(look(session))
     stuck, lost, updates = 0, 0, 0
-    while not (session.reached or console.over) and clock.now < p["max_time"]:
-        clock.now += dt
-        console.tick()
+    while not (session.reached or console.over) and _next_update(console, dt, p["max_time"]):
         if pointer is None:  # no way seen from here: back off the way it came, and look again
             lost += 1
             if sensing or lost > p["patience"]:
@@ -340,17 +372,15 @@ def moving_operator(scene: Scene, seed: int, *, shade: bool = True,
     **params
         Any of `MOVING_DEFAULTS`.
     """
-    p = {**MOVING_DEFAULTS, **params}
+    p = _params(MOVING_DEFAULTS, params, trial)
     rng = np.random.default_rng(seed)
     console = _console(scene, trial, step=p["step"], mode="cspace",
                        resolution=int(p["resolution"]))
-    session, clock, hand = console.session, console.clock, _Hand(console)
+    session, hand = console.session, _Hand(console)
     dt = 1.0 / p["rate"]
     pointer: _Pointer | None = None
     updates = 0
-    while _going(console) and clock.now < p["max_time"]:
-        clock.now += dt
-        console.tick()
+    while _going(console) and _next_update(console, dt, p["max_time"]):
         if not _going(console):
             break
         if updates % int(p["look_every"]) == 0 or pointer is None or pointer.at_end:
@@ -447,10 +477,10 @@ def slice_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
     **params
         Any of `SLICE_DEFAULTS`.
     """
-    p = {**SLICE_DEFAULTS, **params}
+    p = _params(SLICE_DEFAULTS, params, trial)
     rng = np.random.default_rng(seed)
     console = _console(scene, trial, step=p["step"], mode="cspace")
-    session, clock, hand = console.session, console.clock, _Hand(console)
+    session, hand = console.session, _Hand(console)
     dt = 1.0 / p["rate"]
     targets = target_configs(scene)
     goal = targets[int(np.argmin(torus_distance(targets, scene.start.config)))]
@@ -468,9 +498,7 @@ def slice_operator(scene: Scene, seed: int, *, trial: TrialLock | None = None,
 
     pointer, to_goal = look(), True
     seen = session.cmap.cell_of(session.config)[2]
-    while not (session.reached or console.over) and clock.now < p["max_time"]:
-        clock.now += dt
-        console.tick()
+    while not (session.reached or console.over) and _next_update(console, dt, p["max_time"]):
         if pointer is not None:  # along a way in the slice; at its end, the wheel
             here = pointer.advance(dt)
             if to_goal and pointer.at_end and np.abs(short_difference(
@@ -593,21 +621,19 @@ def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", 
     **params
         Any of `WSPACE_DEFAULTS`.
     """
-    p = {**WSPACE_DEFAULTS, **params}
+    p = _params(WSPACE_DEFAULTS, params, trial)
     rng = np.random.default_rng(seed)
     modes = trial.modes if trial is not None else modes
     tip, joint = "tip" in modes, "joint" in modes
     console = _console(scene, trial, step=p["step"], tip_step=p["tip_step"],
                        mode="tip" if tip else "joint")
-    session, clock, hand = console.session, console.clock, _Hand(console)
+    session, hand = console.session, _Hand(console)
     dt = 1.0 / p["rate"]
     target = target_configs(scene)[0]
     target_tip = tip_from_config(scene.arm, target)
     reach = scene.arm.reach[1]
     stuck, backtrack, detour, by_joints = 0, 0, target, 0
-    while _going(console) and clock.now < p["max_time"]:
-        clock.now += dt
-        console.tick()
+    while _going(console) and _next_update(console, dt, p["max_time"]):
         q = session.config
         toward = q + short_difference(q, target)  # the target's angles, the short way round
         if backtrack > 0:

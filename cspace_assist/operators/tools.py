@@ -120,6 +120,9 @@ class SteerTool(Tool):
         #: What the drag moves: "cspace", "joint" or "tip", or None between drags.
         self.dragging: str | None = None
         self.joint = 1
+        #: Where the pointer was (and whether it turned the tip) when the arm last had to
+        #: wait for itself (a session with a top speed): the ticks follow it on.
+        self._behind: tuple[np.ndarray, bool] | None = None
 
     def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
         """Start a drag: the C-point, the tip, or the joint nearest the pointer."""
@@ -154,15 +157,28 @@ class SteerTool(Tool):
     def release(self, pane: str | None) -> None:
         """End the drag."""
         self.dragging = None
+        self._behind = None
+
+    def tick(self) -> None:
+        """Follow the pointer on while the arm is behind it (it had to wait for itself)."""
+        if self.dragging is not None and self._behind is not None:
+            self._follow(*self._behind)
+
+    @property
+    def busy(self) -> bool:
+        """Return whether a drag's arm is behind the pointer (the ticks then follow it)."""
+        return self.dragging is not None and self._behind is not None
 
     def _follow(self, point: np.ndarray, turn: bool = False) -> Move:
         """Make up to `UPDATES_PER_EVENT` updates toward ``point``; stop at the first refusal.
 
-        ``turn``: the tip's orientation toward the pointer instead (three links).
+        ``turn``: the tip's orientation toward the pointer instead (three links). An update
+        that waits for the arm (`Move.waited`) leaves the rest to the next ticks.
         """
         session = self.console.session
         if turn and session.scene.arm.dof < 3:
             turn = False
+        self._behind = None
         for _ in range(UPDATES_PER_EVENT):
             if self.dragging == "cspace":  # the slice's two joints, the other angles kept
                 move = session.request_config(self.console.in_slice(point))
@@ -173,6 +189,8 @@ class SteerTool(Tool):
                 move = session.request_tip(point)
             else:
                 move = session.request_joint(self.joint, point)
+            if move.waited:
+                self._behind = (point, turn)
             if not move.accepted:
                 break
         self.console.say(move.message)
