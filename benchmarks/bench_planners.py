@@ -12,15 +12,15 @@ shows what certifying each motion costs in time and gains in success.
 
 Then the plain-OMPL baseline, in the same run: RRTConnect and PRM as a user would write them
 (`plain_ompl`: a shapely validity checker, OMPL's own motion check, in this process, no
-simplification), against `plan(...)` (certified motions, a child process per run, the seed
-contract), both timed by the wall clock of the whole call, with the share of paths that pass
-the certified check.
+simplification), against `plan(...)` (certified motions, the seed contract, simplified, the
+path certified again), both timed by the wall clock of the whole call, alternating call by
+call, with the share of paths that pass the certified check.
 
 Targets: RRTConnect median planning time at most 20 ms on paper-fig3; Bug1 and the optimal
 reference at most 100 ms each on a 512 x 512 map; no planner ever reports a path as valid that
-the dense check rejects; `plan(...)` for RRTConnect, wall clock per call, median, at most the
-plain baseline's on each scene, every path certified; PRM's success in the narrow passage
-within 1 s at least the plain baseline's.
+the dense check rejects; `plan(...)` for RRTConnect, wall clock per call, median, at most 0.5
+times the plain baseline's on each scene, every path certified; PRM's success in the narrow
+passage within 1 s at least the plain baseline's.
 
 Run: ``python benchmarks/bench_planners.py [--runs 20] [--planners bug1,rrtconnect,...]
 [--motion-checks certified,sampled]``
@@ -102,23 +102,26 @@ def against_plain(runs: int, time_limit: float) -> list[dict]:
     for scene_name in SCENES:
         scene = load_scene(scene_name)
         for name in ("rrtconnect", "prm"):
-            for how in ("plan", "plain"):
-                walls, solved, certified = [], 0, 0
-                for seed in range(runs):
+            walls = {"plan": [], "plain": []}
+            solved, certified = dict.fromkeys(walls, 0), dict.fromkeys(walls, 0)
+            for seed in range(runs):
+                for how in walls:  # alternating, so that both meet the machine as it is
                     began = time.perf_counter()
                     if how == "plan":
                         result = plan(scene, name, seed=seed, time_limit=time_limit)
                         path = result.path if result.status == "solved" else None
                     else:
                         path = plain_ompl(scene, name, time_limit)
-                    walls.append(1000 * (time.perf_counter() - began))
+                    walls[how].append(1000 * (time.perf_counter() - began))
                     if path is not None and len(path):
-                        solved += 1
-                        certified += path_is_free(scene, path)
+                        solved[how] += 1
+                        certified[how] += path_is_free(scene, path)
+            for how, times in walls.items():
                 rows.append({"scene": scene_name, "planner": name, "how": how, "runs": runs,
-                             "wall_median_ms": round(statistics.median(walls), 2),
-                             "solved": solved / runs,
-                             "certified_share": certified / solved if solved else float("nan")})
+                             "wall_median_ms": round(statistics.median(times), 2),
+                             "solved": solved[how] / runs,
+                             "certified_share": certified[how] / solved[how] if solved[how]
+                             else float("nan")})
     return rows
 
 
@@ -181,11 +184,14 @@ def main() -> None:
     plain = against_plain(args.runs, args.time_limit) if not args.no_plain else []
     if plain:
         print(f"\n{'scene':>15} {'planner':>11} {'how':>6} {'wall ms':>8} {'solved':>7} "
-              f"{'certified':>10}")
+              f"{'certified':>10} {'ratio':>6}")
         for r in plain:
+            base = next(p for p in plain if p["scene"] == r["scene"]
+                        and p["planner"] == r["planner"] and p["how"] == "plain")
+            r["ratio_to_plain"] = round(r["wall_median_ms"] / base["wall_median_ms"], 3)
             print(f"{r['scene']:>15} {r['planner']:>11} {r['how']:>6} "
                   f"{r['wall_median_ms']:>8.1f} {r['solved']:>7.0%} "
-                  f"{r['certified_share']:>10.0%}")
+                  f"{r['certified_share']:>10.0%} {r['ratio_to_plain']:>6.2f}")
 
     def plain_row(scene_name: str, name: str, how: str) -> dict:
         return next(r for r in plain if r["scene"] == scene_name and r["planner"] == name
@@ -200,9 +206,9 @@ def main() -> None:
     ]
     if plain:
         checks += [
-            ("rrtconnect_wall_le_plain_ompl", None, all(
+            ("rrtconnect_wall_le_half_plain_ompl", None, all(
                 plain_row(s, "rrtconnect", "plan")["wall_median_ms"]
-                <= plain_row(s, "rrtconnect", "plain")["wall_median_ms"] for s in SCENES)),
+                <= 0.5 * plain_row(s, "rrtconnect", "plain")["wall_median_ms"] for s in SCENES)),
             ("rrtconnect_every_path_certified", None, all(
                 plain_row(s, "rrtconnect", "plan")["certified_share"] == 1 for s in SCENES)),
             ("prm_narrow_success_ge_plain_ompl", None,

@@ -45,6 +45,7 @@ from .ompl_adapter import (
     EXCLUDED_PLANNERS,
     OMPL_PLANNERS,
     OMPL_PLANNERS_IN_TIME,
+    THREADED_PLANNERS,
     run_ompl,
     run_ompl_in_time,
 )
@@ -264,7 +265,10 @@ register(Planner("optimal-euclidean", "reference", "shortest path on the C-space
                  "Euclidean metric", MAP_DOFS, _REFERENCE_OPTIONS, _optimal("euclidean")))
 for _name, _cls in OMPL_PLANNERS.items():
     _keys = {"rrtconnect": ("2", "#9467bd"), "prm": ("3", "#8c564b")}.get(_name, (None, None))
-    register(Planner(_name, "sampling", f"OMPL {_cls}", DOFS,
+    _bound = ("in this process; the time limit bounds it, and past the budget of checks it "
+              "adds nothing (a second thread grows its roadmap)" if _name in THREADED_PLANNERS
+              else "in this process; stops at the time limit or the budget of checks")
+    register(Planner(_name, "sampling", f"OMPL {_cls}, {_bound}", DOFS,
                      _options(SEED, TIME_LIMIT, SIMPLIFY, MOTION_CHECK), _sampling(_name),
                      *_keys))
 register(Planner("optimal-in-time", "reference", "the earliest arrival among moving obstacles, "
@@ -277,7 +281,8 @@ register(Planner("replan-in-time", "sensor-based", "among moving obstacles: the 
                  in_time=True))
 for _name, _cls in OMPL_PLANNERS_IN_TIME.items():
     register(Planner(f"{_name}-in-time", "sampling", f"OMPL {_cls} over SpaceTimeStateSpace: "
-                     "forward in time, within the speed limit, certified in time", DOFS,
+                     "forward in time, within the speed limit, certified in time; in this "
+                     "process, stops at the time limit or the budget of checks", DOFS,
                      _options(SEED, TIME_LIMIT, SIMPLIFY, SPEED, HORIZON),
                      _sampling_in_time(_name), in_time=True))
 
@@ -320,7 +325,7 @@ def plan(scene: Scene, name: str, **options: Any) -> PlanResult:
         raise InputError(f"{name} plans static scenes; scene {scene.name!r} has moving "
                          f"obstacles ({moving}): plan it in time ({in_time})")
     checked = record.check_options(options)
-    _warm_up()  # compiled before any time limit runs (and before OMPL forks its child)
+    _warm_up()  # compiled before any time limit runs
     return record.run(scene, **checked)
 
 

@@ -4,15 +4,25 @@ C-space is a compound of n ``SO2StateSpace`` with unit weights, one per joint, s
 distance is the paper's metric. The adapter takes a plain validity function of a configuration
 and returns plain arrays; no OMPL type leaves this module.
 
-Reproducibility: OMPL seeds its random generators once per process, from a global seed that
-can only be set before the first sampler exists. Each run therefore happens in a child process
-(a bare ``os.fork``) that sets the seed first (``seed + 1``: OMPL refuses 0) and then plans;
-the same seed gives the same path in any process and in any order. The parent imports OMPL
-once, creating no sampler, so that a child does not import it again (that was most of a
-run's cost). Planners that use the whole time limit (``rrtstar``, ``prmstar``) or grow their
-roadmap in a second thread (``prm``) still depend on timing: the same seed gives the same run
-only when they end for the same reason at the same point. Where ``fork`` is not available
-the run happens in-process and only the first run of the process is reproducible.
+Reproducibility: OMPL's random generators take their seeds from one generator per process.
+Each run reseeds it first (``seed + 1``: OMPL refuses 0; OMPL would log that sampling had
+started already, and its log is off), so the generators the run creates (the sampler's, the
+planner's, the simplifier's) are seeded the same way whenever the run comes: the same seed
+gives the same path in any process and in any order. Planners that use the whole time limit
+(``rrtstar``, ``prmstar``) or grow their roadmap in a second thread (``prm``) still depend on
+timing: the same seed gives the same run only when they end for the same reason at the same
+point.
+
+Bounds: every run happens in this process, bounded in time by its time limit and in memory
+by a budget of `MAX_CHECKS` calls of the validity and motion checks: OMPL keeps at most a
+state or two for each check it asks, and past the budget every check answers "not free", so
+the planner adds no state. The termination condition stops a planner at the time limit or at
+the budget, whichever comes first; the planners of `THREADED_PLANNERS` (PRM's, which grow
+their roadmap in a second thread, where a termination condition written in Python would wait
+for the interpreter's lock for ever) stop at the time limit alone, adding nothing past the
+budget. The simplification after the solve is bounded by the path's length. (Runs had been
+made in a forked child for the seed; the fork and the wait for the child cost three times the
+planning itself.)
 
 Motion checks: OMPL's own motion validator samples a motion every `CHECK_RESOLUTION` of the
 space's extent, so a path may graze an obstacle corner between two samples and then fail the
@@ -21,28 +31,18 @@ adapter installs it as OMPL's motion validator instead, so that every edge a pla
 every shortcut the simplifier takes, is certified as it is made. The paths are still
 re-checked afterwards.
 
-Bounds: a child that has not answered `DEADLINE_MARGIN_S` seconds after its time limit is
-killed and the run reported as a timeout; a child ends when its parent ends, however the parent
-ends (`cspace_assist.core.processes.end_with_parent`). A child that has sent its run is not
-waited for while it tears itself down: the next run reaps it, so at most the children of the
-runs still ending are unreaped at any time.
-
 Among moving obstacles (`run_ompl_in_time`) the space is OMPL's ``SpaceTimeStateSpace`` over
 the same joints (its ST-RRT* has no Python bindings in OMPL 2.x): a motion is valid only
 forward in time, within the arm's speed, and certified in space and time; the goal is the
 target at any time from the earliest possible arrival on.
 
-OMPL's log lines are switched off, and the child ends with ``os._exit``, so nanobind's leak
-report never reaches the terminal.
+OMPL's log lines are switched off. A run's OMPL objects are all freed when it returns (no
+reference cycle holds them), so nanobind has no leak to report at the interpreter's exit.
 """
 
 from __future__ import annotations
 
-import functools
-import os
-import pickle
-import select
-import signal
+import math
 import time
 import traceback
 from collections.abc import Callable
@@ -50,11 +50,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cspace_assist.core.processes import end_with_parent
 from cspace_assist.core.torus import short_difference
 
-__all__ = ["DEADLINE_MARGIN_S", "EXCLUDED_PLANNERS", "OMPL_PLANNERS", "OMPL_PLANNERS_IN_TIME",
-           "TIMING_DEPENDENT", "OmplRun", "run_ompl", "run_ompl_in_time"]
+__all__ = ["EXCLUDED_PLANNERS", "MAX_CHECKS", "OMPL_PLANNERS", "OMPL_PLANNERS_IN_TIME",
+           "THREADED_PLANNERS", "TIMING_DEPENDENT", "OmplRun", "run_ompl", "run_ompl_in_time"]
 
 #: Planner name (lower case, as on the command line) -> OMPL class in ``ompl.geometric``.
 OMPL_PLANNERS: dict[str, str] = {
@@ -69,6 +68,8 @@ OMPL_PLANNERS: dict[str, str] = {
 
 #: Planners whose runs depend on timing, not only on the seed (see the module docstring).
 TIMING_DEPENDENT: tuple[str, ...] = ("prm", "prmstar", "rrtstar")
+#: Planners that call the checks from a second thread (see the module docstring).
+THREADED_PLANNERS: tuple[str, ...] = ("prm", "prmstar")
 #: OMPL planners left out, and why.
 EXCLUDED_PLANNERS: dict[str, str] = {
     "informedrrtstar": "informed sampling needs a bounded real vector space; raises on SO2 x SO2",
@@ -82,9 +83,9 @@ EXCLUDED_PLANNERS: dict[str, str] = {
 #: Motion checks are sampled every this fraction of the space's extent (2pi here): about
 #: 0.031 rad, two and a half cells of a 512 x 512 map. Every path is certified afterwards.
 CHECK_RESOLUTION = 0.005
-#: Seconds a planning child may run past its time limit (simplification, sending the path)
-#: before it is killed.
-DEADLINE_MARGIN_S = 5.0
+#: Most calls of the validity and motion checks in one run: the run's termination condition
+#: stops the planner there (about 100 MB of OMPL's states at most).
+MAX_CHECKS = 500_000
 
 
 @dataclass(frozen=True)
@@ -121,6 +122,39 @@ def _config(state: object, dof: int) -> np.ndarray:
     return np.array([state[k].value for k in range(dof)])
 
 
+def _short_way(a: object, b: object, dof: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return the configurations of OMPL states ``a`` and ``b``, ``b`` the short way from ``a``.
+
+    In plain floats (a motion validator's call: numpy's ufuncs on two angles cost more).
+    """
+    qa = [a[k].value for k in range(dof)]
+    qb = [x + (b[k].value - x + math.pi) % (2 * math.pi) - math.pi for k, x in enumerate(qa)]
+    return np.array(qa), np.array(qb)
+
+
+def _spent(counts: list[int]) -> bool:
+    """Return whether the run's checks (``counts``: states, motions) used up `MAX_CHECKS`."""
+    return counts[0] + counts[1] >= MAX_CHECKS
+
+
+def _solve(setup: object, time_limit: float, counts: list[int], threaded: bool) -> float:
+    """Solve under the run's termination condition (see the module docstring); return seconds.
+
+    ``counts`` holds the calls of the checks so far; ``threaded``: the planner calls them
+    from a second thread (the time limit alone then).
+    """
+    from ompl import base as ob
+
+    began = time.perf_counter()
+    if threaded:
+        setup.solve(float(time_limit))
+    else:
+        deadline = began + float(time_limit)
+        setup.solve(ob.PlannerTerminationCondition(
+            lambda: _spent(counts) or time.perf_counter() >= deadline))
+    return time.perf_counter() - began
+
+
 def _joint_space(dof: int, seed: int) -> object:
     """Silence OMPL, seed it (``seed + 1``: it refuses 0) and return (SO2)^dof, unit weights."""
     from ompl import base as ob
@@ -144,24 +178,20 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     dof = len(start)
     space = _joint_space(dof, seed)
     setup = og.SimpleSetup(space)
-    checks = 0
+    counts = [0, 0]  # state checks, motion checks
 
     def checker(state: object) -> bool:
-        nonlocal checks
-        checks += 1
-        return bool(is_valid(_config(state, dof)))
+        counts[0] += 1
+        return not _spent(counts) and bool(is_valid(_config(state, dof)))
 
     setup.setStateValidityChecker(checker)
     information = setup.getSpaceInformation()
     information.setStateValidityCheckingResolution(CHECK_RESOLUTION)
-    motion_checks = 0
 
     class CertifiedMotions(ob.MotionValidator):
         def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
-            nonlocal motion_checks
-            motion_checks += 1
-            qa, qb = _config(a, dof), _config(b, dof)
-            return bool(motion_is_valid(qa, qa + short_difference(qa, qb)))  # the short way
+            counts[1] += 1
+            return not _spent(counts) and bool(motion_is_valid(*_short_way(a, b, dof)))
 
     if motion_is_valid is not None:
         validator = CertifiedMotions(information)  # kept alive by this frame while OMPL plans
@@ -180,9 +210,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
         setup.setStartState(states[0])
         setup.setGoal(goal)
     setup.setPlanner(getattr(og, OMPL_PLANNERS[planner])(setup.getSpaceInformation()))
-    began = time.perf_counter()
-    setup.solve(float(time_limit))
-    solve_time = time.perf_counter() - began
+    solve_time = _solve(setup, time_limit, counts, planner in THREADED_PLANNERS)
     exact = bool(setup.haveExactSolutionPath())
     raw = _states(setup.getSolutionPath(), dof) if exact else np.empty((0, dof))
     simplified, simplify_time = None, 0.0
@@ -194,7 +222,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
         simplifier.ropeShortcutPath(path)
         simplify_time = time.perf_counter() - began
         simplified = _states(path, dof)
-    return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks)
+    return OmplRun(raw, simplified, exact, solve_time, simplify_time, *counts)
 
 
 #: The planners `run_ompl_in_time` takes: those that grow a tree forward from the start (a
@@ -216,29 +244,27 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
     space.setTimeBounds(0.0, float(horizon))
     setup = og.SimpleSetup(space)
     information = setup.getSpaceInformation()
-    checks = motion_checks = 0
+    counts = [0, 0]  # state checks, motion checks
     rng = np.random.default_rng(seed)
 
     def config(state: object) -> np.ndarray:
         return _config(state[0], dof)
 
     def checker(state: object) -> bool:
-        nonlocal checks
-        checks += 1
-        return bool(is_valid_at(config(state), state[1].position))
+        counts[0] += 1
+        return not _spent(counts) and bool(is_valid_at(config(state), state[1].position))
 
     class ForwardMotions(ob.MotionValidator):
         """Forward in time, within the speed limit, certified in space and time."""
 
         def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
-            nonlocal motion_checks
-            motion_checks += 1
+            counts[1] += 1
             ta, tb = a[1].position, b[1].position
-            qa, qb = config(a), config(b)
-            step = short_difference(qa, qb)
-            if not tb > ta or np.abs(step).sum() > speed * (tb - ta) * (1 + 1e-9):
+            qa, qb = _short_way(a[0], b[0], dof)
+            if _spent(counts) or not tb > ta or (
+                    np.abs(qb - qa).sum() > speed * (tb - ta) * (1 + 1e-9)):
                 return False
-            return bool(motion_is_valid(qa, ta, qa + step, tb))
+            return bool(motion_is_valid(qa, ta, qb, tb))
 
     class Arrival(ob.GoalSampleableRegion):
         """The target's configurations at any time from the earliest arrival on."""
@@ -269,9 +295,7 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
     setup.setStartState(first)
     setup.setGoal(goal)
     setup.setPlanner(getattr(og, OMPL_PLANNERS_IN_TIME[planner])(information))
-    began = time.perf_counter()
-    setup.solve(float(time_limit))
-    solve_time = time.perf_counter() - began
+    solve_time = _solve(setup, time_limit, counts, False)
 
     def timed(path: object) -> tuple[np.ndarray, np.ndarray]:
         count = path.getStateCount()
@@ -290,7 +314,7 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
         setup.getPathSimplifier().reduceVertices(path)
         simplify_time = time.perf_counter() - began
         simplified, simplified_times = timed(path)
-    return OmplRun(raw, simplified, exact, solve_time, simplify_time, checks, motion_checks,
+    return OmplRun(raw, simplified, exact, solve_time, simplify_time, *counts,
                    raw_times=raw_times, simplified_times=simplified_times)
 
 
@@ -306,7 +330,7 @@ def run_ompl_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
     ``earliest`` on (sampled uniformly). A motion is valid only forward in time, at most
     ``speed`` radians a second, and certified by ``motion_is_valid(qa, ta, qb, tb)`` (``qb``
     the short way from ``qa``). ``simplify`` runs OMPL's ``reduceVertices`` (its shortcuts
-    keep to the motion check). Runs in a child process, as `run_ompl` does.
+    keep to the motion check). Bounded and seeded as `run_ompl` is.
 
     Parameters
     ----------
@@ -327,47 +351,7 @@ def run_ompl_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
     start = np.asarray(start, float)
     args = (is_valid_at, motion_is_valid, start, np.asarray(target, float).reshape(
         -1, len(start)), planner, seed, time_limit, speed, earliest, horizon, simplify)
-    return _in_child(_plan_here_in_time, args, len(start), time_limit)
-
-
-@functools.cache
-def _load_ompl() -> None:
-    """Import OMPL's modules and silence its log, in this process, creating no sampler."""
-    from ompl import base, geometric  # noqa: F401 (loaded for the children)
-    from ompl import util as ou
-
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)
-
-
-def _child(write_end: int, parent_pid: int, plan_here: Callable[..., OmplRun], dof: int,
-           args: tuple) -> None:
-    """Plan in the forked child; send the pickled `OmplRun` through ``write_end``; exit."""
-    end_with_parent(parent_pid)
-    try:
-        outcome = plan_here(*args)
-    except BaseException as exc:  # reported to the parent, which turns it into "failed"
-        outcome = OmplRun(np.empty((0, dof)), None, False, 0.0, 0.0, 0, error=(
-            f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
-    try:
-        with os.fdopen(write_end, "wb") as pipe:
-            pipe.write(pickle.dumps(outcome))
-    finally:
-        os._exit(0)
-
-
-def _receive(read_end: int, pid: int, seconds: float) -> bytes | None:
-    """Return what the child sent within ``seconds``, or None if it did not finish by then."""
-    deadline = time.monotonic() + seconds
-    chunks = []
-    with os.fdopen(read_end, "rb", buffering=0) as pipe:
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0 or not select.select([pipe], [], [], left)[0]:
-                return None
-            chunk = pipe.read(1 << 16)
-            if not chunk:  # the child closed its end: all of it has come
-                return b"".join(chunks)
-            chunks.append(chunk)
+    return _in_this_process(_plan_here_in_time, args, len(start))
 
 
 def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
@@ -401,62 +385,15 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     if planner not in OMPL_PLANNERS:
         raise KeyError(planner)
     start = np.asarray(start, float)
-    return _in_child(_plan_here, (is_valid, motion_is_valid, start, np.asarray(
+    return _in_this_process(_plan_here, (is_valid, motion_is_valid, start, np.asarray(
         target, float).reshape(-1, len(start)), planner, seed, time_limit, simplify),
-        len(start), time_limit)
+        len(start))
 
 
-def _in_child(plan_here: Callable[..., OmplRun], args: tuple, dof: int,
-              time_limit: float) -> OmplRun:
-    """Return ``plan_here(*args)`` run in a forked child (see the module docstring)."""
-    if not hasattr(os, "fork"):
+def _in_this_process(plan_here: Callable[..., OmplRun], args: tuple, dof: int) -> OmplRun:
+    """Return ``plan_here(*args)``, an error of OMPL's or of a callback as a failed run."""
+    try:
         return plan_here(*args)
-    _load_ompl()  # once, here: every child then has it (no sampler exists yet, so seeds hold)
-    _reap_ended()
-    # A bare fork (not multiprocessing's): cheaper, and allowed in daemonic processes such as
-    # a Dask worker's.
-    read_end, write_end = os.pipe()
-    pid = os.fork()
-    if pid == 0:
-        os.close(read_end)
-        _child(write_end, os.getppid(), plan_here, dof, args)
-    os.close(write_end)
-    sent = None
-    try:
-        sent = _receive(read_end, pid, time_limit + DEADLINE_MARGIN_S)
-    finally:
-        if sent is None:  # past its deadline (or interrupted): stop it
-            _kill(pid)
-        if sent:  # it has sent its run and is ending: reaped later, not waited for
-            _ending.append(pid)
-        else:
-            _, status = os.waitpid(pid, 0)
-    if sent is None:
-        return OmplRun(np.empty((0, dof)), None, False, time_limit, 0.0, 0)
-    if not sent:
-        return OmplRun(np.empty((0, dof)), None, False, 0.0, 0.0, 0,
-                       error=f"the planning process died (status {status})")
-    return pickle.loads(sent)  # noqa: S301 (our own child's result, through our own pipe)
-
-
-#: Children that sent their run and were left to end (a process of the parent's size takes
-#: about 3 ms to tear down); each later run reaps those that have ended.
-_ending: list[int] = []
-
-
-def _reap_ended() -> None:
-    """Reap the children of `_ending` that have ended (without waiting for the others)."""
-    for pid in list(_ending):
-        try:
-            done, _ = os.waitpid(pid, os.WNOHANG)
-        except ChildProcessError:  # reaped elsewhere already
-            done = pid
-        if done:
-            _ending.remove(pid)
-
-
-def _kill(pid: int) -> None:
-    try:
-        os.kill(pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
+    except Exception as exc:  # reported in the run, which the caller turns into "failed"
+        return OmplRun(np.empty((0, dof)), None, False, 0.0, 0.0, 0, error=(
+            f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))

@@ -23,6 +23,7 @@ from cspace_assist.core.errors import InputError
 from cspace_assist.core.fileio import atomic_write_text
 from cspace_assist.core.path_io import read_path
 from cspace_assist.core.scene_io import read_scene, scene_to_dict, scene_to_json
+from planners import plan
 
 runner = CliRunner()
 
@@ -233,19 +234,23 @@ def test_a_map_that_would_not_fit_is_refused_with_the_estimate(monkeypatch):
         check_resolution(30_000)
 
 
-def test_an_ompl_run_past_its_deadline_is_killed_and_reported_as_a_timeout(monkeypatch):
+def test_an_ompl_run_stops_at_its_check_budget_and_reports_a_callbacks_error(monkeypatch):
+    """In this process, an anytime planner given a long time stops at the budget of checks
+    (which bounds its memory), and an error in a callback is a failed run, not a crash."""
     import planners.ompl_adapter as adapter
 
-    monkeypatch.setattr(adapter, "DEADLINE_MARGIN_S", 0.5)
-
-    def stuck(q):
-        time.sleep(30)
-        return True
-
+    monkeypatch.setattr(adapter, "MAX_CHECKS", 300)
+    scene = load_scene("no-path")
     began = time.perf_counter()
-    run_ = adapter.run_ompl(stuck, np.zeros(2), np.ones(2), "rrtconnect", time_limit=0.2)
-    assert time.perf_counter() - began < 5
-    assert not run_.exact and run_.error is None and run_.solve_time == pytest.approx(0.2)
+    result = plan(scene, "rrtstar", time_limit=60.0)
+    assert time.perf_counter() - began < 10 and result.status == "failed"
+    assert 300 <= result.details["state_checks"] + result.details["motion_checks"] < 400
+
+    def broken(q):
+        raise ValueError("a broken checker")
+
+    run_ = adapter.run_ompl(broken, np.zeros(2), np.ones(2), "rrtconnect", time_limit=0.2)
+    assert not run_.exact and "ValueError: a broken checker" in run_.error
 
 
 # -- 18: the smaller ones --------------------------------------------------------------------

@@ -50,10 +50,10 @@ def test_a_method_without_a_path_keeps_its_legend_entry_with_its_count(tmp_path)
     from cspace_assist.apps.bench_suite import load_suite
 
     tasks = [t for t in load_suite("default")[0] if t.name == "paper-fig3"]
-    settings = Settings(planners=("rrt",), runs=2, time_limit=0.001, simulated=False)
+    settings = Settings(planners=("rrt",), runs=2, time_limit=1e-6, simulated=False)
     records, drawn = run_bench(tasks, settings)
     rrt = [r for r in records if r.method == "rrt"]
-    assert not any(r.success for r in rrt)  # 1 ms: no path
+    assert not any(r.success for r in rrt)  # 1 us: no path
     write_outputs(tmp_path / "out", tasks, records, drawn, settings, 0.0)
     # Read the labels back from the picture's legend, as drawn.
     from cspace_assist.apps import bench_pictures

@@ -1,4 +1,6 @@
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -86,14 +88,30 @@ def test_no_path_scene():
     assert counts["state_checks"] + counts["motion_checks"] == timed_out.validity_checks > 0
 
 
-def test_seeds_make_ompl_runs_reproducible():
+@pytest.mark.parametrize("name", ["rrtconnect", "rrt", "fmt"])
+def test_seeds_make_ompl_runs_reproducible_in_any_order_in_one_process(name):
     scene = load_scene("cluttered")
-    a = plan(scene, "rrtconnect", seed=7)
-    b = plan(scene, "rrtconnect", seed=7)
-    c = plan(scene, "rrtconnect", seed=8)
+    a = plan(scene, name, seed=7)
+    c = plan(scene, name, seed=8)
+    b = plan(scene, name, seed=7)  # after another seed's run, in the same process
     np.testing.assert_array_equal(a.path, b.path)
     assert a.validity_checks == b.validity_checks
     assert c.path.shape != a.path.shape or not np.array_equal(c.path, a.path)
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="reads Linux's /proc")
+def test_ompl_plans_in_this_process_and_leaves_no_leak_report():
+    before = _children()
+    scene = load_scene("paper-fig3")
+    for name in ("rrtconnect", "prm", "fmt"):
+        assert plan(scene, name, seed=0).valid
+    assert _children() == before  # no child process
+    code = ("from cspace_assist import load_scene\nfrom planners import plan\n"
+            "for name in ('rrtconnect', 'prm', 'rrt'):\n"
+            "    plan(load_scene('paper-fig3'), name, seed=1, time_limit=0.2)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0 and "leaked" not in done.stderr, done.stderr
 
 
 def _children() -> set[int]:
@@ -103,15 +121,6 @@ def _children() -> set[int]:
         with open(f"/proc/self/task/{task}/children") as f:
             found.update(int(pid) for pid in f.read().split())
     return found
-
-
-@pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="reads Linux's /proc")
-def test_planning_children_are_reaped_not_left_behind():
-    before = _children()
-    scene = load_scene("paper-fig3")
-    for seed in range(12):
-        assert plan(scene, "rrtconnect", seed=seed).valid
-    assert len(_children() - before) <= 2  # at most those still tearing themselves down
 
 
 def test_ompl_paths_across_theta_pi_are_unwrapped(tmp_path):
