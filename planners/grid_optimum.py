@@ -32,7 +32,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from cspace_assist.core.collision import CONTACT_MARGIN, clearance, segments_are_free
 from cspace_assist.core.cspace_map import CSpaceMap, cell_centres, compute_cspace
-from cspace_assist.core.scene import Scene, target_configs
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene import REACH_TOLERANCE, Scene, target_configs
 from cspace_assist.core.torus import (
     euclidean_length,
     path_length,
@@ -397,6 +398,7 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
         if (scene, n) in _BOUNDS or _stage_s("lower_bound", dof, n) < left:
             stage = time.perf_counter()
             details["lower_bound"] = lower_bound(scene, n)
+            details["reach_lower_bound"] = lower_bound(scene, n, within=REACH_TOLERANCE)
             details["lower_bound_s"] = time.perf_counter() - stage
             if details["lower_bound"] == np.inf and status != "solved":  # proved: no path
                 status = "no_path"
@@ -413,8 +415,16 @@ def optimal(scene: Scene, *, resolution: int | None = None, metric: Metric = "l1
 _ROUNDING = 1e-12
 
 
-def lower_bound(scene: Scene, resolution: int | None = None) -> float:
+def lower_bound(scene: Scene, resolution: int | None = None, within: float = 0.0) -> float:
     """Return a certified lower bound on the length of every collision-free path of the task.
+
+    ``within`` > 0: of every collision-free path from the start to any configuration within
+    ``within`` (the paper's metric, radians) of a target configuration: what a run that counts
+    as reached (`cspace_assist.core.scene.REACH_TOLERANCE`) may have walked, so that a ratio
+    of a reached run's length to this bound is never below 1. Over the grid's cells that meet
+    that region: for a cell ``C`` with corners ``c'``, every configuration ``e`` in it has
+    ``d(s, e) >= max G(c, c') h - |s - c| - n h`` (``n h`` the cell's L1 diameter, bounding
+    ``|e - c'|``); the bound is the least over the cells, and at least ``|s - t| - within``.
 
     Computed once per scene and resolution in a process (0.1 to 0.4 s at 512, four
     breadth-first searches of the corner graph), then remembered.
@@ -438,16 +448,53 @@ def lower_bound(scene: Scene, resolution: int | None = None) -> float:
                          "which bounds every path in time too)")
     dof = scene.arm.dof
     n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
-    if (scene, n) not in _BOUNDS:
+    if not (math.isfinite(within) and 0 <= within <= 1.0):
+        raise InputError(f"within must be in [0, 1] rad, got {within}")
+    key = (scene, n, float(within))
+    if key not in _BOUNDS:
         if len(_BOUNDS) >= _MAX_BOUNDS:
             _BOUNDS.pop(next(iter(_BOUNDS)))  # the oldest
-        _BOUNDS[scene, n] = _lower_bound(scene, n)
-    return _BOUNDS[scene, n]
+        _BOUNDS[key] = _lower_bound(scene, n) if within == 0 else _reach_bound(scene, n, within)
+    return _BOUNDS[key]
 
 
-#: The lower bounds computed in this process, by (scene, resolution): at most `_MAX_BOUNDS`.
-_BOUNDS: dict[tuple[Scene, int], float] = {}
+#: The lower bounds computed in this process, by (scene, resolution, within): at most
+#: `_MAX_BOUNDS`.
+_BOUNDS: dict[tuple[Scene, int, float], float] = {}
 _MAX_BOUNDS = 64
+
+
+def _reach_bound(scene: Scene, n: int, within: float) -> float:
+    """Return `lower_bound` to the region within ``within`` of the targets (see there)."""
+    from cspace_assist.core.cspace_map import blocked_cells
+
+    dof = scene.arm.dof
+    h = 2 * np.pi / n
+    edges = corner_edges(~blocked_cells(scene, n))
+    offsets = np.array(list(itertools.product((0, 1), repeat=dof)))  # a cell's corners
+    start = wrap(scene.start.config)
+    start_cell = np.floor(start / h).astype(int) % n
+    start_nodes = np.ravel_multi_index(tuple(((start_cell + offsets) % n).T), edges.shape[1:])
+    start_away = np.abs(start - (start_cell + offsets) * h).sum(axis=1)
+    bounds = []
+    for target in target_configs(scene):
+        here = wrap(target)
+        reach = int(math.ceil(within / h)) + 1
+        near = np.floor(here / h).astype(int) + np.array(list(itertools.product(
+            range(-reach, reach + 1), repeat=dof)))
+        # A cell's L1 distance from the target: the short way to its box along each axis.
+        low = short_difference(here, near * h)
+        gap = np.maximum(0.0, np.maximum(low, -(low + h))).sum(axis=1)
+        cells = near[gap <= within] % n
+        corners = (cells[:, None, :] + offsets[None]) % n  # (C, 2^n, n)
+        sinks = np.ravel_multi_index(tuple(corners.reshape(-1, dof).T), edges.shape[1:])
+        steps = edge_distances(edges, start_nodes, sinks).astype(float)
+        steps[steps < 0] = np.inf
+        spans = (steps * h - start_away[:, None]).max(axis=0).reshape(len(cells), -1)
+        region = float(spans.max(axis=1).min()) - dof * h
+        bounds.append(max(region, float(torus_distance(scene.start.config, target)) - within,
+                          0.0))
+    return min(bounds) * (1 - _ROUNDING)
 
 
 def _lower_bound(scene: Scene, n: int) -> float:

@@ -47,7 +47,7 @@ from cspace_assist.core.cspace_map import (
 )
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.moving_map import MovingMap
-from cspace_assist.core.scene import Scene, target_configs
+from cspace_assist.core.scene import REACH_TOLERANCE, Scene, target_configs
 from cspace_assist.core.spacetime import TOP_JOINT_SPEED
 
 from .grid_optimum import grow, lower_bound
@@ -124,7 +124,8 @@ def optimal_in_time(scene: Scene, *, resolution: int | None = None,
     deadline = began + time_limit
     bound = lower_bound(scene.fixed_part(), n)
     details = {"lower_bound": bound, "arrival_lower_bound": bound / speed, "resolution": n,
-               "dt": dt, "speed": speed}
+               "dt": dt, "speed": speed,
+               "reach_lower_bound": lower_bound(scene.fixed_part(), n, within=REACH_TOLERANCE)}
     if bound == math.inf:
         return finish(scene, "optimal-in-time", "no_path", None, time.perf_counter() - began,
                       0, **details, stopped="the fixed obstacles separate start and target")

@@ -14,6 +14,7 @@ from cspace_assist.core.scene import Information
 from cspace_assist.core.scene_io import scene_key, write_scene
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
+from planners.grid_optimum import lower_bound
 
 FAST = Settings(planners=("rrtconnect",), runs=2, time_limit=0.3, simulated=True,
                 simulated_runs=1)
@@ -74,7 +75,11 @@ def test_recordings_are_matched_to_their_task_or_add_one(suite, tmp_path):
     optimum = next(r for r in records if r.method == "optimal")
     assert mine[0].ratio_to_lower_bound == pytest.approx(optimum.ratio_to_lower_bound,
                                                             rel=1e-6)  # it drove the optimum
-    assert 1.0 <= optimum.ratio_to_lower_bound <= 1.02  # the reference's bracket
+    # The reference's bracket: within 2 percent of the bound to T, and the bound divided by
+    # (of every run into the reach region, which may stop short of T) lies below both.
+    bound_to_target = lower_bound(load_scene("paper-fig3"))  # the default map, as FAST's
+    assert optimum.path_length <= 1.02 * bound_to_target
+    assert 1.0 <= optimum.ratio_to_lower_bound and optimum.lower_bound <= bound_to_target
 
 
 def test_an_invalid_recording_is_reported_invalid(suite, tmp_path):

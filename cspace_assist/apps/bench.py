@@ -184,7 +184,7 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
                                    **({} if seed is None else {"seed": seed}))
             result = plan(scene.replace(information=model), name, **options)
             if kind == "reference":
-                bound = result.details.get("lower_bound", math.nan)
+                bound = result.details.get("reach_lower_bound", math.nan)  # runs end near T
             checks = None if kind == "reference" else result.validity_checks
             keep(name, run_record(task, name, kind, seed=seed, status=result.status,
                                   valid=result.valid, path=result.path,
@@ -264,7 +264,7 @@ def _run_dynamic_task(task: Task, settings: Settings
                                    **({} if seed is None else {"seed": seed}))
             result = plan(scene, name, **options)
             if kind == "reference":
-                bound = result.details.get("lower_bound", math.nan)
+                bound = result.details.get("reach_lower_bound", math.nan)  # runs end near T
             keep(run_record(task, name, kind, seed=seed, status=result.status,
                             valid=result.valid, path=result.path,
                             planning_time_s=result.planning_time, times=result.times,

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord, path_metrics, run_problem
-from ..core.scene import is_reached
+from ..core.scene import REACH_TOLERANCE, is_reached
 from ..core.scene_io import scene_key, shown
 from ..core.statistics import describe
 from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, protocol_key, trial_plan
@@ -284,7 +284,8 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
     for r in scored:
         key = scene_key(r["scene"])
         if key not in bounds:
-            bounds[key] = lower_bound(r["scene"].fixed_part())  # among moving obstacles too
+            # Of every run that counts as reached, among moving obstacles too.
+            bounds[key] = lower_bound(r["scene"].fixed_part(), within=REACH_TOLERANCE)
         bound = bounds[key]
         r["ratio_to_lower_bound"] = (r["path_length"] / bound if _success(r)
                                      and 0 < bound < math.inf else math.nan)
