@@ -79,14 +79,17 @@ class PlanResult:
         """Say why the plan gave no certified path (for a result that did not succeed).
 
         A "no path" found on a map coarser than the arm's default (``resolution``) is checked
-        on the default map: a way there means the coarse map could not decide.
+        on the default map: a way there means the coarse map could not decide. Among moving
+        obstacles the map of the fixed ones is checked (where they separate S and T no path
+        exists in any time); arms of more joints than a map takes are not checked.
         """
-        from cspace_assist.core.cspace_map import compute_cspace, default_resolution
+        from cspace_assist.core.cspace_map import MAX_MAP_JOINTS, compute_cspace, default_resolution
 
-        finer = default_resolution(scene.arm.dof)
         if self.status == "no_path":
-            if resolution is not None and resolution < finer and compute_cspace(
-                    scene, finer).path_exists:
+            finer = default_resolution(min(scene.arm.dof, MAX_MAP_JOINTS))
+            if (resolution is not None and resolution < finer and not scene.moving
+                    and scene.arm.dof <= MAX_MAP_JOINTS
+                    and compute_cspace(scene, finer).path_exists):
                 size = " x ".join([str(finer)] * scene.arm.dof)
                 return (f"no path at resolution {resolution}, but the {size} map has one: the "
                         "resolution is too coarse to decide")

@@ -380,3 +380,60 @@ def test_a_scene_name_is_shown_as_written_and_never_names_a_path(tmp_path, monke
     assert set(record.stem) <= set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
                                    "0123456789._-")
 
+
+
+def test_a_bench_with_a_five_link_task_and_a_moving_task_without_a_path_keeps_its_results(
+        tmp_path):
+    """The bench used to end after all its runs in a traceback (a no-path proof has no arrival
+    time; a five-link C-space has no map to draw) and write nothing."""
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    shut = scene_to_dict(load_scene("moving-gate"))
+    shut["name"] = "gate-held-shut"
+    shut["motions"][0]["keyframes"] = [{"t": 0.0, "offset": [0.0, 0.0], "angle": 0.0}]
+    shut["motions"][0]["repeat"] = "hold"
+    post = shapely.box(-1.4, -0.1, -1.2, 0.1)
+    (suite / "shut.json").write_text(json.dumps(shut))
+    five = {"format": "cspace-assist/scene@2", "name": "five", "arm": {
+        "links": [0.5, 0.4, 0.3, 0.3, 0.2], "link_radius": 0.0},
+        "obstacles": [shapely.geometry.mapping(post)],
+        "start": {"theta": [0.0] * 5}, "target": {"theta": [1.0, 0.2, 0.0, 0.0, 0.0]}}
+    (suite / "five.json").write_text(json.dumps(five))
+    result = run("bench", "--suite", suite, "--planners", "rrtconnect,optimal-in-time",
+                 "--runs", 1, "--time-limit", 0.2, "--no-simulated", "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    assert "five: no picture (a C-space of 5 joints has no map" in result.stderr
+    document = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert {t["name"] for t in document["tasks"]} == {"five", "gate-held-shut"}
+    assert document["left_out"] and (tmp_path / "out" / "results.csv").exists()
+
+
+def _gate_held_shut(folder):
+    shut = scene_to_dict(load_scene("moving-gate"))
+    shut["motions"][0]["keyframes"] = [{"t": 0.0, "offset": [0.0, 0.0], "angle": 0.0}]
+    shut["motions"][0]["repeat"] = "hold"
+    file = folder / "shut.json"
+    file.write_text(json.dumps(shut))
+    return file
+
+
+def _five_links(folder):
+    five = {"format": "cspace-assist/scene@2", "name": "five", "arm": {
+        "links": [0.5, 0.4, 0.3, 0.3, 0.2], "link_radius": 0.0},
+        "obstacles": [shapely.geometry.mapping(shapely.box(-0.3, 0.5, 0.3, 2.0))],
+        "start": {"theta": [0.0] * 5}, "target": {"theta": [3.0, 0.2, 0.0, 0.0, 0.0]}}
+    file = folder / "five.json"
+    file.write_text(json.dumps(five))
+    return file
+
+
+@pytest.mark.parametrize(("make", "planner", "why"), [
+    (_gate_held_shut, ["optimal-in-time", "--resolution", "64"], "no path exists"),
+    (_five_links, ["rrt", "--time-limit", "0.001"], "no path found in time"),
+    (_five_links, ["bfmt", "--time-limit", "0.001"], "no path found in time"),
+])
+def test_plan_explains_a_failure_in_one_line_among_moving_obstacles_and_for_five_links(
+        tmp_path, make, planner, why):
+    result = run("plan", make(tmp_path), "--planner", *planner, "--out", tmp_path / "p.json")
+    assert result.exit_code == 1 and "Traceback" not in result.output, result.output
+    assert f"{why}; nothing written" in result.stdout

@@ -463,7 +463,7 @@ def out_folder_problem(out: str | os.PathLike[str]) -> str | None:
 
 def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[RunRecord],
                   drawn: dict[str, dict[str, Drawn]], settings: Settings,
-                  total_s: float) -> list[Path]:
+                  total_s: float, left_out: list[str] | None = None) -> list[Path]:
     """Write results.csv, results.json, OMPL logs and their SQLite database, and pictures.
 
     The pictures: per task, W-space and C-space with every method's first certified path;
@@ -473,7 +473,8 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
     The whole set is written into a staging folder beside ``out`` and then put in the place
     of ``out`` (`cspace_assist.core.fileio.replace_folder`), so a reader never sees two runs
     mixed and a killed bench leaves the earlier results whole. File names come from
-    `file_stem`, never from raw names. Returns the files written, under ``out``.
+    `file_stem`, never from raw names. Returns the files written, under ``out``; a picture
+    that cannot be made is a line of ``left_out`` (and of results.json's ``left_out``).
 
     Raises
     ------
@@ -483,13 +484,14 @@ def write_outputs(out: str | os.PathLike[str], tasks: list[Task], records: list[
     problem = out_folder_problem(out)
     if problem:
         raise OSError(problem)
+    notes = left_out if left_out is not None else []
     return replace_folder(out, lambda staging: _write_set(staging, tasks, records, drawn,
-                                                          settings, total_s))
+                                                          settings, total_s, notes))
 
 
 def _write_set(root: Path, tasks: list[Task], records: list[RunRecord],
                drawn: dict[str, dict[str, Drawn]], settings: Settings,
-               total_s: float) -> list[Path]:
+               total_s: float, left_out: list[str]) -> list[Path]:
     (root / "ompl").mkdir()
     stems = {t.key: file_stem(t.label, t.key) for t in tasks}
     rows = [r.as_dict() for r in records]
@@ -516,7 +518,8 @@ def _write_set(root: Path, tasks: list[Task], records: list[RunRecord],
         raise OSError(f"ompl_benchmark_statistics could not read the logs: {last}")
     written += [*logs, database]
     written += write_pictures(root / "pictures", tasks, records, drawn, settings.information,
-                              settings.resolution, stems)
+                              settings.resolution, stems, left_out)
+    document["left_out"] = left_out
     # results.json last: it marks the folder as the bench's own (see out_folder_problem).
     written.append(atomic_write_text(root / _MARKER,
                                      json.dumps(document, indent=1, default=str) + "\n"))

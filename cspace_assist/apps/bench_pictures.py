@@ -132,8 +132,12 @@ def comparison_chart(records: list[RunRecord], tasks: list[Task]) -> Any | None:
 
 def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
                    drawn: dict[str, dict[str, Drawn]], information: tuple[str, ...],
-                   resolution: int | None, stems: dict[str, str]) -> list[Path]:
+                   resolution: int | None, stems: dict[str, str],
+                   left_out: list[str] | None = None) -> list[Path]:
     """Write a bench's pictures into ``folder``; return the files.
+
+    A picture that cannot be made (a C-space of five or six joints has no map to draw) is
+    left out, a line saying so appended to ``left_out``: the results are never lost to it.
 
     Per task (``<stem>.png``, the stems by task key), W-space and C-space with every method's
     first certified path (among moving obstacles, `plotting.moving_cspace_figure` over the
@@ -142,7 +146,7 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
     runs (``ratio-to-lower-bound.png``); over the tasks of three or more links, the paper's
     question (``higher-dimensional.png``, `comparison_chart`).
     """
-    from ..core.cspace_map import compute_cspace
+    from ..core.cspace_map import MAX_MAP_JOINTS, compute_cspace
     from .plotting import (
         cspace_figure,
         figure_slices,
@@ -156,6 +160,11 @@ def write_pictures(folder: Path, tasks: list[Task], records: list[RunRecord],
     styles = method_colours(list(dict.fromkeys(r.label for r in records)))
     for task in tasks:
         scene = task.scene.replace(information=Information())
+        if scene.arm.dof > MAX_MAP_JOINTS:
+            if left_out is not None:
+                left_out.append(f"{plain(task.label)}: no picture (a C-space of "
+                                f"{scene.arm.dof} joints has no map; up to {MAX_MAP_JOINTS})")
+            continue
         if scene.moving:  # the C-space of the runs' time: blocked throughout, and at times
             until = max([r.duration_s or 0.0 for r in records if r.task_id == task.key]
                         + [r.arrival_time_s or 0.0 for r in records if r.task_id == task.key]

@@ -298,11 +298,14 @@ def dynamic_comparison(records: list[RunRecord]) -> dict[str, dict[str, dict[str
     timed = [r for r in records if r.struck is not None]
     for task in dict.fromkeys(r.task for r in timed):
         mine = [r for r in timed if r.task == task and r.status != NOT_APPLICABLE]
-        best = [r.arrival_time_s for r in mine if r.method == REFERENCE_IN_TIME and r.success]
+        # A success without an arrival (a proof that no path exists) has no time to compare.
+        best = [r.arrival_time_s for r in mine if r.method == REFERENCE_IN_TIME and r.success
+                and r.arrival_time_s is not None]
         rows = {}
         for method in dict.fromkeys(r.method for r in mine):
             runs = [r for r in mine if r.method == method]
-            arrivals = [r.arrival_time_s for r in runs if r.success]
+            arrivals = [r.arrival_time_s for r in runs
+                        if r.success and r.arrival_time_s is not None]
             clear = [r.min_clearance for r in runs if r.min_clearance is not None]
             arrival = float(np.median(arrivals)) if arrivals else math.nan
             rows[method] = {"kind": runs[0].kind, "runs": len(runs),

@@ -868,10 +868,13 @@ def bench(
     wide = _wide()
     for table in bench_tables(records, settings, tasks):
         wide.print(table)
+    left_out: list[str] = []
     try:
-        written = write_outputs(out, tasks, records, paths, settings, total)
+        written = write_outputs(out, tasks, records, paths, settings, total, left_out)
     except OSError as exc:
         _fail(f"{out}: cannot write: {exc.strerror or exc}")
+    for line in left_out:
+        typer.echo(f"warning: {printable(line)}", err=True)
     console.print(f"{len(records)} runs in {total:.1f} s; wrote {len(written)} files to {out}/ "
                   "(results.csv, results.json, benchmark.db, ompl/*.log, pictures/*.png)")
 
