@@ -433,3 +433,17 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, monkeypatch):
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot reach a Dask" in lines[0]
+
+
+def test_a_scheduler_without_workers_is_one_line_within_the_timeout(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    from cspace_assist.apps import bench
+
+    monkeypatch.setattr(bench, "CLUSTER_CONNECT_TIMEOUT_S", 2.0)
+    with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        result = CliRunner().invoke(app, ["bench", "--scheduler", cluster.scheduler_address,
+                                          "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no worker came to the scheduler within 2 s" in lines[0]

@@ -388,8 +388,9 @@ def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
     Raises
     ------
     InputError
-        If Dask is not installed, the address is not tcp://HOST:PORT, or no Dask scheduler
-        answers there within `CLUSTER_CONNECT_TIMEOUT_S` (`_connect`).
+        If Dask is not installed, the address is not tcp://HOST:PORT, no Dask scheduler
+        answers there within `CLUSTER_CONNECT_TIMEOUT_S` (`_connect`), or no worker comes to
+        it within as long.
     """
     try:
         from distributed import Client
@@ -400,6 +401,12 @@ def run_on_cluster(tasks: list[Task], settings: Settings, scheduler: str,
 
     client = _connect(Client, scheduler)
     with client:
+        try:  # a scheduler without workers would hold the tasks for ever
+            client.wait_for_workers(1, timeout=CLUSTER_CONNECT_TIMEOUT_S)
+        except TimeoutError:
+            raise InputError(f"--scheduler {scheduler}: no worker came to the scheduler within "
+                             f"{CLUSTER_CONNECT_TIMEOUT_S:g} s; start one (dask worker "
+                             f"{scheduler})") from None
         client.run(warm_up)
         futures = [client.submit(_run_one, task, settings, pure=False) for task in tasks]
         return _gather(tasks, completed(futures), progress)
