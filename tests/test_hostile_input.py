@@ -437,3 +437,30 @@ def test_plan_explains_a_failure_in_one_line_among_moving_obstacles_and_for_five
     result = run("plan", make(tmp_path), "--planner", *planner, "--out", tmp_path / "p.json")
     assert result.exit_code == 1 and "Traceback" not in result.output, result.output
     assert f"{why}; nothing written" in result.stdout
+
+
+LONG = "x" * 300  # a name longer than any file system takes (255 bytes)
+
+
+@pytest.mark.parametrize("args", [
+    ["cspace", "paper-fig3", "--out", "{tmp}/" + LONG + ".png"],
+    ["plan", "paper-fig3", "--planner", "rrtconnect", "--out", "{tmp}/" + LONG + ".json"],
+    ["plan", "paper-fig3", "--planner", "rrtconnect", "--out", "{tmp}/p.json", "--plot",
+     "{tmp}/" + LONG + ".png"],
+    ["plan", "{tmp}/" + LONG + ".json", "--planner", "rrtconnect", "--out", "{tmp}/p.json"],
+    ["scene", "random", "--out", "{tmp}/" + LONG + ".json"],
+    ["suite", "random", "--out", "{tmp}/" + LONG],
+    ["study", "run", "{protocol}", "--participant", "P1", "--simulated", "--out",
+     "{tmp}/" + LONG],
+    ["study", "report", "{tmp}/" + LONG, "--protocol", "{protocol}"],
+    ["study", "report", "{tmp}", "--protocol", "{protocol}", "--out", "{tmp}/" + LONG],
+    ["bench", "--planners", "rrtconnect", "--no-simulated", "--out", "{tmp}/" + LONG],
+])
+def test_a_name_longer_than_the_file_system_takes_is_one_line(tmp_path, args):
+    protocol = tmp_path / "study.json"
+    protocol.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "s",
+                                    "tasks": ["open"], "conditions": ["cspace"]}))
+    result = run(*[a.format(tmp=tmp_path, protocol=protocol) for a in args])
+    lines = result.output.strip().splitlines()
+    assert result.exit_code == 2 and len(lines) == 1 and lines[0].startswith("error:"), lines
+    assert "Traceback" not in result.output

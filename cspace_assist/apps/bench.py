@@ -44,6 +44,7 @@ from ..core.errors import InputError
 from ..core.fileio import (
     atomic_write_text,
     csv_text,
+    name_problem,
     parent_problem,
     replace_folder,
 )
@@ -458,6 +459,9 @@ def out_folder_problem(out: str | os.PathLike[str]) -> str | None:
     earlier run's results (it has ``results.json``); any other folder is left alone.
     """
     root = Path(out)
+    problem = name_problem(root)
+    if problem:
+        return problem
     if root.exists() and not root.is_dir():
         return "exists and is not a folder"
     problem = parent_problem(root)

@@ -31,6 +31,7 @@ from ..core.cspace_map import MAX_MAP_JOINTS, MAX_RESOLUTION, CSpaceMap, compute
 from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
 from ..core.fileio import (
     atomic_write_bytes,
+    name_problem,
     parent_problem,
     replace_folder,
     writable_folder_problem,
@@ -274,8 +275,8 @@ def suite_random(
 
     Every task's target is reachable from its start. The same options give the same suite.
     """
-    problem = parent_problem(out) if not out.exists() else (
-        None if out.is_dir() and not any(out.iterdir()) else "exists and is not an empty folder")
+    problem = name_problem(out) or (parent_problem(out) if not out.exists() else (
+        None if out.is_dir() and not any(out.iterdir()) else "exists and is not an empty folder"))
     if problem:
         _fail(f"--out {out}: {problem}")
 
@@ -329,8 +330,8 @@ def study_run(
     if not simulated and _headless():
         _fail("no display for the trials' figure; run the protocol headless with --simulated "
               "(a dry run with simulated participants)")
-    problem = parent_problem(out) if not out.exists() else (
-        None if out.is_dir() else "exists and is not a folder")
+    problem = name_problem(out) or (parent_problem(out) if not out.exists() else (
+        None if out.is_dir() else "exists and is not a folder"))
     if problem:
         _fail(f"--out {out}: {problem}")
     _warm_up()
@@ -379,8 +380,8 @@ def study_report_command(
 
     with user_errors():
         checked = read_protocol(protocol)
-    if not folder.is_dir():
-        _fail(f"{folder}: not a folder")
+    if name_problem(folder) or not folder.is_dir():
+        _fail(f"{folder}: {name_problem(folder) or 'not a folder'}")
     if out is not None and report_folder_problem(out):
         _fail(f"--out {out}: {report_folder_problem(out)}")
     with user_errors():
@@ -410,7 +411,8 @@ def _check_out(out: Path, option: str, scene: str | None = None) -> None:
     problem = writable_folder_problem(out)
     if problem:
         _fail(f"{option} {out}: {problem}")
-    if scene is not None and Path(scene).exists() and Path(scene).resolve() == out.resolve():
+    if (scene is not None and not name_problem(scene) and Path(scene).exists()
+            and Path(scene).resolve() == out.resolve()):
         _fail(f"{option} {out}: is the input scene; write the output elsewhere")
 
 

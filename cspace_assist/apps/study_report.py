@@ -327,9 +327,11 @@ def report_folder_problem(out: str | os.PathLike[str]) -> str | None:
     The folder may be missing (its parent must exist), empty, or hold an earlier report's
     files (`REPORT_FILES`) only; any other folder is left alone.
     """
-    from ..core.fileio import parent_problem
+    from ..core.fileio import name_problem, parent_problem
 
     root = Path(out)
+    if name_problem(root):
+        return name_problem(root)
     if not root.exists():
         return parent_problem(root)
     if not root.is_dir():

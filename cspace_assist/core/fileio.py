@@ -126,8 +126,36 @@ def csv_text(rows: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
+#: The longest name of one file or folder (bytes: Linux's NAME_MAX, and most file systems'),
+#: and of a whole path (PATH_MAX less its terminating byte).
+MAX_NAME_BYTES = 255
+MAX_PATH_BYTES = 4095
+
+
+def name_problem(path: str | os.PathLike[str]) -> str | None:
+    """Return why ``path`` cannot name a file (a name in it too long), or None if it can.
+
+    Examples
+    --------
+    >>> name_problem("results/" + "x" * 300 + ".json")
+    'a name in it is 305 bytes long; at most 255'
+    >>> name_problem("results/p.json") is None
+    True
+    """
+    raw = os.fsencode(path)
+    if len(raw) > MAX_PATH_BYTES:
+        return f"it is {len(raw)} bytes long; a path has at most {MAX_PATH_BYTES}"
+    longest = max((len(part) for part in raw.split(b"/")), default=0)
+    if longest > MAX_NAME_BYTES:
+        return f"a name in it is {longest} bytes long; at most {MAX_NAME_BYTES}"
+    return None
+
+
 def parent_problem(path: str | os.PathLike[str]) -> str | None:
     """Return why nothing can be created at ``path`` (its parent folder), or None if it can."""
+    problem = name_problem(path)
+    if problem:
+        return problem
     target = Path(path)
     folder = target.resolve().parent
     if not folder.is_dir():
@@ -139,7 +167,7 @@ def parent_problem(path: str | os.PathLike[str]) -> str | None:
 
 def writable_folder_problem(path: str | os.PathLike[str]) -> str | None:
     """Return why a file cannot be written at ``path`` (a folder, or its folder), or None."""
-    return "is a folder" if Path(path).is_dir() else parent_problem(path)
+    return name_problem(path) or ("is a folder" if Path(path).is_dir() else parent_problem(path))
 
 
 def _remove_stale_temporaries(target: Path) -> None:
