@@ -464,3 +464,25 @@ def test_a_name_longer_than_the_file_system_takes_is_one_line(tmp_path, args):
     lines = result.output.strip().splitlines()
     assert result.exit_code == 2 and len(lines) == 1 and lines[0].startswith("error:"), lines
     assert "Traceback" not in result.output
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux's rlimits and /proc")
+@pytest.mark.parametrize("args", [
+    ["cspace", "paper-fig3", "--resolution", "8192", "--out", "m.npy"],
+    ["plan", "paper-fig3", "--planner", "optimal", "--resolution", "8192", "--out", "p.json"],
+])
+def test_under_a_process_memory_limit_a_big_map_is_refused_in_one_line(tmp_path, args):
+    """The guard read the machine's MemAvailable only: under an address-space limit these
+    ended in MemoryError tracebacks (exit 1)."""
+    import resource
+
+    limit = 3 * 2**30
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+    done = subprocess.run([sys.executable, "-m", "cspace_assist", *args], cwd=tmp_path,
+                          capture_output=True, text=True, preexec_fn=cap, timeout=300)
+    lines = (done.stdout + done.stderr).strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, lines
+    assert "needs about" in lines[0] and "of memory is available" in lines[0]

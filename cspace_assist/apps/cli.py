@@ -120,6 +120,10 @@ def user_errors() -> Iterator[None]:
     except OSError as exc:  # the file system refused: a read-only or odd folder
         where = f"{exc.filename}: " if exc.filename else ""
         _fail(f"{where}{exc.strerror or exc}")
+    except MemoryError:  # beyond the estimate checked before (a limit the guard missed)
+        from ..core.cspace_map import out_of_memory
+
+        _fail(out_of_memory())
 
 
 def _version(value: bool) -> None:

@@ -33,6 +33,7 @@ cube are glued.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -51,7 +52,7 @@ from .torus import TWO_PI, wrap
 __all__ = ["DEFAULT_RESOLUTION", "MAX_MAP_JOINTS", "MAX_RESOLUTION", "MAX_RESOLUTIONS",
            "CSpaceMap", "Pieces", "blocked_cells", "cell_centres", "check_memory",
            "check_resolution", "compute_cspace", "default_resolution", "label_on_torus",
-           "occupied_by", "occupied_by_pieces", "pieces_of", "slice_cells"]
+           "occupied_by", "occupied_by_pieces", "out_of_memory", "pieces_of", "slice_cells"]
 
 #: The most joints a map is computed for: N^n cells (arms of five or six links are planned
 #: by the sampling planners only).
@@ -72,14 +73,61 @@ _BYTES_PER_CELL = 48
 
 
 def _available_memory() -> int | None:
-    """Return the bytes of memory available now, or None where it cannot be read."""
+    """Return the bytes of memory this process may still take now, or None if unknown.
+
+    The least of the machine's available memory (``MemAvailable``), what the process's limits
+    leave (``RLIMIT_AS`` less its address space, ``RLIMIT_DATA`` less its data) and what its
+    control group's limit leaves (cgroup v2 ``memory.max`` less ``memory.current``, or v1's
+    ``limit_in_bytes`` less ``usage_in_bytes``).
+    """
+    room = [_meminfo_available(), *_rlimit_room(), _cgroup_room()]
+    known = [r for r in room if r is not None]
+    return max(0, min(known)) if known else None
+
+
+def _read_number(path: str, field: str | None = None) -> int | None:
+    """Return the integer in a /proc or /sys file (after ``field``, in kB if so), or None."""
     try:
-        with open("/proc/meminfo", encoding="ascii") as f:
+        with open(path, encoding="ascii") as f:
             for line in f:
-                if line.startswith("MemAvailable:"):
+                if field is None:
+                    return int(line.split()[0])
+                if line.startswith(field):
                     return int(line.split()[1]) * 1024
     except (OSError, ValueError, IndexError):
         pass
+    return None
+
+
+def _meminfo_available() -> int | None:
+    return _read_number("/proc/meminfo", "MemAvailable:")
+
+
+def _rlimit_room() -> list[int | None]:
+    """Return what ``RLIMIT_AS`` and ``RLIMIT_DATA`` leave of the process, bytes (None: none)."""
+    try:
+        import resource
+
+        with open("/proc/self/statm", encoding="ascii") as f:
+            pages = [int(v) for v in f.read().split()]
+        page = os.sysconf("SC_PAGE_SIZE")
+    except (ImportError, OSError, ValueError):
+        return []
+    room: list[int | None] = []
+    for limit, used in ((resource.RLIMIT_AS, pages[0]), (resource.RLIMIT_DATA, pages[5])):
+        soft = resource.getrlimit(limit)[0]
+        room.append(None if soft == resource.RLIM_INFINITY else soft - used * page)
+    return room
+
+
+def _cgroup_room() -> int | None:
+    """Return what the process's control group's memory limit leaves, bytes, or None."""
+    for limit, usage in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                         ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                          "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        most, used = _read_number(limit), _read_number(usage)
+        if most is not None and used is not None and most < 2**60:  # v1's "no limit"
+            return most - used
     return None
 
 
@@ -119,10 +167,32 @@ def check_memory(need: int, what: str) -> None:
     InputError
         Giving the estimate and what is available.
     """
+    global _last_estimate
+    _last_estimate = (need, what)
     available = _available_memory()
     if available is not None and need > available // 2:
         raise InputError(f"{what} needs about {_bytes_text(need)} and {_bytes_text(available)} "
                          "of memory is available; use a smaller resolution")
+
+
+#: The last estimate `check_memory` passed (bytes, what needed it), for `out_of_memory`.
+_last_estimate: tuple[int, str] | None = None
+
+
+def out_of_memory() -> str:
+    """Return the line for a `MemoryError` that came despite `check_memory`, with its estimate.
+
+    Examples
+    --------
+    >>> check_memory(2**20, "resolution 64: the map")
+    >>> out_of_memory().split(";")[0]
+    'out of memory: resolution 64: the map needs about 1 MiB more than this process may take now'
+    """
+    if _last_estimate is None:
+        return "out of memory; use a smaller resolution"
+    need, what = _last_estimate
+    return (f"out of memory: {what} needs about {_bytes_text(need)} more than this process may "
+            "take now; use a smaller resolution")
 
 
 def _bytes_text(size: int) -> str:
