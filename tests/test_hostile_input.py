@@ -16,7 +16,7 @@ import pytest
 import shapely
 from typer.testing import CliRunner
 
-from cspace_assist import compute_cspace, load_scene
+from cspace_assist import compute_cspace, load_scene, write_path
 from cspace_assist.apps.cli import app
 from cspace_assist.core.cspace_map import check_resolution
 from cspace_assist.core.errors import InputError
@@ -486,3 +486,45 @@ def test_under_a_process_memory_limit_a_big_map_is_refused_in_one_line(tmp_path,
     lines = (done.stdout + done.stderr).strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1, lines
     assert "needs about" in lines[0] and "of memory is available" in lines[0]
+
+
+def test_what_write_path_writes_read_path_reads(tmp_path):
+    """write_path wrote an empty path as valid and times up to 1e300 that read_path refused."""
+    scene = load_scene("open")
+    q = scene.start.config
+    with pytest.raises(InputError, match="at least one sample"):
+        write_path(tmp_path / "e.json", scene, np.empty((0, 2)))
+    with pytest.raises(InputError, match="within 1e"):
+        write_path(tmp_path / "t.json", scene, [q, q], [0.0, 1e300])
+    with pytest.raises(InputError, match="unwrapped"):
+        write_path(tmp_path / "j.json", scene, [q, q + [4.0, 0.0]], [0.0, 1.0])
+    assert not list(tmp_path.iterdir())
+    write_path(tmp_path / "ok.json", scene, [q, q], [0.0, 1e9])
+    assert read_path(tmp_path / "ok.json").t[-1] == 1e9
+
+
+@pytest.mark.parametrize(("change", "field"), [
+    (lambda d: (d["points"][0]["time_from_start"].update(sec=1_000_000_000),  # equal as floats
+                d["points"][1]["time_from_start"].update(nanosec=1)), "time_from_start"),
+    (lambda d: d.update(joint_names=[1, 2]), "joint_names"),
+    (lambda d: d.update(joint_names=["a", "a"]), "joint_names"),
+    (lambda d: d.update(joint_names=[f"j{k}" for k in range(100_000)]), "joint_names"),
+])
+def test_a_trajectory_with_decreasing_stamps_or_odd_joints_is_one_line(tmp_path, change, field):
+    from cspace_assist.core.errors import PathFormatError
+    from cspace_assist.core.trajectory import read_trajectory, write_trajectory
+
+    scene = load_scene("open")
+    file = tmp_path / "t.json"
+    path = np.array([scene.start.config, scene.start.config + [0.3, 0.0]])
+    write_trajectory(file, scene, path, max_velocity=1.0, max_acceleration=2.0)
+    data = json.loads(file.read_text())
+    data["points"] = data["points"][:2]
+    data["points"][0]["time_from_start"] = {"sec": 0, "nanosec": 2}
+    data["points"][1]["time_from_start"] = {"sec": 1_000_000_000, "nanosec": 2}
+    file.write_text(json.dumps(data))
+    read_trajectory(file)  # a valid one first
+    change(data)
+    file.write_text(json.dumps(data))
+    with pytest.raises(PathFormatError, match=field):
+        read_trajectory(file)

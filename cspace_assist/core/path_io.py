@@ -178,12 +178,20 @@ def run_problem(scene: Scene, theta: np.ndarray) -> str | None:
 
 def _make_record(scene: Scene, theta: np.ndarray, t: np.ndarray | None, source: str,
                  control_mode: str | None, extra: dict[str, Any] | None = None) -> PathRecord:
+    # What the reader (`path_from_dict`) refuses is never written: every check of it here.
     qs = check_configs(theta, scene.arm.dof)
+    if not len(qs):
+        raise InputError("a path has at least one sample, got none")
     times = np.zeros(len(qs)) if t is None else np.asarray(t, dtype=float)
     if times.shape != (len(qs),):
         raise InputError(f"t has shape {times.shape}, expected ({len(qs)},) to match theta")
-    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
-        raise InputError("t must be finite and non-decreasing")
+    if not np.all(np.abs(times) <= MAX_TIME_S) or np.any(np.diff(times) < 0):
+        raise InputError(f"t must be non-decreasing seconds within {MAX_TIME_S:g}")
+    if not np.all(np.abs(qs) <= MAX_PATH_ANGLE):
+        raise InputError(f"theta must be within {MAX_PATH_ANGLE:g} rad (unwrapped)")
+    if len(qs) > 1 and np.abs(np.diff(qs, axis=0)).max() > np.pi:
+        raise InputError("theta jumps by more than pi between two samples: it must be "
+                         "unwrapped")
     if control_mode is not None and control_mode not in CONTROL_MODES:
         raise InputError(f"control_mode must be one of {CONTROL_MODES}, got {control_mode!r}")
     metrics = {**(extra or {}), **path_metrics(scene, times, qs)}

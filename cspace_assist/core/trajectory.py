@@ -29,12 +29,14 @@ from .errors import InputError, PathFormatError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .scene import Scene
 
-__all__ = ["MAX_POINTS", "TRAJECTORY_FORMAT", "Trajectory", "point_count", "read_trajectory",
-           "shorten", "time_parameterize", "write_trajectory"]
+__all__ = ["MAX_JOINTS", "MAX_POINTS", "TRAJECTORY_FORMAT", "Trajectory", "point_count",
+           "read_trajectory", "shorten", "time_parameterize", "write_trajectory"]
 
 TRAJECTORY_FORMAT = "cspace-assist/joint-trajectory@1"
 #: Largest time stamp read, seconds (as path files).
 MAX_TIME_S = 1e9
+#: Most joints a trajectory file names (a real arm's every joint, held ones too).
+MAX_JOINTS = 64
 #: Most points written: about 18 MB of JSON for two joints, 83 minutes at the 0.05 s period.
 MAX_POINTS = 100_000
 #: Bytes of the JSON of one point per joint, and per point (the time stamp and brackets): an
@@ -266,12 +268,15 @@ def read_trajectory(file: str | os.PathLike[str]) -> Trajectory:
     if not isinstance(data, dict) or data.get("format") != TRAJECTORY_FORMAT:
         raise fail("format", f"expected {TRAJECTORY_FORMAT!r}")
     names, points = data.get("joint_names"), data.get("points")
-    if not isinstance(names, list) or not names:
-        raise fail("joint_names", "must be a non-empty list")
-    if not isinstance(points, list) or not points:
-        raise fail("points", "must be a non-empty list")
+    if (not isinstance(names, list) or not 0 < len(names) <= MAX_JOINTS
+            or not all(isinstance(n, str) and 0 < len(n) <= 100 and n.isprintable()
+                       for n in names) or len(set(names)) != len(names)):
+        raise fail("joint_names", f"must be a list of 1 to {MAX_JOINTS} distinct names "
+                                  "(printable strings of 1 to 100 characters)")
+    if not isinstance(points, list) or not 0 < len(points) <= MAX_POINTS:
+        raise fail("points", f"must be a list of 1 to {MAX_POINTS} points")
     rows: dict[str, list[Any]] = {"positions": [], "velocities": [], "accelerations": []}
-    times = []
+    stamps: list[tuple[int, int]] = []
     for i, point in enumerate(points):
         if not isinstance(point, dict):
             raise fail(f"points[{i}]", "must be an object")
@@ -289,7 +294,8 @@ def read_trajectory(file: str | os.PathLike[str]) -> Trajectory:
                 and 0 <= nanosec < 10**9):
             raise fail(f"points[{i}].time_from_start", f"must be {{sec, nanosec}} integers, "
                                                        f"sec from 0 to {MAX_TIME_S:g}")
-        if times and sec + nanosec * 1e-9 < times[-1]:
+        if stamps and (sec, nanosec) < stamps[-1]:  # compared exactly, not in float seconds
             raise fail(f"points[{i}].time_from_start", "times must not decrease")
-        times.append(sec + nanosec * 1e-9)
+        stamps.append((sec, nanosec))
+    times = [sec + nanosec * 1e-9 for sec, nanosec in stamps]
     return Trajectory(np.array(times), *(np.array(v, dtype=float) for v in rows.values()))
