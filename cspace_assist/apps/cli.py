@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Literal, NoReturn
+from typing import Annotated, Literal, NoReturn
 
 import numpy as np
 import typer
@@ -51,9 +51,6 @@ from ..core.torus import arc_lengths
 from .bench import MAX_INFORMATION_MODELS
 from .bench_suite import MAX_SUITE_FILES
 from .study_report import REPORT_FILES
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = ["app"]
 

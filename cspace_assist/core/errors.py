@@ -9,6 +9,8 @@ from __future__ import annotations
 __all__ = [
     "CspaceAssistError",
     "InputError",
+    "InputFileError",
+    "LockHeld",
     "OutOfReachError",
     "PathFormatError",
     "SceneError",
@@ -33,6 +35,21 @@ class CspaceAssistError(Exception):
 
 class InputError(CspaceAssistError, ValueError):
     """An argument has the wrong shape, type or value."""
+
+
+class InputFileError(CspaceAssistError):
+    """An input file cannot be read or parsed; ``field`` is ``"file"`` or ``"json"``.
+
+    The readers of each format turn it into their own error, naming the file and the field.
+    """
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        super().__init__(message)
+
+
+class LockHeld(CspaceAssistError):
+    """Another process holds a lock asked for without waiting (`core.fileio.file_lock`)."""
 
 
 class OutOfReachError(InputError):

@@ -22,14 +22,19 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from .errors import InputFileError, LockHeld
+
 __all__ = [
     "MAX_INPUT_BYTES",
+    "MAX_NAME_BYTES",
+    "MAX_PATH_BYTES",
     "InputFileError",
+    "LockHeld",
     "atomic_write_bytes",
     "atomic_write_text",
-    "LockHeld",
     "csv_text",
     "file_lock",
+    "name_problem",
     "parent_problem",
     "parse_json",
     "read_input_text",
@@ -41,14 +46,6 @@ __all__ = [
 MAX_INPUT_BYTES = 64 * 2**20
 #: Temporary files of interrupted atomic writes older than this (seconds) are removed.
 _STALE_AFTER_S = 60.0
-
-
-class InputFileError(Exception):
-    """An input file cannot be read or parsed; ``field`` is ``"file"`` or ``"json"``."""
-
-    def __init__(self, field: str, message: str):
-        self.field = field
-        super().__init__(message)
 
 
 def read_input_text(path: str | os.PathLike[str]) -> str:
@@ -247,10 +244,6 @@ def replace_folder(out: str | os.PathLike[str],
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     return [root / p.relative_to(staging) for p in written]
-
-
-class LockHeld(Exception):
-    """Another process holds the lock that `file_lock` was asked for without waiting."""
 
 
 @contextmanager
