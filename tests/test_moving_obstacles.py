@@ -443,3 +443,31 @@ def test_evade_is_off_by_default_refused_in_a_trial_and_has_nothing_to_do_in_a_s
     still = Console(OperatorSession(load_scene("open"), resolution=32))
     still.key("v")
     assert not still.session.evade and "nothing to evade" in still.message
+
+
+def test_a_spinning_obstacle_is_a_loop_without_a_jump_and_is_certified_across_its_restart(
+        tmp_path):
+    """A loop whose last keyframe is its first turned by whole turns was refused ('a loop's
+    last keyframe must be its first'), so a spinning obstacle could not be written at all."""
+    data = gate_data(repeat="loop")
+    data["motions"][0]["keyframes"] = [{"t": 0, "offset": [0, 0], "angle": 0},
+                                       {"t": 2, "offset": [0, 0], "angle": 2 * np.pi}]
+    data["motions"][0]["pivot"] = [1.3, 0.0]  # the rod's far end sweeps the arm's reach
+    scene = scene_from_dict(data, "spin.json")
+    motion = scene.motions[0]
+    assert motion.closed and np.isfinite(motion.speed_bound(1.9, 2.1))
+    (tmp_path / "spin.json").write_text(json.dumps(data))
+    assert runner.invoke(app, ["scene", "validate", str(tmp_path / "spin.json")]).exit_code == 0
+    data["motions"][0]["keyframes"][1]["angle"] = 2 * np.pi + 1e-3  # not whole turns: refused
+    with pytest.raises(SceneError, match="whole turns"):
+        scene_from_dict(data, "spin.json")
+    rng = np.random.default_rng(5)
+    accepted = 0
+    for _ in range(60):  # motions across the restart at t = 2 s, against the dense oracle
+        a = rng.uniform(0, 2 * np.pi, 2)
+        b = a + rng.normal(0, 0.05, 2)
+        t0 = rng.uniform(1.9, 2.0)
+        if segment_is_free(scene, a, b, t0, t0 + 0.1):
+            accepted += 1
+            assert not collides_densely(scene, a, b, t0, t0 + 0.1)
+    assert accepted >= 10

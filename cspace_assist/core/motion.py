@@ -25,8 +25,8 @@ from shapely.geometry.base import BaseGeometry
 
 from . import timed_kernels
 
-__all__ = ["MAX_KEYFRAMES", "MAX_SPEED", "MAX_TIME_S", "MAX_TURN_RATE", "REPEATS", "Keyframe",
-           "Motion"]
+__all__ = ["CLOSED_LOOP_SLACK", "MAX_KEYFRAMES", "MAX_SPEED", "MAX_TIME_S", "MAX_TURN_RATE",
+           "REPEATS", "Keyframe", "Motion"]
 
 #: How a motion goes on after its last keyframe.
 REPEATS: tuple[str, ...] = ("loop", "bounce", "hold")
@@ -37,6 +37,10 @@ MAX_TIME_S = 1e6
 #: segment may have.
 MAX_SPEED = 100.0
 MAX_TURN_RATE = 100.0
+#: The most (scene units) a loop's restart may move any point of its obstacle and still be a
+#: loop without a jump (`Motion.closed`): whole turns written in floats, a hundredth of the
+#: check's contact margin.
+CLOSED_LOOP_SLACK = 1e-7
 
 
 @dataclass(frozen=True)
@@ -104,8 +108,25 @@ class Motion:
 
     @cached_property
     def closed(self) -> bool:
-        """Return whether the last keyframe's pose is the first's (a loop that does not jump)."""
-        return bool(np.array_equal(self._poses[0], self._poses[-1]))
+        """Return whether the last keyframe's placement is the first's (a loop without a jump).
+
+        The same offset, and the angle the first's turned by a whole number of turns (a
+        spinning obstacle: 0 to 2 pi), within a rotation that moves no point of the obstacle
+        by more than `CLOSED_LOOP_SLACK` (scene units; far below the contact margin).
+
+        Examples
+        --------
+        >>> bar = shapely.box(0.5, -0.01, 1.5, 0.01)
+        >>> spin = Motion.of(bar, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+        ...                           Keyframe(1.0, (0.0, 0.0), 2 * math.pi)], "loop", (0, 0))
+        >>> spin.closed, spin.pose_at(1.5) == spin.pose_at(0.5)
+        (True, True)
+        """
+        first, last = self._poses[0], self._poses[-1]
+        turn = float(last[2] - first[2])
+        residual = abs(turn - 2 * math.pi * round(turn / (2 * math.pi)))
+        return bool(np.array_equal(first[:2], last[:2])
+                    and residual * max(self.reach, 1.0) <= CLOSED_LOOP_SLACK)
 
     @property
     def period(self) -> float:

@@ -487,8 +487,9 @@ def _motions(value: Any, obstacles: list[Any], problems: _Problems,
             continue
         motion = Motion.of(obstacles[index], index, keyframes, repeat, pivot)
         if repeat == "loop" and not motion.closed:
-            problems.add(f"{field}.keyframes", "a loop's last keyframe must be its first "
-                                               "(offset and angle), or the obstacle would jump")
+            problems.add(f"{field}.keyframes", "a loop's last keyframe must be its first (the "
+                                               "same offset, the angle the same or whole turns "
+                                               "from it), or the obstacle would jump")
             continue
         translation, rotation = motion.top_speeds
         if translation > MAX_SPEED or rotation > MAX_TURN_RATE:
