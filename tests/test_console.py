@@ -509,3 +509,18 @@ def test_a_typed_three_link_target_takes_an_orientation_or_keeps_the_present_one
         pytest.approx(0.0, abs=1e-9))
     three.type_target("0.5, 1.2, 1.0, 2.0")
     assert "x, y and optionally phi" in three.message
+
+
+def test_a_planners_path_goes_with_a_reset_a_new_target_and_an_edit():
+    """'optimal: 2.82 rad' stayed on the panes after r and after a new target."""
+    c = Console(OperatorSession(load_scene("paper-fig3"), resolution=64))
+
+    def planned():
+        return [o for o in c.view().overlays if o.kind == "planner"]
+
+    for undo in (lambda: c.key("r"), lambda: c.set_target(np.array([0.2, 1.5])),
+                 lambda: c.edit(lambda s: s.delete_obstacle(0))):
+        c.key("4")
+        assert len(planned()) == 1
+        undo()
+        assert planned() == [], undo

@@ -270,6 +270,9 @@ def test_a_still_arm_is_warned_then_struck_and_the_strike_is_recorded(tmp_path):
     strike = session.struck
     assert strike is not None and strike.obstacle == 0 and strike.t == pytest.approx(0.8, abs=1e-3)
     assert "struck by O1 at 0.80 s" in console.message
+    assert "STRUCK by O1 (r starts over)" in " ".join(console.status_fields())  # how to go on
+    console.key("u")
+    assert console.message.startswith("undo: nothing moves after a strike (struck by O1")
     assert not session.request_direction(np.array([1.0, 0.0])).accepted  # it is over
     t, theta = session.samples
     assert t[-1] == pytest.approx(0.8, abs=1e-3) and np.ptp(theta, axis=0).max() == 0

@@ -711,17 +711,27 @@ class Console:
                     self.session.evade else "the arm stays where it is steered"))
 
     def undo(self) -> None:
-        """Move back one move (the session says how far)."""
-        if self._takes_input():
-            self.say(self.session.undo().message)
-            self._after(None)
+        """Move back one move (the session says how far, or why not)."""
+        if not self._takes_input():
+            return
+        struck = self.session.struck
+        if struck is not None:
+            self.say(f"undo: nothing moves after a strike ({struck.message}"
+                     + ("" if self.trial is not None else "; r starts over") + ")")
+            return
+        self.say(self.session.undo().message)
+        self._after(None)
 
     def reset(self) -> None:
-        """Start over at the scene's start, keeping the attempt so far (with autosave)."""
+        """Start over at the scene's start, keeping the attempt so far (with autosave).
+
+        The planners' paths, planned from where the arm was, go.
+        """
         if self._in_trial() or not self._takes_input():
             return
         kept = self.recording.keep_attempt(self.session)
         self.session.reset()
+        self.clear_overlays("planner")
         self.say("back at the start" + kept)
 
     def random_scene(self) -> None:
@@ -795,6 +805,7 @@ class Console:
             return
         self.target_text = f"{point[0]:.3g}, {point[1]:.3g}" + (
             f", {phi:.3g}" if phi is not None else "")
+        self.clear_overlays("planner")  # they went to the old target
         self.changed("scene")
         self.say("target set")
 
@@ -808,11 +819,16 @@ class Console:
         return hits[0] if hits else None
 
     def edit(self, change: Callable[[OperatorSession], Edit]) -> bool:
-        """Make an edit of the environment through the session; say what it did."""
+        """Make an edit of the environment through the session; say what it did.
+
+        An accepted edit takes the planners' paths away (they were planned among the old
+        obstacles).
+        """
         if self._in_trial():
             return False
         done = change(self.session)
         if done.accepted:
+            self.clear_overlays("planner")
             self.changed("scene")
         self.say(done.message)
         return done.accepted
@@ -919,7 +935,9 @@ class Console:
             threat = s.threat() if s.struck is None else None
             fields.append(f"world {s.elapsed:5.1f} s" + (" PAUSED" if s.paused else "") + (
                 f" | WARNING {threat.message}" if threat is not None else "") + (
-                f" | STRUCK by {s.struck.name}" if s.struck is not None else ""))
+                f" | STRUCK by {s.struck.name}" + ("" if self.trial is not None else
+                                                   " (r starts over)")
+                if s.struck is not None else ""))
         if known_fraction is not None:
             fields.append(f"known {100 * known_fraction:4.1f}%")
         if self.time_left is not None:
