@@ -444,8 +444,7 @@ def lower_bound(scene: Scene, resolution: int | None = None, within: float = 0.0
     """
     from cspace_assist.core.cspace_map import check_resolution, default_resolution
 
-    scene.require_static("the lower bound (among moving obstacles: of scene.fixed_part(), "
-                         "which bounds every path in time too)")
+    scene.require_static("a lower bound (the fixed obstacles' bounds every path in time)")
     dof = scene.arm.dof
     n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
     if not (math.isfinite(within) and 0 <= within <= 1.0):

@@ -598,3 +598,14 @@ def test_the_axes_under_the_pointer_are_matplotlibs_answer(name):
             assert ours is FigureCanvasBase.inaxes(canvas, (x, y)), (x, y)
             found += ours is not None
     assert found > 300 and canvas.inaxes == ui._axes_under
+
+
+def test_a_long_message_is_shortened_to_the_window_and_printed_whole(ui, capsys):
+    long = "sketch: " + "a message that goes on and on " * 10 + "to its end"
+    ui.console.say(long)
+    ui.draw(now=True)
+    shown = ui.status.get_text()
+    assert shown.endswith("…") and long[:30] in shown
+    width = ui.figure.get_figwidth() * 72  # points; the line's glyphs at its font's width
+    assert len(shown) * 10 * 0.6 <= 0.92 * width + 10 * 0.6
+    assert long in capsys.readouterr().err

@@ -474,3 +474,17 @@ def test_a_spinning_obstacle_is_a_loop_without_a_jump_and_is_certified_across_it
             accepted += 1
             assert not collides_densely(scene, a, b, t0, t0 + 0.1)
     assert accepted >= 10
+
+
+def test_cspace_of_a_moving_scene_draws_it_at_a_time_and_no_message_names_a_function(tmp_path):
+    result = runner.invoke(app, ["cspace", "moving-gate", "--at", "4", "--out",
+                                 str(tmp_path / "m.npy")])
+    assert result.exit_code == 0 and "as they are at 4 s" in result.output
+    at_four = np.load(tmp_path / "m.npy")
+    np.testing.assert_array_equal(at_four,
+                                  compute_cspace(load_scene("moving-gate").at(4.0)).occupied)
+    with pytest.raises(InputError, match="check it at a time") as caught:
+        is_free(load_scene("moving-gate"), [0.0, 0.0])
+    assert "(" not in str(caught.value).split("):")[1]  # no function's call in the words
+    with pytest.raises(InputError, match="finite number of seconds"):
+        load_scene("moving-gate").at(float("nan"))

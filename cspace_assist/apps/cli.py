@@ -451,20 +451,28 @@ def cspace(
     out: Annotated[Path, typer.Option("--out", "-o",
                                       help="FILE.png for the picture, FILE.npy for the map.")],
     resolution: ResolutionOption = None,
+    at: Annotated[float, typer.Option("--at", min=0.0, max=1e6,
+                                      help="For a scene with moving obstacles: the time "
+                                           "(s) at which they are drawn and mapped.")] = 0.0,
 ) -> None:
     """Compute a scene's C-space: draw W-space beside C-space, or save the occupancy map.
 
     The .npy file holds the N x N (for three links N x N x N) bool array "occupied": its
     first index is the theta1 cell, its second the theta2 cell (and its third the theta3
     cell), with cell centres at (k + 1/2) 2pi / N. For three links the picture shows the
-    (theta1, theta2) slices at the start's and the target's theta3.
+    (theta1, theta2) slices at the start's and the target's theta3. Moving obstacles are
+    where they are at --at seconds (draw shows them move).
     """
     suffix = out.suffix.lower()
     if suffix not in (".png", ".npy"):
         _fail(f"{out}: --out must end in .png or .npy")
     _check_out(out, "--out", scene)
     with user_errors():
-        cmap = compute_cspace(load_scene(scene), resolution)
+        loaded = load_scene(scene)
+        if loaded.moving:
+            console.print(f"{loaded.name}: the obstacles as they are at {at:g} s (they move: "
+                          f"{', '.join(f'O{m.obstacle + 1}' for m in loaded.motions)})")
+        cmap = compute_cspace(loaded.at(at), resolution)
     console.print(f"{cmap.scene.name}: {counted(len(cmap.scene.obstacles), 'W-space obstacle')}, "
                   f"{counted(cmap.virtual_obstacle_count, 'virtual obstacle')}, "
                   f"{counted(cmap.free_component_count, 'free component')}, "

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -66,7 +67,8 @@ from .slotted_line import SlottedLine, text_extent
 from .traces import GrowingTrace
 from .widgets import TextEntry
 
-__all__ = ["KNOWN_INTERVAL_S", "OVERLAY_COLOURS", "STATUS_INTERVAL_S", "OperatorFigure"]
+__all__ = ["KNOWN_INTERVAL_S", "OVERLAY_COLOURS", "STATUS_INTERVAL_S", "OperatorFigure",
+           "status_text"]
 
 #: With incomplete information, the known map is drawn at most this often while the arm moves,
 #: seconds (see `OperatorFigure.known_interval`).
@@ -104,6 +106,31 @@ def _world_palette() -> np.ndarray:
     shaded = np.append(free[:3] * (1 - alpha) + warning[:3] * alpha, 255)
     rgba = np.array([free, blocked, shaded, blocked]).round().astype(np.uint8)
     return np.ascontiguousarray(rgba).view(np.uint32).ravel()
+
+
+def status_text(fields: Sequence[str], columns: int) -> str:
+    """Return the status line's fields joined, the last (the message) shortened to fit.
+
+    ``columns``: characters the line may take. The fields before the message are kept
+    whole; a message that does not fit ends in an ellipsis (the figure prints it whole on
+    the terminal).
+
+    Examples
+    --------
+    >>> status_text(["mode cspace", "would collide"], 40)
+    'mode cspace | would collide'
+    >>> status_text(["mode cspace", "a very long message indeed"], 24)
+    'mode cspace | a very lo…'
+    """
+    text = " | ".join(fields)
+    if len(text) <= columns or len(fields) < 2:
+        return text
+    head = " | ".join(fields[:-1]) + " | "
+    return head + fields[-1][:max(columns - len(head) - 1, 0)] + "…"
+
+
+#: The status line's characters: its font's size (points) and a monospace glyph's width (em).
+STATUS_FONT_PT, GLYPH_EM = 10, 0.6
 
 
 def _stamp(event: Any) -> int | None:
@@ -208,7 +235,7 @@ class OperatorFigure:
             (0.0, 0.02), 1.0, 0.05, transform=figure.transFigure,
             facecolor=figure.get_facecolor(), edgecolor="none", zorder=2.9))
         # Its numbers change every tick: a `SlottedLine` redraws the digits that changed.
-        anchor = Text(0.06, 0.04, "", fontsize=10, family="monospace", zorder=3,
+        anchor = Text(0.06, 0.04, "", fontsize=STATUS_FONT_PT, family="monospace", zorder=3,
                       transform=figure.transFigure)
         anchor.set_figure(figure)
         self.status = SlottedLine(figure, anchor)
@@ -226,6 +253,7 @@ class OperatorFigure:
         self.status_interval = STATUS_INTERVAL_S
         self._status_at = -np.inf
         self._status_drawn: tuple[str, str] | None = None  # (text, message) drawn
+        self._printed = ""  # the last message shortened on screen, printed whole
         self.blit = BlitManager(figure, self.arm, self.tip_trace, self.c_trace, self.c_point)
         # The traces as the recording grows: the new samples' part drawn alone.
         self._tips = GrowingTrace(lambda th: tip_from_config(self.session.scene.arm, th),
@@ -552,7 +580,7 @@ class OperatorFigure:
         if "closed" in view.changed:  # the last status line, then the window goes
             self._timer.stop()
             self._ticking = False
-            self.status.set_text(" | ".join(view.status))
+            self.status.set_text(self._status_text(view))
             self._close()
             return
         if not view.changed and not now:  # a key let go, a tick with nothing new
@@ -739,6 +767,16 @@ class OperatorFigure:
         if self.incomplete:
             return known_image(self.session.known, here, self.console.shown)
         return cspace_slice(self._cmap(), here, self.console.shown).T
+
+    def _status_text(self, view: View) -> str:
+        """Return the status line for the figure's width; print a shortened message whole."""
+        fig = self.figure
+        columns = int(0.92 * fig.get_figwidth() * 72 / (STATUS_FONT_PT * GLYPH_EM))
+        text = status_text(view.status, columns)
+        if text.endswith("…") and view.message != self._printed:
+            print(view.message, file=sys.stderr)
+            self._printed = view.message
+        return text
 
     def _status_layers(self, message: str, *, now: bool = False) -> list[tuple[Any, ...]]:
         """Return the status line as layers to draw into the background, when it is due.
@@ -979,7 +1017,7 @@ class OperatorFigure:
             self._show_overview(theta[-1])
         for k, needle, _ in self.dials:
             needle.set_data([0.0, np.cos(last[k])], [0.0, np.sin(last[k])])
-        self.status.set_text(" | ".join(view.status))
+        self.status.set_text(self._status_text(view))
         status = self._status_layers(view.message, now=now)
         if self.incomplete and self.sensed is not None:
             if self._update_known(theta, now=now, also=status):

@@ -85,7 +85,7 @@ def is_free(scene: Scene, q: np.ndarray, t: float | None = None) -> bool:
     """
     if scene.motions:
         if t is None:
-            scene.require_static("is_free without a time")
+            scene.require_static("a check without a time")
         from .spacetime import is_free_at
 
         return is_free_at(scene, q, t)
@@ -108,7 +108,7 @@ def are_free(scene: Scene, qs: np.ndarray) -> np.ndarray:
 
     Element ``i`` is `is_free` of ``qs[i]``, computed in one call (a static scene).
     """
-    scene.require_static("are_free")
+    scene.require_static("a check without a time")
     qs = check_configs(qs, scene.arm.dof)
     if _compiled(scene):
         return link_clearances(scene, qs).min(axis=1) > 0
@@ -143,7 +143,7 @@ def link_clearances(scene: Scene, qs: np.ndarray) -> np.ndarray:
         Distance (scene length units) from each link to the nearest obstacle, less the link
         radius: zero or negative means contact. ``inf`` when there are no obstacles.
     """
-    scene.require_static("link_clearances")
+    scene.require_static("a clearance without a time")
     single = np.ndim(qs) == 1
     dof = scene.arm.dof
     qs = check_configs(qs, dof)
@@ -315,7 +315,7 @@ def segments_are_free(scene: Scene, starts: np.ndarray, ends: np.ndarray) -> np.
     motion, so an accepted motion keeps at least ``m / 2`` from every obstacle along its whole
     length, however thin the obstacle.
     """
-    scene.require_static("segments_are_free")
+    scene.require_static("a check of motions without times")
     a, b = check_configs(starts, scene.arm.dof), check_configs(ends, scene.arm.dof)
     if a.shape != b.shape:
         raise InputError(f"starts and ends differ in shape: {a.shape} vs {b.shape}")
@@ -396,7 +396,7 @@ def segment_is_free(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float | None
     """
     if scene.motions:
         if t0 is None or t1 is None:
-            scene.require_static("segment_is_free without times")
+            scene.require_static("a check of a motion without times")
         from .spacetime import segment_is_free_in_time
 
         return segment_is_free_in_time(scene, a, b, t0, t1)

@@ -511,7 +511,7 @@ def compute_cspace(scene: Scene, resolution: int | None = None) -> CSpaceMap:
     >>> compute_cspace(load_scene("paper-fig3"), 64).occupied.shape
     (64, 64)
     """
-    scene.require_static("the C-space map (of scene.at(t): the obstacles at a time)")
+    scene.require_static("a C-space map (draw one of the obstacles at a time)")
     arm = scene.arm
     n = check_resolution(default_resolution(arm.dof) if resolution is None else resolution,
                          arm.dof)

@@ -7,6 +7,7 @@ A `Scene` holds shapely geometry and plain numbers; it knows nothing of files (s
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -147,6 +148,9 @@ class Scene:
         >>> scene.at(0.5).obstacles[0].bounds
         (1.0, 0.5, 1.2, 0.7)
         """
+        if not math.isfinite(t):
+            raise InputError(f"a time of the moving world must be a finite number of seconds, "
+                             f"got {t}")
         if not self.motions:
             return self
         obstacles = list(self.obstacles)
@@ -175,9 +179,9 @@ class Scene:
         """
         if self.motions:
             moving = ", ".join(f"O{m.obstacle + 1}" for m in self.motions)
-            raise InputError(f"{what}: scene {self.name!r} has moving obstacles ({moving}); "
-                             "check it in time (is_free(scene, q, t), segment_is_free(scene, "
-                             "a, b, t0, t1)) or plan it with a planner in time")
+            raise InputError(f"scene {self.name!r} has moving obstacles ({moving}): {what} "
+                             "would ignore their motion; check it at a time or over an "
+                             "interval, or plan it with a planner in time")
 
     @cached_property
     def obstacle_edges(self) -> np.ndarray:
