@@ -20,10 +20,14 @@ def run(*args):
 
 
 def test_scene_list_shows_every_builtin():
+    from cspace_assist.core.scene_io import builtin_scene_names
+
     result = run("scene", "list")
     assert result.exit_code == 0
-    for name in ("paper-fig3", "open", "narrow-passage", "no-path", "cluttered"):
-        assert name in result.stdout
+    names = builtin_scene_names()
+    assert len(names) >= 5
+    for name in names:
+        assert name in result.stdout, name
 
 
 def test_scene_show_and_json():

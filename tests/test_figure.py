@@ -96,7 +96,11 @@ def test_keys_switch_modes_undo_and_export(ui, tmp_path):
     start = ui.session.config
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.1])])
     moved = ui.session.config
+    before = ui.session.sample_count
     key(ui, "u")
+    # Back to where the last move started: the configuration two samples before the last.
+    _, theta = ui.session.samples
+    np.testing.assert_array_equal(ui.session.config, theta[before - 2])
     assert not np.allclose(ui.session.config, moved)
     key(ui, "e")
     record = read_path(tmp_path / "rec.json")

@@ -2,7 +2,8 @@
 
 Every command answers with exit 0, 1 or 2 only, never a traceback, within a stated time, and
 writes nothing outside --out. Bounds asserted per example: `SECONDS` of wall time, and the
-process's peak memory stays under `PEAK_BYTES`.
+peak resident memory during the example (Linux's high-water mark, reset before each one)
+under `PEAK_BYTES`.
 """
 
 import copy
@@ -87,13 +88,33 @@ def encoded(data, garbage):
 GARBAGE = st.sampled_from(["none"] * 10 + ["utf16", "truncated"])
 
 
+def start_example() -> float:
+    """Reset this process's resident high-water mark (Linux); return the time now."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+    except OSError:
+        pass
+    return time.perf_counter()
+
+
+def example_peak_bytes() -> int:
+    """Return the resident high-water mark since `start_example` (the process's, elsewhere)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
 def check(result, started):
     assert result.exit_code in (0, 1, 2), (result.exit_code, result.output)
     if result.exception is not None:
         assert isinstance(result.exception, SystemExit), repr(result.exception)
     assert "Traceback" not in result.output
     assert time.perf_counter() - started < SECONDS
-    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 < PEAK_BYTES
+    assert example_peak_bytes() < PEAK_BYTES
 
 
 def files_outside(root: Path, out: Path) -> set:
@@ -132,7 +153,7 @@ def test_scene_files_through_validate_cspace_and_plan(tmp_path_factory, base_sce
                   out / "p.json"],
                  ["plan", scene, "--planner", "rrtconnect", "--time-limit", "0.05", "--out",
                   out / "q.json"]):
-        started = time.perf_counter()
+        started = start_example()
         check(runner.invoke(app, [str(a) for a in args]), started)
     assert files_outside(root, out) == before
 
@@ -149,7 +170,7 @@ def test_path_files_through_bench_operator(tmp_path_factory, base_path, changes,
     recording.write_bytes(encoded(mutate(base_path, changes), garbage))
     out = root / "out"
     before = files_outside(root, out)
-    started = time.perf_counter()
+    started = start_example()
     result = runner.invoke(app, ["bench", "--suite", str(suite), "--planners", "rrt",
                                     "--runs", "1", "--time-limit", "0.05", "--no-simulated",
                                     "--operator", str(recording), "--out", str(out)])
@@ -204,7 +225,7 @@ def test_study_files_through_the_report_and_a_resumed_run(tmp_path_factory, base
     for args in (["study", "report", root / "out", "--protocol", root / "study.json"],
                  ["study", "run", root / "study.json", "--participant", "P1", "--out",
                   root / "out", "--simulated"]):
-        started = time.perf_counter()
+        started = start_example()
         results.append(runner.invoke(app, [str(a) for a in args]))
         check(results[-1], started)
     assert files_outside(root, root / "out") == before

@@ -180,13 +180,13 @@ def test_a_scene_at_the_bounds_runs(tmp_path):
     scene = write_json(tmp_path / "big.json", data)
     assert run("scene", "validate", scene).exit_code == 0
     began = time.perf_counter()
-    result = run("plan", scene, "--planner", "rrtconnect", "--time-limit", "0.2", "--out",
+    result = run("plan", scene, "--planner", "rrtconnect", "--time-limit", "1.0", "--out",
                  tmp_path / "p.json")
-    assert result.exit_code in (0, 1), result.output
     assert time.perf_counter() - began < 10
-    if result.exit_code == 0:
-        record = read_path(tmp_path / "p.json")
-        assert record.metrics["valid"] and np.ptp(record.theta[:, 0]) > 0
+    # A way exists (the map below finds it): the planner finds it, and it is certified.
+    assert result.exit_code == 0, result.output
+    record = read_path(tmp_path / "p.json")
+    assert record.metrics["valid"] and np.ptp(record.theta[:, 0]) > 0
     assert run("plan", scene, "--planner", "optimal", "--out", tmp_path / "o.json",
                "--resolution", 128).exit_code == 0
 

@@ -18,8 +18,8 @@ LAYERS = {"cspace_assist.core": 0, "planners": 1, "cspace_assist.operators": 2,
 MODULES = sorted([*ROOT.glob("cspace_assist/**/*.py"), *ROOT.glob("planners/*.py")])
 
 
-def module_name(path: Path) -> str:
-    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+def module_name(path: Path, root: Path = ROOT) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
@@ -35,9 +35,12 @@ def layer_of(name: str) -> int | None:
     return None
 
 
-def imports_of(path: Path) -> list[tuple[int, str]]:
-    """Return (line, absolute module name) of every import in a module, relative ones resolved."""
-    name = module_name(path)
+def imports_of(path: Path, root: Path = ROOT) -> list[tuple[int, str]]:
+    """Return (line, absolute module name) of every import in a module, relative ones resolved.
+
+    ``root``: the folder the module's package lies in (the checkout's by default).
+    """
+    name = module_name(path, root)
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     found = []
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
@@ -77,13 +80,13 @@ def test_matplotlib_and_ompl_stay_in_their_modules(path):
 
 
 def test_the_layer_test_sees_an_upward_import(tmp_path):
-    bad = ROOT / "cspace_assist" / "core" / "_upward_probe.py"
+    """A probe module laid out as the package is, in a temporary tree (never the source)."""
+    bad = tmp_path / "cspace_assist" / "core" / "_upward_probe.py"
+    bad.parent.mkdir(parents=True)
     bad.write_text("def f():\n    from ..operators.session import OperatorSession\n")
-    try:
-        assert (2, "cspace_assist.operators.session") in imports_of(bad)
-        assert layer_of("cspace_assist.operators.session") > layer_of(module_name(bad))
-    finally:
-        bad.unlink()
+    assert (2, "cspace_assist.operators.session") in imports_of(bad, tmp_path)
+    assert layer_of("cspace_assist.operators.session") > layer_of(module_name(bad, tmp_path))
+    assert not (ROOT / "cspace_assist" / "core" / "_upward_probe.py").exists()
 
 
 def test_the_core_planners_and_operators_run_without_matplotlib():
