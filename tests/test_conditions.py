@@ -179,16 +179,30 @@ def three_link_protocol(tmp_path, **changes):
 
 def test_the_slice_conditions_need_an_arm_of_three_links_one_line_each(tmp_path):
     file = three_link_protocol(tmp_path, tasks=["paper-fig3", "three-link-demo"])
-    with pytest.raises(StudyError) as caught:
-        read_protocol(file)
-    assert caught.value.problems == [
+    problems = completion_problems(read_protocol(file))
+    assert problems[:2] == [
         ("tasks[0]", f"'paper-fig3' has a two-link arm; condition {c} needs three or more "
                      "links (its C-space is shown as a slice)")
         for c in ("cspace-slice", "cspace-overview")]
     result = runner.invoke(app, ["study", "run", str(file), "--participant", "P1", "--out",
                                  str(tmp_path / "out"), "--simulated"])
     assert result.exit_code == 2 and not (tmp_path / "out").exists()
-    assert len(result.stderr.strip().splitlines()) == 2
+    assert len(result.stderr.strip().splitlines()) == len(problems)
+
+
+def test_a_protocols_problems_are_said_all_at_once(tmp_path):
+    """The slice conditions' lines came first, and the wspace-tip ones only once they were
+    mended."""
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "at once",
+                                "tasks": ["paper-fig3", "open"],
+                                "conditions": ["cspace-slice", "wspace-tip"]}))
+    result = runner.invoke(app, ["study", "run", str(file), "--participant", "P1", "--out",
+                                 str(tmp_path / "out"), "--simulated"])
+    lines = result.stderr.strip().splitlines()
+    assert result.exit_code == 2 and not (tmp_path / "out").exists()
+    assert sum("condition cspace-slice needs three or more links" in li for li in lines) == 2
+    assert sum("cannot be completed under condition wspace-tip" in li for li in lines) == 2
 
 
 def test_the_slice_conditions_show_what_they_say_and_keep_it(tmp_path):

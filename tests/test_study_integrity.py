@@ -338,3 +338,22 @@ def test_a_copy_of_a_persons_trial_is_caught_however_disguised(study, disguise):
     rows, problems = read_trials(out, read_protocol(protocol))
     assert len(problems) == 1 and "a copy" in problems[0] and "P2" in problems[0]
     assert len(rows) == 7
+
+
+def test_the_learning_curve_keeps_each_trials_place_when_one_fails(study):
+    """52.17, 23.41 were trials 2 and 3, shown as trials 1 and 2 once trial 1 failed."""
+    from cspace_assist.apps.study_report import study_report
+    from cspace_assist.apps.tables import study_tables
+
+    protocol, out = study
+    rows, _ = read_trials(out, read_protocol(protocol))
+    first = min(r["trial"] for r in rows if r["condition"] == "cspace")
+    for r in rows:
+        if r["condition"] == "cspace" and r["trial"] == first:
+            r["reached"] = False  # the first scored cspace trial of each participant failed
+    report_ = study_report(rows)
+    curve = report_["learning"]["cspace"]
+    assert list(curve) == [1, 2] and curve[1] != curve[1] and curve[2] == curve[2]  # NaN, a value
+    table = study_tables(report_)[-1]
+    cells = [str(c) for col in table.columns for c in col._cells]
+    assert any(c.startswith("-, ") for c in cells), cells

@@ -43,12 +43,14 @@ from ..core.fileio import (
 from ..core.path_io import PathRecord, read_path
 from ..core.scene import Scene
 from ..core.study_io import (
+    HIGHER_DIMENSIONAL,
     Protocol,
     StudyError,
     Trial,
     check_participant,
     protocol_key,
     trial_plan,
+    unsupported,
 )
 from ..core.text import printable
 from ..operators.console import Console, TrialLock
@@ -78,12 +80,14 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
     Under each condition's control modes (`cspace_assist.operators.reachability`): a trial
     that cannot reach its target measures nothing, so `run_study` refuses such a protocol
     before any trial. Tip control keeps the elbow and stays off the straight arm, so a
-    target that needs a straight arm or the other elbow is refused for ``wspace-tip``.
+    target that needs a straight arm or the other elbow is refused for ``wspace-tip``. A
+    two-link task under a condition of a slice (`cspace_assist.core.study_io.unsupported`)
+    is one of them too: every problem is said at once.
     """
     from ..core.cspace_map import compute_cspace
     from ..operators.reachability import completion_problem
 
-    lines = []
+    lines = unsupported(protocol)
     for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks, strict=True)):
         if scene.moving:  # a certified arrival within the trial's time; the modes' bands
             why = _no_arrival(scene, protocol.time_limit_s)
@@ -93,6 +97,8 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
             scene = scene.fixed_part()
         cmap = compute_cspace(scene)
         for condition in protocol.conditions:
+            if scene.arm.dof < 3 and condition in HIGHER_DIMENSIONAL:
+                continue  # said above
             why = completion_problem(scene, protocol.modes(condition), cmap)
             if why:
                 lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed under "

@@ -308,15 +308,17 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
             paired.append({"conditions": (a, b), "variable": field,
                            **paired_test([x[field] - y[field] for x, y in both])})
     learning = {}
-    for c in conditions:
+    for c in conditions:  # every place of a scored trial: NaN where none of them succeeded
         order: dict[int, list[float]] = {}
         for person in dict.fromkeys(r["participant"] for r in scored):
             mine = sorted((r for r in scored if r["condition"] == c
                            and r["participant"] == person), key=lambda r: r["trial"])
             for k, r in enumerate(mine, start=1):
+                order.setdefault(k, [])
                 if _success(r):
-                    order.setdefault(k, []).append(r["path_length"])
-        learning[c] = {k: float(np.median(v)) for k, v in sorted(order.items())}
+                    order[k].append(r["path_length"])
+        learning[c] = {k: float(np.median(v)) if v else math.nan
+                       for k, v in sorted(order.items())}
     return {"conditions": conditions, "table1": tables, "trials": scored, "paired": paired,
             "learning": learning}
 
@@ -360,7 +362,8 @@ def _write_report_set(root: Path, report: dict[str, Any]) -> list[Path]:
     trials = [{k: v for k, v in r.items() if k != "scene"} for r in report["trials"]]
     paired = [{**p, "conditions": " - ".join(p["conditions"])} for p in report["paired"]]
     learning = [{"condition": c, "scored_trial": k, "median_path_length": v}
-                for c, points in report["learning"].items() for k, v in points.items()]
+                for c, points in report["learning"].items() for k, v in points.items()
+                if math.isfinite(v)]
     written = []
     for name, rows in (("table1.csv", table1), ("trials.csv", trials),
                        ("paired.csv", paired), ("learning.csv", learning)):
@@ -395,8 +398,9 @@ def report_figure(report: dict[str, Any]) -> Any:
     ax_box.set_ylabel("path length (rad, the paper's metric)")
     ax_box.set_title("Successful scored trials per condition")
     for c, points in report["learning"].items():
+        succeeded = any(math.isfinite(v) for v in points.values())
         ax_curve.plot(list(points), list(points.values()), "o-",
-                      label=c if points else f"{c} (no successful trial)")
+                      label=c if succeeded else f"{c} (no successful trial)")
     ax_curve.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax_curve.set_xlabel("scored trial of the condition")
     ax_curve.set_ylabel("median path length (rad)")

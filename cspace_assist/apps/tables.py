@@ -218,6 +218,7 @@ def study_tables(report: dict[str, Any]) -> list[Table]:
     curve = Table("condition", "median length of scored trial 1, 2, ...",
                   title="Learning curve")
     for c, points in report["learning"].items():
-        curve.add_row(printable(c), ", ".join(f"{v:.2f}" for v in points.values())
-                      or "no successful trial")
+        curve.add_row(printable(c), ", ".join(f"{v:.2f}" if v == v else "-"  # NaN: failed
+                                              for v in points.values())
+                      if any(v == v for v in points.values()) else "no successful trial")
     return [table, trials, paired, curve]

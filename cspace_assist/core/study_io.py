@@ -43,7 +43,7 @@ __all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "HIGHER_DIMENSION
            "MAX_PRACTICE", "MAX_STUDY_TASKS", "MAX_TIME_LIMIT_S", "ORDERS", "PANES",
            "PARTICIPANT_ID", "STEP_RULE", "STEP_RULE_BOUNDS", "STUDY_FORMAT", "Protocol",
            "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
-           "trial_plan"]
+           "trial_plan", "unsupported"]
 
 STUDY_FORMAT = "cspace-assist/study@1"
 #: The control modes of each condition: the paper's W-space control (joint and tip modes,
@@ -170,7 +170,6 @@ def read_protocol(file: str | os.PathLike[str]) -> Protocol:
         problems.append(("time_limit_s", f"must be a number of seconds in (0, "
                                          f"{MAX_TIME_LIMIT_S:g}]"))
     names, tasks = _tasks(data.get("tasks"), Path(source).parent, problems)
-    problems.extend(_unsupported(names, tasks, conditions))
     panes = _panes(data.get("show", {}), conditions, problems)
     rule = {field: _number(data.get(field, default), field, *STEP_RULE_BOUNDS[field], problems)
             for field, default in STEP_RULE.items()}
@@ -277,17 +276,18 @@ def _task_scene(task: str, folder: Path) -> Scene:
     return read_scene(resolved)
 
 
-def _unsupported(names: tuple[str, ...], tasks: tuple[Scene, ...],
-                 conditions: tuple[str, ...]) -> list[tuple[str, str]]:
+def unsupported(protocol: Protocol) -> list[tuple[str, str]]:
     """Return one problem per task and condition that does not fit the task's arm.
 
     ``cspace-slice`` and ``cspace-overview`` compare ways of showing a C-space of three or
-    more joints: a two-link task has no slice to show, so it is refused before any trial.
+    more joints: a two-link task has no slice to show, so it is refused before any trial
+    (with every other problem of the protocol's trials: `cspace_assist.apps.study.
+    completion_problems`).
     """
-    return [(f"tasks[{k}]", f"{names[k]!r} has a two-link arm; condition {c} needs three or "
-                            "more links (its C-space is shown as a slice)")
-            for k, scene in enumerate(tasks) if scene.arm.dof < 3
-            for c in conditions if c in HIGHER_DIMENSIONAL]
+    return [(f"tasks[{k}]", f"{protocol.task_names[k]!r} has a two-link arm; condition {c} "
+                            "needs three or more links (its C-space is shown as a slice)")
+            for k, scene in enumerate(protocol.tasks) if scene.arm.dof < 3
+            for c in protocol.conditions if c in HIGHER_DIMENSIONAL]
 
 
 def protocol_key(protocol: Protocol) -> str:
