@@ -14,6 +14,7 @@ from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.collision import segments_are_free
 from cspace_assist.core.torus import short_difference, subdivide, torus_distance, wrap
 from cspace_assist.operators.console import (
+    KEY_REPEAT_DELAY_S,
     MAX_SCROLL_NOTCHES,
     MESSAGE_HOLD_S,
     Console,
@@ -290,10 +291,13 @@ def test_arrow_keys_steer_at_the_key_rate_while_held(free):
     free.key("right")  # a press moves at once
     assert session.config[0] == pytest.approx(start[0] + session.step)
     assert free.view().ticking  # a key is held: the interface ticks the console
-    free.tick()  # within 1 / rate of the last update: nothing
-    assert session.sample_count == 2
     free.clock.now += 1.0 / free.key_rate
-    free.tick()
+    free.tick()  # held, but not yet as long as a keyboard waits to repeat: nothing
+    assert session.sample_count == 2
+    free.clock.now += KEY_REPEAT_DELAY_S
+    free.tick()  # it repeats now, at the key rate
+    assert session.sample_count == 3
+    free.tick()  # within 1 / rate of the last update: nothing
     assert session.sample_count == 3
     free.key("up")  # both held: the diagonal shares one step
     d = session.config - session.samples[1][-2]
@@ -524,3 +528,24 @@ def test_a_planners_path_goes_with_a_reset_a_new_target_and_an_edit():
         assert len(planned()) == 1
         undo()
         assert planned() == [], undo
+
+
+def test_a_tap_is_one_step_and_a_hold_repeats_after_the_keyboards_delay(free):
+    """A 0.1 s press of ] gave 3 steps and a 0.3 s press 7."""
+    session = free.session
+
+    def press_for(seconds):
+        before = session.sample_count
+        free.key("right")
+        while free.clock.now + 1 / free.key_rate <= end + seconds + 1e-9:
+            free.clock.now = round(free.clock.now + 1 / free.key_rate, 9)
+            free.tick()
+        free.key_release("right")
+        return session.sample_count - before
+
+    end = free.clock.now
+    assert press_for(0.1) == 1
+    free.clock.now += 1.0
+    end = free.clock.now
+    held = press_for(0.5)  # the press, then repeats from 0.25 s at 20 a second
+    assert held == 1 + sum(1 for k in range(1, 11) if k / free.key_rate >= KEY_REPEAT_DELAY_S)

@@ -10,7 +10,7 @@ from cspace_assist.apps.cli import app
 from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.torus import short_difference, torus_distance, wrap
-from cspace_assist.operators.console import Console
+from cspace_assist.operators.console import KEY_REPEAT_DELAY_S, Console
 from cspace_assist.operators.recording import RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
 
@@ -574,7 +574,9 @@ def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
             clock.now += 0.08
             ui.tick()
     moves = ui.session.sample_count - 2
-    assert moves == 12  # one a tick, none from the 25 repeated presses
+    # One a tick from the keyboard's repeat delay on (ticks at 0.08 k s, k >= 4), none from
+    # the 25 repeated presses.
+    assert moves == sum(0.08 * k >= KEY_REPEAT_DELAY_S for k in range(1, 13)) == 9
     assert ui.session.config[0] == pytest.approx(start[0] + 0.02 * moves)
     assert "right" in ui.console.held
     assert 1 <= ui._timer.interval <= 50

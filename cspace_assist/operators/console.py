@@ -62,14 +62,17 @@ from .recording import RecordingPolicy
 from .session import Edit, Move, OperatorSession
 from .tools import TOOLS, Tool
 
-__all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "MAX_SCROLL_NOTCHES", "MESSAGE_HOLD_S",
-           "PICK_RADIUS", "RANDOM_OBSTACLES", "Console", "Overlay", "TrialLock", "View",
-           "planner_keys", "playback_times"]
+__all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES",
+           "MESSAGE_HOLD_S", "PICK_RADIUS", "RANDOM_OBSTACLES", "Console", "Overlay",
+           "TrialLock", "View", "planner_keys", "playback_times"]
 
 #: Seconds a message stays before an empty one may clear it.
 MESSAGE_HOLD_S = 3.0
 #: Updates a second while a steering key is held; the console's ticks come at this rate.
 KEY_RATE_HZ = STEP_RULE["key_rate"]
+#: Seconds a steering key is held before it repeats, as a system's keyboard waits: a tap is
+#: one step.
+KEY_REPEAT_DELAY_S = 0.25
 #: A press within this distance of an obstacle (scene units) picks it.
 PICK_RADIUS = 0.05
 #: Most updates one scroll event makes (a fast wheel sends many notches at once).
@@ -324,6 +327,7 @@ class Console:
         self.held: set[str] = set()
         self.wasd = False
         self._key_moved_at = -float("inf")
+        self._key_pressed_at = -float("inf")  # the last fresh press of a steering key
         self._random_seed = 0
         self.overlays: list[Overlay] = []
         self.target_text = ""
@@ -564,6 +568,7 @@ class Console:
                 return
         if key in steering:
             self.held.add(key)
+            self._key_pressed_at = self.clock()
             self._steer_by_keys(pressed=True)
         elif key in _MODE_KEYS:
             self.set_mode(_MODE_KEYS[key])
@@ -595,13 +600,17 @@ class Console:
         """Make one update in the direction of the keys held, at most `key_rate` a second.
 
         A key just ``pressed`` always moves once: three quick presses are three updates, even
-        when an interface hands them over in one burst; the ticks while a key is held keep to
+        when an interface hands them over in one burst. A key held repeats after
+        `KEY_REPEAT_DELAY_S`, as a keyboard does (a tap is one step), then the ticks keep to
         the rate (with a margin for a timer's jitter).
         """
         keys = self.steering_keys()
         held = [keys[k] for k in self.held if k in keys]
         now = self.clock()
-        if not held or (not pressed and now - self._key_moved_at < 0.8 / self.key_rate):
+        if not held:
+            return
+        if not pressed and (now - self._key_moved_at < 0.8 / self.key_rate
+                            or now - self._key_pressed_at < KEY_REPEAT_DELAY_S):
             return
         self._key_moved_at = now
         width = max(len(h) for h in held)
