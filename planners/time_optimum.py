@@ -110,6 +110,9 @@ def optimal_in_time(scene: Scene, *, resolution: int | None = None,
     n = check_resolution(default_resolution(dof) if resolution is None else resolution, dof)
     if not (0 < speed <= 1e3 and math.isfinite(speed)):
         raise InputError(f"optimal-in-time: speed must be in (0, 1000] rad/s, got {speed!r}")
+    if not 0 < horizon <= MAX_HORIZON_S:
+        raise InputError(f"optimal-in-time: horizon must be in (0, {MAX_HORIZON_S:g}] s, got "
+                         f"{horizon!r}")
     dt = 2 * math.pi / n / speed
     layers = _layer_count(horizon, dt)
     need = layers * math.ceil(n**dof / 8)

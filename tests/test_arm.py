@@ -78,8 +78,10 @@ def test_reach_boundary_is_accepted():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"l1": 0.0}, "positive"), ({"l2": -1.0}, "positive"),
-    ({"link_radius": -0.1}, ">= 0"), ({"l1": float("nan")}, "finite"),
+    ({"l1": 0.0}, r"must be in \[0.01, 100\]"), ({"l2": -1.0}, r"must be in \[0.01, 100\]"),
+    ({"l1": 1e3}, r"must be in \[0.01, 100\]"), ({"link_radius": -0.1}, r"in \[0, 0.8\]"),
+    ({"link_radius": 0.9}, "the shortest link"), ({"l1": float("nan")}, "finite"),
+    ({"l1": "1"}, "must be numbers"), ({"l1": True}, "must be numbers"),
 ])
 def test_bad_arm_parameters(kwargs, message):
     with pytest.raises(InputError, match=message):

@@ -196,7 +196,7 @@ def test_a_scene_at_the_bounds_runs(tmp_path):
 def test_random_scenes_give_up_after_bounded_tries():
     began = time.perf_counter()
     one_error_line(run("scene", "random", "--link-radius", "5", "--out", "r.json"),
-                   "link radius must be at most the shortest link (0.8), got 5")
+                   "arm.link_radius must be in [0, 0.8] (the shortest link), got 5")
     one_error_line(run("scene", "random", "--obstacles", "1000", "--size-min", "3.5",
                        "--size-max", "3.6", "--out", "r.json"), "try fewer or smaller obstacles")
     too_many = run("scene", "random", "--obstacles", "100000", "--out", "r.json")
@@ -528,3 +528,37 @@ def test_a_trajectory_with_decreasing_stamps_or_odd_joints_is_one_line(tmp_path,
     file.write_text(json.dumps(data))
     with pytest.raises(PathFormatError, match=field):
         read_trajectory(file)
+
+
+@pytest.mark.parametrize(("call", "match"), [
+    (lambda s: __import__("cspace_assist").segment_is_free(s, ["a", 0], [1, 0]),
+     "a configuration must be numbers"),
+    (lambda s: __import__("cspace_assist").is_free(s, [object(), 0]),
+     "a configuration must be numbers"),
+    (lambda s: __import__("cspace_assist").Arm(links=("1", "1")), "must be numbers"),
+    (lambda s: __import__("cspace_assist").Arm(links=(1.0, 0.8), link_radius=5),
+     "the shortest link"),
+    (lambda s: __import__("cspace_assist").Arm(links=(1.0, 1e3)), "must be in"),
+    (lambda s: __import__("planners").time_optimum.optimal_in_time(
+        load_scene("moving-gate"), horizon=float("nan")), "horizon must be in"),
+    (lambda s: __import__("cspace_assist").core.spacetime.least_clearance(
+        load_scene("moving-gate"), [0.0, float("nan")], [[0, 0], [0.1, 0]]), "finite"),
+])
+def test_the_library_refuses_what_the_validator_would_in_one_input_error(call, match):
+    import cspace_assist.core.spacetime  # noqa: F401
+    import planners.time_optimum  # noqa: F401 (the attribute the call reaches)
+
+    with pytest.raises(InputError, match=match):
+        call(load_scene("open"))
+
+
+def test_duplicate_keys_in_a_scene_or_a_protocol_are_one_line(tmp_path):
+    scene = tmp_path / "s.json"
+    scene.write_text('{"format": "cspace-assist/scene@1", "name": "a", "name": "b"}')
+    one_error_line(run("scene", "validate", scene), "the key 'name' appears twice")
+    study = tmp_path / "study.json"
+    study.write_text('{"format": "cspace-assist/study@1", "name": "s", "tasks": ["open"], '
+                     '"tasks": ["paper-fig3"], "conditions": ["cspace"]}')
+    result = run("study", "run", study, "--participant", "P1", "--simulated", "--out",
+                 tmp_path / "o")
+    assert result.exit_code == 2 and "the key 'tasks' appears twice" in result.output

@@ -28,6 +28,7 @@ from .torus import short_difference, torus_distance
 
 __all__ = [
     "DOFS",
+    "LINK_LENGTHS",
     "ELBOWS",
     "Arm",
     "config_from_tip",
@@ -42,6 +43,8 @@ Elbow = Literal["up", "down"]
 ELBOWS: tuple[Elbow, Elbow] = ("down", "up")
 #: The numbers of links an arm may have.
 DOFS: tuple[int, ...] = (2, 3, 4, 5, 6)
+#: The lengths a link may have (scene units), in a scene file and in the library alike.
+LINK_LENGTHS = (1e-2, 1e2)
 
 #: Relative slack on the reach annulus, so a point computed by forward kinematics at a fully
 #: stretched or folded arm is still accepted by the inverse.
@@ -82,19 +85,24 @@ class Arm:
         elif l1 is not None or l2 is not None:
             raise InputError("give the arm's links either as l1, l2 or as links=, not both")
         try:
-            lengths = tuple(float(v) for v in links)
-            radius = float(link_radius)
-        except (TypeError, ValueError):
+            numbers = [*links, link_radius]
+        except TypeError:
+            numbers = [links, link_radius]
+        if not all(isinstance(v, (int, float, np.integer, np.floating))
+                   and not isinstance(v, (bool, np.bool_)) for v in numbers):
             raise InputError(f"arm links and link_radius must be numbers, got {links!r}, "
-                             f"{link_radius!r}") from None
+                             f"{link_radius!r}")
+        lengths, radius = tuple(float(v) for v in links), float(link_radius)
         if len(lengths) not in DOFS:
             raise InputError(f"an arm has {DOFS[0]} to {DOFS[-1]} links, got {len(lengths)}")
         if not all(np.isfinite(v) for v in (*lengths, radius)):
             raise InputError(f"arm links and link_radius must be finite, got {lengths}, {radius}")
-        if min(lengths) <= 0:
-            raise InputError(f"arm link lengths must be positive, got {lengths}")
-        if radius < 0:
-            raise InputError(f"arm.link_radius must be >= 0, got {radius}")
+        low, high = LINK_LENGTHS
+        if not all(low <= v <= high for v in lengths):
+            raise InputError(f"arm link lengths must be in [{low:g}, {high:g}], got {lengths}")
+        if not 0 <= radius <= min(lengths):
+            raise InputError(f"arm.link_radius must be in [0, {min(lengths):g}] (the shortest "
+                             f"link), got {radius}")
         object.__setattr__(self, "links", lengths)
         object.__setattr__(self, "link_radius", radius)
 

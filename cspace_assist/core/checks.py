@@ -16,6 +16,15 @@ def _wanted(dof: int | None) -> str:
     return f"({dof},)" if dof is not None else "(n,)"
 
 
+def _floats(values: object, what: str) -> np.ndarray:
+    """Return ``values`` as a float64 array, or raise `InputError` saying ``what`` they were."""
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what} must be numbers (radians), got {str(values)[:60]}: "
+                         f"{exc}") from None
+
+
 def check_config(q: object, dof: int | None = None) -> np.ndarray:
     """Return ``q`` as a finite float64 configuration of shape (dof,), or raise `InputError`.
 
@@ -26,7 +35,7 @@ def check_config(q: object, dof: int | None = None) -> np.ndarray:
     dof : int, optional
         The number of joints; any positive number when omitted.
     """
-    arr = np.asarray(q, dtype=float)
+    arr = _floats(q, "a configuration")
     if arr.ndim != 1 or len(arr) == 0 or (dof is not None and len(arr) != dof):
         raise InputError(f"a configuration has shape {_wanted(dof)}, one angle per joint, "
                          f"got shape {arr.shape}")
@@ -41,7 +50,7 @@ def check_configs(qs: object, dof: int | None = None) -> np.ndarray:
     A single configuration of shape (dof,) becomes a batch of one. ``dof`` as in
     `check_config`.
     """
-    arr = np.asarray(qs, dtype=float)
+    arr = _floats(qs, "a batch of configurations")
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] == 0 or (dof is not None and arr.shape[1] != dof):

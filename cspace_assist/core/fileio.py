@@ -86,10 +86,19 @@ def read_input_text(path: str | os.PathLike[str]) -> str:
 
 
 def parse_json(text: str) -> Any:
-    """Parse JSON text; NaN, Infinity and integers too long for a float are refused.
+    """Parse JSON text; NaN, Infinity, integers too long for a float and duplicate keys refused.
 
     Nesting is bounded by the interpreter's recursion limit (about 1000 levels), reported as
-    a problem, not a crash.
+    a problem, not a crash. An object with a key twice is refused (JSON readers differ on
+    which one wins; the file means two things).
+
+    Examples
+    --------
+    >>> try:
+    ...     parse_json('{"name": "a", "name": "b"}')
+    ... except InputFileError as exc:
+    ...     print(exc)
+    not valid JSON: the key 'name' appears twice in an object
 
     Raises
     ------
@@ -97,11 +106,22 @@ def parse_json(text: str) -> Any:
         With field ``"json"``.
     """
     try:
-        return json.loads(text, parse_int=_parse_int, parse_constant=_refuse_constant)
+        return json.loads(text, parse_int=_parse_int, parse_constant=_refuse_constant,
+                          object_pairs_hook=_unique_keys)
     except RecursionError:
         raise InputFileError("json", "nested too deeply") from None
     except ValueError as exc:  # JSONDecodeError, an integer too long, a NaN, ...
         raise InputFileError("json", f"not valid JSON: {exc}") from None
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """Return an object's pairs as a dict, refusing a key that comes twice."""
+    out = dict(pairs)
+    if len(out) != len(pairs):
+        seen: set[str] = set()
+        twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise ValueError(f"the key {twice[:40]!r} appears twice in an object")
+    return out
 
 
 def _parse_int(literal: str) -> int | float:

@@ -154,9 +154,6 @@ def random_scene(
                          f"({2 * arm.reach[1]:g}), got {tuple(size)}")
     if shape not in SHAPES:
         raise InputError(f"shape must be one of {', '.join(SHAPES)}, got {shape!r}")
-    if arm.link_radius > min(arm.links):
-        raise InputError(f"link radius must be at most the shortest link "
-                         f"({min(arm.links):g}), got {arm.link_radius:g}")
     if not 0 <= seed < 2**63:
         raise InputError(f"seed must be from 0 to 2**63 - 1, got {seed}")
     rng = np.random.default_rng(seed)

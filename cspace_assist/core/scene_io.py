@@ -36,7 +36,7 @@ import numpy as np
 import shapely
 from shapely.geometry import mapping, shape
 
-from .arm import DOFS, ELBOWS, Arm, config_from_tip, joints_from_config
+from .arm import DOFS, ELBOWS, LINK_LENGTHS, Arm, config_from_tip, joints_from_config
 from .collision import CONTACT_MARGIN
 from .errors import InputError, SceneError, UnknownFieldWarning
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
@@ -73,7 +73,7 @@ _FORMATS = (SCENE_FORMAT, SCENE_FORMAT_V2)
 _BUILTIN = resources.files("cspace_assist") / "scenes"
 
 #: Smallest and largest link length, scene units.
-LENGTH_RANGE = (1e-2, 1e2)
+LENGTH_RANGE = LINK_LENGTHS
 #: Largest distance of an obstacle vertex from the base along either axis, scene units.
 MAX_COORDINATE = 1e4
 #: Largest magnitude of a joint angle in a scene or a path, radians.
@@ -127,7 +127,7 @@ def _number(value: Any, field: str, problems: _Problems, *, low: float = -math.i
         return None
     if number > high or number < low or (low_open and number == low):
         bracket = "(" if low_open else "["
-        problems.add(field, f"must be in {bracket}{low:g}, {high:g}], got {number:g}")
+        problems.add(field, f"must be in {bracket}{low:g}, {high:g}], got {number!r}")
         return None
     return number
 
@@ -495,7 +495,7 @@ def _motions(value: Any, obstacles: list[Any], problems: _Problems,
         if translation > MAX_SPEED or rotation > MAX_TURN_RATE:
             problems.add(f"{field}.keyframes", f"moves faster than {MAX_SPEED:g} units/s or "
                                                f"{MAX_TURN_RATE:g} rad/s (top: "
-                                               f"{translation:.4g} units/s, {rotation:.4g} "
+                                               f"{translation:.10g} units/s, {rotation:.10g} "
                                                "rad/s)")
             continue
         out.append(motion)

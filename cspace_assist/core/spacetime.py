@@ -33,7 +33,7 @@ import shapely
 
 from . import timed_kernels
 from .arm import joints_from_config
-from .checks import check_config
+from .checks import check_config, check_configs
 from .collision import CONTACT_MARGIN, is_free, motion_bounds
 from .errors import InputError
 from .kernels import MAX_KERNEL_EDGES, _f64, edges_of
@@ -286,7 +286,9 @@ def least_clearance(scene: Scene, t: np.ndarray, path: np.ndarray) -> float:
         Unwrapped configurations, radians; linear between samples.
     """
     times = np.asarray(t, dtype=float)
-    qs = np.asarray(path, dtype=float).reshape(len(times), scene.arm.dof)
+    qs = check_configs(path, scene.arm.dof) if len(times) else np.empty((0, scene.arm.dof))
+    if len(qs) != len(times) or not np.isfinite(times).all() or (np.diff(times) < 0).any():
+        raise InputError("a timed path has as many finite, non-decreasing times as samples")
     if not len(scene.obstacles) or not len(times):
         return math.inf
     count = int(min(MAX_CLEARANCE_SAMPLES, max(len(times),
