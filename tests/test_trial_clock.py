@@ -106,6 +106,7 @@ def test_people_and_simulated_participants_move_under_the_protocols_one_step_rul
                 0.03, 0.025, pytest.approx(top), 10)
         t, theta = model.session.samples
         assert model.session.reached and len(t) > 10
+        assert not np.array_equal(theta[-1], theta[-2])  # the arrival ends it, not a rest
         speeds = np.abs(np.diff(theta, axis=0)).sum(axis=1) / np.diff(t)
         assert speeds.max() <= top * (1 + 1e-9)
         assert speeds.max() > 0.9 * top  # and it does move at the top speed

@@ -667,7 +667,8 @@ class Console:
             return False
         self.over = True
         self.held.clear()
-        self.session.hold()  # the arm at rest to the trial's end (its time up)
+        if not self.session.reached:  # the arm at rest to the trial's end (its time up)
+            self.session.hold()
         self.say("target reached: trial done" if self.session.reached else
                  f"{struck.message}: trial over" if struck is not None else "time is up")
         self.close()
@@ -857,7 +858,7 @@ class Console:
         A trial left before it ended (the window closed, a simulated participant giving up)
         is recorded to now, the arm at rest since its last move.
         """
-        if not self.over:
+        if not (self.over or self.session.reached):
             self.session.hold()
         self.session.export(file, extra=extra)
 
