@@ -549,3 +549,23 @@ def test_a_tap_is_one_step_and_a_hold_repeats_after_the_keyboards_delay(free):
     end = free.clock.now
     held = press_for(0.5)  # the press, then repeats from 0.25 s at 20 a second
     assert held == 1 + sum(1 for k in range(1, 11) if k / free.key_rate >= KEY_REPEAT_DELAY_S)
+
+
+def test_shift_held_before_a_press_in_tip_mode_turns_the_orientation_not_the_target(three):
+    """A shift-press in tip mode set the target instead of turning phi (three links)."""
+    session = three.session
+    arm = session.scene.arm
+    three.key("t")
+    target = session.scene.target
+    q = session.config
+    tip = tip_from_config(arm, q)
+    three.press("wspace", tip + [0.3, 0.3], button=1, shift=True)
+    turned = session.config
+    assert session.scene.target == target  # not a new target
+    np.testing.assert_allclose(tip_from_config(arm, turned), tip, atol=1e-9)  # the tip held
+    assert abs(short_difference(q.sum(), turned.sum())) > 0.01  # phi turned
+    three.release("wspace")
+    three.key("c")
+    here = tip_from_config(arm, session.config)
+    three.press("wspace", here, shift=True)  # outside tip mode: still a target (where it is)
+    assert session.scene.target != target and three.message == "target set"

@@ -125,14 +125,19 @@ class SteerTool(Tool):
         self._behind: tuple[np.ndarray, bool] | None = None
 
     def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
-        """Start a drag: the C-point, the tip, or the joint nearest the pointer."""
+        """Start a drag: the C-point, the tip, or the joint nearest the pointer.
+
+        Shift held: sets the target, except in tip mode for three links or more, where it
+        turns the tip's orientation from the press on (as shift held during the drag does).
+        """
         console, session = self.console, self.console.session
+        turning = shift and session.mode == "tip" and session.scene.arm.dof >= 3
         if pane == "cspace":
             if not console.allows("cspace"):
                 return None
             session.set_mode("cspace")
             self.dragging = "cspace"
-        elif shift:
+        elif shift and not turning:
             console.set_target(point)
             return None
         elif button == 2 or (button == 1 and session.mode == "tip"):
@@ -146,7 +151,7 @@ class SteerTool(Tool):
             session.set_mode("joint")
             self.joint = session.joint_near(point)
             self.dragging = "joint"
-        return self._follow(point) if self.dragging else None
+        return self._follow(point, turn=turning) if self.dragging else None
 
     def drag(self, pane: str, point: np.ndarray, shift: bool = False) -> Move | None:
         """Move the arm toward the pointer, in the pane the drag began in."""
