@@ -204,3 +204,12 @@ def test_suite_random_writes_seeded_tasks_the_bench_reads(tmp_path):
     assert all(compute_cspace(t.scene, 64).path_exists for t in tasks)
     refused = CliRunner().invoke(app, ["suite", "random", "--out", str(out)])
     assert refused.exit_code == 2 and "not an empty folder" in refused.stderr
+
+
+def test_scene_validate_reads_a_built_in_name_as_every_command_does(tmp_path, monkeypatch):
+    """validate read a local file ./open while show, plan and cspace took the built-in."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "open").write_text("{}")
+    assert run("scene", "validate", "open").exit_code == 0  # the built-in
+    local = run("scene", "validate", "./open")
+    assert local.exit_code == 2 and "./open: format: missing" in local.stderr

@@ -42,7 +42,6 @@ from ..core.scene_io import (
     builtin_scene_names,
     load_scene,
     parse_information,
-    read_scene,
     scene_to_json,
     write_scene,
 )
@@ -217,11 +216,16 @@ def _motion_lines(scene: Scene) -> list[str]:
 
 @scene_app.command("validate")
 def scene_validate(
-    file: Annotated[Path, typer.Argument(help="The scene JSON file to check.", metavar="FILE")],
+    file: Annotated[str, typer.Argument(help="The scene to check: a built-in name or a file, "
+                                             "as every command takes it.", metavar="SCENE")],
 ) -> None:
-    """Check a scene file; print each problem on its own line (exit 2) or "valid" (exit 0)."""
+    """Check a scene; print each problem on its own line (exit 2) or "valid" (exit 0).
+
+    A built-in name is the built-in scene, as for show, plan and cspace (a file of that name
+    in this folder is read as ./NAME).
+    """
     with user_errors():
-        loaded = read_scene(file)
+        loaded = load_scene(file)
     moving = f", {len(loaded.motions)} moving" if loaded.motions else ""
     console.print(f"{file}: valid scene {printable(loaded.name)!r} with "
                   f"{counted(len(loaded.obstacles), 'obstacle')}{moving}")
