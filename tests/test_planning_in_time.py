@@ -217,3 +217,15 @@ def test_replanning_blind_to_a_fast_obstacle_is_struck_and_says_when():
     result = plan(struck_scene, "replan-in-time", resolution=64)
     assert result.status == "failed" and 0 < result.details["struck"] < 2.0
     assert result.valid  # what it did before the strike is certified
+
+
+def test_plan_in_time_names_an_arrival_bound_only_when_the_planner_has_one(tmp_path):
+    """rrt-in-time said 'no path arrives before 0.00 s' (it has no such bound)."""
+    from typer.testing import CliRunner
+
+    from cspace_assist.apps.cli import app
+
+    result = CliRunner().invoke(app, ["plan", "moving-gate", "--planner", "rrt-in-time",
+                                      "--time-limit", "2", "--out", str(tmp_path / "p.json")])
+    assert result.exit_code == 0 and "arrives at" in result.stdout
+    assert "no path arrives before" not in result.stdout

@@ -617,10 +617,11 @@ def plan_command(
         raise typer.Exit(1)
     console.print(result.summary())
     if result.times is not None:
-        console.print(f"arrives at {result.details['arrival_time']:.2f} s (no path arrives "
-                      f"before {result.details.get('arrival_lower_bound', 0.0):.2f} s at "
-                      f"{result.details['speed']:g} rad/s), least clearance "
-                      f"{result.details['min_clearance']:.3f}")
+        bound = result.details.get("arrival_lower_bound")  # the optimum in time's alone
+        console.print(f"arrives at {result.details['arrival_time']:.2f} s" + (
+            f" (no path arrives before {bound:.2f} s at {result.details['speed']:g} rad/s)"
+            if bound is not None else "") +
+            f", least clearance {result.details['min_clearance']:.3f}")
     # Planner paths carry no clock: time them at a nominal 1 rad/s in the paper's metric;
     # among moving obstacles the clock is the plan's.
     t = arc_lengths(result.path) if result.times is None else result.times
