@@ -238,3 +238,18 @@ def test_a_dynamic_task_with_no_arrival_within_the_trial_is_refused_before_any_t
     assert "'shut.json' cannot be completed: no certified arrival within the trial's 60 s" in (
         result.stderr)
     assert not (tmp_path / "out" / "P1").exists()
+
+
+def test_a_dynamic_tasks_arrival_is_checked_at_the_protocols_top_speed(tmp_path):
+    """The trials move at step * key_rate; the check had taken the default 0.4 rad/s."""
+    from cspace_assist.apps.study import completion_problems
+    from cspace_assist.core.study_io import read_protocol
+
+    protocol = tmp_path / "slow.json"
+    protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["moving-gate"], "practice": 0,
+                                    "conditions": ["cspace"], "key_rate": 1}))
+    problems = completion_problems(read_protocol(protocol))
+    assert len(problems) == 1 and "at the arm's top speed of 0.02 rad/s" in problems[0][1]
+    protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["moving-gate"], "practice": 0,
+                                    "conditions": ["cspace"]}))
+    assert completion_problems(read_protocol(protocol)) == []

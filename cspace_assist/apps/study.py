@@ -90,7 +90,7 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
     lines = unsupported(protocol)
     for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks, strict=True)):
         if scene.moving:  # a certified arrival within the trial's time; the modes' bands
-            why = _no_arrival(scene, protocol.time_limit_s)
+            why = _no_arrival(scene, protocol.time_limit_s, protocol.step * protocol.key_rate)
             if why:
                 lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed: {why}"))
                 continue
@@ -109,17 +109,20 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
 ARRIVAL_CHECK_RESOLUTION = 128
 
 
-def _no_arrival(scene: Scene, time_limit: float) -> str | None:
-    """Return why no certified arrival among moving obstacles fits in a trial, or None."""
+def _no_arrival(scene: Scene, time_limit: float, speed: float) -> str | None:
+    """Return why no certified arrival among moving obstacles fits in a trial, or None.
+
+    At the protocol's top speed (``speed``, rad/s: its step rule's), at which its trials move.
+    """
     from planners import plan
 
     result = plan(scene, "optimal-in-time", resolution=ARRIVAL_CHECK_RESOLUTION,
-                  horizon=time_limit)
+                  horizon=time_limit, speed=speed)
     if result.succeeded:
         return None
-    return (f"no certified arrival within the trial's {time_limit:g} s at the arm's top speed "
-            f"(the earliest arrival over cells x time, {ARRIVAL_CHECK_RESOLUTION}^"
-            f"{scene.arm.dof} cells: {result.status})")
+    return (f"no certified arrival within the trial's {time_limit:g} s at the arm's top "
+            f"speed of {speed:g} rad/s (the earliest arrival over cells x time, "
+            f"{ARRIVAL_CHECK_RESOLUTION}^{scene.arm.dof} cells: {result.status})")
 
 
 #: The format of a participant's file.
