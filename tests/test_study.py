@@ -253,3 +253,21 @@ def test_a_dynamic_tasks_arrival_is_checked_at_the_protocols_top_speed(tmp_path)
     protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["moving-gate"], "practice": 0,
                                     "conditions": ["cspace"]}))
     assert completion_problems(read_protocol(protocol)) == []
+
+
+def test_a_six_link_task_is_refused_naming_the_file_and_the_field(tmp_path):
+    """Its error had been the map's, naming neither the protocol nor the task."""
+    six = {"format": "cspace-assist/scene@2", "name": "six",
+           "arm": {"links": [0.4, 0.3, 0.3, 0.2, 0.2, 0.2], "link_radius": 0.0},
+           "obstacles": [], "start": {"theta": [0.0] * 6},
+           "target": {"theta": [1.0, 0.2, 0.0, 0.0, 0.0, 0.0]}}
+    (tmp_path / "six.json").write_text(json.dumps(six))
+    protocol = tmp_path / "study.json"
+    protocol.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "six",
+                                    "tasks": ["six.json"], "conditions": ["cspace"]}))
+    result = CliRunner().invoke(app, ["study", "run", str(protocol), "--participant", "P1",
+                                      "--out", str(tmp_path / "out"), "--simulated"])
+    lines = result.stderr.strip().splitlines()
+    assert result.exit_code == 2 and len(lines) == 1, lines
+    assert f"{protocol}: tasks[0]: 'six.json' has a 6-link arm" in lines[0]
+    assert not (tmp_path / "out").exists()

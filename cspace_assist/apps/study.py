@@ -84,11 +84,16 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
     two-link task under a condition of a slice (`cspace_assist.core.study_io.unsupported`)
     is one of them too: every problem is said at once.
     """
-    from ..core.cspace_map import compute_cspace
+    from ..core.cspace_map import MAX_MAP_JOINTS, compute_cspace
     from ..operators.reachability import completion_problem
 
     lines = unsupported(protocol)
     for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks, strict=True)):
+        if scene.arm.dof > MAX_MAP_JOINTS:  # the check is on the map
+            lines.append((f"tasks[{k}]", f"{printable(name)!r} has a {scene.arm.dof}-link arm: "
+                                         "whether its trials can be completed is checked on "
+                                         f"the C-space map, of up to {MAX_MAP_JOINTS} joints"))
+            continue
         if scene.moving:  # a certified arrival within the trial's time; the modes' bands
             why = _no_arrival(scene, protocol.time_limit_s, protocol.step * protocol.key_rate)
             if why:
