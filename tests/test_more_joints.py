@@ -288,3 +288,19 @@ def test_scene_random_makes_arms_of_more_links_with_a_connected_task(links, tmp_
     scene = read_scene(out)
     assert scene.arm.dof == links and len(scene.start.theta) == links
     assert compute_cspace(scene).path_exists  # connected on the default map too
+
+
+def test_the_resolution_caps_give_the_estimate_and_the_cli_takes_what_the_library_does(tmp_path):
+    """The three- and four-link caps said 'from 4' with no estimate, where the CLI's minimum
+    was 16."""
+    from typer.testing import CliRunner
+
+    from cspace_assist.apps.cli import app
+    from cspace_assist.core.cspace_map import check_resolution
+
+    with pytest.raises(InputError, match=r"from 4 to 256 for 3 joints, got 1000 \(a map of "
+                                         r"1000\^3 cells would need about 44.7 GiB\)"):
+        check_resolution(1000, 3)
+    result = CliRunner().invoke(app, ["cspace", "paper-fig3", "--resolution", "8", "--out",
+                                      str(tmp_path / "m.npy")])
+    assert result.exit_code == 0 and np.load(tmp_path / "m.npy").shape == (8, 8)

@@ -77,8 +77,9 @@ app.add_typer(study_app, name="study")
 console = Console(highlight=False, soft_wrap=True, markup=False)
 
 ResolutionOption = Annotated[int | None, typer.Option(
-    "--resolution", "-n", min=16, max=MAX_RESOLUTION,
-    help="C-space map cells per axis (default 512 for two links, 128 for three).")]
+    "--resolution", "-n", min=4, max=MAX_RESOLUTION,
+    help="C-space map cells per axis (default 512 for two links, 128 for three, 32 for four; "
+         "at most 16384, 256 and 64).")]
 
 SceneArg = Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")]

@@ -145,8 +145,12 @@ def check_resolution(resolution: object, dof: int = 2) -> int:
     largest = MAX_RESOLUTIONS[dof]
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or not (
             4 <= resolution <= largest):
+        estimate = (f" (a map of {resolution}^{dof} cells would need about "
+                    f"{_bytes_text(_BYTES_PER_CELL * int(resolution) ** dof)})"
+                    if isinstance(resolution, (int, np.integer)) and not isinstance(
+                        resolution, bool) and resolution > largest else "")
         raise InputError(f"resolution must be an integer from 4 to {largest} for {dof} "
-                         f"joints, got {resolution!r}")
+                         f"joints, got {resolution!r}{estimate}")
     n = int(resolution)
     check_memory(_BYTES_PER_CELL * n**dof, f"resolution {n}: the map")
     return n
