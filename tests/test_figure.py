@@ -615,3 +615,24 @@ def test_a_long_message_is_shortened_to_the_window_and_printed_whole(ui, capsys)
     width = ui.figure.get_figwidth() * 72  # points; the line's glyphs at its font's width
     assert len(shown) * 10 * 0.6 <= 0.92 * width + 10 * 0.6
     assert long in capsys.readouterr().err
+
+
+def test_without_a_display_the_suggested_command_works_for_moving_and_five_link_scenes(
+        monkeypatch, tmp_path):
+    """draw and replay suggested commands that refuse moving and five- or six-link scenes."""
+    import json
+    import re
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    five = tmp_path / "five.json"
+    five.write_text(json.dumps({"format": "cspace-assist/scene@2", "name": "five", "arm": {
+        "links": [0.5, 0.4, 0.3, 0.3, 0.2], "link_radius": 0.0}, "obstacles": [],
+        "start": {"theta": [0.0] * 5}, "target": {"theta": [1.0, 0.2, 0.0, 0.0, 0.0]}}))
+    for scene in ("moving-gate", str(five)):
+        said = CliRunner().invoke(app, ["draw", scene]).stderr
+        command = re.search(r"`cspace-assist (.*?)`", said).group(1).split()
+        command = [str(tmp_path / "out.json") if a == "FILE.json" else
+                   str(tmp_path / "out.png") if a == "FILE.png" else "1.5" if a == "SECONDS"
+                   else a for a in command]
+        assert CliRunner().invoke(app, command).exit_code == 0, (scene, command)

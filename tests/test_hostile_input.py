@@ -562,3 +562,11 @@ def test_duplicate_keys_in_a_scene_or_a_protocol_are_one_line(tmp_path):
     result = run("study", "run", study, "--participant", "P1", "--simulated", "--out",
                  tmp_path / "o")
     assert result.exit_code == 2 and "the key 'tasks' appears twice" in result.output
+
+
+def test_plot_of_a_five_link_plan_is_one_line_before_any_work(tmp_path):
+    """plan --plot of a five-link arm ended in the map's InputError traceback (exit 1)."""
+    result = run("plan", _five_links(tmp_path), "--planner", "rrtconnect", "--out",
+                 tmp_path / "p.json", "--plot", tmp_path / "p.png")
+    one_error_line(result, "--plot draws the path over the C-space map, of up to 4 joints")
+    assert not (tmp_path / "p.json").exists()

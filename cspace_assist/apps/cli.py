@@ -606,6 +606,9 @@ def plan_command(
     if plot is not None and loaded.moving:
         _fail(f"{plot}: --plot draws a still world; among moving obstacles watch the plan with "
               "`cspace-assist replay FILE`")
+    if plot is not None and loaded.arm.dof > MAX_MAP_JOINTS:
+        _fail(f"{plot}: --plot draws the path over the C-space map, of up to {MAX_MAP_JOINTS} "
+              f"joints; this arm has {loaded.arm.dof} (replay FILE shows the arm moving)")
     if out.name.lower().endswith(".traj.json") and loaded.moving:
         _fail(f"{out}: a trajectory retimes the path, and among moving obstacles the plan's "
               "times are what is certified: export FILE.json or FILE.csv")
@@ -747,8 +750,11 @@ def draw(
         loaded = load_scene(scene)
         loaded = loaded.replace(information=_information(loaded, sensor, sensing_range))
     if _headless():
-        _fail("no display for the interactive figure; draw a picture instead with "
-              f"`cspace-assist cspace {scene} --out FILE.png`")
+        at = " --at SECONDS" if loaded.moving else ""
+        picture = (f"`cspace-assist cspace {scene}{at} --out FILE.png`"
+                   if loaded.arm.dof <= MAX_MAP_JOINTS else
+                   f"`cspace-assist plan {scene} --planner rrtconnect --out FILE.json`")
+        _fail(f"no display for the interactive figure; instead: {picture}")
     import matplotlib.pyplot as plt
 
     from ..operators.console import Console
@@ -791,8 +797,9 @@ def replay(
     with user_errors():
         record = read_path(file)
     if _headless():
-        _fail("no display to replay in; draw the path instead with "
-              "`cspace-assist plan ... --plot FILE.png`")
+        _fail("no display to replay in; draw the recording on its task instead with "
+              f"`cspace-assist bench --operator {file} --planners optimal --no-simulated "
+              "--out DIR` (DIR/pictures)")
     import matplotlib.pyplot as plt
 
     from ..operators.console import Console
