@@ -321,11 +321,14 @@ def test_a_stale_temporary_file_is_cleaned_on_the_next_write(tmp_path):
     assert not stale.exists() and fresh.exists()
 
 
-def test_ctrl_c_during_start_up_prints_no_traceback(tmp_path):
+@pytest.mark.parametrize("delay", [0.05, 0.15, 0.3, 0.6])
+def test_ctrl_c_during_start_up_prints_no_traceback(tmp_path, delay):
+    """At 0.3 s the interrupt once landed in an import's weakref callback, which Python
+    printed as 'Exception ignored' with a traceback."""
     proc = subprocess.Popen([sys.executable, "-m", "cspace_assist", "scene", "list"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    time.sleep(0.3)  # while it imports numpy, shapely and typer, or lists the scenes
+    time.sleep(delay)  # while it imports numpy, shapely and typer, or lists the scenes
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert "Traceback" not in err
