@@ -386,8 +386,9 @@ def study_report_command(
 
     with user_errors():
         checked = read_protocol(protocol)
-    if name_problem(folder) or not folder.is_dir():
-        _fail(f"{folder}: {name_problem(folder) or 'not a folder'}")
+    problem = name_problem(folder) or (None if folder.is_dir() else "not a folder")
+    if problem:
+        _fail(f"{folder}: {problem}")
     if out is not None and report_folder_problem(out):
         _fail(f"--out {out}: {report_folder_problem(out)}")
     with user_errors():

@@ -95,7 +95,7 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
                                          f"the C-space map, of up to {MAX_MAP_JOINTS} joints"))
             continue
         if scene.moving:  # a certified arrival within the trial's time; the modes' bands
-            why = _no_arrival(scene, protocol.time_limit_s, protocol.step * protocol.key_rate)
+            why = _no_arrival(scene, protocol.time_limit_s, protocol.top_speed)
             if why:
                 lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed: {why}"))
                 continue

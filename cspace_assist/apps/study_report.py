@@ -200,7 +200,7 @@ def clock_problem(protocol: Protocol, t: np.ndarray, theta: np.ndarray) -> str |
     if (steps <= 0).any():
         k = int(np.argmax(steps <= 0)) + 1
         return f"t[{k}] = {t[k]:.9g} s does not come after t[{k - 1}] = {t[k - 1]:.9g} s"
-    top = protocol.step * protocol.key_rate
+    top = protocol.top_speed
     lengths = np.abs(np.diff(theta, axis=0)).sum(axis=1)
     fast = lengths > top * steps * (1 + 1e-9) + 1e-12
     if fast.any():
@@ -332,8 +332,8 @@ def report_folder_problem(out: str | os.PathLike[str]) -> str | None:
     from ..core.fileio import name_problem, parent_problem
 
     root = Path(out)
-    if name_problem(root):
-        return name_problem(root)
+    if problem := name_problem(root):
+        return problem
     if not root.exists():
         return parent_problem(root)
     if not root.is_dir():

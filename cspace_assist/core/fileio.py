@@ -184,7 +184,9 @@ def parent_problem(path: str | os.PathLike[str]) -> str | None:
 
 def writable_folder_problem(path: str | os.PathLike[str]) -> str | None:
     """Return why a file cannot be written at ``path`` (a folder, or its folder), or None."""
-    return name_problem(path) or ("is a folder" if Path(path).is_dir() else parent_problem(path))
+    if problem := name_problem(path):  # before is_dir, which raises on such a name
+        return problem
+    return "is a folder" if Path(path).is_dir() else parent_problem(path)
 
 
 def _remove_stale_temporaries(target: Path) -> None:

@@ -108,6 +108,11 @@ class Protocol:
         """Return the control modes of a condition (`CONDITION_MODES`)."""
         return CONDITION_MODES[condition]
 
+    @property
+    def top_speed(self) -> float:
+        """Return the arm's top speed under the step rule, rad/s in the paper's metric."""
+        return self.step * self.key_rate
+
 
 @dataclass(frozen=True)
 class Trial:
