@@ -18,10 +18,11 @@ from cspace_assist.apps.study import completion_problems, run_study
 from cspace_assist.core.scene import Pose
 from cspace_assist.core.scene_io import builtin_scene_names, write_scene
 from cspace_assist.core.study_io import CONDITION_MODES, StudyError, read_protocol
-from cspace_assist.operators.console import MESSAGE_HOLD_S, Console, TrialLock
+from cspace_assist.operators.console import Console, TrialLock
 from cspace_assist.operators.reachability import completion_problem, tip_band
 from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.simulated import wspace_operator
+from cspace_assist.operators.view import MESSAGE_HOLD_S
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 runner = CliRunner()
@@ -78,7 +79,7 @@ def test_a_refusal_stays_beside_the_countdown():
     ui.draw()
     text = ui.status.get_text()
     assert refusal in text and "29 s left" in text
-    ui.console._message_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
+    ui.console._line._said_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
     ui.console.say("")
     ui.draw()
     assert refusal not in ui.status.get_text()

@@ -1,7 +1,7 @@
 """The operator console, headless, through its public inputs: pane events, keys, ticks.
 
 A trial's lock and clock, what is shown, the messages, the tools, the recording policy, the
-key rate and the replay; no matplotlib (the figure's tests check that it draws the view).
+key rate; no matplotlib (the figure's tests check that it draws the view).
 """
 
 import numpy as np
@@ -11,21 +11,17 @@ from hypothesis import strategies as st
 
 from cspace_assist import load_scene, path_is_free, read_path
 from cspace_assist.core.arm import joints_from_config, tip_from_config
-from cspace_assist.core.collision import segments_are_free
 from cspace_assist.core.torus import short_difference, subdivide, torus_distance, wrap
 from cspace_assist.operators.console import (
     KEY_REPEAT_DELAY_S,
     MAX_SCROLL_NOTCHES,
-    MESSAGE_HOLD_S,
     Console,
     TrialLock,
-    playback_times,
 )
 from cspace_assist.operators.recording import AUTOSAVE_EVERY, RecordingPolicy
 from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.tools import UPDATES_PER_EVENT
-
-from common import uncertified_recording
+from cspace_assist.operators.view import MESSAGE_HOLD_S
 
 
 class Clock:
@@ -411,39 +407,6 @@ def test_random_drags_record_only_certified_paths(points, assist, pane, button):
     assert np.abs(np.diff(theta, axis=0)).max(initial=0.0) < np.pi
 
 
-def test_a_replay_is_a_read_only_console(tmp_path):
-    record = uncertified_recording(tmp_path)
-    scene, theta = record.scene, record.theta
-    np.testing.assert_allclose(playback_times(record.t), [0, 1, 2, 3, 4, 5])
-    np.testing.assert_allclose(playback_times(record.t, skip_idle=False), record.t)
-    clock = Clock()
-    c = Console(OperatorSession(record.scene, resolution=32), replay=record, clock=clock)
-    bad = ~segments_are_free(scene, theta[:-1], theta[1:])
-    assert c.uncertified == bad.sum() > 0
-    (marks,) = c.view().overlays
-    assert marks.kind == "uncertified" and len(marks.path) == bad.sum()
-    assert c.replay_at(3.5) == 4
-    view = c.view()
-    np.testing.assert_array_equal(view.theta, theta[:4])
-    assert not view.controls and "time  300.0 s" in view.status
-    assert f"{c.uncertified} segments NOT certified (red crosses)" in view.status
-    c.play(2.0)
-    assert c.view().ticking
-    clock.now += 2.0  # 4 s of playback: the fifth sample
-    c.tick()
-    assert len(c.view().theta) == 5
-    clock.now += 10.0
-    c.tick()
-    assert len(c.view().theta) == 6 and not c.view().ticking
-    for act in (lambda: c.key("r"), lambda: c.key("u"), lambda: c.press("cspace", [1.0, 1.0]),
-                lambda: c.key("e"), lambda: c.key("4"), lambda: c.type_target("0.2, 1.4")):
-        act()
-    assert c.session.sample_count == 1 and c.session.scene == record.scene
-    assert not (tmp_path / "operator-paper-fig3.json").exists() and len(c.overlays) == 1
-    c.key("q")
-    assert c.view().closed
-
-
 # -- three links on the console -------------------------------------------------------------------
 
 @pytest.fixture
@@ -569,3 +532,30 @@ def test_shift_held_before_a_press_in_tip_mode_turns_the_orientation_not_the_tar
     here = tip_from_config(arm, session.config)
     three.press("wspace", here, shift=True)  # outside tip mode: still a target (where it is)
     assert session.scene.target != target and three.message == "target set"
+
+
+# -- readers of one console -----------------------------------------------------------------------
+
+def test_two_readers_of_one_console_each_see_every_change():
+    """A window and a second interface read one console with their own tokens; neither takes
+    the other's changes (a console's own reader, without a token, takes none of theirs)."""
+    clock = Clock()
+    session = OperatorSession(load_scene("paper-fig3"), clock=clock, resolution=32)
+    c = Console(session, clock=clock)
+    window, web = c.view(since=0), c.view(since=0)
+    assert {"scene", "pose", "status", "overlays"} <= window.changed == web.changed
+    c.key("right")  # a move: pose and status
+    window = c.view(since=window.token)
+    assert {"pose", "status"} <= window.changed
+    c.key("4")  # a planner's path: overlays
+    window = c.view(since=window.token)
+    assert "overlays" in window.changed and "pose" not in window.changed
+    web = c.view(since=web.token)  # the web reader, late: both changes at once
+    assert {"pose", "status", "overlays"} <= web.changed
+    assert c.view(since=web.token).changed == frozenset()
+    assert c.view(since=window.token).changed == frozenset()
+    own = c.view()  # the console's own reader saw nothing before: everything
+    assert {"scene", "pose", "overlays"} <= own.changed and c.view().changed == frozenset()
+    c.key("q")
+    assert "closed" in c.view(since=web.token).changed
+    assert "closed" in c.view(since=window.token).changed

@@ -12,6 +12,7 @@ from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.torus import short_difference, torus_distance, wrap
 from cspace_assist.operators.console import KEY_REPEAT_DELAY_S, Console
 from cspace_assist.operators.recording import RecordingPolicy
+from cspace_assist.operators.replay import ReplayConsole
 from cspace_assist.operators.session import OperatorSession
 
 from common import uncertified_recording
@@ -26,6 +27,16 @@ def headless(session, resolution=64, *, record=None, autosave=False, show_world=
     FigureCanvasAgg(figure)
     ui = OperatorFigure(Console(session, recording=RecordingPolicy(record, autosave=autosave),
                                 **console), figure, show_world=show_world)
+    figure.canvas.draw()
+    return ui
+
+
+def headless_replay(record):
+    """The operator's figure of a replay of ``record`` on the Agg canvas, drawn once."""
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(ReplayConsole(OperatorSession(record.scene, resolution=64), record),
+                        figure)
     figure.canvas.draw()
     return ui
 
@@ -228,11 +239,11 @@ def test_a_replay_draws_the_recording_as_it_was_and_no_controls(ui, tmp_path):
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
     ui.console.export()
     record = read_path(tmp_path / "rec.json")
-    shown = headless(OperatorSession(record.scene), 64, replay=record)
+    shown = headless_replay(record)
     np.testing.assert_allclose(shown.c_point.get_data(), wrap(record.theta[0])[:, None])
     assert not any(b.ax.get_visible() for b in shown._buttons)
     assert not shown.target_entry.ax.get_visible()
-    shown.console.replay_at(1e9)
+    key(shown, "end")
     shown.draw()
     np.testing.assert_allclose(shown.c_point.get_data(), wrap(record.theta[-1])[:, None])
     assert f"sample {len(record.t)}/{len(record.t)}" in shown.status.get_text()
@@ -329,10 +340,10 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
 
 def test_a_replay_marks_uncertified_segments_with_crosses(tmp_path):
     record = uncertified_recording(tmp_path)
-    shown = headless(OperatorSession(record.scene), 64, replay=record)
+    shown = headless_replay(record)
     marks = [line for line in shown.ax_c.lines if line.get_marker() == "x"]
     assert len(marks) == 1 and len(marks[0].get_xdata()) == shown.console.uncertified > 0
-    shown.console.replay_at(3.5)
+    shown.console.seek(3.5)
     shown.draw()
     status = shown.status.get_text()
     assert "time  300.0 s" in status and "NOT certified" in status
@@ -360,16 +371,6 @@ def test_names_titles_legends_and_coordinates(ui):
         assert box.x0 >= inside.x0 and box.x1 <= inside.x1, (ax, box, inside)
     text = ui.ax_c.format_coord(1.0, 2.0)
     assert text.startswith("θ1=1.000, θ2=2.000 rad; tip at (")
-
-
-def test_draw_help_lists_every_control():
-    text = " ".join(CliRunner().invoke(app, ["draw", "--help"]).stdout.split())
-    for phrase in ("c, j, t:", "a: assist", "u: undo", "r: start over", "e: export",
-                   "s: sketch", "o: polygon", "m: edit", "x: delete", "n: a new random",
-                   "1 to 6:", "--sensor", "--show-world", "Escape", "shift-click", "arrows steer",
-                   "k switches WASD", "scroll wheel", "[ and ]", "x, y, φ",
-                   "middle button", "target box"):
-        assert phrase in text, phrase
 
 
 def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():

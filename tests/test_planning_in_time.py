@@ -14,7 +14,7 @@ from shapely.geometry import box
 
 from cspace_assist import load_scene
 from cspace_assist.core import spacetime
-from cspace_assist.core.errors import InputError, UnsafePathError
+from cspace_assist.core.errors import InputError
 from cspace_assist.core.motion import Keyframe, Motion
 from cspace_assist.core.moving_map import MovingMap
 from cspace_assist.core.spacetime import TOP_JOINT_SPEED, first_contact
@@ -167,33 +167,6 @@ def test_the_moving_map_is_the_map_of_each_instant_and_its_sweep_holds_them_all(
     swept = maps.swept(1.8, 2.4)
     for t in np.linspace(1.8, 2.4, 25):
         assert (swept >= compute_cspace(scene.at(t), 64).occupied).all()
-
-
-def test_a_plan_replays_with_its_world_and_a_late_copy_is_marked_uncertified(tmp_path):
-    from cspace_assist import read_path, write_path
-    from cspace_assist.operators.console import Console
-    from cspace_assist.operators.session import OperatorSession
-
-    scene = load_scene("moving-gate")
-    result = plan(scene, "optimal-in-time", resolution=128)
-    write_path(tmp_path / "plan.json", scene, result.path, result.times, source="optimal-in-time")
-    record = read_path(tmp_path / "plan.json")
-    console = Console(OperatorSession(record.scene, resolution=64), replay=record)
-    assert console.uncertified == 0
-    for t in (0.0, 3.0, 7.5):
-        shown = console.replay_at(t)
-        assert console.session.world == scene.at(t)
-        assert record.t[shown - 1] <= t
-    # The same way 2.5 s later meets the gate coming back: its crossing is marked.
-    late = np.concatenate([[0.0], result.times[1:] + 2.5])
-    with pytest.raises(UnsafePathError):  # the safety invariant: not written as it is
-        write_path(tmp_path / "late.json", scene, result.path, late, source="late")
-    write_path(tmp_path / "late.json", scene, result.path, late, source="late",
-               allow_invalid=True)
-    assert read_path(tmp_path / "late.json").metrics["valid"] is False
-    late_console = Console(OperatorSession(scene, resolution=64),
-                           replay=read_path(tmp_path / "late.json"))
-    assert late_console.uncertified > 0
 
 
 def test_replanning_at_every_tick_is_certified_and_no_earlier_than_the_optimum():

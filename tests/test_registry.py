@@ -70,17 +70,12 @@ def test_every_record_is_complete():
         assert record.name == name and record.description and record.dofs
         assert record.family in ("reference", "sensor-based", "sampling")
         assert all(option.name == key for key, option in record.options.items())
-    from cspace_assist import load_scene
-    from cspace_assist.operators import console as console_module
-    from cspace_assist.operators.session import OperatorSession
+    from cspace_assist.operators import keymap
 
     keys = [r.key for r in PLANNERS.values() if r.key]
     assert len(keys) == len(set(keys)) >= 1  # one planner a key
-    c = console_module.Console(OperatorSession(load_scene("three-link-demo"), resolution=16))
-    c.toggle_wasd()  # every key the console can answer itself
-    answered = (set(c._commands()) | set(console_module._MODE_KEYS)
-                | set(console_module._TOOL_KEYS) | set(c.steering_keys()) | {"q", "x"})
-    assert not set(keys) & answered, set(keys) & answered
+    answered = {k for a in keymap.ACTIONS if "live" in a.where for k in a.keys}
+    assert not set(keys) & answered, set(keys) & answered  # no key of the console's own
 
 
 def test_bug1_refuses_three_links_in_one_line(tmp_path):

@@ -47,6 +47,7 @@ from ..core.scene_io import (
 )
 from ..core.text import counted, printable
 from ..core.torus import arc_lengths
+from ..operators import keymap
 from .bench import MAX_INFORMATION_MODELS
 from .bench_suite import MAX_SUITE_FILES
 from .study_report import REPORT_FILES
@@ -667,33 +668,28 @@ def _headless() -> bool:
     return matplotlib.get_backend().lower() in ("agg", "pdf", "svg", "ps", "cairo", "template")
 
 
-#: Every control of the operator's figure, for the help of draw.
-DRAW_KEYS = """Mouse: drag in the C-space pane to move the C-point; in W-space the left button near
-a joint turns that joint, the middle button (or the left in tip mode) drags the endpoint;
-shift-click in W-space sets the target there.
+#: The pointer's controls of the operator's figure, for the help of draw (the keys come from
+#: the key registry, `cspace_assist.operators.keymap`).
+DRAW_POINTER = """Mouse: drag in the C-space pane to move the C-point; in W-space the left button
+near a joint turns that joint, the middle button (or the left in tip mode) drags the endpoint;
+shift-click in W-space sets the target there. Click the target box, type x, y (three links or
+more: x, y or x, y, φ) and press enter to set a target (escape or enter gives the keyboard
+back). Three links or more: the C-space pane is the slice through the arm's other joints; the
+scroll wheel over it turns the joint after the slice's pair, and shift held while dragging the
+tip turns its orientation φ."""
 
-Keys: arrows steer the C-point (the tip in tip mode) while held; k switches WASD steering on
-and off. c, j, t: C-space, joint or tip mode (also leave the sketch tool). a: assist (slide along
-obstacles). u: undo one move (hold to keep undoing). r: start over. e: export JSON and CSV.
-s: sketch tool (drag a stroke, or click waypoints and press enter; enter again follows the
-offered path). o: polygon tool (click vertices, enter adds the obstacle). m: edit tool (drag an
-obstacle; off the pane deletes it). x: delete the obstacle under the pointer. n: a new random
-scene. 1 to 6: Bug1, RRTConnect, PRM, the optimum, Bug2 or replanning from here, drawn with
-its length (the sensor-based ones sense under the scene's information model).
-Escape: leave any tool. Click the target box, type x, y and press enter to set a target
-(escape or enter gives the keyboard back).
-
-Three links: the C-space pane is the (θ1, θ2) slice at the arm's θ3; the scroll wheel over it,
-or [ and ] (held to repeat), turn θ3 under the same step rule and refusals. Tip mode holds the
-tip's orientation φ; shift held while dragging the tip turns φ instead (link 3 points from the
-pointer to the tip), and [ and ] turn it too. The target box takes x, y or x, y, φ.
-
-With --record, r and n first save the recording so far beside FILE.json as FILE-1.json, ...
+DRAW_MORE = """With --record, r and n first save the recording so far beside FILE.json as
+FILE-1.json, ...
 
 With --sensor tactile or --sensor proximity --range R (or a scene whose information model is
 not complete), you see only what the arm has sensed: fog over the C-space you do not know,
 known blocked dark, known free white, and in W-space only the sensed parts of the obstacles
 (--show-world draws the rest faintly). The computer still refuses every colliding motion."""
+
+
+def key_help(where: str) -> str:
+    """Return the keys of context ``where`` (of `keymap.CONTEXTS`) as a Markdown list."""
+    return "\n".join(f"- {line}" for line in keymap.help_lines(where))
 
 
 #: The proximity sensors' range when ``--sensor proximity`` is given without ``--range``.
@@ -720,7 +716,7 @@ def _information(scene: Scene, sensor: str | None, sensing_range: float | None) 
 
 
 @app.command("draw", help=f"Open the operator's figure: steer the arm in C-space or W-space."
-                          f"\n\n{DRAW_KEYS}")
+                          f"\n\n{DRAW_POINTER}\n\nKeys:\n\n{key_help('live')}\n\n{DRAW_MORE}")
 def draw(
     scene: Annotated[str, typer.Argument(help="A built-in scene name or a scene JSON file.",
                                          metavar="SCENE")] = "paper-fig3",
@@ -742,7 +738,7 @@ def draw(
         help="With incomplete information, also draw the obstacles not sensed, faintly.")]
     = False,
 ) -> None:
-    """Open the operator's figure (the help text is DRAW_KEYS)."""
+    """Open the operator's figure (the help text: DRAW_POINTER, the key registry, DRAW_MORE)."""
     if record is not None:
         if record.suffix.lower() != ".json":
             _fail(f"{record}: --record must end in .json")
@@ -777,7 +773,10 @@ def draw(
             console.export()
 
 
-@app.command("replay")
+@app.command("replay", help="Play a recorded (or planned) path back in the operator's figure. "
+                          "Segments that fail the certified check are marked with red crosses "
+                          f"in C-space and counted in the status line.\n\nKeys:\n\n"
+                          f"{key_help('replay')}")
 def replay(
     file: Annotated[Path, typer.Argument(help="A path JSON file, e.g. from draw --record.",
                                         metavar="FILE")],
@@ -788,11 +787,7 @@ def replay(
              "times, and the status line shows them).")] = True,
     resolution: ResolutionOption = None,
 ) -> None:
-    """Play a recorded (or planned) path back in the operator's figure.
-
-    Segments that fail the certified check are marked with red crosses in C-space and counted
-    in the status line.
-    """
+    """Play a recorded (or planned) path back in the operator's figure (see the help)."""
     from ..core.path_io import read_path
 
     with user_errors():
@@ -803,12 +798,12 @@ def replay(
               "--out DIR` (DIR/pictures)")
     import matplotlib.pyplot as plt
 
-    from ..operators.console import Console
+    from ..operators.replay import ReplayConsole
     from ..operators.session import OperatorSession
     from .figure import OperatorFigure
 
-    console = Console(OperatorSession(record.scene, resolution=resolution), replay=record,
-                      skip_idle=skip_idle)
+    console = ReplayConsole(OperatorSession(record.scene, resolution=resolution), record,
+                            skip_idle=skip_idle)
     console.play(speed)
     OperatorFigure(console)
     plt.show()

@@ -6,7 +6,7 @@ ticks, and the commands of its buttons and target box) and draws the console's `
 `cspace_assist.apps.plotting` and a `BlitManager` for what moves (arm, traces, C-point, status
 line). Every decision (the tools, the trial's lock and clock, the recording, the messages) is
 the console's and every rule the session's; the figure holds drawing state only. Controls, as
-in the paper (the console's module docstring lists the keys):
+in the paper (the keys are the key registry's, `cspace_assist.operators.keymap`):
 
 - press and drag in the C-space pane: the C-point follows the pointer under the step limit and
   the collision rule, wrapping across the square's edges;
@@ -21,7 +21,7 @@ in the paper (the console's module docstring lists the keys):
 In a study's trial (the console's `TrialLock`) the figure draws the trial's panes only (a
 W-space trial draws no C-space, nor its toolbar readout), no buttons and no target box, the
 instruction above the panes and the time left in the status line, and closes when the trial
-ends. A replay (a console with ``replay``) shows no controls either.
+ends. A replay (a `ReplayConsole`) shows no controls either.
 """
 
 from __future__ import annotations
@@ -44,7 +44,9 @@ from ..core.arm import joints_from_config, tip_from_config
 from ..core.cspace_map import slice_cells
 from ..core.scene import target_configs
 from ..core.torus import short_difference, wrap, wrapped_polyline
-from ..operators.console import Console, Overlay, View
+from ..operators.console import Console
+from ..operators.replay import ReplayConsole
+from ..operators.view import Overlay, View
 from .blitting import BlitManager
 from .plotting import (
     COLOURS,
@@ -175,7 +177,7 @@ class OperatorFigure:
 
     Parameters
     ----------
-    console : Console
+    console : Console or ReplayConsole
         What the figure's events go to and whose view it draws.
     figure : matplotlib Figure, optional
         Drawn into; a new pyplot figure by default (a window, with an interactive backend).
@@ -204,7 +206,8 @@ class OperatorFigure:
     'mode tip'
     """
 
-    def __init__(self, console: Console, figure: Any = None, *, show_world: bool = False):
+    def __init__(self, console: Console | ReplayConsole, figure: Any = None, *,
+                 show_world: bool = False):
         if figure is None:
             import matplotlib.pyplot as plt
 
@@ -274,7 +277,8 @@ class OperatorFigure:
         self.known_interval = KNOWN_INTERVAL_S
         self._known_at = -np.inf
         self._known_drawn: tuple[Any, ...] | None = None  # (map, updates, theta3 cell) drawn
-        self._buttons = self._make_buttons()
+        # A replay has no commands: no buttons.
+        self._buttons = self._make_buttons() if isinstance(console, Console) else []
         self.target_entry = TextEntry(figure.add_axes((0.74, 0.09, 0.16, 0.05)),
                                       "target x, y, φ" if three else "target x, y",
                                       self._type_target, self.blit)

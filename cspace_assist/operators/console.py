@@ -15,7 +15,7 @@ Inputs:
 - keys: `Console.key` (with the pane and point under the pointer, for the keys that act
   there) and `Console.key_release`;
 - the clock: `Console.tick`, at `Console.key_rate` while `View.ticking` (held steering keys,
-  a sketch's offer played, a trial's countdown, a replay, a moving world: each tick moves it
+  a sketch's offer played, a trial's countdown, a moving world: each tick moves it
   on, `OperatorSession.advance`, and a strike ends a trial);
 - commands, which the keys and an interface's buttons call: `set_mode`, `use`,
   `toggle_assist`, `undo`, `reset`, `export`, `random_scene`, `run_planner`, `type_target`,
@@ -26,22 +26,14 @@ trial's lock and clock (`TrialLock`), what is visible, the recording policy
 (`cspace_assist.operators.recording`: autosave, kept attempts, the export set), the random
 scenes' seeds, the key-steering rate and the keys held, the planners' paths, the messages (a
 message stays at least `MESSAGE_HOLD_S` seconds: an empty one, an accepted move, does not
-wipe it sooner; another message replaces it at once) and a replay's progress.
+wipe it sooner; another message replaces it at once).
 
-Keys, as in the paper's interface and beyond it: ``c``, ``j``, ``t`` choose the control mode
-(and leave any tool); ``a`` the assist; ``u`` undoes; ``r`` starts over; ``e`` exports; ``n``
-a new random scene; ``s`` sketch, ``o`` polygon, ``m`` edit (again: back to steering); ``x``
-deletes the obstacle under the pointer; ``escape`` leaves any tool; ``q`` closes; ``k``
-switches WASD steering; the arrow keys (and WASD) steer at `KEY_RATE_HZ` while held, a
-press always moving once, and for three links or more ``[`` and ``]`` turn the joint after
-the slice's pair (the tip's orientation in tip mode) the same way and ``p`` shows the next
-pair of joints; ``space`` pauses a moving world and ``v`` switches evade (the computer moves
-the arm out of a moving obstacle's way; neither in a trial); the planner registry's keys
-plan from here. In a trial only the steering keys, its modes' keys, ``u``, ``k``, ``q``,
-``p`` and ``escape`` act; the rest say why not.
+Keys: the key registry (`cspace_assist.operators.keymap`) gives each key's action, its words
+for the help and whether a study trial takes it; `Console.key` dispatches through it, and in a
+trial an action the trial does not take says why not.
 
-A replay (`Console.replaying`) is a console in a read-only state: it shows a recording as it
-was at any moment and takes no input but ``q``; no controls are shown.
+A replay is not a console that steers: it is a `cspace_assist.operators.replay.ReplayConsole`,
+which has no method that writes.
 """
 
 from __future__ import annotations
@@ -54,20 +46,19 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import CspaceAssistError
-from ..core.path_io import PathRecord
 from ..core.study_io import PANES, STEP_RULE
-from ..core.text import counted, printable
+from ..core.text import printable
 from ..core.torus import TWO_PI
+from . import keymap
 from .recording import RecordingPolicy
 from .session import Edit, Move, OperatorSession
+from .slicing import Slice
 from .tools import TOOLS, Tool
+from .view import ChangeLog, MessageLine, Overlay, View
 
-__all__ = ["CHANGES", "IDLE_GAP_S", "KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES",
-           "MESSAGE_HOLD_S", "PICK_RADIUS", "RANDOM_OBSTACLES", "Console", "Overlay",
-           "TrialLock", "View", "planner_keys", "playback_times"]
+__all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES", "PICK_RADIUS",
+           "RANDOM_OBSTACLES", "Console", "TrialLock"]
 
-#: Seconds a message stays before an empty one may clear it.
-MESSAGE_HOLD_S = 3.0
 #: Updates a second while a steering key is held; the console's ticks come at this rate.
 KEY_RATE_HZ = STEP_RULE["key_rate"]
 #: Seconds a steering key is held before it repeats, as a system's keyboard waits: a tap is
@@ -79,52 +70,11 @@ PICK_RADIUS = 0.05
 MAX_SCROLL_NOTCHES = 8
 #: Obstacles of the random scene ``n`` makes.
 RANDOM_OBSTACLES = 8
-#: With skip-idle, a pause of a replayed recording longer than this (seconds) plays this long.
-IDLE_GAP_S = 1.0
-#: What `View.changed` may name: ``scene`` (the obstacles, the map or the target: the panes
-#: are drawn afresh), ``overlays``, ``pose`` (the arm), ``status``, ``obstacle`` (the one
-#: being dragged moved, or a drag began or ended), ``closed``.
-CHANGES = frozenset({"scene", "overlays", "pose", "status", "obstacle", "closed"})
 _ARROWS = {"right": (1, 0), "left": (-1, 0), "up": (0, 1), "down": (0, -1)}
 _WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
 #: Three links: theta3 down and up (or the tip's orientation, in tip mode).
 _TURN = {"[": (0, 0, -1), "]": (0, 0, 1)}
-_MODE_KEYS = {"c": "cspace", "j": "joint", "t": "tip"}
-_TOOL_KEYS = {"s": "sketch", "o": "polygon", "m": "edit"}
-#: Keys a trial answers besides steering and its modes: undo, WASD steering, close, the
-#: slice's joints, the pause (to refuse it), escape.
-_TRIAL_KEYS = {"u", "k", "q", "p", "space", "escape"}
 _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
-
-
-def planner_keys() -> dict[str, tuple[str, str]]:
-    """Return the planner keys: key -> (planner, colour), from the planner registry.
-
-    Examples
-    --------
-    >>> planner_keys()["4"][0]
-    'optimal'
-    """
-    from planners import PLANNERS
-
-    return {p.key: (p.name, p.colour or "#9467bd") for p in PLANNERS.values() if p.key}
-
-
-def playback_times(t: np.ndarray, skip_idle: bool = True) -> np.ndarray:
-    """Return when each sample is shown in a replay, seconds from the first, shape (N,).
-
-    With ``skip_idle`` a pause longer than `IDLE_GAP_S` between two samples is played as
-    `IDLE_GAP_S`; the recording's own times are not changed.
-
-    Examples
-    --------
-    >>> playback_times(np.array([0.0, 0.5, 10.0, 10.5])).tolist()
-    [0.0, 0.5, 1.5, 2.0]
-    """
-    gaps = np.diff(np.asarray(t, dtype=float), prepend=float(t[0]))
-    if skip_idle:
-        gaps = np.minimum(gaps, IDLE_GAP_S)
-    return np.cumsum(gaps)
 
 
 @dataclass(frozen=True)
@@ -168,107 +118,6 @@ class TrialLock:
         return self.step * self.key_rate
 
 
-@dataclass(frozen=True, eq=False)
-class Overlay:
-    """A path the view shows over the panes.
-
-    Parameters
-    ----------
-    kind : str
-        ``"stroke"`` (a sketch), ``"offer"`` (the sketch's offer), ``"collision"`` and
-        ``"uncertified"`` (marks at points, not a line), ``"planner"`` (a planner's path).
-    label : str
-        The legend's text (a planner's: its name and length, "RRTConnect: 4.12 rad").
-    path : ndarray, shape (K, n)
-        Configurations, unwrapped radians.
-    colour : str, optional
-        A planner's colour (the registry's); the interface's own for the other kinds.
-
-    Examples
-    --------
-    >>> from cspace_assist import load_scene
-    >>> console = Console(OperatorSession(load_scene("paper-fig3"), resolution=64))
-    >>> console.key("4")  # the optimum from here
-    >>> overlay = console.view().overlays[0]
-    >>> overlay.kind, overlay.label.split(":")[0], overlay.path.shape[1]
-    ('planner', 'optimal', 2)
-    """
-
-    kind: str
-    label: str
-    path: np.ndarray
-    colour: str | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class View:
-    """What an interface draws, read-only; `Console.view` makes one.
-
-    Parameters
-    ----------
-    theta : ndarray, shape (N, n)
-        The configurations to draw, unwrapped radians: the recording so far, or the part of
-        a replayed recording shown; the arm stands at the last.
-    status : tuple of str
-        The status line, field by field (`Console.status_fields`).
-    message : str
-        The message (also the status line's last field).
-    message_left_s : float
-        Seconds the message stays at least.
-    instruction : str
-        The trial's instruction ("" outside a trial).
-    panes : tuple of str
-        The panes shown, of ``("wspace", "cspace", "overview")`` (the overview: three or
-        more joints).
-    controls : bool
-        Whether the buttons and the target box are shown (not in a trial or a replay).
-    overlays : tuple of Overlay
-    tool : str
-        The active tool's name.
-    target_text : str
-        The target box's text.
-    dragged : int or None
-        The obstacle being dragged (edit tool), drawn as it moves.
-    ticking : bool
-        Whether the console needs `Console.tick` at `Console.key_rate`.
-    closed : bool
-        Whether the interface should close (``q``, or the trial ended).
-    changed : frozenset of str
-        What changed since the last view (of `CHANGES`).
-    shown : (int, int)
-        The joints the C-space slice shows (0-based; `Console.shown`).
-    turned : int or None
-        The joint the wheel and ``[`` ``]`` turn (three links or more; `Console.turned`).
-
-    Examples
-    --------
-    >>> from cspace_assist import load_scene
-    >>> console = Console(OperatorSession(load_scene("open"), resolution=32))
-    >>> view = console.view()
-    >>> view.panes, view.tool, view.status[0], sorted(view.changed)
-    (('wspace', 'cspace'), 'steer', 'mode cspace', ['overlays', 'pose', 'scene', 'status'])
-    >>> console.view().changed  # nothing since
-    frozenset()
-    """
-
-    theta: np.ndarray
-    status: tuple[str, ...]
-    message: str
-    message_left_s: float
-    instruction: str
-    panes: tuple[str, ...]
-    controls: bool
-    overlays: tuple[Overlay, ...]
-    tool: str
-    target_text: str
-    dragged: int | None
-    ticking: bool
-    closed: bool
-    changed: frozenset[str]
-    shown: tuple[int, int] = (0, 1)
-    turned: int | None = None
-
-
 class Console:
     """The decisions of one interface session over ``session`` (see the module docstring).
 
@@ -279,15 +128,11 @@ class Console:
         Locks the console to a study trial's modes, panes and time; the session starts in
         the trial's first mode.
     clock : callable, optional
-        Seconds, for the trial's time, the messages' hold, the key rate and a replay
+        Seconds, for the trial's time, the messages' hold and the key rate
         (`time.monotonic`).
     recording : RecordingPolicy, optional
         Where the recording goes (`export`) and when it is saved; nothing is written
         unasked by default.
-    replay : PathRecord, optional
-        Show this recording instead of steering (a read-only console); see `replay_at`.
-    skip_idle : bool
-        In a replay, play pauses longer than `IDLE_GAP_S` as `IDLE_GAP_S`.
 
     Examples
     --------
@@ -304,14 +149,12 @@ class Console:
 
     def __init__(self, session: OperatorSession, *, trial: TrialLock | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 recording: RecordingPolicy | None = None, replay: PathRecord | None = None,
-                 skip_idle: bool = True):
+                 recording: RecordingPolicy | None = None):
         self.session = session
         self.trial = trial
         self.clock = clock
         self.recording = recording or RecordingPolicy()
-        self.message = ""
-        self._message_at = -float("inf")
+        self._line = MessageLine(clock)
         #: Whether the trial has ended (reached, or out of time).
         self.over = False
         #: Whether the interface was asked to close.
@@ -331,22 +174,16 @@ class Console:
         self._random_seed = 0
         self.overlays: list[Overlay] = []
         self.target_text = ""
-        #: The joints the C-space slice shows (0-based): three links or more cycle them.
-        self.shown: tuple[int, int] = (0, 1)
-        self._changes: set[str] = set(CHANGES - {"closed", "obstacle"})
+        #: The C-space pane's slice: three links or more cycle its pair of joints.
+        self.slice = Slice(session.scene.arm.dof)
+        self._log = ChangeLog("scene", "overlays", "pose", "status")
+        self._own_token = 0  # the token of the reader that passes none to `view`
         self._viewed: tuple[int, tuple[str, ...]] | None = None  # (samples, status) viewed
         if trial is not None:  # the trial's step rule, whoever drives the console
             session.set_mode(trial.modes[0])
             session.step, session.tip_step = trial.step, trial.tip_step
             session.top_speed = trial.top_speed
             self.key_rate = trial.key_rate
-        self._replay = replay
-        if replay is not None:
-            # Among moving obstacles the world plays with the arm, in the recording's time.
-            self._shown_at = playback_times(replay.t, skip_idle and not session.scene.moving)
-            self._shown = 1
-            self._played_from: tuple[float, float] | None = None  # (clock, speed)
-            self._mark_uncertified(replay)
 
     def start(self) -> None:
         """Start the clocks now: the task is shown (an interface calls it at its first frame).
@@ -355,36 +192,29 @@ class Console:
         the time to complete a task includes the time to think before the first move. Only
         before the first move.
         """
-        if self.session.sample_count == 1 and not self.replaying:
+        if self.session.sample_count == 1:
             self.began = self.clock()
             self.session.start_clock()
-            self._changes.add("status")
+            self._log.mark("status")
 
     # -- what is allowed and shown ----------------------------------------------------------
 
     @property
-    def turned(self) -> int | None:
-        """Return the joint the wheel and ``[`` ``]`` turn: the one after the slice's, or None.
+    def shown(self) -> tuple[int, int]:
+        """Return the joints the C-space slice shows (0-based; `Slice.shown`)."""
+        return self.slice.shown
 
-        Three links or more (two links: the slice is the whole C-space).
-        """
-        dof = self.session.scene.arm.dof
-        return (self.shown[1] + 1) % dof if dof >= 3 else None
+    @property
+    def turned(self) -> int | None:
+        """Return the joint the wheel and ``[`` ``]`` turn, or None (`Slice.turned`)."""
+        return self.slice.turned
 
     def in_slice(self, points: np.ndarray) -> np.ndarray:
         """Return points of the slice, (2,) or (K, 2) radians, as configurations (n,) or (K, n).
 
         The slice's joints take the points' angles, the others the arm's present ones.
         """
-        points = np.asarray(points, dtype=float)
-        q = np.array(np.broadcast_to(self.session.config, (*points.shape[:-1],
-                                                           self.session.scene.arm.dof)))
-        q[..., list(self.shown)] = points[..., :2]
-        return q
-
-    def keys_joints(self) -> tuple[int, int, int]:
-        """Return the joints the steering keys drive: right-left, up-down, ``]``-``[``."""
-        return (*self.shown, self.turned if self.turned is not None else 2)
+        return self.slice.configurations(points, self.session.config)
 
     def cycle_slice(self) -> None:
         """Show the next pair of joints in the C-space slice: (1, 2), (2, 3), ..., (n, 1).
@@ -392,20 +222,12 @@ class Console:
         The wheel and ``[`` ``]`` then turn the joint after the pair; the other joints keep
         their angles (the slice goes through the arm's configuration).
         """
-        dof = self.session.scene.arm.dof
-        if dof < 3:
+        if not self.slice.next():
             self.say("two links: the C-space pane shows all of C-space")
             return
-        first = (self.shown[0] + 1) % dof
-        self.shown = (first, (first + 1) % dof)
         self.changed("scene")
         self.say(f"the slice shows θ{self.shown[0] + 1} and θ{self.shown[1] + 1}; the wheel "
                  f"turns θ{self.turned + 1}")
-
-    @property
-    def replaying(self) -> bool:
-        """Return whether the console shows a recording (read-only)."""
-        return self._replay is not None
 
     def allows(self, mode: str) -> bool:
         """Return whether the control ``mode`` may be used now; if not, say why."""
@@ -437,38 +259,37 @@ class Console:
     def say(self, message: str) -> None:
         """Put ``message`` in the status line, keeping the one there if it is too young.
 
-        An empty message clears the line only after `MESSAGE_HOLD_S` seconds.
+        An empty message clears the line only after `MESSAGE_HOLD_S` seconds (`MessageLine`).
         """
-        now = self.clock()
-        if message or now - self._message_at >= MESSAGE_HOLD_S:
-            if message != self.message:
-                self._message_at = now
-            self.message = message
+        self._line.say(message)
+
+    @property
+    def message(self) -> str:
+        """Return the status line's message."""
+        return self._line.text
 
     def changed(self, *what: str) -> None:
         """Note what changed for the next view (of `CHANGES`); the tools call it."""
-        self._changes.update(what)
+        self._log.mark(*what)
 
     def add_overlay(self, kind: str, label: str, path: np.ndarray,
                     colour: str | None = None) -> None:
         """Show a path (K, n) over the panes; see `Overlay`."""
         self.overlays.append(Overlay(kind, label, np.asarray(path, dtype=float), colour))
-        self._changes.add("overlays")
+        self._log.mark("overlays")
 
     def clear_overlays(self, *kinds: str) -> None:
         """Stop showing the overlays of these kinds."""
         kept = [o for o in self.overlays if o.kind not in kinds]
         if len(kept) != len(self.overlays):
             self.overlays = kept
-            self._changes.add("overlays")
+            self._log.mark("overlays")
 
     # -- pane events ------------------------------------------------------------------------
 
     def _takes_input(self) -> bool:
-        """Return whether an input may act: not after the trial, not in a replay."""
-        if self.replaying:
-            self.say("a replay: nothing to steer (q closes)")
-        return not (self.over or self.closed or self.replaying)
+        """Return whether an input may act: not after the trial, nor once closed."""
+        return not (self.over or self.closed)
 
     def press(self, pane: str, point: np.ndarray, *, button: int = 1,
               shift: bool = False) -> Move | None:
@@ -515,7 +336,7 @@ class Console:
         move = None
         for _ in range(min(abs(int(notches)), MAX_SCROLL_NOTCHES)):
             move = session.request_direction(np.array([0.0, 0.0, np.sign(notches)]),
-                                             self.keys_joints())
+                                             self.slice.steered)
             if not move.accepted:
                 break
         self.say(move.message if move is not None else "")
@@ -523,9 +344,8 @@ class Console:
 
     def release(self, pane: str | None = None) -> None:
         """Take the release of the button on ``pane``, or off every pane (None)."""
-        if not self.replaying:
-            self.tool.release(pane)
-            self._after(None)
+        self.tool.release(pane)
+        self._after(None)
 
     def _after(self, move: Move | None) -> Move | None:
         """Save the recording if it is due (the recording policy); return ``move``."""
@@ -543,12 +363,13 @@ class Console:
 
     def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None, *,
             repeat: bool = False) -> None:
-        """Take a key press (see the module docstring).
+        """Take a key press: its action in the key registry (`cspace_assist.operators.keymap`).
 
         ``pane`` and ``point`` are under the pointer, for the keys that act there (``x``).
         ``repeat``: the key's autorepeat while it is held down (an interface that can tell);
         a steering key then stays held and steers at `key_rate`, without the move of a fresh
-        press, so that the speed of a held key is the console's, not the keyboard's.
+        press, so that the speed of a held key is the console's, not the keyboard's. In a
+        trial an action the trial does not take says why not.
         """
         if repeat and key in self.steering_keys() and self._takes_input():
             self.held.add(key)
@@ -558,39 +379,39 @@ class Console:
             return
         if not self._takes_input() or self.tool.interrupt():
             return
-        steering, planners, commands = self.steering_keys(), planner_keys(), self._commands()
-        if self.trial is not None and key not in (*steering, *_TRIAL_KEYS):
-            if key not in _MODE_KEYS:
-                self.say(f"not during a trial ({' and '.join(self.trial.modes)}; arrows "
-                         "steer, u undoes)")
-                return
-            if not self.allows(_MODE_KEYS[key]):
-                return
-        if key in steering:
-            self.held.add(key)
-            self._key_pressed_at = self.clock()
-            self._steer_by_keys(pressed=True)
-        elif key in _MODE_KEYS:
-            self.set_mode(_MODE_KEYS[key])
-        elif key in _TOOL_KEYS:
-            self.use("steer" if self.tool.name == _TOOL_KEYS[key] else _TOOL_KEYS[key])
-        elif key == "x" and pane == "wspace" and point is not None:
-            index = self.obstacle_at(point)
-            if index is not None:
-                self.edit(lambda s: s.delete_obstacle(index))
-        elif key in planners:
-            self.run_planner(*planners[key])
-        elif key in commands:
-            commands[key]()
-        else:
-            self.tool.key(key)
+        action = keymap.lookup(key, "live", self.flags)
+        if action is None:
+            return
+        if self.trial is not None and "trial" not in action.where:
+            self.say(action.in_trial or f"not during a trial ({' and '.join(self.trial.modes)}; "
+                     "arrows steer, u undoes)")
+            return
+        action.handler(self, keymap.KeyPress(key, pane, point))
         self._after(None)
 
-    def _commands(self) -> dict[str, Callable[[], Any]]:
-        return {"escape": lambda: self.use("steer"), "a": self.toggle_assist, "u": self.undo,
-                "r": self.reset, "e": self.export, "n": self.random_scene,
-                "k": self.toggle_wasd, "p": self.cycle_slice, "space": self.toggle_pause,
-                "v": self.toggle_evade}
+    @property
+    def flags(self) -> frozenset[str]:
+        """Return the console's flags the key registry reads: ``"wasd"``, ``"three"``."""
+        return frozenset({"wasd"} if self.wasd else ()) | frozenset(
+            {"three"} if self.session.scene.arm.dof >= 3 else ())
+
+    def steer_key(self, key: str) -> None:
+        """Take a fresh press of a steering key: one update now, more while it is held."""
+        self.held.add(key)
+        self._key_pressed_at = self.clock()
+        self._steer_by_keys(pressed=True)
+
+    def toggle_tool(self, name: str) -> None:
+        """Use the tool ``name``, or, when it is in use, go back to steering."""
+        self.use("steer" if self.tool.name == name else name)
+
+    def delete_obstacle_at(self, pane: str | None, point: np.ndarray | None) -> None:
+        """Delete the obstacle under the pointer at ``point`` on W-space (``x``)."""
+        index = self.obstacle_at(point) if pane == "wspace" and point is not None else None
+        if index is None:
+            self.say("x deletes the obstacle under the pointer in W-space: none is there")
+            return
+        self.edit(lambda s: s.delete_obstacle(index))
 
     def key_release(self, key: str) -> None:
         """Stop steering with a key when it is let go."""
@@ -616,7 +437,7 @@ class Console:
         width = max(len(h) for h in held)
         direction = np.sum([np.pad(h, (0, width - len(h))) for h in held], axis=0)
         self.say(self.session.request_direction(direction.astype(float),
-                                                self.keys_joints()).message)
+                                                self.slice.steered).message)
 
     def toggle_pause(self) -> None:
         """Pause the moving world, or let it run on (for teaching; not during a trial)."""
@@ -639,16 +460,13 @@ class Console:
     # -- the clock --------------------------------------------------------------------------
 
     def tick(self) -> bool:
-        """Advance the console's clock: the trial's, a held key's, a played offer's, a replay's.
+        """Advance the console's clock: the trial's, a held key's, a played offer's.
 
         Among moving obstacles the world moves on (`OperatorSession.advance`): a strike is
         said, and ends a trial as struck. The trial ends when the target is reached, the time
         is up or the arm was struck, saying which, and the interface is asked to close.
         Returns whether the trial ended now.
         """
-        if self.replaying:
-            self._replay_tick()
-            return False
         if not self.over:
             struck = self.session.advance()
             if struck is not None and self.message != struck.message:
@@ -845,9 +663,6 @@ class Console:
 
     def export(self) -> list:
         """Write the export set (the recording policy's); return the paths written."""
-        if self.replaying:
-            self.say("a replay: nothing to export")
-            return []
         files, message = self.recording.export(self.session)
         self.say(message)
         return files
@@ -867,52 +682,7 @@ class Console:
         self.closed = True
         self.held.clear()
         self.tool.interrupt()
-        self._changes.add("closed")
-
-    # -- replay -----------------------------------------------------------------------------
-
-    def _mark_uncertified(self, record: PathRecord) -> None:
-        """Mark the segments of a replayed recording that fail the certified check.
-
-        Among moving obstacles each segment is certified over its samples' times.
-        """
-        from ..core.collision import segment_is_free, segments_are_free
-
-        theta, scene = record.theta, self.session.scene
-        if scene.moving:
-            bad = np.array([not segment_is_free(scene, theta[k], theta[k + 1], record.t[k],
-                                                record.t[k + 1]) for k in range(len(theta) - 1)],
-                           dtype=bool)
-        else:
-            bad = (~segments_are_free(scene, theta[:-1], theta[1:]) if len(theta) > 1
-                   else np.zeros(0, dtype=bool))
-        self.uncertified = int(bad.sum())
-        if bad.any():
-            self.add_overlay("uncertified", "uncertified",
-                             0.5 * (theta[:-1][bad] + theta[1:][bad]))
-
-    def play(self, speed: float = 1.0) -> None:
-        """Play the replayed recording from its start at ``speed`` times real time."""
-        self._played_from = (self.clock(), float(speed))
-        self._replay_tick()
-
-    def replay_at(self, t: float) -> int:
-        """Show the replayed recording ``t`` seconds of playback in; return the samples shown.
-
-        Among moving obstacles the world is shown at the recording's time then.
-        """
-        self._shown = max(1, int(np.searchsorted(self._shown_at, t, side="right")))
-        if self.session.scene.moving:
-            self.session.show_world_at(float(self._replay.t[0]) + max(float(t), 0.0))
-        self._changes.add("pose")
-        return self._shown
-
-    def _replay_tick(self) -> None:
-        if self._played_from is None:
-            return
-        began, speed = self._played_from
-        if self.replay_at(speed * (self.clock() - began)) >= len(self._replay.t):
-            self._played_from = None
+        self._log.mark("closed")
 
     # -- the view ---------------------------------------------------------------------------
 
@@ -920,17 +690,8 @@ class Console:
         """Return the status line's fields: mode, time, length, refused moves, and the rest.
 
         ``known_fraction`` is shown when given (incomplete information); then the trial's
-        time left, REACHED, and the message. A replay's: its source, time and sample.
+        time left, REACHED, and the message.
         """
-        if self.replaying:
-            record = self._replay
-            fields = [f"replay {record.source}",
-                      f"time {record.t[self._shown - 1] - record.t[0]:6.1f} s",
-                      f"sample {self._shown}/{len(record.t)}"]
-            if self.uncertified:
-                fields.append(f"{counted(self.uncertified, 'segment')} NOT certified "
-                              "(red crosses)")
-            return fields
         s = self.session
         fields = [f"mode {s.mode}" + (" +assist" if s.assist else "") + (
                       " +evade" if s.evade else ""),
@@ -961,40 +722,37 @@ class Console:
     @property
     def ticking(self) -> bool:
         """Return whether the console needs its ticks now."""
-        if self.replaying:
-            return self._played_from is not None
         return not self.closed and (bool(self.held) or self.tool.busy or
                                     (self.trial is not None and not self.over) or
                                     (self.session.scene.moving and not self.over))
 
     def theta(self) -> np.ndarray:
-        """Return the configurations shown, (N, n): the recording, or a replay's part."""
-        if self.replaying:
-            return self._replay.theta[:self._shown]
+        """Return the configurations shown, (N, n): the recording so far."""
         return self.session.samples[1]
 
-    def view(self, known_fraction: float | None = None) -> View:
-        """Return what to draw, and what changed since the last view.
+    def view(self, known_fraction: float | None = None, since: int | None = None) -> View:
+        """Return what to draw, and what changed since the reader's last view.
 
         ``known_fraction`` is the status line's (incomplete information; the interface knows
-        whether it draws the known map).
+        whether it draws the known map). ``since``: the reader's token, `View.token` of its
+        last view (0 for a new reader); None is the console's own reader's.
         """
         status = tuple(self.status_fields(known_fraction))
         viewed = (self.session.sample_count, status)
         if self._viewed is None or viewed[0] != self._viewed[0]:
-            self._changes.add("pose")
+            self._log.mark("pose")
         if self._viewed is None or viewed[1] != self._viewed[1]:
-            self._changes.add("status")
+            self._log.mark("status")
         self._viewed = viewed
-        changed, self._changes = frozenset(self._changes), set()
+        changed, token = self._log.since(self._own_token if since is None else since)
+        if since is None:
+            self._own_token = token
         tool = self.tool
         return View(
             theta=self.theta(), status=status, message=self.message,
-            message_left_s=max(0.0, MESSAGE_HOLD_S - (self.clock() - self._message_at)),
+            message_left_s=self._line.left_s,
             instruction=self.trial.instruction if self.trial else "",
-            panes=tuple(p for p in PANES if self.shows(p)),
-            controls=self.trial is None and not self.replaying,
+            panes=tuple(p for p in PANES if self.shows(p)), controls=self.trial is None,
             overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
             dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
-            changed=changed, shown=self.shown, turned=self.turned)
-
+            changed=changed, token=token, shown=self.shown, turned=self.turned)

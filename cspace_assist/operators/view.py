@@ -1,0 +1,205 @@
+"""The view: what an interface draws, read-only, and what changed for each of its readers.
+
+A console (`cspace_assist.operators.console.Console`, or a replay's
+`cspace_assist.operators.replay.ReplayConsole`) makes a `View` on request; an interface draws
+it and keeps its token. Several interfaces may read one console (a window and a recorder, a
+web page and its server's log): each passes its own token, ``view(since=token)``, and sees
+every change since its own last view (`ChangeLog`). The message line's hold (`MessageLine`) is
+part of what is shown, and the same for both consoles.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["CHANGES", "MESSAGE_HOLD_S", "ChangeLog", "MessageLine", "Overlay", "View"]
+
+#: What `View.changed` may name: ``scene`` (the obstacles, the map or the target: the panes
+#: are drawn afresh), ``overlays``, ``pose`` (the arm), ``status``, ``obstacle`` (the one
+#: being dragged moved, or a drag began or ended), ``closed``.
+CHANGES = frozenset({"scene", "overlays", "pose", "status", "obstacle", "closed"})
+#: Seconds a message stays before an empty one may clear it.
+MESSAGE_HOLD_S = 3.0
+
+
+class ChangeLog:
+    """What changed, and when, for any number of readers.
+
+    Each change is stamped with a version; a reader's token is the version of its last view,
+    so that it is told every kind of change stamped after it, whoever else read meanwhile.
+    A new reader's token is 0: it is told every kind of change there has been.
+
+    Examples
+    --------
+    >>> log = ChangeLog("scene")
+    >>> first, a = log.since(0)
+    >>> log.mark("pose")
+    >>> sorted(first), sorted(log.since(a)[0]), sorted(log.since(0)[0])
+    (['scene'], ['pose'], ['pose', 'scene'])
+    """
+
+    def __init__(self, *initial: str):
+        self._version = 0
+        self._stamped: dict[str, int] = {}
+        self.mark(*initial)
+
+    def mark(self, *what: str) -> None:
+        """Stamp these kinds of change (of `CHANGES`) with a new version."""
+        unknown = set(what) - CHANGES
+        if unknown:
+            raise ValueError(f"not a kind of change: {sorted(unknown)}")
+        if what:
+            self._version += 1
+            for kind in what:
+                self._stamped[kind] = self._version
+
+    def since(self, token: int) -> tuple[frozenset[str], int]:
+        """Return what changed after ``token``, and the reader's next token."""
+        return (frozenset(k for k, v in self._stamped.items() if v > token), self._version)
+
+
+class MessageLine:
+    """The message of the status line, which stays at least `MESSAGE_HOLD_S` seconds.
+
+    An empty message (an accepted move says nothing) clears the line only after the hold;
+    another message replaces it at once.
+
+    Examples
+    --------
+    >>> now = [0.0]
+    >>> line = MessageLine(lambda: now[0])
+    >>> line.say("would collide"); line.say(""); line.text
+    'would collide'
+    >>> now[0] = 5.0; line.say(""); line.text
+    ''
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic):
+        self._clock = clock
+        self.text = ""
+        self._said_at = -float("inf")
+
+    def say(self, message: str) -> None:
+        """Show ``message``, keeping the one shown if it is too young and ``message`` empty."""
+        now = self._clock()
+        if message or now - self._said_at >= MESSAGE_HOLD_S:
+            if message != self.text:
+                self._said_at = now
+            self.text = message
+
+    @property
+    def left_s(self) -> float:
+        """Return the seconds the message stays at least."""
+        return max(0.0, MESSAGE_HOLD_S - (self._clock() - self._said_at))
+
+
+@dataclass(frozen=True, eq=False)
+class Overlay:
+    """A path the view shows over the panes.
+
+    Parameters
+    ----------
+    kind : str
+        ``"stroke"`` (a sketch), ``"offer"`` (the sketch's offer), ``"collision"`` and
+        ``"uncertified"`` (marks at points, not a line), ``"planner"`` (a planner's path).
+    label : str
+        The legend's text (a planner's: its name and length, "RRTConnect: 4.12 rad").
+    path : ndarray, shape (K, n)
+        Configurations, unwrapped radians.
+    colour : str, optional
+        A planner's colour (the registry's); the interface's own for the other kinds.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.operators import Console, OperatorSession
+    >>> console = Console(OperatorSession(load_scene("paper-fig3"), resolution=64))
+    >>> console.key("4")  # the optimum from here
+    >>> overlay = console.view().overlays[0]
+    >>> overlay.kind, overlay.label.split(":")[0], overlay.path.shape[1]
+    ('planner', 'optimal', 2)
+    """
+
+    kind: str
+    label: str
+    path: np.ndarray
+    colour: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """What an interface draws, read-only; `Console.view` makes one.
+
+    Parameters
+    ----------
+    theta : ndarray, shape (N, n)
+        The configurations to draw, unwrapped radians: the recording so far, or the part of
+        a replayed recording shown; the arm stands at the last.
+    status : tuple of str
+        The status line, field by field (`Console.status_fields`).
+    message : str
+        The message (also the status line's last field).
+    message_left_s : float
+        Seconds the message stays at least.
+    instruction : str
+        The trial's instruction ("" outside a trial).
+    panes : tuple of str
+        The panes shown, of ``("wspace", "cspace", "overview")`` (the overview: three or
+        more joints).
+    controls : bool
+        Whether the buttons and the target box are shown (not in a trial or a replay).
+    overlays : tuple of Overlay
+    tool : str
+        The active tool's name.
+    target_text : str
+        The target box's text.
+    dragged : int or None
+        The obstacle being dragged (edit tool), drawn as it moves.
+    ticking : bool
+        Whether the console needs `Console.tick` at `Console.key_rate`.
+    closed : bool
+        Whether the interface should close (``q``, or the trial ended).
+    changed : frozenset of str
+        What changed since the reader's last view (of `CHANGES`; see `ChangeLog`).
+    token : int
+        The reader's token for its next view: ``view(since=token)``.
+    shown : (int, int)
+        The joints the C-space slice shows (0-based; `Console.shown`).
+    turned : int or None
+        The joint the wheel and ``[`` ``]`` turn (three links or more; `Console.turned`).
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> from cspace_assist.operators import Console, OperatorSession
+    >>> console = Console(OperatorSession(load_scene("open"), resolution=32))
+    >>> view = console.view()
+    >>> view.panes, view.tool, view.status[0], sorted(view.changed)
+    (('wspace', 'cspace'), 'steer', 'mode cspace', ['overlays', 'pose', 'scene', 'status'])
+    >>> console.view().changed  # nothing since, for the console's own reader
+    frozenset()
+    >>> sorted(console.view(since=0).changed)  # a new reader sees everything
+    ['overlays', 'pose', 'scene', 'status']
+    """
+
+    theta: np.ndarray
+    status: tuple[str, ...]
+    message: str
+    message_left_s: float
+    instruction: str
+    panes: tuple[str, ...]
+    controls: bool
+    overlays: tuple[Overlay, ...]
+    tool: str
+    target_text: str
+    dragged: int | None
+    ticking: bool
+    closed: bool
+    changed: frozenset[str]
+    token: int = 0
+    shown: tuple[int, int] = (0, 1)
+    turned: int | None = None
