@@ -637,3 +637,37 @@ def test_without_a_display_the_suggested_command_works_for_moving_and_five_link_
                    str(tmp_path / "out.png") if a == "FILE.png" else "1.5" if a == "SECONDS"
                    else a for a in command]
         assert CliRunner().invoke(app, command).exit_code == 0, (scene, command)
+
+
+class _Clock:
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_the_last_step_of_a_held_key_is_drawn_with_its_status_line():
+    """The status line is drawn at most every `status_interval` while the arm moves; the
+    step after which the clock stops (the key let go) is drawn whole."""
+    clock = _Clock()
+    session = OperatorSession(load_scene("three-link-demo"), clock=clock)
+    ui = headless(session, 32, clock=clock)
+    ui.status_interval = 1e9  # never due while moving: only the last step may draw it
+    key(ui, "]")
+    for _ in range(6):  # held past the repeat delay: the ticks step on
+        clock.now += 0.1
+        ui.tick()
+    assert session.sample_count > 2
+    KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
+    ui.tick()
+    theta3 = f"θ3 {session.config[2] % (2 * np.pi):4.2f}"
+    assert theta3 in ui.status.get_text() and ui._status_drawn[0] == ui.status.get_text()
+
+
+def test_in_a_moving_world_the_c_point_is_drawn_over_the_start_mark():
+    ui = headless(OperatorSession(load_scene("moving-gate")), 64)
+    (start_mark,) = [line for line in ui.ax_c.lines if line.get_label() == "S"]
+    order = sorted(ui.blit._artists, key=lambda a: a.get_zorder())
+    assert start_mark in order and ui.c_point in order  # both drawn each frame
+    assert order.index(ui.c_point) > order.index(start_mark)

@@ -2,7 +2,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from cspace_assist import compute_cspace, load_scene
-from cspace_assist.apps.plotting import cspace_figure, plot_cspace, plot_workspace
+from cspace_assist.apps.plotting import COLOURS, cspace_figure, plot_cspace, plot_workspace
 from cspace_assist.core.arm import tip_from_config
 from cspace_assist.core.scene import Pose
 
@@ -37,6 +37,16 @@ def test_a_target_given_by_xy_marks_both_elbows():
     target = next(line for line in ax.lines if line.get_label().startswith("T"))
     assert target.get_label() == "T (both elbows)"
     assert len(target.get_xdata()) == 2
+    # W-space draws both poses, each ending at the target's endpoint (FK, the oracle).
+    ax_w = Figure().subplots()
+    plot_workspace(scene, ax_w)
+    links = [line for line in ax_w.lines if line.get_linestyle() == "-"
+             and line.get_color() == COLOURS["target"]]
+    assert len(links) == 2 and links[0].get_label() == "T (both elbows)"
+    ends = {(round(line.get_xdata()[-1], 9), round(line.get_ydata()[-1], 9)) for line in links}
+    assert ends == {(round(xy[0], 9), round(xy[1], 9))}
+    elbows = {(round(line.get_xdata()[1], 6), round(line.get_ydata()[1], 6)) for line in links}
+    assert len(elbows) == 2
 
 
 def test_workspace_draws_every_obstacle_and_both_poses():

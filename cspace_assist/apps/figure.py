@@ -231,7 +231,9 @@ class OperatorFigure:
         (self.arm,) = self.ax_w.plot([], [], "-o", color=colour, lw=3, ms=5)
         (self.tip_trace,) = self.ax_w.plot([], [], ":", color=colour, lw=1)
         (self.c_trace,) = self.ax_c.plot([], [], "-", color=colour, lw=1.5)
-        (self.c_point,) = self.ax_c.plot([], [], "o", color=colour, ms=8, mec="white")
+        # Over the start's and the target's marks (zorder 5), which a moving world's frames
+        # draw among the moving artists.
+        (self.c_point,) = self.ax_c.plot([], [], "o", color=colour, ms=8, mec="white", zorder=6)
         # The status line is part of the background: an opaque strip and the text over it,
         # drawn into the blitted background when it is due (`_status_layers`).
         self._status_strip = figure.add_artist(Rectangle(
@@ -540,7 +542,7 @@ class OperatorFigure:
             self.console.key_release(key)
             self._released = (key, _stamp(event))
             if _stamp(event) is None or not self._ticking:
-                self.draw()
+                self.draw(now=True)  # the last step, its status line too
 
     def _axes_under(self, xy: tuple[float, float]) -> Any:
         """Return the topmost visible axes whose box holds the pixel ``xy``, or None.
@@ -578,9 +580,11 @@ class OperatorFigure:
         """Draw the console's view: what changed since it was last drawn.
 
         ``now`` draws the status line and what became known without waiting for their
-        intervals (the end of a drag).
+        intervals (the end of a drag); so does the tick after which the clock stops (a key
+        let go), so that the last step is drawn whole.
         """
         view = self.console.view(self._known_fraction())
+        now = now or (self._ticking and not view.ticking)
         if "closed" in view.changed:  # the last status line, then the window goes
             self._timer.stop()
             self._ticking = False

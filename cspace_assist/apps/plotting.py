@@ -103,6 +103,8 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
                    labels: list[str] | None = None, world: World = "shown") -> list[Any]:
     """Draw W-space: the obstacles (named), the reach annulus, and the start and target poses.
 
+    A target given as an endpoint position (x, y) is drawn in both its elbows' poses.
+
     ``labels`` names the obstacles (``O1``, ``O2``, ... by default); they are written when
     there are at most 30. ``world`` ``"faint"`` draws the obstacles as faint outlines, unnamed,
     and ``"hidden"`` leaves them out (an operator with incomplete information sees only what
@@ -126,7 +128,12 @@ def plot_workspace(scene: Scene, ax: Axes | None = None, *, show_poses: bool = T
                                        gid=f"label-{k}"))
     if show_poses:
         artists += plot_arm(scene, scene.start.config, ax, colour=COLOURS["start"], label="S")
-        artists += plot_arm(scene, scene.target.config, ax, colour=COLOURS["target"], label="T")
+        # A target given as (x, y) is reached with either elbow: both poses, the second faint.
+        targets = target_configs(scene)
+        for k, q in enumerate(targets):
+            label = ("T" if len(targets) == 1 else "T (both elbows)") if k == 0 else None
+            artists += plot_arm(scene, q, ax, colour=COLOURS["target"], label=label,
+                                alpha=1.0 if k == 0 else 0.45)
         ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     (base,) = ax.plot([0], [0], "ks", ms=7)
     artists.append(base)
