@@ -53,7 +53,8 @@ from cspace_assist.core.spacetime import TOP_JOINT_SPEED
 from .grid_optimum import grow, lower_bound
 from .result import PlanResult, finish
 
-__all__ = ["DEFAULT_HORIZON_S", "MAX_HORIZON_S", "MAX_LAYER_BYTES", "optimal_in_time"]
+__all__ = ["DEFAULT_HORIZON_S", "MAX_HORIZON_S", "MAX_LAYER_BYTES", "finest_resolution",
+           "layer_bytes", "optimal_in_time"]
 
 #: Seconds of the world searched by default, and at most.
 DEFAULT_HORIZON_S = 60.0
@@ -64,6 +65,41 @@ MAX_LAYER_BYTES = 1 << 28
 
 def _layer_count(horizon: float, dt: float) -> int:
     return max(1, math.ceil(horizon / dt))
+
+
+def layer_bytes(dof: int, resolution: int, horizon: float, speed: float) -> int:
+    """Return the bytes the search's layers take: one bit a cell and time step.
+
+    Examples
+    --------
+    >>> layer_bytes(2, 128, 60.0, 0.4)  # 489 steps of 128^2 cells
+    1001472
+    """
+    dt = 2 * math.pi / resolution / speed
+    return _layer_count(horizon, dt) * math.ceil(resolution**dof / 8)
+
+
+def finest_resolution(dof: int, horizon: float, speed: float, at_most: int) -> int | None:
+    """Return the finest map of at most ``at_most`` cells an axis whose layers fit, or None.
+
+    Tried: ``at_most``, then three quarters and halves of it down to 16 cells; the layers fit
+    within `MAX_LAYER_BYTES`. A coarser map gives a later or no arrival, never an uncertified
+    one (every path is checked in space and time).
+
+    Examples
+    --------
+    >>> finest_resolution(2, 60.0, 0.4, 128), finest_resolution(3, 200.0, 0.4, 128)
+    (128, 96)
+    >>> finest_resolution(4, 3600.0, 30.0, 128) is None  # an hour at 30 rad/s: no map fits
+    True
+    """
+    n = at_most
+    while n >= 16:
+        for size in (n, 3 * n // 4):
+            if size >= 16 and layer_bytes(dof, size, horizon, speed) <= MAX_LAYER_BYTES:
+                return size
+        n //= 2
+    return None
 
 
 def optimal_in_time(scene: Scene, *, resolution: int | None = None,
@@ -115,7 +151,7 @@ def optimal_in_time(scene: Scene, *, resolution: int | None = None,
                          f"{horizon!r}")
     dt = 2 * math.pi / n / speed
     layers = _layer_count(horizon, dt)
-    need = layers * math.ceil(n**dof / 8)
+    need = layer_bytes(dof, n, horizon, speed)
     if need > MAX_LAYER_BYTES:
         raise InputError(
             f"optimal-in-time: a horizon of {horizon:g} s at resolution {n} and {speed:g} rad/s "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import Polygon, box
+from shapely.geometry import Point, Polygon, box
 
 from cspace_assist import Arm, Pose, Scene, clearance
 from cspace_assist.core.arm import joints_from_config
@@ -135,20 +135,31 @@ def collides_densely(scene, a, b, t0, t1):
     return False
 
 
-def random_moving_scene(rng, thin):
-    """Two-link arm, a fixed box and two moving bars (thin ones 0.004 wide, fast)."""
+def random_moving_scene(rng, thin, small=False, many_edges=False):
+    """Two-link arm, a fixed box and two moving bars (thin ones 0.004 wide, fast).
+
+    ``small``: the bars wobble fast and little (keyframes 2 ms apart, offsets of about 0.01
+    and angles of about 0.02 rad, up to about 10 units/s), the motions the spread certifies;
+    ``many_edges``: the fixed obstacle a disc of more edges than the compiled check takes (the
+    shapely fallback measures).
+    """
+    from cspace_assist.core.kernels import MAX_KERNEL_EDGES
+
     width = 0.004 if thin else 0.1
     bars = [box(-width / 2, -0.3, width / 2, 0.3) for _ in range(2)]
     bars = [affinity.translate(b, *rng.uniform(-1.4, 1.4, 2)) for b in bars]
-    fixed = box(-1.6, 1.2, -1.2, 1.5)
+    fixed = (Point(-1.4, 1.35).buffer(0.15, quad_segs=MAX_KERNEL_EDGES // 3) if many_edges
+             else box(-1.6, 1.2, -1.2, 1.5))
+    gap, offset, turn = (0.002, 0.01, 0.02) if small else (0.5, 0.6, 3.0)
     motions = []
     for k, bar in enumerate(bars):
         frames = [Keyframe(0.0, (0.0, 0.0), 0.0)]
-        for t in (0.5, 1.0, 1.5):
-            frames.append(Keyframe(t, tuple(rng.normal(0, 0.6, 2)), float(rng.normal(0, 3))))
+        for t in (gap, 2 * gap, 3 * gap):
+            frames.append(Keyframe(t, tuple(rng.normal(0, offset, 2)),
+                                   float(rng.normal(0, turn))))
         repeat = rng.choice(["loop", "bounce", "hold"])
         if repeat == "loop":
-            frames.append(Keyframe(2.0, (0.0, 0.0), 0.0))
+            frames.append(Keyframe(4 * gap, (0.0, 0.0), 0.0))
         motions.append(Motion.of(bar, k, frames, repeat))
     return Scene("moving", Arm(1.0, 0.8), (*bars, fixed), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
                  motions=tuple(motions))

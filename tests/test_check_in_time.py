@@ -78,14 +78,49 @@ INTERVALS = st.one_of(st.just(0), st.integers(1, 4),
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), t0=st.sampled_from([0.0, 0.7, 1.0, 7.0, 1e3, 1e6]),
-       interval=INTERVALS, thin=st.booleans(), rest=st.booleans())
+       interval=INTERVALS, thin=st.booleans(), rest=st.booleans(), small=st.booleans())
 def test_certified_motions_over_any_interval_are_free_under_the_dense_oracle(seed, t0, interval,
-                                                                           thin, rest):
+                                                                           thin, rest, small):
     rng = np.random.default_rng(seed)
-    scene = random_moving_scene(rng, thin)
+    scene = random_moving_scene(rng, thin, small)
     a = rng.uniform(0, 2 * np.pi, 2)
     b = a if rest else a + rng.normal(0, 0.3, 2)
     kind, value = interval
     t1 = ulps_after(t0, value) if kind == "ulps" else t0 + value
     if segment_is_free(scene, a, b, t0, t1):
         assert not collides_densely(scene, a, b, t0, t1), (a, b, t0, t1)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), t0=st.sampled_from([0.0, 1.0, 1e3]),
+       seconds=st.floats(1e-3, 1.0), rest=st.booleans())
+def test_the_shapely_check_certifies_fast_small_motions_soundly_too(seed, t0, seconds, rest):
+    """The fallback for obstacles of many edges takes the spread's certificate as the kernel
+    does: what it certifies the dense oracle finds free."""
+    rng = np.random.default_rng(seed)
+    scene = random_moving_scene(rng, False, small=True, many_edges=True)
+    assert scene.timed_arrays is None  # shapely measures
+    a = rng.uniform(0, 2 * np.pi, 2)
+    b = a if rest else a + rng.normal(0, 0.3, 2)
+    if segment_is_free(scene, a, b, t0, t0 + seconds):
+        assert not collides_densely(scene, a, b, t0, t0 + seconds), (a, b, t0, seconds)
+
+
+def test_a_fast_small_wobble_is_planned_round_not_called_impassable():
+    """A box of open wobbling 90 um with a 2 us period at 90 units/s: its swept region is the
+    box grown by 90 um (`Motion.spread`), not the whole reach; the way is found, certified."""
+    from cspace_assist.core.motion import Keyframe, Motion
+    from cspace_assist.core.spacetime import path_is_free_in_time
+    from planners import plan
+
+    scene = load_scene("open")
+    frames = [Keyframe(0.0, (0.0, 0.0), 0.0), Keyframe(1e-6, (9e-5, 0.0), 0.0),
+              Keyframe(2e-6, (0.0, 0.0), 0.0)]
+    wobble = Motion.of(scene.obstacles[0], 0, frames, "loop")
+    assert wobble.top_speed == pytest.approx(90.0) and wobble.spread == pytest.approx(9e-5)
+    scene = scene.replace(motions=(wobble,))
+    result = plan(scene, "optimal-in-time", resolution=64)
+    assert result.status == "solved" and result.valid
+    assert path_is_free_in_time(scene, result.times, result.path)
+    first, last = result.path[0], result.path[-1]
+    assert np.allclose(first, scene.start.config) and is_free(scene, last, result.times[-1])

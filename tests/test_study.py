@@ -255,6 +255,33 @@ def test_a_dynamic_tasks_arrival_is_checked_at_the_protocols_top_speed(tmp_path)
     assert completion_problems(read_protocol(protocol)) == []
 
 
+def test_a_three_link_moving_task_of_a_long_trial_is_checked_on_a_coarser_map(tmp_path):
+    """At 200 s the check's layers at 128^3 cells would exceed their budget: it had ended in the
+    planner's error, naming no protocol field; a coarser map checks it, or the line says why."""
+    from cspace_assist.apps.study import completion_problems
+    from cspace_assist.core.motion import Keyframe, Motion
+    from planners.time_optimum import MAX_LAYER_BYTES, layer_bytes
+
+    scene = load_scene("three-link-demo")
+    drift = Motion.of(scene.obstacles[0], 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+                                              Keyframe(10.0, (0.05, 0.0), 0.0)], "bounce")
+    write_scene(scene.replace(name="three-moving", motions=(drift,)), tmp_path / "three.json")
+    assert layer_bytes(3, 128, 200.0, 0.4) > MAX_LAYER_BYTES
+    protocol = tmp_path / "study.json"
+    for limit, problems in ((200, 0), (3600, 0)):
+        protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["three.json"], "practice": 0,
+                                        "conditions": ["cspace-slice"], "time_limit_s": limit}))
+        assert len(completion_problems(read_protocol(protocol))) == problems, limit
+    four = load_scene("four-link-demo")
+    drift = Motion.of(four.obstacles[0], 0, drift.keyframes, "bounce")
+    write_scene(four.replace(name="four-moving", motions=(drift,)), tmp_path / "four.json")
+    protocol.write_text(json.dumps({**PROTOCOL, "tasks": ["four.json"], "practice": 0,
+                                    "conditions": ["cspace-slice"], "time_limit_s": 3600,
+                                    "step": 0.2, "key_rate": 60}))  # 12 rad/s for an hour
+    (problem,) = completion_problems(read_protocol(protocol))
+    assert problem[0] == "tasks[0]" and "time_limit_s of 3600 s is too long to check" in problem[1]
+
+
 def test_a_six_link_task_is_refused_naming_the_file_and_the_field(tmp_path):
     """Its error had been the map's, naming neither the protocol nor the task."""
     six = {"format": "cspace-assist/scene@2", "name": "six",

@@ -110,24 +110,34 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
                                              f"condition {condition}: {why}"))
     return lines
 
-#: The map on which a dynamic task's earliest arrival is checked (cells per joint axis).
+#: The finest map on which a dynamic task's earliest arrival is checked (cells per joint
+#: axis); a coarser one when the check's layers over the trial's time would not fit.
 ARRIVAL_CHECK_RESOLUTION = 128
 
 
 def _no_arrival(scene: Scene, time_limit: float, speed: float) -> str | None:
     """Return why no certified arrival among moving obstacles fits in a trial, or None.
 
-    At the protocol's top speed (``speed``, rad/s: its step rule's), at which its trials move.
+    At the protocol's top speed (``speed``, rad/s: its step rule's), at which its trials move,
+    on the finest map up to `ARRIVAL_CHECK_RESOLUTION` whose layers over the trial's time fit
+    (`planners.time_optimum.finest_resolution`).
     """
     from planners import plan
+    from planners.time_optimum import MAX_LAYER_BYTES, finest_resolution
 
-    result = plan(scene, "optimal-in-time", resolution=ARRIVAL_CHECK_RESOLUTION,
-                  horizon=time_limit, speed=speed)
+    dof = scene.arm.dof
+    n = finest_resolution(dof, time_limit, speed, ARRIVAL_CHECK_RESOLUTION)
+    if n is None:
+        return (f"time_limit_s of {time_limit:g} s is too long to check a {dof}-link arrival "
+                f"among moving obstacles (over cells x time steps at {speed:g} rad/s, the "
+                f"coarsest map's layers exceed {MAX_LAYER_BYTES / 2**20:.0f} MiB): take a "
+                "shorter time limit or a faster step rule")
+    result = plan(scene, "optimal-in-time", resolution=n, horizon=time_limit, speed=speed)
     if result.succeeded:
         return None
     return (f"no certified arrival within the trial's {time_limit:g} s at the arm's top "
             f"speed of {speed:g} rad/s (the earliest arrival over cells x time, "
-            f"{ARRIVAL_CHECK_RESOLUTION}^{scene.arm.dof} cells: {result.status})")
+            f"{n}^{dof} cells: {result.status})")
 
 
 #: The format of a participant's file.

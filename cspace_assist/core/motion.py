@@ -194,6 +194,30 @@ class Motion:
         moves = np.diff(self._poses, axis=0)
         return (np.hypot(moves[:, 0], moves[:, 1]) + np.abs(moves[:, 2]) * self.reach) / gaps
 
+    @cached_property
+    def spread(self) -> float:
+        """Return how far any point of the obstacle is, at any time, from itself at another.
+
+        Scene units: the widest spread of the keyframes' offsets plus that of their angles
+        times `reach` (the placements between keyframes interpolate theirs; a rotation by
+        ``da`` about the pivot moves a point at ``r`` from it by at most ``da * r``). It bounds
+        the swept region of a fast motion of small amplitude, where its speed alone would not
+        (a box wobbling 90 um at 90 units/s).
+
+        Examples
+        --------
+        >>> box = shapely.box(0.0, 1.0, 0.2, 1.2)
+        >>> wobble = Motion.of(box, 0, [Keyframe(0.0, (0.0, 0.0), 0.0),
+        ...                             Keyframe(1e-6, (9e-5, 0.0), 0.0),
+        ...                             Keyframe(2e-6, (0.0, 0.0), 0.0)], "loop")
+        >>> round(wobble.spread, 9), round(wobble.top_speed, 9)
+        (9e-05, 90.0)
+        """
+        poses = self._poses
+        offsets = poses[:, :2]
+        widest = float(np.hypot(*(offsets[:, None, :] - offsets[None, :, :]).T).max())
+        return widest + float(np.ptp(poses[:, 2])) * self.reach
+
     @property
     def top_speed(self) -> float:
         """Return the fastest any point of the obstacle moves, scene units a second."""

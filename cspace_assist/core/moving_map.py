@@ -8,7 +8,9 @@ a time-expanded search costs what the moving obstacles cost. Their boundary piec
 `MovingMap.swept` gives the cells that a moving obstacle may block at some instant of an
 interval: each one's places at the interval's ends, grown by half the way its points can go
 in the interval (its speed bound), hold every place between (a point moving at speed at most
-``v`` for a time ``dt`` is within ``v dt / 2`` of where it began or where it ended).
+``v`` for a time ``dt`` is within ``v dt / 2`` of where it began or where it ended), and so do
+they grown by the motion's spread (`Motion.spread`: no point is ever farther than that from
+itself at another time), whichever is less.
 """
 
 from __future__ import annotations
@@ -104,9 +106,9 @@ class MovingMap:
         regions = []
         for m in self.scene.motions:
             base = self.scene.obstacles[m.obstacle]
-            reach = m.speed_bound(t0, t1) * (t1 - t0) / 2
-            if not np.isfinite(reach):  # an obstacle that jumps may be anywhere
-                return np.ones_like(self.fixed)
+            # Within half the way its points go from the nearer end, and never farther than
+            # the motion's spread from either (`Motion.spread`: a fast motion of small extent).
+            reach = min(m.speed_bound(t0, t1) * (t1 - t0) / 2, m.spread)
             ends = shapely.union(m.moved(base, t0), m.moved(base, t1))
             regions.append(ends.buffer(reach, join_style="mitre", mitre_limit=2.0)
                            if reach > 0 else ends)

@@ -164,7 +164,8 @@ def first_contact(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
 def timed_arrays(scene: Scene) -> tuple[np.ndarray, ...] | None:
     """Return the obstacles and motions as `timed_kernels.first_contact` takes them.
 
-    ``(edges, offsets, obstacle_of, times, poses, counts, repeats, pivots, speeds)``; None
+    ``(edges, offsets, obstacle_of, times, poses, counts, repeats, pivots, speeds,
+    spreads)``; None
     when the obstacles have more than `MAX_KERNEL_EDGES` edges (shapely measures then).
     Read it as ``scene.timed_arrays``, computed once per scene.
     """
@@ -186,37 +187,47 @@ def timed_arrays(scene: Scene) -> tuple[np.ndarray, ...] | None:
             np.array([m.obstacle for m in motions], dtype=np.int64), times, poses,
             np.array([len(m.keyframes) for m in motions], dtype=np.int64),
             np.array([m.repeat_code for m in motions], dtype=np.int64),
-            _f64(np.reshape([m.pivot for m in motions], (-1, 2))), speeds)
+            _f64(np.reshape([m.pivot for m in motions], (-1, 2))), speeds,
+            _f64(np.array([m.spread for m in motions], dtype=float)))
 
 
 def _first_contact_by_shapely(scene: Scene, a: np.ndarray, b: np.ndarray, t0: float,
                               t1: float, link_speeds: np.ndarray) -> tuple[float, int] | None:
     """`first_contact` for obstacles of many edges: the same advancement, shapely measuring."""
     base = np.array(scene.obstacles, dtype=object)
-    speeds = np.zeros(len(base))
     tau = t0
     nearest = -1
-    for _ in range(MAX_TIME_STEPS):
-        q = a + (b - a) * ((tau - t0) / (t1 - t0))
-        clear = _clearances(scene, base, q, tau)
-        nearest = int(np.argmin(clear.min(axis=1))) if len(clear) else -1
-        until = min([t1, *(m.segment_end(tau) for m in scene.motions)])
-        for m in scene.motions:
-            speeds[m.obstacle] = m.speed_bound(tau, until)
-        rates = speeds[:, None] + link_speeds[None, :]
-        if (clear < CONTACT_MARGIN).any():
-            return tau, nearest
-        if tau >= t1:
-            return None
-        moving = rates > 0
-        step = float(((clear[moving] - CONTACT_MARGIN) / rates[moving]).min()) if (
-            moving.any()) else math.inf
-        if until >= t1 and step == math.inf:  # nothing moves: what is clear now stays clear
-            return None
-        after = timed_kernels.certified_until(tau, step, until)
-        if after <= tau:  # no instant after tau is certified: refused (a motion too fast)
-            return tau, nearest
-        tau = after
+    with np.errstate(divide="ignore", invalid="ignore"):  # a link at rest: no step from it
+        for _ in range(MAX_TIME_STEPS):
+            q = a + (b - a) * ((tau - t0) / (t1 - t0))
+            clear = _clearances(scene, base, q, tau)
+            nearest = int(np.argmin(clear.min(axis=1))) if len(clear) else -1
+            if (clear < CONTACT_MARGIN).any():
+                return tau, nearest
+            if tau >= t1:
+                return None
+            # The kernel's rule (`timed_kernels.first_contact`, Notes), obstacle by obstacle.
+            steps = np.where(link_speeds > 0, (clear - CONTACT_MARGIN) / link_speeds, np.inf)
+            until = t1
+            for m in scene.motions:
+                ends = min(t1, m.segment_end(tau))
+                rate = link_speeds + m.speed_bound(tau, ends)
+                clear_m = clear[m.obstacle]
+                by_speed = np.where(rate > 0, (clear_m - CONTACT_MARGIN) / rate, np.inf)
+                far = clear_m - m.spread - CONTACT_MARGIN
+                by_spread = np.where(far <= 0, -np.inf,
+                                     np.where(link_speeds > 0, far / link_speeds, np.inf))
+                spread_wins = by_spread >= np.minimum(by_speed, ends - tau)
+                steps[m.obstacle] = np.where(spread_wins, by_spread, by_speed)
+                if not spread_wins.all():
+                    until = min(until, ends)
+            step = float(steps.min()) if steps.size else math.inf
+            if until >= t1 and step == math.inf:  # nothing moves: what is clear stays clear
+                return None
+            after = timed_kernels.certified_until(tau, step, until)
+            if after <= tau:  # no instant after tau is certified: refused (a motion too fast)
+                return tau, nearest
+            tau = after
     return tau, nearest
 
 

@@ -94,8 +94,8 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
                   radius: float, link_speeds: np.ndarray, edges: np.ndarray,
                   offsets: np.ndarray, obstacle_of: np.ndarray, times: np.ndarray,
                   poses: np.ndarray, counts: np.ndarray, repeats: np.ndarray,
-                  pivots: np.ndarray, speeds: np.ndarray, margin: float,
-                  max_steps: int) -> tuple[float, int]:
+                  pivots: np.ndarray, speeds: np.ndarray, spreads: np.ndarray,
+                  margin: float, max_steps: int) -> tuple[float, int]:
     """Certify the motion from ``a`` at ``t0`` to ``b`` at ``t1``; return where it stops.
 
     Parameters
@@ -113,9 +113,10 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
         Obstacle ``j``'s edges are ``edges[offsets[j]:offsets[j + 1]]``.
     obstacle_of : ndarray of int, shape (M,)
         The obstacle each motion moves.
-    times, poses, counts, repeats, pivots, speeds : ndarray
+    times, poses, counts, repeats, pivots, speeds, spreads : ndarray
         The motions, padded: times (M, K), poses (M, K, 3), counts (M,) keyframes each,
-        repeats (M,) (`REPEAT_CODES`), pivots (M, 2), speeds (M, K - 1).
+        repeats (M,) (`REPEAT_CODES`), pivots (M, 2), speeds (M, K - 1), spreads (M,)
+        (`Motion.spread`, scene units).
     margin : float
         A clearance below it is contact.
     max_steps : int
@@ -127,6 +128,14 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
         ``(nan, -1)`` when the whole motion is certified free; otherwise the first time a
         clearance below the margin was measured (or where it gave up) and the index of the
         obstacle nearest the arm then.
+
+    Notes
+    -----
+    A link ``clear`` from a moving obstacle at ``tau`` stays clear of it, wherever it goes,
+    while the link's own motion has not used up ``clear - spread``; and, within the
+    obstacle's keyframe segment, while the two speeds together have not used up ``clear``.
+    Each pair takes the longer of the two certificates: a fast motion of small spread (a
+    wobble) is certified by the first, without stepping through its keyframe segments.
     """
     dof = len(a)
     count = len(offsets) - 1
@@ -135,6 +144,7 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
     for m in range(len(obstacle_of)):
         motion_at[obstacle_of[m]] = m
     q = np.empty(dof)
+    until_of = np.empty(len(obstacle_of))
     tau = t0
     nearest = -1
     for _ in range(max_steps):
@@ -142,10 +152,9 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
         for k in range(dof):
             q[k] = a[k] + (b[k] - a[k]) * s
         # Where the moving obstacles are now, and until when their segments last.
-        until = t1
         for m in range(len(obstacle_of)):
             c = counts[m]
-            until = min(until, segment_end(times[m, :c], repeats[m], tau))
+            until_of[m] = min(t1, segment_end(times[m, :c], repeats[m], tau))
         for m in range(len(obstacle_of)):
             c = counts[m]
             dx, dy, angle = pose_at(times[m, :c], poses[m, :c], repeats[m], tau)
@@ -157,8 +166,10 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
                     x, y = edges[e, 2 * p] - px, edges[e, 2 * p + 1] - py
                     placed[e, 2 * p] = cos * x - sin * y + px + dx
                     placed[e, 2 * p + 1] = sin * x + cos * y + py + dy
-        # Each link against each obstacle: the step that no pair's clearance can use up.
+        # Each link against each obstacle: the step that no pair's clearance can use up, and
+        # the segment ends the pairs certified by their speeds need.
         step = math.inf
+        until = t1
         least = math.inf
         x = y = absolute = 0.0
         for k in range(dof):
@@ -170,13 +181,22 @@ def first_contact(a: np.ndarray, b: np.ndarray, t0: float, t1: float, lengths: n
                 if clear < least:
                     least, nearest = clear, j
                 m = motion_at[j]
-                rate = link_speeds[k]
-                if m >= 0:
-                    c = counts[m]
-                    rate += _segment_speed(times[m, :c], repeats[m], speeds[m, :c - 1], tau,
-                                           until)
-                if rate > 0.0:
-                    step = min(step, (clear - margin) / rate)
+                own = link_speeds[k]
+                if m < 0:
+                    if own > 0.0:
+                        step = min(step, (clear - margin) / own)
+                    continue
+                c = counts[m]
+                rate = own + _segment_speed(times[m, :c], repeats[m], speeds[m, :c - 1], tau,
+                                            until_of[m])
+                by_speed = (clear - margin) / rate if rate > 0.0 else math.inf
+                far = clear - spreads[m] - margin
+                by_spread = -math.inf if far <= 0.0 else far / own if own > 0.0 else math.inf
+                if by_spread >= min(by_speed, until_of[m] - tau):
+                    step = min(step, by_spread)
+                else:
+                    step = min(step, by_speed)
+                    until = min(until, until_of[m])
             x, y = nx, ny
         if least < margin:
             return tau, nearest
@@ -218,4 +238,4 @@ def warm_up() -> None:
     segment_end(times, 1, 0.5)
     first_contact(np.zeros(2), np.ones(2), 0.0, 1.0, np.ones(2), 0.0, np.ones(2), edges,
                   np.array([0, 3]), np.array([0]), times[None], poses[None], np.array([2]),
-                  np.array([1]), np.zeros((1, 2)), np.ones((1, 1)), 1e-9, 10)
+                  np.array([1]), np.zeros((1, 2)), np.ones((1, 1)), np.zeros(1), 1e-9, 10)

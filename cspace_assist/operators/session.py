@@ -434,7 +434,8 @@ class OperatorSession:
             swept = []
             for m in self.scene.motions:
                 base = self.scene.obstacles[m.obstacle]
-                reach = m.speed_bound(now, now + ahead) * (times[1] - times[0]) / 2
+                reach = min(m.speed_bound(now, now + ahead) * (times[1] - times[0]) / 2,
+                            m.spread)  # `MovingMap.swept`'s bound
                 places = shapely.union_all([m.moved(base, t) for t in times])
                 # Mitred corners hold the round ones (and keep the edges few for the map).
                 swept.append(places.buffer(reach, join_style="mitre", mitre_limit=2.0))
