@@ -335,6 +335,7 @@ def test_the_figure_draws_the_moving_world_each_frame():
     """moving-gate on the Agg figure: each tick the maze is the map of where the obstacles
     are at the world's time (the oracle: the map of the scene at that time), and the gate's
     patch in W-space is where the motion puts it."""
+    from matplotlib.backend_bases import KeyEvent
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -349,10 +350,15 @@ def test_the_figure_draws_the_moving_world_each_frame():
     FigureCanvasAgg(figure)
     ui = OperatorFigure(Console(OperatorSession(scene, clock=clock, resolution=128),
                                 clock=clock), figure)
-    figure.canvas.draw()
+    figure.canvas.draw()  # the first frame: the world waits, paused, for space
+    clock.now = 0.5
+    ui.tick()
+    assert ui.console.session.paused and ui.console.session.elapsed == 0.0
+    assert "space starts it" in ui.status.get_text()
+    KeyEvent("key_press_event", figure.canvas, " ")._process()  # the world's time 0 is now
     drawn = {}
     for t in (1.0, 4.0):
-        clock.now = t
+        clock.now = 0.5 + t
         ui.tick()
         drawn[t] = np.asarray(ui.ax_c.images[0].get_array())[..., 0] < 128  # dark: blocked
         np.testing.assert_array_equal(drawn[t], cspace_slice(compute_cspace(scene.at(t),

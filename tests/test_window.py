@@ -315,14 +315,21 @@ def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path)
 
 
 def test_draw_moving_gate_in_a_real_window_moves_the_maze(display, tmp_path):
-    """``draw moving-gate``: the gate slides and the C-space maze with it, frame by frame
-    (two screenshots 2.5 s apart differ in the C-space pane); no traceback."""
+    """``draw moving-gate``: the world waits for space (the pane stands still for a second),
+    then the gate slides and the C-space maze with it, frame by frame (two screenshots 2.5 s
+    apart differ in the C-space pane); no traceback."""
     draw = Draw(display, tmp_path, "moving-gate")
     try:
         g = draw.geometry
+        still = screenshot(tmp_path / "still.png", display)
+        time.sleep(1.0)
+        pane_now = screenshot(tmp_path / "still-later.png", display)
         half = g["WIDTH"] // 2
         pane = (slice(g["Y"] + int(0.1 * g["HEIGHT"]), g["Y"] + int(0.75 * g["HEIGHT"])),
                 slice(g["X"] + half, None))
+        assert np.array_equal(still[pane], pane_now[pane]), "the world ran before space"
+        xdotool("key", "space", env=display)  # the world waits for it
+        time.sleep(0.3)
         first = screenshot(tmp_path / "first.png", display)
         time.sleep(2.5)
         second = screenshot(tmp_path / "second.png", display)
@@ -366,6 +373,7 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
         g = draw.geometry
         xdotool("mousemove", g["X"] + int(0.75 * g["WIDTH"]), g["Y"] + int(0.4 * g["HEIGHT"]),
                 env=display)  # over C-space
+        xdotool("key", "space", env=display)  # the world waits for it
         # Toward the gate (theta1 = pi / 2) and short of it; then wait for it to shut.
         assert hold("Left", lambda t, q, struck: q[0] < 2.4, 20.0), draw.said()
         phase = now()[0] % 6.0  # the gate's loop: shut from 0 to 2 s, out from 3 to 5 s

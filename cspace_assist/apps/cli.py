@@ -681,6 +681,8 @@ tip turns its orientation φ."""
 DRAW_MORE = """With --record, r and n first save the recording so far beside FILE.json as
 FILE-1.json, ...
 
+Among moving obstacles the world waits, paused, until space starts it.
+
 With --sensor tactile or --sensor proximity --range R (or a scene whose information model is
 not complete), you see only what the arm has sensed: fog over the C-space you do not know,
 known blocked dark, known free white, and in W-space only the sensed parts of the obstacles

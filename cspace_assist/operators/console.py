@@ -190,12 +190,16 @@ class Console:
 
         The trial's time and the recording's (a moving world's too) count from now, so that
         the time to complete a task includes the time to think before the first move. Only
-        before the first move.
+        before the first move. Outside a trial a moving world waits, paused, for space: its
+        first frame on screen is its time 0.
         """
         if self.session.sample_count == 1:
             self.began = self.clock()
             self.session.start_clock()
             self._log.mark("status")
+            if self.trial is None and self.session.scene.moving:  # the person starts it
+                self.session.set_paused(True)
+                self.say("the world waits for you: space starts it")
 
     # -- what is allowed and shown ----------------------------------------------------------
 
