@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from matplotlib.backend_bases import KeyEvent, MouseEvent
+from matplotlib.backend_bases import KeyEvent
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from typer.testing import CliRunner
@@ -48,11 +48,12 @@ def test_a_wspace_trial_draws_no_cspace_and_a_cspace_trial_draws_both():
     assert drawn_in(wspace, wspace.ax_c) == []
     assert not wspace.c_point.get_visible() and not wspace.c_trace.get_visible()
     assert drawn_in(wspace, wspace.ax_w)
-    # No toolbar readout either: the hidden pane is never the axes under the pointer.
-    x, y = wspace.ax_c.transAxes.transform((0.5, 0.5))
-    assert wspace.figure.canvas.inaxes((x, y)) is None
-    MouseEvent("button_press_event", wspace.figure.canvas, x, y, button=1)._process()
-    assert "C-space is not shown in this trial" in wspace.status.get_text()
+    # W-space takes the window (it had used its left 40 percent), and the hidden pane is never
+    # the axes under the pointer (no toolbar readout either).
+    assert wspace.ax_w.get_window_extent().width > 0.6 * wspace.figure.bbox.width
+    h, w = wspace.figure.bbox.height, wspace.figure.bbox.width
+    assert all(wspace.figure.canvas.inaxes((x, y)) is not wspace.ax_c
+               for x in np.linspace(0, w, 25) for y in np.linspace(0, h, 25))
     cspace = trial_figure(scene, CONDITION_MODES["cspace"], ("wspace", "cspace"))
     assert drawn_in(cspace, cspace.ax_c) and drawn_in(cspace, cspace.ax_w)
 

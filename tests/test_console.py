@@ -385,7 +385,14 @@ def test_a_trial_refuses_what_it_is_not_and_says_why():
     c.drag("wspace", tip + [0.0, 0.05])
     assert c.session.mode == "tip" and c.session.sample_count > 1
     clock.now += 31.0
-    assert c.tick() and c.message == "time is up" and c.view().closed
+    assert c.tick() and c.message == "time is up" and not c.view().closed
+    assert c.view().instruction == "Trial 1 of 2: TIME IS UP. Space goes on (or wait 3 s)"
+    clock.now += 2.9
+    c.tick()
+    assert not c.view().closed  # the end stays on screen
+    clock.now += 0.1
+    c.tick()
+    assert c.view().closed
     before = c.session.sample_count
     c.press("wspace", tip)
     c.drag("wspace", tip + [0.1, 0.0])
@@ -559,3 +566,21 @@ def test_two_readers_of_one_console_each_see_every_change():
     c.key("q")
     assert "closed" in c.view(since=web.token).changed
     assert "closed" in c.view(since=window.token).changed
+
+
+def test_the_end_of_a_trial_stays_until_space_and_the_view_says_how_it_ended():
+    c, clock = console(modes=("cspace",), panes=("wspace", "cspace"), scene="open")
+    c.start()
+    target = c.session.scene.target.config
+    for _ in range(1000):  # steered there, a step an update at the trial's rate
+        if c.session.reached:
+            break
+        clock.now += 0.05
+        c.session.request_config(target)
+    assert c.tick() and c.over and c.message == "target reached: trial done"
+    view = c.view()
+    assert "REACHED" in view.instruction and "scene" in view.changed and view.ticking
+    c.key("right")  # steering is over
+    assert c.session.reached and not c.view().closed
+    c.key("space")
+    assert c.view().closed

@@ -313,7 +313,8 @@ def test_a_strike_ends_a_trial_as_struck_and_time_blind_requests_are_refused():
     while not ended and clock.now < 2.0:
         clock.now = round(clock.now + 0.05, 10)
         ended = console.tick()
-    assert ended and console.over and console.closed
+    assert ended and console.over and not console.closed  # the end stays on screen
+    assert "STRUCK" in console.view().instruction
     assert console.message == "struck by O1 at 0.80 s: trial over"
     session = world_console(rising_post()).session
     edit = session.add_obstacle(box(-1.0, 1.0, -0.8, 1.2))

@@ -297,20 +297,19 @@ def test_a_study_trial_in_a_real_window_with_the_arrow_keys(display, tmp_path):
 
 
 def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path):
-    """A ``wspace`` trial (the paper's W-space control): the window has no C-space pane."""
+    """A ``wspace`` trial (the paper's W-space control): the window has no C-space pane, and
+    W-space takes it."""
     with StudyWindow(display, tmp_path, "cluttered", "wspace", 5) as trial:
         image = screenshot(tmp_path / "wspace-trial.png", display)
         assert trial.ended(), trial.log.read_text()
     g = trial.geometry
     x, y, w, h = g["X"], g["Y"], g["WIDTH"], g["HEIGHT"]
-    rgb = image[..., :3]
-    # Where C-space's pane would be (its axes span 0.5 to 0.84 of the width, 0.2 to 0.92 of
-    # the height from the bottom): only the window's background, no maze, frame or C-point.
-    pane = rgb[y + int(0.12 * h):y + int(0.75 * h), x + int(0.52 * w):x + int(0.82 * w)]
-    drawn = np.any(np.abs(pane - pane[0, 0]) > 0.1, axis=-1).mean()
-    assert drawn < 0.005, f"{drawn:.1%} of the C-space pane's place is drawn"
-    left = rgb[y + int(0.12 * h):y + int(0.75 * h), x + int(0.08 * w):x + int(0.38 * w)]
-    assert np.any(np.abs(left - left[0, 0]) > 0.1, axis=-1).mean() > 0.01  # W-space is
+    rgb = image[y:y + h, x:x + w, :3]
+    # W-space takes the window: drawn across most of its width (it had used the left 40
+    # percent, the rest blank where C-space would have been).
+    rows = rgb[int(0.12 * h):int(0.75 * h)]
+    drawn = np.flatnonzero(np.any(np.abs(rows - rows[0, 0]) > 0.1, axis=-1).any(axis=0))
+    assert drawn.size and (drawn.max() - drawn.min()) > 0.6 * w, (drawn.min(), drawn.max(), w)
     assert trial.record("wspace").metrics["condition"] == "wspace"
 
 

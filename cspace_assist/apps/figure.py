@@ -69,8 +69,8 @@ from .slotted_line import SlottedLine, text_extent
 from .traces import GrowingTrace
 from .widgets import TextEntry
 
-__all__ = ["KNOWN_INTERVAL_S", "OVERLAY_COLOURS", "STATUS_INTERVAL_S", "OperatorFigure",
-           "status_text"]
+__all__ = ["FIGURE_INCHES", "KNOWN_INTERVAL_S", "OVERLAY_COLOURS", "STATUS_INTERVAL_S",
+           "WSPACE_ONLY_INCHES", "WSPACE_ONLY_PANE", "OperatorFigure", "status_text"]
 
 #: With incomplete information, the known map is drawn at most this often while the arm moves,
 #: seconds (see `OperatorFigure.known_interval`).
@@ -79,6 +79,12 @@ KNOWN_INTERVAL_S = 0.15
 #: seconds; a new message at once, and the line as it stands at the end of every drag.
 #: Rendering its text took about 40% of a drag step (bench_figure).
 STATUS_INTERVAL_S = 0.1
+#: The figure's size, inches: W-space beside C-space.
+FIGURE_INCHES = (12.0, 6.4)
+#: A W-space trial's window (inches) and its pane (figure fractions: left, bottom, width,
+#: height): no C-space, so W-space takes the window.
+WSPACE_ONLY_INCHES = (8.0, 6.4)
+WSPACE_ONLY_PANE = (0.08, 0.12, 0.84, 0.78)
 #: Colours of the overlays by kind (a planner's is the registry's); marks are crosses.
 OVERLAY_COLOURS = {"stroke": "#fdae61", "offer": "#1a9641", "collision": COLOURS["target"],
                    "uncertified": COLOURS["target"]}
@@ -208,10 +214,11 @@ class OperatorFigure:
 
     def __init__(self, console: Console | ReplayConsole, figure: Any = None, *,
                  show_world: bool = False):
-        if figure is None:
+        if figure is None:  # a window: as wide as the panes shown need
             import matplotlib.pyplot as plt
 
-            figure = plt.figure(figsize=(12, 6.4))
+            wide = "cspace" in console.view(since=0).panes
+            figure = plt.figure(figsize=FIGURE_INCHES if wide else WSPACE_ONLY_INCHES)
         self.console = console
         self.figure = figure
         self.show_world = show_world
@@ -291,11 +298,14 @@ class OperatorFigure:
         self._ticking = False
         self._released: tuple[str, int | None] | None = None  # the last key let go, and when
         view = console.view(self._known_fraction())
+        self._instruction = view.instruction
         if view.instruction:
             figure.suptitle(view.instruction, fontsize=12)
-        if "cspace" not in view.panes:  # W-space control: no C-space at all
+        if "cspace" not in view.panes:  # W-space control: no C-space at all; W-space fills
             for artist in (self.ax_c, self.c_trace, self.c_point, *self._overview_artists()):
                 artist.set_visible(False)
+            figure.set_size_inches(*WSPACE_ONLY_INCHES, forward=True)
+            self.ax_w.set_position(WSPACE_ONLY_PANE)
         if not view.controls:
             for widget in (*self._buttons, self.target_entry):
                 widget.ax.set_visible(False)
@@ -594,6 +604,9 @@ class OperatorFigure:
         if not view.changed and not now:  # a key let go, a tick with nothing new
             self._keep_ticking(view)
             return
+        if view.instruction != self._instruction:  # a trial's end says how it ended
+            self._instruction = view.instruction
+            self.figure.suptitle(view.instruction, fontsize=12)
         if self._dragged_index is not None and view.dragged != self._dragged_index:
             self._end_obstacle_drag()
         if {"scene", "overlays"} & view.changed:

@@ -38,6 +38,7 @@ which has no method that writes.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -57,13 +58,16 @@ from .tools import TOOLS, Tool
 from .view import ChangeLog, MessageLine, Overlay, View
 
 __all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES", "PICK_RADIUS",
-           "RANDOM_OBSTACLES", "Console", "TrialLock"]
+           "RANDOM_OBSTACLES", "TRIAL_END_PAUSE_S", "Console", "TrialLock"]
 
 #: Updates a second while a steering key is held; the console's ticks come at this rate.
 KEY_RATE_HZ = STEP_RULE["key_rate"]
 #: Seconds a steering key is held before it repeats, as a system's keyboard waits: a tap is
 #: one step.
 KEY_REPEAT_DELAY_S = 0.25
+#: Seconds the end of a trial stays on screen ("reached", "time is up") before the next
+#: begins; space, enter or q go on at once.
+TRIAL_END_PAUSE_S = 3.0
 #: A press within this distance of an obstacle (scene units) picks it.
 PICK_RADIUS = 0.05
 #: Most updates one scroll event makes (a fast wheel sends many notches at once).
@@ -155,8 +159,9 @@ class Console:
         self.clock = clock
         self.recording = recording or RecordingPolicy()
         self._line = MessageLine(clock)
-        #: Whether the trial has ended (reached, or out of time).
+        #: Whether the trial has ended (reached, or out of time), and when.
         self.over = False
+        self._ended_at = math.inf
         #: Whether the interface was asked to close.
         self.closed = False
         #: The trial's seconds left at the last tick (None without a trial).
@@ -378,7 +383,7 @@ class Console:
         if repeat and key in self.steering_keys() and self._takes_input():
             self.held.add(key)
             return
-        if key == "q" and not self.over:
+        if key == "q" or (self.over and key in ("space", "enter")):  # the end shown: go on
             self.close()
             return
         if not self._takes_input() or self.tool.interrupt():
@@ -468,8 +473,9 @@ class Console:
 
         Among moving obstacles the world moves on (`OperatorSession.advance`): a strike is
         said, and ends a trial as struck. The trial ends when the target is reached, the time
-        is up or the arm was struck, saying which, and the interface is asked to close.
-        Returns whether the trial ended now.
+        is up or the arm was struck, saying which (the instruction too); the end stays on
+        screen `TRIAL_END_PAUSE_S` seconds, or until space, enter or q, and then the interface
+        is asked to close. Returns whether the trial ended now.
         """
         if not self.over:
             struck = self.session.advance()
@@ -481,6 +487,8 @@ class Console:
             self._steer_by_keys()
             self.tool.tick()
             self._after(None)
+        if self.over and not self.closed and self.clock() - self._ended_at >= TRIAL_END_PAUSE_S:
+            self.close()
         if self.trial is None or self.over:
             return False
         self.time_left = self.trial.time_limit_s - (self.clock() - self.began)
@@ -493,7 +501,8 @@ class Console:
             self.session.hold()
         self.say("target reached: trial done" if self.session.reached else
                  f"{struck.message}: trial over" if struck is not None else "time is up")
-        self.close()
+        self._ended_at = self.clock()
+        self._log.mark("scene")  # the instruction says how it ended
         return True
 
     # -- commands ---------------------------------------------------------------------------
@@ -727,8 +736,20 @@ class Console:
     def ticking(self) -> bool:
         """Return whether the console needs its ticks now."""
         return not self.closed and (bool(self.held) or self.tool.busy or
-                                    (self.trial is not None and not self.over) or
+                                    self.trial is not None or
                                     (self.session.scene.moving and not self.over))
+
+    @property
+    def instruction(self) -> str:
+        """Return the trial's instruction, and once it ended how, and how it goes on."""
+        if self.trial is None:
+            return ""
+        if not self.over:
+            return self.trial.instruction
+        outcome = ("REACHED" if self.session.reached else "STRUCK" if self.session.struck
+                   else "TIME IS UP")
+        return (f"{self.trial.instruction.split(':')[0]}: {outcome}. Space goes on (or wait "
+                f"{TRIAL_END_PAUSE_S:g} s)")
 
     def theta(self) -> np.ndarray:
         """Return the configurations shown, (N, n): the recording so far."""
@@ -755,7 +776,7 @@ class Console:
         return View(
             theta=self.theta(), status=status, message=self.message,
             message_left_s=self._line.left_s,
-            instruction=self.trial.instruction if self.trial else "",
+            instruction=self.instruction,
             panes=tuple(p for p in PANES if self.shows(p)), controls=self.trial is None,
             overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
             dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
