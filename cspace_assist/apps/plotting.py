@@ -441,8 +441,8 @@ def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     for ax in ax_cs:
         ax.set_label("cspace")
     exists = "a path exists" if cmap.path_exists else "no path exists"
-    fig.suptitle(f"{plain(title or scene.name)}: {cmap.free_component_count} free components, "
-                 f"{exists}")
+    fig.suptitle(f"{plain(title or scene.name)}: "
+                 f"{counted(cmap.free_component_count, 'free component')}, {exists}")
     return fig
 
 
