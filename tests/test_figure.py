@@ -512,7 +512,7 @@ def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
     ui = headless(session, 32)
     cmap = session.cmap
     assert len(ui.ax_slices) == OVERVIEW_SLICES and ui.ax_strip is not None
-    for ax, theta3 in zip(ui.ax_slices, overview_angles(cmap), strict=True):
+    for ax, theta3 in zip(ui.ax_slices, overview_angles(cmap.resolution), strict=True):
         cell = int(theta3 / (2 * np.pi / 32))
         np.testing.assert_array_equal(ax.images[0].get_array(), cmap.occupied[:, :, cell].T)
     # The strip: each theta3 cell's share of blocked cells, counted here from the map.
@@ -523,7 +523,7 @@ def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
         key(ui, "]")
         KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
     here = wrap(session.config)
-    nearest = int(np.argmin(np.abs(short_difference(here[2], overview_angles(cmap)))))
+    nearest = int(np.argmin(np.abs(short_difference(here[2], overview_angles(cmap.resolution)))))
     frame = ui.slice_frame.get_bbox()
     assert ui.ax_slices[nearest].get_position().x0 == pytest.approx(frame.x0 + 0.003)
     marks = ui.figure.transFigure.transform(ui.slice_marks.get_xydata())  # display pixels

@@ -359,7 +359,7 @@ def test_the_picture_of_a_three_link_scene_shows_two_slices_and_the_overview(tmp
     assert len(titles) == 3 and titles[0].startswith("W-space")
     overview = [ax for ax in fig.axes if ax.get_label() == "overview"]
     assert len(overview) == OVERVIEW_SLICES + 1  # the small multiples and the strip
-    for ax, theta3 in zip(overview, overview_angles(cmap), strict=False):
+    for ax, theta3 in zip(overview, overview_angles(cmap.resolution), strict=False):
         # Each small multiple is the map's slice at its theta3 (the oracle: the map itself).
         k = int(theta3 / (TWO_PI / 32))
         np.testing.assert_array_equal(ax.images[0].get_array(), cmap.occupied[:, :, k].T)

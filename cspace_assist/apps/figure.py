@@ -423,7 +423,7 @@ class OperatorFigure:
         marks = np.array([to_figure.transform(ax.transData.transform((here[a], here[b])))
                           for ax in self.ax_slices])
         self.slice_marks.set_data(marks[:, 0], marks[:, 1])
-        angles = overview_angles(self._cmap(), len(self.ax_slices))
+        angles = overview_angles(self._cmap().resolution, len(self.ax_slices))
         nearest = int(np.argmin(np.abs(short_difference(here[turned], angles))))
         box = self.ax_slices[nearest].get_position()
         self.slice_frame.set_bounds(box.x0 - 0.003, box.y0 - 0.005, box.width + 0.006,

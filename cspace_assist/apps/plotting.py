@@ -20,6 +20,7 @@ from ..core.scene import Scene, target_configs
 from ..core.sensing import KnownMap
 from ..core.text import counted, plain
 from ..core.torus import TWO_PI, wrap, wrapped_polyline
+from ..operators.view import OVERVIEW_SLICES, overview_angles, overview_pane
 from .cell_image import show_cells
 
 World = Literal["shown", "faint", "hidden"]
@@ -446,22 +447,6 @@ def cspace_figure(cmap: CSpaceMap, title: str | None = None) -> Figure:
     return fig
 
 
-#: Slices in the overview of a C-space of three joints or more, along the turned joint.
-OVERVIEW_SLICES = 8
-
-
-def overview_angles(cmap: CSpaceMap, count: int = OVERVIEW_SLICES) -> np.ndarray:
-    """Return the angles of the overview's slices: ``count`` cells' centres, evenly spaced.
-
-    Examples
-    --------
-    >>> from cspace_assist import compute_cspace, load_scene
-    >>> overview_angles(compute_cspace(load_scene("three-link-demo"), 32), 4).round(2).tolist()
-    [0.1, 1.67, 3.24, 4.81]
-    """
-    n = cmap.resolution
-    cells = np.arange(count) * n // count
-    return (cells + 0.5) * (TWO_PI / n)
 
 
 def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
@@ -478,14 +463,13 @@ def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
     scene = cmap.scene
     at = _through(scene, at)
     turned = (shown[1] + 1) % cmap.dof if turned is None else turned
-    part = slice_cells(cmap.occupied, at, (*shown, turned))  # (N, N, N): the pair, turned
+    pane = overview_pane(cmap.occupied, at, shown, turned, len(axes))
     artists: list[Any] = []
     targets = target_configs(scene)
     name = joint_label(turned)
     h = TWO_PI / cmap.resolution
-    for ax, angle in zip(axes, overview_angles(cmap, len(axes)), strict=True):
-        image = show_cells(ax, part[:, :, int(angle / h)].T, _SQUARE, cmap="Greys", vmin=0,
-                           vmax=1.25)
+    for ax, angle, cells in zip(axes, pane.angles, pane.cells, strict=True):
+        image = show_cells(ax, cells.T, _SQUARE, cmap="Greys", vmin=0, vmax=1.25)
         image.set_mouseover(False)
         s = _on_square(scene.start.config[None, list(shown)])
         t = _on_square(targets[:, list(shown)])
@@ -496,9 +480,8 @@ def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(f"{name} {angle:.2f}", fontsize=7, pad=2)
-    n = cmap.resolution
-    centres = (np.arange(n) + 0.5) * h
-    blocked = part.reshape(n * n, n).mean(axis=0)
+    centres = (np.arange(cmap.resolution) + 0.5) * h
+    blocked = pane.strip
     artists.append(strip.fill_between(centres, blocked, color=COLOURS["obstacle"], lw=0))
     for pose, colour in ((scene.start, COLOURS["start"]), (scene.target, COLOURS["target"])):
         artists.append(strip.axvline(float(pose.config[turned]) % TWO_PI, color=colour, lw=1))

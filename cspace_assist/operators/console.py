@@ -51,6 +51,7 @@ from ..core.study_io import PANES, STEP_RULE
 from ..core.text import printable
 from ..core.torus import TWO_PI
 from . import keymap
+from .panes import PaneCache
 from .recording import RecordingPolicy
 from .session import Edit, Move, OperatorSession
 from .slicing import Slice
@@ -181,6 +182,9 @@ class Console:
         self.target_text = ""
         #: The C-space pane's slice: three links or more cycle its pair of joints.
         self.slice = Slice(session.scene.arm.dof)
+        #: Among moving obstacles, whether the C-space pane shows the warning shade.
+        self.shade = True
+        self._panes = PaneCache()
         self._log = ChangeLog("scene", "overlays", "pose", "status")
         self._own_token = 0  # the token of the reader that passes none to `view`
         self._viewed: tuple[int, tuple[str, ...]] | None = None  # (samples, status) viewed
@@ -773,6 +777,8 @@ class Console:
         if since is None:
             self._own_token = token
         tool = self.tool
+        cspace, overview, world, targets = self._panes.panes(self.session, self.slice,
+                                                              self.shows, shade=self.shade)
         return View(
             theta=self.theta(), status=status, message=self.message,
             message_left_s=self._line.left_s,
@@ -780,4 +786,5 @@ class Console:
             panes=tuple(p for p in PANES if self.shows(p)), controls=self.trial is None,
             overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
             dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
-            changed=changed, token=token, shown=self.shown, turned=self.turned)
+            changed=changed, token=token, shown=self.shown, turned=self.turned, cspace=cspace,
+            overview=overview, world=world, targets=targets)

@@ -15,8 +15,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from shapely.geometry.base import BaseGeometry
 
-__all__ = ["CHANGES", "MESSAGE_HOLD_S", "ChangeLog", "MessageLine", "Overlay", "View"]
+from ..core.cspace_map import slice_cells
+from ..core.torus import TWO_PI
+
+__all__ = ["CHANGES", "MESSAGE_HOLD_S", "OVERVIEW_SLICES", "CSpacePane", "ChangeLog",
+           "MessageLine", "Overlay", "OverviewPane", "View", "WorldPane", "cspace_pane",
+           "overview_angles", "overview_pane"]
 
 #: What `View.changed` may name: ``scene`` (the obstacles, the map or the target: the panes
 #: are drawn afresh), ``overlays``, ``pose`` (the arm), ``status``, ``obstacle`` (the one
@@ -24,6 +30,8 @@ __all__ = ["CHANGES", "MESSAGE_HOLD_S", "ChangeLog", "MessageLine", "Overlay", "
 CHANGES = frozenset({"scene", "overlays", "pose", "status", "obstacle", "closed"})
 #: Seconds a message stays before an empty one may clear it.
 MESSAGE_HOLD_S = 3.0
+#: The overview's small multiples: slices along the joint after the slice's pair.
+OVERVIEW_SLICES = 8
 
 
 class ChangeLog:
@@ -98,6 +106,137 @@ class MessageLine:
 
 
 @dataclass(frozen=True, eq=False)
+class CSpacePane:
+    """What the C-space pane shows: the slice of the map (or of what is known) through the arm.
+
+    Parameters
+    ----------
+    cells : ndarray, shape (N, N), int8, read-only
+        ``1`` blocked, ``0`` free, ``-1`` unknown (fog: incomplete information), indexed
+        [cell of ``shown[0]``, cell of ``shown[1]``]; ``N`` cells a joint axis.
+    shown : (int, int)
+        The joints of the pane's axes (0-based).
+    through : ndarray, shape (n,)
+        The configuration the slice goes through (radians): the other joints' angles.
+    shade : ndarray, shape (N, N), bool, or None
+        Among moving obstacles: the free cells an obstacle may block within the warning
+        horizon, when the condition shows the shade.
+    """
+
+    cells: np.ndarray
+    shown: tuple[int, int]
+    through: np.ndarray
+    shade: np.ndarray | None = None
+
+    @property
+    def resolution(self) -> int:
+        """Return the cells a joint axis."""
+        return int(self.cells.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class OverviewPane:
+    """The overview of a C-space of three joints or more: small multiples and a strip.
+
+    Parameters
+    ----------
+    angles : ndarray, shape (S,)
+        The turned joint's angles of the small multiples, radians (`overview_angles`).
+    cells : ndarray, shape (S, N, N), bool, read-only
+        Each small multiple: the slice of the shown pair at that angle of the turned joint,
+        through the start (the other joints, four or more, at its angles), True blocked.
+    strip : ndarray, shape (N,)
+        The share of blocked cells of each cell of the turned joint, in [0, 1].
+    turned : int
+        The joint the small multiples step along (0-based).
+    """
+
+    angles: np.ndarray
+    cells: np.ndarray
+    strip: np.ndarray
+    turned: int
+
+
+@dataclass(frozen=True, eq=False)
+class WorldPane:
+    """What the W-space pane shows: the obstacles where they are now and the arm.
+
+    Parameters
+    ----------
+    obstacles : tuple of shapely geometries
+        Scene units; with incomplete information the parts the arm has sensed.
+    names : tuple of str
+        The obstacles' names (those of ``obstacles``; empty for the sensed parts).
+    joints : ndarray, shape (n + 1, 2)
+        The arm's base, joints and endpoint, scene units.
+    """
+
+    obstacles: tuple[BaseGeometry, ...]
+    names: tuple[str, ...]
+    joints: np.ndarray
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    view = np.asarray(array).view()
+    view.flags.writeable = False
+    return view
+
+
+def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], *,
+                shade: np.ndarray | None = None) -> CSpacePane:
+    """Return the C-space pane of a map of T^n, its slice through ``through``.
+
+    Parameters
+    ----------
+    cells : ndarray, shape (N,) * n
+        An occupancy map (bool) or a known map's state (int8: -1, 0, 1).
+    through : ndarray, shape (n,)
+        Radians.
+    shown : (int, int)
+    shade : ndarray, shape (N,) * n, bool, optional
+        The warning cells, sliced the same way.
+
+    Examples
+    --------
+    >>> occupied = np.zeros((4, 4, 4), dtype=bool); occupied[1, 2, 3] = True
+    >>> pane = cspace_pane(occupied, np.array([0.0, 0.0, 3 * np.pi / 2 + 0.1]), (0, 1))
+    >>> int(pane.cells[1, 2]), pane.cells.dtype.name, pane.cells.flags.writeable
+    (1, 'int8', False)
+    """
+    part = slice_cells(cells, through, shown)
+    sliced = part if part.dtype == np.int8 else part.astype(np.int8)
+    return CSpacePane(_read_only(sliced), tuple(shown), np.array(through, dtype=float),
+                      None if shade is None else _read_only(slice_cells(shade, through, shown)))
+
+
+def overview_angles(resolution: int, count: int = OVERVIEW_SLICES) -> np.ndarray:
+    """Return the angles of the overview's slices: ``count`` cells' centres, evenly spaced.
+
+    Examples
+    --------
+    >>> overview_angles(32, 4).round(2).tolist()
+    [0.1, 1.67, 3.24, 4.81]
+    """
+    cells = np.arange(count) * resolution // count
+    return (cells + 0.5) * (TWO_PI / resolution)
+
+
+def overview_pane(occupied: np.ndarray, through: np.ndarray, shown: tuple[int, int],
+                  turned: int, count: int = OVERVIEW_SLICES) -> OverviewPane:
+    """Return the overview of a map of three joints or more (`OverviewPane`).
+
+    ``occupied`` (N,) * n bool; the small multiples and the strip are of the 3-D part of the
+    ``shown`` pair and the ``turned`` joint through ``through`` (radians, (n,)).
+    """
+    part = slice_cells(occupied, through, (*shown, turned))  # (N, N, N): the pair, turned
+    n = part.shape[0]
+    angles = overview_angles(n, count)
+    layers = np.moveaxis(part[:, :, (angles / (TWO_PI / n)).astype(int)], 2, 0)
+    strip = part.reshape(n * n, n).mean(axis=0)
+    return OverviewPane(angles, _read_only(layers), _read_only(strip), int(turned))
+
+
+@dataclass(frozen=True, eq=False)
 class Overlay:
     """A path the view shows over the panes.
 
@@ -167,6 +306,11 @@ class View:
         What changed since the reader's last view (of `CHANGES`; see `ChangeLog`).
     token : int
         The reader's token for its next view: ``view(since=token)``.
+    cspace, overview, world : CSpacePane, OverviewPane, WorldPane, or None
+        What the C-space pane, the overview and W-space show; None for a pane not shown.
+    targets : ndarray, shape (K, n), or None
+        The target's configurations as the panes mark them (both elbows of a target given as
+        x, y).
     shown : (int, int)
         The joints the C-space slice shows (0-based; `Console.shown`).
     turned : int or None
@@ -203,3 +347,7 @@ class View:
     token: int = 0
     shown: tuple[int, int] = (0, 1)
     turned: int | None = None
+    cspace: CSpacePane | None = None
+    overview: OverviewPane | None = None
+    world: WorldPane | None = None
+    targets: np.ndarray | None = None

@@ -1,0 +1,87 @@
+"""The panes of a console's view, computed from its session and kept while they hold.
+
+`PaneCache.panes` gives what each pane shown draws (`cspace_assist.operators.view`): the
+C-space pane's slice through the arm (the map, or what is known, and the warning shade among
+moving obstacles), the overview's small multiples, W-space's obstacles and arm, and the
+target's configurations. A pane is computed again only when what it shows changed: the map
+(a new object on every edit, and every instant among moving obstacles), the slice's pair or
+the cells of the joints it goes through, what became known.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..core.arm import joints_from_config
+from ..core.cspace_map import MAX_MAP_JOINTS
+from ..core.scene import target_configs
+from .session import OperatorSession
+from .slicing import Slice
+from .view import CSpacePane, OverviewPane, WorldPane, cspace_pane, overview_pane
+
+__all__ = ["PaneCache"]
+
+
+class PaneCache:
+    """The panes of one session's view, kept between views while their inputs hold."""
+
+    def __init__(self) -> None:
+        self._kept: dict[str, tuple[Any, Any]] = {}  # pane -> (key, pane)
+
+    def _get(self, name: str, key: Any, make: Any) -> Any:
+        kept = self._kept.get(name)
+        if kept is None or kept[0] != key:
+            kept = self._kept[name] = (key, make())
+        return kept[1]
+
+    def panes(self, session: OperatorSession, slice_: Slice, shows: Any, *,
+              shade: bool = True) -> tuple[CSpacePane | None, OverviewPane | None,
+                                           WorldPane | None, np.ndarray]:
+        """Return the C-space pane, the overview, W-space and the targets (K, n).
+
+        ``shows(pane)`` tells which panes are shown (None for the others); ``shade``
+        whether the C-space pane carries the warning shade among moving obstacles.
+        """
+        scene, q = session.scene, session.config
+        cspace = overview = None
+        mapped = scene.arm.dof <= MAX_MAP_JOINTS  # five or six links: no map to show
+        if shows("cspace") and mapped:
+            cspace = self._cspace(session, slice_, q, shade and scene.moving)
+        if shows("overview") and mapped and slice_.turned is not None:
+            cmap = session.cmap
+            hidden = _hidden_cells(cmap.resolution, q, (*slice_.shown, slice_.turned))
+            overview = self._get("overview", (id(cmap), slice_.shown, hidden),
+                                 lambda: overview_pane(cmap.occupied, q, slice_.shown,
+                                                       slice_.turned))
+        world = self._world(session, q) if shows("wspace") else None
+        targets = self._get("targets", id(scene), lambda: target_configs(scene))
+        return cspace, overview, world, targets
+
+    def _cspace(self, session: OperatorSession, slice_: Slice, q: np.ndarray,
+                shade: bool) -> CSpacePane:
+        incomplete = session.scene.information.model != "complete"
+        source = session.known if incomplete else session.cmap
+        cells = source.state if incomplete else source.occupied
+        key = (id(source), getattr(source, "updates", 0), slice_.shown,
+               _hidden_cells(cells.shape[0], q, slice_.shown), session.elapsed if shade else 0)
+        return self._get("cspace", key, lambda: cspace_pane(
+            cells, q, slice_.shown, shade=session.warning_cells() if shade else None))
+
+    def _world(self, session: OperatorSession, q: np.ndarray) -> WorldPane:
+        joints = joints_from_config(session.scene.arm, q)
+        if session.scene.information.model != "complete":
+            known = session.known
+            obstacles = self._get("sensed", (id(known), known.updates),
+                                  lambda: (known.sensed,))
+            return WorldPane(obstacles, (), joints)
+        world = session.world
+        return WorldPane(tuple(world.obstacles), tuple(session.obstacle_names), joints)
+
+
+def _hidden_cells(resolution: int, q: np.ndarray, shown: tuple[int, ...]) -> tuple[int, ...]:
+    """Return the cells of the joints a slice of ``shown`` goes through at ``q``."""
+    h = 2 * np.pi / resolution
+    return tuple(int(np.floor(np.mod(q[k], 2 * np.pi) / h)) % resolution
+                 for k in range(len(q)) if k not in shown)
