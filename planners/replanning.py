@@ -35,7 +35,7 @@ from cspace_assist.core.torus import path_length, subdivide
 from .grid_optimum import grow, shortest_path_on_map
 from .result import PlanResult, finish
 
-__all__ = ["MOTION_STEP", "replan", "way_on_known"]
+__all__ = ["MOTION_STEP", "replan", "way_on_cells", "way_on_known"]
 
 #: The longest motion between two sensing updates, radians (each joint).
 MOTION_STEP = 0.1
@@ -47,20 +47,39 @@ def way_on_known(known: KnownMap, q: np.ndarray, targets: np.ndarray,
                  remembered: np.ndarray | None = None) -> np.ndarray | None:
     """Return the shortest way from ``q`` to the nearest target on what is known, or None.
 
-    The unknown is taken as free. The way keeps a cell away from what is known blocked (a way
+    `way_on_cells` over the known map's state (``known.state``). None proves, at the map's
+    resolution, that the known map joins no path to the target.
+    """
+    return way_on_cells(known.scene, known.state, q, targets, remembered)
+
+
+def way_on_cells(scene: Scene, state: np.ndarray, q: np.ndarray, targets: np.ndarray,
+                 remembered: np.ndarray | None = None) -> np.ndarray | None:
+    """Return the shortest way from ``q`` to the nearest target over a map's cells, or None.
+
+    The unknown is taken as free. The way keeps a cell away from what is blocked (a way
     between free cell centres can cut a corner of it) and off the ``remembered`` cells, unless
-    that closes it; then it may pass next to what is known blocked, and then forget the
-    remembered cells (cleared in place). None proves, at the map's resolution, that the known
-    map joins no path to the target.
+    that closes it; then it may pass next to what is blocked, and then forget the remembered
+    cells (cleared in place). None proves, at the map's resolution, that the cells join no
+    path to the target.
 
     Parameters
     ----------
-    known : KnownMap
+    scene : Scene
+        The task (its arm's joints are the map's axes).
+    state : ndarray, shape (N,) * n
+        ``1`` (or True) blocked, ``0`` free, ``-1`` unknown: a known map's state, an occupancy
+        map, or what a person believes of one.
     q : ndarray, shape (n,)
     targets : ndarray, shape (K, n)
-    remembered : ndarray of bool, shape of ``known.state``, optional
+    remembered : ndarray of bool, shape of ``state``, optional
+
+    Returns
+    -------
+    ndarray, shape (M, n) or None
+        Unwrapped radians from ``q``, not certified.
     """
-    belief = CSpaceMap(known.scene, known.state == 1)
+    belief = CSpaceMap(scene, np.asarray(state) == 1)
     blocked = belief.occupied
     extra = np.zeros_like(blocked) if remembered is None else remembered
     for cells in (grow(blocked, 1) | extra, blocked | extra):

@@ -49,18 +49,24 @@ def test_without_a_way_the_cspace_operator_gives_up_at_once():
 
 def test_seeing_no_way_the_cspace_operator_backs_off_and_looks_again(fig3, monkeypatch):
     scene, _ = fig3
-    real = simulated._way_round
+    real = simulated._look_at_map
     looks = []
 
-    def way_round(scene, q):
-        looks.append(np.array(q))
-        if len(looks) == 1:  # first the straight way to the target, which is blocked
-            return np.array([q, q + (scene.target.config - q) % (2 * np.pi)])
-        if len(looks) == 2:  # then, stuck against the obstacle, no way at all
-            return None
-        return real(scene, q)
+    def look_at_map(scene, remembered=None):
+        see = real(scene, remembered)
 
-    monkeypatch.setattr(simulated, "_way_round", way_round)
+        def look(hand):
+            q = hand.q
+            looks.append(q)
+            if len(looks) == 1:  # first the straight way to the target, which is blocked
+                return np.array([q, q + (scene.target.config - q) % (2 * np.pi)])
+            if len(looks) == 2:  # then, stuck against the obstacle, no way at all
+                return None
+            return see(hand)
+
+        return look
+
+    monkeypatch.setattr(simulated, "_look_at_map", look_at_map)
     session = cspace_operator(scene, 0).session
     assert len(looks) >= 3 and session.reached
     assert not np.allclose(looks[2], looks[1])  # it looked again from further back
@@ -232,3 +238,91 @@ def test_the_three_link_wspace_operator_steers_in_wspace_only(monkeypatch):
     _, theta = session.samples
     assert theta.shape[1] == 3 and len(theta) > 10 and path_is_free(scene, theta)
     assert {pane for kind, pane in inputs if kind != "key"} == {"wspace"}
+
+
+# -- what a participant sees: the view, and only what the condition shows --------------------
+
+
+class _Eyes:
+    """A console a participant may use through its inputs and its view, and nothing else."""
+
+    ALLOWED = frozenset({"clock", "tick", "view", "press", "drag", "release", "key", "scroll",
+                         "shade"})
+
+    def __init__(self, console):
+        object.__setattr__(self, "console", console)
+
+    def __getattr__(self, name):
+        if name not in self.ALLOWED:
+            raise AssertionError(f"a simulated participant read console.{name}")
+        return getattr(self.console, name)
+
+    def __setattr__(self, name, value):
+        if name not in self.ALLOWED:
+            raise AssertionError(f"a simulated participant set console.{name}")
+        setattr(self.console, name, value)
+
+
+@pytest.mark.parametrize("run", [
+    lambda: cspace_operator(load_scene("paper-fig3"), 0),
+    lambda: cspace_operator(load_scene("three-link-demo"), 0),
+    lambda: simulated.slice_operator(load_scene("three-link-demo"), 0),
+    lambda: sensing_operator(load_scene("paper-fig3").replace(
+        information=Information("tactile")), 0),
+    lambda: simulated.moving_operator(load_scene("moving-gate"), 0, max_time=10.0),
+    lambda: wspace_operator(load_scene("cluttered"), 0),
+], ids=["cspace", "cspace-overview", "cspace-slice", "sensing", "moving", "wspace"])
+def test_simulated_participants_read_only_the_console_s_view_and_inputs(run, monkeypatch):
+    real = simulated._console
+    monkeypatch.setattr(simulated, "_console", lambda *a, **k: _Eyes(real(*a, **k)))
+    eyes = run()
+    session = eyes.console.session
+    assert session.sample_count > 10  # it moved, through the inputs alone
+    assert session.reached or session.elapsed > 9.0
+
+
+def test_the_overview_participant_believes_what_the_slice_and_the_small_multiples_show():
+    """Between two slices seen, a cell is believed blocked where either shows it blocked; at a
+    slice seen, as it shows it: checked against the map cell by cell, walking round theta3."""
+    from cspace_assist.core.cspace_map import compute_cspace
+    from cspace_assist.operators import Console
+
+    scene = load_scene("three-link-maze")
+    view = Console(OperatorSession(scene)).view()
+    belief = simulated.believed_map(view)
+    occupied = compute_cspace(scene).occupied
+    n = occupied.shape[2]
+    seen = {int(np.floor(a / (2 * np.pi / n))) for a in view.overview.angles}
+    seen.add(int(np.floor(np.mod(scene.start.config[2], 2 * np.pi) / (2 * np.pi / n))))
+    for k in range(n):
+        if k in seen:
+            expected = occupied[:, :, k]
+        else:
+            before = next((k - d) % n for d in range(1, n) if (k - d) % n in seen)
+            after = next((k + d) % n for d in range(1, n) if (k + d) % n in seen)
+            expected = occupied[:, :, before] | occupied[:, :, after]
+        np.testing.assert_array_equal(belief[:, :, k] == 1, expected, err_msg=f"θ3 cell {k}")
+    assert (belief.astype(bool) != occupied).any()  # a belief, not the map
+
+
+@pytest.mark.parametrize("panes", [("wspace", "cspace"), ("wspace", "cspace", "overview")])
+def test_a_three_link_participant_sees_the_overview_only_where_the_condition_shows_it(
+        panes, monkeypatch):
+    from cspace_assist.operators.console import TrialLock
+
+    beliefs, views = [], []
+    real_belief, real_view = simulated.believed_map, simulated.Console.view
+    monkeypatch.setattr(simulated, "believed_map",
+                        lambda view: beliefs.append(1) or real_belief(view))
+
+    def view(self, *args, **kwargs):
+        views.append(real_view(self, *args, **kwargs))
+        return views[-1]
+
+    monkeypatch.setattr(simulated.Console, "view", view)
+    lock = TrialLock(("cspace",), "Trial 1", 60.0, panes)
+    session = cspace_operator(load_scene("three-link-demo"), 0, trial=lock).session
+    assert session.reached and path_is_free(session.scene, session.samples[1])
+    shown = "overview" in panes
+    assert all((v.overview is not None) == shown for v in views)
+    assert bool(beliefs) == shown

@@ -122,3 +122,12 @@ def test_the_figure_draws_the_views_pane():
     cells = ui.console.view(since=0).cspace.cells
     np.testing.assert_array_equal(drawn.astype(bool), cells.T.astype(bool))
     assert slice_cells(compute_cspace(scene, 32).occupied, session.config).shape == cells.shape
+
+
+def test_a_console_shows_the_panes_it_is_given_and_refuses_an_unknown_one():
+    session = OperatorSession(load_scene("three-link-demo"), resolution=16)
+    view = Console(session, panes=("wspace", "cspace")).view()
+    assert view.panes == ("wspace", "cspace") and view.overview is None
+    assert view.cspace is not None and view.world is not None
+    with pytest.raises(ValueError, match="not a pane: \\['map'\\]"):
+        Console(session, panes=("cspace", "map"))

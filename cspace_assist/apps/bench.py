@@ -8,10 +8,10 @@ records and their scoring `cspace_assist.apps.bench_scoring`'s, the OMPL logs
 A suite is a folder of scene files (or the name of a built-in suite); each scene, with its
 start and target, is a task. For every task the bench runs the optimal reference once, Bug1
 once (it is deterministic), each chosen OMPL planner ``runs`` times with seeds ``0..runs-1``,
-the simulated operators (`cspace_assist.operators.simulated`, always labelled "simulated":
-``simulated-cspace`` sees the whole map, for three links the slice and its overview;
-``simulated-cspace-slice``, for three links, the slice alone; ``simulated-wspace`` steers in
-W-space) and the operator recordings that were made on that task's scene. Over the tasks of
+the simulated operators (`cspace_assist.operators.simulated`, always labelled "simulated",
+each reading only the panes its console shows: ``simulated-cspace`` the C-space pane, for
+three links the slice and its overview; ``simulated-cspace-slice``, for three links, the
+slice alone; ``simulated-wspace`` steers in W-space) and the operator recordings that were made on that task's scene. Over the tasks of
 three or more links the bench also answers the paper's question, whether a C-space of more
 than two dimensions still helps (`bench_scoring.higher_dimensional_comparison`). Every path
 is certified again; one that fails counts as a failure and is shown as invalid.

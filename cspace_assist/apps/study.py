@@ -255,27 +255,19 @@ def trial_lock(protocol: Protocol, trial: Trial) -> TrialLock:
 def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
     """Run one trial with a simulated participant on a console under the trial's lock.
 
-    The C-space conditions: the C-space operator, who sees the whole map (for three links,
-    the slice and the overview), or the slice operator where the trial shows no overview of
-    a three-link C-space (``cspace-slice``), and among moving obstacles the operator who
-    watches the maze move, the warning shade shown; the W-space conditions: the W-space
-    operator.
+    The C-space conditions: the C-space operator, who sees what the trial's panes show (for
+    three links, the slice and the overview, or the slice alone: the console's view decides),
+    and among moving obstacles the operator who watches the maze move, the warning shade
+    shown; the W-space conditions: the W-space operator.
     """
-    from ..operators.simulated import (
-        cspace_operator,
-        moving_operator,
-        slice_operator,
-        wspace_operator,
-    )
+    from ..operators.simulated import cspace_operator, moving_operator, wspace_operator
 
     scene, lock = protocol.tasks[trial.task], trial_lock(protocol, trial)
     if "cspace" not in lock.modes:
         return wspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
     if scene.moving:
         return moving_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
-    sees_all = scene.arm.dof == 2 or "overview" in lock.panes
-    operator = cspace_operator if sees_all else slice_operator
-    return operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
+    return cspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
 
 
 def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:

@@ -138,6 +138,9 @@ class Console:
     recording : RecordingPolicy, optional
         Where the recording goes (`export`) and when it is saved; nothing is written
         unasked by default.
+    panes : tuple of str, optional
+        The panes shown outside a trial (of `PANES`, all by default); a trial shows its
+        lock's.
 
     Examples
     --------
@@ -154,9 +157,13 @@ class Console:
 
     def __init__(self, session: OperatorSession, *, trial: TrialLock | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 recording: RecordingPolicy | None = None):
+                 recording: RecordingPolicy | None = None, panes: tuple[str, ...] = PANES):
+        unknown = set(panes) - set(PANES)
+        if unknown:
+            raise ValueError(f"not a pane: {sorted(unknown)} (the panes are {', '.join(PANES)})")
         self.session = session
         self.trial = trial
+        self._panes_shown = tuple(panes)
         self.clock = clock
         self.recording = recording or RecordingPolicy()
         self._line = MessageLine(clock)
@@ -258,7 +265,7 @@ class Console:
         """
         if pane == "overview" and (self.session.scene.arm.dof < 3 or not self.shows("cspace")):
             return False
-        return self.trial is None or pane in self.trial.panes
+        return pane in (self._panes_shown if self.trial is None else self.trial.panes)
 
     def _in_trial(self, what: str = "not during a trial") -> bool:
         """Return whether a trial runs; if so, say that ``what`` is not for it."""
@@ -787,4 +794,6 @@ class Console:
             overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
             dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
             changed=changed, token=token, shown=self.shown, turned=self.turned, cspace=cspace,
-            overview=overview, world=world, targets=targets)
+            overview=overview, world=world, targets=targets, mode=self.session.mode,
+            reached=self.session.reached, struck=self.session.struck is not None,
+            over=self.over)

@@ -50,11 +50,14 @@ class PaneCache:
         if shows("cspace") and mapped:
             cspace = self._cspace(session, slice_, q, shade and scene.moving)
         if shows("overview") and mapped and slice_.turned is not None:
-            cmap = session.cmap
-            hidden = _hidden_cells(cmap.resolution, q, (*slice_.shown, slice_.turned))
-            overview = self._get("overview", (id(cmap), slice_.shown, hidden),
-                                 lambda: overview_pane(cmap.occupied, q, slice_.shown,
-                                                       slice_.turned))
+            # What the C-space pane shows: the map, or what is known blocked of it.
+            incomplete = scene.information.model != "complete"
+            source = session.known if incomplete else session.cmap
+            hidden = _hidden_cells(source.resolution, q, (*slice_.shown, slice_.turned))
+            overview = self._get(
+                "overview", (id(source), getattr(source, "updates", 0), slice_.shown, hidden),
+                lambda: overview_pane(source.state == 1 if incomplete else source.occupied, q,
+                                      slice_.shown, slice_.turned))
         world = self._world(session, q) if shows("wspace") else None
         targets = self._get("targets", id(scene), lambda: target_configs(scene))
         return cspace, overview, world, targets

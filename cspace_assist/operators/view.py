@@ -311,6 +311,11 @@ class View:
     targets : ndarray, shape (K, n), or None
         The target's configurations as the panes mark them (both elbows of a target given as
         x, y).
+    mode : str
+        The control mode ("cspace", "joint", "tip"), as the status line's first field says.
+    reached, struck, over : bool
+        Whether the target is reached, the arm struck by a moving obstacle, a trial over (as
+        the status line and the instruction say).
     shown : (int, int)
         The joints the C-space slice shows (0-based; `Console.shown`).
     turned : int or None
@@ -351,3 +356,7 @@ class View:
     overview: OverviewPane | None = None
     world: WorldPane | None = None
     targets: np.ndarray | None = None
+    mode: str = "cspace"
+    reached: bool = False
+    struck: bool = False
+    over: bool = False
