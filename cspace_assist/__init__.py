@@ -20,8 +20,34 @@ The names are imported from their modules on first use, so that starting the com
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+import os
+import signal
+import sys
+
+
+def _interrupted_at_start(signum: int, frame: object) -> None:
+    """End at once on Ctrl-C while the command line loads (nothing to save yet), with one line.
+
+    A KeyboardInterrupt raised there can land in an import's weakref callback, where Python
+    prints it as "Exception ignored" with a traceback instead of raising it.
+    """
+    sys.stderr.write("interrupted\n")
+    os._exit(130)
+
+
+def _started_as_the_command_line() -> bool:
+    """Return whether this process is the command line (``cspace-assist`` or ``python -m``)."""
+    argv = getattr(sys, "orig_argv", [])
+    launched = any(a == "-m" and b == __name__ for a, b in zip(argv, argv[1:], strict=False))
+    return launched or os.path.basename(sys.argv[0] if sys.argv else "") == "cspace-assist"
+
+
+#: The Ctrl-C handler before the command line's start-up one (restored once it has loaded).
+_SIGINT_BEFORE_START = (signal.signal(signal.SIGINT, _interrupted_at_start)
+                        if _started_as_the_command_line() else None)  # from the first line
+
+import importlib  # noqa: E402
+from typing import TYPE_CHECKING, Any  # noqa: E402
 
 if TYPE_CHECKING:
     from .core.arm import Arm

@@ -2,26 +2,19 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 
+from . import _SIGINT_BEFORE_START, _interrupted_at_start
+
 __all__ = ["main"]
-
-
-def _interrupted_at_start(signum: int, frame: object) -> None:
-    """End at once on Ctrl-C while the modules load (nothing to save yet), with one line.
-
-    A KeyboardInterrupt raised there can land in an import's weakref callback, where Python
-    prints it as "Exception ignored" with a traceback instead of raising it.
-    """
-    sys.stderr.write("interrupted\n")
-    os._exit(130)
 
 
 def main() -> None:
     """Start the command line; Ctrl-C at any point ends it with one line and exit code 130."""
     previous = signal.signal(signal.SIGINT, _interrupted_at_start)
+    if previous is _interrupted_at_start:  # the package set it as it loaded
+        previous = _SIGINT_BEFORE_START
     try:
         from .apps.cli import app
     finally:

@@ -321,14 +321,27 @@ def test_a_stale_temporary_file_is_cleaned_on_the_next_write(tmp_path):
     assert not stale.exists() and fresh.exists()
 
 
-@pytest.mark.parametrize("delay", [0.05, 0.15, 0.3, 0.6])
+def _python_start_up_s() -> float:
+    """Return how long this machine's Python takes to start (site and all), seconds."""
+    times = []
+    for _ in range(3):
+        began = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        times.append(time.perf_counter() - began)
+    return sorted(times)[1]
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.15, 0.3, 0.6])
 def test_ctrl_c_during_start_up_prints_no_traceback(tmp_path, delay):
     """At 0.3 s the interrupt once landed in an import's weakref callback, which Python
-    printed as 'Exception ignored' with a traceback."""
+    printed as 'Exception ignored' with a traceback. The delays count from when Python has
+    started (measured here, under the same load): before that no code of the package runs,
+    and Python's own start-up answers Ctrl-C with its traceback."""
+    start_up = 1.5 * _python_start_up_s()
     proc = subprocess.Popen([sys.executable, "-m", "cspace_assist", "scene", "list"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    time.sleep(delay)  # while it imports numpy, shapely and typer, or lists the scenes
+    time.sleep(start_up + delay)  # while it imports numpy, shapely and typer, or lists scenes
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert "Traceback" not in err

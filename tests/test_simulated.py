@@ -326,3 +326,31 @@ def test_a_three_link_participant_sees_the_overview_only_where_the_condition_sho
     shown = "overview" in panes
     assert all((v.overview is not None) == shown for v in views)
     assert bool(beliefs) == shown
+
+
+def test_each_study_condition_s_participant_acts_on_its_view_alone(tmp_path, monkeypatch):
+    """Every condition of a three-link protocol, each trial run by its simulated participant
+    on a console that offers only its inputs and its view: the overview is in the views of
+    the conditions that show it and in no other."""
+    import json
+
+    from cspace_assist.apps.study import simulated_trial
+    from cspace_assist.core.study_io import CONDITIONS, read_protocol, trial_plan
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "eyes",
+                                "tasks": ["three-link-demo"], "conditions": list(CONDITIONS),
+                                "time_limit_s": 20}))
+    protocol = read_protocol(file)
+    real_console, real_view = simulated._console, simulated.Console.view
+    monkeypatch.setattr(simulated, "_console", lambda *a, **k: _Eyes(real_console(*a, **k)))
+    overviews = []
+    monkeypatch.setattr(simulated.Console, "view", lambda self, *a, **k: overviews.append(
+        (self.trial.instruction, real_view(self, *a, **k).overview is not None))
+        or real_view(self, *a, **k))
+    for trial in trial_plan(protocol, 0):
+        overviews.clear()
+        eyes = simulated_trial(protocol, trial, seed=0)
+        assert eyes.console.session.sample_count > 10, trial.condition
+        shown = "overview" in protocol.panes[trial.condition]
+        assert overviews and all(seen == shown for _, seen in overviews), trial.condition

@@ -11,10 +11,11 @@ once (it is deterministic), each chosen OMPL planner ``runs`` times with seeds `
 the simulated operators (`cspace_assist.operators.simulated`, always labelled "simulated",
 each reading only the panes its console shows: ``simulated-cspace`` the C-space pane, for
 three links the slice and its overview; ``simulated-cspace-slice``, for three links, the
-slice alone; ``simulated-wspace`` steers in W-space) and the operator recordings that were made on that task's scene. Over the tasks of
-three or more links the bench also answers the paper's question, whether a C-space of more
-than two dimensions still helps (`bench_scoring.higher_dimensional_comparison`). Every path
-is certified again; one that fails counts as a failure and is shown as invalid.
+slice alone; ``simulated-wspace`` steers in W-space) and the operator recordings that were
+made on that task's scene. Over the tasks of three or more links the bench also answers the
+paper's question, whether a C-space of more than two dimensions still helps
+(`bench_scoring.higher_dimensional_comparison`). Every path is certified again; one that fails
+counts as a failure and is shown as invalid.
 
 A scene file of a suite that cannot be read is reported in one line (file and field) and left
 out; the rest of the suite still runs. An operator recording that cannot be read stops the
