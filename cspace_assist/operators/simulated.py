@@ -745,8 +745,8 @@ def wspace_operator(scene: Scene, seed: int, modes: tuple[str, ...] = ("joint", 
     rng = np.random.default_rng(seed)
     modes = trial.modes if trial is not None else modes
     tip, joint = "tip" in modes, "joint" in modes
-    console = _console(scene, trial, step=p["step"], tip_step=p["tip_step"],
-                       mode="tip" if tip else "joint")
+    console = _console(scene, trial, ("wspace",), step=p["step"], tip_step=p["tip_step"],
+                       mode="tip" if tip else "joint")  # W-space only, as in the paper
     hand = _Hand(console, scene, p)
     dt = 1.0 / p["rate"]
     target = hand.seen().targets[0]  # as W-space shows it
