@@ -231,6 +231,7 @@ class OperatorSession:
         self._cmap: CSpaceMap | None = None
         self._cmap_at = math.nan  # among moving obstacles: the world's time of `_cmap`
         self._warning: tuple | None = None  # (what, when, cells) of `warning_cells`
+        self._threat: tuple | None = None  # (what, threat) of `threat`, for one instant
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
         self.tip_step = float(tip_step)
@@ -490,10 +491,12 @@ class OperatorSession:
         if not self.scene.moving or self.struck is not None:
             return None
         now = self.elapsed
-        contact = first_contact(self.scene, self.config, self.config, now, now + horizon)
-        if contact is None:
-            return None
-        return Threat(contact[0] - now, contact[1], self.obstacle_names[contact[1]])
+        key = (self._scene, now, len(self._samples), horizon)  # asked again within an instant
+        if self._threat is None or self._threat[0] != key:
+            contact = first_contact(self.scene, self.config, self.config, now, now + horizon)
+            self._threat = (key, None if contact is None else Threat(
+                contact[0] - now, contact[1], self.obstacle_names[contact[1]]))
+        return self._threat[1]
 
     def evade_if_threatened(self, horizon: float = WARNING_HORIZON_S) -> Move | None:
         """With `evade` on, move the arm one step out of the way of an obstacle about to strike.
