@@ -25,6 +25,7 @@ from cspace_assist.core.scene_io import (
     scene_to_dict,
     scene_to_json,
 )
+from cspace_assist.operators.console import Console
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
 
@@ -248,7 +249,6 @@ def rising_post():
 
 
 def world_console(scene, trial=None):
-    from cspace_assist.operators.console import Console
     from cspace_assist.operators.simulated import SimulatedClock
 
     clock = SimulatedClock()
@@ -342,7 +342,6 @@ def test_the_figure_draws_the_moving_world_each_frame():
 
     from cspace_assist.apps.figure import OperatorFigure
     from cspace_assist.apps.plotting import cspace_slice
-    from cspace_assist.operators.console import Console
     from cspace_assist.operators.simulated import SimulatedClock
 
     scene = load_scene("moving-gate")
@@ -495,3 +494,22 @@ def test_cspace_of_a_moving_scene_draws_it_at_a_time_and_no_message_names_a_func
     assert "(" not in str(caught.value).split("):")[1]  # no function's call in the words
     with pytest.raises(InputError, match="finite number of seconds"):
         load_scene("moving-gate").at(float("nan"))
+
+
+def test_the_session_asks_its_console_s_world_clock_for_the_time():
+    from cspace_assist.operators.world import WorldClock
+
+    now = [100.0]
+    world = WorldClock(lambda: now[0])
+    scene = load_scene("moving-gate")
+    session = OperatorSession(scene, clock=lambda: now[0], world_clock=world)
+    console = Console(session, clock=lambda: now[0])
+    assert console.world_clock is world and session.elapsed == 0.0
+    world.show_at(2.5)  # a replay holds the world there
+    now[0] = 130.0
+    assert session.elapsed == 2.5 and session.paused
+    placed = session.world.obstacles[0]
+    assert placed.equals(scene.at(2.5).obstacles[0]) and not placed.equals(scene.obstacles[0])
+    console.toggle_pause()  # the console lets it run on
+    now[0] = 131.0
+    assert session.elapsed == 3.5 and not world.paused

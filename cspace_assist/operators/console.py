@@ -57,6 +57,7 @@ from .session import Edit, Move, OperatorSession
 from .slicing import Slice
 from .tools import TOOLS, Tool
 from .view import ChangeLog, MessageLine, Overlay, View
+from .world import WorldClock
 
 __all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES", "PICK_RADIUS",
            "RANDOM_OBSTACLES", "TRIAL_END_PAUSE_S", "Console", "TrialLock"]
@@ -214,8 +215,16 @@ class Console:
             self.session.start_clock()
             self._log.mark("status")
             if self.trial is None and self.session.scene.moving:  # the person starts it
-                self.session.set_paused(True)
+                self.world_clock.pause(True)
                 self.say("the world waits for you: space starts it")
+
+    @property
+    def world_clock(self) -> WorldClock:
+        """Return the world's clock among moving obstacles, which the console starts and pauses.
+
+        The session asks it for the time (`OperatorSession.world_clock`).
+        """
+        return self.session.world_clock
 
     # -- what is allowed and shown ----------------------------------------------------------
 
@@ -467,8 +476,9 @@ class Console:
             return
         if self._in_trial("the world cannot be paused during a trial"):
             return
-        session.set_paused(not session.paused)
-        self.say("the world is paused (space: on)" if session.paused else "the world moves on")
+        world = self.world_clock
+        world.pause(not world.paused)
+        self.say("the world is paused (space: on)" if world.paused else "the world moves on")
 
     def toggle_wasd(self) -> None:
         """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""

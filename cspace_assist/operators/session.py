@@ -57,7 +57,7 @@ import shapely
 from ..core.arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
 from ..core.checks import check_config, check_configs
 from ..core.collision import are_free, is_free, segment_is_free, segments_are_free
-from ..core.cspace_map import CSpaceMap, compute_cspace, occupied_by
+from ..core.cspace_map import CSpaceMap, compute_cspace
 from ..core.errors import InputError, OutOfReachError
 from ..core.moving_map import MovingMap
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
@@ -67,10 +67,10 @@ from ..core.spacetime import TOP_JOINT_SPEED, first_contact
 from ..core.text import counted
 from ..core.torus import short_difference
 from .samples import Samples
+from .world import WARNING_HORIZON_S, Strike, Threat, WarningShade, WorldClock, threat_at
 
 __all__ = ["EVADE_MAX_STEPS", "MAX_LEAD_S", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN",
-           "WARNING_HORIZON_S", "WARNING_REFRESH_S", "Edit", "Mode", "Move", "Offer",
-           "OperatorSession", "Strike", "Threat"]
+           "Edit", "Mode", "Move", "Offer", "OperatorSession"]
 
 Mode = Literal["cspace", "joint", "tip"]
 #: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
@@ -109,48 +109,14 @@ class Move:
     waited: bool = False
 
 
-#: Among moving obstacles: the arm at rest is recorded at most this often (seconds), and an
-#: obstacle that will strike it within this horizon is warned of.
+#: Among moving obstacles: the arm at rest is recorded at most this often (seconds).
 REST_SAMPLE_S = 0.05
-WARNING_HORIZON_S = 1.0
 #: With `OperatorSession.evade` on, the longest move out of an obstacle's way the computer
 #: looks for, in steps.
 EVADE_MAX_STEPS = 20
-#: Instants of the horizon at which `OperatorSession.warning_cells` places each obstacle,
-#: and how long (seconds of the world) its region is kept.
-WARNING_SAMPLES = 11
-WARNING_REFRESH_S = 0.25
 #: How far (seconds) the recording of a session with a top speed may run ahead of its clock:
 #: the arm still on its way to the last sample. A request beyond it waits for the arm.
 MAX_LEAD_S = 0.25
-
-
-@dataclass(frozen=True)
-class Strike:
-    """A moving obstacle struck the arm: at time ``t`` (s), obstacle ``obstacle`` (its name)."""
-
-    t: float
-    obstacle: int
-    name: str
-
-    @property
-    def message(self) -> str:
-        """Return what the operator is told."""
-        return f"struck by {self.name} at {self.t:.2f} s"
-
-
-@dataclass(frozen=True)
-class Threat:
-    """A moving obstacle will strike the arm where it stands in ``seconds`` (its name)."""
-
-    seconds: float
-    obstacle: int
-    name: str
-
-    @property
-    def message(self) -> str:
-        """Return the warning the operator is shown."""
-        return f"{self.name} strikes in {self.seconds:.1f} s"
 
 
 @dataclass(frozen=True)
@@ -204,6 +170,10 @@ class OperatorSession:
         Returns seconds; the recording's times count from the session's start (or reset, or
         `start_clock`): when the task is shown, so that the time to complete it includes the
         time to think before the first move, as the paper's does.
+    world_clock : WorldClock, optional
+        The clock the session asks for the time (`elapsed`), the world's among moving
+        obstacles: its console's (`cspace_assist.operators.world`); one over ``clock`` by
+        default.
     resolution : int, optional
         Cells per axis of the session's C-space map (`cmap`); the arm's default when omitted.
     top_speed : float, optional
@@ -220,7 +190,7 @@ class OperatorSession:
     def __init__(self, scene: Scene, *, step: float = 0.02, tip_step: float = 0.02,
                  mode: Mode = "cspace", assist: bool = False, evade: bool = False,
                  clock: Callable[[], float] = time.monotonic, resolution: int | None = None,
-                 top_speed: float | None = None):
+                 top_speed: float | None = None, world_clock: WorldClock | None = None):
         if not (step > 0 and tip_step > 0):
             raise InputError(f"step and tip_step must be positive, got {step}, {tip_step}")
         if scene.moving and scene.information.model != "complete":
@@ -230,7 +200,7 @@ class OperatorSession:
         self._resolution = resolution
         self._cmap: CSpaceMap | None = None
         self._cmap_at = math.nan  # among moving obstacles: the world's time of `_cmap`
-        self._warning: tuple | None = None  # (what, when, cells) of `warning_cells`
+        self._shade = WarningShade()
         self._threat: tuple | None = None  # (what, threat) of `threat`, for one instant
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
@@ -238,7 +208,8 @@ class OperatorSession:
         self.assist = assist
         self.evade = evade
         self.top_speed = top_speed
-        self._clock = clock
+        #: The world's clock (among moving obstacles; the session's time in any scene).
+        self.world_clock = world_clock or WorldClock(clock)
         self.set_mode(mode)
         self.reset()
 
@@ -295,8 +266,7 @@ class OperatorSession:
         """
         self._samples = Samples(self.scene.start.config)
         self._modes: list[str | None] = []  # None: a sample of the arm at rest
-        self._began = self._clock()
-        self._paused_at: float | None = None  # when the world was paused (moving obstacles)
+        self.world_clock.restart()
         #: Where and when a moving obstacle struck the arm, or None.
         self.struck: Strike | None = None
         self._history: list[np.ndarray] = []
@@ -359,7 +329,7 @@ class OperatorSession:
 
         Among moving obstacles: the world's time.
         """
-        return (self._paused_at if self._paused_at is not None else self._clock()) - self._began
+        return self.world_clock.now
 
     def start_clock(self) -> None:
         """Make now time 0: the task is shown now (an interface calls it at its first frame).
@@ -367,8 +337,7 @@ class OperatorSession:
         Only before the first move; among moving obstacles the world starts now too.
         """
         if len(self._samples) == 1 and self.struck is None:
-            self._began = self._clock()
-            self._paused_at = None
+            self.world_clock.restart()
 
     @property
     def top_speed(self) -> float | None:
@@ -386,7 +355,7 @@ class OperatorSession:
     @property
     def paused(self) -> bool:
         """Return whether the world's clock is paused (moving obstacles, for teaching)."""
-        return self._paused_at is not None
+        return self.world_clock.paused
 
     def set_paused(self, paused: bool) -> None:
         """Freeze the world's clock, or let it run on from where it was (moving obstacles).
@@ -394,55 +363,28 @@ class OperatorSession:
         While paused the obstacles stand still; the arm's moves are certified among them as
         they stand (each an instant of the world's time).
         """
-        if not self.scene.moving or paused == self.paused:
-            return
-        if paused:
-            self._paused_at = self._clock()
-        else:
-            self._began += self._clock() - self._paused_at
-            self._paused_at = None
+        if self.scene.moving:
+            self.world_clock.pause(paused)
 
     def show_world_at(self, t: float) -> None:
         """Hold the world's clock at time ``t`` (seconds): a replay shows the world then.
 
         The world is left paused there; static scenes: nothing to do.
         """
-        if not self.scene.moving:
-            return
-        now = self._clock()
-        self._began, self._paused_at = now - float(t), now
+        if self.scene.moving:
+            self.world_clock.show_at(t)
 
     def warning_cells(self, horizon: float = WARNING_HORIZON_S) -> np.ndarray | None:
         """Return the free cells a moving obstacle may block within ``horizon`` seconds.
 
-        Shape (N,) * n bool, on the map of now (`cmap`): the region each moving obstacle
-        sweeps, its places at `WARNING_SAMPLES` instants grown by half the way its points can
-        go between two (its speed bound), so every cell it can reach is among them (a
-        superset: a warning, not a certificate). None for a static scene.
-
-        The region is swept over the horizon and `WARNING_REFRESH_S` more, and kept that long:
-        until then it holds every cell of the horizon from now (a frame of the figure pays
-        for the sweep a few times a second, not every frame).
+        Shape (N,) * n bool, on the map of now (`cmap`; `WarningShade.cells`). None for a
+        static scene.
         """
         if not self.scene.moving:
             return None
-        now = self.elapsed
-        key = (self._scene, self.resolution, horizon)
-        kept = self._warning
-        if kept is None or kept[0] != key or not kept[1] <= now <= kept[1] + WARNING_REFRESH_S:
-            ahead = horizon + WARNING_REFRESH_S
-            times = np.linspace(now, now + ahead, WARNING_SAMPLES)
-            swept = []
-            for m in self.scene.motions:
-                base = self.scene.obstacles[m.obstacle]
-                reach = min(m.speed_bound(now, now + ahead) * (times[1] - times[0]) / 2,
-                            m.spread)  # `MovingMap.swept`'s bound
-                places = shapely.union_all([m.moved(base, t) for t in times])
-                # Mitred corners hold the round ones (and keep the edges few for the map).
-                swept.append(places.buffer(reach, join_style="mitre", mitre_limit=2.0))
-            cells = occupied_by(self.world, tuple(swept), self.cmap.resolution)
-            kept = self._warning = (key, now, cells)
-        return kept[2] & ~self.cmap.occupied
+        cmap = self.cmap
+        return self._shade.cells(self._scene, self.elapsed, horizon, cmap.resolution,
+                                 cmap.occupied)
 
     @property
     def world(self) -> Scene:
@@ -493,9 +435,8 @@ class OperatorSession:
         now = self.elapsed
         key = (self._scene, now, len(self._samples), horizon)  # asked again within an instant
         if self._threat is None or self._threat[0] != key:
-            contact = first_contact(self.scene, self.config, self.config, now, now + horizon)
-            self._threat = (key, None if contact is None else Threat(
-                contact[0] - now, contact[1], self.obstacle_names[contact[1]]))
+            self._threat = (key, threat_at(self.scene, self.config, now, horizon,
+                                           self.obstacle_names))
         return self._threat[1]
 
     def evade_if_threatened(self, horizon: float = WARNING_HORIZON_S) -> Move | None:
@@ -810,8 +751,6 @@ class OperatorSession:
 
     def add_obstacle(self, polygon: object) -> Edit:
         """Add a polygon as an obstacle named ``O<next number>``; refused on the arm."""
-        import shapely
-
         if not isinstance(polygon, shapely.Polygon) or not polygon.is_valid or polygon.area <= 0:
             return Edit(False, "refused: a polygon needs three or more vertices and no crossings")
         number = max((int(n[1:]) for n in self.obstacle_names), default=0) + 1
