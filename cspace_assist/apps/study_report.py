@@ -41,7 +41,7 @@ from ..core.scene_io import scene_key, shown
 from ..core.statistics import describe
 from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, protocol_key, trial_plan
 from ..core.text import printable
-from ..operators.session import MAX_LEAD_S
+from ..operators.moves import MAX_LEAD_S
 from .study import PARTICIPANT_FILE, read_trial, recorded_position
 
 __all__ = ["REPORT_FILES", "TRIAL_FILE", "paired_test", "read_trials", "report_figure",

@@ -51,9 +51,11 @@ from ..core.study_io import PANES, STEP_RULE
 from ..core.text import printable
 from ..core.torus import TWO_PI
 from . import keymap
+from .environment import Edit
+from .moves import Move
 from .panes import PaneCache
 from .recording import RecordingPolicy
-from .session import Edit, Move, OperatorSession
+from .session import OperatorSession
 from .slicing import Slice
 from .tools import TOOLS, Tool
 from .view import ChangeLog, MessageLine, Overlay, View

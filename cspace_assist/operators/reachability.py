@@ -27,7 +27,7 @@ from ..core.arm import elbow_of_config
 from ..core.cspace_map import CSpaceMap, cell_centres, compute_cspace, label_on_torus
 from ..core.scene import REACH_TOLERANCE, Scene, target_configs
 from ..core.torus import TWO_PI
-from .session import TIP_REACH_MARGIN
+from .tip_control import TIP_REACH_MARGIN
 
 __all__ = ["completion_problem", "tip_band"]
 

@@ -41,112 +41,42 @@ drive the same session headless.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 import os
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import shapely
 
-from ..core.arm import ELBOWS, config_from_tip, elbow_of_config, joints_from_config, tip_from_config
-from ..core.checks import check_config, check_configs
-from ..core.collision import are_free, is_free, segment_is_free, segments_are_free
-from ..core.cspace_map import CSpaceMap, compute_cspace
+from ..core.arm import config_from_tip, elbow_of_config, joints_from_config, tip_from_config
+from ..core.checks import check_config
+from ..core.collision import is_free, segment_is_free, segments_are_free
+from ..core.cspace_map import CSpaceMap
 from ..core.errors import InputError, OutOfReachError
-from ..core.moving_map import MovingMap
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
-from ..core.sensing import KnownMap, stop_at_contact
+from ..core.sensing import KnownMap
 from ..core.spacetime import TOP_JOINT_SPEED, first_contact
-from ..core.text import counted
 from ..core.torus import short_difference
+from .environment import Edit, Offer, added, deleted, moved, sketch_offer
+from .maps import SessionMaps
+from .moves import MAX_LEAD_S, Move, move_times
 from .samples import Samples
+from .tip_control import target_pose, tip_joint_bound, within_reach
 from .world import WARNING_HORIZON_S, Strike, Threat, WarningShade, WorldClock, threat_at
 
-__all__ = ["EVADE_MAX_STEPS", "MAX_LEAD_S", "REST_SAMPLE_S", "TIP_JOINT_FACTOR", "TIP_REACH_MARGIN",
-           "Edit", "Mode", "Move", "Offer", "OperatorSession"]
+__all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "Mode", "OperatorSession"]
 
 Mode = Literal["cspace", "joint", "tip"]
-#: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
-#: elbow then stays bent by at least about 0.28 rad (for l1 = 1, l2 = 0.8), where a pixel of
-#: pointer motion moves it by 0.03 rad at most, and keeps its branch; a fully stretched arm
-#: would swing and flip between elbows with every pixel (1.7 rad of elbow motion for 0.3 rad
-#: of shoulder motion along the edge, in tests/test_session.py).
-TIP_REACH_MARGIN = 1e-2
-#: See `OperatorSession.tip_joint_bound`.
-TIP_JOINT_FACTOR = 3.0
-
-
-@dataclass(frozen=True)
-class Move:
-    """What one update did.
-
-    Parameters
-    ----------
-    accepted : bool
-        Whether the arm moved.
-    config : ndarray, shape (n,)
-        The configuration after the update (unwrapped, radians).
-    message : str
-        Why a request was refused ("would collide", "out of reach: ..."), or "".
-    slid : bool
-        Whether the assist replaced a refused step by a slide along the obstacle.
-    waited : bool
-        Whether the request waits for the arm, still on its way to its last sample (a
-        session with a top speed): not refused, to be asked again.
-    """
-
-    accepted: bool
-    config: np.ndarray
-    message: str = ""
-    slid: bool = False
-    waited: bool = False
-
 
 #: Among moving obstacles: the arm at rest is recorded at most this often (seconds).
 REST_SAMPLE_S = 0.05
 #: With `OperatorSession.evade` on, the longest move out of an obstacle's way the computer
 #: looks for, in steps.
 EVADE_MAX_STEPS = 20
-#: How far (seconds) the recording of a session with a top speed may run ahead of its clock:
-#: the arm still on its way to the last sample. A request beyond it waits for the arm.
-MAX_LEAD_S = 0.25
-
-
-@dataclass(frozen=True)
-class Edit:
-    """What an edit of the environment did: ``accepted``, and a message for the operator."""
-
-    accepted: bool
-    message: str
-
-
-@dataclass(frozen=True, eq=False)
-class Offer:
-    """The session's answer to a sketched path.
-
-    Parameters
-    ----------
-    stroke : ndarray, shape (K, n)
-        The sketch, unwrapped, from the arm's configuration.
-    collisions : ndarray, shape (M, n)
-        The points of the sketch where the arm would collide.
-    path : ndarray, shape (P, n), or None
-        A certified path from the arm to the sketch's end within the sketch's corridor, or
-        None if there is none.
-    message : str
-    """
-
-    stroke: np.ndarray
-    collisions: np.ndarray
-    path: np.ndarray | None
-    message: str
 
 
 class OperatorSession:
@@ -197,9 +127,7 @@ class OperatorSession:
             raise InputError(f"scene {scene.name!r}: moving obstacles are steered among with "
                              "complete information only")
         self._scene = scene
-        self._resolution = resolution
-        self._cmap: CSpaceMap | None = None
-        self._cmap_at = math.nan  # among moving obstacles: the world's time of `_cmap`
+        self._maps = SessionMaps(resolution)
         self._shade = WarningShade()
         self._threat: tuple | None = None  # (what, threat) of `threat`, for one instant
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
@@ -224,18 +152,19 @@ class OperatorSession:
     def scene(self, scene: Scene) -> None:
         if (scene.obstacles, scene.arm, scene.motions) != (
                 self._scene.obstacles, self._scene.arm, self._scene.motions):
-            self._cmap = None
+            self._maps.obstacles_changed()
         self._scene = scene
 
     @property
     def resolution(self) -> int | None:
         """Return the cells per axis of `cmap` (None: the arm's default)."""
-        return self._resolution
+        return self._maps.resolution
 
     @resolution.setter
     def resolution(self, resolution: int | None) -> None:
-        if resolution != self._resolution:
-            self._resolution, self._cmap = resolution, None
+        if resolution != self._maps.resolution:
+            self._maps.resolution = resolution
+            self._maps.obstacles_changed()
 
     @property
     def cmap(self) -> CSpaceMap:
@@ -245,18 +174,7 @@ class OperatorSession:
         cells kept, the moving ones' computed afresh
         (`cspace_assist.core.moving_map.MovingMap`).
         """
-        if self._scene.moving:
-            now = self.elapsed
-            if self._cmap is None:  # a new scene or resolution: the fixed cells afresh
-                self._moving_map = MovingMap(self._scene, self.resolution)
-            if self._cmap is None or self._cmap_at != now:  # one map an instant
-                self._cmap, self._cmap_at = self._moving_map.at(now), now
-            return self._cmap
-        if self._cmap is None:
-            self._cmap = compute_cspace(self._scene, self.resolution)
-        elif self._cmap.scene is not self._scene:
-            self._cmap = dataclasses.replace(self._cmap, scene=self._scene)
-        return self._cmap
+        return self._maps.cmap(self._scene, self.elapsed)
 
     def reset(self) -> None:
         """Start over: the arm at the scene's start, an empty recording, zero counters.
@@ -278,29 +196,16 @@ class OperatorSession:
 
     def _sense_afresh(self) -> None:
         """Forget what was sensed; sense at the arm's configuration from the next `known`."""
-        self._known: KnownMap | None = None
-        self._unsensed = [self.config]
-        self._contacts: list[tuple[np.ndarray, np.ndarray]] = []
+        self._maps.forget(self.config)
 
     @property
     def known(self) -> KnownMap:
         """Return what the operator knows of C-space under the scene's information model.
 
-        A `cspace_assist.core.sensing.KnownMap`, brought up to date when read: the
-        configurations taken since the last reading are sensed in one update (a drag's updates
-        between two redraws cost one), and each refused motion's contact is felt (tactile).
+        A `cspace_assist.core.sensing.KnownMap`, brought up to date when read
+        (`SessionMaps.known`).
         """
-        if self._known is None:
-            cmap = self.cmap
-            self._known = KnownMap(self.scene, cmap.resolution, occupied=cmap.occupied)
-        known = self._known
-        if self._unsensed:
-            known.visit_all(np.array(self._unsensed))
-            self._unsensed = []
-        for q, new in self._contacts:
-            known.touch(stop_at_contact(self.scene, q, new))
-        self._contacts = []
-        return known
+        return self._maps.known(self.scene, self.elapsed)
 
     def set_mode(self, mode: Mode) -> None:
         """Choose the control mode: ``"cspace"``, ``"joint"`` or ``"tip"``."""
@@ -527,22 +432,7 @@ class OperatorSession:
         InputError
             If the arm collides there with either elbow; the target is left as it was.
         """
-        point = check_config(xy, 2)
-        arm = self.scene.arm
-        if arm.dof >= 3 and phi is None:
-            phi = float(self.config.sum())
-        hand = self._hand()
-        preferred = elbow or elbow_of_config(self.config)
-        order = [preferred] + [e for e in ELBOWS if e != preferred]
-        candidates = np.array([config_from_tip(arm, point, e, phi, hand) for e in order])
-        free = are_free(self.world, candidates)
-        if not free.any():
-            raise InputError(f"target ({point[0]:.3g}, {point[1]:.3g}): the arm collides there "
-                             "with either elbow")
-        k = int(np.argmax(free))
-        theta = tuple(float(v) for v in candidates[k])
-        pose = (Pose(theta) if hand is not None else
-                Pose(theta, (float(point[0]), float(point[1])), order[k], phi))
+        pose = target_pose(self.world, self.config, check_config(xy, 2), elbow, phi)
         self.scene = self.scene.replace(target=pose)
 
     def _hand(self) -> np.ndarray | None:
@@ -614,7 +504,7 @@ class OperatorSession:
         arm = self.scene.arm
         q = self.config
         tip = tip_from_config(arm, q)
-        goal_tip = self._within_reach(check_config(xy))
+        goal_tip = within_reach(arm, q, check_config(xy))
         d = goal_tip - tip
         dist = float(np.linalg.norm(d))
         if dist < 1e-12:
@@ -663,32 +553,8 @@ class OperatorSession:
 
     @property
     def tip_joint_bound(self) -> float:
-        """Return the largest joint change of one tip-mode update, radians.
-
-        `TIP_JOINT_FACTOR` times what a tip step costs the shorter link: never reached where
-        the inverse kinematics is well conditioned, it bounds the swing near singularities.
-        """
-        arm = self.scene.arm
-        return TIP_JOINT_FACTOR * self.tip_step / min(arm.l1, arm.l2)
-
-    def _within_reach(self, xy: np.ndarray) -> np.ndarray:
-        """Return ``xy`` pulled inside the outer reach by `TIP_REACH_MARGIN` of the reach.
-
-        For three links or more with the orientation (and the hand) held, the reach is the
-        wrist's: the wrist point J3, ``xy`` less the hand, is pulled inside links 1 and 2's
-        outer reach.
-        """
-        arm = self.scene.arm
-        if arm.dof >= 3:
-            joints = joints_from_config(arm, self.config)
-            hand = joints[-1] - joints[2]  # from the wrist J3 to the tip
-            outer = (arm.links[0] + arm.links[1]) * (1.0 - TIP_REACH_MARGIN)
-            wrist = xy - hand
-            r = float(np.hypot(*wrist))
-            return (wrist * (outer / r) if r > outer else wrist) + hand
-        limit = arm.reach[1] * (1.0 - TIP_REACH_MARGIN)
-        r = float(np.hypot(*xy))
-        return xy * (limit / r) if r > limit else xy
+        """Return the largest joint change of one tip-mode update, radians (`tip_joint_bound`)."""
+        return tip_joint_bound(self.scene.arm, self.tip_step)
 
     def _tip_elbow(self, q: np.ndarray) -> str:
         """Return the elbow branch to keep: the configuration's, unless the arm is straight."""
@@ -751,27 +617,16 @@ class OperatorSession:
 
     def add_obstacle(self, polygon: object) -> Edit:
         """Add a polygon as an obstacle named ``O<next number>``; refused on the arm."""
-        if not isinstance(polygon, shapely.Polygon) or not polygon.is_valid or polygon.area <= 0:
-            return Edit(False, "refused: a polygon needs three or more vertices and no crossings")
-        number = max((int(n[1:]) for n in self.obstacle_names), default=0) + 1
-        name = f"O{number}"
-        return self._edit((*self.scene.obstacles, polygon), [*self.obstacle_names, name],
-                          f"{name} added")
+        edited = added(self.scene.obstacles, self.obstacle_names, polygon)
+        return edited if isinstance(edited, Edit) else self._edit(*edited)
 
     def move_obstacle(self, index: int, offset: np.ndarray) -> Edit:
         """Move obstacle ``index`` by ``offset`` (scene units); refused onto the arm."""
-        from shapely import affinity
-
-        obstacles = list(self.scene.obstacles)
-        obstacles[index] = affinity.translate(obstacles[index], *check_config(offset, 2))
-        return self._edit(tuple(obstacles), self.obstacle_names,
-                          f"obstacle {self.obstacle_names[index]} moved")
+        return self._edit(*moved(self.scene.obstacles, self.obstacle_names, index, offset))
 
     def delete_obstacle(self, index: int) -> Edit:
         """Remove obstacle ``index``; the others keep their names."""
-        obstacles = tuple(g for i, g in enumerate(self.scene.obstacles) if i != index)
-        names = self.obstacle_names[:index] + self.obstacle_names[index + 1:]
-        return self._edit(obstacles, names, f"obstacle {self.obstacle_names[index]} deleted")
+        return self._edit(*deleted(self.scene.obstacles, self.obstacle_names, index))
 
     def replace_scene(self, scene: Scene) -> None:
         """Start over in another scene: its obstacles named afresh, the recording empty."""
@@ -782,30 +637,11 @@ class OperatorSession:
     # -- assistance -------------------------------------------------------------------------
 
     def sketch_offer(self, stroke: np.ndarray, width: int = 12) -> Offer:
-        """Check a sketched path and offer a certified one that keeps its way round obstacles.
+        """Check a sketched path and offer a certified one near it (`environment.sketch_offer`).
 
-        Parameters
-        ----------
-        stroke : array_like, shape (K, n)
-            Configurations drawn by the operator, radians (wrapped or not).
-        width : int
-            The corridor round the stroke, in cells of `cmap`, within which the offer is the
-            shortest path from the arm's configuration to the stroke's end, certified and
-            repaired as the optimum is (`planners.grid_optimum.certified_path_on_map`).
+        ``stroke`` (K, n) radians; ``width`` the corridor round it, in cells of `cmap`.
         """
-        from planners.grid_optimum import certified_path_on_map, corridor
-
-        from ..core.torus import unwrap_path
-
-        qs = unwrap_path(check_configs(stroke, self.scene.arm.dof))
-        if self.scene.moving:  # a sketch is a path in space; the world moves in time
-            return Offer(qs, qs[:0], None, "sketch: not among moving obstacles")
-        blocked = ~are_free(self.scene, qs)
-        offer, _, _ = certified_path_on_map(self.cmap, self.config, qs[-1],
-                                            within=corridor(self.cmap, qs, width))
-        where = f"collides at {counted(int(blocked.sum()), 'point')}; " if blocked.any() else ""
-        note = "enter follows the offered path" if offer is not None else "no free path near it"
-        return Offer(qs, qs[blocked], offer, f"sketch: {where}{note}")
+        return sketch_offer(self.scene, self.cmap, self.config, stroke, width)
 
     def plan_from_here(self, name: str, **options: object) -> object:
         """Run planner ``name`` from the arm's configuration to the target; see `planners.plan`.
@@ -831,18 +667,8 @@ class OperatorSession:
         return self._attempt(q + d * min(1.0, self.step / dist))
 
     def _times(self, a: np.ndarray, b: np.ndarray, now: float) -> tuple[float, float]:
-        """Return when the motion from ``a`` to ``b``, requested at ``now``, starts and ends (s).
-
-        Without a top speed: from the last sample to now (the arm moved since). With one: it
-        starts now, or when the arm arrives from the last move, and takes its length in the
-        paper's metric over the top speed.
-        """
-        last, speed = self._samples.last_time, self.top_speed
-        if speed is None:
-            return last, max(now, last)
-        start = max(now, last)
-        end = start + float(np.abs(b - a).sum()) / speed
-        return start, max(end, math.nextafter(start, math.inf))  # a move takes some time
+        """Return when the motion from ``a`` to ``b``, requested at ``now``, starts and ends."""
+        return move_times(a, b, now, self._samples.last_time, self.top_speed)
 
     def _waits(self, now: float) -> str | None:
         """Return why a move requested at ``now`` cannot start, or None if it can.
@@ -892,8 +718,7 @@ class OperatorSession:
                 return Move(True, self.config, slid=True)
         self.moves_refused += 1
         if self.scene.information.model == "tactile":  # felt where the motion would touch
-            if not self._contacts or not np.array_equal(self._contacts[-1][1], new):
-                self._contacts.append((q, new))
+            self._maps.touched(q, new)
         return Move(False, q, "would collide")
 
     def _slide(self, q: np.ndarray, d: np.ndarray, now: float) -> np.ndarray | None:
@@ -926,7 +751,7 @@ class OperatorSession:
         start, end = self._times(q, new, now)
         if start > self._samples.last_time:
             self._record_rest(q, start)
-        self._unsensed.append(np.asarray(new, dtype=float))
+        self._maps.visited(new)
         self._samples.append(end, new)
         self._modes.append(mode or self.mode)
 

@@ -24,7 +24,8 @@ import numpy as np
 from ..core.arm import tip_from_config
 from ..core.text import counted
 from ..core.torus import short_difference, unwrap_path, wrap
-from .session import Move, Offer
+from .environment import Offer
+from .moves import Move
 
 if TYPE_CHECKING:
     from .console import Console
