@@ -139,8 +139,8 @@ def figure_frames(scene) -> tuple[float, float]:
 
     from cspace_assist.apps.figure import OperatorFigure
     from cspace_assist.operators.console import Console
+    from cspace_assist.operators.hand import SimulatedClock
     from cspace_assist.operators.session import OperatorSession
-    from cspace_assist.operators.simulated import SimulatedClock
 
     clock = SimulatedClock()
     figure = Figure(figsize=(12, 6.4))

@@ -21,7 +21,7 @@ from cspace_assist.core.study_io import CONDITION_MODES, StudyError, read_protoc
 from cspace_assist.operators.console import Console, TrialLock
 from cspace_assist.operators.reachability import completion_problem, tip_band
 from cspace_assist.operators.session import OperatorSession
-from cspace_assist.operators.simulated import wspace_operator
+from cspace_assist.operators.simulated_wspace import wspace_operator
 from cspace_assist.operators.view import MESSAGE_HOLD_S
 
 README = Path(__file__).resolve().parents[1] / "README.md"

@@ -17,7 +17,7 @@ from cspace_assist.apps.bench_scoring import REFERENCE_IN_TIME, dynamic_comparis
 from cspace_assist.apps.bench_suite import BUILTIN_SUITES, Task, load_suite
 from cspace_assist.apps.cli import app
 from cspace_assist.core.scene_io import write_scene
-from cspace_assist.operators.simulated import moving_operator
+from cspace_assist.operators.simulated_moving import moving_operator
 
 from common import collides_densely
 

@@ -551,7 +551,7 @@ def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
     ticks keep to the console's rate (the timer waits the period less the tick's time)."""
     from types import SimpleNamespace
 
-    from cspace_assist.operators.simulated import SimulatedClock
+    from cspace_assist.operators.hand import SimulatedClock
 
     clock = SimulatedClock()
     figure = Figure(figsize=(12, 6.4))

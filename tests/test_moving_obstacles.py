@@ -249,7 +249,7 @@ def rising_post():
 
 
 def world_console(scene, trial=None):
-    from cspace_assist.operators.simulated import SimulatedClock
+    from cspace_assist.operators.hand import SimulatedClock
 
     clock = SimulatedClock()
     return Console(OperatorSession(scene, clock=clock, step=0.02), trial=trial, clock=clock)
@@ -342,7 +342,7 @@ def test_the_figure_draws_the_moving_world_each_frame():
 
     from cspace_assist.apps.figure import OperatorFigure
     from cspace_assist.apps.plotting import cspace_slice
-    from cspace_assist.operators.simulated import SimulatedClock
+    from cspace_assist.operators.hand import SimulatedClock
 
     scene = load_scene("moving-gate")
     clock = SimulatedClock()

@@ -13,7 +13,8 @@ from cspace_assist import load_scene, path_is_free
 from cspace_assist.core.random_scene import random_scene
 from cspace_assist.core.scene import REACH_TOLERANCE, is_reached, target_configs
 from cspace_assist.core.torus import path_length, short_difference
-from cspace_assist.operators.simulated import cspace_operator, wspace_operator
+from cspace_assist.operators.simulated import cspace_operator
+from cspace_assist.operators.simulated_wspace import wspace_operator
 from planners import plan
 from planners.grid_optimum import lower_bound
 

@@ -3,9 +3,11 @@ import pytest
 
 from cspace_assist import load_scene, path_is_free, read_path
 from cspace_assist.core.scene import Information
-from cspace_assist.operators import simulated
+from cspace_assist.operators import hand, simulated
 from cspace_assist.operators.session import OperatorSession
-from cspace_assist.operators.simulated import cspace_operator, sensing_operator, wspace_operator
+from cspace_assist.operators.simulated import cspace_operator, sensing_operator
+from cspace_assist.operators.simulated_moving import moving_operator
+from cspace_assist.operators.simulated_wspace import wspace_operator
 from planners import plan
 
 
@@ -269,12 +271,12 @@ class _Eyes:
     lambda: simulated.slice_operator(load_scene("three-link-demo"), 0),
     lambda: sensing_operator(load_scene("paper-fig3").replace(
         information=Information("tactile")), 0),
-    lambda: simulated.moving_operator(load_scene("moving-gate"), 0, max_time=10.0),
+    lambda: moving_operator(load_scene("moving-gate"), 0, max_time=10.0),
     lambda: wspace_operator(load_scene("cluttered"), 0),
 ], ids=["cspace", "cspace-overview", "cspace-slice", "sensing", "moving", "wspace"])
 def test_simulated_participants_read_only_the_console_s_view_and_inputs(run, monkeypatch):
-    real = simulated._console
-    monkeypatch.setattr(simulated, "_console", lambda *a, **k: _Eyes(real(*a, **k)))
+    real = hand.Console
+    monkeypatch.setattr(hand, "Console", lambda *a, **k: _Eyes(real(*a, **k)))
     eyes = run()
     session = eyes.console.session
     assert session.sample_count > 10  # it moved, through the inputs alone
@@ -342,8 +344,8 @@ def test_each_study_condition_s_participant_acts_on_its_view_alone(tmp_path, mon
                                 "tasks": ["three-link-demo"], "conditions": list(CONDITIONS),
                                 "time_limit_s": 20}))
     protocol = read_protocol(file)
-    real_console, real_view = simulated._console, simulated.Console.view
-    monkeypatch.setattr(simulated, "_console", lambda *a, **k: _Eyes(real_console(*a, **k)))
+    real_console, real_view = hand.Console, simulated.Console.view
+    monkeypatch.setattr(hand, "Console", lambda *a, **k: _Eyes(real_console(*a, **k)))
     overviews = []
     monkeypatch.setattr(simulated.Console, "view", lambda self, *a, **k: overviews.append(
         (self.trial.instruction, real_view(self, *a, **k).overview is not None))

@@ -18,8 +18,8 @@ from cspace_assist.apps.study import run_study, simulated_trial, trial_lock
 from cspace_assist.apps.study_report import read_trials, study_report
 from cspace_assist.core.study_io import PANES, read_protocol, trial_plan
 from cspace_assist.operators.console import Console, TrialLock
+from cspace_assist.operators.hand import SimulatedClock
 from cspace_assist.operators.session import OperatorSession
-from cspace_assist.operators.simulated import SimulatedClock
 
 
 def trial_console(scene, lock):

@@ -9,8 +9,8 @@ from cspace_assist.core.arm import joints_from_config
 from cspace_assist.core.cspace_map import slice_cells
 from cspace_assist.core.scene_io import parse_information
 from cspace_assist.operators.console import Console, TrialLock
+from cspace_assist.operators.hand import SimulatedClock
 from cspace_assist.operators.session import OperatorSession
-from cspace_assist.operators.simulated import SimulatedClock
 from cspace_assist.operators.view import OVERVIEW_SLICES, overview_angles
 
 

@@ -144,8 +144,8 @@ def run_task(task: Task, settings: Settings) -> tuple[list[RunRecord], dict[str,
         cspace_operator,
         sensing_operator,
         slice_operator,
-        wspace_operator,
     )
+    from ..operators.simulated_wspace import wspace_operator
 
     scene, records, drawn = task.scene.replace(information=Information()), [], {}
     models = [parse_information(label) for label in settings.information]
@@ -241,7 +241,9 @@ def _run_dynamic_task(task: Task, settings: Settings
     """
     from planners import PLANNERS, plan
 
-    from ..operators.simulated import SIMULATED_JOINTS, moving_operator, wspace_operator
+    from ..operators.simulated import SIMULATED_JOINTS
+    from ..operators.simulated_moving import moving_operator
+    from ..operators.simulated_wspace import wspace_operator
 
     scene, records, drawn = task.scene.replace(information=Information()), [], {}
 

@@ -260,7 +260,9 @@ def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
     and among moving obstacles the operator who watches the maze move, the warning shade
     shown; the W-space conditions: the W-space operator.
     """
-    from ..operators.simulated import cspace_operator, moving_operator, wspace_operator
+    from ..operators.simulated import cspace_operator
+    from ..operators.simulated_moving import moving_operator
+    from ..operators.simulated_wspace import wspace_operator
 
     scene, lock = protocol.tasks[trial.task], trial_lock(protocol, trial)
     if "cspace" not in lock.modes:

@@ -9,7 +9,8 @@ figure, in the bench, for simulated participants and in tests.
 from .console import Console, TrialLock
 from .moves import Move
 from .session import OperatorSession
-from .simulated import cspace_operator, wspace_operator
+from .simulated import cspace_operator
+from .simulated_wspace import wspace_operator
 
 __all__ = ["Console", "Move", "OperatorSession", "TrialLock", "cspace_operator",
            "wspace_operator"]
