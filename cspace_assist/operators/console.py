@@ -41,15 +41,13 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..core.errors import CspaceAssistError
-from ..core.study_io import PANES, STEP_RULE
+from ..core.study_io import PANES
 from ..core.text import printable
-from ..core.torus import TWO_PI
 from . import keymap
 from .environment import Edit
 from .moves import Move
@@ -57,73 +55,23 @@ from .panes import PaneCache
 from .recording import RecordingPolicy
 from .session import OperatorSession
 from .slicing import Slice
+from .status import status_fields
+from .steering import KEY_RATE_HZ, KEY_REPEAT_DELAY_S, KeySteering
 from .tools import TOOLS, Tool
+from .trial import TRIAL_END_PAUSE_S, TrialLock, ended_instruction
 from .view import ChangeLog, MessageLine, Overlay, View
 from .world import WorldClock
 
 __all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES", "PICK_RADIUS",
            "RANDOM_OBSTACLES", "TRIAL_END_PAUSE_S", "Console", "TrialLock"]
 
-#: Updates a second while a steering key is held; the console's ticks come at this rate.
-KEY_RATE_HZ = STEP_RULE["key_rate"]
-#: Seconds a steering key is held before it repeats, as a system's keyboard waits: a tap is
-#: one step.
-KEY_REPEAT_DELAY_S = 0.25
-#: Seconds the end of a trial stays on screen ("reached", "time is up") before the next
-#: begins; space, enter or q go on at once.
-TRIAL_END_PAUSE_S = 3.0
 #: A press within this distance of an obstacle (scene units) picks it.
 PICK_RADIUS = 0.05
 #: Most updates one scroll event makes (a fast wheel sends many notches at once).
 MAX_SCROLL_NOTCHES = 8
 #: Obstacles of the random scene ``n`` makes.
 RANDOM_OBSTACLES = 8
-_ARROWS = {"right": (1, 0), "left": (-1, 0), "up": (0, 1), "down": (0, -1)}
-_WASD = {"d": (1, 0), "a": (-1, 0), "w": (0, 1), "s": (0, -1)}
-#: Three links: theta3 down and up (or the tip's orientation, in tip mode).
-_TURN = {"[": (0, 0, -1), "]": (0, 0, 1)}
 _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
-
-
-@dataclass(frozen=True)
-class TrialLock:
-    """A study trial as an interface runs it.
-
-    Parameters
-    ----------
-    modes : tuple of str
-        The control modes the trial allows (of "cspace", "joint", "tip"); the first is the
-        one it starts in.
-    instruction : str
-        Shown above the panes (the trial's number and what to do).
-    time_limit_s : float
-        Seconds from when the task is shown (`Console.start`); the trial ends then.
-    panes : tuple of str
-        The panes shown (of `PANES`): a W-space trial shows no C-space at all.
-    step, tip_step, key_rate : float
-        The step rule (`cspace_assist.core.study_io.STEP_RULE`): radians an update, scene
-        units an update in tip mode, updates a second. The console moves its session under
-        it whoever drives it, the arm's top speed ``step * key_rate``.
-
-    Examples
-    --------
-    >>> lock = TrialLock(("tip",), "Trial 3 of 8: tip mode", 120.0, ("wspace",))
-    >>> lock.modes[0], lock.panes, lock.top_speed
-    ('tip', ('wspace',), 0.4)
-    """
-
-    modes: tuple[str, ...]
-    instruction: str
-    time_limit_s: float
-    panes: tuple[str, ...] = PANES
-    step: float = STEP_RULE["step"]
-    tip_step: float = STEP_RULE["tip_step"]
-    key_rate: float = STEP_RULE["key_rate"]
-
-    @property
-    def top_speed(self) -> float:
-        """Return the arm's top speed under the step rule, rad/s in the paper's metric."""
-        return self.step * self.key_rate
 
 
 class Console:
@@ -180,13 +128,8 @@ class Console:
         self.began = clock()
         self.tools: dict[str, Tool] = {name: tool(self) for name, tool in TOOLS.items()}
         self.tool: Tool = self.tools["steer"]
-        #: Updates a second while a steering key is held (and the ticks' rate).
-        self.key_rate = KEY_RATE_HZ
-        #: Steering keys held down, and whether WASD steers.
-        self.held: set[str] = set()
-        self.wasd = False
-        self._key_moved_at = -float("inf")
-        self._key_pressed_at = -float("inf")  # the last fresh press of a steering key
+        #: The steering keys held down (`KeySteering`: their rate is the ticks').
+        self.steering = KeySteering(clock)
         self._random_seed = 0
         self.overlays: list[Overlay] = []
         self.target_text = ""
@@ -387,10 +330,28 @@ class Console:
 
     # -- keys -------------------------------------------------------------------------------
 
+    @property
+    def key_rate(self) -> float:
+        """Return the updates a second while a steering key is held, and the ticks' rate."""
+        return self.steering.key_rate
+
+    @key_rate.setter
+    def key_rate(self, rate: float) -> None:
+        self.steering.key_rate = rate
+
+    @property
+    def held(self) -> set[str]:
+        """Return the steering keys held down."""
+        return self.steering.held
+
+    @property
+    def wasd(self) -> bool:
+        """Return whether WASD steers."""
+        return self.steering.wasd
+
     def steering_keys(self) -> dict[str, tuple[int, ...]]:
         """Return the steering keys now: key -> (right - left, up - down[, turn])."""
-        turn = _TURN if self.session.scene.arm.dof >= 3 else {}
-        return {**_ARROWS, **(_WASD if self.wasd else {}), **turn}
+        return self.steering.keys(self.session.scene.arm.dof >= 3)
 
     def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None, *,
             repeat: bool = False) -> None:
@@ -428,8 +389,7 @@ class Console:
 
     def steer_key(self, key: str) -> None:
         """Take a fresh press of a steering key: one update now, more while it is held."""
-        self.held.add(key)
-        self._key_pressed_at = self.clock()
+        self.steering.press(key)
         self._steer_by_keys(pressed=True)
 
     def toggle_tool(self, name: str) -> None:
@@ -446,29 +406,13 @@ class Console:
 
     def key_release(self, key: str) -> None:
         """Stop steering with a key when it is let go."""
-        self.held.discard(key)
+        self.steering.release(key)
 
     def _steer_by_keys(self, *, pressed: bool = False) -> None:
-        """Make one update in the direction of the keys held, at most `key_rate` a second.
-
-        A key just ``pressed`` always moves once: three quick presses are three updates, even
-        when an interface hands them over in one burst. A key held repeats after
-        `KEY_REPEAT_DELAY_S`, as a keyboard does (a tap is one step), then the ticks keep to
-        the rate (with a margin for a timer's jitter).
-        """
-        keys = self.steering_keys()
-        held = [keys[k] for k in self.held if k in keys]
-        now = self.clock()
-        if not held:
-            return
-        if not pressed and (now - self._key_moved_at < 0.8 / self.key_rate
-                            or now - self._key_pressed_at < KEY_REPEAT_DELAY_S):
-            return
-        self._key_moved_at = now
-        width = max(len(h) for h in held)
-        direction = np.sum([np.pad(h, (0, width - len(h))) for h in held], axis=0)
-        self.say(self.session.request_direction(direction.astype(float),
-                                                self.slice.steered).message)
+        """Make one update in the direction of the keys held, when one is due (`KeySteering`)."""
+        direction = self.steering.direction(self.session.scene.arm.dof >= 3, pressed=pressed)
+        if direction is not None:
+            self.say(self.session.request_direction(direction, self.slice.steered).message)
 
     def toggle_pause(self) -> None:
         """Pause the moving world, or let it run on (for teaching; not during a trial)."""
@@ -484,7 +428,7 @@ class Console:
 
     def toggle_wasd(self) -> None:
         """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
-        self.wasd = not self.wasd
+        self.steering.wasd = not self.steering.wasd
         self.held.clear()
         self.say("WASD steering on (k: off, a and s back to assist and sketch)" if self.wasd
                  else "WASD steering off")
@@ -723,37 +667,13 @@ class Console:
     # -- the view ---------------------------------------------------------------------------
 
     def status_fields(self, known_fraction: float | None = None) -> list[str]:
-        """Return the status line's fields: mode, time, length, refused moves, and the rest.
+        """Return the status line's fields (`status.status_fields`).
 
-        ``known_fraction`` is shown when given (incomplete information); then the trial's
-        time left, REACHED, and the message.
+        ``known_fraction`` is shown when given (incomplete information).
         """
-        s = self.session
-        fields = [f"mode {s.mode}" + (" +assist" if s.assist else "") + (
-                      " +evade" if s.evade else ""),
-                  f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
-                  f"refused {s.moves_refused}"]
-        if s.scene.arm.dof >= 3:  # the angles the C-space slice does not show
-            q = s.config
-            hidden = " ".join(f"θ{k + 1} {q[k] % TWO_PI:4.2f}" for k in range(len(q))
-                              if k not in self.shown)
-            fields.append(hidden + (f" φ {q.sum() % TWO_PI:4.2f}" if s.mode == "tip" else ""))
-        if s.scene.moving:  # the world's time, and what threatens the arm where it stands
-            threat = s.threat() if s.struck is None else None
-            fields.append(f"world {s.elapsed:5.1f} s" + (" PAUSED" if s.paused else "") + (
-                f" | WARNING {threat.message}" if threat is not None else "") + (
-                f" | STRUCK by {s.struck.name}" + ("" if self.trial is not None else
-                                                   " (r starts over)")
-                if s.struck is not None else ""))
-        if known_fraction is not None:
-            fields.append(f"known {100 * known_fraction:4.1f}%")
-        if self.time_left is not None:
-            fields.append(f"{max(self.time_left, 0.0):.0f} s left")
-        if s.reached:
-            fields.append("REACHED")
-        if self.message:
-            fields.append(self.message)
-        return fields
+        return status_fields(self.session, self.shown, in_trial=self.trial is not None,
+                             time_left=self.time_left, message=self.message,
+                             known_fraction=known_fraction)
 
     @property
     def ticking(self) -> bool:
@@ -769,10 +689,8 @@ class Console:
             return ""
         if not self.over:
             return self.trial.instruction
-        outcome = ("REACHED" if self.session.reached else "STRUCK" if self.session.struck
-                   else "TIME IS UP")
-        return (f"{self.trial.instruction.split(':')[0]}: {outcome}. Space goes on (or wait "
-                f"{TRIAL_END_PAUSE_S:g} s)")
+        return ended_instruction(self.trial, self.session.reached,
+                                 self.session.struck is not None)
 
     def theta(self) -> np.ndarray:
         """Return the configurations shown, (N, n): the recording so far."""
