@@ -409,7 +409,10 @@ def test_a_dask_cluster_gives_the_results_of_the_local_pool(tmp_path):
     distributed = pytest.importorskip("distributed")
     tasks, _ = load_suite("default")
     chosen = [t for t in tasks if t.name in ("paper-fig3", "no-path")]
-    settings = Settings(planners=("rrtconnect",), runs=2, time_limit=0.5, simulated_runs=1)
+    # A time limit well above RRTConnect's need on paper-fig3 (milliseconds): the cluster's
+    # two workers share the machine's two cores with the tests, and a wall-clock limit of
+    # 0.5 s was once hit there (a failed seed the local pool had solved).
+    settings = Settings(planners=("rrtconnect",), runs=2, time_limit=2.0, simulated_runs=1)
     local, _ = run_bench(chosen, settings, workers=1)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:

@@ -739,6 +739,15 @@ def draw(
     show_world: Annotated[bool, typer.Option(
         help="With incomplete information, also draw the obstacles not sensed, faintly.")]
     = False,
+    web: Annotated[bool, typer.Option(
+        help="Open the operator's page in the default browser instead of a window (served on "
+             "127.0.0.1 only; needs the web extra: pip install 'cspace-assist[web]').")]
+    = False,
+    port: Annotated[int, typer.Option(min=0, max=65535, help="With --web: the port (0: a "
+                                                             "free one).")] = 0,
+    browser: Annotated[bool, typer.Option(help="With --web: open the page in the default "
+                                               "browser (else only print its address).")]
+    = True,
 ) -> None:
     """Open the operator's figure (the help text: DRAW_POINTER, the key registry, DRAW_MORE)."""
     if record is not None:
@@ -748,6 +757,9 @@ def draw(
     with user_errors():
         loaded = load_scene(scene)
         loaded = loaded.replace(information=_information(loaded, sensor, sensing_range))
+    if web:
+        _draw_on_the_web(loaded, record, step, assist, resolution, port, browser)
+        return
     if _headless():
         at = " --at SECONDS" if loaded.moving else ""
         picture = (f"`cspace-assist cspace {scene}{at} --out FILE.png`"
@@ -770,6 +782,32 @@ def draw(
         figure.figure.canvas.mpl_connect("close_event", lambda _: console.export())
     try:
         plt.show()
+    finally:
+        if record is not None and session.sample_count > 1:
+            console.export()
+
+
+def _draw_on_the_web(scene: Scene, record: Path | None, step: float, assist: bool,
+                     resolution: int | None, port: int, browser: bool) -> None:
+    """Serve the operator's page for ``draw --web`` until it is closed (q) or Ctrl-C."""
+    try:
+        from .web_server import serve_local
+    except ImportError as exc:
+        _fail(f"--web needs the web extra ({exc.name} is missing): "
+              "pip install 'cspace-assist[web]'")
+    from ..operators.console import Console
+    from ..operators.recording import RecordingPolicy
+    from ..operators.session import OperatorSession
+
+    _warm_up()
+    session = OperatorSession(scene, step=step, tip_step=step, assist=assist,
+                              resolution=resolution)
+    console = Console(session, recording=RecordingPolicy(record, autosave=record is not None))
+    try:
+        serve_local(console, port=port, open_browser=browser,
+                    announce=lambda line: typer.echo(line))
+    except OSError as exc:
+        _fail(f"--port {port}: cannot serve there ({exc.strerror or exc})")
     finally:
         if record is not None and session.sample_count > 1:
             console.export()

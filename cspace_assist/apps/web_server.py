@@ -1,0 +1,200 @@
+"""The operator's interface in a web browser, served by an ASGI app (Starlette on uvicorn).
+
+`local_app` serves one console to one page: the page (``web_page/``) draws the frames the
+server sends (`cspace_assist.apps.web_wire`) and sends the person's inputs; the console in
+the server decides and certifies every motion. `serve_local` runs it on 127.0.0.1 for
+``cspace-assist draw SCENE --web``.
+
+Who may connect: the page's address carries a random token (``?token=``), which the page's
+websocket presents; a websocket without it, or from a page of another origin (a browser
+sends its page's Origin), is refused, so that no other web page the person has open can
+steer the arm. One page at a time: a second is refused while the first is connected.
+
+Bounds: an input is at most `web_wire.MAX_INPUT_BYTES` (the server closes the socket on a
+larger frame, uvicorn's ``ws_max_size``); at most `MAX_INPUTS_PER_S` inputs a second; a page
+that sends what `web_wire.parse_input` refuses is closed with the reason.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import secrets
+import socket
+import time
+from importlib import resources
+from typing import Any
+
+from ..operators.console import Console
+from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
+
+__all__ = ["MAX_INPUTS_PER_S", "REFUSED", "free_port", "local_app", "new_token", "serve_local"]
+
+#: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
+MAX_INPUTS_PER_S = 200
+#: The websocket close code of a refused page (the reason says why).
+REFUSED = 4403
+
+
+def new_token() -> str:
+    """Return a fresh random token for a page's address (URL-safe, 128 bits)."""
+    return secrets.token_urlsafe(16)
+
+
+def _page_file(name: str) -> bytes:
+    return resources.files("cspace_assist.apps").joinpath("web_page", name).read_bytes()
+
+
+def _origin_ok(headers: Any) -> bool:
+    """Return whether a websocket's Origin (if the client sent one) is the page's own host."""
+    origin = headers.get("origin")
+    if origin is None:  # not a browser: the token alone
+        return True
+    host = headers.get("host", "")
+    return origin in (f"http://{host}", f"https://{host}")
+
+
+def local_app(console: Console, token: str) -> Any:
+    """Return the ASGI app that serves ``console`` to one page presenting ``token``.
+
+    Routes: ``/?token=...`` the page, ``/page.js`` its script, ``/ws?token=...`` the
+    websocket that carries frames out and inputs in. The app stops taking inputs once the
+    console is closed (``q``), and says so to the page.
+    """
+    from starlette.applications import Starlette
+    from starlette.responses import Response
+    from starlette.routing import Route, WebSocketRoute
+    from starlette.websockets import WebSocket, WebSocketDisconnect
+
+    connected = {"page": False}
+
+    def authorised(presented: str | None) -> bool:
+        return presented is not None and hmac.compare_digest(presented.encode(), token.encode())
+
+    async def page(request: Any) -> Response:
+        if not authorised(request.query_params.get("token")):
+            return Response("this page needs the address cspace-assist printed (its token)\n",
+                            status_code=403, media_type="text/plain")
+        return Response(_page_file("index.html"), media_type="text/html",
+                        headers={"Cache-Control": "no-store",
+                                 "Content-Security-Policy": "default-src 'self'; img-src "
+                                 "'self' data:; style-src 'self' 'unsafe-inline'"})
+
+    async def script(request: Any) -> Response:
+        return Response(_page_file("page.js"), media_type="text/javascript")
+
+    async def channel(ws: WebSocket) -> None:
+        if not authorised(ws.query_params.get("token")) or not _origin_ok(ws.headers):
+            await ws.close(code=REFUSED, reason="not this page's token or origin")
+            return
+        if connected["page"]:
+            await ws.close(code=REFUSED, reason="another page is open on this console")
+            return
+        connected["page"] = True
+        try:
+            await ws.accept()
+            await _converse(ws, console)
+        except WebSocketDisconnect:
+            pass
+        finally:
+            connected["page"] = False
+
+    return Starlette(routes=[Route("/", page), Route("/page.js", script),
+                             WebSocketRoute("/ws", channel)])
+
+
+async def _converse(ws: Any, console: Console) -> None:
+    """Send frames and take inputs until the page goes or the console closes.
+
+    A frame follows each input and each tick the console needs (`View.ticking`, at its key
+    rate, whatever the inputs); while nothing ticks and no input comes, nothing is sent.
+    """
+    frames, token = Frames(), 0
+    period = 1.0 / console.key_rate
+    next_tick = time.monotonic() + period
+    window_start, inputs = time.monotonic(), 0
+
+    async def send_frame() -> None:
+        nonlocal token
+        view = console.view(since=token)
+        token = view.token
+        await ws.send_json(frames.frame(view))
+
+    await send_frame()
+    while not console.closed:
+        try:
+            message = await asyncio.wait_for(ws.receive(),
+                                             timeout=max(0.0, next_tick - time.monotonic()))
+        except asyncio.TimeoutError:
+            message = None
+        now = time.monotonic()
+        if message is not None:
+            if message["type"] == "websocket.disconnect":
+                return
+            if now - window_start >= 1.0:
+                window_start, inputs = now, 0
+            inputs += 1
+            refusal = None
+            if inputs > MAX_INPUTS_PER_S:
+                refusal = f"more than {MAX_INPUTS_PER_S} inputs a second"
+            elif message.get("text") is None:
+                refusal = "input: a text frame of JSON, not binary"
+            else:
+                try:
+                    apply_input(console, parse_input(message["text"]))
+                except WireError as exc:
+                    refusal = str(exc)
+            if refusal is not None:
+                await ws.close(code=REFUSED, reason=refusal[:120])
+                return
+            await send_frame()
+        if now >= next_tick:
+            next_tick = now + period
+            if console.view(since=token).ticking:
+                console.tick()
+                await send_frame()
+    await ws.send_json({"type": "closed", "message": "Done: you may close this page."})
+    await ws.close()
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """Return a TCP port free on ``host`` now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind((host, 0))
+        return int(probe.getsockname()[1])
+
+
+def serve_local(console: Console, *, port: int = 0, open_browser: bool = True,
+                announce: Any = print) -> None:
+    """Serve ``console`` to one page on 127.0.0.1 until it closes (``q``) or Ctrl-C.
+
+    ``port`` 0 takes a free one; the page's address (with its token) is given to
+    ``announce`` and opened in the default browser with ``open_browser``.
+    """
+    import uvicorn
+
+    token = new_token()
+    port = port or free_port()
+    url = f"http://127.0.0.1:{port}/?token={token}"
+    config = uvicorn.Config(local_app(console, token), host="127.0.0.1", port=port,
+                            ws_max_size=MAX_INPUT_BYTES, log_level="warning",
+                            lifespan="off")
+    server = uvicorn.Server(config)
+
+    async def run() -> None:
+        task = asyncio.create_task(server.serve())
+        while not server.started and not task.done():
+            await asyncio.sleep(0.05)
+        if server.started:
+            announce(f"the operator's page: {url}")
+            if open_browser:
+                import webbrowser
+
+                webbrowser.open(url)
+        while not task.done():
+            if console.closed:
+                server.should_exit = True
+            await asyncio.sleep(0.1)
+
+    asyncio.run(run())
+

@@ -1,0 +1,136 @@
+"""The operator's page in a real browser: Debian's headless chromium, driven by Selenium.
+
+Skipped where chromium and chromedriver are not installed (.ci/run installs them). The server
+runs in a thread on 127.0.0.1 and stops at the end of each test.
+"""
+
+import contextlib
+import io
+import shutil
+import threading
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from cspace_assist import load_scene, path_is_free
+from cspace_assist.apps.web_server import free_port, local_app, new_token
+from cspace_assist.core.arm import joints_from_config
+from cspace_assist.operators.console import Console, TrialLock
+from cspace_assist.operators.session import OperatorSession
+
+CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+pytestmark = pytest.mark.skipif(CHROMIUM is None or DRIVER is None,
+                                reason="needs chromium and chromedriver (see .ci/run)")
+
+
+@contextlib.contextmanager
+def served(console):
+    """Serve ``console`` on 127.0.0.1 in a thread; yield the page's address."""
+    import uvicorn
+
+    token, port = new_token(), free_port()
+    server = uvicorn.Server(uvicorn.Config(local_app(console, token), host="127.0.0.1",
+                                           port=port, log_level="warning", lifespan="off"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    for _ in range(100):  # at most 5 s
+        if server.started:
+            break
+        time.sleep(0.05)
+    try:
+        yield f"http://127.0.0.1:{port}/?token={token}"
+    finally:
+        server.should_exit = True
+        thread.join(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1200,800",
+                 "--disable-dev-shm-usage"):
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    driver.set_page_load_timeout(30)
+    yield driver
+    driver.quit()
+
+
+def wait_for(condition, seconds=10.0):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        if condition():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_held_arrow_keys_in_the_page_steer_the_arm_in_the_server(browser):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    session = OperatorSession(load_scene("open"), resolution=64)
+    console = Console(session)
+    with served(console) as url:
+        browser.get(url)
+        assert wait_for(lambda: "mode cspace" in browser.find_element("id", "status").text)
+        ActionChains(browser).key_down(Keys.ARROW_RIGHT).pause(0.6).key_up(
+            Keys.ARROW_RIGHT).perform()
+        assert wait_for(lambda: session.sample_count > 3)
+        time.sleep(0.2)
+        t, theta = session.samples
+        assert theta[-1, 0] - theta[0, 0] > 3 * session.step - 1e-9
+        np.testing.assert_allclose(theta[:, 1], theta[0, 1])
+        assert path_is_free(session.scene, theta)
+        assert wait_for(lambda: f"length {session.path_length:7.3f}" in
+                        browser.find_element("id", "status").text)
+
+
+def test_a_drag_on_the_cspace_canvas_moves_the_c_point_toward_the_pointer(browser):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    session = OperatorSession(load_scene("open"), resolution=64)
+    with served(Console(session)) as url:
+        browser.get(url)
+        assert wait_for(lambda: "mode cspace" in browser.find_element("id", "status").text)
+        canvas = browser.find_element("id", "cspace")
+        start = session.config % (2 * np.pi)
+        size = canvas.size["width"]
+        x = start[0] / (2 * np.pi) * size - size / 2  # offsets from the canvas's centre
+        y = size / 2 - start[1] / (2 * np.pi) * size
+        ActionChains(browser).move_to_element_with_offset(canvas, int(x), int(y)).click_and_hold(
+            ).move_by_offset(40, 0).pause(0.5).release().perform()
+        assert wait_for(lambda: session.sample_count > 2)
+        moved = session.config - session.samples[1][0]
+        assert moved[0] > 0 and abs(moved[1]) < abs(moved[0])
+
+
+def test_a_wspace_trial_s_page_shows_no_cspace(browser):
+    lock = TrialLock(("joint", "tip"), "Trial 1 of 2: reach T in W-space", 60.0, ("wspace",))
+    console = Console(OperatorSession(load_scene("paper-fig3"), resolution=64), trial=lock)
+    with served(console) as url:
+        browser.get(url)
+        assert wait_for(lambda: "Trial 1 of 2" in
+                        browser.find_element("id", "instruction").text)
+        assert not browser.find_element("id", "cspace").is_displayed()
+        assert browser.find_element("id", "wspace").is_displayed()
+        assert browser.execute_script("return state.image") is None
+        assert wait_for(lambda: "s left" in browser.find_element("id", "status").text)
+        # The arm is drawn where its kinematics put it: the middle of each link is arm blue.
+        scene = console.session.scene
+        joints = joints_from_config(scene.arm, console.session.config)
+        shot = np.asarray(Image.open(io.BytesIO(
+            browser.find_element("id", "wspace").screenshot_as_png)).convert("RGB"))
+        width = shot.shape[1] - 2  # the canvas inside its 1-pixel border
+        scale = width / (2.2 * sum(scene.arm.links))
+        for a, b in zip(joints[:-1], joints[1:], strict=True):
+            x, y = (a + b) / 2
+            col, row = 1 + width / 2 + x * scale, 1 + width / 2 - y * scale
+            patch = shot[int(row) - 1:int(row) + 2, int(col) - 1:int(col) + 2].reshape(-1, 3)
+            assert (np.abs(patch.astype(int) - (0x2b, 0x83, 0xba)).max(axis=1) < 40).any()
