@@ -26,13 +26,14 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None or DRIVER is None,
 
 
 @contextlib.contextmanager
-def served(console):
-    """Serve ``console`` on 127.0.0.1 in a thread; yield the page's address."""
+def served(console=None, app=None):
+    """Serve ``console`` (or ``app``) on 127.0.0.1 in a thread; yield the page's address."""
     import uvicorn
 
     token, port = new_token(), free_port()
-    server = uvicorn.Server(uvicorn.Config(local_app(console, token), host="127.0.0.1",
-                                           port=port, log_level="warning", lifespan="off"))
+    app = app or local_app(console, token)
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port,
+                                           log_level="warning", lifespan="off"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     for _ in range(100):  # at most 5 s
@@ -134,3 +135,37 @@ def test_a_wspace_trial_s_page_shows_no_cspace(browser):
             col, row = 1 + width / 2 + x * scale, 1 + width / 2 - y * scale
             patch = shot[int(row) - 1:int(row) + 2, int(col) - 1:int(col) + 2].reshape(-1, 3)
             assert (np.abs(patch.astype(int) - (0x2b, 0x83, 0xba)).max(axis=1) < 40).any()
+
+
+def test_a_participant_takes_a_served_study_in_the_browser(browser, tmp_path):
+    import json
+
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    from cspace_assist.apps.study_report import read_trials
+    from cspace_assist.apps.web_study import served_study_app
+    from cspace_assist.core.study_io import read_protocol
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "in the browser", "tasks": ["open"],
+        "conditions": ["cspace"], "time_limit_s": 2, "completion_code": "DONE-7",
+        "consent": "You agree to <script>alert(1)</script> being shown as text."}))
+    protocol = read_protocol(file)
+    with served(app=served_study_app(protocol, tmp_path / "out")) as url:
+        browser.get(url.split("?")[0] + "?participant=B1")
+        consent = browser.find_element("id", "consent-text")
+        assert wait_for(lambda: "<script>alert(1)</script>" in consent.text)
+        browser.find_element("id", "agree").click()
+        assert wait_for(lambda: browser.find_element("id", "begin").is_displayed())
+        browser.find_element("id", "begin").click()
+        assert wait_for(lambda: "Trial 1 of 1" in
+                        browser.find_element("id", "instruction").text)
+        ActionChains(browser).key_down(Keys.ARROW_UP).pause(0.4).key_up(Keys.ARROW_UP).perform()
+        assert wait_for(lambda: "TIME IS UP" in browser.find_element("id", "instruction").text)
+        ActionChains(browser).send_keys(Keys.SPACE).perform()
+        assert wait_for(lambda: "DONE-7" in browser.find_element("id", "code").text)
+    rows, problems = read_trials(tmp_path / "out", protocol)
+    assert problems == [] and len(rows) == 1 and rows[0]["participant"] == "B1"
+    assert rows[0]["path_length"] > 0

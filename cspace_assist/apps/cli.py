@@ -362,6 +362,47 @@ def study_run(
 
 
 
+@study_app.command("serve")
+def study_serve(
+    protocol: Annotated[Path, typer.Argument(
+        help="A study protocol (cspace-assist/study@1).", metavar="PROTOCOL")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The study's folder: the trials "
+                                                          "as study run writes them, and "
+                                                          "serve.sqlite.")],
+    host: Annotated[str, typer.Option(help="The address to listen on (127.0.0.1: this "
+                                           "machine only; put a reverse proxy with TLS in "
+                                           "front for the internet).")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=1, max=65535, help="The port.")] = 8765,
+) -> None:
+    """Serve the protocol's trials to participants' browsers (needs the web extra).
+
+    Send participants the address with their id, /?participant=ID (or another of the
+    protocol's id_parameters); without one they get a fresh id. Each gives consent, reads the
+    instructions and does the trials in the browser; the server certifies every motion and
+    writes each trial as study run does, so study report reads OUT unchanged.
+    """
+    from ..core.study_io import read_protocol
+
+    try:
+        from .web_study import serve_study
+    except ImportError as exc:
+        _fail(f"study serve needs the web extra ({exc.name} is missing): "
+              "pip install 'cspace-assist[web]'")
+    with user_errors():
+        checked = read_protocol(protocol)
+    problem = name_problem(out) or (parent_problem(out) if not out.exists() else (
+        None if out.is_dir() else "exists and is not a folder"))
+    if problem:
+        _fail(f"--out {out}: {problem}")
+    _warm_up()
+    with user_errors():
+        try:
+            serve_study(checked, out, host=host, port=port,
+                        announce=lambda line: typer.echo(printable(line)))
+        except OSError as exc:
+            _fail(f"--host {host} --port {port}: cannot serve there ({exc.strerror or exc})")
+
+
 @study_app.command("report")
 def study_report_command(
     folder: Annotated[Path, typer.Argument(help="The study's folder (study run --out).",

@@ -28,7 +28,8 @@ from typing import Any
 from ..operators.console import Console
 from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
 
-__all__ = ["MAX_INPUTS_PER_S", "REFUSED", "free_port", "local_app", "new_token", "serve_local"]
+__all__ = ["MAX_INPUTS_PER_S", "REFUSED", "converse", "free_port", "local_app", "new_token",
+           "origin_ok", "page_file", "serve_local"]
 
 #: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
 MAX_INPUTS_PER_S = 200
@@ -41,11 +42,12 @@ def new_token() -> str:
     return secrets.token_urlsafe(16)
 
 
-def _page_file(name: str) -> bytes:
+def page_file(name: str) -> bytes:
+    """Return one of the page's files (``web_page/``), as shipped with the package."""
     return resources.files("cspace_assist.apps").joinpath("web_page", name).read_bytes()
 
 
-def _origin_ok(headers: Any) -> bool:
+def origin_ok(headers: Any) -> bool:
     """Return whether a websocket's Origin (if the client sent one) is the page's own host."""
     origin = headers.get("origin")
     if origin is None:  # not a browser: the token alone
@@ -75,16 +77,16 @@ def local_app(console: Console, token: str) -> Any:
         if not authorised(request.query_params.get("token")):
             return Response("this page needs the address cspace-assist printed (its token)\n",
                             status_code=403, media_type="text/plain")
-        return Response(_page_file("index.html"), media_type="text/html",
+        return Response(page_file("index.html"), media_type="text/html",
                         headers={"Cache-Control": "no-store",
                                  "Content-Security-Policy": "default-src 'self'; img-src "
                                  "'self' data:; style-src 'self' 'unsafe-inline'"})
 
     async def script(request: Any) -> Response:
-        return Response(_page_file("page.js"), media_type="text/javascript")
+        return Response(page_file("page.js"), media_type="text/javascript")
 
     async def channel(ws: WebSocket) -> None:
-        if not authorised(ws.query_params.get("token")) or not _origin_ok(ws.headers):
+        if not authorised(ws.query_params.get("token")) or not origin_ok(ws.headers):
             await ws.close(code=REFUSED, reason="not this page's token or origin")
             return
         if connected["page"]:
@@ -93,7 +95,10 @@ def local_app(console: Console, token: str) -> Any:
         connected["page"] = True
         try:
             await ws.accept()
-            await _converse(ws, console)
+            if await converse(ws, console):
+                await ws.send_json({"type": "closed", "message": "Done: you may close this "
+                                                               "page."})
+                await ws.close()
         except WebSocketDisconnect:
             pass
         finally:
@@ -103,11 +108,14 @@ def local_app(console: Console, token: str) -> Any:
                              WebSocketRoute("/ws", channel)])
 
 
-async def _converse(ws: Any, console: Console) -> None:
+async def converse(ws: Any, console: Console, *, start: bool = False) -> bool:
     """Send frames and take inputs until the page goes or the console closes.
 
     A frame follows each input and each tick the console needs (`View.ticking`, at its key
-    rate, whatever the inputs); while nothing ticks and no input comes, nothing is sent.
+    rate, whatever the inputs); while nothing ticks and no input comes, nothing is sent. With
+    ``start`` the console's clocks start when its first frame has gone (the task is shown).
+    Returns True when the console closed, False when the page went or was cut off (an input
+    the page may not send: the socket is closed with the reason).
     """
     frames, token = Frames(), 0
     period = 1.0 / console.key_rate
@@ -121,6 +129,8 @@ async def _converse(ws: Any, console: Console) -> None:
         await ws.send_json(frames.frame(view))
 
     await send_frame()
+    if start:
+        console.start()
     while not console.closed:
         try:
             message = await asyncio.wait_for(ws.receive(),
@@ -130,7 +140,7 @@ async def _converse(ws: Any, console: Console) -> None:
         now = time.monotonic()
         if message is not None:
             if message["type"] == "websocket.disconnect":
-                return
+                return False
             if now - window_start >= 1.0:
                 window_start, inputs = now, 0
             inputs += 1
@@ -146,15 +156,15 @@ async def _converse(ws: Any, console: Console) -> None:
                     refusal = str(exc)
             if refusal is not None:
                 await ws.close(code=REFUSED, reason=refusal[:120])
-                return
+                return False
             await send_frame()
         if now >= next_tick:
             next_tick = now + period
             if console.view(since=token).ticking:
                 console.tick()
                 await send_frame()
-    await ws.send_json({"type": "closed", "message": "Done: you may close this page."})
-    await ws.close()
+    await send_frame()  # the console closed: its last frame says so
+    return True
 
 
 def free_port(host: str = "127.0.0.1") -> int:

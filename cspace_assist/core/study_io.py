@@ -40,8 +40,9 @@ from .scene import Scene
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
 __all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "HIGHER_DIMENSIONAL",
-           "MAX_PRACTICE", "MAX_STUDY_TASKS", "MAX_TIME_LIMIT_S", "ORDERS", "PANES",
-           "PARTICIPANT_ID", "STEP_RULE", "STEP_RULE_BOUNDS", "STUDY_FORMAT", "Protocol",
+           "ID_PARAMETERS", "MAX_PAGE_TEXT", "MAX_PRACTICE", "MAX_STUDY_TASKS",
+           "MAX_TIME_LIMIT_S", "ORDERS", "PANES", "PARTICIPANT_ID", "STEP_RULE",
+           "STEP_RULE_BOUNDS", "STUDY_FORMAT", "Protocol",
            "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
            "trial_plan", "unsupported"]
 
@@ -77,8 +78,13 @@ PARTICIPANT_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
 STEP_RULE = {"step": 0.02, "tip_step": 0.02, "key_rate": 20.0}
 #: The step rule's bounds: (low, high], a field each.
 STEP_RULE_BOUNDS = {"step": (0.0, 0.2), "tip_step": (0.0, 0.2), "key_rate": (0.0, 60.0)}
+#: The longest consent or instructions text of a protocol (characters), shown as plain text.
+MAX_PAGE_TEXT = 20_000
+#: The URL parameters a served study reads a participant's id from, by default.
+ID_PARAMETERS = ("participant",)
+_PARAMETER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,39}")
 _FIELDS = {"format", "name", "tasks", "conditions", "practice", "order", "time_limit_s",
-           "show", *STEP_RULE}
+           "show", "consent", "instructions", "completion_code", "id_parameters", *STEP_RULE}
 
 
 class StudyError(SceneError):
@@ -103,6 +109,13 @@ class Protocol:
     step: float = STEP_RULE["step"]
     tip_step: float = STEP_RULE["tip_step"]
     key_rate: float = STEP_RULE["key_rate"]
+    #: A served study's pages (plain text; "" for none): the consent asked for before the
+    #: first trial, the instructions shown after it, and the code shown at the end.
+    consent: str = ""
+    instructions: str = ""
+    completion_code: str = ""
+    #: The URL parameters a served study reads the participant's id from.
+    id_parameters: tuple[str, ...] = ID_PARAMETERS
 
     def modes(self, condition: str) -> tuple[str, ...]:
         """Return the control modes of a condition (`CONDITION_MODES`)."""
@@ -178,10 +191,30 @@ def read_protocol(file: str | os.PathLike[str]) -> Protocol:
     panes = _panes(data.get("show", {}), conditions, problems)
     rule = {field: _number(data.get(field, default), field, *STEP_RULE_BOUNDS[field], problems)
             for field, default in STEP_RULE.items()}
+    pages = {field: _page_text(data.get(field, ""), field, problems)
+             for field in ("consent", "instructions")}
+    code = data.get("completion_code", "")
+    if not isinstance(code, str) or (code and not PARTICIPANT_ID.fullmatch(code)):
+        problems.append(("completion_code", "must be 1 to 64 letters, digits, _ or -"))
+    parameters = data.get("id_parameters", list(ID_PARAMETERS))
+    if (not isinstance(parameters, list) or not 0 < len(parameters) <= 8
+            or not all(isinstance(p, str) and _PARAMETER.fullmatch(p) for p in parameters)):
+        problems.append(("id_parameters", "must be a list of 1 to 8 URL parameter names "
+                                          "(letters, digits, _)"))
+        parameters = list(ID_PARAMETERS)
     if problems:
         raise StudyError(source, problems)
     return Protocol(name, source, names, tasks, conditions, practice, order, float(limit), panes,
-                    **rule)
+                    **rule, **pages, completion_code=code, id_parameters=tuple(parameters))
+
+
+def _page_text(value: Any, field: str, problems: list[tuple[str, str]]) -> str:
+    """Return a page's plain text (lines of printable characters), or note the problem."""
+    if (not isinstance(value, str) or len(value) > MAX_PAGE_TEXT
+            or not all(ch.isprintable() or ch in "\n\t" for ch in value)):
+        problems.append((field, f"must be plain text of at most {MAX_PAGE_TEXT} characters"))
+        return ""
+    return value
 
 
 def _number(value: Any, field: str, low: float, high: float,

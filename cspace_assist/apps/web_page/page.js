@@ -129,6 +129,10 @@ function drawOverview(overview) {
 function take(frame) {
   if (frame.type === "closed") { state.closed = true;
     document.getElementById("connection").textContent = frame.message; return; }
+  if (frame.type !== "view") {  // a study's messages between and after the trials
+    if (window.cspaceStudy) window.cspaceStudy(frame);
+    return;
+  }
   if (frame.trace_from === 0) state.trace = [];
   state.trace = state.trace.concat(frame.trace);
   state.panes = frame.panes; state.shown = frame.shown; state.overlays = frame.overlays;
@@ -152,14 +156,17 @@ function take(frame) {
   if (frame.overview) drawOverview(frame.overview);
   if (frame.cspace) showImage(frame.cspace.png, (image) => { state.image = image; drawCspace(); });
   drawWorld(); drawCspace();
-  if (!state.started) { state.started = true; send({type: "start"}); }
-  if (frame.closed) { state.closed = true;
+  // One local user: the page says when the task is shown. A study's server starts each trial
+  // itself when its first frame has gone.
+  if (!state.started && !document.body.dataset.study) { state.started = true;
+                                                        send({type: "start"}); }
+  if (frame.closed && !document.body.dataset.study) { state.closed = true;
     document.getElementById("connection").textContent = "Done: you may close this page."; }
 }
 
 socket.onmessage = (event) => take(JSON.parse(event.data));
 socket.onclose = (event) => {
-  if (!state.closed) document.getElementById("connection").textContent =
+  if (!state.closed && !state.done) document.getElementById("connection").textContent =
     "The connection closed" + (event.reason ? ": " + event.reason : "") + ". Reload to go on.";
 };
 

@@ -1,0 +1,111 @@
+"""A study served to browsers: the participant's way through it, and what the server refuses.
+
+Driven with Starlette's test client (no network): consent, instructions, a trial steered by
+keys that ends when its time is up, the completion code, and the trial file that `study
+report` reads; hostile ids, another participant's address, a second browser or tab.
+"""
+
+import json
+
+import pytest
+from starlette.testclient import TestClient
+from starlette.websockets import WebSocketDisconnect
+
+from cspace_assist.apps.study_report import read_trials, study_report
+from cspace_assist.apps.web_server import REFUSED
+from cspace_assist.apps.web_study import SESSION_COOKIE, STORE_FILE, served_study_app
+from cspace_assist.core.study_io import read_protocol
+
+
+@pytest.fixture()
+def protocol(tmp_path):
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "served", "tasks": ["open"],
+        "conditions": ["cspace"], "time_limit_s": 1.5, "consent": "Do you agree? <b>no markup</b>",
+        "instructions": "Steer to T.", "completion_code": "C0DE-42",
+        "id_parameters": ["participant", "PROLIFIC_PID"]}))
+    return read_protocol(file)
+
+
+def test_a_participant_agrees_reads_does_the_trial_and_gets_the_code(protocol, tmp_path):
+    out = tmp_path / "out"
+    client = TestClient(served_study_app(protocol, out))
+    page = client.get("/?PROLIFIC_PID=P1")
+    assert page.status_code == 200 and SESSION_COOKIE in page.cookies
+    assert "httponly" in page.headers["set-cookie"].lower()
+    state = client.get("/state").json()
+    assert state["stage"] == "consent" and state["consent"].endswith("<b>no markup</b>")
+    assert client.post("/begin").status_code == 403  # consent first
+    assert client.post("/agree").json()["stage"] == "instructions"
+    assert client.post("/begin").json()["stage"] == "trials"
+    with client.websocket_connect("/ws") as ws:
+        frame = ws.receive_json()
+        assert frame["instruction"].startswith("Trial 1 of 1")
+        for _ in range(3):
+            ws.send_text(json.dumps({"type": "key", "key": "right"}))
+            ws.receive_json()
+            ws.send_text(json.dumps({"type": "keyup", "key": "right"}))
+            ws.receive_json()
+        for _ in range(400):  # at most 20 s of ticks: the time is up after 1.5 s
+            frame = ws.receive_json()
+            if frame.get("over"):
+                break
+        assert frame["over"] and "TIME IS UP" in frame["instruction"]
+        ws.send_text(json.dumps({"type": "key", "key": "space"}))  # goes on: the end
+        for _ in range(400):
+            frame = ws.receive_json()
+            if frame["type"] == "done":
+                break
+    assert frame == {"type": "done", "problem": "", "completion_code": "C0DE-42"}
+    assert client.get("/state").json()["stage"] == "done"
+    rows, problems = read_trials(out, protocol)
+    assert problems == [] and len(rows) == 1 and rows[0]["participant"] == "P1"
+    assert not rows[0]["reached"] and rows[0]["duration_s"] == pytest.approx(1.5, abs=0.2)
+    assert study_report(rows)["table1"]["cspace"]["trials"] == 1
+    assert (out / STORE_FILE).exists()
+
+
+@pytest.mark.parametrize("query, status", [
+    ("?participant=../../etc", 400), ("?participant=" + "x" * 65, 400),
+    ("?participant=A&PROLIFIC_PID=B", 400)])
+def test_an_id_that_could_name_a_path_or_two_ids_are_refused(protocol, tmp_path, query, status):
+    client = TestClient(served_study_app(protocol, tmp_path / "out"))
+    page = client.get("/" + query)
+    assert page.status_code == status and SESSION_COOKIE not in page.cookies
+    assert not (tmp_path / "out" / "etc").exists()
+
+
+def test_a_browser_acts_for_its_own_participant_only(protocol, tmp_path):
+    app = served_study_app(protocol, tmp_path / "out")
+    first, second = TestClient(app), TestClient(app)
+    assert first.get("/?participant=P1").status_code == 200
+    assert first.get("/?participant=P2").status_code == 403  # this browser is P1
+    assert second.get("/?participant=P1").status_code == 403  # P1 is in another browser
+    assert second.get("/state").status_code == 403  # no session: nothing to read
+    first.cookies.clear()
+    first.cookies.set(SESSION_COOKIE, "forged-token")
+    assert first.get("/state").status_code == 403
+
+
+def test_the_trials_socket_needs_a_participant_in_the_trials_and_one_tab(protocol, tmp_path):
+    app = served_study_app(protocol, tmp_path / "out")
+    stranger, client = TestClient(app), TestClient(app)
+    with pytest.raises(WebSocketDisconnect) as refused:
+        with stranger.websocket_connect("/ws") as ws:
+            ws.receive_json()
+    assert refused.value.code == REFUSED
+    client.get("/?participant=P7")
+    with pytest.raises(WebSocketDisconnect):  # consent not given yet
+        with client.websocket_connect("/ws") as ws:
+            ws.receive_json()
+    client.post("/agree")
+    client.post("/begin")
+    with client.websocket_connect("/ws") as ws:
+        ws.receive_json()
+        with pytest.raises(WebSocketDisconnect) as refused:
+            with client.websocket_connect("/ws") as second:
+                second.receive_json()
+        assert "another tab" in refused.value.reason
+    with client.websocket_connect("/ws") as ws:  # a reload comes back to the trial
+        assert ws.receive_json()["instruction"].startswith("Trial 1 of 1")
