@@ -186,3 +186,34 @@ def test_draw_web_serves_the_page_on_loopback_until_q(tmp_path):
     saved = read_path(record)
     assert saved.metrics["valid"] and path_is_free(saved.scene, saved.theta)
     assert len(saved.theta) == 2 and saved.theta[1, 1] > saved.theta[0, 1]
+
+
+def test_a_stick_steers_at_a_speed_proportional_to_its_deflection():
+    """Half the deflection beyond the dead zone, half a step an update; centred, the arm
+    stops; the same steering input as the held keys (the console's key rate)."""
+    from cspace_assist.operators.hand import SimulatedClock
+    from cspace_assist.operators.steering import STICK_DEAD_ZONE
+
+    clock = SimulatedClock()
+    session = OperatorSession(load_scene("open"), resolution=64, clock=clock)
+    console = Console(session, clock=clock)
+    half = STICK_DEAD_ZONE + (1 - STICK_DEAD_ZONE) / 2
+    console.stick(np.array([half, 0.0]))
+    assert console.view().ticking
+    for _ in range(10):
+        clock.now += 1 / console.key_rate
+        console.tick()
+    console.stick(np.array([0.05, 0.0]))  # inside the dead zone: centred
+    assert not console.view().ticking
+    clock.now += 1 / console.key_rate
+    console.tick()
+    t, theta = session.samples
+    assert len(theta) == 11
+    np.testing.assert_allclose(np.diff(theta[:, 0]), session.step / 2, rtol=1e-9)
+    assert path_is_free(session.scene, theta)
+
+
+@pytest.mark.parametrize("axes", ["[2, 0]", "[0]", "[0, 0, 0, 0]", '["a", 0]', "[NaN, 0]"])
+def test_a_stick_out_of_its_range_is_refused(axes):
+    with pytest.raises(WireError, match="input axes"):
+        parse_input('{"type": "stick", "axes": ' + axes + '}')

@@ -169,3 +169,26 @@ def test_a_participant_takes_a_served_study_in_the_browser(browser, tmp_path):
     rows, problems = read_trials(tmp_path / "out", protocol)
     assert problems == [] and len(rows) == 1 and rows[0]["participant"] == "B1"
     assert rows[0]["path_length"] > 0
+
+
+def test_a_gamepad_stick_steers_the_c_point(browser):
+    """A scripted `navigator.getGamepads` in the page: its left stick deflected to the right
+    turns theta1 up, at the server's pace; centred, the arm stops."""
+    browser.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": """
+        window.fakePad = {axes: [0, 0, 0, 0], buttons: [], connected: true, id: "scripted"};
+        navigator.getGamepads = () => [window.fakePad];
+    """})
+    session = OperatorSession(load_scene("open"), resolution=64)
+    with served(Console(session)) as url:
+        browser.get(url)
+        assert wait_for(lambda: "mode cspace" in browser.find_element("id", "status").text)
+        browser.execute_script("window.fakePad.axes = [0.9, 0, 0, 0];")
+        assert wait_for(lambda: session.sample_count > 5)
+        browser.execute_script("window.fakePad.axes = [0, 0, 0, 0];")
+        time.sleep(0.5)
+        count = session.sample_count
+        time.sleep(0.5)
+        assert session.sample_count == count  # centred: it stopped
+        t, theta = session.samples
+        assert theta[-1, 0] > theta[0, 0] and np.allclose(theta[:, 1], theta[0, 1])
+        assert path_is_free(session.scene, theta)

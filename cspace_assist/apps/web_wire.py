@@ -38,7 +38,7 @@ MAX_COORDINATE = 1e4
 #: The kinds of input and the fields each takes.
 INPUT_TYPES = {"key": ("key", "repeat"), "keyup": ("key",), "press": ("pane", "point", "button"),
                "drag": ("pane", "point"), "release": ("pane",), "scroll": ("pane", "notches"),
-               "start": ()}
+               "stick": ("axes",), "start": ()}
 #: The most points of an obstacle's rings a frame carries (a finer one is simplified).
 MAX_POLYGON_POINTS = 4096
 _KEY = re.compile(r"[a-z0-9\[\]]|right|left|up|down|space|enter|escape|home|end|backspace")
@@ -55,8 +55,9 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
     ``{"type": "key", "key": "right", "repeat": false}``, ``{"type": "keyup", "key": ...}``,
     ``{"type": "press", "pane": "cspace", "point": [t1, t2], "button": 1}``, ``"drag"``
     (pane, point), ``"release"`` (pane), ``{"type": "scroll", "pane": "cspace", "notches":
-    -1}``, ``{"type": "start"}`` (the page shows the task). Keys are the console's names
-    (``right``, ``space``, ``u``, ``[``); a point is two finite numbers.
+    -1}``, ``{"type": "stick", "axes": [across, up, turn]}`` (a gamepad's sticks, each in
+    [-1, 1]; turn may be left out), ``{"type": "start"}`` (the page shows the task). Keys are
+    the console's names (``right``, ``space``, ``u``, ``[``); a point is two finite numbers.
 
     Examples
     --------
@@ -105,6 +106,13 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
         if button not in (1, 2, 3) or isinstance(button, bool):
             raise WireError("input button: 1, 2 or 3")
         checked["button"] = int(button)
+    if kind == "stick":
+        axes = message.get("axes")
+        if (not isinstance(axes, list) or len(axes) not in (2, 3)
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) and abs(v) <= 1.0 for v in axes)):
+            raise WireError("input axes: two or three numbers in [-1, 1]")
+        checked["axes"] = np.array(axes, dtype=float)
     if kind == "scroll":
         notches = message.get("notches")
         if (not isinstance(notches, int) or isinstance(notches, bool)
@@ -129,6 +137,8 @@ def apply_input(console: Console, message: dict[str, Any]) -> None:
         console.release(message["pane"])
     elif kind == "scroll":
         console.scroll(message["pane"], message["notches"])
+    elif kind == "stick":
+        console.stick(message["axes"])
     elif kind == "start":
         console.start()
 

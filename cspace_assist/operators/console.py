@@ -410,9 +410,22 @@ class Console:
 
     def _steer_by_keys(self, *, pressed: bool = False) -> None:
         """Make one update in the direction of the keys held, when one is due (`KeySteering`)."""
-        direction = self.steering.direction(self.session.scene.arm.dof >= 3, pressed=pressed)
-        if direction is not None:
-            self.say(self.session.request_direction(direction, self.slice.steered).message)
+        due = self.steering.direction(self.session.scene.arm.dof >= 3, pressed=pressed)
+        if due is not None:
+            direction, share = due
+            self.say(self.session.request_direction(direction, self.slice.steered,
+                                                    share).message)
+
+    def stick(self, axes: np.ndarray) -> None:
+        """Take an analog stick's deflection: (2,) or (3,), across, up, turn, in [-1, 1].
+
+        The arm goes that way while it is deflected, at the key rate, a share of a step as
+        large as the deflection beyond the dead zone (`KeySteering.set_stick`): its speed
+        proportional to it, up to the top speed. A centred stick stops it.
+        """
+        if not self._takes_input():
+            return
+        self.steering.set_stick(axes)
 
     def toggle_pause(self) -> None:
         """Pause the moving world, or let it run on (for teaching; not during a trial)."""
@@ -429,7 +442,7 @@ class Console:
     def toggle_wasd(self) -> None:
         """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
         self.steering.wasd = not self.steering.wasd
-        self.held.clear()
+        self.steering.stop()
         self.say("WASD steering on (k: off, a and s back to assist and sketch)" if self.wasd
                  else "WASD steering off")
 
@@ -448,7 +461,7 @@ class Console:
             struck = self.session.advance()
             if struck is not None and self.message != struck.message:
                 self.say(struck.message)
-                self.held.clear()
+                self.steering.stop()
             elif self.session.evade_if_threatened() is not None:
                 self.say("evade: the computer moved the arm out of the way")
             self._steer_by_keys()
@@ -463,7 +476,7 @@ class Console:
         if not (self.session.reached or self.time_left <= 0 or struck is not None):
             return False
         self.over = True
-        self.held.clear()
+        self.steering.stop()
         if not self.session.reached:  # the arm at rest to the trial's end (its time up)
             self.session.hold()
         self.say("target reached: trial done" if self.session.reached else
@@ -660,7 +673,7 @@ class Console:
     def close(self) -> None:
         """Ask the interface to close."""
         self.closed = True
-        self.held.clear()
+        self.steering.stop()
         self.tool.interrupt()
         self._log.mark("closed")
 
@@ -678,7 +691,7 @@ class Console:
     @property
     def ticking(self) -> bool:
         """Return whether the console needs its ticks now."""
-        return not self.closed and (bool(self.held) or self.tool.busy or
+        return not self.closed and (self.steering.active or self.tool.busy or
                                     self.trial is not None or
                                     (self.session.scene.moving and not self.over))
 

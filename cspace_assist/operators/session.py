@@ -446,15 +446,19 @@ class OperatorSession:
         return self._step_toward(self.config + short_difference(self.config, check_config(q)))
 
     def request_direction(self, direction: np.ndarray,
-                          joints: tuple[int, int, int] = (0, 1, 2)) -> Move:
+                          joints: tuple[int, int, int] = (0, 1, 2), fraction: float = 1.0
+                          ) -> Move:
         """Move one update in a direction given by keys, ``(right - left, up - down[, turn])``.
 
         C-space and joint mode: joint ``joints[0]`` (theta1 by default) grows to the right,
         ``joints[1]`` upward and ``joints[2]`` with ``turn`` (three links or more), one
         ``step`` in all (a diagonal shares it); tip mode: the endpoint moves by ``tip_step``
-        in W-space, or with ``turn`` alone the tip's orientation by ``step``. The same step
+        in W-space, or with ``turn`` alone the tip's orientation by ``step``. ``fraction``
+        (0, 1] of the step: an analog stick's deflection (keys: a whole step). The same step
         rule and refusals as every request.
         """
+        if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
+            raise InputError(f"fraction must be in (0, 1], got {fraction!r}")
         d = check_config(direction)
         dof = self.scene.arm.dof
         if len(d) not in (2, 3) or (len(d) == 3 and dof < 3 and d[2] != 0):
@@ -468,11 +472,11 @@ class OperatorSession:
         if self.mode == "tip":
             q = self.config
             if not unit[:2].any():  # the third key alone: turn the tip's orientation
-                return self.request_phi(float(q.sum()) + np.sign(unit[2]) * self.step)
-            return self.request_tip(tip_from_config(self.scene.arm, q) +
-                                    unit[:2] / np.linalg.norm(unit[:2]) * self.tip_step)
+                return self.request_phi(float(q.sum()) + np.sign(unit[2]) * self.step * fraction)
+            return self.request_tip(tip_from_config(self.scene.arm, q) + unit[:2] /
+                                    np.linalg.norm(unit[:2]) * self.tip_step * fraction)
         change = np.zeros(max(dof, 3))
-        change[list(joints[:len(unit)])] = unit * self.step
+        change[list(joints[:len(unit)])] = unit * self.step * fraction
         return self._step_toward(self.config + change[:dof])
 
     def joint_near(self, xy: np.ndarray) -> int:

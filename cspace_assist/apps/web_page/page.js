@@ -202,3 +202,28 @@ for (const id of ["wspace", "cspace"]) {
     if (id === "cspace") send({type: "scroll", pane: id, notches: event.deltaY < 0 ? 1 : -1});
   }, {passive: false});
 }
+
+// -- a gamepad (the Gamepad API) -------------------------------------------------------------
+// The left stick steers (the C-point, or the tip in tip mode), the right stick's x turns
+// theta3 (three links); its speed is the server's: proportional to the deflection beyond the
+// dead zone, up to the top speed. Buttons in the standard layout: A undo, B tip mode, X joint
+// mode, Y C-space mode (the keys u, t, j, c; a trial's locks apply as to the keys).
+const BUTTON_KEYS = {0: "u", 1: "t", 2: "j", 3: "c"};
+let lastStick = "0,0,0";
+const lastButtons = [];
+function pollGamepad() {
+  const pads = navigator.getGamepads ? Array.from(navigator.getGamepads()) : [];
+  const pad = pads.find((p) => p);
+  if (!pad || state.closed) return;
+  const axis = (k) => (pad.axes.length > k && Number.isFinite(pad.axes[k]) ?
+                       Math.max(-1, Math.min(1, pad.axes[k])) : 0);
+  const axes = [axis(0), -axis(1), axis(2)].map((v) => Math.round(v * 100) / 100);
+  const key = axes.join(",");
+  if (key !== lastStick) { lastStick = key; send({type: "stick", axes: axes}); }
+  pad.buttons.forEach((button, k) => {
+    const was = lastButtons[k];
+    lastButtons[k] = button.pressed;
+    if (button.pressed && !was && BUTTON_KEYS[k]) send({type: "key", key: BUTTON_KEYS[k]});
+  });
+}
+setInterval(pollGamepad, 50);
