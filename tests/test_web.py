@@ -217,3 +217,24 @@ def test_a_stick_steers_at_a_speed_proportional_to_its_deflection():
 def test_a_stick_out_of_its_range_is_refused(axes):
     with pytest.raises(WireError, match="input axes"):
         parse_input('{"type": "stick", "axes": ' + axes + '}')
+
+
+def test_a_port_in_use_is_one_line_and_exit_2(tmp_path):
+    import socket
+    import subprocess
+    import sys
+
+    protocol = tmp_path / "study.json"
+    protocol.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "x",
+                                    "tasks": ["open"], "conditions": ["cspace"]}))
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = str(taken.getsockname()[1])
+        for command in (["study", "serve", str(protocol), "--out", str(tmp_path / "out"),
+                         "--port", port], ["draw", "open", "--web", "--no-browser", "--port",
+                                           port]):
+            result = subprocess.run([sys.executable, "-m", "cspace_assist", *command],
+                                    capture_output=True, text=True, timeout=60)
+            assert result.returncode == 2 and result.stdout == ""
+            assert result.stderr.count("\n") == 1 and "Address already in use" in result.stderr

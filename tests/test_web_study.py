@@ -109,3 +109,69 @@ def test_the_trials_socket_needs_a_participant_in_the_trials_and_one_tab(protoco
         assert "another tab" in refused.value.reason
     with client.websocket_connect("/ws") as ws:  # a reload comes back to the trial
         assert ws.receive_json()["instruction"].startswith("Trial 1 of 1")
+
+
+def test_a_server_killed_mid_trial_restarts_that_trial_and_keeps_the_files_whole(tmp_path):
+    """SIGKILL in the second trial: the first trial's file is whole, the second has none;
+    the server started again knows the browser (its token in serve.sqlite) and gives the
+    second trial afresh (the trial in progress is lost with the process: restarted)."""
+    import http.client
+    import signal
+    import subprocess
+    import sys
+
+    from websockets.sync.client import connect
+
+    from cspace_assist import read_path
+    from cspace_assist.apps.web_server import free_port
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "killed",
+                                "tasks": ["open"], "conditions": ["cspace", "wspace-joint"],
+                                "time_limit_s": 1.0}))
+    out, port = tmp_path / "out", free_port()
+
+    def start():
+        server = subprocess.Popen([sys.executable, "-m", "cspace_assist", "study", "serve",
+                                   str(file), "--out", str(out), "--port", str(port)],
+                                  stdout=subprocess.PIPE, text=True)
+        assert server.stdout.readline().startswith("serving 'killed'")
+        return server
+
+    def frames_until(ws, done):
+        for _ in range(1000):  # at most 50 s of ticks
+            frame = json.loads(ws.recv(timeout=20))
+            if done(frame):
+                return frame
+        raise AssertionError("no such frame")
+
+    server = start()
+    try:
+        connection = http.client.HTTPConnection("127.0.0.1", port, timeout=20)
+        connection.request("GET", "/?participant=K1")
+        response = connection.getresponse()
+        response.read()
+        cookie = response.getheader("set-cookie").split(";")[0]
+        for path in ("/agree", "/begin"):
+            connection.request("POST", path, headers={"Cookie": cookie})
+            connection.getresponse().read()
+        with connect(f"ws://127.0.0.1:{port}/ws", additional_headers={"Cookie": cookie}) as ws:
+            frames_until(ws, lambda f: f.get("over"))
+            ws.send(json.dumps({"type": "key", "key": "space"}))
+            frames_until(ws, lambda f: f.get("instruction", "").startswith("Trial 2 of 2"))
+            server.send_signal(signal.SIGKILL)
+            server.wait(timeout=20)
+        written = sorted(p.name for p in (out / "K1").glob("0*.json"))
+        assert len(written) == 1 and read_path(out / "K1" / written[0]).metrics["trial"] == 1
+        server = start()
+        with connect(f"ws://127.0.0.1:{port}/ws", additional_headers={"Cookie": cookie}) as ws:
+            again = frames_until(ws, lambda f: True)
+            assert again["instruction"].startswith("Trial 2 of 2") and len(again["trace"]) == 1
+            frames_until(ws, lambda f: f.get("over"))
+            ws.send(json.dumps({"type": "key", "key": "space"}))
+            assert frames_until(ws, lambda f: f["type"] == "done")["problem"] == ""
+    finally:
+        server.kill()
+        server.wait()
+    rows, problems = read_trials(out, read_protocol(file))
+    assert problems == [] and sorted(r["trial"] for r in rows) == [1, 2]

@@ -28,8 +28,9 @@ from typing import Any
 from ..operators.console import Console
 from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
 
-__all__ = ["MAX_INPUTS_PER_S", "REFUSED", "converse", "free_port", "local_app", "new_token",
-           "origin_ok", "page_file", "serve_local"]
+__all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "REFUSED", "Inbox", "converse", "free_port",
+           "listening_socket", "local_app", "new_token", "origin_ok", "page_file",
+           "serve_local"]
 
 #: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
 MAX_INPUTS_PER_S = 200
@@ -93,22 +94,60 @@ def local_app(console: Console, token: str) -> Any:
             await ws.close(code=REFUSED, reason="another page is open on this console")
             return
         connected["page"] = True
+        inbox = None
         try:
             await ws.accept()
-            if await converse(ws, console):
+            inbox = Inbox(ws)
+            if await converse(ws, console, inbox):
                 await ws.send_json({"type": "closed", "message": "Done: you may close this "
                                                                "page."})
                 await ws.close()
         except WebSocketDisconnect:
             pass
         finally:
+            if inbox is not None:
+                inbox.close()
             connected["page"] = False
 
     return Starlette(routes=[Route("/", page), Route("/page.js", script),
                              WebSocketRoute("/ws", channel)])
 
 
-async def converse(ws: Any, console: Console, *, start: bool = False) -> bool:
+#: The most inputs waiting for the console (the page waits for room beyond it).
+INBOX_SIZE = 256
+_TICK = {"type": "tick"}
+
+
+class Inbox:
+    """What a page's websocket brings, in order: its messages, and the console's ticks.
+
+    One task reads the websocket for as long as it is open and puts each message in a queue
+    (nothing cancels a read half-done, so no message is lost between two consoles of a
+    study); `converse` takes them out, and its ticker puts a tick in between at the key rate.
+    """
+
+    def __init__(self, ws: Any):
+        self.queue: asyncio.Queue = asyncio.Queue(INBOX_SIZE)
+        self._reader = asyncio.create_task(self._read(ws))
+
+    async def _read(self, ws: Any) -> None:
+        while True:
+            message = await ws.receive()
+            await self.queue.put(message)
+            if message["type"] == "websocket.disconnect":
+                return
+
+    def tick(self) -> None:
+        """Put a tick in, unless the queue is full (a tick missed is made up by the next)."""
+        if not self.queue.full():
+            self.queue.put_nowait(_TICK)
+
+    def close(self) -> None:
+        """Stop reading (the connection is done with)."""
+        self._reader.cancel()
+
+
+async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = False) -> bool:
     """Send frames and take inputs until the page goes or the console closes.
 
     A frame follows each input and each tick the console needs (`View.ticking`, at its key
@@ -118,53 +157,83 @@ async def converse(ws: Any, console: Console, *, start: bool = False) -> bool:
     the page may not send: the socket is closed with the reason).
     """
     frames, token = Frames(), 0
-    period = 1.0 / console.key_rate
-    next_tick = time.monotonic() + period
     window_start, inputs = time.monotonic(), 0
 
-    async def send_frame() -> None:
+    async def send_frame(stamp: float | None = None) -> None:
         nonlocal token
         view = console.view(since=token)
         token = view.token
-        await ws.send_json(frames.frame(view))
+        frame = frames.frame(view)
+        if stamp is not None:
+            frame["stamp"] = stamp
+        await ws.send_json(frame)
 
+    async def ticker() -> None:
+        while True:
+            await asyncio.sleep(1.0 / console.key_rate)
+            inbox.tick()
+
+    while not inbox.queue.empty():  # what came between two consoles was for neither
+        if inbox.queue.get_nowait().get("type") == "websocket.disconnect":
+            return False
     await send_frame()
     if start:
         console.start()
-    while not console.closed:
-        try:
-            message = await asyncio.wait_for(ws.receive(),
-                                             timeout=max(0.0, next_tick - time.monotonic()))
-        except asyncio.TimeoutError:
-            message = None
-        now = time.monotonic()
-        if message is not None:
+    ticks = asyncio.create_task(ticker())
+    try:
+        while not console.closed:
+            message = await inbox.queue.get()
+            if message is _TICK:
+                if console.view(since=token).ticking:
+                    console.tick()
+                    await send_frame()
+                continue
             if message["type"] == "websocket.disconnect":
                 return False
+            now = time.monotonic()
             if now - window_start >= 1.0:
                 window_start, inputs = now, 0
             inputs += 1
-            refusal = None
+            refusal, stamp = None, None
             if inputs > MAX_INPUTS_PER_S:
                 refusal = f"more than {MAX_INPUTS_PER_S} inputs a second"
             elif message.get("text") is None:
                 refusal = "input: a text frame of JSON, not binary"
             else:
                 try:
-                    apply_input(console, parse_input(message["text"]))
+                    checked = parse_input(message["text"])
+                    apply_input(console, checked)
+                    stamp = checked.get("stamp")
                 except WireError as exc:
                     refusal = str(exc)
             if refusal is not None:
                 await ws.close(code=REFUSED, reason=refusal[:120])
                 return False
-            await send_frame()
-        if now >= next_tick:
-            next_tick = now + period
-            if console.view(since=token).ticking:
-                console.tick()
-                await send_frame()
+            await send_frame(stamp)
+    finally:
+        ticks.cancel()
     await send_frame()  # the console closed: its last frame says so
     return True
+
+
+def listening_socket(host: str, port: int) -> socket.socket:
+    """Return a TCP socket bound to ``host``:``port`` and listening (for uvicorn to serve on).
+
+    Raises
+    ------
+    OSError
+        If the address cannot be had (in use, not this machine's, no permission).
+    """
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host, port))
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    return sock
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -184,15 +253,15 @@ def serve_local(console: Console, *, port: int = 0, open_browser: bool = True,
     import uvicorn
 
     token = new_token()
-    port = port or free_port()
+    sock = listening_socket("127.0.0.1", port)
+    port = sock.getsockname()[1]
     url = f"http://127.0.0.1:{port}/?token={token}"
-    config = uvicorn.Config(local_app(console, token), host="127.0.0.1", port=port,
-                            ws_max_size=MAX_INPUT_BYTES, log_level="warning",
-                            lifespan="off")
+    config = uvicorn.Config(local_app(console, token), ws_max_size=MAX_INPUT_BYTES,
+                            log_level="warning", lifespan="off")
     server = uvicorn.Server(config)
 
     async def run() -> None:
-        task = asyncio.create_task(server.serve())
+        task = asyncio.create_task(server.serve(sockets=[sock]))
         while not server.started and not task.done():
             await asyncio.sleep(0.05)
         if server.started:

@@ -33,7 +33,7 @@ from ..core.study_io import Protocol, StudyError, Trial, check_participant
 from ..operators.console import Console
 from ..operators.session import OperatorSession
 from .study import run_study, trial_lock
-from .web_server import REFUSED, converse, origin_ok, page_file
+from .web_server import REFUSED, Inbox, converse, listening_socket, origin_ok, page_file
 
 __all__ = ["MAX_PARTICIPANTS_SERVED", "SESSION_COOKIE", "STAGES", "StudyStore", "serve_study",
            "served_study_app"]
@@ -271,8 +271,10 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
             return
         run.connected = True
         run.begin()  # a server started again: the participant's trials go on
+        inbox = None
         try:
             await ws.accept()
+            inbox = Inbox(ws)
             while True:
                 while not run.done and (run.console is None or run.console.closed):
                     await asyncio.sleep(0.05)  # the next trial's console, or the end
@@ -284,12 +286,14 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
                     return
                 console = run.console
                 fresh, run.started = console is not run.started, console
-                if not await converse(ws, console, start=fresh):
+                if not await converse(ws, console, inbox, start=fresh):
                     return
                 run.closed()
         except WebSocketDisconnect:
             pass
         finally:
+            if inbox is not None:
+                inbox.close()
             run.connected = False
 
     return Starlette(routes=[Route("/", page), Route("/state", state),
@@ -319,10 +323,19 @@ def serve_study(protocol: Protocol, folder: Path, *, host: str = "127.0.0.1", po
     problems = completion_problems(protocol)
     if problems:
         raise StudyError(protocol.source, problems)
-    config = uvicorn.Config(served_study_app(protocol, folder), host=host, port=port,
-                            ws_max_size=MAX_INPUT_BYTES, log_level="warning", lifespan="off")
+    sock = listening_socket(host, port)
+    config = uvicorn.Config(served_study_app(protocol, folder), ws_max_size=MAX_INPUT_BYTES,
+                            log_level="warning", lifespan="off")
     server = uvicorn.Server(config)
     shown = f"[{host}]" if ":" in host else host
-    announce(f"serving {protocol.name!r} at http://{shown}:{port}/?participant=ID into "
-             f"{folder}/ (Ctrl-C stops)")
-    server.run()
+
+    async def run() -> None:
+        task = asyncio.create_task(server.serve(sockets=[sock]))
+        while not server.started and not task.done():
+            await asyncio.sleep(0.05)
+        if server.started:  # said once it listens
+            announce(f"serving {protocol.name!r} at http://{shown}:{port}/?participant=ID "
+                     f"into {folder}/ (Ctrl-C stops)")
+        await task
+
+    asyncio.run(run())

@@ -58,6 +58,8 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
     -1}``, ``{"type": "stick", "axes": [across, up, turn]}`` (a gamepad's sticks, each in
     [-1, 1]; turn may be left out), ``{"type": "start"}`` (the page shows the task). Keys are
     the console's names (``right``, ``space``, ``u``, ``[``); a point is two finite numbers.
+    Any input may carry a ``"stamp"`` (the page's time, a number), which the next frame
+    echoes: the page measures its input-to-frame latency.
 
     Examples
     --------
@@ -78,10 +80,16 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
         kinds = ", ".join(INPUT_TYPES)
         raise WireError(f"input type: not one of {kinds}")
     kind = message["type"]
-    extra = set(message) - {"type", *INPUT_TYPES[kind]}
+    extra = set(message) - {"type", "stamp", *INPUT_TYPES[kind]}
     if extra:
         raise WireError(f"input {kind}: unknown field {sorted(extra)[0]!r}")
     checked: dict[str, Any] = {"type": kind}
+    if "stamp" in message:  # the page's time of the input, echoed by the next frame
+        stamp = message["stamp"]
+        if (isinstance(stamp, bool) or not isinstance(stamp, (int, float))
+                or not math.isfinite(stamp) or abs(stamp) > 1e15):
+            raise WireError("input stamp: a finite number (the page's milliseconds)")
+        checked["stamp"] = stamp
     if "key" in INPUT_TYPES[kind]:
         key = message.get("key")
         if not isinstance(key, str) or not _KEY.fullmatch(key):
