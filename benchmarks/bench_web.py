@@ -6,9 +6,9 @@ and does one C-space trial of ``--seconds``: it sends an input at 20 Hz (an arro
 and let go in turn, each stamped with its time), reads every frame, and checks the trace the
 frames carry: each frame's new samples must follow the last (none lost, none reordered).
 Printed: inputs, frames, input-to-frame latency (p50, p95, max; a stamped input to the frame
-that echoes it), the frames' spacing while the trial ticks (p95: the server's tick), samples
-lost or reordered, and the server's memory (RSS) before, after and per participant; the
-ratios of the crowd's latency and tick to the baseline's.
+that echoes it), the frames' spacing while the trial ticks (p95; a tick every 50 ms, and a
+frame after each input), samples lost or reordered, and the server's memory (RSS) before,
+after and per participant; the ratios of the crowd's latency and spacing to the baseline's.
 
     python benchmarks/bench_web.py                      # 20 participants, 60 s
     python benchmarks/bench_web.py --participants 5 --seconds 10
@@ -124,7 +124,7 @@ def report(label: str, results: list[dict]) -> tuple[float, float]:
     print(f"{label}: {len(results)} participants, {sum(r['sent'] for r in results)} inputs, "
           f"{sum(r['frames'] for r in results)} frames; latency p50 "
           f"{statistics.median(latencies):.1f} ms, p95 {p95:.1f} ms, max "
-          f"{max(latencies):.1f} ms; tick spacing p95 {tick:.1f} ms (50 ms due); "
+          f"{max(latencies):.1f} ms; frame spacing while ticking p95 {tick:.1f} ms; "
           f"samples lost or reordered {sum(r['lost'] for r in results)}")
     return p95, tick
 
@@ -153,8 +153,8 @@ def main() -> None:
             after = rss_mib(server.pid)
             print(f"server memory: {before:.0f} MiB before, {after:.0f} MiB after, "
                   f"{(after - before) / (args.participants + 1):.1f} MiB a participant")
-            print(f"ratios at once / alone: latency p95 {many[0] / alone[0]:.2f}, tick p95 "
-                  f"{many[1] / alone[1]:.2f}")
+            print(f"ratios at once / alone: latency p95 {many[0] / alone[0]:.2f}, frame "
+                  f"spacing p95 {many[1] / alone[1]:.2f}")
             files = sorted(Path(folder, "out").glob("*/0*.json"))
             print(f"trial files written: {len(files)} of {args.participants + 1}")
         finally:
