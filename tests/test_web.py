@@ -238,3 +238,25 @@ def test_a_port_in_use_is_one_line_and_exit_2(tmp_path):
                                     capture_output=True, text=True, timeout=60)
             assert result.returncode == 2 and result.stdout == ""
             assert result.stderr.count("\n") == 1 and "Address already in use" in result.stderr
+
+
+def test_a_page_cut_off_is_logged_with_its_reason(caplog):
+    import logging
+
+    client = client_of(Console(OperatorSession(load_scene("open"), resolution=64)))
+    with caplog.at_level(logging.WARNING, logger="cspace_assist.web"):
+        with client.websocket_connect(f"/ws?token={TOKEN}") as ws:
+            ws.receive_json()
+            ws.send_text('{"type": "key", "key": "\\u0007bell"}')
+            with pytest.raises(WebSocketDisconnect):
+                ws.receive_json()
+    (line,) = [r.getMessage() for r in caplog.records if r.name == "cspace_assist.web"]
+    assert line.startswith("cut off ") and "input key" in line and "\x07" not in line
+
+
+def test_a_three_link_frame_carries_the_slice_and_the_overview():
+    console = Console(OperatorSession(load_scene("three-link-demo"), resolution=32))
+    frame = Frames().frame(console.view())
+    assert frame["panes"] == ["wspace", "cspace", "overview"]
+    assert len(frame["overview"]["png"]) == 8 and frame["overview"]["turned"] == 2
+    assert frame["cspace"]["resolution"] == 32 and len(frame["trace"][0]) == 3

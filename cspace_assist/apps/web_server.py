@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import logging
 import secrets
 import socket
 import time
@@ -29,13 +30,15 @@ from ..operators.console import Console
 from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
 
 __all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "REFUSED", "Inbox", "converse", "free_port",
-           "listening_socket", "local_app", "new_token", "origin_ok", "page_file",
-           "serve_local"]
+           "listening_socket", "local_app", "log", "new_token", "origin_ok", "page_file",
+           "serve_local", "show_log"]
 
 #: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
 MAX_INPUTS_PER_S = 200
 #: The websocket close code of a refused page (the reason says why).
 REFUSED = 4403
+#: Where the servers say whom they refused and why (one line each; the commands show it).
+log = logging.getLogger("cspace_assist.web")
 
 
 def new_token() -> str:
@@ -88,6 +91,7 @@ def local_app(console: Console, token: str) -> Any:
 
     async def channel(ws: WebSocket) -> None:
         if not authorised(ws.query_params.get("token")) or not origin_ok(ws.headers):
+            log.warning("refused %s: not this page's token or origin", _peer(ws))
             await ws.close(code=REFUSED, reason="not this page's token or origin")
             return
         if connected["page"]:
@@ -207,6 +211,7 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
                 except WireError as exc:
                     refusal = str(exc)
             if refusal is not None:
+                log.warning("cut off %s: %s", _peer(ws), refusal)
                 await ws.close(code=REFUSED, reason=refusal[:120])
                 return False
             await send_frame(stamp)
@@ -214,6 +219,21 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
         ticks.cancel()
     await send_frame()  # the console closed: its last frame says so
     return True
+
+
+def show_log() -> None:
+    """Print the servers' refusals on stderr, one line each with its time (the commands)."""
+    if not log.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("%(asctime)s %(message)s", "%H:%M:%S"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+
+
+def _peer(ws: Any) -> str:
+    """Return who is at the other end of a connection, as the log names them."""
+    client = getattr(ws, "client", None)
+    return f"{client.host}:{client.port}" if client else "a page"
 
 
 def listening_socket(host: str, port: int) -> socket.socket:
@@ -252,6 +272,7 @@ def serve_local(console: Console, *, port: int = 0, open_browser: bool = True,
     """
     import uvicorn
 
+    show_log()
     token = new_token()
     sock = listening_socket("127.0.0.1", port)
     port = sock.getsockname()[1]

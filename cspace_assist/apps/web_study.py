@@ -33,7 +33,16 @@ from ..core.study_io import Protocol, StudyError, Trial, check_participant
 from ..operators.console import Console
 from ..operators.session import OperatorSession
 from .study import run_study, trial_lock
-from .web_server import REFUSED, Inbox, converse, listening_socket, origin_ok, page_file
+from .web_server import (
+    REFUSED,
+    Inbox,
+    converse,
+    listening_socket,
+    log,
+    origin_ok,
+    page_file,
+    show_log,
+)
 
 __all__ = ["MAX_PARTICIPANTS_SERVED", "SESSION_COOKIE", "STAGES", "StudyStore", "serve_study",
            "served_study_app"]
@@ -194,6 +203,7 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
             return runs[participant]
 
     def refused(text: str, status: int = 403) -> Response:
+        log.warning("refused a request: %s", text)
         return Response(text + "\n", status_code=status, media_type="text/plain")
 
     async def page(request: Request) -> Response:
@@ -263,10 +273,12 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
     async def channel(ws: WebSocket) -> None:
         participant = participant_or_none(ws)
         if participant is None or store.stage(participant) not in ("trials", "done"):
+            log.warning("refused a websocket: not a participant's page in the trials")
             await ws.close(code=REFUSED, reason="not a participant's page in the trials")
             return
         run = run_of(participant)
         if run.connected:
+            log.warning("refused %s's second tab", participant)
             await ws.close(code=REFUSED, reason="the study is open in another tab")
             return
         run.connected = True
@@ -323,6 +335,7 @@ def serve_study(protocol: Protocol, folder: Path, *, host: str = "127.0.0.1", po
     problems = completion_problems(protocol)
     if problems:
         raise StudyError(protocol.source, problems)
+    show_log()
     sock = listening_socket(host, port)
     config = uvicorn.Config(served_study_app(protocol, folder), ws_max_size=MAX_INPUT_BYTES,
                             log_level="warning", lifespan="off")
