@@ -304,6 +304,14 @@ def suite_random(
                   f"`cspace-assist bench --suite {out}`")
 
 
+def _check_study_folder(out: Path) -> None:
+    """End with one line if ``out`` cannot be a study's folder (made if missing)."""
+    problem = name_problem(out) or (parent_problem(out) if not out.exists() else (
+        None if out.is_dir() else "exists and is not a folder"))
+    if problem:
+        _fail(f"--out {out}: {problem}")
+
+
 @study_app.command("run")
 def study_run(
     protocol: Annotated[Path, typer.Argument(
@@ -337,10 +345,7 @@ def study_run(
     if not simulated and _headless():
         _fail("no display for the trials' figure; run the protocol headless with --simulated "
               "(a dry run with simulated participants)")
-    problem = name_problem(out) or (parent_problem(out) if not out.exists() else (
-        None if out.is_dir() else "exists and is not a folder"))
-    if problem:
-        _fail(f"--out {out}: {problem}")
+    _check_study_folder(out)
     _warm_up()
     with user_errors():
         plan = trial_plan(checked, enrol(checked, out, participant))
@@ -390,10 +395,7 @@ def study_serve(
               "pip install 'cspace-assist[web]'")
     with user_errors():
         checked = read_protocol(protocol)
-    problem = name_problem(out) or (parent_problem(out) if not out.exists() else (
-        None if out.is_dir() else "exists and is not a folder"))
-    if problem:
-        _fail(f"--out {out}: {problem}")
+    _check_study_folder(out)
     _warm_up()
     with user_errors():
         try:
