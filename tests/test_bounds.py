@@ -117,3 +117,13 @@ def test_help_texts_reflow_keep_brackets_and_name_arguments_in_capitals(command)
         # A docstring paragraph is one paragraph, not its source's lines.
         line = next(li for li in result.output.splitlines() if "Writes results.csv" in li)
         assert "Planner Arena" in line
+
+
+@pytest.mark.parametrize("command", [["bench"], ["draw"], ["replay"], ["cspace"],
+                                     ["study", "run"], ["study", "serve"], ["study", "report"],
+                                     ["suite", "random"], ["scene", "random"]])
+def test_help_texts_at_80_columns_cut_no_word(command):
+    # Not yet plan's: its five columns (the option, its --no- twin, the metavar) leave
+    # --max-acceleration and <certified|sampled> too little room at 80 columns.
+    result = runner.invoke(app, [*command, "--help"], env={"COLUMNS": "80"})
+    assert result.exit_code == 0 and "…" not in result.output, result.output

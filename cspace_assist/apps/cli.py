@@ -784,7 +784,7 @@ def draw(
     = False,
     web: Annotated[bool, typer.Option(
         help="Open the operator's page in the default browser instead of a window (served on "
-             "127.0.0.1 only; needs the web extra: pip install 'cspace-assist[web]').")]
+             "127.0.0.1 only; needs the web extra, as the README says).")]
     = False,
     port: Annotated[int, typer.Option(min=0, max=65535, help="With --web: the port (0: a "
                                                              "free one).")] = 0,
@@ -910,7 +910,7 @@ def bench(
                                          help="Tasks run in parallel processes.")] = 1,
     scheduler: Annotated[str | None, typer.Option(
         help="Run the tasks on a Dask distributed cluster: its scheduler's address, e.g. "
-             "tcp://host:8786 (needs the extra cluster: pip install 'cspace-assist[cluster]'); "
+             "tcp://host:8786 (needs the cluster extra; see above); "
              "--workers is then the cluster's.")] = None,
     simulated: Annotated[bool, typer.Option(help="Run the simulated operators too.")] = True,
     information: Annotated[str, typer.Option(
@@ -925,7 +925,8 @@ def bench(
     in Planner Arena) and pictures into --out, replacing an earlier run's folder as a whole
     (a folder holding other files is refused). A scene file of the suite that cannot be read
     is reported on one line and left out; the rest runs. A recording that cannot be read stops
-    the bench before it computes anything.
+    the bench before it computes anything. --scheduler needs the cluster extra: pip install
+    'cspace-assist[cluster]'.
     """
     from planners import PLANNERS
 
