@@ -260,3 +260,42 @@ def test_a_three_link_frame_carries_the_slice_and_the_overview():
     assert frame["panes"] == ["wspace", "cspace", "overview"]
     assert len(frame["overview"]["png"]) == 8 and frame["overview"]["turned"] == 2
     assert frame["cspace"]["resolution"] == 32 and len(frame["trace"][0]) == 3
+
+
+def test_a_page_that_reads_no_frames_is_cut_off_and_logged(monkeypatch, caplog):
+    """A silent socket: its first frame never goes out. After SEND_TIMEOUT_S the
+    conversation ends, the socket is closed with the reason, and the log says so."""
+    import asyncio
+    import logging
+
+    from cspace_assist.apps import web_server
+
+    monkeypatch.setattr(web_server, "SEND_TIMEOUT_S", 0.2)
+
+    class Silent:  # reads nothing and sends nothing, for ever
+        client = None
+        closed_with = None
+
+        async def receive(self):
+            await asyncio.sleep(3600)
+
+        async def send_json(self, data):
+            await asyncio.sleep(3600)
+
+        async def close(self, code=1000, reason=""):
+            self.closed_with = (code, reason)
+
+    async def run():
+        ws = Silent()
+        inbox = web_server.Inbox(ws)
+        began = asyncio.get_running_loop().time()
+        ended = await web_server.converse(ws, Console(OperatorSession(load_scene("open"),
+                                                                      resolution=32)), inbox)
+        inbox.close()
+        return ended, ws.closed_with, asyncio.get_running_loop().time() - began
+
+    with caplog.at_level(logging.WARNING, logger="cspace_assist.web"):
+        ended, closed_with, seconds = asyncio.run(run())
+    assert ended is False and closed_with == (REFUSED, "the page reads no frames")
+    assert 0.2 <= seconds < 2.0
+    assert any("read no frame" in r.getMessage() for r in caplog.records)

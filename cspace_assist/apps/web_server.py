@@ -18,6 +18,7 @@ that sends what `web_wire.parse_input` refuses is closed with the reason.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import hmac
 import logging
 import secrets
@@ -29,14 +30,16 @@ from typing import Any
 from ..operators.console import Console
 from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
 
-__all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "REFUSED", "Inbox", "converse", "free_port",
-           "listening_socket", "local_app", "log", "new_token", "origin_ok", "page_file",
-           "serve_local", "show_log"]
+__all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "REFUSED", "SEND_TIMEOUT_S", "Inbox", "converse",
+           "free_port", "listening_socket", "local_app", "log", "new_token", "origin_ok",
+           "page_file", "serve_local", "show_log"]
 
 #: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
 MAX_INPUTS_PER_S = 200
 #: The websocket close code of a refused page (the reason says why).
 REFUSED = 4403
+#: Seconds a frame may wait to be sent: a page that reads none for so long is cut off.
+SEND_TIMEOUT_S = 10.0
 #: Where the servers say whom they refused and why (one line each; the commands show it).
 log = logging.getLogger("cspace_assist.web")
 
@@ -117,6 +120,10 @@ def local_app(console: Console, token: str) -> Any:
                              WebSocketRoute("/ws", channel)])
 
 
+class _Silent(Exception):
+    """A page that reads no frames (a frame waited `SEND_TIMEOUT_S` to be sent)."""
+
+
 #: The most inputs waiting for the console (the page waits for room beyond it).
 INBOX_SIZE = 256
 _TICK = {"type": "tick"}
@@ -170,7 +177,10 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
         frame = frames.frame(view)
         if stamp is not None:
             frame["stamp"] = stamp
-        await ws.send_json(frame)
+        try:
+            await asyncio.wait_for(ws.send_json(frame), SEND_TIMEOUT_S)
+        except asyncio.TimeoutError:
+            raise _Silent from None
 
     async def ticker() -> None:
         while True:
@@ -180,11 +190,12 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
     while not inbox.queue.empty():  # what came between two consoles was for neither
         if inbox.queue.get_nowait().get("type") == "websocket.disconnect":
             return False
-    await send_frame()
-    if start:
-        console.start()
-    ticks = asyncio.create_task(ticker())
+    ticks = None
     try:
+        await send_frame()
+        if start:
+            console.start()
+        ticks = asyncio.create_task(ticker())
         while not console.closed:
             message = await inbox.queue.get()
             if message is _TICK:
@@ -215,9 +226,16 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
                 await ws.close(code=REFUSED, reason=refusal[:120])
                 return False
             await send_frame(stamp)
+        await send_frame()  # the console closed: its last frame says so
+    except _Silent:
+        log.warning("cut off %s: it read no frame for %g s", _peer(ws), SEND_TIMEOUT_S)
+        with contextlib.suppress(Exception):
+            await asyncio.wait_for(ws.close(code=REFUSED, reason="the page reads no frames"),
+                                   1.0)
+        return False
     finally:
-        ticks.cancel()
-    await send_frame()  # the console closed: its last frame says so
+        if ticks is not None:
+            ticks.cancel()
     return True
 
 
