@@ -169,8 +169,10 @@ class _Run:
                           trial=lock)
         self._closed.clear()
         self.console = console
-        while not console.closed:  # the page's connection drives it and says when it closed
-            self._closed.wait(timeout=0.5)
+        # The page's connection drives the console and says when it is done with it (after
+        # its last frame): the file is written only then, the console no longer in use.
+        while not self._closed.wait(timeout=0.5):
+            pass
         return console
 
     def closed(self) -> None:
