@@ -175,3 +175,22 @@ def test_a_server_killed_mid_trial_restarts_that_trial_and_keeps_the_files_whole
         server.wait()
     rows, problems = read_trials(out, read_protocol(file))
     assert problems == [] and sorted(r["trial"] for r in rows) == [1, 2]
+
+
+def test_a_fault_of_the_server_ends_without_the_completion_code(protocol, tmp_path,
+                                                                monkeypatch):
+    from cspace_assist.apps import web_study
+
+    def broken(*args):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(web_study, "trial_lock", broken)
+    client = TestClient(served_study_app(protocol, tmp_path / "out"))
+    client.get("/?participant=F1")
+    client.post("/agree")
+    client.post("/begin")
+    with client.websocket_connect("/ws") as ws:
+        done = ws.receive_json()
+    assert done["type"] == "done" and done["completion_code"] == ""
+    assert "the server failed" in done["problem"]
+    assert client.get("/state").json()["stage"] == "trials"  # not done: not all recorded

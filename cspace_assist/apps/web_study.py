@@ -160,6 +160,10 @@ class _Run:
             self.store.advance(self.participant, "done")
         except (CspaceAssistError, OSError) as exc:
             self.problem = str(exc).splitlines()[0]
+            log.warning("%s's trials stopped: %s", self.participant, self.problem)
+        except Exception:  # a fault of ours: no completion code for trials not all recorded
+            self.problem = "the server failed; the trials recorded so far are kept"
+            log.exception("%s's trials stopped", self.participant)
         finally:
             self.done = True
 
