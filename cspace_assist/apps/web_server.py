@@ -167,13 +167,13 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
     Returns True when the console closed, False when the page went or was cut off (an input
     the page may not send: the socket is closed with the reason).
     """
-    frames, token = Frames(), 0
+    frames, token, ticking = Frames(), 0, False
     window_start, inputs = time.monotonic(), 0
 
     async def send_frame(stamp: float | None = None) -> None:
-        nonlocal token
+        nonlocal token, ticking
         view = console.view(since=token)
-        token = view.token
+        token, ticking = view.token, view.ticking  # only inputs and ticks change the latter
         frame = frames.frame(view)
         if stamp is not None:
             frame["stamp"] = stamp
@@ -199,7 +199,7 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
         while not console.closed:
             message = await inbox.queue.get()
             if message is _TICK:
-                if console.view(since=token).ticking:
+                if ticking:  # as the last frame's view said: a frame follows each input
                     console.tick()
                     await send_frame()
                 continue
