@@ -25,14 +25,15 @@ import secrets
 import socket
 import time
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 from ..operators.console import Console
 from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
 
-__all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "REFUSED", "SEND_TIMEOUT_S", "Inbox", "converse",
-           "free_port", "listening_socket", "local_app", "log", "new_token", "origin_ok",
-           "page_file", "serve_local", "show_log"]
+__all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "PAGE_HEADERS", "REFUSED", "SEND_TIMEOUT_S", "Inbox",
+           "converse", "file_routes", "free_port", "listening_socket", "local_app", "log",
+           "new_token", "origin_ok", "page_file", "serve_local", "show_log"]
 
 #: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
 MAX_INPUTS_PER_S = 200
@@ -49,9 +50,35 @@ def new_token() -> str:
     return secrets.token_urlsafe(16)
 
 
-def page_file(name: str) -> bytes:
-    """Return one of the page's files (``web_page/``), as shipped with the package."""
-    return resources.files("cspace_assist.apps").joinpath("web_page", name).read_bytes()
+#: The headers of every page file: nothing kept in a cache, and nothing but the server's own
+#: files (and the C-space pictures it sends) may run, style or draw in the page.
+PAGE_HEADERS = {"Cache-Control": "no-store",
+                "Content-Security-Policy": "default-src 'self'; img-src 'self' data:"}
+_MEDIA_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css"}
+
+
+def file_routes(*names: str) -> list:
+    """Return a route ``/NAME`` for each of the page's files (`page_file`)."""
+    from starlette.routing import Route
+
+    def route(name: str) -> Any:
+        async def serve(request: Any) -> Any:
+            return page_file(name)
+
+        return Route(f"/{name}", serve)
+
+    return [route(name) for name in names]
+
+
+def page_file(name: str) -> Any:
+    """Return one of the page's files (``web_page/``, as shipped) as a response.
+
+    ``name`` is one of the servers' own routes' files, never a name a browser chose.
+    """
+    from starlette.responses import Response
+
+    body = resources.files("cspace_assist.apps").joinpath("web_page", name).read_bytes()
+    return Response(body, media_type=_MEDIA_TYPES[Path(name).suffix], headers=PAGE_HEADERS)
 
 
 def origin_ok(headers: Any) -> bool:
@@ -84,13 +111,7 @@ def local_app(console: Console, token: str) -> Any:
         if not authorised(request.query_params.get("token")):
             return Response("this page needs the address cspace-assist printed (its token)\n",
                             status_code=403, media_type="text/plain")
-        return Response(page_file("index.html"), media_type="text/html",
-                        headers={"Cache-Control": "no-store",
-                                 "Content-Security-Policy": "default-src 'self'; img-src "
-                                 "'self' data:; style-src 'self' 'unsafe-inline'"})
-
-    async def script(request: Any) -> Response:
-        return Response(page_file("page.js"), media_type="text/javascript")
+        return page_file("index.html")
 
     async def channel(ws: WebSocket) -> None:
         if not authorised(ws.query_params.get("token")) or not origin_ok(ws.headers):
@@ -116,7 +137,7 @@ def local_app(console: Console, token: str) -> Any:
                 inbox.close()
             connected["page"] = False
 
-    return Starlette(routes=[Route("/", page), Route("/page.js", script),
+    return Starlette(routes=[Route("/", page), *file_routes("page.js", "page.css"),
                              WebSocketRoute("/ws", channel)])
 
 

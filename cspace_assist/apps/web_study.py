@@ -37,6 +37,7 @@ from .web_server import (
     REFUSED,
     Inbox,
     converse,
+    file_routes,
     listening_socket,
     log,
     origin_ok,
@@ -227,10 +228,7 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
                                "digits, _ or -", 400)
         if own is not None and named and named[0] != own:
             return refused(f"this browser takes part as {own}; it cannot take part as another")
-        response = Response(page_file("study.html"), media_type="text/html",
-                            headers={"Cache-Control": "no-store", "Content-Security-Policy":
-                                     "default-src 'self'; img-src 'self' data:; "
-                                     "style-src 'self' 'unsafe-inline'"})
+        response = page_file("study.html")
         if own is None:
             if store.count() >= MAX_PARTICIPANTS_SERVED:
                 return refused("this study takes no more participants", 503)
@@ -271,10 +269,6 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
         store.advance(participant, "trials")
         run_of(participant).begin()
         return JSONResponse({"stage": store.stage(participant)})
-
-    async def script(request: Request) -> Response:
-        name = request.url.path.lstrip("/")
-        return Response(page_file(name), media_type="text/javascript")
 
     async def channel(ws: WebSocket) -> None:
         participant = participant_or_none(ws)
@@ -317,7 +311,7 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
     return Starlette(routes=[Route("/", page), Route("/state", state),
                              Route("/agree", agree, methods=["POST"]),
                              Route("/begin", begin, methods=["POST"]),
-                             Route("/study.js", script), Route("/page.js", script),
+                             *file_routes("study.js", "page.js", "page.css"),
                              WebSocketRoute("/ws", channel)])
 
 
