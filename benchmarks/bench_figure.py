@@ -13,7 +13,7 @@ a drag event on the C-space pane (the session's updates toward the pointer) and 
 after it, and in a trial a refused mode key and a tick of the trial's clock with its view.
 
 Targets: a drag step at most 10 ms median; an obstacle move at most 50 ms; a console input
-(the drag event, headless) at most 1 ms.
+(the drag event, headless) at most 1 ms; the view made after it at most 0.3 ms.
 
 Run: ``python benchmarks/bench_figure.py``
 """
@@ -70,22 +70,25 @@ def drag(information: Information) -> tuple[OperatorFigure, list[float]]:
     return ui, drags
 
 
-def console_inputs() -> tuple[list[float], list[float]]:
-    """Time console inputs without drawing; return the drag events' and the trial's times.
+def console_inputs() -> tuple[list[float], list[float], list[float]]:
+    """Time console inputs without drawing; return the drag events', the views' and the trial's.
 
-    A drag event on the C-space pane and the view after it (the drag of `drag`, headless);
-    in a W-space trial, a refused mode key, a tick of its clock, and the view.
+    A drag event on the C-space pane and the view after it (the drag of `drag`, headless),
+    the view alone; in a W-space trial, a refused mode key, a tick of its clock, and the view.
     """
     session = OperatorSession(load_scene("open"), step=0.01, resolution=RESOLUTION)
     console = Console(session)
     start = wrap(session.config)
     console.press("cspace", start)
-    drags = []
+    drags, views = [], []
     for k in range(1, 201):
         began = time.perf_counter()
         console.drag("cspace", wrap(start + np.array([0.0, 0.004 * k])))
+        viewing = time.perf_counter()
         console.view()
-        drags.append(1000 * (time.perf_counter() - began))
+        done = time.perf_counter()
+        drags.append(1000 * (done - began))
+        views.append(1000 * (done - viewing))
     console.release("cspace")
     trial = Console(OperatorSession(load_scene("paper-fig3")),
                     trial=TrialLock(("joint", "tip"), "Trial 1", 300.0, ("wspace",)))
@@ -96,13 +99,13 @@ def console_inputs() -> tuple[list[float], list[float]]:
         trial.tick()
         trial.view()
         keys.append(1000 * (time.perf_counter() - began))
-    return drags, keys
+    return drags, views, keys
 
 
 def main() -> None:
     _, sensed = drag(Information("proximity", 0.1))
     ui, drags = drag(Information())
-    figure, session = ui.figure, ui.session
+    figure, session = ui.figure, ui.console.session
 
     full = []
     for _ in range(20):
@@ -125,7 +128,7 @@ def main() -> None:
 
     rows = {"drag_step": stats(drags), "drag_step_proximity": stats(sensed),
             "full_redraw": stats(full), "obstacle_move": stats(moves),
-            **dict(zip(("console_drag_input", "console_trial_key"),
+            **dict(zip(("console_drag_input", "console_view", "console_trial_key"),
                        (stats(times) for times in console_inputs()), strict=True))}
     ratio = rows["full_redraw"]["median_ms"] / rows["drag_step"]["median_ms"]
     print(f"{'measure':>20} {'median ms':>10} {'p95 ms':>8} {'mean ms':>8}")
@@ -138,7 +141,8 @@ def main() -> None:
           f"sensing {sensing:.2f} ms, {'met' if sensing <= 10 else 'MISSED'}), obstacle move "
           f"<= 50 ms ({'met' if rows['obstacle_move']['median_ms'] <= 50 else 'MISSED'}), a "
           f"console input <= 1 ms "
-          f"({'met' if rows['console_drag_input']['median_ms'] <= 1 else 'MISSED'})")
+          f"({'met' if rows['console_drag_input']['median_ms'] <= 1 else 'MISSED'}), its view "
+          f"<= 0.3 ms ({'met' if rows['console_view']['median_ms'] <= 0.3 else 'MISSED'})")
     print(json.dumps({"benchmark": "figure", "machine": platform.machine(),
                       "resolution": RESOLUTION, "rows": rows,
                       "drag_speedup_over_full_redraw": round(ratio, 1)}))

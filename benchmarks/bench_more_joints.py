@@ -112,7 +112,7 @@ def figure_steps() -> dict[str, tuple[float, float]]:
         steps.append(1000 * (time.perf_counter() - began))
         if ui._slice_drawn != drawn:
             new_slices.append(steps[-1])
-    q = ui.session.config
+    q = ui.console.session.config
     x, y = ui.ax_c.transData.transform(wrap(q[:2]))
     MouseEvent("button_press_event", canvas, x, y, button=1)._process()
     drags = []
@@ -123,7 +123,7 @@ def figure_steps() -> dict[str, tuple[float, float]]:
         drags.append(1000 * (time.perf_counter() - began))
     MouseEvent("button_release_event", canvas, px, py, button=1)._process()
     key("m")  # the edit tool: drag obstacle 0 up, its map and views recomputed each event
-    obstacle = np.array(ui.session.scene.obstacles[0].representative_point().coords[0])
+    obstacle = np.array(ui.console.session.scene.obstacles[0].representative_point().coords[0])
     x, y = ui.ax_w.transData.transform(obstacle)
     MouseEvent("button_press_event", canvas, x, y, button=1)._process()
     moves = []

@@ -151,7 +151,7 @@ def figure_frames(scene) -> tuple[float, float]:
     for _ in range(60):
         clock.now += 0.05
         began = time.perf_counter()
-        ui.tick()
+        ui.inputs.tick()
         frames.append(1000 * (time.perf_counter() - began))
     full = []
     for _ in range(5):

@@ -99,6 +99,17 @@ class PlanResult:
         return {"timeout": "no path found in time", "failed": "the planner failed"}.get(
             self.status, "the path failed the certified check")
 
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """Return what a path file of the result records of its planning (`extra_metrics`).
+
+        Planning time (seconds), validity checks, status and seed, and how OMPL checked
+        motions (for its planners).
+        """
+        return {"planning_time_s": self.planning_time, "validity_checks": self.validity_checks,
+                "status": self.status, "seed": self.seed,
+                **{k: self.details[k] for k in ("motion_check",) if k in self.details}}
+
     def summary(self) -> str:
         """Return one line: status, time, length, checks and validity."""
         length = "-" if np.isnan(self.path_length) else f"{self.path_length:.3f} rad"

@@ -61,9 +61,10 @@ def test_a_wspace_trial_draws_no_cspace_and_a_cspace_trial_draws_both():
 def test_the_wspace_condition_allows_joint_and_tip_modes_and_no_other():
     ui = trial_figure(load_scene("paper-fig3"), ("joint", "tip"), ("wspace",))
     KeyEvent("key_press_event", ui.figure.canvas, "t")._process()
-    assert ui.session.mode == "tip"
+    assert ui.console.session.mode == "tip"
     KeyEvent("key_press_event", ui.figure.canvas, "c")._process()
-    assert ui.session.mode == "tip" and "allows joint and tip modes only" in ui.console.message
+    assert (ui.console.session.mode == "tip"
+            and "allows joint and tip modes only" in ui.console.message)
 
 
 def test_a_refusal_stays_beside_the_countdown():
@@ -75,7 +76,7 @@ def test_a_refusal_stays_beside_the_countdown():
     refusal = ui.console.message
     assert "allows cspace mode only" in refusal
     now[0] = 1.0
-    ui.tick()  # the countdown: its own field, the refusal stays
+    ui.inputs.tick()  # the countdown: its own field, the refusal stays
     ui.console.say("")  # an accepted move within the hold time does not wipe it
     ui.draw()
     text = ui.status.get_text()
@@ -215,9 +216,9 @@ def test_the_slice_conditions_show_what_they_say_and_keep_it(tmp_path):
     scene = load_scene("three-link-demo")
     alone = trial_figure(scene, ("cspace",), protocol.panes["cspace-slice"])
     both = trial_figure(scene, ("cspace",), protocol.panes["cspace-overview"])
-    assert alone.ax_slices == [] and alone.console.view().panes == ("wspace", "cspace")
-    assert len(both.ax_slices) > 0 and "overview" in both.console.view().panes
-    assert all(drawn_in(both, ax) for ax in both.ax_slices)
+    assert alone.overview is None and alone.console.view().panes == ("wspace", "cspace")
+    assert len(both.overview.ax_slices) > 0 and "overview" in both.console.view().panes
+    assert all(drawn_in(both, ax) for ax in both.overview.ax_slices)
     for show in ({"cspace-slice": ["wspace", "cspace", "overview"]},
                  {"cspace-overview": ["wspace", "cspace"]},
                  {"cspace-slice": ["wspace", "overview"]}):

@@ -11,7 +11,9 @@ from hypothesis import strategies as st
 
 from cspace_assist import load_scene, path_is_free, read_path
 from cspace_assist.core.arm import joints_from_config, tip_from_config
+from cspace_assist.core.scene import Information
 from cspace_assist.core.torus import short_difference, subdivide, torus_distance, wrap
+from cspace_assist.operators import commands
 from cspace_assist.operators.console import (
     KEY_REPEAT_DELAY_S,
     MAX_SCROLL_NOTCHES,
@@ -94,12 +96,19 @@ def test_the_clock_ends_the_trial_when_the_target_is_reached():
     assert "REACHED" in c.status_fields()
 
 
-@pytest.mark.parametrize("known", [None, 0.25])
-def test_the_status_fields_are_the_sessions_figures(known):
-    c, _ = console()
-    fields = c.status_fields(known)
-    assert fields[0] == "mode joint" and fields[2] == "length   0.000 rad"
-    assert ("known 25.0%" in fields) is (known is not None)
+@pytest.mark.parametrize("information", [Information(), Information("proximity", 0.15)])
+def test_the_status_fields_are_the_sessions_figures(information):
+    scene = load_scene("paper-fig3").replace(information=information)
+    c = Console(OperatorSession(scene, resolution=64))
+    fields = c.status_fields()
+    assert fields[0] == "mode cspace" and fields[2] == "length   0.000 rad"
+    known = [f for f in fields if f.startswith("known ")]  # only what the arm sensed is known
+    if information.model == "complete":
+        assert known == []
+    else:
+        assert known == [f"known {100 * c.session.known.known_fraction:4.1f}%"]
+        assert 0 < c.session.known.known_fraction < 1
+    assert c.view().status == tuple(fields)  # every reader of the view sees the same line
 
 
 # -- the console's inputs, headless: the tools, the keys, the clock, the recording -------------
@@ -161,9 +170,9 @@ def test_the_view_says_what_to_draw_and_what_changed(free):
 def test_a_typed_target_that_is_not_two_numbers_is_refused(free):
     before = free.session.scene.target
     for text in ("0.2", "a, b", "nan, 1", "1, 2, 3"):
-        free.type_target(text)
+        commands.type_target(free, text)
         assert free.session.scene.target == before and "two numbers" in free.message
-    free.type_target("0.2, 1.4")
+    commands.type_target(free, "0.2, 1.4")
     assert free.session.scene.target.xy == pytest.approx((0.2, 1.4))
     assert free.view().target_text == "0.2, 1.4" and free.message == "target set"
 
@@ -255,6 +264,28 @@ def test_without_autosave_nothing_is_written_unasked(tmp_path, monkeypatch):
     c.key("e")
     assert sorted(f.name for f in tmp_path.iterdir()) == [
         "operator-open.csv", "operator-open.json", "operator-open.traj.json"]
+
+
+@pytest.mark.parametrize("autosave", [True, False])
+def test_the_recording_policy_writes_the_export_set_when_the_interface_closes(tmp_path,
+                                                                               monkeypatch,
+                                                                               autosave):
+    monkeypatch.chdir(tmp_path)
+    record = tmp_path / "closed.json"
+    c = Console(OperatorSession(load_scene("open"), step=0.02, resolution=32),
+                recording=RecordingPolicy(record if autosave else None, autosave=autosave))
+    assert c.interface_closed() == []  # nothing moved: nothing to write
+    c = Console(OperatorSession(load_scene("open"), step=0.02, resolution=32),
+                recording=RecordingPolicy(record if autosave else None, autosave=autosave))
+    start = c.session.config
+    drag(c, "cspace", [wrap(start)] + [wrap(start + [0.02 * k, 0.0]) for k in range(1, 6)])
+    written = c.interface_closed()
+    assert c.closed and c.interface_closed() == []  # once
+    if autosave:
+        assert [f.name for f in written] == ["closed.json", "closed.csv", "closed.traj.json"]
+        assert len(read_path(record).t) == c.session.sample_count  # the whole recording
+    else:  # without --record the policy writes nothing unasked
+        assert written == [] and list(tmp_path.iterdir()) == []
 
 
 def test_r_and_n_keep_the_attempt_as_a_separate_file(tmp_path):
@@ -471,17 +502,17 @@ def test_three_link_tip_mode_holds_the_orientation_and_shift_turns_it(three):
 
 def test_a_typed_three_link_target_takes_an_orientation_or_keeps_the_present_one(three):
     arm = three.session.scene.arm
-    three.type_target("0.5, 1.2, 1.0")
+    commands.type_target(three, "0.5, 1.2, 1.0")
     target = three.session.scene.target
     np.testing.assert_allclose(tip_from_config(arm, np.array(target.theta)), [0.5, 1.2],
                                atol=1e-9)
     assert short_difference(1.0, np.sum(target.theta)) == pytest.approx(0.0, abs=1e-9)
     assert three.view().target_text == "0.5, 1.2, 1"
     present = three.session.config.sum()
-    three.type_target("0.5 1.2")
+    commands.type_target(three, "0.5 1.2")
     assert short_difference(present, np.sum(three.session.scene.target.theta)) == (
         pytest.approx(0.0, abs=1e-9))
-    three.type_target("0.5, 1.2, 1.0, 2.0")
+    commands.type_target(three, "0.5, 1.2, 1.0, 2.0")
     assert "x, y and optionally phi" in three.message
 
 

@@ -10,6 +10,7 @@ from cspace_assist.apps.cli import app
 from cspace_assist.apps.figure import OperatorFigure
 from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.torus import short_difference, torus_distance, wrap
+from cspace_assist.operators import commands
 from cspace_assist.operators.console import KEY_REPEAT_DELAY_S, Console
 from cspace_assist.operators.recording import RecordingPolicy
 from cspace_assist.operators.replay import ReplayConsole
@@ -64,65 +65,65 @@ def drag(ui, ax, points, button=1):
 
 
 def test_a_drag_in_cspace_moves_the_arm_and_records_it(ui):
-    start = ui.session.config
+    start = ui.console.session.config
     goal = wrap(start + [0.0, 0.6])
     drag(ui, ui.ax_c, [wrap(start), *np.linspace(wrap(start), goal, 10)])
-    _, theta = ui.session.samples
-    assert len(theta) > 10 and ui.session.mode == "cspace"
-    assert ui.session.config[1] > start[1] + 0.3
-    np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.session.config)[:, None])
-    joints = joints_from_config(ui.session.scene.arm, ui.session.config)
+    _, theta = ui.console.session.samples
+    assert len(theta) > 10 and ui.console.session.mode == "cspace"
+    assert ui.console.session.config[1] > start[1] + 0.3
+    np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.console.session.config)[:, None])
+    joints = joints_from_config(ui.console.session.scene.arm, ui.console.session.config)
     np.testing.assert_allclose(np.array(ui.arm.get_data()).T, joints)
-    assert path_is_free(ui.session.scene, theta)
+    assert path_is_free(ui.console.session.scene, theta)
     assert "length" in ui.status.get_text()
 
 
 def test_a_drag_into_an_obstacle_is_refused(ui):
-    start = ui.session.config
+    start = ui.console.session.config
     # The straight way from the start to the target runs into the virtual obstacle.
     drag(ui, ui.ax_c, [wrap(start)] * 2 + [wrap(start + [0.4 * k, 0.0]) for k in range(1, 6)])
-    assert ui.session.moves_refused > 0
+    assert ui.console.session.moves_refused > 0
     assert "would collide" in ui.status.get_text()
-    assert path_is_free(ui.session.scene, ui.session.samples[1])
+    assert path_is_free(ui.console.session.scene, ui.console.session.samples[1])
 
 
 def test_joint_and_tip_modes_from_the_mouse(ui):
-    scene = ui.session.scene
-    elbow = joints_from_config(scene.arm, ui.session.config)[1]
+    scene = ui.console.session.scene
+    elbow = joints_from_config(scene.arm, ui.console.session.config)[1]
     mouse(ui, "button_press_event", ui.ax_w, elbow * 1.02)  # left button near the elbow
     mouse(ui, "motion_notify_event", ui.ax_w, elbow + [0.3, 0.3])
     mouse(ui, "button_release_event", ui.ax_w, elbow + [0.3, 0.3])
-    assert ui.session.mode == "joint" and len(ui.session.samples[0]) > 1
-    tip = tip_from_config(scene.arm, ui.session.config)
+    assert ui.console.session.mode == "joint" and len(ui.console.session.samples[0]) > 1
+    tip = tip_from_config(scene.arm, ui.console.session.config)
     drag(ui, ui.ax_w, [tip, tip + [0.05, 0.05]], button=2)  # middle button drags the tip
-    assert ui.session.mode == "tip"
-    np.testing.assert_allclose(tip_from_config(scene.arm, ui.session.config), tip + 0.05,
+    assert ui.console.session.mode == "tip"
+    np.testing.assert_allclose(tip_from_config(scene.arm, ui.console.session.config), tip + 0.05,
                                atol=1e-6)
 
 
 def test_keys_switch_modes_undo_and_export(ui, tmp_path):
     key(ui, "t")
-    assert ui.session.mode == "tip"
+    assert ui.console.session.mode == "tip"
     key(ui, "c")
-    start = ui.session.config
+    start = ui.console.session.config
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.1])])
-    moved = ui.session.config
-    before = ui.session.sample_count
+    moved = ui.console.session.config
+    before = ui.console.session.sample_count
     key(ui, "u")
     # Back to where the last move started: the configuration two samples before the last.
-    _, theta = ui.session.samples
-    np.testing.assert_array_equal(ui.session.config, theta[before - 2])
-    assert not np.allclose(ui.session.config, moved)
+    _, theta = ui.console.session.samples
+    np.testing.assert_array_equal(ui.console.session.config, theta[before - 2])
+    assert not np.allclose(ui.console.session.config, moved)
     key(ui, "e")
     record = read_path(tmp_path / "rec.json")
     assert record.source == "operator" and record.metrics["valid"] is True
     assert (tmp_path / "rec.csv").exists()
-    np.testing.assert_array_equal(record.theta, ui.session.samples[1])
+    np.testing.assert_array_equal(record.theta, ui.console.session.samples[1])
 
 
 def test_shift_click_sets_the_target_in_work_space(ui):
     mouse(ui, "button_press_event", ui.ax_w, (0.2, 1.4), key="shift")
-    assert ui.session.scene.target.xy == pytest.approx((0.2, 1.4))
+    assert ui.console.session.scene.target.xy == pytest.approx((0.2, 1.4))
     labels = [line.get_label() for line in ui.ax_c.lines]
     assert "T (both elbows)" in labels
 
@@ -130,20 +131,21 @@ def test_shift_click_sets_the_target_in_work_space(ui):
 def test_a_typed_target_is_set_and_its_keys_do_nothing_else(ui):
     box = ui.target_entry.ax
     mouse(ui, "button_press_event", box, (0.5, 0.5))  # click in the box: typing begins
-    mode = ui.session.mode
+    mode = ui.console.session.mode
     for k in "0.2, 1.4":
         key(ui, k)  # "1" and "4" would run planners, "," nothing: here they are text
     key(ui, "enter")
-    assert ui.session.scene.target.xy == pytest.approx((0.2, 1.4))
-    assert ui.session.mode == mode and not any(":" in line.get_label() for line in ui.ax_c.lines)
+    assert ui.console.session.scene.target.xy == pytest.approx((0.2, 1.4))
+    assert ui.console.session.mode == mode
+    assert not any(":" in line.get_label() for line in ui.ax_c.lines)
     key(ui, "t")  # enter gave the keyboard back
-    assert ui.session.mode == "tip"
+    assert ui.console.session.mode == "tip"
     mouse(ui, "button_press_event", box, (0.5, 0.5))
     key(ui, "c")
     mouse(ui, "button_press_event", ui.ax_c, (1.0, 1.0))  # a click elsewhere ends typing too
     assert ui.target_entry.text.endswith("c") and not ui.target_entry.active
     key(ui, "j")
-    assert ui.session.mode == "joint"
+    assert ui.console.session.mode == "joint"
 
 
 def test_draw_without_a_display_says_so_and_exits_2(monkeypatch):
@@ -157,31 +159,31 @@ def test_draw_without_a_display_says_so_and_exits_2(monkeypatch):
 def test_a_sketch_is_checked_and_the_offer_executed(ui):
     from planners import plan
 
-    reference = plan(ui.session.scene, "optimal").path
+    reference = plan(ui.console.session.scene, "optimal").path
     stroke = wrap(reference + np.array([0.04, -0.03]))  # drawn a little off the optimum
     key(ui, "s")
     assert ui.console.tool.name == "sketch"
     drag(ui, ui.ax_c, list(stroke))
     assert any(line.get_label() == "offer" for line in ui.ax_c.lines), ui.console.message
-    assert path_is_free(ui.session.scene, ui.console.tool.offer.path)
+    assert path_is_free(ui.console.session.scene, ui.console.tool.offer.path)
     assert "enter follows" in ui.console.message
     key(ui, "enter")
-    assert ui.session.sample_count <= 2  # played, not jumped to
+    assert ui.console.session.sample_count <= 2  # played, not jumped to
     assert not any(line.get_label() in ("stroke", "offer") for line in ui.ax_c.lines)
     for _ in range(3):  # the figure's timer ticks the console and draws the arm
-        ui.tick()
-        np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.session.config)[:, None])
+        ui.inputs.tick()
+        np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.console.session.config)[:, None])
     while ui.console.tool.busy:
         ui.console.tick()
     ui.draw()
     assert ui.console.message == "followed the offered path"
-    assert torus_distance(ui.session.config, stroke[-1]) < 1e-6  # at the stroke's end
-    assert path_is_free(ui.session.scene, ui.session.samples[1])
-    np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.session.config)[:, None])
+    assert torus_distance(ui.console.session.config, stroke[-1]) < 1e-6  # at the stroke's end
+    assert path_is_free(ui.console.session.scene, ui.console.session.samples[1])
+    np.testing.assert_allclose(ui.c_point.get_data(), wrap(ui.console.session.config)[:, None])
 
 
 def test_a_sketch_through_an_obstacle_is_marked(ui):
-    start = ui.session.config
+    start = ui.console.session.config
     key(ui, "s")
     drag(ui, ui.ax_c, [wrap(start + [0.1 * k, -0.02 * k]) for k in range(12)])
     assert "collides at" in ui.console.message
@@ -202,19 +204,19 @@ def test_planner_keys_draw_each_path_in_its_colour_with_its_length(ui):
 
 
 def test_environments_change_the_map(ui):
-    before = ui.session.cmap.occupied.copy()
+    before = ui.console.session.cmap.occupied.copy()
     key(ui, "n")
     assert "random scene, seed 1" in ui.console.message
-    assert not np.array_equal(ui.session.cmap.occupied, before)
-    assert len(ui.session.samples[0]) == 1  # a new scene starts over
-    count = len(ui.session.scene.obstacles)
+    assert not np.array_equal(ui.console.session.cmap.occupied, before)
+    assert len(ui.console.session.samples[0]) == 1  # a new scene starts over
+    count = len(ui.console.session.scene.obstacles)
     key(ui, "o")
     for vertex in [(1.2, 1.2), (1.5, 1.2), (1.4, 1.5)]:
         mouse(ui, "button_press_event", ui.ax_w, vertex)
-    occupied = ui.session.cmap.occupied.copy()
+    occupied = ui.console.session.cmap.occupied.copy()
     key(ui, "enter")
-    assert len(ui.session.scene.obstacles) == count + 1
-    assert ui.session.cmap.occupied.sum() > occupied.sum()
+    assert len(ui.console.session.scene.obstacles) == count + 1
+    assert ui.console.session.cmap.occupied.sum() > occupied.sum()
     assert ui.console.message == f"O{count + 1} added"
     labels = {t.get_text() for t in ui.ax_w.texts}
     assert {f"O{k}" for k in range(1, count + 2)} <= labels  # the labels stay after o
@@ -222,26 +224,26 @@ def test_environments_change_the_map(ui):
 
 def test_dragging_and_deleting_obstacles(ui):
     key(ui, "m")
-    obstacle = ui.session.scene.obstacles[0]
+    obstacle = ui.console.session.scene.obstacles[0]
     centre = np.array(obstacle.representative_point().coords[0])
     drag(ui, ui.ax_w, [centre, centre + [0.0, 0.05], centre + [0.0, 0.1]])
-    moved = ui.session.scene.obstacles[0]
+    moved = ui.console.session.scene.obstacles[0]
     assert moved.centroid.y == pytest.approx(obstacle.centroid.y + 0.1, abs=1e-9)
     x, y = ui.ax_w.transData.transform(centre + [0.0, 0.1])
     KeyEvent("key_press_event", ui.figure.canvas, "x", x, y)._process()
-    assert len(ui.session.scene.obstacles) == 3
-    np.testing.assert_array_equal(ui.session.cmap.occupied,
-                                  compute_cspace(ui.session.scene, 128).occupied)
+    assert len(ui.console.session.scene.obstacles) == 3
+    np.testing.assert_array_equal(ui.console.session.cmap.occupied,
+                                  compute_cspace(ui.console.session.scene, 128).occupied)
 
 
 def test_a_replay_draws_the_recording_as_it_was_and_no_controls(ui, tmp_path):
-    start = ui.session.config
+    start = ui.console.session.config
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])
     ui.console.export()
     record = read_path(tmp_path / "rec.json")
     shown = headless_replay(record)
     np.testing.assert_allclose(shown.c_point.get_data(), wrap(record.theta[0])[:, None])
-    assert not any(b.ax.get_visible() for b in shown._buttons)
+    assert not any(b.ax.get_visible() for b in shown.inputs.buttons)
     assert not shown.target_entry.ax.get_visible()
     key(shown, "end")
     shown.draw()
@@ -265,12 +267,12 @@ def test_replay_without_a_display_exits_2(monkeypatch, tmp_path):
 
 def test_dragging_an_obstacle_off_the_pane_deletes_it(ui):
     key(ui, "m")
-    centre = np.array(ui.session.scene.obstacles[1].representative_point().coords[0])
+    centre = np.array(ui.console.session.scene.obstacles[1].representative_point().coords[0])
     mouse(ui, "button_press_event", ui.ax_w, centre)
     mouse(ui, "motion_notify_event", ui.ax_w, centre + [0.0, 0.02])
     x, y = ui.figure.transFigure.transform((0.5, 0.97))  # above the panes
     MouseEvent("button_release_event", ui.figure.canvas, x, y, button=1)._process()
-    assert len(ui.session.scene.obstacles) == 3
+    assert len(ui.console.session.scene.obstacles) == 3
     assert ui.console.message == "obstacle O2 deleted"
 
 
@@ -306,7 +308,7 @@ def test_no_matplotlib_key_acts_and_other_figures_keep_theirs():
 
 def test_a_mode_key_or_escape_leaves_the_sketch_tool_and_clears_its_marks(ui):
     """Item 3."""
-    start = ui.session.config
+    start = ui.console.session.config
     for leave in ("c", "escape"):
         key(ui, "s")
         drag(ui, ui.ax_c, [wrap(start + [0.0, d]) for d in np.linspace(0, 0.8, 12)])
@@ -314,9 +316,9 @@ def test_a_mode_key_or_escape_leaves_the_sketch_tool_and_clears_its_marks(ui):
         key(ui, leave)
         assert ui.console.tool.name == "steer"
         assert not any(line.get_label() in ("stroke", "offer") for line in ui.ax_c.lines)
-    before = ui.session.sample_count
+    before = ui.console.session.sample_count
     drag(ui, ui.ax_c, [wrap(start), wrap(start + [0.0, 0.3])])  # steers again
-    assert ui.session.sample_count > before
+    assert ui.console.session.sample_count > before
 
 
 def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(ui):
@@ -333,9 +335,9 @@ def test_typing_in_the_target_box_blits_and_enter_or_escape_gives_the_keys_back(
         key(ui, k)
     assert ui.target_entry.text == "0.9, 1.1" and draws == []
     key(ui, "escape")
-    assert not ui.target_entry.active and ui.session.scene.target.xy is None
+    assert not ui.target_entry.active and ui.console.session.scene.target.xy is None
     key(ui, "t")
-    assert ui.session.mode == "tip"
+    assert ui.console.session.mode == "tip"
 
 
 def test_a_replay_marks_uncertified_segments_with_crosses(tmp_path):
@@ -359,7 +361,7 @@ def test_names_titles_legends_and_coordinates(ui):
     assert {t.get_text() for t in ui.ax_w.texts} & {"O1", "O2", "O3", "O4"} == {"O1", "O3", "O4"}
     ui.console.edit(lambda session: session.move_obstacle(1, np.array([0.0, 0.01])))
     assert ui.console.message == "obstacle O3 moved"
-    ui.console.type_target("0.2, 1.4")
+    commands.type_target(ui.console, "0.2, 1.4")
     ui.draw()
     assert ui.target_entry.text == "0.2, 1.4"
     key(ui, "n")
@@ -396,7 +398,7 @@ def test_a_three_link_arm_is_steered_in_the_slice_at_its_theta3():
     x, y = ui.ax_c.transData.transform((1.0, 1.0))
     for _ in range(4):
         MouseEvent("scroll_event", ui.figure.canvas, x, y, step=1)._process()
-    assert ui.session.mode == "cspace" and ui.cspace_title != title
+    assert ui.console.session.mode == "cspace" and ui.cspace_title != title
     h = 2 * np.pi / session.cmap.resolution
     centre = (np.floor(session.config[2] % (2 * np.pi) / h) + 0.5) * h
     assert ui.cspace_title.endswith(f"slice at θ3 = {centre:.2f} rad")
@@ -414,14 +416,14 @@ def test_slices_blitted_as_theta3_turns_are_what_a_full_drawing_gives(name, reso
     figures = [headless(OperatorSession(load_scene(name), step=0.05), resolution)
                for _ in range(2)]
     ui, full = figures
-    ui.status_interval = 1e9  # the status line as it was drawn: only the slices change
+    ui.status_line.interval = 1e9  # the status line as it was drawn: only the slices change
     titles = []
     for key in keys:
         for figure in figures:
             KeyEvent("key_press_event", figure.figure.canvas, key)._process()
             release(figure, key)
         titles.append(ui.cspace_title)
-        full.status.set_text(ui._status_drawn[0])  # the text the canvas shows
+        full.status.set_text(ui.status_line.drawn[0])  # the text the canvas shows
         full.figure.canvas.draw()
         np.testing.assert_array_equal(np.asarray(ui.figure.canvas.buffer_rgba()),
                                       np.asarray(full.figure.canvas.buffer_rgba()))
@@ -433,21 +435,21 @@ def release(ui, k):
 
 
 def test_the_status_line_is_drawn_at_most_every_interval_and_as_it_stands_at_a_drag_end(ui):
-    ui.status_interval = 1e9  # within the drag, nothing is due but a new message
-    strip = ui._status_strip.get_window_extent()
+    ui.status_line.interval = 1e9  # within the drag, nothing is due but a new message
+    strip = ui.status_line.strip.get_window_extent()
     rows = slice(int(ui.figure.bbox.height - strip.y1), int(ui.figure.bbox.height - strip.y0))
 
     def status_pixels():
         return np.asarray(ui.figure.canvas.buffer_rgba())[rows].copy()
 
-    start = wrap(ui.session.config)
+    start = wrap(ui.console.session.config)
     mouse(ui, "button_press_event", ui.ax_c, start)
     mouse(ui, "motion_notify_event", ui.ax_c, start + [0.05, 0.0])
     before = status_pixels()
     for k in range(2, 8):
         mouse(ui, "motion_notify_event", ui.ax_c, start + [0.05 * k, 0.0])
     text = ui.status.get_text()
-    assert f"length {ui.session.path_length:7.3f} rad" in text  # the artist says it now
+    assert f"length {ui.console.session.path_length:7.3f} rad" in text  # the artist says it now
     np.testing.assert_array_equal(status_pixels(), before)  # the canvas at the next interval
     mouse(ui, "button_release_event", ui.ax_c, start + [0.35, 0.0])
     assert not np.array_equal(status_pixels(), before)
@@ -465,8 +467,8 @@ def test_the_window_title_follows_a_new_random_scene():
         manager = ui.figure.canvas.manager
         assert manager.get_window_title() == "cspace-assist: open"
         key(ui, "n")
-        assert ui.session.scene.name != "open"
-        assert manager.get_window_title() == f"cspace-assist: {ui.session.scene.name}"
+        assert ui.console.session.scene.name != "open"
+        assert manager.get_window_title() == f"cspace-assist: {ui.console.session.scene.name}"
     finally:
         plt.close(ui.figure)
 
@@ -482,12 +484,12 @@ def test_the_sensing_view_has_a_legend_and_counts_the_sensed_obstacles():
     ui = headless(OperatorSession(scene, step=0.02), 64)
     labels = [t.get_text() for t in ui.ax_c.get_legend().get_texts()]
     assert {"fog: not known", "known free", "known blocked"} <= set(labels)
-    known = ui.session.known
+    known = ui.console.session.known
     sensed = sum(1 for o in scene.obstacles if known.sensed.intersection(o).area > 0)
     assert ui.ax_w.get_title() == f"W-space: {sensed} of 4 obstacles sensed"
-    start = ui.session.config
+    start = ui.console.session.config
     drag(ui, ui.ax_c, [wrap(start), *np.linspace(wrap(start), wrap(start + [1.2, 0.0]), 40)])
-    known = ui.session.known
+    known = ui.console.session.known
     after = sum(1 for o in scene.obstacles if known.sensed.intersection(o).area > 0)
     assert ui.ax_w.get_title() == f"W-space: {after} of 4 obstacles sensed"
 
@@ -511,12 +513,12 @@ def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
     session = OperatorSession(load_scene("three-link-demo"), step=0.05)
     ui = headless(session, 32)
     cmap = session.cmap
-    assert len(ui.ax_slices) == OVERVIEW_SLICES and ui.ax_strip is not None
-    for ax, theta3 in zip(ui.ax_slices, overview_angles(cmap.resolution), strict=True):
+    assert len(ui.overview.ax_slices) == OVERVIEW_SLICES and ui.overview.ax_strip is not None
+    for ax, theta3 in zip(ui.overview.ax_slices, overview_angles(cmap.resolution), strict=True):
         cell = int(theta3 / (2 * np.pi / 32))
         np.testing.assert_array_equal(ax.images[0].get_array(), cmap.occupied[:, :, cell].T)
     # The strip: each theta3 cell's share of blocked cells, counted here from the map.
-    (strip,) = ui.ax_strip.collections
+    (strip,) = ui.overview.ax_strip.collections
     heights = strip.get_paths()[0].vertices[:, 1]
     assert heights.max() == pytest.approx(cmap.occupied.mean(axis=(0, 1)).max())
     for _ in range(20):  # theta3 up by 1 rad: the frame moves to the nearest slice
@@ -524,14 +526,14 @@ def test_the_three_link_overview_shows_every_slice_and_follows_theta3():
         KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
     here = wrap(session.config)
     nearest = int(np.argmin(np.abs(short_difference(here[2], overview_angles(cmap.resolution)))))
-    frame = ui.slice_frame.get_bbox()
-    assert ui.ax_slices[nearest].get_position().x0 == pytest.approx(frame.x0 + 0.003)
-    marks = ui.figure.transFigure.transform(ui.slice_marks.get_xydata())  # display pixels
-    for ax, mark in zip(ui.ax_slices, marks, strict=True):  # the C-point in every slice
+    frame = ui.overview.slice_frame.get_bbox()
+    assert ui.overview.ax_slices[nearest].get_position().x0 == pytest.approx(frame.x0 + 0.003)
+    marks = ui.figure.transFigure.transform(ui.overview.slice_marks.get_xydata())  # display pixels
+    for ax, mark in zip(ui.overview.ax_slices, marks, strict=True):  # the C-point in every slice
         np.testing.assert_allclose(ax.transData.inverted().transform(mark), here[:2])
-    assert ui.strip_mark.get_xdata()[0] == pytest.approx(here[2])
+    assert ui.overview.strip_mark.get_xdata()[0] == pytest.approx(here[2])
     two = headless(OperatorSession(load_scene("open")), 32)
-    assert two.ax_slices == [] and two.ax_strip is None
+    assert two.overview is None
 
 
 def test_a_bracket_released_under_its_tk_name_is_let_go():
@@ -566,24 +568,24 @@ def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
         KeyEvent(kind, canvas, "right", guiEvent=SimpleNamespace(time=time_ms))._process()
 
     event("key_press_event", 1000)  # a fresh press: one move at once, and the clock runs
-    start = ui.session.config.copy()
-    assert ui.session.sample_count == 2 and ui._ticking
+    start = ui.console.session.config.copy()
+    assert ui.console.session.sample_count == 2 and ui.inputs.ticking
     for k in range(1, 26):  # a second of autorepeat, and the console's ticks at 20 a second
         event("key_release_event", 1000 + 40 * k)
         event("key_press_event", 1000 + 40 * k)
         if k % 2 == 0:
             clock.now += 0.08
-            ui.tick()
-    moves = ui.session.sample_count - 2
+            ui.inputs.tick()
+    moves = ui.console.session.sample_count - 2
     # One a tick from the keyboard's repeat delay on (ticks at 0.08 k s, k >= 4), none from
     # the 25 repeated presses.
     assert moves == sum(0.08 * k >= KEY_REPEAT_DELAY_S for k in range(1, 13)) == 9
-    assert ui.session.config[0] == pytest.approx(start[0] + 0.02 * moves)
+    assert ui.console.session.config[0] == pytest.approx(start[0] + 0.02 * moves)
     assert "right" in ui.console.held
-    assert 1 <= ui._timer.interval <= 50
+    assert 1 <= ui.inputs.timer.interval <= 50
     event("key_release_event", 3000)  # let go for good: the next tick stops the clock
-    ui.tick()
-    assert not ui._ticking and "right" not in ui.console.held
+    ui.inputs.tick()
+    assert not ui.inputs.ticking and "right" not in ui.console.held
 
 
 @pytest.mark.parametrize("name", ["paper-fig3", "three-link-maze", "four-link-demo"])
@@ -604,7 +606,7 @@ def test_the_axes_under_the_pointer_are_matplotlibs_answer(name):
             ours = canvas.inaxes((x, y))
             assert ours is FigureCanvasBase.inaxes(canvas, (x, y)), (x, y)
             found += ours is not None
-    assert found > 300 and canvas.inaxes == ui._axes_under
+    assert found > 300 and canvas.inaxes == ui.inputs.axes_under
 
 
 def test_a_long_message_is_shortened_to_the_window_and_printed_whole(ui, capsys):
@@ -653,16 +655,16 @@ def test_the_last_step_of_a_held_key_is_drawn_with_its_status_line():
     clock = _Clock()
     session = OperatorSession(load_scene("three-link-demo"), clock=clock)
     ui = headless(session, 32, clock=clock)
-    ui.status_interval = 1e9  # never due while moving: only the last step may draw it
+    ui.status_line.interval = 1e9  # never due while moving: only the last step may draw it
     key(ui, "]")
     for _ in range(6):  # held past the repeat delay: the ticks step on
         clock.now += 0.1
-        ui.tick()
+        ui.inputs.tick()
     assert session.sample_count > 2
     KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
-    ui.tick()
+    ui.inputs.tick()
     theta3 = f"θ3 {session.config[2] % (2 * np.pi):4.2f}"
-    assert theta3 in ui.status.get_text() and ui._status_drawn[0] == ui.status.get_text()
+    assert theta3 in ui.status.get_text() and ui.status_line.drawn[0] == ui.status.get_text()
 
 
 def test_in_a_moving_world_the_c_point_is_drawn_over_the_start_mark():
@@ -671,3 +673,19 @@ def test_in_a_moving_world_the_c_point_is_drawn_over_the_start_mark():
     order = sorted(ui.blit._artists, key=lambda a: a.get_zorder())
     assert start_mark in order and ui.c_point in order  # both drawn each frame
     assert order.index(ui.c_point) > order.index(start_mark)
+
+
+def test_a_closed_window_is_the_interface_closing(tmp_path):
+    from matplotlib.backend_bases import CloseEvent
+
+    c = Console(OperatorSession(load_scene("open"), step=0.02, resolution=32),
+                recording=RecordingPolicy(tmp_path / "win.json", autosave=True))
+    figure = Figure()
+    FigureCanvasAgg(figure)
+    OperatorFigure(c, figure)
+    start = c.session.config
+    c.press("cspace", wrap(start))
+    c.drag("cspace", wrap(start + [0.0, 0.04]))
+    c.release("cspace")
+    CloseEvent("close_event", figure.canvas)._process()
+    assert c.closed and (tmp_path / "win.traj.json").exists()

@@ -40,10 +40,10 @@ def test_the_fog_lifts_where_the_arm_goes_and_the_blitted_canvas_is_the_full_dra
     ui = fog_ui()
     fog_before = cells_of_colour(ui, KNOWN_COLOURS[0])
     assert obstacle_patches(ui) == []  # W-space shows only what was sensed
-    start = wrap(ui.session.config)
+    start = wrap(ui.console.session.config)
     # Toward the obstacles below and right of the start: proximity senses them on the way.
     drag(ui, ui.ax_c, [start] + [wrap(start + [0.06 * k, 0.04 * k]) for k in range(1, 25)])
-    known = ui.session.known
+    known = ui.console.session.known
     assert cells_of_colour(ui, KNOWN_COLOURS[0]) < fog_before
     np.testing.assert_array_equal(ui.ax_c.images[0].get_array(), known_image(known))
     assert (known.state == 1).any() and not known.sensed.is_empty
@@ -57,11 +57,11 @@ def test_the_fog_lifts_where_the_arm_goes_and_the_blitted_canvas_is_the_full_dra
 
 def test_what_the_figure_shows_as_known_holds_in_the_world():
     ui = fog_ui(Information("tactile"))
-    start = wrap(ui.session.config)
+    start = wrap(ui.console.session.config)
     drag(ui, ui.ax_c, [start] + [wrap(start + [0.08 * k, 0.0]) for k in range(1, 20)])
-    assert ui.session.moves_refused > 0  # it ran into the obstacle, and felt it
-    state = ui.session.known.state
-    scene = ui.session.scene
+    assert ui.console.session.moves_refused > 0  # it ran into the obstacle, and felt it
+    state = ui.console.session.known.state
+    scene = ui.console.session.scene
     centres = cell_centres(state.shape[0])
     for value, free in ((0, True), (1, False)):
         cells = np.argwhere(state == value)
@@ -72,7 +72,7 @@ def test_what_the_figure_shows_as_known_holds_in_the_world():
 def test_show_world_draws_the_obstacles_faintly_and_unnamed():
     ui = fog_ui(show_world=True)
     faint = obstacle_patches(ui)
-    assert len(faint) == len(ui.session.scene.obstacles)
+    assert len(faint) == len(ui.console.session.scene.obstacles)
     assert all(p.get_alpha() < 0.5 for p in faint)
     assert not [t for t in ui.ax_w.texts if t.get_text().startswith("O")]
 
@@ -80,15 +80,15 @@ def test_show_world_draws_the_obstacles_faintly_and_unnamed():
 def test_complete_information_draws_the_map_as_before():
     ui = fog_ui(Information())
     assert ui.sensed is None and "known" not in ui.status.get_text()
-    assert len(obstacle_patches(ui)) == len(ui.session.scene.obstacles)
-    np.testing.assert_array_equal(ui.ax_c.images[0].get_array(), ui.session.cmap.occupied.T)
+    assert len(obstacle_patches(ui)) == len(ui.console.session.scene.obstacles)
+    np.testing.assert_array_equal(ui.ax_c.images[0].get_array(), ui.console.session.cmap.occupied.T)
 
 
 def test_a_new_random_scene_keeps_the_information_model():
     ui = fog_ui()
     key(ui, "n")
-    assert ui.session.scene.information == PROXIMITY
-    assert ui.session.known.known_fraction < 0.5
+    assert ui.console.session.scene.information == PROXIMITY
+    assert ui.console.session.known.known_fraction < 0.5
 
 
 @pytest.mark.parametrize(("args", "says"), [

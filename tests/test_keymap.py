@@ -55,34 +55,22 @@ def test_no_key_has_two_actions_in_one_context():
                         seen[key] = action
 
 
-class _Spy:
-    """Records the attribute chains a handler reads ("tool.key", "set_mode")."""
-
-    def __init__(self, names, prefix=""):
-        self._names, self._prefix = names, prefix
-
-    def __getattr__(self, name):
-        chain = f"{self._prefix}{name}"
-        self._names.add(chain)
-        return _Spy(self._names, chain + ".")
-
-    def __call__(self, *args, **kwargs):
-        return None
-
-
-def test_every_handler_names_a_method_of_the_console_it_runs_on():
+def test_every_handler_runs_on_the_consoles_it_is_registered_for(tmp_path, monkeypatch):
+    from cspace_assist.core.path_io import read_path
     from cspace_assist.operators.replay import ReplayConsole
 
+    monkeypatch.chdir(tmp_path)  # the export key writes here
+    live = Console(OperatorSession(load_scene("open"), resolution=16))
+    live.export()
+    record = read_path(tmp_path / "operator-open.json")
     for action in keymap.ACTIONS + keymap.planner_actions():
-        names = set()
-        action.handler(_Spy(names), keymap.KeyPress(action.keys[0], "wspace", np.zeros(2)))
-        assert names, action
-        owners = [Console] * ("live" in action.where) + [ReplayConsole] * (
-            "replay" in action.where)
-        for owner in owners:
-            for chain in names:
-                head = chain.split(".")[0]
-                assert head == "tool" or callable(getattr(owner, head, None)), (owner, chain)
+        scene = "three-link-demo" if "three" in action.only else "open"
+        consoles = [Console(OperatorSession(load_scene(scene), resolution=16))] * (
+            "live" in action.where)
+        if "replay" in action.where:
+            consoles.append(ReplayConsole(OperatorSession(record.scene, resolution=16), record))
+        for console in consoles:  # a name the console lacks would raise here
+            action.handler(console, keymap.KeyPress(action.keys[0], "wspace", np.zeros(2)))
 
 
 def test_a_trial_takes_the_keys_the_registry_lets_it_and_refuses_the_rest():

@@ -29,6 +29,7 @@ from cspace_assist.core.cspace_map import MAX_MAP_JOINTS, cell_centres, slice_ce
 from cspace_assist.core.errors import InputError, SceneError
 from cspace_assist.core.scene_io import scene_from_dict, scene_to_dict
 from cspace_assist.core.torus import short_difference
+from cspace_assist.operators import commands
 from cspace_assist.operators.console import Console
 from cspace_assist.operators.session import OperatorSession
 from planners import PLANNERS, plan
@@ -206,19 +207,19 @@ def headless_figure(scene):
 
 def test_a_four_link_scene_opens_in_the_figure_with_dials_and_the_pair_key():
     ui = headless_figure(load_scene("four-link-demo"))
-    assert [k for k, _, _ in ui.dials] == [0, 1, 2, 3]
-    q = ui.session.config
-    for k, needle, _ in ui.dials:  # each needle at its joint's angle
+    assert [k for k, _, _ in ui.dials.dials] == [0, 1, 2, 3]
+    q = ui.console.session.config
+    for k, needle, _ in ui.dials.dials:  # each needle at its joint's angle
         np.testing.assert_allclose(needle.get_xydata()[1], [np.cos(q[k]), np.sin(q[k])])
     KeyEvent("key_press_event", ui.figure.canvas, "p")._process()
     assert ui.ax_c.get_xlabel().startswith("θ2") and ui.ax_c.get_ylabel().startswith("θ3")
     assert "slice at θ1 = " in ui.cspace_title and "θ4 = " in ui.cspace_title
     shown = ui.ax_c.images[0].get_array()
-    np.testing.assert_array_equal(shown, slice_cells(ui.session.cmap.occupied, q, (1, 2)).T)
+    np.testing.assert_array_equal(shown, slice_cells(ui.console.session.cmap.occupied, q, (1, 2)).T)
     x, y = ui.ax_c.transData.transform((1.0, 1.0))
     MouseEvent("scroll_event", ui.figure.canvas, x, y, step=1)._process()
-    assert ui.session.config[3] == pytest.approx(q[3] + 0.02)  # the wheel turns theta4
-    assert ui.dials[3][1].get_xydata()[1] == pytest.approx(
+    assert ui.console.session.config[3] == pytest.approx(q[3] + 0.02)  # the wheel turns theta4
+    assert ui.dials.dials[3][1].get_xydata()[1] == pytest.approx(
         [np.cos(q[3] + 0.02), np.sin(q[3] + 0.02)])
 
 
@@ -269,7 +270,7 @@ def test_no_key_of_the_control_table_raises_for_more_links(name, tmp_path, monke
     console.drag("cspace", console.session.config[list(console.shown)] + 0.05)
     console.release("cspace")
     console.scroll("cspace", 3)
-    console.type_target("0.5, 0.5")
+    commands.type_target(console, "0.5, 0.5")
     assert console.session.config.shape == (console.session.scene.arm.dof,)
     assert sorted(p.suffix for p in tmp_path.iterdir())  # the export went here
 

@@ -25,6 +25,7 @@ from cspace_assist.core.scene_io import (
     scene_to_dict,
     scene_to_json,
 )
+from cspace_assist.operators import commands
 from cspace_assist.operators.console import Console
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
@@ -352,14 +353,14 @@ def test_the_figure_draws_the_moving_world_each_frame():
                                 clock=clock), figure)
     figure.canvas.draw()  # the first frame: the world waits, paused, for space
     clock.now = 0.5
-    ui.tick()
+    ui.inputs.tick()
     assert ui.console.session.paused and ui.console.session.elapsed == 0.0
     assert "space starts it" in ui.status.get_text()
     KeyEvent("key_press_event", figure.canvas, " ")._process()  # the world's time 0 is now
     drawn = {}
     for t in (1.0, 4.0):
         clock.now = 0.5 + t
-        ui.tick()
+        ui.inputs.tick()
         drawn[t] = np.asarray(ui.ax_c.images[0].get_array())[..., 0] < 128  # dark: blocked
         np.testing.assert_array_equal(drawn[t], cspace_slice(compute_cspace(scene.at(t),
                                                                              128)).T)
@@ -510,6 +511,6 @@ def test_the_session_asks_its_console_s_world_clock_for_the_time():
     assert session.elapsed == 2.5 and session.paused
     placed = session.world.obstacles[0]
     assert placed.equals(scene.at(2.5).obstacles[0]) and not placed.equals(scene.obstacles[0])
-    console.toggle_pause()  # the console lets it run on
+    commands.toggle_pause(console)  # the console lets it run on
     now[0] = 131.0
     assert session.elapsed == 3.5 and not world.paused

@@ -98,3 +98,13 @@ def test_the_command_line_refuses_an_option_the_planner_does_not_take(tmp_path):
     assert result.exit_code == 2
     assert ("--simplify: optimal takes no such option (its options: --resolution, --time-limit, "
             "--seed)") in result.stderr
+
+
+def test_the_plan_command_takes_every_option_of_the_registry_and_no_other():
+    import typer
+
+    command = typer.main.get_command(app).commands["plan"]
+    taken = {p.name for p in command.params}
+    planner_options = {name for record in PLANNERS.values() for name in record.options}
+    own = {"scene", "planner", "out", "plot", "max_velocity", "max_acceleration"}
+    assert taken - own == planner_options  # a new planner option must reach the command line

@@ -9,7 +9,7 @@ import shapely
 from cspace_assist import load_scene, read_path, write_path
 from cspace_assist.core.collision import segment_is_free, segments_are_free
 from cspace_assist.core.errors import UnsafePathError
-from cspace_assist.operators import keymap
+from cspace_assist.operators import commands, keymap
 from cspace_assist.operators.console import Console
 from cspace_assist.operators.replay import ReplayConsole, playback_times
 from cspace_assist.operators.session import OperatorSession
@@ -54,11 +54,12 @@ def test_the_replay_has_no_method_that_writes():
     assert public == {"close", "drag", "end", "home", "in_slice", "key", "key_release", "pause",
                       "play", "press", "release", "say", "scroll", "seek", "seek_by", "shows",
                       "start", "status_fields", "step", "tick", "toggle_play", "view"}
-    writers = {"export", "export_trial", "undo", "reset", "set_target", "type_target", "edit",
-               "random_scene", "run_planner", "set_mode", "use", "toggle_assist", "toggle_wasd",
-               "toggle_pause", "toggle_evade", "add_overlay", "clear_overlays"}
+    writers = {"export", "export_trial", "set_target", "edit", "set_mode", "use", "add_overlay",
+               "clear_overlays", "interface_closed"}
     assert writers <= {n for n in dir(Console) if not n.startswith("_")}  # the console's own
     assert not public & writers
+    # The commands (undo, reset, ...) write through these: none can act on a replay.
+    assert not public & {name for name in commands.__all__ if name.islower()}
 
 
 def test_every_input_leaves_the_recording_and_the_folder_as_they_were(tmp_path, monkeypatch):

@@ -138,10 +138,10 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     MouseEvent("button_press_event", figure.canvas, x, y, button=1)._process()
     assert session.mode == "cspace"  # W-space is refused in a C-space trial
     now[0] = 29.0
-    ui.tick()
+    ui.inputs.tick()
     assert not ui.console.over and "1 s left" in ui.status.get_text()
     now[0] = 30.5
-    ui.tick()
+    ui.inputs.tick()
     assert ui.console.over and "time is up" in ui.status.get_text()
     moved = session.sample_count
     KeyEvent("key_press_event", figure.canvas, "left")._process()

@@ -7,6 +7,7 @@ import shapely
 from cspace_assist import compute_cspace, load_scene
 from cspace_assist.core.arm import joints_from_config
 from cspace_assist.core.cspace_map import slice_cells
+from cspace_assist.core.scene import Information
 from cspace_assist.core.scene_io import parse_information
 from cspace_assist.operators.console import Console, TrialLock
 from cspace_assist.operators.hand import SimulatedClock
@@ -131,3 +132,79 @@ def test_a_console_shows_the_panes_it_is_given_and_refuses_an_unknown_one():
     assert view.cspace is not None and view.world is not None
     with pytest.raises(ValueError, match="not a pane: \\['map'\\]"):
         Console(session, panes=("cspace", "map"))
+
+
+class _ViewOnly:
+    """A console whose session cannot be reached: an interface gets its inputs and views only."""
+
+    def __init__(self, console):
+        self._console = console
+
+    def __getattr__(self, name):
+        if name == "session":
+            raise AssertionError("the interface reached past the view into the session")
+        return getattr(self._console, name)
+
+
+@pytest.mark.parametrize("scene", ["paper-fig3", "three-link-demo", "four-link-demo",
+                                   "moving-gate", "fog"])
+def test_the_figure_draws_from_views_alone_and_its_blits_are_the_full_drawing(scene):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist.apps.figure import OperatorFigure
+
+    if scene == "fog":
+        loaded = load_scene("three-link-demo").replace(
+            information=Information("proximity", 0.2))
+    else:
+        loaded = load_scene(scene)
+    clock = SimulatedClock()
+    session = OperatorSession(loaded, resolution=32, step=0.05, clock=clock)
+    console = Console(session, clock=clock)
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(_ViewOnly(console), figure)
+    figure.canvas.draw()
+    ui.known_interval = 0.0
+    if loaded.moving:
+        console.key("space")  # a moving world waits for space
+    start = session.config.copy()
+    for k in range(1, 12):  # a drag in C-space, and theta3 turned on the way
+        clock.now += 0.05
+        console.tick()
+        goal = start.copy()
+        goal[:2] += 0.05 * k
+        if k == 1:
+            console.press("cspace", goal[:2])
+        else:
+            console.drag("cspace", goal[:2])
+        if loaded.arm.dof >= 3 and k % 4 == 0:
+            console.scroll("cspace", 1)
+        ui.draw()
+    console.release("cspace")
+    ui.draw(now=True)
+    assert session.sample_count > 1  # it moved
+    blitted = np.asarray(figure.canvas.buffer_rgba()).copy()
+    figure.canvas.draw()
+    np.testing.assert_array_equal(blitted, np.asarray(figure.canvas.buffer_rgba()))
+
+
+def test_with_incomplete_information_the_overview_shows_only_what_is_known():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist.apps.figure import OperatorFigure
+
+    scene = load_scene("three-link-demo").replace(
+        information=Information("proximity", 0.2))
+    session = OperatorSession(scene, resolution=32)
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(Console(session), figure)
+    known = session.known.state == 1
+    whole = compute_cspace(scene, 32).occupied
+    for ax, angle in zip(ui.overview.ax_slices, overview_angles(32), strict=True):
+        drawn = np.asarray(ax.images[0].get_array()).T.astype(bool)
+        np.testing.assert_array_equal(drawn, known[:, :, cell(angle, 32)])
+    assert known.sum() < whole.sum()  # the whole map would show more than is known

@@ -36,10 +36,12 @@ from ..core.fileio import (
     replace_folder,
     writable_folder_problem,
 )
-from ..core.random_scene import MAX_RANDOM_OBSTACLES, SHAPES, random_scene
-from ..core.scene import INFORMATION_MODELS, Information, Pose, Scene
+from ..core.random_scene import MAX_RANDOM_OBSTACLES, RANDOM_ARMS, SHAPES, random_scene
+from ..core.scene import Pose, Scene
 from ..core.scene_io import (
+    DEFAULT_PROXIMITY_RANGE,
     builtin_scene_names,
+    information_for,
     load_scene,
     parse_information,
     scene_to_json,
@@ -233,10 +235,6 @@ def scene_validate(
                   f"{counted(len(loaded.obstacles), 'obstacle')}{moving}")
     for line in _motion_lines(loaded):
         console.print(f"  {line}")
-
-
-#: The arms `scene random --links` makes: those of the built-in scenes.
-RANDOM_ARMS = {2: (1.0, 0.8), 3: (1.0, 0.7, 0.5), 4: (1.0, 0.7, 0.5, 0.3)}
 
 
 @scene_app.command("random")
@@ -481,20 +479,6 @@ def _npy_bytes(cmap: CSpaceMap) -> bytes:
     return buf.getvalue()
 
 
-def _png_bytes(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> bytes:
-    from .plotting import cspace_figure, figure_slices, plot_path_on_figure
-
-    fig = cspace_figure(cmap)
-    for label, path in (paths or {}).items():
-        plot_path_on_figure(fig, cmap.scene, path, label=label)
-    if paths:
-        figure_slices(fig)[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
-                                      borderaxespad=0)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return buf.getvalue()
-
-
 @app.command("cspace")
 def cspace(
     scene: SceneArg,
@@ -528,7 +512,12 @@ def cspace(
                   f"{counted(cmap.free_component_count, 'free component')}, "
                   f"path exists: {'yes' if cmap.path_exists else 'no'} "
                   f"({' x '.join([str(cmap.resolution)] * cmap.dof)} map)")
-    data = _npy_bytes(cmap) if suffix == ".npy" else _png_bytes(cmap)
+    if suffix == ".npy":
+        data = _npy_bytes(cmap)
+    else:
+        from .plotting import cspace_png
+
+        data = cspace_png(cmap)
     _write(out, lambda: atomic_write_bytes(out, data))
     console.print(f"wrote {out}")
 
@@ -687,16 +676,13 @@ def plan_command(
     else:
         with user_errors():
             _write(out, lambda: write_path(out, loaded, result.path, t, source=planner,
-                                           extra_metrics={
-                "planning_time_s": result.planning_time,
-                "validity_checks": result.validity_checks, "status": result.status,
-                "seed": result.seed,
-                **{k: result.details[k] for k in ("motion_check",) if k in result.details},
-            }))
+                                           extra_metrics=result.metrics))
         console.print(f"wrote {out} ({counted(len(result.path), 'sample')}, "
                       f"{path_length(result.path):.3f} rad)")
     if plot is not None:
-        picture = _png_bytes(compute_cspace(loaded, resolution), {planner: result.path})
+        from .plotting import cspace_png
+
+        picture = cspace_png(compute_cspace(loaded, resolution), {planner: result.path})
         _write(plot, lambda: atomic_write_bytes(plot, picture))
         console.print(f"wrote {plot}")
 
@@ -735,29 +721,6 @@ known blocked dark, known free white, and in W-space only the sensed parts of th
 def key_help(where: str) -> str:
     """Return the keys of context ``where`` (of `keymap.CONTEXTS`) as a Markdown list."""
     return "\n".join(f"- {line}" for line in keymap.help_lines(where))
-
-
-#: The proximity sensors' range when ``--sensor proximity`` is given without ``--range``.
-DEFAULT_PROXIMITY_RANGE = 0.15
-
-
-def _information(scene: Scene, sensor: str | None, sensing_range: float | None) -> Information:
-    """Return the information model of ``draw``'s options, the scene's own by default."""
-    own = scene.information
-    if sensor is None and sensing_range is None:
-        return own
-    model = sensor or own.model
-    if model not in INFORMATION_MODELS:
-        raise InputError(f"--sensor must be one of {', '.join(INFORMATION_MODELS)}, not "
-                         f"{model!r}")
-    if model == "proximity":
-        if sensing_range is None:
-            sensing_range = own.range if own.model == "proximity" else DEFAULT_PROXIMITY_RANGE
-        return parse_information(f"proximity:{sensing_range!r}")
-    if sensing_range is not None:
-        raise InputError(f"--range is the proximity sensors' range; the {model} model has "
-                         "none (use --sensor proximity)")
-    return parse_information(model)
 
 
 @app.command("draw", help=f"Open the operator's figure: steer the arm in C-space or W-space."
@@ -799,7 +762,8 @@ def draw(
         _check_out(record, "--record", scene)
     with user_errors():
         loaded = load_scene(scene)
-        loaded = loaded.replace(information=_information(loaded, sensor, sensing_range))
+        loaded = loaded.replace(information=information_for(loaded.information, sensor,
+                                                            sensing_range))
     if web:
         _draw_on_the_web(loaded, record, step, assist, resolution, port, browser)
         return
@@ -820,14 +784,11 @@ def draw(
     session = OperatorSession(loaded, step=step, tip_step=step, assist=assist,
                               resolution=resolution)
     console = Console(session, recording=RecordingPolicy(record, autosave=record is not None))
-    figure = OperatorFigure(console, show_world=show_world)
-    if record is not None:
-        figure.figure.canvas.mpl_connect("close_event", lambda _: console.export())
+    OperatorFigure(console, show_world=show_world)
     try:
         plt.show()
-    finally:
-        if record is not None and session.sample_count > 1:
-            console.export()
+    finally:  # the window closed, or the process is stopped: the recording policy writes
+        console.interface_closed()
 
 
 def _draw_on_the_web(scene: Scene, record: Path | None, step: float, assist: bool,
@@ -852,8 +813,7 @@ def _draw_on_the_web(scene: Scene, record: Path | None, step: float, assist: boo
     except OSError as exc:
         _fail(f"--port {port}: cannot serve there ({exc.strerror or exc})")
     finally:
-        if record is not None and session.sample_count > 1:
-            console.export()
+        console.interface_closed()
 
 
 @app.command("replay", help="Play a recorded (or planned) path back in the operator's figure. "

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 from shapely.plotting import patch_from_polygon
 
 from ..core.arm import joints_from_config, tip_from_config
@@ -20,7 +21,18 @@ from ..core.scene import Scene, target_configs
 from ..core.sensing import KnownMap
 from ..core.text import counted, plain
 from ..core.torus import TWO_PI, wrap, wrapped_polyline
-from ..operators.view import OVERVIEW_SLICES, overview_angles, overview_pane
+from ..operators.view import (
+    OVERVIEW_SLICES,
+    CSpacePane,
+    OverviewPane,
+    cspace_pane,
+    cspace_what,
+    joint_label,
+    overview_angles,
+    overview_pane,
+    sensed_title,
+    slice_title,
+)
 from .cell_image import show_cells
 
 World = Literal["shown", "faint", "hidden"]
@@ -32,6 +44,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COLOURS",
     "cspace_figure",
+    "cspace_png",
     "cspace_slice",
     "KNOWN_COLOURS",
     "known_figure",
@@ -44,6 +57,8 @@ __all__ = [
     "plot_path_on_figure",
     "plot_arm",
     "plot_cspace",
+    "plot_cspace_pane",
+    "plot_overview_pane",
     "cspace_title",
     "OFF_SLICE_ALPHA",
     "OVERVIEW_SLICES",
@@ -159,26 +174,20 @@ def polygon_path(polygon: shapely.Polygon) -> Any:
     return patch_from_polygon(polygon).get_path()
 
 
-def sensed_patch(known: KnownMap) -> Any:
-    """Return the patch of the obstacle parts the arm has sensed (`KnownMap.sensed`)."""
+def sensed_patch(known: KnownMap | BaseGeometry) -> Any:
+    """Return the patch of the obstacle parts the arm has sensed (`KnownMap.sensed`).
+
+    ``known``: what is known, or its sensed parts (a view's `WorldPane.obstacles`).
+    """
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path
 
-    parts = [p for p in shapely.get_parts(known.sensed) if isinstance(p, shapely.Polygon)]
+    sensed = known.sensed if isinstance(known, KnownMap) else known
+    parts = [p for p in shapely.get_parts(sensed) if isinstance(p, shapely.Polygon)]
     if not parts:
         return PathPatch(Path(np.zeros((1, 2))), visible=False)
     return patch_from_polygon(shapely.MultiPolygon(parts), facecolor=COLOURS["obstacle"],
                               edgecolor="black", lw=0.6, gid="sensed")
-
-
-def sensed_title(scene: Scene, known: KnownMap) -> str:
-    """Return W-space's title with incomplete information: how many obstacles were sensed.
-
-    An obstacle counts as sensed when some part of it of positive area is known
-    (`KnownMap.sensed_obstacles`).
-    """
-    return (f"W-space: {len(known.sensed_obstacles())} of {len(scene.obstacles)} obstacles "
-            "sensed")
 
 
 def plot_sensed(known: KnownMap, ax: Axes | None = None) -> Any:
@@ -262,11 +271,6 @@ def _hidden(dof: int, shown: tuple[int, ...]) -> list[int]:
     return [k for k in range(dof) if k not in shown]
 
 
-def joint_label(k: int) -> str:
-    """Return how the pictures name joint ``k`` (0-based): ``"θ1"``."""
-    return f"θ{k + 1}"
-
-
 def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = True,
                 at: np.ndarray | None = None, known: KnownMap | None = None,
                 shown: tuple[int, int] = (0, 1)) -> list[Any]:
@@ -281,24 +285,36 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     operator knows is drawn instead of the map: fog where nothing is known, known blocked
     dark, known free white. The image is the first artist returned (``ax.images[0]``).
     """
-    ax = _axes(ax)
     at = _through(cmap.scene, at)
     shown = (0, 1) if cmap.dof == 2 else tuple(shown)
-    if known is None:
-        image = show_cells(ax, cspace_slice(cmap, at, shown).T, _SQUARE, cmap="Greys", vmin=0,
-                           vmax=1.25)
+    pane = cspace_pane(cmap.occupied if known is None else known.state, at, shown,
+                       what=cspace_what(cmap, known))
+    return plot_cspace_pane(cmap.scene, pane, ax, show_poses=show_poses, fog=known is not None)
+
+
+def plot_cspace_pane(scene: Scene, pane: CSpacePane, ax: Axes | None = None, *,
+                     show_poses: bool = True, fog: bool = False) -> list[Any]:
+    """Draw a view's C-space pane (`plot_cspace`): its cells, the start, the target, its title.
+
+    ``fog``: the cells are what is known (-1 unknown, 0 free, 1 blocked), drawn in
+    `KNOWN_COLOURS`, and the legend says what the colours mean.
+    """
+    ax = _axes(ax)
+    shown = pane.shown
+    if fog:
+        image = show_cells(ax, known_image(pane.cells), _SQUARE)
     else:
-        image = show_cells(ax, known_image(known, at, shown), _SQUARE)
+        image = show_cells(ax, pane.cells.T, _SQUARE, cmap="Greys", vmin=0, vmax=1.25)
     image.set_mouseover(False)  # the toolbar gives the angles; the cell's value says nothing
     artists: list[Any] = [image, *_wrap_marks(ax)]
     if show_poses:
-        s = _on_square(cmap.scene.start.config[None, list(shown)])
+        s = _on_square(scene.start.config[None, list(shown)])
         artists += ax.plot(s[:, 0], s[:, 1], "o", color=COLOURS["start"], ms=8, mec="white",
                            label="S", clip_on=False, zorder=5)
-        targets = target_configs(cmap.scene)
+        targets = target_configs(scene)
         t = _on_square(targets[:, list(shown)])
         label = "T" if len(targets) == 1 else "T (both elbows)"
-        hidden = _hidden(cmap.dof, shown)
+        hidden = _hidden(scene.arm.dof, shown)
         if len(hidden) == 1:  # where T lies along the other joint: the slice it needs
             needs = ", ".join(f"{q[hidden[0]] % TWO_PI:.2f}" for q in targets)
             label += f", {joint_label(hidden[0])} = {needs}"
@@ -308,7 +324,7 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
         artists += ax.plot(t[:, 0], t[:, 1], "*", color=COLOURS["target"], ms=14, mec="white",
                            label=label, clip_on=False, zorder=5)
         handles = ax.get_legend_handles_labels()[0]
-        if known is not None:  # what the colours of the known map mean
+        if fog:  # what the colours of the known map mean
             from matplotlib.patches import Patch
 
             handles += [Patch(facecolor=colour, edgecolor="#808080", lw=0.5, label=label)
@@ -324,7 +340,7 @@ def plot_cspace(cmap: CSpaceMap, ax: Axes | None = None, *, show_poses: bool = T
     ax.set_aspect("equal")
     ax.set_xlabel(f"{joint_label(shown[0])} (rad); arrows mark the glued edges")
     ax.set_ylabel(f"{joint_label(shown[1])} (rad)")
-    ax.set_title(cspace_title(cmap, at, known, shown))
+    ax.set_title(pane.title)
     return artists
 
 
@@ -333,23 +349,11 @@ def cspace_title(cmap: CSpaceMap, at: np.ndarray | None = None,
     """Return the C-space pane's title: what it shows, the map's size and where the slice is.
 
     For three links or more the slice is named by the angles, of the joints not shown, of
-    its cells' centres: the angles whose cells are drawn (through ``at``, radians, any
-    values; the start by default).
+    its cells' centres (`slice_title`; through ``at``, radians, any values; the start by
+    default).
     """
-    size = "×".join([str(cmap.resolution)] * cmap.dof)
-    where = ""
-    if cmap.dof >= 3:
-        h = TWO_PI / cmap.resolution
-        at = _through(cmap.scene, at)
-        centres = [(np.floor((at[k] % TWO_PI) / h) + 0.5) * h for k in _hidden(cmap.dof, shown)]
-        where = "\nslice at " + ", ".join(f"{joint_label(k)} = {c:.2f}" for k, c in zip(
-            _hidden(cmap.dof, shown), centres, strict=True)) + " rad"
-    if known is None:
-        count = cmap.virtual_obstacle_count
-        what = f"{count} virtual obstacle{'s' if count != 1 else ''}"
-    else:
-        what = f"as sensed, {known.information.label}; fog: unknown"
-    return f"C-space: {what} ({size}){where}"
+    return slice_title(cspace_what(cmap, known), cmap.resolution, _through(cmap.scene, at),
+                       shown)
 
 
 #: The ``gid`` of the torus identification arrows' artists (`_wrap_marks`).
@@ -460,14 +464,24 @@ def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
     where they project; ``strip`` the blocked fraction of every cell of the turned joint,
     with S's and T's angles of it marked. Returns the artists drawn.
     """
-    scene = cmap.scene
-    at = _through(scene, at)
+    at = _through(cmap.scene, at)
     turned = (shown[1] + 1) % cmap.dof if turned is None else turned
     pane = overview_pane(cmap.occupied, at, shown, turned, len(axes))
+    return plot_overview_pane(cmap.scene, pane, axes, strip, shown=shown)
+
+
+def plot_overview_pane(scene: Scene, pane: OverviewPane, axes: list[Axes], strip: Axes, *,
+                       shown: tuple[int, int] = (0, 1)) -> list[Any]:
+    """Draw a view's overview (`plot_overview`): its small multiples into ``axes``, its strip.
+
+    ``shown``: the joints of the small multiples' axes (the C-space pane's).
+    """
     artists: list[Any] = []
     targets = target_configs(scene)
+    turned = pane.turned
     name = joint_label(turned)
-    h = TWO_PI / cmap.resolution
+    resolution = len(pane.strip)
+    h = TWO_PI / resolution
     for ax, angle, cells in zip(axes, pane.angles, pane.cells, strict=True):
         image = show_cells(ax, cells.T, _SQUARE, cmap="Greys", vmin=0, vmax=1.25)
         image.set_mouseover(False)
@@ -480,7 +494,7 @@ def plot_overview(cmap: CSpaceMap, axes: list[Axes], strip: Axes, *,
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(f"{name} {angle:.2f}", fontsize=7, pad=2)
-    centres = (np.arange(cmap.resolution) + 0.5) * h
+    centres = (np.arange(resolution) + 0.5) * h
     blocked = pane.strip
     artists.append(strip.fill_between(centres, blocked, color=COLOURS["obstacle"], lw=0))
     for pose, colour in ((scene.start, COLOURS["start"]), (scene.target, COLOURS["target"])):
@@ -536,6 +550,24 @@ def moving_cspace_figure(scene: Scene, until: float, resolution: int = 256,
 def figure_slices(fig: Figure) -> list[Axes]:
     """Return the C-space panes of a `cspace_figure` (one, or two slices), the legend's last."""
     return [ax for ax in fig.axes if ax.get_label() == "cspace"]
+
+
+def cspace_png(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> bytes:
+    """Return `cspace_figure` of ``cmap`` as PNG bytes, with ``paths`` drawn on it, by label.
+
+    ``paths``: label to path (K, n) radians (`plot_path_on_figure`), named in a legend.
+    """
+    import io
+
+    fig = cspace_figure(cmap)
+    for label, path in (paths or {}).items():
+        plot_path_on_figure(fig, cmap.scene, path, label=label)
+    if paths:
+        figure_slices(fig)[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                                      borderaxespad=0)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
 
 
 def plot_path_on_figure(fig: Figure, scene: Scene, path: np.ndarray, **style: Any) -> list[Any]:

@@ -15,7 +15,11 @@ from .errors import InputError
 from .scene import Pose, Scene
 from .torus import torus_distance
 
-__all__ = ["MAX_RANDOM_OBSTACLES", "SHAPES", "random_name", "random_scene"]
+__all__ = ["MAX_RANDOM_OBSTACLES", "RANDOM_ARMS", "SHAPES", "random_name", "random_scene"]
+
+#: The links of the arms a random scene of two, three or four links is made for: those of
+#: the built-in scenes (``scene random --links``).
+RANDOM_ARMS = {2: (1.0, 0.8), 3: (1.0, 0.7, 0.5), 4: (1.0, 0.7, 0.5, 0.3)}
 
 Shape = Literal["convex", "box", "star", "mixed"]
 SHAPES: tuple[str, ...] = ("convex", "box", "star", "mixed")

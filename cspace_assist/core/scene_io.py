@@ -56,6 +56,8 @@ __all__ = [
     "builtin_scene_names",
     "load_scene",
     "parse_information",
+    "information_for",
+    "DEFAULT_PROXIMITY_RANGE",
     "read_scene",
     "scene_from_dict",
     "scene_from_json",
@@ -228,6 +230,46 @@ def parse_information(text: str) -> Information:
         raise InputError(f"information {shown(text)}: proximity needs a range in (0, "
                          f"{MAX_COORDINATE:g}], as proximity:0.15")
     raise InputError(f"information {shown(text)}: must be complete, tactile or proximity:R")
+
+
+#: The proximity sensors' range when only the proximity model is asked for, scene units.
+DEFAULT_PROXIMITY_RANGE = 0.15
+
+
+def information_for(own: Information, model: str | None, sensing_range: float | None
+                    ) -> Information:
+    """Return the information model asked for (``model``, ``sensing_range``), ``own`` by default.
+
+    A proximity model without a range keeps ``own``'s range, or takes
+    `DEFAULT_PROXIMITY_RANGE`.
+
+    Examples
+    --------
+    >>> information_for(Information(), "proximity", None).label
+    'proximity:0.15'
+    >>> information_for(Information("proximity", 0.3), None, None).label
+    'proximity:0.3'
+
+    Raises
+    ------
+    InputError
+        If the model is none of `INFORMATION_MODELS`, or a range is given for another
+        model than proximity (named as the options ``--sensor`` and ``--range``).
+    """
+    if model is None and sensing_range is None:
+        return own
+    model = model or own.model
+    if model not in INFORMATION_MODELS:
+        raise InputError(f"--sensor must be one of {', '.join(INFORMATION_MODELS)}, not "
+                         f"{model!r}")
+    if model == "proximity":
+        if sensing_range is None:
+            sensing_range = own.range if own.model == "proximity" else DEFAULT_PROXIMITY_RANGE
+        return parse_information(f"proximity:{sensing_range!r}")
+    if sensing_range is not None:
+        raise InputError(f"--range is the proximity sensors' range; the {model} model has "
+                         "none (use --sensor proximity)")
+    return parse_information(model)
 
 
 def _coordinates_problem(value: Any) -> str | None:

@@ -17,9 +17,10 @@ Inputs:
 - the clock: `Console.tick`, at `Console.key_rate` while `View.ticking` (held steering keys,
   a sketch's offer played, a trial's countdown, a moving world: each tick moves it
   on, `OperatorSession.advance`, and a strike ends a trial);
-- commands, which the keys and an interface's buttons call: `set_mode`, `use`,
-  `toggle_assist`, `undo`, `reset`, `export`, `random_scene`, `run_planner`, `type_target`,
-  `set_target`, `close`.
+- its primitives, which the keys and an interface's buttons call: `set_mode`, `use`,
+  `set_target`, `edit`, `export`, `close`, `interface_closed`; the commands made of them
+  (undo, reset, a random scene, a planner's path, the typed target, the toggles) are in
+  `cspace_assist.operators.commands`.
 
 State it owns: the tools (`cspace_assist.operators.tools`: steer, sketch, polygon, edit), the
 trial's lock and clock (`TrialLock`), what is visible, the recording policy
@@ -47,7 +48,6 @@ import numpy as np
 
 from ..core.errors import CspaceAssistError
 from ..core.study_io import PANES
-from ..core.text import printable
 from . import keymap
 from .environment import Edit
 from .moves import Move
@@ -63,14 +63,12 @@ from .view import ChangeLog, MessageLine, Overlay, View
 from .world import WorldClock
 
 __all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES", "PICK_RADIUS",
-           "RANDOM_OBSTACLES", "TRIAL_END_PAUSE_S", "Console", "TrialLock"]
+           "TRIAL_END_PAUSE_S", "Console", "TrialLock"]
 
 #: A press within this distance of an obstacle (scene units) picks it.
 PICK_RADIUS = 0.05
 #: Most updates one scroll event makes (a fast wheel sends many notches at once).
 MAX_SCROLL_NOTCHES = 8
-#: Obstacles of the random scene ``n`` makes.
-RANDOM_OBSTACLES = 8
 _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
 
 
@@ -117,6 +115,7 @@ class Console:
         self._panes_shown = tuple(panes)
         self.clock = clock
         self.recording = recording or RecordingPolicy()
+        self._closed_down = False  # whether `interface_closed` ran
         self._line = MessageLine(clock)
         #: Whether the trial has ended (reached, or out of time), and when.
         self.over = False
@@ -130,7 +129,7 @@ class Console:
         self.tool: Tool = self.tools["steer"]
         #: The steering keys held down (`KeySteering`: their rate is the ticks').
         self.steering = KeySteering(clock)
-        self._random_seed = 0
+        self.random_seed = 0
         self.overlays: list[Overlay] = []
         self.target_text = ""
         #: The C-space pane's slice: three links or more cycle its pair of joints.
@@ -221,7 +220,7 @@ class Console:
             return False
         return pane in (self._panes_shown if self.trial is None else self.trial.panes)
 
-    def _in_trial(self, what: str = "not during a trial") -> bool:
+    def in_trial(self, what: str = "not during a trial") -> bool:
         """Return whether a trial runs; if so, say that ``what`` is not for it."""
         if self.trial is None:
             return False
@@ -261,7 +260,7 @@ class Console:
 
     # -- pane events ------------------------------------------------------------------------
 
-    def _takes_input(self) -> bool:
+    def takes_input(self) -> bool:
         """Return whether an input may act: not after the trial, nor once closed."""
         return not (self.over or self.closed)
 
@@ -272,24 +271,24 @@ class Console:
         A press stops a played offer and does nothing else; one on a hidden pane says why.
         Returns the last update made, if any.
         """
-        if not self._takes_input() or self.tool.interrupt():
-            return self._after(None)
+        if not self.takes_input() or self.tool.interrupt():
+            return self.after(None)
         if not self.shows(pane):
             self.say(f"{_PANE_NAMES.get(pane, pane)} is not shown in this trial: steer the "
                      "arm in W-space")
-            return self._after(None)
-        if shift and self._in_trial():
-            return self._after(None)
-        return self._after(self.tool.press(pane, np.asarray(point, dtype=float), button, shift))
+            return self.after(None)
+        if shift and self.in_trial():
+            return self.after(None)
+        return self.after(self.tool.press(pane, np.asarray(point, dtype=float), button, shift))
 
     def drag(self, pane: str, point: np.ndarray, *, shift: bool = False) -> Move | None:
         """Take a pointer motion with a button down; return the last update made, if any.
 
         ``shift`` held during a tip drag of a three-link arm turns the tip's orientation.
         """
-        if not self._takes_input():
+        if not self.takes_input():
             return None
-        return self._after(self.tool.drag(pane, np.asarray(point, dtype=float), shift))
+        return self.after(self.tool.drag(pane, np.asarray(point, dtype=float), shift))
 
     def scroll(self, pane: str, notches: int) -> Move | None:
         """Take a turn of the scroll wheel over ``pane``: over C-space, theta3 by a step a notch.
@@ -298,7 +297,7 @@ class Console:
         event, each under the same step rule and refusals as every move, stopping at the
         first refusal. Returns the last update made.
         """
-        if not self._takes_input() or self.tool.interrupt():
+        if not self.takes_input() or self.tool.interrupt():
             return None
         session = self.session
         if pane != "cspace" or session.scene.arm.dof < 3:
@@ -314,14 +313,14 @@ class Console:
             if not move.accepted:
                 break
         self.say(move.message if move is not None else "")
-        return self._after(move)
+        return self.after(move)
 
     def release(self, pane: str | None = None) -> None:
         """Take the release of the button on ``pane``, or off every pane (None)."""
         self.tool.release(pane)
-        self._after(None)
+        self.after(None)
 
-    def _after(self, move: Move | None) -> Move | None:
+    def after(self, move: Move | None) -> Move | None:
         """Save the recording if it is due (the recording policy); return ``move``."""
         failed = self.recording.after_change(self.session)
         if failed:
@@ -363,13 +362,13 @@ class Console:
         press, so that the speed of a held key is the console's, not the keyboard's. In a
         trial an action the trial does not take says why not.
         """
-        if repeat and key in self.steering_keys() and self._takes_input():
+        if repeat and key in self.steering_keys() and self.takes_input():
             self.held.add(key)
             return
         if key == "q" or (self.over and key in ("space", "enter")):  # the end shown: go on
             self.close()
             return
-        if not self._takes_input() or self.tool.interrupt():
+        if not self.takes_input() or self.tool.interrupt():
             return
         action = keymap.lookup(key, "live", self.flags)
         if action is None:
@@ -379,7 +378,7 @@ class Console:
                      "arrows steer, u undoes)")
             return
         action.handler(self, keymap.KeyPress(key, pane, point))
-        self._after(None)
+        self.after(None)
 
     @property
     def flags(self) -> frozenset[str]:
@@ -391,18 +390,6 @@ class Console:
         """Take a fresh press of a steering key: one update now, more while it is held."""
         self.steering.press(key)
         self._steer_by_keys(pressed=True)
-
-    def toggle_tool(self, name: str) -> None:
-        """Use the tool ``name``, or, when it is in use, go back to steering."""
-        self.use("steer" if self.tool.name == name else name)
-
-    def delete_obstacle_at(self, pane: str | None, point: np.ndarray | None) -> None:
-        """Delete the obstacle under the pointer at ``point`` on W-space (``x``)."""
-        index = self.obstacle_at(point) if pane == "wspace" and point is not None else None
-        if index is None:
-            self.say("x deletes the obstacle under the pointer in W-space: none is there")
-            return
-        self.edit(lambda s: s.delete_obstacle(index))
 
     def key_release(self, key: str) -> None:
         """Stop steering with a key when it is let go."""
@@ -423,28 +410,9 @@ class Console:
         large as the deflection beyond the dead zone (`KeySteering.set_stick`): its speed
         proportional to it, up to the top speed. A centred stick stops it.
         """
-        if not self._takes_input():
+        if not self.takes_input():
             return
         self.steering.set_stick(axes)
-
-    def toggle_pause(self) -> None:
-        """Pause the moving world, or let it run on (for teaching; not during a trial)."""
-        session = self.session
-        if not session.scene.moving:
-            self.say("nothing moves in this scene: there is nothing to pause")
-            return
-        if self._in_trial("the world cannot be paused during a trial"):
-            return
-        world = self.world_clock
-        world.pause(not world.paused)
-        self.say("the world is paused (space: on)" if world.paused else "the world moves on")
-
-    def toggle_wasd(self) -> None:
-        """Switch WASD steering on or off (on, ``a`` and ``s`` steer instead)."""
-        self.steering.wasd = not self.steering.wasd
-        self.steering.stop()
-        self.say("WASD steering on (k: off, a and s back to assist and sketch)" if self.wasd
-                 else "WASD steering off")
 
     # -- the clock --------------------------------------------------------------------------
 
@@ -466,7 +434,7 @@ class Console:
                 self.say("evade: the computer moved the arm out of the way")
             self._steer_by_keys()
             self.tool.tick()
-            self._after(None)
+            self.after(None)
         if self.over and not self.closed and self.clock() - self._ended_at >= TRIAL_END_PAUSE_S:
             self.close()
         if self.trial is None or self.over:
@@ -492,7 +460,7 @@ class Console:
 
         In a trial only steering is allowed. ``announce`` says so in the status line.
         """
-        if name != "steer" and self._in_trial():
+        if name != "steer" and self.in_trial():
             return
         self.tool.leave()
         self.tool = self.tools[name]
@@ -508,116 +476,12 @@ class Console:
         self.tool = self.tools["steer"]
         self.say(f"{mode} mode")
 
-    def toggle_assist(self) -> None:
-        """Switch the assist (sliding along obstacles) on or off."""
-        if self._in_trial():
-            return
-        self.session.assist = not self.session.assist
-        self.say(f"assist {'on' if self.session.assist else 'off'}")
-
-    def toggle_evade(self) -> None:
-        """Switch evade on or off: the computer moves the arm out of a moving obstacle's way.
-
-        Off by default, and refused during a study trial (the participant's moves are
-        measured); among moving obstacles only.
-        """
-        if self._in_trial():
-            return
-        if not self.session.scene.moving:
-            self.say("nothing moves in this scene: there is nothing to evade")
-            return
-        self.session.evade = not self.session.evade
-        self.say(f"evade {'on' if self.session.evade else 'off'}: "
-                 + ("the computer moves the arm out of a moving obstacle's way" if
-                    self.session.evade else "the arm stays where it is steered"))
-
-    def undo(self) -> None:
-        """Move back one move (the session says how far, or why not)."""
-        if not self._takes_input():
-            return
-        struck = self.session.struck
-        if struck is not None:
-            self.say(f"undo: nothing moves after a strike ({struck.message}"
-                     + ("" if self.trial is not None else "; r starts over") + ")")
-            return
-        self.say(self.session.undo().message)
-        self._after(None)
-
-    def reset(self) -> None:
-        """Start over at the scene's start, keeping the attempt so far (with autosave).
-
-        The planners' paths, planned from where the arm was, go.
-        """
-        if self._in_trial() or not self._takes_input():
-            return
-        kept = self.recording.keep_attempt(self.session)
-        self.session.reset()
-        self.clear_overlays("planner")
-        self.say("back at the start" + kept)
-
-    def random_scene(self) -> None:
-        """Replace the scene by a new seeded random one (its seed said) and start over."""
-        from ..core.random_scene import random_scene
-
-        if self._in_trial() or not self._takes_input():
-            return
-        kept = self.recording.keep_attempt(self.session)
-        self._random_seed += 1
-        self.use("steer", announce=False)
-        scene = random_scene(self._random_seed, RANDOM_OBSTACLES, arm=self.session.scene.arm)
-        self.session.replace_scene(scene.replace(information=self.session.scene.information))
-        self.overlays, self.target_text = [], ""
-        self.changed("scene", "overlays")
-        self.say(f"random scene, seed {self._random_seed}" + kept)
-
-    def run_planner(self, name: str, colour: str = "#9467bd") -> None:
-        """Plan from here with ``name``; show its path, its length in the legend.
-
-        Running a planner again replaces its own path only.
-        """
-        from planners import PLANNERS
-
-        if self._in_trial() or not self._takes_input():
-            return
-        try:
-            result = self.session.plan_from_here(name, **PLANNERS[name].pick(seed=0,
-                                                                             time_limit=2.0))
-        except CspaceAssistError as exc:  # an arm or a world the planner does not take
-            self.say(str(exc))
-            return
-        self.overlays = [o for o in self.overlays
-                         if not (o.kind == "planner" and o.label.startswith(f"{name}:"))]
-        self.changed("overlays")
-        if not result.succeeded:
-            self.say(f"{name}: {result.status}")
-            return
-        self.add_overlay("planner", f"{name}: {result.path_length:.2f} rad", result.path, colour)
-        self.say(f"{name}: {result.path_length:.3f} rad (you so far: "
-                 f"{self.session.path_length:.3f} rad)")
-
-    def type_target(self, text: str) -> None:
-        """Set the target from typed text ``"x, y"``, for three links or more ``"x, y[, phi]"``.
-
-        Scene units and radians; a space also separates. Without ``phi`` the target keeps the
-        tip's present orientation (and, four links or more, the hand's angles).
-        """
-        three = self.session.scene.arm.dof >= 3
-        try:
-            values = np.array([float(v) for v in text.replace(",", " ").split()])
-        except ValueError:
-            values = np.empty(0)
-        if len(values) not in ((2, 3) if three else (2,)) or not np.isfinite(values).all():
-            wanted = "x, y and optionally phi" if three else "two numbers, x and y"
-            self.say(f"target: type {wanted}, not {printable(text)[:40]!r}")
-            return
-        self.set_target(values[:2], float(values[2]) if len(values) == 3 else None)
-
     def set_target(self, point: np.ndarray, phi: float | None = None) -> None:
         """Make the endpoint position ``point`` the target (the session refuses a collision).
 
         ``phi``: the tip's orientation for three links or more (the present one by default).
         """
-        if self._in_trial() or not self._takes_input():
+        if self.in_trial() or not self.takes_input():
             return
         try:
             self.session.set_target_xy(point, phi=phi)
@@ -645,7 +509,7 @@ class Console:
         An accepted edit takes the planners' paths away (they were planned among the old
         obstacles).
         """
-        if self._in_trial():
+        if self.in_trial():
             return False
         done = change(self.session)
         if done.accepted:
@@ -677,16 +541,35 @@ class Console:
         self.tool.interrupt()
         self._log.mark("closed")
 
+    def interface_closed(self) -> list:
+        """Close as the interface went (its window closed, its page left); return the files.
+
+        The recording policy writes what it writes then (`RecordingPolicy.at_close`), once:
+        an interface that says so again writes nothing more.
+        """
+        if self._closed_down:
+            return []
+        self._closed_down = True
+        if not self.closed:
+            self.close()
+        files, message = self.recording.at_close(self.session)
+        if message:
+            self.say(message)
+        return files
+
     # -- the view ---------------------------------------------------------------------------
 
-    def status_fields(self, known_fraction: float | None = None) -> list[str]:
+    def status_fields(self) -> list[str]:
         """Return the status line's fields (`status.status_fields`).
 
-        ``known_fraction`` is shown when given (incomplete information).
+        With incomplete information they say how much of C-space is known.
         """
-        return status_fields(self.session, self.shown, in_trial=self.trial is not None,
+        session = self.session
+        known = (session.known.known_fraction
+                 if session.scene.information.model != "complete" else None)
+        return status_fields(session, self.shown, in_trial=self.trial is not None,
                              time_left=self.time_left, message=self.message,
-                             known_fraction=known_fraction)
+                             known_fraction=known)
 
     @property
     def ticking(self) -> bool:
@@ -709,14 +592,13 @@ class Console:
         """Return the configurations shown, (N, n): the recording so far."""
         return self.session.samples[1]
 
-    def view(self, known_fraction: float | None = None, since: int | None = None) -> View:
+    def view(self, since: int | None = None) -> View:
         """Return what to draw, and what changed since the reader's last view.
 
-        ``known_fraction`` is the status line's (incomplete information; the interface knows
-        whether it draws the known map). ``since``: the reader's token, `View.token` of its
-        last view (0 for a new reader); None is the console's own reader's.
+        ``since``: the reader's token, `View.token` of its last view (0 for a new reader);
+        None is the console's own reader's.
         """
-        status = tuple(self.status_fields(known_fraction))
+        status = tuple(self.status_fields())
         viewed = (self.session.sample_count, status)
         if self._viewed is None or viewed[0] != self._viewed[0]:
             self._log.mark("pose")
@@ -739,4 +621,4 @@ class Console:
             changed=changed, token=token, shown=self.shown, turned=self.turned, cspace=cspace,
             overview=overview, world=world, targets=targets, mode=self.session.mode,
             reached=self.session.reached, struck=self.session.struck is not None,
-            over=self.over)
+            over=self.over, scene=self.session.scene)

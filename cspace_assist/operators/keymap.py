@@ -6,8 +6,9 @@ console, a study trial, a replay) and its handler. The consoles dispatch their k
 docstring are made from `help_lines` and `markdown_table`, so that no list of keys is written
 twice.
 
-A handler takes the console and the `KeyPress`; it names only the console's public methods,
-so that this module imports no console. Some actions depend on the console's state, its
+A handler takes the console and the `KeyPress`; it names only the console's public methods
+and its commands (`cspace_assist.operators.commands`), so that this module imports no
+console. Some actions depend on the console's state, its
 *flags*: ``"wasd"`` (``k`` switched WASD steering on) and ``"three"`` (an arm of three links
 or more).
 
@@ -30,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..core.study_io import STEP_RULE
+from . import commands
 
 __all__ = ["ACTIONS", "CONTEXTS", "Action", "KeyPress", "help_lines", "lookup",
            "markdown_table", "planner_actions", "planner_keys"]
@@ -122,7 +124,7 @@ ACTIONS: tuple[Action, ...] = (
             "orientation in tip mode), held to repeat; the scroll wheel over C-space too",
             lambda c, k: c.steer_key(k.key), *_STEER, only="three"),
     _action("k", "WASD steering on and off (while on, a and s steer)",
-            lambda c, k: c.toggle_wasd(), *_STEER),
+            lambda c, k: commands.toggle_wasd(c), *_STEER),
     _action("c", "C-space mode (or its button; a mode key leaves any tool)",
             lambda c, k: c.set_mode("cspace"), *_STEER),
     _action("j", "joint mode (or its button)", lambda c, k: c.set_mode("joint"), *_STEER),
@@ -130,32 +132,33 @@ ACTIONS: tuple[Action, ...] = (
     _action("p", "three links or more: the slice shows the next pair of joints",
             lambda c, k: c.cycle_slice(), *_STEER),
     _action("u", "undo the last move, moving back (held: keeps undoing)",
-            lambda c, k: c.undo(), *_STEER),
+            lambda c, k: commands.undo(c), *_STEER),
     _action("escape", "leave the sketch, polygon or edit tool, clearing its marks",
             lambda c, k: c.use("steer"), *_STEER),
     _action("space", "moving obstacles: pause the world, or let it run on",
-            lambda c, k: c.toggle_pause(), in_trial="the world cannot be paused during a trial"),
+            lambda c, k: commands.toggle_pause(c),
+            in_trial="the world cannot be paused during a trial"),
     _action("a", "assist: slide along an obstacle instead of stopping at it (beyond the paper)",
-            lambda c, k: c.toggle_assist(), unless="wasd"),
+            lambda c, k: commands.toggle_assist(c), unless="wasd"),
     _action("v", "moving obstacles: evade on and off (the computer moves the arm out of an "
-            "obstacle's way)", lambda c, k: c.toggle_evade()),
+            "obstacle's way)", lambda c, k: commands.toggle_evade(c)),
     _action("r", "start over (the attempt so far is kept with --record)",
-            lambda c, k: c.reset()),
+            lambda c, k: commands.reset(c)),
     _action("e", "write the recording as path JSON and CSV (the Export button too)",
             lambda c, k: c.export()),
     _action("n", "a new seeded random scene (its seed in the status line)",
-            lambda c, k: c.random_scene()),
+            lambda c, k: commands.random_scene(c)),
     _action("s", "sketch tool: drag a stroke over C-space, or click waypoints and press "
             "enter; collisions are marked, a collision-free path keeping the stroke's way round "
             "the obstacles is offered, and enter follows it (s again: back to steering)",
-            lambda c, k: c.toggle_tool("sketch"), unless="wasd"),
+            lambda c, k: commands.toggle_tool(c, "sketch"), unless="wasd"),
     _action("o", "polygon tool: click its vertices, enter adds the obstacle",
-            lambda c, k: c.toggle_tool("polygon")),
+            lambda c, k: commands.toggle_tool(c, "polygon")),
     _action("m", "edit tool: drag an obstacle (off the pane: delete it); the others keep "
             "their names",
-            lambda c, k: c.toggle_tool("edit")),
+            lambda c, k: commands.toggle_tool(c, "edit")),
     _action("x", "delete the obstacle under the pointer",
-            lambda c, k: c.delete_obstacle_at(k.pane, k.point)),
+            lambda c, k: commands.delete_obstacle_at(c, k.pane, k.point)),
     _action("enter", "the tool's: follow the sketch's offer, or add the polygon",
             lambda c, k: c.tool.key("enter")),
     _action("space", "play or pause", lambda c, k: c.toggle_play(), "replay"),
@@ -187,7 +190,8 @@ def planner_keys() -> dict[str, tuple[str, str]]:
 def planner_actions() -> tuple[Action, ...]:
     """Return an action a planner key: plan from here, drawn in the planner's colour."""
     return tuple(_action(key, f"plan from here with {name}, drawn with its length",
-                         lambda c, k, name=name, colour=colour: c.run_planner(name, colour))
+                         lambda c, k, name=name, colour=colour:
+                         commands.run_planner(c, name, colour))
                  for key, (name, colour) in planner_keys().items())
 
 

@@ -19,7 +19,15 @@ from ..core.cspace_map import MAX_MAP_JOINTS
 from ..core.scene import target_configs
 from .session import OperatorSession
 from .slicing import Slice
-from .view import CSpacePane, OverviewPane, WorldPane, cspace_pane, overview_pane
+from .view import (
+    CSpacePane,
+    OverviewPane,
+    WorldPane,
+    cspace_pane,
+    cspace_what,
+    overview_pane,
+    sensed_title,
+)
 
 __all__ = ["PaneCache"]
 
@@ -37,14 +45,17 @@ class PaneCache:
         return kept[1]
 
     def panes(self, session: OperatorSession, slice_: Slice, shows: Any, *,
-              shade: bool = True) -> tuple[CSpacePane | None, OverviewPane | None,
-                                           WorldPane | None, np.ndarray]:
+              shade: bool = True, at: np.ndarray | None = None
+              ) -> tuple[CSpacePane | None, OverviewPane | None, WorldPane | None, np.ndarray]:
         """Return the C-space pane, the overview, W-space and the targets (K, n).
 
         ``shows(pane)`` tells which panes are shown (None for the others); ``shade``
-        whether the C-space pane carries the warning shade among moving obstacles.
+        whether the C-space pane carries the warning shade among moving obstacles; ``at``
+        the configuration the arm is drawn at and the slices go through (radians, (n,);
+        the session's by default: a replay's is the sample shown).
         """
-        scene, q = session.scene, session.config
+        scene = session.scene
+        q = session.config if at is None else np.asarray(at, dtype=float)
         cspace = overview = None
         mapped = scene.arm.dof <= MAX_MAP_JOINTS  # five or six links: no map to show
         if shows("cspace") and mapped:
@@ -64,21 +75,24 @@ class PaneCache:
 
     def _cspace(self, session: OperatorSession, slice_: Slice, q: np.ndarray,
                 shade: bool) -> CSpacePane:
-        incomplete = session.scene.information.model != "complete"
+        scene = session.scene
+        incomplete = scene.information.model != "complete"
         source = session.known if incomplete else session.cmap
         cells = source.state if incomplete else source.occupied
         key = (id(source), getattr(source, "updates", 0), slice_.shown,
                _hidden_cells(cells.shape[0], q, slice_.shown), session.elapsed if shade else 0)
         return self._get("cspace", key, lambda: cspace_pane(
-            cells, q, slice_.shown, shade=session.warning_cells() if shade else None))
+            cells, q, slice_.shown, shade=session.warning_cells() if shade else None,
+            what=cspace_what(session.cmap, session.known if incomplete else None,
+                             moving=scene.moving)))
 
     def _world(self, session: OperatorSession, q: np.ndarray) -> WorldPane:
         joints = joints_from_config(session.scene.arm, q)
         if session.scene.information.model != "complete":
             known = session.known
-            obstacles = self._get("sensed", (id(known), known.updates),
-                                  lambda: (known.sensed,))
-            return WorldPane(obstacles, (), joints)
+            obstacles, title = self._get("sensed", (id(known), known.updates), lambda: (
+                (known.sensed,), sensed_title(session.scene, known)))
+            return WorldPane(obstacles, (), joints, title)
         world = session.world
         return WorldPane(tuple(world.obstacles), tuple(session.obstacle_names), joints)
 

@@ -3,8 +3,9 @@
 One policy per console. Without a record file nothing is written unless asked (`export`);
 with ``autosave`` the recording is written to the record file as it grows (every
 `AUTOSAVE_EVERY` new samples, and whenever the target is reached), so that a crash or a closed
-window loses nothing, and an attempt that is started over (reset, a new random scene) is kept
-as a separate file ``<record>-1.json``, ``-2``, ... Every file is written atomically by the
+window loses nothing, an attempt that is started over (reset, a new random scene) is kept
+as a separate file ``<record>-1.json``, ``-2``, ..., and when the interface closes the
+export set is written (`at_close`). Every file is written atomically by the
 path formats (`cspace_assist.core.path_io.write_path`).
 
 The export set: the recording as path JSON at the record file, the same as CSV beside it, and
@@ -97,6 +98,16 @@ class RecordingPolicy:
         finally:
             self._saved_at = 0
         return f" (the attempt was kept as {kept.name})"
+
+    def at_close(self, session: OperatorSession) -> tuple[list[Path], str]:
+        """Write the export set as the interface closes: with autosave, once something moved.
+
+        Returns the files written and the message, as `export` (none without autosave, or
+        with nothing recorded).
+        """
+        if not self.autosave or session.sample_count < 2:
+            return [], ""
+        return self.export(session)
 
     def export(self, session: OperatorSession) -> tuple[list[Path], str]:
         """Write the export set; return the files written and the message for the status line.

@@ -21,6 +21,7 @@ from ..core.study_io import PANES
 from ..core.text import counted
 from . import keymap
 from .console import KEY_RATE_HZ
+from .panes import PaneCache
 from .session import OperatorSession
 from .slicing import Slice
 from .view import ChangeLog, MessageLine, Overlay, View
@@ -105,6 +106,7 @@ class ReplayConsole:
         self.speed = 1.0
         self._line = MessageLine(clock)
         self._log = ChangeLog("scene", "overlays", "pose", "status")
+        self._panes = PaneCache()
         self._own_token = 0
         self._status: tuple[str, ...] = ()  # the status line last viewed
         self._shown_at = playback_times(record.t, skip_idle and not record.scene.moving)
@@ -206,7 +208,7 @@ class ReplayConsole:
             self._samples = samples
             self._log.mark("pose")
         if self.record.scene.moving:  # the world at the recording's time of this moment
-            self.session.show_world_at(float(self.record.t[0]) + self._position)
+            self.session.world_clock.show_at(float(self.record.t[0]) + self._position)
         return self._samples
 
     def seek_by(self, fraction: float) -> None:
@@ -295,11 +297,10 @@ class ReplayConsole:
             fields.append(self.message)
         return fields
 
-    def view(self, known_fraction: float | None = None, since: int | None = None) -> View:
+    def view(self, since: int | None = None) -> View:
         """Return what to draw, and what changed since the reader's last view (`Console.view`).
 
-        ``known_fraction`` is taken for an interface's sake and not shown (a replay shows the
-        whole world).
+        The panes are drawn through the sample shown.
         """
         status = tuple(self.status_fields())
         if status != self._status:
@@ -308,10 +309,14 @@ class ReplayConsole:
         changed, token = self._log.since(self._own_token if since is None else since)
         if since is None:
             self._own_token = token
+        theta = self.record.theta[:self._samples]
+        cspace, overview, world, targets = self._panes.panes(self.session, self.slice,
+                                                              self.shows, at=theta[-1])
         return View(
-            theta=self.record.theta[:self._samples], status=status, message=self.message,
+            theta=theta, status=status, message=self.message,
             message_left_s=self._line.left_s, instruction="",
             panes=tuple(p for p in PANES if self.shows(p)), controls=False,
             overlays=self.overlays, tool="replay", target_text="", dragged=None,
             ticking=self.playing, closed=self.closed, changed=changed, token=token,
-            shown=self.shown, turned=self.turned)
+            shown=self.shown, turned=self.turned, cspace=cspace, overview=overview, world=world,
+            targets=targets, scene=self.session.scene)

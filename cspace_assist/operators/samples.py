@@ -1,5 +1,8 @@
 """A session's recorded samples, kept in arrays that grow, with their length as they come.
 
+Each sample also keeps the control mode of the move that ended at it (None for the arm at
+rest), from which the export names the mode used most (`Samples.control_mode`).
+
 An operator's recording grows by one sample a move for as long as a trial lasts (an hour at
 the console's 20 moves a second is 72,000 samples). Kept as Python lists, every redraw turned
 them into arrays and summed the path again (about 65 ms a step at 72,000 samples); here the
@@ -10,8 +13,11 @@ sum of the segments' lengths kept as they were recorded: the same sum, bit for b
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
+from ..core.path_io import CONTROL_MODES
 from ..core.torus import torus_distance
 
 __all__ = ["Samples"]
@@ -40,12 +46,16 @@ class Samples:
         self._steps = np.zeros(16)  # the length of the segment ending at each sample
         self._configs[0] = start
         self._count = 1
+        self._modes: list[str | None] = [None]  # the first sample: the start
 
     def __len__(self) -> int:
         return self._count
 
-    def append(self, t: float, q: np.ndarray) -> None:
-        """Record configuration ``q`` (n,) radians at time ``t`` seconds."""
+    def append(self, t: float, q: np.ndarray, mode: str | None = None) -> None:
+        """Record configuration ``q`` (n,) radians at time ``t`` seconds.
+
+        ``mode``: the control mode of the move that ends there (None: the arm at rest).
+        """
         if self._count == len(self._times):  # double the room
             self._times = np.concatenate([self._times, np.zeros_like(self._times)])
             self._configs = np.concatenate([self._configs, np.zeros_like(self._configs)])
@@ -54,6 +64,7 @@ class Samples:
         self._times[k] = t
         self._configs[k] = q
         self._steps[k] = torus_distance(self._configs[k - 1], self._configs[k])
+        self._modes.append(mode)
         self._count += 1
 
     @property
@@ -80,3 +91,13 @@ class Samples:
     def path_length(self) -> float:
         """Return the recorded path's length in the paper's metric, radians."""
         return float(self._steps[1:self._count].sum())
+
+    @property
+    def modes_used(self) -> list[str]:
+        """Return the modes of the recorded moves, sorted (``"evade"`` among them)."""
+        return sorted({m for m in self._modes if m is not None})
+
+    def control_mode(self, default: str) -> str:
+        """Return the control mode used for most moves, or ``default`` if none was."""
+        steered = Counter(m for m in self._modes if m in CONTROL_MODES)
+        return steered.most_common(1)[0][0] if steered else default

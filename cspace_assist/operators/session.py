@@ -1,51 +1,31 @@
 """The operator's session: the arm under an operator's control, with no matplotlib in it.
 
 The session applies the paper's rules (sections 2.1 and 3.1) to every request: it moves from
-the current configuration in the direction of the request by at most one step per update, and
-a motion that the certified segment check does not accept is refused and the arm waits. With
-``assist`` on (beyond the paper), a refused step slides along the obstacle instead: the session
-takes the certified part of the step, or its component along one joint, that goes furthest
-toward the request.
-
-Requests, as in the paper's interface:
-
-- `request_config`: C-space control; the C-point moves toward a configuration the short way
-  round the torus, so it wraps across the square's edges.
-- `request_joint`: W-space joint mode; joint k turns so that its link points at a point.
-- `request_tip`: W-space tip mode; the endpoint moves toward a point by at most ``tip_step``
-  and inverse kinematics keeps the current elbow branch (and, for three links, the tip's
-  orientation phi). Near the edge of the reach the inverse is ill-conditioned (a pixel of
-  pointer motion can swing the elbow), so the point is first pulled inside the reach by
-  `TIP_REACH_MARGIN` and no joint moves more than `OperatorSession.tip_joint_bound` per
-  update.
-- `request_phi`: three links, tip mode; link 3 turns about the tip (held where it is) toward
-  an orientation, by at most ``step`` radians per update.
+the current configuration toward the request's goal (`cspace_assist.operators.requests`:
+C-space, keys and sticks, joint and tip mode, the tip's orientation) by at most one step per
+update, and a motion that the certified segment check does not accept (`moves.certified`) is
+refused and the arm waits. With ``assist`` on (beyond the paper), a refused step slides along
+the obstacle instead (`moves.slide`).
 
 The session owns every other rule of teleoperation too, so that a headless driver gets them
-all: edits of the environment (`add_obstacle`, `move_obstacle`, `delete_obstacle`, refused
-when the obstacle would touch the arm; obstacles keep their names), the sketch's offer
-(`sketch_offer`), "plan from here" (`plan_from_here`), setting the target (`set_target`,
-`set_target_xy` for any arm) and "reached" (`reached`: within
-`cspace_assist.core.scene.REACH_TOLERANCE` of any of the target's configurations). It keeps
-the C-space map of its scene (`cmap`), recomputed after every edit, and what the operator
-knows of it under the scene's information model (`known`, a
-`cspace_assist.core.sensing.KnownMap`: updated at every configuration the arm takes, and at
-the contact of every refused motion; begun afresh when the environment is edited). The
-computer still refuses every colliding motion: it knows the world, only the operator's view
-is limited.
+all: edits of the environment (`cspace_assist.operators.environment`: refused when the
+obstacle would touch the arm; obstacles keep their names), the sketch's offer, "plan from
+here", the target and "reached" (`cspace_assist.core.scene.is_reached`), the moving world's
+rest, strike and evasion (`cspace_assist.operators.world`). It keeps the C-space map of its
+scene and what the operator knows of it under the scene's information model
+(`cspace_assist.operators.maps.SessionMaps`). The computer still refuses every colliding
+motion: it knows the world, only the operator's view is limited.
 
 Every accepted motion is recorded with its time; `export` writes the recording in the path
-formats (it is certified again on export). The figure drives a session; the tests and the bench
+formats (it is certified again on export). Consoles drive a session; the tests and the bench
 drive the same session headless.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import os
 import time
-from collections import Counter
 from collections.abc import Callable
 from typing import Literal
 
@@ -53,30 +33,43 @@ import numpy as np
 
 from ..core.arm import config_from_tip, elbow_of_config, joints_from_config, tip_from_config
 from ..core.checks import check_config
-from ..core.collision import is_free, segment_is_free, segments_are_free
+from ..core.collision import is_free
 from ..core.cspace_map import CSpaceMap
 from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
 from ..core.scene import Pose, Scene, is_reached
 from ..core.sensing import KnownMap
-from ..core.spacetime import TOP_JOINT_SPEED, first_contact
+from ..core.spacetime import TOP_JOINT_SPEED
 from ..core.torus import short_difference
 from .environment import Edit, Offer, added, deleted, moved, sketch_offer
 from .maps import SessionMaps
-from .moves import MAX_LEAD_S, Move, move_times
+from .moves import Move, certified, move_times, slide, waits
+from .requests import (
+    bounded_change,
+    evasion,
+    joint_goal,
+    phi_toward,
+    tip_toward,
+    unit_direction,
+)
 from .samples import Samples
-from .tip_control import target_pose, tip_joint_bound, within_reach
-from .world import WARNING_HORIZON_S, Strike, Threat, WarningShade, WorldClock, threat_at
+from .tip_control import target_pose, tip_joint_bound
+from .world import (
+    WARNING_HORIZON_S,
+    Strike,
+    Threat,
+    WarningShade,
+    WorldClock,
+    rest_or_strike,
+    threat_at,
+)
 
-__all__ = ["EVADE_MAX_STEPS", "REST_SAMPLE_S", "Mode", "OperatorSession"]
+__all__ = ["REST_SAMPLE_S", "Mode", "OperatorSession"]
 
 Mode = Literal["cspace", "joint", "tip"]
 
 #: Among moving obstacles: the arm at rest is recorded at most this often (seconds).
 REST_SAMPLE_S = 0.05
-#: With `OperatorSession.evade` on, the longest move out of an obstacle's way the computer
-#: looks for, in steps.
-EVADE_MAX_STEPS = 20
 
 
 class OperatorSession:
@@ -183,7 +176,6 @@ class OperatorSession:
         with it (at the scene's time 0).
         """
         self._samples = Samples(self.scene.start.config)
-        self._modes: list[str | None] = []  # None: a sample of the arm at rest
         self.world_clock.restart()
         #: Where and when a moving obstacle struck the arm, or None.
         self.struck: Strike | None = None
@@ -262,23 +254,6 @@ class OperatorSession:
         """Return whether the world's clock is paused (moving obstacles, for teaching)."""
         return self.world_clock.paused
 
-    def set_paused(self, paused: bool) -> None:
-        """Freeze the world's clock, or let it run on from where it was (moving obstacles).
-
-        While paused the obstacles stand still; the arm's moves are certified among them as
-        they stand (each an instant of the world's time).
-        """
-        if self.scene.moving:
-            self.world_clock.pause(paused)
-
-    def show_world_at(self, t: float) -> None:
-        """Hold the world's clock at time ``t`` (seconds): a replay shows the world then.
-
-        The world is left paused there; static scenes: nothing to do.
-        """
-        if self.scene.moving:
-            self.world_clock.show_at(t)
-
     def warning_cells(self, horizon: float = WARNING_HORIZON_S) -> np.ndarray | None:
         """Return the free cells a moving obstacle may block within ``horizon`` seconds.
 
@@ -299,11 +274,8 @@ class OperatorSession:
     def advance(self) -> Strike | None:
         """Bring a moving world up to now; return the strike if an obstacle hit the arm.
 
-        The arm at rest since the last sample is certified over the time passed (an obstacle
-        can strike a still arm) and recorded at most every `REST_SAMPLE_S` seconds, so the
-        recording says where the arm stood when. A strike (the first instant the check could
-        not clear the arm) ends the session's moves; the recording stops just before it.
-        Static scenes: nothing to do.
+        The arm at rest is certified as the world goes on and recorded at most every
+        `REST_SAMPLE_S` seconds (`world.rest_or_strike`); a strike ends the session's moves.
         """
         if not self.scene.moving or self.struck is not None:
             return self.struck
@@ -312,23 +284,17 @@ class OperatorSession:
         return self.struck
 
     def hold(self) -> None:
-        """Record the arm at rest until now (a trial's end: its time up, the arm still).
-
-        Among moving obstacles the rest is certified first, as `advance` does; nothing is
-        recorded after a strike or while the recording runs ahead of the clock.
-        """
+        """Record the arm at rest until now, certified as by `advance` (a trial's end)."""
         if self.struck is None and self.elapsed > self._samples.last_time:
             self._rest_until(self.elapsed)
 
     def _rest_until(self, now: float) -> None:
-        """Record the arm at rest from the last sample to ``now``, certified; or the strike."""
+        """Record the arm at rest from the last sample to ``now``, or until just before a strike."""
         q = self.config
-        contact = (first_contact(self.scene, q, q, self._samples.last_time, now)
-                   if self.scene.moving else None)
-        if contact is None:
-            self._record_rest(q, now)
-        else:
-            self._strike(q, *contact)
+        rest, self.struck = rest_or_strike(self.scene, q, self._samples.last_time, now,
+                                           self.obstacle_names)
+        if rest is not None:
+            self._samples.append(rest, q)
 
     def threat(self, horizon: float = WARNING_HORIZON_S) -> Threat | None:
         """Return the obstacle that will strike the arm where it stands within ``horizon`` s.
@@ -348,10 +314,8 @@ class OperatorSession:
         """With `evade` on, move the arm one step out of the way of an obstacle about to strike.
 
         When an obstacle would strike the arm where it stands within ``horizon`` seconds
-        (`threat`), the computer looks for the smallest move out of its way: in steps of
-        ``step`` (1 to `EVADE_MAX_STEPS`) along the 3^n - 1 directions of the joints (each
-        joint +, - or still), the first place at which the arm at rest is certified free for
-        the horizon. It makes the move's first step, certified over its interval like every
+        (`threat`), the computer looks for the smallest move out of its way
+        (`requests.evasion`) and makes its first step, certified over its interval like every
         move, recorded as assisted (mode ``"evade"``, counted in ``moves_evaded``); the next
         tick looks again. None when evade is off, nothing threatens, or no such move is found.
         """
@@ -360,41 +324,14 @@ class OperatorSession:
         if self.threat(horizon) is None:
             return None
         q, now = self.config, self.elapsed
-        dof = self.scene.arm.dof
-        directions = np.array([d for d in itertools.product((-1.0, 0.0, 1.0), repeat=dof)
-                               if any(d)])
-        directions /= np.linalg.norm(directions, axis=1)[:, None]
-        for steps in range(1, EVADE_MAX_STEPS + 1):
-            for d in directions:
-                away = q + d * steps * self.step
-                first = q + d * self.step
-                if first_contact(self.scene, away, away, now, now + horizon) is not None:
-                    continue
-                if not self._certified(q, first, now):
-                    continue
-                self._history.append(q)
-                self._record(first, now, mode="evade")
-                self.moves_evaded += 1
-                return Move(True, self.config, "evaded")
-        return None
-
-    def _strike(self, q: np.ndarray, tau: float, obstacle: int) -> None:
-        """Note the strike by ``obstacle`` at time ``tau``, the arm at rest at ``q``.
-
-        The recording keeps the arm's rest up to the last instant certified before the strike
-        (a microsecond to 10 ms earlier), so what is recorded stays certified and exportable;
-        the strike itself is in `struck` (and the export's metrics).
-        """
-        t0 = self._samples.last_time
-        for early in (1e-6, 1e-4, 1e-3, 1e-2):
-            if tau - early > t0 and first_contact(self.scene, q, q, t0, tau - early) is None:
-                self._record_rest(q, tau - early)
-                break
-        self.struck = Strike(float(tau), obstacle, self.obstacle_names[obstacle])
-
-    def _record_rest(self, q: np.ndarray, t: float) -> None:
-        self._samples.append(float(t), q)
-        self._modes.append(None)
+        first = evasion(self.scene, q, now, self.step, horizon,
+                        lambda a, b: self._certified(a, b, now))
+        if first is None:
+            return None
+        self._history.append(q)
+        self._record(first, now, mode="evade")
+        self.moves_evaded += 1
+        return Move(True, self.config, "evaded")
 
     @property
     def path_length(self) -> float:
@@ -457,18 +394,10 @@ class OperatorSession:
         (0, 1] of the step: an analog stick's deflection (keys: a whole step). The same step
         rule and refusals as every request.
         """
-        if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
-            raise InputError(f"fraction must be in (0, 1], got {fraction!r}")
-        d = check_config(direction)
         dof = self.scene.arm.dof
-        if len(d) not in (2, 3) or (len(d) == 3 and dof < 3 and d[2] != 0):
-            raise InputError(f"a direction has 2 components (3 for three links), got {len(d)}")
-        if len(set(joints)) != 3 or not all(0 <= j < max(dof, 3) for j in joints):
-            raise InputError(f"the keys' joints must be three distinct joints, got {joints}")
-        size = float(np.linalg.norm(d))
-        if size == 0.0:
+        unit = unit_direction(direction, dof, joints, fraction)
+        if unit is None:
             return Move(False, self.config)
-        unit = d / size
         if self.mode == "tip":
             q = self.config
             if not unit[:2].any():  # the third key alone: turn the tip's orientation
@@ -486,16 +415,7 @@ class OperatorSession:
 
     def request_joint(self, joint: int, xy: np.ndarray) -> Move:
         """Turn ``joint`` (1 to n) so that its link points at ``xy``, one step at most."""
-        point = check_config(xy, 2)
-        q = self.config
-        if joint not in range(1, len(q) + 1):
-            raise InputError(f"joint must be one of 1 to {len(q)}, got {joint!r}")
-        here = joints_from_config(self.scene.arm, q)[joint - 1]
-        absolute = math.atan2(point[1] - here[1], point[0] - here[0])
-        goal = q.copy()
-        k = joint - 1
-        goal[k] = q[k] + short_difference(q[k], absolute - q[:k].sum())
-        return self._step_toward(goal)
+        return self._step_toward(joint_goal(self.scene.arm, self.config, joint, xy))
 
     def request_tip(self, xy: np.ndarray) -> Move:
         """Move the endpoint toward ``xy`` by at most ``tip_step``, keeping the elbow branch.
@@ -505,17 +425,11 @@ class OperatorSession:
         cannot go, is refused with a message, not an exception. No joint moves more than
         `tip_joint_bound` in one update.
         """
-        arm = self.scene.arm
-        q = self.config
-        tip = tip_from_config(arm, q)
-        goal_tip = within_reach(arm, q, check_config(xy))
-        d = goal_tip - tip
-        dist = float(np.linalg.norm(d))
-        if dist < 1e-12:
+        arm, q = self.scene.arm, self.config
+        tip = tip_toward(arm, q, xy, self.tip_step)
+        if tip is None:
             return Move(False, q)
-        new_tip = tip + d * min(1.0, self.tip_step / dist)
-        phi = float(q.sum()) if arm.dof >= 3 else None  # three links or more: phi held
-        return self._move_tip_to(new_tip, phi)
+        return self._move_tip_to(tip, float(q.sum()) if arm.dof >= 3 else None)  # phi held
 
     def request_phi(self, phi: float) -> Move:
         """Turn the hand about the tip toward the orientation ``phi`` (radians), tip held.
@@ -527,12 +441,10 @@ class OperatorSession:
         arm, q = self.scene.arm, self.config
         if arm.dof < 3:
             return Move(False, q, "the tip's orientation turns for three links or more")
-        here = float(q.sum())
-        turn = float(short_difference(here, float(phi)))
-        if abs(turn) < 1e-12:
+        turned = phi_toward(q, phi, self.step)
+        if turned is None:
             return Move(False, q)
-        return self._move_tip_to(tip_from_config(arm, q),
-                                 here + float(np.clip(turn, -self.step, self.step)),
+        return self._move_tip_to(tip_from_config(arm, q), turned,
                                  "the wrist cannot go round the tip there")
 
     def _move_tip_to(self, tip: np.ndarray, phi: float | None, why: str | None = None) -> Move:
@@ -549,11 +461,7 @@ class OperatorSession:
             self.moves_requested += 1
             self.moves_refused += 1
             return Move(False, q, f"out of reach: {why or exc}")
-        change = short_difference(q, goal)
-        largest = float(np.abs(change).max())
-        if largest > self.tip_joint_bound:
-            change *= self.tip_joint_bound / largest
-        return self._attempt(q + change)
+        return self._attempt(q + bounded_change(q, goal, self.tip_joint_bound))
 
     @property
     def tip_joint_bound(self) -> float:
@@ -593,7 +501,7 @@ class OperatorSession:
         if self.struck is not None:
             return Move(False, self.config, self.struck.message)
         now = self.elapsed
-        why = self._waits(now)
+        why = waits(self.paused, self.top_speed, self._samples.last_time, now)
         if why is not None:
             return Move(False, self.config, why, waited=not why)
         if not self._certified(self.config, self._history[-1], now):
@@ -670,40 +578,14 @@ class OperatorSession:
             return Move(False, q)
         return self._attempt(q + d * min(1.0, self.step / dist))
 
-    def _times(self, a: np.ndarray, b: np.ndarray, now: float) -> tuple[float, float]:
-        """Return when the motion from ``a`` to ``b``, requested at ``now``, starts and ends."""
-        return move_times(a, b, now, self._samples.last_time, self.top_speed)
-
-    def _waits(self, now: float) -> str | None:
-        """Return why a move requested at ``now`` cannot start, or None if it can.
-
-        "" while the arm is still on its way (the recording more than `MAX_LEAD_S` ahead of
-        the clock: the request waits, said nowhere); a message while the world is paused.
-        """
-        if self.paused:
-            return "the world is paused: space lets it run on (a move takes time)"
-        speed = self.top_speed
-        if speed is not None and self._samples.last_time > now + MAX_LEAD_S:
-            return ""
-        return None
-
     def _certified(self, a: np.ndarray, b: np.ndarray, now: float) -> bool:
-        """Return whether the motion from ``a`` to ``b``, requested at ``now``, is certified.
-
-        Among moving obstacles, over its times (`_times`), the arm at rest before it starts.
-        """
-        if not self.scene.moving:
-            return segment_is_free(self.scene, a, b)
-        start, end = self._times(a, b, now)
-        last = self._samples.last_time
-        if start > last and first_contact(self.scene, a, a, last, start) is not None:
-            return False
-        return segment_is_free(self.scene, a, b, start, end)
+        """Return whether the motion from ``a`` to ``b``, requested at ``now``, is certified."""
+        return certified(self.scene, a, b, now, self._samples.last_time, self.top_speed)
 
     def _attempt(self, new: np.ndarray) -> Move:
         """Accept the motion to ``new`` if it is certified; otherwise slide or wait."""
         q, now = self.config, self.elapsed
-        why = self._waits(now)
+        why = waits(self.paused, self.top_speed, self._samples.last_time, now)
         if why is not None:
             return Move(False, q, why, waited=not why)
         self.moves_requested += 1
@@ -715,36 +597,15 @@ class OperatorSession:
             self._record(new, now)
             return Move(True, self.config)
         if self.assist:
-            slide = self._slide(q, new - q, now)
-            if slide is not None:
+            along = slide(self.scene, q, new - q, lambda a, b: self._certified(a, b, now))
+            if along is not None:
                 self._history.append(q)
-                self._record(q + slide, now)
+                self._record(q + along, now)
                 return Move(True, self.config, slid=True)
         self.moves_refused += 1
         if self.scene.information.model == "tactile":  # felt where the motion would touch
             self._maps.touched(q, new)
         return Move(False, q, "would collide")
-
-    def _slide(self, q: np.ndarray, d: np.ndarray, now: float) -> np.ndarray | None:
-        """Return the certified move that goes furthest along ``d``: part of it or one joint."""
-        fractions = (0.5, 0.25, 0.125)
-        options = [d * f for f in fractions]
-        for axis in range(len(d)):
-            along = np.zeros(len(d))
-            along[axis] = d[axis]
-            options += [along * f for f in (1.0, *fractions)]
-        options = np.array([o for o in options if np.dot(o, d) > 0])
-        if not len(options):
-            return None
-        if self.scene.moving:
-            free = np.array([self._certified(q, q + o, now) for o in options], dtype=bool)
-        else:
-            free = segments_are_free(self.scene, np.broadcast_to(q, options.shape),
-                                     q + options)
-        if not free.any():
-            return None
-        progress = np.where(free, options @ d, -np.inf)
-        return options[int(np.argmax(progress))]
 
     def _record(self, new: np.ndarray, now: float, mode: str | None = None) -> None:
         """Record the move to ``new`` requested at ``now``, made in ``mode`` (the control mode's).
@@ -752,12 +613,11 @@ class OperatorSession:
         At its times (`_times`): with a top speed, the arm's rest until the move starts first.
         """
         q = self.config
-        start, end = self._times(q, new, now)
+        start, end = move_times(q, new, now, self._samples.last_time, self.top_speed)
         if start > self._samples.last_time:
-            self._record_rest(q, start)
+            self._samples.append(start, q)  # the arm at rest until the move starts
         self._maps.visited(new)
-        self._samples.append(end, new)
-        self._modes.append(mode or self.mode)
+        self._samples.append(end, new, mode or self.mode)
 
     # -- export -----------------------------------------------------------------------------
 
@@ -768,16 +628,14 @@ class OperatorSession:
         The control mode recorded is the one used for most moves; all modes used and the
         counters go into the metrics, with ``extra`` (a study's condition, trial, ...).
         """
-        used = Counter(m for m in self._modes if m is not None)
-        steered = Counter({m: c for m, c in used.items() if m in CONTROL_MODES})
-        mode = steered.most_common(1)[0][0] if steered else self.mode
         t, theta = self.samples
         metrics = {**(extra or {}), "moves_requested": self.moves_requested,
                    "moves_refused": self.moves_refused, "reached": self.reached,
-                   "modes_used": sorted(used)}
+                   "modes_used": self._samples.modes_used}
         if self.scene.moving:
             metrics["struck"] = None if self.struck is None else {
                 "obstacle": self.struck.obstacle, "t": self.struck.t}
             metrics["moves_evaded"] = self.moves_evaded  # the computer's, with evade on
-        return write_path(file, self.scene, theta, t, source="operator", control_mode=mode,
+        return write_path(file, self.scene, theta, t, source="operator",
+                          control_mode=self._samples.control_mode(self.mode),
                           extra_metrics=metrics)

@@ -17,8 +17,6 @@ are the session's; a tool turns inputs into session calls and tells the console 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from ..core.arm import tip_from_config
@@ -26,12 +24,11 @@ from ..core.text import counted
 from ..core.torus import short_difference, unwrap_path, wrap
 from .environment import Offer
 from .moves import Move
-
-if TYPE_CHECKING:
-    from .console import Console
+from .tool_host import ToolHost
 
 __all__ = ["TOOLS", "UPDATES_PER_EVENT", "EditTool", "PolygonTool", "SketchTool", "SteerTool",
            "Tool"]
+
 
 #: Updates made for one pointer event while dragging: the arm keeps up with a moving pointer,
 #: each update still at most one step.
@@ -43,8 +40,8 @@ class Tool:
 
     Parameters
     ----------
-    console : Console
-        Whose session the tool drives and whose view it changes.
+    console : ToolHost
+        Whose session the tool drives and whose view it changes (a `Console`).
 
     Examples
     --------
@@ -54,7 +51,7 @@ class Tool:
 
     name = "steer"
 
-    def __init__(self, console: Console):
+    def __init__(self, console: ToolHost):
         self.console = console
 
     def press(self, pane: str, point: np.ndarray, button: int, shift: bool) -> Move | None:
@@ -116,7 +113,7 @@ class SteerTool(Tool):
 
     name = "steer"
 
-    def __init__(self, console: Console):
+    def __init__(self, console: ToolHost):
         super().__init__(console)
         #: What the drag moves: "cspace", "joint" or "tip", or None between drags.
         self.dragging: str | None = None
@@ -226,7 +223,7 @@ class SketchTool(Tool):
 
     name = "sketch"
 
-    def __init__(self, console: Console):
+    def __init__(self, console: ToolHost):
         super().__init__(console)
         self._stroke: list[np.ndarray] | None = None
         #: The clicked waypoints, C-space points (2,) or (n,).
@@ -375,7 +372,7 @@ class PolygonTool(Tool):
 
     name = "polygon"
 
-    def __init__(self, console: Console):
+    def __init__(self, console: ToolHost):
         super().__init__(console)
         #: The vertices pressed so far, W-space points (2,).
         self.vertices: list[np.ndarray] = []
@@ -424,7 +421,7 @@ class EditTool(Tool):
 
     name = "edit"
 
-    def __init__(self, console: Console):
+    def __init__(self, console: ToolHost):
         super().__init__(console)
         self._grab: tuple[int, np.ndarray] | None = None
 

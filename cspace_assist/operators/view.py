@@ -17,12 +17,16 @@ from dataclasses import dataclass
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
-from ..core.cspace_map import slice_cells
+from ..core.cspace_map import CSpaceMap, slice_cells
+from ..core.scene import Scene
+from ..core.sensing import KnownMap
+from ..core.text import counted
 from ..core.torus import TWO_PI
 
 __all__ = ["CHANGES", "MESSAGE_HOLD_S", "OVERVIEW_SLICES", "CSpacePane", "ChangeLog",
            "MessageLine", "Overlay", "OverviewPane", "View", "WorldPane", "cspace_pane",
-           "overview_angles", "overview_pane"]
+           "cspace_what", "joint_label", "overview_angles", "overview_pane", "sensed_title",
+           "slice_title"]
 
 #: What `View.changed` may name: ``scene`` (the obstacles, the map or the target: the panes
 #: are drawn afresh), ``overlays``, ``pose`` (the arm), ``status``, ``obstacle`` (the one
@@ -121,12 +125,16 @@ class CSpacePane:
     shade : ndarray, shape (N, N), bool, or None
         Among moving obstacles: the free cells an obstacle may block within the warning
         horizon, when the condition shows the shade.
+    title : str
+        The pane's title: what it shows, the map's size, and (three joints or more) where
+        the slice is (`slice_title`).
     """
 
     cells: np.ndarray
     shown: tuple[int, int]
     through: np.ndarray
     shade: np.ndarray | None = None
+    title: str = ""
 
     @property
     def resolution(self) -> int:
@@ -169,11 +177,45 @@ class WorldPane:
         The obstacles' names (those of ``obstacles``; empty for the sensed parts).
     joints : ndarray, shape (n + 1, 2)
         The arm's base, joints and endpoint, scene units.
+    title : str or None
+        With incomplete information, how many obstacles were sensed; None otherwise (the
+        pane's own title).
     """
 
     obstacles: tuple[BaseGeometry, ...]
     names: tuple[str, ...]
     joints: np.ndarray
+    title: str | None = None
+
+
+def joint_label(k: int) -> str:
+    """Return how the panes name joint ``k`` (0-based): ``"θ1"``."""
+    return f"θ{k + 1}"
+
+
+def slice_title(what: str, resolution: int, through: np.ndarray,
+                shown: tuple[int, int]) -> str:
+    r"""Return a C-space pane's title: ``what`` it shows, the map's size, where the slice is.
+
+    For three joints or more (``len(through)``) the slice is named by the angles, of the
+    joints not shown, of its cells' centres: the angles whose cells are drawn.
+
+    Examples
+    --------
+    >>> slice_title("1 virtual obstacle", 64, np.zeros(2), (0, 1))
+    'C-space: 1 virtual obstacle (64×64)'
+    >>> slice_title("2 virtual obstacles", 4, np.array([0.0, 0.0, 3.0]), (0, 1))
+    'C-space: 2 virtual obstacles (4×4×4)\nslice at θ3 = 2.36 rad'
+    """
+    dof = len(through)
+    size = "×".join([str(resolution)] * dof)
+    hidden = [k for k in range(dof) if k not in shown]
+    if not hidden:
+        return f"C-space: {what} ({size})"
+    h = TWO_PI / resolution
+    centres = [(np.floor((through[k] % TWO_PI) / h) + 0.5) * h for k in hidden]
+    return (f"C-space: {what} ({size})\nslice at " + ", ".join(
+        f"{joint_label(k)} = {c:.2f}" for k, c in zip(hidden, centres, strict=True)) + " rad")
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -182,8 +224,37 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     return view
 
 
+def cspace_what(cmap: CSpaceMap, known: KnownMap | None = None, *, moving: bool = False) -> str:
+    """Return what a C-space pane of ``cmap`` (or of what is ``known`` of it) shows, in words.
+
+    ``moving``: the map is of the obstacles where they are now (not counted: a new map
+    every instant).
+
+    Examples
+    --------
+    >>> from cspace_assist import compute_cspace, load_scene
+    >>> cspace_what(compute_cspace(load_scene("paper-fig3"), 64))
+    '1 virtual obstacle'
+    """
+    if known is not None:
+        return f"as sensed, {known.information.label}; fog: unknown"
+    if moving:
+        return "the obstacles where they are now"
+    return counted(cmap.virtual_obstacle_count, "virtual obstacle")
+
+
+def sensed_title(scene: Scene, known: KnownMap) -> str:
+    """Return W-space's title with incomplete information: how many obstacles were sensed.
+
+    An obstacle counts as sensed when some part of it of positive area is known
+    (`KnownMap.sensed_obstacles`).
+    """
+    return (f"W-space: {len(known.sensed_obstacles())} of {len(scene.obstacles)} obstacles "
+            "sensed")
+
+
 def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], *,
-                shade: np.ndarray | None = None) -> CSpacePane:
+                shade: np.ndarray | None = None, what: str = "") -> CSpacePane:
     """Return the C-space pane of a map of T^n, its slice through ``through``.
 
     Parameters
@@ -195,6 +266,8 @@ def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], 
     shown : (int, int)
     shade : ndarray, shape (N,) * n, bool, optional
         The warning cells, sliced the same way.
+    what : str
+        What the pane shows, for its title (`slice_title`).
 
     Examples
     --------
@@ -205,8 +278,10 @@ def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], 
     """
     part = slice_cells(cells, through, shown)
     sliced = part if part.dtype == np.int8 else part.astype(np.int8)
-    return CSpacePane(_read_only(sliced), tuple(shown), np.array(through, dtype=float),
-                      None if shade is None else _read_only(slice_cells(shade, through, shown)))
+    through = np.array(through, dtype=float)
+    return CSpacePane(_read_only(sliced), tuple(shown), through,
+                      None if shade is None else _read_only(slice_cells(shade, through, shown)),
+                      slice_title(what, part.shape[0], through, tuple(shown)))
 
 
 def overview_angles(resolution: int, count: int = OVERVIEW_SLICES) -> np.ndarray:
@@ -320,6 +395,9 @@ class View:
         The joints the C-space slice shows (0-based; `Console.shown`).
     turned : int or None
         The joint the wheel and ``[`` ``]`` turn (three links or more; `Console.turned`).
+    scene : Scene or None
+        The scene as it stands (edits made; among moving obstacles their motions, the
+        obstacles where they are now in ``world``): the arm, the start and the target.
 
     Examples
     --------
@@ -360,3 +438,4 @@ class View:
     reached: bool = False
     struck: bool = False
     over: bool = False
+    scene: Scene | None = None

@@ -4,8 +4,9 @@ A `WorldClock` keeps the world's time: it runs from when the task is shown (`sta
 while paused (`pause`) and may be held at any time (`show_at`: a replay shows the world
 then). The console owns it and the session asks it for the time (`OperatorSession.elapsed`):
 the session keeps the rules of motion (every move certified over its times, the arm at rest
-certified as the world goes on). `WarningShade` gives the cells an obstacle may block within
-the warning horizon, and `threat_at` which obstacle will strike an arm standing still.
+certified as the world goes on: `rest_or_strike`). `WarningShade` gives the cells an obstacle
+may block within the warning horizon, and `threat_at` which obstacle will strike an arm
+standing still.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from ..core.scene import Scene
 from ..core.spacetime import first_contact
 
 __all__ = ["WARNING_HORIZON_S", "WARNING_REFRESH_S", "WARNING_SAMPLES", "Strike", "Threat",
-           "WarningShade", "WorldClock", "threat_at"]
+           "WarningShade", "WorldClock", "rest_or_strike", "threat_at"]
 
 #: Seconds ahead that an obstacle about to strike the arm is warned of, and shaded.
 WARNING_HORIZON_S = 1.0
@@ -163,3 +164,28 @@ def threat_at(scene: Scene, q: np.ndarray, now: float, horizon: float,
     if contact is None:
         return None
     return Threat(contact[0] - now, contact[1], names[contact[1]])
+
+
+def rest_or_strike(scene: Scene, q: np.ndarray, last: float, now: float,
+                   names: Sequence[str]) -> tuple[float | None, Strike | None]:
+    """Return until when the arm at rest at ``q`` from ``last`` is certified, and any strike.
+
+    Seconds. Static scenes, or no obstacle striking the arm by ``now``: ``(now, None)``. A
+    strike (the first instant the check could not clear the arm): the last instant certified
+    before it (a microsecond to 10 ms earlier, so what is recorded stays certified and
+    exportable; None if none is) and the `Strike`, named by ``names``.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> rest_or_strike(load_scene("paper-fig3"), np.zeros(2), 0.0, 1.5, ["O1"])
+    (1.5, None)
+    """
+    contact = first_contact(scene, q, q, last, now) if scene.moving else None
+    if contact is None:
+        return now, None
+    tau, obstacle = contact
+    for early in (1e-6, 1e-4, 1e-3, 1e-2):
+        if tau - early > last and first_contact(scene, q, q, last, tau - early) is None:
+            return tau - early, Strike(float(tau), obstacle, names[obstacle])
+    return None, Strike(float(tau), obstacle, names[obstacle])
