@@ -662,9 +662,26 @@ def test_the_last_step_of_a_held_key_is_drawn_with_its_status_line():
         ui.inputs.tick()
     assert session.sample_count > 2
     KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
-    ui.inputs.tick()
+    ui._settle._on_timer()  # the released key's one-shot timer, as a window runs it
     theta3 = f"θ3 {session.config[2] % (2 * np.pi):4.2f}"
     assert theta3 in ui.status.get_text() and ui.status_line.drawn[0] == ui.status.get_text()
+
+
+def test_a_tapped_key_draws_its_status_line_once_its_interval_is_over():
+    clock = _Clock()
+    session = OperatorSession(load_scene("three-link-demo"), clock=clock)
+    ui = headless(session, 32, clock=clock)
+    for _ in range(2):  # two taps: the first's status line was due, the second's waits
+        key(ui, "]")
+        KeyEvent("key_release_event", ui.figure.canvas, "]")._process()
+        clock.now += 0.01
+    theta3 = f"θ3 {session.config[2] % (2 * np.pi):4.2f}"
+    assert theta3 in ui.status.get_text() and theta3 not in ui.status_line.drawn[0]
+    ui._settle._on_timer()  # the one-shot timer of the released key, as a window runs it
+    assert ui.status_line.drawn[0] == ui.status.get_text()
+    blitted = np.asarray(ui.figure.canvas.buffer_rgba()).copy()
+    ui.figure.canvas.draw()
+    np.testing.assert_array_equal(blitted, np.asarray(ui.figure.canvas.buffer_rgba()))
 
 
 def test_in_a_moving_world_the_c_point_is_drawn_over_the_start_mark():

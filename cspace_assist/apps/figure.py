@@ -41,7 +41,7 @@ from ..operators.replay import ReplayConsole
 from ..operators.view import Overlay, View, joint_label
 from .blitting import BlitManager
 from .figure_inputs import FigureInputs
-from .figure_layers import Layers, StatusLine
+from .figure_layers import STATUS_INTERVAL_S, Layers, StatusLine
 from .figure_panes import Dials, MovingWorld, ObstacleDrag, Overview, maze_image, slice_key
 from .plotting import (
     COLOURS,
@@ -168,6 +168,10 @@ class OperatorFigure:
                                       lambda text: self.inputs.type_target(text), self.blit)
         self.inputs = FigureInputs(console, figure, {"wspace": self.ax_w, "cspace": self.ax_c},
                                    self.target_entry, self.draw)
+        # A key let go: the status line as it stands, once its interval is over (`draw`).
+        self._settle = figure.canvas.new_timer(interval=int(1000 * STATUS_INTERVAL_S))
+        self._settle.single_shot = True
+        self._settle.add_callback(lambda: self.draw(now=True))
         view = self._view = console.view()
         self._instruction = view.instruction
         if view.instruction:
@@ -204,15 +208,17 @@ class OperatorFigure:
 
     # -- drawing the view ---------------------------------------------------------------------
 
-    def draw(self, *, now: bool = False) -> None:
+    def draw(self, *, now: bool = False, settle: bool = False) -> None:
         """Draw the console's view: what changed since it was last drawn.
 
         ``now`` draws the status line and what became known without waiting for their
-        intervals (the end of a drag); so does the tick after which the clock stops (a key
-        let go), so that the last step is drawn whole.
+        intervals (the end of a drag); so does the tick after which the clock stops, so that
+        the last step is drawn whole. ``settle`` (a key let go): a status line not due yet is
+        drawn when its interval is over (a one-shot timer), not at once: a quick tap of a key
+        costs one status line, not two.
         """
         view = self._view = self.console.view()
-        now = now or (self.inputs.ticking and not view.ticking)
+        now = now or (self.inputs.ticking and not view.ticking and not settle)
         if "closed" in view.changed:  # the last status line, then the window goes
             self.inputs.stop()
             self.status_line.show(view.status, view.message)
@@ -238,6 +244,8 @@ class OperatorFigure:
             self.target_entry.set_text(view.target_text)
         self._show(view, now=now)
         self.inputs.keep_ticking(view)
+        if settle and self.status_line.drawn != (self.status.get_text(), view.message):
+            self._settle.start()
 
     def _redraw(self, view: View) -> None:
         """Redraw both panes (obstacles, map, poses, overlays) under the moving artists."""

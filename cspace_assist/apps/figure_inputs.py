@@ -45,8 +45,9 @@ class FigureInputs:
     target_entry : TextEntry
         The target box.
     draw : callable
-        ``draw(now=False)``: draw the console's view after an input (``now``: the end of a
-        drag or a key let go, drawn whole).
+        ``draw(now=False, settle=False)``: draw the console's view after an input (``now``:
+        the end of a drag, drawn whole; ``settle``: a key let go, the status line drawn
+        within its interval).
 
     Attributes
     ----------
@@ -190,14 +191,15 @@ class FigureInputs:
         """Let the console know a key was let go.
 
         In a window, while the clock runs, the next tick draws (a release may be the first
-        half of an autorepeat); events made by hand (no window's event) draw at once.
+        half of an autorepeat); events made by hand (no window's event) draw at once. The
+        status line as it stands is drawn by then, or once its interval is over (``settle``).
         """
         if event.key is not None:
             key = _KEY_NAMES.get(event.key, event.key)
             self.console.key_release(key)
             self._released = (key, _stamp(event))
             if _stamp(event) is None or not self.ticking:
-                self._draw(now=True)  # the last step, its status line too
+                self._draw(settle=True)
 
     def axes_under(self, xy: tuple[float, float]) -> Any:
         """Return the topmost visible axes whose box holds the pixel ``xy``, or None.

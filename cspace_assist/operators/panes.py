@@ -10,6 +10,7 @@ the cells of the joints it goes through, what became known.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -83,8 +84,8 @@ class PaneCache:
                _hidden_cells(cells.shape[0], q, slice_.shown), session.elapsed if shade else 0)
         return self._get("cspace", key, lambda: cspace_pane(
             cells, q, slice_.shown, shade=session.warning_cells() if shade else None,
-            what=cspace_what(session.cmap, session.known if incomplete else None,
-                             moving=scene.moving)))
+            what=functools.partial(cspace_what, session.cmap,
+                                   session.known if incomplete else None, moving=scene.moving)))
 
     def _world(self, session: OperatorSession, q: np.ndarray) -> WorldPane:
         joints = joints_from_config(session.scene.arm, q)

@@ -10,6 +10,7 @@ part of what is shown, and the same for both consoles.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -125,16 +126,22 @@ class CSpacePane:
     shade : ndarray, shape (N, N), bool, or None
         Among moving obstacles: the free cells an obstacle may block within the warning
         horizon, when the condition shows the shade.
-    title : str
-        The pane's title: what it shows, the map's size, and (three joints or more) where
-        the slice is (`slice_title`).
+    what : str or callable
+        What the pane shows, in words, or a function that says it (`cspace_what`: counting
+        the virtual obstacles labels the whole map, so it is done when the title is read).
     """
 
     cells: np.ndarray
     shown: tuple[int, int]
     through: np.ndarray
     shade: np.ndarray | None = None
-    title: str = ""
+    what: str | Callable[[], str] = ""
+
+    @functools.cached_property
+    def title(self) -> str:
+        """Return the pane's title: what it shows, the map's size, where the slice is."""
+        what = self.what() if callable(self.what) else self.what
+        return slice_title(what, self.resolution, self.through, self.shown)
 
     @property
     def resolution(self) -> int:
@@ -254,7 +261,8 @@ def sensed_title(scene: Scene, known: KnownMap) -> str:
 
 
 def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], *,
-                shade: np.ndarray | None = None, what: str = "") -> CSpacePane:
+                shade: np.ndarray | None = None,
+                what: str | Callable[[], str] = "") -> CSpacePane:
     """Return the C-space pane of a map of T^n, its slice through ``through``.
 
     Parameters
@@ -266,8 +274,8 @@ def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], 
     shown : (int, int)
     shade : ndarray, shape (N,) * n, bool, optional
         The warning cells, sliced the same way.
-    what : str
-        What the pane shows, for its title (`slice_title`).
+    what : str or callable
+        What the pane shows, for its title (`CSpacePane.title`).
 
     Examples
     --------
@@ -281,7 +289,7 @@ def cspace_pane(cells: np.ndarray, through: np.ndarray, shown: tuple[int, int], 
     through = np.array(through, dtype=float)
     return CSpacePane(_read_only(sliced), tuple(shown), through,
                       None if shade is None else _read_only(slice_cells(shade, through, shown)),
-                      slice_title(what, part.shape[0], through, tuple(shown)))
+                      what)
 
 
 def overview_angles(resolution: int, count: int = OVERVIEW_SLICES) -> np.ndarray:
