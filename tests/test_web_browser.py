@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+import shapely
 from PIL import Image
 
 from cspace_assist import load_scene, path_is_free
@@ -64,10 +65,17 @@ def browser():
 
 
 def wait_for(condition, seconds=10.0):
+    """Return whether ``condition()`` came true within ``seconds`` (a page still loading, its
+    elements replaced under the finder, counts as not yet)."""
+    from selenium.common.exceptions import WebDriverException
+
     end = time.monotonic() + seconds
     while time.monotonic() < end:
-        if condition():
-            return True
+        try:
+            if condition():
+                return True
+        except WebDriverException:
+            pass
         time.sleep(0.05)
     return False
 
@@ -192,3 +200,100 @@ def test_a_gamepad_stick_steers_the_c_point(browser):
         t, theta = session.samples
         assert theta[-1, 0] > theta[0, 0] and np.allclose(theta[:, 1], theta[0, 1])
         assert path_is_free(session.scene, theta)
+
+
+@pytest.mark.parametrize("scene", ["paper-fig3", "three-link-demo"])
+def test_the_page_shows_what_the_figure_shows_of_one_console(browser, scene):
+    """The page and the figure, two readers of one console: the same C-space cells (the
+    slice through the arm for three links), the same obstacles and arm in W-space."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist.apps.figure import OperatorFigure
+
+    session = OperatorSession(load_scene(scene), resolution=32)
+    console = Console(session)
+    figure = Figure(figsize=(12, 6.4))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure(console, figure)
+    with served(console) as url:
+        browser.get(url)
+        assert wait_for(lambda: "mode cspace" in browser.find_element("id", "status").text)
+        assert wait_for(lambda: browser.execute_script("return !!state.image"))
+        time.sleep(0.3)  # the picture drawn
+        drawn = np.asarray(ui.ax_c.images[0].get_array()).astype(bool)  # [theta2, theta1]
+        shot = np.asarray(Image.open(io.BytesIO(
+            browser.find_element("id", "cspace").screenshot_as_png)).convert("RGB")).astype(int)
+        size = shot.shape[1] - 2  # inside the canvas's 1-pixel border
+        here = (session.config % (2 * np.pi)) / (2 * np.pi) * 32
+        marks = [here[:2], (session.scene.start.config[:2] % (2 * np.pi)) / (2 * np.pi) * 32,
+                 (session.scene.target.config[:2] % (2 * np.pi)) / (2 * np.pi) * 32]
+        agree = checked = 0
+        for i in range(32):
+            for j in range(32):
+                if min(np.hypot(i + 0.5 - m[0], j + 0.5 - m[1]) for m in marks) < 3:
+                    continue  # under the C-point, S or T
+                col = 1 + (i + 0.5) / 32 * size
+                row = 1 + size - (j + 0.5) / 32 * size
+                dark = shot[int(row), int(col)].mean() < 128
+                agree += dark == drawn[j, i]
+                checked += 1
+        assert checked > 800 and agree / checked > 0.99, agree / checked
+        w = np.asarray(Image.open(io.BytesIO(
+            browser.find_element("id", "wspace").screenshot_as_png)).convert("RGB")).astype(int)
+        width = w.shape[1] - 2
+        scale = width / (2.2 * sum(session.scene.arm.links))
+        joints = np.column_stack(ui.arm.get_data())  # the figure's arm
+        np.testing.assert_allclose(joints, joints_from_config(session.scene.arm, session.config))
+        for a, b in zip(joints[:-1], joints[1:], strict=True):
+            x, y = (a + b) / 2
+            patch = w[int(1 + width / 2 - y * scale) - 1:int(1 + width / 2 - y * scale) + 2,
+                      int(1 + width / 2 + x * scale) - 1:int(1 + width / 2 + x * scale) + 2]
+            assert (np.abs(patch.reshape(-1, 3) - (0x2b, 0x83, 0xba)).max(axis=1) < 40).any()
+        for patch in (p for p in ui.ax_w.patches if (p.get_gid() or "").startswith("obstacle")):
+            inside = patch.get_path().vertices.mean(axis=0)  # the figure's obstacle
+            index = int(patch.get_gid().split("-")[1])
+            if not session.scene.obstacles[index].contains(shapely.Point(inside)):
+                continue  # a part whose vertices' mean lies outside it
+            px = w[int(1 + width / 2 - inside[1] * scale), int(1 + width / 2 + inside[0] * scale)]
+            assert np.abs(px - (0x3b, 0x3b, 0x3b)).max() < 40, (index, px)
+
+
+def test_a_reload_in_the_browser_comes_back_to_the_trial_in_progress(browser, tmp_path):
+    import json
+
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    from cspace_assist import read_path
+    from cspace_assist.apps.web_study import served_study_app
+    from cspace_assist.core.study_io import read_protocol
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "reloaded", "tasks": ["open"],
+        "conditions": ["cspace"], "time_limit_s": 6}))
+    protocol = read_protocol(file)
+    with served(app=served_study_app(protocol, tmp_path / "out")) as url:
+        browser.get(url.split("?")[0] + "?participant=R1")
+        assert wait_for(lambda: browser.find_element("id", "agree").is_displayed())
+        browser.find_element("id", "agree").click()
+        assert wait_for(lambda: browser.find_element("id", "begin").is_displayed())
+        browser.find_element("id", "begin").click()
+        status = lambda: browser.find_element("id", "status").text  # noqa: E731
+        assert wait_for(lambda: "Trial 1 of 1" in browser.find_element("id", "instruction").text)
+        ActionChains(browser).key_down(Keys.ARROW_UP).pause(0.4).key_up(Keys.ARROW_UP).perform()
+        assert wait_for(lambda: "length   0.000" not in status() and "length" in status())
+        time.sleep(0.3)
+        before = status().split(" | ")[2]  # "length ... rad": the steps made
+        browser.refresh()
+        assert wait_for(lambda: "Trial 1 of 1" in browser.find_element("id", "instruction").text)
+        assert wait_for(lambda: before in status())  # the trial went on where it was
+        assert wait_for(lambda: "TIME IS UP" in browser.find_element("id", "instruction").text,
+                        seconds=15)
+        ActionChains(browser).send_keys(Keys.SPACE).perform()
+        assert wait_for(lambda: list((tmp_path / "out" / "R1").glob("*-task1.json")))
+    (trial,) = (tmp_path / "out" / "R1").glob("*-task1.json")
+    record = read_path(trial)
+    assert record.metrics["reconnects"] == 1 and record.metrics["restarts"] == 0
+    assert record.metrics["path_length"] > 0

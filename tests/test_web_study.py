@@ -111,6 +111,64 @@ def test_the_trials_socket_needs_a_participant_in_the_trials_and_one_tab(protoco
         assert ws.receive_json()["instruction"].startswith("Trial 1 of 1")
 
 
+def _to_the_end(ws, frame):
+    """Receive frames until the trial's time is up, go on (space), and return the last."""
+    for _ in range(400):  # at most 20 s of ticks
+        if frame.get("over"):
+            break
+        frame = ws.receive_json()
+    ws.send_text(json.dumps({"type": "key", "key": "space"}))
+    for _ in range(400):
+        frame = ws.receive_json()
+        if frame["type"] == "done":
+            return frame
+    raise AssertionError("the study did not end")
+
+
+@pytest.mark.parametrize("policy", ["continue", "restart"])
+def test_a_reload_continues_or_restarts_the_trial_as_the_protocol_says_recorded_either_way(
+        tmp_path, policy):
+    from cspace_assist import read_path
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "reloads", "tasks": ["open"],
+        "conditions": ["cspace"], "time_limit_s": 1.5, "on_reload": policy}))
+    protocol = read_protocol(file)
+    out = tmp_path / "out"
+    client = TestClient(served_study_app(protocol, out))
+    client.get("/?participant=P3")
+    client.post("/agree")
+    client.post("/begin")
+    with client.websocket_connect("/ws") as ws:  # steer a little, then the page goes
+        ws.receive_json()
+        ws.send_text(json.dumps({"type": "key", "key": "right"}))
+        ws.receive_json()
+        ws.send_text(json.dumps({"type": "keyup", "key": "right"}))
+        assert "length   0.020 rad" in ws.receive_json()["status"]  # one step made
+    with client.websocket_connect("/ws") as ws:  # the reload
+        frame = ws.receive_json()
+        assert frame["instruction"].startswith("Trial 1 of 1")
+        assert _to_the_end(ws, frame)["type"] == "done"
+    person = out / "P3"
+    (trial,) = person.glob("*-task1.json")
+    record = read_path(trial)
+    assert record.metrics["served"] and record.metrics["reconnects"] == 1
+    attempts = sorted(person.glob("*-attempt-*.json"))
+    if policy == "continue":  # one recording, the moves before the reload in it
+        assert record.metrics["restarts"] == 0 and attempts == []
+        assert len(record.t) > 1
+    else:  # the attempt kept as it stood, the trial given afresh from its start
+        assert record.metrics["restarts"] == 1 and [a.name for a in attempts] == [
+            trial.name.replace(".json", "-attempt-1.json")]
+        kept = read_path(attempts[0])
+        assert kept.metrics["attempt"] == 1  # with the step made before the reload
+        assert kept.metrics["path_length"] == pytest.approx(0.02)
+        assert record.metrics["path_length"] == 0.0  # afresh: nothing steered after it
+    rows, problems = read_trials(out, protocol)  # the report reads the trial, not the attempt
+    assert problems == [] and len(rows) == 1
+
+
 def test_a_server_killed_mid_trial_restarts_that_trial_and_keeps_the_files_whole(tmp_path):
     """SIGKILL in the second trial: the first trial's file is whole, the second has none;
     the server started again knows the browser (its token in serve.sqlite) and gives the
@@ -194,3 +252,17 @@ def test_a_fault_of_the_server_ends_without_the_completion_code(protocol, tmp_pa
     assert done["type"] == "done" and done["completion_code"] == ""
     assert "the server failed" in done["problem"]
     assert client.get("/state").json()["stage"] == "trials"  # not done: not all recorded
+
+
+@pytest.mark.parametrize("value", ["sometimes", ["restart"], 1])
+def test_a_reload_policy_other_than_continue_or_restart_is_refused_naming_the_field(tmp_path,
+                                                                                   value):
+    from cspace_assist.core.study_io import StudyError
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "name": "x",
+                                "tasks": ["open"], "conditions": ["cspace"],
+                                "time_limit_s": 10, "on_reload": value}))
+    with pytest.raises(StudyError) as caught:
+        read_protocol(file)
+    assert [field for field, _ in caught.value.problems] == ["on_reload"]

@@ -238,6 +238,20 @@ def read_trial(protocol: Protocol, trial: Trial, file: Path) -> PathRecord:
     return record
 
 
+def trial_fields(protocol: Protocol, participant: str, position: int, trial: Trial,
+                 simulated: bool) -> dict[str, object]:
+    """Return the fields a trial's file records in its metrics, which say which trial it is.
+
+    The study, the participant and their position in the order, the trial's condition, task,
+    number and practice, whether the participant was simulated, the time limit and the
+    protocol's `protocol_key`.
+    """
+    return {"study": protocol.name, "participant": participant, "position": position,
+            "condition": trial.condition, "task": protocol.task_names[trial.task],
+            "trial": trial.number, "practice": trial.practice, "simulated": simulated,
+            "time_limit_s": protocol.time_limit_s, "protocol": protocol_key(protocol)}
+
+
 def trial_lock(protocol: Protocol, trial: Trial) -> TrialLock:
     """Return the console's lock of one trial: its condition's modes and panes, its time."""
     count = len(trial_plan(protocol, 0))
@@ -309,7 +323,8 @@ def _check_simulated_arms(protocol: Protocol) -> None:
 def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str, *,
               run_trial: Callable[[Trial, int], Console] | None = None,
               simulated: bool = False, redo_damaged: bool = False,
-              progress: Callable[[Trial], None] | None = None) -> list[Path]:
+              progress: Callable[[Trial], None] | None = None,
+              notes: Callable[[Trial], dict[str, object]] | None = None) -> list[Path]:
     """Run the participant's trials that have no recording yet; return the files written.
 
     Parameters
@@ -329,6 +344,9 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
         file stops the run before any trial, saying which.
     progress : callable, optional
         Called with each trial before it runs.
+    notes : callable, optional
+        ``notes(trial)``, after it ran: more fields for its file's metrics (a served trial's
+        reconnections); the trial's own fields win.
 
     Raises
     ------
@@ -355,7 +373,7 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
     try:
         with file_lock(folder / _RUN_LOCK, wait=False):
             return _run_trials(protocol, folder, participant, position, run_trial, simulated,
-                               redo_damaged, progress)
+                               redo_damaged, progress, notes)
     except LockHeld:
         raise InputError(f"{folder}: participant {participant} is being run by another "
                          "process; wait for it to end") from None
@@ -363,7 +381,8 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
 
 def _run_trials(protocol: Protocol, folder: Path, participant: str, position: int,
                 run_trial: Callable[[Trial, int], Console], simulated: bool,
-                redo_damaged: bool, progress: Callable[[Trial], None] | None) -> list[Path]:
+                redo_damaged: bool, progress: Callable[[Trial], None] | None,
+                notes: Callable[[Trial], dict[str, object]] | None) -> list[Path]:
     plan = trial_plan(protocol, position)
     damaged = {}
     for t in plan:
@@ -386,9 +405,7 @@ def _run_trials(protocol: Protocol, folder: Path, participant: str, position: in
             progress(trial)
         console = run_trial(trial, 1000 * position + trial.number)
         console.export_trial(file, extra={
-            "study": protocol.name, "participant": participant, "position": position,
-            "condition": trial.condition, "task": protocol.task_names[trial.task],
-            "trial": trial.number, "practice": trial.practice, "simulated": simulated,
-            "time_limit_s": protocol.time_limit_s, "protocol": protocol_key(protocol)})
+            **(notes(trial) if notes else {}),
+            **trial_fields(protocol, participant, position, trial, simulated)})
         written.append(file)
     return written

@@ -13,8 +13,10 @@ HTTP-only, same-site cookie, and acts for that participant only: another partici
 the address is refused, and so is an id that another browser took part as. The participant
 agrees to the protocol's consent, reads its instructions, and the trials begin; a reload or a
 dropped connection comes back to the trial in progress, which goes on (its clock running, as
-it ran), and a second tab is refused while the first is open. At the end the page shows the
-protocol's completion code.
+it ran) or, under the protocol's ``"on_reload": "restart"``, is recorded as it stood
+(``<trial>-attempt-K.json`` beside it, which ``study report`` leaves out) and given afresh;
+the trial's file counts both (metrics ``reconnects``, ``restarts``). A second tab is refused
+while the first is open. At the end the page shows the protocol's completion code.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from ..core.errors import CspaceAssistError
 from ..core.study_io import Protocol, StudyError, Trial, check_participant
 from ..operators.console import Console
 from ..operators.session import OperatorSession
-from .study import run_study, trial_lock
+from .study import PARTICIPANT_FILE, recorded_position, run_study, trial_fields, trial_lock
 from .web_server import (
     REFUSED,
     Inbox,
@@ -140,6 +142,9 @@ class _Run:
         self.protocol, self.folder, self.participant = protocol, folder, participant
         self.store = store
         self.console: Console | None = None
+        #: The trial in progress, how often its page came back, and how often it restarted.
+        self.trial: Trial | None = None
+        self.reconnects = self.restarts = 0
         self.done = False
         self.problem: str | None = None
         self.connected = False
@@ -156,7 +161,7 @@ class _Run:
     def _run(self) -> None:
         try:
             written = run_study(self.protocol, self.folder, self.participant,
-                                run_trial=self._trial)
+                                run_trial=self._trial, notes=self._notes)
             self.store.keep_digests(self.participant, written)
             self.store.advance(self.participant, "done")
         except (CspaceAssistError, OSError) as exc:
@@ -169,16 +174,42 @@ class _Run:
             self.done = True
 
     def _trial(self, trial: Trial, seed: int) -> Console:
-        lock = trial_lock(self.protocol, trial)
-        console = Console(OperatorSession(self.protocol.tasks[trial.task], mode=lock.modes[0]),
-                          trial=lock)
+        self.trial, self.reconnects, self.restarts = trial, 0, 0
         self._closed.clear()
-        self.console = console
+        self.console = self._console(trial)
         # The page's connection drives the console and says when it is done with it (after
         # its last frame): the file is written only then, the console no longer in use.
         while not self._closed.wait(timeout=0.5):
             pass
-        return console
+        return self.console  # the last given: a restart gives another
+
+    def _console(self, trial: Trial) -> Console:
+        lock = trial_lock(self.protocol, trial)
+        return Console(OperatorSession(self.protocol.tasks[trial.task], mode=lock.modes[0]),
+                       trial=lock)
+
+    def _notes(self, trial: Trial) -> dict[str, object]:
+        return {"served": True, "reconnects": self.reconnects, "restarts": self.restarts}
+
+    def came_back(self) -> None:
+        """Take the page's return to the trial in progress (a reload, a dropped connection).
+
+        Counted; under ``"on_reload": "restart"`` the attempt so far is recorded as
+        ``<trial>-attempt-K.json`` in the participant's folder and the trial given afresh.
+        """
+        self.reconnects += 1
+        if self.protocol.on_reload != "restart" or self.console is None or self.trial is None:
+            return
+        self.restarts += 1
+        person = self.folder / self.participant
+        position = recorded_position(self.protocol, person / PARTICIPANT_FILE, self.participant)
+        attempt = person / f"{Path(self.trial.file).stem}-attempt-{self.restarts}.json"
+        self.console.export_trial(attempt, extra={
+            **self._notes(self.trial), "attempt": self.restarts,
+            **trial_fields(self.protocol, self.participant, position, self.trial, False)})
+        log.warning("%s came back to trial %d: its attempt kept as %s, the trial given afresh",
+                    self.participant, self.trial.number, attempt.name)
+        self.console = self._console(self.trial)
 
     def closed(self) -> None:
         """Tell the runner that the console it handed out closed (its page said so)."""
@@ -296,6 +327,8 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
                                         protocol.completion_code})
                     await ws.close()
                     return
+                if run.console is run.started:  # the page came back to the trial in progress
+                    run.came_back()
                 console = run.console
                 fresh, run.started = console is not run.started, console
                 if not await converse(ws, console, inbox, start=fresh):

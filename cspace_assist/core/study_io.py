@@ -41,7 +41,7 @@ from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
 __all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "HIGHER_DIMENSIONAL",
            "ID_PARAMETERS", "MAX_PAGE_TEXT", "MAX_PRACTICE", "MAX_STUDY_TASKS",
-           "MAX_TIME_LIMIT_S", "ORDERS", "PANES", "PARTICIPANT_ID", "STEP_RULE",
+           "MAX_TIME_LIMIT_S", "ON_RELOAD", "ORDERS", "PANES", "PARTICIPANT_ID", "STEP_RULE",
            "STEP_RULE_BOUNDS", "STUDY_FORMAT", "Protocol",
            "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
            "trial_plan", "unsupported"]
@@ -83,8 +83,12 @@ MAX_PAGE_TEXT = 20_000
 #: The URL parameters a served study reads a participant's id from, by default.
 ID_PARAMETERS = ("participant",)
 _PARAMETER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,39}")
+#: What a served study does with the trial in progress when its page comes back (a reload, a
+#: dropped connection): go on with it, or record the attempt so far and give it afresh.
+ON_RELOAD = ("continue", "restart")
 _FIELDS = {"format", "name", "tasks", "conditions", "practice", "order", "time_limit_s",
-           "show", "consent", "instructions", "completion_code", "id_parameters", *STEP_RULE}
+           "show", "consent", "instructions", "completion_code", "id_parameters", "on_reload",
+           *STEP_RULE}
 
 
 class StudyError(SceneError):
@@ -116,6 +120,8 @@ class Protocol:
     completion_code: str = ""
     #: The URL parameters a served study reads the participant's id from.
     id_parameters: tuple[str, ...] = ID_PARAMETERS
+    #: What a served study does with the trial in progress on a reload (`ON_RELOAD`).
+    on_reload: str = "continue"
 
     def modes(self, condition: str) -> tuple[str, ...]:
         """Return the control modes of a condition (`CONDITION_MODES`)."""
@@ -202,10 +208,14 @@ def read_protocol(file: str | os.PathLike[str]) -> Protocol:
         problems.append(("id_parameters", "must be a list of 1 to 8 URL parameter names "
                                           "(letters, digits, _)"))
         parameters = list(ID_PARAMETERS)
+    on_reload = data.get("on_reload", "continue")
+    if on_reload not in ON_RELOAD:
+        problems.append(("on_reload", f"must be one of {', '.join(ON_RELOAD)}"))
     if problems:
         raise StudyError(source, problems)
     return Protocol(name, source, names, tasks, conditions, practice, order, float(limit), panes,
-                    **rule, **pages, completion_code=code, id_parameters=tuple(parameters))
+                    **rule, **pages, completion_code=code, id_parameters=tuple(parameters),
+                    on_reload=on_reload)
 
 
 def _page_text(value: Any, field: str, problems: list[tuple[str, str]]) -> str:
