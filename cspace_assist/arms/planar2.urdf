@@ -1,0 +1,25 @@
+<?xml version="1.0"?>
+<!-- The planar two-link arm of the paper's figures (links 1.0 and 0.8) in the z = 0 plane:
+     both joints turn about z, so its tool point is the planar arm's endpoint. -->
+<robot name="planar2">
+  <link name="base_link"/>
+  <link name="link1"/>
+  <link name="link2"/>
+  <link name="tool"/>
+  <joint name="joint1" type="continuous">
+    <parent link="base_link"/>
+    <child link="link1"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+  <joint name="joint2" type="continuous">
+    <parent link="link1"/>
+    <child link="link2"/>
+    <origin xyz="1.0 0 0"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+  <joint name="tool_joint" type="fixed">
+    <parent link="link2"/>
+    <child link="tool"/>
+    <origin xyz="0.8 0 0"/>
+  </joint>
+</robot>

@@ -1,0 +1,339 @@
+"""Arms from URDF files: the kinematic chain of a robot description, checked, and its poses.
+
+A URDF (the ROS robot description, XML) names links and the joints between them. `read_urdf`
+reads one into a `UrdfRobot` (constant: its joints in the tree's order from the root) and
+`UrdfRobot.chain` gives the joints from the root to a tool link; `link_frames` places every
+link of a chain for a configuration (pinocchio's split of a `Model` from the buffers of one
+computation: the robot is read once and shared, poses are a free function of it and ``q``).
+
+Taken: ``revolute`` (limited), ``continuous`` and ``fixed`` joints, each with its ``origin``
+(``xyz`` metres, ``rpy`` radians: roll, pitch, yaw about the fixed x, y, z axes, the URDF
+convention) and ``axis``. Refused, in one line naming the file, the joint and what is wrong:
+``prismatic``, ``planar`` and ``floating`` joints, a document type or entities (a URDF needs
+none, and they are how an XML file grows without bound), more than `MAX_URDF_BYTES` bytes or
+`MAX_URDF_JOINTS` joints, a tree that is not one (a link with two parents, a loop, two roots),
+and numbers that are not finite.
+
+Examples
+--------
+>>> robot = read_urdf(BUNDLED_ARMS["planar2"])
+>>> [j.name for j in robot.chain()], [j.kind for j in robot.chain()]
+(['joint1', 'joint2', 'tool_joint'], ['continuous', 'continuous', 'fixed'])
+>>> link_frames(robot.chain(), np.zeros(2))[-1][:3, 3].round(6).tolist()  # the tool point
+[1.8, 0.0, 0.0]
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_URDF_BYTES", "MAX_URDF_JOINTS", "UrdfError",
+           "UrdfJoint", "UrdfRobot", "link_frames", "read_urdf", "rpy_matrix"]
+
+#: The largest URDF read, bytes; the most joints (fixed ones included) and links of one.
+MAX_URDF_BYTES = 2_000_000
+MAX_URDF_JOINTS = 64
+#: The kinds of joint taken.
+JOINT_KINDS = ("revolute", "continuous", "fixed")
+_REFUSED_KINDS = ("prismatic", "planar", "floating")
+#: The arms that come with the package, by the name a scene gives (``"arm": {"urdf": ...}``).
+BUNDLED_ARMS = {name: resources.files("cspace_assist") / "arms" / f"{name}.urdf"
+                for name in ("planar2", "planar3")}
+_NUMBER = re.compile(r"\s+")
+
+
+class UrdfError(InputError):
+    """A URDF cannot be taken: the file, the element and what is wrong, on one line."""
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One joint of a URDF: where its child link is on its parent, and how it turns.
+
+    Parameters
+    ----------
+    name, kind : str
+        The joint's name and kind (of `JOINT_KINDS`).
+    parent, child : str
+        The links it joins.
+    origin : ndarray, shape (4, 4)
+        The child's frame in the parent's at angle 0 (metres).
+    axis : ndarray, shape (3,)
+        The unit axis it turns about, in the child's frame (zeros for a fixed joint).
+    limits : (float, float) or None
+        A revolute joint's lower and upper angle (radians); None for the others.
+    """
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+    limits: tuple[float, float] | None = None
+
+    @property
+    def moves(self) -> bool:
+        """Return whether the joint turns (revolute or continuous)."""
+        return self.kind != "fixed"
+
+
+@dataclass(frozen=True)
+class UrdfRobot:
+    """A URDF's robot: its name, its links and its joints, root first.
+
+    Examples
+    --------
+    >>> robot = read_urdf(BUNDLED_ARMS["planar3"])
+    >>> robot.root, robot.leaves
+    ('base_link', ('tool',))
+    """
+
+    name: str
+    links: tuple[str, ...]
+    joints: tuple[UrdfJoint, ...]
+    source: str = "<urdf>"
+
+    @property
+    def root(self) -> str:
+        """Return the link that is no joint's child."""
+        children = {j.child for j in self.joints}
+        return next(link for link in self.links if link not in children)
+
+    @property
+    def leaves(self) -> tuple[str, ...]:
+        """Return the links that are no joint's parent, in the file's order."""
+        parents = {j.parent for j in self.joints}
+        return tuple(link for link in self.links if link not in parents)
+
+    def chain(self, tool: str | None = None) -> tuple[UrdfJoint, ...]:
+        """Return the joints from the root to ``tool`` (the one leaf by default), in order.
+
+        Raises
+        ------
+        UrdfError
+            If ``tool`` is not a link, or no tool is named and the tree has several leaves.
+        """
+        if tool is None:
+            if len(self.leaves) != 1:
+                raise UrdfError(f"{self.source}: the tree has {len(self.leaves)} ends "
+                                f"({', '.join(self.leaves[:4])}): name the tool link")
+            tool = self.leaves[0]
+        if tool not in self.links:
+            raise UrdfError(f"{self.source}: no link {tool!r}")
+        into = {j.child: j for j in self.joints}
+        joints = []
+        while tool in into:
+            joints.append(into[tool])
+            tool = into[tool].parent
+        return tuple(reversed(joints))
+
+
+def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    """Return the rotation (3, 3) of roll, pitch, yaw about the fixed x, y, z axes (radians).
+
+    Examples
+    --------
+    >>> (rpy_matrix(np.array([0.0, 0.0, np.pi / 2])) @ [1.0, 0.0, 0.0]).round(6).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
+                              math.cos(y), math.sin(y))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Return the rotation (3, 3) by ``angle`` radians about the unit ``axis`` (Rodrigues)."""
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
+def link_frames(chain: tuple[UrdfJoint, ...], q: np.ndarray,
+                fixed: dict[str, float] | None = None,
+                steered: tuple[str, ...] | None = None) -> np.ndarray:
+    """Return the frame of each joint's child link in the root's, (J, 4, 4), metres.
+
+    ``q`` (m,) radians: the angles of the ``steered`` joints (by name; the chain's moving
+    joints in order by default), the other moving joints at ``fixed[name]`` (0 by default).
+    """
+    moving = [j.name for j in chain if j.moves]
+    steered = tuple(moving) if steered is None else steered
+    angles = dict.fromkeys(moving, 0.0) | (fixed or {}) | dict(
+        zip(steered, np.asarray(q, dtype=float).tolist(), strict=True))
+    frames = np.empty((len(chain), 4, 4))
+    here = np.eye(4)
+    for k, joint in enumerate(chain):
+        here = here @ joint.origin
+        if joint.moves:
+            turn = np.eye(4)
+            turn[:3, :3] = _axis_rotation(joint.axis, angles[joint.name])
+            here = here @ turn
+        frames[k] = here
+    return frames
+
+
+def read_urdf(file: str | os.PathLike[str] | resources.abc.Traversable) -> UrdfRobot:
+    """Read and check a URDF file; see the module for what is taken and what is refused.
+
+    Raises
+    ------
+    UrdfError
+        One line: the file, the element and what is wrong.
+    """
+    source = str(file)
+    opened = file if hasattr(file, "open") else Path(file)
+    try:
+        with opened.open("rb") as stream:
+            data = stream.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise UrdfError(f"{source}: cannot read ({exc.strerror or exc})") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise UrdfError(f"{source}: more than {MAX_URDF_BYTES} bytes")
+    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+        raise UrdfError(f"{source}: a document type or entities (a URDF needs none)")
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise UrdfError(f"{source}: not XML ({exc})") from None
+    if root.tag != "robot":
+        raise UrdfError(f"{source}: the root element is <{root.tag}>, not <robot>")
+    links = [_name(e, "link", source) for e in root.findall("link")]
+    elements = root.findall("joint")
+    if len(elements) > MAX_URDF_JOINTS or len(links) > MAX_URDF_JOINTS + 1:
+        raise UrdfError(f"{source}: more than {MAX_URDF_JOINTS} joints")
+    if len(set(links)) != len(links):
+        raise UrdfError(f"{source}: link {_first_twice(links)!r} is defined twice")
+    joints = [_joint(e, source, set(links)) for e in elements]
+    _check_tree(joints, links, source)
+    return UrdfRobot(root.get("name", "robot"), tuple(links),
+                     tuple(_root_first(joints, links, source)), source)
+
+
+def _name(element: ET.Element, what: str, source: str) -> str:
+    name = element.get("name")
+    if not name or len(name) > 200:
+        raise UrdfError(f"{source}: a <{what}> without a name of 1 to 200 characters")
+    return name
+
+
+def _first_twice(names: list[str]) -> str:
+    """Return the first name that comes a second time in ``names``."""
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            return name
+        seen.add(name)
+    raise ValueError("no name comes twice")
+
+
+def _numbers(text: str | None, count: int, where: str, default: tuple[float, ...]
+             ) -> np.ndarray:
+    if text is None:
+        return np.array(default, dtype=float)
+    parts = _NUMBER.split(text.strip())
+    try:
+        values = np.array([float(p) for p in parts], dtype=float)
+    except ValueError:
+        values = np.empty(0)
+    if len(values) != count or not np.isfinite(values).all() or (np.abs(values) > 1e6).any():
+        raise UrdfError(f"{where}: must be {count} finite numbers, got {text[:40]!r}")
+    return values
+
+
+def _joint(element: ET.Element, source: str, links: set[str]) -> UrdfJoint:
+    name = _name(element, "joint", source)
+    where = f"{source}: joint {name!r}"
+    kind = element.get("type", "")
+    if kind in _REFUSED_KINDS:
+        raise UrdfError(f"{where}: {kind} joints are not taken (revolute, continuous and "
+                        "fixed are)")
+    if kind not in JOINT_KINDS:
+        raise UrdfError(f"{where}: type must be one of {', '.join(JOINT_KINDS)}, got {kind!r}")
+    ends = []
+    for end in ("parent", "child"):
+        found = element.find(end)
+        link = None if found is None else found.get("link")
+        if link not in links:
+            raise UrdfError(f"{where}: {end} must name a link of the file, got {link!r}")
+        ends.append(link)
+    origin = element.find("origin")
+    xyz = _numbers(None if origin is None else origin.get("xyz"), 3, f"{where}: origin xyz",
+                   (0.0, 0.0, 0.0))
+    rpy = _numbers(None if origin is None else origin.get("rpy"), 3, f"{where}: origin rpy",
+                   (0.0, 0.0, 0.0))
+    frame = np.eye(4)
+    frame[:3, :3], frame[:3, 3] = rpy_matrix(rpy), xyz
+    axis = np.zeros(3)
+    if kind != "fixed":
+        found = element.find("axis")
+        axis = _numbers(None if found is None else found.get("xyz"), 3, f"{where}: axis",
+                        (1.0, 0.0, 0.0))
+        size = float(np.linalg.norm(axis))
+        if size < 1e-9:
+            raise UrdfError(f"{where}: axis must not be zero")
+        axis = axis / size
+    limits = None
+    if kind == "revolute":
+        found = element.find("limit")
+        if found is None or found.get("lower") is None or found.get("upper") is None:
+            raise UrdfError(f"{where}: a revolute joint needs <limit lower=... upper=...>")
+        lower, upper = (_numbers(found.get(k), 1, f"{where}: limit {k}", (0.0,))[0]
+                        for k in ("lower", "upper"))
+        if not lower <= upper:
+            raise UrdfError(f"{where}: limit lower {lower:g} is above upper {upper:g}")
+        limits = (float(lower), float(upper))
+    return UrdfJoint(name, kind, ends[0], ends[1], frame, axis, limits)
+
+
+def _check_tree(joints: list[UrdfJoint], links: list[str], source: str) -> None:
+    """Refuse a set of joints that is not one tree over the links."""
+    names = [j.name for j in joints]
+    if len(set(names)) != len(names):
+        raise UrdfError(f"{source}: joint {_first_twice(names)!r} is defined twice")
+    children = [j.child for j in joints]
+    if len(set(children)) != len(children):
+        raise UrdfError(f"{source}: link {_first_twice(children)!r} has two parent joints")
+    roots = [link for link in links if link not in set(children)]
+    if len(roots) != 1:
+        raise UrdfError(f"{source}: the links must form one tree; {len(roots)} roots "
+                        f"({', '.join(roots[:4])})")
+    if len(joints) != len(links) - 1:  # one root and one parent each: a loop somewhere
+        raise UrdfError(f"{source}: the joints must form one tree over the links")
+
+
+def _root_first(joints: list[UrdfJoint], links: list[str], source: str) -> list[UrdfJoint]:
+    """Return the joints in an order in which each comes after the joint of its parent.
+
+    Raises
+    ------
+    UrdfError
+        If some joints hang off no link reached from the root (a loop apart from it).
+    """
+    placed = {next(link for link in links if link not in {j.child for j in joints})}
+    ordered: list[UrdfJoint] = []
+    left = list(joints)
+    while left:
+        ready = [j for j in left if j.parent in placed]
+        if not ready:
+            raise UrdfError(f"{source}: joint {left[0].name!r} is not reached from the root "
+                            "link (a loop): the joints must form one tree over the links")
+        for joint in ready:
+            ordered.append(joint)
+            placed.add(joint.child)
+            left.remove(joint)
+    return ordered

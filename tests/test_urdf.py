@@ -1,0 +1,111 @@
+"""URDF arms: the chain read from a file, its poses against independent oracles, and refusals.
+
+Oracles: the planar arms' own kinematics (`joints_from_config`) for the bundled planar URDFs,
+and scipy's rotations for a random spatial chain.
+"""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from cspace_assist.core.arm import Arm, joints_from_config
+from cspace_assist.core.urdf import BUNDLED_ARMS, MAX_URDF_BYTES, UrdfError, link_frames, read_urdf
+
+
+@pytest.mark.parametrize("name, links", [("planar2", (1.0, 0.8)), ("planar3", (1.0, 0.7, 0.5))])
+def test_a_bundled_planar_urdf_is_the_planar_arm(name, links):
+    chain = read_urdf(BUNDLED_ARMS[name]).chain()
+    rng = np.random.default_rng(3)
+    for q in rng.uniform(-np.pi, np.pi, (50, len(links))):
+        frames = link_frames(chain, q)
+        expected = joints_from_config(Arm(links=links), q)  # base, joints, endpoint
+        np.testing.assert_allclose(frames[:, :2, 3], expected, atol=1e-12)
+        np.testing.assert_allclose(frames[:, 2, 3], 0.0, atol=1e-12)  # in the z = 0 plane
+
+
+def _text(values):
+    return " ".join(repr(float(v)) for v in values)
+
+
+def _random_urdf(rng, joints=5):
+    """A chain of revolute and continuous joints with random origins (xyz, rpy) and axes."""
+    parts, frames = ['<robot name="random">', '<link name="l0"/>'], []
+    for k in range(1, joints + 1):
+        xyz, rpy, axis = rng.normal(0, 0.5, 3), rng.uniform(-np.pi, np.pi, 3), rng.normal(0, 1, 3)
+        kind = "revolute" if k % 2 else "continuous"
+        limit = '<limit lower="-3" upper="3"/>' if kind == "revolute" else ""
+        parts += [f'<link name="l{k}"/>',
+                  f'<joint name="j{k}" type="{kind}"><parent link="l{k - 1}"/>'
+                  f'<child link="l{k}"/><origin xyz="{_text(xyz)}" rpy="{_text(rpy)}"/>'
+                  f'<axis xyz="{_text(axis)}"/>'
+                  f'{limit}</joint>']
+        frames.append((xyz, rpy, axis / np.linalg.norm(axis)))
+    return "".join(parts + ["</robot>"]), frames
+
+
+def test_a_spatial_chain_s_frames_are_those_scipy_composes(tmp_path):
+    rng = np.random.default_rng(7)
+    text, origins = _random_urdf(rng)
+    (tmp_path / "r.urdf").write_text(text)
+    chain = read_urdf(tmp_path / "r.urdf").chain()
+    assert [j.limits for j in chain[:2]] == [(-3.0, 3.0), None]
+    for q in rng.uniform(-3, 3, (20, len(origins))):
+        rotation, position = Rotation.identity(), np.zeros(3)
+        frames = link_frames(chain, q)
+        for k, ((xyz, rpy, axis), angle) in enumerate(zip(origins, q, strict=True)):
+            position = position + rotation.apply(xyz)
+            rotation = rotation * Rotation.from_euler("xyz", rpy) * Rotation.from_rotvec(
+                axis * angle)
+            np.testing.assert_allclose(frames[k, :3, 3], position, atol=1e-9)
+            np.testing.assert_allclose(frames[k, :3, :3], rotation.as_matrix(), atol=1e-9)
+
+
+def test_the_held_joints_take_their_angles_and_the_steered_ones_q():
+    chain = read_urdf(BUNDLED_ARMS["planar3"]).chain()
+    frames = link_frames(chain, np.array([0.5]), fixed={"joint1": 1.0, "joint3": -0.4},
+                         steered=("joint2",))
+    np.testing.assert_allclose(frames[-1, :2, 3],
+                               joints_from_config(Arm(links=(1.0, 0.7, 0.5)),
+                                                  np.array([1.0, 0.5, -0.4]))[-1], atol=1e-12)
+
+
+JOINT = ('<joint name="j1" type="{kind}"><parent link="a"/><child link="b"/>{more}</joint>')
+
+
+@pytest.mark.parametrize("body, words", [
+    (JOINT.format(kind="prismatic", more=""), "joint 'j1': prismatic joints are not taken"),
+    (JOINT.format(kind="revolute", more=""), "joint 'j1': a revolute joint needs <limit"),
+    (JOINT.format(kind="revolute", more='<limit lower="1" upper="0"/>'), "lower 1 is above"),
+    (JOINT.format(kind="continuous", more='<axis xyz="0 0 0"/>'), "axis must not be zero"),
+    (JOINT.format(kind="continuous", more='<origin xyz="0 nan 0"/>'), "origin xyz: must be 3"),
+    (JOINT.format(kind="continuous", more='<origin xyz="1e400 0 0"/>'), "must be 3 finite"),
+    ('<joint name="j1" type="fixed"><parent link="a"/><child link="c"/></joint>',
+     "child must name a link of the file"),
+    (JOINT.format(kind="fixed", more="") + '<joint name="j2" type="fixed"><parent link="a"/>'
+     '<child link="b"/></joint>', "link 'b' has two parent joints"),
+    ('<link name="c"/><joint name="j1" type="fixed"><parent link="b"/><child link="c"/>'
+     '</joint><joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
+     "not reached from the root link (a loop)"),
+])
+def test_a_urdf_that_cannot_be_taken_is_refused_in_one_line_naming_the_file(tmp_path, body,
+                                                                           words):
+    file = tmp_path / "arm.urdf"
+    file.write_text(f'<robot name="x"><link name="a"/><link name="b"/>{body}</robot>')
+    with pytest.raises(UrdfError) as caught:
+        read_urdf(file)
+    message = str(caught.value)
+    assert message.startswith(str(file)) and words in message and "\n" not in message
+
+
+@pytest.mark.parametrize("text, words", [
+    ('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa">]><robot name="x">&a;</robot>',
+     "a document type or entities"),
+    ("<robot", "not XML"), ("<arm/>", "not <robot>"),
+    ("<robot>" + "<link/>" + "</robot>", "without a name"),
+    ("<robot>" + " " * MAX_URDF_BYTES + "</robot>", f"more than {MAX_URDF_BYTES} bytes"),
+])
+def test_a_file_that_is_not_a_plain_urdf_is_refused(tmp_path, text, words):
+    file = tmp_path / "bad.urdf"
+    file.write_text(text)
+    with pytest.raises(UrdfError, match=words):
+        read_urdf(file)
