@@ -266,3 +266,78 @@ def test_a_reload_policy_other_than_continue_or_restart_is_refused_naming_the_fi
     with pytest.raises(StudyError) as caught:
         read_protocol(file)
     assert [field for field, _ in caught.value.problems] == ["on_reload"]
+
+
+class _Page:
+    """A console reached as the page reaches it: every input sent as the page sends it (JSON,
+    then `parse_input` and `apply_input`, as the server does), its result never returned;
+    the clock, the ticks and the views are the server's."""
+
+    SERVER = frozenset({"clock", "tick", "view", "shade", "export_trial"})
+
+    def __init__(self, console):
+        object.__setattr__(self, "console", console)
+
+    def _send(self, message):
+        from cspace_assist.apps.web_wire import apply_input, parse_input
+
+        apply_input(self.console, parse_input(json.dumps(message)))
+
+    def press(self, pane, point, *, button=1, shift=False):
+        self._send({"type": "press", "pane": pane, "point": [float(v) for v in point],
+                    "button": button, "shift": shift})
+
+    def drag(self, pane, point, *, shift=False):
+        self._send({"type": "drag", "pane": pane, "point": [float(v) for v in point],
+                    "shift": shift})
+
+    def release(self, pane=None):
+        self._send({"type": "release", "pane": pane})
+
+    def scroll(self, pane, notches):
+        self._send({"type": "scroll", "pane": pane, "notches": int(notches)})
+
+    def key(self, key):
+        self._send({"type": "key", "key": key})
+
+    def __getattr__(self, name):
+        if name not in self.SERVER:
+            raise AssertionError(f"a page cannot reach console.{name}")
+        return getattr(self.console, name)
+
+    def __setattr__(self, name, value):
+        if name not in self.SERVER:
+            raise AssertionError(f"a page cannot set console.{name}")
+        setattr(self.console, name, value)
+
+
+def test_study_report_is_the_same_when_the_simulated_participants_act_through_the_wire(
+        tmp_path, monkeypatch):
+    """The simulated participants of `study run`, once on their consoles and once with every
+    input sent as a page sends it: the same files, and `study report` gives the same tables."""
+    from cspace_assist.apps.study import run_study
+    from cspace_assist.operators import hand
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "over the wire",
+        "tasks": ["paper-fig3", "three-link-demo"], "conditions": ["cspace", "wspace"],
+        "time_limit_s": 30, "practice": 0}))
+    protocol = read_protocol(file)
+    for who in ("P1", "P2"):
+        run_study(protocol, tmp_path / "direct", who, simulated=True)
+    real = hand.Console
+    monkeypatch.setattr(hand, "Console", lambda *a, **k: _Page(real(*a, **k)))
+    for who in ("P1", "P2"):
+        run_study(protocol, tmp_path / "wire", who, simulated=True)
+    tables = []
+    for folder in ("direct", "wire"):
+        rows, problems = read_trials(tmp_path / folder, protocol)
+        assert problems == [] and len(rows) == 8
+        tables.append((rows, study_report(rows)))
+    (direct, direct_report), (wire, wire_report) = tables
+    assert json.dumps(direct_report, sort_keys=True, default=str) == json.dumps(
+        wire_report, sort_keys=True, default=str)
+    assert [(r["path_length"], r["duration_s"], r["reached"]) for r in direct] == [
+        (r["path_length"], r["duration_s"], r["reached"]) for r in wire]
+    assert any(r["path_length"] > 0 for r in wire)  # they steered, through the page's inputs

@@ -116,6 +116,7 @@ class Console:
         self.clock = clock
         self.recording = recording or RecordingPolicy()
         self._closed_down = False  # whether `interface_closed` ran
+        self._waiting = False  # whether the last input's update waits (`View.waiting`)
         self._line = MessageLine(clock)
         #: Whether the trial has ended (reached, or out of time), and when.
         self.over = False
@@ -321,7 +322,11 @@ class Console:
         self.after(None)
 
     def after(self, move: Move | None) -> Move | None:
-        """Save the recording if it is due (the recording policy); return ``move``."""
+        """Save the recording if it is due (the recording policy); return ``move``.
+
+        Notes whether ``move`` (an input's last update) waits for the arm (`View.waiting`).
+        """
+        self._waiting = move is not None and move.waited
         failed = self.recording.after_change(self.session)
         if failed:
             self.say(failed)
@@ -621,4 +626,4 @@ class Console:
             changed=changed, token=token, shown=self.shown, turned=self.turned, cspace=cspace,
             overview=overview, world=world, targets=targets, mode=self.session.mode,
             reached=self.session.reached, struck=self.session.struck is not None,
-            over=self.over, scene=self.session.scene)
+            over=self.over, scene=self.session.scene, waiting=self._waiting)

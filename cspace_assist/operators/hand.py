@@ -8,6 +8,8 @@ at a person's speed with a person's imprecision.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ..core.scene import Scene
@@ -79,23 +81,29 @@ class Hand:
         """Hold ``grip`` (pressed at ``press_at``), drag to ``point``; return if the arm moved.
 
         An arm that waits for itself (a top speed) follows on: that counts as moving, not as a
-        refusal.
+        refusal. Told by the view alone (`View.waiting`), as a page is.
         """
         console = self.console
         if self.grip != grip:
             self.let_go()
             console.press(grip[0], press_at, button=grip[1])
             self.grip = grip
-        before = len(self.seen().theta)
-        move = console.drag(grip[0], point)
-        self._seen = None
-        return len(self.seen().theta) != before or (move is not None and move.waited)
+        return self._moved(lambda: console.drag(grip[0], point))
 
     def scroll(self, notches: int) -> bool:
         """Turn the wheel over C-space by ``notches``; return whether the arm turned or waited."""
-        move = self.console.scroll("cspace", notches)
+        return self._moved(lambda: self.console.scroll("cspace", notches))
+
+    def _moved(self, act: Callable[[], object]) -> bool:
+        """Make the input ``act``; return whether the view shows the arm moved or following on.
+
+        The input's own result is not read: a page never gets it.
+        """
+        before = len(self.seen().theta)
+        act()
         self._seen = None
-        return move is not None and (move.accepted or move.waited)
+        after = self.seen()
+        return len(after.theta) != before or after.waiting
 
     def key(self, key: str) -> None:
         """Let go, and press ``key``."""

@@ -406,6 +406,10 @@ class View:
     scene : Scene or None
         The scene as it stands (edits made; among moving obstacles their motions, the
         obstacles where they are now in ``world``): the arm, the start and the target.
+    waiting : bool
+        Whether the last input's update waits for the arm, still on its way to its last
+        sample (a step rule with a top speed): not refused, the arm following on (a person
+        sees it still moving toward the pointer).
 
     Examples
     --------
@@ -447,3 +451,4 @@ class View:
     struck: bool = False
     over: bool = False
     scene: Scene | None = None
+    waiting: bool = False
