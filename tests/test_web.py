@@ -104,6 +104,9 @@ def test_a_second_page_is_refused_while_the_first_is_open():
     ('{"type": "press", "pane": "cspace", "point": [1, 2], "button": 9}', "input button"),
     ('{"type": "scroll", "pane": "cspace", "notches": 100000}', "input notches"),
     ('{"type": "scroll", "pane": "cspace", "notches": true}', "input notches"),
+    ('{"type": "target", "text": "' + "1" * 81 + '"}', "input text"),
+    ('{"type": "target", "text": "0.2,\\u001b[2J 1.4"}', "input text"),
+    ('{"type": "target", "text": 0.2}', "input text"),
     ("[" * 100000 + "]" * 100000, "bytes"),
 ])
 def test_hostile_inputs_are_refused_naming_the_field(raw, field):
@@ -299,3 +302,22 @@ def test_a_page_that_reads_no_frames_is_cut_off_and_logged(monkeypatch, caplog):
     assert ended is False and closed_with == (REFUSED, "the page reads no frames")
     assert 0.2 <= seconds < 2.0
     assert any("read no frame" in r.getMessage() for r in caplog.records)
+
+
+def test_shift_held_on_a_three_link_tip_drag_turns_the_tip_s_orientation_from_the_page():
+    from cspace_assist.apps.web_wire import apply_input, parse_input
+    from cspace_assist.core.arm import tip_from_config
+
+    session = OperatorSession(load_scene("three-link-demo"), resolution=16, mode="tip")
+    console = Console(session)
+    tip = tip_from_config(session.scene.arm, session.config)
+    phi = float(session.config.sum())
+    for kind, point in (("press", tip), ("drag", tip + [0.0, 0.3])):
+        message = {"type": kind, "pane": "wspace", "point": point.tolist(), "shift": True}
+        apply_input(console, parse_input(json.dumps(
+            message | ({"button": 2} if kind == "press" else {}))))
+    assert session.sample_count > 1 and abs(float(session.config.sum()) - phi) > 1e-6
+    np.testing.assert_allclose(tip_from_config(session.scene.arm, session.config), tip,
+                               atol=1e-6)  # the tip held, the hand turned about it
+    assert parse_input('{"type": "drag", "pane": "wspace", "point": [0, 0], "shift": 1}')[
+        "shift"] is False  # only true is shift

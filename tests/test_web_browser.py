@@ -297,3 +297,25 @@ def test_a_reload_in_the_browser_comes_back_to_the_trial_in_progress(browser, tm
     record = read_path(trial)
     assert record.metrics["reconnects"] == 1 and record.metrics["restarts"] == 0
     assert record.metrics["path_length"] > 0
+
+
+def test_the_local_page_s_buttons_and_target_box_act_as_the_figure_s(browser):
+    from selenium.webdriver.common.keys import Keys
+
+    session = OperatorSession(load_scene("paper-fig3"), resolution=64)
+    console = Console(session)
+    with served(console) as url:
+        browser.get(url)
+        assert wait_for(lambda: browser.find_element("id", "controls").is_displayed())
+        browser.find_element("css selector", "#controls button[data-key='t']").click()
+        assert wait_for(lambda: session.mode == "tip")
+        box = browser.find_element("id", "target")
+        box.send_keys("0.2, 1.4", Keys.ENTER)  # typed in the box: no key reaches the arm
+        assert wait_for(lambda: console.target_text == "0.2, 1.4")
+        assert session.scene.target.xy == pytest.approx((0.2, 1.4)) and session.mode == "tip"
+        assert session.sample_count == 1
+    lock = TrialLock(("cspace",), "Trial 1 of 1", 60.0)
+    with served(Console(OperatorSession(load_scene("open"), resolution=64), trial=lock)) as url:
+        browser.get(url)
+        assert wait_for(lambda: "Trial 1" in browser.find_element("id", "instruction").text)
+        assert not browser.find_element("id", "controls").is_displayed()  # not in a trial

@@ -24,6 +24,7 @@ import numpy as np
 import shapely
 
 from ..core.errors import CspaceAssistError
+from ..operators import commands
 from ..operators.console import MAX_SCROLL_NOTCHES, Console
 from ..operators.view import View
 from .plotting import KNOWN_COLOURS
@@ -36,9 +37,12 @@ MAX_INPUT_BYTES = 1024
 #: The largest coordinate an input may carry (scene units or radians).
 MAX_COORDINATE = 1e4
 #: The kinds of input and the fields each takes.
-INPUT_TYPES = {"key": ("key", "repeat"), "keyup": ("key",), "press": ("pane", "point", "button"),
-               "drag": ("pane", "point"), "release": ("pane",), "scroll": ("pane", "notches"),
-               "stick": ("axes",), "start": ()}
+INPUT_TYPES = {"key": ("key", "repeat"), "keyup": ("key",),
+               "press": ("pane", "point", "button", "shift"), "drag": ("pane", "point", "shift"),
+               "release": ("pane",), "scroll": ("pane", "notches"), "stick": ("axes",),
+               "target": ("text",), "start": ()}
+#: The longest text the target box sends (``"x, y, phi"``), characters.
+MAX_TARGET_TEXT = 80
 #: The most points of an obstacle's rings a frame carries (a finer one is simplified).
 MAX_POLYGON_POINTS = 4096
 _KEY = re.compile(r"[a-z0-9\[\]]|right|left|up|down|space|enter|escape|home|end|backspace")
@@ -53,10 +57,11 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
     """Return an input message checked field by field, or raise `WireError`.
 
     ``{"type": "key", "key": "right", "repeat": false}``, ``{"type": "keyup", "key": ...}``,
-    ``{"type": "press", "pane": "cspace", "point": [t1, t2], "button": 1}``, ``"drag"``
-    (pane, point), ``"release"`` (pane), ``{"type": "scroll", "pane": "cspace", "notches":
-    -1}``, ``{"type": "stick", "axes": [across, up, turn]}`` (a gamepad's sticks, each in
-    [-1, 1]; turn may be left out), ``{"type": "start"}`` (the page shows the task). Keys are
+    ``{"type": "press", "pane": "cspace", "point": [t1, t2], "button": 1, "shift": false}``,
+    ``"drag"`` (pane, point, shift), ``"release"`` (pane), ``{"type": "scroll", "pane":
+    "cspace", "notches": -1}``, ``{"type": "stick", "axes": [across, up, turn]}`` (a
+    gamepad's sticks, each in [-1, 1]; turn may be left out), ``{"type": "target", "text":
+    "0.2, 1.4"}`` (the target box), ``{"type": "start"}`` (the page shows the task). Keys are
     the console's names (``right``, ``space``, ``u``, ``[``); a point is two finite numbers.
     Any input may carry a ``"stamp"`` (the page's time, a number), which the next frame
     echoes: the page measures its input-to-frame latency.
@@ -109,6 +114,8 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
                            and math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in point)):
             raise WireError(f"input point: two finite numbers of at most {MAX_COORDINATE:g}")
         checked["point"] = np.array(point, dtype=float)
+    if "shift" in INPUT_TYPES[kind]:  # held: a tip drag turns the tip's orientation
+        checked["shift"] = message.get("shift", False) is True
     if kind == "press":
         button = message.get("button", 1)
         if button not in (1, 2, 3) or isinstance(button, bool):
@@ -121,6 +128,11 @@ def parse_input(raw: str | bytes) -> dict[str, Any]:
                            and math.isfinite(v) and abs(v) <= 1.0 for v in axes)):
             raise WireError("input axes: two or three numbers in [-1, 1]")
         checked["axes"] = np.array(axes, dtype=float)
+    if kind == "target":
+        text = message.get("text")
+        if not isinstance(text, str) or len(text) > MAX_TARGET_TEXT or not text.isprintable():
+            raise WireError(f"input text: at most {MAX_TARGET_TEXT} printable characters")
+        checked["text"] = text
     if kind == "scroll":
         notches = message.get("notches")
         if (not isinstance(notches, int) or isinstance(notches, bool)
@@ -138,15 +150,18 @@ def apply_input(console: Console, message: dict[str, Any]) -> None:
     elif kind == "keyup":
         console.key_release(message["key"])
     elif kind == "press":
-        console.press(message["pane"], message["point"], button=message["button"])
+        console.press(message["pane"], message["point"], button=message["button"],
+                      shift=message["shift"])
     elif kind == "drag":
-        console.drag(message["pane"], message["point"])
+        console.drag(message["pane"], message["point"], shift=message["shift"])
     elif kind == "release":
         console.release(message["pane"])
     elif kind == "scroll":
         console.scroll(message["pane"], message["notches"])
     elif kind == "stick":
         console.stick(message["axes"])
+    elif kind == "target":
+        commands.type_target(console, message["text"])
     elif kind == "start":
         console.start()
 
@@ -197,7 +212,7 @@ class Frames:
             "type": "view", "panes": list(view.panes), "status": list(view.status),
             "instruction": view.instruction, "message": view.message, "mode": view.mode,
             "reached": view.reached, "over": view.over, "closed": view.closed,
-            "ticking": view.ticking, "shown": list(view.shown)}
+            "ticking": view.ticking, "shown": list(view.shown), "controls": view.controls}
         theta = view.theta
         if len(theta) < self._samples:  # started over: the whole trace again
             self._samples = 0

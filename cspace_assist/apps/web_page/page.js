@@ -153,6 +153,8 @@ function take(frame) {
     "C-space: θ" + (frame.shown[0] + 1) + " across, θ" + (frame.shown[1] + 1) + " up";
   document.getElementById("instruction").textContent = frame.instruction;
   document.getElementById("status").textContent = frame.status.join("  |  ");
+  const controls = document.getElementById("controls");  // not in a trial, nor in a study
+  if (controls) controls.classList.toggle("hidden", !frame.controls);
   if (frame.overview) drawOverview(frame.overview);
   if (frame.cspace) showImage(frame.cspace.png, (image) => { state.image = image; drawCspace(); });
   drawWorld(); drawCspace();
@@ -175,15 +177,28 @@ function keyName(event) {
   if (KEYS[event.key]) return KEYS[event.key];
   return event.key.length === 1 ? event.key.toLowerCase() : null;
 }
+const typing = (event) => event.target.tagName === "INPUT";  // the target box has the keys
 window.addEventListener("keydown", (event) => {
   const key = keyName(event);
-  if (key === null || event.ctrlKey || event.metaKey || event.altKey) return;
+  if (key === null || event.ctrlKey || event.metaKey || event.altKey || typing(event)) return;
   event.preventDefault();
   send({type: "key", key: key, repeat: event.repeat});
 });
 window.addEventListener("keyup", (event) => {
   const key = keyName(event);
-  if (key !== null) send({type: "keyup", key: key});
+  if (key !== null && !typing(event)) send({type: "keyup", key: key});
+});
+// The buttons under the panes are their keys' commands; the target box sends its text.
+for (const button of document.querySelectorAll("#controls button[data-key]")) {
+  button.addEventListener("click", () => {
+    send({type: "key", key: button.dataset.key, repeat: false});
+    send({type: "keyup", key: button.dataset.key});
+  });
+}
+const targetForm = document.getElementById("target-form");
+if (targetForm) targetForm.addEventListener("submit", (event) => {
+  event.preventDefault();
+  send({type: "target", text: document.getElementById("target").value});
 });
 for (const id of ["wspace", "cspace"]) {
   const canvas = document.getElementById(id);
@@ -191,10 +206,12 @@ for (const id of ["wspace", "cspace"]) {
   canvas.addEventListener("contextmenu", (event) => event.preventDefault());
   canvas.addEventListener("pointerdown", (event) => {
     down = true; canvas.setPointerCapture(event.pointerId);
-    send({type: "press", pane: id, point: eventPoint(canvas, event), button: event.button + 1});
+    send({type: "press", pane: id, point: eventPoint(canvas, event), button: event.button + 1,
+          shift: event.shiftKey});
   });
   canvas.addEventListener("pointermove", (event) => {
-    if (down) send({type: "drag", pane: id, point: eventPoint(canvas, event)});
+    if (down) send({type: "drag", pane: id, point: eventPoint(canvas, event),
+                    shift: event.shiftKey});
   });
   canvas.addEventListener("pointerup", () => { down = false; send({type: "release", pane: id}); });
   canvas.addEventListener("wheel", (event) => {
