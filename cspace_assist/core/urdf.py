@@ -8,11 +8,15 @@ computation: the robot is read once and shared, poses are a free function of it 
 
 Taken: ``revolute`` (limited), ``continuous`` and ``fixed`` joints, each with its ``origin``
 (``xyz`` metres, ``rpy`` radians: roll, pitch, yaw about the fixed x, y, z axes, the URDF
-convention) and ``axis``. Refused, in one line naming the file, the joint and what is wrong:
-``prismatic``, ``planar`` and ``floating`` joints, a document type or entities (a URDF needs
-none, and they are how an XML file grows without bound), more than `MAX_URDF_BYTES` bytes or
-`MAX_URDF_JOINTS` joints, a tree that is not one (a link with two parents, a loop, two roots),
-and numbers that are not finite.
+convention) and ``axis``; each link's ``<collision>`` geometry (`UrdfShape`: a box, a sphere,
+a cylinder, a capsule, or a mesh file, whose name is resolved inside the URDF's folder only:
+a relative path, or ``package://NAME/...`` under a folder NAME there or above it within the
+allowed root; never an absolute path, another scheme or a way out by ``..``). Refused, in one
+line naming the file, the element and what is wrong: ``prismatic``, ``planar`` and
+``floating`` joints, a document type or entities (a URDF needs none, and they are how an XML
+file grows without bound), more than `MAX_URDF_BYTES` bytes, `MAX_URDF_JOINTS` joints or
+`MAX_LINK_SHAPES` shapes a link, a tree that is not one (a link with two parents, a loop, two
+roots), and numbers that are not finite or sizes that are not positive.
 
 Examples
 --------
@@ -25,6 +29,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -37,14 +42,19 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_URDF_BYTES", "MAX_URDF_JOINTS", "UrdfError",
-           "UrdfJoint", "UrdfRobot", "link_frames", "read_urdf", "rpy_matrix"]
+__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_LINK_SHAPES", "MAX_MESH_BYTES", "MAX_URDF_BYTES",
+           "MAX_URDF_JOINTS", "SHAPE_KINDS", "UrdfError", "UrdfJoint", "UrdfRobot", "UrdfShape",
+           "link_frames", "read_urdf", "rpy_matrix"]
 
 #: The largest URDF read, bytes; the most joints (fixed ones included) and links of one.
 MAX_URDF_BYTES = 2_000_000
 MAX_URDF_JOINTS = 64
-#: The kinds of joint taken.
+#: The most collision shapes of one link, and the largest mesh file a shape may name, bytes.
+MAX_LINK_SHAPES = 32
+MAX_MESH_BYTES = 50_000_000
+#: The kinds of joint taken, and of collision geometry.
 JOINT_KINDS = ("revolute", "continuous", "fixed")
+SHAPE_KINDS = ("box", "sphere", "cylinder", "capsule", "mesh")
 _REFUSED_KINDS = ("prismatic", "planar", "floating")
 #: The arms that come with the package, by the name a scene gives (``"arm": {"urdf": ...}``).
 BUNDLED_ARMS = {name: resources.files("cspace_assist") / "arms" / f"{name}.urdf"
@@ -88,9 +98,32 @@ class UrdfJoint:
         return self.kind != "fixed"
 
 
+@dataclass(frozen=True, eq=False)
+class UrdfShape:
+    """One collision shape of a link, in the link's frame.
+
+    Parameters
+    ----------
+    kind : str
+        Of `SHAPE_KINDS`.
+    frame : ndarray, shape (4, 4)
+        The shape's frame in its link's (the ``<collision>``'s ``origin``; metres).
+    size : ndarray
+        A box's full extents (3,); a sphere's radius (1,); a cylinder's or a capsule's radius
+        and length along its z axis (2,); a mesh's scale along x, y, z (3,).
+    file : Path or None
+        A mesh's file, resolved inside the allowed folder.
+    """
+
+    kind: str
+    frame: np.ndarray
+    size: np.ndarray
+    file: Path | None = None
+
+
 @dataclass(frozen=True)
 class UrdfRobot:
-    """A URDF's robot: its name, its links and its joints, root first.
+    """A URDF's robot: its name, its links and its joints, root first, its collision shapes.
 
     Examples
     --------
@@ -103,6 +136,8 @@ class UrdfRobot:
     links: tuple[str, ...]
     joints: tuple[UrdfJoint, ...]
     source: str = "<urdf>"
+    #: Each link's collision shapes (links without any are left out).
+    collisions: dict[str, tuple[UrdfShape, ...]] = dataclasses.field(default_factory=dict)
 
     @property
     def root(self) -> str:
@@ -187,8 +222,12 @@ def link_frames(chain: tuple[UrdfJoint, ...], q: np.ndarray,
     return frames
 
 
-def read_urdf(file: str | os.PathLike[str] | resources.abc.Traversable) -> UrdfRobot:
+def read_urdf(file: str | os.PathLike[str] | resources.abc.Traversable, *,
+              allowed_root: str | os.PathLike[str] | None = None) -> UrdfRobot:
     """Read and check a URDF file; see the module for what is taken and what is refused.
+
+    ``allowed_root``: the folder its mesh files must lie in (the URDF's own folder by
+    default; a scene's folder when the scene names the URDF).
 
     Raises
     ------
@@ -207,21 +246,33 @@ def read_urdf(file: str | os.PathLike[str] | resources.abc.Traversable) -> UrdfR
     if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
         raise UrdfError(f"{source}: a document type or entities (a URDF needs none)")
     try:
-        root = ET.fromstring(data)
+        xml_root = ET.fromstring(data)
     except ET.ParseError as exc:
         raise UrdfError(f"{source}: not XML ({exc})") from None
-    if root.tag != "robot":
-        raise UrdfError(f"{source}: the root element is <{root.tag}>, not <robot>")
-    links = [_name(e, "link", source) for e in root.findall("link")]
-    elements = root.findall("joint")
+    if xml_root.tag != "robot":
+        raise UrdfError(f"{source}: the root element is <{xml_root.tag}>, not <robot>")
+    link_elements = xml_root.findall("link")
+    links = [_name(e, "link", source) for e in link_elements]
+    elements = xml_root.findall("joint")
     if len(elements) > MAX_URDF_JOINTS or len(links) > MAX_URDF_JOINTS + 1:
         raise UrdfError(f"{source}: more than {MAX_URDF_JOINTS} joints")
     if len(set(links)) != len(links):
         raise UrdfError(f"{source}: link {_first_twice(links)!r} is defined twice")
     joints = [_joint(e, source, set(links)) for e in elements]
     _check_tree(joints, links, source)
-    return UrdfRobot(root.get("name", "robot"), tuple(links),
-                     tuple(_root_first(joints, links, source)), source)
+    folder = _folder_of(file)
+    allowed = folder if allowed_root is None else Path(allowed_root)
+    collisions = {}
+    for element, link in zip(link_elements, links, strict=True):
+        shapes = element.findall("collision")
+        if len(shapes) > MAX_LINK_SHAPES:
+            raise UrdfError(f"{source}: link {link!r}: more than {MAX_LINK_SHAPES} collision "
+                            "shapes")
+        if shapes:
+            collisions[link] = tuple(_shape(s, f"{source}: link {link!r}: collision", folder,
+                                            allowed) for s in shapes)
+    return UrdfRobot(xml_root.get("name", "robot"), tuple(links),
+                     tuple(_root_first(joints, links, source)), source, collisions)
 
 
 def _name(element: ET.Element, what: str, source: str) -> str:
@@ -337,3 +388,79 @@ def _root_first(joints: list[UrdfJoint], links: list[str], source: str) -> list[
             placed.add(joint.child)
             left.remove(joint)
     return ordered
+
+
+def _folder_of(file: object) -> Path:
+    """Return the folder of a URDF file (a bundled arm's too)."""
+    return Path(str(file)).parent
+
+
+def _positive(element: ET.Element, names: tuple[str, ...], where: str) -> np.ndarray:
+    """Return the positive numbers of attributes ``names`` of ``element``."""
+    values = []
+    for name in names:
+        text = element.get(name)
+        value = (math.nan if text is None else
+                 _numbers(text, 1, f"{where}: {element.tag} {name}", (math.nan,))[0])
+        if not value > 0:
+            raise UrdfError(f"{where}: {element.tag} {name} must be a positive number")
+        values.append(value)
+    return np.array(values)
+
+
+def _shape(element: ET.Element, where: str, folder: Path, allowed: Path) -> UrdfShape:
+    """Return a ``<collision>`` element's shape, checked (see the module)."""
+    origin = element.find("origin")
+    xyz = _numbers(None if origin is None else origin.get("xyz"), 3, f"{where}: origin xyz",
+                   (0.0, 0.0, 0.0))
+    rpy = _numbers(None if origin is None else origin.get("rpy"), 3, f"{where}: origin rpy",
+                   (0.0, 0.0, 0.0))
+    frame = np.eye(4)
+    frame[:3, :3], frame[:3, 3] = rpy_matrix(rpy), xyz
+    geometry = element.find("geometry")
+    kinds = [] if geometry is None else [g for g in geometry if g.tag in SHAPE_KINDS]
+    if len(kinds) != 1:
+        raise UrdfError(f"{where}: a <geometry> with one of {', '.join(SHAPE_KINDS)}")
+    shape = kinds[0]
+    if shape.tag == "box":
+        size = _numbers(shape.get("size"), 3, f"{where}: box size", (math.nan,) * 3)
+        if not (size > 0).all():
+            raise UrdfError(f"{where}: box size must be three positive numbers")
+        return UrdfShape("box", frame, size)
+    if shape.tag == "sphere":
+        return UrdfShape("sphere", frame, _positive(shape, ("radius",), where))
+    if shape.tag in ("cylinder", "capsule"):
+        return UrdfShape(shape.tag, frame, _positive(shape, ("radius", "length"), where))
+    scale = _numbers(shape.get("scale"), 3, f"{where}: mesh scale", (1.0, 1.0, 1.0))
+    if not (scale > 0).all():
+        raise UrdfError(f"{where}: mesh scale must be three positive numbers")
+    return UrdfShape("mesh", frame, scale, _mesh_file(shape.get("filename"), where, folder,
+                                                      allowed))
+
+
+def _mesh_file(name: str | None, where: str, folder: Path, allowed: Path) -> Path:
+    """Return a mesh's file, resolved inside ``allowed`` (see the module), or refuse it."""
+    if not name or len(name) > 500:
+        raise UrdfError(f"{where}: a mesh needs a filename of 1 to 500 characters")
+    shown = repr(name[:60])
+    if name.startswith("package://"):
+        package, _, rest = name[len("package://"):].partition("/")
+        bases = [p for p in (folder, *folder.parents) if p.name == package]
+        if not package or not rest or not bases:
+            raise UrdfError(f"{where}: mesh {shown}: no folder {package!r} at or above the "
+                            "URDF's")
+        path = bases[0] / rest
+    elif "://" in name or name.startswith(("/", "\\")) or re.match(r"[A-Za-z]:", name):
+        raise UrdfError(f"{where}: mesh {shown}: only a path relative to the URDF's folder, or "
+                        "package://, is taken (no absolute path, no other location)")
+    else:
+        path = folder / name
+    try:
+        resolved = path.resolve(strict=True)
+    except (OSError, RuntimeError):
+        raise UrdfError(f"{where}: mesh {shown}: no such file") from None
+    if not resolved.is_relative_to(allowed.resolve()):
+        raise UrdfError(f"{where}: mesh {shown}: lies outside {allowed}")
+    if not resolved.is_file() or resolved.stat().st_size > MAX_MESH_BYTES:
+        raise UrdfError(f"{where}: mesh {shown}: not a file of at most {MAX_MESH_BYTES} bytes")
+    return resolved
