@@ -226,8 +226,12 @@ def scene_validate(
     """Check a scene; print each problem on its own line (exit 2) or "valid" (exit 0).
 
     A built-in name is the built-in scene, as for show, plan and cspace (a file of that name
-    in this folder is read as ./NAME).
+    in this folder is read as ./NAME). A 3-D arm's scene (scene@3: a URDF arm among 3-D
+    obstacles) is checked whole, its URDF and meshes too.
     """
+    if _is_scene3d(file):
+        _validate_scene3d(file)
+        return
     with user_errors():
         loaded = load_scene(file)
     moving = f", {len(loaded.motions)} moving" if loaded.motions else ""
@@ -235,6 +239,37 @@ def scene_validate(
                   f"{counted(len(loaded.obstacles), 'obstacle')}{moving}")
     for line in _motion_lines(loaded):
         console.print(f"  {line}")
+
+
+def _is_scene3d(file: str) -> bool:
+    """Return whether ``file`` is a scene file whose format is ``scene@3``.
+
+    A file that cannot be read or parsed is not: reading it as a scene says why.
+    """
+    from ..core.fileio import parse_json, read_input_text
+    from ..core.scene3d import SCENE3D_FORMAT
+
+    if not Path(file).is_file():
+        return False
+    try:
+        data = parse_json(read_input_text(file))
+    except (CspaceAssistError, OSError):
+        return False
+    return isinstance(data, dict) and data.get("format") == SCENE3D_FORMAT
+
+
+def _validate_scene3d(file: str) -> None:
+    """Check a 3-D scene and say what it holds (see `scene validate`)."""
+    from ..core.scene3d import read_scene3d
+
+    with user_errors():
+        scene = read_scene3d(file)
+    target = ("a tool point" if scene.target is None else "angles")
+    console.print(f"{file}: valid 3-D scene {printable(scene.name)!r}: "
+                  f"{printable(scene.robot.name)!r} with {scene.dof} steered joints "
+                  f"({', '.join(map(printable, scene.steered))}), "
+                  f"{counted(len(scene.obstacles), 'obstacle')}, the target as {target}; "
+                  "steering, maps and planners of 3-D scenes come in a later version")
 
 
 @scene_app.command("random")

@@ -444,6 +444,10 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
     expected = " or ".join(repr(f) for f in _FORMATS)
     if fmt is None:
         raise SceneError(source, [("format", f"missing (expected {expected})")])
+    if fmt == "cspace-assist/scene@3":
+        raise SceneError(source, [("format", "a 3-D arm's scene (scene@3) is checked by "
+                                             "`cspace-assist scene validate` in this version; "
+                                             "steering, maps and planners take planar scenes")])
     if fmt not in _FORMATS:
         raise SceneError(source, [("format", f"unknown format {shown(fmt)} (expected "
                                              f"{expected})")])
