@@ -319,3 +319,46 @@ def test_the_local_page_s_buttons_and_target_box_act_as_the_figure_s(browser):
         browser.get(url)
         assert wait_for(lambda: "Trial 1" in browser.find_element("id", "instruction").text)
         assert not browser.find_element("id", "controls").is_displayed()  # not in a trial
+
+
+def test_a_participant_completes_a_wspace_trial_with_drags_in_the_browser(browser, tmp_path):
+    import json
+
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    from cspace_assist import read_path
+    from cspace_assist.apps.web_study import served_study_app
+    from cspace_assist.core.study_io import read_protocol
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/study@1", "name": "by hand", "tasks": ["open"],
+        "conditions": ["wspace"], "time_limit_s": 4}))
+    protocol = read_protocol(file)
+    with served(app=served_study_app(protocol, tmp_path / "out")) as url:
+        browser.get(url.split("?")[0] + "?participant=W1")
+        assert wait_for(lambda: browser.find_element("id", "agree").is_displayed())
+        browser.find_element("id", "agree").click()
+        assert wait_for(lambda: browser.find_element("id", "begin").is_displayed())
+        browser.find_element("id", "begin").click()
+        assert wait_for(lambda: "Trial 1 of 1" in browser.find_element("id", "instruction").text)
+        assert not browser.find_element("id", "cspace").is_displayed()
+        canvas = browser.find_element("id", "wspace")
+        scene = protocol.tasks[0]
+        joints = joints_from_config(scene.arm, scene.start.config)
+        size = canvas.size["width"]
+        scale = size / (2.2 * sum(scene.arm.links))
+        on_link = joints[0] + (joints[1] - joints[0]) * 0.6  # the first link: joint mode
+        x, y = on_link[0] * scale, -on_link[1] * scale  # offsets from the canvas's centre
+        ActionChains(browser).move_to_element_with_offset(canvas, int(x), int(y)).click_and_hold(
+            ).move_by_offset(0, -30).pause(0.3).move_by_offset(0, -30).pause(0.5).release(
+            ).perform()
+        assert wait_for(lambda: "TIME IS UP" in browser.find_element("id", "instruction").text,
+                        seconds=15)
+        ActionChains(browser).send_keys(Keys.SPACE).perform()
+        assert wait_for(lambda: list((tmp_path / "out" / "W1").glob("*-task1.json")))
+    (trial,) = (tmp_path / "out" / "W1").glob("*-task1.json")
+    record = read_path(trial)
+    assert record.metrics["condition"] == "wspace" and record.metrics["path_length"] > 0
+    assert record.metrics["modes_used"] == ["joint"] and path_is_free(scene, record.theta)
