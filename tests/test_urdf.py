@@ -176,3 +176,23 @@ def test_a_collision_shape_that_cannot_be_taken_is_refused_naming_the_link(tmp_p
         read_urdf(_arm_with(collision, inner))
     message = str(caught.value)
     assert "link 'b': collision" in message and words in message and "\n" not in message
+
+
+def test_the_bundled_elbow3_is_the_arm_its_formula_gives():
+    """Its tool point by hand: the base turns about z, shoulder and elbow pitch about y."""
+    robot = read_urdf(BUNDLED_ARMS["elbow3"])
+    chain = robot.chain()
+    assert [j.limits for j in chain if j.moves] == [None, (-2.6, 2.6), (-2.6, 2.6)]
+    assert {link: [s.kind for s in shapes] for link, shapes in robot.collisions.items()} == {
+        "base_link": ["cylinder"], "upper_arm": ["capsule"], "forearm": ["capsule"]}
+    rng = np.random.default_rng(11)
+    for q1, q2, q3 in rng.uniform(-2.5, 2.5, (50, 3)):
+        reach = 0.4 * np.cos(q2) + 0.3 * np.cos(q2 + q3)
+        height = 0.3 - 0.4 * np.sin(q2) - 0.3 * np.sin(q2 + q3)
+        tool = link_frames(chain, np.array([q1, q2, q3]))[-1, :3, 3]
+        np.testing.assert_allclose(tool, [reach * np.cos(q1), reach * np.sin(q1), height],
+                                   atol=1e-12)
+    # Each capsule lies along its link: its axis (z) along the link's x.
+    frames = link_frames(chain, np.zeros(3))
+    (upper,) = robot.collisions["upper_arm"]
+    np.testing.assert_allclose((frames[1] @ upper.frame)[:3, 2], [1, 0, 0], atol=1e-12)

@@ -80,6 +80,43 @@ def wait_for(condition, seconds=10.0):
     return False
 
 
+def one_task_protocol(tmp_path, **fields):
+    """Return a study protocol of the built-in task "open" with ``fields``, from a file."""
+    import json
+
+    from cspace_assist.core.study_io import read_protocol
+
+    file = tmp_path / "study.json"
+    file.write_text(json.dumps({"format": "cspace-assist/study@1", "tasks": ["open"],
+                                **fields}))
+    return read_protocol(file)
+
+
+def begin_trials(browser, url, participant):
+    """Open a served study's page as ``participant``, agree, begin: the first trial shows."""
+    browser.get(url.split("?")[0] + "?participant=" + participant)
+    assert wait_for(lambda: browser.find_element("id", "agree").is_displayed())
+    browser.find_element("id", "agree").click()
+    assert wait_for(lambda: browser.find_element("id", "begin").is_displayed())
+    browser.find_element("id", "begin").click()
+    assert wait_for(lambda: "Trial 1 of" in browser.find_element("id", "instruction").text)
+
+
+def trial_at_its_end(browser, folder):
+    """Wait for the trial's time to be up, go on (space), and return its recording."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    from cspace_assist import read_path
+
+    assert wait_for(lambda: "TIME IS UP" in browser.find_element("id", "instruction").text,
+                    seconds=15)
+    ActionChains(browser).send_keys(Keys.SPACE).perform()
+    assert wait_for(lambda: list(folder.glob("*-task1.json")))
+    (trial,) = folder.glob("*-task1.json")
+    return read_path(trial)
+
+
 def test_held_arrow_keys_in_the_page_steer_the_arm_in_the_server(browser):
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.keys import Keys
@@ -146,21 +183,16 @@ def test_a_wspace_trial_s_page_shows_no_cspace(browser):
 
 
 def test_a_participant_takes_a_served_study_in_the_browser(browser, tmp_path):
-    import json
-
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.keys import Keys
 
     from cspace_assist.apps.study_report import read_trials
     from cspace_assist.apps.web_study import served_study_app
-    from cspace_assist.core.study_io import read_protocol
 
-    file = tmp_path / "study.json"
-    file.write_text(json.dumps({
-        "format": "cspace-assist/study@1", "name": "in the browser", "tasks": ["open"],
-        "conditions": ["cspace"], "time_limit_s": 2, "completion_code": "DONE-7",
-        "consent": "You agree to <script>alert(1)</script> being shown as text."}))
-    protocol = read_protocol(file)
+    protocol = one_task_protocol(
+        tmp_path, name="in the browser", conditions=["cspace"], time_limit_s=2,
+        completion_code="DONE-7",
+        consent="You agree to <script>alert(1)</script> being shown as text.")
     with served(app=served_study_app(protocol, tmp_path / "out")) as url:
         browser.get(url.split("?")[0] + "?participant=B1")
         consent = browser.find_element("id", "consent-text")
@@ -260,28 +292,16 @@ def test_the_page_shows_what_the_figure_shows_of_one_console(browser, scene):
 
 
 def test_a_reload_in_the_browser_comes_back_to_the_trial_in_progress(browser, tmp_path):
-    import json
-
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.keys import Keys
 
-    from cspace_assist import read_path
     from cspace_assist.apps.web_study import served_study_app
-    from cspace_assist.core.study_io import read_protocol
 
-    file = tmp_path / "study.json"
-    file.write_text(json.dumps({
-        "format": "cspace-assist/study@1", "name": "reloaded", "tasks": ["open"],
-        "conditions": ["cspace"], "time_limit_s": 6}))
-    protocol = read_protocol(file)
+    protocol = one_task_protocol(tmp_path, name="reloaded", conditions=["cspace"],
+                                 time_limit_s=6)
     with served(app=served_study_app(protocol, tmp_path / "out")) as url:
-        browser.get(url.split("?")[0] + "?participant=R1")
-        assert wait_for(lambda: browser.find_element("id", "agree").is_displayed())
-        browser.find_element("id", "agree").click()
-        assert wait_for(lambda: browser.find_element("id", "begin").is_displayed())
-        browser.find_element("id", "begin").click()
+        begin_trials(browser, url, "R1")
         status = lambda: browser.find_element("id", "status").text  # noqa: E731
-        assert wait_for(lambda: "Trial 1 of 1" in browser.find_element("id", "instruction").text)
         ActionChains(browser).key_down(Keys.ARROW_UP).pause(0.4).key_up(Keys.ARROW_UP).perform()
         assert wait_for(lambda: "length   0.000" not in status() and "length" in status())
         time.sleep(0.3)
@@ -289,12 +309,7 @@ def test_a_reload_in_the_browser_comes_back_to_the_trial_in_progress(browser, tm
         browser.refresh()
         assert wait_for(lambda: "Trial 1 of 1" in browser.find_element("id", "instruction").text)
         assert wait_for(lambda: before in status())  # the trial went on where it was
-        assert wait_for(lambda: "TIME IS UP" in browser.find_element("id", "instruction").text,
-                        seconds=15)
-        ActionChains(browser).send_keys(Keys.SPACE).perform()
-        assert wait_for(lambda: list((tmp_path / "out" / "R1").glob("*-task1.json")))
-    (trial,) = (tmp_path / "out" / "R1").glob("*-task1.json")
-    record = read_path(trial)
+        record = trial_at_its_end(browser, tmp_path / "out" / "R1")
     assert record.metrics["reconnects"] == 1 and record.metrics["restarts"] == 0
     assert record.metrics["path_length"] > 0
 
@@ -322,27 +337,14 @@ def test_the_local_page_s_buttons_and_target_box_act_as_the_figure_s(browser):
 
 
 def test_a_participant_completes_a_wspace_trial_with_drags_in_the_browser(browser, tmp_path):
-    import json
-
     from selenium.webdriver.common.action_chains import ActionChains
-    from selenium.webdriver.common.keys import Keys
 
-    from cspace_assist import read_path
     from cspace_assist.apps.web_study import served_study_app
-    from cspace_assist.core.study_io import read_protocol
 
-    file = tmp_path / "study.json"
-    file.write_text(json.dumps({
-        "format": "cspace-assist/study@1", "name": "by hand", "tasks": ["open"],
-        "conditions": ["wspace"], "time_limit_s": 4}))
-    protocol = read_protocol(file)
+    protocol = one_task_protocol(tmp_path, name="by hand", conditions=["wspace"],
+                                 time_limit_s=4)
     with served(app=served_study_app(protocol, tmp_path / "out")) as url:
-        browser.get(url.split("?")[0] + "?participant=W1")
-        assert wait_for(lambda: browser.find_element("id", "agree").is_displayed())
-        browser.find_element("id", "agree").click()
-        assert wait_for(lambda: browser.find_element("id", "begin").is_displayed())
-        browser.find_element("id", "begin").click()
-        assert wait_for(lambda: "Trial 1 of 1" in browser.find_element("id", "instruction").text)
+        begin_trials(browser, url, "W1")
         assert not browser.find_element("id", "cspace").is_displayed()
         canvas = browser.find_element("id", "wspace")
         scene = protocol.tasks[0]
@@ -354,11 +356,6 @@ def test_a_participant_completes_a_wspace_trial_with_drags_in_the_browser(browse
         ActionChains(browser).move_to_element_with_offset(canvas, int(x), int(y)).click_and_hold(
             ).move_by_offset(0, -30).pause(0.3).move_by_offset(0, -30).pause(0.5).release(
             ).perform()
-        assert wait_for(lambda: "TIME IS UP" in browser.find_element("id", "instruction").text,
-                        seconds=15)
-        ActionChains(browser).send_keys(Keys.SPACE).perform()
-        assert wait_for(lambda: list((tmp_path / "out" / "W1").glob("*-task1.json")))
-    (trial,) = (tmp_path / "out" / "W1").glob("*-task1.json")
-    record = read_path(trial)
+        record = trial_at_its_end(browser, tmp_path / "out" / "W1")
     assert record.metrics["condition"] == "wspace" and record.metrics["path_length"] > 0
     assert record.metrics["modes_used"] == ["joint"] and path_is_free(scene, record.theta)

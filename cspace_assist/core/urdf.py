@@ -58,7 +58,7 @@ SHAPE_KINDS = ("box", "sphere", "cylinder", "capsule", "mesh")
 _REFUSED_KINDS = ("prismatic", "planar", "floating")
 #: The arms that come with the package, by the name a scene gives (``"arm": {"urdf": ...}``).
 BUNDLED_ARMS = {name: resources.files("cspace_assist") / "arms" / f"{name}.urdf"
-                for name in ("planar2", "planar3")}
+                for name in ("planar2", "planar3", "elbow3")}
 _NUMBER = re.compile(r"\s+")
 
 
@@ -322,13 +322,7 @@ def _joint(element: ET.Element, source: str, links: set[str]) -> UrdfJoint:
         if link not in links:
             raise UrdfError(f"{where}: {end} must name a link of the file, got {link!r}")
         ends.append(link)
-    origin = element.find("origin")
-    xyz = _numbers(None if origin is None else origin.get("xyz"), 3, f"{where}: origin xyz",
-                   (0.0, 0.0, 0.0))
-    rpy = _numbers(None if origin is None else origin.get("rpy"), 3, f"{where}: origin rpy",
-                   (0.0, 0.0, 0.0))
-    frame = np.eye(4)
-    frame[:3, :3], frame[:3, 3] = rpy_matrix(rpy), xyz
+    frame = _origin(element, where)
     axis = np.zeros(3)
     if kind != "fixed":
         found = element.find("axis")
@@ -390,6 +384,16 @@ def _root_first(joints: list[UrdfJoint], links: list[str], source: str) -> list[
     return ordered
 
 
+def _origin(element: ET.Element, where: str) -> np.ndarray:
+    """Return the frame (4, 4) of an element's ``<origin xyz rpy>`` (the identity without)."""
+    origin = element.find("origin")
+    xyz, rpy = (_numbers(None if origin is None else origin.get(name), 3,
+                         f"{where}: origin {name}", (0.0, 0.0, 0.0)) for name in ("xyz", "rpy"))
+    frame = np.eye(4)
+    frame[:3, :3], frame[:3, 3] = rpy_matrix(rpy), xyz
+    return frame
+
+
 def _folder_of(file: object) -> Path:
     """Return the folder of a URDF file (a bundled arm's too)."""
     return Path(str(file)).parent
@@ -410,13 +414,7 @@ def _positive(element: ET.Element, names: tuple[str, ...], where: str) -> np.nda
 
 def _shape(element: ET.Element, where: str, folder: Path, allowed: Path) -> UrdfShape:
     """Return a ``<collision>`` element's shape, checked (see the module)."""
-    origin = element.find("origin")
-    xyz = _numbers(None if origin is None else origin.get("xyz"), 3, f"{where}: origin xyz",
-                   (0.0, 0.0, 0.0))
-    rpy = _numbers(None if origin is None else origin.get("rpy"), 3, f"{where}: origin rpy",
-                   (0.0, 0.0, 0.0))
-    frame = np.eye(4)
-    frame[:3, :3], frame[:3, 3] = rpy_matrix(rpy), xyz
+    frame = _origin(element, where)
     geometry = element.find("geometry")
     kinds = [] if geometry is None else [g for g in geometry if g.tag in SHAPE_KINDS]
     if len(kinds) != 1:
