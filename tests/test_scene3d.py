@@ -19,6 +19,9 @@ LIMITED = ('<robot name="limited"><link name="a"/><link name="b"/><link name="c"
            '<limit lower="-1.5" upper="1.5"/></joint></robot>')
 
 
+CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (0, 1) for y in (0, 1) for z in (0, 1))
+
+
 def scene(**changes):
     data = {"format": SCENE3D_FORMAT, "name": "shelf",
             "arm": {"urdf": "planar2", "joints": ["joint1", "joint2"]},
@@ -82,12 +85,18 @@ def test_a_urdf_beside_the_scene_with_a_limited_joint(tmp_path):
     ({"obstacles": [{"sphere": {"radius": 0.1}, "box": {"size": [1, 1, 1]}}]}, "obstacles[0]"),
     ({"obstacles": [{"sphere": {"radius": 0.1}, "pose": {"xyz": [0, "x", 0]}}]},
      "obstacles[0].pose.xyz"),
-    ({"obstacles": [{"mesh": {"file": "part.stl"}}]}, "obstacles[0].mesh"),
+    ({"obstacles": [{"mesh": {"file": "part.stl"}}]}, "obstacles[0].mesh.file"),
+    ({"obstacles": [{"mesh": {"file": "../part.stl"}}]}, "obstacles[0].mesh.file"),
+    ({"obstacles": [{"mesh": {"file": "flat.obj"}}]}, "obstacles[0].mesh.file"),
+    ({"obstacles": [{"mesh": {"file": "cube.obj", "scale": [1, 0, 1]}}]},
+     "obstacles[0].mesh.scale"),
     ({"allowed_pairs": [["link1", "nowhere"]]}, "allowed_pairs[0]"),
     ({"start": {"theta": [0.0]}}, "start.theta"),
     ({"target": {"theta": [0.0, float("nan")]}}, "target.theta"),
 ])
 def test_each_problem_names_its_field(changes, field, tmp_path):
+    (tmp_path / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n")
+    (tmp_path / "cube.obj").write_text(CUBE_OBJ)
     with pytest.raises(SceneError) as caught:
         scene3d_from_dict(scene(**changes), "scene.json", tmp_path)
     assert field in [f for f, _ in caught.value.problems], caught.value.problems
@@ -110,3 +119,15 @@ def test_the_commands_check_a_3d_scene_or_say_in_one_line_that_they_take_planar_
     file.write_text(json.dumps(scene(name="")))
     bad = CliRunner().invoke(app, ["scene", "validate", str(file)])
     assert bad.exit_code == 2 and "shelf.json: name:" in bad.stderr
+
+
+def test_a_mesh_obstacle_is_taken_by_its_convex_hull(tmp_path):
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "cube.obj").write_text(CUBE_OBJ + "v 0.5 0.5 0.5\n")
+    s = scene3d_from_dict(scene(obstacles=[{"mesh": {"file": "parts/cube.obj",
+                                                      "scale": [0.1, 0.2, 0.3]},
+                                             "pose": {"xyz": [1, 0, 0]}}]), "s.json", tmp_path)
+    (mesh,) = s.obstacles
+    assert mesh.kind == "mesh" and mesh.file == (tmp_path / "parts" / "cube.obj").resolve()
+    assert len(mesh.hull) == 8  # the inner vertex is not on the hull
+    np.testing.assert_allclose(mesh.hull.max(axis=0), [0.1, 0.2, 0.3])

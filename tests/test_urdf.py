@@ -111,6 +111,9 @@ def test_a_file_that_is_not_a_plain_urdf_is_refused(tmp_path, text, words):
         read_urdf(file)
 
 
+CUBE = "".join(f"v {x} {y} {z}\n" for x in (0, 1) for y in (0, 1) for z in (0, 1))
+
+
 def _arm_with(collision, folder):
     file = folder / "arm.urdf"
     file.write_text('<robot name="x"><link name="a"/><link name="b">'
@@ -122,14 +125,14 @@ def _arm_with(collision, folder):
 
 def test_collision_shapes_are_read_with_their_frames(tmp_path):
     (tmp_path / "meshes").mkdir()
-    (tmp_path / "meshes" / "part.stl").write_bytes(b"solid part\nendsolid part\n")
+    (tmp_path / "meshes" / "part.obj").write_text(CUBE)
     file = tmp_path / "arm.urdf"
     file.write_text(
         '<robot name="x"><link name="a"><collision><origin xyz="0 0 0.5" rpy="0 1.5707963 0"/>'
         '<geometry><cylinder radius="0.05" length="1.0"/></geometry></collision>'
         '<collision><geometry><box size="0.1 0.2 0.3"/></geometry></collision></link>'
         '<link name="b"><collision><geometry><sphere radius="0.07"/></geometry></collision>'
-        '<collision><geometry><mesh filename="meshes/part.stl" scale="2 2 2"/></geometry>'
+        '<collision><geometry><mesh filename="meshes/part.obj" scale="2 2 2"/></geometry>'
         '</collision></link><joint name="j" type="continuous"><parent link="a"/>'
         '<child link="b"/></joint></robot>')
     robot = read_urdf(file)
@@ -141,14 +144,15 @@ def test_collision_shapes_are_read_with_their_frames(tmp_path):
     np.testing.assert_allclose(cylinder.frame[:3, 3], [0, 0, 0.5])
     np.testing.assert_allclose(cylinder.frame[:3, :3] @ [0, 0, 1], [1, 0, 0], atol=1e-6)
     np.testing.assert_allclose(box.size, [0.1, 0.2, 0.3])
-    assert mesh.file == (tmp_path / "meshes" / "part.stl").resolve()
+    assert mesh.file == (tmp_path / "meshes" / "part.obj").resolve()
+    assert len(mesh.hull) == 8 and mesh.hull.max() == 2.0  # the cube's hull, scaled
     np.testing.assert_allclose(mesh.size, [2, 2, 2])  # a mesh's scale
 
 
 def test_a_package_mesh_is_found_at_or_above_the_urdf_s_folder(tmp_path):
     (tmp_path / "myarm" / "urdf").mkdir(parents=True)
     (tmp_path / "myarm" / "meshes").mkdir()
-    (tmp_path / "myarm" / "meshes" / "l.obj").write_text("v 0 0 0\n")
+    (tmp_path / "myarm" / "meshes" / "l.obj").write_text(CUBE)
     file = _arm_with('<geometry><mesh filename="package://myarm/meshes/l.obj"/></geometry>',
                      tmp_path / "myarm" / "urdf")
     (shape,) = read_urdf(file, allowed_root=tmp_path).collisions["b"]
@@ -162,6 +166,7 @@ def test_a_package_mesh_is_found_at_or_above_the_urdf_s_folder(tmp_path):
     ('<geometry><mesh filename="file:///etc/passwd"/></geometry>', "no other location"),
     ('<geometry><mesh filename="package://elsewhere/a.stl"/></geometry>', "no folder"),
     ('<geometry><mesh filename="missing.stl"/></geometry>', "no such file"),
+    ('<geometry><mesh filename="flat.obj"/></geometry>', "no volume"),
     ('<geometry><sphere radius="-1"/></geometry>', "radius must be a positive number"),
     ('<geometry><box size="0.1 0 0.1"/></geometry>', "three positive numbers"),
     ('<geometry><cylinder radius="0.1"/></geometry>', "length must be a positive number"),
@@ -172,6 +177,7 @@ def test_a_collision_shape_that_cannot_be_taken_is_refused_naming_the_link(tmp_p
     (tmp_path / "outside.stl").write_text("solid\n")
     inner = tmp_path / "arm"
     inner.mkdir()
+    (inner / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n")
     with pytest.raises(UrdfError) as caught:
         read_urdf(_arm_with(collision, inner))
     message = str(caught.value)

@@ -32,6 +32,7 @@ import numpy as np
 
 from .errors import SceneError
 from .fileio import parse_json, read_input_text
+from .meshes import MeshError, read_hull
 from .text import printable
 from .urdf import (
     BUNDLED_ARMS,
@@ -40,6 +41,7 @@ from .urdf import (
     UrdfJoint,
     UrdfRobot,
     UrdfShape,
+    mesh_file,
     read_urdf,
     rpy_matrix,
 )
@@ -142,7 +144,7 @@ def scene3d_from_dict(data: Any, source: str = "<scene>",
         problems.append(("name", "must be 1 to 64 printable characters"))
     base = Path(folder) if folder is not None else Path.cwd()
     arm = _arm(data.get("arm"), base, problems)
-    obstacles = _obstacles(data.get("obstacles", []), problems)
+    obstacles = _obstacles(data.get("obstacles", []), base, problems)
     pairs = _pairs(data.get("allowed_pairs", []), arm, problems)
     start = target = target_xyz = None
     if arm is not None:
@@ -248,8 +250,9 @@ def _angles(value: Any, where: str, arm: tuple, problems: list[tuple[str, str]],
     return angles
 
 
-def _obstacles(value: Any, problems: list[tuple[str, str]]) -> list[tuple[str, UrdfShape]]:
-    """Return the obstacles as (name, shape) in the world's frame; meshes come next."""
+def _obstacles(value: Any, folder: Path, problems: list[tuple[str, str]]
+               ) -> list[tuple[str, UrdfShape]]:
+    """Return the obstacles as (name, shape) in the world's frame; meshes by their hulls."""
     if not isinstance(value, list) or len(value) > MAX_OBSTACLES_3D:
         problems.append(("obstacles", f"must be a list of at most {MAX_OBSTACLES_3D}"))
         return []
@@ -264,7 +267,11 @@ def _obstacles(value: Any, problems: list[tuple[str, str]]) -> list[tuple[str, U
             problems.append((where, f"must have one of {', '.join(SHAPE_KINDS)}"))
             continue
         kind, spec = kinds[0], item[kinds[0]]
-        size = _size(kind, spec, f"{where}.{kind}", problems)
+        if kind == "mesh":
+            mesh = _mesh(spec, f"{where}.mesh", folder, problems)
+            size, file, hull = (None, None, None) if mesh is None else mesh
+        else:
+            size, file, hull = _size(kind, spec, f"{where}.{kind}", problems), None, None
         pose = item.get("pose", {})
         xyz = _vector(pose.get("xyz", [0, 0, 0]) if isinstance(pose, dict) else None, 3,
                       f"{where}.pose.xyz", problems)
@@ -278,16 +285,38 @@ def _obstacles(value: Any, problems: list[tuple[str, str]]) -> list[tuple[str, U
             continue
         frame = np.eye(4)
         frame[:3, :3], frame[:3, 3] = rpy_matrix(rpy), xyz
-        found.append((name, UrdfShape(kind, frame, size)))
+        found.append((name, UrdfShape(kind, frame, size, file, hull)))
     return found
+
+
+def _mesh(spec: Any, where: str, folder: Path, problems: list[tuple[str, str]]
+          ) -> tuple[np.ndarray, Path, np.ndarray] | None:
+    """Return a mesh obstacle's scale, file (inside the scene's folder) and hull."""
+    if not isinstance(spec, dict) or set(spec) - {"file", "scale"}:
+        problems.append((where, "must be an object with file and, if wanted, scale"))
+        return None
+    scale = _vector(spec.get("scale", [1.0, 1.0, 1.0]), 3, f"{where}.scale", problems)
+    if scale is None or not (scale > 0).all():
+        if scale is not None:
+            problems.append((f"{where}.scale", "must be three positive numbers"))
+        return None
+    name = spec.get("file")
+    try:
+        file = mesh_file(name if isinstance(name, str) else None, f"{where}.file", folder,
+                         folder)
+        hull = read_hull(file, scale)
+    except UrdfError as exc:  # its line begins with the field, given here apart
+        problems.append((f"{where}.file", str(exc).split(": ", 1)[-1]))
+        return None
+    except MeshError as exc:  # its line names the mesh's file
+        problems.append((f"{where}.file", str(exc)))
+        return None
+    return scale, file, hull
 
 
 def _size(kind: str, spec: Any, where: str, problems: list[tuple[str, str]]
           ) -> np.ndarray | None:
-    """Return a primitive's size as `UrdfShape` keeps it; a mesh is refused for now."""
-    if kind == "mesh":
-        problems.append((where, "meshes among the obstacles are read in a later version"))
-        return None
+    """Return a primitive's size as `UrdfShape` keeps it (a mesh's: `_mesh`)."""
     wanted = {"box": ("size",), "sphere": ("radius",), "cylinder": ("radius", "length"),
               "capsule": ("radius", "length")}[kind]
     if not isinstance(spec, dict):

@@ -41,17 +41,17 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .meshes import MAX_MESH_BYTES, MeshError, read_hull
 
-__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_LINK_SHAPES", "MAX_MESH_BYTES", "MAX_URDF_BYTES",
+__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_LINK_SHAPES", "MAX_URDF_BYTES", "mesh_file",
            "MAX_URDF_JOINTS", "SHAPE_KINDS", "UrdfError", "UrdfJoint", "UrdfRobot", "UrdfShape",
            "link_frames", "read_urdf", "rpy_matrix"]
 
 #: The largest URDF read, bytes; the most joints (fixed ones included) and links of one.
 MAX_URDF_BYTES = 2_000_000
 MAX_URDF_JOINTS = 64
-#: The most collision shapes of one link, and the largest mesh file a shape may name, bytes.
+#: The most collision shapes of one link.
 MAX_LINK_SHAPES = 32
-MAX_MESH_BYTES = 50_000_000
 #: The kinds of joint taken, and of collision geometry.
 JOINT_KINDS = ("revolute", "continuous", "fixed")
 SHAPE_KINDS = ("box", "sphere", "cylinder", "capsule", "mesh")
@@ -113,12 +113,16 @@ class UrdfShape:
         and length along its z axis (2,); a mesh's scale along x, y, z (3,).
     file : Path or None
         A mesh's file, resolved inside the allowed folder.
+    hull : ndarray, shape (H, 3), or None
+        A mesh's convex hull's vertices, scaled, in the shape's frame (`read_hull`): the
+        mesh is taken by its hull, which contains it.
     """
 
     kind: str
     frame: np.ndarray
     size: np.ndarray
     file: Path | None = None
+    hull: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -432,12 +436,26 @@ def _shape(element: ET.Element, where: str, folder: Path, allowed: Path) -> Urdf
     scale = _numbers(shape.get("scale"), 3, f"{where}: mesh scale", (1.0, 1.0, 1.0))
     if not (scale > 0).all():
         raise UrdfError(f"{where}: mesh scale must be three positive numbers")
-    return UrdfShape("mesh", frame, scale, _mesh_file(shape.get("filename"), where, folder,
-                                                      allowed))
+    file = mesh_file(shape.get("filename"), where, folder, allowed)
+    try:
+        hull = read_hull(file, scale)
+    except MeshError as exc:
+        raise UrdfError(f"{where}: {exc}") from None
+    return UrdfShape("mesh", frame, scale, file, hull)
 
 
-def _mesh_file(name: str | None, where: str, folder: Path, allowed: Path) -> Path:
-    """Return a mesh's file, resolved inside ``allowed`` (see the module), or refuse it."""
+def mesh_file(name: str | None, where: str, folder: Path, allowed: Path) -> Path:
+    """Return a mesh's file named from ``folder``, resolved inside ``allowed``, or refuse it.
+
+    A relative path, or ``package://NAME/...`` under a folder NAME at or above ``folder``
+    (see the module). ``where`` begins the refusal's line (the file and the field).
+
+    Raises
+    ------
+    UrdfError
+        If the name is absolute, of another scheme, leads out of ``allowed``, or names no
+        file of at most `MAX_MESH_BYTES`.
+    """
     if not name or len(name) > 500:
         raise UrdfError(f"{where}: a mesh needs a filename of 1 to 500 characters")
     shown = repr(name[:60])
