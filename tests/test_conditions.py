@@ -70,8 +70,8 @@ def test_the_wspace_condition_allows_joint_and_tip_modes_and_no_other():
 def test_a_refusal_stays_beside_the_countdown():
     ui = trial_figure(load_scene("paper-fig3"), ("cspace",), ("wspace", "cspace"))
     now = [0.0]
-    ui.console.clock = lambda: now[0]
-    ui.console.began = 0.0
+    ui.console.clock = ui.console.run.clock = lambda: now[0]
+    ui.console.run.began = 0.0
     KeyEvent("key_press_event", ui.figure.canvas, "j")._process()
     refusal = ui.console.message
     assert "allows cspace mode only" in refusal
@@ -81,7 +81,7 @@ def test_a_refusal_stays_beside_the_countdown():
     ui.draw()
     text = ui.status.get_text()
     assert refusal in text and "29 s left" in text
-    ui.console._line._said_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
+    ui.console.line._said_at -= MESSAGE_HOLD_S  # the hold is over: the next move clears it
     ui.console.say("")
     ui.draw()
     assert refusal not in ui.status.get_text()

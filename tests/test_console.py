@@ -14,9 +14,9 @@ from cspace_assist.core.arm import joints_from_config, tip_from_config
 from cspace_assist.core.scene import Information
 from cspace_assist.core.torus import short_difference, subdivide, torus_distance, wrap
 from cspace_assist.operators import commands
+from cspace_assist.operators.commands import MAX_SCROLL_NOTCHES
 from cspace_assist.operators.console import (
     KEY_REPEAT_DELAY_S,
-    MAX_SCROLL_NOTCHES,
     Console,
     TrialLock,
 )
@@ -75,11 +75,11 @@ def test_the_clock_ends_the_trial_on_time_with_the_countdown_beside_the_message(
     c, clock = console(limit=30.0)
     c.say("this trial allows joint and tip modes only")
     clock.now += 29.2
-    assert not c.tick() and not c.over
+    assert not c.tick() and not c.run.over
     fields = c.status_fields()
     assert "1 s left" in fields and fields[-1] == "this trial allows joint and tip modes only"
     clock.now += 1.0
-    assert c.tick() and c.over and c.message == "time is up"
+    assert c.tick() and c.run.over and c.message == "time is up"
     assert not c.tick()  # once
 
 
@@ -333,7 +333,7 @@ def test_arrow_keys_steer_at_the_key_rate_while_held(free):
     free.key_release("up")
     free.clock.now += 1.0
     free.tick()  # nothing held: no update
-    assert session.sample_count == 4 and not free.held and not free.view().ticking
+    assert session.sample_count == 4 and not free.steering.held and not free.view().ticking
     for _ in range(3):  # quick presses: one update each, whatever the rate
         free.key("up")
         free.key_release("up")
@@ -472,7 +472,7 @@ def test_brackets_and_the_wheel_turn_theta3_under_the_step_rule(three):
     two = Console(OperatorSession(load_scene("open"), resolution=32))
     two.scroll("cspace", 1)
     assert "for three links" in two.message and two.session.sample_count == 1
-    assert "]" not in two.steering_keys()
+    assert "]" not in two.steering.keys(False)
     assert path_is_free(session.scene, session.samples[1])
 
 
@@ -608,7 +608,7 @@ def test_the_end_of_a_trial_stays_until_space_and_the_view_says_how_it_ended():
             break
         clock.now += 0.05
         c.session.request_config(target)
-    assert c.tick() and c.over and c.message == "target reached: trial done"
+    assert c.tick() and c.run.over and c.message == "target reached: trial done"
     view = c.view()
     assert "REACHED" in view.instruction and "scene" in view.changed and view.ticking
     c.key("right")  # steering is over

@@ -542,9 +542,9 @@ def test_a_bracket_released_under_its_tk_name_is_let_go():
     session = OperatorSession(load_scene("three-link-demo"), step=0.02)
     ui = headless(session, 32)
     key(ui, "]")
-    assert ui.console.held == {"]"}
+    assert ui.console.steering.held == {"]"}
     KeyEvent("key_release_event", ui.figure.canvas, "bracketright")._process()
-    assert ui.console.held == set() and not ui.console.view().ticking
+    assert ui.console.steering.held == set() and not ui.console.view().ticking
 
 
 def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
@@ -581,11 +581,11 @@ def test_a_held_keys_autorepeat_steers_at_the_consoles_rate_not_the_keyboards():
     # the 25 repeated presses.
     assert moves == sum(0.08 * k >= KEY_REPEAT_DELAY_S for k in range(1, 13)) == 9
     assert ui.console.session.config[0] == pytest.approx(start[0] + 0.02 * moves)
-    assert "right" in ui.console.held
+    assert "right" in ui.console.steering.held
     assert 1 <= ui.inputs.timer.interval <= 50
     event("key_release_event", 3000)  # let go for good: the next tick stops the clock
     ui.inputs.tick()
-    assert not ui.inputs.ticking and "right" not in ui.console.held
+    assert not ui.inputs.ticking and "right" not in ui.console.steering.held
 
 
 @pytest.mark.parametrize("name", ["paper-fig3", "three-link-maze", "four-link-demo"])

@@ -314,7 +314,7 @@ def test_a_strike_ends_a_trial_as_struck_and_time_blind_requests_are_refused():
     while not ended and clock.now < 2.0:
         clock.now = round(clock.now + 0.05, 10)
         ended = console.tick()
-    assert ended and console.over and not console.closed  # the end stays on screen
+    assert ended and console.run.over and not console.closed  # the end stays on screen
     assert "STRUCK" in console.view().instruction
     assert console.message == "struck by O1 at 0.80 s: trial over"
     session = world_console(rising_post()).session
@@ -505,7 +505,7 @@ def test_the_session_asks_its_console_s_world_clock_for_the_time():
     scene = load_scene("moving-gate")
     session = OperatorSession(scene, clock=lambda: now[0], world_clock=world)
     console = Console(session, clock=lambda: now[0])
-    assert console.world_clock is world and session.elapsed == 0.0
+    assert console.session.world_clock is world and session.elapsed == 0.0
     world.show_at(2.5)  # a replay holds the world there
     now[0] = 130.0
     assert session.elapsed == 2.5 and session.paused

@@ -123,8 +123,8 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
                         figure)
     figure.canvas.draw()
     now = [0.0]
-    ui.console.clock = lambda: now[0]
-    ui.console.began = 0.0
+    ui.console.clock = ui.console.run.clock = lambda: now[0]
+    ui.console.run.began = 0.0
     assert figure._suptitle.get_text() == "Trial 1 of 1"
     KeyEvent("key_press_event", figure.canvas, "j")._process()  # another mode: refused
     assert session.mode == "cspace" and "this trial allows cspace mode only" in ui.status.get_text()
@@ -139,10 +139,10 @@ def test_a_trial_in_the_figure_is_locked_to_its_mode_and_ends_on_time():
     assert session.mode == "cspace"  # W-space is refused in a C-space trial
     now[0] = 29.0
     ui.inputs.tick()
-    assert not ui.console.over and "1 s left" in ui.status.get_text()
+    assert not ui.console.run.over and "1 s left" in ui.status.get_text()
     now[0] = 30.5
     ui.inputs.tick()
-    assert ui.console.over and "time is up" in ui.status.get_text()
+    assert ui.console.run.over and "time is up" in ui.status.get_text()
     moved = session.sample_count
     KeyEvent("key_press_event", figure.canvas, "left")._process()
     assert session.sample_count == moved  # over: nothing moves

@@ -30,7 +30,7 @@ def trial_console(scene, lock):
 def run_out(console, until):
     """Tick a console at its key rate until its trial ends (or ``until`` seconds pass)."""
     clock = console.clock
-    while not console.over and clock.now < until:
+    while not console.run.over and clock.now < until:
         clock.now = round(clock.now + 1 / console.key_rate, 9)
         console.tick()
 
@@ -44,7 +44,7 @@ def test_a_trials_time_runs_from_when_the_task_is_shown_and_counts_the_thinking(
     console.key("right")
     console.key_release("right")
     run_out(console, 30.0)
-    assert console.over and console.message == "time is up"
+    assert console.run.over and console.message == "time is up"
     console.export_trial(tmp_path / "t.json", {})
     record = read_path(tmp_path / "t.json")
     assert record.t[0] == 0.0 and record.t[1] == pytest.approx(3.0)  # the rest, then the move
@@ -62,9 +62,9 @@ def test_the_figure_starts_the_clocks_at_its_first_frame():
     OperatorFigure(console, figure)
     figure.canvas.draw()
     clock.now = 2.5
-    assert console.began == 2.0 and console.session.elapsed == pytest.approx(0.5)
+    assert console.run.began == 2.0 and console.session.elapsed == pytest.approx(0.5)
     figure.canvas.draw()  # a later frame (a resize, say) does not start them again
-    assert console.began == 2.0
+    assert console.run.began == 2.0
 
 
 def protocol_file(tmp_path, **fields):

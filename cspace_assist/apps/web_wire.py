@@ -25,7 +25,8 @@ import shapely
 
 from ..core.errors import CspaceAssistError
 from ..operators import commands
-from ..operators.console import MAX_SCROLL_NOTCHES, Console
+from ..operators.commands import MAX_SCROLL_NOTCHES
+from ..operators.console import Console
 from ..operators.view import View
 from .plotting import KNOWN_COLOURS
 

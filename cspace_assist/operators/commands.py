@@ -24,13 +24,40 @@ import numpy as np
 
 from ..core.errors import CspaceAssistError
 from ..core.text import printable
+from .environment import obstacle_at
 
-__all__ = ["RANDOM_OBSTACLES", "delete_obstacle_at", "random_scene", "reset", "run_planner",
-           "toggle_assist", "toggle_evade", "toggle_pause", "toggle_tool", "toggle_wasd",
-           "type_target", "undo"]
+__all__ = ["MAX_SCROLL_NOTCHES", "RANDOM_OBSTACLES", "delete_obstacle_at", "random_scene",
+           "reset", "run_planner", "toggle_assist", "toggle_evade", "toggle_pause",
+           "toggle_tool", "toggle_wasd", "turn_wheel", "type_target", "undo"]
 
 #: Obstacles of the random scene ``n`` makes.
 RANDOM_OBSTACLES = 8
+#: Most updates one scroll event makes (a fast wheel sends many notches at once).
+MAX_SCROLL_NOTCHES = 8
+
+
+def turn_wheel(console: Any, pane: str, notches: int) -> Any:
+    """Turn the joint after the slice's pair a step a notch (the wheel over C-space).
+
+    Three links or more (elsewhere it says so); at most `MAX_SCROLL_NOTCHES` updates an
+    event, each under the same step rule and refusals as every move, stopping at the first
+    refusal. Returns the last update made (a `Move`), or None.
+    """
+    session = console.session
+    if pane != "cspace" or session.scene.arm.dof < 3:
+        console.say("the scroll wheel turns a third joint over C-space, for three links or more")
+        return None
+    if not console.shows("cspace") or not console.allows("cspace"):
+        return None
+    session.set_mode("cspace")
+    move = None
+    for _ in range(min(abs(int(notches)), MAX_SCROLL_NOTCHES)):
+        move = session.request_direction(np.array([0.0, 0.0, np.sign(notches)]),
+                                         console.slice.steered)
+        if not move.accepted:
+            break
+    console.say(move.message if move is not None else "")
+    return move
 
 
 def toggle_tool(console: Any, name: str) -> None:
@@ -40,7 +67,8 @@ def toggle_tool(console: Any, name: str) -> None:
 
 def delete_obstacle_at(console: Any, pane: str | None, point: np.ndarray | None) -> None:
     """Delete the obstacle under the pointer at ``point`` on W-space (``x``)."""
-    index = console.obstacle_at(point) if pane == "wspace" and point is not None else None
+    index = (obstacle_at(console.session.scene, point)
+             if pane == "wspace" and point is not None else None)
     if index is None:
         console.say("x deletes the obstacle under the pointer in W-space: none is there")
         return
@@ -54,7 +82,7 @@ def toggle_pause(console: Any) -> None:
         return
     if console.in_trial("the world cannot be paused during a trial"):
         return
-    world = console.world_clock
+    world = console.session.world_clock
     world.pause(not world.paused)
     console.say("the world is paused (space: on)" if world.paused else "the world moves on")
 

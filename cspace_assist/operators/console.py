@@ -22,16 +22,11 @@ Inputs:
   (undo, reset, a random scene, a planner's path, the typed target, the toggles) are in
   `cspace_assist.operators.commands`.
 
-State it owns: the tools (`cspace_assist.operators.tools`: steer, sketch, polygon, edit), the
-trial's lock and clock (`TrialLock`), what is visible, the recording policy
-(`cspace_assist.operators.recording`: autosave, kept attempts, the export set), the random
-scenes' seeds, the key-steering rate and the keys held, the planners' paths, the messages (a
-message stays at least `MESSAGE_HOLD_S` seconds: an empty one, an accepted move, does not
-wipe it sooner; another message replaces it at once).
-
-Keys: the key registry (`cspace_assist.operators.keymap`) gives each key's action, its words
-for the help and whether a study trial takes it; `Console.key` dispatches through it, and in a
-trial an action the trial does not take says why not.
+State it owns: the tools (`cspace_assist.operators.tools`), the trial's lock and clock
+(`TrialLock`, `TrialRun`), what is visible, the recording policy
+(`cspace_assist.operators.recording`), the keys held (`KeySteering`), the planners' paths,
+the messages (`MessageLine`) and the view's assembly (`ViewMaker`). Keys act through the key
+registry (`cspace_assist.operators.keymap.press`).
 
 A replay is not a console that steers: it is a `cspace_assist.operators.replay.ReplayConsole`,
 which has no method that writes.
@@ -39,7 +34,6 @@ which has no method that writes.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -48,27 +42,22 @@ import numpy as np
 
 from ..core.errors import CspaceAssistError
 from ..core.study_io import PANES
-from . import keymap
+from . import commands, keymap
 from .environment import Edit
 from .moves import Move
-from .panes import PaneCache
 from .recording import RecordingPolicy
 from .session import OperatorSession
 from .slicing import Slice
 from .status import status_fields
 from .steering import KEY_RATE_HZ, KEY_REPEAT_DELAY_S, KeySteering
 from .tools import TOOLS, Tool
-from .trial import TRIAL_END_PAUSE_S, TrialLock, ended_instruction
-from .view import ChangeLog, MessageLine, Overlay, View
-from .world import WorldClock
+from .trial import TRIAL_END_PAUSE_S, TrialLock, TrialRun
+from .view import MessageLine, Overlay, View
+from .viewing import ViewMaker
 
-__all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S", "MAX_SCROLL_NOTCHES", "PICK_RADIUS",
+__all__ = ["KEY_RATE_HZ", "KEY_REPEAT_DELAY_S",
            "TRIAL_END_PAUSE_S", "Console", "TrialLock"]
 
-#: A press within this distance of an obstacle (scene units) picks it.
-PICK_RADIUS = 0.05
-#: Most updates one scroll event makes (a fast wheel sends many notches at once).
-MAX_SCROLL_NOTCHES = 8
 _PANE_NAMES = {"wspace": "W-space", "cspace": "C-space"}
 
 
@@ -116,16 +105,14 @@ class Console:
         self.clock = clock
         self.recording = recording or RecordingPolicy()
         self._closed_down = False  # whether `interface_closed` ran
-        self._waiting = False  # whether the last input's update waits (`View.waiting`)
-        self._line = MessageLine(clock)
-        #: Whether the trial has ended (reached, or out of time), and when.
-        self.over = False
-        self._ended_at = math.inf
+        #: Whether the last input's update waits for the arm (`View.waiting`).
+        self.waiting = False
+        #: The status line's message, which stays a while (`MessageLine`).
+        self.line = MessageLine(clock)
+        #: The trial's clock: when the task was shown, the time left, the end (`TrialRun`).
+        self.run = TrialRun(trial, clock)
         #: Whether the interface was asked to close.
         self.closed = False
-        #: The trial's seconds left at the last tick (None without a trial).
-        self.time_left: float | None = None
-        self.began = clock()
         self.tools: dict[str, Tool] = {name: tool(self) for name, tool in TOOLS.items()}
         self.tool: Tool = self.tools["steer"]
         #: The steering keys held down (`KeySteering`: their rate is the ticks').
@@ -137,10 +124,8 @@ class Console:
         self.slice = Slice(session.scene.arm.dof)
         #: Among moving obstacles, whether the C-space pane shows the warning shade.
         self.shade = True
-        self._panes = PaneCache()
-        self._log = ChangeLog("scene", "overlays", "pose", "status")
-        self._own_token = 0  # the token of the reader that passes none to `view`
-        self._viewed: tuple[int, tuple[str, ...]] | None = None  # (samples, status) viewed
+        #: The view's assembly, and what changed for each of its readers.
+        self.viewing = ViewMaker()
         if trial is not None:  # the trial's step rule, whoever drives the console
             session.set_mode(trial.modes[0])
             session.step, session.tip_step = trial.step, trial.tip_step
@@ -156,20 +141,12 @@ class Console:
         first frame on screen is its time 0.
         """
         if self.session.sample_count == 1:
-            self.began = self.clock()
+            self.run.began = self.clock()
             self.session.start_clock()
-            self._log.mark("status")
+            self.viewing.mark("status")
             if self.trial is None and self.session.scene.moving:  # the person starts it
-                self.world_clock.pause(True)
+                self.session.world_clock.pause(True)
                 self.say("the world waits for you: space starts it")
-
-    @property
-    def world_clock(self) -> WorldClock:
-        """Return the world's clock among moving obstacles, which the console starts and pauses.
-
-        The session asks it for the time (`OperatorSession.world_clock`).
-        """
-        return self.session.world_clock
 
     # -- what is allowed and shown ----------------------------------------------------------
 
@@ -235,35 +212,35 @@ class Console:
 
         An empty message clears the line only after `MESSAGE_HOLD_S` seconds (`MessageLine`).
         """
-        self._line.say(message)
+        self.line.say(message)
 
     @property
     def message(self) -> str:
         """Return the status line's message."""
-        return self._line.text
+        return self.line.text
 
     def changed(self, *what: str) -> None:
         """Note what changed for the next view (of `CHANGES`); the tools call it."""
-        self._log.mark(*what)
+        self.viewing.mark(*what)
 
     def add_overlay(self, kind: str, label: str, path: np.ndarray,
                     colour: str | None = None) -> None:
         """Show a path (K, n) over the panes; see `Overlay`."""
         self.overlays.append(Overlay(kind, label, np.asarray(path, dtype=float), colour))
-        self._log.mark("overlays")
+        self.viewing.mark("overlays")
 
     def clear_overlays(self, *kinds: str) -> None:
         """Stop showing the overlays of these kinds."""
         kept = [o for o in self.overlays if o.kind not in kinds]
         if len(kept) != len(self.overlays):
             self.overlays = kept
-            self._log.mark("overlays")
+            self.viewing.mark("overlays")
 
     # -- pane events ------------------------------------------------------------------------
 
     def takes_input(self) -> bool:
         """Return whether an input may act: not after the trial, nor once closed."""
-        return not (self.over or self.closed)
+        return not (self.run.over or self.closed)
 
     def press(self, pane: str, point: np.ndarray, *, button: int = 1,
               shift: bool = False) -> Move | None:
@@ -292,29 +269,10 @@ class Console:
         return self.after(self.tool.drag(pane, np.asarray(point, dtype=float), shift))
 
     def scroll(self, pane: str, notches: int) -> Move | None:
-        """Take a turn of the scroll wheel over ``pane``: over C-space, theta3 by a step a notch.
-
-        Three links only (elsewhere it says so); at most `MAX_SCROLL_NOTCHES` updates an
-        event, each under the same step rule and refusals as every move, stopping at the
-        first refusal. Returns the last update made.
-        """
+        """Take a turn of the wheel over ``pane`` (`commands.turn_wheel`); return its update."""
         if not self.takes_input() or self.tool.interrupt():
             return None
-        session = self.session
-        if pane != "cspace" or session.scene.arm.dof < 3:
-            self.say("the scroll wheel turns a third joint over C-space, for three links or more")
-            return None
-        if not self.shows("cspace") or not self.allows("cspace"):
-            return None
-        session.set_mode("cspace")
-        move = None
-        for _ in range(min(abs(int(notches)), MAX_SCROLL_NOTCHES)):
-            move = session.request_direction(np.array([0.0, 0.0, np.sign(notches)]),
-                                             self.slice.steered)
-            if not move.accepted:
-                break
-        self.say(move.message if move is not None else "")
-        return self.after(move)
+        return self.after(commands.turn_wheel(self, pane, notches))
 
     def release(self, pane: str | None = None) -> None:
         """Take the release of the button on ``pane``, or off every pane (None)."""
@@ -326,7 +284,7 @@ class Console:
 
         Notes whether ``move`` (an input's last update) waits for the arm (`View.waiting`).
         """
-        self._waiting = move is not None and move.waited
+        self.waiting = move is not None and move.waited
         failed = self.recording.after_change(self.session)
         if failed:
             self.say(failed)
@@ -343,53 +301,14 @@ class Console:
     def key_rate(self, rate: float) -> None:
         self.steering.key_rate = rate
 
-    @property
-    def held(self) -> set[str]:
-        """Return the steering keys held down."""
-        return self.steering.held
-
-    @property
-    def wasd(self) -> bool:
-        """Return whether WASD steers."""
-        return self.steering.wasd
-
-    def steering_keys(self) -> dict[str, tuple[int, ...]]:
-        """Return the steering keys now: key -> (right - left, up - down[, turn])."""
-        return self.steering.keys(self.session.scene.arm.dof >= 3)
-
     def key(self, key: str, pane: str | None = None, point: np.ndarray | None = None, *,
             repeat: bool = False) -> None:
-        """Take a key press: its action in the key registry (`cspace_assist.operators.keymap`).
+        """Take a key press: its action in the key registry (`keymap.press`).
 
-        ``pane`` and ``point`` are under the pointer, for the keys that act there (``x``).
-        ``repeat``: the key's autorepeat while it is held down (an interface that can tell);
-        a steering key then stays held and steers at `key_rate`, without the move of a fresh
-        press, so that the speed of a held key is the console's, not the keyboard's. In a
-        trial an action the trial does not take says why not.
+        ``pane`` and ``point`` are under the pointer, for the keys that act there (``x``);
+        ``repeat``: the key's autorepeat while it is held down (an interface that can tell).
         """
-        if repeat and key in self.steering_keys() and self.takes_input():
-            self.held.add(key)
-            return
-        if key == "q" or (self.over and key in ("space", "enter")):  # the end shown: go on
-            self.close()
-            return
-        if not self.takes_input() or self.tool.interrupt():
-            return
-        action = keymap.lookup(key, "live", self.flags)
-        if action is None:
-            return
-        if self.trial is not None and "trial" not in action.where:
-            self.say(action.in_trial or f"not during a trial ({' and '.join(self.trial.modes)}; "
-                     "arrows steer, u undoes)")
-            return
-        action.handler(self, keymap.KeyPress(key, pane, point))
-        self.after(None)
-
-    @property
-    def flags(self) -> frozenset[str]:
-        """Return the console's flags the key registry reads: ``"wasd"``, ``"three"``."""
-        return frozenset({"wasd"} if self.wasd else ()) | frozenset(
-            {"three"} if self.session.scene.arm.dof >= 3 else ())
+        keymap.press(self, keymap.KeyPress(key, pane, point), repeat=repeat)
 
     def steer_key(self, key: str) -> None:
         """Take a fresh press of a steering key: one update now, more while it is held."""
@@ -430,7 +349,7 @@ class Console:
         screen `TRIAL_END_PAUSE_S` seconds, or until space, enter or q, and then the interface
         is asked to close. Returns whether the trial ended now.
         """
-        if not self.over:
+        if not self.run.over:
             struck = self.session.advance()
             if struck is not None and self.message != struck.message:
                 self.say(struck.message)
@@ -440,22 +359,17 @@ class Console:
             self._steer_by_keys()
             self.tool.tick()
             self.after(None)
-        if self.over and not self.closed and self.clock() - self._ended_at >= TRIAL_END_PAUSE_S:
+        if self.run.closing and not self.closed:
             self.close()
-        if self.trial is None or self.over:
+        session = self.session
+        ended = self.run.end_if_due(session.reached, session.struck)
+        if ended is None:
             return False
-        self.time_left = self.trial.time_limit_s - (self.clock() - self.began)
-        struck = self.session.struck
-        if not (self.session.reached or self.time_left <= 0 or struck is not None):
-            return False
-        self.over = True
         self.steering.stop()
-        if not self.session.reached:  # the arm at rest to the trial's end (its time up)
-            self.session.hold()
-        self.say("target reached: trial done" if self.session.reached else
-                 f"{struck.message}: trial over" if struck is not None else "time is up")
-        self._ended_at = self.clock()
-        self._log.mark("scene")  # the instruction says how it ended
+        if not session.reached:  # the arm at rest to the trial's end (its time up)
+            session.hold()
+        self.say(ended)
+        self.viewing.mark("scene")  # the instruction says how it ended
         return True
 
     # -- commands ---------------------------------------------------------------------------
@@ -499,15 +413,6 @@ class Console:
         self.changed("scene")
         self.say("target set")
 
-    def obstacle_at(self, point: np.ndarray) -> int | None:
-        """Return the index of the obstacle within `PICK_RADIUS` of a W-space point, or None."""
-        import shapely
-
-        here = shapely.Point(np.asarray(point, dtype=float))
-        hits = [i for i, g in enumerate(self.session.scene.obstacles)
-                if g.distance(here) < PICK_RADIUS]
-        return hits[0] if hits else None
-
     def edit(self, change: Callable[[OperatorSession], Edit]) -> bool:
         """Make an edit of the environment through the session; say what it did.
 
@@ -535,7 +440,7 @@ class Console:
         A trial left before it ended (the window closed, a simulated participant giving up)
         is recorded to now, the arm at rest since its last move.
         """
-        if not (self.over or self.session.reached):
+        if not (self.run.over or self.session.reached):
             self.session.hold()
         self.session.export(file, extra=extra)
 
@@ -544,7 +449,7 @@ class Console:
         self.closed = True
         self.steering.stop()
         self.tool.interrupt()
-        self._log.mark("closed")
+        self.viewing.mark("closed")
 
     def interface_closed(self) -> list:
         """Close as the interface went (its window closed, its page left); return the files.
@@ -565,65 +470,30 @@ class Console:
     # -- the view ---------------------------------------------------------------------------
 
     def status_fields(self) -> list[str]:
-        """Return the status line's fields (`status.status_fields`).
-
-        With incomplete information they say how much of C-space is known.
-        """
-        session = self.session
-        known = (session.known.known_fraction
-                 if session.scene.information.model != "complete" else None)
-        return status_fields(session, self.shown, in_trial=self.trial is not None,
-                             time_left=self.time_left, message=self.message,
-                             known_fraction=known)
+        """Return the status line's fields (`status.status_fields`)."""
+        return status_fields(self.session, self.shown, in_trial=self.trial is not None,
+                             time_left=self.run.time_left, message=self.message)
 
     @property
     def ticking(self) -> bool:
         """Return whether the console needs its ticks now."""
         return not self.closed and (self.steering.active or self.tool.busy or
                                     self.trial is not None or
-                                    (self.session.scene.moving and not self.over))
+                                    (self.session.scene.moving and not self.run.over))
 
     @property
     def instruction(self) -> str:
-        """Return the trial's instruction, and once it ended how, and how it goes on."""
-        if self.trial is None:
-            return ""
-        if not self.over:
-            return self.trial.instruction
-        return ended_instruction(self.trial, self.session.reached,
-                                 self.session.struck is not None)
+        """Return the trial's instruction, and once it ended how (`TrialRun.instruction`)."""
+        return self.run.instruction(self.session.reached, self.session.struck is not None)
 
     def theta(self) -> np.ndarray:
         """Return the configurations shown, (N, n): the recording so far."""
         return self.session.samples[1]
 
     def view(self, since: int | None = None) -> View:
-        """Return what to draw, and what changed since the reader's last view.
+        """Return what to draw, and what changed since the reader's last view (`ViewMaker`).
 
         ``since``: the reader's token, `View.token` of its last view (0 for a new reader);
         None is the console's own reader's.
         """
-        status = tuple(self.status_fields())
-        viewed = (self.session.sample_count, status)
-        if self._viewed is None or viewed[0] != self._viewed[0]:
-            self._log.mark("pose")
-        if self._viewed is None or viewed[1] != self._viewed[1]:
-            self._log.mark("status")
-        self._viewed = viewed
-        changed, token = self._log.since(self._own_token if since is None else since)
-        if since is None:
-            self._own_token = token
-        tool = self.tool
-        cspace, overview, world, targets = self._panes.panes(self.session, self.slice,
-                                                              self.shows, shade=self.shade)
-        return View(
-            theta=self.theta(), status=status, message=self.message,
-            message_left_s=self._line.left_s,
-            instruction=self.instruction,
-            panes=tuple(p for p in PANES if self.shows(p)), controls=self.trial is None,
-            overlays=tuple(self.overlays), tool=tool.name, target_text=self.target_text,
-            dragged=getattr(tool, "dragged", None), ticking=self.ticking, closed=self.closed,
-            changed=changed, token=token, shown=self.shown, turned=self.turned, cspace=cspace,
-            overview=overview, world=world, targets=targets, mode=self.session.mode,
-            reached=self.session.reached, struck=self.session.struck is not None,
-            over=self.over, scene=self.session.scene, waiting=self._waiting)
+        return self.viewing.view(self, since)

@@ -20,7 +20,11 @@ from ..core.scene import Scene
 from ..core.text import counted
 from ..core.torus import unwrap_path
 
-__all__ = ["Edit", "Offer", "added", "deleted", "moved", "sketch_offer"]
+__all__ = ["PICK_RADIUS", "Edit", "Offer", "added", "deleted", "moved", "obstacle_at",
+           "sketch_offer"]
+
+#: A press within this distance of an obstacle (scene units) picks it.
+PICK_RADIUS = 0.05
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,22 @@ class Offer:
 
 #: An edit's outcome before the session checks it: the obstacles, their names, the message.
 Edited = tuple[tuple, list[str], str]
+
+
+def obstacle_at(scene: Scene, point: np.ndarray) -> int | None:
+    """Return the index of the obstacle within `PICK_RADIUS` of a W-space point, or None.
+
+    Examples
+    --------
+    >>> from cspace_assist import load_scene
+    >>> scene = load_scene("paper-fig3")
+    >>> inside = np.array(scene.obstacles[1].representative_point().coords[0])
+    >>> obstacle_at(scene, inside), obstacle_at(scene, np.array([0.0, 0.0]))
+    (1, None)
+    """
+    here = shapely.Point(np.asarray(point, dtype=float))
+    hits = [i for i, g in enumerate(scene.obstacles) if g.distance(here) < PICK_RADIUS]
+    return hits[0] if hits else None
 
 
 def added(obstacles: tuple, names: list[str], polygon: object) -> Edited | Edit:

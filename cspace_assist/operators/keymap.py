@@ -34,7 +34,7 @@ from ..core.study_io import STEP_RULE
 from . import commands
 
 __all__ = ["ACTIONS", "CONTEXTS", "Action", "KeyPress", "help_lines", "lookup",
-           "markdown_table", "planner_actions", "planner_keys"]
+           "markdown_table", "planner_actions", "planner_keys", "press"]
 
 #: Where an action may act: a console that steers, a study trial (a live console under a
 #: trial's lock), a replay.
@@ -215,6 +215,40 @@ def lookup(key: str, where: str, flags: Collection[str] = ()) -> Action | None:
         if key in action.keys and action.applies(where, flags):
             return action
     return None
+
+
+def press(console: Any, pressed: KeyPress, *, repeat: bool = False) -> None:
+    """Act on a key pressed on a live console: the registry's action for it, where allowed.
+
+    ``repeat``: the key's autorepeat while held (an interface that can tell); a steering key
+    then stays held and steers at the console's key rate, without the move of a fresh press,
+    so that the speed of a held key is the console's, not the keyboard's. ``q``, and space
+    or enter once a trial's end is shown, close the console. In a trial an action the trial
+    does not take says why not.
+    """
+    steering = console.steering
+    three = console.session.scene.arm.dof >= 3
+    flags = {"wasd"} if steering.wasd else set()
+    if three:
+        flags.add("three")
+    if repeat and pressed.key in steering.keys(three) and console.takes_input():
+        steering.held.add(pressed.key)
+        return
+    if pressed.key == "q" or (console.run.over and pressed.key in ("space", "enter")):
+        console.close()
+        return
+    if not console.takes_input() or console.tool.interrupt():
+        return
+    action = lookup(pressed.key, "live", flags)
+    if action is None:
+        return
+    trial = console.trial
+    if trial is not None and "trial" not in action.where:
+        console.say(action.in_trial or f"not during a trial ({' and '.join(trial.modes)}; "
+                    "arrows steer, u undoes)")
+        return
+    action.handler(console, pressed)
+    console.after(None)
 
 
 def help_lines(where: str) -> list[str]:

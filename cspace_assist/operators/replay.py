@@ -104,7 +104,7 @@ class ReplayConsole:
         self.slice = Slice(record.scene.arm.dof)
         self.closed = False
         self.speed = 1.0
-        self._line = MessageLine(clock)
+        self.line = MessageLine(clock)
         self._log = ChangeLog("scene", "overlays", "pose", "status")
         self._panes = PaneCache()
         self._own_token = 0
@@ -143,7 +143,7 @@ class ReplayConsole:
     @property
     def message(self) -> str:
         """Return the status line's message."""
-        return self._line.text
+        return self.line.text
 
     @property
     def playing(self) -> bool:
@@ -163,7 +163,7 @@ class ReplayConsole:
 
     def say(self, message: str) -> None:
         """Put ``message`` in the status line (see `MessageLine`)."""
-        self._line.say(message)
+        self.line.say(message)
 
     # -- the player -------------------------------------------------------------------------
 
@@ -314,7 +314,7 @@ class ReplayConsole:
                                                               self.shows, at=theta[-1])
         return View(
             theta=theta, status=status, message=self.message,
-            message_left_s=self._line.left_s, instruction="",
+            message_left_s=self.line.left_s, instruction="",
             panes=tuple(p for p in PANES if self.shows(p)), controls=False,
             overlays=self.overlays, tool="replay", target_text="", dragged=None,
             ticking=self.playing, closed=self.closed, changed=changed, token=token,

@@ -9,13 +9,12 @@ __all__ = ["status_fields"]
 
 
 def status_fields(session: OperatorSession, shown: tuple[int, int], *, in_trial: bool,
-                  time_left: float | None, message: str,
-                  known_fraction: float | None = None) -> list[str]:
+                  time_left: float | None, message: str) -> list[str]:
     """Return the status line's fields: mode, time, length, refused moves, and the rest.
 
     Three links or more: the angles the slice of ``shown`` joints does not show (and the
     tip's orientation in tip mode); among moving obstacles the world's time and what
-    threatens the arm; ``known_fraction`` when given (incomplete information); the trial's
+    threatens the arm; with incomplete information how much of C-space is known; the trial's
     ``time_left``; REACHED; the ``message``.
     """
     s = session
@@ -34,8 +33,8 @@ def status_fields(session: OperatorSession, shown: tuple[int, int], *, in_trial:
             f" | WARNING {threat.message}" if threat is not None else "") + (
             f" | STRUCK by {s.struck.name}" + ("" if in_trial else " (r starts over)")
             if s.struck is not None else ""))
-    if known_fraction is not None:
-        fields.append(f"known {100 * known_fraction:4.1f}%")
+    if s.scene.information.model != "complete":
+        fields.append(f"known {100 * s.known.known_fraction:4.1f}%")
     if time_left is not None:
         fields.append(f"{max(time_left, 0.0):.0f} s left")
     if s.reached:

@@ -62,9 +62,6 @@ class ToolHost(Protocol):
     def set_target(self, point: np.ndarray, phi: float | None = None) -> None:
         """Make the endpoint position ``point`` the target."""
 
-    def obstacle_at(self, point: np.ndarray) -> int | None:
-        """Return the obstacle near a W-space point, or None."""
-
     def edit(self, change: Callable[[OperatorSession], Edit]) -> bool:
         """Make an edit of the environment through the session; return if it was accepted."""
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..core.arm import tip_from_config
 from ..core.text import counted
 from ..core.torus import short_difference, unwrap_path, wrap
-from .environment import Offer
+from .environment import Offer, obstacle_at
 from .moves import Move
 from .tool_host import ToolHost
 
@@ -434,7 +434,7 @@ class EditTool(Tool):
         """Grab the obstacle under the pointer."""
         if pane != "wspace":
             return None
-        index = self.console.obstacle_at(point)
+        index = obstacle_at(self.console.session.scene, point)
         if index is not None:
             self._grab = (index, np.asarray(point, dtype=float))
             self.console.changed("obstacle")
