@@ -202,3 +202,33 @@ def test_the_bundled_elbow3_is_the_arm_its_formula_gives():
     frames = link_frames(chain, np.zeros(3))
     (upper,) = robot.collisions["upper_arm"]
     np.testing.assert_allclose((frames[1] @ upper.frame)[:3, 2], [1, 0, 0], atol=1e-12)
+
+
+def _ur5_dh(q):
+    """The UR5's tool frame by its published Denavit-Hartenberg parameters (metres)."""
+    d = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
+    a = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
+    alpha = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
+    frame = np.eye(4)
+    for k in range(6):
+        ct, st, ca, sa = np.cos(q[k]), np.sin(q[k]), np.cos(alpha[k]), np.sin(alpha[k])
+        frame = frame @ np.array([[ct, -st * ca, st * sa, a[k] * ct],
+                                  [st, ct * ca, -ct * sa, a[k] * st],
+                                  [0.0, sa, ca, d[k]], [0.0, 0.0, 0.0, 1.0]])
+    return frame
+
+
+def test_the_bundled_ur5_s_tool_point_is_the_published_kinematics():
+    """Its base_link is the DH base turned half a turn about z (the classic description)."""
+    robot = read_urdf(BUNDLED_ARMS["ur5"])
+    chain = robot.chain()
+    assert [j.name for j in chain if j.moves] == [
+        "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+        "wrist_2_joint", "wrist_3_joint"]
+    assert all(s.kind in ("capsule", "cylinder") for shapes in robot.collisions.values()
+               for s in shapes) and len(robot.collisions) == 7
+    half_turn = np.diag([-1.0, -1.0, 1.0])
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(-np.pi, np.pi, (50, 6)):
+        np.testing.assert_allclose(link_frames(chain, q)[-1, :3, 3],
+                                   half_turn @ _ur5_dh(q)[:3, 3], atol=1e-6)

@@ -58,7 +58,7 @@ SHAPE_KINDS = ("box", "sphere", "cylinder", "capsule", "mesh")
 _REFUSED_KINDS = ("prismatic", "planar", "floating")
 #: The arms that come with the package, by the name a scene gives (``"arm": {"urdf": ...}``).
 BUNDLED_ARMS = {name: resources.files("cspace_assist") / "arms" / f"{name}.urdf"
-                for name in ("planar2", "planar3", "elbow3")}
+                for name in ("planar2", "planar3", "elbow3", "ur5")}
 _NUMBER = re.compile(r"\s+")
 
 
