@@ -47,8 +47,8 @@ from .plotting import (
     COLOURS,
     plot_cspace_pane,
     plot_path,
+    plot_sensed,
     plot_workspace,
-    sensed_patch,
 )
 from .slotted_line import SlottedLine
 from .traces import GrowingTrace
@@ -304,7 +304,7 @@ class OperatorFigure:
         self.sensed, self._known_drawn = None, None
         self._slice_drawn = slice_key(view)
         if self.incomplete and view.world is not None:
-            self.sensed = self.ax_w.add_patch(sensed_patch(view.world.obstacles[0]))
+            self.sensed = plot_sensed(view.world.obstacles[0], self.ax_w)
             self.ax_w.set_title(view.world.title)
             self._known_drawn = (view.cspace, view.world.obstacles)
 
@@ -324,7 +324,7 @@ class OperatorFigure:
             return False
         self._known_drawn, self._known_at = drawn, clock
         self.sensed.remove()
-        self.sensed = self.ax_w.add_patch(sensed_patch(view.world.obstacles[0]))
+        self.sensed = plot_sensed(view.world.obstacles[0], self.ax_w)
         retitled = view.world.title != self.ax_w.get_title()  # once per obstacle first sensed
         self.ax_w.title.set_text(view.world.title)
         layers = [self.layers.pane(self.ax_w), *([self.layers.title(self.ax_w)] if retitled

@@ -190,8 +190,11 @@ def sensed_patch(known: KnownMap | BaseGeometry) -> Any:
                               edgecolor="black", lw=0.6, gid="sensed")
 
 
-def plot_sensed(known: KnownMap, ax: Axes | None = None) -> Any:
-    """Draw what the arm has sensed of the obstacles in W-space; return the patch."""
+def plot_sensed(known: KnownMap | BaseGeometry, ax: Axes | None = None) -> Any:
+    """Draw what the arm has sensed of the obstacles in W-space; return the patch.
+
+    ``known``: what is known, or its sensed parts (`sensed_patch`).
+    """
     return _axes(ax).add_patch(sensed_patch(known))
 
 
