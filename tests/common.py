@@ -163,3 +163,27 @@ def random_moving_scene(rng, thin, small=False, many_edges=False):
         motions.append(Motion.of(bar, k, frames, repeat))
     return Scene("moving", Arm(1.0, 0.8), (*bars, fixed), Pose((0.0, 0.0)), Pose((1.0, 0.0)),
                  motions=tuple(motions))
+
+
+class Restricted:
+    """A console reached only through the names in ``reachable``; any other raises.
+
+    The simulated participants' tests hand them such a console: what they read or set
+    beyond their inputs and their view fails the test, naming it.
+    """
+
+    reachable: frozenset[str] = frozenset()
+    who = "a simulated participant"
+
+    def __init__(self, console):
+        object.__setattr__(self, "console", console)
+
+    def __getattr__(self, name):
+        if name not in self.reachable:
+            raise AssertionError(f"{self.who} read console.{name}")
+        return getattr(self.console, name)
+
+    def __setattr__(self, name, value):
+        if name not in self.reachable:
+            raise AssertionError(f"{self.who} set console.{name}")
+        setattr(self.console, name, value)

@@ -10,6 +10,8 @@ from cspace_assist.operators.simulated_moving import moving_operator
 from cspace_assist.operators.simulated_wspace import wspace_operator
 from planners import plan
 
+from common import Restricted
+
 
 @pytest.fixture(scope="module")
 def fig3():
@@ -245,24 +247,11 @@ def test_the_three_link_wspace_operator_steers_in_wspace_only(monkeypatch):
 # -- what a participant sees: the view, and only what the condition shows --------------------
 
 
-class _Eyes:
+class _Eyes(Restricted):
     """A console a participant may use through its inputs and its view, and nothing else."""
 
-    ALLOWED = frozenset({"clock", "tick", "view", "press", "drag", "release", "key", "scroll",
-                         "shade"})
-
-    def __init__(self, console):
-        object.__setattr__(self, "console", console)
-
-    def __getattr__(self, name):
-        if name not in self.ALLOWED:
-            raise AssertionError(f"a simulated participant read console.{name}")
-        return getattr(self.console, name)
-
-    def __setattr__(self, name, value):
-        if name not in self.ALLOWED:
-            raise AssertionError(f"a simulated participant set console.{name}")
-        setattr(self.console, name, value)
+    reachable = frozenset({"clock", "tick", "view", "press", "drag", "release", "key",
+                           "scroll", "shade"})
 
 
 @pytest.mark.parametrize("run", [

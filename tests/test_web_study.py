@@ -16,6 +16,8 @@ from cspace_assist.apps.web_server import REFUSED
 from cspace_assist.apps.web_study import SESSION_COOKIE, STORE_FILE, served_study_app
 from cspace_assist.core.study_io import read_protocol
 
+from common import Restricted
+
 
 @pytest.fixture()
 def protocol(tmp_path):
@@ -268,15 +270,13 @@ def test_a_reload_policy_other_than_continue_or_restart_is_refused_naming_the_fi
     assert [field for field, _ in caught.value.problems] == ["on_reload"]
 
 
-class _Page:
+class _Page(Restricted):
     """A console reached as the page reaches it: every input sent as the page sends it (JSON,
     then `parse_input` and `apply_input`, as the server does), its result never returned;
-    the clock, the ticks and the views are the server's."""
+    the clock, the ticks, the views and the trial's file are the server's."""
 
-    SERVER = frozenset({"clock", "tick", "view", "shade", "export_trial"})
-
-    def __init__(self, console):
-        object.__setattr__(self, "console", console)
+    reachable = frozenset({"clock", "tick", "view", "shade", "export_trial"})
+    who = "a page"
 
     def _send(self, message):
         from cspace_assist.apps.web_wire import apply_input, parse_input
@@ -299,16 +299,6 @@ class _Page:
 
     def key(self, key):
         self._send({"type": "key", "key": key})
-
-    def __getattr__(self, name):
-        if name not in self.SERVER:
-            raise AssertionError(f"a page cannot reach console.{name}")
-        return getattr(self.console, name)
-
-    def __setattr__(self, name, value):
-        if name not in self.SERVER:
-            raise AssertionError(f"a page cannot set console.{name}")
-        setattr(self.console, name, value)
 
 
 def test_study_report_is_the_same_when_the_simulated_participants_act_through_the_wire(
