@@ -1,10 +1,15 @@
 <?xml version="1.0"?>
 <!-- The planar two-link arm of the paper's figures (links 1.0 and 0.8) in the z = 0 plane:
-     both joints turn about z, so its tool point is the planar arm's endpoint. -->
+     both joints turn about z, so its tool point is the planar arm's endpoint. Its links
+     are segments (capsules of radius 0), as the planar arm's. -->
 <robot name="planar2">
   <link name="base_link"/>
-  <link name="link1"/>
-  <link name="link2"/>
+  <link name="link1">
+    <collision><origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/><geometry><capsule radius="0" length="1.0"/></geometry></collision>
+  </link>
+  <link name="link2">
+    <collision><origin xyz="0.4 0 0" rpy="0 1.5707963267948966 0"/><geometry><capsule radius="0" length="0.8"/></geometry></collision>
+  </link>
   <link name="tool"/>
   <joint name="joint1" type="continuous">
     <parent link="base_link"/>

@@ -1,11 +1,18 @@
 <?xml version="1.0"?>
 <!-- The planar three-link arm of the built-in three-link scenes (links 1.0, 0.7 and 0.5) in
-     the z = 0 plane: every joint turns about z. -->
+     the z = 0 plane: every joint turns about z. Its links are segments (capsules of
+     radius 0), as the planar arm's. -->
 <robot name="planar3">
   <link name="base_link"/>
-  <link name="link1"/>
-  <link name="link2"/>
-  <link name="link3"/>
+  <link name="link1">
+    <collision><origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/><geometry><capsule radius="0" length="1.0"/></geometry></collision>
+  </link>
+  <link name="link2">
+    <collision><origin xyz="0.35 0 0" rpy="0 1.5707963267948966 0"/><geometry><capsule radius="0" length="0.7"/></geometry></collision>
+  </link>
+  <link name="link3">
+    <collision><origin xyz="0.25 0 0" rpy="0 1.5707963267948966 0"/><geometry><capsule radius="0" length="0.5"/></geometry></collision>
+  </link>
   <link name="tool"/>
   <joint name="joint1" type="continuous">
     <parent link="base_link"/>

@@ -431,8 +431,14 @@ def _shape(element: ET.Element, where: str, folder: Path, allowed: Path) -> Urdf
         return UrdfShape("box", frame, size)
     if shape.tag == "sphere":
         return UrdfShape("sphere", frame, _positive(shape, ("radius",), where))
-    if shape.tag in ("cylinder", "capsule"):
+    if shape.tag == "cylinder":
         return UrdfShape(shape.tag, frame, _positive(shape, ("radius", "length"), where))
+    if shape.tag == "capsule":  # a radius of 0 is a segment: a planar arm's link
+        length = _positive(shape, ("length",), where)
+        radius = _numbers(shape.get("radius"), 1, f"{where}: capsule radius", (math.nan,))[0]
+        if not radius >= 0:
+            raise UrdfError(f"{where}: capsule radius must be a number of at least 0")
+        return UrdfShape("capsule", frame, np.array([radius, length[0]]))
     scale = _numbers(shape.get("scale"), 3, f"{where}: mesh scale", (1.0, 1.0, 1.0))
     if not (scale > 0).all():
         raise UrdfError(f"{where}: mesh scale must be three positive numbers")

@@ -1,0 +1,66 @@
+"""The C-space map of a 3-D scene's steered joints, by the cell-centre rule.
+
+A cell is occupied exactly when the arm at its centre touches an obstacle or itself
+(`Collider.is_free`), the held joints at the scene's angles. A continuous joint's axis is a
+circle cut into N cells from 0 (centres ``(k + 1/2) 2 pi / N``, as the planar maps'); a
+limited joint's axis spans its limits and does not wrap. Two or three steered joints, at most
+`MAX_CELLS_3D` cells in all.
+
+Examples
+--------
+>>> from importlib import resources
+>>> scene = read_scene3d(resources.files("cspace_assist") / "scenes3d" / "paper-fig3-3d.json")
+>>> occupied = compute_cspace3d(scene, 16)
+>>> occupied.shape, bool(occupied.any()), bool(occupied.all())
+((16, 16), True, False)
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .collision3d import Collider
+from .errors import InputError
+from .scene3d import Scene3D, read_scene3d
+
+__all__ = ["MAX_CELLS_3D", "axis_centres", "compute_cspace3d", "read_scene3d"]
+
+#: The most cells of a 3-D scene's map (128^3 for three steered joints).
+MAX_CELLS_3D = 128 ** 3
+
+
+def axis_centres(scene: Scene3D, resolution: int) -> list[np.ndarray]:
+    """Return each steered joint's cell centres, (N,) radians: over 2 pi, or its limits."""
+    centres = []
+    for limits in scene.limits:
+        low, high = (0.0, 2 * np.pi) if limits is None else limits
+        centres.append(low + (np.arange(resolution) + 0.5) * (high - low) / resolution)
+    return centres
+
+
+def compute_cspace3d(scene: Scene3D, resolution: int,
+                     collider: Collider | None = None) -> np.ndarray:
+    """Return the occupancy of the steered joints' cells, (N,) * m bool, [cell of joint 1, ...].
+
+    Raises
+    ------
+    InputError
+        If the scene steers other than two or three joints, or the map would have more than
+        `MAX_CELLS_3D` cells.
+    """
+    if scene.dof not in (2, 3):
+        raise InputError(f"{scene.name}: the map is made for two or three steered joints, "
+                         f"not {scene.dof}")
+    if not (isinstance(resolution, int) and resolution >= 2
+            and resolution ** scene.dof <= MAX_CELLS_3D):
+        raise InputError(f"resolution must be a whole number from 2 with at most "
+                         f"{MAX_CELLS_3D} cells in all, got {resolution!r}")
+    collider = collider or Collider(scene)
+    centres = axis_centres(scene, resolution)
+    occupied = np.zeros((resolution,) * scene.dof, dtype=bool)
+    for cell in itertools.product(range(resolution), repeat=scene.dof):
+        q = np.array([centres[k][i] for k, i in enumerate(cell)])
+        occupied[cell] = not collider.is_free(q)
+    return occupied

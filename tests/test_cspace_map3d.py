@@ -1,0 +1,44 @@
+"""The map of a 3-D scene: paper-fig3 extruded into tall prisms for the planar arm as a URDF
+gives paper-fig3's planar map at every cell centre, which checks the 3-D path end to end."""
+
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from cspace_assist import compute_cspace, load_scene
+from cspace_assist.core.cspace_map3d import axis_centres, compute_cspace3d
+from cspace_assist.core.errors import InputError
+from cspace_assist.core.scene3d import read_scene3d
+
+BUILT_IN = resources.files("cspace_assist") / "scenes3d"
+
+
+def test_paper_fig3_3d_is_paper_fig3_cell_for_cell():
+    scene = read_scene3d(BUILT_IN / "paper-fig3-3d.json")
+    planar = compute_cspace(load_scene("paper-fig3"), 48).occupied
+    extruded = compute_cspace3d(scene, 48)
+    assert planar.any() and (~planar).any()
+    np.testing.assert_array_equal(extruded, planar)
+
+
+def test_a_limited_axis_spans_its_limits_and_the_map_is_bounded(tmp_path):
+    import json
+
+    (tmp_path / "arm.urdf").write_text(
+        '<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+        '<joint name="pan" type="continuous"><parent link="a"/><child link="b"/>'
+        '<axis xyz="0 0 1"/></joint><joint name="lift" type="revolute"><parent link="b"/>'
+        '<child link="c"/><axis xyz="0 1 0"/><limit lower="-1" upper="1"/></joint></robot>')
+    file = tmp_path / "s.json"
+    file.write_text(json.dumps({
+        "format": "cspace-assist/scene@3", "name": "limited",
+        "arm": {"urdf": "arm.urdf", "joints": ["pan", "lift"]}, "obstacles": [],
+        "start": {"theta": [0, 0]}, "target": {"theta": [1, 0.5]}}))
+    scene = read_scene3d(file)
+    pan, lift = axis_centres(scene, 4)
+    np.testing.assert_allclose(lift, [-0.75, -0.25, 0.25, 0.75])
+    np.testing.assert_allclose(pan, (np.arange(4) + 0.5) * np.pi / 2)
+    assert not compute_cspace3d(scene, 8).any()  # nothing to touch
+    with pytest.raises(InputError, match="cells in all"):
+        compute_cspace3d(scene, 10_000)
