@@ -42,3 +42,22 @@ def test_a_limited_axis_spans_its_limits_and_the_map_is_bounded(tmp_path):
     assert not compute_cspace3d(scene, 8).any()  # nothing to touch
     with pytest.raises(InputError, match="cells in all"):
         compute_cspace3d(scene, 10_000)
+
+
+def test_the_cspace_command_maps_a_3d_scene(tmp_path):
+    import shutil
+
+    from typer.testing import CliRunner
+
+    from cspace_assist.apps.cli import app
+
+    shutil.copy(BUILT_IN / "paper-fig3-3d.json", tmp_path / "s.json")
+    shutil.copytree(BUILT_IN / "paper-fig3-3d", tmp_path / "paper-fig3-3d")
+    saved = CliRunner().invoke(app, ["cspace", str(tmp_path / "s.json"), "--out",
+                                     str(tmp_path / "m.npy"), "-n", "24"])
+    assert saved.exit_code == 0 and "24 x 24 map of joint1, joint2" in saved.stdout
+    np.testing.assert_array_equal(np.load(tmp_path / "m.npy"),
+                                  compute_cspace(load_scene("paper-fig3"), 24).occupied)
+    drawn = CliRunner().invoke(app, ["cspace", str(tmp_path / "s.json"), "--out",
+                                     str(tmp_path / "m.png"), "-n", "16"])
+    assert drawn.exit_code == 0 and (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"

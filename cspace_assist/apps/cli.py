@@ -269,7 +269,7 @@ def _validate_scene3d(file: str) -> None:
                   f"{printable(scene.robot.name)!r} with {scene.dof} steered joints "
                   f"({', '.join(map(printable, scene.steered))}), "
                   f"{counted(len(scene.obstacles), 'obstacle')}, the target as {target}; "
-                  "steering, maps and planners of 3-D scenes come in a later version")
+                  "steering and planners of 3-D scenes come in a later version")
 
 
 @scene_app.command("random")
@@ -536,6 +536,9 @@ def cspace(
     if suffix not in (".png", ".npy"):
         _fail(f"{out}: --out must end in .png or .npy")
     _check_out(out, "--out", scene)
+    if _is_scene3d(scene):
+        _cspace3d(scene, out, resolution)
+        return
     with user_errors():
         loaded = load_scene(scene)
         if loaded.moving:
@@ -553,6 +556,36 @@ def cspace(
         from .plotting import cspace_png
 
         data = cspace_png(cmap)
+    _write(out, lambda: atomic_write_bytes(out, data))
+    console.print(f"wrote {out}")
+
+
+#: The default cells per steered joint of a 3-D scene's map: two joints, three.
+RESOLUTION_3D = {2: 64, 3: 24}
+
+
+def _cspace3d(file: str, out: Path, resolution: int | None) -> None:
+    """Map a 3-D scene's steered joints (`cspace` for scene@3): a picture or the array."""
+    from ..core.cspace_map3d import compute_cspace3d
+    from ..core.scene3d import read_scene3d
+
+    with user_errors():
+        scene = read_scene3d(file)
+        n = RESOLUTION_3D.get(scene.dof, 16) if resolution is None else resolution
+        occupied = compute_cspace3d(scene, n)
+    console.print(f"{printable(scene.name)}: {' x '.join([str(n)] * scene.dof)} map of "
+                  f"{', '.join(map(printable, scene.steered))}, "
+                  f"{100 * occupied.mean():.1f}% of the cells blocked")
+    if out.suffix.lower() == ".npy":
+        buf = io.BytesIO()
+        np.save(buf, occupied)
+        data = buf.getvalue()
+    else:
+        from .plotting import cspace3d_png
+
+        if scene.dof != 2:
+            _fail(f"{out}: a picture is drawn of two steered joints; save FILE.npy for three")
+        data = cspace3d_png(scene, occupied)
     _write(out, lambda: atomic_write_bytes(out, data))
     console.print(f"wrote {out}")
 

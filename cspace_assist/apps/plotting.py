@@ -45,6 +45,7 @@ __all__ = [
     "COLOURS",
     "cspace_figure",
     "cspace_png",
+    "cspace3d_png",
     "cspace_slice",
     "KNOWN_COLOURS",
     "known_figure",
@@ -568,6 +569,38 @@ def cspace_png(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> b
     if paths:
         figure_slices(fig)[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                                       borderaxespad=0)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
+
+
+def cspace3d_png(scene: Any, occupied: np.ndarray) -> bytes:
+    """Return the map of a 3-D scene's two steered joints as PNG bytes (`Scene3D`).
+
+    ``occupied`` (N, N) bool, [cell of the first joint, cell of the second]: blocked dark,
+    over each axis's span (a circle's 0 to 2 pi, or a limited joint's limits), the start and
+    the target marked.
+    """
+    import io
+
+    from matplotlib.figure import Figure
+
+    spans = [(0.0, TWO_PI) if limits is None else limits for limits in scene.limits]
+    fig = Figure(figsize=(5.6, 5.0), layout="constrained")
+    ax = fig.subplots()
+    show_cells(ax, occupied.T, (*spans[0], *spans[1]), cmap="Greys", vmin=0, vmax=1.25)
+    for pose, colour, mark in ((scene.start, COLOURS["start"], "o"),
+                               (scene.target, COLOURS["target"], "*")):
+        if pose is not None:
+            shown = [np.mod(v, TWO_PI) if span == (0.0, TWO_PI) else v
+                     for v, span in zip(pose, spans, strict=True)]
+            ax.plot(*shown, mark, color=colour, ms=10, mec="white", clip_on=False, zorder=5)
+    ax.set_xlim(*spans[0])
+    ax.set_ylim(*spans[1])
+    ax.set_xlabel(f"{plain(scene.steered[0])} (rad)")
+    ax.set_ylabel(f"{plain(scene.steered[1])} (rad)")
+    n = occupied.shape[0]
+    ax.set_title(f"{plain(scene.name)}: C-space of the steered joints ({n}×{n})", fontsize=10)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return buf.getvalue()

@@ -446,8 +446,9 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
         raise SceneError(source, [("format", f"missing (expected {expected})")])
     if fmt == "cspace-assist/scene@3":
         raise SceneError(source, [("format", "a 3-D arm's scene (scene@3) is checked by "
-                                             "`cspace-assist scene validate` in this version; "
-                                             "steering, maps and planners take planar scenes")])
+                                             "`cspace-assist scene validate` and mapped by "
+                                             "`cspace` in this version; steering and planners "
+                                             "take planar scenes")])
     if fmt not in _FORMATS:
         raise SceneError(source, [("format", f"unknown format {shown(fmt)} (expected "
                                              f"{expected})")])
