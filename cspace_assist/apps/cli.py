@@ -530,7 +530,9 @@ def cspace(
     first index is the theta1 cell, its second the theta2 cell (and its third the theta3
     cell), with cell centres at (k + 1/2) 2pi / N. For three links the picture shows the
     (theta1, theta2) slices at the start's and the target's theta3. Moving obstacles are
-    where they are at --at seconds (draw shows them move).
+    where they are at --at seconds (draw shows them move). For a 3-D arm's scene (scene@3):
+    the map of its two or three steered joints (64 cells a joint for two, 24 for three), a
+    limited joint's axis over its limits.
     """
     suffix = out.suffix.lower()
     if suffix not in (".png", ".npy"):
