@@ -6,7 +6,6 @@ its legend entry says its successful runs ("RRT (3/5)"), also when it drew no pa
 
 from __future__ import annotations
 
-import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,9 +68,9 @@ def success_counts(records: list[RunRecord]) -> dict[str, tuple[int, int]]:
 
 def save_png(fig: Any, path: Path) -> Path:
     """Write the figure as a PNG to ``path`` atomically; return the path."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return atomic_write_bytes(path, buf.getvalue())
+    from .plotting import png_bytes
+
+    return atomic_write_bytes(path, png_bytes(fig, dpi=90))
 
 
 def ratio_chart(records: list[RunRecord]) -> Any:

@@ -27,7 +27,7 @@ from rich.table import Table
 from .. import __version__
 from ..core.arm import Arm, tip_from_config
 from ..core.checks import MAX_SEED
-from ..core.cspace_map import MAX_MAP_JOINTS, MAX_RESOLUTION, CSpaceMap, compute_cspace
+from ..core.cspace_map import MAX_MAP_JOINTS, MAX_RESOLUTION, compute_cspace
 from ..core.errors import CspaceAssistError, InputError, SceneError, UnknownFieldWarning
 from ..core.fileio import (
     atomic_write_bytes,
@@ -508,9 +508,10 @@ def _write(out: Path, write: object) -> None:
         _fail(f"{out}: cannot write: {exc.strerror or exc}")
 
 
-def _npy_bytes(cmap: CSpaceMap) -> bytes:
+def _npy_bytes(occupied: np.ndarray) -> bytes:
+    """Return an occupancy map as the bytes of a .npy file."""
     buf = io.BytesIO()
-    np.save(buf, cmap.occupied)
+    np.save(buf, occupied)
     return buf.getvalue()
 
 
@@ -553,7 +554,7 @@ def cspace(
                   f"path exists: {'yes' if cmap.path_exists else 'no'} "
                   f"({' x '.join([str(cmap.resolution)] * cmap.dof)} map)")
     if suffix == ".npy":
-        data = _npy_bytes(cmap)
+        data = _npy_bytes(cmap.occupied)
     else:
         from .plotting import cspace_png
 
@@ -579,9 +580,7 @@ def _cspace3d(file: str, out: Path, resolution: int | None) -> None:
                   f"{', '.join(map(printable, scene.steered))}, "
                   f"{100 * occupied.mean():.1f}% of the cells blocked")
     if out.suffix.lower() == ".npy":
-        buf = io.BytesIO()
-        np.save(buf, occupied)
-        data = buf.getvalue()
+        data = _npy_bytes(occupied)
     else:
         from .plotting import cspace3d_png
 

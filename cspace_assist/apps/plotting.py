@@ -46,6 +46,7 @@ __all__ = [
     "cspace_figure",
     "cspace_png",
     "cspace3d_png",
+    "png_bytes",
     "cspace_slice",
     "KNOWN_COLOURS",
     "known_figure",
@@ -556,22 +557,27 @@ def figure_slices(fig: Figure) -> list[Axes]:
     return [ax for ax in fig.axes if ax.get_label() == "cspace"]
 
 
+def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
+    """Return a figure drawn as PNG bytes at ``dpi`` dots an inch."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
 def cspace_png(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> bytes:
     """Return `cspace_figure` of ``cmap`` as PNG bytes, with ``paths`` drawn on it, by label.
 
     ``paths``: label to path (K, n) radians (`plot_path_on_figure`), named in a legend.
     """
-    import io
-
     fig = cspace_figure(cmap)
     for label, path in (paths or {}).items():
         plot_path_on_figure(fig, cmap.scene, path, label=label)
     if paths:
         figure_slices(fig)[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
                                       borderaxespad=0)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return buf.getvalue()
+    return png_bytes(fig)
 
 
 def cspace3d_png(scene: Any, occupied: np.ndarray) -> bytes:
@@ -581,19 +587,19 @@ def cspace3d_png(scene: Any, occupied: np.ndarray) -> bytes:
     over each axis's span (a circle's 0 to 2 pi, or a limited joint's limits), the start and
     the target marked.
     """
-    import io
-
     from matplotlib.figure import Figure
 
-    spans = [(0.0, TWO_PI) if limits is None else limits for limits in scene.limits]
+    from ..core.cspace_map3d import axis_spans
+
+    spans = axis_spans(scene)
     fig = Figure(figsize=(5.6, 5.0), layout="constrained")
     ax = fig.subplots()
     show_cells(ax, occupied.T, (*spans[0], *spans[1]), cmap="Greys", vmin=0, vmax=1.25)
     for pose, colour, mark in ((scene.start, COLOURS["start"], "o"),
                                (scene.target, COLOURS["target"], "*")):
-        if pose is not None:
-            shown = [np.mod(v, TWO_PI) if span == (0.0, TWO_PI) else v
-                     for v, span in zip(pose, spans, strict=True)]
+        if pose is not None:  # a circle's angle on its 0 to 2 pi
+            shown = [np.mod(v, TWO_PI) if limits is None else v
+                     for v, limits in zip(pose, scene.limits, strict=True)]
             ax.plot(*shown, mark, color=colour, ms=10, mec="white", clip_on=False, zorder=5)
     ax.set_xlim(*spans[0])
     ax.set_ylim(*spans[1])
@@ -601,9 +607,7 @@ def cspace3d_png(scene: Any, occupied: np.ndarray) -> bytes:
     ax.set_ylabel(f"{plain(scene.steered[1])} (rad)")
     n = occupied.shape[0]
     ax.set_title(f"{plain(scene.name)}: C-space of the steered joints ({n}×{n})", fontsize=10)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return buf.getvalue()
+    return png_bytes(fig)
 
 
 def plot_path_on_figure(fig: Figure, scene: Scene, path: np.ndarray, **style: Any) -> list[Any]:

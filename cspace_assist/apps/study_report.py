@@ -369,12 +369,9 @@ def _write_report_set(root: Path, report: dict[str, Any]) -> list[Path]:
                        ("paired.csv", paired), ("learning.csv", learning)):
         if rows:
             written.append(atomic_write_text(root / name, csv_text(rows)))
-    fig = report_figure(report)
-    import io
+    from .plotting import png_bytes
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    written.append(atomic_write_bytes(root / "report.png", buf.getvalue()))
+    written.append(atomic_write_bytes(root / "report.png", png_bytes(report_figure(report), 90)))
     return written
 
 

@@ -25,19 +25,21 @@ from .collision3d import Collider
 from .errors import InputError
 from .scene3d import Scene3D, read_scene3d
 
-__all__ = ["MAX_CELLS_3D", "axis_centres", "compute_cspace3d", "read_scene3d"]
+__all__ = ["MAX_CELLS_3D", "axis_centres", "axis_spans", "compute_cspace3d", "read_scene3d"]
 
 #: The most cells of a 3-D scene's map (128^3 for three steered joints).
 MAX_CELLS_3D = 128 ** 3
 
 
+def axis_spans(scene: Scene3D) -> list[tuple[float, float]]:
+    """Return each steered joint's axis, radians: 0 to 2 pi for a circle, or its limits."""
+    return [(0.0, 2 * np.pi) if limits is None else limits for limits in scene.limits]
+
+
 def axis_centres(scene: Scene3D, resolution: int) -> list[np.ndarray]:
-    """Return each steered joint's cell centres, (N,) radians: over 2 pi, or its limits."""
-    centres = []
-    for limits in scene.limits:
-        low, high = (0.0, 2 * np.pi) if limits is None else limits
-        centres.append(low + (np.arange(resolution) + 0.5) * (high - low) / resolution)
-    return centres
+    """Return each steered joint's cell centres, (N,) radians, over its axis (`axis_spans`)."""
+    return [low + (np.arange(resolution) + 0.5) * (high - low) / resolution
+            for low, high in axis_spans(scene)]
 
 
 def compute_cspace3d(scene: Scene3D, resolution: int,
