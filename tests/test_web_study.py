@@ -5,7 +5,9 @@ keys that ends when its time is up, the completion code, and the trial file that
 report` reads; hostile ids, another participant's address, a second browser or tab.
 """
 
+import asyncio
 import json
+import time
 
 import pytest
 from starlette.testclient import TestClient
@@ -301,33 +303,122 @@ class _Page(Restricted):
         self._send({"type": "key", "key": key})
 
 
-def test_study_report_is_the_same_when_the_simulated_participants_act_through_the_wire(
+class _Scripted(_Page):
+    """A page that writes down what it sends, and when its console ticks, as it goes: the
+    script a scripted page replays (entries: the clock, and the input or None for a tick)."""
+
+    def __init__(self, console, script):
+        super().__init__(console)
+        object.__setattr__(self, "script", script)
+
+    def _send(self, message):
+        self.script.append((self.console.clock(), message))
+        super()._send(message)
+
+    def tick(self):
+        self.script.append((self.console.clock(), None))
+        return self.console.tick()
+
+
+class _SimulatedTime:
+    """The served trials' clocks and ticks as a scripted page replays a simulated run: a
+    fresh clock per trial (`trial_clock`), moved by the page (`move_to`), a tick after each
+    move, as the simulated participants' `next_update` ticks."""
+
+    def __init__(self):
+        self.clocks = []
+        self._ticks = None  # (the server's event loop, the page's inbox)
+
+    def trial_clock(self):
+        from cspace_assist.operators.hand import SimulatedClock
+
+        self.clocks.append(SimulatedClock())
+        self._ticks = None  # until its console started (its ticker starts then)
+        return self.clocks[-1]
+
+    async def ticker(self, console, inbox):
+        self._ticks = (asyncio.get_running_loop(), inbox)
+        await asyncio.Event().wait()  # no tick but the page's moves of the clock
+
+    def move_to(self, t):
+        for _ in range(5000):  # the trial's ticker starts once its console started
+            if self._ticks is not None:
+                break
+            time.sleep(0.001)
+        self.clocks[-1].now = t
+        loop, inbox = self._ticks
+        loop.call_soon_threadsafe(inbox.tick)
+
+
+def _replay(ws, simulated, script, frame):
+    """Replay one trial's ``script`` on the page's websocket from its first ``frame``, close
+    the trial (space), and return the next trial's first frame or the end."""
+    for stamp, (t, message) in enumerate(script, start=1):
+        if message is None:
+            simulated.move_to(t)
+            if frame["ticking"]:  # the server sends a frame for each tick it needs
+                frame = ws.receive_json()
+                assert "stamp" not in frame
+        else:
+            assert t == simulated.clocks[-1].now
+            ws.send_text(json.dumps({**message, "stamp": stamp}))
+            frame = ws.receive_json()
+            assert frame["stamp"] == stamp
+    assert frame["over"] and not frame["closed"]  # the trial ended as it did on its console
+    ws.send_text(json.dumps({"type": "key", "key": "space"}))  # goes on: the next trial
+    assert ws.receive_json()["closed"] and ws.receive_json()["closed"]
+    return ws.receive_json()
+
+
+def test_study_report_is_the_same_when_scripted_pages_replay_the_simulated_participants(
         tmp_path, monkeypatch):
-    """The simulated participants of `study run`, once on their consoles and once with every
-    input sent as a page sends it: the same files, and `study report` gives the same tables."""
+    """`study run`'s simulated participants, and pages that send their inputs over the served
+    study's websockets at their times: the same trials, and `study report` the same tables."""
     from cspace_assist.apps.study import run_study
     from cspace_assist.operators import hand
 
     file = tmp_path / "study.json"
     file.write_text(json.dumps({
-        "format": "cspace-assist/study@1", "name": "over the wire",
+        "format": "cspace-assist/study@1", "name": "served and run", "practice": 0,
         "tasks": ["paper-fig3", "three-link-demo"], "conditions": ["cspace", "wspace"],
-        "time_limit_s": 30, "practice": 0}))
+        "time_limit_s": 20, "completion_code": "SAME-1"}))
     protocol = read_protocol(file)
-    for who in ("P1", "P2"):
-        run_study(protocol, tmp_path / "direct", who, simulated=True)
+    scripts = {"P1": []}  # one: two simulated W-space participants may steer alike (a copy)
     real = hand.Console
-    monkeypatch.setattr(hand, "Console", lambda *a, **k: _Page(real(*a, **k)))
-    for who in ("P1", "P2"):
-        run_study(protocol, tmp_path / "wire", who, simulated=True)
+    for who, trials in scripts.items():
+        def scripted(*args, trials=trials, **kwargs):
+            trials.append([])
+            return _Scripted(real(*args, **kwargs), trials[-1])
+
+        monkeypatch.setattr(hand, "Console", scripted)
+        run_study(protocol, tmp_path / "run", who, simulated=True)
+    monkeypatch.setattr(hand, "Console", real)
+
+    simulated = _SimulatedTime()
+    app = served_study_app(protocol, tmp_path / "served", trial_clock=simulated.trial_clock,
+                           ticker=simulated.ticker)
+    for who, trials in scripts.items():
+        client = TestClient(app)
+        client.get(f"/?participant={who}")
+        client.post("/agree")
+        client.post("/begin")
+        with client.websocket_connect("/ws") as ws:
+            frame = ws.receive_json()
+            for script in trials:
+                assert frame["type"] == "view" and frame["trace_from"] == 0
+                frame = _replay(ws, simulated, script, frame)
+        assert frame == {"type": "done", "problem": "", "completion_code": "SAME-1"}
     tables = []
-    for folder in ("direct", "wire"):
+    for folder in ("run", "served"):
         rows, problems = read_trials(tmp_path / folder, protocol)
-        assert problems == [] and len(rows) == 8
+        assert problems == [] and len(rows) == 4
         tables.append((rows, study_report(rows)))
-    (direct, direct_report), (wire, wire_report) = tables
-    assert json.dumps(direct_report, sort_keys=True, default=str) == json.dumps(
-        wire_report, sort_keys=True, default=str)
-    assert [(r["path_length"], r["duration_s"], r["reached"]) for r in direct] == [
-        (r["path_length"], r["duration_s"], r["reached"]) for r in wire]
-    assert any(r["path_length"] > 0 for r in wire)  # they steered, through the page's inputs
+    (run, run_report), (served, served_report) = tables
+    for report in (run_report, served_report):  # a server cannot know its pages' people
+        report["trials"] = [{**row, "simulated": None} for row in report["trials"]]
+    assert json.dumps(run_report, sort_keys=True, default=str) == json.dumps(
+        served_report, sort_keys=True, default=str)
+    assert [(r["path_length"], r["duration_s"], r["reached"]) for r in run] == [
+        (r["path_length"], r["duration_s"], r["reached"]) for r in served]
+    assert all(r["simulated"] for r in run) and not any(r["simulated"] for r in served)
+    assert sum(len(script) for trials in scripts.values() for script in trials) > 100

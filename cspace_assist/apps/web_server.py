@@ -11,8 +11,9 @@ sends its page's Origin), is refused, so that no other web page the person has o
 steer the arm. One page at a time: a second is refused while the first is connected.
 
 Bounds: an input is at most `web_wire.MAX_INPUT_BYTES` (the server closes the socket on a
-larger frame, uvicorn's ``ws_max_size``); at most `MAX_INPUTS_PER_S` inputs a second; a page
-that sends what `web_wire.parse_input` refuses is closed with the reason.
+larger frame, uvicorn's ``ws_max_size``); at most `MAX_INPUTS_PER_S` inputs a second of the
+console's clock; a page that sends what `web_wire.parse_input` refuses is closed with the
+reason.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import hmac
 import logging
 import secrets
 import socket
-import time
+from collections.abc import Awaitable, Callable
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -32,10 +33,11 @@ from ..operators.console import Console
 from .web_wire import MAX_INPUT_BYTES, Frames, WireError, apply_input, parse_input
 
 __all__ = ["INBOX_SIZE", "MAX_INPUTS_PER_S", "PAGE_HEADERS", "REFUSED", "SEND_TIMEOUT_S", "Inbox",
-           "converse", "file_routes", "free_port", "listening_socket", "local_app", "log",
-           "new_token", "origin_ok", "page_file", "serve_local", "show_log"]
+           "Ticker", "converse", "file_routes", "free_port", "listening_socket", "local_app", "log",
+           "key_rate_ticks", "new_token", "origin_ok", "page_file", "serve_local", "show_log"]
 
-#: The most inputs a page may send in a second (a person's keys and drags send a few dozen).
+#: The most inputs a page may send in a second of its console's clock (a person's keys and
+#: drags send a few dozen).
 MAX_INPUTS_PER_S = 200
 #: The websocket close code of a refused page (the reason says why).
 REFUSED = 4403
@@ -179,17 +181,35 @@ class Inbox:
         self._reader.cancel()
 
 
-async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = False) -> bool:
+#: What puts the console's ticks into a page's inbox while they converse: ``ticker(console,
+#: inbox)``, a coroutine run until the conversation ends (`key_rate_ticks`).
+Ticker = Callable[[Console, Inbox], Awaitable[None]]
+
+
+async def key_rate_ticks(console: Console, inbox: Inbox) -> None:
+    """Put a tick into ``inbox`` at the console's key rate, for as long as it runs.
+
+    The ticker of every served console; a served run on a simulation's clock gives its own,
+    which ticks when that clock moves.
+    """
+    while True:
+        await asyncio.sleep(1.0 / console.key_rate)
+        inbox.tick()
+
+
+async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = False,
+                   ticker: Ticker = key_rate_ticks) -> bool:
     """Send frames and take inputs until the page goes or the console closes.
 
-    A frame follows each input and each tick the console needs (`View.ticking`, at its key
-    rate, whatever the inputs); while nothing ticks and no input comes, nothing is sent. With
-    ``start`` the console's clocks start when its first frame has gone (the task is shown).
-    Returns True when the console closed, False when the page went or was cut off (an input
-    the page may not send: the socket is closed with the reason).
+    A frame follows each input and each tick the console needs (`View.ticking`; the ticks
+    come from ``ticker``, at the key rate whatever the inputs); while nothing ticks and no
+    input comes, nothing is sent. With ``start`` the console's clocks start when its first
+    frame has gone (the task is shown). Returns True when the console closed, False when the
+    page went or was cut off (an input the page may not send: the socket is closed with the
+    reason).
     """
     frames, token, ticking = Frames(), 0, False
-    window_start, inputs = time.monotonic(), 0
+    window_start, inputs = console.clock(), 0
 
     async def send_frame(stamp: float | None = None) -> None:
         nonlocal token, ticking
@@ -203,11 +223,6 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
         except asyncio.TimeoutError:
             raise _Silent from None
 
-    async def ticker() -> None:
-        while True:
-            await asyncio.sleep(1.0 / console.key_rate)
-            inbox.tick()
-
     while not inbox.queue.empty():  # what came between two consoles was for neither
         if inbox.queue.get_nowait().get("type") == "websocket.disconnect":
             return False
@@ -216,7 +231,7 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
         await send_frame()
         if start:
             console.start()
-        ticks = asyncio.create_task(ticker())
+        ticks = asyncio.create_task(ticker(console, inbox))
         while not console.closed:
             message = await inbox.queue.get()
             if message is _TICK:
@@ -226,7 +241,7 @@ async def converse(ws: Any, console: Console, inbox: Inbox, *, start: bool = Fal
                 continue
             if message["type"] == "websocket.disconnect":
                 return False
-            now = time.monotonic()
+            now = console.clock()
             if now - window_start >= 1.0:
                 window_start, inputs = now, 0
             inputs += 1

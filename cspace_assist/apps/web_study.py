@@ -27,6 +27,7 @@ import secrets
 import sqlite3
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -38,8 +39,10 @@ from .study import PARTICIPANT_FILE, recorded_position, run_study, trial_fields,
 from .web_server import (
     REFUSED,
     Inbox,
+    Ticker,
     converse,
     file_routes,
+    key_rate_ticks,
     listening_socket,
     log,
     origin_ok,
@@ -138,9 +141,10 @@ class _Run:
     the runner waits until it closes, then writes its file and makes the next.
     """
 
-    def __init__(self, protocol: Protocol, folder: Path, participant: str, store: StudyStore):
+    def __init__(self, protocol: Protocol, folder: Path, participant: str, store: StudyStore,
+                 trial_clock: Callable[[], Callable[[], float]]):
         self.protocol, self.folder, self.participant = protocol, folder, participant
-        self.store = store
+        self.store, self.trial_clock = store, trial_clock
         self.console: Console | None = None
         #: The trial in progress, how often its page came back, and how often it restarted.
         self.trial: Trial | None = None
@@ -184,9 +188,9 @@ class _Run:
         return self.console  # the last given: a restart gives another
 
     def _console(self, trial: Trial) -> Console:
-        lock = trial_lock(self.protocol, trial)
-        return Console(OperatorSession(self.protocol.tasks[trial.task], mode=lock.modes[0]),
-                       trial=lock)
+        lock, clock = trial_lock(self.protocol, trial), self.trial_clock()
+        return Console(OperatorSession(self.protocol.tasks[trial.task], mode=lock.modes[0],
+                                       clock=clock), trial=lock, clock=clock)
 
     def _notes(self, trial: Trial) -> dict[str, object]:
         return {"served": True, "reconnects": self.reconnects, "restarts": self.restarts}
@@ -216,12 +220,17 @@ class _Run:
         self._closed.set()
 
 
-def served_study_app(protocol: Protocol, folder: Path) -> Any:
+def served_study_app(protocol: Protocol, folder: Path, *,
+                     trial_clock: Callable[[], Callable[[], float]] = lambda: time.monotonic,
+                     ticker: Ticker = key_rate_ticks) -> Any:
     """Return the ASGI app that serves ``protocol``'s trials, writing into ``folder``.
 
     Routes: ``/`` the page (it enrols the participant), ``/study.js`` and ``/page.js`` its
     scripts, ``/state`` the participant's stage and texts, ``POST /agree`` and ``POST
-    /begin``, and ``/ws`` the websocket of the trials.
+    /begin``, and ``/ws`` the websocket of the trials. ``trial_clock()`` gives each trial's
+    console its clock (seconds) and ``ticker`` its ticks (`web_server.converse`): the real
+    ones for people; a simulation's, a fresh clock per trial as `study run`'s simulated
+    participants have, for scripted pages that replay them.
     """
     from starlette.applications import Starlette
     from starlette.requests import Request
@@ -237,7 +246,7 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
     def run_of(participant: str) -> _Run:
         with runs_lock:
             if participant not in runs:
-                runs[participant] = _Run(protocol, folder, participant, store)
+                runs[participant] = _Run(protocol, folder, participant, store, trial_clock)
             return runs[participant]
 
     def refused(text: str, status: int = 403) -> Response:
@@ -331,7 +340,7 @@ def served_study_app(protocol: Protocol, folder: Path) -> Any:
                     run.came_back()
                 console = run.console
                 fresh, run.started = console is not run.started, console
-                if not await converse(ws, console, inbox, start=fresh):
+                if not await converse(ws, console, inbox, start=fresh, ticker=ticker):
                     return
                 run.closed()
         except WebSocketDisconnect:
