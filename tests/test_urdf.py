@@ -225,7 +225,7 @@ def test_the_bundled_ur5_s_tool_point_is_the_published_kinematics():
     assert [j.name for j in chain if j.moves] == [
         "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
         "wrist_2_joint", "wrist_3_joint"]
-    assert all(s.kind in ("capsule", "cylinder") for shapes in robot.collisions.values()
+    assert all(s.kind in ("capsule", "sphere") for shapes in robot.collisions.values()
                for s in shapes) and len(robot.collisions) == 7
     half_turn = np.diag([-1.0, -1.0, 1.0])
     rng = np.random.default_rng(5)

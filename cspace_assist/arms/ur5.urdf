@@ -2,10 +2,11 @@
 <!-- A six-joint arm with the UR5's published dimensions (d1 0.089159, a2 0.425, a3 0.39225,
      d4 0.10915, d5 0.09465, d6 0.0823 m; the joints' frames of the classic ROS description,
      whose base_link is the Denavit-Hartenberg base turned half a turn about z) and capsule
-     collision geometry along its links (radii 0.04 to 0.06 m), not the vendor's meshes. -->
+     collision geometry along its links (radii 0.04 to 0.06 m; the base a ball of 0.075 m on the
+     floor), not the vendor's meshes. -->
 <robot name="ur5">
   <link name="base_link">
-    <collision><origin xyz="0 0 0.045"/><geometry><cylinder radius="0.075" length="0.09"/></geometry></collision>
+    <collision><origin xyz="0 0 0.075"/><geometry><sphere radius="0.075"/></geometry></collision>
   </link>
   <link name="shoulder_link">
     <collision><origin xyz="0 0.068 0" rpy="1.5707963267948966 0 0"/>

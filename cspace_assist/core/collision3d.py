@@ -18,14 +18,21 @@ from functools import cached_property
 
 import numpy as np
 
+from .kernels3d import arm_distances, chain_frames
 from .motion_bound3d import link_motion_bound, reach_table
 from .scene3d import Scene3D
-from .urdf import UrdfShape, link_frames
+from .urdf import UrdfShape
 
-__all__ = ["MAX_SPLITS", "Collider"]
+__all__ = ["FCL_MARGIN", "MAX_SPLITS", "ROUND_KINDS", "Collider"]
 
 #: The deepest the certified motion check splits a motion (2**MAX_SPLITS pieces at most).
 MAX_SPLITS = 16
+#: The shapes the compiled kernels measure as capsules (a sphere: one of length 0).
+ROUND_KINDS = ("capsule", "sphere")
+#: Metres taken off every distance FCL gives: its GJK overestimates a distance by up to
+#: about 0.4 mm (capsules against boxes and hulls, measured against the exact kernels), and
+#: a clearance must never be larger than the true one. Closer than this counts as contact.
+FCL_MARGIN = 1e-3
 
 
 def _geometry(shape: UrdfShape):
@@ -47,6 +54,16 @@ def _geometry(shape: UrdfShape):
     return fcl.Convex(shape.hull, len(hull.simplices), faces)
 
 
+def _axis_ends(shape: UrdfShape) -> np.ndarray:
+    """Return a capsule's or a sphere's axis ends in the frame it is given in, (2, 3) metres.
+
+    A link's shape in its link's frame; an obstacle in the world's.
+    """
+    half = float(shape.size[1]) / 2 if shape.kind == "capsule" else 0.0
+    ends = np.array([[0.0, 0.0, -half], [0.0, 0.0, half]])
+    return ends @ shape.frame[:3, :3].T + shape.frame[:3, 3]
+
+
 def _transform(frame: np.ndarray):
     import fcl
 
@@ -55,6 +72,10 @@ def _transform(frame: np.ndarray):
 
 class Collider:
     """The collision analysis of one 3-D scene (built once; `clearances` per configuration).
+
+    Capsules and spheres of the links against box, sphere and capsule obstacles, and
+    against each other, are measured exactly by the compiled kernels
+    (`kernels3d.arm_distances`); every other pair of shapes by FCL, less `FCL_MARGIN`.
 
     Examples
     --------
@@ -78,23 +99,67 @@ class Collider:
         # Each link's shapes by the link's index: the chain's joints' children, then the root
         # (index J: it does not move).
         owners = [joint.child for joint in self.chain] + [scene.robot.root]
-        self._links = [(k, shape, fcl.CollisionObject(_geometry(shape)))
-                       for k, link in enumerate(owners)
-                       for shape in scene.robot.collisions.get(link, ())]
-        self._obstacles = [fcl.CollisionObject(_geometry(shape), _transform(shape.frame))
-                           for shape in scene.obstacles]
+        shapes = [(k, shape) for k, link in enumerate(owners)
+                  for shape in scene.robot.collisions.get(link, ())]
+        self._link_of = np.array([k for k, _ in shapes], dtype=np.int64)
+        self._objects = [fcl.CollisionObject(_geometry(shape)) for _, shape in shapes]
+        self._shape_frames = np.array([shape.frame for _, shape in shapes]).reshape(-1, 4, 4)
+        rounded = np.array([shape.kind in ROUND_KINDS for _, shape in shapes], dtype=bool)
+        self._capsules = np.flatnonzero(rounded)
+        self._capsule_ends = np.array([_axis_ends(shapes[i][1]) for i in self._capsules]
+                                      ).reshape(-1, 2, 3)
+        self._capsule_radius = np.array([float(shapes[i][1].size[0]) for i in self._capsules])
+        boxes = [shape for shape in scene.obstacles if shape.kind == "box"]
+        self._box_inverse = np.array([np.linalg.inv(b.frame) for b in boxes]).reshape(-1, 4, 4)
+        self._box_half = np.array([b.size / 2 for b in boxes]).reshape(-1, 3)
+        round_obstacles = [shape for shape in scene.obstacles if shape.kind in ROUND_KINDS]
+        self._round_ends = np.array([_axis_ends(r) for r in round_obstacles]).reshape(-1, 2, 3)
+        self._round_radius = np.array([float(r.size[0]) for r in round_obstacles])
+        others = [shape for shape in scene.obstacles
+                  if shape.kind != "box" and shape.kind not in ROUND_KINDS]
+        self._other_obstacles = [fcl.CollisionObject(_geometry(o), _transform(o.frame))
+                                 for o in others]
+        all_obstacles = [fcl.CollisionObject(_geometry(o), _transform(o.frame))
+                         for o in scene.obstacles]
+        # FCL's share: a link's other shapes against every obstacle, its capsules against
+        # the obstacles of other kinds.
+        self._fcl_obstacles = [(i, obstacle) for i in range(len(shapes))
+                               for obstacle in (self._other_obstacles if rounded[i]
+                                                else all_obstacles)]
         parent_of = {j.child: j.parent for j in self.chain}
         pairs = []
-        for a in range(len(self._links)):
-            for b in range(a + 1, len(self._links)):
-                ka, kb = self._links[a][0], self._links[b][0]
+        for a in range(len(shapes)):
+            for b in range(a + 1, len(shapes)):
+                ka, kb = shapes[a][0], shapes[b][0]
                 la, lb = owners[ka], owners[kb]
                 if (ka == kb or parent_of.get(la) == lb or parent_of.get(lb) == la
                         or frozenset({la, lb}) in scene.allowed_pairs):
                     continue
                 pairs.append((a, b))
-        self._pairs = pairs
+        self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        in_kernel = rounded[self._pairs].all(axis=1) if pairs else np.zeros(0, dtype=bool)
+        capsule_index = np.full(len(shapes), -1, dtype=np.int64)
+        capsule_index[self._capsules] = np.arange(len(self._capsules))
+        self._kernel_pairs = np.flatnonzero(in_kernel)
+        self._kernel_pair_capsules = capsule_index[self._pairs[in_kernel]].reshape(-1, 2)
+        self._fcl_pairs = np.flatnonzero(~in_kernel)
+        self._pair_links = self._link_of[self._pairs]
         self._reach = reach_table(self.chain, scene.robot.collisions, scene.padding)
+        self._origins = np.array([j.origin for j in self.chain]).reshape(-1, 4, 4)
+        self._axes = np.array([j.axis if j.moves else np.zeros(3) for j in self.chain]
+                              ).reshape(-1, 3)
+        names = [j.name for j in self.chain]
+        self._angles = np.array([scene.fixed.get(name, 0.0) for name in names])
+        self._steered_index = np.array([names.index(name) for name in self.steered],
+                                       dtype=np.int64)
+        self._moving = np.array([j.moves for j in self.chain], dtype=bool)
+        # Each steered joint's place among the moving joints (`link_motion_bound`'s order).
+        self._steered_moving = (np.cumsum(self._moving) - 1)[self._steered_index]
+
+    @property
+    def compiled_only(self) -> bool:
+        """Return whether the compiled kernels measure every pair of shapes (FCL none)."""
+        return not (self._fcl_obstacles or len(self._fcl_pairs))
 
     @cached_property
     def _distance(self):
@@ -103,8 +168,75 @@ class Collider:
         request = fcl.DistanceRequest()
 
         def distance(first, second) -> float:
-            return float(fcl.distance(first, second, request, fcl.DistanceResult()))
+            return float(fcl.distance(first, second, request, fcl.DistanceResult())) - FCL_MARGIN
         return distance
+
+    def frames_many(self, q: np.ndarray) -> np.ndarray:
+        """Return every link's frame for configurations ``q`` (M, m), (M, J + 1, 4, 4).
+
+        The chain's joints' child links in order, the root last (the identity); metres.
+        """
+        angles = np.repeat(self._angles[None], len(q), axis=0)
+        angles[:, self._steered_index] = q
+        frames = np.empty((len(q), len(self.chain) + 1, 4, 4))
+        frames[:, :-1] = chain_frames(self._origins, self._axes, angles)
+        frames[:, -1] = np.eye(4)
+        return frames
+
+    def clearances_many(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return `clearances` for configurations ``q`` (M, m): (M, J + 1) and (M, P)."""
+        return self._measure(q, self._fcl_distances)
+
+    def _measure(self, q: np.ndarray, fcl_share) -> tuple[np.ndarray, np.ndarray]:
+        """Return the kernels' clearances at ``q`` (M, m), FCL's share by ``fcl_share``."""
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+        frames = self.frames_many(q)
+        obstacles, between = arm_distances(
+            frames, self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
+            self._box_inverse, self._box_half, self._round_ends, self._round_radius,
+            self._kernel_pair_capsules)
+        padding = self.scene.padding
+        links = np.full((len(q), len(self.chain) + 1), np.inf)
+        for c, k in enumerate(self._link_of[self._capsules]):
+            links[:, k] = np.minimum(links[:, k], obstacles[:, c] - padding)
+        pairs = np.empty((len(q), len(self._pairs)))
+        pairs[:, self._kernel_pairs] = between - 2 * padding
+        if not self.compiled_only:
+            for m in range(len(q)):
+                self._place(frames[m])
+                fcl_share(links[m], pairs[m])
+        return links, pairs
+
+    def _place(self, frames: np.ndarray) -> None:
+        """Put the links' FCL objects where the links' ``frames`` (J + 1, 4, 4) say."""
+        for i, obj in enumerate(self._objects):
+            obj.setTransform(_transform(frames[self._link_of[i]] @ self._shape_frames[i]))
+
+    def _fcl_distances(self, links: np.ndarray, pairs: np.ndarray) -> None:
+        """Lower ``links`` and fill ``pairs`` with FCL's distances (less `FCL_MARGIN`)."""
+        padding = self.scene.padding
+        for i, obstacle in self._fcl_obstacles:
+            k = self._link_of[i]
+            links[k] = min(links[k], self._distance(self._objects[i], obstacle) - padding)
+        for p in self._fcl_pairs:
+            a, b = self._pairs[p]
+            pairs[p] = self._distance(self._objects[a], self._objects[b]) - 2 * padding
+
+    def _fcl_contacts(self, links: np.ndarray, pairs: np.ndarray) -> None:
+        """Set ``links`` and ``pairs`` to 0 where FCL finds contact, else +inf (pairs)."""
+        import fcl
+
+        if self.scene.padding > 0:  # grown shapes: their contact is a distance's
+            return self._fcl_distances(links, pairs)
+        request = fcl.CollisionRequest()
+        for i, obstacle in self._fcl_obstacles:
+            if fcl.collide(self._objects[i], obstacle, request, fcl.CollisionResult()):
+                links[self._link_of[i]] = 0.0
+        for p in self._fcl_pairs:
+            a, b = self._pairs[p]
+            pairs[p] = 0.0 if fcl.collide(self._objects[a], self._objects[b], request,
+                                          fcl.CollisionResult()) else np.inf
+        return None
 
     def clearances(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return each link's clearance to the obstacles (J + 1,) and each checked pair's (P,).
@@ -112,23 +244,20 @@ class Collider:
         Metres, less the padding; the chain's joints' child links in order, the root last (a
         link without shapes: infinite); at most 0 in contact.
         """
-        frames = np.concatenate([link_frames(self.chain, q, self.scene.fixed, self.steered),
-                                 np.eye(4)[None]])
-        for k, shape, obj in self._links:
-            obj.setTransform(_transform(frames[k] @ shape.frame))
-        padding = self.scene.padding
-        links = np.full(len(self.chain) + 1, np.inf)
-        for k, _, obj in self._links:
-            for obstacle in self._obstacles:
-                links[k] = min(links[k], self._distance(obj, obstacle) - padding)
-        pairs = np.array([self._distance(self._links[a][2], self._links[b][2]) - 2 * padding
-                          for a, b in self._pairs])
-        return links, pairs
+        links, pairs = self.clearances_many(np.asarray(q, dtype=float)[None])
+        return links[0], pairs[0]
+
+    def free_many(self, q: np.ndarray) -> np.ndarray:
+        """Return whether the arm at each configuration of ``q`` (M, m) touches nothing, (M,).
+
+        Exact: FCL's share by its contact test (its distances are for certifying motions).
+        """
+        links, pairs = self._measure(q, self._fcl_contacts)
+        return (links > 0).all(axis=1) & (pairs > 0).all(axis=1)
 
     def is_free(self, q: np.ndarray) -> bool:
         """Return whether the arm at ``q`` (steered angles, radians) touches nothing."""
-        links, pairs = self.clearances(q)
-        return bool((links > 0).all() and (pairs > 0).all())
+        return bool(self.free_many(np.asarray(q, dtype=float)[None])[0])
 
     def segment_is_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Return whether the motion from ``a`` to ``b`` (straight in joint space) is certified.
@@ -146,8 +275,7 @@ class Collider:
                 return False
             bound = np.append(link_motion_bound(self._reach, self._moving_change(end - start)),
                               0.0)  # the root does not move
-            pair_bound = np.array([bound[self._links[i][0]] + bound[self._links[j][0]]
-                                   for i, j in self._pairs])
+            pair_bound = bound[self._pair_links].sum(axis=1)
             if (bound < links).all() and (pair_bound < pairs).all():
                 continue
             if depth >= MAX_SPLITS:
@@ -158,5 +286,6 @@ class Collider:
 
     def _moving_change(self, dq: np.ndarray) -> np.ndarray:
         """Return the change of every moving joint of the chain (held ones 0) for ``dq``."""
-        change = dict(zip(self.steered, dq, strict=True))
-        return np.array([change.get(j.name, 0.0) for j in self.chain if j.moves])
+        change = np.zeros(int(self._moving.sum()))
+        change[self._steered_moving] = dq
+        return change

@@ -17,7 +17,8 @@ Examples
 
 from __future__ import annotations
 
-import itertools
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -29,6 +30,8 @@ __all__ = ["MAX_CELLS_3D", "axis_centres", "axis_spans", "compute_cspace3d", "re
 
 #: The most cells of a 3-D scene's map (128^3 for three steered joints).
 MAX_CELLS_3D = 128 ** 3
+#: Cell centres checked in one call of the compiled kernels.
+MAP_CHUNK = 2048
 
 
 def axis_spans(scene: Scene3D) -> list[tuple[float, float]]:
@@ -60,9 +63,12 @@ def compute_cspace3d(scene: Scene3D, resolution: int,
         raise InputError(f"resolution must be a whole number from 2 with at most "
                          f"{MAX_CELLS_3D} cells in all, got {resolution!r}")
     collider = collider or Collider(scene)
-    centres = axis_centres(scene, resolution)
-    occupied = np.zeros((resolution,) * scene.dof, dtype=bool)
-    for cell in itertools.product(range(resolution), repeat=scene.dof):
-        q = np.array([centres[k][i] for k, i in enumerate(cell)])
-        occupied[cell] = not collider.is_free(q)
-    return occupied
+    grids = np.meshgrid(*axis_centres(scene, resolution), indexing="ij")
+    centres = np.stack([g.ravel() for g in grids], axis=1)
+    chunks = [centres[k:k + MAP_CHUNK] for k in range(0, len(centres), MAP_CHUNK)]
+    if collider.compiled_only:  # the kernels release the GIL: a thread per core
+        with ThreadPoolExecutor(min(len(chunks), os.cpu_count() or 1)) as pool:
+            free = list(pool.map(collider.free_many, chunks))
+    else:  # FCL's objects are moved for each configuration: one thread
+        free = [collider.free_many(chunk) for chunk in chunks]
+    return ~np.concatenate(free).reshape((resolution,) * scene.dof)

@@ -1,0 +1,224 @@
+"""Compiled distance kernels of spatial arms: capsules against boxes and capsules (numba).
+
+Most arms' collision models are capsules (the bundled ones are; a sphere is a capsule of
+length 0), and most scenes' obstacles boxes, spheres and capsules. For these shapes the
+distances run compiled, over many configurations at once: the chain's forward kinematics
+(`chain_frames`), each capsule's axis in the world, and the exact distance from each axis
+segment to each box (`segment_box_distance`: the squared distance to a box is a quadratic of
+the segment's parameter between the places where the segment crosses the box's face planes,
+so its minimum is found exactly on each piece) and to each other capsule's axis
+(`segment_segment_distance`). A capsule's distance is its axis's less the radii; contact (at
+most 0) counts as collision. The other shapes (cylinders, meshes) are FCL's
+(`cspace_assist.core.collision3d`), which is the tests' oracle for these kernels.
+
+Compiled on first use and cached on disk beside this module (numba's ``cache=True``), as
+`cspace_assist.core.kernels` is.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["arm_distances", "chain_frames", "segment_box_distance",
+           "segment_segment_distance"]
+
+
+@numba.njit(cache=True, nogil=True)
+def chain_frames(origins: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Return each joint's child link's frame in the root's, (M, J, 4, 4), for M configurations.
+
+    ``origins`` (J, 4, 4): each joint's child frame in its parent's at angle 0; ``axes``
+    (J, 3): its unit axis (zeros for a fixed joint); ``angles`` (M, J) radians, one per joint
+    of the chain (fixed joints' ignored).
+    """
+    m_count, j_count = angles.shape
+    frames = np.empty((m_count, j_count, 4, 4))
+    here, moved, turn = np.empty((4, 4)), np.empty((4, 4)), np.eye(4)
+    for m in range(m_count):
+        here[:] = np.eye(4)
+        for j in range(j_count):
+            _times(here, origins[j], moved)
+            x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
+            if x != 0.0 or y != 0.0 or z != 0.0:
+                c, s = math.cos(angles[m, j]), math.sin(angles[m, j])
+                t = 1.0 - c  # Rodrigues' rotation about (x, y, z)
+                turn[0, 0], turn[0, 1], turn[0, 2] = c + x * x * t, x * y * t - z * s, \
+                    x * z * t + y * s
+                turn[1, 0], turn[1, 1], turn[1, 2] = y * x * t + z * s, c + y * y * t, \
+                    y * z * t - x * s
+                turn[2, 0], turn[2, 1], turn[2, 2] = z * x * t - y * s, z * y * t + x * s, \
+                    c + z * z * t
+                _times(moved, turn, here)
+            else:
+                here[:] = moved
+            frames[m, j] = here
+    return frames
+
+
+@numba.njit(cache=True, nogil=True)
+def _times(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """Write the product of two rigid transforms ``a @ b`` (4, 4) into ``out``."""
+    for i in range(3):
+        for j in range(4):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+        out[i, 3] += a[i, 3]
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@numba.njit(cache=True, nogil=True)
+def segment_box_distance(p: np.ndarray, d: np.ndarray, half: np.ndarray,
+                         cuts: np.ndarray) -> float:
+    """Return the distance from the segment ``p + t d`` (t in [0, 1]) to a box, exactly.
+
+    The box is centred at the origin, its faces at ``+-half`` (3,) along the axes. Between
+    two places where the segment crosses a face plane each coordinate is inside its slab or
+    beyond one face for the whole piece, so the squared distance there is a quadratic of t:
+    its minimum on each piece is the segment's. ``cuts`` (8,): room for the pieces' ends.
+    """
+    cuts[0] = 0.0
+    count = 1
+    for i in range(3):
+        if d[i] != 0.0:
+            for face in (-half[i], half[i]):
+                t = (face - p[i]) / d[i]
+                if 0.0 < t < 1.0:
+                    k = count  # kept in order as they come (at most six)
+                    while k > 0 and cuts[k - 1] > t:
+                        cuts[k] = cuts[k - 1]
+                        k -= 1
+                    cuts[k] = t
+                    count += 1
+    cuts[count] = 1.0
+    count += 1
+    best = math.inf
+    for k in range(count - 1):
+        t0, t1 = cuts[k], cuts[k + 1]
+        middle = 0.5 * (t0 + t1)
+        a = b = c = 0.0
+        for i in range(3):
+            x = p[i] + middle * d[i]
+            if x > half[i]:
+                e = p[i] - half[i]
+            elif x < -half[i]:
+                e = p[i] + half[i]
+            else:
+                continue
+            a += d[i] * d[i]
+            b += 2.0 * d[i] * e
+            c += e * e
+        t = t0
+        if a > 0.0:
+            t = min(max(-b / (2.0 * a), t0), t1)
+        best = min(best, (a * t + b) * t + c)
+    return math.sqrt(max(best, 0.0))
+
+
+@numba.njit(cache=True, nogil=True)
+def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray,
+                             q2: np.ndarray) -> float:
+    """Return the distance between the segments ``p1 q1`` and ``p2 q2`` (3,) (points allowed).
+
+    The closest points by the classic clamped solution (Ericson, Real-Time Collision
+    Detection, 5.1.9).
+    """
+    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
+    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
+    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
+    a = d1x * d1x + d1y * d1y + d1z * d1z
+    e = d2x * d2x + d2y * d2y + d2z * d2z
+    f = d2x * rx + d2y * ry + d2z * rz
+    eps = 1e-18
+    if a <= eps and e <= eps:
+        s = t = 0.0
+    elif a <= eps:
+        s, t = 0.0, min(max(f / e, 0.0), 1.0)
+    else:
+        c = d1x * rx + d1y * ry + d1z * rz
+        if e <= eps:
+            s, t = min(max(-c / a, 0.0), 1.0), 0.0
+        else:
+            b = d1x * d2x + d1y * d2y + d1z * d2z
+            denom = a * e - b * b
+            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > eps * a * e else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                s, t = min(max(-c / a, 0.0), 1.0), 0.0
+            elif t > 1.0:
+                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
+    gx = rx + d1x * s - d2x * t
+    gy = ry + d1y * s - d2y * t
+    gz = rz + d1z * s - d2z * t
+    return math.sqrt(gx * gx + gy * gy + gz * gz)
+
+
+@numba.njit(cache=True, nogil=True)
+def arm_distances(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np.ndarray,
+                  capsule_radius: np.ndarray, box_inverse: np.ndarray, box_half: np.ndarray,
+                  round_ends: np.ndarray, round_radius: np.ndarray,
+                  pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return each capsule's distance to the obstacles and each pair's, for M configurations.
+
+    Parameters
+    ----------
+    frames : ndarray, shape (M, L, 4, 4)
+        Each link's frame in the world's (`chain_frames`, the root's identity appended).
+    capsule_link : ndarray of int, shape (K,)
+        The link each capsule is on.
+    capsule_ends : ndarray, shape (K, 2, 3)
+        Its axis's ends in its link's frame, metres.
+    capsule_radius : ndarray, shape (K,)
+    box_inverse : ndarray, shape (B, 4, 4)
+        Each box obstacle's world-to-box transform.
+    box_half : ndarray, shape (B, 3)
+        Its half extents.
+    round_ends : ndarray, shape (S, 2, 3)
+        The sphere and capsule obstacles' axes in the world (a sphere's two ends one point).
+    round_radius : ndarray, shape (S,)
+    pairs : ndarray of int, shape (P, 2)
+        The capsule pairs checked against each other.
+
+    Returns
+    -------
+    obstacles : ndarray, shape (M, K)
+        Each capsule's distance to the nearest of these obstacles, less its radius (inf
+        without obstacles); at most 0 in contact.
+    between : ndarray, shape (M, P)
+        Each pair's distance less both radii.
+    """
+    m_count, k_count = frames.shape[0], capsule_link.shape[0]
+    obstacles = np.full((m_count, k_count), math.inf)
+    between = np.empty((m_count, pairs.shape[0]))
+    ends = np.empty((k_count, 2, 3))
+    start, along, cuts = np.empty(3), np.empty(3), np.empty(8)
+    for m in range(m_count):
+        for k in range(k_count):
+            frame = frames[m, capsule_link[k]]
+            for e in range(2):
+                for i in range(3):
+                    ends[k, e, i] = (frame[i, 0] * capsule_ends[k, e, 0] + frame[i, 1]
+                                     * capsule_ends[k, e, 1] + frame[i, 2]
+                                     * capsule_ends[k, e, 2] + frame[i, 3])
+            best = math.inf
+            for b in range(box_inverse.shape[0]):
+                inverse = box_inverse[b]
+                for i in range(3):  # the axis in the box's frame
+                    start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
+                                + inverse[i, 2] * ends[k, 0, 2] + inverse[i, 3])
+                    along[i] = (inverse[i, 0] * (ends[k, 1, 0] - ends[k, 0, 0])
+                                + inverse[i, 1] * (ends[k, 1, 1] - ends[k, 0, 1])
+                                + inverse[i, 2] * (ends[k, 1, 2] - ends[k, 0, 2]))
+                best = min(best, segment_box_distance(start, along, box_half[b], cuts))
+            for s in range(round_ends.shape[0]):
+                best = min(best, segment_segment_distance(
+                    ends[k, 0], ends[k, 1], round_ends[s, 0], round_ends[s, 1])
+                    - round_radius[s])
+            obstacles[m, k] = best - capsule_radius[k]
+        for p in range(pairs.shape[0]):
+            i, j = pairs[p, 0], pairs[p, 1]
+            between[m, p] = segment_segment_distance(ends[i, 0], ends[i, 1], ends[j, 0],
+                                                     ends[j, 1]) - capsule_radius[i] \
+                - capsule_radius[j]
+    return obstacles, between
