@@ -61,3 +61,42 @@ def test_the_cspace_command_maps_a_3d_scene(tmp_path):
     drawn = CliRunner().invoke(app, ["cspace", str(tmp_path / "s.json"), "--out",
                                      str(tmp_path / "m.png"), "-n", "16"])
     assert drawn.exit_code == 0 and (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_ur5_shelf_maps_as_fcl_sees_each_cell_centre_and_its_straight_way_is_blocked():
+    """The compiled kernels' map against FCL's contact test at every cell centre, the shapes
+    placed by the URDF's own kinematics (`link_frames`); the task as the scene says."""
+    import fcl
+
+    from cspace_assist.core.collision3d import Collider
+    from cspace_assist.core.urdf import link_frames
+
+    scene = read_scene3d("ur5-shelf")
+    collider = Collider(scene)
+    assert collider.compiled_only
+    occupied = compute_cspace3d(scene, 24)
+    geometry = {"box": lambda s: fcl.Box(*s), "sphere": lambda s: fcl.Sphere(s[0]),
+                "capsule": lambda s: fcl.Capsule(*s)}
+
+    def placed(shape, frame):
+        return fcl.CollisionObject(geometry[shape.kind](shape.size),
+                                   fcl.Transform(frame[:3, :3], frame[:3, 3]))
+
+    obstacles = [placed(o, o.frame) for o in scene.obstacles]
+    owners = [j.child for j in scene.chain] + [scene.robot.root]
+    pairs = {(a, b) for a, b in collider._pairs.tolist()}
+    lift, elbow = axis_centres(scene, 24)
+    for i, a in enumerate(lift):
+        for k, b in enumerate(elbow):
+            frames = np.concatenate([link_frames(scene.chain, np.array([a, b]), scene.fixed,
+                                                 scene.steered), np.eye(4)[None]])
+            shapes = [placed(s, frames[n] @ s.frame) for n, link in enumerate(owners)
+                      for s in scene.robot.collisions.get(link, ())]
+            hit = any(fcl.collide(s, o, fcl.CollisionRequest(), fcl.CollisionResult())
+                      for s in shapes for o in obstacles) or any(
+                fcl.collide(shapes[p], shapes[q], fcl.CollisionRequest(), fcl.CollisionResult())
+                for p, q in pairs)
+            assert occupied[i, k] == hit, (a, b)
+    assert 0.3 < occupied.mean() < 0.9
+    assert collider.is_free(scene.start) and collider.is_free(scene.target)
+    assert not collider.segment_is_free(scene.start, scene.target)  # the shelf's front

@@ -247,8 +247,10 @@ def _is_scene3d(file: str) -> bool:
     A file that cannot be read or parsed is not: reading it as a scene says why.
     """
     from ..core.fileio import parse_json, read_input_text
-    from ..core.scene3d import SCENE3D_FORMAT
+    from ..core.scene3d import SCENE3D_FORMAT, scene3d_file
 
+    if scene3d_file(file) is not None:
+        return True
     if not Path(file).is_file():
         return False
     try:

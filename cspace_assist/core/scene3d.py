@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,8 @@ from .urdf import (
     rpy_matrix,
 )
 
-__all__ = ["MAX_OBSTACLES_3D", "MAX_STEERED", "SCENE3D_FORMAT", "Scene3D", "read_scene3d",
+__all__ = ["MAX_OBSTACLES_3D", "MAX_STEERED", "SCENE3D_FORMAT", "Scene3D",
+           "builtin_scene3d_names", "read_scene3d", "scene3d_file",
            "scene3d_from_dict"]
 
 SCENE3D_FORMAT = "cspace-assist/scene@3"
@@ -114,14 +116,33 @@ class Scene3D:
         return tuple(spans[name] for name in self.steered)
 
 
+def builtin_scene3d_names() -> list[str]:
+    """Return the names of the built-in 3-D scenes (``cspace_assist/scenes3d/NAME.json``)."""
+    folder = resources.files("cspace_assist") / "scenes3d"
+    return sorted(f.name[:-5] for f in folder.iterdir() if f.name.endswith(".json"))
+
+
+def scene3d_file(name: str | os.PathLike[str]) -> Path | None:
+    """Return the file of the built-in 3-D scene ``name``, or None for another name or path.
+
+    A built-in name is the built-in scene (a file of that name is read as ``./NAME``).
+    """
+    if str(name) not in builtin_scene3d_names():
+        return None
+    return Path(str(resources.files("cspace_assist") / "scenes3d" / f"{name}.json"))
+
+
 def read_scene3d(file: str | os.PathLike[str]) -> Scene3D:
     """Read and check a ``scene@3`` file (its URDF and meshes from its own folder).
+
+    ``file`` may be a built-in 3-D scene's name (`builtin_scene3d_names`).
 
     Raises
     ------
     SceneError
         One line per problem, each naming the file and the field.
     """
+    file = scene3d_file(file) or file
     source = os.fspath(file)
     return scene3d_from_dict(parse_json(read_input_text(file)), source, Path(source).parent)
 

@@ -42,6 +42,7 @@ from .errors import InputError, SceneError, UnknownFieldWarning
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .motion import MAX_KEYFRAMES, MAX_SPEED, MAX_TIME_S, MAX_TURN_RATE, REPEATS, Keyframe, Motion
 from .scene import INFORMATION_MODELS, Information, Pose, Scene
+from .scene3d import builtin_scene3d_names
 from .text import printable
 
 __all__ = [
@@ -68,6 +69,11 @@ __all__ = [
     "warn_unknown",
     "write_scene",
 ]
+
+#: What a command of planar scenes says of a 3-D arm's scene (scene@3).
+SCENE3D_NOT_HERE = ("a 3-D arm's scene (scene@3) is checked by `cspace-assist scene validate` "
+                    "and mapped by `cspace` in this version; steering and planners take "
+                    "planar scenes")
 
 SCENE_FORMAT = "cspace-assist/scene@1"
 SCENE_FORMAT_V2 = "cspace-assist/scene@2"
@@ -445,10 +451,7 @@ def scene_from_dict(data: Any, source: str = "<scene>") -> Scene:
     if fmt is None:
         raise SceneError(source, [("format", f"missing (expected {expected})")])
     if fmt == "cspace-assist/scene@3":
-        raise SceneError(source, [("format", "a 3-D arm's scene (scene@3) is checked by "
-                                             "`cspace-assist scene validate` and mapped by "
-                                             "`cspace` in this version; steering and planners "
-                                             "take planar scenes")])
+        raise SceneError(source, [("format", SCENE3D_NOT_HERE)])
     if fmt not in _FORMATS:
         raise SceneError(source, [("format", f"unknown format {shown(fmt)} (expected "
                                              f"{expected})")])
@@ -673,6 +676,8 @@ def load_scene(name_or_path: str | os.PathLike[str]) -> Scene:
         return scene_from_json((_BUILTIN / f"{text}.json").read_text(encoding="utf-8"), text)
     if Path(text).exists():
         return read_scene(text)
+    if text in builtin_scene3d_names():
+        raise SceneError(text, [("scene", SCENE3D_NOT_HERE)])
     known = ", ".join(builtin_scene_names())
     raise SceneError(text, [("scene", f"no such file or built-in scene (built-in: {known})")])
 
