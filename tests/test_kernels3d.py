@@ -107,3 +107,31 @@ def test_the_segment_kernels_agree_with_dense_points():
         exact = segment_segment_distance(p, p + d, p2, q2)
         assert exact <= brute + 1e-12
         assert brute - exact <= (np.linalg.norm(d) + 10 * np.linalg.norm(q2 - p2)) / 2000
+
+
+def test_the_compiled_certified_check_is_the_rules_and_accepts_no_colliding_motion():
+    """UR5 motions of 0.3 rad from free configurations among random shapes: the compiled
+    check decides as the same rule run step by step with the measured clearances does, and
+    no instant of an accepted motion (400 a motion) touches anything."""
+    rng = np.random.default_rng(11)
+    scene = _random_scene(rng)  # (the UR5's capsules keep some pairs 7 mm apart: no padding)
+    collider = Collider(scene)
+    assert collider.compiled_only
+
+    class Measured(Collider):
+        compiled_only = False  # the rule in Python, over `clearances`
+
+    measured = Measured(scene)
+    starts = rng.uniform(-np.pi, np.pi, (600, 6))
+    starts = starts[collider.free_many(starts)][:150]
+    steps = rng.standard_normal(starts.shape)
+    steps *= 0.3 / np.linalg.norm(steps, axis=1)[:, None]
+    accepted = 0
+    for a, d in zip(starts, steps, strict=True):
+        verdict = collider.segment_is_free(a, a + d)
+        assert verdict == measured.segment_is_free(a, a + d)
+        if verdict:
+            accepted += 1
+            instants = a + np.linspace(0.0, 1.0, 400)[:, None] * d
+            assert collider.free_many(instants).all()
+    assert 30 < accepted < 150  # some accepted, some refused

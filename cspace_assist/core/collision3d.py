@@ -1,15 +1,16 @@
 """Collision analysis of a spatial arm among 3-D obstacles, certified along a motion.
 
-Exact at a configuration, and a motion accepted only if certified along its whole length. The
-geometry engine is FCL (python-fcl): boxes, spheres, cylinders and capsules as they are,
-meshes by their convex hulls. `Collider` is built once per scene (the links' and obstacles'
-FCL objects, the link pairs checked: not adjacent in the chain and not allowed by the scene);
-`Collider.clearances` gives each link's distance to the obstacles and each checked pair's
-distance, less the scene's padding (a shape grown by ``p`` is at distance ``d - p``; contact
-counts as collision). `Collider.segment_is_free` certifies a motion as the planar check
-does: from a configuration whose clearances exceed how far each link can move over the rest
-of the motion (`cspace_assist.core.motion_bound3d`), the motion is free; otherwise it is
-split in two and each half certified, down to `MAX_SPLITS` levels, and refused past them.
+Exact at a configuration, and a motion accepted only if certified along its whole length.
+Capsules and spheres against boxes, spheres and capsules are measured by compiled kernels of
+our own (`cspace_assist.core.kernels3d`, exact); every other pair of shapes by FCL
+(python-fcl: cylinders as they are, meshes by their convex hulls), less `FCL_MARGIN`.
+`Collider` is built once per scene (the shapes, the link pairs checked: not adjacent in the
+chain and not allowed by the scene); `Collider.clearances` gives each link's distance to the
+obstacles and each checked pair's distance, less the scene's padding (a shape grown by ``p``
+is at distance ``d - p``; contact counts as collision). `Collider.segment_is_free` certifies a
+motion as DESIGN.md says: from the start, it advances by the share of the motion over which
+no link can move as far as its clearance (`cspace_assist.core.motion_bound3d`), and no pair
+as far as theirs, until the end; a share below `SMALLEST_SHARE` is refused.
 """
 
 from __future__ import annotations
@@ -18,15 +19,16 @@ from functools import cached_property
 
 import numpy as np
 
-from .kernels3d import arm_distances, chain_frames
+from .kernels3d import arm_distances, certify_motion, chain_frames
 from .motion_bound3d import link_motion_bound, reach_table
 from .scene3d import Scene3D
 from .urdf import UrdfShape
 
-__all__ = ["FCL_MARGIN", "MAX_SPLITS", "ROUND_KINDS", "Collider"]
+__all__ = ["FCL_MARGIN", "ROUND_KINDS", "SMALLEST_SHARE", "Collider"]
 
-#: The deepest the certified motion check splits a motion (2**MAX_SPLITS pieces at most).
-MAX_SPLITS = 16
+#: The least share of a motion one step of the certified check advances (2**16 steps at
+#: most); a motion that needs less (closer than the check resolves) is refused.
+SMALLEST_SHARE = 2.0 ** -16
 #: The shapes the compiled kernels measure as capsules (a sphere: one of length 0).
 ROUND_KINDS = ("capsule", "sphere")
 #: Metres taken off every distance FCL gives: its GJK overestimates a distance by up to
@@ -52,6 +54,21 @@ def _geometry(shape: UrdfShape):
     hull = ConvexHull(shape.hull)
     faces = np.column_stack([np.full(len(hull.simplices), 3), hull.simplices]).ravel()
     return fcl.Convex(shape.hull, len(hull.simplices), faces)
+
+
+def _relative_reach(reach: np.ndarray, pair_links: np.ndarray,
+                    moving: np.ndarray) -> np.ndarray:
+    """Return how far each pair's later link can move relative to its earlier, per joint.
+
+    ``reach`` (M, J): `reach_table`; ``pair_links`` (P, 2): each pair's links (the root J);
+    ``moving`` (M,): the moving joints' places in the chain. The joints up to the earlier
+    link's move both links as one rigid body, which keeps their distance: only the joints
+    after it count, each by its reach to the later link. Returns (P, M): times the joints'
+    changes' sizes, a bound on the change of the pair's distance.
+    """
+    order = np.where(pair_links == reach.shape[1], -1, pair_links)  # the root before all
+    earlier, later = order.min(axis=1), order.max(axis=1)
+    return np.where(moving[None, :] > earlier[:, None], reach[:, later].T, 0.0)
 
 
 def _axis_ends(shape: UrdfShape) -> np.ndarray:
@@ -143,7 +160,6 @@ class Collider:
         self._kernel_pairs = np.flatnonzero(in_kernel)
         self._kernel_pair_capsules = capsule_index[self._pairs[in_kernel]].reshape(-1, 2)
         self._fcl_pairs = np.flatnonzero(~in_kernel)
-        self._pair_links = self._link_of[self._pairs]
         self._reach = reach_table(self.chain, scene.robot.collisions, scene.padding)
         self._origins = np.array([j.origin for j in self.chain]).reshape(-1, 4, 4)
         self._axes = np.array([j.axis if j.moves else np.zeros(3) for j in self.chain]
@@ -155,6 +171,13 @@ class Collider:
         self._moving = np.array([j.moves for j in self.chain], dtype=bool)
         # Each steered joint's place among the moving joints (`link_motion_bound`'s order).
         self._steered_moving = (np.cumsum(self._moving) - 1)[self._steered_index]
+        self._pair_reach = _relative_reach(self._reach, self._link_of[self._pairs],
+                                           np.flatnonzero(self._moving))
+        self._certify_args = (
+            self._origins, self._axes, np.flatnonzero(self._moving), self._reach,
+            self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
+            self._box_inverse, self._box_half, self._round_ends, self._round_radius,
+            self._kernel_pair_capsules, self._pair_reach, float(scene.padding), SMALLEST_SHARE)
 
     @property
     def compiled_only(self) -> bool:
@@ -262,27 +285,32 @@ class Collider:
     def segment_is_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Return whether the motion from ``a`` to ``b`` (straight in joint space) is certified.
 
-        From each piece's start, certified when every link's clearance exceeds how far it can
-        move to the piece's end (a pair's, the sum of both links'); else split in two, down to
-        `MAX_SPLITS` levels (refused past them). The ends must be free.
+        From the start, each step advances by the share of the motion over which no link can
+        move as far as its clearance (`link_motion_bound`) and no pair's later link as far
+        relative to the earlier (by the joints between them alone, `_relative_reach`), until
+        the end, which must be free; a step of less than `SMALLEST_SHARE` is refused.
         """
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        pieces = [(a, b, 0)]
-        while pieces:
-            start, end, depth = pieces.pop()
-            links, pairs = self.clearances(start)
+        if self.compiled_only:  # the same rule, compiled whole (`kernels3d.certify_motion`)
+            ends = np.repeat(self._angles[None], 2, axis=0)
+            ends[:, self._steered_index] = (a, b)
+            return bool(certify_motion(ends[0], ends[1], *self._certify_args))
+        change = np.abs(self._moving_change(b - a))
+        bounds = np.append(link_motion_bound(self._reach, change), 0.0)  # the root: still
+        pair_bounds = self._pair_reach @ change
+        s = 0.0
+        while True:
+            links, pairs = self.clearances(a + s * (b - a))
             if not ((links > 0).all() and (pairs > 0).all()):
                 return False
-            bound = np.append(link_motion_bound(self._reach, self._moving_change(end - start)),
-                              0.0)  # the root does not move
-            pair_bound = bound[self._pair_links].sum(axis=1)
-            if (bound < links).all() and (pair_bound < pairs).all():
-                continue
-            if depth >= MAX_SPLITS:
+            if s >= 1.0:
+                return True
+            with np.errstate(divide="ignore"):
+                share = min(np.min(links / bounds, initial=np.inf),
+                            np.min(pairs / pair_bounds, initial=np.inf))
+            if share < SMALLEST_SHARE:
                 return False
-            middle = 0.5 * (start + end)
-            pieces += [(start, middle, depth + 1), (middle, end, depth + 1)]
-        return self.is_free(b)
+            s = min(1.0, s + share)
 
     def _moving_change(self, dq: np.ndarray) -> np.ndarray:
         """Return the change of every moving joint of the chain (held ones 0) for ``dq``."""

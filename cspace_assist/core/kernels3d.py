@@ -35,27 +35,41 @@ def chain_frames(origins: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> n
     of the chain (fixed joints' ignored).
     """
     m_count, j_count = angles.shape
-    frames = np.empty((m_count, j_count, 4, 4))
-    here, moved, turn = np.empty((4, 4)), np.empty((4, 4)), np.eye(4)
+    frames = np.empty((m_count, j_count + 1, 4, 4))
+    scratch = np.empty((3, 4, 4))
     for m in range(m_count):
-        here[:] = np.eye(4)
-        for j in range(j_count):
-            _times(here, origins[j], moved)
-            x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
-            if x != 0.0 or y != 0.0 or z != 0.0:
-                c, s = math.cos(angles[m, j]), math.sin(angles[m, j])
-                t = 1.0 - c  # Rodrigues' rotation about (x, y, z)
-                turn[0, 0], turn[0, 1], turn[0, 2] = c + x * x * t, x * y * t - z * s, \
-                    x * z * t + y * s
-                turn[1, 0], turn[1, 1], turn[1, 2] = y * x * t + z * s, c + y * y * t, \
-                    y * z * t - x * s
-                turn[2, 0], turn[2, 1], turn[2, 2] = z * x * t - y * s, z * y * t + x * s, \
-                    c + z * z * t
-                _times(moved, turn, here)
-            else:
-                here[:] = moved
-            frames[m, j] = here
-    return frames
+        _frames_into(origins, axes, angles[m], frames[m], scratch)
+    return frames[:, :j_count]
+
+
+@numba.njit(cache=True, nogil=True)
+def _frames_into(origins: np.ndarray, axes: np.ndarray, angles: np.ndarray,
+                 frames: np.ndarray, scratch: np.ndarray) -> None:
+    """Write one configuration's link frames (`chain_frames`) into ``frames`` (J, 4, 4).
+
+    ``angles`` (J,); ``scratch`` (3, 4, 4): room.
+    """
+    here, moved, turn = scratch[0], scratch[1], scratch[2]
+    here[:] = 0.0
+    turn[:] = 0.0
+    for i in range(4):
+        here[i, i] = turn[i, i] = 1.0
+    for j in range(angles.shape[0]):
+        _times(here, origins[j], moved)
+        x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
+        if x != 0.0 or y != 0.0 or z != 0.0:
+            c, s = math.cos(angles[j]), math.sin(angles[j])
+            t = 1.0 - c  # Rodrigues' rotation about (x, y, z)
+            turn[0, 0], turn[0, 1], turn[0, 2] = c + x * x * t, x * y * t - z * s, \
+                x * z * t + y * s
+            turn[1, 0], turn[1, 1], turn[1, 2] = y * x * t + z * s, c + y * y * t, \
+                y * z * t - x * s
+            turn[2, 0], turn[2, 1], turn[2, 2] = z * x * t - y * s, z * y * t + x * s, \
+                c + z * z * t
+            _times(moved, turn, here)
+        else:
+            here[:] = moved
+        frames[j] = here
 
 
 @numba.njit(cache=True, nogil=True)
@@ -155,6 +169,58 @@ def segment_segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray,
 
 
 @numba.njit(cache=True, nogil=True)
+def _distances_at(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np.ndarray,
+                  capsule_radius: np.ndarray, box_inverse: np.ndarray, box_half: np.ndarray,
+                  round_ends: np.ndarray, round_radius: np.ndarray, pairs: np.ndarray,
+                  obstacles: np.ndarray, between: np.ndarray, ends: np.ndarray,
+                  scratch: np.ndarray) -> None:
+    """Write one configuration's distances into ``obstacles`` (K,) and ``between`` (P,).
+
+    ``frames`` (L, 4, 4) the links'; ``ends`` (K, 2, 3) and ``scratch`` (3, 8): room. See
+    `arm_distances`.
+    """
+    start, along, cuts = scratch[0, :3], scratch[1, :3], scratch[2]
+    for k in range(capsule_link.shape[0]):
+        frame = frames[capsule_link[k]]
+        for e in range(2):
+            for i in range(3):
+                ends[k, e, i] = (frame[i, 0] * capsule_ends[k, e, 0] + frame[i, 1]
+                                 * capsule_ends[k, e, 1] + frame[i, 2]
+                                 * capsule_ends[k, e, 2] + frame[i, 3])
+        best = math.inf
+        half_length = 0.5 * math.sqrt((ends[k, 1, 0] - ends[k, 0, 0]) ** 2
+                                      + (ends[k, 1, 1] - ends[k, 0, 1]) ** 2
+                                      + (ends[k, 1, 2] - ends[k, 0, 2]) ** 2)
+        for b in range(box_inverse.shape[0]):
+            inverse = box_inverse[b]
+            # A box whose enclosing ball is farther than the nearest so far is skipped.
+            for i in range(3):  # the axis's middle in the box's frame
+                start[i] = (inverse[i, 0] * (ends[k, 0, 0] + ends[k, 1, 0])
+                            + inverse[i, 1] * (ends[k, 0, 1] + ends[k, 1, 1])
+                            + inverse[i, 2] * (ends[k, 0, 2] + ends[k, 1, 2])) * 0.5 \
+                    + inverse[i, 3]
+            gap = math.sqrt(start[0] ** 2 + start[1] ** 2 + start[2] ** 2) - half_length - \
+                math.sqrt(box_half[b, 0] ** 2 + box_half[b, 1] ** 2 + box_half[b, 2] ** 2)
+            if gap >= best:
+                continue
+            for i in range(3):  # the axis in the box's frame
+                start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
+                            + inverse[i, 2] * ends[k, 0, 2] + inverse[i, 3])
+                along[i] = (inverse[i, 0] * (ends[k, 1, 0] - ends[k, 0, 0])
+                            + inverse[i, 1] * (ends[k, 1, 1] - ends[k, 0, 1])
+                            + inverse[i, 2] * (ends[k, 1, 2] - ends[k, 0, 2]))
+            best = min(best, segment_box_distance(start, along, box_half[b], cuts))
+        for r in range(round_ends.shape[0]):
+            best = min(best, segment_segment_distance(
+                ends[k, 0], ends[k, 1], round_ends[r, 0], round_ends[r, 1]) - round_radius[r])
+        obstacles[k] = best - capsule_radius[k]
+    for p in range(pairs.shape[0]):
+        i, j = pairs[p, 0], pairs[p, 1]
+        between[p] = segment_segment_distance(ends[i, 0], ends[i, 1], ends[j, 0],
+                                              ends[j, 1]) - capsule_radius[i] - capsule_radius[j]
+
+
+@numba.njit(cache=True, nogil=True)
 def arm_distances(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np.ndarray,
                   capsule_radius: np.ndarray, box_inverse: np.ndarray, box_half: np.ndarray,
                   round_ends: np.ndarray, round_radius: np.ndarray,
@@ -189,36 +255,73 @@ def arm_distances(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np
         Each pair's distance less both radii.
     """
     m_count, k_count = frames.shape[0], capsule_link.shape[0]
-    obstacles = np.full((m_count, k_count), math.inf)
+    obstacles = np.empty((m_count, k_count))
     between = np.empty((m_count, pairs.shape[0]))
-    ends = np.empty((k_count, 2, 3))
-    start, along, cuts = np.empty(3), np.empty(3), np.empty(8)
+    ends, scratch = np.empty((k_count, 2, 3)), np.empty((3, 8))
     for m in range(m_count):
-        for k in range(k_count):
-            frame = frames[m, capsule_link[k]]
-            for e in range(2):
-                for i in range(3):
-                    ends[k, e, i] = (frame[i, 0] * capsule_ends[k, e, 0] + frame[i, 1]
-                                     * capsule_ends[k, e, 1] + frame[i, 2]
-                                     * capsule_ends[k, e, 2] + frame[i, 3])
-            best = math.inf
-            for b in range(box_inverse.shape[0]):
-                inverse = box_inverse[b]
-                for i in range(3):  # the axis in the box's frame
-                    start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
-                                + inverse[i, 2] * ends[k, 0, 2] + inverse[i, 3])
-                    along[i] = (inverse[i, 0] * (ends[k, 1, 0] - ends[k, 0, 0])
-                                + inverse[i, 1] * (ends[k, 1, 1] - ends[k, 0, 1])
-                                + inverse[i, 2] * (ends[k, 1, 2] - ends[k, 0, 2]))
-                best = min(best, segment_box_distance(start, along, box_half[b], cuts))
-            for s in range(round_ends.shape[0]):
-                best = min(best, segment_segment_distance(
-                    ends[k, 0], ends[k, 1], round_ends[s, 0], round_ends[s, 1])
-                    - round_radius[s])
-            obstacles[m, k] = best - capsule_radius[k]
-        for p in range(pairs.shape[0]):
-            i, j = pairs[p, 0], pairs[p, 1]
-            between[m, p] = segment_segment_distance(ends[i, 0], ends[i, 1], ends[j, 0],
-                                                     ends[j, 1]) - capsule_radius[i] \
-                - capsule_radius[j]
+        _distances_at(frames[m], capsule_link, capsule_ends, capsule_radius, box_inverse,
+                      box_half, round_ends, round_radius, pairs, obstacles[m], between[m],
+                      ends, scratch)
     return obstacles, between
+
+
+@numba.njit(cache=True, nogil=True)
+def certify_motion(a: np.ndarray, b: np.ndarray, origins: np.ndarray, axes: np.ndarray,
+                   moving: np.ndarray, reach: np.ndarray, capsule_link: np.ndarray,
+                   capsule_ends: np.ndarray, capsule_radius: np.ndarray,
+                   box_inverse: np.ndarray, box_half: np.ndarray, round_ends: np.ndarray,
+                   round_radius: np.ndarray, pairs: np.ndarray, pair_reach: np.ndarray,
+                   padding: float, smallest: float) -> bool:
+    """Return whether the motion from ``a`` to ``b`` (J,) is certified, all compiled.
+
+    ``a``, ``b``: every joint of the chain's angles (held ones equal); ``moving`` (M,) the
+    moving joints' places; ``reach`` (M, J) `reach_table`; ``pair_reach`` (P, M) the pairs'
+    relative reach; the shapes as `arm_distances` takes them, the root link index J. The rule
+    of `cspace_assist.core.collision3d.Collider.segment_is_free`: from the motion's start,
+    advance by the share of the motion that every capsule's clearance (less ``padding``)
+    and every pair's cover, at least ``smallest`` of it (refused otherwise), up to its end,
+    which must be free.
+    """
+    j_count, k_count, p_count = a.shape[0], capsule_link.shape[0], pairs.shape[0]
+    frames = np.empty((j_count + 1, 4, 4))
+    frames[j_count] = np.eye(4)
+    angles, room = np.empty(j_count), np.empty((3, 4, 4))
+    obstacles, between = np.empty(k_count), np.empty(p_count)
+    ends, scratch = np.empty((k_count, 2, 3)), np.empty((3, 8))
+    change = np.empty(moving.shape[0])
+    for m in range(moving.shape[0]):
+        change[m] = abs(b[moving[m]] - a[moving[m]])
+    capsule_bound, pair_bound = np.zeros(k_count), np.zeros(p_count)
+    for k in range(k_count):  # how far each can move over the whole motion
+        if capsule_link[k] < j_count:
+            for m in range(moving.shape[0]):
+                capsule_bound[k] += change[m] * reach[m, capsule_link[k]]
+    for p in range(p_count):
+        for m in range(moving.shape[0]):
+            pair_bound[p] += change[m] * pair_reach[p, m]
+    s = 0.0
+    while True:
+        for j in range(j_count):
+            angles[j] = a[j] + s * (b[j] - a[j])
+        _frames_into(origins, axes, angles, frames, room)
+        _distances_at(frames, capsule_link, capsule_ends, capsule_radius, box_inverse,
+                      box_half, round_ends, round_radius, pairs, obstacles, between, ends,
+                      scratch)
+        share = math.inf
+        for k in range(k_count):
+            clearance = obstacles[k] - padding
+            if clearance <= 0.0:
+                return False
+            if capsule_bound[k] > 0.0:
+                share = min(share, clearance / capsule_bound[k])
+        for p in range(p_count):
+            clearance = between[p] - 2.0 * padding
+            if clearance <= 0.0:
+                return False
+            if pair_bound[p] > 0.0:
+                share = min(share, clearance / pair_bound[p])
+        if s >= 1.0:
+            return True
+        if share < smallest:
+            return False
+        s = min(1.0, s + share)
