@@ -113,22 +113,33 @@ class OmplRun:
     simplified_times: np.ndarray | None = None
 
 
-def _states(path: object, dof: int) -> np.ndarray:
-    return np.array([[path.getState(i)[k].value for k in range(dof)]
-                     for i in range(path.getStateCount())], dtype=float).reshape(-1, dof)
+#: Each joint's span: None for a circle (SO2), or its limits (radians, a bounded line).
+Limits = tuple[tuple[float, float] | None, ...]
 
 
-def _config(state: object, dof: int) -> np.ndarray:
-    return np.array([state[k].value for k in range(dof)])
+def _values(state: object, limits: Limits) -> list[float]:
+    """Return an OMPL state's angles: an SO2's value, or a bounded line's coordinate."""
+    return [state[k].value if span is None else state[k][0] for k, span in enumerate(limits)]
 
 
-def _short_way(a: object, b: object, dof: int) -> tuple[np.ndarray, np.ndarray]:
+def _states(path: object, limits: Limits) -> np.ndarray:
+    return np.array([_values(path.getState(i), limits) for i in range(path.getStateCount())],
+                    dtype=float).reshape(-1, len(limits))
+
+
+def _config(state: object, limits: Limits) -> np.ndarray:
+    return np.array(_values(state, limits))
+
+
+def _short_way(a: object, b: object, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
     """Return the configurations of OMPL states ``a`` and ``b``, ``b`` the short way from ``a``.
 
-    In plain floats (a motion validator's call: numpy's ufuncs on two angles cost more).
+    The short way round a circle; along a bounded joint, straight. In plain floats (a motion
+    validator's call: numpy's ufuncs on two angles cost more).
     """
-    qa = [a[k].value for k in range(dof)]
-    qb = [x + (b[k].value - x + math.pi) % (2 * math.pi) - math.pi for k, x in enumerate(qa)]
+    qa, qb = _values(a, limits), _values(b, limits)
+    qb = [y if span is not None else x + (y - x + math.pi) % (2 * math.pi) - math.pi
+          for x, y, span in zip(qa, qb, limits, strict=True)]
     return np.array(qa), np.array(qb)
 
 
@@ -155,34 +166,45 @@ def _solve(setup: object, time_limit: float, counts: list[int], threaded: bool) 
     return time.perf_counter() - began
 
 
-def _joint_space(dof: int, seed: int) -> object:
-    """Silence OMPL, seed it (``seed + 1``: it refuses 0) and return (SO2)^dof, unit weights."""
+def _joint_space(limits: Limits, seed: int) -> object:
+    """Silence OMPL, seed it (``seed + 1``: it refuses 0) and return the joints' space.
+
+    One subspace a joint, unit weights: SO2 for a circle, a bounded line for a joint with
+    limits, so that OMPL's distance is the paper's metric.
+    """
     from ompl import base as ob
     from ompl import util as ou
 
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
     ou.RNG.setSeed(int(seed) + 1)
     space = ob.CompoundStateSpace()
-    for _ in range(dof):
-        space.addSubspace(ob.SO2StateSpace(), 1.0)
+    for span in limits:
+        if span is None:
+            space.addSubspace(ob.SO2StateSpace(), 1.0)
+            continue
+        line, bounds = ob.RealVectorStateSpace(1), ob.RealVectorBounds(1)
+        bounds.setLow(float(span[0]))
+        bounds.setHigh(float(span[1]))
+        line.setBounds(bounds)
+        space.addSubspace(line, 1.0)
     return space
 
 
 def _plan_here(is_valid: Callable[[np.ndarray], bool],
                motion_is_valid: Callable[[np.ndarray, np.ndarray], bool] | None,
                start: np.ndarray, target: np.ndarray, planner: str, seed: int,
-               time_limit: float, simplify: bool) -> OmplRun:
+               time_limit: float, simplify: bool, limits: Limits) -> OmplRun:
     from ompl import base as ob
     from ompl import geometric as og
 
     dof = len(start)
-    space = _joint_space(dof, seed)
+    space = _joint_space(limits, seed)
     setup = og.SimpleSetup(space)
     counts = [0, 0]  # state checks, motion checks
 
     def checker(state: object) -> bool:
         counts[0] += 1
-        return not _spent(counts) and bool(is_valid(_config(state, dof)))
+        return not _spent(counts) and bool(is_valid(_config(state, limits)))
 
     setup.setStateValidityChecker(checker)
     information = setup.getSpaceInformation()
@@ -191,15 +213,18 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     class CertifiedMotions(ob.MotionValidator):
         def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
             counts[1] += 1
-            return not _spent(counts) and bool(motion_is_valid(*_short_way(a, b, dof)))
+            return not _spent(counts) and bool(motion_is_valid(*_short_way(a, b, limits)))
 
     if motion_is_valid is not None:
         validator = CertifiedMotions(information)  # kept alive by this frame while OMPL plans
         information.setMotionValidator(validator)
     states = [space.allocState() for _ in range(1 + len(target))]
     for state, q in zip(states, (start, *target), strict=True):
-        for k in range(dof):
-            state[k].value = float(q[k])
+        for k, span in enumerate(limits):
+            if span is None:
+                state[k].value = float(q[k])
+            else:
+                state[k][0] = float(q[k])
         space.enforceBounds(state)
     if len(target) == 1:
         setup.setStartAndGoalStates(states[0], states[1])
@@ -212,7 +237,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
     setup.setPlanner(getattr(og, OMPL_PLANNERS[planner])(setup.getSpaceInformation()))
     solve_time = _solve(setup, time_limit, counts, planner in THREADED_PLANNERS)
     exact = bool(setup.haveExactSolutionPath())
-    raw = _states(setup.getSolutionPath(), dof) if exact else np.empty((0, dof))
+    raw = _states(setup.getSolutionPath(), limits) if exact else np.empty((0, dof))
     simplified, simplify_time = None, 0.0
     if exact and simplify:
         began = time.perf_counter()
@@ -221,7 +246,7 @@ def _plan_here(is_valid: Callable[[np.ndarray], bool],
         simplifier.reduceVertices(path)
         simplifier.ropeShortcutPath(path)
         simplify_time = time.perf_counter() - began
-        simplified = _states(path, dof)
+        simplified = _states(path, limits)
     return OmplRun(raw, simplified, exact, solve_time, simplify_time, *counts)
 
 
@@ -239,7 +264,8 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
     from ompl import geometric as og
 
     dof = len(start)
-    joints = _joint_space(dof, seed)
+    circles = (None,) * dof
+    joints = _joint_space(circles, seed)
     space = ob.SpaceTimeStateSpace(joints, float(speed))
     space.setTimeBounds(0.0, float(horizon))
     setup = og.SimpleSetup(space)
@@ -248,7 +274,7 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
     rng = np.random.default_rng(seed)
 
     def config(state: object) -> np.ndarray:
-        return _config(state[0], dof)
+        return _config(state[0], circles)
 
     def checker(state: object) -> bool:
         counts[0] += 1
@@ -260,7 +286,7 @@ def _plan_here_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
         def checkMotion(self, a: object, b: object) -> bool:  # noqa: N802 (OMPL's name)
             counts[1] += 1
             ta, tb = a[1].position, b[1].position
-            qa, qb = _short_way(a[0], b[0], dof)
+            qa, qb = _short_way(a[0], b[0], circles)
             if _spent(counts) or not tb > ta or (
                     np.abs(qb - qa).sum() > speed * (tb - ta) * (1 + 1e-9)):
                 return False
@@ -357,7 +383,7 @@ def run_ompl_in_time(is_valid_at: Callable[[np.ndarray, float], bool],
 def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: np.ndarray,
              planner: str, *, motion_is_valid: Callable[[np.ndarray, np.ndarray], bool]
              | None = None, seed: int = 0, time_limit: float = 1.0,
-             simplify: bool = True) -> OmplRun:
+             simplify: bool = True, limits: Limits | None = None) -> OmplRun:
     """Plan from ``start`` to ``target`` with an OMPL planner; see the module docstring.
 
     Parameters
@@ -365,7 +391,7 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
     is_valid : callable
         Takes a configuration of shape (n,) (radians) and says whether it is free.
     start : array_like, shape (n,)
-        One angle per joint; n SO2 spaces are compounded.
+        One angle per joint; n joint spaces are compounded (``limits``).
     target : array_like, shape (n,) or (K, n)
         The goal; several configurations (both elbows of a target given as x, y) make OMPL's
         ``GoalStates``: reaching any of them solves the task.
@@ -381,12 +407,16 @@ def run_ompl(is_valid: Callable[[np.ndarray], bool], start: np.ndarray, target: 
         Seconds for ``solve``; simplification comes after it and is timed apart.
     simplify : bool
         Also run OMPL's path simplification.
+    limits : tuple, optional
+        Each joint's span: None for a circle (SO2, the default for every joint), or its
+        limits (radians): a bounded line, along which ``b`` is ``b`` itself.
     """
     if planner not in OMPL_PLANNERS:
         raise KeyError(planner)
     start = np.asarray(start, float)
+    limits = (None,) * len(start) if limits is None else tuple(limits)
     return _in_this_process(_plan_here, (is_valid, motion_is_valid, start, np.asarray(
-        target, float).reshape(-1, len(start)), planner, seed, time_limit, simplify),
+        target, float).reshape(-1, len(start)), planner, seed, time_limit, simplify, limits),
         len(start))
 
 

@@ -110,10 +110,9 @@ def test_the_commands_check_a_3d_scene_or_say_in_one_line_that_they_take_planar_
     checked = CliRunner().invoke(app, ["scene", "validate", str(file)])
     assert checked.exit_code == 0 and "valid 3-D scene 'shelf'" in checked.stdout
     assert "2 steered joints (joint1, joint2)" in checked.stdout
-    planned = CliRunner().invoke(app, ["plan", str(file), "--planner", "rrtconnect",
-                                       "--out", str(tmp_path / "p.json")])
-    assert planned.exit_code == 2 and "scene@3" in planned.stderr
-    assert len(planned.stderr.strip().splitlines()) == 1
+    drawn = CliRunner().invoke(app, ["draw", str(file)])
+    assert drawn.exit_code == 2 and "scene@3" in drawn.stderr
+    assert len(drawn.stderr.strip().splitlines()) == 1
     with pytest.raises(SceneError, match="scene validate"):
         load_scene(str(file))
     file.write_text(json.dumps(scene(name="")))

@@ -251,7 +251,10 @@ def _is_scene3d(file: str) -> bool:
 
     if scene3d_file(file) is not None:
         return True
-    if not Path(file).is_file():
+    try:
+        if not Path(file).is_file():
+            return False
+    except OSError:  # a name the file system cannot take: reading it says so
         return False
     try:
         data = parse_json(read_input_text(file))
@@ -270,8 +273,7 @@ def _validate_scene3d(file: str) -> None:
     console.print(f"{file}: valid 3-D scene {printable(scene.name)!r}: "
                   f"{printable(scene.robot.name)!r} with {scene.dof} steered joints "
                   f"({', '.join(map(printable, scene.steered))}), "
-                  f"{counted(len(scene.obstacles), 'obstacle')}, the target as {target}; "
-                  "steering and planners of 3-D scenes come in a later version")
+                  f"{counted(len(scene.obstacles), 'obstacle')}, the target as {target}")
 
 
 @scene_app.command("random")
@@ -703,6 +705,10 @@ def plan_command(
             takes = ", ".join(map(_flag, record.options)) or "none"
             _fail(f"{_flag(name)}: {planner} takes no such option (its options: {takes})")
 
+    if _is_scene3d(scene):
+        _plan3d(scene, planner, out, given, plot)
+        return
+
     from ..core.path_io import write_path
     from ..core.torus import path_length
 
@@ -756,6 +762,40 @@ def plan_command(
         picture = cspace_png(compute_cspace(loaded, resolution), {planner: result.path})
         _write(plot, lambda: atomic_write_bytes(plot, picture))
         console.print(f"wrote {plot}")
+
+
+def _plan3d(file: str, planner: str, out: Path, given: dict[str, object],
+            plot: Path | None) -> None:
+    """Plan a 3-D scene's task (`plan` for scene@3) and export the path; see `plan3d`."""
+    from planners.plan3d import PLANNERS_3D, plan3d
+
+    from ..core.path_io3d import write_path3d
+    from ..core.scene3d import read_scene3d
+
+    if planner not in PLANNERS_3D:
+        _fail(f"--planner: {planner} does not plan 3-D scenes; these do: "
+              f"{', '.join(PLANNERS_3D)}")
+    if plot is not None or out.name.lower().endswith(".traj.json"):
+        _fail(f"{plot or out}: a 3-D scene's plan is exported as FILE.json or FILE.csv in this "
+              "version")
+    with user_errors():
+        scene = read_scene3d(file)
+        result = plan3d(scene, planner, **{k: v for k, v in given.items()
+                                           if k in ("seed", "time_limit", "simplify",
+                                                    "resolution")})
+    if not result.succeeded:
+        console.print(result.summary().replace(", NOT valid", ""))
+        why = result.details.get("why") or {"no_path": "no path on the map",
+                                             "timeout": "no path found in time"}.get(
+            result.status, "the path failed the certified check")
+        console.print(f"{why}; nothing written")
+        raise typer.Exit(1)
+    console.print(result.summary())
+    with user_errors():
+        _write(out, lambda: write_path3d(out, scene, result.path, arc_lengths(result.path),
+                                         source=planner, extra_metrics=result.metrics))
+    console.print(f"wrote {out} ({counted(len(result.path), 'sample')}, "
+                  f"{result.path_length:.3f} rad over {', '.join(map(printable, scene.steered))})")
 
 
 def _headless() -> bool:

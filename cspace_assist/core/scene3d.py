@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -88,6 +88,8 @@ class Scene3D:
         The same, or None when the target is a tool point (``target_xyz``).
     target_xyz : ndarray, shape (3,), or None
     source : str
+    document : dict
+        The scene's JSON as read (what a path file embeds).
     """
 
     name: str
@@ -103,6 +105,7 @@ class Scene3D:
     target: np.ndarray | None = None
     target_xyz: np.ndarray | None = None
     source: str = "<scene>"
+    document: dict = field(default_factory=dict, repr=False)
 
     @property
     def dof(self) -> int:
@@ -179,7 +182,8 @@ def scene3d_from_dict(data: Any, source: str = "<scene>",
         raise SceneError(source, problems)
     robot, chain, steered, fixed, padding = arm
     return Scene3D(name, robot, chain, steered, fixed, padding, tuple(o for _, o in obstacles),
-                   tuple(n for n, _ in obstacles), pairs, start, target, target_xyz, source)
+                   tuple(n for n, _ in obstacles), pairs, start, target, target_xyz, source,
+                   data)
 
 
 def _arm(value: Any, folder: Path, problems: list[tuple[str, str]]) -> tuple | None:

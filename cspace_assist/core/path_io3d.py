@@ -1,0 +1,99 @@
+"""Path files of 3-D scenes (``cspace-assist/path@1`` with the steered joints' names).
+
+A path of a ``scene@3`` scene is written as the planar ones are (`cspace_assist.core.path_io`):
+JSON with the scene embedded (its document as read, and the file it came from), the source,
+the samples and the metrics, or CSV; it also names the steered joints (``"joints"``, theta's
+order) and gives the tool point. It is certified before it is written
+(`Collider.segment_is_free` on every segment): an uncertified path raises `UnsafePathError`
+and nothing is written. Files are written atomically.
+
+CSV: a header ``t,<joint>,...,x,y,z`` (the steered joints' names; x, y, z the tool point in
+metres) and one row a sample.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .collision3d import Collider
+from .errors import InputError, UnsafePathError
+from .fileio import atomic_write_text
+from .path_io import PATH_FORMAT
+from .scene3d import Scene3D
+
+__all__ = ["path3d_metrics", "write_path3d"]
+
+
+def path3d_metrics(collider: Collider, theta: np.ndarray, t: np.ndarray) -> dict[str, Any]:
+    """Return a path's metrics: its lengths, duration and whether it is certified.
+
+    The lengths in radians (the paper's metric and the Euclidean), the duration in seconds,
+    ``valid`` from the certified check of every segment.
+    """
+    steps = np.diff(theta, axis=0)
+    valid = bool(len(theta)) and collider.is_free(theta[0]) and all(
+        collider.segment_is_free(a, b) for a, b in zip(theta[:-1], theta[1:], strict=True))
+    return {"path_length": float(np.abs(steps).sum()),
+            "euclidean_length": float(np.linalg.norm(steps, axis=1).sum()),
+            "duration_s": float(t[-1] - t[0]) if len(t) else 0.0, "valid": valid}
+
+
+def write_path3d(file: str | os.PathLike[str], scene: Scene3D, theta: np.ndarray,
+                 t: np.ndarray | None = None, *, source: str,
+                 extra_metrics: dict[str, Any] | None = None,
+                 collider: Collider | None = None) -> dict[str, Any]:
+    """Write a path of ``scene`` atomically, JSON or CSV by the suffix; return its record.
+
+    Parameters
+    ----------
+    file : path-like
+        Ends in ``.json`` or ``.csv``.
+    scene : Scene3D
+    theta : array_like, shape (N, m)
+        The steered joints' angles, radians (continuous: no jumps of 2 pi).
+    t : array_like, shape (N,), optional
+        Sample times in seconds; zeros when omitted.
+    source : str
+        Who made the path ("rrtconnect", "optimal", "operator", ...).
+    extra_metrics : dict, optional
+        Further metrics (the computed ones take precedence).
+
+    Raises
+    ------
+    UnsafePathError
+        If the path is not certified collision-free; nothing is written.
+    """
+    suffix = Path(file).suffix.lower()
+    if suffix not in (".json", ".csv"):
+        raise InputError(f"{file}: a path is written as .json or .csv, not "
+                         f"{suffix or 'no suffix'!r}")
+    theta = np.asarray(theta, dtype=float).reshape(-1, scene.dof)
+    t = np.zeros(len(theta)) if t is None else np.asarray(t, dtype=float)
+    collider = collider or Collider(scene)
+    metrics = {**(extra_metrics or {}), **path3d_metrics(collider, theta, t)}
+    if not metrics["valid"]:
+        raise UnsafePathError(f"{file}: the path is not certified collision-free; not written")
+    tool = collider.frames_many(theta)[:, len(scene.chain) - 1, :3, 3]
+    record = {"format": PATH_FORMAT, "scene": scene.document, "scene_file": scene.source,
+              "joints": list(scene.steered), "source": source,
+              "samples": [{"t": float(ti), "theta": [float(v) for v in q]}
+                          for ti, q in zip(t, theta, strict=True)],
+              "metrics": metrics}
+    if suffix == ".json":
+        atomic_write_text(file, json.dumps(record, indent=1) + "\n")
+    else:
+        out = io.StringIO()
+        writer = csv.writer(out, lineterminator="\n")
+        writer.writerow(["t", *scene.steered, "x", "y", "z"])
+        for ti, q, p in zip(t, theta, tool, strict=True):
+            writer.writerow([repr(float(ti)), *(repr(float(v)) for v in q),
+                             *(repr(float(v)) for v in p)])
+        atomic_write_text(file, out.getvalue())
+    return record
