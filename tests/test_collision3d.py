@@ -21,7 +21,10 @@ def cage(padding=0.0):
         "obstacles": [{"box": {"size": [0.2, 0.2, 0.6]}, "pose": {"xyz": [0.45, 0.0, 0.3],
                                                                   "rpy": [0, 0, 0.4]}},
                       {"sphere": {"radius": 0.12}, "pose": {"xyz": [-0.3, 0.35, 0.45]}},
-                      {"box": {"size": [1.6, 1.6, 0.05]}, "pose": {"xyz": [0, 0, -0.3]}}],
+                      {"box": {"size": [1.6, 1.6, 0.05]}, "pose": {"xyz": [0, 0, -0.3]}},
+                      # FCL's share: a cylinder (the kernels take capsules, spheres, boxes)
+                      {"cylinder": {"radius": 0.06, "length": 0.5},
+                       "pose": {"xyz": [-0.35, -0.35, 0.4], "rpy": [0.3, 0, 0]}}],
         "start": {"theta": [3.0, 0.0, 0.0]}, "target": {"theta": [0.0, 0.0, 0.0]}})
 
 
@@ -45,6 +48,10 @@ def inside_an_obstacle(scene, q, rng):
                 rel = (world - obstacle.frame[:3, 3]) @ obstacle.frame[:3, :3]
                 if obstacle.kind == "box":
                     hit = (np.abs(rel) <= obstacle.size / 2).all(axis=1)
+                elif obstacle.kind == "cylinder":
+                    radius, length = obstacle.size
+                    hit = (np.hypot(rel[:, 0], rel[:, 1]) <= radius) & (
+                        np.abs(rel[:, 2]) <= length / 2)
                 else:
                     hit = np.linalg.norm(rel, axis=1) <= obstacle.size[0]
                 if hit.any():

@@ -90,3 +90,18 @@ def test_plan_writes_a_path_file_naming_the_steered_joints(tmp_path):
                                   str(tmp_path / "b.json")])
     assert refused.exit_code == 2 and "does not plan 3-D scenes" in refused.output
     assert not (tmp_path / "b.json").exists()
+
+
+@pytest.mark.parametrize("name", ["elbow3-cage", "paper-fig3-3d", "ur5-around-post",
+                                  "ur5-shelf"])
+def test_each_built_in_3d_scene_is_a_task_the_planners_solve_certified(name):
+    from cspace_assist.core.scene3d import builtin_scene3d_names
+
+    assert name in builtin_scene3d_names()
+    scene = read_scene3d(name)
+    collider = Collider(scene)
+    assert collider.is_free(scene.start) and collider.is_free(scene.target)
+    assert not collider.segment_is_free(scene.start, scene.target)  # not the straight way
+    for planner in ("optimal", "rrtconnect"):
+        result = plan3d(scene, planner, time_limit=5.0, collider=collider)
+        assert result.succeeded, (name, result.summary())

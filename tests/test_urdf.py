@@ -190,7 +190,7 @@ def test_the_bundled_elbow3_is_the_arm_its_formula_gives():
     chain = robot.chain()
     assert [j.limits for j in chain if j.moves] == [None, (-2.6, 2.6), (-2.6, 2.6)]
     assert {link: [s.kind for s in shapes] for link, shapes in robot.collisions.items()} == {
-        "base_link": ["cylinder"], "upper_arm": ["capsule"], "forearm": ["capsule"]}
+        "base_link": ["capsule"], "upper_arm": ["capsule"], "forearm": ["capsule"]}
     rng = np.random.default_rng(11)
     for q1, q2, q3 in rng.uniform(-2.5, 2.5, (50, 3)):
         reach = 0.4 * np.cos(q2) + 0.3 * np.cos(q2 + q3)

@@ -182,6 +182,15 @@ def scene_list() -> None:
                       str(len(cmap.scene.obstacles)), size, str(cmap.virtual_obstacle_count),
                       str(cmap.free_component_count), "yes" if cmap.path_exists else "no")
     _wide().print(table)
+    from ..core.scene3d import builtin_scene3d_names, read_scene3d
+
+    spatial = Table("name", "arm", "steered joints", "obstacles",
+                    title="Built-in 3-D scenes (scene@3: validate, cspace and plan take them)")
+    for name in builtin_scene3d_names():
+        scene3d = read_scene3d(name)
+        spatial.add_row(name, scene3d.robot.name, ", ".join(scene3d.steered),
+                        str(len(scene3d.obstacles)))
+    _wide().print(spatial)
 
 
 @scene_app.command("show")

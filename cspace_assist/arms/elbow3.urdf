@@ -2,10 +2,10 @@
 <!-- A simple spatial arm of three joints: a base turning about z (continuous), a shoulder
      and an elbow pitching about y (limited to +-2.6 rad), an upper arm of 0.4 m and a forearm
      of 0.3 m, the shoulder 0.3 m above the base. Collision geometry: capsules along the
-     links, and a cylinder for the column, which stops 6 cm below the shoulder. -->
+     links and the column, which stops 6 cm below the shoulder. -->
 <robot name="elbow3">
   <link name="base_link">
-    <collision><origin xyz="0 0 0.12"/><geometry><cylinder radius="0.05" length="0.24"/></geometry></collision>
+    <collision><origin xyz="0 0 0.12"/><geometry><capsule radius="0.05" length="0.14"/></geometry></collision>
   </link>
   <link name="turret"/>
   <link name="upper_arm">
