@@ -31,7 +31,7 @@ from cspace_assist.core.scene3d import Scene3D
 from .ompl_adapter import OMPL_PLANNERS, run_ompl
 from .result import PlanResult
 
-__all__ = ["MAX_REPAIRS", "PLANNERS_3D", "RESOLUTION_3D", "path_is_free3d", "plan3d"]
+__all__ = ["MAX_REPAIRS", "PLANNERS_3D", "RESOLUTION_3D", "plan3d", "unwrapped"]
 
 #: The planners of a 3-D scene.
 PLANNERS_3D: tuple[str, ...] = ("optimal", *OMPL_PLANNERS)
@@ -39,14 +39,6 @@ PLANNERS_3D: tuple[str, ...] = ("optimal", *OMPL_PLANNERS)
 RESOLUTION_3D = {2: 128, 3: 48}
 #: How often the optimum takes out a cell the certified check refused and searches again.
 MAX_REPAIRS = 64
-
-
-def path_is_free3d(collider: Collider, path: np.ndarray) -> bool:
-    """Return whether every segment of ``path`` (K, m) is certified (`segment_is_free`)."""
-    if len(path) == 0 or not collider.is_free(path[0]):
-        return False
-    return all(collider.segment_is_free(a, b) for a, b in zip(path[:-1], path[1:],
-                                                               strict=True))
 
 
 def unwrapped(path: np.ndarray, limits: tuple) -> np.ndarray:
@@ -112,7 +104,7 @@ def _result(scene: Scene3D, collider: Collider, name: str, status: str,
     path += scene.start - path[0]  # OMPL's angles in (-pi, pi]: the turns the start had
     path[0], path[-1] = scene.start, path[-1] + _short(path[-1], scene.target, scene.limits)
     steps = np.diff(path, axis=0)
-    return PlanResult(name, status, path, elapsed, checks, path_is_free3d(collider, path),
+    return PlanResult(name, status, path, elapsed, checks, collider.path_is_free(path),
                       float(np.abs(steps).sum()), float(np.linalg.norm(steps, axis=1).sum()),
                       seed, details)
 

@@ -105,3 +105,26 @@ def test_each_built_in_3d_scene_is_a_task_the_planners_solve_certified(name):
     for planner in ("optimal", "rrtconnect"):
         result = plan3d(scene, planner, time_limit=5.0, collider=collider)
         assert result.succeeded, (name, result.summary())
+
+
+def test_a_trajectory_gives_every_joint_of_the_urdf_the_held_ones_at_rest(shelf, tmp_path):
+    from cspace_assist.core.path_io3d import write_trajectory3d
+    from cspace_assist.core.trajectory import read_trajectory
+
+    collider = Collider(shelf)
+    path = plan3d(shelf, "optimal", collider=collider).path
+    out = tmp_path / "shelf.traj.json"
+    timed = write_trajectory3d(out, shelf, path, 1.0, 2.0, collider=collider)
+    document = json.loads(out.read_text())
+    names = [j.name for j in shelf.chain if j.moves]
+    assert document["joint_names"] == names and len(names) == 6
+    back = read_trajectory(out)
+    lift, elbow = names.index("shoulder_lift_joint"), names.index("elbow_joint")
+    held = [k for k in range(6) if k not in (lift, elbow)]
+    np.testing.assert_allclose(back.positions[:, held], np.array(
+        [[shelf.fixed.get(names[k], 0.0) for k in held]] * len(back.t)))
+    assert not back.velocities[:, held].any()
+    np.testing.assert_allclose(back.positions[0, [lift, elbow]], shelf.start)
+    np.testing.assert_allclose(back.positions[-1, [lift, elbow]], shelf.target, atol=1e-9)
+    assert collider.free_many(back.positions[:, [lift, elbow]]).all()
+    assert np.abs(back.velocities).max() <= 1.0 + 1e-9 and timed.t[-1] > 0

@@ -715,7 +715,7 @@ def plan_command(
             _fail(f"{_flag(name)}: {planner} takes no such option (its options: {takes})")
 
     if _is_scene3d(scene):
-        _plan3d(scene, planner, out, given, plot)
+        _plan3d(scene, planner, out, given, plot, (max_velocity, max_acceleration))
         return
 
     from ..core.path_io import write_path
@@ -774,19 +774,22 @@ def plan_command(
 
 
 def _plan3d(file: str, planner: str, out: Path, given: dict[str, object],
-            plot: Path | None) -> None:
-    """Plan a 3-D scene's task (`plan` for scene@3) and export the path; see `plan3d`."""
+            plot: Path | None, limits: tuple[float, float]) -> None:
+    """Plan a 3-D scene's task (`plan` for scene@3) and export the path; see `plan3d`.
+
+    ``limits``: a trajectory's joint speed and acceleration limits (rad/s, rad/s^2).
+    """
     from planners.plan3d import PLANNERS_3D, plan3d
 
-    from ..core.path_io3d import write_path3d
+    from ..core.path_io3d import write_path3d, write_trajectory3d
     from ..core.scene3d import read_scene3d
 
     if planner not in PLANNERS_3D:
         _fail(f"--planner: {planner} does not plan 3-D scenes; these do: "
               f"{', '.join(PLANNERS_3D)}")
-    if plot is not None or out.name.lower().endswith(".traj.json"):
-        _fail(f"{plot or out}: a 3-D scene's plan is exported as FILE.json or FILE.csv in this "
-              "version")
+    if plot is not None:
+        _fail(f"{plot}: --plot draws planar scenes; `cspace-assist cspace` draws a 3-D "
+              "scene's map")
     with user_errors():
         scene = read_scene3d(file)
         result = plan3d(scene, planner, **{k: v for k, v in given.items()
@@ -800,6 +803,15 @@ def _plan3d(file: str, planner: str, out: Path, given: dict[str, object],
         console.print(f"{why}; nothing written")
         raise typer.Exit(1)
     console.print(result.summary())
+    if out.name.lower().endswith(".traj.json"):
+        timed = []
+        with user_errors():
+            _write(out, lambda: timed.append(write_trajectory3d(out, scene, result.path,
+                                                                *limits)))
+        console.print(f"wrote {out} (a joint trajectory of every joint of "
+                      f"{printable(scene.robot.name)!r} under {limits[0]:g} rad/s and "
+                      f"{limits[1]:g} rad/s^2: {timed[0].t[-1]:.1f} s)")
+        return
     with user_errors():
         _write(out, lambda: write_path3d(out, scene, result.path, arc_lengths(result.path),
                                          source=planner, extra_metrics=result.metrics))

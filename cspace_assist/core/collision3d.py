@@ -312,6 +312,19 @@ class Collider:
                 return False
             s = min(1.0, s + share)
 
+    def path_is_free(self, path: np.ndarray) -> bool:
+        """Return whether every segment of ``path`` (K, m) is certified (`segment_is_free`)."""
+        path = np.asarray(path, dtype=float)
+        if len(path) == 0 or not self.is_free(path[0]):
+            return False
+        return all(self.segment_is_free(a, b) for a, b in zip(path[:-1], path[1:],
+                                                              strict=True))
+
+    def motions_are_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Return whether each motion from ``a[i]`` to ``b[i]`` (M, m) is certified, (M,)."""
+        return np.array([self.segment_is_free(x, y) for x, y in zip(a, b, strict=True)],
+                        dtype=bool)
+
     def _moving_change(self, dq: np.ndarray) -> np.ndarray:
         """Return the change of every moving joint of the chain (held ones 0) for ``dq``."""
         change = np.zeros(int(self._moving.sum()))

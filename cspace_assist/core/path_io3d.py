@@ -27,8 +27,9 @@ from .errors import InputError, UnsafePathError
 from .fileio import atomic_write_text
 from .path_io import PATH_FORMAT
 from .scene3d import Scene3D
+from .trajectory import Trajectory, write_timed
 
-__all__ = ["path3d_metrics", "write_path3d"]
+__all__ = ["path3d_metrics", "write_path3d", "write_trajectory3d"]
 
 
 def path3d_metrics(collider: Collider, theta: np.ndarray, t: np.ndarray) -> dict[str, Any]:
@@ -38,8 +39,7 @@ def path3d_metrics(collider: Collider, theta: np.ndarray, t: np.ndarray) -> dict
     ``valid`` from the certified check of every segment.
     """
     steps = np.diff(theta, axis=0)
-    valid = bool(len(theta)) and collider.is_free(theta[0]) and all(
-        collider.segment_is_free(a, b) for a, b in zip(theta[:-1], theta[1:], strict=True))
+    valid = collider.path_is_free(theta)
     return {"path_length": float(np.abs(steps).sum()),
             "euclidean_length": float(np.linalg.norm(steps, axis=1).sum()),
             "duration_s": float(t[-1] - t[0]) if len(t) else 0.0, "valid": valid}
@@ -97,3 +97,31 @@ def write_path3d(file: str | os.PathLike[str], scene: Scene3D, theta: np.ndarray
                              *(repr(float(v)) for v in p)])
         atomic_write_text(file, out.getvalue())
     return record
+
+
+def write_trajectory3d(file: str | os.PathLike[str], scene: Scene3D, theta: np.ndarray,
+                       max_velocity: float | np.ndarray, max_acceleration: float | np.ndarray,
+                       sample_period: float = 0.05,
+                       collider: Collider | None = None) -> Trajectory:
+    """Write a certified path of ``scene`` as a joint trajectory of every joint, atomically.
+
+    `cspace_assist.core.trajectory.write_trajectory` for a URDF arm: the path (N, m) of the
+    steered joints is shortened and timed under the limits (per steered joint, rad/s and
+    rad/s^2), and the file names every moving joint of the URDF's chain in its order, the
+    held ones constant at their scene angles and at rest, so a real controller can play it.
+
+    Raises
+    ------
+    UnsafePathError
+        If the path is not certified collision-free (nothing is written).
+    """
+    collider = collider or Collider(scene)
+    theta = np.asarray(theta, dtype=float).reshape(-1, scene.dof)
+    if not collider.path_is_free(theta):
+        raise UnsafePathError(f"{file}: the path is not certified collision-free; not written")
+    names = [joint.name for joint in scene.chain if joint.moves]
+    held = np.array([scene.fixed.get(name, 0.0) for name in names])
+    steered = np.array([names.index(name) for name in scene.steered])
+    return write_timed(file, scene.name, names, theta, collider.motions_are_free,
+                       collider.path_is_free, max_velocity, max_acceleration, sample_period,
+                       held, steered)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,8 @@ from .fileio import InputFileError, atomic_write_text, parse_json, read_input_te
 from .scene import Scene
 
 __all__ = ["MAX_JOINTS", "MAX_POINTS", "TRAJECTORY_FORMAT", "Trajectory", "point_count",
-           "read_trajectory", "shorten", "time_parameterize", "write_trajectory"]
+           "read_trajectory", "shorten", "shorten_by", "time_parameterize", "write_timed",
+           "write_trajectory"]
 
 TRAJECTORY_FORMAT = "cspace-assist/joint-trajectory@1"
 #: Largest time stamp read, seconds (as path files).
@@ -117,13 +119,24 @@ def shorten(scene: Scene, path: np.ndarray) -> np.ndarray:
     ndarray, shape (M, n)
         A subsequence of the path's vertices, M <= K, with the same ends.
     """
-    qs = check_configs(path, scene.arm.dof)
+    return shorten_by(check_configs(path, scene.arm.dof),
+                      lambda a, b: segments_are_free(scene, a, b))
+
+
+def shorten_by(path: np.ndarray,
+               motions_are_free: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+    """Return `shorten`'s path of ``path`` (K, n), motions certified by ``motions_are_free``.
+
+    ``motions_are_free(a, b)``: (M, n) starts and ends, (M,) whether each straight motion is
+    certified.
+    """
+    qs = np.asarray(path, dtype=float)
     kept = [0]
     while kept[-1] < len(qs) - 1:
         i = kept[-1]
         ahead = np.arange(i + 1, len(qs))
-        free = segments_are_free(scene, np.repeat(qs[i:i + 1], len(ahead), axis=0), qs[ahead])
-        kept.append(int(ahead[np.flatnonzero(free)[-1]]) if free.any() else i + 1)
+        free = motions_are_free(np.repeat(qs[i:i + 1], len(ahead), axis=0), qs[ahead])
+        kept.append(int(ahead[np.flatnonzero(free)[-1]]) if np.any(free) else i + 1)
     return qs[kept]
 
 
@@ -220,28 +233,60 @@ def write_trajectory(file: str | os.PathLike[str], scene: Scene, path: np.ndarra
         If the path is not certified collision-free (nothing is written).
     """
     qs = check_configs(path, scene.arm.dof)
-    vmax = _limits(max_velocity, scene.arm.dof, "max velocity")
-    amax = _limits(max_acceleration, scene.arm.dof, "max acceleration")
+    _limits(max_velocity, scene.arm.dof, "max velocity")
+    _limits(max_acceleration, scene.arm.dof, "max acceleration")
     if not path_is_free(scene, qs):
         raise UnsafePathError(f"{file}: the path is not certified collision-free; not written")
-    short = shorten(scene, qs)
-    if not path_is_free(scene, short):  # certified by construction; checked as every export
+    return write_timed(file, scene.name, [f"joint{k + 1}" for k in range(scene.arm.dof)], qs,
+                       lambda a, b: segments_are_free(scene, a, b),
+                       lambda short: path_is_free(scene, short), max_velocity,
+                       max_acceleration, sample_period)
+
+
+def write_timed(file: str | os.PathLike[str], scene_name: str, joint_names: list[str],
+                path: np.ndarray,
+                motions_are_free: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                path_is_certified: Callable[[np.ndarray], bool],
+                max_velocity: float | np.ndarray, max_acceleration: float | np.ndarray,
+                sample_period: float = 0.05, held: np.ndarray | None = None,
+                steered: np.ndarray | None = None) -> Trajectory:
+    """Shorten, time and write a certified ``path`` (K, n) of ``joint_names``' angles.
+
+    `write_trajectory` for any arm: ``motions_are_free`` certifies `shorten_by`'s motions and
+    ``path_is_certified`` the shortened path (checked again, as every export). When
+    ``joint_names`` names more joints than the path steers, ``held`` (J,) gives every joint's
+    angle and ``steered`` (n,) the columns the path's joints take (the others constant, at
+    rest).
+    """
+    dof = path.shape[1]
+    vmax = _limits(max_velocity, dof, "max velocity")
+    amax = _limits(max_acceleration, dof, "max acceleration")
+    short = shorten_by(path, motions_are_free)
+    if not path_is_certified(short):  # certified by construction; checked as every export
         raise UnsafePathError(f"{file}: the shortened path is not certified; not written")
     trajectory = time_parameterize(short, vmax, amax, sample_period)
-    planned = _stretches(qs)
+    planned = _stretches(path)
     trajectory.as_planned_s = sum(total for _, _, total in _phases(planned, vmax, amax))
+    positions, velocities, accelerations = (trajectory.positions, trajectory.velocities,
+                                            trajectory.accelerations)
+    if held is not None:
+        positions, velocities, accelerations = (
+            np.repeat(np.asarray(base, dtype=float)[None], len(trajectory.t), axis=0)
+            for base in (held, np.zeros(len(held)), np.zeros(len(held))))
+        positions[:, steered] = trajectory.positions
+        velocities[:, steered] = trajectory.velocities
+        accelerations[:, steered] = trajectory.accelerations
     document = {
         "format": TRAJECTORY_FORMAT,
-        "scene": scene.name,
-        "joint_names": [f"joint{k + 1}" for k in range(scene.arm.dof)],
+        "scene": scene_name,
+        "joint_names": list(joint_names),
         "limits": {"max_velocity": vmax.tolist(), "max_acceleration": amax.tolist()},
         "duration_s": float(trajectory.t[-1]),
         "duration_as_planned_s": trajectory.as_planned_s,
         "corners": {"as_planned": len(planned) - 2, "shortened": len(_stretches(short)) - 2},
         "points": [{"positions": p.tolist(), "velocities": v.tolist(),
                     "accelerations": a.tolist(), "time_from_start": _stamp(float(t))}
-                   for t, p, v, a in zip(trajectory.t, trajectory.positions,
-                                         trajectory.velocities, trajectory.accelerations,
+                   for t, p, v, a in zip(trajectory.t, positions, velocities, accelerations,
                                          strict=True)],
     }
     atomic_write_text(file, json.dumps(document, indent=1) + "\n")
