@@ -128,3 +128,44 @@ def test_a_trajectory_gives_every_joint_of_the_urdf_the_held_ones_at_rest(shelf,
     np.testing.assert_allclose(back.positions[-1, [lift, elbow]], shelf.target, atol=1e-9)
     assert collider.free_many(back.positions[:, [lift, elbow]]).all()
     assert np.abs(back.velocities).max() <= 1.0 + 1e-9 and timed.t[-1] > 0
+
+
+def test_an_unseen_urdf_with_primitives_and_a_mesh_validates_maps_and_plans(tmp_path):
+    """A URDF and a scene the project has never seen, from files, through the commands."""
+    cube = "".join(f"v {x} {y} {z}\n" for x in (-1, 1) for y in (-1, 1) for z in (-1, 1))
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "block.obj").write_text(cube)
+    (tmp_path / "arm.urdf").write_text(
+        '<robot name="two"><link name="base"><collision><geometry><box size="0.2 0.2 0.1"/>'
+        '</geometry></collision></link>'
+        '<link name="upper"><collision><origin xyz="0.25 0 0" rpy="0 1.5708 0"/><geometry>'
+        '<cylinder radius="0.04" length="0.5"/></geometry></collision></link>'
+        '<link name="fore"><collision><origin xyz="0.2 0 0"/><geometry>'
+        '<mesh filename="parts/block.obj" scale="0.2 0.03 0.03"/></geometry></collision></link>'
+        '<joint name="pan" type="continuous"><parent link="base"/><child link="upper"/>'
+        '<origin xyz="0 0 0.2"/><axis xyz="0 0 1"/></joint>'
+        '<joint name="bend" type="revolute"><parent link="upper"/><child link="fore"/>'
+        '<origin xyz="0.5 0 0"/><axis xyz="0 0 1"/>'
+        '<limit lower="-2.5" upper="2.5" effort="1" velocity="1"/></joint></robot>')
+    (tmp_path / "task.json").write_text(json.dumps({
+        "format": "cspace-assist/scene@3", "name": "unseen",
+        "arm": {"urdf": "arm.urdf", "joints": ["pan", "bend"]},
+        "obstacles": [{"name": "post", "box": {"size": [0.1, 0.1, 0.6]},
+                       "pose": {"xyz": [0.0, 0.6, 0.2]}},
+                      {"name": "rock", "mesh": {"file": "parts/block.obj",
+                                                "scale": [0.1, 0.1, 0.1]},
+                       "pose": {"xyz": [-0.6, 0.0, 0.2]}}],
+        "start": {"theta": [0.0, 0.0]}, "target": {"theta": [2.2, 1.0]}}))
+    runner, task = CliRunner(), str(tmp_path / "task.json")
+    checked = runner.invoke(app, ["scene", "validate", task])
+    assert checked.exit_code == 0 and "valid 3-D scene 'unseen'" in checked.output
+    mapped = runner.invoke(app, ["cspace", task, "--out", str(tmp_path / "map.npy")])
+    assert mapped.exit_code == 0, mapped.output
+    occupied = np.load(tmp_path / "map.npy")
+    assert occupied.shape == (64, 64) and occupied.any() and not occupied.all()
+    for planner in ("optimal", "rrtconnect"):
+        out = tmp_path / f"{planner}.json"
+        done = runner.invoke(app, ["plan", task, "--planner", planner, "--out", str(out)])
+        assert done.exit_code == 0, done.output
+        record = json.loads(out.read_text())
+        assert record["metrics"]["valid"] and record["joints"] == ["pan", "bend"]
