@@ -1,4 +1,4 @@
-"""Benchmark: collision analysis of a spatial arm (the UR5 bundled arm) among 3-D obstacles.
+"""Benchmark: a spatial arm (the bundled UR5) among 3-D obstacles: its checks and its figure.
 
 It times, on this machine and in one run:
 
@@ -9,11 +9,14 @@ It times, on this machine and in one run:
   contact test), so the FCL loop stands in for it and is reported as such;
 - the map of ``ur5-shelf`` with three steered joints (pan, lift, elbow) at 64^3;
 - the certified motion check of a 0.1 rad step (Euclidean, over the six joints) of the UR5
-  among 10 random boxes, from free configurations (median and 95th percentile).
+  among 10 random boxes, from free configurations (median and 95th percentile);
+- a drag step in the 3-D figure (`OperatorFigure3D` on the Agg canvas, ``ur5-shelf``): a
+  synthetic pointer motion in C-space to the redrawn canvas (the arm and the C-point blitted
+  over the background), against a full redraw of the figure measured in the same run.
 
 Targets: the 128 x 128 map at most 100 ms and at least 5 times faster than the baseline; 64^3
-at most 2 s; the certified 0.1 rad step at most 50 us median. Prints a table, and the JSON
-line last.
+at most 2 s; the certified 0.1 rad step at most 50 us median; the drag step at most 50 ms
+median. Prints a table, and the JSON line last.
 
 Run: ``python benchmarks/bench_3d.py``
 """
@@ -90,6 +93,38 @@ def among_boxes(seed: int = 0):
         "start": {"theta": [0.0] * 6}, "target": {"theta": [0.0] * 6}})
 
 
+def drag_steps(count: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Return the milliseconds of drag steps in the 3-D figure, and of full redraws."""
+    from matplotlib.backend_bases import MouseEvent
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from cspace_assist.apps.figure3d import OperatorFigure3D
+    from cspace_assist.operators.console3d import Console3D
+    from cspace_assist.operators.session3d import Session3D
+
+    figure = Figure(figsize=(12, 6))
+    FigureCanvasAgg(figure)
+    session = Session3D(read_scene3d("ur5-shelf"))
+    ui = OperatorFigure3D(Console3D(session), figure)
+    figure.canvas.draw()
+    start = session.config
+    x, y = ui.ax_c.transData.transform(start)
+    MouseEvent("button_press_event", figure.canvas, x, y, button=1)._process()
+    steps, redraws = [], []
+    for k in range(count):
+        goal = start + np.array([0.4, -0.3]) * (k + 1) / count
+        gx, gy = ui.ax_c.transData.transform(goal)
+        began = time.perf_counter()
+        MouseEvent("motion_notify_event", figure.canvas, gx, gy, button=1)._process()
+        steps.append(time.perf_counter() - began)
+        if k % 10 == 0:
+            began = time.perf_counter()
+            figure.canvas.draw()
+            redraws.append(time.perf_counter() - began)
+    return np.array(steps) * 1e3, np.array(redraws) * 1e3
+
+
 def main() -> None:
     shelf = read_scene3d("ur5-shelf")
     compute_cspace3d(shelf, 8)  # the kernels compiled (or loaded from numba's cache)
@@ -121,13 +156,17 @@ def main() -> None:
         checks.append(time.perf_counter() - t0)
     checks = np.array(checks) * 1e6
 
+    drags, redraws = drag_steps()
     rows = [("ur5-shelf map 128 x 128", f"{ours * 1e3:.1f} ms", "100 ms"),
             ("  FCL loop over the same cells (baseline)", f"{baseline * 1e3:.0f} ms",
              f"x{baseline / ours:.1f} (target x5); same map: {same}"),
             ("ur5-shelf, three joints, 64^3", f"{cube:.2f} s", "2 s"),
             ("certified 0.1 rad step, UR5 among 10 boxes (median)",
              f"{np.median(checks):.0f} us", "50 us"),
-            ("  95th percentile", f"{np.percentile(checks, 95):.0f} us", "")]
+            ("  95th percentile", f"{np.percentile(checks, 95):.0f} us", ""),
+            ("drag step in the 3-D figure (median)", f"{np.median(drags):.1f} ms", "50 ms"),
+            ("  full redraw of the figure (baseline)", f"{np.median(redraws):.1f} ms",
+             f"x{np.median(redraws) / np.median(drags):.1f}")]
     print(f"3-D collision analysis on {platform.processor() or platform.machine()}")
     for name, value, target in rows:
         print(f"{name:<55} {value:>10}   {target}")
@@ -135,7 +174,8 @@ def main() -> None:
                       "ratio": baseline / ours, "same_map": same, "map_64_cubed_s": cube,
                       "step_median_us": float(np.median(checks)),
                       "step_p95_us": float(np.percentile(checks, 95)),
-                      "steps": int(len(checks))}))
+                      "steps": int(len(checks)), "drag_step_ms": float(np.median(drags)),
+                      "redraw_ms": float(np.median(redraws))}))
 
 
 if __name__ == "__main__":

@@ -110,9 +110,9 @@ def test_the_commands_check_a_3d_scene_or_say_in_one_line_that_they_take_planar_
     checked = CliRunner().invoke(app, ["scene", "validate", str(file)])
     assert checked.exit_code == 0 and "valid 3-D scene 'shelf'" in checked.stdout
     assert "2 steered joints (joint1, joint2)" in checked.stdout
-    drawn = CliRunner().invoke(app, ["draw", str(file)])
-    assert drawn.exit_code == 2 and "scene@3" in drawn.stderr
-    assert len(drawn.stderr.strip().splitlines()) == 1
+    shown = CliRunner().invoke(app, ["scene", "show", str(file)])
+    assert shown.exit_code == 2 and "scene@3" in shown.stderr
+    assert len(shown.stderr.strip().splitlines()) == 1
     with pytest.raises(SceneError, match="scene validate"):
         load_scene(str(file))
     file.write_text(json.dumps(scene(name="")))

@@ -892,6 +892,14 @@ def draw(
         if record.suffix.lower() != ".json":
             _fail(f"{record}: --record must end in .json")
         _check_out(record, "--record", scene)
+    if _is_scene3d(scene):
+        others = {"--assist": assist, "--sensor": sensor, "--range": sensing_range,
+                  "--show-world": show_world, "--web": web}
+        given = [name for name, value in others.items() if value not in (None, False)]
+        if given:
+            _fail(f"{given[0]}: a 3-D scene's figure takes --record, --step and --resolution")
+        _draw3d(scene, record, step, resolution)
+        return
     with user_errors():
         loaded = load_scene(scene)
         loaded = loaded.replace(information=information_for(loaded.information, sensor,
@@ -921,6 +929,32 @@ def draw(
         plt.show()
     finally:  # the window closed, or the process is stopped: the recording policy writes
         console.interface_closed()
+
+
+def _draw3d(file: str, record: Path | None, step: float, resolution: int | None) -> None:
+    """Open the 3-D scene's figure (`draw` for scene@3); on close, export to ``record``."""
+    from ..core.scene3d import read_scene3d
+
+    with user_errors():
+        scene = read_scene3d(file)
+    if _headless():
+        _fail(f"no display for the interactive figure; instead: `cspace-assist cspace {file} "
+              "--out FILE.png`")
+    import matplotlib.pyplot as plt
+
+    from ..operators.console3d import Console3D
+    from ..operators.session3d import Session3D
+    from .figure3d import OperatorFigure3D
+
+    with user_errors():
+        console3d = Console3D(Session3D(scene, step=step), resolution, record)
+    OperatorFigure3D(console3d)
+    try:
+        plt.show()
+    finally:  # the window closed, or the process is stopped: the console writes
+        with user_errors():
+            for file in console3d.interface_closed():
+                console.print(f"wrote {file}")
 
 
 def _draw_on_the_web(scene: Scene, record: Path | None, step: float, assist: bool,

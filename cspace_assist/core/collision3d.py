@@ -119,6 +119,7 @@ class Collider:
         shapes = [(k, shape) for k, link in enumerate(owners)
                   for shape in scene.robot.collisions.get(link, ())]
         self._link_of = np.array([k for k, _ in shapes], dtype=np.int64)
+        self._shapes = [shape for _, shape in shapes]
         self._objects = [fcl.CollisionObject(_geometry(shape)) for _, shape in shapes]
         self._shape_frames = np.array([shape.frame for _, shape in shapes]).reshape(-1, 4, 4)
         rounded = np.array([shape.kind in ROUND_KINDS for _, shape in shapes], dtype=bool)
@@ -311,6 +312,12 @@ class Collider:
             if share < SMALLEST_SHARE:
                 return False
             s = min(1.0, s + share)
+
+    def link_shapes_at(self, q: np.ndarray) -> list[tuple[UrdfShape, np.ndarray]]:
+        """Return each link shape and its frame in the world (4, 4) at ``q`` (for drawing)."""
+        frames = self.frames_many(np.asarray(q, dtype=float)[None])[0]
+        return [(shape, frames[k] @ shape.frame)
+                for k, shape in zip(self._link_of.tolist(), self._shapes, strict=True)]
 
     def path_is_free(self, path: np.ndarray) -> bool:
         """Return whether every segment of ``path`` (K, m) is certified (`segment_is_free`)."""

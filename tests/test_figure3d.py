@@ -1,0 +1,115 @@
+"""The operator's figure of a 3-D scene, headless (Agg, synthetic events), and its console:
+a drag in C-space steers the arm there under the collision rule, keys jog the tool, the right
+button turns the view without moving the arm, the wheel turns the third joint's slice, and
+what is drawn is the view (the links' axes where the forward kinematics puts them)."""
+
+import numpy as np
+import pytest
+from matplotlib.backend_bases import KeyEvent, MouseEvent
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from cspace_assist.apps.figure3d import OperatorFigure3D, shape_faces
+from cspace_assist.core.collision3d import Collider
+from cspace_assist.core.scene3d import read_scene3d
+from cspace_assist.core.urdf import UrdfShape
+from cspace_assist.operators.console3d import Console3D
+from cspace_assist.operators.session3d import Session3D
+
+
+def headless(name, resolution=32):
+    session = Session3D(read_scene3d(name), clock=lambda: 0.0)
+    figure = Figure(figsize=(12, 6))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure3D(Console3D(session, resolution), figure)
+    figure.canvas.draw()
+    return ui
+
+
+def mouse(ui, name, ax, xy, button=1, step=None):
+    x, y = ax.transData.transform(xy)
+    extra = {} if step is None else {"step": step}
+    MouseEvent(name, ui.fig.canvas, x, y, button=button, **extra)._process()
+
+
+def test_a_drag_in_cspace_steers_the_arm_and_the_links_are_drawn_where_they_are():
+    ui = headless("ur5-shelf")
+    session = ui.console.session
+    start = session.config
+    goal = start + np.array([0.3, -0.2])
+    mouse(ui, "button_press_event", ui.ax_c, goal)
+    for _ in range(40):
+        mouse(ui, "motion_notify_event", ui.ax_c, goal, button=1)
+    mouse(ui, "button_release_event", ui.ax_c, goal)
+    assert np.linalg.norm(session.config - goal) < 0.03  # there, one step an update
+    assert Collider(session.scene).path_is_free(session.samples[1])
+    view = ui.console.view()
+    for line, (shape, frame) in zip(ui._links, view.links, strict=True):
+        xs, ys, zs = line.get_data_3d()
+        half = float(shape.size[1]) / 2 if shape.kind == "capsule" else 0.0
+        np.testing.assert_allclose(np.array([xs, ys, zs]).T,
+                                   np.array([[0, 0, -half], [0, 0, half]]) @ frame[:3, :3].T
+                                   + frame[:3, 3])
+    np.testing.assert_allclose(ui._point.get_data(), view.point[:, None])
+
+
+def test_the_right_button_turns_the_view_and_leaves_the_arm_where_it_is():
+    ui = headless("ur5-around-post")
+    session = ui.console.session
+    before, azimuth = session.config, ui.ax_w.azim
+    x, y = ui.ax_w.transAxes.transform((0.5, 0.5))
+    MouseEvent("button_press_event", ui.fig.canvas, x, y, button=3)._process()
+    for dx in (10, 30, 60):
+        MouseEvent("motion_notify_event", ui.fig.canvas, x + dx, y, button=3)._process()
+    MouseEvent("button_release_event", ui.fig.canvas, x + 60, y, button=3)._process()
+    assert ui.ax_w.azim != azimuth
+    np.testing.assert_array_equal(session.config, before)
+    assert session.moves_requested == 0
+
+
+def test_keys_jog_the_tool_and_the_wheel_turns_the_third_joints_slice():
+    ui = headless("elbow3-cage", resolution=24)
+    session = ui.console.session
+    tool = session.tool
+    KeyEvent("key_press_event", ui.fig.canvas, "pageup")._process()
+    assert session.tool[2] > tool[2] + 0.005  # jogged up
+    cells = ui.console.view().cells
+    for _ in range(8):
+        mouse(ui, "scroll_event", ui.ax_c, (1.0, 0.0), step=1)
+    assert session.config[2] > 0.1
+    assert ui.console.view().cells is not cells  # another slice of the map
+    assert "elbow" in ui._status.get_text()
+
+
+@pytest.mark.parametrize("kind, size", [("box", [0.2, 0.4, 0.6]), ("sphere", [0.3]),
+                                        ("capsule", [0.1, 0.5]), ("cylinder", [0.1, 0.5])])
+def test_a_shapes_drawn_surface_lies_on_it(kind, size):
+    frame = np.eye(4)
+    frame[:3, 3] = (1.0, 2.0, 3.0)
+    shape = UrdfShape(kind, np.eye(4), np.array(size, dtype=float))
+    points = np.concatenate(shape_faces(shape, frame)) - frame[:3, 3]
+    if kind == "box":
+        assert np.allclose(np.abs(points), np.array(size) / 2)
+    elif kind == "sphere":
+        np.testing.assert_allclose(np.linalg.norm(points, axis=1), size[0])
+    elif kind == "cylinder":
+        np.testing.assert_allclose(np.hypot(points[:, 0], points[:, 1]), size[0])
+    else:  # a capsule: at its radius from its axis segment
+        along = np.clip(points[:, 2], -size[1] / 2, size[1] / 2)
+        np.testing.assert_allclose(np.linalg.norm(points - np.column_stack(
+            [0 * along, 0 * along, along]), axis=1), size[0], atol=1e-12)
+
+
+def test_draw_opens_a_3d_scene_and_refuses_the_planar_options_in_one_line(monkeypatch):
+    from typer.testing import CliRunner
+
+    from cspace_assist.apps.cli import app
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    runner = CliRunner()
+    planar = runner.invoke(app, ["draw", "ur5-shelf", "--sensor", "tactile"])
+    assert planar.exit_code == 2 and "--sensor: a 3-D scene's figure takes" in planar.output
+    headless_run = runner.invoke(app, ["draw", "ur5-shelf"])
+    assert headless_run.exit_code == 2
+    assert "no display" in headless_run.output and "cspace ur5-shelf" in headless_run.output
