@@ -31,7 +31,7 @@ from cspace_assist.core.scene3d import Scene3D
 from .ompl_adapter import OMPL_PLANNERS, run_ompl
 from .result import PlanResult
 
-__all__ = ["MAX_REPAIRS", "PLANNERS_3D", "RESOLUTION_3D", "plan3d", "unwrapped"]
+__all__ = ["MAX_REPAIRS", "PLANNERS_3D", "RESOLUTION_3D", "plan3d", "shortest_cells", "unwrapped"]
 
 #: The planners of a 3-D scene.
 PLANNERS_3D: tuple[str, ...] = ("optimal", *OMPL_PLANNERS)
@@ -135,7 +135,7 @@ def _optimal(scene: Scene3D, collider: Collider, n: int
         return "failed", None, checks, details
     for repair in range(MAX_REPAIRS + 1):
         details["repairs"] = repair
-        cells = _shortest_cells(free, widths, scene.limits, start, target)
+        cells = shortest_cells(free, widths, scene.limits, start, target)
         if cells is None:
             size = " x ".join([str(n)] * scene.dof)
             details["why"] = (f"no path on the {size} map (a passage narrower than a cell "
@@ -179,7 +179,7 @@ def _cell(scene: Scene3D, q: np.ndarray, n: int) -> tuple[int, ...]:
     return tuple(cell)
 
 
-def _shortest_cells(free: np.ndarray, widths: list[float], limits: tuple,
+def shortest_cells(free: np.ndarray, widths: list[float], limits: tuple,
                     start: tuple[int, ...], target: tuple[int, ...]
                     ) -> list[tuple[int, ...]] | None:
     """Return the cells of a shortest way over ``free`` face neighbours, or None.

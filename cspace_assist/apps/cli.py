@@ -773,6 +773,36 @@ def plan_command(
         console.print(f"wrote {plot}")
 
 
+#: The suite of the built-in 3-D scenes (`cspace_assist.apps.bench3d`).
+SUITE_3D = "3d"
+
+
+def _bench3d(planners: tuple[str, ...], runs: int, time_limit: float, simulated: bool,
+             out: Path) -> None:
+    """Run the bench of the 3-D scenes (`bench --suite 3d`), print its table, write it."""
+    from planners.plan3d import PLANNERS_3D
+
+    from ..core.scene3d import builtin_scene3d_names
+    from .bench3d import bench3d_table, run_bench3d, write_bench3d
+
+    others = [n for n in planners if n not in PLANNERS_3D]
+    if others:
+        _fail(f"--planners: {', '.join(others)} do not plan 3-D scenes; these do: "
+              f"{', '.join(PLANNERS_3D)}")
+    scenes = builtin_scene3d_names()
+    began = time.perf_counter()
+    with Progress(console=console, transient=True) as progress:
+        bar = progress.add_task(f"{len(scenes)} 3-D scenes", total=len(scenes))
+        with user_errors():
+            records = run_bench3d(planners, runs, time_limit, simulated,
+                                  progress=lambda name: progress.advance(bar))
+    _wide().print(bench3d_table(records))
+    with user_errors():
+        written = write_bench3d(out, records)
+    console.print(f"{len(records)} runs in {time.perf_counter() - began:.1f} s; wrote "
+                  f"{len(written)} files to {out}/ (results.csv, results.json)")
+
+
 def _plan3d(file: str, planner: str, out: Path, given: dict[str, object],
             plot: Path | None, limits: tuple[float, float]) -> None:
     """Plan a 3-D scene's task (`plan` for scene@3) and export the path; see `plan3d`.
@@ -1020,8 +1050,9 @@ def replay(
 
 @app.command("bench")
 def bench(
-    suite: Annotated[str, typer.Option(help="A built-in suite (default) or a folder of scene "
-                                            "files.")] = "default",
+    suite: Annotated[str, typer.Option(help="A built-in suite (default), a folder of scene "
+                                            "files, or 3d: the built-in 3-D scenes.")]
+    = "default",
     operator: Annotated[list[Path] | None, typer.Option(
         help="An operator recording (path JSON); repeat for more.")] = None,
     planners: Annotated[str, typer.Option(help="Planners, comma-separated (see `plan --planner "
@@ -1066,6 +1097,12 @@ def bench(
     problem = out_folder_problem(out)
     if problem:
         _fail(f"--out {out}: {problem}")
+    if suite == SUITE_3D:
+        if operator or information != "complete" or scheduler is not None or workers != 1:
+            _fail("--suite 3d: runs the built-in 3-D scenes in this process; it takes "
+                  "--planners, --runs, --time-limit, --simulated and --out")
+        _bench3d(names, runs, time_limit, simulated, out)
+        return
     with user_errors():
         given = [m for m in information.split(",") if m.strip()]
         if len(given) > MAX_INFORMATION_MODELS:

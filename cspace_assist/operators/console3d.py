@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.cspace_map3d import axis_centres, axis_spans, compute_cspace3d
+from ..core.cspace_map3d import axis_spans, compute_cspace3d
 from ..core.jogging import tool_point
 from ..core.scene3d import Scene3D
 from ..core.urdf import UrdfShape
@@ -60,6 +60,8 @@ class View3D:
         The C-point and the target on the pane (None without a target).
     trace : ndarray, shape (K, 2)
         The recorded path on the pane.
+    third : float or None
+        The third steered joint's angle, radians, at which the pane slices (three or more).
     status : tuple of str
     message : str
     reached : bool
@@ -75,6 +77,7 @@ class View3D:
     point: np.ndarray
     target: np.ndarray | None
     trace: np.ndarray
+    third: float | None
     status: tuple[str, ...]
     message: str
     reached: bool
@@ -93,11 +96,11 @@ class Console3D:
         n = MAP_RESOLUTION_3D[scene.dof] if resolution is None else resolution
         self.occupied = (compute_cspace3d(scene, n, session.collider)
                          if scene.dof in (2, 3) else None)
-        self._centres = axis_centres(scene, n)
         spans = axis_spans(scene)
         self.extent = (*spans[0], *spans[1])
         self._goal: np.ndarray | None = None
         self._held = False
+        self._slice: tuple[int, np.ndarray] | None = None  # (the third joint's cell, cells)
         self.message = ""
         self._target_tool = (None if scene.target is None
                               else tool_point(session.collider, scene.target))
@@ -190,7 +193,8 @@ class Console3D:
         return View3D(scene, links, joints, frames[len(scene.chain) - 1, :3, 3],
                       self._target_tool, self._cells(q), self.extent, shown[-1],
                       None if scene.target is None else self._on_pane(scene.target[None, :2])[0],
-                      shown, tuple(self.status_fields()), self.message, session.reached)
+                      shown, float(q[2]) if scene.dof >= 3 else None,
+                      tuple(self.status_fields()), self.message, session.reached)
 
     def status_fields(self) -> list[str]:
         """Return the status line's fields: time, length, refused moves, the tool, REACHED."""
@@ -208,18 +212,22 @@ class Console3D:
         return fields
 
     def _cells(self, q: np.ndarray) -> np.ndarray:
-        """Return the pane's cells: the map of two joints, or the slice at the third's cell."""
+        """Return the pane's cells: the map of two joints, or the slice at the third's cell.
+
+        The same array while the slice holds (a new one for another slice).
+        """
         if self.occupied is None:
             return np.zeros((2, 2), dtype=bool)
         if self.occupied.ndim == 2:
             return self.occupied
-        centres = self._centres[2]
         low, high = axis_spans(self.session.scene)[2]
-        n = len(centres)
+        n = self.occupied.shape[2]
         angle = q[2] if self.session.scene.limits[2] is not None else np.mod(q[2] - low,
                                                                             2 * np.pi) + low
         k = int(min(max(np.floor((angle - low) / (high - low) * n), 0), n - 1))
-        return self.occupied[:, :, k]
+        if self._slice is None or self._slice[0] != k:
+            self._slice = (k, np.ascontiguousarray(self.occupied[:, :, k]))
+        return self._slice[1]
 
     def _on_pane(self, qs: np.ndarray) -> np.ndarray:
         """Return configurations' first two angles (K, 2) on the pane (a circle's 0 to 2 pi)."""

@@ -90,6 +90,11 @@ class Session3D:
         return self._samples.times, self._samples.configs
 
     @property
+    def sample_count(self) -> int:
+        """Return the number of recorded samples (without building the arrays)."""
+        return len(self._samples)
+
+    @property
     def elapsed(self) -> float:
         """Return the seconds since the session (or its reset) began."""
         return self.clock() - self._began

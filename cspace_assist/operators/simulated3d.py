@@ -1,0 +1,176 @@
+"""Simulated operators of a 3-D scene: the C-space operator and the Cartesian jogger.
+
+Each drives a `Console3D` on a simulated clock through its inputs (drags, the wheel, keys)
+and reads only its `View3D`, as the planar simulated participants do
+(`cspace_assist.operators.simulated`):
+
+- `cspace_operator3d` sees the C-space pane (the map of two steered joints; of three, the
+  slice at the third's angle): it takes a shortest way over the pane's free cells to the
+  target's cell and drags the C-point along it; where the way through the slice is shut, or
+  once over the target, it turns the wheel toward the target's third angle; a refused step
+  marks the cell ahead blocked in what it believes, and it plans again;
+- `jogging_operator3d` sees W-space: it presses the key of the axis along which the tool is
+  farthest from the target's tool point (one tool step a key), as a person jogging a real
+  arm does; after a refused jog the next best key, and after ``patience`` refused jogs in a
+  row, or three times as many without coming nearer, a detour: back off from the best way,
+  then along a side of it chosen at random; it stops within ``near`` metres of the target's
+  tool point (jogging may bring the tool there with another configuration than the
+  target's: not reached, by the one definition of reaching).
+
+Both stop when the view says the target is reached, or at ``max_time`` seconds. They read
+nothing of the console but its view: a refused input is the trace not growing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.scene3d import Scene3D
+from .console3d import JOG_KEYS, Console3D, View3D
+from .hand import SimulatedClock
+from .session3d import Session3D
+
+__all__ = ["OPERATORS_3D", "RATE_HZ", "cspace_operator3d", "jogging_operator3d"]
+
+#: Updates a second of the simulated operators (the console's ticks, the keys' repeat).
+RATE_HZ = 30.0
+
+
+def _console(scene: Scene3D, resolution: int | None) -> tuple[Console3D, SimulatedClock]:
+    clock = SimulatedClock()
+    return Console3D(Session3D(scene, clock=clock), resolution), clock
+
+
+def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
+                      resolution: int | None = None) -> Console3D:
+    """Simulate a person steering the C-point through the map; see the module."""
+    from planners.plan3d import shortest_cells
+
+    console, clock = _console(scene, resolution)
+    rng = np.random.default_rng(seed)
+    view = console.view()
+    n = view.cells.shape[0]
+    x0, x1, y0, y1 = view.extent
+    widths = [(x1 - x0) / n, (y1 - y0) / n]
+    believed: dict[int, np.ndarray] = {}  # slice -> what it believes blocked there
+
+    def cell_of(p: np.ndarray) -> tuple[int, int]:
+        return (int(min(max((p[0] - x0) // widths[0], 0), n - 1)),
+                int(min(max((p[1] - y0) // widths[1], 0), n - 1)))
+
+    def centre(c: tuple[int, int]) -> np.ndarray:
+        return np.array([x0 + (c[0] + 0.5) * widths[0], y0 + (c[1] + 0.5) * widths[1]])
+
+    third = scene.dof >= 3
+    turn = 1
+    while clock.now < max_time and not view.reached:
+        blocked = believed.setdefault(_slice_key(view, n), view.cells.copy())
+        here, goal = cell_of(view.point), cell_of(view.target)
+        cells = None if blocked[goal] else shortest_cells(~blocked, widths,
+                                                          scene.limits[:2], here, goal)
+        over = cells is not None and len(cells) <= 1  # on the target's cell
+        if over and not (third and abs(np.sin(0.5 * (scene.target[2] - view.third))) > 0.02):
+            _follow(console, clock, view.target, max_time)  # the last stretch
+            view = console.view()
+            break
+        if cells is None or over:
+            if not third:
+                break  # no way on the map it sees
+            if over:  # over the target: the wheel toward its third angle
+                turn = int(np.sign(np.sin(scene.target[2] - view.third)) or turn)
+            # else the way through this slice is shut: the wheel on, the way it turns
+            before = view.third
+            console.scroll("cspace", turn)
+            clock.now += 1.0 / RATE_HZ
+            view = console.view()
+            if view.third == before:  # the wheel is refused there: the other way
+                turn = -turn
+                console.scroll("cspace", turn)
+                view = console.view()
+            continue
+        console.press("cspace", view.point)
+        for c in cells[1:]:
+            view, stuck = _follow(console, clock, centre(c) + rng.normal(
+                0.0, 0.1 * min(widths), 2), max_time, 0.6 * min(widths), press=False)
+            if stuck:
+                blocked[c] = True
+                break
+            if view.reached:
+                break
+        console.release()
+        view = console.view()
+    return console
+
+
+def _slice_key(view: View3D, n: int) -> int:
+    """Return which slice of the map the pane shows (0 for a map of two joints)."""
+    return 0 if view.third is None else hash(view.cells.tobytes()) % (1 << 61)
+
+
+def _follow(console: Console3D, clock: SimulatedClock, aim: np.ndarray, max_time: float,
+            near: float = 1e-3, *, press: bool = True) -> tuple[View3D, bool]:
+    """Drag the C-point toward ``aim`` until within ``near``, stuck (3 refusals) or time up.
+
+    Returns the view and whether it was stuck.
+    """
+    if press:
+        console.press("cspace", console.view().point)
+    console.drag("cspace", aim)
+    stuck, view = 0, console.view()
+    while clock.now < max_time and not view.reached:
+        clock.now += 1.0 / RATE_HZ
+        before = len(view.trace)
+        console.tick()
+        view = console.view()
+        if len(view.trace) == before:  # refused: the view shows the arm waiting
+            stuck += 1
+            if stuck >= 3:
+                return view, True
+        if np.abs(view.point - aim).max() < near:
+            break
+    if press:
+        console.release()
+    return view, False
+
+
+def jogging_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
+                       patience: int = 10, detour: int = 30, near: float = 0.005,
+                       resolution: int | None = None) -> Console3D:
+    """Simulate a person jogging the tool toward the target's tool point; see the module."""
+    console, clock = _console(scene, resolution)
+    rng = np.random.default_rng(seed)
+    keys = list(JOG_KEYS)
+    directions = np.array([JOG_KEYS[k] for k in keys], dtype=float)
+    view = console.view()
+    refused, detours, stalled = 0, [], 0
+    nearest = np.inf if view.target_tool is None else float(
+        np.linalg.norm(view.target_tool - view.tool))
+    while clock.now < max_time and not view.reached and view.target_tool is not None:
+        clock.now += 1.0 / RATE_HZ
+        ranked = np.argsort(-(directions @ (view.target_tool - view.tool)), kind="stable")
+        if detours:
+            key = detours.pop()
+        else:  # the best way; after a refusal the next best, and so on
+            key = keys[int(ranked[refused % len(keys)])]
+        before = len(view.trace)
+        console.key(key)
+        view = console.view()
+        refused = refused + 1 if len(view.trace) == before else 0
+        distance = float(np.linalg.norm(view.target_tool - view.tool))
+        stalled = 0 if distance < nearest - 1e-4 else stalled + 1
+        nearest = min(nearest, distance)
+        if (refused >= patience or stalled >= 3 * patience) and not detours:
+            # Back off from the best way, then go round a side of it.
+            stalled = 0
+            best = directions[ranked[0]]
+            away = keys[int(np.argmin(directions @ best))]
+            sides = [k for k, d in zip(keys, directions, strict=True) if d @ best == 0]
+            side = sides[int(rng.integers(len(sides)))]
+            detours, refused = [side] * (detour - detour // 3) + [away] * (detour // 3), 0
+        if np.linalg.norm(view.target_tool - view.tool) < near:
+            break  # on the target's tool point: as near as jogging comes
+    return console
+
+
+#: The simulated operators of a 3-D scene, by the name the bench gives them.
+OPERATORS_3D = {"cspace-operator": cspace_operator3d, "jogging-operator": jogging_operator3d}
