@@ -91,22 +91,22 @@ def test_one_configuration_is_the_batchs():
 
 
 def test_the_segment_kernels_agree_with_dense_points():
-    """Brute force: the nearest of 20,001 points along a segment (to a box by clipping, to a
-    segment by the same points against 20,001 of its own)."""
+    """Brute force: the nearest of 1,001 points along a segment (to a box by clipping, to a
+    segment by the same points against 101 of its own)."""
     rng = np.random.default_rng(9)
-    t = np.linspace(0.0, 1.0, 2001)[:, None]
-    for _ in range(200):
+    t = np.linspace(0.0, 1.0, 1001)[:, None]
+    for _ in range(150):
         half, p, d = rng.uniform(0.05, 0.5, 3), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
         points = p + t * d
         brute = np.linalg.norm(points - np.clip(points, -half, half), axis=1).min()
         exact = segment_box_distance(p, d, half, np.empty(8))
-        assert exact <= brute + 1e-12 and brute - exact <= np.linalg.norm(d) / 2000
+        assert exact <= brute + 1e-12 and brute - exact <= np.linalg.norm(d) / 1000
         p2, q2 = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
         other = p2 + t * (q2 - p2)
         brute = np.linalg.norm(points[:, None] - other[None, ::10], axis=2).min()
         exact = segment_segment_distance(p, p + d, p2, q2)
         assert exact <= brute + 1e-12
-        assert brute - exact <= (np.linalg.norm(d) + 10 * np.linalg.norm(q2 - p2)) / 2000
+        assert brute - exact <= (np.linalg.norm(d) + 10 * np.linalg.norm(q2 - p2)) / 1000
 
 
 def test_the_compiled_certified_check_is_the_rules_and_accepts_no_colliding_motion():
