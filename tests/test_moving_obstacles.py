@@ -27,6 +27,7 @@ from cspace_assist.core.scene_io import (
 )
 from cspace_assist.operators import commands
 from cspace_assist.operators.console import Console
+from cspace_assist.operators.panes import PaneCache
 from cspace_assist.operators.session import OperatorSession
 from planners import plan
 
@@ -379,7 +380,7 @@ def test_the_warning_cells_hold_every_cell_an_obstacle_blocks_within_the_horizon
     session, clock = console.session, console.clock
     for now in (1.5, 5.2):
         clock.now = now
-        warning = session.warning_cells()
+        warning = PaneCache().warning_cells(session)
         blocked_now = session.cmap.occupied
         for t in np.linspace(now, now + 1.0, 41):  # the oracle: the maps at 41 instants
             later = compute_cspace(session.scene.at(t), session.cmap.resolution).occupied

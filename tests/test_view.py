@@ -13,6 +13,7 @@ from cspace_assist.operators.console import Console, TrialLock
 from cspace_assist.operators.hand import SimulatedClock
 from cspace_assist.operators.session import OperatorSession
 from cspace_assist.operators.view import OVERVIEW_SLICES, overview_angles
+from cspace_assist.operators.world import WARNING_HORIZON_S, WarningShade
 
 
 def cell(angle, n):
@@ -67,7 +68,9 @@ def test_a_moving_worlds_pane_is_the_map_of_now_with_its_shade():
         view = console.view()
         np.testing.assert_array_equal(view.cspace.cells, compute_cspace(scene.at(t),
                                                                         64).occupied)
-        np.testing.assert_array_equal(view.cspace.shade, console.session.warning_cells())
+        cmap = console.session.cmap  # the shade, made afresh: the cells of the next second
+        np.testing.assert_array_equal(view.cspace.shade, WarningShade().cells(
+            scene, t, WARNING_HORIZON_S, cmap.resolution, cmap.occupied))
         placed = scene.at(t).obstacles
         assert all(shapely.equals_exact(a, b, 1e-9)
                    for a, b in zip(view.world.obstacles, placed, strict=True))

@@ -2,10 +2,10 @@
 
 `PaneCache.panes` gives what each pane shown draws (`cspace_assist.operators.view`): the
 C-space pane's slice through the arm (the map, or what is known, and the warning shade among
-moving obstacles), the overview's small multiples, W-space's obstacles and arm, and the
-target's configurations. A pane is computed again only when what it shows changed: the map
-(a new object on every edit, and every instant among moving obstacles), the slice's pair or
-the cells of the joints it goes through, what became known.
+moving obstacles: `PaneCache.warning_cells`), the overview's small multiples, W-space's
+obstacles and arm, and the target's configurations. A pane is computed again only when what
+it shows changed: the map (a new object on every edit, and every instant among moving
+obstacles), the slice's pair or the cells of the joints it goes through, what became known.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from .view import (
     overview_pane,
     sensed_title,
 )
+from .world import WARNING_HORIZON_S, WarningShade
 
 __all__ = ["PaneCache"]
 
@@ -38,6 +39,7 @@ class PaneCache:
 
     def __init__(self) -> None:
         self._kept: dict[str, tuple[Any, Any]] = {}  # pane -> (key, pane)
+        self._shade = WarningShade()
 
     def _get(self, name: str, key: Any, make: Any) -> Any:
         kept = self._kept.get(name)
@@ -83,9 +85,18 @@ class PaneCache:
         key = (id(source), getattr(source, "updates", 0), slice_.shown,
                _hidden_cells(cells.shape[0], q, slice_.shown), session.elapsed if shade else 0)
         return self._get("cspace", key, lambda: cspace_pane(
-            cells, q, slice_.shown, shade=session.warning_cells() if shade else None,
+            cells, q, slice_.shown, shade=self.warning_cells(session) if shade else None,
             what=functools.partial(cspace_what, session.cmap,
                                    session.known if incomplete else None, moving=scene.moving)))
+
+    def warning_cells(self, session: OperatorSession) -> np.ndarray:
+        """Return the free cells a moving obstacle may block within `WARNING_HORIZON_S`.
+
+        Shape (N,) * n bool, on the session's map of now (`WarningShade.cells`).
+        """
+        cmap = session.cmap
+        return self._shade.cells(session.scene, session.elapsed, WARNING_HORIZON_S,
+                                 cmap.resolution, cmap.occupied)
 
     def _world(self, session: OperatorSession, q: np.ndarray) -> WorldPane:
         joints = joints_from_config(session.scene.arm, q)

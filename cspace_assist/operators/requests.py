@@ -10,7 +10,7 @@ time; these functions only say where the step heads, from the arm's configuratio
 - W-space joint mode: joint k turns so that its link points at a point (`joint_goal`).
 - W-space tip mode: the endpoint toward a point by at most ``tip_step`` (`tip_toward`),
   inverse kinematics keeping the elbow branch and (three links or more) the tip's orientation
-  phi, no joint moving more than the bound of a tip update (`bounded_change`); the tip's
+  phi, no joint moving more than the bound of a tip update (`tip_control.TipSteering`); the tip's
   orientation turned about the tip (`phi_toward`).
 - Among moving obstacles: the smallest move out of the way of an obstacle about to strike
   (`evasion`).
@@ -32,7 +32,7 @@ from ..core.spacetime import first_contact
 from ..core.torus import short_difference
 from .tip_control import within_reach
 
-__all__ = ["EVADE_MAX_STEPS", "bounded_change", "evasion", "joint_goal", "phi_toward",
+__all__ = ["EVADE_MAX_STEPS", "evasion", "joint_goal", "phi_toward",
            "tip_toward", "unit_direction"]
 
 #: With `OperatorSession.evade` on, the longest move out of an obstacle's way the computer
@@ -103,15 +103,6 @@ def phi_toward(q: np.ndarray, phi: float, step: float) -> float | None:
     if abs(turn) < 1e-12:
         return None
     return here + float(np.clip(turn, -step, step))
-
-
-def bounded_change(q: np.ndarray, goal: np.ndarray, bound: float) -> np.ndarray:
-    """Return the change from ``q`` toward ``goal``, the short way, no joint over ``bound``."""
-    change = short_difference(q, goal)
-    largest = float(np.abs(change).max())
-    if largest > bound:
-        change *= bound / largest
-    return change
 
 
 def evasion(scene: Scene, q: np.ndarray, now: float, step: float, horizon: float,

@@ -31,7 +31,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..core.arm import config_from_tip, elbow_of_config, joints_from_config, tip_from_config
+from ..core.arm import joints_from_config, tip_from_config
 from ..core.checks import check_config
 from ..core.collision import is_free
 from ..core.cspace_map import CSpaceMap
@@ -45,7 +45,6 @@ from .environment import Edit, Offer, added, deleted, moved, sketch_offer
 from .maps import SessionMaps
 from .moves import Move, certified, move_times, slide, waits
 from .requests import (
-    bounded_change,
     evasion,
     joint_goal,
     phi_toward,
@@ -53,12 +52,11 @@ from .requests import (
     unit_direction,
 )
 from .samples import Samples
-from .tip_control import target_pose, tip_joint_bound
+from .tip_control import TipSteering, target_pose, tip_joint_bound
 from .world import (
     WARNING_HORIZON_S,
     Strike,
     Threat,
-    WarningShade,
     WorldClock,
     rest_or_strike,
     threat_at,
@@ -121,7 +119,6 @@ class OperatorSession:
                              "complete information only")
         self._scene = scene
         self._maps = SessionMaps(resolution)
-        self._shade = WarningShade()
         self._threat: tuple | None = None  # (what, threat) of `threat`, for one instant
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
@@ -180,7 +177,7 @@ class OperatorSession:
         #: Where and when a moving obstacle struck the arm, or None.
         self.struck: Strike | None = None
         self._history: list[np.ndarray] = []
-        self._elbow: str | None = None  # the branch tip mode keeps while the arm is straight
+        self._tip = TipSteering()  # keeps the elbow branch while the arm is straight
         self.moves_requested = 0
         self.moves_refused = 0
         self.moves_evaded = 0
@@ -253,18 +250,6 @@ class OperatorSession:
     def paused(self) -> bool:
         """Return whether the world's clock is paused (moving obstacles, for teaching)."""
         return self.world_clock.paused
-
-    def warning_cells(self, horizon: float = WARNING_HORIZON_S) -> np.ndarray | None:
-        """Return the free cells a moving obstacle may block within ``horizon`` seconds.
-
-        Shape (N,) * n bool, on the map of now (`cmap`; `WarningShade.cells`). None for a
-        static scene.
-        """
-        if not self.scene.moving:
-            return None
-        cmap = self.cmap
-        return self._shade.cells(self._scene, self.elapsed, horizon, cmap.resolution,
-                                 cmap.occupied)
 
     @property
     def world(self) -> Scene:
@@ -353,28 +338,15 @@ class OperatorSession:
 
     def set_target_xy(self, xy: np.ndarray, elbow: str | None = None,
                       phi: float | None = None) -> None:
-        """Make the endpoint position ``xy`` the target, with ``elbow`` (default: the current).
+        """Make the endpoint position ``xy`` the target (`tip_control.target_pose`).
 
-        Either elbow counts as reaching the target (`cspace_assist.core.scene.target_configs`); if
-        the preferred elbow's configuration collides and the other's does not, the target's
-        configuration (the one planners head for) is the other's. For three links or more
-        ``phi`` is the tip's orientation, the arm's present one by default; four links or more
-        keep the hand's present angles (`cspace_assist.core.arm.configs_from_tip`), and the
-        target is then given by its angles (the only pose of such an arm in the scene format).
-
-        Raises
-        ------
-        OutOfReachError
-            If the point is out of reach.
-        InputError
-            If the arm collides there with either elbow; the target is left as it was.
+        With the preferred ``elbow`` (the arm's present one by default) unless only the other
+        is free; ``phi`` the tip's orientation for three links or more. Either elbow counts as
+        reaching it. Raises `OutOfReachError` out of reach and `InputError` where the arm
+        collides with either elbow (the target left as it was).
         """
         pose = target_pose(self.world, self.config, check_config(xy, 2), elbow, phi)
         self.scene = self.scene.replace(target=pose)
-
-    def _hand(self) -> np.ndarray | None:
-        """Return the hand's angles tip mode holds (theta4..: four links or more), or None."""
-        return self.config[3:] if self.scene.arm.dof >= 4 else None
 
     # -- requests ---------------------------------------------------------------------------
 
@@ -448,31 +420,24 @@ class OperatorSession:
                                  "the wrist cannot go round the tip there")
 
     def _move_tip_to(self, tip: np.ndarray, phi: float | None, why: str | None = None) -> Move:
-        """Move toward the configuration that puts the tip at ``tip`` (orientation ``phi``).
+        """Move toward the tip at ``tip`` (orientation ``phi``) by `TipSteering.step_to`.
 
-        The elbow branch kept, no joint moving more than `tip_joint_bound` (ill-conditioned
-        near the reach's edge: a bounded step); a point the arm cannot reach is refused, saying
-        ``why`` (the inverse kinematics' reason by default).
+        A point the arm cannot reach is refused, saying ``why`` (the inverse kinematics'
+        reason by default).
         """
         q = self.config
         try:
-            goal = config_from_tip(self.scene.arm, tip, self._tip_elbow(q), phi, self._hand())
+            new = self._tip.step_to(self.scene.arm, q, tip, phi, self.tip_step)
         except OutOfReachError as exc:
             self.moves_requested += 1
             self.moves_refused += 1
             return Move(False, q, f"out of reach: {why or exc}")
-        return self._attempt(q + bounded_change(q, goal, self.tip_joint_bound))
+        return self._attempt(new)
 
     @property
     def tip_joint_bound(self) -> float:
         """Return the largest joint change of one tip-mode update, radians (`tip_joint_bound`)."""
         return tip_joint_bound(self.scene.arm, self.tip_step)
-
-    def _tip_elbow(self, q: np.ndarray) -> str:
-        """Return the elbow branch to keep: the configuration's, unless the arm is straight."""
-        if abs(math.sin(q[1])) > 1e-6 or self._elbow is None:
-            self._elbow = elbow_of_config(q)
-        return self._elbow
 
     def execute(self, path: np.ndarray, max_updates: int = 100_000) -> list[Move]:
         """Follow a path of configurations (N, n) under the same rules, update by update.

@@ -6,15 +6,18 @@ keep the rules; this module computes what they need of the arm's kinematics.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..core.arm import ELBOWS, Arm, config_from_tip, elbow_of_config, joints_from_config
 from ..core.collision import are_free
 from ..core.errors import InputError
 from ..core.scene import Pose, Scene
+from ..core.torus import short_difference
 
-__all__ = ["TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "target_pose", "tip_joint_bound",
-           "within_reach"]
+__all__ = ["TIP_JOINT_FACTOR", "TIP_REACH_MARGIN", "TipSteering", "target_pose",
+           "tip_joint_bound", "within_reach"]
 
 #: Tip mode keeps the endpoint this fraction of the arm's reach inside the outer reach: the
 #: elbow then stays bent by at least about 0.28 rad (for l1 = 1, l2 = 0.8), where a pixel of
@@ -34,6 +37,36 @@ def tip_joint_bound(arm: Arm, tip_step: float) -> float:
     near singularities.
     """
     return TIP_JOINT_FACTOR * tip_step / min(arm.l1, arm.l2)
+
+
+class TipSteering:
+    """Tip mode's update: the configuration that moves the tip toward where it is asked.
+
+    The elbow branch is kept (the configuration's, or while the arm is straight the one it
+    last bent to), four links or more keep the hand's angles, and no joint moves more than
+    `tip_joint_bound` in one update (ill-conditioned near the reach's edge: a bounded step).
+    """
+
+    def __init__(self) -> None:
+        self._elbow: str | None = None
+
+    def step_to(self, arm: Arm, q: np.ndarray, tip: np.ndarray, phi: float | None,
+                tip_step: float) -> np.ndarray:
+        """Return where one update from ``q`` (n,) goes toward the tip at ``tip`` (2,).
+
+        ``phi``: the tip's orientation (three links or more), radians.
+
+        Raises
+        ------
+        OutOfReachError
+            If the arm cannot put the tip there.
+        """
+        if abs(math.sin(q[1])) > 1e-6 or self._elbow is None:
+            self._elbow = elbow_of_config(q)
+        goal = config_from_tip(arm, tip, self._elbow, phi, q[3:] if arm.dof >= 4 else None)
+        change = short_difference(q, goal)  # the short way, no joint over the bound
+        largest, bound = float(np.abs(change).max()), tip_joint_bound(arm, tip_step)
+        return q + (change * (bound / largest) if largest > bound else change)
 
 
 def within_reach(arm: Arm, q: np.ndarray, xy: np.ndarray) -> np.ndarray:
