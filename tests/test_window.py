@@ -396,3 +396,25 @@ def test_steer_through_the_moving_gate_in_a_real_window_and_be_struck(display, t
     assert rec.metrics["struck"]["obstacle"] == 0 and rec.metrics["struck"]["t"] > rec.t[-1]
     assert rec.theta[:, 0].min() < 1.2
     assert rec.theta[-1, 1] > rec.theta[0, 1] + 0.3  # link 2 was turned up (struck on the way)
+
+
+def test_jog_a_3d_arm_in_a_real_window(display, tmp_path):
+    """``draw ur5-shelf``: page up jogs the tool up (the arrow keys along x and y), q closes
+    the window, and the recording it writes on close is certified, jogged in tool mode."""
+    record = tmp_path / "rec.json"
+    draw = Draw(display, tmp_path, "ur5-shelf", "--record", str(record))
+    try:
+        g = draw.geometry
+        xdotool("mousemove", g["X"] + int(0.25 * g["WIDTH"]), g["Y"] + int(0.5 * g["HEIGHT"]),
+                env=display)  # over W-space
+        xdotool("key", "--delay", "80", *["Prior"] * 6, *["Right"] * 4, env=display)
+        time.sleep(1.0)
+        draw.close()
+    finally:
+        draw.kill()
+    assert draw.app.returncode == 0, draw.said()
+    saved = json.loads(record.read_text())
+    assert saved["metrics"]["valid"] and saved["joints"] == ["shoulder_lift_joint",
+                                                             "elbow_joint"]
+    assert saved["metrics"]["modes_used"] == ["tool"] and saved["metrics"]["path_length"] > 0
+    assert len(saved["samples"]) >= 5

@@ -88,6 +88,9 @@ class OperatorFigure3D:
         self.console, self.fig = console, figure
         view = console.view()
         scene = view.scene
+        manager = getattr(figure.canvas, "manager", None)
+        if manager is not None:  # a window: named for the scene
+            manager.set_window_title(f"cspace-assist: {scene.name}")
         self.ax_w = figure.add_subplot(1, 2, 1, projection="3d", label="wspace")
         self.ax_c = figure.add_subplot(1, 2, 2, label="cspace")
         self.ax_w.mouse_init(rotate_btn=3, pan_btn=[], zoom_btn=2)
