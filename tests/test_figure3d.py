@@ -113,3 +113,26 @@ def test_draw_opens_a_3d_scene_and_refuses_the_planar_options_in_one_line(monkey
     headless_run = runner.invoke(app, ["draw", "ur5-shelf"])
     assert headless_run.exit_code == 2
     assert "no display" in headless_run.output and "cspace ur5-shelf" in headless_run.output
+
+
+def test_three_steered_joints_have_the_overview_of_the_whole_map():
+    from cspace_assist.core.cspace_map3d import compute_cspace3d
+
+    ui = headless("elbow3-cage", resolution=24)
+    overview = ui.console.view().overview
+    occupied = compute_cspace3d(read_scene3d("elbow3-cage"), 24)
+    picks = np.arange(8) * 24 // 8
+    np.testing.assert_array_equal(overview.cells, np.moveaxis(occupied[:, :, picks], 2, 0))
+    np.testing.assert_allclose(overview.strip, occupied.mean(axis=(0, 1)))
+    assert len(ui.ax_overview) == 8
+
+    def framed():
+        return [k for k, ax in enumerate(ui.ax_overview)
+                if ax.spines["left"].get_linewidth() == 2.0]
+
+    first = framed()
+    ui.console.scroll("cspace", 20)  # the wheel turned far (0.6 rad), then a notch more
+    ui.console.scroll("cspace", 10)
+    mouse(ui, "scroll_event", ui.ax_c, (1.0, 0.0), step=1)
+    assert len(first) == 1 and framed() != first  # the frame followed the slice
+    assert headless("ur5-shelf").console.view().overview is None

@@ -4,10 +4,11 @@ W-space is matplotlib's 3-D axes: the obstacles as their shapes (boxes, spheres,
 cylinders, mesh hulls), the arm's links as thick segments along their capsules' axes with its
 joints, the tool point and the target's. The right button turns the view and the middle one
 zooms, so the left button stays the controls'. C-space is the map of the first two steered
-joints (for three, the slice at the third's angle, which the wheel turns), the C-point, its
-trace and the target. Inputs go to the console (`Console3D`); the figure draws what its view
-says, and redraws only the arm and the C-point between frames (blitting over a background
-drawn when the view turns or the figure resizes).
+joints (for three, the slice at the third's angle, which the wheel turns, and below it the
+overview: small multiples along the third joint, the nearest to the slice framed), the
+C-point, its trace and the target. Inputs go to the console (`Console3D`); the figure draws
+what its view says, and redraws only the arm and the C-point between frames (blitting over a
+background drawn when the view turns or the figure resizes).
 """
 
 from __future__ import annotations
@@ -91,8 +92,24 @@ class OperatorFigure3D:
         manager = getattr(figure.canvas, "manager", None)
         if manager is not None:  # a window: named for the scene
             manager.set_window_title(f"cspace-assist: {scene.name}")
-        self.ax_w = figure.add_subplot(1, 2, 1, projection="3d", label="wspace")
-        self.ax_c = figure.add_subplot(1, 2, 2, label="cspace")
+        grid = figure.add_gridspec(4, 16, left=0.03, right=0.98, bottom=0.08, top=0.93,
+                                   wspace=0.6, hspace=0.5)
+        overview = view.overview
+        self.ax_w = figure.add_subplot(grid[:, :8], projection="3d", label="wspace")
+        self.ax_c = figure.add_subplot(grid[:3, 9:] if overview is not None else grid[:, 9:],
+                                       label="cspace")
+        right = figure.add_gridspec(4, len(overview.angles) if overview else 1, left=0.53,
+                                    right=0.98, bottom=0.06, top=0.93, wspace=0.15)
+        #: Three steered joints: the overview's small multiples along the third joint.
+        self.ax_overview = [] if overview is None else [
+            figure.add_subplot(right[3, k], label=f"overview-{k}")
+            for k in range(len(overview.angles))]
+        for ax, cells, angle in zip(self.ax_overview, (overview.cells if overview else ()),
+                                    (overview.angles if overview else ()), strict=True):
+            show_cells(ax, cells.T, view.extent, cmap="Greys", vmin=0, vmax=1.25)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(f"{angle:.2f}", fontsize=7)
         self.ax_w.mouse_init(rotate_btn=3, pan_btn=[], zoom_btn=2)
         for shape in scene.obstacles:
             self.ax_w.add_collection3d(Poly3DCollection(
@@ -137,6 +154,7 @@ class OperatorFigure3D:
                                    animated=True)
         self._background = None
         self._cells = view.cells
+        self._mark_overview(view)
         canvas = figure.canvas
         canvas.mpl_connect("draw_event", self._on_draw)
         canvas.mpl_connect("button_press_event", self._on_press)
@@ -176,6 +194,7 @@ class OperatorFigure3D:
         if view.cells is not self._cells:  # another slice: the background changes
             self._cells = view.cells
             self._image.set_data(view.cells.T)
+            self._mark_overview(view)
             self._background = None
         canvas = self.fig.canvas
         if self._background is None:
@@ -185,6 +204,16 @@ class OperatorFigure3D:
         for artist in self._artists():
             self.fig.draw_artist(artist)
         canvas.blit(self.fig.bbox)
+
+    def _mark_overview(self, view: View3D) -> None:
+        """Frame the small multiple nearest the slice shown in the arm's colour."""
+        if view.overview is None:
+            return
+        nearest = int(np.argmin(np.abs(view.overview.angles - view.third)))
+        for k, ax in enumerate(self.ax_overview):
+            for spine in ax.spines.values():
+                spine.set_color(COLOURS["arm"] if k == nearest else "black")
+                spine.set_linewidth(2.0 if k == nearest else 0.8)
 
     # -- inputs -----------------------------------------------------------------------------
 

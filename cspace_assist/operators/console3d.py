@@ -5,7 +5,7 @@ interface's inputs into requests of its session (`Session3D`) and says what to d
 
 - a press and drag on the ``"cspace"`` pane sets the goal the C-point follows, one step a
   tick (the pane shows the map of the first two steered joints; for three, the slice at the
-  third joint's angle, which the wheel turns);
+  third joint's angle, which the wheel turns, and the overview of the whole map);
 - the arrow keys jog the tool along x and y, page up and page down along z (Cartesian
   jogging: `Session3D.request_tool`), a step a key press (a held key repeats);
 - ``u`` undoes the last move, ``r`` starts over;
@@ -28,6 +28,7 @@ from ..core.jogging import tool_point
 from ..core.scene3d import Scene3D
 from ..core.urdf import UrdfShape
 from .session3d import Session3D
+from .view import OVERVIEW_SLICES, OverviewPane
 
 __all__ = ["JOG_KEYS", "MAP_RESOLUTION_3D", "Console3D", "View3D"]
 
@@ -62,6 +63,9 @@ class View3D:
         The recorded path on the pane.
     third : float or None
         The third steered joint's angle, radians, at which the pane slices (three or more).
+    overview : OverviewPane or None
+        Three steered joints: the map's small multiples along the third joint's axis (angles
+        over its span) and the strip of its blocked share; None for two.
     status : tuple of str
     message : str
     reached : bool
@@ -78,6 +82,7 @@ class View3D:
     target: np.ndarray | None
     trace: np.ndarray
     third: float | None
+    overview: OverviewPane | None
     status: tuple[str, ...]
     message: str
     reached: bool
@@ -104,6 +109,13 @@ class Console3D:
         self.message = ""
         self._target_tool = (None if scene.target is None
                               else tool_point(session.collider, scene.target))
+        self.overview = None
+        if self.occupied is not None and self.occupied.ndim == 3:
+            low, high = spans[2]
+            picks = np.arange(OVERVIEW_SLICES) * n // OVERVIEW_SLICES
+            self.overview = OverviewPane(low + (picks + 0.5) * (high - low) / n,
+                                         np.moveaxis(self.occupied[:, :, picks], 2, 0),
+                                         self.occupied.mean(axis=(0, 1)), 2)
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -193,7 +205,7 @@ class Console3D:
         return View3D(scene, links, joints, frames[len(scene.chain) - 1, :3, 3],
                       self._target_tool, self._cells(q), self.extent, shown[-1],
                       None if scene.target is None else self._on_pane(scene.target[None, :2])[0],
-                      shown, float(q[2]) if scene.dof >= 3 else None,
+                      shown, float(q[2]) if scene.dof >= 3 else None, self.overview,
                       tuple(self.status_fields()), self.message, session.reached)
 
     def status_fields(self) -> list[str]:
