@@ -20,7 +20,7 @@ import numpy as np
 from ..core.path_io import CONTROL_MODES
 from ..core.torus import torus_distance
 
-__all__ = ["Samples"]
+__all__ = ["Recorded", "Samples"]
 
 
 class Samples:
@@ -101,3 +101,33 @@ class Samples:
         """Return the control mode used for most moves, or ``default`` if none was."""
         steered = Counter(m for m in self._modes if m in CONTROL_MODES)
         return steered.most_common(1)[0][0] if steered else default
+
+
+class Recorded:
+    """What a session's recording says (its `Samples` in ``_samples``), for every session.
+
+    The sessions of planar arms and of 3-D scenes share these: the configuration now, the
+    samples, their count and the path's length.
+    """
+
+    _samples: Samples
+
+    @property
+    def config(self) -> np.ndarray:
+        """Return the current configuration, shape (n,), unwrapped radians."""
+        return self._samples.last_config.copy()
+
+    @property
+    def samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the recording: times (N,) in seconds and configurations (N, n) unwrapped."""
+        return self._samples.times, self._samples.configs
+
+    @property
+    def sample_count(self) -> int:
+        """Return the number of recorded samples (without building the arrays)."""
+        return len(self._samples)
+
+    @property
+    def path_length(self) -> float:
+        """Return the recorded path's length in the paper's metric, radians."""
+        return self._samples.path_length

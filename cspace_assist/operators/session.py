@@ -51,7 +51,7 @@ from .requests import (
     tip_toward,
     unit_direction,
 )
-from .samples import Samples
+from .samples import Recorded, Samples
 from .tip_control import TipSteering, target_pose, tip_joint_bound
 from .world import (
     WARNING_HORIZON_S,
@@ -70,7 +70,7 @@ Mode = Literal["cspace", "joint", "tip"]
 REST_SAMPLE_S = 0.05
 
 
-class OperatorSession:
+class OperatorSession(Recorded):
     """An operator moving the arm of a scene, under the computer's collision rule.
 
     Parameters
@@ -203,21 +203,6 @@ class OperatorSession:
         self.mode = mode
 
     @property
-    def config(self) -> np.ndarray:
-        """Return the current configuration, shape (n,), unwrapped radians."""
-        return self._samples.last_config.copy()
-
-    @property
-    def samples(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return the recording: times (N,) in seconds and configurations (N, n) unwrapped."""
-        return self._samples.times, self._samples.configs
-
-    @property
-    def sample_count(self) -> int:
-        """Return the number of recorded samples (without building the arrays)."""
-        return len(self._samples)
-
-    @property
     def elapsed(self) -> float:
         """Return the seconds since the session (or its reset, or `start_clock`) began.
 
@@ -317,11 +302,6 @@ class OperatorSession:
         self._record(first, now, mode="evade")
         self.moves_evaded += 1
         return Move(True, self.config, "evaded")
-
-    @property
-    def path_length(self) -> float:
-        """Return the recorded path's length in the paper's metric, radians."""
-        return self._samples.path_length
 
     @property
     def reached(self) -> bool:

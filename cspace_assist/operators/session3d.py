@@ -30,12 +30,12 @@ from ..core.path_io3d import write_path3d
 from ..core.scene import REACH_TOLERANCE
 from ..core.scene3d import Scene3D
 from .moves import Move
-from .samples import Samples
+from .samples import Recorded, Samples
 
 __all__ = ["Session3D"]
 
 
-class Session3D:
+class Session3D(Recorded):
     """An operator moving the arm of a 3-D scene, under the computer's collision rule.
 
     Parameters
@@ -80,29 +80,9 @@ class Session3D:
         self.moves_refused = 0
 
     @property
-    def config(self) -> np.ndarray:
-        """Return the steered joints' angles, shape (m,), radians (continuous, unwrapped)."""
-        return self._samples.last_config.copy()
-
-    @property
-    def samples(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return the recording: times (N,) in seconds and configurations (N, m)."""
-        return self._samples.times, self._samples.configs
-
-    @property
-    def sample_count(self) -> int:
-        """Return the number of recorded samples (without building the arrays)."""
-        return len(self._samples)
-
-    @property
     def elapsed(self) -> float:
         """Return the seconds since the session (or its reset) began."""
         return self.clock() - self._began
-
-    @property
-    def path_length(self) -> float:
-        """Return the recorded path's length in the paper's metric, radians."""
-        return self._samples.path_length
 
     @property
     def tool(self) -> np.ndarray:
