@@ -135,4 +135,5 @@ def test_three_steered_joints_have_the_overview_of_the_whole_map():
     ui.console.scroll("cspace", 10)
     mouse(ui, "scroll_event", ui.ax_c, (1.0, 0.0), step=1)
     assert len(first) == 1 and framed() != first  # the frame followed the slice
-    assert headless("ur5-shelf").console.view().overview is None
+    two = Console3D(Session3D(read_scene3d("ur5-shelf"), clock=lambda: 0.0), 16)
+    assert two.view().overview is None

@@ -402,7 +402,7 @@ def test_jog_a_3d_arm_in_a_real_window(display, tmp_path):
     """``draw ur5-shelf``: page up jogs the tool up (the arrow keys along x and y), q closes
     the window, and the recording it writes on close is certified, jogged in tool mode."""
     record = tmp_path / "rec.json"
-    draw = Draw(display, tmp_path, "ur5-shelf", "--record", str(record))
+    draw = Draw(display, tmp_path, "ur5-shelf", "--record", str(record), "--resolution", "32")
     try:
         g = draw.geometry
         xdotool("mousemove", g["X"] + int(0.25 * g["WIDTH"]), g["Y"] + int(0.5 * g["HEIGHT"]),
