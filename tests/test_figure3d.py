@@ -137,3 +137,26 @@ def test_three_steered_joints_have_the_overview_of_the_whole_map():
     assert len(first) == 1 and framed() != first  # the frame followed the slice
     two = Console3D(Session3D(read_scene3d("ur5-shelf"), clock=lambda: 0.0), 16)
     assert two.view().overview is None
+
+
+def test_a_3d_recording_is_saved_as_it_grows_and_exported_whole_on_close(tmp_path):
+    import json
+
+    from cspace_assist.operators.recording import AUTOSAVE_EVERY, RecordingPolicy
+
+    record = tmp_path / "rec.json"
+    session = Session3D(read_scene3d("ur5-shelf"), clock=lambda: 0.0)
+    console = Console3D(session, 16, RecordingPolicy(record, autosave=True))
+    console.press("cspace", session.config + np.array([0.6, 0.0]))
+    for _ in range(AUTOSAVE_EVERY - 2):  # the start and the moves: one sample short
+        console.tick()
+    assert not record.exists()  # not yet due
+    console.tick()
+    saved = json.loads(record.read_text())  # a crash from here on keeps this much
+    assert len(saved["samples"]) == AUTOSAVE_EVERY and saved["metrics"]["valid"]
+    console.release()
+    files = console.interface_closed()
+    assert [f.name for f in files] == ["rec.json", "rec.csv", "rec.traj.json"]
+    trajectory = json.loads((tmp_path / "rec.traj.json").read_text())
+    assert len(trajectory["joint_names"]) == 6  # every joint of the UR5, the held ones too
+    assert console.interface_closed() == []  # once

@@ -973,11 +973,13 @@ def _draw3d(file: str, record: Path | None, step: float, resolution: int | None)
     import matplotlib.pyplot as plt
 
     from ..operators.console3d import Console3D
+    from ..operators.recording import RecordingPolicy
     from ..operators.session3d import Session3D
     from .figure3d import OperatorFigure3D
 
     with user_errors():
-        console3d = Console3D(Session3D(scene, step=step), resolution, record)
+        console3d = Console3D(Session3D(scene, step=step), resolution,
+                              RecordingPolicy(record, autosave=record is not None))
     OperatorFigure3D(console3d)
     try:
         plt.show()

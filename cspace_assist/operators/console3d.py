@@ -9,8 +9,9 @@ interface's inputs into requests of its session (`Session3D`) and says what to d
 - the arrow keys jog the tool along x and y, page up and page down along z (Cartesian
   jogging: `Session3D.request_tool`), a step a key press (a held key repeats);
 - ``u`` undoes the last move, ``r`` starts over;
-- the interface's closing writes the recording, if the console was given a file
-  (`Console3D.interface_closed`).
+- the recording policy (`RecordingPolicy`, as the planar console's) autosaves the recording
+  as it grows and writes the export set (JSON, CSV, the trajectory of every joint) when the
+  interface closes (`Console3D.interface_closed`).
 
 `Console3D.view` gives a `View3D`: the arm's link shapes where they are, the tool and the
 target's tool point, the C-space pane's cells and points, the status line and the message.
@@ -18,7 +19,6 @@ target's tool point, the C-space pane's cells and points, the status line and th
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +27,7 @@ from ..core.cspace_map3d import axis_spans, compute_cspace3d
 from ..core.jogging import tool_point
 from ..core.scene3d import Scene3D
 from ..core.urdf import UrdfShape
+from .recording import RecordingPolicy
 from .session3d import Session3D
 from .view import OVERVIEW_SLICES, OverviewPane
 
@@ -92,10 +93,10 @@ class Console3D:
     """The console of one `Session3D`: inputs and ticks in, `View3D` out; see the module."""
 
     def __init__(self, session: Session3D, resolution: int | None = None,
-                 record: str | os.PathLike[str] | None = None):
+                 recording: RecordingPolicy | None = None):
         self.session = session
-        #: Where the recording is written when the interface closes (None: nowhere).
-        self.record = record
+        #: What becomes of the recording: autosaved as it grows, exported on close.
+        self.recording = recording or RecordingPolicy()
         self._closed_down = False
         scene = session.scene
         n = MAP_RESOLUTION_3D[scene.dof] if resolution is None else resolution
@@ -150,9 +151,9 @@ class Console3D:
         if key in JOG_KEYS:
             move = session.request_tool(np.array(JOG_KEYS[key], dtype=float)
                                         * session.tool_step)
-            self.message = move.message
+            self._after(move.message)
         elif key == "u":
-            self.message = session.undo().message
+            self._after(session.undo().message)
         elif key == "r":
             session.reset()
             self.message = "started over"
@@ -166,15 +167,14 @@ class Console3D:
             change = np.zeros(session.scene.dof)
             change[2] = np.sign(notches)
             move = session.request_direction(change)
-            self.message = move.message
+            self._after(move.message)
             if not move.accepted:
                 break
 
     def tick(self) -> None:
         """Advance the C-point one step toward the goal held by the pointer, if any."""
         if self._goal is not None:
-            move = self.session.request_config(self._goal)
-            self.message = move.message
+            self._after(self.session.request_config(self._goal).message)
 
     @property
     def ticking(self) -> bool:
@@ -182,15 +182,19 @@ class Console3D:
         return self._goal is not None
 
     def interface_closed(self) -> list:
-        """Write the recording to `record` as the interface goes, once; return the files.
+        """Write the export set as the interface goes, once (`RecordingPolicy.at_close`).
 
-        Certified again as it is written (`Session3D.export`).
+        Returns the files written (certified again as they are).
         """
-        if self._closed_down or self.record is None:
+        if self._closed_down:
             return []
         self._closed_down = True
-        self.session.export(self.record)
-        return [self.record]
+        files, self.message = self.recording.at_close(self.session)
+        return files
+
+    def _after(self, message: str) -> None:
+        """Say ``message``, and save the recording when it is due (autosave)."""
+        self.message = self.recording.after_change(self.session) or message
 
     # -- the view ---------------------------------------------------------------------------
 

@@ -6,11 +6,12 @@ with ``autosave`` the recording is written to the record file as it grows (every
 window loses nothing, an attempt that is started over (reset, a new random scene) is kept
 as a separate file ``<record>-1.json``, ``-2``, ..., and when the interface closes the
 export set is written (`at_close`). Every file is written atomically by the
-path formats (`cspace_assist.core.path_io.write_path`).
+path formats (`cspace_assist.core.path_io.write_path`; a 3-D scene's session,
+`cspace_assist.operators.session3d.Session3D`, by `cspace_assist.core.path_io3d`).
 
 The export set: the recording as path JSON at the record file, the same as CSV beside it, and
 the recorded path timed as a joint trajectory (``<record>.traj.json``) under
-`TRAJECTORY_LIMITS` (`cspace_assist.core.trajectory`).
+`TRAJECTORY_LIMITS` (the session's `export_trajectory`).
 """
 
 from __future__ import annotations
@@ -114,8 +115,6 @@ class RecordingPolicy:
 
         The JSON and CSV come first; a trajectory that cannot be timed leaves them written.
         """
-        from ..core.trajectory import write_trajectory
-
         json_file, csv_file, trajectory = self.export_set(session)
         try:
             for file in (json_file, csv_file):
@@ -124,7 +123,7 @@ class RecordingPolicy:
             return [], f"not exported: {exc}"
         self._saved_at = session.sample_count
         try:
-            write_trajectory(trajectory, session.scene, session.samples[1], *TRAJECTORY_LIMITS)
+            session.export_trajectory(trajectory, *TRAJECTORY_LIMITS)
         except (CspaceAssistError, OSError) as exc:
             return ([json_file, csv_file],
                     f"exported {json_file} and {csv_file.name}; no trajectory: {exc}")

@@ -566,6 +566,14 @@ class OperatorSession(Recorded):
 
     # -- export -----------------------------------------------------------------------------
 
+    def export_trajectory(self, file: str | os.PathLike[str], max_velocity: float,
+                          max_acceleration: float) -> object:
+        """Write the recording as a joint trajectory (`core.trajectory.write_trajectory`)."""
+        from ..core.trajectory import write_trajectory
+
+        return write_trajectory(file, self.scene, self.samples[1], max_velocity,
+                                max_acceleration)
+
     def export(self, file: str | os.PathLike[str],
                extra: dict[str, object] | None = None) -> PathRecord:
         """Write the recording as path JSON or CSV (by suffix), atomically; return the record.

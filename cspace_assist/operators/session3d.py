@@ -26,7 +26,7 @@ import numpy as np
 from ..core.collision3d import Collider
 from ..core.errors import InputError
 from ..core.jogging import jog_step, tool_point
-from ..core.path_io3d import write_path3d
+from ..core.path_io3d import write_path3d, write_trajectory3d
 from ..core.scene import REACH_TOLERANCE
 from ..core.scene3d import Scene3D
 from .moves import Move
@@ -168,3 +168,9 @@ class Session3D(Recorded):
                    "modes_used": self._samples.modes_used}
         return write_path3d(file, self.scene, theta, t, source="operator",
                             extra_metrics=metrics, collider=self.collider)
+
+    def export_trajectory(self, file: str | os.PathLike[str], max_velocity: float,
+                          max_acceleration: float) -> object:
+        """Write the recording as a trajectory of every joint (`write_trajectory3d`)."""
+        return write_trajectory3d(file, self.scene, self.samples[1], max_velocity,
+                                  max_acceleration, collider=self.collider)
