@@ -133,17 +133,14 @@ class Collider:
         round_obstacles = [shape for shape in scene.obstacles if shape.kind in ROUND_KINDS]
         self._round_ends = np.array([_axis_ends(r) for r in round_obstacles]).reshape(-1, 2, 3)
         self._round_radius = np.array([float(r.size[0]) for r in round_obstacles])
-        others = [shape for shape in scene.obstacles
-                  if shape.kind != "box" and shape.kind not in ROUND_KINDS]
-        self._other_obstacles = [fcl.CollisionObject(_geometry(o), _transform(o.frame))
-                                 for o in others]
-        all_obstacles = [fcl.CollisionObject(_geometry(o), _transform(o.frame))
-                         for o in scene.obstacles]
         # FCL's share: a link's other shapes against every obstacle, its capsules against
-        # the obstacles of other kinds.
+        # the obstacles of other kinds (cylinders, meshes).
+        placed = [(o.kind == "box" or o.kind in ROUND_KINDS,
+                   fcl.CollisionObject(_geometry(o), _transform(o.frame)))
+                  for o in scene.obstacles]
         self._fcl_obstacles = [(i, obstacle) for i in range(len(shapes))
-                               for obstacle in (self._other_obstacles if rounded[i]
-                                                else all_obstacles)]
+                               for compiled, obstacle in placed
+                               if not (rounded[i] and compiled)]
         parent_of = {j.child: j.parent for j in self.chain}
         pairs = []
         for a in range(len(shapes)):
@@ -251,7 +248,8 @@ class Collider:
         import fcl
 
         if self.scene.padding > 0:  # grown shapes: their contact is a distance's
-            return self._fcl_distances(links, pairs)
+            self._fcl_distances(links, pairs)
+            return
         request = fcl.CollisionRequest()
         for i, obstacle in self._fcl_obstacles:
             if fcl.collide(self._objects[i], obstacle, request, fcl.CollisionResult()):
@@ -260,7 +258,6 @@ class Collider:
             a, b = self._pairs[p]
             pairs[p] = 0.0 if fcl.collide(self._objects[a], self._objects[b], request,
                                           fcl.CollisionResult()) else np.inf
-        return None
 
     def clearances(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return each link's clearance to the obstacles (J + 1,) and each checked pair's (P,).
