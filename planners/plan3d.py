@@ -24,7 +24,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from cspace_assist.core.collision3d import Collider
-from cspace_assist.core.cspace_map3d import axis_centres, axis_spans, compute_cspace3d
+from cspace_assist.core.cspace_map3d import axis_centres, axis_spans, cell_of, compute_cspace3d
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene3d import Scene3D
 
@@ -128,7 +128,7 @@ def _optimal(scene: Scene3D, collider: Collider, n: int
     free = ~occupied
     centres = axis_centres(scene, n)
     widths = [(high - low) / n for low, high in axis_spans(scene)]
-    start, target = _cell(scene, scene.start, n), _cell(scene, scene.target, n)
+    start, target = cell_of(scene, scene.start, n), cell_of(scene, scene.target, n)
     checks, details = occupied.size, {"resolution": n}
     if not (free[start] and free[target]):
         details["why"] = "the start's or the target's cell is blocked at this resolution"
@@ -168,15 +168,6 @@ def _turns(path: np.ndarray) -> list[int]:
     steps = np.sign(np.round(np.diff(path, axis=0), 12))
     return [0, *[k for k in range(1, len(path) - 1) if (steps[k] != steps[k - 1]).any()],
             len(path) - 1]
-
-
-def _cell(scene: Scene3D, q: np.ndarray, n: int) -> tuple[int, ...]:
-    """Return the map cell holding ``q`` (m,)."""
-    cell = []
-    for (low, high), angle, span in zip(axis_spans(scene), q, scene.limits, strict=True):
-        x = (angle - low) % (2 * np.pi) if span is None else angle - low
-        cell.append(int(min(max(np.floor(x / (high - low) * n), 0), n - 1)))
-    return tuple(cell)
 
 
 def shortest_cells(free: np.ndarray, widths: list[float], limits: tuple,

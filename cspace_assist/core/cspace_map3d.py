@@ -26,7 +26,8 @@ from .collision3d import Collider
 from .errors import InputError
 from .scene3d import Scene3D, read_scene3d
 
-__all__ = ["MAX_CELLS_3D", "axis_centres", "axis_spans", "compute_cspace3d", "read_scene3d"]
+__all__ = ["MAX_CELLS_3D", "axis_centres", "axis_spans", "cell_of", "compute_cspace3d",
+           "read_scene3d"]
 
 #: The most cells of a 3-D scene's map (128^3 for three steered joints).
 MAX_CELLS_3D = 128 ** 3
@@ -43,6 +44,22 @@ def axis_centres(scene: Scene3D, resolution: int) -> list[np.ndarray]:
     """Return each steered joint's cell centres, (N,) radians, over its axis (`axis_spans`)."""
     return [low + (np.arange(resolution) + 0.5) * (high - low) / resolution
             for low, high in axis_spans(scene)]
+
+
+def cell_of(scene: Scene3D, q: np.ndarray, resolution: int) -> tuple[int, ...]:
+    """Return the cell holding the steered joints' angles ``q`` (m,): a circle's taken round.
+
+    Examples
+    --------
+    >>> scene = read_scene3d("ur5-shelf")  # two joints limited to +-2 pi
+    >>> cell_of(scene, np.array([0.0, -7.0]), 8)
+    (4, 0)
+    """
+    cell = []
+    for (low, high), angle, span in zip(axis_spans(scene), q, scene.limits, strict=True):
+        x = (angle - low) % (2 * np.pi) if span is None else angle - low
+        cell.append(int(min(max(np.floor(x / (high - low) * resolution), 0), resolution - 1)))
+    return tuple(cell)
 
 
 def compute_cspace3d(scene: Scene3D, resolution: int,

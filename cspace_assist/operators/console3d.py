@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.cspace_map3d import axis_spans, compute_cspace3d
+from ..core.cspace_map3d import axis_spans, cell_of, compute_cspace3d
 from ..core.jogging import tool_point
 from ..core.scene3d import Scene3D
 from ..core.urdf import UrdfShape
@@ -236,11 +236,7 @@ class Console3D:
             return np.zeros((2, 2), dtype=bool)
         if self.occupied.ndim == 2:
             return self.occupied
-        low, high = axis_spans(self.session.scene)[2]
-        n = self.occupied.shape[2]
-        angle = q[2] if self.session.scene.limits[2] is not None else np.mod(q[2] - low,
-                                                                            2 * np.pi) + low
-        k = int(min(max(np.floor((angle - low) / (high - low) * n), 0), n - 1))
+        k = cell_of(self.session.scene, q, self.occupied.shape[2])[2]
         if self._slice is None or self._slice[0] != k:
             self._slice = (k, np.ascontiguousarray(self.occupied[:, :, k]))
         return self._slice[1]
