@@ -21,9 +21,7 @@ def headless(name, resolution=32):
     session = Session3D(read_scene3d(name), clock=lambda: 0.0)
     figure = Figure(figsize=(12, 6))
     FigureCanvasAgg(figure)
-    ui = OperatorFigure3D(Console3D(session, resolution), figure)
-    figure.canvas.draw()
-    return ui
+    return OperatorFigure3D(Console3D(session, resolution), figure)  # drawn as it is made
 
 
 def mouse(ui, name, ax, xy, button=1, step=None):

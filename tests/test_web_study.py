@@ -381,7 +381,7 @@ def test_study_report_is_the_same_when_scripted_pages_replay_the_simulated_parti
     file.write_text(json.dumps({
         "format": "cspace-assist/study@1", "name": "served and run", "practice": 0,
         "tasks": ["paper-fig3", "three-link-demo"], "conditions": ["cspace", "wspace"],
-        "time_limit_s": 20, "completion_code": "SAME-1"}))
+        "time_limit_s": 10, "completion_code": "SAME-1"}))
     protocol = read_protocol(file)
     scripts = {"P1": []}  # one: two simulated W-space participants may steer alike (a copy)
     real = hand.Console
