@@ -64,7 +64,7 @@ def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
     third = scene.dof >= 3
     turn = 1
     while clock.now < max_time and not view.reached:
-        blocked = believed.setdefault(_slice_key(view, n), view.cells.copy())
+        blocked = believed.setdefault(_slice_key(view), view.cells.copy())
         here, goal = cell_of(view.point), cell_of(view.target)
         cells = None if blocked[goal] else shortest_cells(~blocked, widths,
                                                           scene.limits[:2], here, goal)
@@ -102,7 +102,7 @@ def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
     return console
 
 
-def _slice_key(view: View3D, n: int) -> int:
+def _slice_key(view: View3D) -> int:
     """Return which slice of the map the pane shows (0 for a map of two joints)."""
     return 0 if view.third is None else hash(view.cells.tobytes()) % (1 << 61)
 
