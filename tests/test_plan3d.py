@@ -169,3 +169,16 @@ def test_an_unseen_urdf_with_primitives_and_a_mesh_validates_maps_and_plans(tmp_
         assert done.exit_code == 0, done.output
         record = json.loads(out.read_text())
         assert record["metrics"]["valid"] and record["joints"] == ["pan", "bend"]
+
+
+def test_plan_draws_the_path_over_the_map_of_two_steered_joints(tmp_path):
+    runner = CliRunner()
+    picture = tmp_path / "shelf.png"
+    done = runner.invoke(app, ["plan", "ur5-shelf", "--planner", "rrtconnect", "--out",
+                               str(tmp_path / "p.json"), "--plot", str(picture)])
+    assert done.exit_code == 0, done.output
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"wrote {picture}" in done.output
+    three = runner.invoke(app, ["plan", "elbow3-cage", "--planner", "rrtconnect", "--out",
+                                str(tmp_path / "q.json"), "--plot", str(tmp_path / "q.png")])
+    assert three.exit_code == 2 and "steers 3" in three.output
+    assert not (tmp_path / "q.json").exists() and not (tmp_path / "q.png").exists()

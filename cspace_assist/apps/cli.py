@@ -817,14 +817,22 @@ def _plan3d(file: str, planner: str, out: Path, given: dict[str, object],
     if planner not in PLANNERS_3D:
         _fail(f"--planner: {planner} does not plan 3-D scenes; these do: "
               f"{', '.join(PLANNERS_3D)}")
-    if plot is not None:
-        _fail(f"{plot}: --plot draws planar scenes; `cspace-assist cspace` draws a 3-D "
-              "scene's map")
     with user_errors():
         scene = read_scene3d(file)
+    if plot is not None and scene.dof != 2:
+        _fail(f"{plot}: --plot draws the path over the map of two steered joints; this scene "
+              f"steers {scene.dof}")
+    with user_errors():
         result = plan3d(scene, planner, **{k: v for k, v in given.items()
                                            if k in ("seed", "time_limit", "simplify",
                                                     "resolution")})
+    if plot is not None and result.succeeded:
+        from ..core.cspace_map3d import compute_cspace3d
+        from .plotting import cspace3d_png
+
+        with user_errors():
+            picture = cspace3d_png(scene, compute_cspace3d(scene, 128), {planner: result.path})
+        _write(plot, lambda: atomic_write_bytes(plot, picture))
     if not result.succeeded:
         console.print(result.summary().replace(", NOT valid", ""))
         why = result.details.get("why") or {"no_path": "no path on the map",
@@ -847,6 +855,8 @@ def _plan3d(file: str, planner: str, out: Path, given: dict[str, object],
                                          source=planner, extra_metrics=result.metrics))
     console.print(f"wrote {out} ({counted(len(result.path), 'sample')}, "
                   f"{result.path_length:.3f} rad over {', '.join(map(printable, scene.steered))})")
+    if plot is not None:
+        console.print(f"wrote {plot}")
 
 
 def _headless() -> bool:

@@ -580,12 +580,14 @@ def cspace_png(cmap: CSpaceMap, paths: dict[str, np.ndarray] | None = None) -> b
     return png_bytes(fig)
 
 
-def cspace3d_png(scene: Any, occupied: np.ndarray) -> bytes:
+def cspace3d_png(scene: Any, occupied: np.ndarray,
+                 paths: dict[str, np.ndarray] | None = None) -> bytes:
     """Return the map of a 3-D scene's two steered joints as PNG bytes (`Scene3D`).
 
     ``occupied`` (N, N) bool, [cell of the first joint, cell of the second]: blocked dark,
     over each axis's span (a circle's 0 to 2 pi, or a limited joint's limits), the start and
-    the target marked.
+    the target marked; ``paths``: label to path (K, 2) radians, drawn over it (a circle's
+    angles taken round, the line broken where it wraps), named in a legend.
     """
     from matplotlib.figure import Figure
 
@@ -601,6 +603,18 @@ def cspace3d_png(scene: Any, occupied: np.ndarray) -> bytes:
             shown = [np.mod(v, TWO_PI) if limits is None else v
                      for v, limits in zip(pose, scene.limits, strict=True)]
             ax.plot(*shown, mark, color=colour, ms=10, mec="white", clip_on=False, zorder=5)
+    for label, path in (paths or {}).items():
+        shown = np.array(path, dtype=float)[:, :2].copy()
+        for k, limits in enumerate(scene.limits[:2]):
+            if limits is None:
+                shown[:, k] = np.mod(shown[:, k], TWO_PI)
+        jumps = np.flatnonzero(np.abs(np.diff(shown, axis=0)).max(axis=1) > np.pi) + 1
+        pieces = np.split(shown, jumps)
+        for j, piece in enumerate(pieces):
+            ax.plot(*piece.T, "-", color=COLOURS["arm"], lw=2,
+                    label=plain(label) if j == 0 else None)
+    if paths:
+        ax.legend(loc="upper right", fontsize=8)
     ax.set_xlim(*spans[0])
     ax.set_ylim(*spans[1])
     ax.set_xlabel(f"{plain(scene.steered[0])} (rad)")
