@@ -310,9 +310,11 @@ class Collider:
                 return False
             s = min(1.0, s + share)
 
-    def link_shapes_at(self, q: np.ndarray) -> list[tuple[UrdfShape, np.ndarray]]:
-        """Return each link shape and its frame in the world (4, 4) at ``q`` (for drawing)."""
-        frames = self.frames_many(np.asarray(q, dtype=float)[None])[0]
+    def link_shapes(self, frames: np.ndarray) -> list[tuple[UrdfShape, np.ndarray]]:
+        """Return each link shape and its frame in the world (4, 4), for drawing.
+
+        ``frames``: the links' frames of one configuration (`frames_many`'s, (J + 1, 4, 4)).
+        """
         return [(shape, frames[k] @ shape.frame)
                 for k, shape in zip(self._link_of.tolist(), self._shapes, strict=True)]
 

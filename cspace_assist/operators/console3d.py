@@ -202,20 +202,22 @@ class Console3D:
         """Return what to draw now."""
         session, scene = self.session, self.session.scene
         q = session.config
-        links = session.collider.link_shapes_at(q)
-        frames = session.collider.frames_many(q[None])[0]
+        frames = session.collider.frames_many(q[None])[0]  # the kinematics once a view
         joints = np.concatenate([np.zeros((1, 3)), frames[:-1, :3, 3]])
+        tool = frames[len(scene.chain) - 1, :3, 3]
         shown = self._on_pane(session.samples[1][:, :2])
-        return View3D(scene, links, joints, frames[len(scene.chain) - 1, :3, 3],
+        return View3D(scene, session.collider.link_shapes(frames), joints, tool,
                       self._target_tool, self._cells(q), self.extent, shown[-1],
                       None if scene.target is None else self._on_pane(scene.target[None, :2])[0],
                       shown, float(q[2]) if scene.dof >= 3 else None, self.overview,
-                      tuple(self.status_fields()), self.message, session.reached)
+                      tuple(self.status_fields(tool)), self.message, session.reached)
 
-    def status_fields(self) -> list[str]:
-        """Return the status line's fields: time, length, refused moves, the tool, REACHED."""
+    def status_fields(self, tool: np.ndarray) -> list[str]:
+        """Return the status line's fields: time, length, refused moves, ``tool``, REACHED.
+
+        ``tool``: the tool point now, (3,) metres.
+        """
         s = self.session
-        tool = s.tool
         fields = [f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
                   f"refused {s.moves_refused}",
                   f"tool {tool[0]:+.3f} {tool[1]:+.3f} {tool[2]:+.3f} m"]
