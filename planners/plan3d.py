@@ -24,7 +24,13 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from cspace_assist.core.collision3d import Collider
-from cspace_assist.core.cspace_map3d import axis_centres, axis_spans, cell_of, compute_cspace3d
+from cspace_assist.core.cspace_map3d import (
+    axis_centres,
+    axis_spans,
+    cell_of,
+    compute_cspace3d,
+    short_change,
+)
 from cspace_assist.core.errors import InputError
 from cspace_assist.core.scene3d import Scene3D
 
@@ -102,19 +108,11 @@ def _result(scene: Scene3D, collider: Collider, name: str, status: str,
                           float("nan"), float("nan"), seed, details)
     path = unwrapped(path, scene.limits)
     path += scene.start - path[0]  # OMPL's angles in (-pi, pi]: the turns the start had
-    path[0], path[-1] = scene.start, path[-1] + _short(path[-1], scene.target, scene.limits)
+    path[0], path[-1] = scene.start, path[-1] + short_change(path[-1], scene.target, scene.limits)
     steps = np.diff(path, axis=0)
     return PlanResult(name, status, path, elapsed, checks, collider.path_is_free(path),
                       float(np.abs(steps).sum()), float(np.linalg.norm(steps, axis=1).sum()),
                       seed, details)
-
-
-def _short(a: np.ndarray, b: np.ndarray, limits: tuple) -> np.ndarray:
-    """Return the change from ``a`` to ``b``: the short way round a circle, straight else."""
-    d = np.asarray(b, dtype=float) - a
-    wraps = np.array([span is None for span in limits])
-    d[wraps] = (d[wraps] + np.pi) % (2 * np.pi) - np.pi
-    return d
 
 
 def _optimal(scene: Scene3D, collider: Collider, n: int

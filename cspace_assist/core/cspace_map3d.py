@@ -27,7 +27,7 @@ from .errors import InputError
 from .scene3d import Scene3D, read_scene3d
 
 __all__ = ["MAX_CELLS_3D", "axis_centres", "axis_spans", "cell_of", "compute_cspace3d",
-           "read_scene3d"]
+           "read_scene3d", "short_change"]
 
 #: The most cells of a 3-D scene's map (128^3 for three steered joints).
 MAX_CELLS_3D = 128 ** 3
@@ -44,6 +44,22 @@ def axis_centres(scene: Scene3D, resolution: int) -> list[np.ndarray]:
     """Return each steered joint's cell centres, (N,) radians, over its axis (`axis_spans`)."""
     return [low + (np.arange(resolution) + 0.5) * (high - low) / resolution
             for low, high in axis_spans(scene)]
+
+
+def short_change(a: np.ndarray, b: np.ndarray, limits: tuple) -> np.ndarray:
+    """Return the change from ``a`` to ``b`` (m,): the short way round a circle, straight else.
+
+    ``limits``: each joint's (`Scene3D.limits`: None for a continuous joint).
+
+    Examples
+    --------
+    >>> short_change(np.array([3.0, 3.0]), np.array([-3.0, -3.0]), (None, (-4.0, 4.0)))
+    array([ 0.28318531, -6.        ])
+    """
+    d = np.asarray(b, dtype=float) - a
+    wraps = np.array([span is None for span in limits])
+    d[wraps] = (d[wraps] + np.pi) % (2 * np.pi) - np.pi
+    return d
 
 
 def cell_of(scene: Scene3D, q: np.ndarray, resolution: int) -> tuple[int, ...]:

@@ -24,6 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..core.collision3d import Collider
+from ..core.cspace_map3d import short_change
 from ..core.errors import InputError
 from ..core.jogging import jog_step, tool_point
 from ..core.path_io3d import write_path3d, write_trajectory3d
@@ -66,7 +67,6 @@ class Session3D(Recorded):
         self.step, self.tool_step = float(step), float(tool_step)
         self.collider = collider or Collider(scene)
         self.clock = clock
-        self._wraps = np.array([span is None for span in scene.limits])
         self._low = np.array([-np.inf if s is None else s[0] for s in scene.limits])
         self._high = np.array([np.inf if s is None else s[1] for s in scene.limits])
         self.reset()
@@ -91,9 +91,7 @@ class Session3D(Recorded):
 
     def short_change(self, q: np.ndarray) -> np.ndarray:
         """Return the change to ``q`` (m,): the short way round a continuous joint."""
-        d = np.asarray(q, dtype=float) - self.config
-        d[self._wraps] = (d[self._wraps] + np.pi) % (2 * np.pi) - np.pi
-        return d
+        return short_change(self.config, q, self.scene.limits)
 
     @property
     def reached(self) -> bool:
