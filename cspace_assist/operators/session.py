@@ -8,13 +8,13 @@ refused and the arm waits. With ``assist`` on (beyond the paper), a refused step
 the obstacle instead (`moves.slide`).
 
 The session owns every other rule of teleoperation too, so that a headless driver gets them
-all: edits of the environment (`cspace_assist.operators.environment`: refused when the
-obstacle would touch the arm; obstacles keep their names), the sketch's offer, "plan from
-here", the target and "reached" (`cspace_assist.core.scene.is_reached`), the moving world's
-rest, strike and evasion (`cspace_assist.operators.world`). It keeps the C-space map of its
-scene and what the operator knows of it under the scene's information model
-(`cspace_assist.operators.maps.SessionMaps`). The computer still refuses every colliding
-motion: it knows the world, only the operator's view is limited.
+all. Its base, `cspace_assist.operators.environment.SessionEnvironment`, keeps the world the
+arm moves in: edits of the environment (refused when the obstacle would touch the arm;
+obstacles keep their names), the sketch's offer, "plan from here", the target and "reached",
+the C-space map of the scene and what the operator knows of it under the scene's information
+model. The session keeps the arm's motion: the moving world's rest, strike and evasion
+(`cspace_assist.operators.world`), undo, the recording and its export. The computer still
+refuses every colliding motion: it knows the world, only the operator's view is limited.
 
 Every accepted motion is recorded with its time; `export` writes the recording in the path
 formats (it is certified again on export). Consoles drive a session; the tests and the bench
@@ -33,16 +33,12 @@ import numpy as np
 
 from ..core.arm import joints_from_config, tip_from_config
 from ..core.checks import check_config
-from ..core.collision import is_free
-from ..core.cspace_map import CSpaceMap
 from ..core.errors import InputError, OutOfReachError
 from ..core.path_io import CONTROL_MODES, PathRecord, write_path
-from ..core.scene import Pose, Scene, is_reached
-from ..core.sensing import KnownMap
+from ..core.scene import Scene
 from ..core.spacetime import TOP_JOINT_SPEED
 from ..core.torus import short_difference
-from .environment import Edit, Offer, added, deleted, moved, sketch_offer
-from .maps import SessionMaps
+from .environment import SessionEnvironment
 from .moves import Move, certified, move_times, slide, waits
 from .requests import (
     evasion,
@@ -52,7 +48,7 @@ from .requests import (
     unit_direction,
 )
 from .samples import Recorded, Samples
-from .tip_control import TipSteering, target_pose, tip_joint_bound
+from .tip_control import TipSteering, tip_joint_bound
 from .world import (
     WARNING_HORIZON_S,
     Strike,
@@ -70,7 +66,7 @@ Mode = Literal["cspace", "joint", "tip"]
 REST_SAMPLE_S = 0.05
 
 
-class OperatorSession(Recorded):
+class OperatorSession(SessionEnvironment, Recorded):
     """An operator moving the arm of a scene, under the computer's collision rule.
 
     Parameters
@@ -117,10 +113,8 @@ class OperatorSession(Recorded):
         if scene.moving and scene.information.model != "complete":
             raise InputError(f"scene {scene.name!r}: moving obstacles are steered among with "
                              "complete information only")
-        self._scene = scene
-        self._maps = SessionMaps(resolution)
+        super().__init__(scene, resolution)
         self._threat: tuple | None = None  # (what, threat) of `threat`, for one instant
-        self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.step = float(step)
         self.tip_step = float(tip_step)
         self.assist = assist
@@ -132,39 +126,6 @@ class OperatorSession(Recorded):
         self.reset()
 
     # -- state ------------------------------------------------------------------------------
-
-    @property
-    def scene(self) -> Scene:
-        """Return the scene: the arm, the obstacles as edited so far, the start and target."""
-        return self._scene
-
-    @scene.setter
-    def scene(self, scene: Scene) -> None:
-        if (scene.obstacles, scene.arm, scene.motions) != (
-                self._scene.obstacles, self._scene.arm, self._scene.motions):
-            self._maps.obstacles_changed()
-        self._scene = scene
-
-    @property
-    def resolution(self) -> int | None:
-        """Return the cells per axis of `cmap` (None: the arm's default)."""
-        return self._maps.resolution
-
-    @resolution.setter
-    def resolution(self, resolution: int | None) -> None:
-        if resolution != self._maps.resolution:
-            self._maps.resolution = resolution
-            self._maps.obstacles_changed()
-
-    @property
-    def cmap(self) -> CSpaceMap:
-        """Return the C-space map of the scene (computed once per change of the obstacles).
-
-        Among moving obstacles: the map of where they are now (`world`): the fixed obstacles'
-        cells kept, the moving ones' computed afresh
-        (`cspace_assist.core.moving_map.MovingMap`).
-        """
-        return self._maps.cmap(self._scene, self.elapsed)
 
     def reset(self) -> None:
         """Start over: the arm at the scene's start, an empty recording, zero counters.
@@ -182,19 +143,6 @@ class OperatorSession(Recorded):
         self.moves_refused = 0
         self.moves_evaded = 0
         self._sense_afresh()
-
-    def _sense_afresh(self) -> None:
-        """Forget what was sensed; sense at the arm's configuration from the next `known`."""
-        self._maps.forget(self.config)
-
-    @property
-    def known(self) -> KnownMap:
-        """Return what the operator knows of C-space under the scene's information model.
-
-        A `cspace_assist.core.sensing.KnownMap`, brought up to date when read
-        (`SessionMaps.known`).
-        """
-        return self._maps.known(self.scene, self.elapsed)
 
     def set_mode(self, mode: Mode) -> None:
         """Choose the control mode: ``"cspace"``, ``"joint"`` or ``"tip"``."""
@@ -235,11 +183,6 @@ class OperatorSession(Recorded):
     def paused(self) -> bool:
         """Return whether the world's clock is paused (moving obstacles, for teaching)."""
         return self.world_clock.paused
-
-    @property
-    def world(self) -> Scene:
-        """Return the scene as it is now: the obstacles where they are at the world's time."""
-        return self._scene.at(self.elapsed) if self._scene.moving else self._scene
 
     def advance(self) -> Strike | None:
         """Bring a moving world up to now; return the strike if an obstacle hit the arm.
@@ -302,31 +245,6 @@ class OperatorSession(Recorded):
         self._record(first, now, mode="evade")
         self.moves_evaded += 1
         return Move(True, self.config, "evaded")
-
-    @property
-    def reached(self) -> bool:
-        """Return whether the arm reaches the task (`cspace_assist.core.scene.is_reached`).
-
-        Within `cspace_assist.core.scene.REACH_TOLERANCE` of any target configuration: a
-        target given as (x, y) counts as reached with either elbow.
-        """
-        return is_reached(self.scene, self.config)
-
-    def set_target(self, q: np.ndarray) -> None:
-        """Make configuration ``q`` (shape (n,)) the target."""
-        self.scene = self.scene.replace(target=Pose.at(check_config(q, self.scene.arm.dof)))
-
-    def set_target_xy(self, xy: np.ndarray, elbow: str | None = None,
-                      phi: float | None = None) -> None:
-        """Make the endpoint position ``xy`` the target (`tip_control.target_pose`).
-
-        With the preferred ``elbow`` (the arm's present one by default) unless only the other
-        is free; ``phi`` the tip's orientation for three links or more. Either elbow counts as
-        reaching it. Raises `OutOfReachError` out of reach and `InputError` where the arm
-        collides with either elbow (the target left as it was).
-        """
-        pose = target_pose(self.world, self.config, check_config(xy, 2), elbow, phi)
-        self.scene = self.scene.replace(target=pose)
 
     # -- requests ---------------------------------------------------------------------------
 
@@ -458,59 +376,11 @@ class OperatorSession(Recorded):
         return Move(True, self.config, f"undo: back {distance:.3f} rad ({left} more "
                                        f"move{'' if left == 1 else 's'} to undo; hold u)")
 
-    # -- the environment ----------------------------------------------------------------------
-
-    def _edit(self, obstacles: tuple, names: list[str], message: str) -> Edit:
-        """Replace the obstacles unless one would touch the arm where it is now."""
-        if self.scene.moving:
-            return Edit(False, "refused: the obstacles move; change them in the scene file")
-        scene = self.scene.replace(obstacles=tuple(obstacles))
-        if not is_free(scene, self.config):
-            return Edit(False, "refused: the obstacle would hit the arm")
-        self.scene = scene
-        self.obstacle_names = names
-        self._sense_afresh()  # the world changed: what was sensed may no longer hold
-        return Edit(True, message)
-
-    def add_obstacle(self, polygon: object) -> Edit:
-        """Add a polygon as an obstacle named ``O<next number>``; refused on the arm."""
-        edited = added(self.scene.obstacles, self.obstacle_names, polygon)
-        return edited if isinstance(edited, Edit) else self._edit(*edited)
-
-    def move_obstacle(self, index: int, offset: np.ndarray) -> Edit:
-        """Move obstacle ``index`` by ``offset`` (scene units); refused onto the arm."""
-        return self._edit(*moved(self.scene.obstacles, self.obstacle_names, index, offset))
-
-    def delete_obstacle(self, index: int) -> Edit:
-        """Remove obstacle ``index``; the others keep their names."""
-        return self._edit(*deleted(self.scene.obstacles, self.obstacle_names, index))
-
     def replace_scene(self, scene: Scene) -> None:
         """Start over in another scene: its obstacles named afresh, the recording empty."""
         self.scene = scene
         self.obstacle_names = [f"O{k + 1}" for k in range(len(scene.obstacles))]
         self.reset()
-
-    # -- assistance -------------------------------------------------------------------------
-
-    def sketch_offer(self, stroke: np.ndarray, width: int = 12) -> Offer:
-        """Check a sketched path and offer a certified one near it (`environment.sketch_offer`).
-
-        ``stroke`` (K, n) radians; ``width`` the corridor round it, in cells of `cmap`.
-        """
-        return sketch_offer(self.scene, self.cmap, self.config, stroke, width)
-
-    def plan_from_here(self, name: str, **options: object) -> object:
-        """Run planner ``name`` from the arm's configuration to the target; see `planners.plan`.
-
-        The session's map resolution is used by the planners that take one, unless given.
-        """
-        from planners import PLANNERS, plan
-
-        record = PLANNERS.get(name)
-        if record is not None and "resolution" in record.options:
-            options.setdefault("resolution", self.cmap.resolution)
-        return plan(self.scene.starting_at(self.config), name, **options)
 
     # -- the rules --------------------------------------------------------------------------
 
