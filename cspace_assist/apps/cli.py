@@ -38,6 +38,7 @@ from ..core.fileio import (
 )
 from ..core.random_scene import MAX_RANDOM_OBSTACLES, RANDOM_ARMS, SHAPES, random_scene
 from ..core.scene import Pose, Scene
+from ..core.scene3d import is_scene3d
 from ..core.scene_io import (
     DEFAULT_PROXIMITY_RANGE,
     builtin_scene_names,
@@ -238,7 +239,7 @@ def scene_validate(
     in this folder is read as ./NAME). A 3-D arm's scene (scene@3: a URDF arm among 3-D
     obstacles) is checked whole, its URDF and meshes too.
     """
-    if _is_scene3d(file):
+    if is_scene3d(file):
         _validate_scene3d(file)
         return
     with user_errors():
@@ -248,28 +249,6 @@ def scene_validate(
                   f"{counted(len(loaded.obstacles), 'obstacle')}{moving}")
     for line in _motion_lines(loaded):
         console.print(f"  {line}")
-
-
-def _is_scene3d(file: str) -> bool:
-    """Return whether ``file`` is a scene file whose format is ``scene@3``.
-
-    A file that cannot be read or parsed is not: reading it as a scene says why.
-    """
-    from ..core.fileio import parse_json, read_input_text
-    from ..core.scene3d import SCENE3D_FORMAT, scene3d_file
-
-    if scene3d_file(file) is not None:
-        return True
-    try:
-        if not Path(file).is_file():
-            return False
-    except OSError:  # a name the file system cannot take: reading it says so
-        return False
-    try:
-        data = parse_json(read_input_text(file))
-    except (CspaceAssistError, OSError):
-        return False
-    return isinstance(data, dict) and data.get("format") == SCENE3D_FORMAT
 
 
 def _validate_scene3d(file: str) -> None:
@@ -552,7 +531,7 @@ def cspace(
     if suffix not in (".png", ".npy"):
         _fail(f"{out}: --out must end in .png or .npy")
     _check_out(out, "--out", scene)
-    if _is_scene3d(scene):
+    if is_scene3d(scene):
         _cspace3d(scene, out, resolution)
         return
     with user_errors():
@@ -714,7 +693,7 @@ def plan_command(
             takes = ", ".join(map(_flag, record.options)) or "none"
             _fail(f"{_flag(name)}: {planner} takes no such option (its options: {takes})")
 
-    if _is_scene3d(scene):
+    if is_scene3d(scene):
         _plan3d(scene, planner, out, given, plot, (max_velocity, max_acceleration))
         return
 
@@ -932,7 +911,7 @@ def draw(
         if record.suffix.lower() != ".json":
             _fail(f"{record}: --record must end in .json")
         _check_out(record, "--record", scene)
-    if _is_scene3d(scene):
+    if is_scene3d(scene):
         others = {"--assist": assist, "--sensor": sensor, "--range": sensing_range,
                   "--show-world": show_world, "--web": web}
         given = [name for name, value in others.items() if value not in (None, False)]

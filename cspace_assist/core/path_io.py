@@ -33,6 +33,8 @@ __all__ = [
     "csv_header",
     "PATH_FORMAT",
     "PathRecord",
+    "parse_metrics",
+    "parse_samples",
     "path_metrics",
     "path_from_dict",
     "path_to_csv",
@@ -322,11 +324,27 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
     mode = data.get("control_mode")
     if mode is not None and mode not in CONTROL_MODES:
         raise _fail(source, "control_mode", f"must be one of {', '.join(CONTROL_MODES)}")
-    samples = data["samples"]
+    times, thetas = parse_samples(data["samples"], scene.arm.dof, source)
+    metrics = parse_metrics(data["metrics"], source)
+    return PathRecord(scene, times, thetas, data["source"], mode, metrics)
+
+
+def parse_samples(samples: Any, dof: int, source: str = "<path>"
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Return a path file's samples, checked: times (N,) seconds and angles (N, dof) radians.
+
+    Each sample is ``{"t": seconds, "theta": [dof angles]}``: times within `MAX_TIME_S` and
+    not decreasing, angles within `MAX_PATH_ANGLE`, unwrapped (no jump above pi).
+
+    Raises
+    ------
+    PathFormatError
+        Naming the file and the first bad sample.
+    """
     if not isinstance(samples, list) or not samples:
         raise _fail(source, "samples", "must be a non-empty list")
-    times, thetas = [], []
-    dof = scene.arm.dof
+    times: list[float] = []
+    thetas: list[list[float]] = []
     for i, sample in enumerate(samples):
         field = f"samples[{i}]"
         if not isinstance(sample, dict) or "t" not in sample or "theta" not in sample:
@@ -348,15 +366,21 @@ def path_from_dict(data: Any, source: str = "<path>") -> PathRecord:
                         "jumps by more than pi from the previous sample: theta must be unwrapped")
         times.append(float(sample["t"]))
         thetas.append([float(v) for v in theta])
-    metrics = data["metrics"]
+    return np.array(times), np.array(thetas).reshape(-1, dof)
+
+
+def parse_metrics(metrics: Any, source: str = "<path>") -> dict[str, Any]:
+    """Return a path file's metrics object, its ``moves_refused`` checked to be a count.
+
+    The other metrics are kept as the file gives them (a reader computes them again).
+    """
     if not isinstance(metrics, dict):
         raise _fail(source, "metrics", "must be an object")
     refused = metrics.get("moves_refused")
     if refused is not None and (isinstance(refused, bool) or not isinstance(refused, int)
                                 or not 0 <= refused <= 10**12):
         raise _fail(source, "metrics.moves_refused", f"must be a count, got {shown(refused)}")
-    return PathRecord(scene, np.array(times), np.array(thetas).reshape(-1, dof), data["source"],
-                      mode, metrics)
+    return metrics
 
 
 def read_path(file: str | os.PathLike[str]) -> PathRecord:

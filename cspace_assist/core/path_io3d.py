@@ -9,6 +9,10 @@ and nothing is written. Files are written atomically.
 
 CSV: a header ``t,<joint>,...,x,y,z`` (the steered joints' names; x, y, z the tool point in
 metres) and one row a sample.
+
+`read_path3d` reads a JSON path file of a 3-D scene back, every field checked; its embedded
+scene stays a document (a path file's names never reach the file system: a reader compares
+the document with a scene it loaded itself, `Path3DRecord.is_of`).
 """
 
 from __future__ import annotations
@@ -17,32 +21,68 @@ import csv
 import io
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .collision3d import Collider
-from .errors import InputError, UnsafePathError
-from .fileio import atomic_write_text
-from .path_io import PATH_FORMAT
-from .scene3d import Scene3D
+from .errors import InputError, PathFormatError, UnsafePathError
+from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
+from .path_io import PATH_FORMAT, first_move_time, parse_metrics, parse_samples
+from .scene3d import MAX_STEERED, Scene3D
+from .text import printable
 from .trajectory import Trajectory, write_timed
 
-__all__ = ["path3d_metrics", "write_path3d", "write_trajectory3d"]
+__all__ = ["Path3DRecord", "path3d_metrics", "read_path3d", "write_path3d",
+           "write_trajectory3d"]
+
+
+@dataclass(frozen=True, eq=False)
+class Path3DRecord:
+    """A path of a 3-D scene as read from its file.
+
+    Parameters
+    ----------
+    document : dict
+        The scene's document embedded in the file (as read, not loaded).
+    joints : tuple of str
+        The steered joints' names, theta's order.
+    t : ndarray, shape (N,)
+        Seconds, non-decreasing.
+    theta : ndarray, shape (N, m)
+        The steered joints' unwrapped angles, radians.
+    source : str
+    metrics : dict
+        As the file gives them (`path3d_metrics` computes them again).
+    """
+
+    document: dict
+    joints: tuple[str, ...]
+    t: np.ndarray
+    theta: np.ndarray
+    source: str
+    metrics: dict
+
+    def is_of(self, scene: Scene3D) -> bool:
+        """Return whether the file embeds ``scene`` (its document) and steers its joints."""
+        return self.document == scene.document and self.joints == scene.steered
 
 
 def path3d_metrics(collider: Collider, theta: np.ndarray, t: np.ndarray) -> dict[str, Any]:
     """Return a path's metrics: its lengths, duration and whether it is certified.
 
-    The lengths in radians (the paper's metric and the Euclidean), the duration in seconds,
-    ``valid`` from the certified check of every segment.
+    The lengths in radians (the paper's metric and the Euclidean), the duration and the time
+    to the first motion in seconds (`cspace_assist.core.path_io.first_move_time`), ``valid``
+    from the certified check of every segment. ``theta`` (N, m) radians, ``t`` (N,) seconds.
     """
     steps = np.diff(theta, axis=0)
     valid = collider.path_is_free(theta)
     return {"path_length": float(np.abs(steps).sum()),
             "euclidean_length": float(np.linalg.norm(steps, axis=1).sum()),
-            "duration_s": float(t[-1] - t[0]) if len(t) else 0.0, "valid": valid}
+            "duration_s": float(t[-1] - t[0]) if len(t) else 0.0,
+            "first_move_s": first_move_time(t, theta), "valid": valid}
 
 
 def write_path3d(file: str | os.PathLike[str], scene: Scene3D, theta: np.ndarray,
@@ -125,3 +165,40 @@ def write_trajectory3d(file: str | os.PathLike[str], scene: Scene3D, theta: np.n
     return write_timed(file, scene.name, names, theta, collider.motions_are_free,
                        collider.path_is_free, max_velocity, max_acceleration, sample_period,
                        held, steered)
+
+
+_PATH3D_FIELDS = {"format", "scene", "scene_file", "joints", "source", "samples", "metrics"}
+
+
+def read_path3d(file: str | os.PathLike[str]) -> Path3DRecord:
+    """Read a JSON path file of a 3-D scene (`write_path3d`), checking every field.
+
+    Raises
+    ------
+    PathFormatError
+        Naming the file and the first bad field.
+    """
+    name = os.fspath(file)
+    try:
+        data = parse_json(read_input_text(name))
+    except InputFileError as exc:
+        raise PathFormatError(f"{name}: {exc.field}: {exc}") from None
+    if not isinstance(data, dict) or data.get("format") != PATH_FORMAT:
+        raise PathFormatError(f"{name}: format: expected {PATH_FORMAT!r}")
+    extra = sorted(set(data) - _PATH3D_FIELDS, key=str)
+    if extra:
+        raise PathFormatError(f"{name}: {printable(str(extra[0]))[:40]}: not a field of a "
+                              "3-D path file")
+    joints = data.get("joints")
+    if (not isinstance(joints, list) or not 0 < len(joints) <= MAX_STEERED
+            or not all(isinstance(j, str) and 0 < len(j) <= 200 for j in joints)):
+        raise PathFormatError(f"{name}: joints: must be a list of 1 to {MAX_STEERED} joint "
+                              "names")
+    if not isinstance(data.get("scene"), dict):
+        raise PathFormatError(f"{name}: scene: must be the scene's document (an object)")
+    source = data.get("source")
+    if not isinstance(source, str) or not 0 < len(source) <= 200:
+        raise PathFormatError(f"{name}: source: must be a string of 1 to 200 characters")
+    t, theta = parse_samples(data.get("samples"), len(joints), name)
+    return Path3DRecord(data["scene"], tuple(joints), t, theta, source,
+                        parse_metrics(data.get("metrics"), name))

@@ -22,6 +22,8 @@ Examples
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -31,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import CspaceAssistError, SceneError
 from .fileio import parse_json, read_input_text
 from .meshes import MeshError, read_hull
 from .text import printable
@@ -48,8 +50,8 @@ from .urdf import (
 )
 
 __all__ = ["MAX_OBSTACLES_3D", "MAX_STEERED", "SCENE3D_FORMAT", "Scene3D",
-           "builtin_scene3d_names", "read_scene3d", "scene3d_file",
-           "scene3d_from_dict"]
+           "builtin_scene3d_names", "is_scene3d", "read_scene3d", "scene3d_file",
+           "scene3d_from_dict", "scene3d_key"]
 
 SCENE3D_FORMAT = "cspace-assist/scene@3"
 #: The most steered joints, and obstacles of a 3-D scene.
@@ -133,6 +135,49 @@ def scene3d_file(name: str | os.PathLike[str]) -> Path | None:
     if str(name) not in builtin_scene3d_names():
         return None
     return Path(str(resources.files("cspace_assist") / "scenes3d" / f"{name}.json"))
+
+
+def is_scene3d(file: str | os.PathLike[str]) -> bool:
+    """Return whether ``file`` names a built-in 3-D scene or a file of format ``scene@3``.
+
+    A file that cannot be read or parsed is not: reading it as a scene says why.
+    """
+    if scene3d_file(file) is not None:
+        return True
+    try:
+        if not Path(file).is_file():
+            return False
+        data = parse_json(read_input_text(file))
+    except (CspaceAssistError, OSError):  # a name the file system cannot take, too
+        return False
+    return isinstance(data, dict) and data.get("format") == SCENE3D_FORMAT
+
+
+def scene3d_key(scene: Scene3D) -> str:
+    """Return a short hash (12 hex digits) of a 3-D scene's content: the identity of a task.
+
+    Of its document and of the geometry it loaded (the chain's joints, every link's and
+    obstacle's shapes, meshes' hulls), so that a task is the same under any file name and
+    another when its URDF or a mesh changes.
+
+    Examples
+    --------
+    >>> scene3d_key(read_scene3d("ur5-shelf")) == scene3d_key(read_scene3d("ur5-shelf"))
+    True
+    """
+    digest = hashlib.sha256(json.dumps(scene.document, sort_keys=True).encode("utf-8"))
+    shapes = [*scene.obstacles, *(shape for link in sorted(scene.robot.collisions)
+                                  for shape in scene.robot.collisions[link])]
+    for joint in scene.chain:
+        digest.update(f"{joint.name}|{joint.kind}|{joint.limits}".encode())
+        digest.update(np.asarray(joint.origin, dtype=float).tobytes())
+        digest.update(np.asarray(joint.axis, dtype=float).tobytes())
+    for shape in shapes:
+        digest.update(shape.kind.encode())
+        for part in (shape.frame, shape.size, shape.hull):
+            if part is not None:
+                digest.update(np.asarray(part, dtype=float).tobytes())
+    return digest.hexdigest()[:12]
 
 
 def read_scene3d(file: str | os.PathLike[str]) -> Scene3D:
