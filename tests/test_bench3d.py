@@ -18,7 +18,7 @@ from common import Restricted
 
 
 class _Seen(Restricted):
-    reachable = frozenset({"press", "drag", "release", "key", "scroll", "tick", "view"})
+    reachable = frozenset({"start", "press", "drag", "release", "key", "scroll", "tick", "view"})
     who = "a simulated 3-D operator"
 
 

@@ -8,7 +8,9 @@ joints (for three, the slice at the third's angle, which the wheel turns, and be
 overview: small multiples along the third joint, the nearest to the slice framed), the
 C-point, its trace and the target. Inputs go to the console (`Console3D`); the figure draws
 what its view says, and redraws only the arm and the C-point between frames (blitting over a
-background drawn when the view turns or the figure resizes).
+background drawn when the view turns or the figure resizes). In a study's trial it shows the
+panes the condition shows (W-space alone for jogging), the instruction above them and the
+time left, starts the trial's clock at its first frame and closes when the console says so.
 """
 
 from __future__ import annotations
@@ -92,14 +94,16 @@ class OperatorFigure3D:
         manager = getattr(figure.canvas, "manager", None)
         if manager is not None:  # a window: named for the scene
             manager.set_window_title(f"cspace-assist: {scene.name}")
-        grid = figure.add_gridspec(4, 16, left=0.03, right=0.98, bottom=0.08, top=0.93,
+        grid = figure.add_gridspec(4, 16, left=0.03, right=0.98, bottom=0.08, top=0.9,
                                    wspace=0.6, hspace=0.5)
         overview = view.overview
-        self.ax_w = figure.add_subplot(grid[:, :8], projection="3d", label="wspace")
-        self.ax_c = figure.add_subplot(grid[:3, 9:] if overview is not None else grid[:, 9:],
-                                       label="cspace")
+        pane = view.cells is not None  # the C-space pane is shown
+        self.ax_w = figure.add_subplot(grid[:, :8] if pane else grid[:, :], projection="3d",
+                                       label="wspace")
+        self.ax_c = None if not pane else figure.add_subplot(
+            grid[:3, 9:] if overview is not None else grid[:, 9:], label="cspace")
         right = figure.add_gridspec(4, len(overview.angles) if overview else 1, left=0.53,
-                                    right=0.98, bottom=0.06, top=0.93, wspace=0.15)
+                                    right=0.98, bottom=0.06, top=0.9, wspace=0.15)
         #: Three steered joints: the overview's small multiples along the third joint.
         self.ax_overview = [] if overview is None else [
             figure.add_subplot(right[3, k], label=f"overview-{k}")
@@ -135,6 +139,31 @@ class OperatorFigure3D:
                                         animated=True)[0]
         self._tool = self.ax_w.plot([], [], [], "o", color=COLOURS["arm"], ms=7,
                                     mec="white", animated=True)[0]
+        self._instruction = figure.text(0.5, 0.97, plain(view.instruction), ha="center",
+                                        va="top", fontsize=11)
+        self._status = figure.text(0.01, 0.01, "", fontsize=9, family="monospace",
+                                   animated=True)
+        self._background = None
+        self._cells = view.cells
+        self._trace = self._point = self._image = None
+        if pane:
+            self._draw_cspace_pane(view)
+        canvas = figure.canvas
+        canvas.mpl_connect("draw_event", self._on_draw)
+        canvas.mpl_connect("button_press_event", self._on_press)
+        canvas.mpl_connect("motion_notify_event", self._on_motion)
+        canvas.mpl_connect("button_release_event", self._on_release)
+        canvas.mpl_connect("scroll_event", self._on_scroll)
+        canvas.mpl_connect("key_press_event", self._on_key)
+        self._timer = canvas.new_timer(interval=TICK_MS)
+        self._timer.add_callback(self._on_tick)
+        self._ticking = False
+        self._started = False
+        self.show(view)
+
+    def _draw_cspace_pane(self, view: View3D) -> None:
+        """Draw the C-space pane's map, axes, target, and the C-point's artists."""
+        scene = view.scene
         self._image = show_cells(self.ax_c, view.cells.T, view.extent, cmap="Greys", vmin=0,
                                  vmax=1.25)
         self.ax_c.set_xlim(*view.extent[:2])
@@ -150,31 +179,24 @@ class OperatorFigure3D:
                                      animated=True)[0]
         self._point = self.ax_c.plot([], [], "o", color=COLOURS["arm"], ms=8, mec="white",
                                      animated=True)[0]
-        self._status = figure.text(0.01, 0.01, "", fontsize=9, family="monospace",
-                                   animated=True)
-        self._background = None
-        self._cells = view.cells
         self._mark_overview(view)
-        canvas = figure.canvas
-        canvas.mpl_connect("draw_event", self._on_draw)
-        canvas.mpl_connect("button_press_event", self._on_press)
-        canvas.mpl_connect("motion_notify_event", self._on_motion)
-        canvas.mpl_connect("button_release_event", self._on_release)
-        canvas.mpl_connect("scroll_event", self._on_scroll)
-        canvas.mpl_connect("key_press_event", self._on_key)
-        self._timer = canvas.new_timer(interval=TICK_MS)
-        self._timer.add_callback(self._on_tick)
-        self._ticking = False
-        self.show(view)
 
     # -- drawing ----------------------------------------------------------------------------
 
     def _artists(self) -> list[Any]:
-        return [*self._links, self._skeleton, self._tool, self._trace, self._point,
-                self._status]
+        pane = [] if self._point is None else [self._trace, self._point]
+        return [*self._links, self._skeleton, self._tool, *pane, self._status]
 
     def _on_draw(self, event: Any) -> None:
-        """Keep the background the figure drew (everything but the moving artists)."""
+        """Keep the background the figure drew (everything but the moving artists).
+
+        The first frame is when the task is shown: the console's clocks start then, and its
+        ticks (a trial's time goes on without inputs).
+        """
+        if not self._started:
+            self._started = True
+            self.console.start()
+            self._keep_ticking()
         self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
         for artist in self._artists():
             self.fig.draw_artist(artist)
@@ -188,9 +210,13 @@ class OperatorFigure3D:
             line.set_linewidth(max(2.0, 90.0 * float(shape.size[0])))
         self._skeleton.set_data_3d(*view.joints.T)
         self._tool.set_data_3d(*view.tool[:, None])
-        self._trace.set_data(*view.trace.T)
-        self._point.set_data(*view.point[:, None])
+        if self._point is not None:
+            self._trace.set_data(*view.trace.T)
+            self._point.set_data(*view.point[:, None])
         self._status.set_text(" | ".join(plain(field) for field in view.status))
+        if plain(view.instruction) != self._instruction.get_text():  # the trial ended
+            self._instruction.set_text(plain(view.instruction))
+            self._background = None
         if view.cells is not self._cells:  # another slice: the background changes
             self._cells = view.cells
             self._image.set_data(view.cells.T)
@@ -218,13 +244,13 @@ class OperatorFigure3D:
     # -- inputs -----------------------------------------------------------------------------
 
     def _on_press(self, event: Any) -> None:
-        if event.inaxes is self.ax_c and event.xdata is not None:
+        if self.ax_c is not None and event.inaxes is self.ax_c and event.xdata is not None:
             self.console.press("cspace", np.array([event.xdata, event.ydata]),
                                button=int(event.button))
             self._keep_ticking()
 
     def _on_motion(self, event: Any) -> None:
-        if event.inaxes is self.ax_c and event.xdata is not None:
+        if self.ax_c is not None and event.inaxes is self.ax_c and event.xdata is not None:
             self.console.drag("cspace", np.array([event.xdata, event.ydata]))
             self.console.tick()
             self.show(self.console.view())
@@ -236,13 +262,14 @@ class OperatorFigure3D:
         self.show(self.console.view())
 
     def _on_scroll(self, event: Any) -> None:
-        if event.inaxes is self.ax_c:
+        if self.ax_c is not None and event.inaxes is self.ax_c:
             self.console.scroll("cspace", int(np.sign(event.step)))
             self.show(self.console.view())
 
     def _on_key(self, event: Any) -> None:
         if event.key is not None:
             self.console.key(event.key)
+            self._close_if_asked()
             self.show(self.console.view())
 
     def _keep_ticking(self) -> None:
@@ -256,4 +283,15 @@ class OperatorFigure3D:
             self._ticking = False
             return
         self.console.tick()
-        self.show(self.console.view())
+        if not self._close_if_asked():
+            self.show(self.console.view())
+
+    def _close_if_asked(self) -> bool:
+        """Close the figure when the console asks (a trial over); return whether it did."""
+        if not self.console.closed:
+            return False
+        import matplotlib.pyplot as plt
+
+        self._timer.stop()
+        plt.close(self.fig)
+        return True

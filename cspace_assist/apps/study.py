@@ -16,7 +16,8 @@ unless it is to be run again (``redo_damaged``).
 With ``simulated`` the participants are the simulated operators
 (`cspace_assist.operators.simulated`, labelled simulated): the C-space operator for ``cspace``
 and ``cspace-overview``, the slice operator for ``cspace-slice``, the W-space operator for
-the W-space conditions, each driving a console under the trial's
+the W-space conditions (3-D tasks: `cspace_assist.operators.simulated3d`'s C-space operator
+and Cartesian jogger), each driving a console under the trial's
 lock (`trial_lock`: the condition's modes and panes, the time limit) as a person's figure
 does, seeded by the participant's position and the trial's number; headless, for dry runs
 and tests. Every trial file is written by its console (`Console.export_trial`). A protocol
@@ -41,7 +42,9 @@ from ..core.fileio import (
     read_input_text,
 )
 from ..core.path_io import PathRecord, read_path
+from ..core.path_io3d import Path3DRecord, read_path3d
 from ..core.scene import Scene
+from ..core.scene3d import Scene3D
 from ..core.study_io import (
     HIGHER_DIMENSIONAL,
     Protocol,
@@ -54,6 +57,7 @@ from ..core.study_io import (
 )
 from ..core.text import printable
 from ..operators.console import Console, TrialLock
+from ..operators.console3d import Console3D
 from ..operators.session import OperatorSession
 
 __all__ = ["PARTICIPANT_FILE", "PARTICIPANT_FORMAT", "completion_problems", "enrol", "read_trial",
@@ -72,6 +76,16 @@ _INSTRUCTIONS = {
 }
 #: Added to the C-space instruction for an arm of three or more links.
 _THETA3 = "; turn θ3 with the wheel or [ and ]"
+#: The instructions of a 3-D task's conditions (`Console3D`'s controls).
+_INSTRUCTIONS_3D = {
+    "wspace": "jog the tool to the red star: arrow keys along x and y, page up and page "
+              "down along z",
+    "cspace": "move the C-point to the target T in C-space: drag it",
+    "cspace-slice": "move the C-point to the target T: drag it in the slice, turn the third "
+                    "joint with the wheel",
+    "cspace-overview": "move the C-point to the target T: drag it in the slice, turn the "
+                       "third joint with the wheel (the overview shows all of its angles)",
+}
 
 
 def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
@@ -88,7 +102,13 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
     from ..operators.reachability import completion_problem
 
     lines = unsupported(protocol)
+    said = {field for field, _ in lines}
     for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks, strict=True)):
+        if isinstance(scene, Scene3D):
+            why = None if f"tasks[{k}]" in said else _no_way3d(scene)
+            if why:
+                lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed: {why}"))
+            continue
         if scene.arm.dof > MAX_MAP_JOINTS:  # the check is on the map
             lines.append((f"tasks[{k}]", f"{printable(name)!r} has a {scene.arm.dof}-link arm: "
                                          "whether its trials can be completed is checked on "
@@ -104,11 +124,29 @@ def completion_problems(protocol: Protocol) -> list[tuple[str, str]]:
         for condition in protocol.conditions:
             if scene.arm.dof < 3 and condition in HIGHER_DIMENSIONAL:
                 continue  # said above
-            why = completion_problem(scene, protocol.modes(condition), cmap)
+            why = completion_problem(scene, protocol.modes(condition, k), cmap)
             if why:
                 lines.append((f"tasks[{k}]", f"{printable(name)!r} cannot be completed under "
                                              f"condition {condition}: {why}"))
     return lines
+
+def _no_way3d(scene: Scene3D) -> str | None:
+    """Return why a 3-D task has no certified way from its start to its target, or None.
+
+    On the map of its steered joints (`planners.plan3d`'s optimum at the console's
+    resolution, `MAP_RESOLUTION_3D`): a way there can be steered in C-space. Whether the
+    Cartesian jogging of ``wspace`` can follow it is what a study measures, not checked.
+    """
+    from planners.plan3d import plan3d
+
+    from ..operators.console3d import MAP_RESOLUTION_3D
+
+    result = plan3d(scene, "optimal", resolution=MAP_RESOLUTION_3D[scene.dof])
+    if result.succeeded and result.valid:
+        return None
+    return (f"no certified way from the start to the target on the map of its steered "
+            f"joints ({result.details.get('why', result.status)})")
+
 
 #: The finest map on which a dynamic task's earliest arrival is checked (cells per joint
 #: axis); a coarser one when the check's layers over the trial's time would not fit.
@@ -216,10 +254,11 @@ def recorded_position(protocol: Protocol, own: Path, participant: str) -> int:
     return position
 
 
-def read_trial(protocol: Protocol, trial: Trial, file: Path) -> PathRecord:
+def read_trial(protocol: Protocol, trial: Trial, file: Path) -> PathRecord | Path3DRecord:
     """Return the recording of a finished trial, checking that it says it is that trial.
 
-    ``file`` lies in the participant's folder, which names the participant.
+    ``file`` lies in the participant's folder, which names the participant; a 3-D task's
+    trial is a 3-D path file (`read_path3d`).
 
     Raises
     ------
@@ -227,7 +266,8 @@ def read_trial(protocol: Protocol, trial: Trial, file: Path) -> PathRecord:
         If the file cannot be read as a path, or its metrics name another trial (the file is
         damaged).
     """
-    record = read_path(file)
+    record = (read_path3d(file) if isinstance(protocol.tasks[trial.task], Scene3D)
+              else read_path(file))
     m = record.metrics
     expected = {"participant": file.parent.name, "trial": trial.number,
                 "condition": trial.condition, "task": protocol.task_names[trial.task],
@@ -256,29 +296,40 @@ def trial_lock(protocol: Protocol, trial: Trial) -> TrialLock:
     """Return the console's lock of one trial: its condition's modes and panes, its time."""
     count = len(trial_plan(protocol, 0))
     practice = " (practice)" if trial.practice else ""
-    what = _INSTRUCTIONS[trial.condition]
-    if trial.condition == "cspace" and protocol.tasks[trial.task].arm.dof >= 3:
-        what += _THETA3
-    return TrialLock(protocol.modes(trial.condition),
+    task = protocol.tasks[trial.task]
+    if isinstance(task, Scene3D):
+        what = _INSTRUCTIONS_3D[trial.condition]
+        if trial.condition == "cspace" and task.dof >= 3:
+            what += "; turn the third joint with the wheel"
+    else:
+        what = _INSTRUCTIONS[trial.condition]
+        if trial.condition == "cspace" and task.arm.dof >= 3:
+            what += _THETA3
+    return TrialLock(protocol.modes(trial.condition, trial.task),
                      f"Trial {trial.number} of {count}{practice}: "
                      f"{what}; {protocol.time_limit_s:g} s",
                      protocol.time_limit_s, protocol.panes[trial.condition],
                      step=protocol.step, tip_step=protocol.tip_step, key_rate=protocol.key_rate)
 
 
-def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
+def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console | Console3D:
     """Run one trial with a simulated participant on a console under the trial's lock.
 
     The C-space conditions: the C-space operator, who sees what the trial's panes show (for
     three links, the slice and the overview, or the slice alone: the console's view decides),
     and among moving obstacles the operator who watches the maze move, the warning shade
-    shown; the W-space conditions: the W-space operator.
+    shown; the W-space conditions: the W-space operator. A 3-D task: the 3-D C-space operator,
+    or the Cartesian jogger (`cspace_assist.operators.simulated3d`).
     """
     from ..operators.simulated import cspace_operator
+    from ..operators.simulated3d import cspace_operator3d, jogging_operator3d
     from ..operators.simulated_moving import moving_operator
     from ..operators.simulated_wspace import wspace_operator
 
     scene, lock = protocol.tasks[trial.task], trial_lock(protocol, trial)
+    if isinstance(scene, Scene3D):
+        operator = cspace_operator3d if "cspace" in lock.modes else jogging_operator3d
+        return operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
     if "cspace" not in lock.modes:
         return wspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
     if scene.moving:
@@ -286,7 +337,7 @@ def simulated_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
     return cspace_operator(scene, seed, trial=lock, max_time=protocol.time_limit_s)
 
 
-def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
+def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console | Console3D:
     """Run one trial with a person at the operator's figure; return its console when it ends.
 
     The console is locked to the condition's modes and panes; the figure shows the trial's
@@ -297,10 +348,17 @@ def window_trial(protocol: Protocol, trial: Trial, seed: int) -> Console:
     import matplotlib.pyplot as plt
 
     from .figure import OperatorFigure
+    from .figure3d import OperatorFigure3D
 
-    lock = trial_lock(protocol, trial)
-    console = Console(OperatorSession(protocol.tasks[trial.task], mode=lock.modes[0]),
-                      trial=lock)
+    lock, task = trial_lock(protocol, trial), protocol.tasks[trial.task]
+    if isinstance(task, Scene3D):
+        from ..operators.session3d import Session3D
+
+        console3d = Console3D(Session3D(task), trial=lock)
+        OperatorFigure3D(console3d)
+        plt.show()
+        return console3d
+    console = Console(OperatorSession(task, mode=lock.modes[0]), trial=lock)
     OperatorFigure(console)
     plt.show()
     return console
@@ -315,13 +373,14 @@ def _check_simulated_arms(protocol: Protocol) -> None:
                                 + (" (two among moving obstacles)" if scene.moving else ""))
                 for k, (name, scene) in enumerate(zip(protocol.task_names, protocol.tasks,
                                                       strict=True))
-                if scene.arm.dof > (2 if scene.moving else SIMULATED_JOINTS)]
+                if not isinstance(scene, Scene3D)  # 3-D: steered 2 or 3 (`unsupported`)
+                and scene.arm.dof > (2 if scene.moving else SIMULATED_JOINTS)]
     if problems:
         raise StudyError(protocol.source, problems)
 
 
 def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str, *,
-              run_trial: Callable[[Trial, int], Console] | None = None,
+              run_trial: Callable[[Trial, int], Console | Console3D] | None = None,
               simulated: bool = False, redo_damaged: bool = False,
               progress: Callable[[Trial], None] | None = None,
               notes: Callable[[Trial], dict[str, object]] | None = None) -> list[Path]:
@@ -364,7 +423,7 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
         if not simulated:
             raise InputError("run_study needs run_trial, or simulated=True")
 
-        def run_trial(trial: Trial, seed: int) -> Console:
+        def run_trial(trial: Trial, seed: int) -> Console | Console3D:
             return simulated_trial(protocol, trial, seed)
     if simulated:
         _check_simulated_arms(protocol)
@@ -380,7 +439,7 @@ def run_study(protocol: Protocol, out: str | os.PathLike[str], participant: str,
 
 
 def _run_trials(protocol: Protocol, folder: Path, participant: str, position: int,
-                run_trial: Callable[[Trial, int], Console], simulated: bool,
+                run_trial: Callable[[Trial, int], Console | Console3D], simulated: bool,
                 redo_damaged: bool, progress: Callable[[Trial], None] | None,
                 notes: Callable[[Trial], dict[str, object]] | None) -> list[Path]:
     plan = trial_plan(protocol, position)

@@ -20,7 +20,10 @@ the participant's plan under this protocol, embeds another scene, is a copy of a
 the certified check, or whose times do not start at 0 and increase, move the arm faster than
 the protocol's step rule allows or outlast the time limit, is reported in one line and left
 out (`read_trials`). A trial run without a move, or with every move refused, is a scored
-failure.
+failure. A 3-D task's trials (``scene@3``) are read and checked alike: the path file embeds
+the task's document, its motion is certified by the task's `Collider`, and its ratio is to
+the free-space bound (no certified lower bound among 3-D obstacles yet: the length with no
+obstacles, less the reach tolerance).
 """
 
 from __future__ import annotations
@@ -34,12 +37,24 @@ from typing import Any
 
 import numpy as np
 
+from ..core.collision3d import Collider
+from ..core.cspace_map3d import is_reached3d, short_change
 from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord, path_metrics, run_problem
+from ..core.path_io3d import Path3DRecord, path3d_metrics, run3d_problem
 from ..core.scene import REACH_TOLERANCE, is_reached
+from ..core.scene3d import Scene3D
 from ..core.scene_io import scene_key, shown
 from ..core.statistics import describe
-from ..core.study_io import PARTICIPANT_ID, Protocol, Trial, protocol_key, trial_plan
+from ..core.study_io import (
+    PARTICIPANT_ID,
+    Protocol,
+    Task,
+    Trial,
+    protocol_key,
+    task_key,
+    trial_plan,
+)
 from ..core.text import printable
 from ..operators.moves import MAX_LEAD_S
 from .study import PARTICIPANT_FILE, read_trial, recorded_position
@@ -99,7 +114,9 @@ def read_trials(folder: str | Path, protocol: Protocol
     """
     rows: list[dict[str, Any]] = []
     problems: list[str] = []
-    keys = [scene_key(task) for task in protocol.tasks]
+    keys = [task_key(task) for task in protocol.tasks]
+    colliders = {k: Collider(task) for k, task in enumerate(protocol.tasks)
+                 if isinstance(task, Scene3D)}
     seen: dict[tuple, list[tuple[PathRecord, Path]]] = {}
     entries = list(itertools.islice(Path(folder).iterdir(), MAX_FOLDER_ENTRIES + 1))
     if len(entries) > MAX_FOLDER_ENTRIES:
@@ -134,7 +151,8 @@ def read_trials(folder: str | Path, protocol: Protocol
             except CspaceAssistError as exc:
                 problems.append(str(exc).splitlines()[0])
                 continue
-            row = _checked_row(protocol, trial, file, record, keys, seen)
+            row = _checked_row(protocol, trial, file, record, keys, seen,
+                               colliders.get(trial.task))
             if isinstance(row, str):
                 problems.append(row)
                 continue
@@ -142,28 +160,37 @@ def read_trials(folder: str | Path, protocol: Protocol
     return rows, problems
 
 
-def _checked_row(protocol: Protocol, trial: Trial, file: Path, record: PathRecord,
-                 keys: list[str], seen: dict[tuple, list[tuple[PathRecord, Path]]]
-                 ) -> dict[str, Any] | str:
-    """Return a trial's row, recomputed from its samples; or why it is left out."""
+def _checked_row(protocol: Protocol, trial: Trial, file: Path,
+                 record: PathRecord | Path3DRecord, keys: list[str],
+                 seen: dict[tuple, list[tuple[PathRecord, Path]]],
+                 collider: Collider | None = None) -> dict[str, Any] | str:
+    """Return a trial's row, recomputed from its samples; or why it is left out.
+
+    ``collider``: a 3-D task's collision analysis (its motion certified by it).
+    """
     scene = protocol.tasks[trial.task]
     if record.metrics.get("protocol") != protocol_key(protocol):
         return (f"{file}: metrics.protocol: not recorded under this protocol (another study, "
                 "or an earlier version of cspace-assist)")
-    if scene_key(record.scene) != keys[trial.task]:
+    spatial = isinstance(scene, Scene3D)
+    if (not record.is_of(scene)) if spatial else scene_key(record.scene) != keys[trial.task]:
         name = printable(protocol.task_names[trial.task])
         return f"{file}: scene: not the protocol's task {name!r} (its content differs)"
-    why = (run_problem(scene, record.theta) if len(record.theta) > 1 else
-           run_problem(scene, np.repeat(record.theta, 2, axis=0)))  # one sample: no move
+    theta = record.theta if len(record.theta) > 1 else np.repeat(record.theta, 2, axis=0)
+    why = run3d_problem(scene, theta) if spatial else run_problem(scene, theta)  # one: no move
     why = why or clock_problem(protocol, record.t, record.theta)
     if why:
         return f"{file}: samples: {why}"
     copy = _copy_of(record, file, seen)
     if copy is not None:
         return f"{file}: samples: the same as {copy}'s (within {COPY_TOLERANCE:g}): a copy"
+    if spatial:
+        metrics = {**path3d_metrics(collider, record.theta, record.t),
+                   "reached": is_reached3d(scene, record.theta[-1])}
+    else:
+        metrics = {**path_metrics(scene, record.t, record.theta),
+                   "reached": is_reached(scene, record.theta[-1])}
     simulated = record.metrics.get("simulated") is True
-    metrics = {**path_metrics(scene, record.t, record.theta),
-               "reached": is_reached(scene, record.theta[-1])}
     if not metrics["valid"]:
         return f"{file}: samples: the motion fails the certified collision check"
     for key, value in metrics.items():
@@ -277,15 +304,12 @@ def paired_test(differences: list[float]) -> dict[str, float]:
 
 def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Return the report's figures (see the module docstring) from `read_trials` rows."""
-    from planners.grid_optimum import lower_bound
-
     scored = [r for r in rows if not r["practice"]]
     bounds: dict[str, float] = {}
     for r in scored:
-        key = scene_key(r["scene"])
+        key = task_key(r["scene"])
         if key not in bounds:
-            # Of every run that counts as reached, among moving obstacles too.
-            bounds[key] = lower_bound(r["scene"].fixed_part(), within=REACH_TOLERANCE)
+            bounds[key] = _lower_bound(r["scene"])
         bound = bounds[key]
         r["ratio_to_lower_bound"] = (r["path_length"] / bound if _success(r)
                                      and 0 < bound < math.inf else math.nan)
@@ -321,6 +345,21 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
                        for k, v in sorted(order.items())}
     return {"conditions": conditions, "table1": tables, "trials": scored, "paired": paired,
             "learning": learning}
+
+
+def _lower_bound(task: Task) -> float:
+    """Return a lower bound on the length of every run of ``task`` that counts as reached.
+
+    Planar: the certified grid bound (`planners.grid_optimum.lower_bound`), among moving
+    obstacles too. 3-D: the length with no obstacles, the short way round a continuous
+    joint, less `REACH_TOLERANCE` (radians, the paper's metric).
+    """
+    from planners.grid_optimum import lower_bound
+
+    if isinstance(task, Scene3D):
+        free = float(np.abs(short_change(task.start, task.target, task.limits)).sum())
+        return max(free - REACH_TOLERANCE, 0.0)
+    return lower_bound(task.fixed_part(), within=REACH_TOLERANCE)
 
 
 def report_folder_problem(out: str | os.PathLike[str]) -> str | None:

@@ -33,6 +33,7 @@ from typing import Any
 
 from ..core.errors import CspaceAssistError
 from ..core.study_io import Protocol, StudyError, Trial, check_participant
+from ..core.text import printable
 from ..operators.console import Console
 from ..operators.session import OperatorSession
 from .study import PARTICIPANT_FILE, recorded_position, run_study, trial_fields, trial_lock
@@ -220,6 +221,25 @@ class _Run:
         self._closed.set()
 
 
+def check_web_tasks(protocol: Protocol) -> None:
+    """Refuse a protocol with 3-D tasks, one line each: the page draws planar arms only.
+
+    Raises
+    ------
+    StudyError
+        Naming each 3-D task (`study run` runs them).
+    """
+    from ..core.scene3d import Scene3D
+
+    problems = [(f"tasks[{k}]", f"{printable(name)!r} is a 3-D task; a served study's page "
+                                "draws planar arms: run it with study run")
+                for k, (name, task) in enumerate(zip(protocol.task_names, protocol.tasks,
+                                                     strict=True))
+                if isinstance(task, Scene3D)]
+    if problems:
+        raise StudyError(protocol.source, problems)
+
+
 def served_study_app(protocol: Protocol, folder: Path, *,
                      trial_clock: Callable[[], Callable[[], float]] = lambda: time.monotonic,
                      ticker: Ticker = key_rate_ticks) -> Any:
@@ -231,6 +251,11 @@ def served_study_app(protocol: Protocol, folder: Path, *,
     console its clock (seconds) and ``ticker`` its ticks (`web_server.converse`): the real
     ones for people; a simulation's, a fresh clock per trial as `study run`'s simulated
     participants have, for scripted pages that replay them.
+
+    Raises
+    ------
+    StudyError
+        For a protocol with 3-D tasks (`check_web_tasks`).
     """
     from starlette.applications import Starlette
     from starlette.requests import Request
@@ -238,6 +263,7 @@ def served_study_app(protocol: Protocol, folder: Path, *,
     from starlette.routing import Route, WebSocketRoute
     from starlette.websockets import WebSocket, WebSocketDisconnect
 
+    check_web_tasks(protocol)
     folder.mkdir(parents=True, exist_ok=True)
     store = StudyStore(folder / STORE_FILE)
     runs: dict[str, _Run] = {}
@@ -374,6 +400,7 @@ def serve_study(protocol: Protocol, folder: Path, *, host: str = "127.0.0.1", po
     from .study import completion_problems
     from .web_wire import MAX_INPUT_BYTES
 
+    check_web_tasks(protocol)
     problems = completion_problems(protocol)
     if problems:
         raise StudyError(protocol.source, problems)

@@ -24,9 +24,11 @@ import numpy as np
 
 from .collision3d import Collider
 from .errors import InputError
+from .scene import REACH_TOLERANCE
 from .scene3d import Scene3D, read_scene3d
 
 __all__ = ["MAX_CELLS_3D", "axis_centres", "axis_spans", "cell_of", "compute_cspace3d",
+           "is_reached3d",
            "read_scene3d", "short_change"]
 
 #: The most cells of a 3-D scene's map (128^3 for three steered joints).
@@ -60,6 +62,17 @@ def short_change(a: np.ndarray, b: np.ndarray, limits: tuple) -> np.ndarray:
     wraps = np.array([span is None for span in limits])
     d[wraps] = (d[wraps] + np.pi) % (2 * np.pi) - np.pi
     return d
+
+
+def is_reached3d(scene: Scene3D, q: np.ndarray) -> bool:
+    """Return whether ``q`` (m,) reaches the scene's target: within `REACH_TOLERANCE`.
+
+    Radians in the paper's metric, the short way round a continuous joint; never without
+    the target's angles.
+    """
+    return scene.target is not None and float(
+        np.abs(short_change(q, scene.target, scene.limits)).sum()) <= REACH_TOLERANCE
+
 
 
 def cell_of(scene: Scene3D, q: np.ndarray, resolution: int) -> tuple[int, ...]:

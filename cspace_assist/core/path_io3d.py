@@ -28,14 +28,16 @@ from typing import Any
 import numpy as np
 
 from .collision3d import Collider
+from .cspace_map3d import short_change
 from .errors import InputError, PathFormatError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .path_io import PATH_FORMAT, first_move_time, parse_metrics, parse_samples
+from .scene import REACH_TOLERANCE
 from .scene3d import MAX_STEERED, Scene3D
 from .text import printable
 from .trajectory import Trajectory, write_timed
 
-__all__ = ["Path3DRecord", "path3d_metrics", "read_path3d", "write_path3d",
+__all__ = ["Path3DRecord", "path3d_metrics", "read_path3d", "run3d_problem", "write_path3d",
            "write_trajectory3d"]
 
 
@@ -83,6 +85,22 @@ def path3d_metrics(collider: Collider, theta: np.ndarray, t: np.ndarray) -> dict
             "euclidean_length": float(np.linalg.norm(steps, axis=1).sum()),
             "duration_s": float(t[-1] - t[0]) if len(t) else 0.0,
             "first_move_s": first_move_time(t, theta), "valid": valid}
+
+
+def run3d_problem(scene: Scene3D, theta: np.ndarray) -> str | None:
+    """Return why a recording (N, m) radians is not a run of the scene's task, or None.
+
+    A run has at least two samples and starts within `REACH_TOLERANCE` of the task's start
+    (the paper's metric, the short way round a continuous joint), as a planar one
+    (`cspace_assist.core.path_io.run_problem`).
+    """
+    if len(theta) < 2:
+        return f"has {len(theta)} sample; a run has at least two"
+    away = float(np.abs(short_change(theta[0], scene.start, scene.limits)).sum())
+    if away > REACH_TOLERANCE:
+        return (f"starts {away:.3g} rad from the task's start (more than {REACH_TOLERANCE:g}): "
+                "not a run of this task")
+    return None
 
 
 def write_path3d(file: str | os.PathLike[str], scene: Scene3D, theta: np.ndarray,

@@ -1,6 +1,8 @@
 """Study protocols (``cspace-assist/study@1``): the paper's experiment, as a file.
 
-A protocol names the tasks (built-in scene names, or scene files in the protocol's folder),
+A protocol names the tasks (built-in scene names, or scene files in the protocol's folder;
+3-D scenes too, ``scene@3``: a URDF arm steered in C-space or by Cartesian jogging of its
+tool, `CONDITION_MODES_3D`),
 the conditions (`CONDITION_MODES`: ``wspace``, the paper's W-space control with joint and tip
 modes, ``wspace-joint``, ``wspace-tip``, ``cspace``, and for arms of three or more links
 ``cspace-slice``, the slice alone, and ``cspace-overview``, the slice with the overview of
@@ -37,14 +39,16 @@ from typing import Any
 from .errors import SceneError
 from .fileio import InputFileError, parse_json, read_input_text
 from .scene import Scene
+from .scene3d import Scene3D, builtin_scene3d_names, is_scene3d, read_scene3d, scene3d_key
 from .scene_io import builtin_scene_names, load_scene, read_scene, scene_key
 
-__all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_PANES", "HIGHER_DIMENSIONAL",
+__all__ = ["CONDITIONS", "CONDITION_MODES", "CONDITION_MODES_3D", "CONDITION_PANES",
+           "HIGHER_DIMENSIONAL", "Task",
            "ID_PARAMETERS", "MAX_PAGE_TEXT", "MAX_PRACTICE", "MAX_STUDY_TASKS",
            "MAX_TIME_LIMIT_S", "ON_RELOAD", "ORDERS", "PANES", "PARTICIPANT_ID", "STEP_RULE",
            "STEP_RULE_BOUNDS", "STUDY_FORMAT", "Protocol",
            "StudyError", "Trial", "check_participant", "protocol_key", "read_protocol",
-           "trial_plan", "unsupported"]
+           "task_key", "task_modes", "trial_plan", "unsupported"]
 
 STUDY_FORMAT = "cspace-assist/study@1"
 #: The control modes of each condition: the paper's W-space control (joint and tip modes,
@@ -54,6 +58,14 @@ CONDITION_MODES: dict[str, tuple[str, ...]] = {
     "cspace": ("cspace",), "cspace-slice": ("cspace",), "cspace-overview": ("cspace",)}
 #: The conditions of a study.
 CONDITIONS: tuple[str, ...] = tuple(CONDITION_MODES)
+#: The control modes of each condition for a 3-D task (a URDF arm, `Console3D`'s controls):
+#: W-space control is Cartesian jogging of the tool, as real arms are teleoperated today;
+#: ``wspace-joint`` and ``wspace-tip`` are the planar arm's and have no 3-D meaning.
+CONDITION_MODES_3D: dict[str, tuple[str, ...]] = {
+    "wspace": ("tool",), "cspace": ("cspace",), "cspace-slice": ("cspace",),
+    "cspace-overview": ("cspace",)}
+#: A study's task: a planar scene, or a 3-D one.
+Task = Scene | Scene3D
 #: The conditions that need an arm of three or more links: the slice of C-space alone, and
 #: the slice with the overview of the whole C-obstacle (the paper's "immediate problem").
 HIGHER_DIMENSIONAL: tuple[str, ...] = ("cspace-slice", "cspace-overview")
@@ -102,7 +114,7 @@ class Protocol:
     name: str
     source: str
     task_names: tuple[str, ...]
-    tasks: tuple[Scene, ...]
+    tasks: tuple[Task, ...]
     conditions: tuple[str, ...]
     practice: int
     order: str
@@ -123,9 +135,9 @@ class Protocol:
     #: What a served study does with the trial in progress on a reload (`ON_RELOAD`).
     on_reload: str = "continue"
 
-    def modes(self, condition: str) -> tuple[str, ...]:
-        """Return the control modes of a condition (`CONDITION_MODES`)."""
-        return CONDITION_MODES[condition]
+    def modes(self, condition: str, task: int) -> tuple[str, ...]:
+        """Return the control modes of a condition on task number ``task`` (`task_modes`)."""
+        return task_modes(self.tasks[task], condition)
 
     @property
     def top_speed(self) -> float:
@@ -150,6 +162,16 @@ class Trial:
         """Return the trial's file name, ``NNN-trial-<condition>-task<K>.json``."""
         kind = "practice" if self.practice else "trial"
         return f"{self.number:03d}-{kind}-{self.condition}-task{self.task + 1}.json"
+
+
+def task_modes(task: Task, condition: str) -> tuple[str, ...]:
+    """Return a condition's control modes on a task (`CONDITION_MODES`, 3-D: `_3D`)."""
+    return (CONDITION_MODES_3D if isinstance(task, Scene3D) else CONDITION_MODES)[condition]
+
+
+def task_key(task: Task) -> str:
+    """Return a task's identity by content (`scene_key`, or `scene3d_key` for 3-D)."""
+    return scene3d_key(task) if isinstance(task, Scene3D) else scene_key(task)
 
 
 def check_participant(participant: str) -> str:
@@ -285,7 +307,7 @@ def _conditions(value: Any, problems: list[tuple[str, str]]) -> tuple[str, ...]:
 
 
 def _tasks(value: Any, folder: Path, problems: list[tuple[str, str]]
-           ) -> tuple[tuple[str, ...], tuple[Scene, ...]]:
+           ) -> tuple[tuple[str, ...], tuple[Task, ...]]:
     if not isinstance(value, list) or not 0 < len(value) <= MAX_STUDY_TASKS:
         problems.append(("tasks", f"must be a list of 1 to {MAX_STUDY_TASKS} scenes"))
         return (), ()
@@ -308,10 +330,15 @@ def _tasks(value: Any, folder: Path, problems: list[tuple[str, str]]
     return tuple(names), tuple(scenes)
 
 
-def _task_scene(task: str, folder: Path) -> Scene:
-    """Return the scene of a task: a built-in name, or a file inside the protocol's folder."""
+def _task_scene(task: str, folder: Path) -> Task:
+    """Return the scene of a task: a built-in name, or a file inside the protocol's folder.
+
+    A built-in 3-D scene's name, or a file of format ``scene@3``, is a 3-D task.
+    """
     if task in builtin_scene_names():
         return load_scene(task)
+    if task in builtin_scene3d_names():
+        return read_scene3d(task)
     path = Path(task)
     try:
         inside = folder.resolve()
@@ -321,7 +348,7 @@ def _task_scene(task: str, folder: Path) -> Scene:
     if path.is_absolute() or ".." in path.parts or inside not in (resolved, *resolved.parents):
         raise StudyError(task, [("", f"{task!r}: a task file must lie in the protocol's "
                                      "folder (a relative path, without ..)")])
-    return read_scene(resolved)
+    return read_scene3d(resolved) if is_scene3d(resolved) else read_scene(resolved)
 
 
 def unsupported(protocol: Protocol) -> list[tuple[str, str]]:
@@ -330,25 +357,48 @@ def unsupported(protocol: Protocol) -> list[tuple[str, str]]:
     ``cspace-slice`` and ``cspace-overview`` compare ways of showing a C-space of three or
     more joints: a two-link task has no slice to show, so it is refused before any trial
     (with every other problem of the protocol's trials: `cspace_assist.apps.study.
-    completion_problems`).
+    completion_problems`). A 3-D task steers 2 or 3 joints (its C-space pane is the map or a
+    slice of it), has the target's angles (reaching is by configuration), and takes the
+    conditions of `CONDITION_MODES_3D`.
     """
-    return [(f"tasks[{k}]", f"{protocol.task_names[k]!r} has a two-link arm; condition {c} "
-                            "needs three or more links (its C-space is shown as a slice)")
-            for k, scene in enumerate(protocol.tasks) if scene.arm.dof < 3
-            for c in protocol.conditions if c in HIGHER_DIMENSIONAL]
+    lines = []
+    for k, scene in enumerate(protocol.tasks):
+        field, name = f"tasks[{k}]", repr(protocol.task_names[k])
+        spatial = isinstance(scene, Scene3D)
+        dof = scene.dof if spatial else scene.arm.dof
+        if spatial and dof not in (2, 3):
+            lines.append((field, f"{name} steers {dof} joints; a study's 3-D task steers 2 or "
+                                 "3 (its C-space shown as a map, or a slice of it)"))
+            continue
+        if spatial and scene.target is None:
+            lines.append((field, f"{name} gives its target as a tool point; a study's task "
+                                 "gives the target's angles (target.theta): it is reached "
+                                 "by configuration"))
+        for c in protocol.conditions:
+            if spatial and c not in CONDITION_MODES_3D:
+                lines.append((field, f"{name} is a 3-D task; condition {c} is a planar arm's "
+                                     "(W-space control of a URDF arm is Cartesian jogging: "
+                                     "wspace)"))
+            elif dof < 3 and c in HIGHER_DIMENSIONAL:
+                lines.append((field, f"{name} has a two-link arm; condition {c} needs three or "
+                                     "more links (its C-space is shown as a slice)"
+                              if not spatial else
+                              f"{name} steers two joints; condition {c} needs three (its "
+                              "C-space is shown as a slice)"))
+    return lines
 
 
 def protocol_key(protocol: Protocol) -> str:
     """Return a short hash (16 hex digits) of what a protocol makes a participant do.
 
-    Its name, its tasks' content (`scene_key`, so a task is the same under any file name),
+    Its name, its tasks' content (`task_key`, so a task is the same under any file name),
     conditions, practice, order, time limit, panes and step rule (each of the last two only
     where it is not the default, so that the keys of protocols without them stay as they
     were): two protocols with the same key give the same trials. A participant's folder
     records it, so that a run with another protocol is refused.
     """
     rule = {f: getattr(protocol, f) for f, v in STEP_RULE.items() if getattr(protocol, f) != v}
-    text = json.dumps([protocol.name, [scene_key(t) for t in protocol.tasks],
+    text = json.dumps([protocol.name, [task_key(t) for t in protocol.tasks],
                        list(protocol.task_names), list(protocol.conditions), protocol.practice,
                        protocol.order, protocol.time_limit_s,
                        sorted((c, list(p)) for c, p in protocol.panes.items()

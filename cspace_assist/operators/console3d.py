@@ -8,17 +8,24 @@ interface's inputs into requests of its session (`Session3D`) and says what to d
   third joint's angle, which the wheel turns, and the overview of the whole map);
 - the arrow keys jog the tool along x and y, page up and page down along z (Cartesian
   jogging: `Session3D.request_tool`), a step a key press (a held key repeats);
-- ``u`` undoes the last move, ``r`` starts over;
+- ``u`` undoes the last move, ``r`` starts over (not in a study's trial);
+- in a study's trial (`TrialLock`, as the planar console's): only the condition's control
+  (``"cspace"``: the C-space pane; ``"tool"``: jogging) and panes, the step rule (step, tool
+  step, top speed), the time limit; the trial ends when the target is reached or the time is
+  up, and space, enter or q (or `TRIAL_END_PAUSE_S`) goes on;
 - the recording policy (`RecordingPolicy`, as the planar console's) autosaves the recording
   as it grows and writes the export set (JSON, CSV, the trajectory of every joint) when the
   interface closes (`Console3D.interface_closed`).
 
 `Console3D.view` gives a `View3D`: the arm's link shapes where they are, the tool and the
-target's tool point, the C-space pane's cells and points, the status line and the message.
+target's tool point, the C-space pane's cells and points (None where the pane is not shown),
+the status line, the instruction and the message.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,12 +33,18 @@ import numpy as np
 from ..core.cspace_map3d import axis_spans, cell_of, compute_cspace3d
 from ..core.jogging import tool_point
 from ..core.scene3d import Scene3D
+from ..core.study_io import PANES
 from ..core.urdf import UrdfShape
+from .moves import MAX_LEAD_S
 from .recording import RecordingPolicy
 from .session3d import Session3D
+from .trial import TrialLock, TrialRun
 from .view import OVERVIEW_SLICES, OverviewPane
 
-__all__ = ["JOG_KEYS", "MAP_RESOLUTION_3D", "Console3D", "View3D"]
+__all__ = ["CONTROLS_3D", "JOG_KEYS", "MAP_RESOLUTION_3D", "Console3D", "View3D"]
+
+#: The controls of a 3-D scene's console (a trial's modes): the C-point, and jogging.
+CONTROLS_3D = ("cspace", "tool")
 
 #: The map's cells per steered joint: two joints, three.
 MAP_RESOLUTION_3D = {2: 128, 3: 48}
@@ -54,22 +67,28 @@ class View3D:
         The root's origin and each link's, metres (the arm's skeleton).
     tool, target_tool : ndarray, shape (3,)
         The tool point now and at the target (metres; None without a target's angles).
-    cells : ndarray of bool, shape (N, N)
-        The C-space pane's cells, [first shown joint's cell, second's]: blocked True.
+    cells : ndarray of bool, shape (N, N), or None
+        The C-space pane's cells, [first shown joint's cell, second's]: blocked True (None,
+        as every field of the pane, when the pane is not shown).
     extent : tuple of float
         The pane's (x0, x1, y0, y1), radians.
-    point, target : ndarray, shape (2,)
-        The C-point and the target on the pane (None without a target).
-    trace : ndarray, shape (K, 2)
+    point, target : ndarray, shape (2,), or None
+        The C-point and the target on the pane (the target None without a target).
+    trace : ndarray, shape (K, 2), or None
         The recorded path on the pane.
     third : float or None
         The third steered joint's angle, radians, at which the pane slices (three or more).
     overview : OverviewPane or None
         Three steered joints: the map's small multiples along the third joint's axis (angles
-        over its span) and the strip of its blocked share; None for two.
+        over its span) and the strip of its blocked share; None for two, or not shown.
     status : tuple of str
     message : str
     reached : bool
+    instruction : str
+        A trial's instruction (and once it ended, how); "" outside a trial.
+    waiting : bool
+        Whether the arm is still on its way to its last sample (under a top speed): an
+        input now waits, it is not refused.
     """
 
     scene: Scene3D
@@ -77,27 +96,53 @@ class View3D:
     joints: np.ndarray
     tool: np.ndarray
     target_tool: np.ndarray | None
-    cells: np.ndarray
+    cells: np.ndarray | None
     extent: tuple[float, float, float, float]
-    point: np.ndarray
+    point: np.ndarray | None
     target: np.ndarray | None
-    trace: np.ndarray
+    trace: np.ndarray | None
     third: float | None
     overview: OverviewPane | None
     status: tuple[str, ...]
     message: str
     reached: bool
+    instruction: str = ""
+    waiting: bool = False
 
 
 class Console3D:
-    """The console of one `Session3D`: inputs and ticks in, `View3D` out; see the module."""
+    """The console of one `Session3D`: inputs and ticks in, `View3D` out; see the module.
+
+    Parameters
+    ----------
+    session : Session3D
+    resolution : int, optional
+        Cells per steered joint of the C-space map (`MAP_RESOLUTION_3D` by default).
+    recording : RecordingPolicy, optional
+    trial : TrialLock, optional
+        A study's trial: its modes (of `CONTROLS_3D`), panes, step rule and time limit.
+    clock : callable, optional
+        Seconds, for the trial's time (the session's clock by default).
+    """
 
     def __init__(self, session: Session3D, resolution: int | None = None,
-                 recording: RecordingPolicy | None = None):
+                 recording: RecordingPolicy | None = None, *, trial: TrialLock | None = None,
+                 clock: Callable[[], float] | None = None):
         self.session = session
         #: What becomes of the recording: autosaved as it grows, exported on close.
         self.recording = recording or RecordingPolicy()
         self._closed_down = False
+        self.trial = trial
+        self.clock = clock or getattr(session, "clock", time.monotonic)
+        #: The trial's clock: when the task was shown, the time left, the end (`TrialRun`).
+        self.run = TrialRun(trial, self.clock)
+        #: Whether the interface was asked to close (a trial over and its end shown).
+        self.closed = False
+        self.panes = PANES if trial is None else trial.panes
+        self.modes = CONTROLS_3D if trial is None else trial.modes
+        if trial is not None:  # the trial's step rule, whoever drives the console
+            session.step, session.tool_step = trial.step, trial.tip_step
+            session.top_speed = trial.top_speed
         scene = session.scene
         n = MAP_RESOLUTION_3D[scene.dof] if resolution is None else resolution
         self.occupied = (compute_cspace3d(scene, n, session.collider)
@@ -111,7 +156,7 @@ class Console3D:
         self._target_tool = (None if scene.target is None
                               else tool_point(session.collider, scene.target))
         self.overview = None
-        if self.occupied is not None and self.occupied.ndim == 3:
+        if self.occupied is not None and self.occupied.ndim == 3 and "overview" in self.panes:
             low, high = spans[2]
             picks = np.arange(OVERVIEW_SLICES) * n // OVERVIEW_SLICES
             self.overview = OverviewPane(low + (picks + 0.5) * (high - low) / n,
@@ -120,15 +165,29 @@ class Console3D:
 
     # -- inputs -----------------------------------------------------------------------------
 
+    def start(self) -> None:
+        """Start the clocks now: the task is shown (an interface calls it at its first frame).
+
+        The trial's time and the recording's count from now, before the first move only.
+        """
+        if self.session.sample_count == 1:
+            self.run.began = self.clock()
+            self.session.start_clock()
+
+    def _allows(self, control: str) -> bool:
+        """Return whether ``control`` (of `CONTROLS_3D`) steers now: the trial's, not over."""
+        return (control in self.modes and not self.run.over
+                and (control != "cspace" or "cspace" in self.panes))
+
     def press(self, pane: str, point: np.ndarray, *, button: int = 1) -> None:
         """Take a press on ``pane`` at ``point``: on C-space with the left button, the goal."""
-        if pane == "cspace" and button == 1:
+        if pane == "cspace" and button == 1 and self._allows("cspace"):
             self._held = True
             self._aim(point)
 
     def drag(self, pane: str, point: np.ndarray) -> None:
         """Take the pointer dragged to ``point`` (the pane's radians): the goal, while held."""
-        if self._held and pane == "cspace":
+        if self._held and pane == "cspace" and self._allows("cspace"):
             self._aim(point)
 
     def release(self, pane: str | None = None) -> None:
@@ -146,22 +205,26 @@ class Console3D:
         self._goal = goal
 
     def key(self, key: str) -> None:
-        """Take a key: jog the tool, undo, start over (see the module)."""
+        """Take a key: jog the tool, undo, start over, go on after a trial (see the module)."""
         session = self.session
-        if key in JOG_KEYS:
+        if self.run.over:
+            if key in ("space", " ", "enter", "q"):
+                self.closed = True
+        elif key in JOG_KEYS and self._allows("tool"):
             move = session.request_tool(np.array(JOG_KEYS[key], dtype=float)
                                         * session.tool_step)
             self._after(move.message)
         elif key == "u":
             self._after(session.undo().message)
-        elif key == "r":
+        elif key == "r" and self.trial is None:
             session.reset()
             self.message = "started over"
 
     def scroll(self, pane: str, notches: int) -> None:
         """Turn the third steered joint by ``notches`` steps (three steered joints)."""
         session = self.session
-        if pane != "cspace" or session.scene.dof < 3 or notches == 0:
+        if (pane != "cspace" or session.scene.dof < 3 or notches == 0
+                or not self._allows("cspace")):
             return
         for _ in range(min(abs(int(notches)), 20)):
             change = np.zeros(session.scene.dof)
@@ -171,15 +234,42 @@ class Console3D:
             if not move.accepted:
                 break
 
-    def tick(self) -> None:
-        """Advance the C-point one step toward the goal held by the pointer, if any."""
-        if self._goal is not None:
+    def tick(self) -> bool:
+        """Advance the C-point one step toward the goal held by the pointer, if any.
+
+        In a trial: it ends when the target is reached or the time is up, saying which; its
+        end stays `TRIAL_END_PAUSE_S` seconds (or until space), and then the interface is
+        asked to close (`closed`). Returns whether the trial ended now.
+        """
+        if self._goal is not None and not self.run.over:
             self._after(self.session.request_config(self._goal).message)
+        if self.run.closing:
+            self.closed = True
+        ended = self.run.end_if_due(self.session.reached, None)
+        if ended is None:
+            return False
+        self.release()
+        if not self.session.reached:  # the arm at rest to the trial's end (its time up)
+            self.session.hold()
+        self.message = ended
+        return True
 
     @property
     def ticking(self) -> bool:
-        """Return whether the console needs its ticks now (the pointer holds the C-point)."""
-        return self._goal is not None
+        """Return whether the console needs its ticks now.
+
+        While the pointer holds the C-point, and while a trial runs (its time goes on).
+        """
+        return self._goal is not None or (self.trial is not None and not self.closed)
+
+    def export_trial(self, file: object, extra: dict[str, object]) -> None:
+        """Write a study trial's recording to ``file``, with the trial's fields ``extra``.
+
+        A trial left before it ended is recorded to now, the arm at rest since its last move.
+        """
+        if not (self.run.over or self.session.reached):
+            self.session.hold()
+        self.session.export(file, extra=extra)
 
     def interface_closed(self) -> list:
         """Write the export set as the interface goes, once (`RecordingPolicy.at_close`).
@@ -205,12 +295,21 @@ class Console3D:
         frames = session.collider.frames_many(q[None])[0]  # the kinematics once a view
         joints = np.concatenate([np.zeros((1, 3)), frames[:-1, :3, 3]])
         tool = frames[len(scene.chain) - 1, :3, 3]
+        waiting = (session.top_speed is not None
+                   and session.samples[0][-1] > session.elapsed + MAX_LEAD_S)
+        instruction = self.run.instruction(session.reached, False)
+        links = session.collider.link_shapes(frames)
+        third = float(q[2]) if scene.dof >= 3 else None
+        if "cspace" not in self.panes:
+            return View3D(scene, links, joints, tool, self._target_tool, None, self.extent,
+                          None, None, None, third, None, tuple(self.status_fields(tool)),
+                          self.message, session.reached, instruction, waiting)
         shown = self._on_pane(session.samples[1][:, :2])
-        return View3D(scene, session.collider.link_shapes(frames), joints, tool,
-                      self._target_tool, self._cells(q), self.extent, shown[-1],
+        return View3D(scene, links, joints, tool, self._target_tool, self._cells(q),
+                      self.extent, shown[-1],
                       None if scene.target is None else self._on_pane(scene.target[None, :2])[0],
-                      shown, float(q[2]) if scene.dof >= 3 else None, self.overview,
-                      tuple(self.status_fields(tool)), self.message, session.reached)
+                      shown, third, self.overview, tuple(self.status_fields(tool)),
+                      self.message, session.reached, instruction, waiting)
 
     def status_fields(self, tool: np.ndarray) -> list[str]:
         """Return the status line's fields: time, length, refused moves, ``tool``, REACHED.
@@ -218,7 +317,10 @@ class Console3D:
         ``tool``: the tool point now, (3,) metres.
         """
         s = self.session
-        fields = [f"time {s.elapsed:6.1f} s", f"length {s.path_length:7.3f} rad",
+        left = self.run.time_left
+        fields = [f"time {s.elapsed:6.1f} s", *([] if left is None else
+                                                 [f"left {max(left, 0.0):5.1f} s"]),
+                  f"length {s.path_length:7.3f} rad",
                   f"refused {s.moves_refused}",
                   f"tool {tool[0]:+.3f} {tool[1]:+.3f} {tool[2]:+.3f} m"]
         if s.scene.dof >= 3:

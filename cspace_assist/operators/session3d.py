@@ -11,12 +11,15 @@ limited joint's limit is refused too. The requests:
   (`cspace_assist.core.jogging`), how real arms are teleoperated today (MoveIt Servo), and
   `request_tool_to`, toward a point.
 
-Every accepted motion is recorded with its time (`Samples`); `export` writes the recording as
-a 3-D path file (`cspace_assist.core.path_io3d.write_path3d`, certified again).
+Every accepted motion is recorded with its time (`Samples`); with a top speed (a study's step
+rule, as for planar arms: `cspace_assist.operators.moves.move_times`) a move takes its length
+over it, and a request while the arm is still on its way waits. `export` writes the recording
+as a 3-D path file (`cspace_assist.core.path_io3d.write_path3d`, certified again).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable
@@ -24,16 +27,19 @@ from collections.abc import Callable
 import numpy as np
 
 from ..core.collision3d import Collider
-from ..core.cspace_map3d import short_change
+from ..core.cspace_map3d import is_reached3d, short_change
 from ..core.errors import InputError
 from ..core.jogging import jog_step, tool_point
 from ..core.path_io3d import write_path3d, write_trajectory3d
-from ..core.scene import REACH_TOLERANCE
 from ..core.scene3d import Scene3D
-from .moves import Move
+from .moves import Move, move_times, waits
 from .samples import Recorded, Samples
 
-__all__ = ["Session3D"]
+__all__ = ["INERT_JOG", "Session3D"]
+
+#: What a jog says that the steered joints cannot make at all (their motion does not reach
+#: that direction: e.g. across the plane of two parallel joints).
+INERT_JOG = "the steered joints do not move the tool that way here"
 
 
 class Session3D(Recorded):
@@ -47,7 +53,12 @@ class Session3D(Recorded):
     tool_step : float
         Largest tool motion per update when jogging (metres).
     clock : callable
-        Returns seconds; the recording's times count from the session's start (or reset).
+        Returns seconds; the recording's times count from the session's start (or reset, or
+        `start_clock`).
+    top_speed : float, optional
+        The arm's top speed, rad/s in the paper's metric (the sum over the steered joints of
+        ``|dtheta_k|``): each move then takes at least its length over it (a study's
+        ``step * key_rate``); None: a move takes no time of its own.
     collider : Collider, optional
         The scene's collision analysis (made here by default).
 
@@ -60,13 +71,17 @@ class Session3D(Recorded):
     """
 
     def __init__(self, scene: Scene3D, *, step: float = 0.02, tool_step: float = 0.01,
-                 clock: Callable[[], float] = time.monotonic, collider: Collider | None = None):
+                 clock: Callable[[], float] = time.monotonic, top_speed: float | None = None,
+                 collider: Collider | None = None):
         if not (step > 0 and tool_step > 0):
             raise InputError(f"step and tool_step must be positive, got {step}, {tool_step}")
+        if top_speed is not None and not (math.isfinite(top_speed) and top_speed > 0):
+            raise InputError(f"top_speed must be a positive number of rad/s, got {top_speed}")
         self.scene = scene
         self.step, self.tool_step = float(step), float(tool_step)
         self.collider = collider or Collider(scene)
         self.clock = clock
+        self.top_speed = top_speed
         self._low = np.array([-np.inf if s is None else s[0] for s in scene.limits])
         self._high = np.array([np.inf if s is None else s[1] for s in scene.limits])
         self.reset()
@@ -81,8 +96,18 @@ class Session3D(Recorded):
 
     @property
     def elapsed(self) -> float:
-        """Return the seconds since the session (or its reset) began."""
+        """Return the seconds since the session (or its reset, or `start_clock`) began."""
         return self.clock() - self._began
+
+    def start_clock(self) -> None:
+        """Make now time 0 (the task is shown now), before the first move only."""
+        if len(self._samples) == 1:
+            self._began = self.clock()
+
+    def hold(self) -> None:
+        """Record the arm at rest until now (a trial's end)."""
+        if self.elapsed > self._samples.last_time:
+            self._samples.append(self.elapsed, self.config)
 
     @property
     def tool(self) -> np.ndarray:
@@ -95,9 +120,8 @@ class Session3D(Recorded):
 
     @property
     def reached(self) -> bool:
-        """Return whether the arm is within `REACH_TOLERANCE` (radians, the paper's metric)."""
-        return self.scene.target is not None and float(
-            np.abs(self.short_change(self.scene.target)).sum()) <= REACH_TOLERANCE
+        """Return whether the arm reaches the target (`is_reached3d`: the paper's metric)."""
+        return is_reached3d(self.scene, self.config)
 
     def request_config(self, q: np.ndarray) -> Move:
         """Move toward configuration ``q`` (m,), one ``step`` at most."""
@@ -118,7 +142,9 @@ class Session3D(Recorded):
     def request_tool(self, displacement: np.ndarray) -> Move:
         """Jog the tool by ``displacement`` (3,) metres, at most ``tool_step`` (`jog_step`).
 
-        No joint moves more than ``step`` radians in one update.
+        No joint moves more than ``step`` radians in one update. A jog the steered joints
+        cannot make at all (a direction their motion does not reach) moves nothing and is
+        not counted.
         """
         d = np.asarray(displacement, dtype=float)
         size = float(np.linalg.norm(d))
@@ -126,7 +152,10 @@ class Session3D(Recorded):
             return Move(False, self.config)
         d = d * min(1.0, self.tool_step / size)
         q = self.config
-        return self._attempt(q + jog_step(self.collider, q, d, self.step), "tool")
+        change = jog_step(self.collider, q, d, self.step)
+        if not np.abs(change).max() > 1e-12:  # the steered joints cannot move the tool so
+            return Move(False, q, INERT_JOG)
+        return self._attempt(q + change, "tool")
 
     def request_tool_to(self, point: np.ndarray) -> Move:
         """Jog the tool toward ``point`` (3,) metres, one update (`request_tool`)."""
@@ -139,13 +168,21 @@ class Session3D(Recorded):
         back = self._history[-1]
         if not self.collider.segment_is_free(self.config, back):
             return Move(False, self.config, "the way back would collide")
+        why = waits(False, self.top_speed, self._samples.last_time, self.elapsed)
+        if why is not None:
+            return Move(False, self.config, why, waited=True)
         self._history.pop()
-        self._samples.append(self.elapsed, back, "cspace")
+        self._record(back, "cspace")
         return Move(True, self.config, "undo")
 
     def _attempt(self, new: np.ndarray, mode: str) -> Move:
-        """Accept the motion to ``new`` if it is within the limits and certified."""
+        """Accept the motion to ``new`` if it is within the limits and certified.
+
+        A request while the arm is still on its way (a top speed) waits, not counted.
+        """
         q = self.config
+        if waits(False, self.top_speed, self._samples.last_time, self.elapsed) is not None:
+            return Move(False, q, waited=True)
         self.moves_requested += 1
         if ((new < self._low) | (new > self._high)).any():
             self.moves_refused += 1
@@ -154,8 +191,16 @@ class Session3D(Recorded):
             self.moves_refused += 1
             return Move(False, q, "would collide")
         self._history.append(q)
-        self._samples.append(max(self.elapsed, self._samples.last_time), new, mode)
+        self._record(new, mode)
         return Move(True, self.config)
+
+    def _record(self, new: np.ndarray, mode: str) -> None:
+        """Record the move to ``new`` at its times (`move_times`), a rest before it if any."""
+        q, last = self.config, self._samples.last_time
+        start, end = move_times(q, new, self.elapsed, last, self.top_speed)
+        if start > last:
+            self._samples.append(start, q)  # the arm at rest until the move starts
+        self._samples.append(end, new, mode)
 
     def export(self, file: str | os.PathLike[str],
                extra: dict[str, object] | None = None) -> dict[str, object]:

@@ -13,12 +13,19 @@ and reads only its `View3D`, as the planar simulated participants do
   farthest from the target's tool point (one tool step a key), as a person jogging a real
   arm does; after a refused jog the next best key, and after ``patience`` refused jogs in a
   row, or three times as many without coming nearer, a detour: back off from the best way,
-  then along a side of it chosen at random; it stops within ``near`` metres of the target's
+  then along a side of it chosen at random (coming nearer is counted afresh from the detour's
+  end); a key the status line says moves nothing (the
+  steered joints cannot move the tool that way, `INERT_JOG`) it leaves alone from then on;
+  it stops within ``near`` metres of the target's
   tool point (jogging may bring the tool there with another configuration than the
   target's: not reached, by the one definition of reaching).
 
 Both stop when the view says the target is reached, or at ``max_time`` seconds. They read
-nothing of the console but its view: a refused input is the trace not growing.
+nothing of the console but its view: a refused input is the arm not moving (the trace not
+growing, the tool point where it was) while the view does not say the arm is still on its
+way (`View3D.waiting`). Given a study's trial (`TrialLock`), each drives a console locked to
+it (its control, panes, step rule and time), one input per tick at the trial's key rate, as a
+person's held key; the C-space operator cannot act where the C-space pane is not shown.
 """
 
 from __future__ import annotations
@@ -28,7 +35,8 @@ import numpy as np
 from ..core.scene3d import Scene3D
 from .console3d import JOG_KEYS, Console3D, View3D
 from .hand import SimulatedClock
-from .session3d import Session3D
+from .session3d import INERT_JOG, Session3D
+from .trial import TrialLock
 
 __all__ = ["OPERATORS_3D", "RATE_HZ", "cspace_operator3d", "jogging_operator3d"]
 
@@ -36,19 +44,39 @@ __all__ = ["OPERATORS_3D", "RATE_HZ", "cspace_operator3d", "jogging_operator3d"]
 RATE_HZ = 30.0
 
 
-def _console(scene: Scene3D, resolution: int | None) -> tuple[Console3D, SimulatedClock]:
+class _Ticks:
+    """A simulated console's clock and its tick: the console's at the rate it is driven."""
+
+    def __init__(self, console: Console3D, clock: SimulatedClock, rate: float):
+        self.console, self.clock, self.period = console, clock, 1.0 / rate
+
+    def tick(self) -> View3D:
+        """Let one tick's time pass, tick the console, and return its view."""
+        self.clock.now += self.period
+        self.console.tick()
+        return self.console.view()
+
+
+def _console(scene: Scene3D, resolution: int | None, trial: TrialLock | None
+             ) -> tuple[Console3D, _Ticks]:
     clock = SimulatedClock()
-    return Console3D(Session3D(scene, clock=clock), resolution), clock
+    console = Console3D(Session3D(scene, clock=clock), resolution, trial=trial, clock=clock)
+    console.start()
+    return console, _Ticks(console, clock, RATE_HZ if trial is None else trial.key_rate)
 
 
 def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
-                      resolution: int | None = None) -> Console3D:
+                      resolution: int | None = None, trial: TrialLock | None = None
+                      ) -> Console3D:
     """Simulate a person steering the C-point through the map; see the module."""
     from planners.plan3d import shortest_cells
 
-    console, clock = _console(scene, resolution)
+    console, ticks = _console(scene, resolution, trial)
+    clock = ticks.clock
     rng = np.random.default_rng(seed)
     view = console.view()
+    if view.cells is None:
+        return console  # no C-space pane to steer in
     n = view.cells.shape[0]
     x0, x1, y0, y1 = view.extent
     widths = [(x1 - x0) / n, (y1 - y0) / n]
@@ -70,8 +98,7 @@ def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
                                                           scene.limits[:2], here, goal)
         over = cells is not None and len(cells) <= 1  # on the target's cell
         if over and not (third and abs(np.sin(0.5 * (scene.target[2] - view.third))) > 0.02):
-            _follow(console, clock, view.target, max_time)  # the last stretch
-            view = console.view()
+            view, _ = _follow(console, ticks, view.target, max_time)  # the last stretch
             break
         if cells is None or over:
             if not third:
@@ -81,16 +108,15 @@ def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
             # else the way through this slice is shut: the wheel on, the way it turns
             before = view.third
             console.scroll("cspace", turn)
-            clock.now += 1.0 / RATE_HZ
-            view = console.view()
-            if view.third == before:  # the wheel is refused there: the other way
+            view = ticks.tick()
+            if view.third == before and not view.waiting:  # refused there: the other way
                 turn = -turn
                 console.scroll("cspace", turn)
                 view = console.view()
             continue
         console.press("cspace", view.point)
         for c in cells[1:]:
-            view, stuck = _follow(console, clock, centre(c) + rng.normal(
+            view, stuck = _follow(console, ticks, centre(c) + rng.normal(
                 0.0, 0.1 * min(widths), 2), max_time, 0.6 * min(widths), press=False)
             if stuck:
                 blocked[c] = True
@@ -107,7 +133,7 @@ def _slice_key(view: View3D) -> int:
     return 0 if view.third is None else hash(view.cells.tobytes()) % (1 << 61)
 
 
-def _follow(console: Console3D, clock: SimulatedClock, aim: np.ndarray, max_time: float,
+def _follow(console: Console3D, ticks: _Ticks, aim: np.ndarray, max_time: float,
             near: float = 1e-3, *, press: bool = True) -> tuple[View3D, bool]:
     """Drag the C-point toward ``aim`` until within ``near``, stuck (3 refusals) or time up.
 
@@ -117,12 +143,10 @@ def _follow(console: Console3D, clock: SimulatedClock, aim: np.ndarray, max_time
         console.press("cspace", console.view().point)
     console.drag("cspace", aim)
     stuck, view = 0, console.view()
-    while clock.now < max_time and not view.reached:
-        clock.now += 1.0 / RATE_HZ
+    while ticks.clock.now < max_time and not view.reached:
         before = len(view.trace)
-        console.tick()
-        view = console.view()
-        if len(view.trace) == before:  # refused: the view shows the arm waiting
+        view = ticks.tick()
+        if len(view.trace) == before and not view.waiting:  # refused: the arm stays
             stuck += 1
             if stuck >= 3:
                 return view, True
@@ -135,37 +159,52 @@ def _follow(console: Console3D, clock: SimulatedClock, aim: np.ndarray, max_time
 
 def jogging_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
                        patience: int = 10, detour: int = 30, near: float = 0.005,
-                       resolution: int | None = None) -> Console3D:
+                       resolution: int | None = None, trial: TrialLock | None = None
+                       ) -> Console3D:
     """Simulate a person jogging the tool toward the target's tool point; see the module."""
-    console, clock = _console(scene, resolution)
+    console, ticks = _console(scene, resolution, trial)
+    clock = ticks.clock
     rng = np.random.default_rng(seed)
     keys = list(JOG_KEYS)
     directions = np.array([JOG_KEYS[k] for k in keys], dtype=float)
+    live = np.ones(len(keys), dtype=bool)  # the keys not seen to move nothing
     view = console.view()
     refused, detours, stalled = 0, [], 0
     nearest = np.inf if view.target_tool is None else float(
         np.linalg.norm(view.target_tool - view.tool))
     while clock.now < max_time and not view.reached and view.target_tool is not None:
-        clock.now += 1.0 / RATE_HZ
-        ranked = np.argsort(-(directions @ (view.target_tool - view.tool)), kind="stable")
-        if detours:
+        view = ticks.tick()
+        if view.waiting:
+            continue  # the arm still on its way: the key waits
+        order = np.argsort(-(directions @ (view.target_tool - view.tool)), kind="stable")
+        ranked = order[live[order]]
+        detouring = bool(detours)
+        if detouring:
             key = detours.pop()
         else:  # the best way; after a refusal the next best, and so on
-            key = keys[int(ranked[refused % len(keys)])]
-        before = len(view.trace)
+            key = keys[int(ranked[refused % len(ranked)])]
+        before = view.tool
         console.key(key)
         view = console.view()
-        refused = refused + 1 if len(view.trace) == before else 0
+        if view.message == INERT_JOG and live.sum() > 1:
+            live[keys.index(key)] = False  # the arm cannot move the tool that way
+            detours = [k for k in detours if k != key]
+            continue
+        refused = refused + 1 if np.array_equal(view.tool, before) else 0
         distance = float(np.linalg.norm(view.target_tool - view.tool))
-        stalled = 0 if distance < nearest - 1e-4 else stalled + 1
-        nearest = min(nearest, distance)
+        if detouring:  # a detour goes away on purpose: from its end, nearer is counted anew
+            stalled, nearest = 0, distance
+        else:
+            stalled = 0 if distance < nearest - 1e-4 else stalled + 1
+            nearest = min(nearest, distance)
         if (refused >= patience or stalled >= 3 * patience) and not detours:
             # Back off from the best way, then go round a side of it.
             stalled = 0
             best = directions[ranked[0]]
-            away = keys[int(np.argmin(directions @ best))]
-            sides = [k for k, d in zip(keys, directions, strict=True) if d @ best == 0]
-            side = sides[int(rng.integers(len(sides)))]
+            away = keys[int(np.argmin(np.where(live, directions @ best, np.inf)))]
+            sides = [k for k, d, on in zip(keys, directions, live, strict=True)
+                     if on and d @ best == 0]
+            side = sides[int(rng.integers(len(sides)))] if sides else away
             detours, refused = [side] * (detour - detour // 3) + [away] * (detour // 3), 0
         if np.linalg.norm(view.target_tool - view.tool) < near:
             break  # on the target's tool point: as near as jogging comes
