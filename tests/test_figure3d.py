@@ -158,3 +158,30 @@ def test_a_3d_recording_is_saved_as_it_grows_and_exported_whole_on_close(tmp_pat
     trajectory = json.loads((tmp_path / "rec.traj.json").read_text())
     assert len(trajectory["joint_names"]) == 6  # every joint of the UR5, the held ones too
     assert console.interface_closed() == []  # once
+
+
+def test_a_jogging_trial_shows_w_space_alone_and_ends_on_time():
+    from cspace_assist.operators.hand import SimulatedClock
+    from cspace_assist.operators.trial import TrialLock
+
+    clock = SimulatedClock()
+    lock = TrialLock(("tool",), "Trial 1 of 2: jog the tool to the red star", 2.0, ("wspace",))
+    console = Console3D(Session3D(read_scene3d("ur5-shelf"), clock=clock), 32, trial=lock,
+                        clock=clock)
+    figure = Figure(figsize=(12, 6))
+    FigureCanvasAgg(figure)
+    ui = OperatorFigure3D(console, figure)
+    assert [ax.get_label() for ax in figure.axes] == ["wspace"] and ui.ax_c is None
+    assert "jog the tool" in ui._instruction.get_text()
+
+    def timer_fires():  # the window's timer: its callbacks, as the GUI calls them
+        for callback, args, kwargs in ui._timer.callbacks:
+            callback(*args, **kwargs)
+
+    KeyEvent("key_press_event", figure.canvas, "pageup")._process()
+    assert console.session.sample_count > 1  # the jog moved the tool
+    clock.now = 2.5
+    timer_fires()
+    assert console.run.over and "TIME IS UP" in ui._instruction.get_text()
+    KeyEvent("key_press_event", figure.canvas, "space")._process()
+    assert console.closed
