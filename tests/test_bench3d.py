@@ -66,3 +66,41 @@ def test_the_3d_bench_refuses_what_it_does_not_take_in_one_line(tmp_path):
                                    str(tmp_path / "b")])
         assert done.exit_code == 2 and said in done.output, done.output
         assert not (tmp_path / "b").exists()
+
+
+def test_the_overview_participant_believes_what_the_slice_and_the_small_multiples_show():
+    """The belief, against the map: the slices seen exactly, those between as their union."""
+    from cspace_assist.core.cspace_map3d import cell_of, compute_cspace3d
+    from cspace_assist.operators.console3d import Console3D
+    from cspace_assist.operators.session3d import Session3D
+
+    scene = read_scene3d("elbow3-cage")
+    console = Console3D(Session3D(scene, clock=lambda: 0.0), 24)
+    view = console.view()
+    belief = simulated3d.believed_map3d(view)
+    occupied = compute_cspace3d(scene, 24)
+    seen = sorted({cell_of(scene, np.array([0.0, 0.0, a]), 24)[2] for a in
+                   [*view.overview.angles, view.third]})
+    for k in seen:
+        np.testing.assert_array_equal(belief[:, :, k], occupied[:, :, k])
+    a, b = seen[0], seen[1]  # a cell between two seen slices: blocked where either is
+    for k in range(a + 1, b):
+        np.testing.assert_array_equal(belief[:, :, k], occupied[:, :, a] | occupied[:, :, b])
+    assert (belief != occupied).any()  # a belief, not the map: the cage's bars lie between
+
+
+def test_with_the_overview_hidden_the_3d_participant_steers_by_the_slice_alone(monkeypatch):
+    """The same participant under a slice-only view never forms the overview's belief."""
+    from cspace_assist.operators.trial import TrialLock
+
+    used = []
+    real = simulated3d.believed_map3d
+    monkeypatch.setattr(simulated3d, "believed_map3d",
+                        lambda view: used.append(view.overview) or real(view))
+    scene = read_scene3d("elbow3-cage")
+    slice_only = TrialLock(("cspace",), "Trial 1", 5.0, ("wspace", "cspace"))
+    simulated3d.cspace_operator3d(scene, 0, max_time=5, trial=slice_only)
+    assert used == []
+    overview = TrialLock(("cspace",), "Trial 2", 5.0, ("wspace", "cspace", "overview"))
+    simulated3d.cspace_operator3d(scene, 0, max_time=5, trial=overview)
+    assert used and all(o is not None for o in used)

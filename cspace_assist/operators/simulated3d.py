@@ -8,7 +8,12 @@ and reads only its `View3D`, as the planar simulated participants do
   slice at the third's angle): it takes a shortest way over the pane's free cells to the
   target's cell and drags the C-point along it; where the way through the slice is shut, or
   once over the target, it turns the wheel toward the target's third angle; a refused step
-  marks the cell ahead blocked in what it believes, and it plans again;
+  marks the cell ahead blocked in what it believes, and it plans again. With three steered
+  joints and the overview in view, it believes of the whole map what the slice and the
+  overview's small multiples show (`believed_map3d`: between two slices seen, a cell is
+  blocked where either shows it blocked), takes the shortest way on that belief through all
+  three joints, and follows it, dragging within a slice and turning the wheel between
+  slices; a refusal marks the cell ahead, and it looks again;
 - `jogging_operator3d` sees W-space: it presses the key of the axis along which the tool is
   farthest from the target's tool point (one tool step a key), as a person jogging a real
   arm does; after a refused jog the next best key, and after ``patience`` refused jogs in a
@@ -32,13 +37,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.cspace_map3d import axis_spans, cell_of
 from ..core.scene3d import Scene3D
 from .console3d import JOG_KEYS, Console3D, View3D
 from .hand import SimulatedClock
 from .session3d import INERT_JOG, Session3D
 from .trial import TrialLock
 
-__all__ = ["OPERATORS_3D", "RATE_HZ", "cspace_operator3d", "jogging_operator3d"]
+__all__ = ["OPERATORS_3D", "RATE_HZ", "believed_map3d", "cspace_operator3d",
+           "jogging_operator3d"]
 
 #: Updates a second of the simulated operators (the console's ticks, the keys' repeat).
 RATE_HZ = 30.0
@@ -90,6 +97,8 @@ def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
         return np.array([x0 + (c[0] + 0.5) * widths[0], y0 + (c[1] + 0.5) * widths[1]])
 
     third = scene.dof >= 3
+    if third and view.overview is not None:
+        return _steer_with_overview(console, ticks, scene, rng, max_time)
     turn = 1
     while clock.now < max_time and not view.reached:
         blocked = believed.setdefault(_slice_key(view), view.cells.copy())
@@ -126,6 +135,109 @@ def cspace_operator3d(scene: Scene3D, seed: int = 0, *, max_time: float = 120.0,
         console.release()
         view = console.view()
     return console
+
+
+def believed_map3d(view: View3D) -> np.ndarray:
+    """Return what a participant who sees the slice and the overview believes of the map.
+
+    Between two slices seen next to each other along the third joint (the overview's small
+    multiples and the slice through the arm; round the circle for a continuous joint), a cell
+    is believed blocked where either shows it blocked; beyond the first and the last of a
+    limited joint, as the nearest shows. Shape (N, N, N) bool, [first joint's cell, second's,
+    third's], from `View3D`'s cells and overview alone (and the pane's axes, its scene's).
+    """
+    scene, n = view.scene, view.cells.shape[0]
+    k_of = [cell_of(scene, np.array([0.0, 0.0, a]), n)[2] for a in view.overview.angles]
+    seen = dict(zip(k_of, view.overview.cells, strict=True))
+    seen[cell_of(scene, np.array([0.0, 0.0, view.third]), n)[2]] = view.cells
+    ks = sorted(seen)
+    belief = np.empty((n, n, n), dtype=bool)
+    wraps = scene.limits[2] is None
+    for a, b in zip(ks, ks[1:] + ([ks[0] + n] if wraps else [n]), strict=True):
+        belief[:, :, a] = seen[a]
+        both = np.maximum(seen[a], seen[b % n]) if (b < n or wraps) else seen[a]
+        belief[:, :, np.arange(a + 1, b) % n] = both[:, :, None]
+    if not wraps:
+        belief[:, :, :ks[0]] = seen[ks[0]][:, :, None]
+    return belief
+
+
+def _steer_with_overview(console: Console3D, ticks: _Ticks, scene: Scene3D,
+                         rng: np.random.Generator, max_time: float) -> Console3D:
+    """Steer along the shortest way on `believed_map3d`, through all three joints."""
+    from planners.plan3d import shortest_cells
+
+    view = console.view()
+    n = view.cells.shape[0]
+    spans = axis_spans(scene)
+    widths = [(high - low) / n for low, high in spans]
+    refused = np.zeros((n, n, n), dtype=bool)  # cells the arm was refused entering
+
+    def here(v: View3D) -> tuple[int, ...]:
+        return cell_of(scene, np.array([*v.point, v.third]), n)
+
+    def centre(c: tuple[int, ...]) -> np.ndarray:
+        return np.array([spans[k][0] + (c[k] + 0.5) * widths[k] for k in range(2)])
+
+    goal = cell_of(scene, scene.target, n)
+    while ticks.clock.now < max_time and not view.reached:
+        free = ~(believed_map3d(view) | refused)
+        free[here(view)] = True
+        cells = None if not free[goal] else shortest_cells(free, widths, scene.limits,
+                                                           here(view), goal)
+        if cells is None:
+            break  # no way on what it believes
+        if len(cells) <= 1:  # on the target's cell: the last stretch, the wheel then
+            view, _ = _follow(console, ticks, view.target, max_time)
+            view = _turn_to(console, ticks, scene.target[2], max_time)
+            view, _ = _follow(console, ticks, view.target, max_time)
+            break
+        for c in cells[1:]:
+            if c[2] != here(view)[2]:  # the next cell is in another slice: the wheel
+                view, stuck = _wheel_to(console, ticks, scene, c[2], n, max_time)
+            else:
+                view, stuck = _follow(console, ticks, centre(c) + rng.normal(
+                    0.0, 0.1 * min(widths[:2]), 2), max_time, 0.6 * min(widths[:2]))
+            if stuck:
+                refused[c] = True
+                break
+            if view.reached or ticks.clock.now >= max_time:
+                break
+    return console
+
+
+def _wheel_to(console: Console3D, ticks: _Ticks, scene: Scene3D, k: int, n: int,
+              max_time: float) -> tuple[View3D, bool]:
+    """Turn the wheel until the slice shown is the third joint's cell ``k`` (3 refusals: stuck)."""
+    view, stuck = console.view(), 0
+    while ticks.clock.now < max_time:
+        now = cell_of(scene, np.array([*view.point, view.third]), n)[2]
+        if now == k:
+            return view, False
+        d = k - now
+        if scene.limits[2] is None:  # round the circle, the short way
+            d = (d + n // 2) % n - n // 2
+        before = view.third
+        console.scroll("cspace", int(np.sign(d)))
+        view = ticks.tick()
+        if view.third == before and not view.waiting:
+            stuck += 1
+            if stuck >= 3:
+                return view, True
+    return view, False
+
+
+def _turn_to(console: Console3D, ticks: _Ticks, angle: float, max_time: float) -> View3D:
+    """Turn the wheel toward the third joint's ``angle`` until within half a notch."""
+    view = console.view()
+    step = console.session.step
+    while ticks.clock.now < max_time and abs(view.third - angle) > step / 2:
+        before = view.third
+        console.scroll("cspace", int(np.sign(angle - view.third)))
+        view = ticks.tick()
+        if view.third == before and not view.waiting:
+            break
+    return view
 
 
 def _slice_key(view: View3D) -> int:
