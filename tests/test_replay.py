@@ -173,7 +173,7 @@ def test_a_moving_replay_plays_its_world_in_the_recordings_time_to_the_last_samp
         clock.now += 0.05
         c.tick()
         view = c.view()
-        assert same_world(c.session.world, scene.at(float(record.t[0]) + c._position))
+        assert same_world(c.session.world, scene.at(float(record.t[0]) + c.playback.position))
         shown.append(len(view.theta))
         if not view.ticking:
             break

@@ -22,32 +22,12 @@ from ..core.text import counted
 from . import keymap
 from .console import KEY_RATE_HZ
 from .panes import PaneCache
+from .playback import IDLE_GAP_S, Playback, playback_times
 from .session import OperatorSession
 from .slicing import Slice
 from .view import ChangeLog, MessageLine, Overlay, View
 
 __all__ = ["IDLE_GAP_S", "ReplayConsole", "playback_times"]
-
-#: With skip-idle, a pause of a replayed recording longer than this (seconds) plays this long.
-IDLE_GAP_S = 1.0
-
-
-def playback_times(t: np.ndarray, skip_idle: bool = True) -> np.ndarray:
-    """Return when each sample is shown in a replay, seconds from the first, shape (N,).
-
-    With ``skip_idle`` a pause longer than `IDLE_GAP_S` between two samples is played as
-    `IDLE_GAP_S`; the recording's own times are not changed.
-
-    Examples
-    --------
-    >>> playback_times(np.array([0.0, 0.5, 10.0, 10.5])).tolist()
-    [0.0, 0.5, 1.5, 2.0]
-    """
-    gaps = np.diff(np.asarray(t, dtype=float), prepend=float(t[0]))
-    if skip_idle:
-        gaps = np.minimum(gaps, IDLE_GAP_S)
-    return np.cumsum(gaps)
-
 
 def uncertified_segments(record: PathRecord) -> np.ndarray:
     """Return which segments of a recording fail the certified check, bool shape (N - 1,).
@@ -103,16 +83,14 @@ class ReplayConsole:
         self.key_rate = KEY_RATE_HZ
         self.slice = Slice(record.scene.arm.dof)
         self.closed = False
-        self.speed = 1.0
         self.line = MessageLine(clock)
         self._log = ChangeLog("scene", "overlays", "pose", "status")
         self._panes = PaneCache()
         self._own_token = 0
         self._status: tuple[str, ...] = ()  # the status line last viewed
-        self._shown_at = playback_times(record.t, skip_idle and not record.scene.moving)
-        self._samples = 1  # samples shown
-        self._position = 0.0  # seconds of playback shown
-        self._playing_from: tuple[float, float] | None = None  # (clock, position) at play
+        #: The playback: the samples shown, playing or not (`Playback`).
+        self.playback = Playback(playback_times(record.t, skip_idle and not record.scene.moving),
+                                 clock, self._log.mark, self._show_world_at)
         bad = uncertified_segments(record)
         self.uncertified = int(bad.sum())
         #: The first segment refused (its index), or None: among moving obstacles, a strike.
@@ -121,14 +99,18 @@ class ReplayConsole:
         self.overlays: tuple[Overlay, ...] = (
             (Overlay("uncertified", "uncertified", 0.5 * (theta[:-1][bad] + theta[1:][bad])),)
             if bad.any() else ())
-        self.seek(0.0)
 
     # -- what is shown ----------------------------------------------------------------------
 
     @property
     def duration_s(self) -> float:
         """Return the playback's length, seconds."""
-        return float(self._shown_at[-1])
+        return self.playback.duration_s
+
+    @property
+    def speed(self) -> float:
+        """Return the playback's speed (1: real time)."""
+        return self.playback.speed
 
     @property
     def shown(self) -> tuple[int, int]:
@@ -148,7 +130,7 @@ class ReplayConsole:
     @property
     def playing(self) -> bool:
         """Return whether the replay plays."""
-        return self._playing_from is not None
+        return self.playback.playing
 
     def shows(self, pane: str) -> bool:
         """Return whether the pane is shown: the overview for three joints or more."""
@@ -159,92 +141,64 @@ class ReplayConsole:
 
         The other joints take the angles of the sample shown.
         """
-        return self.slice.configurations(points, self.record.theta[self._samples - 1])
+        return self.slice.configurations(points, self.record.theta[self.playback.samples - 1])
 
     def say(self, message: str) -> None:
         """Put ``message`` in the status line (see `MessageLine`)."""
         self.line.say(message)
 
-    # -- the player -------------------------------------------------------------------------
+    # -- the player (`Playback`) -------------------------------------------------------------
 
     def start(self) -> None:
         """Take the first frame's showing: a replay playing from its start plays from now."""
-        if self._playing_from is not None and self._position == 0.0:
-            self._playing_from = (self.clock(), 0.0)
+        self.playback.start()
 
     def play(self, speed: float | None = None) -> None:
         """Play from the sample shown (at the end: from the start), ``speed`` times real time."""
-        if speed is not None:
-            self.speed = float(speed)
-        if self._samples >= len(self.record.t):
-            self.seek(0.0)
-        self._playing_from = (self.clock(), self._position)
-        self._log.mark("status")
+        self.playback.play(speed)
 
     def pause(self) -> None:
         """Stop playing at the sample shown."""
-        if self._playing_from is not None:
-            self.tick()
-            self._playing_from = None
-            self._log.mark("status")
+        self.playback.pause()
 
     def toggle_play(self) -> None:
         """Play, or pause."""
-        if self.playing:
-            self.pause()
-        else:
-            self.play()
+        self.playback.toggle_play()
 
     def seek(self, t: float) -> int:
-        """Show the recording ``t`` seconds of playback in (clamped); return the samples shown.
-
-        A replay that plays plays on from there.
-        """
-        self._position = min(max(float(t), 0.0), self.duration_s)
-        if self._playing_from is not None:
-            self._playing_from = (self.clock(), self._position)
-        samples = max(1, int(np.searchsorted(self._shown_at, self._position, side="right")))
-        if samples != self._samples:
-            self._samples = samples
-            self._log.mark("pose")
-        if self.record.scene.moving:  # the world at the recording's time of this moment
-            self.session.world_clock.show_at(float(self.record.t[0]) + self._position)
-        return self._samples
+        """Show the recording ``t`` seconds of playback in (clamped); return the samples shown."""
+        return self.playback.seek(t)
 
     def seek_by(self, fraction: float) -> None:
         """Seek by ``fraction`` of the playback's length, back (negative) or on."""
-        self.seek(self._position + fraction * self.duration_s)
+        self.playback.seek_by(fraction)
 
     def step(self, samples: int) -> None:
         """Pause and show ``samples`` samples on (negative: back)."""
-        self.pause()
-        index = min(max(self._samples - 1 + int(samples), 0), len(self.record.t) - 1)
-        self.seek(float(self._shown_at[index]))
+        self.playback.step(samples)
 
     def home(self) -> None:
         """Pause at the start."""
-        self.pause()
-        self.seek(0.0)
+        self.playback.home()
 
     def end(self) -> None:
         """Pause at the last sample."""
-        self.pause()
-        self.seek(self.duration_s)
+        self.playback.end()
 
     def tick(self) -> bool:
         """Move the playback on to the clock; at the last sample it stops. Returns False."""
-        if self._playing_from is not None:
-            began, position = self._playing_from
-            self.seek(position + self.speed * (self.clock() - began))
-            if self._position >= self.duration_s:
-                self._playing_from = None
-                self._log.mark("status")
+        self.playback.tick()
         return False
+
+    def _show_world_at(self, position: float) -> None:
+        """Among moving obstacles, show the world at the recording's time of ``position``."""
+        if self.record.scene.moving:
+            self.session.world_clock.show_at(float(self.record.t[0]) + position)
 
     def close(self) -> None:
         """Ask the interface to close."""
         self.closed = True
-        self._playing_from = None
+        self.playback.stop()
         self._log.mark("closed")
 
     # -- inputs -----------------------------------------------------------------------------
@@ -283,9 +237,9 @@ class ReplayConsole:
 
     def status_fields(self) -> list[str]:
         """Return the status line's fields: source, time, sample, playing, what is refused."""
-        record, k = self.record, self._samples - 1
+        record, k = self.record, self.playback.samples - 1
         fields = [f"replay {record.source}", f"time {record.t[k] - record.t[0]:6.1f} s",
-                  f"sample {self._samples}/{len(record.t)}",
+                  f"sample {k + 1}/{len(record.t)}",
                   "playing" + (f" x{self.speed:g}" if self.speed != 1.0 else "")
                   if self.playing else "paused (space plays)"]
         if self.first_refused is not None:
@@ -309,7 +263,7 @@ class ReplayConsole:
         changed, token = self._log.since(self._own_token if since is None else since)
         if since is None:
             self._own_token = token
-        theta = self.record.theta[:self._samples]
+        theta = self.record.theta[:self.playback.samples]
         cspace, overview, world, targets = self._panes.panes(self.session, self.slice,
                                                               self.shows, at=theta[-1])
         return View(
