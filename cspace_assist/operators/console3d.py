@@ -26,88 +26,24 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.cspace_map3d import axis_spans, cell_of, compute_cspace3d
-from ..core.jogging import tool_point
-from ..core.scene3d import Scene3D
 from ..core.study_io import PANES
-from ..core.urdf import UrdfShape
 from .moves import MAX_LEAD_S
+from .panes3d import MAP_RESOLUTION_3D, Panes3D, View3D
 from .recording import RecordingPolicy
 from .session3d import Session3D
 from .trial import TrialLock, TrialRun
-from .view import OVERVIEW_SLICES, OverviewPane
 
 __all__ = ["CONTROLS_3D", "JOG_KEYS", "MAP_RESOLUTION_3D", "Console3D", "View3D"]
 
 #: The controls of a 3-D scene's console (a trial's modes): the C-point, and jogging.
 CONTROLS_3D = ("cspace", "tool")
 
-#: The map's cells per steered joint: two joints, three.
-MAP_RESOLUTION_3D = {2: 128, 3: 48}
 #: The keys that jog the tool, and the unit direction each gives (x, y, z in the world).
 JOG_KEYS = {"right": (1, 0, 0), "left": (-1, 0, 0), "up": (0, 1, 0), "down": (0, -1, 0),
             "pageup": (0, 0, 1), "pagedown": (0, 0, -1)}
-
-
-@dataclass(frozen=True, eq=False)
-class View3D:
-    """What an interface draws of a 3-D scene's console (read-only).
-
-    Parameters
-    ----------
-    scene : Scene3D
-        The scene: its obstacles (in the world), names and steered joints.
-    links : list of (UrdfShape, ndarray (4, 4))
-        Each link shape and its frame in the world, now.
-    joints : ndarray, shape (J + 1, 3)
-        The root's origin and each link's, metres (the arm's skeleton).
-    tool, target_tool : ndarray, shape (3,)
-        The tool point now and at the target (metres; None without a target's angles).
-    cells : ndarray of bool, shape (N, N), or None
-        The C-space pane's cells, [first shown joint's cell, second's]: blocked True (None,
-        as every field of the pane, when the pane is not shown).
-    extent : tuple of float
-        The pane's (x0, x1, y0, y1), radians.
-    point, target : ndarray, shape (2,), or None
-        The C-point and the target on the pane (the target None without a target).
-    trace : ndarray, shape (K, 2), or None
-        The recorded path on the pane.
-    third : float or None
-        The third steered joint's angle, radians, at which the pane slices (three or more).
-    overview : OverviewPane or None
-        Three steered joints: the map's small multiples along the third joint's axis (angles
-        over its span) and the strip of its blocked share; None for two, or not shown.
-    status : tuple of str
-    message : str
-    reached : bool
-    instruction : str
-        A trial's instruction (and once it ended, how); "" outside a trial.
-    waiting : bool
-        Whether the arm is still on its way to its last sample (under a top speed): an
-        input now waits, it is not refused.
-    """
-
-    scene: Scene3D
-    links: list[tuple[UrdfShape, np.ndarray]]
-    joints: np.ndarray
-    tool: np.ndarray
-    target_tool: np.ndarray | None
-    cells: np.ndarray | None
-    extent: tuple[float, float, float, float]
-    point: np.ndarray | None
-    target: np.ndarray | None
-    trace: np.ndarray | None
-    third: float | None
-    overview: OverviewPane | None
-    status: tuple[str, ...]
-    message: str
-    reached: bool
-    instruction: str = ""
-    waiting: bool = False
 
 
 class Console3D:
@@ -143,25 +79,11 @@ class Console3D:
         if trial is not None:  # the trial's step rule, whoever drives the console
             session.step, session.tool_step = trial.step, trial.tip_step
             session.top_speed = trial.top_speed
-        scene = session.scene
-        n = MAP_RESOLUTION_3D[scene.dof] if resolution is None else resolution
-        self.occupied = (compute_cspace3d(scene, n, session.collider)
-                         if scene.dof in (2, 3) else None)
-        spans = axis_spans(scene)
-        self.extent = (*spans[0], *spans[1])
+        #: What is drawn beside the arm: the C-space pane and the overview (`Panes3D`).
+        self.panes3d = Panes3D(session.scene, session.collider, resolution, self.panes)
         self._goal: np.ndarray | None = None
         self._held = False
-        self._slice: tuple[int, np.ndarray] | None = None  # (the third joint's cell, cells)
         self.message = ""
-        self._target_tool = (None if scene.target is None
-                              else tool_point(session.collider, scene.target))
-        self.overview = None
-        if self.occupied is not None and self.occupied.ndim == 3 and "overview" in self.panes:
-            low, high = spans[2]
-            picks = np.arange(OVERVIEW_SLICES) * n // OVERVIEW_SLICES
-            self.overview = OverviewPane(low + (picks + 0.5) * (high - low) / n,
-                                         np.moveaxis(self.occupied[:, :, picks], 2, 0),
-                                         self.occupied.mean(axis=(0, 1)), 2)
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -201,7 +123,7 @@ class Console3D:
             return
         q = self.session.config
         goal = q.copy()
-        goal[:2] = self._unfolded(point, q[:2])
+        goal[:2] = self.panes3d.unfolded(point, q[:2])
         self._goal = goal
 
     def key(self, key: str) -> None:
@@ -289,27 +211,14 @@ class Console3D:
     # -- the view ---------------------------------------------------------------------------
 
     def view(self) -> View3D:
-        """Return what to draw now."""
-        session, scene = self.session, self.session.scene
-        q = session.config
-        frames = session.collider.frames_many(q[None])[0]  # the kinematics once a view
-        joints = np.concatenate([np.zeros((1, 3)), frames[:-1, :3, 3]])
-        tool = frames[len(scene.chain) - 1, :3, 3]
+        """Return what to draw now (`Panes3D.view` at the arm's configuration)."""
+        session = self.session
         waiting = (session.top_speed is not None
                    and session.samples[0][-1] > session.elapsed + MAX_LEAD_S)
-        instruction = self.run.instruction(session.reached, False)
-        links = session.collider.link_shapes(frames)
-        third = float(q[2]) if scene.dof >= 3 else None
-        if "cspace" not in self.panes:
-            return View3D(scene, links, joints, tool, self._target_tool, None, self.extent,
-                          None, None, None, third, None, tuple(self.status_fields(tool)),
-                          self.message, session.reached, instruction, waiting)
-        shown = self._on_pane(session.samples[1][:, :2])
-        return View3D(scene, links, joints, tool, self._target_tool, self._cells(q),
-                      self.extent, shown[-1],
-                      None if scene.target is None else self._on_pane(scene.target[None, :2])[0],
-                      shown, third, self.overview, tuple(self.status_fields(tool)),
-                      self.message, session.reached, instruction, waiting)
+        return self.panes3d.view(session.config, session.samples[1],
+                                 lambda tool: tuple(self.status_fields(tool)), self.message,
+                                 session.reached, self.run.instruction(session.reached, False),
+                                 waiting)
 
     def status_fields(self, tool: np.ndarray) -> list[str]:
         """Return the status line's fields: time, length, refused moves, ``tool``, REACHED.
@@ -330,33 +239,3 @@ class Console3D:
         if self.message:
             fields.append(self.message)
         return fields
-
-    def _cells(self, q: np.ndarray) -> np.ndarray:
-        """Return the pane's cells: the map of two joints, or the slice at the third's cell.
-
-        The same array while the slice holds (a new one for another slice).
-        """
-        if self.occupied is None:
-            return np.zeros((2, 2), dtype=bool)
-        if self.occupied.ndim == 2:
-            return self.occupied
-        k = cell_of(self.session.scene, q, self.occupied.shape[2])[2]
-        if self._slice is None or self._slice[0] != k:
-            self._slice = (k, np.ascontiguousarray(self.occupied[:, :, k]))
-        return self._slice[1]
-
-    def _on_pane(self, qs: np.ndarray) -> np.ndarray:
-        """Return configurations' first two angles (K, 2) on the pane (a circle's 0 to 2 pi)."""
-        shown = np.array(qs, dtype=float).reshape(-1, 2)
-        for k, span in enumerate(self.session.scene.limits[:2]):
-            if span is None:
-                shown[:, k] = np.mod(shown[:, k], 2 * np.pi)
-        return shown
-
-    def _unfolded(self, point: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Return the pane's ``point`` as angles near ``q`` (a circle's the short way round)."""
-        goal = point.copy()
-        for k, span in enumerate(self.session.scene.limits[:2]):
-            if span is None:
-                goal[k] = q[k] + (point[k] - q[k] + np.pi) % (2 * np.pi) - np.pi
-        return goal
