@@ -1016,10 +1016,21 @@ def replay(
         help="Play pauses longer than a second as one second (the file keeps the real "
              "times, and the status line shows them).")] = True,
     resolution: ResolutionOption = None,
+    scene: Annotated[str | None, typer.Option(
+        help="A 3-D recording's scene (scene@3, or a built-in name) when its URDF is not "
+             "beside the recording (a study's trial: the protocol's task); the recording "
+             "must embed it.", metavar="SCENE")] = None,
 ) -> None:
     """Play a recorded (or planned) path back in the operator's figure (see the help)."""
     from ..core.path_io import read_path
+    from ..core.path_io3d import is_path3d
 
+    if is_path3d(file):
+        _replay3d(file, scene, speed, skip_idle, resolution)
+        return
+    if scene is not None:
+        _fail(f"--scene {scene}: a planar recording embeds its scene whole; --scene is for "
+              "3-D recordings")
     with user_errors():
         record = read_path(file)
     if _headless():
@@ -1036,6 +1047,28 @@ def replay(
                             skip_idle=skip_idle)
     console.play(speed)
     OperatorFigure(console)
+    plt.show()
+
+
+def _replay3d(file: Path, scene: str | None, speed: float, skip_idle: bool,
+              resolution: int | None) -> None:
+    """Play a 3-D recording back in the 3-D figure (see `replay`)."""
+    from ..core.path_io3d import read_path3d, scene_of_path3d
+
+    with user_errors():
+        record = read_path3d(file)
+        played = scene_of_path3d(record, file, scene)
+    if _headless():
+        _fail(f"{file}: no display to replay in (a 3-D replay opens the 3-D figure; run it "
+              "where there is a display, or under Xvfb)")
+    import matplotlib.pyplot as plt
+
+    from ..operators.replay3d import ReplayConsole3D
+    from .figure3d import OperatorFigure3D
+
+    console = ReplayConsole3D(played, record, skip_idle=skip_idle, resolution=resolution)
+    console.play(speed)
+    OperatorFigure3D(console)
     plt.show()
 
 

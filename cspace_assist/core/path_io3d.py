@@ -29,16 +29,16 @@ import numpy as np
 
 from .collision3d import Collider
 from .cspace_map3d import short_change
-from .errors import InputError, PathFormatError, UnsafePathError
+from .errors import CspaceAssistError, InputError, PathFormatError, SceneError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
 from .path_io import PATH_FORMAT, first_move_time, parse_metrics, parse_samples
 from .scene import REACH_TOLERANCE
-from .scene3d import MAX_STEERED, Scene3D
+from .scene3d import MAX_STEERED, SCENE3D_FORMAT, Scene3D, read_scene3d, scene3d_from_dict
 from .text import printable
 from .trajectory import Trajectory, write_timed
 
-__all__ = ["Path3DRecord", "path3d_metrics", "read_path3d", "run3d_problem", "write_path3d",
-           "write_trajectory3d"]
+__all__ = ["Path3DRecord", "is_path3d", "path3d_metrics", "read_path3d", "run3d_problem",
+           "scene_of_path3d", "write_path3d", "write_trajectory3d"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,3 +220,46 @@ def read_path3d(file: str | os.PathLike[str]) -> Path3DRecord:
     t, theta = parse_samples(data.get("samples"), len(joints), name)
     return Path3DRecord(data["scene"], tuple(joints), t, theta, source,
                         parse_metrics(data.get("metrics"), name))
+
+
+def is_path3d(file: str | os.PathLike[str]) -> bool:
+    """Return whether ``file`` is a JSON path file of a 3-D scene (its scene is ``scene@3``).
+
+    A file that cannot be read or parsed is not: reading it as a path says why.
+    """
+    try:
+        data = parse_json(read_input_text(file))
+    except (CspaceAssistError, OSError):
+        return False
+    return (isinstance(data, dict) and isinstance(data.get("scene"), dict)
+            and data["scene"].get("format") == SCENE3D_FORMAT)
+
+
+def scene_of_path3d(record: Path3DRecord, file: str | os.PathLike[str],
+                    scene: str | os.PathLike[str] | None = None) -> Scene3D:
+    """Return the scene of a 3-D path file: ``scene``, or the document it embeds.
+
+    Given ``scene`` (a built-in 3-D scene's name or a ``scene@3`` file), the recording must
+    embed it (`Path3DRecord.is_of`). Without, the embedded document is read as a scene file
+    beside the recording would be (its URDF a bundled arm or a file in the recording's
+    folder: a path file's names reach no other place).
+
+    Raises
+    ------
+    SceneError
+        If the scene is invalid (the embedded one: one line per problem, naming the file and
+        the field under ``scene``).
+    InputError
+        If the recording is not of ``scene``.
+    """
+    if scene is not None:
+        loaded = read_scene3d(scene)
+        if not record.is_of(loaded):
+            raise InputError(f"{file}: scene: not a recording of {os.fspath(scene)!r} (the "
+                             "document it embeds, or its joints, differ)")
+        return loaded
+    try:
+        return scene3d_from_dict(record.document, os.fspath(file), Path(file).parent)
+    except SceneError as exc:  # the fields of the path file's embedded scene
+        raise SceneError(os.fspath(file), [(f"scene.{field}" if field else "scene", message)
+                                           for field, message in exc.problems]) from None

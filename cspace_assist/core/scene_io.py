@@ -72,8 +72,9 @@ __all__ = [
 
 #: What a command of planar scenes says of a 3-D arm's scene (scene@3).
 SCENE3D_NOT_HERE = ("a 3-D arm's scene (scene@3) is checked by `cspace-assist scene validate`, "
-                    "mapped by `cspace`, planned by `plan` and steered by `draw` in this "
-                    "version; the bench, replays and studies take planar scenes")
+                    "mapped by `cspace`, planned by `plan`, steered by `draw`, benched by "
+                    "`bench --suite 3d`, replayed by `replay` and run by `study run`; this "
+                    "command takes planar scenes")
 
 SCENE_FORMAT = "cspace-assist/scene@1"
 SCENE_FORMAT_V2 = "cspace-assist/scene@2"
