@@ -3,7 +3,8 @@
 `Playback` keeps the position (seconds of playback) and the samples shown, and plays, pauses,
 seeks, steps a sample and goes home or to the end, on a clock. The replays of planar and 3-D
 recordings (`cspace_assist.operators.replay`, `cspace_assist.operators.replay3d`) each hold
-one and draw the samples it shows; it knows nothing of what is drawn.
+one and draw the samples it shows (it knows nothing of what is drawn), and take the player's
+methods from `Played`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["IDLE_GAP_S", "Playback", "playback_times"]
+__all__ = ["IDLE_GAP_S", "Playback", "Played", "playback_times"]
 
 #: With skip-idle, a pause of a replayed recording longer than this (seconds) plays this long.
 IDLE_GAP_S = 1.0
@@ -159,3 +160,59 @@ class Playback:
     def stop(self) -> None:
         """Stop playing, without moving on (the interface closes)."""
         self._playing_from = None
+
+
+class Played:
+    """The player's methods of a replay, on its `Playback` (in ``playback``).
+
+    The replays of planar and 3-D recordings share these; the key registry's replay keys
+    call them.
+    """
+
+    playback: Playback
+
+    @property
+    def playing(self) -> bool:
+        """Return whether the replay plays."""
+        return self.playback.playing
+
+    def start(self) -> None:
+        """Take the first frame's showing: a replay playing from its start plays from now."""
+        self.playback.start()
+
+    def play(self, speed: float | None = None) -> None:
+        """Play from the sample shown (at the end: from the start), ``speed`` times real time."""
+        self.playback.play(speed)
+
+    def pause(self) -> None:
+        """Stop playing at the sample shown."""
+        self.playback.pause()
+
+    def toggle_play(self) -> None:
+        """Play, or pause."""
+        self.playback.toggle_play()
+
+    def seek(self, t: float) -> int:
+        """Show the recording ``t`` seconds of playback in (clamped); return the samples shown."""
+        return self.playback.seek(t)
+
+    def seek_by(self, fraction: float) -> None:
+        """Seek by ``fraction`` of the playback's length, back (negative) or on."""
+        self.playback.seek_by(fraction)
+
+    def step(self, samples: int) -> None:
+        """Pause and show ``samples`` samples on (negative: back)."""
+        self.playback.step(samples)
+
+    def home(self) -> None:
+        """Pause at the start."""
+        self.playback.home()
+
+    def end(self) -> None:
+        """Pause at the last sample."""
+        self.playback.end()
+
+    def tick(self) -> bool:
+        """Move the playback on to the clock; at the last sample it stops. Returns False."""
+        self.playback.tick()
+        return False

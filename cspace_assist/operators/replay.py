@@ -22,7 +22,7 @@ from ..core.text import counted
 from . import keymap
 from .console import KEY_RATE_HZ
 from .panes import PaneCache
-from .playback import IDLE_GAP_S, Playback, playback_times
+from .playback import IDLE_GAP_S, Playback, Played, playback_times
 from .session import OperatorSession
 from .slicing import Slice
 from .view import ChangeLog, MessageLine, Overlay, View
@@ -44,7 +44,7 @@ def uncertified_segments(record: PathRecord) -> np.ndarray:
     return ~segments_are_free(scene, theta[:-1], theta[1:])
 
 
-class ReplayConsole:
+class ReplayConsole(Played):
     """A recording played back (see the module docstring).
 
     Parameters
@@ -127,11 +127,6 @@ class ReplayConsole:
         """Return the status line's message."""
         return self.line.text
 
-    @property
-    def playing(self) -> bool:
-        """Return whether the replay plays."""
-        return self.playback.playing
-
     def shows(self, pane: str) -> bool:
         """Return whether the pane is shown: the overview for three joints or more."""
         return pane != "overview" or self.record.scene.arm.dof >= 3
@@ -147,48 +142,7 @@ class ReplayConsole:
         """Put ``message`` in the status line (see `MessageLine`)."""
         self.line.say(message)
 
-    # -- the player (`Playback`) -------------------------------------------------------------
-
-    def start(self) -> None:
-        """Take the first frame's showing: a replay playing from its start plays from now."""
-        self.playback.start()
-
-    def play(self, speed: float | None = None) -> None:
-        """Play from the sample shown (at the end: from the start), ``speed`` times real time."""
-        self.playback.play(speed)
-
-    def pause(self) -> None:
-        """Stop playing at the sample shown."""
-        self.playback.pause()
-
-    def toggle_play(self) -> None:
-        """Play, or pause."""
-        self.playback.toggle_play()
-
-    def seek(self, t: float) -> int:
-        """Show the recording ``t`` seconds of playback in (clamped); return the samples shown."""
-        return self.playback.seek(t)
-
-    def seek_by(self, fraction: float) -> None:
-        """Seek by ``fraction`` of the playback's length, back (negative) or on."""
-        self.playback.seek_by(fraction)
-
-    def step(self, samples: int) -> None:
-        """Pause and show ``samples`` samples on (negative: back)."""
-        self.playback.step(samples)
-
-    def home(self) -> None:
-        """Pause at the start."""
-        self.playback.home()
-
-    def end(self) -> None:
-        """Pause at the last sample."""
-        self.playback.end()
-
-    def tick(self) -> bool:
-        """Move the playback on to the clock; at the last sample it stops. Returns False."""
-        self.playback.tick()
-        return False
+    # -- the player (`Played`'s methods, on `Playback`) -----------------------------------
 
     def _show_world_at(self, position: float) -> None:
         """Among moving obstacles, show the world at the recording's time of ``position``."""

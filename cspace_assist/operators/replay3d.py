@@ -23,12 +23,12 @@ from ..core.scene3d import Scene3D
 from ..core.text import counted
 from . import keymap
 from .panes3d import Panes3D, View3D
-from .playback import Playback, playback_times
+from .playback import Playback, Played, playback_times
 
 __all__ = ["ReplayConsole3D"]
 
 
-class ReplayConsole3D:
+class ReplayConsole3D(Played):
     """A 3-D recording played back (see the module).
 
     Parameters
@@ -68,48 +68,7 @@ class ReplayConsole3D:
         """Return whether the interface must tick the console: while it plays."""
         return self.playback.playing
 
-    # -- the player (`Playback`) -------------------------------------------------------------
-
-    def start(self) -> None:
-        """Take the first frame's showing: a replay playing from its start plays from now."""
-        self.playback.start()
-
-    def play(self, speed: float | None = None) -> None:
-        """Play from the sample shown (at the end: from the start), ``speed`` times real time."""
-        self.playback.play(speed)
-
-    def pause(self) -> None:
-        """Stop playing at the sample shown."""
-        self.playback.pause()
-
-    def toggle_play(self) -> None:
-        """Play, or pause."""
-        self.playback.toggle_play()
-
-    def seek(self, t: float) -> int:
-        """Show the recording ``t`` seconds of playback in (clamped); return the samples shown."""
-        return self.playback.seek(t)
-
-    def seek_by(self, fraction: float) -> None:
-        """Seek by ``fraction`` of the playback's length, back (negative) or on."""
-        self.playback.seek_by(fraction)
-
-    def step(self, samples: int) -> None:
-        """Pause and show ``samples`` samples on (negative: back)."""
-        self.playback.step(samples)
-
-    def home(self) -> None:
-        """Pause at the start."""
-        self.playback.home()
-
-    def end(self) -> None:
-        """Pause at the last sample."""
-        self.playback.end()
-
-    def tick(self) -> bool:
-        """Move the playback on to the clock; at the last sample it stops. Returns False."""
-        self.playback.tick()
-        return False
+    # -- the player (`Played`'s methods, on `Playback`) -----------------------------------
 
     def close(self) -> None:
         """Ask the interface to close."""
