@@ -24,7 +24,6 @@ the status line, the instruction and the message.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -69,7 +68,7 @@ class Console3D:
         self.recording = recording or RecordingPolicy()
         self._closed_down = False
         self.trial = trial
-        self.clock = clock or getattr(session, "clock", time.monotonic)
+        self.clock = clock or session.clock
         #: The trial's clock: when the task was shown, the time left, the end (`TrialRun`).
         self.run = TrialRun(trial, self.clock)
         #: Whether the interface was asked to close (a trial over and its end shown).

@@ -18,12 +18,11 @@ and reads only its `View3D`, as the planar simulated participants do
   farthest from the target's tool point (one tool step a key), as a person jogging a real
   arm does; after a refused jog the next best key, and after ``patience`` refused jogs in a
   row, or three times as many without coming nearer, a detour: back off from the best way,
-  then along a side of it chosen at random (coming nearer is counted afresh from the detour's
-  end); a key the status line says moves nothing (the
-  steered joints cannot move the tool that way, `INERT_JOG`) it leaves alone from then on;
-  it stops within ``near`` metres of the target's
-  tool point (jogging may bring the tool there with another configuration than the
-  target's: not reached, by the one definition of reaching).
+  then along a side of it chosen at random (coming nearer is counted afresh from the
+  detour's end); a key the status line says moves nothing (the steered joints cannot move
+  the tool that way, `INERT_JOG`) it leaves alone from then on; it stops within ``near``
+  metres of the target's tool point (jogging may bring the tool there with another
+  configuration than the target's: not reached, by the one definition of reaching).
 
 Both stop when the view says the target is reached, or at ``max_time`` seconds. They read
 nothing of the console but its view: a refused input is the arm not moving (the trace not
