@@ -3,10 +3,11 @@
 It times, on this machine and in one run:
 
 - the C-space map of ``ur5-shelf`` at 128 x 128 (two steered joints), against the baseline a
-  user would write: a loop of FCL contact calls (python-fcl) over the same cell centres, the
-  links placed by the URDF's kinematics. pinocchio with coal is the baseline the issue names;
-  it is not in this machine's package registries, and coal is FCL's successor (the same GJK
-  contact test), so the FCL loop stands in for it and is reported as such;
+  user would write: a loop of pinocchio + coal collision calls over the same cell centres
+  (`pinocchio.computeCollisions` of the same capsules, obstacles and pairs, the kinematics
+  pinocchio's from the same URDF; the extra ``[robots]``: ``pip install
+  'cspace-assist[robots]'``), and a loop of FCL contact calls (python-fcl, a core
+  dependency), each checked to give the same map;
 - the map of ``ur5-shelf`` with three steered joints (pan, lift, elbow) at 64^3;
 - the certified motion check of a 0.1 rad step (Euclidean, over the six joints) of the UR5
   among 10 random boxes, from free configurations (median and 95th percentile);
@@ -14,7 +15,8 @@ It times, on this machine and in one run:
   synthetic pointer motion in C-space to the redrawn canvas (the arm and the C-point blitted
   over the background), against a full redraw of the figure measured in the same run.
 
-Targets: the 128 x 128 map at most 100 ms and at least 5 times faster than the baseline; 64^3
+Targets: the 128 x 128 map at most 100 ms and at least 5 times faster than the pinocchio +
+coal loop (without pinocchio installed, the FCL loop's ratio is printed alone, and said); 64^3
 at most 2 s; the certified 0.1 rad step at most 50 us median; the drag step at most 50 ms
 median. Prints a table, and the JSON line last.
 
@@ -26,6 +28,7 @@ from __future__ import annotations
 import json
 import platform
 import time
+from pathlib import Path
 
 import fcl
 import numpy as np
@@ -82,6 +85,61 @@ def fcl_loop_map(scene, resolution: int) -> np.ndarray:
     return occupied
 
 
+def pinocchio_coal_loop_map(scene, resolution: int) -> np.ndarray | None:
+    """Return the baseline map of pinocchio and coal, or None without pinocchio.
+
+    The arm's kinematics from its URDF (`pinocchio.buildModelFromXML`, the collision elements
+    left out: pinocchio's parser knows no capsule), its links' shapes and the obstacles as
+    coal's, the same pairs as `fcl_loop_map`; per cell `pinocchio.computeCollisions`, which
+    places the geometry and stops at the first collision.
+    """
+    try:
+        import coal
+        import pinocchio as pin
+    except ImportError:
+        return None
+    import re
+
+    text = re.sub(r"<collision>.*?</collision>", "", Path(scene.robot.source).read_text(),
+                  flags=re.S)
+    model = pin.buildModelFromXML(text)
+    data = model.createData()
+    geometry = {"box": lambda s: coal.Box(*s), "sphere": lambda s: coal.Sphere(s[0]),
+                "capsule": lambda s: coal.Capsule(*s)}
+    shapes = pin.GeometryModel()
+    owners = [joint.child for joint in scene.chain] + [scene.robot.root]
+    links = []
+    for k, link in enumerate(owners):
+        frame = model.frames[model.getFrameId(link)]
+        for n, shape in enumerate(scene.robot.collisions.get(link, ())):
+            placement = frame.placement * pin.SE3(shape.frame[:3, :3], shape.frame[:3, 3])
+            links.append((k, shapes.addGeometryObject(pin.GeometryObject(
+                f"{link}-{n}", frame.parentJoint, placement, geometry[shape.kind](shape.size)))))
+    obstacles = [shapes.addGeometryObject(pin.GeometryObject(
+        f"obstacle-{n}", 0, pin.SE3(o.frame[:3, :3], o.frame[:3, 3]), geometry[o.kind](o.size)))
+        for n, o in enumerate(scene.obstacles)]
+    parent = {joint.child: joint.parent for joint in scene.chain}
+    for a, (ka, ga) in enumerate(links):
+        for gb in obstacles:
+            shapes.addCollisionPair(pin.CollisionPair(ga, gb))
+        for kb, gb in links[a + 1:]:
+            if parent.get(owners[ka]) != owners[kb] and parent.get(owners[kb]) != owners[ka]:
+                shapes.addCollisionPair(pin.CollisionPair(ga, gb))
+    geometry_data = shapes.createData()
+    q = pin.neutral(model)
+    index = {model.names[j]: model.idx_qs[j] for j in range(1, model.njoints)}
+    for name, angle in scene.fixed.items():
+        q[index[name]] = angle
+    first, second = axis_centres(scene, resolution)
+    occupied = np.zeros((resolution, resolution), dtype=bool)
+    for i, a in enumerate(first):
+        q[index[scene.steered[0]]] = a
+        for k, b in enumerate(second):
+            q[index[scene.steered[1]]] = b
+            occupied[i, k] = pin.computeCollisions(model, data, shapes, geometry_data, q, True)
+    return occupied
+
+
 def among_boxes(seed: int = 0):
     rng = np.random.default_rng(seed)
     boxes = [{"box": {"size": rng.uniform(0.05, 0.3, 3).tolist()},
@@ -129,10 +187,15 @@ def main() -> None:
     shelf = read_scene3d("ur5-shelf")
     compute_cspace3d(shelf, 8)  # the kernels compiled (or loaded from numba's cache)
     ours = _median_s(lambda: compute_cspace3d(shelf, 128), 5)
+    ours_map = compute_cspace3d(shelf, 128)
     start = time.perf_counter()
     baseline_map = fcl_loop_map(shelf, 128)
     baseline = time.perf_counter() - start
-    same = bool((baseline_map == compute_cspace3d(shelf, 128)).all())
+    same = bool((baseline_map == ours_map).all())
+    start = time.perf_counter()
+    pin_map = pinocchio_coal_loop_map(shelf, 128)
+    pinocchio = time.perf_counter() - start if pin_map is not None else None
+    pin_differ = None if pin_map is None else int((pin_map != ours_map).sum())
 
     spec = json.loads(scene3d_file("ur5-shelf").read_text())
     spec["arm"]["joints"] = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"]
@@ -157,9 +220,15 @@ def main() -> None:
     checks = np.array(checks) * 1e6
 
     drags, redraws = drag_steps()
-    rows = [("ur5-shelf map 128 x 128", f"{ours * 1e3:.1f} ms", "100 ms"),
-            ("  FCL loop over the same cells (baseline)", f"{baseline * 1e3:.0f} ms",
-             f"x{baseline / ours:.1f} (target x5); same map: {same}"),
+    pin_row = (("  pinocchio + coal loop over the same cells (baseline)",
+                f"{pinocchio * 1e3:.0f} ms",
+                f"x{pinocchio / ours:.1f} (target x5); cells that differ: {pin_differ}")
+               if pinocchio is not None else
+               ("  pinocchio + coal loop (baseline)", "-",
+                "not installed: pip install 'cspace-assist[robots]'"))
+    rows = [("ur5-shelf map 128 x 128", f"{ours * 1e3:.1f} ms", "100 ms"), pin_row,
+            ("  FCL loop over the same cells", f"{baseline * 1e3:.0f} ms",
+             f"x{baseline / ours:.1f}; same map: {same}"),
             ("ur5-shelf, three joints, 64^3", f"{cube:.2f} s", "2 s"),
             ("certified 0.1 rad step, UR5 among 10 boxes (median)",
              f"{np.median(checks):.0f} us", "50 us"),
@@ -170,8 +239,13 @@ def main() -> None:
     print(f"3-D collision analysis on {platform.processor() or platform.machine()}")
     for name, value, target in rows:
         print(f"{name:<55} {value:>10}   {target}")
-    print(json.dumps({"map_128_ms": ours * 1e3, "baseline_fcl_loop_ms": baseline * 1e3,
-                      "ratio": baseline / ours, "same_map": same, "map_64_cubed_s": cube,
+    print(json.dumps({"map_128_ms": ours * 1e3,
+                      "baseline_pinocchio_coal_ms": None if pinocchio is None
+                      else pinocchio * 1e3,
+                      "ratio": None if pinocchio is None else pinocchio / ours,
+                      "pinocchio_cells_differ": pin_differ,
+                      "baseline_fcl_loop_ms": baseline * 1e3,
+                      "fcl_ratio": baseline / ours, "same_map": same, "map_64_cubed_s": cube,
                       "step_median_us": float(np.median(checks)),
                       "step_p95_us": float(np.percentile(checks, 95)),
                       "steps": int(len(checks)), "drag_step_ms": float(np.median(drags)),
