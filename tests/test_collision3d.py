@@ -125,3 +125,62 @@ def test_the_distance_is_no_more_than_the_nearest_drawn_points(shape):
         away = points - centre
         nearest = centre + 0.1 * away / np.linalg.norm(away, axis=1)[:, None]
     assert links[2] <= np.linalg.norm(points - nearest, axis=1).min() + 1e-9
+
+
+BRANCHED = ('<robot name="branched"><link name="base"/>'
+            '<link name="upper"><collision><origin xyz="0.25 0 0" rpy="0 1.5708 0"/><geometry>'
+            '<capsule radius="0.03" length="0.5"/></geometry></collision></link>'
+            '<link name="fore"><collision><origin xyz="0.2 0 0" rpy="0 1.5708 0"/><geometry>'
+            '<capsule radius="0.03" length="0.4"/></geometry></collision></link>'
+            '<link name="tool"/>'
+            '<link name="camera"><collision><geometry><sphere radius="0.05"/></geometry>'
+            '</collision></link>'
+            '<link name="finger"><collision><geometry><box size="0.1 0.02 0.02"/></geometry>'
+            '</collision></link>'
+            '<joint name="pan" type="continuous"><parent link="base"/><child link="upper"/>'
+            '<origin xyz="0 0 0.2"/><axis xyz="0 0 1"/></joint>'
+            '<joint name="bend" type="continuous"><parent link="upper"/><child link="fore"/>'
+            '<origin xyz="0.5 0 0"/><axis xyz="0 0 1"/></joint>'
+            '<joint name="tip" type="fixed"><parent link="fore"/><child link="tool"/>'
+            '<origin xyz="0.4 0 0"/></joint>'
+            '<joint name="mount" type="fixed"><parent link="upper"/><child link="camera"/>'
+            '<origin xyz="0.25 0 0.3"/></joint>'
+            '<joint name="slide" type="prismatic"><parent link="fore"/><child link="finger"/>'
+            '<origin xyz="0.45 0 0"/><axis xyz="1 0 0"/>'
+            '<limit lower="0" upper="0.04" effort="1" velocity="1"/></joint></robot>')
+
+
+def test_links_off_the_chain_move_with_the_link_they_hang_from(tmp_path):
+    """A camera above the upper arm and a finger past the tool are checked too (held at 0)."""
+    (tmp_path / "arm.urdf").write_text(BRANCHED)
+    where = {"camera": [0.25, 0.0, 0.5], "finger": [0.95, 0.0, 0.2]}  # at q = 0, by hand
+    for link, xyz in where.items():
+        scene = scene3d_from_dict({
+            "format": SCENE3D_FORMAT, "name": link,
+            "arm": {"urdf": "arm.urdf", "joints": ["pan", "bend"], "tool": "tool"},
+            "obstacles": [{"sphere": {"radius": 0.02}, "pose": {"xyz": xyz}}],
+            "start": {"theta": [1.0, 0.0]}, "target": {"theta": [1.0, 0.5]}}, "s", tmp_path)
+        collider = Collider(scene)
+        assert not collider.is_free(np.zeros(2)), link  # only the branch's shape is there
+        assert collider.is_free(np.array([1.0, 0.0]))  # turned away with the arm
+        # The branch turns with its link: at pan = 1 its shape is where the turn puts it.
+        turned = np.array([[np.cos(1.0), -np.sin(1.0), 0], [np.sin(1.0), np.cos(1.0), 0],
+                           [0, 0, 1]]) @ np.array(xyz)
+        moved = scene3d_from_dict({**scene.document, "obstacles": [
+            {"sphere": {"radius": 0.02}, "pose": {"xyz": turned.tolist()}}]}, "s", tmp_path)
+        assert not Collider(moved).is_free(np.array([1.0, 0.0])), link
+
+
+def test_a_prismatic_joint_on_the_arms_chain_is_refused_in_one_line(tmp_path):
+    from cspace_assist.core.errors import SceneError
+
+    (tmp_path / "arm.urdf").write_text(BRANCHED)
+    with pytest.raises(SceneError) as caught:
+        scene3d_from_dict({
+            "format": SCENE3D_FORMAT, "name": "finger tool",
+            "arm": {"urdf": "arm.urdf", "joints": ["pan", "bend"], "tool": "finger"},
+            "start": {"theta": [0.0, 0.0]}, "target": {"theta": [1.0, 0.5]}}, "s", tmp_path)
+    assert caught.value.lines() == [
+        f"s: arm.urdf: {tmp_path / 'arm.urdf'}: joint 'slide': prismatic joints are not taken "
+        "on the arm's chain (revolute, continuous and fixed are; one off it, a gripper's "
+        "finger, is held at 0)"]

@@ -73,7 +73,9 @@ JOINT = ('<joint name="j1" type="{kind}"><parent link="a"/><child link="b"/>{mor
 
 
 @pytest.mark.parametrize("body, words", [
-    (JOINT.format(kind="prismatic", more=""), "joint 'j1': prismatic joints are not taken"),
+    (JOINT.format(kind="prismatic", more=""),
+     "joint 'j1': prismatic joints are not taken on the arm's chain"),
+    (JOINT.format(kind="planar", more=""), "joint 'j1': planar joints are not taken"),
     (JOINT.format(kind="revolute", more=""), "joint 'j1': a revolute joint needs <limit"),
     (JOINT.format(kind="revolute", more='<limit lower="1" upper="0"/>'), "lower 1 is above"),
     (JOINT.format(kind="continuous", more='<axis xyz="0 0 0"/>'), "axis must not be zero"),
@@ -92,7 +94,7 @@ def test_a_urdf_that_cannot_be_taken_is_refused_in_one_line_naming_the_file(tmp_
     file = tmp_path / "arm.urdf"
     file.write_text(f'<robot name="x"><link name="a"/><link name="b"/>{body}</robot>')
     with pytest.raises(UrdfError) as caught:
-        read_urdf(file)
+        read_urdf(file).chain()  # the reading, or the arm's chain (a prismatic joint on it)
     message = str(caught.value)
     assert message.startswith(str(file)) and words in message and "\n" not in message
 

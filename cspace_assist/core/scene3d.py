@@ -254,6 +254,7 @@ def _arm(value: Any, folder: Path, problems: list[tuple[str, str]]) -> tuple | N
             robot = read_urdf(path, allowed_root=folder)
         tool = value.get("tool")
         chain = robot.chain(tool if isinstance(tool, str) else None)
+        robot = robot.folded(chain)  # every shape of the description checked
     except UrdfError as exc:
         problems.append(("arm.urdf", str(exc)))
         return None

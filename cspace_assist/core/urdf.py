@@ -8,15 +8,18 @@ computation: the robot is read once and shared, poses are a free function of it 
 
 Taken: ``revolute`` (limited), ``continuous`` and ``fixed`` joints, each with its ``origin``
 (``xyz`` metres, ``rpy`` radians: roll, pitch, yaw about the fixed x, y, z axes, the URDF
-convention) and ``axis``; each link's ``<collision>`` geometry (`UrdfShape`: a box, a sphere,
-a cylinder, a capsule, or a mesh file, whose name is resolved inside the URDF's folder only:
-a relative path, or ``package://NAME/...`` under a folder NAME there or above it within the
-allowed root; never an absolute path, another scheme or a way out by ``..``). Refused, in one
-line naming the file, the element and what is wrong: ``prismatic``, ``planar`` and
-``floating`` joints, a document type or entities (a URDF needs none, and they are how an XML
-file grows without bound), more than `MAX_URDF_BYTES` bytes, `MAX_URDF_JOINTS` joints or
-`MAX_LINK_SHAPES` shapes a link, a tree that is not one (a link with two parents, a loop, two
-roots), and numbers that are not finite or sizes that are not positive.
+convention) and ``axis``, and ``prismatic`` joints off the arm's chain (a gripper's fingers),
+held at 0 (`UrdfRobot.chain` refuses one on it); each link's ``<collision>`` geometry
+(`UrdfShape`: a box, a sphere, a cylinder, a capsule, or a mesh file, whose name is resolved
+inside the URDF's folder only: a relative path, or ``package://NAME/...`` under a folder NAME
+there or above it within the allowed root; never an absolute path, another scheme or a way
+out by ``..``). A link off the chain moves with the chain's link it hangs from
+(`UrdfRobot.folded`). Refused, in one line naming the file, the element and what is wrong:
+``planar`` and ``floating`` joints, a document type or entities (a URDF needs none, and they
+are how an XML file grows without bound), more than `MAX_URDF_BYTES` bytes,
+`MAX_URDF_JOINTS` joints or `MAX_LINK_SHAPES` shapes a link, a tree that is not one (a link
+with two parents, a loop, two roots), and numbers that are not finite or sizes that are not
+positive.
 
 Examples
 --------
@@ -52,10 +55,11 @@ MAX_URDF_BYTES = 2_000_000
 MAX_URDF_JOINTS = 64
 #: The most collision shapes of one link.
 MAX_LINK_SHAPES = 32
-#: The kinds of joint taken, and of collision geometry.
-JOINT_KINDS = ("revolute", "continuous", "fixed")
+#: The kinds of joint taken (prismatic off the arm's chain only, held at 0), and of
+#: collision geometry.
+JOINT_KINDS = ("revolute", "continuous", "fixed", "prismatic")
 SHAPE_KINDS = ("box", "sphere", "cylinder", "capsule", "mesh")
-_REFUSED_KINDS = ("prismatic", "planar", "floating")
+_REFUSED_KINDS = ("planar", "floating")
 #: The arms that come with the package, by the name a scene gives (``"arm": {"urdf": ...}``).
 BUNDLED_ARMS = {name: resources.files("cspace_assist") / "arms" / f"{name}.urdf"
                 for name in ("planar2", "planar3", "elbow3", "ur5")}
@@ -94,8 +98,8 @@ class UrdfJoint:
 
     @property
     def moves(self) -> bool:
-        """Return whether the joint turns (revolute or continuous)."""
-        return self.kind != "fixed"
+        """Return whether the joint turns (revolute or continuous); the others are held."""
+        return self.kind in ("revolute", "continuous")
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,7 +179,35 @@ class UrdfRobot:
         while tool in into:
             joints.append(into[tool])
             tool = into[tool].parent
+        sliding = [j for j in joints if j.kind == "prismatic"]
+        if sliding:
+            raise UrdfError(f"{self.source}: joint {sliding[-1].name!r}: prismatic joints are "
+                            "not taken on the arm's chain (revolute, continuous and fixed are; "
+                            "one off it, a gripper's finger, is held at 0)")
         return tuple(reversed(joints))
+
+    def folded(self, chain: tuple[UrdfJoint, ...]) -> UrdfRobot:
+        """Return the robot with every link off ``chain`` folded into the chain's links.
+
+        A link off the arm's chain (a branch: a flange, a camera, a gripper's fingers) moves
+        with the chain's link it hangs from: its collision shapes become that link's, placed
+        by the joints between at their zero positions (off the chain nothing is steered or
+        held at another angle), so that every shape of the description is checked.
+        """
+        on = {self.root, *(j.child for j in chain)}
+        into = {j.child: j for j in self.joints}
+        collisions = {link: list(self.collisions.get(link, ())) for link in on}
+        for link, shapes in self.collisions.items():
+            if link in on:
+                continue
+            place, owner = np.eye(4), link
+            while owner not in on:  # up the tree to the chain (the root is on it)
+                place = into[owner].origin @ place
+                owner = into[owner].parent
+            collisions[owner].extend(dataclasses.replace(shape, frame=place @ shape.frame)
+                                     for shape in shapes)
+        return dataclasses.replace(self, collisions={
+            link: tuple(shapes) for link, shapes in collisions.items() if shapes})
 
 
 def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -316,7 +348,7 @@ def _joint(element: ET.Element, source: str, links: set[str]) -> UrdfJoint:
     kind = element.get("type", "")
     if kind in _REFUSED_KINDS:
         raise UrdfError(f"{where}: {kind} joints are not taken (revolute, continuous and "
-                        "fixed are)")
+                        "fixed are; prismatic off the arm's chain)")
     if kind not in JOINT_KINDS:
         raise UrdfError(f"{where}: type must be one of {', '.join(JOINT_KINDS)}, got {kind!r}")
     ends = []
