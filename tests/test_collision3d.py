@@ -184,3 +184,28 @@ def test_a_prismatic_joint_on_the_arms_chain_is_refused_in_one_line(tmp_path):
         f"s: arm.urdf: {tmp_path / 'arm.urdf'}: joint 'slide': prismatic joints are not taken "
         "on the arm's chain (revolute, continuous and fixed are; one off it, a gripper's "
         "finger, is held at 0)"]
+
+
+def test_links_joined_by_fixed_joints_are_one_body_never_checked_against_itself(tmp_path):
+    """A hand two fixed joints past the forearm overlaps it: one rigid body, no collision."""
+    hand = BRANCHED.replace(
+        '<link name="tool"/>',
+        '<link name="tool"/><link name="mid"/><link name="hand"><collision><origin '
+        'xyz="-0.05 0 0"/><geometry><box size="0.1 0.08 0.08"/></geometry></collision></link>'
+    ).replace(
+        '<joint name="tip" type="fixed">',
+        '<joint name="flange" type="fixed"><parent link="fore"/><child link="mid"/>'
+        '<origin xyz="0.2 0 0"/></joint><joint name="wrist" type="fixed"><parent link="mid"/>'
+        '<child link="hand"/><origin xyz="0.2 0 0"/></joint><joint name="tip" type="fixed">')
+    (tmp_path / "arm.urdf").write_text(hand)
+    scene = scene3d_from_dict({
+        "format": SCENE3D_FORMAT, "name": "hand",
+        "arm": {"urdf": "arm.urdf", "joints": ["pan", "bend"], "tool": "hand"},
+        "start": {"theta": [0.0, 0.0]}, "target": {"theta": [1.0, 0.5]}}, "s", tmp_path)
+    collider = Collider(scene)
+    assert collider.is_free(np.array([0.0, 0.5]))  # the hand's box in the forearm's capsule
+    # The hand is still checked against the world: a ball on its box, clear of the forearm.
+    touched = scene3d_from_dict({**scene.document, "obstacles": [
+        {"sphere": {"radius": 0.003}, "pose": {"xyz": [0.85, 0.0, 0.236]}}]}, "s", tmp_path)
+    assert not Collider(touched).is_free(np.zeros(2))
+    assert Collider(touched).is_free(np.array([1.0, 0.0]))

@@ -37,6 +37,24 @@ ROUND_KINDS = ("capsule", "sphere")
 FCL_MARGIN = 1e-3
 
 
+def _bodies(chain: tuple, root: str) -> tuple[dict[str, str], dict[str, str]]:
+    """Return each chain link's rigid body, and each body's parent body across its joint.
+
+    Links joined by fixed joints move as one body (named by its first link: the root, or a
+    moving joint's child); two bodies are adjacent when one moving joint joins them. A link
+    is never checked against its own body or an adjacent one (DESIGN.md: adjacent links).
+    """
+    body = {root: root}
+    above: dict[str, str] = {}
+    for joint in chain:
+        if joint.moves:
+            body[joint.child] = joint.child
+            above[joint.child] = body[joint.parent]
+        else:
+            body[joint.child] = body[joint.parent]
+    return body, above
+
+
 def _geometry(shape: UrdfShape):
     """Return the FCL geometry of a shape, in its own frame."""
     import fcl
@@ -141,15 +159,15 @@ class Collider:
         self._fcl_obstacles = [(i, obstacle) for i in range(len(shapes))
                                for compiled, obstacle in placed
                                if not (rounded[i] and compiled)]
-        parent_of = {j.child: j.parent for j in self.chain}
+        body, above = _bodies(self.chain, scene.robot.root)
         pairs = []
         for a in range(len(shapes)):
             for b in range(a + 1, len(shapes)):
-                ka, kb = shapes[a][0], shapes[b][0]
-                la, lb = owners[ka], owners[kb]
-                if (ka == kb or parent_of.get(la) == lb or parent_of.get(lb) == la
+                la, lb = owners[shapes[a][0]], owners[shapes[b][0]]
+                ba, bb = body[la], body[lb]
+                if (ba == bb or above.get(ba) == bb or above.get(bb) == ba
                         or frozenset({la, lb}) in scene.allowed_pairs):
-                    continue
+                    continue  # one rigid body, or two a joint joins: never checked
                 pairs.append((a, b))
         self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         in_kernel = rounded[self._pairs].all(axis=1) if pairs else np.zeros(0, dtype=bool)

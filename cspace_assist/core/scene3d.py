@@ -39,12 +39,14 @@ from .meshes import MeshError, read_hull
 from .text import printable
 from .urdf import (
     BUNDLED_ARMS,
+    ROBOT_DATA_ARMS,
     SHAPE_KINDS,
     UrdfError,
     UrdfJoint,
     UrdfRobot,
     UrdfShape,
     mesh_file,
+    read_robot_data_arm,
     read_urdf,
     rpy_matrix,
 )
@@ -240,12 +242,16 @@ def _arm(value: Any, folder: Path, problems: list[tuple[str, str]]) -> tuple | N
         problems.append((f"arm.{printable(str(extra))[:40]}", "is not a field of this format"))
     urdf = value.get("urdf")
     if not isinstance(urdf, str) or not urdf:
-        problems.append(("arm.urdf", f"must be a bundled arm ({', '.join(BUNDLED_ARMS)}) or a "
-                                     "URDF file relative to the scene"))
+        problems.append(("arm.urdf", f"must be a bundled arm ({', '.join(BUNDLED_ARMS)}), a "
+                                     f"real one with the extra [robots] "
+                                     f"({', '.join(ROBOT_DATA_ARMS)}) or a URDF file "
+                                     "relative to the scene"))
         return None
     try:
         if urdf in BUNDLED_ARMS:
             robot = read_urdf(BUNDLED_ARMS[urdf])
+        elif urdf.startswith("example-robot-data:"):
+            robot = read_robot_data_arm(urdf)
         else:
             path = (folder / urdf).resolve()
             if Path(urdf).is_absolute() or not path.is_relative_to(folder.resolve()):

@@ -46,9 +46,9 @@ import numpy as np
 from .errors import InputError
 from .meshes import MAX_MESH_BYTES, MeshError, read_hull
 
-__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_LINK_SHAPES", "MAX_URDF_BYTES", "mesh_file",
-           "MAX_URDF_JOINTS", "SHAPE_KINDS", "UrdfError", "UrdfJoint", "UrdfRobot", "UrdfShape",
-           "link_frames", "read_urdf", "rpy_matrix"]
+__all__ = ["BUNDLED_ARMS", "JOINT_KINDS", "MAX_LINK_SHAPES", "MAX_URDF_BYTES", "ROBOT_DATA_ARMS",
+           "mesh_file", "MAX_URDF_JOINTS", "SHAPE_KINDS", "UrdfError", "UrdfJoint", "UrdfRobot",
+           "UrdfShape", "link_frames", "read_robot_data_arm", "read_urdf", "rpy_matrix"]
 
 #: The largest URDF read, bytes; the most joints (fixed ones included) and links of one.
 MAX_URDF_BYTES = 2_000_000
@@ -63,6 +63,10 @@ _REFUSED_KINDS = ("planar", "floating")
 #: The arms that come with the package, by the name a scene gives (``"arm": {"urdf": ...}``).
 BUNDLED_ARMS = {name: resources.files("cspace_assist") / "arms" / f"{name}.urdf"
                 for name in ("planar2", "planar3", "elbow3", "ur5")}
+#: The real arms' descriptions a scene may name with the extra ``[robots]`` (the
+#: example-robot-data package, meshes and all), by name, and their files in its robots folder.
+ROBOT_DATA_ARMS = {"example-robot-data:ur5": "ur_description/urdf/ur5_robot.urdf",
+                   "example-robot-data:panda": "panda_description/urdf/panda.urdf"}
 _NUMBER = re.compile(r"\s+")
 
 
@@ -208,6 +212,35 @@ class UrdfRobot:
                                      for shape in shapes)
         return dataclasses.replace(self, collisions={
             link: tuple(shapes) for link, shapes in collisions.items() if shapes})
+
+
+def read_robot_data_arm(name: str) -> UrdfRobot:
+    """Read a real arm's description of the example-robot-data package (`ROBOT_DATA_ARMS`).
+
+    Its meshes (``package://example-robot-data/...``) are resolved inside the package's
+    share folder, and nowhere else.
+
+    Raises
+    ------
+    UrdfError
+        If the name is not one of `ROBOT_DATA_ARMS`, or the package is not installed (the
+        extra ``[robots]``).
+    """
+    from importlib import metadata
+
+    if name not in ROBOT_DATA_ARMS:
+        raise UrdfError(f"{name[:60]!r}: not a description of example-robot-data here "
+                        f"({', '.join(ROBOT_DATA_ARMS)})")
+    try:
+        package = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise UrdfError(f"{name}: needs the example-robot-data package: pip install "
+                        "'cspace-assist[robots]'") from None
+    share = Path(str(package.locate_file("cmeel.prefix/share/example-robot-data")))
+    file = share / "robots" / ROBOT_DATA_ARMS[name]
+    if not file.is_file():
+        raise UrdfError(f"{name}: {file} is missing from the installed example-robot-data")
+    return read_urdf(file, allowed_root=share)
 
 
 def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
