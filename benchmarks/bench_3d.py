@@ -192,9 +192,9 @@ def main() -> None:
     baseline_map = fcl_loop_map(shelf, 128)
     baseline = time.perf_counter() - start
     same = bool((baseline_map == ours_map).all())
-    start = time.perf_counter()
     pin_map = pinocchio_coal_loop_map(shelf, 128)
-    pinocchio = time.perf_counter() - start if pin_map is not None else None
+    pinocchio = (None if pin_map is None else  # its median of three, as ours of five
+                 _median_s(lambda: pinocchio_coal_loop_map(shelf, 128), 3))
     pin_differ = None if pin_map is None else int((pin_map != ours_map).sum())
 
     spec = json.loads(scene3d_file("ur5-shelf").read_text())

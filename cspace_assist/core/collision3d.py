@@ -19,7 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .kernels3d import arm_distances, certify_motion, chain_frames
+from .kernels3d import arm_distances, arm_touches, certify_motion, chain_frames
 from .motion_bound3d import link_motion_bound, reach_table
 from .scene3d import Scene3D
 from .urdf import UrdfShape
@@ -184,13 +184,22 @@ class Collider:
         self._angles = np.array([scene.fixed.get(name, 0.0) for name in names])
         self._steered_index = np.array([names.index(name) for name in self.steered],
                                        dtype=np.int64)
+        # The chain with the held joints turned into their origins (a joint held at its
+        # angle is a fixed one there): only the steered joints turn per configuration.
+        steered = np.zeros(len(names), dtype=bool)
+        steered[self._steered_index] = True
+        self._held_origins = self._origins.copy()
+        for j in np.flatnonzero(~steered & (np.abs(self._axes).sum(axis=1) > 0)):
+            self._held_origins[j] = chain_frames(self._origins[j:j + 1], self._axes[j:j + 1],
+                                                 self._angles[None, j:j + 1])[0, 0]
+        self._held_axes = np.where(steered[:, None], self._axes, 0.0)
         self._moving = np.array([j.moves for j in self.chain], dtype=bool)
         # Each steered joint's place among the moving joints (`link_motion_bound`'s order).
         self._steered_moving = (np.cumsum(self._moving) - 1)[self._steered_index]
         self._pair_reach = _relative_reach(self._reach, self._link_of[self._pairs],
                                            np.flatnonzero(self._moving))
         self._certify_args = (
-            self._origins, self._axes, np.flatnonzero(self._moving), self._reach,
+            self._held_origins, self._held_axes, np.flatnonzero(self._moving), self._reach,
             self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
             self._box_inverse, self._box_half, self._round_ends, self._round_radius,
             self._kernel_pair_capsules, self._pair_reach, float(scene.padding), SMALLEST_SHARE)
@@ -289,8 +298,19 @@ class Collider:
     def free_many(self, q: np.ndarray) -> np.ndarray:
         """Return whether the arm at each configuration of ``q`` (M, m) touches nothing, (M,).
 
-        Exact: FCL's share by its contact test (its distances are for certifying motions).
+        Exact: FCL's share by its contact test (its distances are for certifying motions);
+        with the compiled kernels alone, their contact test (`kernels3d.arm_touches`: the
+        same distances, each configuration stopping at its first contact).
         """
+        if self.compiled_only:
+            q = np.atleast_2d(np.asarray(q, dtype=float))
+            angles = np.repeat(self._angles[None], len(q), axis=0)
+            angles[:, self._steered_index] = q
+            return ~arm_touches(angles, self._held_origins, self._held_axes,
+                                self._link_of[self._capsules],
+                                self._capsule_ends, self._capsule_radius, self._box_inverse,
+                                self._box_half, self._round_ends, self._round_radius,
+                                self._kernel_pair_capsules, self.scene.padding)
         links, pairs = self._measure(q, self._fcl_contacts)
         return (links > 0).all(axis=1) & (pairs > 0).all(axis=1)
 

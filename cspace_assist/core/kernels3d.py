@@ -22,8 +22,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["arm_distances", "chain_frames", "segment_box_distance",
-           "segment_segment_distance"]
+__all__ = ["arm_distances", "arm_touches", "certify_motion", "chain_frames",
+           "segment_box_distance", "segment_segment_distance"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -263,6 +263,94 @@ def arm_distances(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np
                       box_half, round_ends, round_radius, pairs, obstacles[m], between[m],
                       ends, scratch)
     return obstacles, between
+
+
+@numba.njit(cache=True, nogil=True)
+def arm_touches(angles: np.ndarray, origins: np.ndarray, axes: np.ndarray,
+                capsule_link: np.ndarray, capsule_ends: np.ndarray, capsule_radius: np.ndarray,
+                box_inverse: np.ndarray, box_half: np.ndarray, round_ends: np.ndarray,
+                round_radius: np.ndarray, pairs: np.ndarray, padding: float) -> np.ndarray:
+    """Return whether the arm touches anything at each of M configurations, (M,) bool.
+
+    ``angles`` (M, J) every joint of the chain's, ``origins`` and ``axes`` as `chain_frames`
+    takes them (each configuration's frames made here, the root's the identity), the shapes
+    as `arm_distances` takes them, ``padding`` metres added to every capsule. The same exact
+    distances, compared with the radii as they come: a configuration stops at its first
+    contact, and a shape whose enclosing ball clears another's is not measured (the map's
+    test, where most blocked cells touch at once and most pairs are far apart).
+    """
+    m_count, j_count, k_count = angles.shape[0], angles.shape[1], capsule_link.shape[0]
+    touches = np.zeros(m_count, dtype=np.bool_)
+    frame_set, room = np.empty((j_count + 1, 4, 4)), np.empty((3, 4, 4))
+    frame_set[j_count] = np.eye(4)
+    ends, scratch = np.empty((k_count, 2, 3)), np.empty((3, 8))
+    middle, half_length = np.empty((k_count, 3)), np.empty(k_count)
+    start, along, cuts = scratch[0, :3], scratch[1, :3], scratch[2]
+    b_count = box_inverse.shape[0]
+    centre, ball = np.empty((b_count, 3)), np.empty(b_count)  # each box's enclosing ball
+    for b in range(b_count):
+        inverse = box_inverse[b]
+        for i in range(3):  # the box's centre in the world: -R^T t of its inverse
+            centre[b, i] = -(inverse[0, i] * inverse[0, 3] + inverse[1, i] * inverse[1, 3]
+                             + inverse[2, i] * inverse[2, 3])
+        ball[b] = math.sqrt(box_half[b, 0] ** 2 + box_half[b, 1] ** 2 + box_half[b, 2] ** 2)
+    for m in range(m_count):
+        _frames_into(origins, axes, angles[m], frame_set, room)
+        for k in range(k_count):
+            frame = frame_set[capsule_link[k]]
+            for e in range(2):
+                for i in range(3):
+                    ends[k, e, i] = (frame[i, 0] * capsule_ends[k, e, 0] + frame[i, 1]
+                                     * capsule_ends[k, e, 1] + frame[i, 2]
+                                     * capsule_ends[k, e, 2] + frame[i, 3])
+            for i in range(3):
+                middle[k, i] = 0.5 * (ends[k, 0, i] + ends[k, 1, i])
+            half_length[k] = 0.5 * math.sqrt((ends[k, 1, 0] - ends[k, 0, 0]) ** 2
+                                             + (ends[k, 1, 1] - ends[k, 0, 1]) ** 2
+                                             + (ends[k, 1, 2] - ends[k, 0, 2]) ** 2)
+        touching = False
+        for k in range(k_count):
+            reach = capsule_radius[k] + padding
+            for b in range(b_count):
+                if (math.sqrt((middle[k, 0] - centre[b, 0]) ** 2
+                              + (middle[k, 1] - centre[b, 1]) ** 2
+                              + (middle[k, 2] - centre[b, 2]) ** 2)
+                        - half_length[k] - ball[b] > reach):
+                    continue  # the balls round them are apart
+                inverse = box_inverse[b]
+                for i in range(3):
+                    start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
+                                + inverse[i, 2] * ends[k, 0, 2] + inverse[i, 3])
+                    along[i] = (inverse[i, 0] * (ends[k, 1, 0] - ends[k, 0, 0])
+                                + inverse[i, 1] * (ends[k, 1, 1] - ends[k, 0, 1])
+                                + inverse[i, 2] * (ends[k, 1, 2] - ends[k, 0, 2]))
+                if segment_box_distance(start, along, box_half[b], cuts) <= reach:
+                    touching = True
+                    break
+            if touching:
+                break
+            for r in range(round_ends.shape[0]):
+                if segment_segment_distance(ends[k, 0], ends[k, 1], round_ends[r, 0],
+                                            round_ends[r, 1]) <= round_radius[r] + reach:
+                    touching = True
+                    break
+            if touching:
+                break
+        if not touching:
+            for p in range(pairs.shape[0]):
+                i, j = pairs[p, 0], pairs[p, 1]
+                reach = capsule_radius[i] + capsule_radius[j] + 2.0 * padding
+                gap = math.sqrt((middle[i, 0] - middle[j, 0]) ** 2
+                                + (middle[i, 1] - middle[j, 1]) ** 2
+                                + (middle[i, 2] - middle[j, 2]) ** 2)
+                if gap - half_length[i] - half_length[j] > reach:
+                    continue
+                if segment_segment_distance(ends[i, 0], ends[i, 1], ends[j, 0],
+                                            ends[j, 1]) <= reach:
+                    touching = True
+                    break
+        touches[m] = touching
+    return touches
 
 
 @numba.njit(cache=True, nogil=True)
