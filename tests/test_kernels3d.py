@@ -78,6 +78,34 @@ def test_the_kernels_clearances_are_fcls_distances(padding):
     assert compared == 60 * 7  # the six moving links and the base
 
 
+@pytest.mark.parametrize("padding", [0.0, 0.003])  # the UR5's capsules: 7 mm apart at least
+def test_the_maps_contact_test_is_the_distances_sign_and_fcls_contact(padding):
+    """`free_many`'s compiled contact test (early exit, ball culling) against the exact
+    distances of the same kernels and, without padding, FCL's contact test."""
+    rng = np.random.default_rng(11)
+    scene = _random_scene(rng, padding)
+    collider = Collider(scene)
+    q = rng.uniform(-np.pi, np.pi, (400, 6))
+    free = collider.free_many(q)
+    links, pairs = collider.clearances_many(q)
+    np.testing.assert_array_equal(free, (links > 0).all(axis=1) & (pairs > 0).all(axis=1))
+    assert 0.1 < free.mean() < 0.9  # both answers, many times
+    if padding == 0.0:
+        owners = [joint.child for joint in scene.chain] + [scene.robot.root]
+        obstacles = [_fcl_object(o, o.frame) for o in scene.obstacles]
+        request = fcl.CollisionRequest()
+        for m in range(60):
+            frames = np.concatenate([link_frames(scene.chain, q[m], scene.fixed,
+                                                 scene.steered), np.eye(4)[None]])
+            flat = [_fcl_object(s, frames[k] @ s.frame) for k, link in enumerate(owners)
+                    for s in scene.robot.collisions.get(link, ())]
+            touches = any(fcl.collide(s, o, request, fcl.CollisionResult())
+                          for s in flat for o in obstacles) or any(
+                fcl.collide(flat[a], flat[b], request, fcl.CollisionResult())
+                for a, b in collider._pairs)
+            assert free[m] == (not touches), m
+
+
 def test_one_configuration_is_the_batchs():
     rng = np.random.default_rng(8)
     collider = Collider(_random_scene(rng))
