@@ -44,18 +44,22 @@ def chain_frames(origins: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> n
 
 @numba.njit(cache=True, nogil=True)
 def _frames_into(origins: np.ndarray, axes: np.ndarray, angles: np.ndarray,
-                 frames: np.ndarray, scratch: np.ndarray) -> None:
+                 frames: np.ndarray, scratch: np.ndarray, first: int = 0) -> None:
     """Write one configuration's link frames (`chain_frames`) into ``frames`` (J, 4, 4).
 
-    ``angles`` (J,); ``scratch`` (3, 4, 4): room.
+    ``angles`` (J,); ``scratch`` (3, 4, 4): room. Each frame is its parent's times the
+    joint's origin, turned about the joint's axis (Rodrigues) where it has one. From joint
+    ``first`` on: the frames before it are kept (their angles unchanged).
     """
-    here, moved, turn = scratch[0], scratch[1], scratch[2]
-    here[:] = 0.0
+    moved, turn = scratch[1], scratch[2]
     turn[:] = 0.0
-    for i in range(4):
-        here[i, i] = turn[i, i] = 1.0
-    for j in range(angles.shape[0]):
-        _times(here, origins[j], moved)
+    turn[3, 3] = 1.0
+    for j in range(first, angles.shape[0]):
+        here = frames[j]
+        if j == 0:
+            here[:] = origins[0]
+        else:
+            _times(frames[j - 1], origins[j], here)
         x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
         if x != 0.0 or y != 0.0 or z != 0.0:
             c, s = math.cos(angles[j]), math.sin(angles[j])
@@ -66,10 +70,10 @@ def _frames_into(origins: np.ndarray, axes: np.ndarray, angles: np.ndarray,
                 y * z * t - x * s
             turn[2, 0], turn[2, 1], turn[2, 2] = z * x * t - y * s, z * y * t + x * s, \
                 c + z * z * t
-            _times(moved, turn, here)
-        else:
-            here[:] = moved
-        frames[j] = here
+            _times(here, turn, moved)
+            for a in range(3):
+                for b in range(3):  # the turn leaves the position (column 3) as it was
+                    here[a, b] = moved[a, b]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -266,6 +270,49 @@ def arm_distances(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np
 
 
 @numba.njit(cache=True, nogil=True)
+def _capsule_touches(k: int, frame: np.ndarray, capsule_ends: np.ndarray, reach: float,
+                     box_inverse: np.ndarray, box_half: np.ndarray, centre: np.ndarray,
+                     ball: np.ndarray, round_ends: np.ndarray, round_radius: np.ndarray,
+                     ends: np.ndarray, middle: np.ndarray, half_length: np.ndarray,
+                     start: np.ndarray, along: np.ndarray, cuts: np.ndarray) -> bool:
+    """Place capsule ``k`` by its link's ``frame``; return whether it touches an obstacle.
+
+    ``reach`` its radius and the padding; ``centre`` (B, 3) and ``ball`` (B,) each box's
+    enclosing ball in the world; ``ends``, ``middle`` and ``half_length`` are written (the
+    capsule's axis in the world, for the pairs); the rest is room (`arm_touches`).
+    """
+    for e in range(2):
+        for i in range(3):
+            ends[k, e, i] = (frame[i, 0] * capsule_ends[k, e, 0] + frame[i, 1]
+                             * capsule_ends[k, e, 1] + frame[i, 2]
+                             * capsule_ends[k, e, 2] + frame[i, 3])
+    for i in range(3):
+        middle[k, i] = 0.5 * (ends[k, 0, i] + ends[k, 1, i])
+    half_length[k] = 0.5 * math.sqrt((ends[k, 1, 0] - ends[k, 0, 0]) ** 2
+                                     + (ends[k, 1, 1] - ends[k, 0, 1]) ** 2
+                                     + (ends[k, 1, 2] - ends[k, 0, 2]) ** 2)
+    for b in range(box_inverse.shape[0]):
+        if (math.sqrt((middle[k, 0] - centre[b, 0]) ** 2 + (middle[k, 1] - centre[b, 1]) ** 2
+                      + (middle[k, 2] - centre[b, 2]) ** 2)
+                - half_length[k] - ball[b] > reach):
+            continue  # the balls round them are apart
+        inverse = box_inverse[b]
+        for i in range(3):
+            start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
+                        + inverse[i, 2] * ends[k, 0, 2] + inverse[i, 3])
+            along[i] = (inverse[i, 0] * (ends[k, 1, 0] - ends[k, 0, 0])
+                        + inverse[i, 1] * (ends[k, 1, 1] - ends[k, 0, 1])
+                        + inverse[i, 2] * (ends[k, 1, 2] - ends[k, 0, 2]))
+        if segment_box_distance(start, along, box_half[b], cuts) <= reach:
+            return True
+    for r in range(round_ends.shape[0]):
+        if segment_segment_distance(ends[k, 0], ends[k, 1], round_ends[r, 0],
+                                    round_ends[r, 1]) <= round_radius[r] + reach:
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
 def arm_touches(angles: np.ndarray, origins: np.ndarray, axes: np.ndarray,
                 capsule_link: np.ndarray, capsule_ends: np.ndarray, capsule_radius: np.ndarray,
                 box_inverse: np.ndarray, box_half: np.ndarray, round_ends: np.ndarray,
@@ -294,47 +341,34 @@ def arm_touches(angles: np.ndarray, origins: np.ndarray, axes: np.ndarray,
             centre[b, i] = -(inverse[0, i] * inverse[0, 3] + inverse[1, i] * inverse[1, 3]
                              + inverse[2, i] * inverse[2, 3])
         ball[b] = math.sqrt(box_half[b, 0] ** 2 + box_half[b, 1] ** 2 + box_half[b, 2] ** 2)
+    # Across configurations that share their first joints' angles (a map's row), the links
+    # before the first joint that changed stay where they were, and so does what their
+    # capsules touch: each capsule is measured again only when its link moved (``known``).
+    known, hit = np.zeros(k_count, dtype=np.bool_), np.zeros(k_count, dtype=np.bool_)
+    last = np.full(j_count, np.nan)
     for m in range(m_count):
-        _frames_into(origins, axes, angles[m], frame_set, room)
-        for k in range(k_count):
-            frame = frame_set[capsule_link[k]]
-            for e in range(2):
-                for i in range(3):
-                    ends[k, e, i] = (frame[i, 0] * capsule_ends[k, e, 0] + frame[i, 1]
-                                     * capsule_ends[k, e, 1] + frame[i, 2]
-                                     * capsule_ends[k, e, 2] + frame[i, 3])
-            for i in range(3):
-                middle[k, i] = 0.5 * (ends[k, 0, i] + ends[k, 1, i])
-            half_length[k] = 0.5 * math.sqrt((ends[k, 1, 0] - ends[k, 0, 0]) ** 2
-                                             + (ends[k, 1, 1] - ends[k, 0, 1]) ** 2
-                                             + (ends[k, 1, 2] - ends[k, 0, 2]) ** 2)
+        first = j_count
+        for j in range(j_count):
+            if angles[m, j] != last[j]:
+                first = j
+                break
+        if first < j_count:
+            _frames_into(origins, axes, angles[m], frame_set, room, first)
+            for j in range(first, j_count):
+                last[j] = angles[m, j]
+            for k in range(k_count):
+                if first <= capsule_link[k] < j_count:
+                    known[k] = False
         touching = False
         for k in range(k_count):
-            reach = capsule_radius[k] + padding
-            for b in range(b_count):
-                if (math.sqrt((middle[k, 0] - centre[b, 0]) ** 2
-                              + (middle[k, 1] - centre[b, 1]) ** 2
-                              + (middle[k, 2] - centre[b, 2]) ** 2)
-                        - half_length[k] - ball[b] > reach):
-                    continue  # the balls round them are apart
-                inverse = box_inverse[b]
-                for i in range(3):
-                    start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
-                                + inverse[i, 2] * ends[k, 0, 2] + inverse[i, 3])
-                    along[i] = (inverse[i, 0] * (ends[k, 1, 0] - ends[k, 0, 0])
-                                + inverse[i, 1] * (ends[k, 1, 1] - ends[k, 0, 1])
-                                + inverse[i, 2] * (ends[k, 1, 2] - ends[k, 0, 2]))
-                if segment_box_distance(start, along, box_half[b], cuts) <= reach:
-                    touching = True
-                    break
-            if touching:
-                break
-            for r in range(round_ends.shape[0]):
-                if segment_segment_distance(ends[k, 0], ends[k, 1], round_ends[r, 0],
-                                            round_ends[r, 1]) <= round_radius[r] + reach:
-                    touching = True
-                    break
-            if touching:
+            if not known[k]:
+                hit[k] = _capsule_touches(k, frame_set[capsule_link[k]], capsule_ends,
+                                          capsule_radius[k] + padding, box_inverse, box_half,
+                                          centre, ball, round_ends, round_radius, ends,
+                                          middle, half_length, start, along, cuts)
+                known[k] = True
+            if hit[k]:
+                touching = True
                 break
         if not touching:
             for p in range(pairs.shape[0]):
