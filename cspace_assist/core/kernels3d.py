@@ -177,11 +177,13 @@ def _distances_at(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np
                   capsule_radius: np.ndarray, box_inverse: np.ndarray, box_half: np.ndarray,
                   round_ends: np.ndarray, round_radius: np.ndarray, pairs: np.ndarray,
                   obstacles: np.ndarray, between: np.ndarray, ends: np.ndarray,
-                  scratch: np.ndarray) -> None:
+                  scratch: np.ndarray, enough: np.ndarray) -> None:
     """Write one configuration's distances into ``obstacles`` (K,) and ``between`` (P,).
 
     ``frames`` (L, 4, 4) the links'; ``ends`` (K, 2, 3) and ``scratch`` (3, 8): room. See
-    `arm_distances`.
+    `arm_distances`. A box whose enclosing ball is more than ``enough[k]`` metres from
+    capsule ``k``'s axis is not measured: the balls' gap stands for its distance, a lower
+    bound (``enough`` inf: every distance exact, as `arm_distances` gives them).
     """
     start, along, cuts = scratch[0, :3], scratch[1, :3], scratch[2]
     for k in range(capsule_link.shape[0]):
@@ -206,6 +208,9 @@ def _distances_at(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np
             gap = math.sqrt(start[0] ** 2 + start[1] ** 2 + start[2] ** 2) - half_length - \
                 math.sqrt(box_half[b, 0] ** 2 + box_half[b, 1] ** 2 + box_half[b, 2] ** 2)
             if gap >= best:
+                continue
+            if gap > enough[k]:  # far enough: the lower bound serves
+                best = gap
                 continue
             for i in range(3):  # the axis in the box's frame
                 start[i] = (inverse[i, 0] * ends[k, 0, 0] + inverse[i, 1] * ends[k, 0, 1]
@@ -262,10 +267,11 @@ def arm_distances(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np
     obstacles = np.empty((m_count, k_count))
     between = np.empty((m_count, pairs.shape[0]))
     ends, scratch = np.empty((k_count, 2, 3)), np.empty((3, 8))
+    exact = np.full(k_count, math.inf)
     for m in range(m_count):
         _distances_at(frames[m], capsule_link, capsule_ends, capsule_radius, box_inverse,
                       box_half, round_ends, round_radius, pairs, obstacles[m], between[m],
-                      ends, scratch)
+                      ends, scratch, exact)
     return obstacles, between
 
 
@@ -402,7 +408,9 @@ def certify_motion(a: np.ndarray, b: np.ndarray, origins: np.ndarray, axes: np.n
     of `cspace_assist.core.collision3d.Collider.segment_is_free`: from the motion's start,
     advance by the share of the motion that every capsule's clearance (less ``padding``)
     and every pair's cover, at least ``smallest`` of it (refused otherwise), up to its end,
-    which must be free.
+    which must be free. A box farther from a capsule than the rest of the motion can bring
+    it is not measured exactly: the gap between their enclosing balls, a lower bound of the
+    distance, serves (the step is the same: the rest of the motion).
     """
     j_count, k_count, p_count = a.shape[0], capsule_link.shape[0], pairs.shape[0]
     frames = np.empty((j_count + 1, 4, 4))
@@ -421,14 +429,17 @@ def certify_motion(a: np.ndarray, b: np.ndarray, origins: np.ndarray, axes: np.n
     for p in range(p_count):
         for m in range(moving.shape[0]):
             pair_bound[p] += change[m] * pair_reach[p, m]
+    enough = np.empty(k_count)
     s = 0.0
     while True:
         for j in range(j_count):
             angles[j] = a[j] + s * (b[j] - a[j])
         _frames_into(origins, axes, angles, frames, room)
+        for k in range(k_count):  # a box farther than the rest of the motion can bring it
+            enough[k] = capsule_bound[k] * (1.0 - s) + capsule_radius[k] + padding
         _distances_at(frames, capsule_link, capsule_ends, capsule_radius, box_inverse,
                       box_half, round_ends, round_radius, pairs, obstacles, between, ends,
-                      scratch)
+                      scratch, enough)
         share = math.inf
         for k in range(k_count):
             clearance = obstacles[k] - padding
