@@ -13,10 +13,15 @@
 
 Every path is certified segment by segment before the result calls it valid (the safety
 invariant), and measured in the paper's metric. The result is the planners' `PlanResult`.
+
+`lower_bound3d` gives a certified lower bound on every collision-free path's length, as
+`planners.grid_optimum.lower_bound` does for planar arms: over the grid's corners, on the
+cells that are not certified blocked (`Collider.blocked_many`).
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import numpy as np
@@ -37,7 +42,9 @@ from cspace_assist.core.scene3d import Scene3D
 from .ompl_adapter import OMPL_PLANNERS, run_ompl
 from .result import PlanResult
 
-__all__ = ["MAX_REPAIRS", "PLANNERS_3D", "RESOLUTION_3D", "plan3d", "shortest_cells", "unwrapped"]
+__all__ = ["BOUND_RESOLUTION_3D", "MAX_REPAIRS", "PLANNERS_3D", "RESOLUTION_3D", "lower_bound3d",
+           "plan3d",
+           "shortest_cells", "unwrapped"]
 
 #: The planners of a 3-D scene.
 PLANNERS_3D: tuple[str, ...] = ("optimal", *OMPL_PLANNERS)
@@ -45,6 +52,10 @@ PLANNERS_3D: tuple[str, ...] = ("optimal", *OMPL_PLANNERS)
 RESOLUTION_3D = {2: 128, 3: 48}
 #: How often the optimum takes out a cell the certified check refused and searches again.
 MAX_REPAIRS = 64
+#: The lower bound's map's cells per steered joint by default (finer cells certify more of
+#: them blocked: ur5-shelf's bound 1.80 rad at 128, 2.38 at 256, 2.79 at 512, its optimum
+#: 3.03; 0.1, 0.8 and 3.9 s).
+BOUND_RESOLUTION_3D = {2: 256, 3: 48}
 
 
 def unwrapped(path: np.ndarray, limits: tuple) -> np.ndarray:
@@ -198,3 +209,99 @@ def shortest_cells(free: np.ndarray, widths: list[float], limits: tuple,
     while way[-1] != source:
         way.append(int(before[way[-1]]))
     return [tuple(int(c) for c in np.unravel_index(k, free.shape)) for k in reversed(way)]
+
+
+def lower_bound3d(scene: Scene3D, resolution: int | None = None, within: float = 0.0,
+                  collider: Collider | None = None) -> float:
+    """Return a certified lower bound on the length of every collision-free path of the task.
+
+    In the paper's metric (L1 over the steered joints, a continuous joint the short way
+    round), radians; ``inf`` when no path can exist. ``within``: of every path to any
+    configuration within ``within`` of the target (a run that counts as reached), the bound
+    less ``within`` (the triangle inequality), never below 0.
+
+    Every collision-free path lies in F, the union of the closed cells of the map that are
+    not certified blocked (`Collider.blocked_many`: every configuration of a blocked cell
+    collides). F is a union of grid boxes, so an L1-shortest path between two of its corners
+    runs along grid lines (the Hanan grid's lines are grid lines here, whatever each axis's
+    width), and its length is the corners' distance ``G`` in the graph of grid edges in F.
+    For corners ``c`` of the start's cell and ``c'`` of the target's, ``d(s, t) >= G(c, c')
+    - |s - c| - |t - c'|``; the bound is the largest over the corners, and at least the
+    distance with no obstacles.
+
+    Raises
+    ------
+    InputError
+        For a target given as a tool point.
+    """
+    if scene.target is None:
+        raise InputError(f"{scene.name}: a lower bound is to the target's angles")
+    collider = collider or Collider(scene)
+    m = scene.dof
+    n = BOUND_RESOLUTION_3D.get(m, 16) if resolution is None else resolution
+    spans = axis_spans(scene)
+    widths = np.array([(high - low) / n for low, high in spans])
+    wraps = [span is None for span in scene.limits]
+    grids = np.meshgrid(*axis_centres(scene, n), indexing="ij")
+    centres = np.stack([g.ravel() for g in grids], axis=1)
+    possible = ~collider.blocked_many(centres, widths / 2).reshape((n,) * m)
+    free_space = float(np.abs(short_change(scene.start, scene.target, scene.limits)).sum())
+    shape = tuple(n if wrap else n + 1 for wrap in wraps)  # corners per axis
+    index = np.arange(int(np.prod(shape))).reshape(shape)
+    rows, cols, weights = [], [], []
+    for axis in range(m):
+        # The edge from corner c along ``axis`` is in F when a cell sharing it is: the
+        # cell c_a along the axis, c_b or c_b - 1 along each other axis b.
+        near = possible
+        for other in range(m):
+            if other != axis:
+                near = _either_side(near, other, wraps[other])
+        ahead = np.roll(index, -1, axis=axis)
+        if not wraps[axis]:  # corners 0 .. n - 1 have an edge on; corner n none
+            keep = [slice(None)] * m
+            keep[axis] = slice(0, n)
+            here, there = index[tuple(keep)], ahead[tuple(keep)]
+        else:
+            here, there = index, ahead
+        rows.append(here[near])
+        cols.append(there[near])
+        weights.append(np.full(int(near.sum()), widths[axis]))
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(index.size, index.size)).tocsr()
+    start_nodes, start_away = _corners(scene, scene.start, n, widths, wraps, index)
+    target_nodes, target_away = _corners(scene, scene.target, n, widths, wraps, index)
+    steps = dijkstra(graph, directed=False, indices=start_nodes)[:, target_nodes]
+    spans_between = steps - start_away[:, None] - target_away[None, :]
+    bound = max(float(spans_between.max()), free_space) * (1 - 1e-9)
+    return max(bound - within, 0.0) if np.isfinite(bound) else bound
+
+
+def _either_side(cells: np.ndarray, axis: int, wraps: bool) -> np.ndarray:
+    """Return, per corner along ``axis``, whether the cell after it or before it is set.
+
+    A continuous axis: n corners, wrapped; a limited one: n + 1, the ends with one cell.
+    """
+    if wraps:
+        return cells | np.roll(cells, 1, axis=axis)
+    pad = [(0, 0)] * cells.ndim
+    pad[axis] = (0, 1)
+    after = np.pad(cells, pad)  # corner c: cell c (none past the last)
+    pad[axis] = (1, 0)
+    return after | np.pad(cells, pad)  # or cell c - 1 (none before the first)
+
+
+def _corners(scene: Scene3D, q: np.ndarray, n: int, widths: np.ndarray, wraps: list[bool],
+             index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return the corners of ``q``'s cell as graph nodes, and their L1 distances to ``q``."""
+    spans = axis_spans(scene)
+    cell = np.array(cell_of(scene, q, n))
+    low = np.array([lo for lo, _ in spans])
+    here = np.array([(q[k] - low[k]) % (2 * np.pi) if wraps[k] else q[k] - low[k]
+                     for k in range(len(q))])
+    offsets = np.array(list(itertools.product((0, 1), repeat=len(q))))
+    corners = cell + offsets
+    away = np.abs(here - corners * widths).sum(axis=1)
+    for k, wrap in enumerate(wraps):
+        if wrap:
+            corners[:, k] %= n
+    return index[tuple(corners.T)], away

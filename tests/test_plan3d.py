@@ -10,10 +10,11 @@ from typer.testing import CliRunner
 
 from cspace_assist.apps.cli import app
 from cspace_assist.core.collision3d import Collider
+from cspace_assist.core.cspace_map3d import short_change
 from cspace_assist.core.errors import InputError, UnsafePathError
 from cspace_assist.core.path_io3d import write_path3d
-from cspace_assist.core.scene3d import read_scene3d
-from planners.plan3d import plan3d
+from cspace_assist.core.scene3d import builtin_scene3d_names, read_scene3d
+from planners.plan3d import lower_bound3d, plan3d
 
 
 @pytest.fixture(scope="module")
@@ -182,3 +183,43 @@ def test_plan_draws_the_path_over_the_map_of_two_steered_joints(tmp_path):
                                 str(tmp_path / "q.json"), "--plot", str(tmp_path / "q.png")])
     assert three.exit_code == 2 and "steers 3" in three.output
     assert not (tmp_path / "q.json").exists() and not (tmp_path / "q.png").exists()
+
+
+def test_a_cell_certified_blocked_collides_everywhere_in_it():
+    """`blocked_many` against the exact contact test at many configurations in each cell."""
+    from cspace_assist.core.cspace_map3d import axis_spans
+
+    scene = read_scene3d("ur5-around-post")
+    collider = Collider(scene)
+    n = 96
+    spans = axis_spans(scene)
+    widths = np.array([(high - low) / n for low, high in spans])
+    rng = np.random.default_rng(3)
+    centres = np.array([low for low, _ in spans]) + (rng.integers(0, n, (3000, 2)) + 0.5) * widths
+    blocked = collider.blocked_many(centres, widths / 2)
+    assert 50 < blocked.sum() < len(centres)  # some, not all
+    inside = centres[blocked][:, None] + rng.uniform(-0.5, 0.5, (blocked.sum(), 40, 2)) * widths
+    corners = centres[blocked][:, None] + np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]]) * (
+        widths / 2)
+    for points in (inside, corners):
+        assert not collider.free_many(points.reshape(-1, 2)).any()
+
+
+@pytest.mark.parametrize("name", builtin_scene3d_names())
+def test_the_lower_bound_is_below_every_certified_path_and_above_free_space(name):
+    scene = read_scene3d(name)
+    resolution = 256 if scene.dof == 2 else 32
+    bound = lower_bound3d(scene, resolution)
+    free_space = float(np.abs(short_change(scene.start, scene.target, scene.limits)).sum())
+    assert free_space * (1 - 1e-6) <= bound < np.inf
+    lengths = [plan3d(scene, "optimal").path_length] + [
+        plan3d(scene, "rrtconnect", seed=seed, time_limit=0.5).path_length for seed in (0, 1)]
+    assert all(bound <= length for length in lengths if np.isfinite(length))
+    assert lower_bound3d(scene, resolution, within=0.05) == pytest.approx(bound - 0.05)
+
+
+def test_the_lower_bound_sees_the_obstacles_where_cells_are_fine():
+    scene = read_scene3d("ur5-around-post")  # the straight way blocked by the post
+    free_space = float(np.abs(short_change(scene.start, scene.target, scene.limits)).sum())
+    coarse, fine = lower_bound3d(scene, 128), lower_bound3d(scene, 256)
+    assert free_space < coarse <= fine < plan3d(scene, "optimal").path_length

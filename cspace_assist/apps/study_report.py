@@ -22,8 +22,7 @@ the protocol's step rule allows or outlast the time limit, is reported in one li
 out (`read_trials`). A trial run without a move, or with every move refused, is a scored
 failure. A 3-D task's trials (``scene@3``) are read and checked alike: the path file embeds
 the task's document, its motion is certified by the task's `Collider`, and its ratio is to
-the free-space bound (no certified lower bound among 3-D obstacles yet: the length with no
-obstacles, less the reach tolerance).
+the certified 3-D bound (`planners.plan3d.lower_bound3d`).
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..core.collision3d import Collider
-from ..core.cspace_map3d import is_reached3d, short_change
+from ..core.cspace_map3d import is_reached3d
 from ..core.errors import CspaceAssistError
 from ..core.path_io import PathRecord, path_metrics, run_problem
 from ..core.path_io3d import Path3DRecord, path3d_metrics, run3d_problem
@@ -350,15 +349,15 @@ def study_report(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def _lower_bound(task: Task) -> float:
     """Return a lower bound on the length of every run of ``task`` that counts as reached.
 
-    Planar: the certified grid bound (`planners.grid_optimum.lower_bound`), among moving
-    obstacles too. 3-D: the length with no obstacles, the short way round a continuous
-    joint, less `REACH_TOLERANCE` (radians, the paper's metric).
+    The certified grid bound, radians in the paper's metric: planar
+    (`planners.grid_optimum.lower_bound`), among moving obstacles too, or 3-D
+    (`planners.plan3d.lower_bound3d`).
     """
     from planners.grid_optimum import lower_bound
+    from planners.plan3d import lower_bound3d
 
     if isinstance(task, Scene3D):
-        free = float(np.abs(short_change(task.start, task.target, task.limits)).sum())
-        return max(free - REACH_TOLERANCE, 0.0)
+        return lower_bound3d(task, within=REACH_TOLERANCE)
     return lower_bound(task.fixed_part(), within=REACH_TOLERANCE)
 
 

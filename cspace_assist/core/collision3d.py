@@ -19,12 +19,12 @@ from functools import cached_property
 
 import numpy as np
 
-from .kernels3d import arm_distances, arm_touches, certify_motion, chain_frames
+from .kernels3d import arm_distances, arm_touches, axis_depths, certify_motion, chain_frames
 from .motion_bound3d import link_motion_bound, reach_table
 from .scene3d import Scene3D
 from .urdf import UrdfShape
 
-__all__ = ["FCL_MARGIN", "ROUND_KINDS", "SMALLEST_SHARE", "Collider"]
+__all__ = ["DEPTH_SAMPLES", "FCL_MARGIN", "ROUND_KINDS", "SMALLEST_SHARE", "Collider"]
 
 #: The least share of a motion one step of the certified check advances (2**16 steps at
 #: most); a motion that needs less (closer than the check resolves) is refused.
@@ -35,6 +35,9 @@ ROUND_KINDS = ("capsule", "sphere")
 #: about 0.4 mm (capsules against boxes and hulls, measured against the exact kernels), and
 #: a clearance must never be larger than the true one. Closer than this counts as contact.
 FCL_MARGIN = 1e-3
+#: Points along a capsule's axis whose depth in a box certifies a cell blocked
+#: (`Collider.blocked_many`).
+DEPTH_SAMPLES = 9
 
 
 def _bodies(chain: tuple, root: str) -> tuple[dict[str, str], dict[str, str]]:
@@ -313,6 +316,35 @@ class Collider:
                                 self._kernel_pair_capsules, self.scene.padding)
         links, pairs = self._measure(q, self._fcl_contacts)
         return (links > 0).all(axis=1) & (pairs > 0).all(axis=1)
+
+    def blocked_many(self, q: np.ndarray, half: np.ndarray) -> np.ndarray:
+        """Return whether every configuration within ``half`` of each of ``q`` touches, (M,).
+
+        ``q`` (M, m) steered angles, ``half`` (m,) radians each way per steered joint (a map
+        cell's half widths round its centre). Certified by the compiled capsules alone: a
+        capsule whose axis lies within its radius (and the padding) of an obstacle, or of a
+        capsule it is checked against, by more than any of its points can move within the
+        cell (`link_motion_bound`, the pairs' relative bound) touches it everywhere there; so
+        does one a point of whose axis lies inside a box by that much less its radius (of
+        `DEPTH_SAMPLES` points along it: `kernels3d.axis_depths`).
+        False where only FCL's shapes (cylinders, meshes) touch: their depth is not measured.
+        """
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        change = self._moving_change(np.abs(np.asarray(half, dtype=float)))
+        moves = np.append(link_motion_bound(self._reach, change), 0.0)  # the root: still
+        frames = self.frames_many(q)
+        obstacles, between = arm_distances(
+            frames, self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
+            self._box_inverse, self._box_half, self._round_ends, self._round_radius,
+            self._kernel_pair_capsules)
+        padding = self.scene.padding
+        moved = moves[self._link_of[self._capsules]]
+        deep = (obstacles - padding + moved <= 0).any(axis=1)
+        inside = axis_depths(frames, self._link_of[self._capsules], self._capsule_ends,
+                             self._box_inverse, self._box_half, DEPTH_SAMPLES)
+        deep |= ((inside > 0) & (moved <= inside + self._capsule_radius + padding)).any(axis=1)
+        pair_moves = self._pair_reach[self._kernel_pairs] @ change
+        return deep | (between - 2 * padding + pair_moves <= 0).any(axis=1)
 
     def is_free(self, q: np.ndarray) -> bool:
         """Return whether the arm at ``q`` (steered angles, radians) touches nothing."""

@@ -22,7 +22,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["arm_distances", "arm_touches", "certify_motion", "chain_frames",
+__all__ = ["arm_distances", "arm_touches", "axis_depths", "certify_motion", "chain_frames",
            "segment_box_distance", "segment_segment_distance"]
 
 
@@ -391,6 +391,42 @@ def arm_touches(angles: np.ndarray, origins: np.ndarray, axes: np.ndarray,
                     break
         touches[m] = touching
     return touches
+
+
+@numba.njit(cache=True, nogil=True)
+def axis_depths(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np.ndarray,
+                box_inverse: np.ndarray, box_half: np.ndarray, samples: int) -> np.ndarray:
+    """Return how deep each capsule's axis reaches into a box, (M, K) metres (0: not inside).
+
+    The arguments as `arm_distances` takes them; of ``samples`` points evenly along each
+    axis (its ends among them), the largest distance from a point inside a box to that
+    box's nearest face. A point that deep moves that far before it leaves the box.
+    """
+    m_count, k_count = frames.shape[0], capsule_link.shape[0]
+    depths = np.zeros((m_count, k_count))
+    point, world = np.empty(3), np.empty(3)
+    for m in range(m_count):
+        for k in range(k_count):
+            frame = frames[m, capsule_link[k]]
+            best = 0.0
+            for j in range(samples):
+                t = j / (samples - 1)
+                for i in range(3):  # in the link's frame
+                    point[i] = capsule_ends[k, 0, i] + t * (capsule_ends[k, 1, i]
+                                                            - capsule_ends[k, 0, i])
+                for i in range(3):
+                    world[i] = (frame[i, 0] * point[0] + frame[i, 1] * point[1]
+                                + frame[i, 2] * point[2] + frame[i, 3])
+                for b in range(box_inverse.shape[0]):
+                    inverse = box_inverse[b]
+                    depth = math.inf
+                    for i in range(3):
+                        x = (inverse[i, 0] * world[0] + inverse[i, 1] * world[1]
+                             + inverse[i, 2] * world[2] + inverse[i, 3])
+                        depth = min(depth, box_half[b, i] - abs(x))
+                    best = max(best, depth)
+            depths[m, k] = best
+    return depths
 
 
 @numba.njit(cache=True, nogil=True)
