@@ -241,11 +241,7 @@ class Collider:
     def _measure(self, q: np.ndarray, fcl_share) -> tuple[np.ndarray, np.ndarray]:
         """Return the kernels' clearances at ``q`` (M, m), FCL's share by ``fcl_share``."""
         q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
-        frames = self.frames_many(q)
-        obstacles, between = arm_distances(
-            frames, self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
-            self._box_inverse, self._box_half, self._round_ends, self._round_radius,
-            self._kernel_pair_capsules)
+        frames, obstacles, between = self._capsule_distances(q)
         padding = self.scene.padding
         links = np.full((len(q), len(self.chain) + 1), np.inf)
         for c, k in enumerate(self._link_of[self._capsules]):
@@ -257,6 +253,14 @@ class Collider:
                 self._place(frames[m])
                 fcl_share(links[m], pairs[m])
         return links, pairs
+
+    def _capsule_distances(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the links' frames at ``q`` (M, m) and the kernels' `arm_distances` there."""
+        frames = self.frames_many(q)
+        return (frames, *arm_distances(
+            frames, self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
+            self._box_inverse, self._box_half, self._round_ends, self._round_radius,
+            self._kernel_pair_capsules))
 
     def _place(self, frames: np.ndarray) -> None:
         """Put the links' FCL objects where the links' ``frames`` (J + 1, 4, 4) say."""
@@ -332,11 +336,7 @@ class Collider:
         q = np.atleast_2d(np.asarray(q, dtype=float))
         change = self._moving_change(np.abs(np.asarray(half, dtype=float)))
         moves = np.append(link_motion_bound(self._reach, change), 0.0)  # the root: still
-        frames = self.frames_many(q)
-        obstacles, between = arm_distances(
-            frames, self._link_of[self._capsules], self._capsule_ends, self._capsule_radius,
-            self._box_inverse, self._box_half, self._round_ends, self._round_radius,
-            self._kernel_pair_capsules)
+        frames, obstacles, between = self._capsule_distances(q)
         padding = self.scene.padding
         moved = moves[self._link_of[self._capsules]]
         deep = (obstacles - padding + moved <= 0).any(axis=1)
