@@ -223,3 +223,16 @@ def test_the_lower_bound_sees_the_obstacles_where_cells_are_fine():
     free_space = float(np.abs(short_change(scene.start, scene.target, scene.limits)).sum())
     coarse, fine = lower_bound3d(scene, 128), lower_bound3d(scene, 256)
     assert free_space < coarse <= fine < plan3d(scene, "optimal").path_length
+
+
+def test_paper_fig3_3d_has_paper_fig3s_lower_bound():
+    """The extruded scene's certified bound, from its capsules and prisms (mesh hulls), is the
+    planar scene's, from its polygons (`planners.grid_optimum.lower_bound`), at 128 cells."""
+    from cspace_assist import load_scene
+    from planners.grid_optimum import lower_bound
+
+    scene = read_scene3d("paper-fig3-3d")
+    planar = lower_bound(load_scene("paper-fig3"), 128)
+    assert lower_bound3d(scene, 128) == pytest.approx(planar, rel=1e-6)
+    free_space = float(np.abs(short_change(scene.start, scene.target, scene.limits)).sum())
+    assert planar > 1.5 * free_space  # a bound that sees the obstacles

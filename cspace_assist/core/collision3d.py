@@ -254,6 +254,34 @@ class Collider:
                 fcl_share(links[m], pairs[m])
         return links, pairs
 
+    @cached_property
+    def _convex_faces(self) -> np.ndarray:
+        """Return the boxes' and the meshes' hulls' faces in the world, (O, F, 4).
+
+        Each face ``n . x + d <= 0`` inside, ``n`` a unit normal; padded with ``(0, 0, 0,
+        -inf)`` (`kernels3d.axis_depths`).
+        """
+        from scipy.spatial import ConvexHull
+
+        faces = []
+        for shape in self.scene.obstacles:
+            if shape.kind == "box":
+                local = np.concatenate([np.vstack([np.eye(3), -np.eye(3)]),
+                                        -np.tile(shape.size / 2, 2)[:, None]], axis=1)
+            elif shape.kind == "mesh":
+                local = ConvexHull(shape.hull).equations  # unit normals, outward
+            else:
+                continue
+            rotation, origin = shape.frame[:3, :3], shape.frame[:3, 3]
+            normals = local[:, :3] @ rotation.T
+            faces.append(np.concatenate([normals, (local[:, 3] - normals @ origin)[:, None]],
+                                        axis=1))
+        count = max((len(f) for f in faces), default=1)
+        padded = np.tile(np.array([0.0, 0.0, 0.0, -np.inf]), (len(faces), count, 1))
+        for o, f in enumerate(faces):
+            padded[o, :len(f)] = f
+        return padded
+
     def _capsule_distances(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the links' frames at ``q`` (M, m) and the kernels' `arm_distances` there."""
         frames = self.frames_many(q)
@@ -329,9 +357,10 @@ class Collider:
         capsule whose axis lies within its radius (and the padding) of an obstacle, or of a
         capsule it is checked against, by more than any of its points can move within the
         cell (`link_motion_bound`, the pairs' relative bound) touches it everywhere there; so
-        does one a point of whose axis lies inside a box by that much less its radius (of
-        `DEPTH_SAMPLES` points along it: `kernels3d.axis_depths`).
-        False where only FCL's shapes (cylinders, meshes) touch: their depth is not measured.
+        does one a point of whose axis lies inside a box or a mesh's hull by that much less
+        its radius (of `DEPTH_SAMPLES` points along it: `kernels3d.axis_depths`). Not where
+        only a cylinder touches, or a link shape that is not a capsule or a ball: their depth
+        is not measured.
         """
         q = np.atleast_2d(np.asarray(q, dtype=float))
         change = self._moving_change(np.abs(np.asarray(half, dtype=float)))
@@ -341,7 +370,7 @@ class Collider:
         moved = moves[self._link_of[self._capsules]]
         deep = (obstacles - padding + moved <= 0).any(axis=1)
         inside = axis_depths(frames, self._link_of[self._capsules], self._capsule_ends,
-                             self._box_inverse, self._box_half, DEPTH_SAMPLES)
+                             self._convex_faces, DEPTH_SAMPLES)
         deep |= ((inside > 0) & (moved <= inside + self._capsule_radius + padding)).any(axis=1)
         pair_moves = self._pair_reach[self._kernel_pairs] @ change
         return deep | (between - 2 * padding + pair_moves <= 0).any(axis=1)

@@ -395,12 +395,15 @@ def arm_touches(angles: np.ndarray, origins: np.ndarray, axes: np.ndarray,
 
 @numba.njit(cache=True, nogil=True)
 def axis_depths(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np.ndarray,
-                box_inverse: np.ndarray, box_half: np.ndarray, samples: int) -> np.ndarray:
-    """Return how deep each capsule's axis reaches into a box, (M, K) metres (0: not inside).
+                planes: np.ndarray, samples: int) -> np.ndarray:
+    """Return how deep each capsule's axis reaches into a convex obstacle, (M, K) metres.
 
-    The arguments as `arm_distances` takes them; of ``samples`` points evenly along each
-    axis (its ends among them), the largest distance from a point inside a box to that
-    box's nearest face. A point that deep moves that far before it leaves the box.
+    ``frames``, ``capsule_link`` and ``capsule_ends`` as `arm_distances` takes them;
+    ``planes`` (O, F, 4): each convex obstacle's faces in the world, ``n . x + d <= 0``
+    inside with ``n`` a unit normal (a face ``(0, 0, 0, -inf)`` pads). Of ``samples`` points
+    evenly along each axis (its ends among them), the largest distance from a point inside
+    an obstacle to its nearest face (0: none inside). A point that deep moves that far
+    before it leaves the obstacle.
     """
     m_count, k_count = frames.shape[0], capsule_link.shape[0]
     depths = np.zeros((m_count, k_count))
@@ -417,13 +420,12 @@ def axis_depths(frames: np.ndarray, capsule_link: np.ndarray, capsule_ends: np.n
                 for i in range(3):
                     world[i] = (frame[i, 0] * point[0] + frame[i, 1] * point[1]
                                 + frame[i, 2] * point[2] + frame[i, 3])
-                for b in range(box_inverse.shape[0]):
-                    inverse = box_inverse[b]
+                for o in range(planes.shape[0]):
                     depth = math.inf
-                    for i in range(3):
-                        x = (inverse[i, 0] * world[0] + inverse[i, 1] * world[1]
-                             + inverse[i, 2] * world[2] + inverse[i, 3])
-                        depth = min(depth, box_half[b, i] - abs(x))
+                    for f in range(planes.shape[1]):
+                        depth = min(depth, -(planes[o, f, 0] * world[0]
+                                             + planes[o, f, 1] * world[1]
+                                             + planes[o, f, 2] * world[2] + planes[o, f, 3]))
                     best = max(best, depth)
             depths[m, k] = best
     return depths
