@@ -313,6 +313,24 @@ def test_a_wspace_trial_in_a_real_window_shows_no_cspace_pane(display, tmp_path)
     assert trial.record("wspace").metrics["condition"] == "wspace"
 
 
+def test_a_3d_jogging_trial_in_a_real_window_ends_on_time(display, tmp_path):
+    """``study run`` of a 3-D task under ``wspace`` (Cartesian jogging of the UR5): page up
+    jogs the tool, the trial ends on time, the window closes itself, the trial is written."""
+    from cspace_assist.core.path_io3d import read_path3d
+
+    with StudyWindow(display, tmp_path, "ur5-shelf", "wspace", 3) as trial:
+        g = trial.geometry
+        xdotool("mousemove", g["X"] + g["WIDTH"] // 2, g["Y"] + g["HEIGHT"] // 3, env=display)
+        for _ in range(4):
+            xdotool("key", "Page_Up", env=display)
+            time.sleep(0.15)
+        assert trial.ended(), "the trial did not end on time; " + trial.log.read_text()
+    assert trial.app.returncode == 0, trial.log.read_text()
+    record = read_path3d(tmp_path / "out" / "P1" / "001-trial-wspace-task1.json")
+    assert record.metrics["modes_used"] == ["tool"] and not record.metrics["simulated"]
+    assert len(record.theta) > 1 and record.t[-1] >= 3.0  # jogged, and at rest to the end
+
+
 def test_draw_moving_gate_in_a_real_window_moves_the_maze(display, tmp_path):
     """``draw moving-gate``: the world waits for space (the pane stands still for a second),
     then the gate slides and the C-space maze with it, frame by frame (two screenshots 2.5 s
