@@ -22,6 +22,7 @@ from ..core.path_io3d import Path3DRecord
 from ..core.scene3d import Scene3D
 from ..core.text import counted
 from . import keymap
+from .console3d import JOG_KEYS
 from .panes3d import Panes3D, View3D
 from .playback import Playback, Played, playback_times
 
@@ -85,7 +86,7 @@ class ReplayConsole3D(Played):
         if action is not None:
             self.message = ""
             action.handler(self, keymap.KeyPress(key, None, None))
-        elif len(key) == 1 or key in ("up", "down", "pageup", "pagedown"):
+        elif key in JOG_KEYS or key in ("u", "r"):  # the live console's keys
             self.message = (f"a replay: {key} does nothing here (space plays, left and right "
                             "step, [ ] seek, home, q closes)")
 
