@@ -105,6 +105,7 @@ def test_the_3d_figure_replays_and_a_press_steers_nothing(shelf_path):
     x, y = ui.ax_c.transData.transform(replay.view().point + 0.3)
     MouseEvent("button_press_event", figure.canvas, x, y, button=1)._process()
     assert "nothing to steer" in replay.view().message
+    assert ui.ax_c.get_title() == "C-space: the recording (space plays)"
     assert len(replay.view().trace) == len(record.t)  # still the whole recording
 
 

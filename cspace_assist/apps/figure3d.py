@@ -170,9 +170,10 @@ class OperatorFigure3D:
         self.ax_c.set_ylim(*view.extent[2:])
         self.ax_c.set_xlabel(f"{plain(scene.steered[0])} (rad)")
         self.ax_c.set_ylabel(f"{plain(scene.steered[1])} (rad)")
-        self.ax_c.set_title("C-space: drag the C-point" + (
-            "; the wheel turns " + plain(scene.steered[2]) if scene.dof >= 3 else ""),
-            fontsize=10)
+        steer = ("drag the C-point" + ("; the wheel turns " + plain(scene.steered[2])
+                                       if scene.dof >= 3 else "")
+                 if view.controls else "the recording (space plays)")
+        self.ax_c.set_title(f"C-space: {steer}", fontsize=10)
         if view.target is not None:
             self.ax_c.plot(*view.target, "*", color=COLOURS["target"], ms=12, mec="white")
         self._trace = self.ax_c.plot([], [], "-", color=COLOURS["arm"], lw=1,

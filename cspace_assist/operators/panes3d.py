@@ -64,6 +64,8 @@ class View3D:
     waiting : bool
         Whether the arm is still on its way to its last sample (under a top speed): an
         input now waits, it is not refused.
+    controls : bool
+        Whether the C-point is steered (False: a replay's, played back).
     """
 
     scene: Scene3D
@@ -83,6 +85,7 @@ class View3D:
     reached: bool
     instruction: str = ""
     waiting: bool = False
+    controls: bool = True
 
 
 class Panes3D:
@@ -120,10 +123,12 @@ class Panes3D:
 
     def view(self, q: np.ndarray, trace: np.ndarray,
              status: Callable[[np.ndarray], tuple[str, ...]], message: str, reached: bool,
-             instruction: str = "", waiting: bool = False) -> View3D:
+             instruction: str = "", waiting: bool = False, controls: bool = True
+             ) -> View3D:
         """Return the view of the arm at ``q`` (m,) radians with the recorded ``trace`` (K, m).
 
-        ``status(tool)`` gives the status line from the tool point (3,) metres.
+        ``status(tool)`` gives the status line from the tool point (3,) metres; ``controls``
+        False for a replay (`View3D.controls`).
         """
         scene = self.scene
         frames = self.collider.frames_many(np.asarray(q, dtype=float)[None])[0]
@@ -134,12 +139,12 @@ class Panes3D:
         if "cspace" not in self.panes:
             return View3D(scene, links, joints, tool, self.target_tool, None, self.extent,
                           None, None, None, third, None, status(tool), message, reached,
-                          instruction, waiting)
+                          instruction, waiting, controls)
         shown = self.on_pane(trace[:, :2])
         target = None if scene.target is None else self.on_pane(scene.target[None, :2])[0]
         return View3D(scene, links, joints, tool, self.target_tool, self.cells(q), self.extent,
                       shown[-1], target, shown, third, self.overview, status(tool), message,
-                      reached, instruction, waiting)
+                      reached, instruction, waiting, controls)
 
     def cells(self, q: np.ndarray) -> np.ndarray:
         """Return the pane's cells: the map of two joints, or the slice at the third's cell.

@@ -133,4 +133,5 @@ class ReplayConsole3D(Played):
         """Return what to draw: the arm at the sample shown, the trace up to it."""
         theta = self.record.theta[:self.playback.samples]
         return self.panes3d.view(theta[-1], theta, lambda tool: tuple(self.status_fields(tool)),
-                                 self.message, is_reached3d(self.scene, theta[-1]))
+                                 self.message, is_reached3d(self.scene, theta[-1]),
+                                 controls=False)
