@@ -287,3 +287,49 @@ def test_scheduler_addresses_other_than_tcp_are_one_line(tmp_path, address):
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "tcp://HOST:PORT" in lines[0] and "\x1b" not in lines[0]
+
+
+STUDY3D = {"format": "cspace-assist/study@1", "name": "fuzz 3-D", "tasks": ["ur5-shelf"],
+           "conditions": ["cspace"], "practice": 0, "order": "fixed", "time_limit_s": 20}
+TRIAL3D_FIELDS = [("format",), ("joints",), ("joints", 0), ("source",), ("scene",),
+                  ("scene", "format"), ("scene", "arm"), ("scene", "arm", "urdf"),
+                  ("scene", "arm", "joints"), ("scene", "obstacles", 0, "pose", "xyz"),
+                  ("scene", "obstacles", 0, "mesh"), ("samples",), ("samples", 0),
+                  ("samples", 0, "t"), ("samples", 1, "theta"), ("samples", -1, "theta", 0),
+                  ("metrics",), ("metrics", "trial"), ("metrics", "path_length"),
+                  ("metrics", "moves_refused"), ("metrics", "protocol")]
+
+
+@pytest.fixture(scope="module")
+def base_study3d(tmp_path_factory):
+    """A 3-D protocol and one simulated participant's trial file, to mutate."""
+    from cspace_assist.apps.study import run_study
+    from cspace_assist.core.study_io import read_protocol
+
+    root = tmp_path_factory.mktemp("study3d")
+    (root / "study.json").write_text(json.dumps(STUDY3D))
+    run_study(read_protocol(root / "study.json"), root / "out", "P1", simulated=True)
+    folder = root / "out" / "P1"
+    return {f.name: json.loads(f.read_text()) for f in folder.glob("*.json")}
+
+
+@settings(max_examples=15, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits(TRIAL3D_FIELDS), GARBAGE)
+def test_3d_trial_files_through_the_report_and_the_replay(tmp_path_factory, base_study3d,
+                                                          changes, garbage):
+    root = tmp_path_factory.mktemp("fuzz3d")
+    (root / "study.json").write_text(json.dumps(STUDY3D))
+    folder = root / "out" / "P1"
+    folder.mkdir(parents=True)
+    for name, data in base_study3d.items():
+        trial = name.startswith("001")
+        (folder / name).write_bytes(encoded(mutate(data, changes), garbage) if trial
+                                    else json.dumps(data).encode())
+    before = files_outside(root, root / "report")
+    trial = folder / "001-trial-cspace-task1.json"
+    for args in (["study", "report", str(root / "out"), "--protocol", str(root / "study.json")],
+                 ["replay", str(trial), "--scene", "ur5-shelf"], ["replay", str(trial)]):
+        started = start_example()
+        check(runner.invoke(app, args), started)
+    assert files_outside(root, root / "report") == before
