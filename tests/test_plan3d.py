@@ -236,3 +236,29 @@ def test_paper_fig3_3d_has_paper_fig3s_lower_bound():
     assert lower_bound3d(scene, 128) == pytest.approx(planar, rel=1e-6)
     free_space = float(np.abs(short_change(scene.start, scene.target, scene.limits)).sum())
     assert planar > 1.5 * free_space  # a bound that sees the obstacles
+
+
+def test_a_cylinder_certifies_the_cells_deep_inside_it():
+    """Cells whose arm's axis lies deep in a cylinder (by its inscribed prism) are blocked;
+    each collides at every configuration sampled in it."""
+    from cspace_assist.core.cspace_map3d import axis_spans
+    from cspace_assist.core.scene3d import SCENE3D_FORMAT, scene3d_from_dict
+
+    scene = scene3d_from_dict({
+        "format": SCENE3D_FORMAT, "name": "a drum",
+        "arm": {"urdf": "planar2", "joints": ["joint1", "joint2"]},
+        "obstacles": [{"cylinder": {"radius": 0.35, "length": 2.0},
+                       "pose": {"xyz": [1.2, 0.0, 0.0]}}],
+        "start": {"theta": [2.5, 0.0]}, "target": {"theta": [-2.5, 0.0]}})
+    collider = Collider(scene)
+    n = 64
+    spans = axis_spans(scene)
+    widths = np.array([(high - low) / n for low, high in spans])
+    grid = np.stack(np.meshgrid(*[low + (np.arange(n) + 0.5) * w for (low, _), w in
+                                  zip(spans, widths, strict=True)], indexing="ij"), -1)
+    centres = grid.reshape(-1, 2)
+    blocked = collider.blocked_many(centres, widths / 2)
+    assert blocked.sum() > 20
+    rng = np.random.default_rng(5)
+    inside = centres[blocked][:, None] + rng.uniform(-0.5, 0.5, (blocked.sum(), 20, 2)) * widths
+    assert not collider.free_many(inside.reshape(-1, 2)).any()

@@ -256,7 +256,10 @@ class Collider:
 
     @cached_property
     def _convex_faces(self) -> np.ndarray:
-        """Return the boxes' and the meshes' hulls' faces in the world, (O, F, 4).
+        """Return the convex obstacles' faces in the world, (O, F, 4).
+
+        Boxes, meshes' hulls, and for a cylinder the prism of 16 sides inscribed in it (a
+        point inside the prism is inside the cylinder at least as deep).
 
         Each face ``n . x + d <= 0`` inside, ``n`` a unit normal; padded with ``(0, 0, 0,
         -inf)`` (`kernels3d.axis_depths`).
@@ -270,6 +273,13 @@ class Collider:
                                         -np.tile(shape.size / 2, 2)[:, None]], axis=1)
             elif shape.kind == "mesh":
                 local = ConvexHull(shape.hull).equations  # unit normals, outward
+            elif shape.kind == "cylinder":  # the prism of 16 sides inscribed: inside it
+                radius, length = shape.size
+                turns = np.arange(16) * 2 * np.pi / 16
+                sides = np.stack([np.cos(turns), np.sin(turns), np.zeros(16),
+                                  np.full(16, -radius * np.cos(np.pi / 16))], axis=1)
+                caps = np.array([[0.0, 0.0, 1.0, -length / 2], [0.0, 0.0, -1.0, -length / 2]])
+                local = np.concatenate([sides, caps])
             else:
                 continue
             rotation, origin = shape.frame[:3, :3], shape.frame[:3, 3]
@@ -357,10 +367,10 @@ class Collider:
         capsule whose axis lies within its radius (and the padding) of an obstacle, or of a
         capsule it is checked against, by more than any of its points can move within the
         cell (`link_motion_bound`, the pairs' relative bound) touches it everywhere there; so
-        does one a point of whose axis lies inside a box or a mesh's hull by that much less
-        its radius (of `DEPTH_SAMPLES` points along it: `kernels3d.axis_depths`). Not where
-        only a cylinder touches, or a link shape that is not a capsule or a ball: their depth
-        is not measured.
+        does one a point of whose axis lies inside a box, a mesh's hull or a cylinder by that
+        much less its radius (of `DEPTH_SAMPLES` points along it: `kernels3d.axis_depths`).
+        Not where only a link shape that is not a capsule or a ball touches: its depth is not
+        measured.
         """
         q = np.atleast_2d(np.asarray(q, dtype=float))
         change = self._moving_change(np.abs(np.asarray(half, dtype=float)))
