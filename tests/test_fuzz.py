@@ -192,17 +192,21 @@ TRIAL_FIELDS = [("format",), ("samples",), ("samples", 0, "t"), ("samples", 1, "
 PARTICIPANT_FIELDS = [("format",), ("position",), ("protocol",), ("study",)]
 
 
-@pytest.fixture(scope="module")
-def base_study(tmp_path_factory):
-    """A protocol and one simulated participant's folder, as files to mutate."""
+def simulated_study_files(root: Path, protocol: dict) -> dict:
+    """Run ``protocol`` for one simulated participant in ``root``; return their files' JSON."""
     from cspace_assist.apps.study import run_study
     from cspace_assist.core.study_io import read_protocol
 
-    root = tmp_path_factory.mktemp("study")
-    (root / "study.json").write_text(json.dumps(STUDY))
+    (root / "study.json").write_text(json.dumps(protocol))
     run_study(read_protocol(root / "study.json"), root / "out", "P1", simulated=True)
     folder = root / "out" / "P1"
     return {f.name: json.loads(f.read_text()) for f in folder.glob("*.json")}
+
+
+@pytest.fixture(scope="module")
+def base_study(tmp_path_factory):
+    """A protocol and one simulated participant's folder, as files to mutate."""
+    return simulated_study_files(tmp_path_factory.mktemp("study"), STUDY)
 
 
 @settings(max_examples=40, deadline=None,
@@ -303,14 +307,7 @@ TRIAL3D_FIELDS = [("format",), ("joints",), ("joints", 0), ("source",), ("scene"
 @pytest.fixture(scope="module")
 def base_study3d(tmp_path_factory):
     """A 3-D protocol and one simulated participant's trial file, to mutate."""
-    from cspace_assist.apps.study import run_study
-    from cspace_assist.core.study_io import read_protocol
-
-    root = tmp_path_factory.mktemp("study3d")
-    (root / "study.json").write_text(json.dumps(STUDY3D))
-    run_study(read_protocol(root / "study.json"), root / "out", "P1", simulated=True)
-    folder = root / "out" / "P1"
-    return {f.name: json.loads(f.read_text()) for f in folder.glob("*.json")}
+    return simulated_study_files(tmp_path_factory.mktemp("study3d"), STUDY3D)
 
 
 @settings(max_examples=15, deadline=None,
