@@ -19,6 +19,7 @@ import numpy as np
 
 from ..core.path_io import CONTROL_MODES
 from ..core.torus import torus_distance
+from .moves import move_times
 
 __all__ = ["Recorded", "Samples"]
 
@@ -66,6 +67,19 @@ class Samples:
         self._steps[k] = torus_distance(self._configs[k - 1], self._configs[k])
         self._modes.append(mode)
         self._count += 1
+
+    def append_move(self, new: np.ndarray, now: float, speed: float | None,
+                    mode: str | None) -> None:
+        """Record the move from the last configuration to ``new`` (n,), requested at ``now``.
+
+        At its times (`moves.move_times`, ``speed`` the top speed in rad/s or None): with a
+        top speed, the arm at rest until the move starts first. ``mode``: as `append`.
+        """
+        q, last = self.last_config.copy(), self.last_time
+        start, end = move_times(q, new, now, last, speed)
+        if start > last:
+            self.append(start, q)  # the arm at rest until the move starts
+        self.append(end, new, mode)
 
     @property
     def times(self) -> np.ndarray:

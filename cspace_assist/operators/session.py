@@ -39,7 +39,7 @@ from ..core.scene import Scene
 from ..core.spacetime import TOP_JOINT_SPEED
 from ..core.torus import short_difference
 from .environment import SessionEnvironment
-from .moves import Move, certified, move_times, slide, waits
+from .moves import Move, certified, slide, waits
 from .requests import (
     evasion,
     joint_goal,
@@ -425,14 +425,11 @@ class OperatorSession(SessionEnvironment, Recorded):
     def _record(self, new: np.ndarray, now: float, mode: str | None = None) -> None:
         """Record the move to ``new`` requested at ``now``, made in ``mode`` (the control mode's).
 
-        At its times (`_times`): with a top speed, the arm's rest until the move starts first.
+        At its times (`Samples.append_move`): with a top speed, the arm's rest until the move
+        starts first.
         """
-        q = self.config
-        start, end = move_times(q, new, now, self._samples.last_time, self.top_speed)
-        if start > self._samples.last_time:
-            self._samples.append(start, q)  # the arm at rest until the move starts
         self._maps.visited(new)
-        self._samples.append(end, new, mode or self.mode)
+        self._samples.append_move(new, now, self.top_speed, mode or self.mode)
 
     # -- export -----------------------------------------------------------------------------
 

@@ -32,7 +32,7 @@ from ..core.errors import InputError
 from ..core.jogging import jog_step, tool_point
 from ..core.path_io3d import write_path3d, write_trajectory3d
 from ..core.scene3d import Scene3D
-from .moves import Move, move_times, waits
+from .moves import Move, waits
 from .samples import Recorded, Samples
 
 __all__ = ["INERT_JOG", "Session3D"]
@@ -195,12 +195,8 @@ class Session3D(Recorded):
         return Move(True, self.config)
 
     def _record(self, new: np.ndarray, mode: str) -> None:
-        """Record the move to ``new`` at its times (`move_times`), a rest before it if any."""
-        q, last = self.config, self._samples.last_time
-        start, end = move_times(q, new, self.elapsed, last, self.top_speed)
-        if start > last:
-            self._samples.append(start, q)  # the arm at rest until the move starts
-        self._samples.append(end, new, mode)
+        """Record the move to ``new`` at its times (`Samples.append_move`)."""
+        self._samples.append_move(new, self.elapsed, self.top_speed, mode)
 
     def export(self, file: str | os.PathLike[str],
                extra: dict[str, object] | None = None) -> dict[str, object]:
