@@ -173,7 +173,7 @@ def _steer_with_overview(console: Console3D, ticks: _Ticks, scene: Scene3D,
     refused = np.zeros((n, n, n), dtype=bool)  # cells the arm was refused entering
 
     def here(v: View3D) -> tuple[int, ...]:
-        return cell_of(scene, np.array([*v.point, v.third]), n)
+        return _cell_shown(scene, v, n)
 
     def centre(c: tuple[int, ...]) -> np.ndarray:
         return np.array([spans[k][0] + (c[k] + 0.5) * widths[k] for k in range(2)])
@@ -210,7 +210,7 @@ def _wheel_to(console: Console3D, ticks: _Ticks, scene: Scene3D, k: int, n: int,
     """Turn the wheel until the slice shown is the third joint's cell ``k`` (3 refusals: stuck)."""
     view, stuck = console.view(), 0
     while ticks.clock.now < max_time:
-        now = cell_of(scene, np.array([*view.point, view.third]), n)[2]
+        now = _cell_shown(scene, view, n)[2]
         if now == k:
             return view, False
         d = k - now
@@ -227,16 +227,26 @@ def _wheel_to(console: Console3D, ticks: _Ticks, scene: Scene3D, k: int, n: int,
 
 
 def _turn_to(console: Console3D, ticks: _Ticks, angle: float, max_time: float) -> View3D:
-    """Turn the wheel toward the third joint's ``angle`` until within half a notch."""
-    view = console.view()
-    step = console.session.step
-    while ticks.clock.now < max_time and abs(view.third - angle) > step / 2:
+    """Turn the wheel toward the third joint's ``angle`` until the next notch would pass it.
+
+    The notch's size is read off the view (how far the last one turned), as a person sees it.
+    """
+    view, notch = console.view(), 0.0
+    while ticks.clock.now < max_time and abs(view.third - angle) > notch / 2:
         before = view.third
         console.scroll("cspace", int(np.sign(angle - view.third)))
         view = ticks.tick()
-        if view.third == before and not view.waiting:
-            break
+        if view.third == before:
+            if not view.waiting:
+                break  # refused there
+            continue
+        notch = abs(view.third - before)
     return view
+
+
+def _cell_shown(scene: Scene3D, view: View3D, n: int) -> tuple[int, ...]:
+    """Return the cell of the map's ``n`` a joint where the view shows the C-point."""
+    return cell_of(scene, np.array([*view.point, view.third]), n)
 
 
 def _slice_key(view: View3D) -> int:
