@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Literal, NoReturn
+from typing import TYPE_CHECKING, Annotated, Literal, NoReturn
 
 import numpy as np
 import typer
@@ -54,6 +54,9 @@ from ..operators import keymap
 from .bench import MAX_INFORMATION_MODELS
 from .bench_suite import MAX_SUITE_FILES
 from .study_report import REPORT_FILES
+
+if TYPE_CHECKING:
+    from ..core.path_io3d import Path3DRecord
 
 __all__ = ["app"]
 
@@ -1022,17 +1025,16 @@ def replay(
              "must embed it.", metavar="SCENE")] = None,
 ) -> None:
     """Play a recorded (or planned) path back in the operator's figure (see the help)."""
-    from ..core.path_io import read_path
-    from ..core.path_io3d import is_path3d
+    from ..core.path_io3d import Path3DRecord, read_recording
 
-    if is_path3d(file):
-        _replay3d(file, scene, speed, skip_idle, resolution)
+    with user_errors():
+        record = read_recording(file)
+    if isinstance(record, Path3DRecord):
+        _replay3d(file, record, scene, speed, skip_idle, resolution)
         return
     if scene is not None:
         _fail(f"--scene {scene}: a planar recording embeds its scene whole; --scene is for "
               "3-D recordings")
-    with user_errors():
-        record = read_path(file)
     if _headless():
         _fail("no display to replay in; draw the recording on its task instead with "
               f"`cspace-assist bench --operator {file} --planners optimal --no-simulated "
@@ -1050,13 +1052,12 @@ def replay(
     plt.show()
 
 
-def _replay3d(file: Path, scene: str | None, speed: float, skip_idle: bool,
+def _replay3d(file: Path, record: Path3DRecord, scene: str | None, speed: float, skip_idle: bool,
               resolution: int | None) -> None:
-    """Play a 3-D recording back in the 3-D figure (see `replay`)."""
-    from ..core.path_io3d import read_path3d, scene_of_path3d
+    """Play a 3-D recording (``record``, read from ``file``) back in the 3-D figure."""
+    from ..core.path_io3d import scene_of_path3d
 
     with user_errors():
-        record = read_path3d(file)
         played = scene_of_path3d(record, file, scene)
     if _headless():
         _fail(f"{file}: no display to replay in (a 3-D replay opens the 3-D figure; run it "

@@ -29,16 +29,23 @@ import numpy as np
 
 from .collision3d import Collider
 from .cspace_map3d import short_change
-from .errors import CspaceAssistError, InputError, PathFormatError, SceneError, UnsafePathError
+from .errors import InputError, PathFormatError, SceneError, UnsafePathError
 from .fileio import InputFileError, atomic_write_text, parse_json, read_input_text
-from .path_io import PATH_FORMAT, first_move_time, parse_metrics, parse_samples
+from .path_io import (
+    PATH_FORMAT,
+    PathRecord,
+    first_move_time,
+    parse_metrics,
+    parse_samples,
+    path_from_dict,
+)
 from .scene import REACH_TOLERANCE
 from .scene3d import MAX_STEERED, SCENE3D_FORMAT, Scene3D, read_scene3d, scene3d_from_dict
 from .text import printable
 from .trajectory import Trajectory, write_timed
 
-__all__ = ["Path3DRecord", "is_path3d", "path3d_metrics", "read_path3d", "run3d_problem",
-           "scene_of_path3d", "write_path3d", "write_trajectory3d"]
+__all__ = ["Path3DRecord", "path3d_from_dict", "path3d_metrics", "read_path3d", "read_recording",
+           "run3d_problem", "scene_of_path3d", "write_path3d", "write_trajectory3d"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,10 +204,43 @@ def read_path3d(file: str | os.PathLike[str]) -> Path3DRecord:
         Naming the file and the first bad field.
     """
     name = os.fspath(file)
+    return path3d_from_dict(_parsed(name), name)
+
+
+def read_recording(file: str | os.PathLike[str]) -> PathRecord | Path3DRecord:
+    """Read a JSON path file of either kind, by its embedded scene's format, read once.
+
+    A 3-D scene's (``scene@3``): `path3d_from_dict`; else `cspace_assist.core.path_io.
+    path_from_dict`.
+
+    Raises
+    ------
+    PathFormatError
+        Naming the file and the first bad field.
+    """
+    name = os.fspath(file)
+    data = _parsed(name)
+    spatial = (isinstance(data, dict) and isinstance(data.get("scene"), dict)
+               and data["scene"].get("format") == SCENE3D_FORMAT)
+    return path3d_from_dict(data, name) if spatial else path_from_dict(data, name)
+
+
+def _parsed(name: str) -> Any:
+    """Return a path file's JSON, its reading's problem a `PathFormatError`."""
     try:
-        data = parse_json(read_input_text(name))
+        return parse_json(read_input_text(name))
     except InputFileError as exc:
         raise PathFormatError(f"{name}: {exc.field}: {exc}") from None
+
+
+def path3d_from_dict(data: Any, name: str = "<path>") -> Path3DRecord:
+    """Build a `Path3DRecord` from a 3-D path file's parsed JSON, checking every field.
+
+    Raises
+    ------
+    PathFormatError
+        Naming the file (``name``) and the first bad field.
+    """
     if not isinstance(data, dict) or data.get("format") != PATH_FORMAT:
         raise PathFormatError(f"{name}: format: expected {PATH_FORMAT!r}")
     extra = sorted(set(data) - _PATH3D_FIELDS, key=str)
@@ -220,19 +260,6 @@ def read_path3d(file: str | os.PathLike[str]) -> Path3DRecord:
     t, theta = parse_samples(data.get("samples"), len(joints), name)
     return Path3DRecord(data["scene"], tuple(joints), t, theta, source,
                         parse_metrics(data.get("metrics"), name))
-
-
-def is_path3d(file: str | os.PathLike[str]) -> bool:
-    """Return whether ``file`` is a JSON path file of a 3-D scene (its scene is ``scene@3``).
-
-    A file that cannot be read or parsed is not: reading it as a path says why.
-    """
-    try:
-        data = parse_json(read_input_text(file))
-    except (CspaceAssistError, OSError):
-        return False
-    return (isinstance(data, dict) and isinstance(data.get("scene"), dict)
-            and data["scene"].get("format") == SCENE3D_FORMAT)
 
 
 def scene_of_path3d(record: Path3DRecord, file: str | os.PathLike[str],
